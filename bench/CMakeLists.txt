@@ -1,0 +1,7 @@
+find_package(benchmark REQUIRED)
+file(GLOB POINTVIS_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
+if(POINTVIS_BENCH_SOURCES)
+  add_executable(pointvis_bench ${POINTVIS_BENCH_SOURCES})
+  target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis benchmark::benchmark_main)
+  target_compile_definitions(pointvis_bench PRIVATE POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+endif()

@@ -1,0 +1,231 @@
+// Helpers shared by the subcommands: option values, camera options, JSON, drawing a result.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <ostream>
+
+#include "cli.h"
+
+namespace pointvis::cli {
+namespace {
+
+std::vector<std::string> split(const std::string& text, char separator) {
+  std::vector<std::string> parts;
+  std::string::size_type start = 0;
+  while (true) {
+    auto end = text.find(separator, start);
+    parts.push_back(text.substr(start, end == std::string::npos ? std::string::npos : end - start));
+    if (end == std::string::npos) return parts;
+    start = end + 1;
+  }
+}
+
+std::string trim(const std::string& s) {
+  auto first = s.find_first_not_of(" \t");
+  if (first == std::string::npos) return {};
+  auto last = s.find_last_not_of(" \t");
+  return s.substr(first, last - first + 1);
+}
+
+bool to_double(const std::string& text, double* value) {
+  std::string t = trim(text);
+  if (t.empty()) return false;
+  // from_chars rejects a leading '+', which people type; accept it.
+  const char* first = t.data() + (t[0] == '+' ? 1 : 0);
+  const char* last = t.data() + t.size();
+  auto r = std::from_chars(first, last, *value);
+  return r.ec == std::errc() && r.ptr == last && std::isfinite(*value);
+}
+
+bool to_int(const std::string& text, int* value) {
+  std::string t = trim(text);
+  if (t.empty()) return false;
+  auto r = std::from_chars(t.data(), t.data() + t.size(), *value);
+  return r.ec == std::errc() && r.ptr == t.data() + t.size();
+}
+
+[[noreturn]] void usage(const std::string& option, const std::string& expected, const std::string& text) {
+  throw UsageError(option + " expects " + expected + "; got '" + text + "'");
+}
+
+}  // namespace
+
+ImageSize parse_size(const std::string& option, const std::string& text) {
+  auto parts = split(text, 'x');
+  if (parts.size() != 2) parts = split(text, 'X');
+  ImageSize s;
+  if (parts.size() != 2 || !to_int(parts[0], &s.width) || !to_int(parts[1], &s.height))
+    usage(option, "WIDTHxHEIGHT in pixels, e.g. 1024x768", text);
+  if (s.width < 1 || s.height < 1 || s.width > kMaxImageSide || s.height > kMaxImageSide)
+    usage(option, "width and height in [1, " + std::to_string(kMaxImageSide) + "]", text);
+  return s;
+}
+
+Vec3d parse_vec3(const std::string& option, const std::string& text) {
+  auto parts = split(text, ',');
+  Vec3d v;
+  if (parts.size() != 3 || !to_double(parts[0], &v.x) || !to_double(parts[1], &v.y) || !to_double(parts[2], &v.z))
+    usage(option, "three finite numbers x,y,z", text);
+  return v;
+}
+
+double parse_number(const std::string& option, const std::string& text) {
+  double v = 0;
+  if (!to_double(text, &v)) usage(option, "a finite number", text);
+  return v;
+}
+
+Rgb8 parse_color(const std::string& option, const std::string& text) {
+  auto parts = split(text, ',');
+  int c[3] = {0, 0, 0};
+  if (parts.size() != 3) usage(option, "r,g,b with integers 0..255", text);
+  for (std::size_t i = 0; i < 3; ++i)
+    if (!to_int(parts[i], &c[i]) || c[i] < 0 || c[i] > 255) usage(option, "r,g,b with integers 0..255", text);
+  return {static_cast<std::uint8_t>(c[0]), static_cast<std::uint8_t>(c[1]), static_cast<std::uint8_t>(c[2])};
+}
+
+Stages parse_stages(const std::string& option, const std::string& text) {
+  Stages stages{false, false, false};
+  if (trim(text) == "none") return stages;
+  for (const auto& raw : split(text, ',')) {
+    std::string name = trim(raw);
+    if (name == "cull") stages.back_points = true;
+    else if (name == "depth") stages.depth = true;
+    else if (name == "window") stages.window = true;
+    else usage(option, "a comma-separated list of cull, depth, window (or none)", text);
+  }
+  if (stages.window && !stages.depth)
+    throw UsageError(option + ": the window stage filters the depth stage's buffer; add depth (got '" + text + "')");
+  return stages;
+}
+
+Vec3d default_view_from(const Bounds& box) {
+  double along_x = static_cast<double>(box.max.x) - box.min.x;
+  double along_z = static_cast<double>(box.max.z) - box.min.z;
+  return along_z <= along_x ? Vec3d{0.4, 0.3, 1.0} : Vec3d{1.0, 0.3, 0.4};
+}
+
+Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allow_framing) {
+  if (!o.camera_path.empty()) {
+    for (const auto& [name, value] : {std::pair{"--eye", &o.eye}, {"--target", &o.target}, {"--up", &o.up},
+                                      {"--fov", &o.fov}, {"--size", &o.size}})
+      if (!value->empty())
+        throw UsageError(std::string("--camera cannot be combined with ") + name + ": the camera file fixes the view");
+    return read_camera_json(o.camera_path);
+  }
+  LookAt look_at;
+  look_at.width = look_at.height = kDefaultImageSide;
+  look_at.fov_y_deg = kDefaultFovDeg;
+  if (!o.size.empty()) {
+    auto s = parse_size("--size", o.size);
+    look_at.width = s.width;
+    look_at.height = s.height;
+  }
+  if (!o.fov.empty()) look_at.fov_y_deg = parse_number("--fov", o.fov);
+  if (!o.up.empty()) look_at.up = parse_vec3("--up", o.up);
+  if (o.eye.empty() && !o.target.empty()) throw UsageError("--target needs --eye (where the camera stands)");
+  if (o.eye.empty() && !allow_framing)
+    throw UsageError("a camera is required: give --camera CAM.json, or --eye x,y,z [--target x,y,z]");
+
+  bool needs_bounds = o.eye.empty() || o.target.empty();
+  Bounds box{};
+  if (needs_bounds) {
+    if (cloud.empty())
+      throw UsageError("the input has no points, so there is no bounding box to frame or aim at; give "
+                       "--camera, or --eye and --target");
+    box = bounding_box(cloud.positions);
+  }
+  if (o.eye.empty())
+    return frame_bounds(box.min, box.max, look_at.width, look_at.height, look_at.fov_y_deg, default_view_from(box),
+                        look_at.up);
+  look_at.eye = parse_vec3("--eye", o.eye);
+  look_at.target = o.target.empty() ? (to_double(box.min) + to_double(box.max)) * 0.5 : parse_vec3("--target", o.target);
+  return make_look_at_camera(look_at);
+}
+
+void require_output_folder(const std::string& path) {
+  namespace fs = std::filesystem;
+  fs::path folder = fs::path(path).parent_path();
+  if (folder.empty()) folder = ".";
+  std::error_code ec;
+  if (!fs::is_directory(folder, ec))
+    throw_write_failed(path, "cannot write here: the folder '" + folder.string() + "' does not exist");
+}
+
+std::string lower_extension(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+nlohmann::json stats_to_json(const VisibilityStats& s) {
+  return {{"points_in", s.points_in},
+          {"outside_view", s.outside_view},
+          {"back_points", s.back_points},
+          {"depth_hidden", s.depth_hidden},
+          {"window_hidden", s.window_hidden},
+          {"filled", s.filled},
+          {"surface_added", s.surface_added},
+          {"visible", s.visible},
+          {"ms_back_points", s.ms_back_points},
+          {"ms_depth", s.ms_depth},
+          {"ms_window", s.ms_window},
+          {"ms_fill", s.ms_fill},
+          {"ms_surface", s.ms_surface},
+          {"ms_total", s.ms_total}};
+}
+
+nlohmann::json camera_to_json_value(const Camera& camera) { return nlohmann::json::parse(camera_to_json(camera)); }
+
+nlohmann::json stages_to_json(const Stages& stages) {
+  auto list = nlohmann::json::array();
+  if (stages.back_points) list.push_back("cull");
+  if (stages.depth) list.push_back("depth");
+  if (stages.window) list.push_back("window");
+  return list;
+}
+
+std::string gap_mode_name(GapMode mode) {
+  switch (mode) {
+    case GapMode::hide: return "hide";
+    case GapMode::fill: return "fill";
+    case GapMode::mark: return "mark";
+  }
+  return "?";
+}
+
+std::string visibility_mode_name(VisibilityMode mode) {
+  return mode == VisibilityMode::pixel ? "pixel" : "surface";
+}
+
+void write_json_file(const std::string& path, const nlohmann::json& value) {
+  write_file_atomic(path, value.dump(2) + "\n");
+}
+
+std::string format_ms(double ms) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", ms);
+  return buf;
+}
+
+void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {
+  for (const auto& w : warnings) err << "pointvis: warning: " << w << "\n";
+}
+
+Image render_visibility(const Camera& camera, const PointCloud& cloud, const VisibilityResult& result, GapMode gaps,
+                        const RenderSettings& settings) {
+  Framebuffer frame = make_framebuffer(camera, settings.background);
+  draw_points(frame, camera, view(cloud), result.visible, settings);
+  if (gaps == GapMode::fill && !result.inserted.positions.empty())
+    draw_points(frame, camera, result.inserted.view(), {}, settings);
+  // Window-hidden points won their pixels in the depth buffer, so drawing them last with the depth
+  // test shows them exactly where the filter removed them (paper Figure 6).
+  if (gaps == GapMode::mark && !result.window_hidden.empty())
+    draw_points(frame, camera, view(cloud), result.window_hidden, settings, result.window_hidden);
+  return std::move(frame.color);
+}
+
+}  // namespace pointvis::cli

@@ -1,0 +1,188 @@
+// `pointvis`: the command line over the library. This file only declares options (CLI11) and maps
+// failures to exit codes; the subcommands live in *_command.cpp.
+#include <CLI/CLI.hpp>
+#include <exception>
+#include <iostream>
+#include <map>
+#include <new>
+#include <string>
+#include <vector>
+
+#include "cli.h"
+
+#ifndef POINTVIS_VERSION
+#define POINTVIS_VERSION "unknown"
+#endif
+
+namespace pointvis::cli {
+namespace {
+
+const char* const kExitCodesFooter =
+    "Exit codes: 0 success; 2 usage error (bad, missing or contradictory options or values);\n"
+    "3 input error (unreadable or malformed file, bad camera JSON); 4 output error (cannot write);\n"
+    "1 anything else. Errors print one line: \"pointvis: error: ...\".\n";
+
+const std::map<std::string, GapMode> kGapModes{{"hide", GapMode::hide}, {"fill", GapMode::fill}, {"mark", GapMode::mark}};
+const std::map<std::string, VisibilityMode> kVisibilityModes{{"pixel", VisibilityMode::pixel},
+                                                             {"surface", VisibilityMode::surface}};
+const std::map<std::string, SplatShape> kSplatShapes{{"square", SplatShape::square}, {"disk", SplatShape::disk}};
+const std::map<std::string, SampleNormals> kSampleNormals{{"face", SampleNormals::face},
+                                                          {"interpolated", SampleNormals::interpolated}};
+
+void add_camera_options(CLI::App* app, CameraOptions* c) {
+  const char* group = "Camera";
+  app->add_option("--camera", c->camera_path, "Camera JSON file (look-at or intrinsics form, see docs/cli.md)")
+      ->group(group);
+  app->add_option("--eye", c->eye, "Camera position x,y,z")->group(group);
+  app->add_option("--target", c->target, "Point looked at x,y,z (default: the bounding-box centre)")->group(group);
+  app->add_option("--up", c->up, "Up direction x,y,z (default 0,1,0)")->group(group);
+  app->add_option("--fov", c->fov, "Vertical field of view in degrees (default 40)")->group(group);
+  app->add_option("--size", c->size, "Image size WxH in pixels (default 1024x1024)")->group(group);
+}
+
+/// An option taking one of the names in `choices`; the default shown is the name of `*target`.
+template <class Enum>
+CLI::Option* add_choice(CLI::App* app, const std::string& name, Enum* target, const std::map<std::string, Enum>& choices,
+                        const std::string& description) {
+  std::vector<std::string> names;
+  std::string shown_default;
+  for (const auto& [key, value] : choices) {
+    names.push_back(key);
+    if (value == *target) shown_default = key;
+  }
+  return app
+      ->add_option_function<std::string>(
+          name, [target, &choices](const std::string& value) { *target = choices.at(value); }, description)
+      ->check(CLI::IsMember(names).description(""))
+      ->type_name(CLI::detail::join(names, "|"))
+      ->default_str(shown_default);
+}
+
+CLI::Option* add_k(CLI::App* app, double* k) {
+  return app->add_option("--k", *k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
+CLI::App* add_subcommand(CLI::App& app, const std::string& name, const std::string& description) {
+  CLI::App* sub = app.add_subcommand(name, description);
+  sub->footer(kExitCodesFooter);
+  return sub;
+}
+
+int run(int argc, char** argv) {
+  CLI::App app("pointvis: which points of a point cloud a camera sees, and pictures of them.", "pointvis");
+  app.set_version_flag("--version", std::string("pointvis ") + POINTVIS_VERSION);
+  app.footer(kExitCodesFooter);
+  app.require_subcommand(1);
+
+  RenderOptions render;
+  CLI::App* render_cmd = add_subcommand(app, "render", "Compute visibility and render what the camera sees to a PNG");
+  render_cmd->add_option("INPUT", render.input, "Point cloud or mesh (.ply, .obj, .xyz)")->required();
+  render_cmd->add_option("-o,--output", render.output, "Output PNG")->required();
+  add_camera_options(render_cmd, &render.camera);
+  add_k(render_cmd, &render.k);
+  add_choice(render_cmd, "--gaps", &render.gaps, kGapModes,
+             "Window-hidden points: hide, fill (inserted points) or mark (pink)");
+  render_cmd->add_option("--stages", render.stages, "Stages to run, a subset of cull,depth,window")
+      ->capture_default_str();
+  render_cmd->add_option("--splat", render.splat, "Splat size in pixels")->check(CLI::Range(1, 64))->capture_default_str();
+  add_choice(render_cmd, "--splat-shape", &render.splat_shape, kSplatShapes, "Splat shape");
+  render_cmd->add_flag("--no-shading", render.no_shading, "Flat colours instead of lighting");
+  render_cmd->add_option("--background", render.background, "Background colour r,g,b")->capture_default_str();
+  render_cmd->add_option("--stats", render.stats_path, "Write counts, timings and the camera as JSON");
+  render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line and no warnings");
+
+  VisibleOptions visible;
+  CLI::App* visible_cmd = add_subcommand(app, "visible", "Per-point visibility: a PLY property, a mask file, stats");
+  visible_cmd->add_option("INPUT", visible.input, "Point cloud or mesh (.ply, .obj, .xyz)")->required();
+  visible_cmd->add_option("-o,--output", visible.output, "Output PLY with a uchar 'visible' vertex property");
+  visible_cmd->add_option("--mask", visible.mask_path, "Output text file: one line per input point, 1 or 0");
+  visible_cmd->add_option("--stats", visible.stats_path, "Write counts, timings and the camera as JSON");
+  add_camera_options(visible_cmd, &visible.camera);
+  add_choice(visible_cmd, "--mode", &visible.mode, kVisibilityModes,
+             "pixel (one point per pixel) or surface (every point on the seen surface)");
+  add_k(visible_cmd, &visible.k);
+  visible_cmd->add_option("--stages", visible.stages, "Stages to run, a subset of cull,depth,window")
+      ->capture_default_str();
+  CLI::Option* tolerance = visible_cmd->add_option(
+      "--tolerance", visible.tolerance, "Surface mode: depth tolerance in world units (0 = from the point spacing)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line and no warnings");
+
+  SampleOptions sample;
+  CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");
+  sample_cmd->add_option("MESH", sample.mesh, "Triangle mesh (.ply, .obj)")->required();
+  sample_cmd->add_option("-o,--output", sample.output, "Output point cloud (.ply, .xyz)")->required();
+  CLI::Option* vertices = sample_cmd->add_flag("--vertices", sample.vertices, "Take the mesh's vertices (as the paper did)");
+  CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area");
+  CLI::Option* seed = sample_cmd->add_option("--seed", sample.seed, "Random seed for -n")->capture_default_str();
+  CLI::Option* normals = add_choice(sample_cmd, "--normals", &sample.normals, kSampleNormals, "Normals of the samples");
+  vertices->excludes(count);
+  seed->needs(count);
+  normals->needs(count);
+  sample_cmd->add_flag("-q,--quiet", sample.quiet, "No summary line");
+
+  FiguresOptions figures;
+  CLI::App* figures_cmd =
+      add_subcommand(app, "figures", "Render the paper's figure sequence (Figures 1, 4, 6, 7, 8) with an index.html");
+  figures_cmd->add_option("INPUT", figures.inputs, "Models (default: the bundled dragon_res2.ply and spot.ply)");
+  figures_cmd->add_option("-o,--output", figures.output_dir, "Output folder (created if its parent exists)")->required();
+  figures_cmd->add_option("--size", figures.size, "Image size WxH in pixels (default 1024x1024)");
+  add_k(figures_cmd, &figures.k);
+  figures_cmd->add_option("--pixel-scale", figures.pixel_scale,
+                          "Image pixels per visibility pixel (0: from the point spacing, about one point per pixel)")
+      ->check(CLI::Range(0, 16))
+      ->capture_default_str();
+  figures_cmd->add_flag("-q,--quiet", figures.quiet, "No progress lines and no warnings");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    std::cerr << "pointvis: error: " << e.what() << " (see pointvis --help)\n";
+    return kExitUsage;
+  }
+  visible.tolerance_given = tolerance->count() > 0;
+  sample.count_given = count->count() > 0;
+
+  if (render_cmd->parsed()) return run_render(render, std::cout, std::cerr);
+  if (visible_cmd->parsed()) return run_visible(visible, std::cout, std::cerr);
+  if (sample_cmd->parsed()) return run_sample(sample, std::cout, std::cerr);
+  return run_figures(figures, argc > 0 ? argv[0] : "", std::cout, std::cerr);
+}
+
+int exit_code(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::bad_argument: return kExitUsage;
+    case ErrorKind::bad_input: return kExitInput;
+    case ErrorKind::write_failed: return kExitOutput;
+  }
+  return kExitFailure;
+}
+
+}  // namespace
+}  // namespace pointvis::cli
+
+int main(int argc, char** argv) {
+  using namespace pointvis::cli;
+  try {
+    return run(argc, argv);
+  } catch (const UsageError& e) {
+    std::cerr << "pointvis: error: " << e.what() << "\n";
+    return kExitUsage;
+  } catch (const pointvis::Error& e) {
+    std::cerr << "pointvis: error: " << e.what() << "\n";
+    return exit_code(e.kind());
+  } catch (const std::bad_alloc&) {
+    std::cerr << "pointvis: error: out of memory\n";
+    return kExitFailure;
+  } catch (const std::exception& e) {
+    std::cerr << "pointvis: error: " << e.what() << "\n";
+    return kExitFailure;
+  } catch (...) {
+    std::cerr << "pointvis: error: unknown failure\n";
+    return kExitFailure;
+  }
+}

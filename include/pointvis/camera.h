@@ -1,0 +1,133 @@
+// Pinhole cameras.
+//
+// Conventions (one set, used by every function in the library):
+// - Camera frame: OpenCV's. +x right, +y down, +z forward (the camera looks along +z).
+// - `world_to_camera` is the 4x4 row-major matrix [R t; 0 0 0 1] taking world points to the
+//   camera frame: p_cam = R * p_world + t. The eye (camera centre) is -R^T t.
+// - Image coordinates: u to the right, v down, in pixels, with the image's top-left corner at
+//   (0, 0). Pixel (i, j) covers u in [i, i+1), v in [j, j+1); its centre is (i + 0.5, j + 0.5).
+//   (COLMAP and pbrt use this convention. OpenCV puts pixel centres at integers: add 0.5 to an
+//   OpenCV calibration's cx, cy.)
+// - Projection: u = fx * x / z + cx, v = fy * y / z + cy. A point lands in pixel
+//   (floor(u), floor(v)) when 0 <= u < width, 0 <= v < height and z > 0.
+// - Depth is the camera-frame z: distance along the optical axis, not along the ray. It is linear
+//   over the screen for a plane, which the window filter and gap filling rely on. (The paper says
+//   "distance to the view point"; the two orderings differ only between points at different
+//   angles within one pixel, by far less than a point spacing.)
+// - Look-at cameras: the image's up is `up` projected onto the image plane; `fov_y_deg` is the
+//   full vertical field of view; square pixels; principal point at the image centre.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pointvis/vec.h"
+
+namespace pointvis {
+
+struct Camera {
+  int width = 0;   ///< pixels
+  int height = 0;  ///< pixels
+  double fx = 0, fy = 0, cx = 0, cy = 0;
+  std::array<double, 16> world_to_camera{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+};
+
+/// Largest width or height accepted, and largest pixel count (2^28, about 16k x 16k).
+inline constexpr int kMaxImageSide = 32768;
+inline constexpr long long kMaxImagePixels = 1LL << 28;
+
+struct LookAt {
+  Vec3d eye;
+  Vec3d target;
+  Vec3d up{0, 1, 0};
+  double fov_y_deg = 40;
+  int width = 1024;
+  int height = 1024;
+};
+
+/// Throws Error(bad_argument) naming the problem: eye == target, up parallel to the view
+/// direction, fov outside (0, 180), non-finite values, sizes outside [1, kMaxImageSide].
+Camera make_look_at_camera(const LookAt& look_at);
+
+/// Throws Error(bad_argument) for non-positive or non-finite fx, fy, non-finite cx, cy, a
+/// rotation block that is not orthonormal with determinant +1 (tolerance 1e-4), a last row other
+/// than 0 0 0 1, or bad sizes.
+Camera make_pinhole_camera(int width, int height, double fx, double fy, double cx, double cy,
+                           const std::array<double, 16>& world_to_camera);
+
+/// Checks a Camera built by hand; the same rules as make_pinhole_camera.
+void validate_camera(const Camera& camera);
+
+/// Camera centre in world coordinates.
+Vec3d eye_position(const Camera& camera);
+/// Unit viewing direction (+z of the camera) in world coordinates.
+Vec3d view_direction(const Camera& camera);
+
+/// World point -> camera frame.
+Vec3d to_camera(const Camera& camera, Vec3d world);
+/// Camera frame -> world.
+Vec3d to_world(const Camera& camera, Vec3d cam);
+
+/// The camera's projection folded into one float 3x4 matrix P = K [R t], so the hot loops
+/// compute (a, b, z) = P (x, y, z, 1) and u = a / z, v = b / z.
+struct ProjectionMatrix {
+  float m[12];
+};
+ProjectionMatrix projection_matrix(const Camera& camera);
+
+/// The one definition of "which pixel", in the float arithmetic every hot loop uses: projects p,
+/// and when it lies in front of the camera (z > 0) and inside the image, stores its pixel index
+/// (y * width + x) and depth and returns true. pixel_of() is this same computation.
+inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, Vec3f p,
+                             std::uint32_t& pixel, float& depth) {
+  const float* m = P.m;
+  float z = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
+  if (!(z > 0)) return false;
+  float u = (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]) / z;
+  float v = (m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7]) / z;
+  if (!(u >= 0 && v >= 0 && u < static_cast<float>(width) && v < static_cast<float>(height))) return false;
+  // u < width in float can still truncate to width when width is not exactly representable
+  // near u; clamp so the index is always inside the image.
+  int x = static_cast<int>(u), y = static_cast<int>(v);
+  x = x < width ? x : width - 1;
+  y = y < height ? y : height - 1;
+  pixel = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(width) + static_cast<std::uint32_t>(x);
+  depth = z;
+  return true;
+}
+
+/// Image coordinates and depth of a world point; `depth <= 0` means behind the camera.
+struct ImagePoint {
+  double u = 0, v = 0, depth = 0;
+};
+ImagePoint project(const Camera& camera, Vec3d world);
+
+/// Pixel index (y * width + x) a world point lands in, or -1 when it is behind the camera or
+/// outside the image: project_to_pixel on the point rounded to float.
+long long pixel_of(const Camera& camera, Vec3d world);
+
+/// The world point seen at image coordinates (u, v) at the given depth (camera z).
+Vec3d unproject(const Camera& camera, double u, double v, double depth);
+
+/// A look-at view framing the bounding box [lo, hi]: it looks at the box centre from the
+/// direction `from` (need not be unit), far enough that the bounding sphere fits the field of view.
+Camera frame_bounds(Vec3f lo, Vec3f hi, int width, int height, double fov_y_deg = 40,
+                    Vec3d from = {0, 0, 1}, Vec3d up = {0, 1, 0});
+
+/// Camera JSON, the format every command accepts. Either the look-at form
+///   {"width":W,"height":H,"eye":[x,y,z],"target":[x,y,z],"up":[0,1,0],"fov_y_deg":40}
+/// or the intrinsics form
+///   {"width":W,"height":H,"fx":..,"fy":..,"cx":..,"cy":..,"world_to_camera":[16 numbers, row-major]}.
+/// "up" defaults to [0,1,0] and "fov_y_deg" to 40. Unknown keys are ignored. Missing keys, keys of
+/// both forms at once, wrong types or bad values throw Error(bad_input) naming the key and `source`.
+Camera camera_from_json(const std::string& json_text, const std::string& source = "<camera json>");
+/// Reads a file holding one camera object, or a JSON list of them (then throws unless it has one).
+Camera read_camera_json(const std::string& path);
+/// Reads a file holding a camera object or a list of camera objects.
+std::vector<Camera> read_cameras_json(const std::string& path);
+/// The intrinsics form, which round-trips any Camera.
+std::string camera_to_json(const Camera& camera);
+
+}  // namespace pointvis

@@ -1,0 +1,83 @@
+// Reading and writing clouds and meshes. Every reader is safe on untrusted input: it checks
+// every read and throws Error(bad_input) naming the file and the line (text) or element index
+// and byte offset (binary) and what was expected. Nothing is ever read past the data, and a
+// truncated file is an error, never zeros. Writers write to a temporary file beside the target
+// and rename it, so a failure never leaves a partial file; they throw Error(write_failed).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/point_cloud.h"
+
+namespace pointvis {
+
+// ---- PLY ------------------------------------------------------------------------------------
+// ascii, binary_little_endian and binary_big_endian 1.0; any property order; all scalar types
+// (char/int8 ... double/float64). Element "vertex" with x, y, z is required; nx, ny, nz and
+// red, green, blue (uchar, or float/double in [0, 1]) are optional; other vertex scalar
+// properties are kept in PointCloud::extra; other elements are skipped. Faces are read from the
+// element "face", list property "vertex_indices" or "vertex_index" (any list types); polygons with
+// more than three corners are fan-triangulated.
+// Validation: NaN/Inf coordinates or normals and zero-length normals are errors naming the vertex;
+// so are face indices out of range.
+
+enum class PlyFormat { ascii, binary_little_endian, binary_big_endian };
+
+struct PlyData {
+  PointCloud points;  ///< the vertex element
+  std::vector<std::array<std::uint32_t, 3>> triangles;  ///< empty when the file has no faces
+  PlyFormat format = PlyFormat::binary_little_endian;
+};
+
+PlyData read_ply(const std::string& path);
+/// Parses PLY bytes already in memory; `source` names them in errors.
+PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& source);
+
+struct PlyWriteOptions {
+  PlyFormat format = PlyFormat::binary_little_endian;
+  /// When non-empty (one per point, 0 or 1), written as the vertex property `uchar visible`.
+  std::span<const std::uint8_t> visible;
+  std::string comment = "written by pointvis";
+};
+
+/// Writes x y z (float), nx ny nz (float) when present, red green blue (uchar) when present,
+/// every `extra` attribute with its own type, then `visible` when given.
+void write_ply(const std::string& path, const PointCloud& cloud, const PlyWriteOptions& options = {});
+/// Writes a mesh as vertices + faces (uchar count, int indices).
+void write_ply_mesh(const std::string& path, const Mesh& mesh, const PlyWriteOptions& options = {});
+
+// ---- OBJ --------------------------------------------------------------------------------------
+/// Wavefront OBJ through tinyobjloader; polygons triangulated; vertex colours (the "v x y z r g b"
+/// extension) kept; normals per vertex when the file gives one per position.
+Mesh read_obj(const std::string& path);
+
+// ---- XYZ text ---------------------------------------------------------------------------------
+/// One point per line: `x y z`, `x y z nx ny nz`, `x y z r g b` or `x y z nx ny nz r g b`
+/// (colours as integers 0..255). Separators: spaces, tabs or commas. Blank lines and lines
+/// starting with '#' or '//' are skipped. All lines must have the same column count.
+PointCloud read_xyz(const std::string& path);
+/// Writes `x y z [nx ny nz] [r g b]` per line.
+void write_xyz(const std::string& path, const PointCloud& cloud);
+
+// ---- by file extension ------------------------------------------------------------------------
+/// .ply, .obj, .xyz/.txt/.pts/.csv (XYZ text). A mesh file yields its vertices with
+/// area-weighted vertex normals when the file has none (see sample.h).
+PointCloud read_point_cloud(const std::string& path);
+/// .ply or .obj.
+Mesh read_mesh(const std::string& path);
+/// .ply (options apply) or .xyz/.txt (text).
+void write_point_cloud(const std::string& path, const PointCloud& cloud,
+                       const PlyWriteOptions& options = {});
+
+// ---- files ------------------------------------------------------------------------------------
+/// Whole file into memory; Error(bad_input) naming the path when it cannot be opened or read.
+std::vector<std::byte> read_file_bytes(const std::string& path);
+/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
+void write_file_atomic(const std::string& path, const std::string& text);
+
+}  // namespace pointvis

@@ -1,0 +1,88 @@
+// Rendering points into an image (paper Figure 8): each visible point is drawn as a 1-pixel
+// point or an N x N square / disk splat, with a depth test, shaded from its normal.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/camera.h"
+#include "pointvis/point_cloud.h"
+
+namespace pointvis {
+
+/// 8-bit RGB, row-major, top row first, 3 bytes per pixel.
+struct Image {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint8_t> rgb;
+  Rgb8 at(int x, int y) const {
+    auto i = (static_cast<std::size_t>(y) * width + x) * 3;
+    return {rgb[i], rgb[i + 1], rgb[i + 2]};
+  }
+};
+
+enum class SplatShape { square, disk };
+
+struct Light {
+  bool headlight = true;       ///< light at the eye: direction to light = direction to the eye
+  Vec3d direction{0, 0, 1};    ///< world direction towards the light, when not a headlight
+  double intensity = 1.0;
+};
+
+/// Lambert + Blinn-Phong: colour = base * (ambient + diffuse * max(0, N.L)) * intensity
+///                                + specular * max(0, N.H)^shininess * intensity * 255.
+/// Normals are taken facing the viewer (two-sided lighting).
+struct Material {
+  double ambient = 0.25;
+  double diffuse = 0.75;
+  double specular = 0.25;
+  double shininess = 32;
+  Rgb8 base_color{205, 190, 160};  ///< used when the cloud has no colours
+};
+
+struct RenderSettings {
+  Rgb8 background{255, 255, 255};
+  int splat_size = 1;              ///< pixels across; 1 = one pixel per point
+  SplatShape splat_shape = SplatShape::square;
+  bool shading = true;             ///< false: flat base/point colour
+  /// false: no depth test, points drawn in input order, later over earlier (the paper's Figure 1,
+  /// which shows what shines through gaps).
+  bool depth_test = true;
+  Light light;
+  Material material;
+  Rgb8 mark_color{255, 64, 200};   ///< colour of marked points (the paper's pink, Figure 6)
+};
+
+/// A colour image with its depth buffer, so several point sets can be drawn into one picture.
+struct Framebuffer {
+  Image color;
+  std::vector<float> depth;  ///< camera z per pixel, +infinity where nothing was drawn
+};
+
+/// Throws Error(bad_argument) for a bad camera.
+Framebuffer make_framebuffer(const Camera& camera, Rgb8 background);
+
+/// Draws the points whose `mask` entry is set (all when empty). Points whose `marked` entry is set
+/// are painted `mark_color`, unshaded. Throws Error(bad_argument) for splat_size outside [1, 64]
+/// or a framebuffer that does not match the camera.
+void draw_points(Framebuffer& target, const Camera& camera, const PointsView& points,
+                 std::span<const std::uint8_t> mask, const RenderSettings& settings,
+                 std::span<const std::uint8_t> marked = {});
+
+/// make_framebuffer + draw_points.
+Image render_points(const Camera& camera, const PointsView& points,
+                    std::span<const std::uint8_t> mask, const RenderSettings& settings = {},
+                    std::span<const std::uint8_t> marked = {});
+
+/// The shading rule above for one point; `to_eye` and `normal` need not be unit.
+Rgb8 shade(Rgb8 base, Vec3d normal, Vec3d to_eye, Vec3d to_light, const Material& material,
+           double intensity);
+
+/// PNG through stb_image_write, written atomically. Throws Error(write_failed).
+void write_png(const std::string& path, const Image& image);
+/// PNG/JPEG/BMP/TGA through stb_image, converted to RGB. Throws Error(bad_input).
+Image read_image(const std::string& path);
+
+}  // namespace pointvis

@@ -1,0 +1,39 @@
+// Mesh -> points, as the paper obtained its data (section 2.2: "the point data are all obtained
+// from polygon meshes").
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "pointvis/point_cloud.h"
+
+namespace pointvis {
+
+/// Area-weighted vertex normals: each triangle adds its unnormalised face normal (whose length is
+/// twice its area) to its three corners; the sums are normalised. A vertex touched only by
+/// degenerate triangles, or by none, gets the zero vector and is counted in `isolated_vertices`.
+std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* isolated_vertices = nullptr);
+
+/// The mesh's vertices as points: positions, the mesh's own vertex normals when it has them, else
+/// area-weighted normals; colours carried. Vertices used by no triangle are dropped (they have no
+/// surface to be seen on); the paper's 100,250-point dragon is this of dragon_vrip_res2.
+PointCloud mesh_vertices_to_points(const Mesh& mesh);
+
+enum class SampleNormals {
+  face,         ///< the triangle's normal
+  interpolated  ///< barycentric blend of the vertex normals (mesh's own or area-weighted)
+};
+
+struct SampleSettings {
+  std::size_t count = 100000;
+  std::uint64_t seed = 1;
+  SampleNormals normals = SampleNormals::face;
+};
+
+/// `count` points uniformly distributed over the surface area (triangle chosen with probability
+/// proportional to its area, then a uniform barycentric point). Deterministic for a given seed on
+/// every platform (own PRNG, not std distributions). Colours are interpolated when the mesh has
+/// them. Throws Error(bad_input) for a mesh with no triangles of positive area.
+PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings = {});
+
+}  // namespace pointvis

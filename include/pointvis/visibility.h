@@ -1,0 +1,191 @@
+// Which points a camera sees: the paper's pipeline (sections 2.4-2.6) as separate stages over
+// plain arrays, plus `compute_visibility`, which runs them in order.
+//
+// Per-point masks are std::uint8_t arrays, one entry per input point, 1 = set, 0 = clear.
+// Per-pixel arrays are row-major, width * height, index y * width + x (pixel convention in camera.h).
+// Depth is camera z (camera.h).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/camera.h"
+#include "pointvis/point_cloud.h"
+
+namespace pointvis {
+
+inline constexpr std::uint32_t kNoPoint = 0xFFFFFFFFu;
+
+// ---- Stage 1: back points (paper 2.4) -----------------------------------------------------------
+/// A point is a back point when V . N < 0, V = eye - position (from the point towards the eye),
+/// N its normal: the paper's rule with the paper's sign. Edge-on points (V . N == 0) are kept.
+/// Clears `visible[i]` for every back point and returns how many of the set entries it cleared.
+/// `normals` must have one entry per position; spans of unequal length are a programmer error.
+std::size_t remove_back_points(const Camera& camera, std::span<const Vec3f> positions,
+                               std::span<const Vec3f> normals, std::span<std::uint8_t> visible);
+
+// ---- Stage 2: view-point visibility (paper 2.5) ---------------------------------------------------
+/// The nearest point of every pixel: the first point of the paper's per-pixel depth-ordered
+/// sequence. Built in one linear pass (a point depth buffer) instead of the paper's per-pixel
+/// sorted lists. Ties in depth go to the lower point index, so the result is deterministic.
+struct DepthBuffer {
+  int width = 0;
+  int height = 0;
+  std::vector<float> depth;          ///< camera z of the nearest point; +infinity where empty
+  std::vector<std::uint32_t> point;  ///< index of that point; kNoPoint where empty
+};
+
+/// Projects the points whose `candidates` entry is set (all points when `candidates` is empty).
+/// Points behind the camera (z <= 0) or outside the image are ignored.
+DepthBuffer build_depth_buffer(const Camera& camera, std::span<const Vec3f> positions,
+                               std::span<const std::uint8_t> candidates = {});
+
+/// Clears `visible[i]` for every set point that is not the winner of a pixel in `buffer`
+/// (including points outside the image). Returns how many it cleared.
+std::size_t keep_depth_winners(const DepthBuffer& buffer, std::span<std::uint8_t> visible);
+
+/// The paper's full per-pixel sequences, for analysis (depth complexity, k-th layer):
+/// a counting sort of the points by pixel, then a sort by (depth, index) within each pixel.
+struct PixelSequences {
+  int width = 0;
+  int height = 0;
+  std::vector<std::uint32_t> begin;   ///< width*height+1 offsets; pixel p owns [begin[p], begin[p+1])
+  std::vector<std::uint32_t> points;  ///< point indices grouped by pixel, nearest first
+  std::vector<float> depths;          ///< their depths, same order
+};
+PixelSequences build_pixel_sequences(const Camera& camera, std::span<const Vec3f> positions,
+                                     std::span<const std::uint8_t> candidates = {});
+/// Points per pixel.
+std::vector<std::uint32_t> depth_complexity(const PixelSequences& sequences);
+
+// ---- Stage 3: window-dependent depth (paper 2.6) --------------------------------------------------
+/// The paper's rule, as we read it. For each pixel p holding a point of depth d, over the
+/// (2r+1) x (2r+1) window centred on p (r = `radius`, 1 for the paper's 3x3; clipped at the image
+/// border): max, min = largest and smallest depth in the window; meandep = (max + min) / 2;
+/// threshold = k * (max - min). The paper prints "meandep < depth < threshold", which compares a
+/// depth with a depth range. Dividing through, d < k (max - min) means max - min > d / k: the window
+/// spans a depth jump of more than 1/k of the point's own depth. So p is hidden when
+///   d > meandep  (p lies on the far side of the jump)  and  (max - min) > d / k.
+/// This is scale-free, as the paper's integer k suggests: k = 20 flags jumps of more than 5 %.
+/// Windows slide (one per pixel); the paper's "divide into 3x3 sub-matrices" read as fixed tiles
+/// would test a point against neighbours on one side only.
+/// Empty pixels are left out of max and min by default. The paper initialises the matrix to 0;
+/// `empty_pixels_as_zero` reproduces that, and then min = 0 next to any empty pixel, so every
+/// point on a silhouette or beside a gap is flagged (see tests/visibility/window_filter_test.cpp).
+struct WindowFilterSettings {
+  double k = 20;
+  int radius = 1;
+  bool empty_pixels_as_zero = false;
+};
+
+/// Per-pixel mask: 1 where the pixel's point is hidden by the rule above. Throws
+/// Error(bad_argument) for k <= 0, non-finite k, or radius outside [1, 64].
+std::vector<std::uint8_t> window_hidden_pixels(const DepthBuffer& buffer,
+                                               const WindowFilterSettings& settings = {});
+
+// ---- Gap filling: inserted points (paper 2.6, Figure 5) ------------------------------------------
+/// The paper's approximated normal from four neighbours of P, taken around P in order:
+///   N = (u1 x u2 + u2 x u3 + u3 x u4 + u4 x u1) / 4,  ui = (Pi - P) / |Pi - P|.
+/// The printed last term reads PP4 x PP2 / |PP1|; the cyclic sum needs u4 x u1, which we use.
+/// The paper lists the neighbours as upper-left, upper-right, lower-left, lower-right; taken in
+/// that order the four cross products cancel on a plane, so they must go round P: pass
+/// upper-left, upper-right, lower-right, lower-left (in image coordinates). The result is not
+/// normalised; it is zero when the neighbours are degenerate (coincident with P or collinear).
+Vec3f four_neighbour_normal(Vec3f p, Vec3f upper_left, Vec3f upper_right, Vec3f lower_right,
+                            Vec3f lower_left);
+
+/// Points inserted where the window filter hid a point: one per hidden pixel.
+struct InsertedPoints {
+  std::vector<Vec3f> positions;       ///< on the front surface at the pixel centre
+  std::vector<Vec3f> normals;         ///< four-neighbour normal, unit, facing the camera
+  std::vector<Rgb8> colors;           ///< mean colour of the front neighbours (empty if no colours)
+  std::vector<std::uint32_t> pixel;   ///< pixel index
+  std::vector<std::uint32_t> replaces;///< the hidden point whose pixel it takes
+  PointsView view() const { return {positions, normals, colors}; }
+};
+
+struct FillSettings {
+  /// How far (in pixels) to look for the four quadrant neighbours; the paper's epsilon-neighbourhood
+  /// "determined by the density of sampled points", measured on screen.
+  int search_radius = 4;
+};
+
+/// For each hidden pixel: depth = mean depth of the window's front points (those nearer than the
+/// window's meandep), colour = their mean colour, position = the pixel centre unprojected to that
+/// depth, normal = four_neighbour_normal of the nearest front point in each image quadrant
+/// (falling back to the mean of the front points' normals when a quadrant is empty, or to the
+/// direction to the eye when the cloud has no normals).
+InsertedPoints fill_gaps(const Camera& camera, const DepthBuffer& buffer,
+                         std::span<const std::uint8_t> hidden_pixels, const PointsView& points,
+                         const WindowFilterSettings& window = {}, const FillSettings& fill = {});
+
+// ---- The pipeline -------------------------------------------------------------------------------
+enum class GapMode {
+  hide,  ///< window-hidden points are invisible; their pixels show background (paper Figure 7)
+  fill,  ///< window-hidden points are invisible and replaced by inserted points (paper Figure 8)
+  mark,  ///< as hide, and the renderer paints them pink (paper Figure 6)
+};
+
+enum class VisibilityMode {
+  pixel,    ///< the paper's rule: at most one visible point per pixel
+  surface,  ///< every point on the visible surface (see VisibilitySettings::surface_tolerance)
+};
+
+struct Stages {
+  bool back_points = true;  ///< stage 1 (skipped, with a warning, for a cloud without normals)
+  bool depth = true;        ///< stage 2
+  bool window = true;       ///< stage 3 (needs stage 2)
+};
+
+struct VisibilitySettings {
+  VisibilityMode mode = VisibilityMode::pixel;
+  Stages stages;
+  WindowFilterSettings window;
+  FillSettings fill;
+  GapMode gaps = GapMode::hide;
+  /// Surface mode: a point is visible when it is in view, not a back point, not window-hidden,
+  /// and its depth is within this many world units behind the front surface of its pixel (the
+  /// depth of the pixel's winner, or of the inserted point where the window filter hid it),
+  /// widened by the slope of the point's surface (1 / cos of the angle between normal and ray,
+  /// at most 4). 0 = derived from the data: 2 x the median nearest-neighbour spacing, at least
+  /// 1.5 pixel footprints at the point's depth.
+  double surface_tolerance = 0;
+};
+
+struct VisibilityStats {
+  std::size_t points_in = 0;
+  std::size_t outside_view = 0;    ///< behind the camera or off the image
+  std::size_t back_points = 0;     ///< removed by stage 1 (among points in view)
+  std::size_t depth_hidden = 0;    ///< removed by stage 2
+  std::size_t window_hidden = 0;   ///< removed by stage 3
+  std::size_t filled = 0;          ///< inserted points (fill mode)
+  std::size_t surface_added = 0;   ///< surface mode: visible points that did not win their pixel
+  std::size_t visible = 0;
+  double ms_back_points = 0, ms_depth = 0, ms_window = 0, ms_fill = 0, ms_surface = 0, ms_total = 0;
+};
+
+struct VisibilityResult {
+  std::vector<std::uint8_t> visible;        ///< per point
+  std::vector<std::uint8_t> window_hidden;  ///< per point: hidden by stage 3 (empty if it did not run)
+  DepthBuffer depth;                        ///< stage 2's buffer (empty if it did not run)
+  std::vector<std::uint8_t> hidden_pixels;  ///< stage 3's pixel mask (empty if it did not run)
+  InsertedPoints inserted;                  ///< fill mode, and surface mode (which fills internally)
+  VisibilityStats stats;
+  std::vector<std::string> warnings;        ///< e.g. "cloud has no normals: back-point removal skipped"
+};
+
+/// Runs the enabled stages in the paper's order. Throws Error(bad_argument) for a bad camera or
+/// settings and Error(bad_input) for attribute arrays of the wrong length. An empty cloud gives an
+/// empty result.
+VisibilityResult compute_visibility(const Camera& camera, const PointsView& points,
+                                    const VisibilitySettings& settings = {});
+
+/// Median distance from a point to its nearest neighbour, over up to `samples` points chosen with
+/// `seed` (a uniform grid makes each query O(1) on surface-like clouds). 0 for fewer than 2 points.
+double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples = 2048,
+                              std::uint64_t seed = 1);
+
+}  // namespace pointvis

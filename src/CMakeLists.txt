@@ -1,0 +1,13 @@
+# One algorithm per file, grouped by pipeline stage; new files are picked up by the glob.
+file(GLOB_RECURSE POINTVIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+
+add_library(pointvis ${POINTVIS_SOURCES})
+add_library(pointvis::pointvis ALIAS pointvis)
+target_include_directories(pointvis
+  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_features(pointvis PUBLIC cxx_std_20)
+set_target_properties(pointvis PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_link_libraries(pointvis
+  PRIVATE pointvis_warnings nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader PkgConfig::STB
+  PUBLIC pointvis_sanitizers Threads::Threads)

@@ -1,0 +1,202 @@
+// Pinhole camera maths; conventions are documented once, in include/pointvis/camera.h.
+#include "pointvis/camera.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <string>
+
+#include "pointvis/error.h"
+
+namespace pointvis {
+namespace {
+
+const double* rotation_row(const Camera& c, int r) { return &c.world_to_camera[static_cast<std::size_t>(4 * r)]; }
+
+void check_size(int width, int height) {
+  if (width < 1 || height < 1 || width > kMaxImageSide || height > kMaxImageSide)
+    throw_bad_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                       " is out of range; expected width and height in [1, " + std::to_string(kMaxImageSide) + "]");
+  if (static_cast<long long>(width) * height > kMaxImagePixels)
+    throw_bad_argument("image size " + std::to_string(width) + "x" + std::to_string(height) +
+                       " has more than " + std::to_string(kMaxImagePixels) + " pixels");
+}
+
+std::string fmt(double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.9g", v);
+  return buf;
+}
+
+}  // namespace
+
+void validate_camera(const Camera& c) {
+  check_size(c.width, c.height);
+  if (!(std::isfinite(c.fx) && c.fx > 0) || !(std::isfinite(c.fy) && c.fy > 0))
+    throw_bad_argument("focal lengths fx=" + fmt(c.fx) + ", fy=" + fmt(c.fy) + " must be finite and positive");
+  if (!std::isfinite(c.cx) || !std::isfinite(c.cy))
+    throw_bad_argument("principal point cx=" + fmt(c.cx) + ", cy=" + fmt(c.cy) + " must be finite");
+  for (double v : c.world_to_camera)
+    if (!std::isfinite(v)) throw_bad_argument("world_to_camera holds a NaN or infinite entry");
+  const auto& m = c.world_to_camera;
+  if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
+    throw_bad_argument("world_to_camera last row is [" + fmt(m[12]) + " " + fmt(m[13]) + " " + fmt(m[14]) + " " +
+                       fmt(m[15]) + "]; expected [0 0 0 1]");
+  // R R^T = I and det R = +1: anything else is a scale, shear or mirror, which the projection
+  // and the back-point test (via the eye position) would silently get wrong.
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      const double* a = rotation_row(c, i);
+      const double* b = rotation_row(c, j);
+      double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+      if (std::abs(d - (i == j ? 1.0 : 0.0)) > 1e-4)
+        throw_bad_argument("world_to_camera rotation block is not orthonormal (row " + std::to_string(i) + " . row " +
+                           std::to_string(j) + " = " + fmt(d) + ")");
+    }
+  const double* r0 = rotation_row(c, 0);
+  const double* r1 = rotation_row(c, 1);
+  const double* r2 = rotation_row(c, 2);
+  double det = r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0]) +
+               r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]);
+  if (det < 0) throw_bad_argument("world_to_camera rotation block is a reflection (determinant -1); expected a rotation");
+}
+
+Camera make_pinhole_camera(int width, int height, double fx, double fy, double cx, double cy,
+                           const std::array<double, 16>& world_to_camera) {
+  Camera c;
+  c.width = width;
+  c.height = height;
+  c.fx = fx;
+  c.fy = fy;
+  c.cx = cx;
+  c.cy = cy;
+  c.world_to_camera = world_to_camera;
+  validate_camera(c);
+  return c;
+}
+
+Camera make_look_at_camera(const LookAt& la) {
+  check_size(la.width, la.height);
+  if (!is_finite(la.eye) || !is_finite(la.target) || !is_finite(la.up) || !std::isfinite(la.fov_y_deg))
+    throw_bad_argument("look-at camera has a NaN or infinite eye, target, up or fov_y_deg");
+  if (!(la.fov_y_deg > 0 && la.fov_y_deg < 180))
+    throw_bad_argument("fov_y_deg = " + fmt(la.fov_y_deg) + " is out of range; expected degrees in (0, 180)");
+  Vec3d forward = la.target - la.eye;
+  double dist = length(forward);
+  if (!(dist > 0)) throw_bad_argument("look-at camera has eye == target; expected distinct points");
+  forward = forward * (1.0 / dist);
+  double up_len = length(la.up);
+  if (!(up_len > 0)) throw_bad_argument("look-at camera has a zero up vector");
+  Vec3d up = la.up * (1.0 / up_len);
+  // Rows of R are the camera axes in world coordinates: right, down (OpenCV's +y), forward.
+  Vec3d right = cross(forward, up);
+  double right_len = length(right);
+  if (right_len < 1e-6)
+    throw_bad_argument("look-at camera's up vector is parallel to the viewing direction; expected any other up");
+  right = right * (1.0 / right_len);
+  Vec3d down = cross(forward, right);
+  Camera c;
+  c.width = la.width;
+  c.height = la.height;
+  double half = std::tan(la.fov_y_deg * std::numbers::pi / 360.0);
+  c.fy = 0.5 * la.height / half;
+  c.fx = c.fy;
+  c.cx = 0.5 * la.width;
+  c.cy = 0.5 * la.height;
+  const Vec3d rows[3] = {right, down, forward};
+  for (int r = 0; r < 3; ++r) {
+    auto* m = &c.world_to_camera[static_cast<std::size_t>(4 * r)];
+    m[0] = rows[r].x;
+    m[1] = rows[r].y;
+    m[2] = rows[r].z;
+    m[3] = -dot(rows[r], la.eye);
+  }
+  c.world_to_camera[12] = c.world_to_camera[13] = c.world_to_camera[14] = 0;
+  c.world_to_camera[15] = 1;
+  return c;
+}
+
+Vec3d to_camera(const Camera& c, Vec3d p) {
+  const auto& m = c.world_to_camera;
+  return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
+          m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11]};
+}
+
+Vec3d to_world(const Camera& c, Vec3d q) {
+  const auto& m = c.world_to_camera;
+  Vec3d d{q.x - m[3], q.y - m[7], q.z - m[11]};
+  // R^T d
+  return {m[0] * d.x + m[4] * d.y + m[8] * d.z, m[1] * d.x + m[5] * d.y + m[9] * d.z,
+          m[2] * d.x + m[6] * d.y + m[10] * d.z};
+}
+
+Vec3d eye_position(const Camera& c) { return to_world(c, {0, 0, 0}); }
+
+Vec3d view_direction(const Camera& c) {
+  const auto& m = c.world_to_camera;
+  return normalize(Vec3d{m[8], m[9], m[10]});
+}
+
+ProjectionMatrix projection_matrix(const Camera& c) {
+  const auto& m = c.world_to_camera;
+  ProjectionMatrix p{};
+  for (int col = 0; col < 4; ++col) {
+    double r0 = m[static_cast<std::size_t>(col)], r1 = m[static_cast<std::size_t>(4 + col)],
+           r2 = m[static_cast<std::size_t>(8 + col)];
+    p.m[col] = static_cast<float>(c.fx * r0 + c.cx * r2);
+    p.m[4 + col] = static_cast<float>(c.fy * r1 + c.cy * r2);
+    p.m[8 + col] = static_cast<float>(r2);
+  }
+  return p;
+}
+
+ImagePoint project(const Camera& c, Vec3d world) {
+  Vec3d q = to_camera(c, world);
+  ImagePoint ip;
+  ip.depth = q.z;
+  if (q.z > 0) {
+    ip.u = c.fx * q.x / q.z + c.cx;
+    ip.v = c.fy * q.y / q.z + c.cy;
+  }
+  return ip;
+}
+
+long long pixel_of(const Camera& c, Vec3d world) {
+  std::uint32_t pixel = 0;
+  float depth = 0;
+  if (!project_to_pixel(projection_matrix(c), c.width, c.height, to_float(world), pixel, depth)) return -1;
+  return pixel;
+}
+
+Vec3d unproject(const Camera& c, double u, double v, double depth) {
+  Vec3d q{(u - c.cx) / c.fx * depth, (v - c.cy) / c.fy * depth, depth};
+  return to_world(c, q);
+}
+
+Camera frame_bounds(Vec3f lo, Vec3f hi, int width, int height, double fov_y_deg, Vec3d from, Vec3d up) {
+  if (!is_finite(lo) || !is_finite(hi) || lo.x > hi.x || lo.y > hi.y || lo.z > hi.z)
+    throw_bad_argument("cannot frame an empty or non-finite bounding box");
+  Vec3d center = (to_double(lo) + to_double(hi)) * 0.5;
+  double radius = 0.5 * length(to_double(hi) - to_double(lo));
+  if (!(radius > 0)) radius = 1;  // a single point: any distance frames it
+  double aspect = static_cast<double>(width) / height;
+  double half_y = fov_y_deg * std::numbers::pi / 360.0;
+  double half_x = std::atan(std::tan(half_y) * aspect);
+  double half = std::min(half_y, half_x);
+  double dist = radius / std::sin(half);
+  Vec3d dir = normalize(from);
+  if (!(length(dir) > 0)) throw_bad_argument("frame_bounds: zero viewing direction");
+  LookAt la;
+  la.eye = center + dir * dist;
+  la.target = center;
+  la.up = up;
+  // An up parallel to the view would be rejected; pick another axis so framing never fails.
+  if (length(cross(normalize(up), dir)) < 1e-3) la.up = std::abs(dir.z) < 0.9 ? Vec3d{0, 0, 1} : Vec3d{0, 1, 0};
+  la.fov_y_deg = fov_y_deg;
+  la.width = width;
+  la.height = height;
+  return make_look_at_camera(la);
+}
+
+}  // namespace pointvis

@@ -1,0 +1,280 @@
+// Wavefront OBJ meshes through tinyobjloader (format notes in include/pointvis/io.h).
+//
+// tinyobjloader is lenient where we must not be: a coordinate it cannot parse ("nan", "abc")
+// silently becomes 0, "1e999" becomes infinity, face indices go through atoi (undefined on
+// overflow) and out-of-range indices are only a warning. So a first pass over the text checks
+// every `v`, `vn` and `f` line with line numbers, and tinyobjloader then parses text known to be
+// well formed. Polygons are fan-triangulated here rather than by tinyobjloader, like PLY faces,
+// and only after every index has been checked.
+#include <tiny_obj_loader.h>
+
+#include <charconv>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+
+namespace pointvis {
+namespace {
+
+// tinyobjloader stores a face's corner count in an unsigned char.
+constexpr std::size_t kMaxFaceCorners = 255;
+
+[[noreturn]] void fail_at_line(const std::string& path, std::int64_t line, const std::string& message) {
+  ErrorLocation where;
+  where.file = path;
+  where.line = line;
+  throw_bad_input(where, message);
+}
+
+bool is_space(char c) { return c == ' ' || c == '\t'; }
+
+std::vector<std::string_view> split_on_spaces(std::string_view text) {
+  std::vector<std::string_view> tokens;
+  std::size_t i = 0;
+  while (i < text.size()) {
+    while (i < text.size() && is_space(text[i])) ++i;
+    const std::size_t start = i;
+    while (i < text.size() && !is_space(text[i])) ++i;
+    if (i > start) tokens.push_back(text.substr(start, i - start));
+  }
+  return tokens;
+}
+
+std::string quoted(std::string_view token) {
+  constexpr std::size_t kShown = 40;
+  std::string s(token.substr(0, kShown));
+  if (token.size() > kShown) s += "...";
+  return "'" + s + "'";
+}
+
+/// A finite number that fits a float; what tinyobjloader will then read from the same token.
+double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
+  std::string_view digits = token;
+  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
+  double value = 0;
+  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  if (ec != std::errc() || end != digits.data() + digits.size() || !std::isfinite(value) ||
+      std::fabs(value) > std::numeric_limits<float>::max())
+    fail_at_line(path, line, what + " is " + quoted(token) + "; expected a finite number");
+  return value;
+}
+
+/// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: non-zero integers that fit an int.
+void check_face_corner(std::string_view corner, std::size_t index, const std::string& path, std::int64_t line) {
+  std::size_t field = 0;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t slash = corner.find('/', start);
+    const std::string_view part = corner.substr(start, slash == std::string_view::npos ? corner.size() - start
+                                                                                          : slash - start);
+    // Only the texture coordinate may be left out, as in `v//vn`.
+    const bool may_be_empty = field == 1 && slash != std::string_view::npos;
+    if (!(part.empty() && may_be_empty)) {
+      int value = 0;
+      const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
+      if (ec != std::errc() || end != part.data() + part.size() || value == 0)
+        fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + quoted(corner) +
+                                     "; expected v, v/vt, v//vn or v/vt/vn with non-zero integer indices");
+    }
+    if (slash == std::string_view::npos) break;
+    start = slash + 1;
+    if (++field > 2)
+      fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + quoted(corner) +
+                                   "; expected at most three indices v/vt/vn");
+  }
+}
+
+/// What the first pass learned: the line of each face, in file order, for later messages.
+struct ObjScan {
+  std::vector<std::int64_t> face_lines;
+};
+
+ObjScan scan_obj_text(std::string_view text, const std::string& path) {
+  ObjScan scan;
+  std::int64_t line_number = 0;
+  std::int64_t vertex_count = 0;
+  std::size_t pos = 0;
+  // Lines end at "\n", "\r\n" or a lone "\r", as tinyobjloader splits them.
+  while (pos < text.size()) {
+    std::size_t end = pos;
+    while (end < text.size() && text[end] != '\n' && text[end] != '\r') ++end;
+    const std::string_view line = text.substr(pos, end - pos);
+    pos = end;
+    if (pos < text.size() && text[pos] == '\r') ++pos;
+    if (pos < text.size() && text[pos] == '\n') ++pos;
+    ++line_number;
+
+    std::size_t first = 0;
+    while (first < line.size() && is_space(line[first])) ++first;
+    const std::string_view content = line.substr(first);
+    if (content.size() < 2) continue;  // too short for any keyword we check
+
+    if (content[0] == 'v' && is_space(content[1])) {
+      const auto tokens = split_on_spaces(content.substr(2));
+      const std::string vertex = "vertex " + std::to_string(vertex_count + 1);
+      if (tokens.size() != 3 && tokens.size() != 4 && tokens.size() != 6)
+        fail_at_line(path, line_number, vertex + " has " + std::to_string(tokens.size()) +
+                                            " numbers; expected x y z, x y z w, or x y z r g b");
+      static constexpr const char* kNames[6] = {"x", "y", "z", "r", "g", "b"};
+      for (std::size_t i = 0; i < tokens.size(); ++i) {
+        const std::string name = tokens.size() == 4 && i == 3 ? "w" : kNames[i];
+        const double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
+        if (i >= 3 && tokens.size() == 6 && !(value >= 0 && value <= 1))
+          fail_at_line(path, line_number, vertex + " colour " + name + " is " + quoted(tokens[i]) +
+                                              "; expected a number in [0, 1]");
+      }
+      ++vertex_count;
+    } else if (content[0] == 'v' && content[1] == 'n' && content.size() > 2 && is_space(content[2])) {
+      const auto tokens = split_on_spaces(content.substr(3));
+      if (tokens.size() != 3)
+        fail_at_line(path, line_number,
+                     "normal has " + std::to_string(tokens.size()) + " numbers; expected vn nx ny nz");
+      static constexpr const char* kNames[3] = {"nx", "ny", "nz"};
+      for (std::size_t i = 0; i < 3; ++i) checked_real(tokens[i], std::string("normal ") + kNames[i], path, line_number);
+    } else if (content[0] == 'f' && is_space(content[1])) {
+      const auto corners = split_on_spaces(content.substr(2));
+      if (corners.size() < 3)
+        fail_at_line(path, line_number,
+                     "face has " + std::to_string(corners.size()) + " corners; expected at least 3");
+      if (corners.size() > kMaxFaceCorners)
+        fail_at_line(path, line_number, "face has " + std::to_string(corners.size()) + " corners; at most " +
+                                            std::to_string(kMaxFaceCorners) + " are supported");
+      for (std::size_t i = 0; i < corners.size(); ++i) check_face_corner(corners[i], i, path, line_number);
+      scan.face_lines.push_back(line_number);
+    }
+  }
+  return scan;
+}
+
+std::uint8_t channel_from_unit(double c) {
+  return static_cast<std::uint8_t>(std::lround(std::fmin(std::fmax(c, 0.0), 1.0) * 255.0));
+}
+
+}  // namespace
+
+Mesh read_obj(const std::string& path) {
+  const std::vector<std::byte> bytes = read_file_bytes(path);
+  const std::string text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  const ObjScan scan = scan_obj_text(text, path);
+
+  tinyobj::attrib_t attrib;
+  std::vector<tinyobj::shape_t> shapes;
+  std::vector<tinyobj::material_t> materials;
+  std::string warning;
+  std::string error;
+  std::istringstream stream(text);
+  // No material reader: materials are not used, and a file should not make us open other paths.
+  const bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warning, &error, &stream, nullptr,
+                                   /*triangulate=*/false, /*default_vcols_fallback=*/false);
+  if (!ok) {
+    while (!error.empty() && (error.back() == '\n' || error.back() == '.')) error.pop_back();
+    ErrorLocation where;
+    where.file = path;
+    throw_bad_input(where, "tinyobjloader: " + (error.empty() ? std::string("cannot parse the file") : error));
+  }
+
+  const std::size_t vertex_count = attrib.vertices.size() / 3;
+  const std::size_t normal_count = attrib.normals.size() / 3;
+  Mesh mesh;
+  mesh.positions.reserve(vertex_count);
+  for (std::size_t i = 0; i < vertex_count; ++i) {
+    const Vec3d p{attrib.vertices[3 * i], attrib.vertices[3 * i + 1], attrib.vertices[3 * i + 2]};
+    mesh.positions.push_back(to_float(p));
+    if (!is_finite(mesh.positions.back())) {
+      ErrorLocation where;
+      where.file = path;
+      where.element = static_cast<std::int64_t>(i);
+      where.element_name = "vertex";
+      throw_bad_input(where, "position is not finite; expected finite coordinates");
+    }
+  }
+  // tinyobjloader keeps colours only when every vertex line had them.
+  if (attrib.colors.size() == attrib.vertices.size() && vertex_count > 0) {
+    mesh.colors.reserve(vertex_count);
+    for (std::size_t i = 0; i < vertex_count; ++i)
+      mesh.colors.push_back({channel_from_unit(attrib.colors[3 * i]), channel_from_unit(attrib.colors[3 * i + 1]),
+                             channel_from_unit(attrib.colors[3 * i + 2])});
+  }
+
+  // Normals per vertex only when every vertex gets exactly one consistent normal; face-varying
+  // normals (a cube's sharp corners) do not fit one-per-vertex and are left to the caller.
+  constexpr int kNoNormal = -1;
+  std::vector<int> normal_of_vertex(vertex_count, kNoNormal);
+  bool normals_per_vertex = normal_count > 0;
+  auto same_normal = [&](int a, int b) {
+    for (int k = 0; k < 3; ++k)
+      if (attrib.normals[3 * static_cast<std::size_t>(a) + static_cast<std::size_t>(k)] !=
+          attrib.normals[3 * static_cast<std::size_t>(b) + static_cast<std::size_t>(k)])
+        return false;
+    return true;
+  };
+
+  std::size_t face = 0;
+  for (const tinyobj::shape_t& shape : shapes) {
+    std::size_t offset = 0;
+    for (const unsigned char corners : shape.mesh.num_face_vertices) {
+      ErrorLocation where;
+      where.file = path;
+      where.element = static_cast<std::int64_t>(face);
+      where.element_name = "face";
+      if (face < scan.face_lines.size()) where.line = scan.face_lines[face];
+      if (offset + corners > shape.mesh.indices.size())
+        throw_bad_input(where, "tinyobjloader returned fewer face indices than corners");
+      for (std::size_t k = 0; k < corners; ++k) {
+        const tinyobj::index_t& index = shape.mesh.indices[offset + k];
+        if (index.vertex_index < 0 || static_cast<std::size_t>(index.vertex_index) >= vertex_count)
+          throw_bad_input(where, "corner " + std::to_string(k + 1) + " refers to vertex " +
+                                     std::to_string(static_cast<std::int64_t>(index.vertex_index) + 1) +
+                                     "; expected 1.." + std::to_string(vertex_count));
+        if (index.normal_index != kNoNormal && (index.normal_index < 0 ||
+                                                static_cast<std::size_t>(index.normal_index) >= normal_count))
+          throw_bad_input(where, "corner " + std::to_string(k + 1) + " refers to normal " +
+                                     std::to_string(static_cast<std::int64_t>(index.normal_index) + 1) +
+                                     "; expected 1.." + std::to_string(normal_count));
+        if (!normals_per_vertex) continue;
+        int& assigned = normal_of_vertex[static_cast<std::size_t>(index.vertex_index)];
+        if (index.normal_index == kNoNormal)
+          normals_per_vertex = false;
+        else if (assigned == kNoNormal)
+          assigned = index.normal_index;
+        else if (assigned != index.normal_index && !same_normal(assigned, index.normal_index))
+          normals_per_vertex = false;
+      }
+      const auto corner_vertex = [&](std::size_t k) {
+        return static_cast<std::uint32_t>(shape.mesh.indices[offset + k].vertex_index);
+      };
+      for (std::size_t k = 1; k + 1 < corners; ++k)
+        mesh.triangles.push_back({corner_vertex(0), corner_vertex(k), corner_vertex(k + 1)});
+      offset += corners;
+      ++face;
+    }
+  }
+
+  if (normals_per_vertex) {
+    mesh.normals.reserve(vertex_count);
+    for (std::size_t i = 0; i < vertex_count && normals_per_vertex; ++i) {
+      // A vertex on no face has no normal; a zero-length one is no direction.
+      if (normal_of_vertex[i] == kNoNormal) {
+        normals_per_vertex = false;
+        break;
+      }
+      const std::size_t n = 3 * static_cast<std::size_t>(normal_of_vertex[i]);
+      const Vec3f normal = to_float(Vec3d{attrib.normals[n], attrib.normals[n + 1], attrib.normals[n + 2]});
+      if (normal.x == 0 && normal.y == 0 && normal.z == 0) normals_per_vertex = false;
+      mesh.normals.push_back(normal);
+    }
+    if (!normals_per_vertex) mesh.normals.clear();
+  }
+  return mesh;
+}
+
+}  // namespace pointvis

@@ -1,0 +1,930 @@
+// PLY reader (include/pointvis/io.h): a hand-written parser that is safe on untrusted bytes.
+//
+// The header becomes a list of elements and their properties; the elements are then decoded in
+// file order from the byte span. Before any element is allocated, its count is checked against
+// the bytes that are left (every record takes at least a known number of bytes), so a tiny file
+// claiming 10^12 vertices fails at once instead of allocating.
+//
+// Speed: binary vertex elements without list properties (nearly every file) have fixed-size
+// records and are decoded column by column, one tight loop per property whose type and byte
+// order are template parameters (a memcpy per record for float32 x/y/z in native order); there
+// is no per-value dispatch. Faces and records with lists are walked record by record, with one
+// type dispatch per list, not per value. ascii goes line by line.
+//
+// An element count of 0 is not an error here: a file with no vertices yields an empty cloud, and
+// the caller decides whether that is acceptable.
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cfloat>
+#include <charconv>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <type_traits>
+#include <utility>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "pointvis/point_cloud.h"
+
+namespace pointvis {
+namespace {
+
+using std::size_t;
+
+// ---- scalar types -----------------------------------------------------------------------------
+
+constexpr size_t size_of(ScalarType t) {
+  switch (t) {
+    case ScalarType::int8:
+    case ScalarType::uint8: return 1;
+    case ScalarType::int16:
+    case ScalarType::uint16: return 2;
+    case ScalarType::int32:
+    case ScalarType::uint32:
+    case ScalarType::float32: return 4;
+    case ScalarType::float64: return 8;
+  }
+  return 0;
+}
+
+constexpr bool is_integer(ScalarType t) { return t != ScalarType::float32 && t != ScalarType::float64; }
+
+const char* type_name(ScalarType t) {
+  switch (t) {
+    case ScalarType::int8: return "int8";
+    case ScalarType::uint8: return "uint8";
+    case ScalarType::int16: return "int16";
+    case ScalarType::uint16: return "uint16";
+    case ScalarType::int32: return "int32";
+    case ScalarType::uint32: return "uint32";
+    case ScalarType::float32: return "float32";
+    case ScalarType::float64: return "float64";
+  }
+  return "?";
+}
+
+std::optional<ScalarType> parse_type_name(std::string_view name) {
+  static constexpr std::pair<std::string_view, ScalarType> kNames[] = {
+      {"char", ScalarType::int8},     {"int8", ScalarType::int8},       {"uchar", ScalarType::uint8},
+      {"uint8", ScalarType::uint8},   {"short", ScalarType::int16},     {"int16", ScalarType::int16},
+      {"ushort", ScalarType::uint16}, {"uint16", ScalarType::uint16},   {"int", ScalarType::int32},
+      {"int32", ScalarType::int32},   {"uint", ScalarType::uint32},     {"uint32", ScalarType::uint32},
+      {"float", ScalarType::float32}, {"float32", ScalarType::float32}, {"double", ScalarType::float64},
+      {"float64", ScalarType::float64}};
+  for (const auto& [text, type] : kNames)
+    if (text == name) return type;
+  return std::nullopt;
+}
+
+// Calls f.template operator()<T>() with the C++ type of `t`: the one place a runtime type becomes
+// a compile-time one, so loops inside `f` have no dispatch.
+template <class F>
+decltype(auto) with_type(ScalarType t, F&& f) {
+  switch (t) {
+    case ScalarType::int8: return f.template operator()<std::int8_t>();
+    case ScalarType::uint8: return f.template operator()<std::uint8_t>();
+    case ScalarType::int16: return f.template operator()<std::int16_t>();
+    case ScalarType::uint16: return f.template operator()<std::uint16_t>();
+    case ScalarType::int32: return f.template operator()<std::int32_t>();
+    case ScalarType::uint32: return f.template operator()<std::uint32_t>();
+    case ScalarType::float32: return f.template operator()<float>();
+    case ScalarType::float64: break;
+  }
+  return f.template operator()<double>();
+}
+
+// Integer types only (list counts and indices; the header parser rejects float ones).
+template <class F>
+decltype(auto) with_integer_type(ScalarType t, F&& f) {
+  switch (t) {
+    case ScalarType::int8: return f.template operator()<std::int8_t>();
+    case ScalarType::uint8: return f.template operator()<std::uint8_t>();
+    case ScalarType::int16: return f.template operator()<std::int16_t>();
+    case ScalarType::uint16: return f.template operator()<std::uint16_t>();
+    case ScalarType::int32: return f.template operator()<std::int32_t>();
+    case ScalarType::uint32:
+    case ScalarType::float32:
+    case ScalarType::float64: break;
+  }
+  return f.template operator()<std::uint32_t>();
+}
+
+template <size_t N> struct UnsignedOfSize;
+template <> struct UnsignedOfSize<1> { using type = std::uint8_t; };
+template <> struct UnsignedOfSize<2> { using type = std::uint16_t; };
+template <> struct UnsignedOfSize<4> { using type = std::uint32_t; };
+template <> struct UnsignedOfSize<8> { using type = std::uint64_t; };
+
+template <class U>
+U byte_swapped(U v) {
+  if constexpr (sizeof(U) == 2) return __builtin_bswap16(v);
+  else if constexpr (sizeof(U) == 4) return __builtin_bswap32(v);
+  else if constexpr (sizeof(U) == 8) return __builtin_bswap64(v);
+  else return v;
+}
+
+// One value of type T at `p` (any alignment); kSwap when the file's byte order is not ours.
+template <class T, bool kSwap>
+T load(const std::byte* p) {
+  using U = typename UnsignedOfSize<sizeof(T)>::type;
+  U bits;
+  std::memcpy(&bits, p, sizeof bits);
+  if constexpr (kSwap) bits = byte_swapped(bits);
+  return std::bit_cast<T>(bits);
+}
+
+template <bool kSwap>
+double load_as_double(ScalarType t, const std::byte* p) {
+  return with_type(t, [&]<class T>() { return static_cast<double>(load<T, kSwap>(p)); });
+}
+
+// Colour channels: 8-bit integers as they are; float/double in [0, 1] scaled to 0..255 (rounded,
+// clamped, NaN -> 0); 16-bit unsigned scaled from 0..65535; other integers clamped to 0..255.
+template <class T>
+std::uint8_t color_byte(T v) {
+  if constexpr (std::is_same_v<T, std::uint8_t>) {
+    return v;
+  } else if constexpr (std::is_floating_point_v<T>) {
+    if (!(v > 0)) return 0;
+    if (v >= 1) return 255;
+    return static_cast<std::uint8_t>(static_cast<double>(v) * 255.0 + 0.5);
+  } else if constexpr (std::is_same_v<T, std::uint16_t>) {
+    return static_cast<std::uint8_t>((static_cast<std::uint32_t>(v) * 255u + 32767u) / 65535u);
+  } else {
+    const auto wide = static_cast<std::int64_t>(v);
+    return wide <= 0 ? std::uint8_t{0} : wide >= 255 ? std::uint8_t{255} : static_cast<std::uint8_t>(wide);
+  }
+}
+
+std::uint8_t color_byte_of(ScalarType t, double v) {
+  return with_type(t, [&]<class T>() { return color_byte<T>(static_cast<T>(v)); });
+}
+
+// ---- errors -----------------------------------------------------------------------------------
+
+ErrorLocation location(const std::string& file, std::int64_t line, std::string_view element_name = {},
+                       std::int64_t element = -1, std::int64_t byte_offset = -1) {
+  ErrorLocation where;
+  where.file = file;
+  where.line = line;
+  where.element_name = std::string(element_name);
+  where.element = element;
+  where.byte_offset = byte_offset;
+  return where;
+}
+
+std::int64_t as_signed(std::uint64_t v) { return static_cast<std::int64_t>(v); }
+
+// ---- header -----------------------------------------------------------------------------------
+
+struct PlyProperty {
+  std::string name;
+  ScalarType type = ScalarType::float32;  ///< the value type, or the item type of a list
+  bool is_list = false;
+  ScalarType count_type = ScalarType::uint8;  ///< lists only
+};
+
+struct PlyElement {
+  std::string name;
+  std::uint64_t count = 0;
+  std::vector<PlyProperty> properties;
+  std::int64_t header_line = 0;
+
+  bool has_lists() const {
+    return std::any_of(properties.begin(), properties.end(), [](const PlyProperty& p) { return p.is_list; });
+  }
+  /// Bytes of a binary record when every list is empty: the exact size when there are no lists.
+  size_t min_record_size() const {
+    size_t bytes = 0;
+    for (const PlyProperty& p : properties) bytes += size_of(p.is_list ? p.count_type : p.type);
+    return bytes;
+  }
+};
+
+struct PlyHeader {
+  PlyFormat format = PlyFormat::ascii;
+  std::vector<PlyElement> elements;
+  size_t payload_offset = 0;
+  std::int64_t payload_first_line = 0;  ///< 1-based line number of the first payload line (ascii)
+};
+
+std::string_view as_text(std::span<const std::byte> bytes) {
+  return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
+}
+
+constexpr bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
+
+// Lines end at '\n'; a '\r' before it (CRLF files) is dropped with the other trailing blanks.
+class LineReader {
+ public:
+  LineReader(std::string_view text, size_t pos, std::int64_t lines_before)
+      : text_(text), pos_(pos), line_number_(lines_before) {}
+  bool next(std::string_view& line) {
+    if (pos_ >= text_.size()) return false;
+    const size_t end = text_.find('\n', pos_);
+    const size_t stop = end == std::string_view::npos ? text_.size() : end;
+    line = text_.substr(pos_, stop - pos_);
+    pos_ = end == std::string_view::npos ? text_.size() : end + 1;
+    ++line_number_;
+    while (!line.empty() && is_blank(line.back())) line.remove_suffix(1);
+    return true;
+  }
+  size_t position() const { return pos_; }
+  std::int64_t line_number() const { return line_number_; }
+
+ private:
+  std::string_view text_;
+  size_t pos_;
+  std::int64_t line_number_;
+};
+
+class Tokens {
+ public:
+  explicit Tokens(std::string_view line) : rest_(line) {}
+  bool next(std::string_view& token) {
+    size_t start = 0;
+    while (start < rest_.size() && is_blank(rest_[start])) ++start;
+    if (start == rest_.size()) return false;
+    size_t end = start;
+    while (end < rest_.size() && !is_blank(rest_[end])) ++end;
+    token = rest_.substr(start, end - start);
+    rest_.remove_prefix(end);
+    return true;
+  }
+
+ private:
+  std::string_view rest_;
+};
+
+std::vector<std::string_view> split(std::string_view line) {
+  std::vector<std::string_view> parts;
+  Tokens tokens(line);
+  std::string_view token;
+  while (tokens.next(token)) parts.push_back(token);
+  return parts;
+}
+
+std::uint64_t parse_element_count(std::string_view token, const std::string& file, std::int64_t line,
+                                  std::string_view element) {
+  const std::string quoted = "element '" + std::string(element) + "' count '" + std::string(token) + "'";
+  if (!token.empty() && token.front() == '-')
+    throw_bad_input(location(file, line), quoted + " is negative; expected a non-negative integer");
+  std::uint64_t count = 0;
+  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), count);
+  if (ec == std::errc::result_out_of_range)
+    throw_bad_input(location(file, line), quoted + " is too large; expected a count that fits the file");
+  if (ec != std::errc() || end != token.data() + token.size())
+    throw_bad_input(location(file, line), quoted + " is not a number; expected a non-negative integer");
+  return count;
+}
+
+ScalarType parse_property_type(std::string_view token, const std::string& file, std::int64_t line) {
+  if (auto type = parse_type_name(token)) return *type;
+  throw_bad_input(location(file, line), "unknown property type '" + std::string(token) +
+                                            "'; expected one of char/int8, uchar/uint8, short/int16, "
+                                            "ushort/uint16, int/int32, uint/uint32, float/float32, "
+                                            "double/float64");
+}
+
+PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file) {
+  const std::string_view text = as_text(bytes);
+  LineReader lines(text, 0, 0);
+  std::string_view line;
+  if (!lines.next(line) || line != "ply")
+    throw_bad_input(location(file, 1), text.empty() ? "the file is empty; expected a PLY header starting with 'ply'"
+                                                    : "the file does not start with the PLY magic line 'ply'");
+  PlyHeader header;
+  bool have_format = false;
+  while (lines.next(line)) {
+    const std::int64_t n = lines.line_number();
+    const std::vector<std::string_view> t = split(line);
+    if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
+    const std::string keyword(t[0]);
+    if (keyword == "format") {
+      if (have_format) throw_bad_input(location(file, n), "a second 'format' line; expected exactly one");
+      if (t.size() != 3)
+        throw_bad_input(location(file, n), "malformed format line; expected 'format <encoding> 1.0'");
+      if (t[1] == "ascii") header.format = PlyFormat::ascii;
+      else if (t[1] == "binary_little_endian") header.format = PlyFormat::binary_little_endian;
+      else if (t[1] == "binary_big_endian") header.format = PlyFormat::binary_big_endian;
+      else
+        throw_bad_input(location(file, n), "unknown format '" + std::string(t[1]) +
+                                               "'; expected ascii, binary_little_endian or binary_big_endian");
+      if (t[2] != "1.0" && t[2] != "1")
+        throw_bad_input(location(file, n), "unsupported PLY version '" + std::string(t[2]) + "'; expected 1.0");
+      have_format = true;
+    } else if (keyword == "element") {
+      if (t.size() != 3) throw_bad_input(location(file, n), "malformed element line; expected 'element <name> <count>'");
+      for (const PlyElement& e : header.elements)
+        if (e.name == t[1])
+          throw_bad_input(location(file, n), "a second element named '" + e.name + "'; expected unique names");
+      PlyElement element;
+      element.name = std::string(t[1]);
+      element.count = parse_element_count(t[2], file, n, t[1]);
+      element.header_line = n;
+      header.elements.push_back(std::move(element));
+    } else if (keyword == "property") {
+      if (header.elements.empty())
+        throw_bad_input(location(file, n), "a property before any element; expected 'element' first");
+      PlyProperty property;
+      if (t.size() >= 2 && t[1] == "list") {
+        if (t.size() != 5)
+          throw_bad_input(location(file, n),
+                          "malformed list property; expected 'property list <count type> <item type> <name>'");
+        property.is_list = true;
+        property.count_type = parse_property_type(t[2], file, n);
+        property.type = parse_property_type(t[3], file, n);
+        property.name = std::string(t[4]);
+        if (!is_integer(property.count_type))
+          throw_bad_input(location(file, n), "list '" + property.name + "' has count type " +
+                                                 type_name(property.count_type) + "; expected an integer type");
+      } else {
+        if (t.size() != 3) throw_bad_input(location(file, n), "malformed property line; expected 'property <type> <name>'");
+        property.type = parse_property_type(t[1], file, n);
+        property.name = std::string(t[2]);
+      }
+      PlyElement& element = header.elements.back();
+      for (const PlyProperty& p : element.properties)
+        if (p.name == property.name)
+          throw_bad_input(location(file, n), "element '" + element.name + "' has a second property '" + p.name +
+                                                 "'; expected unique names");
+      element.properties.push_back(std::move(property));
+    } else if (keyword == "end_header") {
+      if (t.size() != 1) throw_bad_input(location(file, n), "malformed end_header line; expected 'end_header' alone");
+      if (!have_format) throw_bad_input(location(file, n), "the header has no 'format' line; expected one before end_header");
+      header.payload_offset = lines.position();
+      header.payload_first_line = n + 1;
+      return header;
+    } else {
+      throw_bad_input(location(file, n), "unknown header keyword '" + keyword +
+                                             "'; expected format, comment, obj_info, element, property or end_header");
+    }
+  }
+  throw_bad_input(location(file, lines.line_number()), "the header has no 'end_header' line; expected one after the properties");
+}
+
+// ---- what each property becomes --------------------------------------------------------------
+
+constexpr float Vec3f::*kAxes[3] = {&Vec3f::x, &Vec3f::y, &Vec3f::z};
+constexpr std::uint8_t Rgb8::*kChannels[3] = {&Rgb8::r, &Rgb8::g, &Rgb8::b};
+
+struct VertexRoles {
+  std::array<int, 3> position{-1, -1, -1};
+  std::array<int, 3> normal{-1, -1, -1};
+  std::array<int, 3> color{-1, -1, -1};
+  std::vector<int> extras;  ///< property indices, in the order of PointCloud::extra
+};
+
+struct Plan {
+  int vertex_element = -1;
+  VertexRoles roles;
+  int face_element = -1;
+  int face_indices = -1;  ///< the list property vertex_indices / vertex_index of the face element
+  std::uint64_t vertex_count = 0;
+};
+
+int find_property(const PlyElement& element, std::string_view name) {
+  for (size_t i = 0; i < element.properties.size(); ++i)
+    if (element.properties[i].name == name) return static_cast<int>(i);
+  return -1;
+}
+
+// Three properties forming one attribute: all present (their indices), none (nullopt), or an error.
+// `required` makes none an error too.
+std::optional<std::array<int, 3>> find_triple(const PlyElement& element, const std::array<std::string_view, 3>& names,
+                                               const std::string& what, bool required, const std::string& file) {
+  std::array<int, 3> found{};
+  int present = 0;
+  for (size_t i = 0; i < 3; ++i) {
+    found[i] = find_property(element, names[i]);
+    if (found[i] < 0) continue;
+    ++present;
+    if (element.properties[static_cast<size_t>(found[i])].is_list)
+      throw_bad_input(location(file, element.header_line), "vertex property '" + std::string(names[i]) +
+                                                               "' is a list; expected a scalar");
+  }
+  if (present == 3) return found;
+  if (present == 0 && !required) return std::nullopt;
+  std::string missing;
+  for (size_t i = 0; i < 3; ++i)
+    if (found[i] < 0) missing += (missing.empty() ? "'" : ", '") + std::string(names[i]) + "'";
+  throw_bad_input(location(file, element.header_line, element.name),
+                  "element 'vertex' lacks " + missing + "; expected " + what);
+}
+
+VertexRoles vertex_roles(const PlyElement& vertex, const std::string& file) {
+  VertexRoles roles;
+  roles.position = *find_triple(vertex, {"x", "y", "z"}, "all of x, y, z", true, file);
+  if (auto normal = find_triple(vertex, {"nx", "ny", "nz"}, "all three of nx, ny, nz or none", false, file))
+    roles.normal = *normal;
+  // Colour: the first complete family wins. red/green/blue and diffuse_* are only ever colours, so
+  // a partial set is an error; r/g/b are common single-letter names for other things too, so a
+  // partial set of those is simply kept as extra properties.
+  if (auto c = find_triple(vertex, {"red", "green", "blue"}, "all of red, green, blue or none", false, file))
+    roles.color = *c;
+  else if (auto d = find_triple(vertex, {"diffuse_red", "diffuse_green", "diffuse_blue"},
+                                "all of diffuse_red, diffuse_green, diffuse_blue or none", false, file))
+    roles.color = *d;
+  else if (int r = find_property(vertex, "r"), g = find_property(vertex, "g"), b = find_property(vertex, "b");
+           r >= 0 && g >= 0 && b >= 0 && !vertex.properties[static_cast<size_t>(r)].is_list &&
+           !vertex.properties[static_cast<size_t>(g)].is_list && !vertex.properties[static_cast<size_t>(b)].is_list)
+    roles.color = {r, g, b};
+  const bool rgb_letters = roles.color[0] >= 0 && vertex.properties[static_cast<size_t>(roles.color[0])].name == "r";
+
+  for (size_t i = 0; i < vertex.properties.size(); ++i) {
+    const PlyProperty& p = vertex.properties[i];
+    const int index = static_cast<int>(i);
+    if (p.is_list) continue;
+    auto claimed = [&](const std::array<int, 3>& triple) {
+      return std::find(triple.begin(), triple.end(), index) != triple.end();
+    };
+    if (claimed(roles.position) || claimed(roles.normal) || claimed(roles.color)) continue;
+    if (p.name == "alpha" || p.name == "diffuse_alpha" || (rgb_letters && p.name == "a")) continue;
+    roles.extras.push_back(index);
+  }
+  return roles;
+}
+
+Plan make_plan(const PlyHeader& header, const std::string& file) {
+  Plan plan;
+  for (size_t e = 0; e < header.elements.size(); ++e) {
+    if (header.elements[e].name == "vertex") plan.vertex_element = static_cast<int>(e);
+    if (header.elements[e].name == "face") plan.face_element = static_cast<int>(e);
+  }
+  if (plan.vertex_element < 0)
+    throw_bad_input(location(file, header.payload_first_line - 1),
+                    "the header declares no element 'vertex'; expected one with properties x, y, z");
+  const PlyElement& vertex = header.elements[static_cast<size_t>(plan.vertex_element)];
+  plan.roles = vertex_roles(vertex, file);
+  plan.vertex_count = vertex.count;
+  if (plan.face_element >= 0) {
+    const PlyElement& face = header.elements[static_cast<size_t>(plan.face_element)];
+    plan.face_indices = find_property(face, "vertex_indices");
+    if (plan.face_indices < 0) plan.face_indices = find_property(face, "vertex_index");
+    if (plan.face_indices < 0)
+      throw_bad_input(location(file, face.header_line, "face"),
+                      "element 'face' has no property 'vertex_indices' or 'vertex_index'; expected a list of "
+                      "vertex indices");
+    const PlyProperty& indices = face.properties[static_cast<size_t>(plan.face_indices)];
+    if (!indices.is_list || !is_integer(indices.type))
+      throw_bad_input(location(file, face.header_line, "face"),
+                      "face property '" + indices.name + "' is " +
+                          (indices.is_list ? std::string("a list of ") + type_name(indices.type) : "not a list") +
+                          "; expected a list of integer vertex indices");
+  }
+  return plan;
+}
+
+// ---- decoding shared by all encodings ----------------------------------------------------------
+
+struct Context {
+  std::span<const std::byte> bytes;
+  const std::string& file;
+  const PlyHeader& header;
+  const Plan& plan;
+};
+
+void allocate_vertices(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
+  cloud.positions.resize(n);
+  if (roles.normal[0] >= 0) cloud.normals.resize(n);
+  if (roles.color[0] >= 0) cloud.colors.resize(n);
+  for (int p : roles.extras) {
+    const PlyProperty& property = vertex.properties[static_cast<size_t>(p)];
+    cloud.extra.push_back(ScalarAttribute{property.name, property.type, std::vector<double>(n)});
+  }
+}
+
+// One vertex from its property values (ascii, and binary records with lists).
+void store_vertex_row(std::span<const double> row, const PlyElement& vertex, const VertexRoles& roles, size_t i,
+                      PointCloud& cloud) {
+  auto at = [&](int p) { return row[static_cast<size_t>(p)]; };
+  for (size_t a = 0; a < 3; ++a) cloud.positions[i].*kAxes[a] = static_cast<float>(at(roles.position[a]));
+  if (cloud.has_normals())
+    for (size_t a = 0; a < 3; ++a) cloud.normals[i].*kAxes[a] = static_cast<float>(at(roles.normal[a]));
+  if (cloud.has_colors())
+    for (size_t c = 0; c < 3; ++c)
+      cloud.colors[i].*kChannels[c] =
+          color_byte_of(vertex.properties[static_cast<size_t>(roles.color[c])].type, at(roles.color[c]));
+  for (size_t k = 0; k < roles.extras.size(); ++k) cloud.extra[k].values[i] = at(roles.extras[k]);
+}
+
+// NaN/Inf coordinates, NaN/Inf normals and zero normals are errors naming the vertex; `where` builds
+// the location only when there is an error.
+template <class Where>
+void check_vertex(const PointCloud& cloud, size_t i, Where&& where) {
+  static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
+  static constexpr const char* kNormalNames[3] = {"nx", "ny", "nz"};
+  auto describe = [](float v) { return std::isnan(v) ? std::string("NaN") : v > 0 ? std::string("+Inf") : std::string("-Inf"); };
+  const Vec3f p = cloud.positions[i];
+  if (!is_finite(p)) [[unlikely]] {
+    for (size_t a = 0; a < 3; ++a)
+      if (!std::isfinite(p.*kAxes[a]))
+        throw_bad_input(where(), std::string("coordinate ") + kAxisNames[a] + " is " + describe(p.*kAxes[a]) +
+                                     "; expected a finite number");
+  }
+  if (!cloud.has_normals()) return;
+  const Vec3f n = cloud.normals[i];
+  if (!is_finite(n)) [[unlikely]] {
+    for (size_t a = 0; a < 3; ++a)
+      if (!std::isfinite(n.*kAxes[a]))
+        throw_bad_input(where(), std::string("normal component ") + kNormalNames[a] + " is " + describe(n.*kAxes[a]) +
+                                     "; expected a finite vector");
+  }
+  if (n.x == 0 && n.y == 0 && n.z == 0) [[unlikely]]
+    throw_bad_input(where(), "normal (nx, ny, nz) has zero length; expected a direction");
+}
+
+void append_fan(std::span<const std::uint32_t> corners, std::vector<std::array<std::uint32_t, 3>>& triangles) {
+  for (size_t k = 2; k < corners.size(); ++k) triangles.push_back({corners[0], corners[k - 1], corners[k]});
+}
+
+std::string index_range_text(std::uint64_t vertex_count) {
+  return vertex_count == 0 ? std::string("expected no face (the file has no vertices)")
+                           : "expected 0.." + std::to_string(vertex_count - 1) + " (the file has " +
+                                 std::to_string(vertex_count) + " vertices)";
+}
+
+// ---- binary ------------------------------------------------------------------------------------
+
+[[noreturn]] void fail_truncated(const Context& c, const PlyElement& element, std::uint64_t index, size_t offset,
+                                 size_t needed) {
+  throw_bad_input(location(c.file, -1, element.name, as_signed(index), static_cast<std::int64_t>(offset)),
+                  "truncated: " + element.name + " " + std::to_string(index) + " of the " +
+                      std::to_string(element.count) + " the header declares needs " + std::to_string(needed) +
+                      " bytes from byte " + std::to_string(offset) + " but the file ends at byte " +
+                      std::to_string(c.bytes.size()) + "; expected the complete payload");
+}
+
+// Walks one binary record from `offset`: on_scalar(property, pointer) for each scalar,
+// on_list(property, count, items pointer, items offset) for each list, whose items are known to
+// be inside the data. Returns the offset after the record.
+template <bool kSwap, class OnScalar, class OnList>
+size_t walk_binary_record(const Context& c, const PlyElement& element, std::uint64_t index, size_t offset,
+                          OnScalar&& on_scalar, OnList&& on_list) {
+  const std::byte* data = c.bytes.data();
+  const size_t size = c.bytes.size();
+  for (size_t p = 0; p < element.properties.size(); ++p) {
+    const PlyProperty& property = element.properties[p];
+    if (!property.is_list) {
+      const size_t bytes = size_of(property.type);
+      if (bytes > size - offset) fail_truncated(c, element, index, offset, bytes);
+      on_scalar(p, data + offset);
+      offset += bytes;
+      continue;
+    }
+    const size_t count_bytes = size_of(property.count_type);
+    if (count_bytes > size - offset) fail_truncated(c, element, index, offset, count_bytes);
+    const std::int64_t count = with_integer_type(
+        property.count_type, [&]<class T>() { return static_cast<std::int64_t>(load<T, kSwap>(data + offset)); });
+    if (count < 0)
+      throw_bad_input(location(c.file, -1, element.name, as_signed(index), static_cast<std::int64_t>(offset)),
+                      "list '" + property.name + "' has count " + std::to_string(count) +
+                          "; expected a non-negative count");
+    offset += count_bytes;
+    const size_t items_bytes = static_cast<size_t>(count) * size_of(property.type);
+    if (items_bytes > size - offset) fail_truncated(c, element, index, offset, items_bytes);
+    on_list(p, static_cast<std::uint64_t>(count), data + offset, offset);
+    offset += items_bytes;
+  }
+  return offset;
+}
+
+template <bool kSwap>
+size_t skip_binary_element(const Context& c, const PlyElement& element, size_t offset) {
+  if (!element.has_lists()) return offset + static_cast<size_t>(element.count) * element.min_record_size();
+  auto ignore_scalar = [](size_t, const std::byte*) {};
+  auto ignore_list = [](size_t, std::uint64_t, const std::byte*, size_t) {};
+  for (std::uint64_t i = 0; i < element.count; ++i)
+    offset = walk_binary_record<kSwap>(c, element, i, offset, ignore_scalar, ignore_list);
+  return offset;
+}
+
+// The fast path: fixed-size records, decoded one property column at a time.
+template <bool kSwap>
+size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t offset, PointCloud& cloud) {
+  const VertexRoles& roles = c.plan.roles;
+  const size_t n = vertex.count;
+  const size_t stride = vertex.min_record_size();
+  std::vector<size_t> property_offset(vertex.properties.size());
+  for (size_t p = 0, at = 0; p < vertex.properties.size(); at += size_of(vertex.properties[p].type), ++p)
+    property_offset[p] = at;
+  const std::byte* base = c.bytes.data() + offset;
+  auto column = [&](int p) { return base + property_offset[static_cast<size_t>(p)]; };
+  auto type_of = [&](int p) { return vertex.properties[static_cast<size_t>(p)].type; };
+
+  auto read_vec3 = [&](const std::array<int, 3>& props, std::vector<Vec3f>& out) {
+    const bool packed_floats = !kSwap && type_of(props[0]) == ScalarType::float32 &&
+                               type_of(props[1]) == ScalarType::float32 && type_of(props[2]) == ScalarType::float32 &&
+                               column(props[1]) == column(props[0]) + 4 && column(props[2]) == column(props[0]) + 8;
+    if (packed_floats) {
+      if (stride == sizeof(Vec3f)) {
+        std::memcpy(out.data(), column(props[0]), n * sizeof(Vec3f));
+      } else {
+        const std::byte* from = column(props[0]);
+        for (size_t i = 0; i < n; ++i) std::memcpy(&out[i], from + i * stride, sizeof(Vec3f));
+      }
+      return;
+    }
+    for (size_t a = 0; a < 3; ++a)
+      with_type(type_of(props[a]), [&]<class T>() {
+        const std::byte* from = column(props[a]);
+        float Vec3f::*axis = kAxes[a];
+        for (size_t i = 0; i < n; ++i) out[i].*axis = static_cast<float>(load<T, kSwap>(from + i * stride));
+      });
+  };
+  read_vec3(roles.position, cloud.positions);
+  if (cloud.has_normals()) read_vec3(roles.normal, cloud.normals);
+  if (cloud.has_colors())
+    for (size_t ch = 0; ch < 3; ++ch)
+      with_type(type_of(roles.color[ch]), [&]<class T>() {
+        const std::byte* from = column(roles.color[ch]);
+        std::uint8_t Rgb8::*channel = kChannels[ch];
+        for (size_t i = 0; i < n; ++i) cloud.colors[i].*channel = color_byte<T>(load<T, kSwap>(from + i * stride));
+      });
+  for (size_t k = 0; k < roles.extras.size(); ++k)
+    with_type(type_of(roles.extras[k]), [&]<class T>() {
+      const std::byte* from = column(roles.extras[k]);
+      double* values = cloud.extra[k].values.data();
+      for (size_t i = 0; i < n; ++i) values[i] = static_cast<double>(load<T, kSwap>(from + i * stride));
+    });
+
+  for (size_t i = 0; i < n; ++i)
+    check_vertex(cloud, i, [&] {
+      return location(c.file, -1, "vertex", static_cast<std::int64_t>(i), static_cast<std::int64_t>(offset + i * stride));
+    });
+  return offset + n * stride;
+}
+
+// Vertex records with list properties (rare): record by record, lists skipped.
+template <bool kSwap>
+size_t read_variable_vertices(const Context& c, const PlyElement& vertex, size_t offset, PointCloud& cloud) {
+  std::vector<double> row(vertex.properties.size());
+  auto ignore_list = [](size_t, std::uint64_t, const std::byte*, size_t) {};
+  for (size_t i = 0; i < vertex.count; ++i) {
+    const size_t record_offset = offset;
+    offset = walk_binary_record<kSwap>(
+        c, vertex, i, offset,
+        [&](size_t p, const std::byte* at) { row[p] = load_as_double<kSwap>(vertex.properties[p].type, at); },
+        ignore_list);
+    store_vertex_row(row, vertex, c.plan.roles, i, cloud);
+    check_vertex(cloud, i, [&] {
+      return location(c.file, -1, "vertex", static_cast<std::int64_t>(i), static_cast<std::int64_t>(record_offset));
+    });
+  }
+  return offset;
+}
+
+template <bool kSwap>
+size_t read_binary_faces(const Context& c, const PlyElement& face, size_t offset,
+                         std::vector<std::array<std::uint32_t, 3>>& triangles) {
+  const size_t index_property = static_cast<size_t>(c.plan.face_indices);
+  const ScalarType index_type = face.properties[index_property].type;
+  const std::uint64_t vertex_count = c.plan.vertex_count;
+  std::vector<std::uint32_t> corners;
+  auto ignore_scalar = [](size_t, const std::byte*) {};
+  for (std::uint64_t f = 0; f < face.count; ++f) {
+    const size_t record_offset = offset;
+    offset = walk_binary_record<kSwap>(
+        c, face, f, offset, ignore_scalar,
+        [&](size_t p, std::uint64_t count, const std::byte* items, size_t items_offset) {
+          if (p != index_property) return;
+          if (count < 3)
+            throw_bad_input(location(c.file, -1, "face", as_signed(f), static_cast<std::int64_t>(record_offset)),
+                            "has " + std::to_string(count) + " corners; expected at least 3");
+          corners.resize(static_cast<size_t>(count));
+          with_integer_type(index_type, [&]<class T>() {
+            for (size_t k = 0; k < corners.size(); ++k) {
+              const T v = load<T, kSwap>(items + k * sizeof(T));
+              bool in_range = static_cast<std::uint64_t>(v) < vertex_count;
+              if constexpr (std::is_signed_v<T>) in_range = in_range && v >= 0;
+              if (!in_range) [[unlikely]]
+                throw_bad_input(location(c.file, -1, "face", as_signed(f),
+                                         static_cast<std::int64_t>(items_offset + k * sizeof(T))),
+                                "corner " + std::to_string(k) + " has vertex index " + std::to_string(v) + "; " +
+                                    index_range_text(vertex_count));
+              corners[k] = static_cast<std::uint32_t>(v);
+            }
+          });
+          append_fan(corners, triangles);
+        });
+  }
+  return offset;
+}
+
+template <bool kSwap>
+void decode_binary(const Context& c, PlyData& out) {
+  size_t offset = c.header.payload_offset;
+  for (size_t e = 0; e < c.header.elements.size(); ++e) {
+    const PlyElement& element = c.header.elements[e];
+    // Every record takes at least min_record_size bytes: check the count before allocating.
+    const size_t min_size = element.min_record_size();
+    const size_t remaining = c.bytes.size() - offset;
+    if (min_size > 0 && element.count > remaining / min_size) {
+      if (!element.has_lists()) {
+        const std::uint64_t first_missing = remaining / min_size;
+        fail_truncated(c, element, first_missing, offset + first_missing * min_size, min_size);
+      }
+      skip_binary_element<kSwap>(c, element, offset);  // stops at the first record past the end
+      fail_truncated(c, element, element.count, c.bytes.size(), min_size);
+    }
+    if (static_cast<int>(e) == c.plan.vertex_element) {
+      allocate_vertices(element, c.plan.roles, static_cast<size_t>(element.count), out.points);
+      offset = element.has_lists() ? read_variable_vertices<kSwap>(c, element, offset, out.points)
+                                   : read_fixed_vertices<kSwap>(c, element, offset, out.points);
+    } else if (static_cast<int>(e) == c.plan.face_element) {
+      out.triangles.reserve(static_cast<size_t>(element.count));
+      offset = read_binary_faces<kSwap>(c, element, offset, out.triangles);
+    } else {
+      offset = skip_binary_element<kSwap>(c, element, offset);
+    }
+  }
+  // Bytes after the last element are ignored (some writers pad their files).
+}
+
+// ---- ascii -------------------------------------------------------------------------------------
+
+// Parses one ascii value of type t: integers must be integers in range, floats any decimal or
+// nan/inf spelling std::from_chars accepts. nullopt when the token is not a valid t.
+std::optional<double> parse_ascii_value(std::string_view token, ScalarType t) {
+  if (token.size() > 1 && token.front() == '+' && token[1] != '-') token.remove_prefix(1);
+  const char* first = token.data();
+  const char* last = token.data() + token.size();
+  if (is_integer(t)) {
+    std::int64_t v = 0;
+    const auto [end, ec] = std::from_chars(first, last, v);
+    if (ec != std::errc() || end != last) return std::nullopt;
+    const bool fits = with_integer_type(t, [&]<class T>() {
+      return v >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
+             v <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
+    });
+    if (!fits) return std::nullopt;
+    return static_cast<double>(v);
+  }
+  if (t == ScalarType::float32) {
+    // Parsed as float directly: going through double could round twice and break round trips.
+    float v = 0;
+    const auto [end, ec] = std::from_chars(first, last, v);
+    if (ec == std::errc() && end == last) return v;
+    if (ec == std::errc::result_out_of_range && end == last) {
+      // Underflow is fine (it rounds to zero or a subnormal); overflow is not.
+      double wide = 0;
+      const auto [wide_end, wide_ec] = std::from_chars(first, last, wide);
+      if (wide_ec == std::errc() && wide_end == last && std::fabs(wide) < FLT_MIN) return static_cast<float>(wide);
+    }
+    return std::nullopt;
+  }
+  double v = 0;
+  const auto [end, ec] = std::from_chars(first, last, v);
+  if (ec != std::errc() || end != last) return std::nullopt;
+  return v;
+}
+
+// Walks one ascii record (one line): on_scalar(property, value) per scalar, on_list(property,
+// items) per list. Too few values, non-numeric tokens and extra values are errors naming the line.
+template <class OnScalar, class OnList>
+void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_t index, std::string_view line,
+                       std::int64_t line_number, std::vector<double>& items, OnScalar&& on_scalar, OnList&& on_list) {
+  Tokens tokens(line);
+  auto where = [&] { return location(c.file, line_number, element.name, as_signed(index)); };
+  auto next_value = [&](ScalarType type, const std::string& what) {
+    std::string_view token;
+    if (!tokens.next(token))
+      throw_bad_input(where(), "the line ends early; expected " + what + " (" + type_name(type) + ")");
+    const std::optional<double> value = parse_ascii_value(token, type);
+    if (!value)
+      throw_bad_input(where(), "'" + std::string(token.substr(0, 40)) + "' is not a valid " + type_name(type) +
+                                   " for " + what);
+    return *value;
+  };
+  for (size_t p = 0; p < element.properties.size(); ++p) {
+    const PlyProperty& property = element.properties[p];
+    if (!property.is_list) {
+      on_scalar(p, next_value(property.type, "property '" + property.name + "'"));
+      continue;
+    }
+    const double count = next_value(property.count_type, "the count of list '" + property.name + "'");
+    if (count < 0)
+      throw_bad_input(where(), "list '" + property.name + "' has count " + std::to_string(static_cast<std::int64_t>(count)) +
+                                   "; expected a non-negative count");
+    items.clear();
+    const auto n = static_cast<std::uint64_t>(count);
+    for (std::uint64_t k = 0; k < n; ++k)
+      items.push_back(next_value(property.type, "item " + std::to_string(k) + " of the " + std::to_string(n) +
+                                                    " in list '" + property.name + "'"));
+    on_list(p, std::span<const double>(items));
+  }
+  std::string_view extra;
+  if (tokens.next(extra))
+    throw_bad_input(where(), "more values than the header declares for one " + element.name + " ('" +
+                                 std::string(extra.substr(0, 40)) + "' after the last property); expected " +
+                                 std::to_string(element.properties.size()) + " properties per line");
+}
+
+void decode_ascii(const Context& c, PlyData& out) {
+  LineReader lines(as_text(c.bytes), c.header.payload_offset, c.header.payload_first_line - 1);
+  std::vector<double> row;
+  std::vector<double> items;
+  std::vector<std::uint32_t> corners;
+  auto ignore_scalar = [](size_t, double) {};
+  auto ignore_list = [](size_t, std::span<const double>) {};
+  for (size_t e = 0; e < c.header.elements.size(); ++e) {
+    const PlyElement& element = c.header.elements[e];
+    // Every record is a line holding at least one character and one separator per value (the last
+    // line may lack its newline), so at most `fit` records can follow. A larger count is an error
+    // found below at the exact line where the records run out or stop making sense; until then
+    // nothing beyond `fit` records is allocated.
+    const size_t min_size = std::max<size_t>(1, 2 * element.properties.size());
+    const size_t remaining = c.bytes.size() - lines.position();
+    const size_t fit = (remaining + 1) / min_size;
+    const size_t allocated = static_cast<size_t>(std::min<std::uint64_t>(element.count, fit + 1));
+    const bool is_vertex = static_cast<int>(e) == c.plan.vertex_element;
+    const bool is_face = static_cast<int>(e) == c.plan.face_element;
+    if (is_vertex) {
+      allocate_vertices(element, c.plan.roles, allocated, out.points);
+      row.assign(element.properties.size(), 0.0);
+    }
+    if (is_face) out.triangles.reserve(allocated);
+    const size_t index_property = static_cast<size_t>(c.plan.face_indices);
+    std::string_view line;
+    for (std::uint64_t i = 0; i < element.count; ++i) {
+      if (!lines.next(line))
+        throw_bad_input(location(c.file, lines.line_number() + 1, element.name, as_signed(i)),
+                        "the file ends after " + std::to_string(i) + " of the " + std::to_string(element.count) + " " +
+                            element.name + " records the header declares; expected one record per line");
+      const std::int64_t n = lines.line_number();
+      if (is_vertex) {
+        if (i >= allocated)  // unreachable by the bound above; kept so a mistake there cannot write out of range
+          throw_bad_input(location(c.file, n, "vertex", as_signed(i)), "more vertex records than the file can hold");
+        walk_ascii_record(c, element, i, line, n, items, [&](size_t p, double v) { row[p] = v; }, ignore_list);
+        store_vertex_row(row, element, c.plan.roles, static_cast<size_t>(i), out.points);
+        check_vertex(out.points, static_cast<size_t>(i), [&] { return location(c.file, n, "vertex", as_signed(i)); });
+      } else if (is_face) {
+        walk_ascii_record(c, element, i, line, n, items, ignore_scalar, [&](size_t p, std::span<const double> list) {
+          if (p != index_property) return;
+          if (list.size() < 3)
+            throw_bad_input(location(c.file, n, "face", as_signed(i)),
+                            "has " + std::to_string(list.size()) + " corners; expected at least 3");
+          corners.resize(list.size());
+          for (size_t k = 0; k < list.size(); ++k) {
+            if (list[k] < 0 || list[k] >= static_cast<double>(c.plan.vertex_count))
+              throw_bad_input(location(c.file, n, "face", as_signed(i)),
+                              "corner " + std::to_string(k) + " has vertex index " +
+                                  std::to_string(static_cast<std::int64_t>(list[k])) + "; " +
+                                  index_range_text(c.plan.vertex_count));
+            corners[k] = static_cast<std::uint32_t>(list[k]);
+          }
+          append_fan(corners, out.triangles);
+        });
+      } else {
+        walk_ascii_record(c, element, i, line, n, items, ignore_scalar, ignore_list);
+      }
+    }
+  }
+  // Unlike binary padding, more text after the last record usually means a count is wrong.
+  std::string_view line;
+  while (lines.next(line))
+    if (!line.empty())
+      throw_bad_input(location(c.file, lines.line_number()),
+                      "unexpected data after the last element; expected the end of the file (are the element "
+                      "counts in the header right?)");
+}
+
+}  // namespace
+
+PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& source) {
+  const PlyHeader header = parse_header(bytes, source);
+  const Plan plan = make_plan(header, source);
+  const Context context{bytes, source, header, plan};
+  PlyData data;
+  data.format = header.format;
+  constexpr bool kNativeBig = std::endian::native == std::endian::big;
+  switch (header.format) {
+    case PlyFormat::ascii: decode_ascii(context, data); break;
+    case PlyFormat::binary_little_endian:
+      if constexpr (kNativeBig) decode_binary<true>(context, data);
+      else decode_binary<false>(context, data);
+      break;
+    case PlyFormat::binary_big_endian:
+      if constexpr (kNativeBig) decode_binary<false>(context, data);
+      else decode_binary<true>(context, data);
+      break;
+  }
+  return data;
+}
+
+PlyData read_ply(const std::string& path) {
+  const std::vector<std::byte> bytes = read_file_bytes(path);
+  return read_ply_bytes(bytes, path);
+}
+
+}  // namespace pointvis

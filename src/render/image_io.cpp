@@ -1,0 +1,79 @@
+// PNG output and image input through stb. Debian's libstb.so already holds the stb_image and
+// stb_image_write implementations, so only the declarations are included here (defining
+// STB_*_IMPLEMENTATION as well would duplicate those symbols).
+#include <stb_image.h>
+#include <stb_image_write.h>
+
+#include <climits>
+#include <cstddef>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "pointvis/render.h"
+
+namespace pointvis {
+namespace {
+
+// stb_image_write hands the encoded file over in pieces.
+void append_to_buffer(void* context, void* data, int size) {
+  auto* buffer = static_cast<std::vector<std::byte>*>(context);
+  const auto* bytes = static_cast<const std::byte*>(data);
+  buffer->insert(buffer->end(), bytes, bytes + size);
+}
+
+struct StbImageFree {
+  void operator()(unsigned char* pixels) const { stbi_image_free(pixels); }
+};
+
+}  // namespace
+
+void write_png(const std::string& path, const Image& image) {
+  if (image.width < 1 || image.height < 1)
+    throw_bad_argument("write_png " + path + ": image is " + std::to_string(image.width) + "x" +
+                       std::to_string(image.height) + "; expected at least 1x1 pixels");
+  if (image.width > kMaxImageSide || image.height > kMaxImageSide)
+    throw_bad_argument("write_png " + path + ": image is " + std::to_string(image.width) + "x" +
+                       std::to_string(image.height) + "; expected sides of at most " +
+                       std::to_string(kMaxImageSide) + " pixels");
+  const std::size_t expected = 3 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
+  if (image.rgb.size() != expected)
+    throw_bad_argument("write_png " + path + ": image holds " + std::to_string(image.rgb.size()) +
+                       " bytes; expected " + std::to_string(expected) + " (3 per pixel)");
+  std::vector<std::byte> encoded;
+  if (stbi_write_png_to_func(append_to_buffer, &encoded, image.width, image.height, 3, image.rgb.data(),
+                             3 * image.width) == 0)
+    throw_write_failed(path, "PNG encoding failed");
+  write_file_atomic(path, encoded);
+}
+
+Image read_image(const std::string& path) {
+  const std::vector<std::byte> bytes = read_file_bytes(path);
+  ErrorLocation where;
+  where.file = path;
+  if (bytes.size() > static_cast<std::size_t>(INT_MAX))
+    throw_bad_input(where, "file of " + std::to_string(bytes.size()) + " bytes is too large; expected an image under 2 GiB");
+  int width = 0, height = 0, channels_in_file = 0;
+  std::unique_ptr<unsigned char, StbImageFree> pixels(
+      stbi_load_from_memory(reinterpret_cast<const stbi_uc*>(bytes.data()), static_cast<int>(bytes.size()), &width,
+                            &height, &channels_in_file, 3));
+  if (!pixels) {
+    const char* reason = stbi_failure_reason();
+    throw_bad_input(where, std::string("cannot decode image (") + (reason ? reason : "unknown reason") +
+                               "); expected a PNG, JPEG, BMP or TGA file");
+  }
+  if (width < 1 || height < 1 || static_cast<long long>(width) * height > kMaxImagePixels)
+    throw_bad_input(where, "image is " + std::to_string(width) + "x" + std::to_string(height) +
+                               "; expected at most " + std::to_string(kMaxImagePixels) + " pixels");
+  Image image;
+  image.width = width;
+  image.height = height;
+  const std::size_t size = 3 * static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+  image.rgb.assign(pixels.get(), pixels.get() + size);
+  return image;
+}
+
+}  // namespace pointvis

@@ -1,0 +1,102 @@
+// Mesh vertices as points (paper section 2.2: "the point data are all obtained from polygon
+// meshes"). The paper does not say how its vertex normals were made; area weighting is the usual
+// choice and needs no neighbourhood radius, unlike the paper's 4-neighbour formula for raw points.
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/sample.h"
+
+namespace pointvis {
+
+namespace {
+
+ErrorLocation mesh_location(std::int64_t triangle = -1) {
+  ErrorLocation where;
+  where.file = "<mesh>";
+  where.element = triangle;
+  if (triangle >= 0) where.element_name = "triangle";
+  return where;
+}
+
+// Per-vertex arrays the right length and every triangle index in range, so that nothing below
+// reads out of bounds.
+void check_mesh(const Mesh& mesh) {
+  const std::size_t vertex_count = mesh.positions.size();
+  if (!mesh.normals.empty() && mesh.normals.size() != vertex_count)
+    throw_bad_input(mesh_location(), std::to_string(mesh.normals.size()) + " normals for " +
+                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
+  if (!mesh.colors.empty() && mesh.colors.size() != vertex_count)
+    throw_bad_input(mesh_location(), std::to_string(mesh.colors.size()) + " colors for " +
+                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (std::uint32_t corner : mesh.triangles[t])
+      if (corner >= vertex_count)
+        throw_bad_input(mesh_location(static_cast<std::int64_t>(t)),
+                        "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
+                            std::to_string(vertex_count) + " vertices");
+}
+
+// Vertices that become points: used by a triangle and, when the normal is computed, with a
+// non-zero one. A vertex whose area-weighted normal is zero lies only on triangles of zero area:
+// it has no surface to be seen on either, and a zero normal would be rejected by every reader.
+std::vector<std::uint8_t> vertices_kept_as_points(const Mesh& mesh, std::span<const Vec3f> normals,
+                                                  bool normals_computed) {
+  std::vector<std::uint8_t> kept(mesh.positions.size(), 0);
+  for (const auto& tri : mesh.triangles)
+    for (std::uint32_t corner : tri) kept[corner] = 1;
+  if (normals_computed)
+    for (std::size_t i = 0; i < kept.size(); ++i)
+      if (normals[i].x == 0 && normals[i].y == 0 && normals[i].z == 0) kept[i] = 0;
+  return kept;
+}
+
+}  // namespace
+
+std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* isolated_vertices) {
+  check_mesh(mesh);
+  // Sums in double: a vertex of a fine mesh collects many small cross products of similar size.
+  std::vector<Vec3d> sums(mesh.positions.size());
+  for (const auto& tri : mesh.triangles) {
+    const Vec3d a = to_double(mesh.positions[tri[0]]);
+    const Vec3d b = to_double(mesh.positions[tri[1]]);
+    const Vec3d c = to_double(mesh.positions[tri[2]]);
+    const Vec3d twice_area_normal = cross(b - a, c - a);
+    for (std::uint32_t corner : tri) sums[corner] = sums[corner] + twice_area_normal;
+  }
+  std::vector<Vec3f> normals(sums.size());
+  std::size_t isolated = 0;
+  for (std::size_t i = 0; i < sums.size(); ++i) {
+    const Vec3d unit = normalize(sums[i]);
+    // A NaN sum (non-finite positions) is as useless as a zero one.
+    if (!is_finite(unit) || (unit.x == 0 && unit.y == 0 && unit.z == 0)) {
+      ++isolated;
+      continue;
+    }
+    normals[i] = to_float(unit);
+  }
+  if (isolated_vertices) *isolated_vertices = isolated;
+  return normals;
+}
+
+PointCloud mesh_vertices_to_points(const Mesh& mesh) {
+  check_mesh(mesh);
+  const bool own_normals = !mesh.normals.empty();
+  const bool has_colors = !mesh.colors.empty();
+  const std::vector<Vec3f> normals = own_normals ? mesh.normals : area_weighted_vertex_normals(mesh);
+  const std::vector<std::uint8_t> kept = vertices_kept_as_points(mesh, normals, !own_normals);
+
+  PointCloud cloud;
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    if (!kept[i]) continue;
+    cloud.positions.push_back(mesh.positions[i]);
+    cloud.normals.push_back(normals[i]);
+    if (has_colors) cloud.colors.push_back(mesh.colors[i]);
+  }
+  return cloud;
+}
+
+}  // namespace pointvis

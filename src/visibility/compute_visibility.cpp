@@ -1,0 +1,137 @@
+// The pipeline: the paper's stages in its order (sections 2.4-2.6), plus surface mode.
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "depth_key.h"
+#include "pointvis/error.h"
+#include "pointvis/visibility.h"
+
+namespace pointvis {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+void check_inputs(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
+  validate_camera(camera);
+  if (points.has_normals() && points.normals.size() != points.size())
+    throw_bad_input(ErrorLocation{}, std::to_string(points.normals.size()) + " normals for " + std::to_string(points.size()) +
+                            " points; expected one per point or none");
+  if (points.has_colors() && points.colors.size() != points.size())
+    throw_bad_input(ErrorLocation{}, std::to_string(points.colors.size()) + " colors for " + std::to_string(points.size()) +
+                            " points; expected one per point or none");
+  if (points.size() >= kNoPoint) throw_bad_argument("more than 2^32 - 1 points in one view");
+  if (s.stages.window && !s.stages.depth)
+    throw_bad_argument("the window stage needs the depth stage (it filters the depth buffer)");
+  if (s.mode == VisibilityMode::surface && !s.stages.depth)
+    throw_bad_argument("surface mode needs the depth stage");
+  if (!(std::isfinite(s.surface_tolerance) && s.surface_tolerance >= 0))
+    throw_bad_argument("surface tolerance must be a finite number >= 0");
+}
+
+}  // namespace
+
+VisibilityResult compute_visibility(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
+  check_inputs(camera, points, s);
+  const auto t_start = Clock::now();
+  VisibilityResult r;
+  const std::size_t n = points.size();
+  r.stats.points_in = n;
+  r.visible.assign(n, 1);
+
+  // Points that cannot be seen at all: behind the camera or off the image. Counted apart so the
+  // stage counts add up to the input.
+  const ProjectionMatrix P = projection_matrix(camera);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t pixel;
+    float depth;
+    if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) {
+      r.visible[i] = 0;
+      ++r.stats.outside_view;
+    }
+  }
+
+  auto t = Clock::now();
+  if (s.stages.back_points) {
+    if (points.has_normals())
+      r.stats.back_points = remove_back_points(camera, points.positions, points.normals, r.visible);
+    else
+      r.warnings.push_back("the cloud has no normals: back-point removal (stage 1) skipped");
+  }
+  r.stats.ms_back_points = ms_since(t);
+  // Surface mode needs the candidates (in view, not back points) again after stage 2.
+  std::vector<std::uint8_t> candidates;
+  if (s.mode == VisibilityMode::surface) candidates = r.visible;
+
+  if (s.stages.depth) {
+    t = Clock::now();
+    auto keys = build_depth_keys(camera, points.positions, r.visible);
+    r.depth = depth_buffer_from_keys(camera.width, camera.height, keys);
+    r.stats.depth_hidden = keep_depth_winners(r.depth, r.visible);
+    r.stats.ms_depth = ms_since(t);
+  }
+
+  const bool want_fill = s.gaps == GapMode::fill || s.mode == VisibilityMode::surface;
+  if (s.stages.window) {
+    t = Clock::now();
+    r.hidden_pixels = window_hidden_pixels(r.depth, s.window);
+    r.window_hidden.assign(n, 0);
+    for (std::size_t p = 0; p < r.hidden_pixels.size(); ++p)
+      if (r.hidden_pixels[p]) {
+        const std::uint32_t i = r.depth.point[p];
+        r.window_hidden[i] = 1;
+        r.visible[i] = 0;
+        ++r.stats.window_hidden;
+      }
+    r.stats.ms_window = ms_since(t);
+    if (want_fill) {
+      t = Clock::now();
+      r.inserted = fill_gaps(camera, r.depth, r.hidden_pixels, points, s.window, s.fill);
+      r.stats.ms_fill = ms_since(t);
+      if (s.gaps == GapMode::fill) r.stats.filled = r.inserted.positions.size();
+    }
+  }
+
+  if (s.mode == VisibilityMode::surface) {
+    t = Clock::now();
+    // The front surface per pixel: the winner's depth, or the inserted point's where stage 3
+    // found the winner to be seen through a gap (and +inf for a hidden pixel nobody filled,
+    // which keeps the whole pixel hidden).
+    std::vector<float> front = r.depth.depth;
+    for (std::size_t p = 0; p < r.hidden_pixels.size(); ++p)
+      if (r.hidden_pixels[p]) front[p] = -std::numeric_limits<float>::infinity();
+    const Vec3d eye_d = eye_position(camera);
+    for (std::size_t j = 0; j < r.inserted.pixel.size(); ++j)
+      front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
+    const double spacing = s.surface_tolerance > 0 ? 0 : estimate_point_spacing(points.positions);
+    const double f = std::min(camera.fx, camera.fy);
+    const Vec3f eye = to_float(eye_d);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!candidates[i] || r.visible[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
+      std::uint32_t pixel;
+      float depth;
+      if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
+      double tol = s.surface_tolerance > 0 ? s.surface_tolerance : std::max(2.0 * spacing, 1.5 * depth / f);
+      if (points.has_normals()) {
+        // A surface seen at a grazing angle spans more depth within one pixel.
+        const Vec3f v = normalize(eye - points.positions[i]);
+        const double c = std::abs(dot(v, normalize(points.normals[i])));
+        tol /= std::max(c, 0.25);
+      }
+      if (depth <= front[pixel] + tol) {
+        r.visible[i] = 1;
+        ++r.stats.surface_added;
+      }
+    }
+    r.stats.ms_surface = ms_since(t);
+  }
+
+  for (std::uint8_t v : r.visible) r.stats.visible += v;
+  r.stats.ms_total = ms_since(t_start);
+  return r;
+}
+
+}  // namespace pointvis

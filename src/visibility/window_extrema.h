@@ -1,0 +1,19 @@
+// Internal: min and max depth over sliding (2r+1)^2 windows of a depth image.
+#pragma once
+
+#include <vector>
+
+#include "pointvis/visibility.h"
+
+namespace pointvis {
+
+struct WindowExtrema {
+  std::vector<float> min;  ///< +inf where the window holds no point
+  std::vector<float> max;  ///< -inf where the window holds no point
+};
+
+/// Separable: a row pass then a column pass, so the cost is 2 (2r+1) per pixel rather than
+/// (2r+1)^2. Empty pixels (+inf depth) are left out, or count as depth 0 when `empty_as_zero`.
+WindowExtrema window_extrema(const DepthBuffer& buffer, int radius, bool empty_as_zero);
+
+}  // namespace pointvis

@@ -1,0 +1,480 @@
+// The pointvis binary end to end: files it writes, counts it reports, exit codes and messages.
+// Each test runs the real executable (test::cli_path()) in a fresh TempDir.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "pointvis/pointvis.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+/// `s` as one shell word.
+std::string shell_quote(const std::string& s) {
+  std::string r = "'";
+  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return r + "'";
+}
+
+/// Runs `pointvis ARGS`; returns the exit code and fills `output` with stdout + stderr.
+int pointvis_cli(const std::string& args, std::string* output = nullptr) {
+  return test::run_command(shell_quote(test::cli_path()) + " " + args, output);
+}
+
+#define SKIP_WITHOUT_CLI()                                                        \
+  do {                                                                            \
+    if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";    \
+  } while (0)
+
+/// A camera framing `model` (as the CLI's default view would, but from +z), as a JSON file.
+std::string write_framing_camera(const test::TempDir& dir, const std::string& model, int side) {
+  PointCloud cloud = read_point_cloud(model);
+  Bounds box = bounding_box(cloud.positions);
+  std::string path = dir.file("camera.json");
+  test::write_text(path, camera_to_json(frame_bounds(box.min, box.max, side, side)));
+  return path;
+}
+
+std::vector<std::uint8_t> read_mask(const std::string& path) {
+  std::string text = test::read_text(path);
+  std::vector<std::uint8_t> mask;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    auto end = text.find('\n', start);
+    EXPECT_NE(end, std::string::npos) << "mask line without a newline";
+    if (end == std::string::npos) break;
+    std::string line = text.substr(start, end - start);
+    EXPECT_TRUE(line == "0" || line == "1") << "mask line '" << line << "'";
+    mask.push_back(line == "1" ? 1 : 0);
+    start = end + 1;
+  }
+  return mask;
+}
+
+std::size_t count_ones(const std::vector<std::uint8_t>& mask) {
+  return static_cast<std::size_t>(std::count(mask.begin(), mask.end(), std::uint8_t{1}));
+}
+
+/// points_in splits exactly into the stages' removals and the visible points (pixel mode).
+void expect_counts_add_up(const json& s) {
+  EXPECT_EQ(s.at("points_in").get<std::size_t>(),
+            s.at("outside_view").get<std::size_t>() + s.at("back_points").get<std::size_t>() +
+                s.at("depth_hidden").get<std::size_t>() + s.at("window_hidden").get<std::size_t>() +
+                s.at("visible").get<std::size_t>());
+}
+
+// ---- render -----------------------------------------------------------------------------------
+
+TEST(CliRender, DragonFillsPartOfTheFramedView) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string png = dir.file("dragon.png");
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(test::data_path("dragon_res2.ply")) + " -o " + shell_quote(png) +
+                             " --size 512x512 --background 0,0,0 --quiet",
+                         &out),
+            0)
+      << out;
+  Image image = read_image(png);
+  ASSERT_EQ(image.width, 512);
+  ASSERT_EQ(image.height, 512);
+  // The default view puts the bounding sphere's tangent cone exactly on the vertical field of
+  // view, so the sphere (and every point inside it) projects into the inscribed circle of the
+  // square image: no drawn pixel lies outside it (one pixel of slack for rounding). That circle is
+  // pi/4 = 78.5 % of the image and the dragon fills well under that of its own bounding sphere, so
+  // < 60 %; it is also no speck: its longest extent is at least 1/sqrt(3) of the sphere's diameter
+  // and, drawn with gaps filled, it covers more than 5 % of the image.
+  std::size_t drawn = 0, outside_circle = 0;
+  for (int y = 0; y < image.height; ++y)
+    for (int x = 0; x < image.width; ++x) {
+      if (image.at(x, y) == Rgb8{0, 0, 0}) continue;
+      ++drawn;
+      double dx = x + 0.5 - 256, dy = y + 0.5 - 256;
+      if (std::sqrt(dx * dx + dy * dy) > 256 + 1) ++outside_circle;
+    }
+  double total = 512.0 * 512.0;
+  EXPECT_GT(static_cast<double>(drawn), 0.05 * total);
+  EXPECT_LT(static_cast<double>(drawn), 0.60 * total);
+  EXPECT_EQ(outside_circle, 0u);
+}
+
+TEST(CliRender, StatsJsonCountsAddUpAndHoldTheCamera) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = test::data_path("spot.ply");
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(spot) + " -o " + shell_quote(dir.file("spot.png")) + " --size 256x192 --stats " +
+                             shell_quote(dir.file("stats.json")),
+                         &out),
+            0)
+      << out;
+  json j = json::parse(test::read_text(dir.file("stats.json")));
+  std::size_t n = read_point_cloud(spot).size();
+  EXPECT_EQ(j.at("points").get<std::size_t>(), n);
+  EXPECT_EQ(j.at("input").get<std::string>(), spot);
+  EXPECT_EQ(j.at("image").at("width").get<int>(), 256);
+  EXPECT_EQ(j.at("image").at("height").get<int>(), 192);
+  const json& s = j.at("stats");
+  EXPECT_EQ(s.at("points_in").get<std::size_t>(), n);
+  expect_counts_add_up(s);
+  for (const char* key : {"filled", "surface_added", "ms_back_points", "ms_depth", "ms_window", "ms_fill",
+                          "ms_surface", "ms_total"})
+    EXPECT_TRUE(s.contains(key)) << key;
+  // The whole model is framed, and a closed model seen from outside shows some points and hides others.
+  EXPECT_EQ(s.at("outside_view").get<std::size_t>(), 0u);
+  EXPECT_GT(s.at("visible").get<std::size_t>(), 0u);
+  EXPECT_GT(s.at("back_points").get<std::size_t>(), 0u);
+  // The camera round-trips through the library's own JSON reader.
+  Camera camera = camera_from_json(j.at("camera").dump());
+  EXPECT_EQ(camera.width, 256);
+  EXPECT_EQ(camera.height, 192);
+  EXPECT_TRUE(j.at("warnings").is_array());
+}
+
+TEST(CliRender, WithoutDepthStageNothingIsDepthOrWindowHidden) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("f1.png")) +
+                             " --size 128x128 --stages cull --quiet --stats " + shell_quote(dir.file("s.json")),
+                         &out),
+            0)
+      << out;
+  const json s = json::parse(test::read_text(dir.file("s.json"))).at("stats");
+  EXPECT_EQ(s.at("depth_hidden").get<std::size_t>(), 0u);
+  EXPECT_EQ(s.at("window_hidden").get<std::size_t>(), 0u);
+  expect_counts_add_up(s);
+}
+
+TEST(CliRender, WindowStageWithoutDepthIsAUsageError) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --stages cull,window",
+                         &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("depth"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir.file("x.png")));
+}
+
+TEST(CliRender, CameraFileWithLookAtOptionsIsAUsageError) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 64);
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --camera " + shell_quote(camera) + " --eye 0,0,5",
+                         &out),
+            2)
+      << out;
+  EXPECT_NE(out.find("--eye"), std::string::npos) << out;
+}
+
+TEST(CliRender, CameraFileSetsTheImageSize) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 96);
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --camera " + shell_quote(camera) + " --gaps mark --splat 2 --splat-shape disk --quiet",
+                         &out),
+            0)
+      << out;
+  Image image = read_image(dir.file("x.png"));
+  EXPECT_EQ(image.width, 96);
+  EXPECT_EQ(image.height, 96);
+}
+
+// ---- visible ----------------------------------------------------------------------------------
+
+struct VisibleRun {
+  std::vector<std::uint8_t> mask;
+  json stats;
+};
+
+VisibleRun run_visible(const test::TempDir& dir, const std::string& camera, const std::string& mode) {
+  std::string mask = dir.file("mask_" + mode + ".txt");
+  std::string stats = dir.file("stats_" + mode + ".json");
+  std::string out;
+  int rc = pointvis_cli("visible " + shell_quote(test::data_path("spot.ply")) + " --camera " + shell_quote(camera) + " --mode " +
+                            mode + " --mask " + shell_quote(mask) + " --stats " + shell_quote(stats),
+                        &out);
+  EXPECT_EQ(rc, 0) << out;
+  if (rc != 0) return {};
+  return {read_mask(mask), json::parse(test::read_text(stats)).at("stats")};
+}
+
+TEST(CliVisible, MaskHasOneLinePerPointAndMatchesStatsInBothModes) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 256);
+  std::size_t n = read_point_cloud(test::data_path("spot.ply")).size();
+  VisibleRun pixel = run_visible(dir, camera, "pixel");
+  VisibleRun surface = run_visible(dir, camera, "surface");
+  ASSERT_EQ(pixel.mask.size(), n);
+  ASSERT_EQ(surface.mask.size(), n);
+  EXPECT_EQ(count_ones(pixel.mask), pixel.stats.at("visible").get<std::size_t>());
+  EXPECT_EQ(count_ones(surface.mask), surface.stats.at("visible").get<std::size_t>());
+  expect_counts_add_up(pixel.stats);
+  EXPECT_GT(count_ones(pixel.mask), 0u);
+  EXPECT_LT(count_ones(surface.mask), n);  // a closed model never shows all of itself
+  // Surface mode keeps every pixel winner and adds the points just behind them.
+  EXPECT_GE(count_ones(surface.mask), count_ones(pixel.mask));
+}
+
+TEST(CliVisible, PlyOutputCarriesTheMask) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = test::data_path("spot.ply");
+  std::string camera = write_framing_camera(dir, spot, 128);
+  std::string ply = dir.file("visible.ply");
+  std::string mask_path = dir.file("mask.txt");
+  std::string out;
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(spot) + " --camera " + shell_quote(camera) + " -o " + shell_quote(ply) + " --mask " +
+                             shell_quote(mask_path),
+                         &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("visible"), std::string::npos) << "summary line: " << out;
+  PlyData data = read_ply(ply);
+  std::vector<std::uint8_t> mask = read_mask(mask_path);
+  ASSERT_EQ(data.points.size(), read_point_cloud(spot).size());
+  ASSERT_EQ(mask.size(), data.points.size());
+  auto attribute = std::find_if(data.points.extra.begin(), data.points.extra.end(),
+                                [](const ScalarAttribute& a) { return a.name == "visible"; });
+  ASSERT_NE(attribute, data.points.extra.end());
+  EXPECT_EQ(attribute->type, ScalarType::uint8);
+  ASSERT_EQ(attribute->values.size(), mask.size());
+  for (std::size_t i = 0; i < mask.size(); ++i) ASSERT_EQ(attribute->values[i], static_cast<double>(mask[i])) << "point " << i;
+
+  // Run again on its own output: the old `visible` is replaced, not duplicated.
+  std::string again = dir.file("again.ply");
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(ply) + " --camera " + shell_quote(camera) + " -o " + shell_quote(again) + " -q", &out),
+            0)
+      << out;
+  PlyData data2 = read_ply(again);
+  EXPECT_EQ(std::count_if(data2.points.extra.begin(), data2.points.extra.end(),
+                          [](const ScalarAttribute& a) { return a.name == "visible"; }),
+            1);
+}
+
+TEST(CliVisible, NeedsAnOutputAndACamera) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = test::data_path("spot.ply");
+  std::string camera = write_framing_camera(dir, spot, 64);
+  std::string out;
+  EXPECT_EQ(pointvis_cli("visible " + shell_quote(spot) + " --camera " + shell_quote(camera), &out), 2) << out;
+  EXPECT_EQ(pointvis_cli("visible " + shell_quote(spot) + " --mask " + shell_quote(dir.file("m.txt")), &out), 2) << out;
+  EXPECT_NE(out.find("camera"), std::string::npos) << out;
+  EXPECT_EQ(pointvis_cli("visible " + shell_quote(spot) + " --camera " + shell_quote(camera) + " --mode pixel --tolerance 0.1 "
+                         "--mask " + shell_quote(dir.file("m.txt")), &out), 2) << out;
+  EXPECT_FALSE(fs::exists(dir.file("m.txt")));
+}
+
+// ---- sample -----------------------------------------------------------------------------------
+
+TEST(CliSample, VerticesOfSpotAreItsVertexElement) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string out;
+  ASSERT_EQ(pointvis_cli("sample " + shell_quote(test::data_path("spot.ply")) + " --vertices -o " +
+                             shell_quote(dir.file("v.ply")),
+                         &out),
+            0)
+      << out;
+  // spot.ply's header declares 3225 vertices, every one used by a face (shared/models/README.md).
+  PointCloud points = read_point_cloud(dir.file("v.ply"));
+  EXPECT_EQ(points.size(), 3225u);
+  EXPECT_EQ(points.size(), read_mesh(test::data_path("spot.ply")).positions.size());
+  EXPECT_TRUE(points.has_normals());
+}
+
+TEST(CliSample, SameSeedGivesTheSameFileAndAnotherSeedDoesNot) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = shell_quote(test::data_path("spot.ply"));
+  std::string out;
+  for (const char* name : {"a.ply", "b.ply"})
+    ASSERT_EQ(pointvis_cli("sample " + spot + " -n 5000 --seed 3 -o " + shell_quote(dir.file(name)), &out), 0) << out;
+  ASSERT_EQ(pointvis_cli("sample " + spot + " -n 5000 --seed 4 -o " + shell_quote(dir.file("c.ply")), &out), 0) << out;
+  std::string a = test::read_text(dir.file("a.ply"));
+  EXPECT_EQ(a, test::read_text(dir.file("b.ply")));
+  EXPECT_NE(a, test::read_text(dir.file("c.ply")));
+  EXPECT_EQ(read_point_cloud(dir.file("a.ply")).size(), 5000u);
+}
+
+TEST(CliSample, NeedsExactlyOneOfVerticesAndCount) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = shell_quote(test::data_path("spot.ply"));
+  std::string out;
+  EXPECT_EQ(pointvis_cli("sample " + spot + " -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
+  EXPECT_EQ(pointvis_cli("sample " + spot + " --vertices -n 10 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
+  EXPECT_EQ(pointvis_cli("sample " + spot + " --vertices --seed 2 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
+  EXPECT_EQ(pointvis_cli("sample " + spot + " -n 0 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
+  EXPECT_FALSE(fs::exists(dir.file("x.ply")));
+}
+
+// ---- figures ----------------------------------------------------------------------------------
+
+TEST(CliFigures, SpotGivesFiveFiguresAndAnIndexThatShowsThem) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string figures = dir.file("figs");
+  std::string out;
+  ASSERT_EQ(pointvis_cli("figures " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(figures) +
+                             " --size 192x160 --quiet",
+                         &out),
+            0)
+      << out;
+  std::string html = test::read_text(figures + "/index.html");
+  for (int number : {1, 4, 6, 7, 8}) {
+    std::string name = "spot_fig" + std::to_string(number) + ".png";
+    Image image = read_image(figures + "/" + name);
+    EXPECT_EQ(image.width, 192) << name;
+    EXPECT_EQ(image.height, 160) << name;
+    EXPECT_NE(html.find("src=\"" + name + "\""), std::string::npos) << name;
+    EXPECT_NE(html.find("Figure " + std::to_string(number)), std::string::npos) << number;
+  }
+  json stats = json::parse(test::read_text(figures + "/stats.json"));
+  ASSERT_EQ(stats.at("models").size(), 1u);
+  const json& figs = stats.at("models").at(0).at("figures");
+  ASSERT_EQ(figs.size(), 5u);
+  for (const json& f : figs) expect_counts_add_up(f.at("stats"));
+  // Figure 1 runs stage 1 only; Figure 8 runs all three and fills what stage 3 hid.
+  EXPECT_EQ(figs.at(0).at("stats").at("depth_hidden").get<std::size_t>(), 0u);
+  EXPECT_GT(figs.at(4).at("stats").at("depth_hidden").get<std::size_t>(), 0u);
+  EXPECT_EQ(figs.at(4).at("stats").at("filled").get<std::size_t>(),
+            figs.at(4).at("stats").at("window_hidden").get<std::size_t>());
+}
+
+// ---- errors and exit codes --------------------------------------------------------------------
+
+/// One readable line, no stack trace or CLI11 banner.
+void expect_one_error_line(const std::string& out) {
+  auto first = out.find("pointvis: error: ");
+  EXPECT_NE(first, std::string::npos) << out;
+  EXPECT_EQ(out.find("pointvis: error: ", first + 1), std::string::npos) << out;
+  EXPECT_EQ(out.find("terminate called"), std::string::npos) << out;
+}
+
+TEST(CliErrors, UnknownOptionIsAUsageError) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --no-such-option",
+                         &out),
+            2);
+  expect_one_error_line(out);
+  EXPECT_EQ(pointvis_cli("", &out), 2) << out;  // no subcommand
+  EXPECT_EQ(pointvis_cli("render", &out), 2) << out;  // no INPUT, no -o
+}
+
+TEST(CliErrors, BadOptionValuesAreUsageErrors) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string base = "render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) + " ";
+  std::string out;
+  for (const char* bad : {"--k -1", "--k 0", "--size 12x", "--size 0x10", "--eye 1,2", "--gaps sometimes",
+                          "--background 1,2,300", "--splat 0", "--stages cull,depht", "--target 0,0,0"}) {
+    EXPECT_EQ(pointvis_cli(base + bad, &out), 2) << bad << "\n" << out;
+    expect_one_error_line(out);
+  }
+  EXPECT_FALSE(fs::exists(dir.file("x.png")));
+}
+
+TEST(CliErrors, MissingInputIsAnInputErrorNamingThePath) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string missing = dir.file("no_such_cloud.ply");
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(missing) + " -o " + shell_quote(dir.file("x.png")), &out), 3) << out;
+  expect_one_error_line(out);
+  EXPECT_NE(out.find(missing), std::string::npos) << out;
+}
+
+TEST(CliErrors, MalformedCameraJsonIsAnInputErrorNamingTheKey) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string camera = dir.file("bad_camera.json");
+  test::write_text(camera, R"({"width": 64, "height": 64, "eye": [0, 0, 3], "target": "origin"})");
+  std::string out;
+  EXPECT_EQ(pointvis_cli("visible " + shell_quote(test::data_path("spot.ply")) + " --camera " + shell_quote(camera) +
+                             " --mask " + shell_quote(dir.file("m.txt")),
+                         &out),
+            3)
+      << out;
+  expect_one_error_line(out);
+  EXPECT_NE(out.find("\"target\""), std::string::npos) << out;
+  EXPECT_NE(out.find(camera), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir.file("m.txt")));
+}
+
+TEST(CliErrors, OutputIntoMissingFolderIsAnOutputErrorAndLeavesNothing) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string folder = dir.file("no_such_folder");
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " --size 32x32 -o " +
+                             shell_quote(folder + "/x.png"),
+                         &out),
+            4)
+      << out;
+  expect_one_error_line(out);
+  EXPECT_NE(out.find(folder), std::string::npos) << out;
+  EXPECT_EQ(pointvis_cli("sample " + shell_quote(test::data_path("spot.ply")) + " --vertices -o " +
+                             shell_quote(folder + "/x.ply"),
+                         &out),
+            4)
+      << out;
+  EXPECT_FALSE(fs::exists(folder));
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+TEST(CliErrors, DegenerateLookAtIsAUsageError) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --eye 1,2,3 --target 1,2,3",
+                         &out),
+            2)
+      << out;
+  expect_one_error_line(out);
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --eye 0,0,3 --target 0,0,0 --up 0,0,1",
+                         &out),
+            2)
+      << out;
+  EXPECT_FALSE(fs::exists(dir.file("x.png")));
+}
+
+TEST(CliErrors, HelpAndVersionSucceed) {
+  SKIP_WITHOUT_CLI();
+  std::string out;
+  EXPECT_EQ(pointvis_cli("--help", &out), 0) << out;
+  EXPECT_NE(out.find("Exit codes"), std::string::npos) << out;
+  for (const char* command : {"render", "visible", "sample", "figures"}) {
+    EXPECT_EQ(pointvis_cli(std::string(command) + " --help", &out), 0) << out;
+    EXPECT_NE(out.find(command), std::string::npos) << out;
+  }
+  EXPECT_EQ(pointvis_cli("render --help", &out), 0);
+  EXPECT_NE(out.find("--gaps"), std::string::npos) << out;
+  EXPECT_EQ(pointvis_cli("--version", &out), 0) << out;
+  EXPECT_EQ(out.rfind("pointvis ", 0), 0u) << out;
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -1,0 +1,162 @@
+#include "pointvis/camera.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pointvis/error.h"
+
+namespace pointvis {
+namespace {
+
+// eye (0,0,5) looking at the origin, up +y, 90 degree fov on 100x100: fy = 50 / tan(45 deg) = 50,
+// principal point (50, 50). Camera axes: right = +x, down = -y, forward = -z.
+Camera reference_look_at() {
+  LookAt la;
+  la.eye = {0, 0, 5};
+  la.target = {0, 0, 0};
+  la.up = {0, 1, 0};
+  la.fov_y_deg = 90;
+  la.width = 100;
+  la.height = 100;
+  return make_look_at_camera(la);
+}
+
+TEST(Camera, LookAtProjectsHandComputedPixels) {
+  Camera c = reference_look_at();
+  EXPECT_NEAR(c.fx, 50, 1e-9);
+  EXPECT_NEAR(c.fy, 50, 1e-9);
+  EXPECT_DOUBLE_EQ(c.cx, 50);
+  EXPECT_DOUBLE_EQ(c.cy, 50);
+  ImagePoint o = project(c, {0, 0, 0});
+  EXPECT_NEAR(o.u, 50, 1e-9);
+  EXPECT_NEAR(o.v, 50, 1e-9);
+  EXPECT_NEAR(o.depth, 5, 1e-9);
+  // +x world is image right: u = 50 * 1 / 5 + 50 = 60.
+  ImagePoint r = project(c, {1, 0, 0});
+  EXPECT_NEAR(r.u, 60, 1e-9);
+  EXPECT_NEAR(r.v, 50, 1e-9);
+  // +y world (up) is image up, i.e. smaller v: v = 50 * (-1) / 5 + 50 = 40.
+  ImagePoint up = project(c, {0, 1, 0});
+  EXPECT_NEAR(up.v, 40, 1e-9);
+  // Depth is camera z, not the Euclidean distance: (1, 0, 0) has z = 5, distance sqrt(26).
+  EXPECT_NEAR(r.depth, 5, 1e-9);
+  EXPECT_EQ(pixel_of(c, {0, 0, 0}), 50 * 100 + 50);
+  EXPECT_EQ(pixel_of(c, {1.1, 0, 0}), 50 * 100 + 61);    // u = 61.0 exactly lands in column 61
+  EXPECT_EQ(pixel_of(c, {0, 0, 6}), -1);                  // behind the eye
+  EXPECT_EQ(pixel_of(c, {10, 0, 0}), -1);                 // u = 150: off the image
+}
+
+TEST(Camera, IntrinsicsFormOfTheSameCameraAgrees) {
+  Camera a = reference_look_at();
+  // Rows: right (1,0,0), down (0,-1,0), forward (0,0,-1); t = -R eye = (0, 0, 5).
+  Camera b = make_pinhole_camera(100, 100, 50, 50, 50, 50, {1, 0, 0, 0, 0, -1, 0, 0, 0, 0, -1, 5, 0, 0, 0, 1});
+  for (std::size_t i = 0; i < 16; ++i) EXPECT_NEAR(a.world_to_camera[i], b.world_to_camera[i], 1e-12) << i;
+  for (Vec3d p : {Vec3d{0.3, -0.2, 1.0}, Vec3d{-2, 1, -3}, Vec3d{0.01, 0.02, 4.9}}) {
+    ImagePoint pa = project(a, p), pb = project(b, p);
+    EXPECT_NEAR(pa.u, pb.u, 1e-9);
+    EXPECT_NEAR(pa.v, pb.v, 1e-9);
+    EXPECT_NEAR(pa.depth, pb.depth, 1e-9);
+    EXPECT_EQ(pixel_of(a, p), pixel_of(b, p));
+  }
+  Vec3d eye = eye_position(b);
+  EXPECT_NEAR(eye.z, 5, 1e-12);
+  Vec3d dir = view_direction(b);
+  EXPECT_NEAR(dir.z, -1, 1e-12);
+}
+
+TEST(Camera, UnprojectInvertsProject) {
+  LookAt la;
+  la.eye = {3, 2, 7};
+  la.target = {0.5, -0.5, 0};
+  la.width = 640;
+  la.height = 480;
+  Camera c = make_look_at_camera(la);
+  Vec3d p{0.7, 0.1, -0.4};
+  ImagePoint ip = project(c, p);
+  Vec3d q = unproject(c, ip.u, ip.v, ip.depth);
+  EXPECT_NEAR(q.x, p.x, 1e-9);
+  EXPECT_NEAR(q.y, p.y, 1e-9);
+  EXPECT_NEAR(q.z, p.z, 1e-9);
+  Vec3d t = project(c, la.target).depth > 0 ? Vec3d{project(c, la.target).u, project(c, la.target).v, 0} : Vec3d{};
+  EXPECT_NEAR(t.x, 320, 1e-9);  // the target is seen at the principal point
+  EXPECT_NEAR(t.y, 240, 1e-9);
+}
+
+TEST(Camera, ProjectToPixelAgreesWithDoubleProjection) {
+  LookAt la;
+  la.eye = {1, 2, 3};
+  la.target = {0, 0, 0};
+  la.width = 320;
+  la.height = 200;
+  Camera c = make_look_at_camera(la);
+  ProjectionMatrix P = projection_matrix(c);
+  // Points at pixel centres: float and double must agree (no boundary ambiguity there).
+  for (int y = 5; y < 200; y += 17)
+    for (int x = 3; x < 320; x += 23) {
+      Vec3f p = to_float(unproject(c, x + 0.5, y + 0.5, 2.5));
+      std::uint32_t pixel;
+      float depth;
+      ASSERT_TRUE(project_to_pixel(P, c.width, c.height, p, pixel, depth));
+      EXPECT_EQ(pixel, static_cast<std::uint32_t>(y * 320 + x));
+      EXPECT_NEAR(depth, 2.5, 1e-5);
+    }
+}
+
+TEST(Camera, DegeneratePosesAreRejectedWithReasons) {
+  LookAt la;
+  la.eye = {1, 1, 1};
+  la.target = {1, 1, 1};
+  try {
+    make_look_at_camera(la);
+    FAIL() << "eye == target accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
+    EXPECT_NE(std::string(e.what()).find("eye == target"), std::string::npos) << e.what();
+  }
+  la.target = {1, 5, 1};  // looking straight along up
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.target = {0, 0, 0};
+  la.fov_y_deg = 180;
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.fov_y_deg = 0;
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.fov_y_deg = 40;
+  la.width = 0;
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.width = 100000;
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.width = 20000;
+  la.height = 20000;  // 4e8 pixels > kMaxImagePixels
+  EXPECT_THROW(make_look_at_camera(la), Error);
+  la.height = 100;
+  la.eye = {std::nan(""), 0, 0};
+  EXPECT_THROW(make_look_at_camera(la), Error);
+}
+
+TEST(Camera, NonRigidPosesAreRejected) {
+  const std::array<double, 16> scaled{2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1};
+  EXPECT_THROW(make_pinhole_camera(10, 10, 5, 5, 5, 5, scaled), Error);
+  const std::array<double, 16> mirrored{-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_THROW(make_pinhole_camera(10, 10, 5, 5, 5, 5, mirrored), Error);
+  const std::array<double, 16> bad_row{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 1, 1};
+  EXPECT_THROW(make_pinhole_camera(10, 10, 5, 5, 5, 5, bad_row), Error);
+  const std::array<double, 16> identity{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_THROW(make_pinhole_camera(10, 10, -5, 5, 5, 5, identity), Error);
+  EXPECT_THROW(make_pinhole_camera(10, 10, 5, 5, std::nan(""), 5, identity), Error);
+  EXPECT_NO_THROW(make_pinhole_camera(10, 10, 5, 5, 5, 5, identity));
+}
+
+TEST(Camera, FrameBoundsSeesTheWholeBox) {
+  Vec3f lo{-1, 2, 0.5f}, hi{3, 2.5f, 4};
+  for (Vec3d from : {Vec3d{0, 0, 1}, Vec3d{1, 1, 1}, Vec3d{0, 1, 0}, Vec3d{-2, 0.1, 0}}) {
+    Camera c = frame_bounds(lo, hi, 300, 200, 40, from);
+    for (int corner = 0; corner < 8; ++corner) {
+      Vec3d p{corner & 1 ? hi.x : lo.x, corner & 2 ? hi.y : lo.y, corner & 4 ? hi.z : lo.z};
+      EXPECT_GE(pixel_of(c, p), 0) << "corner " << corner << " from " << from.x << "," << from.y << "," << from.z;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pointvis

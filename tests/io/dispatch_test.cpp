@@ -1,0 +1,175 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "pointvis/sample.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+// A tetrahedron (outward) plus one vertex on no face (index 2), as ASCII PLY with an extra
+// per-vertex property `quality` = 10 * index, so that dropped vertices show in the extras.
+std::string tetra_ply(bool with_normals) {
+  std::string s = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\nproperty float y\nproperty float z\n";
+  if (with_normals) s += "property float nx\nproperty float ny\nproperty float nz\n";
+  s += "property float quality\nelement face 4\nproperty list uchar int vertex_indices\nend_header\n";
+  const char* positions[5] = {"1 1 1", "1 -1 -1", "9 9 9", "-1 1 -1", "-1 -1 1"};
+  for (int i = 0; i < 5; ++i) {
+    s += positions[i];
+    if (with_normals) s += " 0 0 1";
+    s += " " + std::to_string(10 * i) + "\n";
+  }
+  s += "3 0 1 3\n3 0 4 1\n3 0 3 4\n3 1 4 3\n";
+  return s;
+}
+
+const ScalarAttribute* find_extra(const PointCloud& cloud, const std::string& name) {
+  for (const ScalarAttribute& a : cloud.extra)
+    if (a.name == name) return &a;
+  return nullptr;
+}
+
+TEST(ReadByExtension, XyzTextUnderEveryExtensionAnyCase) {
+  test::TempDir dir;
+  for (const char* name : {"a.xyz", "b.txt", "c.pts", "d.csv", "E.XYZ", "f.Txt"}) {
+    const std::string path = dir.file(name);
+    test::write_text(path, "1 2 3\n4 5 6\n");
+    const PointCloud cloud = read_point_cloud(path);
+    ASSERT_EQ(cloud.size(), 2u) << name;
+    EXPECT_EQ(cloud.positions[1], (Vec3f{4, 5, 6})) << name;
+  }
+}
+
+TEST(ReadByExtension, ObjGivesMeshVerticesToPoints) {
+  test::TempDir dir;
+  const std::string path = dir.file("m.obj");
+  test::write_text(path, "v 0 0 0\nv 1 0 0\nv 7 7 7\nv 0 1 0\nf 1 2 4\n");
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 3u);  // the unused vertex 3 is dropped
+  EXPECT_EQ(cloud.positions[2], (Vec3f{0, 1, 0}));
+  for (Vec3f n : cloud.normals) EXPECT_EQ(n, (Vec3f{0, 0, 1}));
+  const Mesh mesh = read_mesh(path);
+  EXPECT_EQ(mesh.positions.size(), 4u);
+  EXPECT_EQ(mesh.triangles.size(), 1u);
+}
+
+TEST(ReadByExtension, PlyMeshWithoutNormalsGetsAreaWeightedNormalsAndKeepsExtras) {
+  test::TempDir dir;
+  const std::string path = dir.file("tetra.PLY");
+  test::write_text(path, tetra_ply(false));
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 4u);
+  ASSERT_EQ(cloud.normals.size(), 4u);
+  const ScalarAttribute* quality = find_extra(cloud, "quality");
+  ASSERT_NE(quality, nullptr);
+  EXPECT_EQ(quality->values, (std::vector<double>{0, 10, 30, 40}));
+  // Regular tetrahedron: area-weighted normals are radial.
+  for (std::size_t i = 0; i < 4; ++i)
+    EXPECT_NEAR(dot(to_double(cloud.normals[i]), normalize(to_double(cloud.positions[i]))), 1.0, 1e-6);
+
+  // The same points as mesh_vertices_to_points of the mesh.
+  const PointCloud expected = mesh_vertices_to_points(read_mesh(path));
+  ASSERT_EQ(expected.size(), cloud.size());
+  for (std::size_t i = 0; i < 4; ++i) {
+    EXPECT_EQ(expected.positions[i], cloud.positions[i]);
+    EXPECT_EQ(expected.normals[i], cloud.normals[i]);
+  }
+}
+
+TEST(ReadByExtension, PlyMeshWithNormalsIsItsVerticesAsTheyAre) {
+  test::TempDir dir;
+  const std::string path = dir.file("tetra.ply");
+  test::write_text(path, tetra_ply(true));
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 5u);  // the unused vertex stays
+  EXPECT_EQ(cloud.positions[2], (Vec3f{9, 9, 9}));
+  for (Vec3f n : cloud.normals) EXPECT_EQ(n, (Vec3f{0, 0, 1}));
+  const ScalarAttribute* quality = find_extra(cloud, "quality");
+  ASSERT_NE(quality, nullptr);
+  EXPECT_EQ(quality->values.size(), 5u);
+}
+
+TEST(ReadByExtension, PlyWithoutFacesIsAPointCloudNotAMesh) {
+  test::TempDir dir;
+  const std::string path = dir.file("points.ply");
+  test::write_text(path,
+                   "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nproperty float z\n"
+                   "end_header\n1 2 3\n4 5 6\n");
+  const PointCloud cloud = read_point_cloud(path);
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_FALSE(cloud.has_normals());
+  try {
+    read_mesh(path);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_EQ(e.where().file, path);
+  }
+}
+
+TEST(ReadByExtension, UnknownExtensionListsTheSupportedOnes) {
+  test::TempDir dir;
+  for (const char* name : {"cloud.las", "cloud", "cloud.ply.gz"}) {
+    const std::string path = dir.file(name);
+    test::write_text(path, "1 2 3\n");
+    try {
+      read_point_cloud(path);
+      FAIL() << name << " was accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+      EXPECT_EQ(e.where().file, path);
+      EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(".xyz"), std::string::npos) << e.what();
+    }
+  }
+  const std::string text = dir.file("cloud.xyz");
+  test::write_text(text, "1 2 3\n");
+  try {
+    read_mesh(text);
+    FAIL() << "XYZ read as a mesh";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find(".obj"), std::string::npos) << e.what();
+  }
+}
+
+TEST(ReadByExtension, WritePointCloudByExtension) {
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{1, 2, 3}, {-4, 5.5f, 6}};
+  cloud.normals = {{0, 0, 1}, {1, 0, 0}};
+  cloud.colors = {{1, 2, 3}, {250, 251, 252}};
+  for (const char* name : {"out.xyz", "out.TXT", "out.ply"}) {
+    const std::string path = dir.file(name);
+    write_point_cloud(path, cloud);
+    const PointCloud back = read_point_cloud(path);
+    ASSERT_EQ(back.size(), 2u) << name;
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_EQ(back.positions[i], cloud.positions[i]) << name;
+      EXPECT_EQ(back.normals[i], cloud.normals[i]) << name;
+      EXPECT_EQ(back.colors[i], cloud.colors[i]) << name;
+    }
+  }
+  try {
+    write_point_cloud(dir.file("out.las"), cloud);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
+    EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
+  }
+  // The visible flag has no column in XYZ text; refusing beats dropping it silently.
+  const std::vector<std::uint8_t> visible = {1, 0};
+  PlyWriteOptions options;
+  options.visible = visible;
+  EXPECT_THROW(write_point_cloud(dir.file("flags.xyz"), cloud, options), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("flags.xyz")));
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -1,0 +1,121 @@
+// Whole-file reads and atomic writes (src/io/file_io.cpp).
+#include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::vector<std::string> names_in(const fs::path& dir) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(dir)) names.push_back(entry.path().filename().string());
+  return names;
+}
+
+template <class F>
+Error expect_error(ErrorKind kind, F&& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    return e;
+  }
+  ADD_FAILURE() << "expected pointvis::Error, nothing was thrown";
+  return Error(kind, {}, "nothing thrown");
+}
+
+TEST(FileIo, BytesRoundTripExactly) {
+  const test::TempDir dir;
+  std::vector<std::byte> bytes;
+  for (int repeat = 0; repeat < 300; ++repeat)  // every byte value, and more than one read chunk
+    for (int v = 0; v < 256; ++v) bytes.push_back(static_cast<std::byte>(v));
+  const std::string path = dir.file("bytes.bin");
+  write_file_atomic(path, bytes);
+  EXPECT_EQ(read_file_bytes(path), bytes);
+  EXPECT_EQ(names_in(dir.path()), std::vector<std::string>{"bytes.bin"});
+}
+
+TEST(FileIo, TextOverloadAndEmptyFiles) {
+  const test::TempDir dir;
+  write_file_atomic(dir.file("t.txt"), std::string("line one\nline two\n"));
+  EXPECT_EQ(test::read_text(dir.file("t.txt")), "line one\nline two\n");
+  write_file_atomic(dir.file("empty"), std::string());
+  EXPECT_TRUE(read_file_bytes(dir.file("empty")).empty());
+}
+
+TEST(FileIo, ReplacesAnExistingFileAndLeavesNoTemporary) {
+  const test::TempDir dir;
+  const std::string path = dir.file("target.txt");
+  test::write_text(path, "old contents that are longer than the new ones");
+  write_file_atomic(path, std::string("new"));
+  EXPECT_EQ(test::read_text(path), "new");
+  EXPECT_EQ(names_in(dir.path()), std::vector<std::string>{"target.txt"});
+}
+
+TEST(FileIo, MissingFileIsBadInputNamingPathAndReason) {
+  const test::TempDir dir;
+  const std::string path = dir.file("does-not-exist.ply");
+  const Error e = expect_error(ErrorKind::bad_input, [&] { read_file_bytes(path); });
+  EXPECT_EQ(e.where().file, path);
+  const std::string what = e.what();
+  EXPECT_NE(what.find(path), std::string::npos) << what;
+  EXPECT_NE(what.find("No such file or directory"), std::string::npos) << what;
+}
+
+TEST(FileIo, DirectoryIsBadInput) {
+  const test::TempDir dir;
+  const Error e = expect_error(ErrorKind::bad_input, [&] { read_file_bytes(dir.path().string()); });
+  EXPECT_NE(std::string(e.what()).find("Is a directory"), std::string::npos) << e.what();
+}
+
+TEST(FileIo, WriteIntoMissingDirectoryFailsAndLeavesNothing) {
+  const test::TempDir dir;
+  const std::string path = dir.file("no/such/folder/out.bin");
+  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(path, std::string("x")); });
+  EXPECT_EQ(e.where().file, path);
+  EXPECT_NE(std::string(e.what()).find("No such file or directory"), std::string::npos) << e.what();
+  EXPECT_TRUE(names_in(dir.path()).empty());
+}
+
+TEST(FileIo, RenameOntoADirectoryFailsAndRemovesTheTemporary) {
+  // The temporary file is written in full, then the rename fails: this exercises the clean-up
+  // after a late failure, and works for every user, root included.
+  const test::TempDir dir;
+  const fs::path target = dir.path() / "occupied";
+  fs::create_directory(target);
+  test::write_text((target / "inside").string(), "keep");
+  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(target.string(), std::string("data")); });
+  EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
+  EXPECT_EQ(names_in(dir.path()), std::vector<std::string>{"occupied"});
+  EXPECT_EQ(test::read_text((target / "inside").string()), "keep");
+}
+
+TEST(FileIo, WriteIntoReadOnlyDirectoryFailsAndLeavesNothing) {
+  if (::geteuid() == 0)
+    GTEST_SKIP() << "running as root: permission bits do not stop root from creating files, so a read-only "
+                    "folder cannot make the write fail";
+  const test::TempDir dir;
+  const fs::path locked = dir.path() / "locked";
+  fs::create_directory(locked);
+  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
+  const std::string path = (locked / "out.bin").string();
+  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(path, std::string("x")); });
+  EXPECT_NE(std::string(e.what()).find("Permission denied"), std::string::npos) << e.what();
+  EXPECT_TRUE(names_in(locked).empty());
+  fs::permissions(locked, fs::perms::owner_all);  // so that TempDir can remove it
+}
+
+}  // namespace
+}  // namespace pointvis

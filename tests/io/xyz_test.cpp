@@ -1,0 +1,181 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <string>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+PointCloud read_text(const test::TempDir& dir, const std::string& text, const std::string& name = "cloud.xyz") {
+  const std::string path = dir.file(name);
+  test::write_text(path, text);
+  return read_xyz(path);
+}
+
+TEST(XyzRead, ThreeColumns) {
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "1 2 3\n-4.5 5e-1 6\n");
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.positions[0], (Vec3f{1, 2, 3}));
+  EXPECT_EQ(cloud.positions[1], (Vec3f{-4.5f, 0.5f, 6}));
+  EXPECT_FALSE(cloud.has_normals());
+  EXPECT_FALSE(cloud.has_colors());
+}
+
+TEST(XyzRead, SixColumnsAreNormals) {
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "1 2 3 0 0 1\n4 5 6 0 -2 0\n");
+  ASSERT_EQ(cloud.size(), 2u);
+  ASSERT_TRUE(cloud.has_normals());
+  EXPECT_FALSE(cloud.has_colors());
+  EXPECT_EQ(cloud.normals[0], (Vec3f{0, 0, 1}));
+  EXPECT_EQ(cloud.normals[1], (Vec3f{0, -2, 0}));  // kept as given, not normalised
+}
+
+TEST(XyzRead, NineColumnsAreNormalsAndColours) {
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "1 2 3 0 1 0 0 128 255\n");
+  ASSERT_EQ(cloud.size(), 1u);
+  EXPECT_EQ(cloud.normals[0], (Vec3f{0, 1, 0}));
+  EXPECT_EQ(cloud.colors[0], (Rgb8{0, 128, 255}));
+}
+
+TEST(XyzRead, CommasTabsAndSigns) {
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "1,2,3\n4\t5\t6\n  7 , 8 ,\t9  \n+1.5,-.25,10.\n", "cloud.csv");
+  ASSERT_EQ(cloud.size(), 4u);
+  EXPECT_EQ(cloud.positions[1], (Vec3f{4, 5, 6}));
+  EXPECT_EQ(cloud.positions[2], (Vec3f{7, 8, 9}));
+  EXPECT_EQ(cloud.positions[3], (Vec3f{1.5f, -0.25f, 10}));
+}
+
+TEST(XyzRead, CommentsBlankLinesAndCrlfAreSkipped) {
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "# x y z\r\n// exported\r\n\r\n   \r\n1 2 3\r\n  # indented comment\r\n4 5 6");
+  ASSERT_EQ(cloud.size(), 2u);
+  EXPECT_EQ(cloud.positions[1], (Vec3f{4, 5, 6}));  // last line without a newline
+}
+
+TEST(XyzRead, EmptyFileIsAnEmptyCloud) {
+  test::TempDir dir;
+  EXPECT_TRUE(read_text(dir, "").empty());
+  EXPECT_TRUE(read_text(dir, "# only a comment\n\n").empty());
+}
+
+TEST(XyzRead, MissingFileIsBadInput) {
+  test::TempDir dir;
+  try {
+    read_xyz(dir.file("absent.xyz"));
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("absent.xyz"), std::string::npos);
+  }
+}
+
+TEST(XyzWrite, RoundTripsEveryFloatExactly) {
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{0.1f, -1e-7f, 3.4028235e38f}, {std::numeric_limits<float>::denorm_min(), -0.0f, 12345.678f}};
+  cloud.normals = {{0.267261f, 0.534522f, 0.801784f}, {0, 0, -1}};
+  cloud.colors = {{0, 127, 255}, {1, 2, 3}};
+  const std::string path = dir.file("out.xyz");
+  write_xyz(path, cloud);
+  const PointCloud back = read_xyz(path);
+  ASSERT_EQ(back.size(), 2u);
+  for (std::size_t i = 0; i < 2; ++i) {
+    EXPECT_EQ(back.positions[i], cloud.positions[i]);
+    EXPECT_EQ(back.normals[i], cloud.normals[i]);
+    EXPECT_EQ(back.colors[i], cloud.colors[i]);
+  }
+}
+
+TEST(XyzWrite, PositionsOnlyAndPositionsWithNormals) {
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{1, 2, 3}};
+  write_xyz(dir.file("a.xyz"), cloud);
+  EXPECT_EQ(test::read_text(dir.file("a.xyz")), "1 2 3\n");
+  cloud.normals = {{0, 0, 1}};
+  write_xyz(dir.file("b.xyz"), cloud);
+  EXPECT_EQ(test::read_text(dir.file("b.xyz")), "1 2 3 0 0 1\n");
+}
+
+TEST(XyzWrite, ColoursWithoutNormalsAreRefused) {
+  // Six columns read back as normals, so writing x y z r g b would not survive a round trip.
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{1, 2, 3}};
+  cloud.colors = {{10, 20, 30}};
+  try {
+    write_xyz(dir.file("c.xyz"), cloud);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir.file("c.xyz")));
+}
+
+TEST(XyzWrite, InvalidCloudIsRefused) {
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = {{1, 2, std::numeric_limits<float>::quiet_NaN()}};
+  EXPECT_THROW(write_xyz(dir.file("d.xyz"), cloud), Error);
+  cloud.positions = {{1, 2, 3}, {4, 5, 6}};
+  cloud.normals = {{0, 0, 1}};  // one normal for two points
+  EXPECT_THROW(write_xyz(dir.file("d.xyz"), cloud), Error);
+  EXPECT_FALSE(std::filesystem::exists(dir.file("d.xyz")));
+}
+
+// One malformed file per failure, each naming the line it fails on.
+struct MalformedXyz {
+  const char* file;
+  int line;
+  const char* says;  // a word the message must contain
+};
+
+class XyzCorpus : public ::testing::TestWithParam<MalformedXyz> {};
+
+TEST_P(XyzCorpus, FailsNamingTheLine) {
+  const MalformedXyz& c = GetParam();
+  const std::string path = test::corpus_path(std::string("xyz/") + c.file);
+  try {
+    read_xyz(path);
+    FAIL() << c.file << " was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_EQ(e.where().file, path);
+    EXPECT_EQ(e.where().line, c.line) << e.what();
+    EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    XyzMalformed, XyzCorpus,
+    ::testing::Values(MalformedXyz{"non_numeric.xyz", 4, "'abc' is not a number"},
+                      MalformedXyz{"inconsistent_columns.xyz", 3, "same columns"},
+                      MalformedXyz{"nan_coordinate.xyz", 3, "finite"},
+                      MalformedXyz{"inf_coordinate.xyz", 2, "finite"},
+                      MalformedXyz{"zero_normal.xyz", 2, "normal"},
+                      MalformedXyz{"colour_300.xyz", 2, "0..255"},
+                      MalformedXyz{"colour_not_integer.xyz", 2, "0..255"},
+                      MalformedXyz{"four_columns.xyz", 1, "4 columns"},
+                      MalformedXyz{"seven_columns.xyz", 1, "7 columns"},
+                      MalformedXyz{"empty_column.xyz", 1, "empty column"},
+                      MalformedXyz{"trailing_comma.xyz", 2, "comma"},
+                      MalformedXyz{"float_overflow.xyz", 2, "float"},
+                      MalformedXyz{"too_many_columns.xyz", 2, "more than 9"},
+                      MalformedXyz{"trailing_garbage.xyz", 2, "not a number"}),
+    [](const ::testing::TestParamInfo<MalformedXyz>& param_info) {
+      std::string name = param_info.param.file;
+      return name.substr(0, name.find('.'));
+    });
+
+}  // namespace
+}  // namespace pointvis

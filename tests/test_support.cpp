@@ -1,0 +1,115 @@
+#include "test_support.h"
+
+#include <sys/wait.h>
+
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace pointvis::test {
+
+TempDir::TempDir() {
+  std::random_device rd;
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    auto p = std::filesystem::temp_directory_path() / ("pointvis-test-" + std::to_string(rd()));
+    if (std::filesystem::create_directory(p)) {
+      path_ = p;
+      return;
+    }
+  }
+  throw std::runtime_error("could not create a temporary folder");
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+std::string data_path(const std::string& name) { return std::string(POINTVIS_DATA_DIR) + "/" + name; }
+std::string shared_model_path(const std::string& name) {
+  return std::string(POINTVIS_SHARED_MODELS_DIR) + "/" + name;
+}
+std::string corpus_path(const std::string& name) { return std::string(POINTVIS_TEST_CORPUS_DIR) + "/" + name; }
+std::string cli_path() { return POINTVIS_CLI_PATH; }
+
+void write_text(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes) {
+  std::ofstream f(path, std::ios::binary);
+  f.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!f) throw std::runtime_error("cannot write " + path);
+}
+
+std::string read_text(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw std::runtime_error("cannot read " + path);
+  std::stringstream ss;
+  ss << f.rdbuf();
+  return ss.str();
+}
+
+int run_command(const std::string& command, std::string* output) {
+  std::string cmd = command + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (!pipe) throw std::runtime_error("popen failed: " + command);
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = fread(buf.data(), 1, buf.size(), pipe)) out.append(buf.data(), n);
+  int status = pclose(pipe);
+  if (output) *output = out;
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 255;
+}
+
+PointCloud grid_plane(float x0, float x1, float y0, float y1, float z, int nx, int ny, bool normal_up) {
+  PointCloud c;
+  for (int j = 0; j < ny; ++j)
+    for (int i = 0; i < nx; ++i) {
+      float x = nx == 1 ? x0 : x0 + (x1 - x0) * static_cast<float>(i) / static_cast<float>(nx - 1);
+      float y = ny == 1 ? y0 : y0 + (y1 - y0) * static_cast<float>(j) / static_cast<float>(ny - 1);
+      c.positions.push_back({x, y, z});
+      c.normals.push_back({0, 0, normal_up ? 1.0f : -1.0f});
+    }
+  return c;
+}
+
+PointCloud random_sphere(Vec3f center, float radius, std::size_t n, std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> g(0.0, 1.0);
+  PointCloud c;
+  c.positions.reserve(n);
+  c.normals.reserve(n);
+  while (c.positions.size() < n) {
+    Vec3d d{g(rng), g(rng), g(rng)};
+    double l = length(d);
+    if (l < 1e-9) continue;
+    Vec3f u = to_float(d * (1.0 / l));
+    c.positions.push_back(center + u * radius);
+    c.normals.push_back(u);
+  }
+  return c;
+}
+
+PointCloud concat(const PointCloud& a, const PointCloud& b) {
+  PointCloud c;
+  c.positions = a.positions;
+  c.positions.insert(c.positions.end(), b.positions.begin(), b.positions.end());
+  if (a.has_normals() && b.has_normals()) {
+    c.normals = a.normals;
+    c.normals.insert(c.normals.end(), b.normals.begin(), b.normals.end());
+  }
+  if (a.has_colors() && b.has_colors()) {
+    c.colors = a.colors;
+    c.colors.insert(c.colors.end(), b.colors.begin(), b.colors.end());
+  }
+  return c;
+}
+
+}  // namespace pointvis::test

@@ -1,0 +1,49 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "pointvis/visibility.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+// Unit sphere at the origin, eye at (0, 0, 10): a point p (normal p) faces the eye iff
+// (eye - p) . p >= 0  <=>  10 p.z >= |p|^2 = 1  <=>  p.z >= 0.1.
+TEST(BackPoints, SphereKeepsExactlyThePointsFacingTheEye) {
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 20000, 7);
+  LookAt la;
+  la.eye = {0, 0, 10};
+  la.width = 64;
+  la.height = 64;
+  Camera c = make_look_at_camera(la);
+  std::vector<std::uint8_t> visible(s.size(), 1);
+  std::size_t removed = remove_back_points(c, s.positions, s.normals, visible);
+  std::size_t expected_removed = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const double z = s.positions[i].z;
+    if (std::abs(z - 0.1) < 1e-5) continue;  // too close to the terminator for float rounding
+    EXPECT_EQ(visible[i] != 0, z > 0.1) << "point " << i << " z=" << z;
+    expected_removed += z < 0.1;
+  }
+  EXPECT_NEAR(static_cast<double>(removed), static_cast<double>(expected_removed), 2.0);
+}
+
+TEST(BackPoints, OnlyClearsAndCountsSetEntries) {
+  PointCloud plane = test::grid_plane(-1, 1, -1, 1, 0, 4, 4, /*normal_up=*/false);  // faces -z
+  LookAt la;
+  la.eye = {0, 0, 5};
+  Camera c = make_look_at_camera(la);
+  std::vector<std::uint8_t> visible(plane.size(), 1);
+  visible[3] = 0;
+  EXPECT_EQ(remove_back_points(c, plane.positions, plane.normals, visible), plane.size() - 1);
+  for (auto v : visible) EXPECT_EQ(v, 0);
+  // Edge-on normals (V . N == 0) are kept.
+  std::vector<Vec3f> pos{{0, 0, 0}}, nrm{{1, 0, 0}};
+  std::vector<std::uint8_t> vis{1};
+  EXPECT_EQ(remove_back_points(c, pos, nrm, vis), 0u);
+  EXPECT_EQ(vis[0], 1);
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -1,0 +1,160 @@
+#include "pointvis/visibility.h"
+
+#include <gtest/gtest.h>
+
+#include "pointvis/error.h"
+#include "scenes.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+std::size_t count(const std::vector<std::uint8_t>& v) {
+  std::size_t n = 0;
+  for (auto x : v) n += x;
+  return n;
+}
+
+Camera sphere_camera() {
+  LookAt la;
+  la.eye = {0, 0, 4};
+  la.width = 256;
+  la.height = 256;
+  la.fov_y_deg = 40;
+  return make_look_at_camera(la);
+}
+
+TEST(ComputeVisibility, StageCountsAddUpToTheInput) {
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 30000, 3);
+  PointCloud far = test::random_sphere({3, 0, -2}, 1, 5000, 4);  // partly off screen
+  PointCloud all = test::concat(s, far);
+  VisibilityResult r = compute_visibility(sphere_camera(), view(all));
+  const auto& st = r.stats;
+  EXPECT_EQ(st.points_in, all.size());
+  EXPECT_GT(st.outside_view, 0u);
+  EXPECT_GT(st.back_points, 0u);
+  EXPECT_GT(st.depth_hidden, 0u);
+  EXPECT_EQ(st.points_in, st.outside_view + st.back_points + st.depth_hidden + st.window_hidden + st.visible);
+  EXPECT_EQ(st.visible, count(r.visible));
+  EXPECT_EQ(st.window_hidden, count(r.window_hidden));
+  EXPECT_TRUE(r.warnings.empty());
+}
+
+TEST(ComputeVisibility, PixelModeKeepsAtMostOnePointPerPixel) {
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 200000, 5);
+  Camera c = sphere_camera();
+  VisibilityResult r = compute_visibility(c, view(s));
+  std::vector<int> per_pixel(static_cast<std::size_t>(c.width * c.height), 0);
+  for (std::size_t i = 0; i < s.size(); ++i)
+    if (r.visible[i]) ++per_pixel[static_cast<std::size_t>(pixel_of(c, to_double(s.positions[i])))];
+  for (int k : per_pixel) EXPECT_LE(k, 1);
+}
+
+TEST(ComputeVisibility, SurfaceModeSeesTheWholeFrontOfASphereAndNothingBehind) {
+  // 200k points on a unit sphere seen from 4 units on a 256^2 image: about 5 points per covered
+  // pixel, so pixel mode keeps a fraction of the front while surface mode should keep it all.
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 200000, 6);
+  Camera c = sphere_camera();
+  VisibilitySettings settings;
+  settings.mode = VisibilityMode::surface;
+  VisibilityResult r = compute_visibility(c, view(s), settings);
+  const Vec3f eye{0, 0, 4};
+  std::size_t front = 0, front_seen = 0, back_seen = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Vec3f v = normalize(eye - s.positions[i]);
+    const float cosine = dot(v, s.normals[i]);
+    if (cosine > 0.3f) {
+      ++front;
+      front_seen += r.visible[i];
+    }
+    if (cosine < 0) back_seen += r.visible[i];
+  }
+  EXPECT_EQ(back_seen, 0u);
+  EXPECT_GT(static_cast<double>(front_seen), 0.99 * static_cast<double>(front));
+  VisibilityResult pixel = compute_visibility(c, view(s));
+  EXPECT_LT(pixel.stats.visible * 2, r.stats.visible);
+}
+
+TEST(ComputeVisibility, SurfaceModeHidesADensePlaneBehindAnother) {
+  Camera c = test::frontal_camera(64);
+  PointCloud cloud;
+  // Four points per pixel on each plane (quarter-pixel offsets), front at depth 4, back at 6.
+  for (double depth : {4.0, 6.0})
+    for (int y = 0; y < c.height; ++y)
+      for (int x = 0; x < c.width; ++x)
+        for (int k = 0; k < 4; ++k) {
+          Vec3d p = unproject(c, x + 0.25 + 0.5 * (k % 2), y + 0.25 + 0.5 * (k / 2), depth);
+          cloud.positions.push_back(to_float(p));
+          cloud.normals.push_back({0, 0, 1});
+        }
+  VisibilitySettings settings;
+  settings.mode = VisibilityMode::surface;
+  VisibilityResult r = compute_visibility(c, view(cloud), settings);
+  const std::size_t half = cloud.size() / 2;
+  std::size_t front_seen = 0, back_seen = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) (i < half ? front_seen : back_seen) += r.visible[i];
+  EXPECT_EQ(front_seen, half);
+  EXPECT_EQ(back_seen, 0u);
+}
+
+TEST(ComputeVisibility, GapModesAndStages) {
+  Camera c = test::frontal_camera();
+  auto is_hole = [](int x, int y) { return x % 4 == 2 && y % 4 == 2; };
+  PointCloud cloud;
+  test::add_pixel_layer(cloud, c, [&](int x, int y) { return is_hole(x, y) ? 0.0 : 4.0; }, {255, 0, 0});
+  const std::size_t front = cloud.size();
+  test::add_pixel_layer(cloud, c, [](int, int) { return 6.0; }, {0, 0, 255});
+  const std::size_t pixels = static_cast<std::size_t>(c.width * c.height);
+  const std::size_t holes = pixels - front;
+  VisibilitySettings s;
+  s.gaps = GapMode::fill;
+  VisibilityResult r = compute_visibility(c, view(cloud), s);
+  EXPECT_EQ(r.stats.visible, front);  // exactly the front plane
+  EXPECT_EQ(r.stats.window_hidden, holes);
+  EXPECT_EQ(r.stats.filled, holes);  // one inserted point per hidden pixel
+  s.gaps = GapMode::hide;
+  VisibilityResult hide = compute_visibility(c, view(cloud), s);
+  EXPECT_EQ(hide.visible, r.visible);
+  EXPECT_TRUE(hide.inserted.positions.empty());
+  // Without stage 3 the back points in the holes stay visible.
+  s.stages.window = false;
+  VisibilityResult no_window = compute_visibility(c, view(cloud), s);
+  EXPECT_EQ(no_window.stats.visible, pixels);
+  EXPECT_TRUE(no_window.window_hidden.empty());
+  s.stages.depth = false;
+  s.stages.window = true;
+  EXPECT_THROW(compute_visibility(c, view(cloud), s), Error);
+}
+
+TEST(ComputeVisibility, CloudWithoutNormalsSkipsStageOneWithAWarning) {
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 5000, 8);
+  s.normals.clear();
+  VisibilityResult r = compute_visibility(sphere_camera(), view(s));
+  EXPECT_EQ(r.stats.back_points, 0u);
+  ASSERT_EQ(r.warnings.size(), 1u);
+  EXPECT_NE(r.warnings[0].find("no normals"), std::string::npos);
+}
+
+TEST(ComputeVisibility, EmptyCloudAndBadArrays) {
+  VisibilityResult r = compute_visibility(sphere_camera(), PointsView{});
+  EXPECT_EQ(r.stats.points_in, 0u);
+  EXPECT_TRUE(r.visible.empty());
+  std::vector<Vec3f> pos(3), nrm(2);
+  PointsView bad{pos, nrm, {}};
+  try {
+    compute_visibility(sphere_camera(), bad);
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("2 normals for 3 points"), std::string::npos);
+  }
+}
+
+TEST(PointSpacing, GridSpacingIsRecovered) {
+  PointCloud g = test::grid_plane(0, 9.9f, 0, 4.9f, 1, 100, 50);  // spacing 0.1
+  EXPECT_NEAR(estimate_point_spacing(g.positions), 0.1, 1e-5);
+  EXPECT_EQ(estimate_point_spacing(std::vector<Vec3f>{{1, 2, 3}}), 0.0);
+}
+
+}  // namespace
+}  // namespace pointvis
