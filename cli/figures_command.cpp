@@ -46,7 +46,7 @@ const FigureSpec kFigures[] = {
      "After the window filter (section 2.6): the hidden points removed; their pixels show the background.",
      {true, true, true}, GapMode::hide},
     {8, "final, gaps filled",
-     "Final image (Figure 8): hidden points replaced by inserted points on the front surface, with "
+     "Final image: hidden points replaced by inserted points on the front surface, with "
      "normals from four neighbours (Figure 5), shaded.",
      {true, true, true}, GapMode::fill},
 };
@@ -115,6 +115,7 @@ struct ModelResult {
   std::string name, input;
   std::size_t points = 0;
   int pixel_scale = 1;
+  int splat_size = 1;
   int visibility_width = 0, visibility_height = 0;
   std::vector<FigureResult> figures;
 };
@@ -153,7 +154,7 @@ std::string index_html(const std::vector<ModelResult>& models, const ImageSize& 
     h << "<section>\n<h2>" << html_escape(m.name) << " (" << m.points << " points)</h2>\n"
       << "<p>Visibility computed at " << m.visibility_width << "&times;" << m.visibility_height
       << " pixels (about one point per pixel, as the paper's rules assume); each point drawn "
-      << m.pixel_scale << " image pixel" << (m.pixel_scale > 1 ? "s" : "") << " across.</p>\n<div class=\"row\">\n";
+      << m.splat_size << " image pixel" << (m.splat_size > 1 ? "s" : "") << " across.</p>\n<div class=\"row\">\n";
     for (const auto& f : m.figures) {
       h << "<figure><img src=\"" << html_escape(f.file) << "\" alt=\"" << html_escape(m.name) << ", Figure "
         << f.spec->number << ": " << f.spec->title << "\" width=\"" << size.width << "\" height=\"" << size.height
@@ -252,6 +253,7 @@ int run_figures(const FiguresOptions& o, const std::string& exe_path, std::ostre
       int block = static_cast<int>(std::ceil(std::max(sx, sy)));
       render.splat_size = block > 1 ? block + 1 : 1;
       render.splat_shape = SplatShape::square;
+      model.splat_size = render.splat_size;
       FigureResult figure{&spec, model.name + "_fig" + std::to_string(spec.number) + ".png", result.stats};
       write_png((dir / figure.file).string(), render_visibility(image_camera, cloud, result, spec.gaps, render));
       figures_json.push_back({{"figure", spec.number},
@@ -268,6 +270,7 @@ int run_figures(const FiguresOptions& o, const std::string& exe_path, std::ostre
                             {"input", input},
                             {"points", cloud.size()},
                             {"pixel_scale", model.pixel_scale},
+                            {"splat_size", model.splat_size},
                             {"visibility_camera", camera_to_json_value(camera)},
                             {"image_camera", camera_to_json_value(image_camera)},
                             {"figures", figures_json},

@@ -11,3 +11,10 @@ set_target_properties(pointvis PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(pointvis
   PRIVATE pointvis_warnings nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader PkgConfig::STB
   PUBLIC pointvis_sanitizers Threads::Threads)
+# Normal estimation (src/normals): KD-tree and 3x3 eigen solver, both header-only, private.
+find_package(nanoflann REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+target_link_libraries(pointvis PRIVATE nanoflann::nanoflann Eigen3::Eigen)
+# Ray-cast ground truth (src/eval): Embree 3 from Debian's libembree-dev, private.
+find_package(embree 3 REQUIRED)
+target_link_libraries(pointvis PRIVATE embree)

@@ -16,6 +16,14 @@
 //   angles within one pixel, by far less than a point spacing.)
 // - Look-at cameras: the image's up is `up` projected onto the image plane; `fov_y_deg` is the
 //   full vertical field of view; square pixels; principal point at the image centre.
+// - Orthographic cameras (Projection::orthographic): u = fx * x + cx, v = fy * y + cy with fx, fy
+//   in pixels per world unit; depth is still camera z, and only points with z > 0 (in front of
+//   the camera's plane) are seen. Every viewing ray is parallel to +z.
+// - Lens distortion (perspective only), the OpenCV / COLMAP "OPENCV" model (k3 as in OpenCV's
+//   five-coefficient form): with x = X/Z, y = Y/Z and r2 = x^2 + y^2,
+//   x' = x (1 + k1 r2 + k2 r2^2 + k3 r2^3) + 2 p1 x y + p2 (r2 + 2 x^2),
+//   y' = y (1 + k1 r2 + k2 r2^2 + k3 r2^3) + p1 (r2 + 2 y^2) + 2 p2 x y,  u = fx x' + cx, v = fy y' + cy.
+//   COLMAP's SIMPLE_RADIAL and RADIAL are this with fewer coefficients.
 #pragma once
 
 #include <array>
@@ -27,11 +35,21 @@
 
 namespace pointvis {
 
+enum class Projection { perspective, orthographic };
+
+/// Lens distortion coefficients (all zero: none). See the top of this file.
+struct Distortion {
+  double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
+  bool any() const { return k1 != 0 || k2 != 0 || k3 != 0 || p1 != 0 || p2 != 0; }
+};
+
 struct Camera {
   int width = 0;   ///< pixels
   int height = 0;  ///< pixels
   double fx = 0, fy = 0, cx = 0, cy = 0;
   std::array<double, 16> world_to_camera{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  Projection projection = Projection::perspective;
+  Distortion distortion;
 };
 
 /// Largest width or height accepted, and largest pixel count (2^28, about 16k x 16k).
@@ -45,6 +63,8 @@ struct LookAt {
   double fov_y_deg = 40;
   int width = 1024;
   int height = 1024;
+  /// > 0: an orthographic camera showing this many world units vertically (fov_y_deg unused).
+  double ortho_height = 0;
 };
 
 /// Throws Error(bad_argument) naming the problem: eye == target, up parallel to the view
@@ -60,8 +80,21 @@ Camera make_pinhole_camera(int width, int height, double fx, double fy, double c
 /// Checks a Camera built by hand; the same rules as make_pinhole_camera.
 void validate_camera(const Camera& camera);
 
-/// Camera centre in world coordinates.
+/// Camera centre in world coordinates (for an orthographic camera: the origin of its plane).
 Vec3d eye_position(const Camera& camera);
+/// Unit direction from a world point towards the camera along its viewing ray: towards the eye
+/// for a perspective camera, -view_direction for an orthographic one. The paper's V.
+Vec3d direction_to_camera(const Camera& camera, Vec3d world);
+
+/// direction_to_camera for hot loops, in float and not normalised: eye - p for a perspective
+/// camera, the constant -view_direction for an orthographic one.
+struct TowardsCamera {
+  Vec3f eye;
+  Vec3f constant;
+  bool orthographic = false;
+  Vec3f operator()(Vec3f p) const { return orthographic ? constant : eye - p; }
+};
+TowardsCamera towards_camera(const Camera& camera);
 /// Unit viewing direction (+z of the camera) in world coordinates.
 Vec3d view_direction(const Camera& camera);
 
@@ -70,23 +103,49 @@ Vec3d to_camera(const Camera& camera, Vec3d world);
 /// Camera frame -> world.
 Vec3d to_world(const Camera& camera, Vec3d cam);
 
-/// The camera's projection folded into one float 3x4 matrix P = K [R t], so the hot loops
-/// compute (a, b, z) = P (x, y, z, 1) and u = a / z, v = b / z.
+/// The camera's projection folded into float rows for the hot loops. Without distortion,
+/// (a, b, w, z) = M (x, y, z, 1), u = a / w, v = b / w, depth = z: for a perspective camera
+/// rows 0-1 are K [R t] and w = z; for an orthographic one w = 1. With distortion, rows 0-2 are
+/// [R t] (the camera frame) and the lens model of the top of this file follows.
 struct ProjectionMatrix {
-  float m[12];
+  float m[16];
+  bool distorted = false;
+  float fx = 0, fy = 0, cx = 0, cy = 0;
+  float k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
 };
 ProjectionMatrix projection_matrix(const Camera& camera);
+
+/// Image coordinates and depth of p in float arithmetic; false when p is not in front of the
+/// camera (depth <= 0), and then u, v are unset.
+inline bool project_image(const ProjectionMatrix& P, Vec3f p, float& u, float& v, float& depth) {
+  const float* m = P.m;
+  const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
+  if (!(z > 0)) return false;
+  const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
+  const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
+  const float w = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
+  if (!P.distorted) {
+    u = a / w;
+    v = b / w;
+  } else {
+    const float x = a / w, y = b / w, r2 = x * x + y * y;
+    const float radial = 1 + r2 * (P.k1 + r2 * (P.k2 + r2 * P.k3));
+    const float xd = x * radial + 2 * P.p1 * x * y + P.p2 * (r2 + 2 * x * x);
+    const float yd = y * radial + P.p1 * (r2 + 2 * y * y) + 2 * P.p2 * x * y;
+    u = P.fx * xd + P.cx;
+    v = P.fy * yd + P.cy;
+  }
+  depth = z;
+  return true;
+}
 
 /// The one definition of "which pixel", in the float arithmetic every hot loop uses: projects p,
 /// and when it lies in front of the camera (z > 0) and inside the image, stores its pixel index
 /// (y * width + x) and depth and returns true. pixel_of() is this same computation.
 inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, Vec3f p,
                              std::uint32_t& pixel, float& depth) {
-  const float* m = P.m;
-  float z = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
-  if (!(z > 0)) return false;
-  float u = (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]) / z;
-  float v = (m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7]) / z;
+  float u, v, z;
+  if (!project_image(P, p, u, v, z)) return false;
   if (!(u >= 0 && v >= 0 && u < static_cast<float>(width) && v < static_cast<float>(height))) return false;
   // u < width in float can still truncate to width when width is not exactly representable
   // near u; clamp so the index is always inside the image.
@@ -120,7 +179,10 @@ Camera frame_bounds(Vec3f lo, Vec3f hi, int width, int height, double fov_y_deg 
 ///   {"width":W,"height":H,"eye":[x,y,z],"target":[x,y,z],"up":[0,1,0],"fov_y_deg":40}
 /// or the intrinsics form
 ///   {"width":W,"height":H,"fx":..,"fy":..,"cx":..,"cy":..,"world_to_camera":[16 numbers, row-major]}.
-/// "up" defaults to [0,1,0] and "fov_y_deg" to 40. Unknown keys are ignored. Missing keys, keys of
+/// "up" defaults to [0,1,0] and "fov_y_deg" to 40. Optional in both forms:
+/// "projection": "perspective" (default) or "orthographic" (look-at form: with "ortho_height", the
+/// world units seen vertically, instead of "fov_y_deg"); in the intrinsics form
+/// "distortion": {"k1":..,"k2":..,"k3":..,"p1":..,"p2":..} (missing coefficients are 0). Unknown keys are ignored. Missing keys, keys of
 /// both forms at once, wrong types or bad values throw Error(bad_input) naming the key and `source`.
 Camera camera_from_json(const std::string& json_text, const std::string& source = "<camera json>");
 /// Reads a file holding one camera object, or a JSON list of them (then throws unless it has one).

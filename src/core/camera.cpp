@@ -60,6 +60,11 @@ void validate_camera(const Camera& c) {
   double det = r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0]) +
                r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]);
   if (det < 0) throw_bad_argument("world_to_camera rotation block is a reflection (determinant -1); expected a rotation");
+  const Distortion& d = c.distortion;
+  for (double k : {d.k1, d.k2, d.k3, d.p1, d.p2})
+    if (!std::isfinite(k)) throw_bad_argument("a distortion coefficient is NaN or infinite");
+  if (c.projection == Projection::orthographic && d.any())
+    throw_bad_argument("lens distortion is only supported for perspective cameras");
 }
 
 Camera make_pinhole_camera(int width, int height, double fx, double fy, double cx, double cy,
@@ -99,8 +104,14 @@ Camera make_look_at_camera(const LookAt& la) {
   Camera c;
   c.width = la.width;
   c.height = la.height;
-  double half = std::tan(la.fov_y_deg * std::numbers::pi / 360.0);
-  c.fy = 0.5 * la.height / half;
+  if (la.ortho_height != 0) {
+    if (!(std::isfinite(la.ortho_height) && la.ortho_height > 0))
+      throw_bad_argument("ortho_height = " + fmt(la.ortho_height) + " must be a positive number of world units");
+    c.projection = Projection::orthographic;
+    c.fy = la.height / la.ortho_height;
+  } else {
+    c.fy = 0.5 * la.height / std::tan(la.fov_y_deg * std::numbers::pi / 360.0);
+  }
   c.fx = c.fy;
   c.cx = 0.5 * la.width;
   c.cy = 0.5 * la.height;
@@ -138,26 +149,87 @@ Vec3d view_direction(const Camera& c) {
   return normalize(Vec3d{m[8], m[9], m[10]});
 }
 
+Vec3d direction_to_camera(const Camera& c, Vec3d world) {
+  if (c.projection == Projection::orthographic) return view_direction(c) * -1.0;
+  return normalize(eye_position(c) - world);
+}
+
+TowardsCamera towards_camera(const Camera& c) {
+  TowardsCamera t;
+  t.orthographic = c.projection == Projection::orthographic;
+  t.eye = to_float(eye_position(c));
+  t.constant = to_float(view_direction(c) * -1.0);
+  return t;
+}
+
 ProjectionMatrix projection_matrix(const Camera& c) {
   const auto& m = c.world_to_camera;
   ProjectionMatrix p{};
-  for (int col = 0; col < 4; ++col) {
-    double r0 = m[static_cast<std::size_t>(col)], r1 = m[static_cast<std::size_t>(4 + col)],
-           r2 = m[static_cast<std::size_t>(8 + col)];
-    p.m[col] = static_cast<float>(c.fx * r0 + c.cx * r2);
-    p.m[4 + col] = static_cast<float>(c.fy * r1 + c.cy * r2);
-    p.m[8 + col] = static_cast<float>(r2);
+  const bool ortho = c.projection == Projection::orthographic;
+  p.distorted = c.distortion.any();
+  for (std::size_t col = 0; col < 4; ++col) {
+    const double r0 = m[col], r1 = m[4 + col], r2 = m[8 + col];
+    const double w = ortho ? (col == 3 ? 1.0 : 0.0) : r2;  // the divisor row
+    if (p.distorted) {
+      p.m[col] = static_cast<float>(r0);
+      p.m[4 + col] = static_cast<float>(r1);
+    } else {
+      p.m[col] = static_cast<float>(c.fx * r0 + c.cx * w);
+      p.m[4 + col] = static_cast<float>(c.fy * r1 + c.cy * w);
+    }
+    p.m[8 + col] = static_cast<float>(w);
+    p.m[12 + col] = static_cast<float>(r2);
   }
+  p.fx = static_cast<float>(c.fx);
+  p.fy = static_cast<float>(c.fy);
+  p.cx = static_cast<float>(c.cx);
+  p.cy = static_cast<float>(c.cy);
+  p.k1 = static_cast<float>(c.distortion.k1);
+  p.k2 = static_cast<float>(c.distortion.k2);
+  p.k3 = static_cast<float>(c.distortion.k3);
+  p.p1 = static_cast<float>(c.distortion.p1);
+  p.p2 = static_cast<float>(c.distortion.p2);
   return p;
 }
+
+namespace {
+
+void distort(const Distortion& d, double x, double y, double& xd, double& yd) {
+  const double r2 = x * x + y * y;
+  const double radial = 1 + r2 * (d.k1 + r2 * (d.k2 + r2 * d.k3));
+  xd = x * radial + 2 * d.p1 * x * y + d.p2 * (r2 + 2 * x * x);
+  yd = y * radial + d.p1 * (r2 + 2 * y * y) + 2 * d.p2 * x * y;
+}
+
+// Inverts distort() by fixed-point iteration, as OpenCV's undistortPoints does; converges for
+// the moderate distortion of real lenses within the image.
+void undistort(const Distortion& d, double xd, double yd, double& x, double& y) {
+  x = xd;
+  y = yd;
+  for (int it = 0; it < 50; ++it) {
+    double px, py;
+    distort(d, x, y, px, py);
+    const double ex = px - xd, ey = py - yd;
+    x -= ex;
+    y -= ey;
+    if (std::abs(ex) + std::abs(ey) < 1e-14) break;
+  }
+}
+
+}  // namespace
 
 ImagePoint project(const Camera& c, Vec3d world) {
   Vec3d q = to_camera(c, world);
   ImagePoint ip;
   ip.depth = q.z;
-  if (q.z > 0) {
-    ip.u = c.fx * q.x / q.z + c.cx;
-    ip.v = c.fy * q.y / q.z + c.cy;
+  if (c.projection == Projection::orthographic) {
+    ip.u = c.fx * q.x + c.cx;
+    ip.v = c.fy * q.y + c.cy;
+  } else if (q.z > 0) {
+    double x = q.x / q.z, y = q.y / q.z;
+    if (c.distortion.any()) distort(c.distortion, x, y, x, y);
+    ip.u = c.fx * x + c.cx;
+    ip.v = c.fy * y + c.cy;
   }
   return ip;
 }
@@ -170,8 +242,10 @@ long long pixel_of(const Camera& c, Vec3d world) {
 }
 
 Vec3d unproject(const Camera& c, double u, double v, double depth) {
-  Vec3d q{(u - c.cx) / c.fx * depth, (v - c.cy) / c.fy * depth, depth};
-  return to_world(c, q);
+  double x = (u - c.cx) / c.fx, y = (v - c.cy) / c.fy;
+  if (c.projection == Projection::orthographic) return to_world(c, {x, y, depth});
+  if (c.distortion.any()) undistort(c.distortion, x, y, x, y);
+  return to_world(c, {x * depth, y * depth, depth});
 }
 
 Camera frame_bounds(Vec3f lo, Vec3f hi, int width, int height, double fov_y_deg, Vec3d from, Vec3d up) {

@@ -69,8 +69,8 @@ Vec3d vec3(const json& obj, const char* key, const Context& ctx) {
 
 Camera camera_from_object(const json& obj, const Context& ctx) {
   if (!obj.is_object()) fail(ctx, "expected a camera object {...}, got " + obj.dump().substr(0, 80));
-  static constexpr const char* kLookAtKeys[] = {"eye", "target", "up", "fov_y_deg"};
-  static constexpr const char* kPinholeKeys[] = {"fx", "fy", "cx", "cy", "world_to_camera"};
+  static constexpr const char* kLookAtKeys[] = {"eye", "target", "up", "fov_y_deg", "ortho_height"};
+  static constexpr const char* kPinholeKeys[] = {"fx", "fy", "cx", "cy", "world_to_camera", "distortion"};
   std::string look_at_key, pinhole_key;
   for (const char* k : kLookAtKeys)
     if (obj.contains(k) && look_at_key.empty()) look_at_key = k;
@@ -81,12 +81,36 @@ Camera camera_from_object(const json& obj, const Context& ctx) {
                   "\" (intrinsics form); use one form");
   int width = image_side(obj, "width", ctx);
   int height = image_side(obj, "height", ctx);
+  Projection projection = Projection::perspective;
+  if (obj.contains("projection")) {
+    const json& p = obj.at("projection");
+    if (p == "orthographic")
+      projection = Projection::orthographic;
+    else if (p != "perspective")
+      fail(ctx, "key \"projection\" must be \"perspective\" or \"orthographic\", got " + p.dump());
+  }
   try {
     if (!pinhole_key.empty()) {
-      for (const char* k : kPinholeKeys)
+      for (const char* k : {"fx", "fy", "cx", "cy", "world_to_camera"})
         if (!obj.contains(k)) fail(ctx, std::string("missing key \"") + k + "\" (intrinsics form needs fx, fy, cx, cy, world_to_camera)");
-      return make_pinhole_camera(width, height, number(obj, "fx", ctx), number(obj, "fy", ctx), number(obj, "cx", ctx),
-                                 number(obj, "cy", ctx), numbers<16>(obj, "world_to_camera", ctx));
+      Camera c;
+      c.width = width;
+      c.height = height;
+      c.fx = number(obj, "fx", ctx);
+      c.fy = number(obj, "fy", ctx);
+      c.cx = number(obj, "cx", ctx);
+      c.cy = number(obj, "cy", ctx);
+      c.world_to_camera = numbers<16>(obj, "world_to_camera", ctx);
+      c.projection = projection;
+      if (obj.contains("distortion")) {
+        const json& d = obj.at("distortion");
+        if (!d.is_object()) fail(ctx, "key \"distortion\" must be an object {\"k1\":..,\"k2\":..,\"k3\":..,\"p1\":..,\"p2\":..}");
+        for (const auto& [name, target] : {std::pair<const char*, double*>{"k1", &c.distortion.k1}, {"k2", &c.distortion.k2},
+                                           {"k3", &c.distortion.k3}, {"p1", &c.distortion.p1}, {"p2", &c.distortion.p2}})
+          if (d.contains(name)) *target = number(d, name, ctx);
+      }
+      validate_camera(c);
+      return c;
     }
     for (const char* k : {"eye", "target"})
       if (!obj.contains(k))
@@ -99,6 +123,13 @@ Camera camera_from_object(const json& obj, const Context& ctx) {
     la.target = vec3(obj, "target", ctx);
     if (obj.contains("up")) la.up = vec3(obj, "up", ctx);
     if (obj.contains("fov_y_deg")) la.fov_y_deg = number(obj, "fov_y_deg", ctx);
+    if (projection == Projection::orthographic) {
+      if (!obj.contains("ortho_height"))
+        fail(ctx, "missing key \"ortho_height\" (an orthographic look-at camera needs the world height it shows)");
+      la.ortho_height = number(obj, "ortho_height", ctx);
+    } else if (obj.contains("ortho_height")) {
+      fail(ctx, "key \"ortho_height\" needs \"projection\": \"orthographic\"");
+    }
     return make_look_at_camera(la);
   } catch (const Error& e) {
     if (e.kind() == ErrorKind::bad_argument) fail(ctx, e.message());
@@ -165,7 +196,13 @@ std::string camera_to_json(const Camera& c) {
     << ",\"fy\":" << shortest(c.fy) << ",\"cx\":" << shortest(c.cx) << ",\"cy\":" << shortest(c.cy)
     << ",\"world_to_camera\":[";
   for (std::size_t i = 0; i < 16; ++i) s << (i ? "," : "") << shortest(c.world_to_camera[i]);
-  s << "]}";
+  s << "]";
+  if (c.projection == Projection::orthographic) s << ",\"projection\":\"orthographic\"";
+  if (c.distortion.any())
+    s << ",\"distortion\":{\"k1\":" << shortest(c.distortion.k1) << ",\"k2\":" << shortest(c.distortion.k2)
+      << ",\"k3\":" << shortest(c.distortion.k3) << ",\"p1\":" << shortest(c.distortion.p1)
+      << ",\"p2\":" << shortest(c.distortion.p2) << "}";
+  s << "}";
   return s.str();
 }
 

@@ -57,13 +57,16 @@ std::string quoted(std::string_view token) {
 }
 
 /// A finite number that fits a float; what tinyobjloader will then read from the same token.
-double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
+long double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
   std::string_view digits = token;
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
-  double value = 0;
+  // long double so that only absurd exponents are out of its range; tinyobjloader reads doubles,
+  // and below 2^128 - 2^103 a double rounds to a finite float.
+  constexpr long double kFloatRoundsToInfinity = 0x1.ffffffp127L;
+  long double value = 0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
   if (ec != std::errc() || end != digits.data() + digits.size() || !std::isfinite(value) ||
-      std::fabs(value) > std::numeric_limits<float>::max())
+      !(std::fabs(value) < kFloatRoundsToInfinity))
     fail_at_line(path, line, what + " is " + quoted(token) + "; expected a finite number");
   return value;
 }
@@ -127,7 +130,7 @@ ObjScan scan_obj_text(std::string_view text, const std::string& path) {
       static constexpr const char* kNames[6] = {"x", "y", "z", "r", "g", "b"};
       for (std::size_t i = 0; i < tokens.size(); ++i) {
         const std::string name = tokens.size() == 4 && i == 3 ? "w" : kNames[i];
-        const double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
+        const long double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
         if (i >= 3 && tokens.size() == 6 && !(value >= 0 && value <= 1))
           fail_at_line(path, line_number, vertex + " colour " + name + " is " + quoted(tokens[i]) +
                                               "; expected a number in [0, 1]");
@@ -153,6 +156,12 @@ ObjScan scan_obj_text(std::string_view text, const std::string& path) {
     }
   }
   return scan;
+}
+
+bool fits_float(Vec3d v) {
+  constexpr double kFloatRoundsToInfinity = 0x1.ffffffp127;
+  return std::fabs(v.x) < kFloatRoundsToInfinity && std::fabs(v.y) < kFloatRoundsToInfinity &&
+         std::fabs(v.z) < kFloatRoundsToInfinity;
 }
 
 std::uint8_t channel_from_unit(double c) {
@@ -188,14 +197,16 @@ Mesh read_obj(const std::string& path) {
   mesh.positions.reserve(vertex_count);
   for (std::size_t i = 0; i < vertex_count; ++i) {
     const Vec3d p{attrib.vertices[3 * i], attrib.vertices[3 * i + 1], attrib.vertices[3 * i + 2]};
-    mesh.positions.push_back(to_float(p));
-    if (!is_finite(mesh.positions.back())) {
+    // The first pass checked the text; this guards the cast against tinyobjloader rounding a
+    // value at the very edge of the float range differently.
+    if (!fits_float(p)) {
       ErrorLocation where;
       where.file = path;
       where.element = static_cast<std::int64_t>(i);
       where.element_name = "vertex";
-      throw_bad_input(where, "position is not finite; expected finite coordinates");
+      throw_bad_input(where, "position is not finite as a float; expected finite coordinates");
     }
+    mesh.positions.push_back(to_float(p));
   }
   // tinyobjloader keeps colours only when every vertex line had them.
   if (attrib.colors.size() == attrib.vertices.size() && vertex_count > 0) {
@@ -268,7 +279,8 @@ Mesh read_obj(const std::string& path) {
         break;
       }
       const std::size_t n = 3 * static_cast<std::size_t>(normal_of_vertex[i]);
-      const Vec3f normal = to_float(Vec3d{attrib.normals[n], attrib.normals[n + 1], attrib.normals[n + 2]});
+      const Vec3d wide{attrib.normals[n], attrib.normals[n + 1], attrib.normals[n + 2]};
+      const Vec3f normal = fits_float(wide) ? to_float(wide) : Vec3f{};
       if (normal.x == 0 && normal.y == 0 && normal.z == 0) normals_per_vertex = false;
       mesh.normals.push_back(normal);
     }

@@ -609,7 +609,9 @@ size_t skip_binary_element(const Context& c, const PlyElement& element, size_t o
   return offset;
 }
 
-// The fast path: fixed-size records, decoded one property column at a time.
+// The fast path: fixed-size records, decoded one property column at a time. The columns are
+// taken in blocks of records small enough to stay in cache, so the record bytes come from memory
+// once however many properties there are.
 template <bool kSwap>
 size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t offset, PointCloud& cloud) {
   const VertexRoles& roles = c.plan.roles;
@@ -621,17 +623,21 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
   const std::byte* base = c.bytes.data() + offset;
   auto column = [&](int p) { return base + property_offset[static_cast<size_t>(p)]; };
   auto type_of = [&](int p) { return vertex.properties[static_cast<size_t>(p)].type; };
+  auto packed_floats = [&](const std::array<int, 3>& props) {
+    return !kSwap && type_of(props[0]) == ScalarType::float32 && type_of(props[1]) == ScalarType::float32 &&
+           type_of(props[2]) == ScalarType::float32 && column(props[1]) == column(props[0]) + 4 &&
+           column(props[2]) == column(props[0]) + 8;
+  };
+  const bool positions_packed = packed_floats(roles.position);
+  const bool normals_packed = cloud.has_normals() && packed_floats(roles.normal);
 
-  auto read_vec3 = [&](const std::array<int, 3>& props, std::vector<Vec3f>& out) {
-    const bool packed_floats = !kSwap && type_of(props[0]) == ScalarType::float32 &&
-                               type_of(props[1]) == ScalarType::float32 && type_of(props[2]) == ScalarType::float32 &&
-                               column(props[1]) == column(props[0]) + 4 && column(props[2]) == column(props[0]) + 8;
-    if (packed_floats) {
+  auto read_vec3 = [&](const std::array<int, 3>& props, bool packed, Vec3f* out, size_t begin, size_t end) {
+    if (packed) {
+      const std::byte* from = column(props[0]);
       if (stride == sizeof(Vec3f)) {
-        std::memcpy(out.data(), column(props[0]), n * sizeof(Vec3f));
+        std::memcpy(out + begin, from + begin * stride, (end - begin) * sizeof(Vec3f));
       } else {
-        const std::byte* from = column(props[0]);
-        for (size_t i = 0; i < n; ++i) std::memcpy(&out[i], from + i * stride, sizeof(Vec3f));
+        for (size_t i = begin; i < end; ++i) std::memcpy(out + i, from + i * stride, sizeof(Vec3f));
       }
       return;
     }
@@ -639,29 +645,36 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
       with_type(type_of(props[a]), [&]<class T>() {
         const std::byte* from = column(props[a]);
         float Vec3f::*axis = kAxes[a];
-        for (size_t i = 0; i < n; ++i) out[i].*axis = static_cast<float>(load<T, kSwap>(from + i * stride));
+        for (size_t i = begin; i < end; ++i) out[i].*axis = static_cast<float>(load<T, kSwap>(from + i * stride));
       });
   };
-  read_vec3(roles.position, cloud.positions);
-  if (cloud.has_normals()) read_vec3(roles.normal, cloud.normals);
-  if (cloud.has_colors())
-    for (size_t ch = 0; ch < 3; ++ch)
-      with_type(type_of(roles.color[ch]), [&]<class T>() {
-        const std::byte* from = column(roles.color[ch]);
-        std::uint8_t Rgb8::*channel = kChannels[ch];
-        for (size_t i = 0; i < n; ++i) cloud.colors[i].*channel = color_byte<T>(load<T, kSwap>(from + i * stride));
-      });
-  for (size_t k = 0; k < roles.extras.size(); ++k)
-    with_type(type_of(roles.extras[k]), [&]<class T>() {
-      const std::byte* from = column(roles.extras[k]);
-      double* values = cloud.extra[k].values.data();
-      for (size_t i = 0; i < n; ++i) values[i] = static_cast<double>(load<T, kSwap>(from + i * stride));
-    });
 
-  for (size_t i = 0; i < n; ++i)
-    check_vertex(cloud, i, [&] {
-      return location(c.file, -1, "vertex", static_cast<std::int64_t>(i), static_cast<std::int64_t>(offset + i * stride));
-    });
+  constexpr size_t kBlockBytes = 64 * 1024;
+  const size_t block = std::max<size_t>(1, kBlockBytes / std::max<size_t>(1, stride));
+  for (size_t begin = 0; begin < n; begin += block) {
+    const size_t end = std::min(n, begin + block);
+    read_vec3(roles.position, positions_packed, cloud.positions.data(), begin, end);
+    if (cloud.has_normals()) read_vec3(roles.normal, normals_packed, cloud.normals.data(), begin, end);
+    if (cloud.has_colors())
+      for (size_t ch = 0; ch < 3; ++ch)
+        with_type(type_of(roles.color[ch]), [&]<class T>() {
+          const std::byte* from = column(roles.color[ch]);
+          std::uint8_t Rgb8::*channel = kChannels[ch];
+          Rgb8* colors = cloud.colors.data();
+          for (size_t i = begin; i < end; ++i) colors[i].*channel = color_byte<T>(load<T, kSwap>(from + i * stride));
+        });
+    for (size_t k = 0; k < roles.extras.size(); ++k)
+      with_type(type_of(roles.extras[k]), [&]<class T>() {
+        const std::byte* from = column(roles.extras[k]);
+        double* values = cloud.extra[k].values.data();
+        for (size_t i = begin; i < end; ++i) values[i] = static_cast<double>(load<T, kSwap>(from + i * stride));
+      });
+    for (size_t i = begin; i < end; ++i)
+      check_vertex(cloud, i, [&] {
+        return location(c.file, -1, "vertex", static_cast<std::int64_t>(i),
+                        static_cast<std::int64_t>(offset + i * stride));
+      });
+  }
   return offset + n * stride;
 }
 
@@ -684,12 +697,64 @@ size_t read_variable_vertices(const Context& c, const PlyElement& vertex, size_t
   return offset;
 }
 
+[[noreturn]] void fail_face_index(const Context& c, std::uint64_t face, size_t corner, std::int64_t index,
+                                  size_t byte_offset) {
+  throw_bad_input(location(c.file, -1, "face", as_signed(face), static_cast<std::int64_t>(byte_offset)),
+                  "corner " + std::to_string(corner) + " has vertex index " + std::to_string(index) + "; " +
+                      index_range_text(c.plan.vertex_count));
+}
+
+// Faces whose only property is the index list (nearly every mesh file): count and index types are
+// template parameters, triangles take a branch of their own.
+template <bool kSwap, class CountT, class IndexT>
+size_t read_index_only_faces(const Context& c, const PlyElement& face, size_t offset,
+                             std::vector<std::array<std::uint32_t, 3>>& triangles) {
+  const std::byte* data = c.bytes.data();
+  const size_t size = c.bytes.size();
+  const std::uint64_t vertex_count = c.plan.vertex_count;
+  std::vector<std::uint32_t> corners;
+  auto corner = [&](std::uint64_t f, const std::byte* items, size_t items_offset, size_t k) {
+    const IndexT v = load<IndexT, kSwap>(items + k * sizeof(IndexT));
+    bool in_range = static_cast<std::uint64_t>(v) < vertex_count;
+    if constexpr (std::is_signed_v<IndexT>) in_range = in_range && v >= 0;
+    if (!in_range) [[unlikely]]
+      fail_face_index(c, f, k, static_cast<std::int64_t>(v), items_offset + k * sizeof(IndexT));
+    return static_cast<std::uint32_t>(v);
+  };
+  for (std::uint64_t f = 0; f < face.count; ++f) {
+    if (sizeof(CountT) > size - offset) fail_truncated(c, face, f, offset, sizeof(CountT));
+    const CountT raw_count = load<CountT, kSwap>(data + offset);
+    if (raw_count < 3) [[unlikely]]
+      throw_bad_input(location(c.file, -1, "face", as_signed(f), static_cast<std::int64_t>(offset)),
+                      "has " + std::to_string(raw_count) + " corners; expected at least 3");
+    const auto count = static_cast<size_t>(raw_count);
+    offset += sizeof(CountT);
+    if (count * sizeof(IndexT) > size - offset) fail_truncated(c, face, f, offset, count * sizeof(IndexT));
+    const std::byte* items = data + offset;
+    if (count == 3) {
+      triangles.push_back({corner(f, items, offset, 0), corner(f, items, offset, 1), corner(f, items, offset, 2)});
+    } else {
+      corners.resize(count);
+      for (size_t k = 0; k < count; ++k) corners[k] = corner(f, items, offset, k);
+      append_fan(corners, triangles);
+    }
+    offset += count * sizeof(IndexT);
+  }
+  return offset;
+}
+
 template <bool kSwap>
 size_t read_binary_faces(const Context& c, const PlyElement& face, size_t offset,
                          std::vector<std::array<std::uint32_t, 3>>& triangles) {
   const size_t index_property = static_cast<size_t>(c.plan.face_indices);
   const ScalarType index_type = face.properties[index_property].type;
   const std::uint64_t vertex_count = c.plan.vertex_count;
+  if (face.properties.size() == 1)
+    return with_integer_type(face.properties[0].count_type, [&]<class CountT>() {
+      return with_integer_type(index_type, [&]<class IndexT>() {
+        return read_index_only_faces<kSwap, CountT, IndexT>(c, face, offset, triangles);
+      });
+    });
   std::vector<std::uint32_t> corners;
   auto ignore_scalar = [](size_t, const std::byte*) {};
   for (std::uint64_t f = 0; f < face.count; ++f) {
@@ -708,10 +773,7 @@ size_t read_binary_faces(const Context& c, const PlyElement& face, size_t offset
               bool in_range = static_cast<std::uint64_t>(v) < vertex_count;
               if constexpr (std::is_signed_v<T>) in_range = in_range && v >= 0;
               if (!in_range) [[unlikely]]
-                throw_bad_input(location(c.file, -1, "face", as_signed(f),
-                                         static_cast<std::int64_t>(items_offset + k * sizeof(T))),
-                                "corner " + std::to_string(k) + " has vertex index " + std::to_string(v) + "; " +
-                                    index_range_text(vertex_count));
+                fail_face_index(c, f, k, static_cast<std::int64_t>(v), items_offset + k * sizeof(T));
               corners[k] = static_cast<std::uint32_t>(v);
             }
           });

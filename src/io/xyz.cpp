@@ -12,6 +12,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <tuple>
 #include <vector>
 
 #include "pointvis/error.h"
@@ -80,17 +81,24 @@ float parse_real(std::string_view token, std::size_t column, const LineContext& 
   std::string_view digits = token;
   // from_chars rejects a leading '+', which many writers emit.
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
-  double value = 0;
-  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
+  const char* first = digits.data();
+  const char* last = digits.data() + digits.size();
   const std::string what = std::string("column ") + std::to_string(column + 1) + " (" + column_name(column) + ") ";
-  if (ec == std::errc::result_out_of_range)
-    fail(ctx, what + quoted(token) + " is out of range; expected a finite number");
-  if (ec != std::errc() || end != digits.data() + digits.size())
-    fail(ctx, what + quoted(token) + " is not a number");
+  // Straight to float: rounding through double first could miss the float that write_xyz's
+  // shortest representation names.
+  float value = 0;
+  auto [end, ec] = std::from_chars(first, last, value);
+  if (ec == std::errc::result_out_of_range) {
+    // Too small for a normal float, or too large: tell them apart in long double.
+    long double wide = 0;
+    std::tie(end, ec) = std::from_chars(first, last, wide);
+    if (ec == std::errc() && end == last && std::fabs(wide) < std::numeric_limits<float>::min())
+      return static_cast<float>(wide);  // underflows to a subnormal or zero, as a float would
+    fail(ctx, what + quoted(token) + " does not fit a 32-bit float; expected a finite number");
+  }
+  if (ec != std::errc() || end != last) fail(ctx, what + quoted(token) + " is not a number");
   if (!std::isfinite(value)) fail(ctx, what + "is " + quoted(token) + "; expected a finite number");
-  if (std::fabs(value) > std::numeric_limits<float>::max())
-    fail(ctx, what + quoted(token) + " does not fit a 32-bit float");
-  return static_cast<float>(value);
+  return value;
 }
 
 std::uint8_t parse_channel(std::string_view token, std::size_t column, const LineContext& ctx) {

@@ -60,23 +60,33 @@ std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* i
   check_mesh(mesh);
   // Sums in double: a vertex of a fine mesh collects many small cross products of similar size.
   std::vector<Vec3d> sums(mesh.positions.size());
+  // Sum of the lengths added to each vertex: the scale of the rounding noise in its sum.
+  std::vector<double> magnitudes(mesh.positions.size(), 0.0);
   for (const auto& tri : mesh.triangles) {
     const Vec3d a = to_double(mesh.positions[tri[0]]);
     const Vec3d b = to_double(mesh.positions[tri[1]]);
     const Vec3d c = to_double(mesh.positions[tri[2]]);
     const Vec3d twice_area_normal = cross(b - a, c - a);
-    for (std::uint32_t corner : tri) sums[corner] = sums[corner] + twice_area_normal;
+    const double magnitude = length(twice_area_normal);
+    for (std::uint32_t corner : tri) {
+      sums[corner] = sums[corner] + twice_area_normal;
+      magnitudes[corner] += magnitude;
+    }
   }
+  // Meshes such as the Stanford dragon hold double-sided patches: a triangle listed in both
+  // windings. At a vertex on nothing else the face normals cancel, up to rounding; what is left
+  // has no direction, so a sum far below its terms counts as zero, like a degenerate one.
+  constexpr double kCancelled = 1e-9;
   std::vector<Vec3f> normals(sums.size());
   std::size_t isolated = 0;
   for (std::size_t i = 0; i < sums.size(); ++i) {
-    const Vec3d unit = normalize(sums[i]);
-    // A NaN sum (non-finite positions) is as useless as a zero one.
-    if (!is_finite(unit) || (unit.x == 0 && unit.y == 0 && unit.z == 0)) {
+    const double sum_length = length(sums[i]);
+    // NaN (non-finite positions) fails this test too.
+    if (!(sum_length > kCancelled * magnitudes[i])) {
       ++isolated;
       continue;
     }
-    normals[i] = to_float(unit);
+    normals[i] = to_float(Vec3d{sums[i].x / sum_length, sums[i].y / sum_length, sums[i].z / sum_length});
   }
   if (isolated_vertices) *isolated_vertices = isolated;
   return normals;

@@ -8,11 +8,11 @@ namespace pointvis {
 std::size_t remove_back_points(const Camera& camera, std::span<const Vec3f> positions,
                                std::span<const Vec3f> normals, std::span<std::uint8_t> visible) {
   assert(normals.size() == positions.size() && visible.size() == positions.size());
-  const Vec3f eye = to_float(eye_position(camera));
+  const TowardsCamera towards = towards_camera(camera);
   std::size_t removed = 0;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     // V points from the point to the eye, so V . N < 0 means the normal faces away (the paper's sign).
-    const Vec3f v = eye - positions[i];
+    const Vec3f v = towards(positions[i]);
     const bool back = dot(v, normals[i]) < 0;
     removed += back & (visible[i] != 0);
     visible[i] = back ? 0 : visible[i];

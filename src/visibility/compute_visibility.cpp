@@ -103,21 +103,22 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
     std::vector<float> front = r.depth.depth;
     for (std::size_t p = 0; p < r.hidden_pixels.size(); ++p)
       if (r.hidden_pixels[p]) front[p] = -std::numeric_limits<float>::infinity();
-    const Vec3d eye_d = eye_position(camera);
     for (std::size_t j = 0; j < r.inserted.pixel.size(); ++j)
       front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
     const double spacing = s.surface_tolerance > 0 ? 0 : estimate_point_spacing(points.positions);
     const double f = std::min(camera.fx, camera.fy);
-    const Vec3f eye = to_float(eye_d);
+    const TowardsCamera towards = towards_camera(camera);
     for (std::size_t i = 0; i < n; ++i) {
       if (!candidates[i] || r.visible[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
       std::uint32_t pixel;
       float depth;
       if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
-      double tol = s.surface_tolerance > 0 ? s.surface_tolerance : std::max(2.0 * spacing, 1.5 * depth / f);
+      // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
+      const double footprint = camera.projection == Projection::orthographic ? 1.0 / f : depth / f;
+      double tol = s.surface_tolerance > 0 ? s.surface_tolerance : std::max(2.0 * spacing, 1.5 * footprint);
       if (points.has_normals()) {
         // A surface seen at a grazing angle spans more depth within one pixel.
-        const Vec3f v = normalize(eye - points.positions[i]);
+        const Vec3f v = normalize(towards(points.positions[i]));
         const double c = std::abs(dot(v, normalize(points.normals[i])));
         tol /= std::max(c, 0.25);
       }

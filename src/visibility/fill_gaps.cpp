@@ -38,7 +38,7 @@ InsertedPoints fill_gaps(const Camera& camera, const DepthBuffer& b, std::span<c
     throw_bad_argument("fill search radius " + std::to_string(fill.search_radius) + " is out of range; expected 1..64");
   const int w = b.width, h = b.height, r = window.radius;
   const WindowExtrema e = window_extrema(b, r, false);
-  const Vec3d eye = eye_position(camera);
+  const TowardsCamera towards = towards_camera(camera);
   InsertedPoints out;
   auto index = [w](int x, int y) { return static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x); };
   for (int y = 0; y < h; ++y)
@@ -94,7 +94,7 @@ InsertedPoints fill_gaps(const Camera& camera, const DepthBuffer& b, std::span<c
         n = four_neighbour_normal(pos, points.positions[nearest[0]], points.positions[nearest[1]],
                                   points.positions[nearest[2]], points.positions[nearest[3]]);
       if (!(length(n) > 1e-6f)) n = normal_sum;
-      const Vec3f to_eye = to_float(eye) - pos;
+      const Vec3f to_eye = towards(pos);
       if (!(length(n) > 1e-6f)) n = to_eye;
       n = normalize(n);
       if (dot(n, to_eye) < 0) n = -n;  // the cross products' sign depends on the image's handedness

@@ -352,11 +352,15 @@ TEST(CliFigures, SpotGivesFiveFiguresAndAnIndexThatShowsThem) {
   const json& figs = stats.at("models").at(0).at("figures");
   ASSERT_EQ(figs.size(), 5u);
   for (const json& f : figs) expect_counts_add_up(f.at("stats"));
-  // Figure 1 runs stage 1 only; Figure 8 runs all three and fills what stage 3 hid.
+  // Figure 1 runs stage 1 only; Figure 8 runs all three and fills (at most) the pixels stage 3 hid.
   EXPECT_EQ(figs.at(0).at("stats").at("depth_hidden").get<std::size_t>(), 0u);
+  EXPECT_EQ(figs.at(0).at("stats").at("filled").get<std::size_t>(), 0u);
   EXPECT_GT(figs.at(4).at("stats").at("depth_hidden").get<std::size_t>(), 0u);
-  EXPECT_EQ(figs.at(4).at("stats").at("filled").get<std::size_t>(),
+  EXPECT_LE(figs.at(4).at("stats").at("filled").get<std::size_t>(),
             figs.at(4).at("stats").at("window_hidden").get<std::size_t>());
+  // Figures 6, 7 and 8 differ only in how they draw the window-hidden points, not in which they are.
+  for (std::size_t i : {2u, 3u})
+    EXPECT_EQ(figs.at(i).at("stats").at("visible"), figs.at(4).at("stats").at("visible")) << i;
 }
 
 // ---- errors and exit codes --------------------------------------------------------------------

@@ -160,3 +160,57 @@ TEST(Camera, FrameBoundsSeesTheWholeBox) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+TEST(Camera, OrthographicLookAtHasNoPerspective) {
+  LookAt la;
+  la.eye = {0, 0, 5};
+  la.width = 100;
+  la.height = 100;
+  la.ortho_height = 10;  // 10 pixels per world unit
+  Camera c = make_look_at_camera(la);
+  EXPECT_EQ(c.projection, Projection::orthographic);
+  for (double z : {0.0, -100.0}) {
+    ImagePoint p = project(c, {1, 0, z});
+    EXPECT_NEAR(p.u, 60, 1e-9);
+    EXPECT_NEAR(p.v, 50, 1e-9);
+    EXPECT_NEAR(p.depth, 5 - z, 1e-9);
+  }
+  EXPECT_EQ(pixel_of(c, {1, 0, -100}), 50 * 100 + 60);
+  EXPECT_EQ(pixel_of(c, {1, 0, 6}), -1);  // behind the camera's plane
+  Vec3d q = unproject(c, 60.5, 50.5, 7);
+  EXPECT_NEAR(q.x, 1.05, 1e-9);
+  EXPECT_NEAR(q.y, -0.05, 1e-9);
+  EXPECT_NEAR(q.z, -2, 1e-9);
+  Vec3d towards = direction_to_camera(c, {3, 4, -20});
+  EXPECT_NEAR(towards.z, 1, 1e-12);  // every ray is parallel to the view direction
+}
+
+TEST(Camera, DistortionMovesPointsByTheLensModelAndUnprojectInvertsIt) {
+  Camera c = make_pinhole_camera(200, 200, 100, 100, 100, 100, {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1});
+  c.distortion.k1 = 0.1;
+  validate_camera(c);
+  // x = X/Z = 0.5, y = 0: x' = 0.5 (1 + 0.1 * 0.25) = 0.5125, u = 100 * 0.5125 + 100.
+  ImagePoint p = project(c, {1, 0, 2});
+  EXPECT_NEAR(p.u, 151.25, 1e-9);
+  EXPECT_NEAR(p.v, 100, 1e-9);
+  c.distortion = {0.05, -0.02, 0.001, 0.002, -0.001};
+  for (Vec3d w : {Vec3d{0.3, -0.2, 1.5}, Vec3d{-0.6, 0.5, 2}}) {
+    ImagePoint ip = project(c, w);
+    Vec3d back = unproject(c, ip.u, ip.v, ip.depth);
+    EXPECT_NEAR(back.x, w.x, 1e-9);
+    EXPECT_NEAR(back.y, w.y, 1e-9);
+    // The float hot-loop form agrees with the double one.
+    std::uint32_t pixel;
+    float depth;
+    ASSERT_TRUE(project_to_pixel(projection_matrix(c), c.width, c.height, to_float(w), pixel, depth));
+    EXPECT_EQ(pixel, static_cast<std::uint32_t>(static_cast<int>(ip.v) * 200 + static_cast<int>(ip.u)));
+  }
+  c.projection = Projection::orthographic;
+  EXPECT_THROW(validate_camera(c), Error);
+}
+
+}  // namespace
+}  // namespace pointvis

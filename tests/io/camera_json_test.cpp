@@ -94,3 +94,32 @@ TEST(CameraJson, ListFilesNameTheBadEntry) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+TEST(CameraJson, OrthographicAndDistortionRoundTrip) {
+  Camera o = camera_from_json(
+      R"({"width":32,"height":16,"eye":[0,0,3],"target":[0,0,0],"projection":"orthographic","ortho_height":4})");
+  EXPECT_EQ(o.projection, Projection::orthographic);
+  EXPECT_DOUBLE_EQ(o.fy, 4.0);
+  Camera o2 = camera_from_json(camera_to_json(o));
+  EXPECT_EQ(o2.projection, Projection::orthographic);
+  EXPECT_EQ(o2.world_to_camera, o.world_to_camera);
+  Camera d = camera_from_json(
+      R"({"width":64,"height":64,"fx":50,"fy":50,"cx":32,"cy":32,"world_to_camera":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1],
+          "distortion":{"k1":-0.1,"p2":0.001}})");
+  EXPECT_DOUBLE_EQ(d.distortion.k1, -0.1);
+  EXPECT_DOUBLE_EQ(d.distortion.p2, 0.001);
+  EXPECT_DOUBLE_EQ(d.distortion.k2, 0);
+  Camera d2 = camera_from_json(camera_to_json(d));
+  EXPECT_DOUBLE_EQ(d2.distortion.k1, -0.1);
+  EXPECT_DOUBLE_EQ(d2.distortion.p2, 0.001);
+  EXPECT_THROW(camera_from_json(R"({"width":8,"height":8,"eye":[0,0,3],"target":[0,0,0],"projection":"orthographic"})"),
+               Error);
+  EXPECT_THROW(camera_from_json(R"({"width":8,"height":8,"eye":[0,0,3],"target":[0,0,0],"projection":"fisheye"})"),
+               Error);
+}
+
+}  // namespace
+}  // namespace pointvis

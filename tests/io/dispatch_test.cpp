@@ -23,7 +23,9 @@ std::string tetra_ply(bool with_normals) {
   for (int i = 0; i < 5; ++i) {
     s += positions[i];
     if (with_normals) s += " 0 0 1";
-    s += " " + std::to_string(10 * i) + "\n";
+    s += ' ';
+    s += std::to_string(10 * i);
+    s += '\n';
   }
   s += "3 0 1 3\n3 0 4 1\n3 0 3 4\n3 1 4 3\n";
   return s;

@@ -176,7 +176,7 @@ PointCloud cloud_with_everything() {
   return cloud;
 }
 
-TEST_P(PlyEncodings, PlyRoundTripKeepsEveryAttributeExactly) {
+TEST_P(PlyEncodings, RoundTripKeepsEveryAttributeExactly) {
   const test::TempDir dir;
   const PointCloud cloud = cloud_with_everything();
   std::vector<std::uint8_t> visible(cloud.size());
@@ -212,7 +212,7 @@ TEST_P(PlyEncodings, PlyRoundTripKeepsEveryAttributeExactly) {
   for (std::size_t i = 0; i < visible.size(); ++i) EXPECT_EQ(flags.values[i], visible[i]) << i;
 }
 
-TEST_P(PlyEncodings, PlyRoundTripPositionsOnlyAndEmpty) {
+TEST_P(PlyEncodings, RoundTripPositionsOnlyAndEmpty) {
   const test::TempDir dir;
   PlyWriteOptions options;
   options.format = GetParam();
@@ -230,7 +230,7 @@ TEST_P(PlyEncodings, PlyRoundTripPositionsOnlyAndEmpty) {
   EXPECT_TRUE(read_ply(dir.file("empty.ply")).points.empty());
 }
 
-TEST_P(PlyEncodings, PlyRoundTripMesh) {
+TEST_P(PlyEncodings, RoundTripMesh) {
   const test::TempDir dir;
   Mesh mesh;
   mesh.positions = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0.5f}};
@@ -250,7 +250,7 @@ TEST_P(PlyEncodings, PlyRoundTripMesh) {
 // ---- hand-written files ------------------------------------------------------------------------
 
 // Every type name of both families, integer coordinates, double normals, float colours.
-TEST_P(PlyEncodings, PlyTypesAllScalarTypesConvert) {
+TEST_P(PlyEncodings, AllScalarTypesConvert) {
   const std::string header =
       "comment hand written\n"
       "obj_info from the test\n"
@@ -295,7 +295,7 @@ TEST_P(PlyEncodings, PlyTypesAllScalarTypesConvert) {
   }
 }
 
-TEST_P(PlyEncodings, PlyTypesAnyPropertyOrder) {
+TEST_P(PlyEncodings, AnyPropertyOrder) {
   const std::string header =
       "element vertex 2\n"
       "property float z\nproperty uchar blue\nproperty float ny\nproperty double x\nproperty uchar green\n"
@@ -318,7 +318,7 @@ TEST_P(PlyEncodings, PlyTypesAnyPropertyOrder) {
   EXPECT_EQ(c.extra[0].values, (std::vector<double>{0.5, 0.25}));
 }
 
-TEST_P(PlyEncodings, PlyElementsUnknownOnesAndVertexListsAreSkipped) {
+TEST_P(PlyEncodings, UnknownElementsAndVertexListsAreSkipped) {
   // An unknown element with a list before the vertices, a list inside each vertex record, and an
   // unknown element after: binary lists can only be skipped by reading their counts.
   const std::string header =
@@ -344,7 +344,7 @@ TEST_P(PlyEncodings, PlyElementsUnknownOnesAndVertexListsAreSkipped) {
   EXPECT_TRUE(data.triangles.empty());
 }
 
-TEST_P(PlyEncodings, PlyHeaderAcceptsCrlfLineEndings) {
+TEST_P(PlyEncodings, HeaderAcceptsCrlfLineEndings) {
   std::vector<std::uint8_t> bytes = encode_ply(GetParam(), "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n",
                                                {{f32(1), f32(2), f32(3)}, {f32(4), f32(5), f32(6)}});
   std::vector<std::uint8_t> crlf;
@@ -413,14 +413,14 @@ std::vector<FaceCase> face_cases() {
   return cases;
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTypes, PlyFaces, ::testing::ValuesIn(face_cases()),
+INSTANTIATE_TEST_SUITE_P(PlyAllTypes, PlyFaces, ::testing::ValuesIn(face_cases()),
                          [](const ::testing::TestParamInfo<FaceCase>& face_case) {
                            const FaceCase& c = face_case.param;
                            return std::string(format_name(c.format)) + "_" + ply_name(c.count_type) + "_" +
                                   ply_name(c.index_type);
                          });
 
-INSTANTIATE_TEST_SUITE_P(AllEncodings, PlyEncodings,
+INSTANTIATE_TEST_SUITE_P(PlyAllEncodings, PlyEncodings,
                          ::testing::Values(PlyFormat::ascii, PlyFormat::binary_little_endian,
                                            PlyFormat::binary_big_endian),
                          encoding_label);
@@ -480,7 +480,7 @@ TEST_P(PlyMalformed, ErrorNamesTheFileAndTheProblem) {
 // Line numbers count the corpus files' lines (make_corpus.py); byte offsets count from the end of
 // the header: 12 bytes per float x/y/z vertex, 24 with normals, 13 per uchar/int triangle.
 INSTANTIATE_TEST_SUITE_P(
-    Corpus, PlyMalformed,
+    PlyCorpus, PlyMalformed,
     ::testing::Values(
         CorpusCase{"bad_magic.ply", 1, "", -1, -1, {"magic", "'ply'"}},
         CorpusCase{"unknown_format.ply", 2, "", -1, -1, {"unknown format 'binary_middle_endian'"}},
@@ -503,7 +503,7 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"extra_values_ascii.ply", 9, "vertex", 1, -1, {"more values", "'4'"}},
         CorpusCase{"nan_coordinate_ascii.ply", 9, "vertex", 1, -1, {"coordinate y is NaN"}},
         CorpusCase{"inf_coordinate_binary.ply", -1, "vertex", 2, 24, {"coordinate z is +Inf"}},
-        CorpusCase{"zero_normal_ascii.ply", 9, "vertex", 1, -1, {"zero length"}},
+        CorpusCase{"zero_normal_ascii.ply", 12, "vertex", 1, -1, {"zero length"}},
         CorpusCase{"nan_normal_binary.ply", -1, "vertex", 1, 24, {"normal component nx is NaN"}},
         CorpusCase{"bad_face_index_ascii.ply", 15, "face", 1, -1, {"corner 2 has vertex index 7", "0..3"}},
         CorpusCase{"negative_face_index_binary.ply", -1, "face", 1, 48 + 13 + 1 + 4, {"vertex index -1"}},

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <map>
 #include <cstdint>
 #include <set>
 #include <vector>
@@ -162,15 +164,51 @@ TEST(VertexNormals, MeshVerticesToPointsKeepsTheMeshsOwnNormals) {
   for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(cloud.normals[i], m.normals[i]);
 }
 
-TEST(VertexNormals, DragonVerticesAreThePapersPointCount) {
-  // Section 4 of the paper: the dragon_vrip_res2 cloud has 100,250 points, its vertex count.
+TEST(VertexNormals, DragonVerticesAsPoints) {
+  // The paper's 100,250-point dragon is every vertex of dragon_vrip_res2. mesh_vertices_to_points
+  // keeps those with a surface: not the vertices on no face, and not those whose every face is
+  // listed in both windings (double-sided patches, where the face normals cancel exactly). Both
+  // sets are counted here from the connectivity alone.
   const PlyData ply = read_ply(test::data_path("dragon_res2.ply"));
+  EXPECT_EQ(ply.points.size(), 100250u);
   Mesh mesh;
   mesh.positions = ply.points.positions;
   mesh.triangles = ply.triangles;
+
+  // Net winding count of each vertex set: +1 for a triangle in one cyclic order, -1 reversed.
+  std::map<std::array<std::uint32_t, 3>, int> net_winding;
+  for (auto t : mesh.triangles) {
+    const bool reversed = !((t[0] < t[1] && t[1] < t[2]) || (t[1] < t[2] && t[2] < t[0]) || (t[2] < t[0] && t[0] < t[1]));
+    std::sort(t.begin(), t.end());
+    net_winding[t] += reversed ? -1 : 1;
+  }
+  std::vector<std::uint8_t> on_face(mesh.positions.size(), 0), on_one_sided_face(mesh.positions.size(), 0);
+  for (const auto& [corners, net] : net_winding)
+    for (std::uint32_t v : corners) {
+      on_face[v] = 1;
+      if (net != 0) on_one_sided_face[v] = 1;
+    }
+  std::size_t expected = 0;
+  for (std::uint8_t kept : on_one_sided_face) expected += kept;
+  std::size_t unused = 0;
+  for (std::uint8_t used : on_face) unused += used ? 0 : 1;
+
   const PointCloud cloud = mesh_vertices_to_points(mesh);
-  EXPECT_EQ(cloud.size(), 100250u);
+  EXPECT_EQ(cloud.size(), expected) << unused << " vertices on no face";
   for (Vec3f n : cloud.normals) ASSERT_NEAR(length(n), 1.0f, 1e-5f);
+}
+
+TEST(VertexNormals, ReversedDuplicateTrianglesCancel) {
+  // One triangle listed in both windings, with the corners rotated so that the two cross
+  // products round differently: the sum is rounding noise and must count as no normal.
+  Mesh m;
+  m.positions = {{0.1f, 0.2f, 0.3f}, {1.7f, 0.1f, -0.4f}, {0.3f, 1.9f, 0.2f}};
+  m.triangles = {{0, 1, 2}, {2, 1, 0}};
+  std::size_t isolated = 0;
+  const auto normals = area_weighted_vertex_normals(m, &isolated);
+  EXPECT_EQ(isolated, 3u);
+  for (Vec3f n : normals) EXPECT_EQ(n, (Vec3f{0, 0, 0}));
+  EXPECT_TRUE(mesh_vertices_to_points(m).empty());
 }
 
 TEST(VertexNormals, SpotIsWoundOutward) {

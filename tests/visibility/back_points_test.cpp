@@ -47,3 +47,27 @@ TEST(BackPoints, OnlyClearsAndCountsSetEntries) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// An orthographic camera looking down -z sees every point of the unit sphere with n.z > 0: the
+// direction to the camera is the same (+z) everywhere, unlike a perspective eye.
+TEST(BackPoints, OrthographicViewUsesTheConstantDirection) {
+  PointCloud s = test::random_sphere({0, 0, 0}, 1, 5000, 11);
+  LookAt la;
+  la.eye = {0, 0, 3};
+  la.ortho_height = 3;
+  la.width = 32;
+  la.height = 32;
+  Camera c = make_look_at_camera(la);
+  std::vector<std::uint8_t> visible(s.size(), 1);
+  remove_back_points(c, s.positions, s.normals, visible);
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (std::abs(s.normals[i].z) < 1e-6f) continue;
+    EXPECT_EQ(visible[i] != 0, s.normals[i].z > 0) << i;
+  }
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -1,0 +1,118 @@
+// PLY reading speed (src/io/ply_read.cpp), reported as bytes/s of file read.
+//
+// "File" benchmarks include read_file_bytes; "Bytes" ones parse bytes already in memory, which is
+// the parser alone. The synthetic clouds are written once to the system temp folder and removed
+// at exit.
+#include <benchmark/benchmark.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <unistd.h>
+#include <vector>
+
+#include "pointvis/io.h"
+
+namespace {
+
+using pointvis::PlyFormat;
+
+// A synthetic cloud file kept for the whole run.
+class SyntheticPly {
+ public:
+  SyntheticPly(std::size_t points, bool with_normals_and_colors, PlyFormat format) {
+    pointvis::PointCloud cloud;
+    std::mt19937 random(42);
+    std::uniform_real_distribution<float> coordinate(-1.0f, 1.0f);
+    cloud.positions.resize(points);
+    for (auto& p : cloud.positions) p = {coordinate(random), coordinate(random), coordinate(random)};
+    if (with_normals_and_colors) {
+      cloud.normals.resize(points);
+      cloud.colors.resize(points);
+      for (std::size_t i = 0; i < points; ++i) {
+        cloud.normals[i] = {coordinate(random), coordinate(random), 1.0f};
+        cloud.colors[i] = {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(i >> 8), 7};
+      }
+    }
+    const char* encoding = format == PlyFormat::ascii ? "ascii" : format == PlyFormat::binary_little_endian ? "le" : "be";
+    path_ = (std::filesystem::temp_directory_path() /
+             ("pointvis_bench_" + std::to_string(points) + (with_normals_and_colors ? "_nc_" : "_xyz_") + encoding + "_" +
+              std::to_string(::getpid()) + ".ply"))
+                .string();
+    pointvis::PlyWriteOptions options;
+    options.format = format;
+    pointvis::write_ply(path_, cloud, options);
+    bytes_ = pointvis::read_file_bytes(path_);
+  }
+  ~SyntheticPly() { std::remove(path_.c_str()); }
+  SyntheticPly(const SyntheticPly&) = delete;
+  SyntheticPly& operator=(const SyntheticPly&) = delete;
+  const std::string& path() const { return path_; }
+  const std::vector<std::byte>& bytes() const { return bytes_; }
+
+ private:
+  std::string path_;
+  std::vector<std::byte> bytes_;
+};
+
+const SyntheticPly& xyz_1m() {
+  static const SyntheticPly ply(1'000'000, false, PlyFormat::binary_little_endian);
+  return ply;
+}
+const SyntheticPly& full_1m() {
+  static const SyntheticPly ply(1'000'000, true, PlyFormat::binary_little_endian);
+  return ply;
+}
+const SyntheticPly& full_1m_big_endian() {
+  static const SyntheticPly ply(1'000'000, true, PlyFormat::binary_big_endian);
+  return ply;
+}
+const SyntheticPly& full_100k_ascii() {
+  static const SyntheticPly ply(100'000, true, PlyFormat::ascii);
+  return ply;
+}
+
+std::string dragon_path() { return std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply"; }
+
+void parse_bytes(benchmark::State& state, const std::vector<std::byte>& bytes) {
+  for (auto _ : state) {
+    pointvis::PlyData data = pointvis::read_ply_bytes(bytes, "bench");
+    benchmark::DoNotOptimize(data.points.positions.data());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * static_cast<std::int64_t>(bytes.size()));
+}
+
+void read_file(benchmark::State& state, const std::string& path) {
+  const auto size = static_cast<std::int64_t>(std::filesystem::file_size(path));
+  for (auto _ : state) {
+    pointvis::PlyData data = pointvis::read_ply(path);
+    benchmark::DoNotOptimize(data.points.positions.data());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) * size);
+}
+
+void BM_PlyFile_Dragon(benchmark::State& state) { read_file(state, dragon_path()); }
+void BM_PlyBytes_Dragon(benchmark::State& state) {
+  const std::vector<std::byte> bytes = pointvis::read_file_bytes(dragon_path());
+  parse_bytes(state, bytes);
+}
+void BM_PlyFile_Synthetic1M_xyz(benchmark::State& state) { read_file(state, xyz_1m().path()); }
+void BM_PlyBytes_Synthetic1M_xyz(benchmark::State& state) { parse_bytes(state, xyz_1m().bytes()); }
+void BM_PlyBytes_Synthetic1M_xyz_normals_colors(benchmark::State& state) { parse_bytes(state, full_1m().bytes()); }
+void BM_PlyBytes_Synthetic1M_xyz_normals_colors_big_endian(benchmark::State& state) {
+  parse_bytes(state, full_1m_big_endian().bytes());
+}
+void BM_PlyBytes_Synthetic100k_ascii(benchmark::State& state) { parse_bytes(state, full_100k_ascii().bytes()); }
+
+BENCHMARK(BM_PlyFile_Dragon)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyBytes_Dragon)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyFile_Synthetic1M_xyz)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyBytes_Synthetic1M_xyz)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyBytes_Synthetic1M_xyz_normals_colors)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyBytes_Synthetic1M_xyz_normals_colors_big_endian)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PlyBytes_Synthetic100k_ascii)->Unit(benchmark::kMillisecond);
+
+}  // namespace

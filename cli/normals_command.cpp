@@ -1,0 +1,119 @@
+// `pointvis normals`: estimate normals for a cloud that has none (a scan) and write it back out
+// with its colours and other properties.
+//
+// Self-registering: register_normals_command adds the subcommand and its options to the parser and
+// runs it from CLI11's callback once the whole line has parsed and validated, so main.cpp needs no
+// options struct for it. Failures propagate as UsageError / pointvis::Error, mapped by main.
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <ostream>
+#include <string>
+#include <utility>
+
+#include "cli.h"
+#include "pointvis/normals.h"
+
+namespace pointvis::cli {
+namespace {
+
+struct NormalsOptions {
+  std::string input, output;
+  int k = NormalSettings{}.k;
+  double radius = NormalSettings{}.radius;
+  std::string sensor;       ///< "x,y,z"; empty: not given
+  std::string camera_path;  ///< orient toward this camera's eye
+  int threads = NormalSettings{}.threads;
+  bool quiet = false;
+};
+
+std::string format_number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g", value);
+  return text;
+}
+
+std::string orientation_description(const NormalSettings& s, const NormalsOptions& o) {
+  switch (s.orientation) {
+    case NormalOrientation::toward_viewpoint:
+      return "facing " + std::string(o.camera_path.empty() ? "the sensor" : "the camera") + " at " +
+             format_number(s.viewpoint.x) + "," + format_number(s.viewpoint.y) + "," + format_number(s.viewpoint.z);
+    case NormalOrientation::away_from_center: return "facing away from the bounding-box centre";
+    case NormalOrientation::none: break;
+  }
+  return "unoriented";
+}
+
+int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
+  NormalSettings settings;
+  settings.k = o.k;
+  settings.radius = o.radius;
+  settings.threads = o.threads;
+  // Without a sensor or camera: away from the box centre, outward for objects; a scan taken from
+  // one place should pass --sensor (see NormalOrientation in normals.h).
+  settings.orientation = NormalOrientation::away_from_center;
+  if (!o.sensor.empty()) {
+    settings.orientation = NormalOrientation::toward_viewpoint;
+    settings.viewpoint = parse_vec3("--sensor", o.sensor);
+  }
+  require_output_folder(o.output);
+  if (!o.camera_path.empty()) {
+    settings.orientation = NormalOrientation::toward_viewpoint;
+    settings.viewpoint = eye_position(read_camera_json(o.camera_path));
+  }
+
+  PointCloud cloud = read_point_cloud(o.input);
+  const bool replaced = cloud.has_normals();
+  const auto start = std::chrono::steady_clock::now();
+  NormalEstimate estimate = estimate_normals(cloud.positions, settings);
+  const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  cloud.normals = std::move(estimate.normals);
+  write_point_cloud(o.output, cloud);
+
+  if (!o.quiet) {
+    if (replaced) print_warnings({o.input + " already had normals; they were replaced"}, err);
+    if (estimate.degenerate > 0)
+      print_warnings({std::to_string(estimate.degenerate) +
+                      " points had fewer than 3 neighbours or neighbours on one line; their normals point along "
+                      "the orientation direction (a larger --k or --radius may help)"},
+                     err);
+    out << o.input << ": " << cloud.size() << " points, normals from " << settings.k << " nearest neighbours"
+        << (settings.radius > 0 ? " within " + format_number(settings.radius) : std::string()) << ", "
+        << orientation_description(settings, o) << ", in " << format_ms(ms) << " ms -> " << o.output << "\n";
+  }
+  return kExitSuccess;
+}
+
+}  // namespace
+
+/// Adds `normals` to `app`. When the line names it, the command runs from the subcommand's callback
+/// (after every option has been checked) and stores its exit code in `*exit_code`; errors are thrown.
+CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
+  auto options = std::make_shared<NormalsOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "normals", "Estimate normals for a cloud that has none (PCA over the k nearest neighbours) and write it out");
+  cmd->add_option("INPUT", options->input, "Point cloud (.ply, .obj, .xyz, ...)")->required();
+  cmd->add_option("-o,--output", options->output, "Output point cloud with normals (.ply, .xyz)")->required();
+  cmd->add_option("--k", options->k, "Neighbours per point, the point itself included")
+      ->check(CLI::Range(kMinNormalNeighbours, kMaxNormalNeighbours))
+      ->capture_default_str();
+  cmd->add_option("--radius", options->radius,
+                  "Use only neighbours within this distance (world units); 0 = the k nearest however far")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  const char* group = "Orientation (default: away from the bounding-box centre, outward for objects)";
+  CLI::Option* sensor =
+      cmd->add_option("--sensor", options->sensor, "Scanner position x,y,z: normals face it")->group(group);
+  CLI::Option* camera = cmd->add_option("--camera", options->camera_path, "Camera JSON: normals face its eye")
+                            ->group(group);
+  sensor->excludes(camera);
+  cmd->add_option("--threads", options->threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, kMaxNormalThreads))
+      ->capture_default_str();
+  cmd->add_flag("-q,--quiet", options->quiet, "No summary line and no warnings");
+  cmd->callback([options, &out, &err, exit_code] { *exit_code = run_normals(*options, out, err); });
+  return cmd;
+}
+
+}  // namespace pointvis::cli

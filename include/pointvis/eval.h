@@ -1,0 +1,192 @@
+// Measuring visibility operators against ground truth (issue 3): ray-cast truth on the mesh the
+// points were sampled from, scores of a predicted mask against it, a fixed set of views, and an
+// image that shows where an operator is wrong.
+//
+// Masks are per-point std::uint8_t arrays as in visibility.h: nonzero = set, one entry per point.
+// Pixel rule, depth and camera conventions: camera.h.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/camera.h"
+#include "pointvis/point_cloud.h"
+#include "pointvis/render.h"
+#include "pointvis/visibility.h"
+
+namespace pointvis {
+
+// ---- Ground truth -------------------------------------------------------------------------------
+
+struct GroundTruthSettings {
+  /// Tolerance as a fraction of the mesh's bounding-box diagonal. A point is truly visible when it
+  /// lands in the image (project_to_pixel, the operators' own rule) and nothing on the mesh crosses
+  /// the segment from the camera to the point except within `relative_tolerance x diagonal` of the
+  /// point itself. Sampled points lie on their triangle up to float rounding (about 1e-7 of the
+  /// coordinates' magnitude); Embree's hit distance errs by a few float ulps of the ray length,
+  /// divided by the cosine of the incidence angle. 1e-4 stays 10x above that down to grazing angles
+  /// of 1/1000 at framing distance, and 7x below the spacing of a million points on the dragon
+  /// (about 7e-4 of its diagonal), so no real occluder is ever within it.
+  double relative_tolerance = 1e-4;
+  /// Worker threads for the rays; 0 = std::thread::hardware_concurrency().
+  unsigned threads = 0;
+};
+
+/// An Embree 3 scene of one mesh, built once and cast against from any number of views.
+/// Cameras may be perspective (rays from the eye) or orthographic (rays along the view direction
+/// from the camera's plane); lens distortion moves pixels, not rays, so it only enters through the
+/// in-image test. A mesh without triangles occludes nothing.
+class RayCaster {
+ public:
+  /// Throws Error(bad_input) for a non-finite vertex or a triangle index out of range (naming the
+  /// triangle), and for an Embree device or scene failure (with Embree's own message).
+  explicit RayCaster(const Mesh& mesh);
+  ~RayCaster();
+  RayCaster(RayCaster&&) noexcept;
+  RayCaster& operator=(RayCaster&&) noexcept;
+  RayCaster(const RayCaster&) = delete;
+  RayCaster& operator=(const RayCaster&) = delete;
+
+  /// Per point: 1 = truly visible (rule in GroundTruthSettings). Points need not lie on the mesh; a
+  /// point off the surface is visible when the segment to it is free. Throws Error(bad_argument) for
+  /// a bad camera or settings, Error(bad_input) when Embree reports an error.
+  std::vector<std::uint8_t> visible(const Camera& camera, std::span<const Vec3f> points,
+                                    const GroundTruthSettings& settings = {}) const;
+
+  /// Bounding-box diagonal of the mesh's vertices (0 for an empty mesh): the tolerance's unit.
+  double diagonal() const;
+
+ private:
+  struct Scene;
+  std::unique_ptr<Scene> scene_;
+};
+
+/// RayCaster(mesh).visible(camera, points, settings), for a single view.
+std::vector<std::uint8_t> ray_cast_visibility(const Mesh& mesh, const Camera& camera,
+                                              std::span<const Vec3f> points,
+                                              const GroundTruthSettings& settings = {});
+
+// ---- Scores -------------------------------------------------------------------------------------
+
+/// Point-level confusion counts of a predicted visible flag against the truth.
+/// Empty cases are defined so that a perfect answer always scores 1:
+///   precision = tp / (tp + fp), 1 when nothing is predicted visible (no false claim made);
+///   recall    = tp / (tp + fn), 1 when nothing is truly visible (nothing to find);
+///   f1        = 2 precision recall / (precision + recall), 0 when both are 0;
+///   accuracy  = (tp + tn) / all points, 1 for no points.
+/// Accuracy counts every point, those outside the view too (true negatives for every operator),
+/// so it rises with the share of the cloud out of view; F1 does not.
+struct VisibilityScores {
+  std::size_t true_positives = 0, false_positives = 0, false_negatives = 0, true_negatives = 0;
+  double precision = 1, recall = 1, f1 = 1, accuracy = 1;
+};
+
+/// Throws Error(bad_argument) when the spans differ in length.
+VisibilityScores score_visibility(std::span<const std::uint8_t> predicted,
+                                  std::span<const std::uint8_t> truth);
+
+/// Pixel-level scores, for operators that keep one point per pixel (the paper's rule, section 2.5).
+/// A pixel *displays* the nearest (least camera z, then lowest index) predicted-visible point that
+/// lands in it, as a 1-pixel depth-tested rendering would; for a one-point-per-pixel operator
+/// that is its only point. A pixel is *covered* when at least one truly visible point lands in it.
+///   pixel_precision = displayed pixels whose point is truly visible / displayed pixels (1 if none);
+///   pixel_recall    = those pixels / covered pixels (1 if none covered);
+///   recall_ceiling  = covered pixels / truly visible points in the image (1 if none): the most
+///                     point recall any one-point-per-pixel operator can reach;
+///   density         = truly visible points in the image / covered pixels (0 if none): the
+///                     on-screen point density, 1 / recall_ceiling.
+struct PixelScores {
+  std::size_t displayed_pixels = 0;
+  std::size_t displayed_visible = 0;  ///< displayed pixels whose displayed point is truly visible
+  std::size_t covered_pixels = 0;
+  std::size_t truly_visible = 0;      ///< truly visible points that land in the image
+  double pixel_precision = 1, pixel_recall = 1, recall_ceiling = 1, density = 0;
+};
+
+/// `positions` are the points the operator saw. Throws Error(bad_argument) for a bad camera or
+/// spans of different lengths.
+PixelScores score_pixels(const Camera& camera, std::span<const Vec3f> positions,
+                         std::span<const std::uint8_t> predicted, std::span<const std::uint8_t> truth);
+
+// ---- Views --------------------------------------------------------------------------------------
+
+/// `count` look-at cameras around the box, each framing its bounding sphere (frame_bounds: the
+/// sphere fits the field of view) and looking at its centre, up = +y (the models are y-up).
+/// Directions: a Fibonacci sphere with +y as the pole,
+///   y_i = 1 - (2i + 1) / count,  phi_i = i * pi * (3 - sqrt(5)),
+///   d_i = (sqrt(1 - y_i^2) cos phi_i, y_i, sqrt(1 - y_i^2) sin phi_i),  i = 0 .. count-1,
+/// evenly spread, deterministic, never exactly at a pole (|y_i| <= 1 - 1/count). Throws
+/// Error(bad_argument) for count < 0, bad sizes or fov, or an empty box.
+std::vector<Camera> sphere_views(const Bounds& box, int count, int width, int height, double fov_y_deg = 40);
+
+/// `count` close-ups, where the points are sparse on screen: the directions of sphere_views
+/// turned by half a golden angle (phi_i = (i + 1/2) * pi * (3 - sqrt(5))), the eye at
+/// `distance_fraction` of the framing distance from the centre but never inside the box (at least
+/// 1.05 times the distance from the centre to the box's surface along d_i), looking at the centre.
+/// Parts of the model then lie outside the image or behind the camera.
+std::vector<Camera> close_up_views(const Bounds& box, int count, int width, int height, double fov_y_deg = 40,
+                                   double distance_fraction = 1.0 / 3.0);
+
+// ---- Error image --------------------------------------------------------------------------------
+
+struct ErrorImageSettings {
+  Rgb8 true_positive{150, 175, 150};   ///< grey-green, shaded
+  Rgb8 false_negative{30, 90, 235};    ///< blue: visible but missed
+  Rgb8 false_positive{235, 30, 30};    ///< red: claimed visible, truly hidden (seen through a gap)
+  Rgb8 background{255, 255, 255};
+  int splat_size = 1;
+};
+
+/// The truly visible points with the depth test, true positives shaded from their normals (flat
+/// without normals) and false negatives flat blue; both lie on the visible surface, so the depth
+/// test shows that surface. Then the false positives flat red *without* a depth test, on top:
+/// they are truly hidden, and a depth test would hide exactly the errors the picture is for.
+/// Throws as draw_points does.
+Image error_image(const Camera& camera, const PointsView& points, std::span<const std::uint8_t> predicted,
+                  std::span<const std::uint8_t> truth, const ErrorImageSettings& settings = {});
+
+// ---- Benchmark clouds and operators -------------------------------------------------------------
+
+/// Adds isotropic Gaussian noise, standard deviation `sigma` world units per coordinate, to every
+/// position. Deterministic for `seed`: a counter-based hash of (seed, index) through Box-Muller, so
+/// point i moves the same whatever the cloud's size.
+/// Throws Error(bad_argument) for a negative or non-finite sigma.
+void add_position_noise(std::span<Vec3f> positions, double sigma, std::uint64_t seed);
+
+/// Indices (ascending) of a subset whose density differs 1 : 1/keep_fraction between halves: every
+/// point with x below the bounding-box centre, and each other point with probability
+/// `keep_fraction`, decided by a hash of (seed, index), so the choice does not depend on order.
+/// Throws Error(bad_argument) for keep_fraction outside [0, 1].
+std::vector<std::uint32_t> nonuniform_subset(std::span<const Vec3f> positions, double keep_fraction,
+                                             std::uint64_t seed);
+
+/// The points at `indices`, every attribute (extra ones too) carried.
+PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t> indices);
+
+/// A visibility operator of the library under a name.
+struct NamedOperator {
+  std::string name;
+  VisibilitySettings settings;
+};
+
+/// The operators `pointvis eval` compares, in this order:
+///   "paper"            the paper's rule, stages 1-3 (pixel mode), window k = `paper_k`;
+///   "ours"             surface mode with the library's defaults (`pointvis visible --mode surface`);
+///   "paper-cull-depth" pixel mode, stages 1-2 only: one point per pixel after back-point removal,
+///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon).
+std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSettings{}.k);
+
+// ---- Mask files ---------------------------------------------------------------------------------
+
+/// A mask file: one line per point, "0" or "1" (what `pointvis visible --mask` writes); blank
+/// trailing lines, "\r\n" and surrounding spaces are accepted. Throws Error(bad_input) naming the
+/// file and line for anything else.
+std::vector<std::uint8_t> read_mask_file(const std::string& path);
+/// Writes a mask file atomically; Error(write_failed).
+void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask);
+
+}  // namespace pointvis

@@ -1,0 +1,90 @@
+// Normals for clouds that have none (LiDAR and photogrammetry scans): principal component analysis
+// over each point's nearest neighbours, then a sign chosen so the normals face a viewpoint.
+//
+// The paper (section 2.2) assumes every point carries a normal, which its back-point test (2.4,
+// V . N < 0) needs. Its own normal formula (2.6, Figure 5, four_neighbour_normal in visibility.h)
+// works on screen neighbours of a gap pixel; for raw 3D points without a view, the usual estimate
+// is the direction of least spread of the neighbourhood, used here.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <vector>
+
+#include "pointvis/vec.h"
+
+namespace pointvis {
+
+/// How the sign of each normal is chosen (PCA gives a line, not a direction).
+enum class NormalOrientation {
+  /// dot(n, viewpoint - p) >= 0: faces the scanner or camera at `NormalSettings::viewpoint`.
+  /// The right choice for a scan taken from one known place (a terrestrial LiDAR station, the
+  /// camera the cloud will be seen from). Points seen from elsewhere keep facing the viewpoint,
+  /// so the back-point test of another view removes nothing it should not.
+  toward_viewpoint,
+  /// dot(n, p - c) >= 0 with c the centre of the bounding box: outward for a closed or convex-ish
+  /// object (a photogrammetry object scan, a sampled mesh), which is what back-point removal
+  /// needs from every side. Wrong for a scan of a room taken from inside (use toward_viewpoint).
+  /// The box centre rather than the mean: scans are denser near the scanner, which would pull a
+  /// mean toward it.
+  away_from_center,
+  /// The sign the eigen solver gives: arbitrary though deterministic. For callers that orient
+  /// the normals themselves.
+  none,
+};
+
+/// Settings of estimate_normals. Defaults suit a scan with roughly even spacing.
+struct NormalSettings {
+  /// Neighbourhood size: the k points nearest to p, p itself included (it is its own nearest).
+  /// 16 is large enough that 0.1 % noise barely tilts a plane fit and small enough that the
+  /// neighbourhood stays on one side of an edge or thin wall for typical scan densities.
+  /// Must be in [kMinNormalNeighbours, kMaxNormalNeighbours].
+  int k = 16;
+  /// 0: the k nearest, however far. > 0: only those of the k nearest within `radius` (world
+  /// units, distance <= radius), so isolated points are not fitted to far-away surfaces; a point
+  /// left with fewer than 3 is degenerate (see NormalEstimate). Must be finite and >= 0.
+  double radius = 0;
+  /// The default needs no viewpoint and is outward for objects; scans from one place should say
+  /// where the scanner stood (toward_viewpoint).
+  NormalOrientation orientation = NormalOrientation::away_from_center;
+  /// The scanner or camera position for toward_viewpoint (world units); ignored otherwise.
+  /// Must be finite when used.
+  Vec3d viewpoint;
+  /// Worker threads: 0 = std::thread::hardware_concurrency(). The result does not depend on it
+  /// (each point's normal is computed from the same neighbours by the same arithmetic).
+  /// Must be in [0, kMaxNormalThreads].
+  int threads = 0;
+};
+
+inline constexpr int kMinNormalNeighbours = 3;
+inline constexpr int kMaxNormalNeighbours = 1000;
+inline constexpr int kMaxNormalThreads = 1024;
+
+struct NormalEstimate {
+  /// One unit normal per position (never zero, so the cloud can be written and read back).
+  std::vector<Vec3f> normals;
+  /// Points whose neighbourhood does not define a plane: fewer than 3 neighbours (a cloud of
+  /// 1 or 2 points, or `radius` leaving too few), or neighbours all on one line or one spot
+  /// (spread across the line below 1e-4 of the spread along it). Their normal is the orientation
+  /// direction (toward the viewpoint / away from the centre / +z for `none`), made perpendicular
+  /// to the line when they lie on one; +z when that direction is zero.
+  std::size_t degenerate = 0;
+};
+
+/// For every point p: the k nearest neighbours (limited by `radius`) through a KD-tree built over
+/// `positions` (nanoflann, no copy of the points); their covariance about their mean; the normal
+/// is the eigenvector of its smallest eigenvalue, oriented as `settings.orientation` says.
+/// Multi-threaded over points; deterministic whatever the thread count. Empty input: empty result.
+/// Throws Error(bad_argument) for k outside [3, 1000], a negative, NaN or infinite radius, threads
+/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or more than 2^32 - 1 points;
+/// Error(bad_input) naming the point index for a NaN or infinite coordinate.
+NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {});
+
+/// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and
+/// points at the viewpoint are left as they are. Spans of unequal length are a programmer error.
+std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d viewpoint);
+
+/// Flips every normal with dot(n, p - center) < 0; returns how many it flipped.
+std::size_t orient_normals_away_from(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d center);
+
+}  // namespace pointvis

@@ -1,0 +1,531 @@
+// estimate_normals against analytic normals of sampled planes, spheres and cylinders; orientation,
+// thread-count independence, noise, degenerate neighbourhoods, argument checks and the CLI command.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/io.h"
+#include "pointvis/normals.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+// Own generator and distributions, so the samples are the same with every standard library.
+struct SplitMix64 {
+  std::uint64_t state;
+  std::uint64_t next() {
+    std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+    z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+    z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+    return z ^ (z >> 31);
+  }
+  double uniform() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }  // [0, 1)
+  double gaussian() {  // Box-Muller
+    const double u1 = 1.0 - uniform();
+    const double u2 = uniform();
+    return std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * std::numbers::pi * u2);
+  }
+};
+
+/// Points and the analytic unit normal of the surface at each (outward for closed surfaces).
+struct Samples {
+  std::vector<Vec3f> positions;
+  std::vector<Vec3d> normals;
+};
+
+constexpr Vec3d kPlaneOrigin{0.3, -0.2, 0.5};
+
+/// Uniform on the square [-1, 1]^2 of the plane through kPlaneOrigin with normal (1, 2, 3)/|.|,
+/// tilted so that no coordinate axis is special.
+Samples tilted_plane(std::size_t n, std::uint64_t seed) {
+  const Vec3d normal = normalize(Vec3d{1, 2, 3});
+  const Vec3d e1 = normalize(cross(normal, Vec3d{1, 0, 0}));
+  const Vec3d e2 = cross(normal, e1);
+  SplitMix64 rng{seed};
+  Samples s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double u = 2 * rng.uniform() - 1, v = 2 * rng.uniform() - 1;
+    s.positions.push_back(to_float(kPlaneOrigin + u * e1 + v * e2));
+    s.normals.push_back(normal);
+  }
+  return s;
+}
+
+/// Uniform on the unit sphere around the origin (Archimedes: z uniform, longitude uniform).
+Samples unit_sphere(std::size_t n, std::uint64_t seed) {
+  SplitMix64 rng{seed};
+  Samples s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double z = 2 * rng.uniform() - 1, phi = 2 * std::numbers::pi * rng.uniform();
+    const double rho = std::sqrt(std::max(0.0, 1 - z * z));
+    const Vec3d u{rho * std::cos(phi), rho * std::sin(phi), z};
+    s.positions.push_back(to_float(u));
+    s.normals.push_back(u);
+  }
+  return s;
+}
+
+/// Uniform on the side of the cylinder of radius 1 around the z axis, z in [-1, 1] (no caps).
+Samples unit_cylinder(std::size_t n, std::uint64_t seed) {
+  SplitMix64 rng{seed};
+  Samples s;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double phi = 2 * std::numbers::pi * rng.uniform(), z = 2 * rng.uniform() - 1;
+    const Vec3d u{std::cos(phi), std::sin(phi), 0};
+    s.positions.push_back(to_float(Vec3d{u.x, u.y, z}));
+    s.normals.push_back(u);
+  }
+  return s;
+}
+
+void add_gaussian_noise(Samples& s, double sigma, std::uint64_t seed) {
+  SplitMix64 rng{seed};
+  for (Vec3f& p : s.positions)
+    p = to_float(to_double(p) + Vec3d{sigma * rng.gaussian(), sigma * rng.gaussian(), sigma * rng.gaussian()});
+}
+
+double angle_deg(Vec3d a, Vec3d b) {
+  const double c = dot(normalize(a), normalize(b));
+  return std::acos(std::clamp(c, -1.0, 1.0)) * 180 / std::numbers::pi;
+}
+/// Angle between the lines along a and b: the error of an unoriented normal.
+double line_angle_deg(Vec3d a, Vec3d b) {
+  const double d = angle_deg(a, b);
+  return std::min(d, 180 - d);
+}
+
+// The sampling densities below follow from one estimate. The PCA plane of a neighbourhood on a
+// surface of curvature 1/R is tilted from the point's normal by about |c - p| / R, c the
+// neighbourhood's centroid, at most the neighbourhood radius r_k over R. k uniform points on a
+// cap of area pi r^2 out of N on a sphere of area 4 pi R^2 give r_k = 2 R sqrt(k / N):
+// 20,000 points and k = 16 give r_k / R = 0.057, 3.2 degrees for a centroid at the very edge;
+// centroids lie much nearer p, so 3 degrees holds with room (about 2 degrees at worst here).
+constexpr std::size_t kCurvedSampleCount = 20000;
+constexpr double kToleranceDeg = 3.0;
+
+NormalSettings unoriented() {
+  NormalSettings s;
+  s.orientation = NormalOrientation::none;
+  return s;
+}
+
+NormalSettings toward(Vec3d viewpoint) {
+  NormalSettings s;
+  s.orientation = NormalOrientation::toward_viewpoint;
+  s.viewpoint = viewpoint;
+  return s;
+}
+
+void expect_unoriented_match(const Samples& s, const NormalEstimate& e, double tolerance_deg) {
+  ASSERT_EQ(e.normals.size(), s.positions.size());
+  for (std::size_t i = 0; i < s.positions.size(); ++i)
+    ASSERT_LE(line_angle_deg(to_double(e.normals[i]), s.normals[i]), tolerance_deg) << "point " << i;
+}
+
+void expect_unit(const NormalEstimate& e) {
+  for (std::size_t i = 0; i < e.normals.size(); ++i)
+    ASSERT_NEAR(length(to_double(e.normals[i])), 1.0, 1e-5) << "point " << i;
+}
+
+// ---- analytic surfaces ----------------------------------------------------------------------
+
+TEST(EstimateNormals, PlaneMatchesItsNormalUpToSign) {
+  const Samples s = tilted_plane(2000, 1);
+  const NormalEstimate e = estimate_normals(s.positions, unoriented());
+  EXPECT_EQ(e.degenerate, 0u);
+  expect_unit(e);
+  // No curvature, no noise: only float rounding tilts the fit, far below a degree.
+  expect_unoriented_match(s, e, 0.1);
+}
+
+TEST(EstimateNormals, PlaneTowardSensorGetsTheSensorsSide) {
+  const Samples s = tilted_plane(2000, 2);
+  const Vec3d normal = s.normals[0];
+  for (double side : {1.0, -1.0}) {
+    const Vec3d sensor = kPlaneOrigin + (3.0 * side) * normal + Vec3d{0.5, -0.25, 0};
+    const NormalEstimate e = estimate_normals(s.positions, toward(sensor));
+    for (std::size_t i = 0; i < s.positions.size(); ++i)
+      ASSERT_LE(angle_deg(to_double(e.normals[i]), side * normal), 0.1) << "point " << i << " side " << side;
+  }
+}
+
+TEST(EstimateNormals, SphereMatchesOutwardNormalsAwayFromCenter) {
+  const Samples s = unit_sphere(kCurvedSampleCount, 3);
+  NormalSettings settings;  // the default: away from the bounding-box centre, here about the origin
+  ASSERT_EQ(settings.orientation, NormalOrientation::away_from_center);
+  const NormalEstimate e = estimate_normals(s.positions, settings);
+  EXPECT_EQ(e.degenerate, 0u);
+  expect_unit(e);
+  for (std::size_t i = 0; i < s.positions.size(); ++i)
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), s.normals[i]), kToleranceDeg) << "point " << i;
+}
+
+TEST(EstimateNormals, SphereTowardItsCentreFacesInward) {
+  // A scanner inside a room: every normal must face it.
+  const Samples s = unit_sphere(kCurvedSampleCount, 4);
+  const Vec3d sensor{0.1, -0.2, 0.05};
+  const NormalEstimate e = estimate_normals(s.positions, toward(sensor));
+  for (std::size_t i = 0; i < s.positions.size(); ++i) {
+    ASSERT_GE(dot(to_double(e.normals[i]), sensor - to_double(s.positions[i])), 0) << "point " << i;
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), -s.normals[i]), kToleranceDeg) << "point " << i;
+  }
+}
+
+TEST(EstimateNormals, CylinderMatchesRadialNormalsUpToSign) {
+  const Samples s = unit_cylinder(kCurvedSampleCount, 5);
+  const NormalEstimate e = estimate_normals(s.positions, unoriented());
+  EXPECT_EQ(e.degenerate, 0u);
+  expect_unit(e);
+  // The open ends leave one-sided neighbourhoods, which do not matter along the straight axis.
+  expect_unoriented_match(s, e, kToleranceDeg);
+}
+
+TEST(EstimateNormals, CylinderTowardOutsideSensorFacesIt) {
+  const Samples s = unit_cylinder(kCurvedSampleCount, 6);
+  const Vec3d sensor{4, 1, 0.5};
+  const NormalEstimate e = estimate_normals(s.positions, toward(sensor));
+  const double grazing = std::sin(kToleranceDeg * std::numbers::pi / 180);
+  std::size_t signs_checked = 0;
+  for (std::size_t i = 0; i < s.positions.size(); ++i) {
+    const Vec3d to_sensor = normalize(sensor - to_double(s.positions[i]));
+    const Vec3d n = to_double(e.normals[i]);
+    ASSERT_GE(dot(n, to_sensor), 0) << "point " << i;
+    // The analytic normal flipped to face the sensor is the expected one, sign included, wherever
+    // the sensor is more than the tolerance away from edge-on; nearer edge-on a normal within
+    // tolerance may legitimately have either sign.
+    const double facing = dot(s.normals[i], to_sensor);
+    if (std::abs(facing) > grazing) {
+      ASSERT_LE(angle_deg(n, facing > 0 ? s.normals[i] : -s.normals[i]), kToleranceDeg) << "point " << i;
+      ++signs_checked;
+    } else {
+      ASSERT_LE(line_angle_deg(n, s.normals[i]), kToleranceDeg) << "point " << i;
+    }
+  }
+  // Both the near side (outward) and the far side (inward) were checked.
+  EXPECT_GT(signs_checked, s.positions.size() * 9 / 10);
+}
+
+// ---- noise ----------------------------------------------------------------------------------
+
+// Gaussian noise of sigma = 0.1 % of the radius (or of the plane's half-width) on every coordinate.
+// A plane fit through k points of per-axis rms spread a, each off the plane by sigma, has a slope
+// error of about sigma / (sqrt(k) a) per axis. Here a ~ r_k / 2 = 0.028 (see above), so
+// 1e-3 / (4 * 0.028) = 0.009 rad = 0.5 degrees. Adding the curvature error (2 degrees at worst)
+// to 3 of those (the 99.7 % point of one axis) gives 3.5 degrees: we ask 99 % of points within
+// 5 degrees, and every point within 8 (5 standard deviations plus the curvature bound, rounded up).
+TEST(EstimateNormals, NoiseOfOneThousandthTiltsFewNormalsPastFiveDegrees) {
+  struct Case {
+    const char* name;
+    Samples samples;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"plane", tilted_plane(kCurvedSampleCount / 4, 7)});
+  cases.push_back({"sphere", unit_sphere(kCurvedSampleCount, 8)});
+  cases.push_back({"cylinder", unit_cylinder(kCurvedSampleCount, 9)});
+  for (Case& c : cases) {
+    add_gaussian_noise(c.samples, 1e-3, 10);
+    const NormalEstimate e = estimate_normals(c.samples.positions, unoriented());
+    std::size_t within_5 = 0;
+    for (std::size_t i = 0; i < e.normals.size(); ++i) {
+      const double error = line_angle_deg(to_double(e.normals[i]), c.samples.normals[i]);
+      ASSERT_LE(error, 8.0) << c.name << " point " << i;
+      within_5 += error <= 5.0 ? 1 : 0;
+    }
+    EXPECT_GE(within_5, e.normals.size() * 99 / 100) << c.name;
+  }
+}
+
+// ---- threads --------------------------------------------------------------------------------
+
+TEST(EstimateNormals, ThreadCountDoesNotChangeTheResult) {
+  Samples s = unit_sphere(kCurvedSampleCount, 11);  // ten chunks of work: threads really share it
+  add_gaussian_noise(s, 1e-3, 12);
+  for (double radius : {0.0, 0.04}) {
+    NormalSettings settings;
+    settings.radius = radius;  // 0.04 < r_k: some points lose neighbours, some become degenerate
+    settings.threads = 1;
+    const NormalEstimate one = estimate_normals(s.positions, settings);
+    for (int threads : {2, 3, 0}) {
+      settings.threads = threads;
+      const NormalEstimate many = estimate_normals(s.positions, settings);
+      EXPECT_EQ(many.degenerate, one.degenerate) << threads << " threads, radius " << radius;
+      if (radius > 0) EXPECT_GT(many.degenerate, 0u);
+      ASSERT_EQ(many.normals.size(), one.normals.size());
+      for (std::size_t i = 0; i < one.normals.size(); ++i)
+        ASSERT_TRUE(many.normals[i] == one.normals[i]) << "point " << i << ", " << threads << " threads";
+    }
+  }
+}
+
+// ---- neighbourhoods: k and radius -------------------------------------------------------------
+
+/// The unit grid {0..n-1}^2 at z = 0.
+std::vector<Vec3f> unit_grid(int n) {
+  std::vector<Vec3f> points;
+  for (int y = 0; y < n; ++y)
+    for (int x = 0; x < n; ++x) points.push_back({static_cast<float>(x), static_cast<float>(y), 0});
+  return points;
+}
+
+TEST(EstimateNormals, RadiusBelowTheSpacingLeavesEveryPointDegenerate) {
+  const std::vector<Vec3f> grid = unit_grid(10);
+  NormalSettings settings = toward({0, 0, 10});
+  settings.radius = 0.9;  // each point's only neighbour within 0.9 is itself
+  const NormalEstimate e = estimate_normals(grid, settings);
+  EXPECT_EQ(e.degenerate, grid.size());
+  // Degenerate normals point at the sensor.
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), Vec3d{0, 0, 10} - to_double(grid[i])), 1e-3) << "point " << i;
+}
+
+TEST(EstimateNormals, RadiusAboveTheSpacingFitsThePlane) {
+  const std::vector<Vec3f> grid = unit_grid(10);
+  NormalSettings settings = toward({0, 0, -10});
+  settings.radius = 1.0;  // the point and its 4 edge neighbours (2 or 3 on the border): a plane
+  const NormalEstimate e = estimate_normals(grid, settings);
+  EXPECT_EQ(e.degenerate, 0u);
+  for (std::size_t i = 0; i < grid.size(); ++i)
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), {0, 0, -1}), 1e-3) << "point " << i;
+}
+
+TEST(EstimateNormals, RadiusKeepsAFarSurfaceOutOfTheFit) {
+  // A lone point 0.5 above the middle of a plane of spacing 0.1: with k nearest only, its
+  // neighbours are plane points below it, which give it a plane. With a radius of 0.3 it has only
+  // itself and is degenerate instead of borrowing that plane; the plane points keep theirs.
+  std::vector<Vec3f> points = unit_grid(11);
+  for (Vec3f& p : points) p = p * 0.1f;
+  points.push_back({0.5f, 0.5f, 0.5f});
+  NormalSettings settings = toward({0.5, 0.5, 2});
+  EXPECT_EQ(estimate_normals(points, settings).degenerate, 0u);
+  settings.radius = 0.3;
+  const NormalEstimate e = estimate_normals(points, settings);
+  EXPECT_EQ(e.degenerate, 1u);
+  EXPECT_TRUE(e.normals.back() == (Vec3f{0, 0, 1}));  // toward the sensor straight above
+}
+
+TEST(EstimateNormals, KLargerThanTheCloudUsesEveryPoint) {
+  const Samples s = tilted_plane(5, 13);
+  NormalSettings settings = unoriented();
+  settings.k = 1000;
+  const NormalEstimate e = estimate_normals(s.positions, settings);
+  EXPECT_EQ(e.degenerate, 0u);
+  expect_unoriented_match(s, e, 0.1);
+}
+
+// ---- degenerate inputs ----------------------------------------------------------------------
+
+TEST(EstimateNormals, EmptyInputGivesEmptyResult) {
+  const NormalEstimate e = estimate_normals({}, NormalSettings{});
+  EXPECT_TRUE(e.normals.empty());
+  EXPECT_EQ(e.degenerate, 0u);
+}
+
+TEST(EstimateNormals, OneOrTwoPointsFaceTheSensor) {
+  const Vec3d sensor{1, 2, 3};
+  for (std::size_t n : {1u, 2u}) {
+    const std::vector<Vec3f> both{{0, 0, 0}, {1, 0, 0}};
+    const std::vector<Vec3f> points(both.begin(), both.begin() + static_cast<std::ptrdiff_t>(n));
+    const NormalEstimate e = estimate_normals(points, toward(sensor));
+    EXPECT_EQ(e.degenerate, n);
+    for (std::size_t i = 0; i < n; ++i)
+      EXPECT_LE(angle_deg(to_double(e.normals[i]), sensor - to_double(points[i])), 1e-3) << n << " points";
+  }
+}
+
+TEST(EstimateNormals, PointsOnALineGetNormalsAcrossItFacingTheSensor) {
+  std::vector<Vec3f> line;
+  for (int i = 0; i < 50; ++i) line.push_back({static_cast<float>(i) * 0.1f, 0, 0});
+  const NormalEstimate e = estimate_normals(line, toward({2.5, 5, 0}));
+  EXPECT_EQ(e.degenerate, line.size());
+  // The direction to the sensor made perpendicular to the x axis is +y for every point.
+  for (std::size_t i = 0; i < line.size(); ++i)
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), {0, 1, 0}), 1e-3) << "point " << i;
+}
+
+TEST(EstimateNormals, CoincidentPointsFallBackToPlusZ) {
+  // All on one spot: no plane, and the box centre is the point itself, so the preferred direction
+  // is zero and the documented fallback +z is used.
+  const std::vector<Vec3f> spot(20, Vec3f{1, 2, 3});
+  const NormalEstimate e = estimate_normals(spot, NormalSettings{});
+  EXPECT_EQ(e.degenerate, spot.size());
+  for (const Vec3f& n : e.normals) EXPECT_TRUE(n == (Vec3f{0, 0, 1}));
+}
+
+TEST(EstimateNormals, SensorOnTheSurfaceStillGivesUnitNormals) {
+  const std::vector<Vec3f> grid = unit_grid(6);
+  const NormalEstimate e = estimate_normals(grid, toward(to_double(grid[14])));
+  EXPECT_EQ(e.degenerate, 0u);
+  expect_unit(e);
+  for (const Vec3f& n : e.normals) EXPECT_NEAR(std::abs(n.z), 1.0f, 1e-6f);
+}
+
+// ---- errors ---------------------------------------------------------------------------------
+
+ErrorKind kind_of(const std::vector<Vec3f>& points, const NormalSettings& settings) {
+  try {
+    estimate_normals(points, settings);
+  } catch (const Error& e) {
+    return e.kind();
+  }
+  ADD_FAILURE() << "no Error thrown";
+  return ErrorKind::write_failed;
+}
+
+TEST(EstimateNormals, RejectsBadSettings) {
+  const std::vector<Vec3f> grid = unit_grid(4);
+  auto with = [](auto change) {
+    NormalSettings s;
+    change(s);
+    return s;
+  };
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.k = 2; })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.k = 1001; })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.radius = -1; })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.radius = std::nan(""); })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.radius = INFINITY; })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.threads = -1; })), ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) { s.threads = kMaxNormalThreads + 1; })),
+            ErrorKind::bad_argument);
+  EXPECT_EQ(kind_of(grid, with([](NormalSettings& s) {
+              s.orientation = NormalOrientation::toward_viewpoint;
+              s.viewpoint.y = std::nan("");
+            })),
+            ErrorKind::bad_argument);
+  // The boundaries themselves are accepted, and an unused viewpoint is not checked.
+  NormalSettings edge;
+  edge.k = kMinNormalNeighbours;
+  edge.viewpoint.x = std::nan("");
+  EXPECT_NO_THROW(estimate_normals(grid, edge));
+  edge.k = kMaxNormalNeighbours;
+  edge.threads = kMaxNormalThreads;
+  EXPECT_NO_THROW(estimate_normals(grid, edge));
+}
+
+TEST(EstimateNormals, NonFinitePositionNamesThePoint) {
+  std::vector<Vec3f> grid = unit_grid(4);
+  grid[7].y = std::nanf("");
+  try {
+    estimate_normals(grid, NormalSettings{});
+    FAIL() << "no Error thrown";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_EQ(e.where().element, 7);
+    EXPECT_EQ(e.where().element_name, "point");
+    EXPECT_NE(std::string(e.what()).find("point 7"), std::string::npos) << e.what();
+    EXPECT_NE(e.message().find("coordinate y is NaN"), std::string::npos) << e.what();
+  }
+  grid[7].y = 0;
+  grid[3].z = -INFINITY;
+  try {
+    estimate_normals(grid, NormalSettings{});
+    FAIL() << "no Error thrown";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().element, 3);
+    EXPECT_NE(e.message().find("coordinate z is infinite"), std::string::npos) << e.what();
+  }
+}
+
+// ---- orienting existing normals ---------------------------------------------------------------
+
+TEST(EstimateNormals, OrientTowardAndAwayFlipOnlyWrongSigns) {
+  const Samples s = unit_sphere(200, 14);
+  std::vector<Vec3f> normals;
+  std::size_t inward = 0;
+  for (std::size_t i = 0; i < s.normals.size(); ++i) {
+    const bool flip = i % 3 == 0;
+    normals.push_back(to_float(flip ? -s.normals[i] : s.normals[i]));
+    inward += flip ? 1 : 0;
+  }
+  EXPECT_EQ(orient_normals_away_from(s.positions, normals, {0, 0, 0}), inward);
+  for (std::size_t i = 0; i < normals.size(); ++i) ASSERT_TRUE(normals[i] == to_float(s.normals[i])) << i;
+  EXPECT_EQ(orient_normals_away_from(s.positions, normals, {0, 0, 0}), 0u);
+  // From the centre, every outward normal faces away: all flip, then none.
+  EXPECT_EQ(orient_normals_toward(s.positions, normals, {0, 0, 0}), normals.size());
+  for (std::size_t i = 0; i < normals.size(); ++i) ASSERT_TRUE(normals[i] == to_float(-s.normals[i])) << i;
+  EXPECT_EQ(orient_normals_toward(s.positions, normals, {0, 0, 0}), 0u);
+}
+
+// ---- the command --------------------------------------------------------------------------------
+
+bool normals_command_available() {
+  return !test::cli_path().empty() && test::run_command(test::cli_path() + " normals --help") == 0;
+}
+
+TEST(EstimateNormalsCli, WritesNormalsFacingTheSensorAndKeepsColours) {
+  if (!normals_command_available()) GTEST_SKIP() << "`pointvis normals` is not registered in cli/main.cpp";
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = unit_grid(12);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    cloud.colors.push_back({static_cast<std::uint8_t>(i), 7, static_cast<std::uint8_t>(255 - i)});
+  write_point_cloud(dir.file("grid.ply"), cloud);
+
+  std::string output;
+  ASSERT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("grid.ply") + " -o " + dir.file("out.ply") +
+                                  " --sensor 5,5,-3 --k 8 --threads 2",
+                              &output),
+            0)
+      << output;
+  const PointCloud result = read_point_cloud(dir.file("out.ply"));
+  ASSERT_EQ(result.size(), cloud.size());
+  ASSERT_TRUE(result.has_normals());
+  EXPECT_EQ(result.colors, cloud.colors);
+  for (const Vec3f& n : result.normals) ASSERT_LE(angle_deg(to_double(n), {0, 0, -1}), 1e-3);
+
+  // Default orientation: away from the bounding-box centre. Points on the six faces of the cube
+  // [-1, 1]^3, kept 0.4 from its edges so that each point's 6 nearest lie on its own face (within
+  // 0.4, while other faces are 0.57 away): every normal must point out of the cube.
+  PointCloud box;
+  for (int face = 0; face < 6; ++face)
+    for (int a = -3; a <= 3; ++a)
+      for (int b = -3; b <= 3; ++b) {
+        const float u = static_cast<float>(a) * 0.2f, v = static_cast<float>(b) * 0.2f;
+        const float w = face % 2 ? 1.0f : -1.0f;
+        box.positions.push_back(face / 2 == 0 ? Vec3f{w, u, v} : (face / 2 == 1 ? Vec3f{u, w, v} : Vec3f{u, v, w}));
+      }
+  write_point_cloud(dir.file("box.xyz"), box);
+  ASSERT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("box.xyz") + " -o " + dir.file("box.ply") +
+                                  " --k 6 -q",
+                              &output),
+            0)
+      << output;
+  EXPECT_TRUE(output.empty()) << output;
+  const PointCloud oriented = read_point_cloud(dir.file("box.ply"));
+  ASSERT_EQ(oriented.size(), box.size());
+  for (std::size_t i = 0; i < box.size(); ++i)
+    ASSERT_GT(dot(oriented.normals[i], box.positions[i]), 0.99f) << "point " << i;
+}
+
+TEST(EstimateNormalsCli, BadOptionsAndInputsGiveDistinctExitCodes) {
+  if (!normals_command_available()) GTEST_SKIP() << "`pointvis normals` is not registered in cli/main.cpp";
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.positions = unit_grid(5);
+  write_point_cloud(dir.file("grid.ply"), cloud);
+  const std::string in = dir.file("grid.ply"), out = " -o " + dir.file("out.ply");
+  std::string output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --k 2", &output), 2) << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --radius -1", &output), 2) << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --sensor 1,2", &output), 2) << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --sensor 1,2,3 --camera " +
+                                  dir.file("c.json"),
+                              &output),
+            2)
+      << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("missing.ply") + out, &output), 3) << output;
+  EXPECT_NE(output.find("missing.ply"), std::string::npos) << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + " -o " + dir.file("no/such/folder/out.ply"), &output),
+            4)
+      << output;
+}
+
+}  // namespace
+}  // namespace pointvis
