@@ -4,6 +4,7 @@
 // the parser alone. The synthetic clouds are written once to the system temp folder and removed
 // at exit.
 #include <benchmark/benchmark.h>
+#include <unistd.h>
 
 #include <cstddef>
 #include <cstdint>
@@ -11,7 +12,6 @@
 #include <filesystem>
 #include <random>
 #include <string>
-#include <unistd.h>
 #include <vector>
 
 #include "pointvis/io.h"
@@ -37,10 +37,12 @@ class SyntheticPly {
         cloud.colors[i] = {static_cast<std::uint8_t>(i), static_cast<std::uint8_t>(i >> 8), 7};
       }
     }
-    const char* encoding = format == PlyFormat::ascii ? "ascii" : format == PlyFormat::binary_little_endian ? "le" : "be";
+    const char* encoding = format == PlyFormat::ascii                  ? "ascii"
+                           : format == PlyFormat::binary_little_endian ? "le"
+                                                                       : "be";
     path_ = (std::filesystem::temp_directory_path() /
-             ("pointvis_bench_" + std::to_string(points) + (with_normals_and_colors ? "_nc_" : "_xyz_") + encoding + "_" +
-              std::to_string(::getpid()) + ".ply"))
+             ("pointvis_bench_" + std::to_string(points) + (with_normals_and_colors ? "_nc_" : "_xyz_") + encoding +
+              "_" + std::to_string(::getpid()) + ".ply"))
                 .string();
     pointvis::PlyWriteOptions options;
     options.format = format;

@@ -3,6 +3,7 @@
 // library call; this layer only turns text into settings and results into files and lines.
 #pragma once
 
+#include <functional>
 #include <iosfwd>
 #include <stdexcept>
 #include <string>
@@ -11,6 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "pointvis/pointvis.h"
+
+namespace CLI {
+class App;
+}
 
 namespace pointvis::cli {
 
@@ -90,6 +95,15 @@ int run_sample(const SampleOptions& options, std::ostream& out, std::ostream& er
 /// `exe_path` locates the installed data folder when no INPUT is given.
 int run_figures(const FiguresOptions& options, const std::string& exe_path, std::ostream& out,
                 std::ostream& err);
+
+/// Subcommands that declare their own options (normals_, eval_, colorize_command.cpp).
+/// `normals` runs from its CLI11 callback during parsing and stores its exit code in `*exit_code`.
+CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
+/// `eval`, `colorize`: when the returned subcommand was parsed, `*run` runs it and returns the
+/// exit code.
+using CommandRunner = std::function<int(std::ostream&, std::ostream&)>;
+CLI::App* register_eval_command(CLI::App& app, CommandRunner* run);
+CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run);
 
 // ---- value parsing (throw UsageError naming the option and what was expected) ------------------
 struct ImageSize {

@@ -2,6 +2,7 @@
 // failures to exit codes; the subcommands live in *_command.cpp.
 #include <CLI/CLI.hpp>
 #include <exception>
+#include <functional>
 #include <iostream>
 #include <map>
 #include <new>
@@ -137,11 +138,27 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   figures_cmd->add_flag("-q,--quiet", figures.quiet, "No progress lines and no warnings");
 
+  int normals_exit_code = kExitSuccess;
+  CLI::App* normals_cmd = register_normals_command(app, std::cout, std::cerr, &normals_exit_code);
+  // Subcommands whose options live in their own files, run after parsing.
+  struct Registered {
+    CLI::App* command;
+    CommandRunner run;
+  };
+  std::vector<Registered> registered(2);
+  registered[0].command = register_eval_command(app, &registered[0].run);
+  registered[1].command = register_colorize_command(app, &registered[1].run);
+  normals_cmd->footer(kExitCodesFooter);
+  for (auto& r : registered) r.command->footer(kExitCodesFooter);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
-    std::cerr << "pointvis: error: " << e.what() << " (see pointvis --help)\n";
+    std::string help = "pointvis --help";
+    for (const CLI::App* sub : app.get_subcommands())
+      if (sub->parsed()) help = "pointvis " + sub->get_name() + " --help";
+    std::cerr << "pointvis: error: " << e.what() << " (see " << help << ")\n";
     return kExitUsage;
   }
   visible.tolerance_given = tolerance->count() > 0;
@@ -150,7 +167,11 @@ int run(int argc, char** argv) {
   if (render_cmd->parsed()) return run_render(render, std::cout, std::cerr);
   if (visible_cmd->parsed()) return run_visible(visible, std::cout, std::cerr);
   if (sample_cmd->parsed()) return run_sample(sample, std::cout, std::cerr);
-  return run_figures(figures, argc > 0 ? argv[0] : "", std::cout, std::cerr);
+  if (normals_cmd->parsed()) return normals_exit_code;
+  for (auto& r : registered)
+    if (r.command->parsed()) return r.run(std::cout, std::cerr);
+  if (figures_cmd->parsed()) return run_figures(figures, argc > 0 ? argv[0] : "", std::cout, std::cerr);
+  return kExitUsage;  // require_subcommand(1) makes this unreachable
 }
 
 int exit_code(ErrorKind kind) {

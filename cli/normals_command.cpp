@@ -7,6 +7,7 @@
 #include <CLI/CLI.hpp>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <memory>
 #include <ostream>
 #include <string>
@@ -24,6 +25,7 @@ struct NormalsOptions {
   double radius = NormalSettings{}.radius;
   std::string sensor;       ///< "x,y,z"; empty: not given
   std::string camera_path;  ///< orient toward this camera's eye
+  NormalOrientation orient = NormalOrientation::consistent_outward;  ///< without --sensor / --camera
   int threads = NormalSettings{}.threads;
   bool quiet = false;
 };
@@ -39,7 +41,9 @@ std::string orientation_description(const NormalSettings& s, const NormalsOption
     case NormalOrientation::toward_viewpoint:
       return "facing " + std::string(o.camera_path.empty() ? "the sensor" : "the camera") + " at " +
              format_number(s.viewpoint.x) + "," + format_number(s.viewpoint.y) + "," + format_number(s.viewpoint.z);
-    case NormalOrientation::away_from_center: return "facing away from the bounding-box centre";
+    case NormalOrientation::consistent_outward:
+      return "oriented consistently, facing away from the bounding-box centre";
+    case NormalOrientation::away_from_center: return "each facing away from the bounding-box centre";
     case NormalOrientation::none: break;
   }
   return "unoriented";
@@ -50,9 +54,9 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
   settings.k = o.k;
   settings.radius = o.radius;
   settings.threads = o.threads;
-  // Without a sensor or camera: away from the box centre, outward for objects; a scan taken from
-  // one place should pass --sensor (see NormalOrientation in normals.h).
-  settings.orientation = NormalOrientation::away_from_center;
+  // Without a sensor or camera: consistent and outward, right for objects; a scan taken from one
+  // place should pass --sensor (see NormalOrientation in normals.h).
+  settings.orientation = o.orient;
   if (!o.sensor.empty()) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = parse_vec3("--sensor", o.sensor);
@@ -102,12 +106,24 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
                   "Use only neighbours within this distance (world units); 0 = the k nearest however far")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  const char* group = "Orientation (default: away from the bounding-box centre, outward for objects)";
+  const char* group = "Orientation";
   CLI::Option* sensor =
       cmd->add_option("--sensor", options->sensor, "Scanner position x,y,z: normals face it")->group(group);
   CLI::Option* camera = cmd->add_option("--camera", options->camera_path, "Camera JSON: normals face its eye")
                             ->group(group);
+  const std::map<std::string, NormalOrientation> orientations{{"outward", NormalOrientation::consistent_outward},
+                                                               {"away-from-center", NormalOrientation::away_from_center},
+                                                               {"none", NormalOrientation::none}};
+  CLI::Option* orient =
+      cmd->add_option("--orient", options->orient,
+                      "Without --sensor or --camera: outward (neighbours agree, the whole faces away from the "
+                      "bounding-box centre; right for objects), away-from-center (point by point), none")
+          ->transform(CLI::CheckedTransformer(orientations))
+          ->default_str("outward")
+          ->group(group);
   sensor->excludes(camera);
+  orient->excludes(sensor);
+  orient->excludes(camera);
   cmd->add_option("--threads", options->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, kMaxNormalThreads))
       ->capture_default_str();

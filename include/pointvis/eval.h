@@ -138,14 +138,19 @@ struct ErrorImageSettings {
   Rgb8 false_negative{30, 90, 235};    ///< blue: visible but missed
   Rgb8 false_positive{235, 30, 30};    ///< red: claimed visible, truly hidden (seen through a gap)
   Rgb8 background{255, 255, 255};
-  int splat_size = 1;
+  int splat_size = 1;        ///< pixels across, true positives
+  int error_splat_size = 2;  ///< pixels across, false negatives and false positives, so they stand out
 };
 
-/// The truly visible points with the depth test, true positives shaded from their normals (flat
-/// without normals) and false negatives flat blue; both lie on the visible surface, so the depth
-/// test shows that surface. Then the false positives flat red *without* a depth test, on top:
-/// they are truly hidden, and a depth test would hide exactly the errors the picture is for.
-/// Throws as draw_points does.
+/// Three layers, each drawn with draw_points:
+/// 1. true positives, shaded from their normals (flat without normals), with the depth test;
+/// 2. false negatives in flat blue (depth-tested among themselves), shown only in pixels that no
+///    true positive covers: blue marks where the operator leaves the visible surface empty. (A
+///    miss in a pixel that already shows a found point, as one point per pixel must miss, would
+///    otherwise win or lose that pixel by a depth difference far below the point spacing.)
+/// 3. false positives in flat red *without* a depth test, on top of everything: they are truly
+///    hidden, so a depth test would hide exactly the errors the picture is for.
+/// Throws as draw_points does, and Error(bad_argument) for masks of the wrong length.
 Image error_image(const Camera& camera, const PointsView& points, std::span<const std::uint8_t> predicted,
                   std::span<const std::uint8_t> truth, const ErrorImageSettings& settings = {});
 

@@ -22,11 +22,19 @@ enum class NormalOrientation {
   /// camera the cloud will be seen from). Points seen from elsewhere keep facing the viewpoint,
   /// so the back-point test of another view removes nothing it should not.
   toward_viewpoint,
-  /// dot(n, p - c) >= 0 with c the centre of the bounding box: outward for a closed or convex-ish
-  /// object (a photogrammetry object scan, a sampled mesh), which is what back-point removal
-  /// needs from every side. Wrong for a scan of a room taken from inside (use toward_viewpoint).
-  /// The box centre rather than the mean: scans are denser near the scanner, which would pull a
-  /// mean toward it.
+  /// Neighbours agree, and the whole faces outward: signs are propagated from point to point along
+  /// a minimum spanning tree of the neighbour graph (each point joined to its 6 nearest, edges
+  /// between nearly parallel normals first: Hoppe et al. 1992, section 3.3), then each connected
+  /// piece is turned as a whole so that most of its normals face away from the bounding-box
+  /// centre. Outward everywhere on a closed object, concavities included, where away_from_center
+  /// fails (on the bundled dragon it gets about 30 % of the signs wrong). An open scan comes out
+  /// consistent, on the side the vote picks; a room scanned from inside comes out facing away
+  /// from the scanner (give toward_viewpoint instead). Costs a second, single-threaded pass (about
+  /// as long as the estimate on one thread) and about 100 bytes per point while it runs.
+  consistent_outward,
+  /// dot(n, p - c) >= 0 with c the centre of the bounding box, point by point: outward for a
+  /// convex object, wrong in every concavity; cheap. The box centre rather than the mean: scans
+  /// are denser near the scanner, which would pull a mean toward it.
   away_from_center,
   /// The sign the eigen solver gives: arbitrary though deterministic. For callers that orient
   /// the normals themselves.
@@ -46,7 +54,7 @@ struct NormalSettings {
   double radius = 0;
   /// The default needs no viewpoint and is outward for objects; scans from one place should say
   /// where the scanner stood (toward_viewpoint).
-  NormalOrientation orientation = NormalOrientation::away_from_center;
+  NormalOrientation orientation = NormalOrientation::consistent_outward;
   /// The scanner or camera position for toward_viewpoint (world units); ignored otherwise.
   /// Must be finite when used.
   Vec3d viewpoint;
@@ -66,8 +74,9 @@ struct NormalEstimate {
   /// Points whose neighbourhood does not define a plane: fewer than 3 neighbours (a cloud of
   /// 1 or 2 points, or `radius` leaving too few), or neighbours all on one line or one spot
   /// (spread across the line below 1e-4 of the spread along it). Their normal is the orientation
-  /// direction (toward the viewpoint / away from the centre / +z for `none`), made perpendicular
-  /// to the line when they lie on one; +z when that direction is zero.
+  /// direction (toward the viewpoint / away from the box centre / +z for `none`), made
+  /// perpendicular to the line when they lie on one; +z when that direction is zero.
+  /// consistent_outward may then flip it to agree with its neighbours.
   std::size_t degenerate = 0;
 };
 

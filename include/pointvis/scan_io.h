@@ -39,7 +39,7 @@ namespace pointvis {
 struct LasHeaderInfo {
   std::uint8_t version_major = 1;
   std::uint8_t version_minor = 2;
-  std::uint8_t point_format = 0;            ///< 0..10 (compression bits cleared)
+  std::uint8_t point_format = 0;            ///< 0..10
   std::uint16_t point_record_length = 20;   ///< bytes per point record
   std::uint16_t extra_bytes_per_point = 0;  ///< point_record_length minus the format's standard length
   std::uint64_t point_count = 0;

@@ -1,7 +1,9 @@
 // Where an operator is wrong, as a picture (issue 3): true positives, misses and false claims.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pointvis/error.h"
@@ -29,20 +31,24 @@ Image error_image(const Camera& camera, const PointsView& points, std::span<cons
   RenderSettings render;
   render.background = settings.background;
   render.splat_size = settings.splat_size;
-  Framebuffer frame = make_framebuffer(camera, settings.background);
-
   render.material.base_color = settings.true_positive;
   render.shading = true;  // shape, where the operator is right
-  draw_points(frame, camera, uncoloured, true_positive, render);
+  Framebuffer found = make_framebuffer(camera, settings.background);
+  draw_points(found, camera, uncoloured, true_positive, render);
 
+  render.splat_size = settings.error_splat_size;
   render.shading = false;  // errors in flat, saturated colours
   render.material.base_color = settings.false_negative;
-  draw_points(frame, camera, uncoloured, false_negative, render);
+  Framebuffer missed = make_framebuffer(camera, settings.background);
+  draw_points(missed, camera, uncoloured, false_negative, render);
+  for (std::size_t pixel = 0; pixel < found.depth.size(); ++pixel)
+    if (std::isinf(found.depth[pixel]) && !std::isinf(missed.depth[pixel]))
+      for (std::size_t c = 0; c < 3; ++c) found.color.rgb[3 * pixel + c] = missed.color.rgb[3 * pixel + c];
 
   render.material.base_color = settings.false_positive;
   render.depth_test = false;
-  draw_points(frame, camera, uncoloured, false_positive, render);
-  return std::move(frame.color);
+  draw_points(found, camera, uncoloured, false_positive, render);
+  return std::move(found.color);
 }
 
 }  // namespace pointvis

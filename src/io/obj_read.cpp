@@ -3,9 +3,10 @@
 // tinyobjloader is lenient where we must not be: a coordinate it cannot parse ("nan", "abc")
 // silently becomes 0, "1e999" becomes infinity, face indices go through atoi (undefined on
 // overflow) and out-of-range indices are only a warning. So a first pass over the text checks
-// every `v`, `vn` and `f` line with line numbers, and tinyobjloader then parses text known to be
-// well formed. Polygons are fan-triangulated here rather than by tinyobjloader, like PLY faces,
-// and only after every index has been checked.
+// every `v`, `vn` and `f` line with line numbers, and tinyobjloader then parses only those lines,
+// known to be well formed. Polygons are fan-triangulated here rather than by tinyobjloader, like
+// PLY faces, and only after every index has been checked. Texture coordinates, groups, materials,
+// lines, points, smoothing groups and tags are not read.
 #include <tiny_obj_loader.h>
 
 #include <charconv>
@@ -17,6 +18,7 @@
 #include <string>
 #include <string_view>
 #include <system_error>
+#include <utility>
 #include <vector>
 
 #include "pointvis/error.h"
@@ -96,13 +98,19 @@ void check_face_corner(std::string_view corner, std::size_t index, const std::st
   }
 }
 
-/// What the first pass learned: the line of each face, in file order, for later messages.
+/// What the first pass learned: the line of each face, in file order, for later messages, and
+/// the text to hand to tinyobjloader: only the checked `v`, `vn` and `f` lines, every other line
+/// left empty so that line numbers stay. tinyobjloader's parsers for what we do not use are not
+/// safe on untrusted input (`t` tag lines allocate up to 3 x 8192 values each, `l`, `p` and `vw`
+/// go through atoi and unchecked float-to-int casts), and materials would open other files.
 struct ObjScan {
   std::vector<std::int64_t> face_lines;
+  std::string checked_text;
 };
 
 ObjScan scan_obj_text(std::string_view text, const std::string& path) {
   ObjScan scan;
+  scan.checked_text.reserve(text.size());
   std::int64_t line_number = 0;
   std::int64_t vertex_count = 0;
   std::size_t pos = 0;
@@ -119,9 +127,11 @@ ObjScan scan_obj_text(std::string_view text, const std::string& path) {
     std::size_t first = 0;
     while (first < line.size() && is_space(line[first])) ++first;
     const std::string_view content = line.substr(first);
-    if (content.size() < 2) continue;  // too short for any keyword we check
+    bool keep = true;
 
-    if (content[0] == 'v' && is_space(content[1])) {
+    if (content.size() < 2) {
+      keep = false;  // too short for any statement we read
+    } else if (content[0] == 'v' && is_space(content[1])) {
       const auto tokens = split_on_spaces(content.substr(2));
       const std::string vertex = "vertex " + std::to_string(vertex_count + 1);
       if (tokens.size() != 3 && tokens.size() != 4 && tokens.size() != 6)
@@ -153,7 +163,11 @@ ObjScan scan_obj_text(std::string_view text, const std::string& path) {
                                             std::to_string(kMaxFaceCorners) + " are supported");
       for (std::size_t i = 0; i < corners.size(); ++i) check_face_corner(corners[i], i, path, line_number);
       scan.face_lines.push_back(line_number);
+    } else {
+      keep = false;
     }
+    if (keep) scan.checked_text.append(content);
+    scan.checked_text += '\n';
   }
   return scan;
 }
@@ -172,16 +186,15 @@ std::uint8_t channel_from_unit(double c) {
 
 Mesh read_obj(const std::string& path) {
   const std::vector<std::byte> bytes = read_file_bytes(path);
-  const std::string text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  const ObjScan scan = scan_obj_text(text, path);
+  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
+  ObjScan scan = scan_obj_text(text, path);
 
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;
   std::vector<tinyobj::material_t> materials;
   std::string warning;
   std::string error;
-  std::istringstream stream(text);
-  // No material reader: materials are not used, and a file should not make us open other paths.
+  std::istringstream stream(std::move(scan.checked_text));
   const bool ok = tinyobj::LoadObj(&attrib, &shapes, &materials, &warning, &error, &stream, nullptr,
                                    /*triangulate=*/false, /*default_vcols_fallback=*/false);
   if (!ok) {

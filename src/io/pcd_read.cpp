@@ -468,8 +468,14 @@ const char* kind_name(Kind k) {
   return "?";
 }
 
-void decode_ascii(std::string_view text, const Header& h, Columns& c, PointCloud& cloud, const std::string& source) {
-  const size_t n = static_cast<size_t>(h.points);
+bool has_role(const Header& h, Role role) {
+  return std::any_of(h.fields.begin(), h.fields.end(), [role](const Field& f) { return f.role == role; });
+}
+
+// `slots`: the records allocated, at most h.points (fewer when the data cannot hold them all).
+void decode_ascii(std::string_view text, const Header& h, size_t slots, Columns& c, PointCloud& cloud,
+                  const std::string& source) {
+  const std::uint64_t n = h.points;
   // Which field each value of a line belongs to.
   std::vector<const Field*> owner;
   owner.reserve(h.values_per_line);
@@ -492,6 +498,15 @@ void decode_ascii(std::string_view text, const Header& h, Columns& c, PointCloud
       throw_bad_input(at_line(source, line_number), "more point lines than the " + std::to_string(n) +
                                                         " POINTS of line " + std::to_string(h.points_line) +
                                                         "; expected the data to end");
+    if (point == slots) {
+      // `slots` bounds the complete lines the data can hold, so this line is short and fails
+      // below; one more slot lets it be parsed up to its error.
+      ++slots;
+      c.positions.resize(slots);
+      if (has_role(h, Role::nx)) c.normals.resize(slots);
+      if (has_role(h, Role::rgb)) c.colors.resize(slots);
+      for (ScalarAttribute& a : cloud.extra) a.values.resize(slots);
+    }
     size_t value = 0;
     while (i < line.size()) {
       const size_t start = i;
@@ -558,8 +573,8 @@ PcdData read_pcd_bytes(std::span<const std::byte> bytes, const std::string& sour
 
   PointCloud& cloud = data.points;
   assign_roles(h, cloud, source, h.fields_line);
-  const bool has_normals = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) { return f.role == Role::nx; });
-  const bool has_rgb = std::any_of(h.fields.begin(), h.fields.end(), [](const Field& f) { return f.role == Role::rgb; });
+  const bool has_normals = has_role(h, Role::nx);
+  const bool has_rgb = has_role(h, Role::rgb);
 
   // The count must fit the data before anything of its size is allocated.
   if (h.encoding == DataEncoding::binary) {
@@ -572,14 +587,13 @@ PcdData read_pcd_bytes(std::span<const std::byte> bytes, const std::string& sour
                           std::to_string(h.record_size) + " bytes, but only " + std::to_string(available) +
                           " bytes follow the header (" + std::to_string(complete) + " complete records)");
     }
-  } else if (h.points > (bytes.size() - h.payload_offset + 1) / (2 * h.values_per_line)) {
-    // A value takes at least two bytes ("0 " or "0\n"; the last line may lack its newline).
-    throw_bad_input(at_line(source, h.points_line),
-                    "POINTS claims " + std::to_string(h.points) + " points of " + std::to_string(h.values_per_line) +
-                        " values, but only " + std::to_string(bytes.size() - h.payload_offset) +
-                        " bytes of ascii data follow; expected a count the file holds");
   }
-  const size_t n = static_cast<size_t>(h.points);
+  // ascii: a value takes at least two bytes ("0 " or "0\n"; the last line may lack its newline),
+  // so no more points than that fit; a larger count fails at the end of the data, naming the line.
+  const size_t n = h.encoding == DataEncoding::binary
+                       ? static_cast<size_t>(h.points)
+                       : static_cast<size_t>(std::min<std::uint64_t>(
+                             h.points, (bytes.size() - h.payload_offset + 1) / (2 * h.values_per_line)));
   Columns c;
   c.positions.resize(n);
   if (has_normals) c.normals.resize(n);
@@ -587,7 +601,7 @@ PcdData read_pcd_bytes(std::span<const std::byte> bytes, const std::string& sour
   for (ScalarAttribute& a : cloud.extra) a.values.resize(n);
 
   if (h.encoding == DataEncoding::binary) decode_binary(bytes, h, c, cloud, source);
-  else decode_ascii(text, h, c, cloud, source);
+  else decode_ascii(text, h, n, c, cloud, source);
 
   // Keep the valid points, in order.
   constexpr double kFloatMax = std::numeric_limits<float>::max();

@@ -75,11 +75,11 @@ const char* type_name(ScalarType t) {
 
 std::optional<ScalarType> parse_type_name(std::string_view name) {
   static constexpr std::pair<std::string_view, ScalarType> kNames[] = {
-      {"char", ScalarType::int8},     {"int8", ScalarType::int8},       {"uchar", ScalarType::uint8},
-      {"uint8", ScalarType::uint8},   {"short", ScalarType::int16},     {"int16", ScalarType::int16},
-      {"ushort", ScalarType::uint16}, {"uint16", ScalarType::uint16},   {"int", ScalarType::int32},
-      {"int32", ScalarType::int32},   {"uint", ScalarType::uint32},     {"uint32", ScalarType::uint32},
-      {"float", ScalarType::float32}, {"float32", ScalarType::float32}, {"double", ScalarType::float64},
+      {"char", ScalarType::int8},      {"int8", ScalarType::int8},       {"uchar", ScalarType::uint8},
+      {"uint8", ScalarType::uint8},    {"short", ScalarType::int16},     {"int16", ScalarType::int16},
+      {"ushort", ScalarType::uint16},  {"uint16", ScalarType::uint16},   {"int", ScalarType::int32},
+      {"int32", ScalarType::int32},    {"uint", ScalarType::uint32},     {"uint32", ScalarType::uint32},
+      {"float", ScalarType::float32},  {"float32", ScalarType::float32}, {"double", ScalarType::float64},
       {"float64", ScalarType::float64}};
   for (const auto& [text, type] : kNames)
     if (text == name) return type;
@@ -119,11 +119,24 @@ decltype(auto) with_integer_type(ScalarType t, F&& f) {
   return f.template operator()<std::uint32_t>();
 }
 
-template <size_t N> struct UnsignedOfSize;
-template <> struct UnsignedOfSize<1> { using type = std::uint8_t; };
-template <> struct UnsignedOfSize<2> { using type = std::uint16_t; };
-template <> struct UnsignedOfSize<4> { using type = std::uint32_t; };
-template <> struct UnsignedOfSize<8> { using type = std::uint64_t; };
+template <size_t N>
+struct UnsignedOfSize;
+template <>
+struct UnsignedOfSize<1> {
+  using type = std::uint8_t;
+};
+template <>
+struct UnsignedOfSize<2> {
+  using type = std::uint16_t;
+};
+template <>
+struct UnsignedOfSize<4> {
+  using type = std::uint32_t;
+};
+template <>
+struct UnsignedOfSize<8> {
+  using type = std::uint64_t;
+};
 
 template <class U>
 U byte_swapped(U v) {
@@ -312,8 +325,7 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
     const std::string keyword(t[0]);
     if (keyword == "format") {
       if (have_format) throw_bad_input(location(file, n), "a second 'format' line; expected exactly one");
-      if (t.size() != 3)
-        throw_bad_input(location(file, n), "malformed format line; expected 'format <encoding> 1.0'");
+      if (t.size() != 3) throw_bad_input(location(file, n), "malformed format line; expected 'format <encoding> 1.0'");
       if (t[1] == "ascii") header.format = PlyFormat::ascii;
       else if (t[1] == "binary_little_endian") header.format = PlyFormat::binary_little_endian;
       else if (t[1] == "binary_big_endian") header.format = PlyFormat::binary_big_endian;
@@ -324,7 +336,8 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
         throw_bad_input(location(file, n), "unsupported PLY version '" + std::string(t[2]) + "'; expected 1.0");
       have_format = true;
     } else if (keyword == "element") {
-      if (t.size() != 3) throw_bad_input(location(file, n), "malformed element line; expected 'element <name> <count>'");
+      if (t.size() != 3)
+        throw_bad_input(location(file, n), "malformed element line; expected 'element <name> <count>'");
       for (const PlyElement& e : header.elements)
         if (e.name == t[1])
           throw_bad_input(location(file, n), "a second element named '" + e.name + "'; expected unique names");
@@ -349,7 +362,8 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
           throw_bad_input(location(file, n), "list '" + property.name + "' has count type " +
                                                  type_name(property.count_type) + "; expected an integer type");
       } else {
-        if (t.size() != 3) throw_bad_input(location(file, n), "malformed property line; expected 'property <type> <name>'");
+        if (t.size() != 3)
+          throw_bad_input(location(file, n), "malformed property line; expected 'property <type> <name>'");
         property.type = parse_property_type(t[1], file, n);
         property.name = std::string(t[2]);
       }
@@ -361,7 +375,8 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
       element.properties.push_back(std::move(property));
     } else if (keyword == "end_header") {
       if (t.size() != 1) throw_bad_input(location(file, n), "malformed end_header line; expected 'end_header' alone");
-      if (!have_format) throw_bad_input(location(file, n), "the header has no 'format' line; expected one before end_header");
+      if (!have_format)
+        throw_bad_input(location(file, n), "the header has no 'format' line; expected one before end_header");
       header.payload_offset = lines.position();
       header.payload_first_line = n + 1;
       return header;
@@ -370,7 +385,8 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
                                              "'; expected format, comment, obj_info, element, property or end_header");
     }
   }
-  throw_bad_input(location(file, lines.line_number()), "the header has no 'end_header' line; expected one after the properties");
+  throw_bad_input(location(file, lines.line_number()),
+                  "the header has no 'end_header' line; expected one after the properties");
 }
 
 // ---- what each property becomes --------------------------------------------------------------
@@ -402,7 +418,7 @@ int find_property(const PlyElement& element, std::string_view name) {
 // Three properties forming one attribute: all present (their indices), none (nullopt), or an error.
 // `required` makes none an error too.
 std::optional<std::array<int, 3>> find_triple(const PlyElement& element, const std::array<std::string_view, 3>& names,
-                                               const std::string& what, bool required, const std::string& file) {
+                                              const std::string& what, bool required, const std::string& file) {
   std::array<int, 3> found{};
   int present = 0;
   for (size_t i = 0; i < 3; ++i) {
@@ -410,8 +426,8 @@ std::optional<std::array<int, 3>> find_triple(const PlyElement& element, const s
     if (found[i] < 0) continue;
     ++present;
     if (element.properties[static_cast<size_t>(found[i])].is_list)
-      throw_bad_input(location(file, element.header_line), "vertex property '" + std::string(names[i]) +
-                                                               "' is a list; expected a scalar");
+      throw_bad_input(location(file, element.header_line),
+                      "vertex property '" + std::string(names[i]) + "' is a list; expected a scalar");
   }
   if (present == 3) return found;
   if (present == 0 && !required) return std::nullopt;
@@ -524,7 +540,9 @@ template <class Where>
 void check_vertex(const PointCloud& cloud, size_t i, Where&& where) {
   static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
   static constexpr const char* kNormalNames[3] = {"nx", "ny", "nz"};
-  auto describe = [](float v) { return std::isnan(v) ? std::string("NaN") : v > 0 ? std::string("+Inf") : std::string("-Inf"); };
+  auto describe = [](float v) {
+    return std::isnan(v) ? std::string("NaN") : v > 0 ? std::string("+Inf") : std::string("-Inf");
+  };
   const Vec3f p = cloud.positions[i];
   if (!is_finite(p)) [[unlikely]] {
     for (size_t a = 0; a < 3; ++a)
@@ -587,9 +605,9 @@ size_t walk_binary_record(const Context& c, const PlyElement& element, std::uint
     const std::int64_t count = with_integer_type(
         property.count_type, [&]<class T>() { return static_cast<std::int64_t>(load<T, kSwap>(data + offset)); });
     if (count < 0)
-      throw_bad_input(location(c.file, -1, element.name, as_signed(index), static_cast<std::int64_t>(offset)),
-                      "list '" + property.name + "' has count " + std::to_string(count) +
-                          "; expected a non-negative count");
+      throw_bad_input(
+          location(c.file, -1, element.name, as_signed(index), static_cast<std::int64_t>(offset)),
+          "list '" + property.name + "' has count " + std::to_string(count) + "; expected a non-negative count");
     offset += count_bytes;
     const size_t items_bytes = static_cast<size_t>(count) * size_of(property.type);
     if (items_bytes > size - offset) fail_truncated(c, element, index, offset, items_bytes);
@@ -804,7 +822,10 @@ void decode_binary(const Context& c, PlyData& out) {
       offset = element.has_lists() ? read_variable_vertices<kSwap>(c, element, offset, out.points)
                                    : read_fixed_vertices<kSwap>(c, element, offset, out.points);
     } else if (static_cast<int>(e) == c.plan.face_element) {
-      out.triangles.reserve(static_cast<size_t>(element.count));
+      // A valid face has at least 3 indices: reserve no more triangles than the bytes could hold.
+      const size_t index_size = size_of(element.properties[static_cast<size_t>(c.plan.face_indices)].type);
+      out.triangles.reserve(
+          std::min<size_t>(static_cast<size_t>(element.count), remaining / (min_size + 3 * index_size)));
       offset = read_binary_faces<kSwap>(c, element, offset, out.triangles);
     } else {
       offset = skip_binary_element<kSwap>(c, element, offset);
@@ -864,8 +885,8 @@ void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_
       throw_bad_input(where(), "the line ends early; expected " + what + " (" + type_name(type) + ")");
     const std::optional<double> value = parse_ascii_value(token, type);
     if (!value)
-      throw_bad_input(where(), "'" + std::string(token.substr(0, 40)) + "' is not a valid " + type_name(type) +
-                                   " for " + what);
+      throw_bad_input(where(),
+                      "'" + std::string(token.substr(0, 40)) + "' is not a valid " + type_name(type) + " for " + what);
     return *value;
   };
   for (size_t p = 0; p < element.properties.size(); ++p) {
@@ -876,7 +897,8 @@ void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_
     }
     const double count = next_value(property.count_type, "the count of list '" + property.name + "'");
     if (count < 0)
-      throw_bad_input(where(), "list '" + property.name + "' has count " + std::to_string(static_cast<std::int64_t>(count)) +
+      throw_bad_input(where(), "list '" + property.name + "' has count " +
+                                   std::to_string(static_cast<std::int64_t>(count)) +
                                    "; expected a non-negative count");
     items.clear();
     const auto n = static_cast<std::uint64_t>(count);
@@ -927,7 +949,8 @@ void decode_ascii(const Context& c, PlyData& out) {
       if (is_vertex) {
         if (i >= allocated)  // unreachable by the bound above; kept so a mistake there cannot write out of range
           throw_bad_input(location(c.file, n, "vertex", as_signed(i)), "more vertex records than the file can hold");
-        walk_ascii_record(c, element, i, line, n, items, [&](size_t p, double v) { row[p] = v; }, ignore_list);
+        walk_ascii_record(
+            c, element, i, line, n, items, [&](size_t p, double v) { row[p] = v; }, ignore_list);
         store_vertex_row(row, element, c.plan.roles, static_cast<size_t>(i), out.points);
         check_vertex(out.points, static_cast<size_t>(i), [&] { return location(c.file, n, "vertex", as_signed(i)); });
       } else if (is_face) {

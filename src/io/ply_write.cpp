@@ -72,11 +72,24 @@ decltype(auto) with_type(ScalarType t, F&& f) {
   return f.template operator()<double>();
 }
 
-template <size_t N> struct UnsignedOfSize;
-template <> struct UnsignedOfSize<1> { using type = std::uint8_t; };
-template <> struct UnsignedOfSize<2> { using type = std::uint16_t; };
-template <> struct UnsignedOfSize<4> { using type = std::uint32_t; };
-template <> struct UnsignedOfSize<8> { using type = std::uint64_t; };
+template <size_t N>
+struct UnsignedOfSize;
+template <>
+struct UnsignedOfSize<1> {
+  using type = std::uint8_t;
+};
+template <>
+struct UnsignedOfSize<2> {
+  using type = std::uint16_t;
+};
+template <>
+struct UnsignedOfSize<4> {
+  using type = std::uint32_t;
+};
+template <>
+struct UnsignedOfSize<8> {
+  using type = std::uint64_t;
+};
 
 template <class T, bool kSwap>
 void store(std::byte* p, T value) {
@@ -100,9 +113,20 @@ struct VertexArrays {
 // Names the reader gives a meaning to: an extra attribute under one of them would not read back
 // as itself.
 bool is_reserved_name(std::string_view name) {
-  static constexpr std::string_view kReserved[] = {"x",   "y",     "z",     "nx",          "ny",
-                                                   "nz",  "red",   "green", "blue",        "alpha",
-                                                   "diffuse_red", "diffuse_green", "diffuse_blue", "diffuse_alpha"};
+  static constexpr std::string_view kReserved[] = {"x",
+                                                   "y",
+                                                   "z",
+                                                   "nx",
+                                                   "ny",
+                                                   "nz",
+                                                   "red",
+                                                   "green",
+                                                   "blue",
+                                                   "alpha",
+                                                   "diffuse_red",
+                                                   "diffuse_green",
+                                                   "diffuse_blue",
+                                                   "diffuse_alpha"};
   return std::find(std::begin(kReserved), std::end(kReserved), name) != std::end(kReserved);
 }
 
@@ -146,10 +170,11 @@ void check_vertex_arrays(const VertexArrays& v) {
   };
   for (const ScalarAttribute& a : v.extra) {
     if (a.values.size() != n)
-      throw_bad_argument("extra attribute '" + a.name + "' has " + std::to_string(a.values.size()) +
-                         " values for " + std::to_string(n) + " points; expected one per point");
+      throw_bad_argument("extra attribute '" + a.name + "' has " + std::to_string(a.values.size()) + " values for " +
+                         std::to_string(n) + " points; expected one per point");
     if (!is_valid_name(a.name))
-      throw_bad_argument("extra attribute name '" + a.name + "' is not a PLY property name; expected printable "
+      throw_bad_argument("extra attribute name '" + a.name +
+                         "' is not a PLY property name; expected printable "
                          "characters without spaces");
     if (is_reserved_name(a.name) || (a.name == "visible" && !v.visible.empty()))
       throw_bad_argument("extra attribute name '" + a.name + "' is reserved for a standard property");
@@ -221,7 +246,7 @@ void fill_binary(std::byte* base, const VertexArrays& v, std::span<const std::ar
   const size_t stride = vertex_record_size(v);
   size_t at = 0;
   if (!kSwap && stride == sizeof(Vec3f)) {
-    std::memcpy(base, v.positions.data(), n * sizeof(Vec3f));
+    if (n > 0) std::memcpy(base, v.positions.data(), n * sizeof(Vec3f));
   } else {
     fill_vec3_column<kSwap>(base, stride, v.positions);
   }

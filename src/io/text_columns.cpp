@@ -503,11 +503,6 @@ PointCloud read_pts_bytes(std::span<const std::byte> bytes, const std::string& s
       const auto [end, ec] = std::from_chars(tokens[0].data(), tokens[0].data() + tokens[0].size(), count);
       if (ec != std::errc() || end != tokens[0].data() + tokens[0].size())
         throw_bad_input(at_line(source, n), "point count " + quoted(tokens[0]) + " is not a non-negative integer");
-      // Every point line takes at least 6 bytes ("0 0 0\n", the last one 5).
-      if (count > (lines.remaining_bytes() + 1) / 6)
-        throw_bad_input(at_line(source, n), "point count " + std::to_string(count) + " but only " +
-                                                std::to_string(lines.remaining_bytes()) +
-                                                " bytes follow; expected a count the file holds");
       block_count = count;
       block_read = 0;
       block_line = n;
@@ -534,8 +529,11 @@ PointCloud read_pts_bytes(std::span<const std::byte> bytes, const std::string& s
       std::vector<Column> roles;
       for (const std::string& name : spec.names) roles.push_back({*spec_role(name), name, 0});
       appender.emplace(make_layout(std::move(roles), false, "PTS"), cloud);
-      appender->reserve(counted ? static_cast<size_t>(block_count)
-                                : reservation(lines.remaining_bytes() + content.size(), tokens.size()));
+      // A count is reserved only as far as the bytes left could hold it ("0 0 0\n" per point); a
+      // larger one fails at the end of the file, naming the count line.
+      const size_t bytes_left = lines.remaining_bytes() + content.size() + 1;
+      appender->reserve(counted ? static_cast<size_t>(std::min<std::uint64_t>(block_count, bytes_left / 6))
+                                : reservation(bytes_left, tokens.size()));
     }
     if (tokens.size() != appender->column_count())
       throw_bad_input(at_line(source, n), std::to_string(tokens.size()) + " columns; expected " +

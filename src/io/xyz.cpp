@@ -4,6 +4,7 @@
 // Six columns are read as `x y z nx ny nz`: a file does not say whether its last three columns are
 // a normal or a colour, and guessing from the values would read the same file differently when one
 // line changes. Colours therefore need the nine-column form.
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
@@ -12,7 +13,6 @@
 #include <string>
 #include <string_view>
 #include <system_error>
-#include <tuple>
 #include <vector>
 
 #include "pointvis/error.h"
@@ -42,7 +42,7 @@ std::string quoted(std::string_view token) {
   return "'" + s + "'";
 }
 
-bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\f' || c == '\v'; }
+bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\f' || c == '\v'; }
 
 /// Splits one line into at most kMaxColumns + 1 tokens (one more is enough to report "too many").
 /// Tokens are separated by blanks and/or one comma; an empty field between two commas is an error.
@@ -77,36 +77,39 @@ const char* column_name(std::size_t column) {
   return kNames[column];
 }
 
+// Built only when a message needs it: the parsers run once per value.
+std::string column_label(std::size_t column) {
+  return std::string("column ") + std::to_string(column + 1) + " (" + column_name(column) + ") ";
+}
+
 float parse_real(std::string_view token, std::size_t column, const LineContext& ctx) {
   std::string_view digits = token;
   // from_chars rejects a leading '+', which many writers emit.
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '-' && digits[1] != '+') digits.remove_prefix(1);
   const char* first = digits.data();
   const char* last = digits.data() + digits.size();
-  const std::string what = std::string("column ") + std::to_string(column + 1) + " (" + column_name(column) + ") ";
   // Straight to float: rounding through double first could miss the float that write_xyz's
   // shortest representation names.
   float value = 0;
-  auto [end, ec] = std::from_chars(first, last, value);
+  const auto [end, ec] = std::from_chars(first, last, value);
   if (ec == std::errc::result_out_of_range) {
     // Too small for a normal float, or too large: tell them apart in long double.
     long double wide = 0;
-    std::tie(end, ec) = std::from_chars(first, last, wide);
-    if (ec == std::errc() && end == last && std::fabs(wide) < std::numeric_limits<float>::min())
+    const auto wide_result = std::from_chars(first, last, wide);
+    if (wide_result.ec == std::errc() && wide_result.ptr == last && std::fabs(wide) < std::numeric_limits<float>::min())
       return static_cast<float>(wide);  // underflows to a subnormal or zero, as a float would
-    fail(ctx, what + quoted(token) + " does not fit a 32-bit float; expected a finite number");
+    fail(ctx, column_label(column) + quoted(token) + " does not fit a 32-bit float; expected a finite number");
   }
-  if (ec != std::errc() || end != last) fail(ctx, what + quoted(token) + " is not a number");
-  if (!std::isfinite(value)) fail(ctx, what + "is " + quoted(token) + "; expected a finite number");
+  if (ec != std::errc() || end != last) fail(ctx, column_label(column) + quoted(token) + " is not a number");
+  if (!std::isfinite(value)) fail(ctx, column_label(column) + "is " + quoted(token) + "; expected a finite number");
   return value;
 }
 
 std::uint8_t parse_channel(std::string_view token, std::size_t column, const LineContext& ctx) {
   int value = 0;
   const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), value);
-  const std::string what = std::string("column ") + std::to_string(column + 1) + " (" + column_name(column) + ") ";
   if (ec != std::errc() || end != token.data() + token.size() || value < 0 || value > 255)
-    fail(ctx, what + quoted(token) + " is not a colour; expected an integer 0..255");
+    fail(ctx, column_label(column) + quoted(token) + " is not a colour; expected an integer 0..255");
   return static_cast<std::uint8_t>(value);
 }
 
@@ -117,6 +120,12 @@ std::string column_layouts() {
 void append_real(std::string& out, float value) {
   char buffer[32];
   // Shortest representation that reads back as the same float.
+  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
+  out.append(buffer, ec == std::errc() ? end : buffer);
+}
+
+void append_integer(std::string& out, unsigned value) {
+  char buffer[16];
   const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
   out.append(buffer, ec == std::errc() ? end : buffer);
 }
@@ -135,10 +144,13 @@ PointCloud read_xyz(const std::string& path) {
   std::int64_t line_number = 0;
   std::size_t pos = 0;
   while (pos < text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
+    // Lines end at "\n", "\r\n" or a lone "\r" (old Mac files): a '\r' taken as a blank would
+    // silently join three-column lines into nine-column ones.
+    const std::size_t end = std::min(text.find_first_of("\r\n", pos), text.size());
     const std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
+    pos = end;
+    if (pos < text.size() && text[pos] == '\r') ++pos;
+    if (pos < text.size() && text[pos] == '\n') ++pos;
     ++line_number;
 
     std::size_t first = 0;
@@ -209,11 +221,11 @@ void write_xyz(const std::string& path, const PointCloud& cloud) {
     if (cloud.has_colors()) {
       const Rgb8 c = cloud.colors[i];
       out += ' ';
-      out += std::to_string(c.r);
+      append_integer(out, c.r);
       out += ' ';
-      out += std::to_string(c.g);
+      append_integer(out, c.g);
       out += ' ';
-      out += std::to_string(c.b);
+      append_integer(out, c.b);
     }
     out += '\n';
   }

@@ -42,15 +42,12 @@ struct ProjectedPoint {
 // `reach` > 0, too far outside for a splat reaching `reach` pixels from it to touch the image.
 bool project_point(const ProjectionMatrix& proj, int width, int height, Vec3f p, float reach,
                    ProjectedPoint& out) {
-  const float* m = proj.m;
-  // The same expressions as project_to_pixel(), which the compiler then evaluates once; u and v
-  // are needed for the splat footprint and for centres just outside the image.
-  const float z = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
-  if (!(z > 0)) return false;
-  const float u = (m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3]) / z;
-  const float v = (m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7]) / z;
   std::uint32_t pixel = 0;
   float depth = 0;
+  // u and v (the same computation, which the compiler shares) are needed for the splat
+  // footprint and for splat centres just outside the image.
+  float u = 0, v = 0;
+  if (!project_image(proj, p, u, v, depth)) return false;
   if (project_to_pixel(proj, width, height, p, pixel, depth)) {
     const auto w = static_cast<std::uint32_t>(width);
     out = {u, v, depth, static_cast<int>(pixel % w), static_cast<int>(pixel / w)};
@@ -60,7 +57,7 @@ bool project_point(const ProjectionMatrix& proj, int width, int height, Vec3f p,
   if (!(u > -reach && u < static_cast<float>(width) + reach && v > -reach &&
         v < static_cast<float>(height) + reach))
     return false;
-  out = {u, v, z, static_cast<int>(std::floor(u)), static_cast<int>(std::floor(v))};
+  out = {u, v, depth, static_cast<int>(std::floor(u)), static_cast<int>(std::floor(v))};
   return true;
 }
 
@@ -123,7 +120,6 @@ void draw_points(Framebuffer& target, const Camera& camera, const PointsView& po
     throw_bad_argument("draw_points: " + std::to_string(n) + " points; expected fewer than 2^32 - 1 per call");
 
   const ProjectionMatrix proj = projection_matrix(camera);
-  const Vec3d eye = eye_position(camera);
   const bool lit = settings.shading && points.has_normals();
   const bool disk = settings.splat_shape == SplatShape::disk && size > 1;
   const float half = 0.5f * static_cast<float>(size);
@@ -139,7 +135,8 @@ void draw_points(Framebuffer& target, const Camera& camera, const PointsView& po
     if (!marked.empty() && marked[i]) return settings.mark_color;
     const Rgb8 base = points.has_colors() ? points.colors[i] : settings.material.base_color;
     if (!lit) return base;
-    const Vec3d to_eye = eye - to_double(points.positions[i]);
+    // Towards the eye along the viewing ray; for an orthographic camera, against the view.
+    const Vec3d to_eye = direction_to_camera(camera, to_double(points.positions[i]));
     const Vec3d to_light = settings.light.headlight ? to_eye : settings.light.direction;
     return shade(base, to_double(points.normals[i]), to_eye, to_light, settings.material,
                  settings.light.intensity);

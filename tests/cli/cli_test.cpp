@@ -139,6 +139,30 @@ TEST(CliRender, StatsJsonCountsAddUpAndHoldTheCamera) {
   EXPECT_TRUE(j.at("warnings").is_array());
 }
 
+TEST(CliRender, EyeWithoutTargetAimsAtTheBoundingBoxCentre) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  std::string spot = test::data_path("spot.ply");
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(spot) + " -o " + shell_quote(dir.file("x.png")) +
+                             " --eye 2,1,3 --size 64x48 --fov 30 -q --stats " + shell_quote(dir.file("s.json")),
+                         &out),
+            0)
+      << out;
+  Camera camera = camera_from_json(json::parse(test::read_text(dir.file("s.json"))).at("camera").dump());
+  Bounds box = bounding_box(read_point_cloud(spot).positions);
+  // The target lies on the optical axis, which meets the image at its centre.
+  ImagePoint centre = project(camera, (to_double(box.min) + to_double(box.max)) * 0.5);
+  EXPECT_NEAR(centre.u, 32, 1e-6);
+  EXPECT_NEAR(centre.v, 24, 1e-6);
+  Vec3d eye = eye_position(camera);
+  EXPECT_NEAR(eye.x, 2, 1e-6);
+  EXPECT_NEAR(eye.y, 1, 1e-6);
+  EXPECT_NEAR(eye.z, 3, 1e-6);
+  // fov 30 degrees: fy = (height / 2) / tan(15 degrees).
+  EXPECT_NEAR(camera.fy, 24 / std::tan(15 * std::acos(-1.0) / 180), 1e-6);
+}
+
 TEST(CliRender, WithoutDepthStageNothingIsDepthOrWindowHidden) {
   SKIP_WITHOUT_CLI();
   test::TempDir dir;

@@ -96,7 +96,8 @@ TEST(FileIo, RenameOntoADirectoryFailsAndRemovesTheTemporary) {
   const fs::path target = dir.path() / "occupied";
   fs::create_directory(target);
   test::write_text((target / "inside").string(), "keep");
-  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(target.string(), std::string("data")); });
+  const Error e =
+      expect_error(ErrorKind::write_failed, [&] { write_file_atomic(target.string(), std::string("data")); });
   EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
   EXPECT_EQ(names_in(dir.path()), std::vector<std::string>{"occupied"});
   EXPECT_EQ(test::read_text((target / "inside").string()), "keep");

@@ -222,7 +222,7 @@ TEST_P(LasPointFormats, FieldsAtTheSpecificationsOffsets) {
 }
 
 INSTANTIATE_TEST_SUITE_P(AllFormats, LasPointFormats, ::testing::Range(0, 11),
-                         [](const ::testing::TestParamInfo<int>& info) { return "format" + std::to_string(info.param); });
+                         [](const ::testing::TestParamInfo<int>& param_info) { return "format" + std::to_string(param_info.param); });
 
 TEST(LasRead, ExtraBytesPerRecordAreSkipped) {
   TestLas las;
@@ -387,13 +387,15 @@ TEST_P(LasRoundTrip, WriterThenReaderKeepsEveryField) {
     EXPECT_NEAR(read.z, wrote.z, 0.0005 + 1e-6) << i;
   }
   ASSERT_EQ(data.points.has_colors(), has_rgb(format));
-  if (has_rgb(format)) EXPECT_EQ(data.points.colors, cloud.colors);  // x257 then /257 is exact
+  if (has_rgb(format)) {
+    EXPECT_EQ(data.points.colors, cloud.colors);  // x257 then /257 is exact
+  }
   EXPECT_EQ(find_extra(data.points, "intensity")->values, cloud.extra[0].values);
   EXPECT_EQ(find_extra(data.points, "classification")->values, cloud.extra[1].values);
 }
 
 INSTANTIATE_TEST_SUITE_P(WrittenFormats, LasRoundTrip, ::testing::Values(0, 1, 2, 3, 6, 7, 8),
-                         [](const ::testing::TestParamInfo<int>& info) { return "format" + std::to_string(info.param); });
+                         [](const ::testing::TestParamInfo<int>& param_info) { return "format" + std::to_string(param_info.param); });
 
 TEST(LasWrite, BytesMatchTheTestEncoder) {
   // The writer and the independent encoder agree on every byte of the point records.
@@ -532,7 +534,9 @@ TEST_P(LasMalformed, ErrorNamesTheFileTheByteAndTheProblem) {
   EXPECT_NE(what.find(path), std::string::npos) << what;
   EXPECT_EQ(e.where().byte_offset, c.byte_offset) << what;
   EXPECT_EQ(e.where().element, c.point) << what;
-  if (c.point >= 0) EXPECT_EQ(e.where().element_name, "point");
+  if (c.point >= 0) {
+    EXPECT_EQ(e.where().element_name, "point");
+  }
   for (const std::string& s : c.says) EXPECT_NE(what.find(s), std::string::npos) << "'" << s << "' not in: " << what;
 }
 
@@ -560,8 +564,8 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"huge_count_64bit.las", 375 + 2 * 30, 2, {"truncated", "claims 1000000000000 points"}},
         CorpusCase{"laz_format_bit.las", 104, -1, {"compressed LAS (LAZ) is not supported", "laszip"}},
         CorpusCase{"laz_vlr.las", 227, -1, {"compressed LAS (LAZ) is not supported", "laszip"}}),
-    [](const ::testing::TestParamInfo<CorpusCase>& info) {
-      std::string name = info.param.file;
+    [](const ::testing::TestParamInfo<CorpusCase>& param_info) {
+      std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
 

@@ -114,6 +114,17 @@ TEST(ObjRead, RelativeIndicesAndOtherStatementsAreRead) {
   EXPECT_EQ(m.triangles[0], (std::array<std::uint32_t, 3>{0, 1, 2}));
 }
 
+TEST(ObjRead, StatementsWeDoNotUseAreNotParsed) {
+  // Malformed lines, points, skin weights and tags that tinyobjloader would mis-parse
+  // (atoi overflow, float-to-int overflow, 3 x 8192-value allocations) are skipped unread.
+  test::TempDir dir;
+  const Mesh m = read_text(dir,
+                           "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
+                           "l 1 99999999999999999999\np 0\nvw 0 1e300 0.5\nt crease 8192/8192/8192\n"
+                           "s nonsense\nvt nan nan\nf 1 2 3\n");
+  EXPECT_EQ(m.triangles.size(), 1u);
+}
+
 TEST(ObjRead, CarriageReturnLineEndings) {
   test::TempDir dir;
   EXPECT_EQ(read_text(dir, "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n").triangles.size(), 1u);

@@ -232,8 +232,8 @@ TEST_P(PcdRoundTrip, WriterThenReaderIsExact) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Encodings, PcdRoundTrip, ::testing::Values(PcdEncoding::ascii, PcdEncoding::binary),
-                         [](const ::testing::TestParamInfo<PcdEncoding>& info) {
-                           return info.param == PcdEncoding::ascii ? "ascii" : "binary";
+                         [](const ::testing::TestParamInfo<PcdEncoding>& param_info) {
+                           return param_info.param == PcdEncoding::ascii ? "ascii" : "binary";
                          });
 
 TEST(PcdWrite, RefusesReservedExtraNames) {
@@ -275,7 +275,9 @@ TEST_P(PcdMalformed, ErrorNamesTheFileAndTheProblem) {
   EXPECT_NE(what.find(path), std::string::npos) << what;
   EXPECT_EQ(e.where().line, c.line) << what;
   EXPECT_EQ(e.where().element, c.point) << what;
-  if (c.point >= 0) EXPECT_EQ(e.where().element_name, "point");
+  if (c.point >= 0) {
+    EXPECT_EQ(e.where().element_name, "point");
+  }
   EXPECT_EQ(e.where().byte_offset, c.payload_byte < 0 ? -1 : header_size(path) + c.payload_byte) << what;
   for (const std::string& s : c.says) EXPECT_NE(what.find(s), std::string::npos) << "'" << s << "' not in: " << what;
 }
@@ -302,13 +304,13 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"too_many_values_ascii.pcd", 12, 0, -1, {"more than the 3 values"}},
         CorpusCase{"too_few_points_ascii.pcd", 13, 2, -1, {"ends after 2 of the 3 POINTS of line 10"}},
         CorpusCase{"too_many_points_ascii.pcd", 14, -1, -1, {"more point lines than the 2 POINTS"}},
-        CorpusCase{"huge_count_ascii.pcd", 10, -1, -1, {"POINTS claims 1000000000 points"}},
+        CorpusCase{"huge_count_ascii.pcd", 12, 1, -1, {"ends after 1 of the 1000000000 POINTS of line 10"}},
         CorpusCase{"integer_field_float_value.pcd", 13, 1, -1, {"field 'label' value '2.5' is not a valid U 4 integer"}},
         CorpusCase{"truncated_binary.pcd", -1, 2, 24, {"truncated: POINTS claims 4 records of 12 bytes", "30 bytes"}},
         CorpusCase{"huge_count_binary.pcd", -1, 1, 12, {"truncated: POINTS claims 1000000000 records"}},
         CorpusCase{"trailing_bytes_binary.pcd", -1, 2, 24, {"3 bytes after the last of the 2 points"}}),
-    [](const ::testing::TestParamInfo<CorpusCase>& info) {
-      std::string name = info.param.file;
+    [](const ::testing::TestParamInfo<CorpusCase>& param_info) {
+      std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
 

@@ -73,7 +73,8 @@ std::string shortest(T v) {
 /// values in the binary encodings.
 std::vector<std::uint8_t> encode_ply(PlyFormat format, const std::string& header_body,
                                      const std::vector<Record>& records) {
-  const std::string header = std::string("ply\nformat ") + format_name(format) + " 1.0\n" + header_body + "end_header\n";
+  const std::string header =
+      std::string("ply\nformat ") + format_name(format) + " 1.0\n" + header_body + "end_header\n";
   std::vector<std::uint8_t> out(header.begin(), header.end());
   const bool big = format == PlyFormat::binary_big_endian;
   for (const Record& record : records) {
@@ -345,11 +346,13 @@ TEST_P(PlyEncodings, UnknownElementsAndVertexListsAreSkipped) {
 }
 
 TEST_P(PlyEncodings, HeaderAcceptsCrlfLineEndings) {
-  std::vector<std::uint8_t> bytes = encode_ply(GetParam(), "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n",
-                                               {{f32(1), f32(2), f32(3)}, {f32(4), f32(5), f32(6)}});
+  std::vector<std::uint8_t> bytes =
+      encode_ply(GetParam(), "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n",
+                 {{f32(1), f32(2), f32(3)}, {f32(4), f32(5), f32(6)}});
   std::vector<std::uint8_t> crlf;
   const std::string end = "end_header\n";
-  const auto header_end = std::search(bytes.begin(), bytes.end(), end.begin(), end.end()) + static_cast<std::ptrdiff_t>(end.size());
+  const auto header_end =
+      std::search(bytes.begin(), bytes.end(), end.begin(), end.end()) + static_cast<std::ptrdiff_t>(end.size());
   const bool whole_file = GetParam() == PlyFormat::ascii;  // ascii records may use CRLF too
   for (auto it = bytes.begin(); it != bytes.end(); ++it) {
     if (*it == '\n' && (whole_file || it < header_end)) crlf.push_back('\r');
@@ -523,8 +526,9 @@ TEST(PlyMalformedCorpus, EmptyCloudIsNotAnError) {
 
 TEST(PlyMalformedBytes, TruncatedRecordsWithListsNameTheRecord) {
   // Vertex records with a list are walked one by one; the third one is cut inside its list.
-  const std::string header = "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
-                             "property list uchar int ids\n";
+  const std::string header =
+      "element vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property list uchar int ids\n";
   std::vector<std::uint8_t> bytes = encode_ply(PlyFormat::binary_little_endian, header,
                                                {{f32(0), f32(0), f32(0), u8(1), i32(5)},
                                                 {f32(1), f32(1), f32(1), u8(0)},
@@ -552,8 +556,9 @@ TEST(PlyMalformedBytes, TruncatedRecordsWithListsNameTheRecord) {
 }
 
 TEST(PlyMalformedBytes, AsciiValuesMustFitTheirType) {
-  const std::string header = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
-                             "property uchar label\n";
+  const std::string header =
+      "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n"
+      "property uchar label\n";
   auto read_text_ply = [&](const std::string& record) {
     const std::string text = "ply\nformat ascii 1.0\n" + header + "end_header\n" + record + "\n";
     return read_encoded(std::vector<std::uint8_t>(text.begin(), text.end()), "text.ply");
@@ -575,7 +580,10 @@ TEST(PlyMalformedBytes, ColourAndIndexPropertiesMustBeComplete) {
     read_encoded(encode_ply(PlyFormat::ascii, xyz + "property uchar red\nproperty uchar blue\n",
                             {{f32(0), f32(0), f32(0), u8(1), u8(2)}}));
   });
-  expect_bad_input([&] { read_encoded(encode_ply(PlyFormat::ascii, xyz + "element face 0\nproperty int flags\n", {{f32(0), f32(0), f32(0)}})); });
+  expect_bad_input([&] {
+    read_encoded(
+        encode_ply(PlyFormat::ascii, xyz + "element face 0\nproperty int flags\n", {{f32(0), f32(0), f32(0)}}));
+  });
   expect_bad_input([&] {
     read_encoded(encode_ply(PlyFormat::ascii, xyz + "element face 0\nproperty list uchar float vertex_indices\n",
                             {{f32(0), f32(0), f32(0)}}));
@@ -584,13 +592,13 @@ TEST(PlyMalformedBytes, ColourAndIndexPropertiesMustBeComplete) {
 
 TEST(PlyMalformedBytes, LettersRgbAreColoursOnlyAsAFullSet) {
   const std::string xyz = "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
-  const PlyData full = read_encoded(encode_ply(PlyFormat::binary_little_endian,
-                                               xyz + "property uchar r\nproperty uchar g\nproperty uchar b\nproperty uchar a\n",
-                                               {{f32(0), f32(0), f32(0), u8(1), u8(2), u8(3), u8(4)}}));
+  const PlyData full = read_encoded(encode_ply(
+      PlyFormat::binary_little_endian, xyz + "property uchar r\nproperty uchar g\nproperty uchar b\nproperty uchar a\n",
+      {{f32(0), f32(0), f32(0), u8(1), u8(2), u8(3), u8(4)}}));
   EXPECT_EQ(full.points.colors, (std::vector<Rgb8>{{1, 2, 3}}));
   EXPECT_TRUE(full.points.extra.empty());
-  const PlyData partial = read_encoded(encode_ply(PlyFormat::binary_little_endian, xyz + "property float r\n",
-                                                  {{f32(0), f32(0), f32(0), f32(0.25)}}));
+  const PlyData partial = read_encoded(
+      encode_ply(PlyFormat::binary_little_endian, xyz + "property float r\n", {{f32(0), f32(0), f32(0), f32(0.25)}}));
   EXPECT_FALSE(partial.points.has_colors());
   ASSERT_EQ(partial.points.extra.size(), 1u);
   EXPECT_EQ(partial.points.extra[0].name, "r");

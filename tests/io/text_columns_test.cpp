@@ -301,14 +301,14 @@ INSTANTIATE_TEST_SUITE_P(
         PtsCase{"second_block_too_early.pts", 3, {"a new point count after 1 of the 3 points"}},
         PtsCase{"count_not_a_number.pts", 1, {"point count 'three' is not a non-negative integer"}},
         PtsCase{"negative_count.pts", 1, {"point count '-2' is not a non-negative integer"}},
-        PtsCase{"huge_count.pts", 1, {"point count 1000000000 but only 6 bytes follow"}},
+        PtsCase{"huge_count.pts", 1, {"ends after 1 of the 1000000000 points declared on line 1"}},
         PtsCase{"non_numeric.pts", 3, {"column 2 (y) 'x' is not a number"}},
         PtsCase{"colour_out_of_range.pts", 2, {"column 6 (g) '256' is not a colour"}},
         PtsCase{"column_count_changes.pts", 3, {"3 columns; expected 4"}},
         PtsCase{"five_columns.pts", 2, {"5 columns; expected 3 (x y z)"}},
         PtsCase{"nan_coordinate.pts", 3, {"column 2 (y) is 'nan'; expected a finite number"}}),
-    [](const ::testing::TestParamInfo<PtsCase>& info) {
-      std::string name = info.param.file;
+    [](const ::testing::TestParamInfo<PtsCase>& param_info) {
+      std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
 

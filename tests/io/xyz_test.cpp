@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <limits>
 #include <string>
@@ -62,6 +64,15 @@ TEST(XyzRead, CommentsBlankLinesAndCrlfAreSkipped) {
   EXPECT_EQ(cloud.positions[1], (Vec3f{4, 5, 6}));  // last line without a newline
 }
 
+TEST(XyzRead, LoneCarriageReturnsEndLines) {
+  // Taken as blanks they would join three lines of x y z into one of nine columns.
+  test::TempDir dir;
+  const PointCloud cloud = read_text(dir, "1 2 3\r4 5 6\r7 8 9\r");
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_FALSE(cloud.has_normals());
+  EXPECT_EQ(cloud.positions[2], (Vec3f{7, 8, 9}));
+}
+
 TEST(XyzRead, EmptyFileIsAnEmptyCloud) {
   test::TempDir dir;
   EXPECT_TRUE(read_text(dir, "").empty());
@@ -93,6 +104,31 @@ TEST(XyzWrite, RoundTripsEveryFloatExactly) {
     EXPECT_EQ(back.positions[i], cloud.positions[i]);
     EXPECT_EQ(back.normals[i], cloud.normals[i]);
     EXPECT_EQ(back.colors[i], cloud.colors[i]);
+  }
+}
+
+TEST(XyzWrite, RoundTripsRandomBitPatterns) {
+  // Floats of every magnitude, subnormals included, from random bit patterns (fixed LCG).
+  test::TempDir dir;
+  PointCloud cloud;
+  std::uint64_t state = 12345;
+  auto next_float = [&] {
+    while (true) {
+      state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+      const auto bits = static_cast<std::uint32_t>(state >> 32);
+      float f;
+      std::memcpy(&f, &bits, sizeof f);
+      if (std::isfinite(f)) return f;
+    }
+  };
+  for (int i = 0; i < 3000; ++i) cloud.positions.push_back({next_float(), next_float(), next_float()});
+  const std::string path = dir.file("random.xyz");
+  write_xyz(path, cloud);
+  const PointCloud back = read_xyz(path);
+  ASSERT_EQ(back.size(), cloud.size());
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    // Bitwise, so that -0 and 0 are told apart.
+    ASSERT_EQ(std::memcmp(&back.positions[i], &cloud.positions[i], sizeof(Vec3f)), 0) << "point " << i;
   }
 }
 

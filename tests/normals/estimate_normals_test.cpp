@@ -257,7 +257,9 @@ TEST(EstimateNormals, ThreadCountDoesNotChangeTheResult) {
       settings.threads = threads;
       const NormalEstimate many = estimate_normals(s.positions, settings);
       EXPECT_EQ(many.degenerate, one.degenerate) << threads << " threads, radius " << radius;
-      if (radius > 0) EXPECT_GT(many.degenerate, 0u);
+      if (radius > 0) {
+        EXPECT_GT(many.degenerate, 0u);
+      }
       ASSERT_EQ(many.normals.size(), one.normals.size());
       for (std::size_t i = 0; i < one.normals.size(); ++i)
         ASSERT_TRUE(many.normals[i] == one.normals[i]) << "point " << i << ", " << threads << " threads";

@@ -279,7 +279,6 @@ TEST(RenderColour, ShadedPixelIsShadeOfThePoint) {
   cloud.colors = {{200, 100, 50}, {20, 140, 90}};
   RenderSettings settings;
   settings.background = kWhite;
-  const Vec3d eye = eye_position(camera);
   const std::array<std::pair<int, int>, 2> pixel{{{10, 20}, {40, 30}}};
   for (bool headlight : {true, false}) {
     settings.light.headlight = headlight;
@@ -287,12 +286,27 @@ TEST(RenderColour, ShadedPixelIsShadeOfThePoint) {
     settings.light.intensity = 0.9;
     const Image image = render_points(camera, view(cloud), {}, settings);
     for (std::size_t i = 0; i < 2; ++i) {
-      const Vec3d to_eye = eye - to_double(cloud.positions[i]);
+      const Vec3d to_eye = direction_to_camera(camera, to_double(cloud.positions[i]));
       const Rgb8 want = shade(cloud.colors[i], to_double(cloud.normals[i]), to_eye,
                               headlight ? to_eye : settings.light.direction, settings.material, 0.9);
       EXPECT_EQ(image.at(pixel[i].first, pixel[i].second), want) << i << " headlight " << headlight;
     }
   }
+}
+
+TEST(RenderColour, OrthographicHeadlightShinesAlongTheView) {
+  Camera camera = small_camera();
+  camera.projection = Projection::orthographic;  // u = 50 x + 32, v = 50 y + 24
+  PointCloud cloud;
+  cloud.positions = {{-0.375f, 0.125f, 2}, {0.5f, -0.25f, 7}};  // exact in float
+  cloud.normals = {{0, 0, -1}, {0, 0, -1}};
+  const RenderSettings settings;
+  const Image image = render_points(camera, view(cloud), {}, settings);
+  // Every viewing ray is +z, so both points face the light and the eye head-on.
+  const Rgb8 facing = shade(settings.material.base_color, {0, 0, -1}, {0, 0, -1}, {0, 0, -1}, settings.material,
+                            settings.light.intensity);
+  EXPECT_EQ(image.at(13, 30), facing);  // u = -18.75 + 32, v = 6.25 + 24
+  EXPECT_EQ(image.at(57, 11), facing);  // u = 25 + 32, v = -12.5 + 24
 }
 
 TEST(RenderColour, FlatColoursWithoutNormalsOrShading) {
