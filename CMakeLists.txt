@@ -15,6 +15,8 @@ option(POINTVIS_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(POINTVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(POINTVIS_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(POINTVIS_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The Python module (python/): skipped with a message when pybind11 is not found.
+option(POINTVIS_BUILD_PYTHON "Build the Python module pointvis (needs pybind11)" ON)
 
 include(cmake/PointvisOptions.cmake)
 
@@ -37,4 +39,8 @@ if(POINTVIS_BUILD_BENCH)
 endif()
 if(POINTVIS_BUILD_FUZZ)
   add_subdirectory(fuzz)
+endif()
+# After enable_testing(): python/ adds the pytest run to ctest.
+if(POINTVIS_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()

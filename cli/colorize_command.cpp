@@ -25,12 +25,6 @@
 #include "pointvis/colorize.h"
 
 namespace pointvis::cli {
-
-/// Adds `colorize` to `app`; after app.parse(), when the returned subcommand was parsed, `*run`
-/// runs it (summary to `out`, warnings and per-view progress to `err`) and returns the exit code.
-/// Failures are thrown (UsageError, pointvis::Error) for main's handlers.
-CLI::App* register_colorize_command(CLI::App& app, std::function<int(std::ostream&, std::ostream&)>* run);
-
 namespace {
 
 namespace fs = std::filesystem;
@@ -126,7 +120,10 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
 
 }  // namespace
 
-CLI::App* register_colorize_command(CLI::App& app, std::function<int(std::ostream&, std::ostream&)>* run) {
+/// Adds `colorize` to `app` (declared in cli.h); after app.parse(), when the returned subcommand was
+/// parsed, `*run` runs it (summary to `out`, warnings and per-view progress to `err`) and returns
+/// the exit code. Failures are thrown (UsageError, pointvis::Error) for main's handlers.
+CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
   auto o = std::make_shared<ColorizeOptions>();
   CLI::App* cmd = app.add_subcommand(
       "colorize", "Colour a point cloud from the photos of a COLMAP reconstruction, each point only from photos that see it");

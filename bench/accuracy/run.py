@@ -12,7 +12,9 @@ index.html with the error images, the HPR masks) and OUT/index.html linking them
 import argparse
 import datetime
 import json
+import os
 import pathlib
+import resource
 import subprocess
 import sys
 import time
@@ -81,15 +83,24 @@ def eval_args(pointvis, case, model, folder):
 def run_case(pointvis, case, model, folder, images, quiet):
     start = time.time()
     base = eval_args(pointvis, case, model, folder)
-    run(base + ["--no-images", "--quiet"], quiet)  # points.ply and cameras.json for HPR
+    # 1. points.ply and cameras.json, for HPR to run on exactly the same points and cameras.
+    run(base + ["--no-images", "--quiet"], quiet)
+    # 2. HPR at every radius of the sweep.
     run([PYTHON, HERE / "hpr_open3d.py", folder, "--exponents", case["hpr_exponents"], "--quiet"], quiet)
     hpr = json.loads((folder / "hpr.json").read_text())
-    masks = []
-    for r in hpr["radii"]:
-        masks += ["--operator-mask", f"hpr-{r['tag']}={folder / r['masks']}"]
-    run(base + masks + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
+    masks = lambda tags: sum((["--operator-mask", f"hpr-{r['tag']}={folder / r['masks']}"]
+                              for r in hpr["radii"] if r["tag"] in tags), [])
+    # 3. Every radius scored, to pick the best one by mean F1.
+    run(base + masks({r["tag"] for r in hpr["radii"]}) + ["--no-images", "--quiet"], quiet)
+    sweep = json.loads((folder / "eval.json").read_text())
+    best = max((r["tag"] for r in hpr["radii"]), key=lambda t: sweep["summary"][f"hpr-{t}"]["f1"])
+    # 4. The report of the case: our operators, HPR at its documented and at its best radius.
+    keep = {hpr["documented_tag"], best}
+    run(base + masks(keep) + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
     result = json.loads((folder / "eval.json").read_text())
     result["hpr"] = hpr
+    result["hpr_best_tag"] = best
+    result["hpr_sweep_f1"] = {r["tag"]: sweep["summary"][f"hpr-{r['tag']}"]["f1"] for r in hpr["radii"]}
     result["wall_s"] = time.time() - start
     return result
 
@@ -97,8 +108,7 @@ def run_case(pointvis, case, model, folder, images, quiet):
 def summarize(case, result):
     s = result["summary"]
     views = result["views"]
-    tags = [r["tag"] for r in result["hpr"]["radii"]]
-    best = max(tags, key=lambda t: s[f"hpr-{t}"]["f1"])
+    best = result["hpr_best_tag"]
     documented = result["hpr"]["documented_tag"]
     hpr_ms = {r["tag"]: float(np.mean(r["ms"])) for r in result["hpr"]["radii"]}
     ours_vs_best = [v["operators"]["ours"]["f1"] >= v["operators"][f"hpr-{best}"]["f1"] for v in views]
@@ -109,7 +119,7 @@ def summarize(case, result):
         "with_normals": not case["no_normals"], "noise": case["noise"],
         "paper": s["paper"], "ours": s["ours"], "cull_depth": s["paper-cull-depth"],
         "hpr_documented": s[f"hpr-{documented}"], "hpr_best": s[f"hpr-{best}"], "best_tag": best,
-        "hpr_best_radius_factor": 10 ** float(best[1:]),
+        "hpr_best_exponent": float(best[1:]), "hpr_sweep_f1": result["hpr_sweep_f1"],
         "ours_at_least_hpr_views": sum(ours_vs_best),
         "paper_pixel_precision": pixel("paper", "pixel_precision"),
         "cull_depth_pixel_precision": pixel("paper-cull-depth", "pixel_precision"),
@@ -124,12 +134,12 @@ def f4(x):
     return f"{x:.4f}"
 
 
-def markdown(rows, manifest, total_s, pointvis_version, command):
+def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command):
     out = []
     w = out.append
     w("# Accuracy against ray-cast ground truth\n")
-    w(f"Regenerate with `{command}` from the repository root (builds nothing; about "
-      f"{total_s / 60:.0f} minutes here). Generated {datetime.date.today().isoformat()} by {pointvis_version}, "
+    w(f"Regenerate with `{command}` from the repository root (builds nothing; this run took "
+      f"{total_s:.0f} s, {cpu_s:.0f} s of CPU, on {os.cpu_count()} cores). Generated {datetime.date.today().isoformat()} by {pointvis_version}, "
       f"Open3D {rows[0]['open3d'] if rows and 'open3d' in rows[0] else '?'}; cases from "
       "[bench/accuracy/manifest.json](../bench/accuracy/manifest.json).\n")
     w("Each case samples points on a mesh (area-uniform, face normals; or takes its vertices), places "
@@ -149,7 +159,7 @@ def markdown(rows, manifest, total_s, pointvis_version, command):
     for r in rows:
         w(f"| {r['name']} | {r['points']} | {r['size']} | {r['views']} | {f4(r['paper']['f1'])} | "
           f"**{f4(r['ours']['f1'])}** | {f4(r['cull_depth']['f1'])} | {f4(r['hpr_documented']['f1'])} | "
-          f"{f4(r['hpr_best']['f1'])} | {r['hpr_best_radius_factor']:.3g}d | "
+          f"{f4(r['hpr_best']['f1'])} | d x 10^{r['hpr_best_exponent']:g} | "
           f"{r['ours_at_least_hpr_views']}/{r['views']} views |")
     w("")
     w("## Precision and recall\n")
@@ -170,6 +180,19 @@ def markdown(rows, manifest, total_s, pointvis_version, command):
     for r in rows:
         w(f"| {r['name']} | {f4(r['paper_pixel_precision'])} | {f4(r['cull_depth_pixel_precision'])} | "
           f"{f4(r['cull_depth']['precision'])} | {f4(r['recall_ceiling'])} | {r['density']:.2f} |")
+    w("")
+    w("## Open3D HPR: mean F1 over the radius sweep\n")
+    w("Radius = d x 10^e, d the bounding-box diagonal of the points; Open3D documents e = 2.\n")
+    exps = sorted({float(t[1:]) for r in rows for t in r["hpr_sweep_f1"]})
+    w("| case | " + " | ".join(f"e = {e:g}" for e in exps) + " |")
+    w("|---|" + "---:|" * len(exps))
+    for r in rows:
+        cells = []
+        for e in exps:
+            f1 = r["hpr_sweep_f1"].get(f"e{e:.1f}")
+            cell = "" if f1 is None else f4(f1)
+            cells.append(f"**{cell}**" if f1 is not None and e == r["hpr_best_exponent"] else cell)
+        w(f"| {r['name']} | " + " | ".join(cells) + " |")
     w("")
     w("## Time per view (ms)\n")
     w("Single runs on a shared machine: read them as orders of magnitude.\n")
@@ -265,9 +288,11 @@ def main():
                   f"HPR r=100d {row['hpr_documented']['f1']:.4f}, HPR best {row['hpr_best']['f1']:.4f} "
                   f"({row['best_tag']}), {row['wall_s']:.0f} s", flush=True)
     total = time.time() - start
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = children.ru_utime + children.ru_stime
 
     command = REGENERATE + (f" --cases {args.cases}" if args.cases else "")
-    doc = markdown(rows, manifest, total, version, command)
+    doc = markdown(rows, manifest, total, cpu, version, command)
     doc_path = pathlib.Path(args.doc)
     doc_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = doc_path.with_suffix(".md.tmp")
@@ -280,7 +305,7 @@ def main():
                                     "<title>pointvis accuracy</title></head><body><h1>pointvis accuracy</h1>\n"
                                     f"<p>Table: {doc_path}</p><ul>\n{links}</ul></body></html>\n")
     if not args.quiet:
-        print(f"wrote {doc_path} and {out / 'index.html'} in {total:.0f} s")
+        print(f"wrote {doc_path} and {out / 'index.html'} in {total:.0f} s ({cpu:.0f} s CPU)")
 
 
 if __name__ == "__main__":

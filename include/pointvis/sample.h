@@ -14,9 +14,11 @@ namespace pointvis {
 /// degenerate triangles, or by none, gets the zero vector and is counted in `isolated_vertices`.
 std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* isolated_vertices = nullptr);
 
-/// The mesh's vertices as points: positions, the mesh's own vertex normals when it has them, else
-/// area-weighted normals; colours carried. Vertices used by no triangle are dropped (they have no
-/// surface to be seen on); the paper's 100,250-point dragon is this of dragon_vrip_res2.
+/// The mesh's vertices as points, every one in order: positions, the mesh's own vertex normals when
+/// it has them, else area-weighted normals; colours carried. A vertex without a normal of its own
+/// (on no triangle, or only on triangles whose normals cancel, such as double-sided patches) takes
+/// the normal of the nearest vertex that has one. The paper's 100,250-point dragon is this of
+/// dragon_vrip_res2. Throws Error(bad_input) when no vertex has a normal.
 PointCloud mesh_vertices_to_points(const Mesh& mesh);
 
 enum class SampleNormals {

@@ -1,9 +1,7 @@
 // Reading and writing by file extension (include/pointvis/io.h).
 //
-// A mesh file read as a cloud: when its vertices carry normals they are the cloud as they are
-// (every vertex, every extra property, in file order); when they do not, the cloud is
-// mesh_vertices_to_points of the mesh (vertices on no triangle of positive area dropped,
-// area-weighted normals), with the PLY's extra properties kept for the surviving vertices.
+// A mesh file read as a cloud is every vertex, with every extra property, in file order: with its
+// own normals when the file has them, else mesh_vertices_to_points' area-weighted normals.
 #include <algorithm>
 #include <cctype>
 #include <cstddef>
@@ -54,28 +52,12 @@ Mesh mesh_of(PlyData&& ply) {
   return mesh;
 }
 
-// mesh_vertices_to_points for a PLY without vertex normals, keeping its extra properties: the same
-// vertices survive (used by a triangle, non-zero area-weighted normal), in the same order.
+// mesh_vertices_to_points for a PLY without vertex normals, keeping its extra properties (it keeps
+// every vertex in order, so they still line up).
 PointCloud ply_mesh_vertices_as_points(PlyData&& ply) {
-  std::vector<ScalarAttribute> extra;
-  for (ScalarAttribute& attribute : ply.points.extra)
-    if (attribute.values.size() == ply.points.positions.size()) extra.push_back(std::move(attribute));
-  const Mesh mesh = mesh_of(std::move(ply));
-  const std::vector<Vec3f> normals = area_weighted_vertex_normals(mesh);
-  std::vector<std::uint8_t> used(mesh.positions.size(), 0);
-  for (const auto& tri : mesh.triangles)
-    for (std::uint32_t corner : tri) used[corner] = 1;
-
-  PointCloud cloud;
-  for (const ScalarAttribute& attribute : extra) cloud.extra.push_back({attribute.name, attribute.type, {}});
-  for (std::size_t i = 0; i < mesh.positions.size(); ++i) {
-    const Vec3f n = normals[i];
-    if (!used[i] || (n.x == 0 && n.y == 0 && n.z == 0)) continue;
-    cloud.positions.push_back(mesh.positions[i]);
-    cloud.normals.push_back(n);
-    if (!mesh.colors.empty()) cloud.colors.push_back(mesh.colors[i]);
-    for (std::size_t k = 0; k < extra.size(); ++k) cloud.extra[k].values.push_back(extra[k].values[i]);
-  }
+  std::vector<ScalarAttribute> extra = std::move(ply.points.extra);
+  PointCloud cloud = mesh_vertices_to_points(mesh_of(std::move(ply)));
+  cloud.extra = std::move(extra);
   return cloud;
 }
 

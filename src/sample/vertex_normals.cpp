@@ -3,6 +3,7 @@
 // choice and needs no neighbourhood radius, unlike the paper's 4-neighbour formula for raw points.
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <span>
 #include <string>
 #include <vector>
@@ -40,18 +41,32 @@ void check_mesh(const Mesh& mesh) {
                             std::to_string(vertex_count) + " vertices");
 }
 
-// Vertices that become points: used by a triangle and, when the normal is computed, with a
-// non-zero one. A vertex whose area-weighted normal is zero lies only on triangles of zero area:
-// it has no surface to be seen on either, and a zero normal would be rejected by every reader.
-std::vector<std::uint8_t> vertices_kept_as_points(const Mesh& mesh, std::span<const Vec3f> normals,
-                                                  bool normals_computed) {
-  std::vector<std::uint8_t> kept(mesh.positions.size(), 0);
-  for (const auto& tri : mesh.triangles)
-    for (std::uint32_t corner : tri) kept[corner] = 1;
-  if (normals_computed)
-    for (std::size_t i = 0; i < kept.size(); ++i)
-      if (normals[i].x == 0 && normals[i].y == 0 && normals[i].z == 0) kept[i] = 0;
-  return kept;
+// Vertices with no normal of their own (on no triangle, or only on triangles whose normals cancel,
+// as on the dragon's double-sided patches) take the normal of the nearest vertex that has one:
+// they are scanner samples lying on the surface next to it. The paper's 100,250-point dragon is
+// every vertex of dragon_vrip_res2, these included. Brute force over the vertices with normals:
+// such vertices are few (480 of the dragon's 100,250), and a mesh with none at all is an error.
+void borrow_nearest_normals(const Mesh& mesh, std::vector<Vec3f>& normals) {
+  std::vector<std::size_t> missing, donors;
+  for (std::size_t i = 0; i < normals.size(); ++i)
+    (normals[i].x == 0 && normals[i].y == 0 && normals[i].z == 0 ? missing : donors).push_back(i);
+  if (missing.empty()) return;
+  if (donors.empty())
+    throw_bad_input(mesh_location(), "no vertex has a normal (no triangle of positive area); expected a surface");
+  for (std::size_t i : missing) {
+    const Vec3f p = mesh.positions[i];
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t nearest = donors.front();
+    for (std::size_t j : donors) {
+      const Vec3f d = mesh.positions[j] - p;
+      const double dist2 = double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z;
+      if (dist2 < best) {
+        best = dist2;
+        nearest = j;
+      }
+    }
+    normals[i] = normals[nearest];
+  }
 }
 
 }  // namespace
@@ -96,16 +111,11 @@ PointCloud mesh_vertices_to_points(const Mesh& mesh) {
   check_mesh(mesh);
   const bool own_normals = !mesh.normals.empty();
   const bool has_colors = !mesh.colors.empty();
-  const std::vector<Vec3f> normals = own_normals ? mesh.normals : area_weighted_vertex_normals(mesh);
-  const std::vector<std::uint8_t> kept = vertices_kept_as_points(mesh, normals, !own_normals);
-
   PointCloud cloud;
-  for (std::size_t i = 0; i < kept.size(); ++i) {
-    if (!kept[i]) continue;
-    cloud.positions.push_back(mesh.positions[i]);
-    cloud.normals.push_back(normals[i]);
-    if (has_colors) cloud.colors.push_back(mesh.colors[i]);
-  }
+  cloud.positions = mesh.positions;
+  cloud.normals = own_normals ? mesh.normals : area_weighted_vertex_normals(mesh);
+  if (!own_normals) borrow_nearest_normals(mesh, cloud.normals);
+  if (has_colors) cloud.colors = mesh.colors;
   return cloud;
 }
 

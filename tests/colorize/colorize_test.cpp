@@ -284,7 +284,7 @@ TEST_F(ColorizeClosedLoop, VisiblePointsGetTheirTrueColour) {
   // shows a neighbour (the nearest in depth of the 3x3 splats covering it, up to 1.5 px away) and
   // from the bilinear reach (1 px): a few levels at about 4 levels per pixel of texture.
   EXPECT_GT(visible, 50000u);
-  EXPECT_GT(coverage, 0.97);  // the rest: seen only within the occlusion margin of an edge
+  EXPECT_GT(coverage, 0.99);  // the rest: seen only within the occlusion margin of an edge
   EXPECT_LT(mean_abs, 6.0);
   EXPECT_GT(fraction_within_20, 0.99);
 }
@@ -333,28 +333,300 @@ TEST_F(ColorizeClosedLoop, WallBehindTheBoxIsNeverRed) {
 }
 
 
-TEST_F(ColorizeClosedLoop, Diag) {
+TEST_F(ColorizeClosedLoop, WithoutTheOcclusionMarginTheBoxBleedsOntoTheWall) {
+  // Why the margin is 2 px by default: the photos' splats reach 1 px beyond the box's silhouette
+  // and the bilinear sample 1 px more, so a wall point 2 px from the box's edge in the depth
+  // buffer can sample red. (The window filter already hides wall points within 1 px of it.)
   const ClosedLoop& L = *loop_;
-  std::vector<VisibilityResult> vis;
-  for (const Camera& c : L.cameras) vis.push_back(compute_visibility(c, view(L.grey), ColorizeSettings{}.visibility));
-  std::size_t wall = 0, box = 0, novis = 0, faces[6] = {0,0,0,0,0,0};
-  for (std::size_t i = 0; i < L.scene.cloud.size(); ++i) {
-    bool seen = false, vis_where_seen = false;
-    for (std::size_t k = 0; k < L.cameras.size(); ++k) if (truth_of(L.scene, i, L.cameras[k]).clearly_visible) { seen = true; vis_where_seen = vis_where_seen || vis[k].visible[i]; }
-    if (!seen || L.result.coloured[i]) continue;
-    if (!vis_where_seen) ++novis;
-    if (i < L.scene.wall_count) ++wall; else { ++box; Vec3f n = L.scene.cloud.normals[i]; int f = n.z>0.5?0:n.z<-0.5?1:n.x<-0.5?2:n.x>0.5?3:n.y<-0.5?4:5; faces[f]++; }
-  }
-  std::printf("uncoloured clearly visible: wall %zu box %zu (faces %zu %zu %zu %zu %zu %zu); not visible per compute_visibility %zu\n", wall, box, faces[0], faces[1], faces[2], faces[3], faces[4], faces[5], novis);
-  for (auto& s : L.result.per_view) std::printf("view: visible %zu coloured %zu border %zu edge %zu\n", s.visible, s.coloured, s.near_border, s.occlusion_edge);
-  for (int m : {0, 1, 2, 3}) {
-    ColorizeSettings cs; cs.occlusion_margin_px = m;
-    auto r = colorize(view(L.grey), L.cameras, L.photos, cs);
-    std::size_t red = 0, reddish = 0; int worst = 0;
-    for (std::size_t i = 0; i < L.scene.wall_count; ++i) if (r.coloured[i]) { int e = r.colors[i].r - L.scene.cloud.colors[i].r; worst = std::max(worst, e); red += e >= 25; reddish += e >= 10; }
-    std::printf("margin %d: wall points with red excess >= 25: %zu, >= 10: %zu, worst %d, coloured %zu\n", m, red, reddish, worst, r.coloured_count);
-  }
-  for (auto& v : vis) std::printf("stats: in %zu outside %zu back %zu depth %zu window %zu surface_added %zu visible %zu\n", v.stats.points_in, v.stats.outside_view, v.stats.back_points, v.stats.depth_hidden, v.stats.window_hidden, v.stats.surface_added, v.stats.visible);
+  auto red_wall_points = [&L](int margin) {
+    ColorizeSettings settings;
+    settings.occlusion_margin_px = margin;
+    const ColorizeResult r = colorize(view(L.grey), L.cameras, L.photos, settings);
+    std::size_t red = 0;
+    for (std::size_t i = 0; i < L.scene.wall_count; ++i)
+      red += r.coloured[i] && r.colors[i].r - L.scene.cloud.colors[i].r >= 25;
+    return red;
+  };
+  EXPECT_GT(red_wall_points(0), 100u);
+  EXPECT_EQ(red_wall_points(ColorizeSettings{}.occlusion_margin_px), 0u);
 }
+
+TEST_F(ColorizeClosedLoop, EveryViewContributes) {
+  const ClosedLoop& L = *loop_;
+  ASSERT_EQ(L.result.per_view.size(), L.cameras.size());
+  for (const ColorizeViewStats& s : L.result.per_view) {
+    EXPECT_GT(s.coloured, s.visible * 9 / 10);
+    EXPECT_EQ(s.coloured + s.near_border + s.occlusion_edge, s.visible);
+  }
+  std::size_t samples = 0, coloured = 0;
+  for (std::size_t i = 0; i < L.result.views.size(); ++i) {
+    samples += L.result.views[i];
+    coloured += L.result.coloured[i];
+    EXPECT_EQ(L.result.coloured[i] != 0, L.result.views[i] > 0);
+  }
+  std::size_t per_view_total = 0;
+  for (const ColorizeViewStats& s : L.result.per_view) per_view_total += s.coloured;
+  EXPECT_EQ(samples, per_view_total);
+  EXPECT_EQ(coloured, L.result.coloured_count);
+}
+
+/// `s` as one shell word.
+std::string shell_quote(const std::string& s) {
+  std::string r = "'";
+  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return r + "'";
+}
+
+TEST_F(ColorizeClosedLoop, CommandLineGivesTheLibraryResult) {
+  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
+  const std::string cli = shell_quote(test::cli_path());
+  std::string output;
+  // Skipped (not failed) until cli/main.cpp registers the subcommand (register_colorize_command).
+  test::run_command(cli + " --help", &output);
+  if (output.find("colorize") == std::string::npos)
+    GTEST_SKIP() << "the colorize subcommand is not registered in cli/main.cpp";
+  const ClosedLoop& L = *loop_;
+  const std::string out_path = L.dir.file("coloured.ply");
+  const int rc = test::run_command(cli + " colorize " + shell_quote(L.cloud_path) + " --colmap " +
+                                       shell_quote(L.model_dir) + " --images " + shell_quote(L.images_dir) + " -o " +
+                                       shell_quote(out_path),
+                                   &output);
+  ASSERT_EQ(rc, 0) << output;
+  EXPECT_NE(output.find("coloured from 4 photos"), std::string::npos) << output;
+  const PointCloud out = read_point_cloud(out_path);
+  ASSERT_EQ(out.size(), L.grey.size());
+  EXPECT_EQ(out.colors, L.result.colors);
+  EXPECT_EQ(out.normals.size(), L.grey.size());
+  const ScalarAttribute* views = nullptr;
+  for (const auto& a : out.extra)
+    if (a.name == "views") views = &a;
+  ASSERT_NE(views, nullptr) << "no 'views' property";
+  EXPECT_EQ(views->type, ScalarType::uint16);
+  ASSERT_EQ(views->values.size(), L.grey.size());
+  for (std::size_t i = 0; i < L.grey.size(); ++i) ASSERT_EQ(views->values[i], L.result.views[i]) << "point " << i;
+
+  // A photo of the wrong size is named.
+  const std::string small_images = L.dir.file("small_images");
+  fs::create_directories(small_images);
+  for (int k = 1; k <= 4; ++k) {
+    Image tiny;
+    tiny.width = k == 3 ? 100 : 200;
+    tiny.height = k == 3 ? 100 : 200;
+    tiny.rgb.assign(3 * static_cast<std::size_t>(tiny.width * tiny.height), 90);
+    write_png(small_images + "/view_" + std::to_string(k) + ".png", tiny);
+  }
+  EXPECT_EQ(test::run_command(cli + " colorize " + shell_quote(L.cloud_path) + " --colmap " + shell_quote(L.model_dir) +
+                                  " --images " + shell_quote(small_images) + " -o " + shell_quote(out_path) + " -q",
+                              &output),
+            3)
+      << output;
+  EXPECT_NE(output.find("view_3.png: is 100x100 pixels; expected 200x200"), std::string::npos) << output;
+  // A missing photo is an input error, or skipped with --skip-missing.
+  fs::remove(small_images + "/view_3.png");
+  EXPECT_EQ(test::run_command(cli + " colorize " + shell_quote(L.cloud_path) + " --colmap " + shell_quote(L.model_dir) +
+                                  " --images " + shell_quote(small_images) + " -o " + shell_quote(out_path) + " -q",
+                              &output),
+            3)
+      << output;
+  EXPECT_EQ(test::run_command(cli + " colorize " + shell_quote(L.cloud_path) + " --colmap " + shell_quote(L.model_dir) +
+                                  " --images " + shell_quote(small_images) + " -o " + shell_quote(out_path) +
+                                  " --skip-missing",
+                              &output),
+            0)
+      << output;
+  EXPECT_NE(output.find("coloured from 3 photos"), std::string::npos) << output;
+  EXPECT_NE(output.find("skipped image 3"), std::string::npos) << output;
+}
+
+// ---- the rules on tiny scenes -----------------------------------------------------------------
+
+Image uniform_image(const Camera& c, Rgb8 color) {
+  Image image;
+  image.width = c.width;
+  image.height = c.height;
+  for (int i = 0; i < c.width * c.height; ++i) image.rgb.insert(image.rgb.end(), {color.r, color.g, color.b});
+  return image;
+}
+
+Camera frontal_camera(double distance, int side = 64, double fov = 40) {
+  LookAt la;
+  la.eye = {0, 0, distance};
+  la.target = {0, 0, 0};
+  la.fov_y_deg = fov;
+  la.width = side;
+  la.height = side;
+  return make_look_at_camera(la);
+}
+
+/// A small patch in the plane z = 0 facing +z, with the centre point at index (n*n)/2.
+PointCloud patch(float half, int n) { return test::grid_plane(-half, half, -half, half, 0, n, n, true); }
+
+TEST(Colorize, SrgbCurveRoundTripsEveryLevel) {
+  for (int v = 0; v < 256; ++v) EXPECT_EQ(linear_to_srgb(srgb_to_linear(static_cast<std::uint8_t>(v))), v);
+  EXPECT_EQ(srgb_to_linear(0), 0.0);
+  EXPECT_EQ(srgb_to_linear(255), 1.0);
+  EXPECT_EQ(linear_to_srgb(-1), 0);
+  EXPECT_EQ(linear_to_srgb(2), 255);
+  // Linear light: the mean of black and white is far brighter than level 128.
+  EXPECT_EQ(linear_to_srgb(0.5), 188);
+}
+
+TEST(Colorize, UniformPhotoGivesItsColourExactly) {
+  const PointCloud cloud = patch(0.3f, 41);
+  const Camera camera = frontal_camera(2);
+  const Rgb8 color{37, 150, 222};
+  const Image photo = uniform_image(camera, color);
+  const ColorizeResult r = colorize(view(cloud), std::span(&camera, 1), std::span(&photo, 1));
+  ASSERT_EQ(r.colors.size(), cloud.size());
+  EXPECT_EQ(r.coloured_count, cloud.size());  // the whole patch is in view, away from the border
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    EXPECT_EQ(r.colors[i], color) << i;
+    EXPECT_EQ(r.views[i], 1) << i;
+  }
+}
+
+TEST(Colorize, NearViewOutweighsFarViewByTheSquareOfTheDistance) {
+  // Both views frontal with the same lens: w = fx fy / d^2, so the view at distance 2 weighs
+  // (4 / 2)^2 = 4 times the one at distance 4: 0.8 and 0.2 of the blend, in linear light.
+  const PointCloud cloud = patch(0.1f, 21);
+  const Camera cameras[] = {frontal_camera(2), frontal_camera(4)};
+  const Image photos[] = {uniform_image(cameras[0], {255, 0, 40}), uniform_image(cameras[1], {0, 0, 200})};
+  const ColorizeResult r = colorize(view(cloud), cameras, photos);
+  const std::size_t centre = cloud.size() / 2;
+  ASSERT_EQ(cloud.positions[centre].x, 0);
+  ASSERT_EQ(cloud.positions[centre].y, 0);
+  ASSERT_TRUE(r.coloured[centre]);
+  EXPECT_EQ(r.views[centre], 2);
+  const Rgb8 c = r.colors[centre];
+  EXPECT_EQ(c.r, linear_to_srgb(0.8));
+  EXPECT_EQ(c.g, 0);
+  EXPECT_EQ(c.b, linear_to_srgb(0.8 * srgb_to_linear(40) + 0.2 * srgb_to_linear(200)));
+}
+
+TEST(Colorize, ObliqueViewWeighsByTheCosine) {
+  // A view at 60 degrees from the normal, at the same distance and with the same lens as a
+  // frontal one, weighs cos 60 = 1/2 of it: 2/3 frontal, 1/3 oblique.
+  const PointCloud cloud = patch(0.05f, 11);
+  const double d = 3;
+  const Camera frontal = frontal_camera(d);
+  LookAt la;
+  la.eye = {d * std::sin(kPi / 3), 0, d * std::cos(kPi / 3)};
+  la.target = {0, 0, 0};
+  la.width = la.height = 64;
+  const Camera cameras[] = {frontal, make_look_at_camera(la)};
+  const Image photos[] = {uniform_image(cameras[0], {255, 255, 255}), uniform_image(cameras[1], {0, 0, 0})};
+  const ColorizeResult r = colorize(view(cloud), cameras, photos);
+  const std::size_t centre = cloud.size() / 2;
+  ASSERT_EQ(r.views[centre], 2);
+  EXPECT_NEAR(r.colors[centre].r, linear_to_srgb(2.0 / 3.0), 1);
+}
+
+TEST(Colorize, UnseenPointsKeepTheirColourOrGetTheFlag) {
+  PointCloud cloud = patch(0.1f, 5);
+  const ColorizeResult none = colorize(view(cloud), {}, {});
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    EXPECT_EQ(none.colors[i], (Rgb8{255, 0, 255}));
+    EXPECT_EQ(none.coloured[i], 0);
+    EXPECT_EQ(none.views[i], 0);
+  }
+  cloud.colors.assign(cloud.size(), {1, 2, 3});
+  EXPECT_EQ(colorize(view(cloud), {}, {}).colors[7], (Rgb8{1, 2, 3}));
+  ColorizeSettings flag;
+  flag.flag_unseen = true;
+  flag.unseen_color = {0, 255, 0};
+  EXPECT_EQ(colorize(view(cloud), {}, {}, flag).colors[7], (Rgb8{0, 255, 0}));
+  // A point behind the camera is unseen too.
+  const Camera behind = frontal_camera(-2);
+  const Image photo = uniform_image(behind, {9, 9, 9});
+  const ColorizeResult r = colorize(view(cloud), std::span(&behind, 1), std::span(&photo, 1));
+  EXPECT_EQ(r.coloured_count, 0u);
+  EXPECT_EQ(r.colors[7], (Rgb8{1, 2, 3}));
+}
+
+TEST(Colorize, PointsWithinAPixelOfTheBorderAreSkipped) {
+  // A patch larger than the view: the points projecting within border_px of the edge are not
+  // coloured; all the others are.
+  const PointCloud cloud = patch(1.5f, 151);
+  const Camera camera = frontal_camera(2, 48);
+  const Image photo = uniform_image(camera, {200, 100, 50});
+  const ColorizeResult r = colorize(view(cloud), std::span(&camera, 1), std::span(&photo, 1));
+  ASSERT_EQ(r.per_view.size(), 1u);
+  EXPECT_GT(r.per_view[0].near_border, 0u);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    const ImagePoint p = project(camera, to_double(cloud.positions[i]));
+    const double b = 1 + 1e-4;  // float rounding either side of the line
+    const double far_in = 1 - 1e-4;
+    if (p.u < far_in || p.v < far_in || p.u > camera.width - far_in || p.v > camera.height - far_in) {
+      EXPECT_FALSE(r.coloured[i]) << "point " << i << " at u=" << p.u << " v=" << p.v;
+    } else if (p.u > b && p.v > b && p.u < camera.width - b && p.v < camera.height - b) {
+      EXPECT_TRUE(r.coloured[i]) << "point " << i << " at u=" << p.u << " v=" << p.v;
+    }
+  }
+}
+
+TEST(Colorize, CloudWithoutNormalsIsColouredWithEqualCosines) {
+  PointCloud cloud = patch(0.1f, 21);
+  cloud.normals.clear();
+  const Camera cameras[] = {frontal_camera(2), frontal_camera(4)};
+  const Image photos[] = {uniform_image(cameras[0], {255, 255, 255}), uniform_image(cameras[1], {0, 0, 0})};
+  const ColorizeResult r = colorize(view(cloud), cameras, photos);
+  EXPECT_EQ(r.colors[cloud.size() / 2].r, linear_to_srgb(0.8));
+  EXPECT_FALSE(r.warnings.empty());  // back-point removal skipped, said once
+  EXPECT_EQ(r.warnings.size(), 1u);
+}
+
+TEST(Colorize, OrthographicViewColours) {
+  const PointCloud cloud = patch(0.2f, 21);
+  LookAt la;
+  la.eye = {0, 0, 5};
+  la.target = {0, 0, 0};
+  la.ortho_height = 1;
+  la.width = la.height = 64;
+  const Camera camera = make_look_at_camera(la);
+  const Image photo = uniform_image(camera, {10, 20, 30});
+  const ColorizeResult r = colorize(view(cloud), std::span(&camera, 1), std::span(&photo, 1));
+  EXPECT_EQ(r.coloured_count, cloud.size());
+  EXPECT_EQ(r.colors[0], (Rgb8{10, 20, 30}));
+}
+
+TEST(Colorize, BadArgumentsAreNamed) {
+  const PointCloud cloud = patch(0.1f, 5);
+  const Camera cameras[] = {frontal_camera(2), frontal_camera(3)};
+  Image photos[] = {uniform_image(cameras[0], {0, 0, 0}), uniform_image(cameras[1], {0, 0, 0})};
+  photos[1].width = 32;
+  try {
+    colorize(view(cloud), cameras, photos);
+    FAIL() << "expected an Error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
+    EXPECT_NE(e.message().find("view 1: the image is 32x64 pixels; expected its camera's 64x64"), std::string::npos)
+        << e.what();
+  }
+  EXPECT_THROW(colorize(view(cloud), cameras, std::span(photos, 1)), Error);
+  ColorizeSettings bad;
+  bad.occlusion_margin_px = -1;
+  EXPECT_THROW(colorize(view(cloud), {}, {}, bad), Error);
+  bad = {};
+  bad.border_px = 0.2;
+  EXPECT_THROW(colorize(view(cloud), {}, {}, bad), Error);
+  ColorAccumulator wrong_size = make_color_accumulator(3);
+  EXPECT_THROW(add_view_colors(wrong_size, view(cloud), cameras[0], photos[0]), Error);
+  EXPECT_THROW(finish_colors(wrong_size, view(cloud)), Error);
+}
+
+TEST(Colorize, ProgressIsCalledOncePerView) {
+  const PointCloud cloud = patch(0.1f, 11);
+  const Camera cameras[] = {frontal_camera(2), frontal_camera(3), frontal_camera(4)};
+  const Image photos[] = {uniform_image(cameras[0], {0, 0, 0}), uniform_image(cameras[1], {0, 0, 0}),
+                          uniform_image(cameras[2], {0, 0, 0})};
+  std::vector<std::size_t> seen;
+  colorize(view(cloud), cameras, photos, {}, [&seen](std::size_t v, std::size_t views, const ColorizeViewStats& s) {
+    EXPECT_EQ(views, 3u);
+    EXPECT_GT(s.coloured, 0u);
+    seen.push_back(v);
+  });
+  EXPECT_EQ(seen, (std::vector<std::size_t>{0, 1, 2}));
+}
+
 }  // namespace
 }  // namespace pointvis

@@ -53,8 +53,8 @@ TEST(ReadByExtension, ObjGivesMeshVerticesToPoints) {
   const std::string path = dir.file("m.obj");
   test::write_text(path, "v 0 0 0\nv 1 0 0\nv 7 7 7\nv 0 1 0\nf 1 2 4\n");
   const PointCloud cloud = read_point_cloud(path);
-  ASSERT_EQ(cloud.size(), 3u);  // the unused vertex 3 is dropped
-  EXPECT_EQ(cloud.positions[2], (Vec3f{0, 1, 0}));
+  ASSERT_EQ(cloud.size(), 4u);  // every vertex, the unused one with its nearest neighbour's normal
+  EXPECT_EQ(cloud.positions[3], (Vec3f{0, 1, 0}));
   for (Vec3f n : cloud.normals) EXPECT_EQ(n, (Vec3f{0, 0, 1}));
   const Mesh mesh = read_mesh(path);
   EXPECT_EQ(mesh.positions.size(), 4u);
@@ -66,19 +66,19 @@ TEST(ReadByExtension, PlyMeshWithoutNormalsGetsAreaWeightedNormalsAndKeepsExtras
   const std::string path = dir.file("tetra.PLY");
   test::write_text(path, tetra_ply(false));
   const PointCloud cloud = read_point_cloud(path);
-  ASSERT_EQ(cloud.size(), 4u);
-  ASSERT_EQ(cloud.normals.size(), 4u);
+  ASSERT_EQ(cloud.size(), 5u);  // every vertex, the unused one too
+  ASSERT_EQ(cloud.normals.size(), 5u);
   const ScalarAttribute* quality = find_extra(cloud, "quality");
   ASSERT_NE(quality, nullptr);
-  EXPECT_EQ(quality->values, (std::vector<double>{0, 10, 30, 40}));
+  EXPECT_EQ(quality->values, (std::vector<double>{0, 10, 20, 30, 40}));
   // Regular tetrahedron: area-weighted normals are radial.
-  for (std::size_t i = 0; i < 4; ++i)
+  for (std::size_t i : {0u, 1u, 3u, 4u})
     EXPECT_NEAR(dot(to_double(cloud.normals[i]), normalize(to_double(cloud.positions[i]))), 1.0, 1e-6);
 
   // The same points as mesh_vertices_to_points of the mesh.
   const PointCloud expected = mesh_vertices_to_points(read_mesh(path));
   ASSERT_EQ(expected.size(), cloud.size());
-  for (std::size_t i = 0; i < 4; ++i) {
+  for (std::size_t i = 0; i < 5; ++i) {
     EXPECT_EQ(expected.positions[i], cloud.positions[i]);
     EXPECT_EQ(expected.normals[i], cloud.normals[i]);
   }

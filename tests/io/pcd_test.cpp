@@ -314,6 +314,17 @@ INSTANTIATE_TEST_SUITE_P(
       return name.substr(0, name.find('.'));
     });
 
+TEST(PcdRead, ShortLinesBeyondWhatTheDataCanHoldAreLineErrors) {
+  // POINTS 5 of 7 values in 4 bytes of data: no record fits, and the short line must still be
+  // parsed (into storage that exists) up to its own error.
+  const std::string text = header("x y z normal_x normal_y normal_z rgb", "4 4 4 4 4 4 4", "F F F F F F U",
+                                  "1 1 1 1 1 1 1", 5, 1, "ascii") + "1 2\n";
+  const Error e = expect_bad_input([&] { read_text(text); });
+  EXPECT_EQ(e.where().line, 12);
+  EXPECT_EQ(e.where().element, 0);
+  EXPECT_NE(std::string(e.what()).find("2 values; expected 7"), std::string::npos) << e.what();
+}
+
 TEST(PcdRead, EveryTruncationOfABinaryFileIsAnError) {
   std::string text = header("x y z rgb", "4 4 4 4", "F F F U", "1 1 1 1", 3, 1, "binary");
   const std::size_t header_bytes = text.size();

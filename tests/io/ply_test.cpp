@@ -555,6 +555,22 @@ TEST(PlyMalformedBytes, TruncatedRecordsWithListsNameTheRecord) {
   EXPECT_EQ(u.where().element, 1);
 }
 
+TEST(PlyMalformedBytes, BytesAfterTheBinaryPayloadAreIgnored) {
+  const std::string header = "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n";
+  for (PlyFormat format : {PlyFormat::binary_little_endian, PlyFormat::binary_big_endian}) {
+    std::vector<std::uint8_t> bytes = encode_ply(format, header, {{f32(1), f32(2), f32(3)}, {f32(4), f32(5), f32(6)}});
+    bytes.insert(bytes.end(), {0xFF, 0x00, 'j', 'u', 'n', 'k'});
+    const PlyData data = read_encoded(bytes);
+    ASSERT_EQ(data.points.size(), 2u);
+    EXPECT_EQ(data.points.positions[1], (Vec3f{4, 5, 6}));
+  }
+  // ascii may end in blank lines, but not in more records than the header declares (see the corpus).
+  std::vector<std::uint8_t> text =
+      encode_ply(PlyFormat::ascii, header, {{f32(1), f32(2), f32(3)}, {f32(4), f32(5), f32(6)}});
+  text.insert(text.end(), {'\n', ' ', '\r', '\n'});
+  EXPECT_EQ(read_encoded(text).points.size(), 2u);
+}
+
 TEST(PlyMalformedBytes, AsciiValuesMustFitTheirType) {
   const std::string header =
       "element vertex 1\nproperty float x\nproperty float y\nproperty float z\n"

@@ -86,6 +86,22 @@ Samples unit_cylinder(std::size_t n, std::uint64_t seed) {
   return s;
 }
 
+/// Uniform on the torus around the z axis with radii `ring` (centre to tube centre) and `tube`,
+/// outward normals. Rejection sampling: the area element grows with the distance from the axis.
+Samples torus(std::size_t n, double ring, double tube, std::uint64_t seed) {
+  SplitMix64 rng{seed};
+  Samples s;
+  while (s.positions.size() < n) {
+    const double theta = 2 * std::numbers::pi * rng.uniform(), phi = 2 * std::numbers::pi * rng.uniform();
+    if (rng.uniform() * (ring + tube) > ring + tube * std::cos(theta)) continue;
+    const Vec3d n_tube{std::cos(theta) * std::cos(phi), std::cos(theta) * std::sin(phi), std::sin(theta)};
+    const Vec3d centre{ring * std::cos(phi), ring * std::sin(phi), 0};
+    s.positions.push_back(to_float(centre + tube * n_tube));
+    s.normals.push_back(n_tube);
+  }
+  return s;
+}
+
 void add_gaussian_noise(Samples& s, double sigma, std::uint64_t seed) {
   SplitMix64 rng{seed};
   for (Vec3f& p : s.positions)
@@ -157,15 +173,71 @@ TEST(EstimateNormals, PlaneTowardSensorGetsTheSensorsSide) {
   }
 }
 
-TEST(EstimateNormals, SphereMatchesOutwardNormalsAwayFromCenter) {
+TEST(EstimateNormals, SphereMatchesOutwardNormalsInBothOutwardModes) {
   const Samples s = unit_sphere(kCurvedSampleCount, 3);
-  NormalSettings settings;  // the default: away from the bounding-box centre, here about the origin
-  ASSERT_EQ(settings.orientation, NormalOrientation::away_from_center);
-  const NormalEstimate e = estimate_normals(s.positions, settings);
-  EXPECT_EQ(e.degenerate, 0u);
-  expect_unit(e);
+  ASSERT_EQ(NormalSettings{}.orientation, NormalOrientation::consistent_outward);  // the default
+  for (NormalOrientation mode : {NormalOrientation::consistent_outward, NormalOrientation::away_from_center}) {
+    NormalSettings settings;
+    settings.orientation = mode;
+    const NormalEstimate e = estimate_normals(s.positions, settings);
+    EXPECT_EQ(e.degenerate, 0u);
+    expect_unit(e);
+    for (std::size_t i = 0; i < s.positions.size(); ++i)
+      ASSERT_LE(angle_deg(to_double(e.normals[i]), s.normals[i]), kToleranceDeg)
+          << "point " << i << ", mode " << static_cast<int>(mode);
+  }
+}
+
+// A torus has a concave side: there the outward normal faces the axis, which away_from_center gets
+// wrong point by point (dot(n, p) = ring cos(theta) + tube < 0 for cos(theta) < -tube / ring). The
+// propagation crosses from the outer side, where the per-point rule is right, and the vote is won
+// by the outer side (the larger share of the points). The tube radius 0.5 curves more than the
+// unit sphere, so the density is four times the sphere's relative to it (tube area 2 pi ring *
+// 2 pi tube = 39.5 for 50,000 points gives r_k / tube = 0.04 in the estimate above: 2.3 degrees at
+// the edge, and a ring of radius 2 curves half as much again).
+TEST(EstimateNormals, ConsistentOutwardOrientsTheConcaveSideOfATorus) {
+  const Samples s = torus(50000, 2.0, 0.5, 15);
+  const NormalEstimate consistent = estimate_normals(s.positions, NormalSettings{});
   for (std::size_t i = 0; i < s.positions.size(); ++i)
-    ASSERT_LE(angle_deg(to_double(e.normals[i]), s.normals[i]), kToleranceDeg) << "point " << i;
+    ASSERT_LE(angle_deg(to_double(consistent.normals[i]), s.normals[i]), kToleranceDeg) << "point " << i;
+
+  NormalSettings point_by_point;
+  point_by_point.orientation = NormalOrientation::away_from_center;
+  const NormalEstimate away = estimate_normals(s.positions, point_by_point);
+  std::size_t concave = 0, wrong = 0;
+  for (std::size_t i = 0; i < s.positions.size(); ++i) {
+    const double facing = dot(s.normals[i], to_double(s.positions[i]));
+    concave += facing < -0.05 ? 1 : 0;
+    wrong += dot(to_double(away.normals[i]), s.normals[i]) < 0 ? 1 : 0;
+  }
+  EXPECT_GT(concave, s.positions.size() / 10);
+  EXPECT_GE(wrong, concave);
+}
+
+TEST(EstimateNormals, ConsistentOutwardMakesAnOpenSurfaceAgree) {
+  // A plane through the box centre gives the vote no side: only agreement is asked.
+  const Samples s = tilted_plane(3000, 16);
+  const NormalEstimate e = estimate_normals(s.positions, NormalSettings{});
+  for (std::size_t i = 0; i < s.positions.size(); ++i)
+    ASSERT_GT(dot(e.normals[i], e.normals[0]), 0.999f) << "point " << i;
+}
+
+TEST(EstimateNormals, ConsistentOutwardOrientsEachSeparatePiece) {
+  // Two spheres far apart: two pieces of the neighbour graph, each turned by its own vote.
+  Samples a = unit_sphere(kCurvedSampleCount / 2, 17);
+  const Samples b = unit_sphere(kCurvedSampleCount / 2, 18);
+  for (std::size_t i = 0; i < b.positions.size(); ++i) {
+    a.positions.push_back(b.positions[i] + Vec3f{5, 1, 0});
+    a.normals.push_back(b.normals[i]);
+  }
+  const NormalEstimate e = estimate_normals(a.positions, NormalSettings{});
+  std::size_t within = 0;
+  for (std::size_t i = 0; i < a.positions.size(); ++i) {
+    ASSERT_GT(dot(to_double(e.normals[i]), a.normals[i]), 0) << "point " << i;
+    within += angle_deg(to_double(e.normals[i]), a.normals[i]) <= kToleranceDeg ? 1 : 0;
+  }
+  // Half the density of the sphere above: r_k / R = 0.08, 4.6 degrees at the very edge.
+  EXPECT_GE(within, a.positions.size() * 99 / 100);
 }
 
 TEST(EstimateNormals, SphereTowardItsCentreFacesInward) {

@@ -131,7 +131,7 @@ TEST(VertexNormals, IndexOutOfRangeNamesTheTriangle) {
   }
 }
 
-TEST(VertexNormals, MeshVerticesToPointsDropsUnusedVertices) {
+TEST(VertexNormals, MeshVerticesToPointsKeepsUnusedVerticesWithTheNearestNormal) {
   Mesh m = regular_tetrahedron();
   m.positions.insert(m.positions.begin() + 2, Vec3f{40, 40, 40});  // unused, between used ones
   for (auto& t : m.triangles)
@@ -139,21 +139,32 @@ TEST(VertexNormals, MeshVerticesToPointsDropsUnusedVertices) {
       if (v >= 2) ++v;
   m.colors = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}, {10, 11, 12}, {13, 14, 15}};
   const PointCloud cloud = mesh_vertices_to_points(m);
-  ASSERT_EQ(cloud.size(), 4u);
-  ASSERT_EQ(cloud.colors.size(), 4u);
-  ASSERT_EQ(cloud.normals.size(), 4u);
-  const Mesh original = regular_tetrahedron();
-  for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(cloud.positions[i], original.positions[i]);
-  EXPECT_EQ(cloud.colors[2], (Rgb8{10, 11, 12}));
+  ASSERT_EQ(cloud.size(), 5u);
+  ASSERT_EQ(cloud.colors.size(), 5u);
+  ASSERT_EQ(cloud.normals.size(), 5u);
+  for (std::size_t i = 0; i < 5; ++i) EXPECT_EQ(cloud.positions[i], m.positions[i]);
+  EXPECT_EQ(cloud.colors[2], (Rgb8{7, 8, 9}));
   for (Vec3f n : cloud.normals) EXPECT_NEAR(length(n), 1.0f, 1e-6f);
+  // The unused vertex (40, 40, 40) borrows the normal of the tetrahedron corner nearest to it.
+  std::size_t nearest = 0;
+  float best = 1e30f;
+  for (std::size_t i : {0u, 1u, 3u, 4u}) {
+    const Vec3f d = m.positions[i] - m.positions[2];
+    if (dot(d, d) < best) {
+      best = dot(d, d);
+      nearest = i;
+    }
+  }
+  EXPECT_EQ(cloud.normals[2], cloud.normals[nearest]);
 }
 
-TEST(VertexNormals, MeshVerticesToPointsDropsVerticesOnlyOnDegenerateTriangles) {
+TEST(VertexNormals, VerticesOnlyOnDegenerateTrianglesBorrowANormal) {
   Mesh m;
   m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {2, 0, 0}};
   m.triangles = {{0, 1, 2}, {1, 3, 1}};  // the second has zero area
   const PointCloud cloud = mesh_vertices_to_points(m);
-  EXPECT_EQ(cloud.size(), 3u);
+  ASSERT_EQ(cloud.size(), 4u);
+  EXPECT_EQ(cloud.normals[3], (Vec3f{0, 0, 1}));  // from vertex 1, the nearest with a normal
 }
 
 TEST(VertexNormals, MeshVerticesToPointsKeepsTheMeshsOwnNormals) {
@@ -164,37 +175,18 @@ TEST(VertexNormals, MeshVerticesToPointsKeepsTheMeshsOwnNormals) {
   for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(cloud.normals[i], m.normals[i]);
 }
 
-TEST(VertexNormals, DragonVerticesAsPoints) {
-  // The paper's 100,250-point dragon is every vertex of dragon_vrip_res2. mesh_vertices_to_points
-  // keeps those with a surface: not the vertices on no face, and not those whose every face is
-  // listed in both windings (double-sided patches, where the face normals cancel exactly). Both
-  // sets are counted here from the connectivity alone.
+TEST(VertexNormals, DragonVerticesAreThePapersPointCount) {
+  // The paper's 100,250-point dragon is every vertex of dragon_vrip_res2 (count from
+  // ../shared/models/README.md), including the few on no face or only on double-sided patches.
   const PlyData ply = read_ply(test::data_path("dragon_res2.ply"));
-  EXPECT_EQ(ply.points.size(), 100250u);
   Mesh mesh;
   mesh.positions = ply.points.positions;
   mesh.triangles = ply.triangles;
-
-  // Net winding count of each vertex set: +1 for a triangle in one cyclic order, -1 reversed.
-  std::map<std::array<std::uint32_t, 3>, int> net_winding;
-  for (auto t : mesh.triangles) {
-    const bool reversed = !((t[0] < t[1] && t[1] < t[2]) || (t[1] < t[2] && t[2] < t[0]) || (t[2] < t[0] && t[0] < t[1]));
-    std::sort(t.begin(), t.end());
-    net_winding[t] += reversed ? -1 : 1;
-  }
-  std::vector<std::uint8_t> on_face(mesh.positions.size(), 0), on_one_sided_face(mesh.positions.size(), 0);
-  for (const auto& [corners, net] : net_winding)
-    for (std::uint32_t v : corners) {
-      on_face[v] = 1;
-      if (net != 0) on_one_sided_face[v] = 1;
-    }
-  std::size_t expected = 0;
-  for (std::uint8_t kept : on_one_sided_face) expected += kept;
-  std::size_t unused = 0;
-  for (std::uint8_t used : on_face) unused += used ? 0 : 1;
-
+  std::size_t without_own_normal = 0;
+  area_weighted_vertex_normals(mesh, &without_own_normal);
+  EXPECT_GT(without_own_normal, 0u);  // the borrowing below is exercised on real data
   const PointCloud cloud = mesh_vertices_to_points(mesh);
-  EXPECT_EQ(cloud.size(), expected) << unused << " vertices on no face";
+  EXPECT_EQ(cloud.size(), 100250u);
   for (Vec3f n : cloud.normals) ASSERT_NEAR(length(n), 1.0f, 1e-5f);
 }
 
@@ -208,7 +200,7 @@ TEST(VertexNormals, ReversedDuplicateTrianglesCancel) {
   const auto normals = area_weighted_vertex_normals(m, &isolated);
   EXPECT_EQ(isolated, 3u);
   for (Vec3f n : normals) EXPECT_EQ(n, (Vec3f{0, 0, 0}));
-  EXPECT_TRUE(mesh_vertices_to_points(m).empty());
+  EXPECT_THROW(mesh_vertices_to_points(m), Error);  // no vertex has a normal to lend
 }
 
 TEST(VertexNormals, SpotIsWoundOutward) {

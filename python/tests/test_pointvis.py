@@ -1,0 +1,211 @@
+# Tests of the Python module against answers known by construction: cameras whose intrinsics
+# follow from the field of view, a sphere whose visible half follows from its normals.
+# Run by ctest (python_tests), which puts the built module on PYTHONPATH.
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+import pointvis
+
+DATA_DIR = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "data")
+EYE = np.array([0.0, 0.0, 3.0])
+
+
+def sphere(n=20000, radius=1.0):
+    """Fibonacci points on a sphere at the origin, with outward unit normals (float32)."""
+    i = np.arange(n) + 0.5
+    z = 1.0 - 2.0 * i / n
+    r = np.sqrt(1.0 - z * z)
+    phi = i * math.pi * (3.0 - math.sqrt(5.0))
+    normals = np.stack([r * np.cos(phi), r * np.sin(phi), z], axis=1).astype(np.float32)
+    return (normals * radius).astype(np.float32), normals
+
+
+def front_camera(size=64, fov=60.0):
+    return pointvis.Camera(width=size, height=size, eye=EYE.tolist(), target=[0, 0, 0], up=[0, 1, 0],
+                           fov_y_deg=fov)
+
+
+# ---- Camera -------------------------------------------------------------------------------------
+def test_look_at_camera_intrinsics_follow_from_fov():
+    cam = pointvis.Camera(width=64, height=64, eye=[0, 0, 3], target=[0, 0, 0], fov_y_deg=90)
+    # fy = (height / 2) / tan(fov / 2) = 32 / tan(45 deg); square pixels; centred principal point.
+    assert cam.width == 64 and cam.height == 64
+    assert cam.fy == pytest.approx(32.0)
+    assert cam.fx == pytest.approx(32.0)
+    assert (cam.cx, cam.cy) == pytest.approx((32.0, 32.0))
+    np.testing.assert_allclose(cam.eye, [0, 0, 3], atol=1e-12)
+    # OpenCV frame looking down -z world with +y world up: x_cam = x, y_cam = -y, z_cam = 3 - z.
+    expected = np.array([[1, 0, 0, 0], [0, -1, 0, 0], [0, 0, -1, 3], [0, 0, 0, 1]], dtype=float)
+    assert cam.world_to_camera.dtype == np.float64 and cam.world_to_camera.shape == (4, 4)
+    np.testing.assert_allclose(cam.world_to_camera, expected, atol=1e-12)
+
+
+def test_intrinsics_camera_keeps_values_and_accepts_numpy():
+    w2c = np.eye(4)
+    w2c[:3, 3] = [1.0, 2.0, 3.0]
+    cam = pointvis.Camera(width=80, height=60, fx=50, fy=55, cx=40.5, cy=30.5, world_to_camera=w2c)
+    assert (cam.fx, cam.fy, cam.cx, cam.cy) == (50, 55, 40.5, 30.5)
+    np.testing.assert_allclose(cam.world_to_camera, w2c)
+    np.testing.assert_allclose(cam.eye, [-1, -2, -3])  # -R^T t with R = I
+
+
+def test_missing_key_raises_value_error_naming_it():
+    with pytest.raises(ValueError, match="height"):
+        pointvis.Camera(width=64, eye=[0, 0, 3], target=[0, 0, 0])
+    with pytest.raises(ValueError, match="fy"):
+        pointvis.Camera(width=64, height=64, fx=50, cx=32, cy=32, world_to_camera=np.eye(4))
+
+
+def test_bad_value_raises_value_error():
+    with pytest.raises(ValueError):
+        pointvis.Camera(width=64, height=64, eye=[0, 0, 0], target=[0, 0, 0])  # eye == target
+
+
+def test_from_json_round_trips_to_json(tmp_path):
+    cam = front_camera()
+    path = tmp_path / "camera.json"
+    path.write_text(cam.to_json())
+    again = pointvis.Camera.from_json(str(path))
+    assert (again.width, again.height) == (cam.width, cam.height)
+    assert (again.fx, again.fy, again.cx, again.cy) == pytest.approx((cam.fx, cam.fy, cam.cx, cam.cy))
+    np.testing.assert_allclose(again.world_to_camera, cam.world_to_camera, atol=1e-12)
+    # The keyword form and the file form are the same rules: the file's keys as keywords.
+    keys = json.loads(cam.to_json())
+    np.testing.assert_allclose(pointvis.Camera(**keys).world_to_camera, cam.world_to_camera, atol=1e-12)
+
+
+# ---- visible ------------------------------------------------------------------------------------
+def test_surface_mode_sees_the_front_and_never_the_back():
+    points, normals = sphere()
+    seen = pointvis.visible(points, front_camera(), normals=normals)
+    assert seen.dtype == np.bool_ and seen.shape == (len(points),)
+    facing = np.einsum("ij,ij->i", EYE - points, normals)
+    assert not np.any(seen[facing < 0])
+    # Points facing the eye well away from the silhouette: cos(angle) to the eye ray > 0.3.
+    cosine = facing / np.linalg.norm(EYE - points, axis=1)
+    clearly_front = cosine > 0.3
+    assert seen[clearly_front].mean() > 0.95
+
+
+def test_pixel_mode_gives_at_most_one_point_per_pixel():
+    points, normals = sphere()
+    cam = front_camera()
+    seen = pointvis.visible(points, cam, normals=normals, mode="pixel")
+    assert 0 < seen.sum() <= cam.width * cam.height
+    w2c = cam.world_to_camera
+    p = points[seen].astype(np.float64) @ w2c[:3, :3].T + w2c[:3, 3]
+    u = cam.fx * p[:, 0] / p[:, 2] + cam.cx
+    v = cam.fy * p[:, 1] / p[:, 2] + cam.cy
+    # Leave out points so near a pixel edge that float rounding could put them on either side.
+    clear = (np.abs(u - np.round(u)) > 1e-3) & (np.abs(v - np.round(v)) > 1e-3)
+    pixel = np.floor(v[clear]).astype(int) * cam.width + np.floor(u[clear]).astype(int)
+    assert len(np.unique(pixel)) == len(pixel)
+    # Surface mode keeps every pixel winner and adds the points just behind it.
+    assert pointvis.visible(points, cam, normals=normals).sum() > seen.sum()
+
+
+def test_shape_errors_name_the_argument_and_shape():
+    points, normals = sphere(100)
+    cam = front_camera()
+    with pytest.raises(ValueError, match=r"points.*\(100, 2\)"):
+        pointvis.visible(points[:, :2], cam)
+    with pytest.raises(ValueError, match=r"points.*\(300,\)"):
+        pointvis.visible(points.reshape(-1), cam)
+    with pytest.raises(ValueError, match=r"normals.*100.*\(99, 3\)"):
+        pointvis.visible(points, cam, normals=normals[:99])
+    with pytest.raises(ValueError, match="mode"):
+        pointvis.visible(points, cam, mode="sideways")
+
+
+def test_other_dtypes_and_layouts_are_converted():
+    points, normals = sphere(5000)
+    cam = front_camera()
+    expected = pointvis.visible(points, cam, normals=normals)
+    np.testing.assert_array_equal(pointvis.visible(points.astype(np.float64), cam, normals=normals), expected)
+    np.testing.assert_array_equal(pointvis.visible(np.asfortranarray(points), cam, normals=normals), expected)
+    np.testing.assert_array_equal(pointvis.visible(points.tolist(), cam, normals=normals.astype(np.float64)),
+                                  expected)
+
+
+def test_without_normals_back_points_are_not_removed():
+    points, normals = sphere(5000)
+    cam = front_camera()
+    # Stage 1 needs normals; without them the depth test alone still hides most of the back.
+    seen = pointvis.visible(points, cam, mode="pixel")
+    facing = np.einsum("ij,ij->i", EYE - points, normals)
+    assert seen[facing > 0].sum() > 10 * seen[facing < 0].sum()
+
+
+# ---- render -------------------------------------------------------------------------------------
+def test_render_shows_the_sphere_on_the_background():
+    points, normals = sphere()
+    cam = front_camera()
+    background = (10, 20, 30)
+    image = pointvis.render(points, cam, normals=normals, background=background, splat=2)
+    assert image.dtype == np.uint8 and image.shape == (cam.height, cam.width, 3)
+    for y, x in [(0, 0), (0, 63), (63, 0), (63, 63)]:
+        assert tuple(image[y, x]) == background
+    assert tuple(image[32, 32]) != background
+
+
+def test_render_uses_point_colours_unshaded():
+    points, normals = sphere()
+    colors = np.tile(np.array([[200, 0, 0]], dtype=np.uint8), (len(points), 1))
+    image = pointvis.render(points, front_camera(), normals=normals, colors=colors, shading=False)
+    assert tuple(image[32, 32]) == (200, 0, 0)
+    with pytest.raises(ValueError, match="colors"):
+        pointvis.render(points, front_camera(), colors=colors[:10])
+
+
+# ---- read ---------------------------------------------------------------------------------------
+def test_read_spot():
+    cloud = pointvis.read(os.path.join(DATA_DIR, "spot.ply"))
+    positions = cloud["positions"]
+    assert positions.dtype == np.float32 and positions.shape == (3225, 3)
+    # spot.ply is a mesh without normals: the reader derives vertex normals.
+    assert cloud["normals"] is not None and cloud["normals"].shape == (3225, 3)
+    assert cloud["colors"] is None
+
+
+def test_read_errors_are_value_errors_with_the_library_message(tmp_path):
+    missing = str(tmp_path / "nothing_here.ply")
+    with pytest.raises(ValueError, match="nothing_here.ply"):
+        pointvis.read(missing)
+    broken = tmp_path / "broken.ply"
+    broken.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nend_header\n1\n")
+    with pytest.raises(ValueError, match="broken.ply"):
+        pointvis.read(str(broken))
+
+
+# ---- estimate_normals ---------------------------------------------------------------------------
+def test_estimate_normals_on_a_plane_face_the_sensor():
+    xs, ys = np.meshgrid(np.linspace(-1, 1, 30), np.linspace(-1, 1, 30))
+    plane = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], axis=1).astype(np.float32)
+    normals = pointvis.estimate_normals(plane, sensor=(0, 0, -5))
+    assert normals.dtype == np.float32 and normals.shape == plane.shape
+    np.testing.assert_allclose(normals, np.tile([0, 0, -1], (len(plane), 1)), atol=1e-4)
+
+
+def test_estimate_normals_on_a_sphere_point_outward():
+    points, truth = sphere(3000)
+    normals = pointvis.estimate_normals(points, k=12)
+    cosine = np.einsum("ij,ij->i", normals, truth)
+    assert np.all(cosine > math.cos(math.radians(5)))
+
+
+def test_version():
+    assert isinstance(pointvis.__version__, str) and pointvis.__version__.count(".") == 2
+
+
+def test_readme_example():
+    # The five lines of python/README.md, with the data path made absolute.
+    import pointvis as pv
+    cloud = pv.read(os.path.join(DATA_DIR, "spot.ply"))
+    camera = pv.Camera(width=320, height=240, eye=[0, 0.5, 3], target=[0, 0, 0], fov_y_deg=40)
+    seen = pv.visible(cloud["positions"], camera, normals=cloud["normals"])
+    image = pv.render(cloud["positions"], camera, normals=cloud["normals"], splat=3)
+    assert 0 < seen.sum() < len(seen) and image.shape == (240, 320, 3)
