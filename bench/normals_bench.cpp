@@ -1,4 +1,6 @@
-// Normal estimation on a million points, k = 16, by thread count; and the bundled dragon.
+// Normal estimation on a million points, k = 16, by thread count and orientation (away_from_center
+// costs nothing beyond the estimate; consistent_outward, the default, adds its single-threaded
+// propagation); and the bundled dragon.
 // Run: build/bench/pointvis_bench --benchmark_filter=Normals
 #include <benchmark/benchmark.h>
 
@@ -43,10 +45,18 @@ void BM_NormalsMillionPoints(benchmark::State& state) {
   NormalSettings settings;
   settings.k = 16;
   settings.threads = static_cast<int>(state.range(0));
+  settings.orientation = state.range(1) ? NormalOrientation::consistent_outward : NormalOrientation::away_from_center;
   for (auto _ : state) benchmark::DoNotOptimize(estimate_normals(points, settings));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(points.size()));
 }
-BENCHMARK(BM_NormalsMillionPoints)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_NormalsMillionPoints)
+    ->ArgNames({"threads", "consistent"})
+    ->Args({1, 0})
+    ->Args({2, 0})
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 void BM_NormalsDragon(benchmark::State& state) {
   static const PointCloud dragon = read_point_cloud(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");

@@ -3,7 +3,7 @@
 // operators and any external masks on exactly the same points and cameras, and writes eval.json,
 // eval.md, index.html with error images and an F1-vs-density plot, points.ply and cameras.json.
 //
-// main.cpp hooks it in through register_eval_command (below): it adds the subcommand and hands back
+// main.cpp hooks it in through register_eval_command (cli.h): it adds the subcommand and hands back
 // the function to run once CLI11 has parsed the line.
 #include <CLI/CLI.hpp>
 
@@ -26,11 +26,6 @@
 #include "pointvis/eval.h"
 
 namespace pointvis::cli {
-
-/// Adds `eval` to `app`; after app.parse(), when the returned subcommand was parsed, `*run` runs it
-/// (writing progress and the table to `out`, warnings to `err`) and returns the exit code. Failures
-/// are thrown (UsageError, pointvis::Error) for main's handlers, as by the other subcommands.
-CLI::App* register_eval_command(CLI::App& app, std::function<int(std::ostream&, std::ostream&)>* run);
 
 namespace {
 
@@ -677,7 +672,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
 
 }  // namespace
 
-CLI::App* register_eval_command(CLI::App& app, std::function<int(std::ostream&, std::ostream&)>* run) {
+CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
   auto o = std::make_shared<EvalOptions>();
   auto given = std::make_shared<GivenOptions>();
   CLI::App* cmd = app.add_subcommand(

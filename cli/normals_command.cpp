@@ -12,6 +12,7 @@
 #include <ostream>
 #include <string>
 #include <utility>
+#include <vector>
 
 #include "cli.h"
 #include "pointvis/normals.h"
@@ -19,13 +20,17 @@
 namespace pointvis::cli {
 namespace {
 
+const std::map<std::string, NormalOrientation> kOrientations{{"outward", NormalOrientation::consistent_outward},
+                                                             {"away-from-center", NormalOrientation::away_from_center},
+                                                             {"none", NormalOrientation::none}};
+
 struct NormalsOptions {
   std::string input, output;
   int k = NormalSettings{}.k;
   double radius = NormalSettings{}.radius;
   std::string sensor;       ///< "x,y,z"; empty: not given
   std::string camera_path;  ///< orient toward this camera's eye
-  NormalOrientation orient = NormalOrientation::consistent_outward;  ///< without --sensor / --camera
+  std::string orient = "outward";  ///< --orient, used without --sensor / --camera: a kOrientations name
   int threads = NormalSettings{}.threads;
   bool quiet = false;
 };
@@ -56,7 +61,7 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
   settings.threads = o.threads;
   // Without a sensor or camera: consistent and outward, right for objects; a scan taken from one
   // place should pass --sensor (see NormalOrientation in normals.h).
-  settings.orientation = o.orient;
+  settings.orientation = kOrientations.at(o.orient);  // the parser admits only these names
   if (!o.sensor.empty()) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = parse_vec3("--sensor", o.sensor);
@@ -111,15 +116,15 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
       cmd->add_option("--sensor", options->sensor, "Scanner position x,y,z: normals face it")->group(group);
   CLI::Option* camera = cmd->add_option("--camera", options->camera_path, "Camera JSON: normals face its eye")
                             ->group(group);
-  const std::map<std::string, NormalOrientation> orientations{{"outward", NormalOrientation::consistent_outward},
-                                                               {"away-from-center", NormalOrientation::away_from_center},
-                                                               {"none", NormalOrientation::none}};
+  std::vector<std::string> orientation_names;
+  for (const auto& [name, value] : kOrientations) orientation_names.push_back(name);
   CLI::Option* orient =
       cmd->add_option("--orient", options->orient,
                       "Without --sensor or --camera: outward (neighbours agree, the whole faces away from the "
                       "bounding-box centre; right for objects), away-from-center (point by point), none")
-          ->transform(CLI::CheckedTransformer(orientations))
-          ->default_str("outward")
+          ->check(CLI::IsMember(orientation_names).description(""))
+          ->type_name(CLI::detail::join(orientation_names, "|"))
+          ->capture_default_str()
           ->group(group);
   sensor->excludes(camera);
   orient->excludes(sensor);

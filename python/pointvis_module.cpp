@@ -106,8 +106,11 @@ py::array rows3_to_numpy(std::vector<T>&& rows, py::dtype dtype, std::size_t ite
 
 pointvis::Camera camera_from_keys(const py::kwargs& keys) {
   // json.dumps, so numbers and lists mean exactly what they mean in a camera file; numpy arrays
-  // and scalars go through tolist()/item(). The library then applies the file's rules and messages.
+  // are flattened row-major (a 4 x 4 world_to_camera becomes the file's 16 numbers) and numpy
+  // scalars become Python numbers. The library then applies the file's rules and messages.
   py::cpp_function to_plain([](py::object o) -> py::object {
+    if (py::isinstance<py::array>(o) && py::array(py::reinterpret_borrow<py::array>(o)).ndim() >= 1)
+      return o.attr("ravel")().attr("tolist")();
     if (py::hasattr(o, "tolist")) return o.attr("tolist")();
     throw py::type_error("camera key of type " + std::string(py::str(py::type::of(o).attr("__name__"))) +
                          " is not a number, list or string");

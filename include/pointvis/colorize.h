@@ -22,8 +22,9 @@
 //    the cloud has no normals), d the distance from the point to the eye. So near, frontal
 //    views dominate grazing and distant ones, and views with a longer lens or more pixels
 //    count more. |cos| is clamped to at least 0.01 so a point seen only edge-on still gets a
-//    colour. The absolute value makes unoriented normals work; back points are already removed
-//    by stage 1 when the normals are oriented.
+//    colour. The absolute value keeps the weight right for unoriented normals (which also need
+//    `visibility.stages.back_points = false`, or stage 1 drops the points whose normal points
+//    away); with oriented normals stage 1 has already removed the back points.
 //
 // Blend: the weighted mean in linear RGB (each 8-bit sRGB value decoded with the sRGB transfer
 // curve, the bilinear sample and the mean taken in linear light, the result encoded back to

@@ -134,7 +134,7 @@ std::vector<Camera> close_up_views(const Bounds& box, int count, int width, int 
 // ---- Error image --------------------------------------------------------------------------------
 
 struct ErrorImageSettings {
-  Rgb8 true_positive{150, 175, 150};   ///< grey-green, shaded
+  Rgb8 true_positive{130, 160, 130};   ///< grey-green, shaded (diffuse only)
   Rgb8 false_negative{30, 90, 235};    ///< blue: visible but missed
   Rgb8 false_positive{235, 30, 30};    ///< red: claimed visible, truly hidden (seen through a gap)
   Rgb8 background{255, 255, 255};

@@ -18,9 +18,9 @@ namespace pointvis {
 /// How the sign of each normal is chosen (PCA gives a line, not a direction).
 enum class NormalOrientation {
   /// dot(n, viewpoint - p) >= 0: faces the scanner or camera at `NormalSettings::viewpoint`.
-  /// The right choice for a scan taken from one known place (a terrestrial LiDAR station, the
-  /// camera the cloud will be seen from). Points seen from elsewhere keep facing the viewpoint,
-  /// so the back-point test of another view removes nothing it should not.
+  /// The right choice for a scan taken from one known place (a terrestrial LiDAR station). With
+  /// the eye of the camera the cloud will be seen from, every point passes that view's back-point
+  /// test (paper 2.4), so that stage removes nothing and the depth and window stages decide.
   toward_viewpoint,
   /// Neighbours agree, and the whole faces outward: signs are propagated from point to point along
   /// a minimum spanning tree of the neighbour graph (each point joined to its 6 nearest, edges
@@ -29,8 +29,9 @@ enum class NormalOrientation {
   /// centre. Outward everywhere on a closed object, concavities included, where away_from_center
   /// fails (on the bundled dragon it gets about 30 % of the signs wrong). An open scan comes out
   /// consistent, on the side the vote picks; a room scanned from inside comes out facing away
-  /// from the scanner (give toward_viewpoint instead). Costs a second, single-threaded pass (about
-  /// as long as the estimate on one thread) and about 100 bytes per point while it runs.
+  /// from the scanner (give toward_viewpoint instead). Costs a second, single-threaded pass (on a
+  /// shuffled million-point sphere about 1.2 times the estimate's time on one thread) and about
+  /// 100 bytes per point while it runs.
   consistent_outward,
   /// dot(n, p - c) >= 0 with c the centre of the bounding box, point by point: outward for a
   /// convex object, wrong in every concavity; cheap. The box centre rather than the mean: scans
@@ -44,8 +45,9 @@ enum class NormalOrientation {
 /// Settings of estimate_normals. Defaults suit a scan with roughly even spacing.
 struct NormalSettings {
   /// Neighbourhood size: the k points nearest to p, p itself included (it is its own nearest).
-  /// 16 is large enough that 0.1 % noise barely tilts a plane fit and small enough that the
-  /// neighbourhood stays on one side of an edge or thin wall for typical scan densities.
+  /// 16 averages out noise of a few percent of the point spacing (0.1 % of the size of the test
+  /// shapes tilts 99 % of the normals by under 5 degrees) while the neighbourhood stays about
+  /// sqrt(16 / pi) = 2.3 point spacings in radius, so it seldom reaches across an edge.
   /// Must be in [kMinNormalNeighbours, kMaxNormalNeighbours].
   int k = 16;
   /// 0: the k nearest, however far. > 0: only those of the k nearest within `radius` (world
@@ -83,10 +85,11 @@ struct NormalEstimate {
 /// For every point p: the k nearest neighbours (limited by `radius`) through a KD-tree built over
 /// `positions` (nanoflann, no copy of the points); their covariance about their mean; the normal
 /// is the eigenvector of its smallest eigenvalue, oriented as `settings.orientation` says.
-/// Multi-threaded over points; deterministic whatever the thread count. Empty input: empty result.
+/// Multi-threaded over points (all but the propagation of consistent_outward); deterministic
+/// whatever the thread count. No global state: concurrent calls are safe. Empty input: empty result.
 /// Throws Error(bad_argument) for k outside [3, 1000], a negative, NaN or infinite radius, threads
-/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or more than 2^32 - 1 points;
-/// Error(bad_input) naming the point index for a NaN or infinite coordinate.
+/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or 2^32 - 1 points or more;
+/// Error(bad_input) at file "<positions>", element "point" i, for a NaN or infinite coordinate.
 NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {});
 
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and

@@ -147,11 +147,14 @@ struct VisibilitySettings {
   FillSettings fill;
   GapMode gaps = GapMode::hide;
   /// Surface mode: a point is visible when it is in view, not a back point, not window-hidden,
-  /// and its depth is within this many world units behind the front surface of its pixel (the
-  /// depth of the pixel's winner, or of the inserted point where the window filter hid it),
-  /// widened by the slope of the point's surface (1 / cos of the angle between normal and ray,
-  /// at most 4). 0 = derived from the data: 2 x the median nearest-neighbour spacing, at least
-  /// 1.5 pixel footprints at the point's depth.
+  /// and its depth is within a tolerance behind the front surface of its pixel. The front surface
+  /// is the nearest of: the pixel's winner (or the inserted point where stage 3 hid the winner),
+  /// and the screen-aligned disks of radius 2 x the median nearest-neighbour spacing splatted by
+  /// every candidate point, which closes gaps of any width on screen (close-ups, sparse clouds).
+  /// Pixel winners face the same test. The tolerance, in world units, is this value when > 0,
+  /// else derived from the data: max(5 x spacing, 3.75 pixel footprints at the point's depth),
+  /// widened by 1 / cos of the angle between normal and ray (at most 4x) because a surface seen at
+  /// a grazing angle spans more depth within one pixel.
   double surface_tolerance = 0;
 };
 
@@ -163,6 +166,7 @@ struct VisibilityStats {
   std::size_t window_hidden = 0;   ///< removed by stage 3
   std::size_t filled = 0;          ///< inserted points (fill mode)
   std::size_t surface_added = 0;   ///< surface mode: visible points that did not win their pixel
+  std::size_t surface_removed = 0; ///< surface mode: pixel winners found behind the splatted front surface
   std::size_t visible = 0;
   double ms_back_points = 0, ms_depth = 0, ms_window = 0, ms_fill = 0, ms_surface = 0, ms_total = 0;
 };

@@ -31,7 +31,7 @@ def front_camera(size=64, fov=60.0):
 
 # ---- Camera -------------------------------------------------------------------------------------
 def test_look_at_camera_intrinsics_follow_from_fov():
-    cam = pointvis.Camera(width=64, height=64, eye=[0, 0, 3], target=[0, 0, 0], fov_y_deg=90)
+    cam = pointvis.Camera(width=64, height=64, eye=np.array([0.0, 0, 3]), target=[0, 0, 0], fov_y_deg=np.float64(90))
     # fy = (height / 2) / tan(fov / 2) = 32 / tan(45 deg); square pixels; centred principal point.
     assert cam.width == 64 and cam.height == 64
     assert cam.fy == pytest.approx(32.0)

@@ -33,6 +33,7 @@ Image error_image(const Camera& camera, const PointsView& points, std::span<cons
   render.splat_size = settings.splat_size;
   render.material.base_color = settings.true_positive;
   render.shading = true;  // shape, where the operator is right
+  render.material.specular = 0;  // highlights would wash the class colour out to white
   Framebuffer found = make_framebuffer(camera, settings.background);
   draw_points(found, camera, uncoloured, true_positive, render);
 

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "depth_key.h"
+#include "splat_depth.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
@@ -11,6 +12,14 @@ namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Surface mode's constants, in units of the median nearest-neighbour spacing or of one pixel's
+// footprint. Chosen with `pointvis eval` (docs/accuracy.md) on Spot (20k points, 512^2) and the
+// small dragon (100k points, 1024^2), 6 views each: splat radius 1, 1.5, 2, 2.5 x spacing and
+// tolerance 2..7.5 x spacing; 2 and 5 gave the best mean F1 on both (0.987 and 0.959).
+constexpr double kSurfaceSplatRadius = 2.0;
+constexpr double kSurfaceToleranceSpacings = 5.0;
+constexpr double kSurfaceTolerancePixels = 3.75;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -105,27 +114,37 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
       if (r.hidden_pixels[p]) front[p] = -std::numeric_limits<float>::infinity();
     for (std::size_t j = 0; j < r.inserted.pixel.size(); ++j)
       front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
-    const double spacing = s.surface_tolerance > 0 ? 0 : estimate_point_spacing(points.positions);
+    const double spacing = estimate_point_spacing(points.positions);
+    if (spacing > 0) {
+      const std::vector<float> splat =
+          splat_depth_buffer(camera, points.positions, candidates, kSurfaceSplatRadius * spacing);
+      for (std::size_t p = 0; p < front.size(); ++p) front[p] = std::min(front[p], splat[p]);
+    }
     const double f = std::min(camera.fx, camera.fy);
     const TowardsCamera towards = towards_camera(camera);
     for (std::size_t i = 0; i < n; ++i) {
-      if (!candidates[i] || r.visible[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
+      if (!candidates[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
+      const bool winner = r.visible[i] != 0;
       std::uint32_t pixel;
       float depth;
       if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
       // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
       const double footprint = camera.projection == Projection::orthographic ? 1.0 / f : depth / f;
-      double tol = s.surface_tolerance > 0 ? s.surface_tolerance : std::max(2.0 * spacing, 1.5 * footprint);
+      double tol = s.surface_tolerance > 0
+                       ? s.surface_tolerance
+                       : std::max(kSurfaceToleranceSpacings * spacing, kSurfaceTolerancePixels * footprint);
       if (points.has_normals()) {
         // A surface seen at a grazing angle spans more depth within one pixel.
         const Vec3f v = normalize(towards(points.positions[i]));
         const double c = std::abs(dot(v, normalize(points.normals[i])));
         tol /= std::max(c, 0.25);
       }
-      if (depth <= front[pixel] + tol) {
-        r.visible[i] = 1;
-        ++r.stats.surface_added;
-      }
+      // Winners of their pixel face the same test: a winner seen through a gap wider than the
+      // window lies far behind the splatted front surface.
+      const bool seen = depth <= front[pixel] + tol;
+      r.visible[i] = seen;
+      if (seen && !winner) ++r.stats.surface_added;
+      if (!seen && winner) ++r.stats.surface_removed;
     }
     r.stats.ms_surface = ms_since(t);
   }

@@ -149,7 +149,7 @@ TEST(EvalCli, BadOptionsAndInputsFailWithTheirExitCodes) {
   EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " --operator-mask paper=m_{view}.txt", &out), 2) << out;
   EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " --operator-mask one=m.txt", &out), 2) << out;  // 3 views, no {view}
   test::write_text(dir.file("short_0.txt"), "1\n0\n");
-  EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " --views 1 --close-ups 0 --operator-mask " +
+  EXPECT_EQ(pointvis_cli("eval " + kSpot + " --points 4000 --views 1 --close-ups 0 --size 96x96 --operator-mask " +
                              shell_quote("short=" + dir.file("short_{view}.txt")),
                          &out),
             3)

@@ -1,5 +1,6 @@
-// estimate_normals against analytic normals of sampled planes, spheres and cylinders; orientation,
-// thread-count independence, noise, degenerate neighbourhoods, argument checks and the CLI command.
+// estimate_normals against analytic normals of sampled planes, spheres, cylinders and a torus;
+// orientation (per point and propagated), thread-count independence, noise, degenerate
+// neighbourhoods, argument checks and the `pointvis normals` command.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -127,6 +128,13 @@ double line_angle_deg(Vec3d a, Vec3d b) {
 constexpr std::size_t kCurvedSampleCount = 20000;
 constexpr double kToleranceDeg = 3.0;
 
+/// The edge-of-neighbourhood bound above, r_k / R in degrees, for n points on area `area` whose
+/// smallest radius of curvature is `radius`, with the default k.
+double curvature_bound_deg(double area, std::size_t n, double radius) {
+  const double k = NormalSettings{}.k;
+  return std::sqrt(k * area / (std::numbers::pi * static_cast<double>(n))) / radius * 180 / std::numbers::pi;
+}
+
 NormalSettings unoriented() {
   NormalSettings s;
   s.orientation = NormalOrientation::none;
@@ -191,15 +199,17 @@ TEST(EstimateNormals, SphereMatchesOutwardNormalsInBothOutwardModes) {
 // A torus has a concave side: there the outward normal faces the axis, which away_from_center gets
 // wrong point by point (dot(n, p) = ring cos(theta) + tube < 0 for cos(theta) < -tube / ring). The
 // propagation crosses from the outer side, where the per-point rule is right, and the vote is won
-// by the outer side (the larger share of the points). The tube radius 0.5 curves more than the
-// unit sphere, so the density is four times the sphere's relative to it (tube area 2 pi ring *
-// 2 pi tube = 39.5 for 50,000 points gives r_k / tube = 0.04 in the estimate above: 2.3 degrees at
-// the edge, and a ring of radius 2 curves half as much again).
+// by the outer side (the larger share of the points). What is tested is the sign; the accuracy
+// bound is the curvature one, for the tube radius (7.3 degrees: the tube curves twice as much as
+// the unit sphere, at a density that keeps the test fast).
 TEST(EstimateNormals, ConsistentOutwardOrientsTheConcaveSideOfATorus) {
-  const Samples s = torus(50000, 2.0, 0.5, 15);
+  constexpr double kRing = 2.0, kTube = 0.5;
+  constexpr std::size_t kCount = 50000;
+  const Samples s = torus(kCount, kRing, kTube, 15);
+  const double bound = curvature_bound_deg(4 * std::numbers::pi * std::numbers::pi * kRing * kTube, kCount, kTube);
   const NormalEstimate consistent = estimate_normals(s.positions, NormalSettings{});
   for (std::size_t i = 0; i < s.positions.size(); ++i)
-    ASSERT_LE(angle_deg(to_double(consistent.normals[i]), s.normals[i]), kToleranceDeg) << "point " << i;
+    ASSERT_LE(angle_deg(to_double(consistent.normals[i]), s.normals[i]), bound) << "point " << i;
 
   NormalSettings point_by_point;
   point_by_point.orientation = NormalOrientation::away_from_center;
@@ -231,13 +241,10 @@ TEST(EstimateNormals, ConsistentOutwardOrientsEachSeparatePiece) {
     a.normals.push_back(b.normals[i]);
   }
   const NormalEstimate e = estimate_normals(a.positions, NormalSettings{});
-  std::size_t within = 0;
-  for (std::size_t i = 0; i < a.positions.size(); ++i) {
-    ASSERT_GT(dot(to_double(e.normals[i]), a.normals[i]), 0) << "point " << i;
-    within += angle_deg(to_double(e.normals[i]), a.normals[i]) <= kToleranceDeg ? 1 : 0;
-  }
-  // Half the density of the sphere above: r_k / R = 0.08, 4.6 degrees at the very edge.
-  EXPECT_GE(within, a.positions.size() * 99 / 100);
+  // Half the density of the sphere above: 4.6 degrees at the very edge.
+  const double bound = curvature_bound_deg(4 * std::numbers::pi, kCurvedSampleCount / 2, 1.0);
+  for (std::size_t i = 0; i < a.positions.size(); ++i)
+    ASSERT_LE(angle_deg(to_double(e.normals[i]), a.normals[i]), bound) << "point " << i;
 }
 
 TEST(EstimateNormals, SphereTowardItsCentreFacesInward) {
@@ -554,7 +561,7 @@ TEST(EstimateNormalsCli, WritesNormalsFacingTheSensorAndKeepsColours) {
   EXPECT_EQ(result.colors, cloud.colors);
   for (const Vec3f& n : result.normals) ASSERT_LE(angle_deg(to_double(n), {0, 0, -1}), 1e-3);
 
-  // Default orientation: away from the bounding-box centre. Points on the six faces of the cube
+  // Default orientation (outward), and away-from-center: points on the six faces of the cube
   // [-1, 1]^3, kept 0.4 from its edges so that each point's 6 nearest lie on its own face (within
   // 0.4, while other faces are 0.57 away): every normal must point out of the cube.
   PointCloud box;
@@ -566,16 +573,18 @@ TEST(EstimateNormalsCli, WritesNormalsFacingTheSensorAndKeepsColours) {
         box.positions.push_back(face / 2 == 0 ? Vec3f{w, u, v} : (face / 2 == 1 ? Vec3f{u, w, v} : Vec3f{u, v, w}));
       }
   write_point_cloud(dir.file("box.xyz"), box);
-  ASSERT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("box.xyz") + " -o " + dir.file("box.ply") +
-                                  " --k 6 -q",
-                              &output),
-            0)
-      << output;
-  EXPECT_TRUE(output.empty()) << output;
-  const PointCloud oriented = read_point_cloud(dir.file("box.ply"));
-  ASSERT_EQ(oriented.size(), box.size());
-  for (std::size_t i = 0; i < box.size(); ++i)
-    ASSERT_GT(dot(oriented.normals[i], box.positions[i]), 0.99f) << "point " << i;
+  for (const char* orient : {"", " --orient away-from-center"}) {
+    ASSERT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("box.xyz") + " -o " + dir.file("box.ply") +
+                                    " --k 6 -q" + orient,
+                                &output),
+              0)
+        << output;
+    EXPECT_TRUE(output.empty()) << output;
+    const PointCloud oriented = read_point_cloud(dir.file("box.ply"));
+    ASSERT_EQ(oriented.size(), box.size());
+    for (std::size_t i = 0; i < box.size(); ++i)
+      ASSERT_GT(dot(oriented.normals[i], box.positions[i]), 0.99f) << "point " << i << orient;
+  }
 }
 
 TEST(EstimateNormalsCli, BadOptionsAndInputsGiveDistinctExitCodes) {
@@ -593,6 +602,9 @@ TEST(EstimateNormalsCli, BadOptionsAndInputsGiveDistinctExitCodes) {
                                   dir.file("c.json"),
                               &output),
             2)
+      << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --orient sideways", &output), 2) << output;
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + out + " --orient none --sensor 1,2,3", &output), 2)
       << output;
   EXPECT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("missing.ply") + out, &output), 3) << output;
   EXPECT_NE(output.find("missing.ply"), std::string::npos) << output;

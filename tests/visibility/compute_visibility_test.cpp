@@ -158,3 +158,36 @@ TEST(PointSpacing, GridSpacingIsRecovered) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// A front plane sampled every 4 pixels (gaps 3 pixels wide, beyond the 3x3 window) over a dense
+// back plane. The window filter cannot see such gaps: pixel mode keeps back points visible between
+// the front samples. Surface mode splats each front point over the spacing and hides them all.
+TEST(ComputeVisibility, SurfaceModeClosesGapsWiderThanTheWindow) {
+  Camera c = test::frontal_camera(64);
+  PointCloud cloud;
+  test::add_pixel_layer(cloud, c, [](int x, int y) { return x % 4 == 0 && y % 4 == 0 ? 4.0 : 0.0; }, {255, 0, 0});
+  const std::size_t front = cloud.size();
+  // The back plane is sampled as sparsely on screen, offset by half a period, so no back sample
+  // has a front one in its 3x3 window; at twice the depth its world spacing is twice the front's.
+  test::add_pixel_layer(cloud, c, [](int x, int y) { return (x + 2) % 4 == 0 && (y + 2) % 4 == 0 ? 8.0 : 0.0; },
+                        {0, 0, 255});
+  VisibilitySettings pixel;
+  VisibilityResult p = compute_visibility(c, view(cloud), pixel);
+  std::size_t back_seen_pixel = 0;
+  for (std::size_t i = front; i < cloud.size(); ++i) back_seen_pixel += p.visible[i];
+  EXPECT_GT(back_seen_pixel, 0u);  // the paper's 3x3 window misses them
+
+  VisibilitySettings surface;
+  surface.mode = VisibilityMode::surface;
+  VisibilityResult s = compute_visibility(c, view(cloud), surface);
+  std::size_t front_seen = 0, back_seen = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) (i < front ? front_seen : back_seen) += s.visible[i];
+  EXPECT_EQ(back_seen, 0u);
+  EXPECT_EQ(front_seen, front);
+}
+
+}  // namespace
+}  // namespace pointvis
