@@ -338,9 +338,10 @@ std::string f1_density_svg(const Report& r) {
       << "\" stroke=\"#eee\"/><text x=\"" << left - 6 << "\" y=\"" << sy(f) + 4 << "\" text-anchor=\"end\">"
       << fixed(f, 2) << "</text>\n";
   }
-  // x ticks at 1, 2, 5 x 10^n inside the range.
+  // x ticks at 1, 2, 5 x 10^n inside the range; finer steps when it spans less than 0.6 decades.
+  const std::vector<double> coarse{1, 2, 5}, fine{1, 1.2, 1.5, 2, 2.5, 3, 4, 5, 6, 8};
   for (int e = static_cast<int>(std::floor(x_lo)); e <= static_cast<int>(std::ceil(x_hi)); ++e)
-    for (double m : {1.0, 2.0, 5.0}) {
+    for (double m : x_hi - x_lo < 0.6 ? fine : coarse) {
       const double d = std::log10(m) + e;
       if (d < x_lo || d > x_hi) continue;
       char label[32];

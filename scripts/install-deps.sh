@@ -7,6 +7,7 @@ packages=(
   nlohmann-json3-dev libcli11-dev libstb-dev libtinyobjloader-dev
   libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
+  python3-open3d
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -26,11 +26,12 @@ struct GroundTruthSettings {
   /// Tolerance as a fraction of the mesh's bounding-box diagonal. A point is truly visible when it
   /// lands in the image (project_to_pixel, the operators' own rule) and nothing on the mesh crosses
   /// the segment from the camera to the point except within `relative_tolerance x diagonal` of the
-  /// point itself. Sampled points lie on their triangle up to float rounding (about 1e-7 of the
-  /// coordinates' magnitude); Embree's hit distance errs by a few float ulps of the ray length,
-  /// divided by the cosine of the incidence angle. 1e-4 stays 10x above that down to grazing angles
-  /// of 1/1000 at framing distance, and 7x below the spacing of a million points on the dragon
-  /// (about 7e-4 of its diagonal), so no real occluder is ever within it.
+  /// point itself. Sampled points lie on their triangle up to float rounding (about 6e-8 of the
+  /// coordinates' magnitude); Embree's hit distance errs by a few float ulps of the ray length
+  /// (about 3e-7 of the diagonal at framing distance), divided by the cosine of the incidence angle.
+  /// 1e-4 is 300 times that head-on and still above it at a cosine of 1/100, and about 5 times below
+  /// the median nearest-neighbour distance of a million points on the dragon (4.8e-4 of its
+  /// diagonal): a surface a point spacing in front of a point is never taken for its own.
   double relative_tolerance = 1e-4;
   /// Worker threads for the rays; 0 = std::thread::hardware_concurrency().
   unsigned threads = 0;

@@ -64,8 +64,10 @@ PointCloud read_xyz(const std::string& path);
 void write_xyz(const std::string& path, const PointCloud& cloud);
 
 // ---- by file extension ------------------------------------------------------------------------
-/// .ply, .obj, .xyz/.txt/.pts/.csv (XYZ text). A mesh file yields its vertices with
-/// area-weighted vertex normals when the file has none (see sample.h).
+/// .ply, .obj, .xyz (XYZ text), .txt/.csv (columns detected, see scan_io.h), .pts, .las (positions
+/// relative to LasData::origin: use read_las for world coordinates; .laz is refused with an
+/// explanation), .pcd. A mesh file yields all its vertices, with area-weighted vertex normals when
+/// the file has none (see sample.h). A file with no points gives an empty cloud.
 PointCloud read_point_cloud(const std::string& path);
 /// .ply or .obj.
 Mesh read_mesh(const std::string& path);

@@ -14,11 +14,12 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/sample.h"
+#include "pointvis/scan_io.h"
 
 namespace pointvis {
 namespace {
 
-enum class FileKind { ply, obj, xyz_text, unknown };
+enum class FileKind { ply, obj, xyz_text, las, pcd, pts, column_text, unknown };
 
 std::string lower_extension(const std::string& path) {
   std::string ext = std::filesystem::path(path).extension().string();
@@ -31,7 +32,11 @@ FileKind kind_of(const std::string& path) {
   const std::string ext = lower_extension(path);
   if (ext == ".ply") return FileKind::ply;
   if (ext == ".obj") return FileKind::obj;
-  if (ext == ".xyz" || ext == ".txt" || ext == ".pts" || ext == ".csv") return FileKind::xyz_text;
+  if (ext == ".xyz") return FileKind::xyz_text;
+  if (ext == ".txt" || ext == ".csv") return FileKind::column_text;
+  if (ext == ".pts") return FileKind::pts;
+  if (ext == ".las" || ext == ".laz") return FileKind::las;  // read_las explains that LAZ is not supported
+  if (ext == ".pcd") return FileKind::pcd;
   return FileKind::unknown;
 }
 
@@ -75,10 +80,20 @@ PointCloud read_point_cloud(const std::string& path) {
       return mesh_vertices_to_points(read_obj(path));
     case FileKind::xyz_text:
       return read_xyz(path);
+    case FileKind::las:
+      // Positions are relative to LasData::origin (float keeps the file's resolution that way);
+      // callers that need world coordinates call read_las.
+      return std::move(read_las(path).points);
+    case FileKind::pcd:
+      return std::move(read_pcd(path).points);
+    case FileKind::pts:
+      return read_pts(path);
+    case FileKind::column_text:
+      return read_text_columns(path);
     case FileKind::unknown:
       break;
   }
-  unsupported_read(path, ".ply, .obj, .xyz, .txt, .pts or .csv");
+  unsupported_read(path, ".ply, .obj, .xyz, .txt, .csv, .pts, .las or .pcd");
 }
 
 Mesh read_mesh(const std::string& path) {
@@ -91,6 +106,10 @@ Mesh read_mesh(const std::string& path) {
       mesh = read_obj(path);
       break;
     case FileKind::xyz_text:
+    case FileKind::las:
+    case FileKind::pcd:
+    case FileKind::pts:
+    case FileKind::column_text:
     case FileKind::unknown:
       unsupported_read(path, ".ply or .obj (a mesh)");
   }

@@ -117,7 +117,7 @@ TEST(ReadByExtension, PlyWithoutFacesIsAPointCloudNotAMesh) {
 
 TEST(ReadByExtension, UnknownExtensionListsTheSupportedOnes) {
   test::TempDir dir;
-  for (const char* name : {"cloud.las", "cloud", "cloud.ply.gz"}) {
+  for (const char* name : {"cloud.e57", "cloud", "cloud.ply.gz"}) {
     const std::string path = dir.file(name);
     test::write_text(path, "1 2 3\n");
     try {
