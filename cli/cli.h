@@ -54,6 +54,7 @@ struct RenderOptions {
   int splat = 1;
   SplatShape splat_shape = SplatShape::square;
   bool no_shading = false;
+  bool no_estimate_normals = false;
   std::string background = "255,255,255";
   bool quiet = false;
 };
@@ -66,6 +67,7 @@ struct VisibleOptions {
   std::string stages = "cull,depth,window";
   double tolerance = 0;
   bool tolerance_given = false;
+  bool no_estimate_normals = false;
   bool quiet = false;
 };
 
@@ -143,6 +145,11 @@ std::string visibility_mode_name(VisibilityMode mode);
 void write_json_file(const std::string& path, const nlohmann::json& value);
 /// Milliseconds with two decimals, for summary lines and pages.
 std::string format_ms(double ms);
+/// Normals for the visibility stages: the cloud's own, or (unless `estimate` is false) estimated
+/// from its 16 nearest neighbours, oriented consistently outward (normals.h), with a note on `err`
+/// unless `quiet`. Empty when the cloud has none and estimation is off.
+std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err);
+
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);
 

@@ -211,6 +211,17 @@ std::string format_ms(double ms) {
   return buf;
 }
 
+std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err) {
+  if (cloud.has_normals()) return cloud.normals;
+  if (!estimate || cloud.empty()) return {};
+  NormalEstimate e = estimate_normals(cloud.positions);
+  if (!quiet)
+    err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
+        << (e.degenerate ? " (" + std::to_string(e.degenerate) + " points without a plane around them)" : "")
+        << " (--no-estimate-normals to skip back-point removal instead)\n";
+  return std::move(e.normals);
+}
+
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {
   for (const auto& w : warnings) err << "pointvis: warning: " << w << "\n";
 }

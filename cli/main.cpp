@@ -92,6 +92,8 @@ int run(int argc, char** argv) {
   render_cmd->add_flag("--no-shading", render.no_shading, "Flat colours instead of lighting");
   render_cmd->add_option("--background", render.background, "Background colour r,g,b")->capture_default_str();
   render_cmd->add_option("--stats", render.stats_path, "Write counts, timings and the camera as JSON");
+  render_cmd->add_flag("--no-estimate-normals", render.no_estimate_normals,
+                       "For a cloud without normals, skip back-point removal instead of estimating normals");
   render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line and no warnings");
 
   VisibleOptions visible;
@@ -110,6 +112,8 @@ int run(int argc, char** argv) {
       "--tolerance", visible.tolerance, "Surface mode: depth tolerance in world units (0 = from the point spacing)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
+  visible_cmd->add_flag("--no-estimate-normals", visible.no_estimate_normals,
+                        "For a cloud without normals, skip back-point removal instead of estimating normals");
   visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line and no warnings");
 
   SampleOptions sample;

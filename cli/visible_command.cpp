@@ -26,7 +26,10 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
   settings.stages = stages;
   settings.window.k = o.k;
   settings.surface_tolerance = o.tolerance;
-  VisibilityResult result = compute_visibility(camera, view(cloud), settings);
+  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err);
+  PointsView points = view(cloud);
+  points.normals = normals;
+  VisibilityResult result = compute_visibility(camera, points, settings);
   if (!o.quiet) print_warnings(result.warnings, err);
 
   if (!o.output.empty()) {

@@ -252,8 +252,44 @@ TEST(CliVisible, MaskHasOneLinePerPointAndMatchesStatsInBothModes) {
   expect_counts_add_up(pixel.stats);
   EXPECT_GT(count_ones(pixel.mask), 0u);
   EXPECT_LT(count_ones(surface.mask), n);  // a closed model never shows all of itself
-  // Surface mode keeps every pixel winner and adds the points just behind them.
+  // Surface mode adds the points just behind the pixel winners (and drops the few winners that
+  // lie behind the splatted front surface), so it sees more points.
   EXPECT_GE(count_ones(surface.mask), count_ones(pixel.mask));
+}
+
+// A cloud without normals (XYZ text of a sphere): by default its normals are estimated, so back
+// points are removed; --no-estimate-normals skips stage 1 with a warning instead.
+TEST(CliVisible, CloudWithoutNormalsGetsEstimatedNormalsUnlessTurnedOff) {
+  SKIP_WITHOUT_CLI();
+  test::TempDir dir;
+  PointCloud sphere = test::random_sphere({0, 0, 0}, 1, 4000, 21);
+  sphere.normals.clear();
+  const std::string cloud = dir.file("sphere.xyz");
+  write_xyz(cloud, sphere);
+  LookAt la;
+  la.eye = {0, 0, 4};
+  la.width = 128;
+  la.height = 128;
+  const std::string camera = dir.file("camera.json");
+  test::write_text(camera, camera_to_json(make_look_at_camera(la)));
+  std::string out;
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(cloud) + " --camera " + shell_quote(camera) + " --mode pixel --stats " +
+                             shell_quote(dir.file("est.json")),
+                         &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("estimated"), std::string::npos) << out;
+  const json est = json::parse(test::read_text(dir.file("est.json")));
+  // About half the sphere faces away from an eye 4 radii away (z < 1/4 of the radius).
+  EXPECT_GT(est.at("stats").at("back_points").get<std::size_t>(), sphere.size() / 3);
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(cloud) + " --camera " + shell_quote(camera) +
+                             " --mode pixel --no-estimate-normals --stats " + shell_quote(dir.file("raw.json")),
+                         &out),
+            0)
+      << out;
+  EXPECT_NE(out.find("back-point removal (stage 1) skipped"), std::string::npos) << out;
+  const json raw = json::parse(test::read_text(dir.file("raw.json")));
+  EXPECT_EQ(raw.at("stats").at("back_points").get<std::size_t>(), 0u);
 }
 
 TEST(CliVisible, PlyOutputCarriesTheMask) {
