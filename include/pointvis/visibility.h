@@ -97,7 +97,8 @@ std::vector<std::uint8_t> window_hidden_pixels(const DepthBuffer& buffer,
 Vec3f four_neighbour_normal(Vec3f p, Vec3f upper_left, Vec3f upper_right, Vec3f lower_right,
                             Vec3f lower_left);
 
-/// Points inserted where the window filter hid a point: one per hidden pixel.
+/// Points inserted where the window filter hid a point: one per hidden pixel whose window holds a
+/// front point (a hidden pixel whose whole window is hidden too gets none).
 struct InsertedPoints {
   std::vector<Vec3f> positions;       ///< on the front surface at the pixel centre
   std::vector<Vec3f> normals;         ///< four-neighbour normal, unit, facing the camera

@@ -9,6 +9,7 @@
 // lines, points, smoothing groups and tags are not read.
 #include <tiny_obj_loader.h>
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <cstddef>
@@ -58,17 +59,53 @@ std::string quoted(std::string_view token) {
   return "'" + s + "'";
 }
 
+/// For a token std::from_chars matched but found out of range: true when its magnitude is below 1
+/// (an underflow, which reads as zero), false when above (an overflow, an error). Decided from the
+/// digits: the decimal exponent of the first non-zero digit plus the written exponent.
+bool underflows(std::string_view number) {
+  std::size_t i = 0;
+  if (i < number.size() && (number[i] == '-' || number[i] == '+')) ++i;
+  std::int64_t integer_digits = 0;        // digits before the point
+  std::int64_t first_integer = -1;        // index among them of the first non-zero one
+  std::int64_t first_fraction = -1;       // 1-based place after the point of the first non-zero one
+  std::int64_t fraction_digits = 0;
+  bool after_point = false;
+  for (; i < number.size() && number[i] != 'e' && number[i] != 'E'; ++i) {
+    const char c = number[i];
+    if (c == '.') {
+      after_point = true;
+    } else if (!after_point) {
+      if (c != '0' && first_integer < 0) first_integer = integer_digits;
+      ++integer_digits;
+    } else {
+      ++fraction_digits;
+      if (c != '0' && first_fraction < 0) first_fraction = fraction_digits;
+    }
+  }
+  if (first_integer < 0 && first_fraction < 0) return true;  // all zeros
+  const std::int64_t leading_exponent = first_integer >= 0 ? integer_digits - 1 - first_integer : -first_fraction;
+  std::int64_t written = 0;
+  bool negative = false;
+  if (i < number.size()) {
+    ++i;  // 'e'
+    if (i < number.size() && (number[i] == '-' || number[i] == '+')) negative = number[i++] == '-';
+    // Saturate: an exponent past a billion is far outside every range either way.
+    for (; i < number.size(); ++i) written = std::min<std::int64_t>(written * 10 + (number[i] - '0'), 1000000000);
+  }
+  return leading_exponent + (negative ? -written : written) < 0;
+}
+
 /// A finite number that fits a float; what tinyobjloader will then read from the same token.
-long double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
+double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
   std::string_view digits = token;
   if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
-  // long double so that only absurd exponents are out of its range; tinyobjloader reads doubles,
-  // and below 2^128 - 2^103 a double rounds to a finite float.
-  constexpr long double kFloatRoundsToInfinity = 0x1.ffffffp127L;
-  long double value = 0;
+  // tinyobjloader reads doubles; below 2^128 - 2^103 a double rounds to a finite float.
+  constexpr double kFloatRoundsToInfinity = 0x1.ffffffp127;
+  double value = 0;
   const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  if (ec != std::errc() || end != digits.data() + digits.size() || !std::isfinite(value) ||
-      !(std::fabs(value) < kFloatRoundsToInfinity))
+  const bool whole_token = end == digits.data() + digits.size();
+  if (ec == std::errc::result_out_of_range && whole_token && underflows(digits)) return 0;
+  if (ec != std::errc() || !whole_token || !std::isfinite(value) || !(std::fabs(value) < kFloatRoundsToInfinity))
     fail_at_line(path, line, what + " is " + quoted(token) + "; expected a finite number");
   return value;
 }
@@ -140,7 +177,7 @@ ObjScan scan_obj_text(std::string_view text, const std::string& path) {
       static constexpr const char* kNames[6] = {"x", "y", "z", "r", "g", "b"};
       for (std::size_t i = 0; i < tokens.size(); ++i) {
         const std::string name = tokens.size() == 4 && i == 3 ? "w" : kNames[i];
-        const long double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
+        const double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
         if (i >= 3 && tokens.size() == 6 && !(value >= 0 && value <= 1))
           fail_at_line(path, line_number, vertex + " colour " + name + " is " + quoted(tokens[i]) +
                                               "; expected a number in [0, 1]");

@@ -77,6 +77,42 @@ const char* column_name(std::size_t column) {
   return kNames[column];
 }
 
+/// For a token std::from_chars matched but found out of range: true when its magnitude is below 1
+/// (an underflow, which reads as zero), false when above (an overflow, an error). Decided from the
+/// digits: the decimal exponent of the first non-zero digit plus the written exponent.
+bool underflows(std::string_view number) {
+  std::size_t i = 0;
+  if (i < number.size() && (number[i] == '-' || number[i] == '+')) ++i;
+  std::int64_t integer_digits = 0;        // digits before the point
+  std::int64_t first_integer = -1;        // index among them of the first non-zero one
+  std::int64_t first_fraction = -1;       // 1-based place after the point of the first non-zero one
+  std::int64_t fraction_digits = 0;
+  bool after_point = false;
+  for (; i < number.size() && number[i] != 'e' && number[i] != 'E'; ++i) {
+    const char c = number[i];
+    if (c == '.') {
+      after_point = true;
+    } else if (!after_point) {
+      if (c != '0' && first_integer < 0) first_integer = integer_digits;
+      ++integer_digits;
+    } else {
+      ++fraction_digits;
+      if (c != '0' && first_fraction < 0) first_fraction = fraction_digits;
+    }
+  }
+  if (first_integer < 0 && first_fraction < 0) return true;  // all zeros
+  const std::int64_t leading_exponent = first_integer >= 0 ? integer_digits - 1 - first_integer : -first_fraction;
+  std::int64_t written = 0;
+  bool negative = false;
+  if (i < number.size()) {
+    ++i;  // 'e'
+    if (i < number.size() && (number[i] == '-' || number[i] == '+')) negative = number[i++] == '-';
+    // Saturate: an exponent past a billion is far outside every range either way.
+    for (; i < number.size(); ++i) written = std::min<std::int64_t>(written * 10 + (number[i] - '0'), 1000000000);
+  }
+  return leading_exponent + (negative ? -written : written) < 0;
+}
+
 // Built only when a message needs it: the parsers run once per value.
 std::string column_label(std::size_t column) {
   return std::string("column ") + std::to_string(column + 1) + " (" + column_name(column) + ") ";
@@ -92,13 +128,14 @@ float parse_real(std::string_view token, std::size_t column, const LineContext& 
   // shortest representation names.
   float value = 0;
   const auto [end, ec] = std::from_chars(first, last, value);
-  if (ec == std::errc::result_out_of_range) {
-    // Too small for a normal float, or too large: tell them apart in long double.
-    long double wide = 0;
+  if (ec == std::errc::result_out_of_range && end == last) {
+    if (!underflows(digits))
+      fail(ctx, column_label(column) + quoted(token) + " does not fit a 32-bit float; expected a finite number");
+    // Below the smallest normal float: a subnormal or zero, as the float nearest to it.
+    double wide = 0;
     const auto wide_result = std::from_chars(first, last, wide);
-    if (wide_result.ec == std::errc() && wide_result.ptr == last && std::fabs(wide) < std::numeric_limits<float>::min())
-      return static_cast<float>(wide);  // underflows to a subnormal or zero, as a float would
-    fail(ctx, column_label(column) + quoted(token) + " does not fit a 32-bit float; expected a finite number");
+    if (wide_result.ec == std::errc() && wide_result.ptr == last) return static_cast<float>(wide);
+    return digits[0] == '-' ? -0.0f : 0.0f;
   }
   if (ec != std::errc() || end != last) fail(ctx, column_label(column) + quoted(token) + " is not a number");
   if (!std::isfinite(value)) fail(ctx, column_label(column) + "is " + quoted(token) + "; expected a finite number");

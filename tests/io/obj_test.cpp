@@ -125,6 +125,14 @@ TEST(ObjRead, StatementsWeDoNotUseAreNotParsed) {
   EXPECT_EQ(m.triangles.size(), 1u);
 }
 
+TEST(ObjRead, ValuesBelowTheDoubleRangeReadAsZero) {
+  test::TempDir dir;
+  const Mesh m = read_text(dir, "v 1e-400 0 0\nv 1 0 0\nv 0 1 -3e-500\nf 1 2 3\n");
+  EXPECT_EQ(m.positions[0], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(m.positions[2], (Vec3f{0, 1, 0}));
+  EXPECT_THROW(read_text(dir, "v 1e400 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"), Error);
+}
+
 TEST(ObjRead, CarriageReturnLineEndings) {
   test::TempDir dir;
   EXPECT_EQ(read_text(dir, "v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\r\nf 1 2 3\r\n").triangles.size(), 1u);
