@@ -56,7 +56,7 @@ struct EvalOptions {
   unsigned threads = 0;
   bool no_images = false;
   bool write_labels = false;
-  int image_splat = 1;
+  int image_splat = 0;  ///< 0: from the point spacing on screen, per view
   bool quiet = false;
 };
 
@@ -88,6 +88,7 @@ struct ViewResult {
   ViewSpec spec;
   std::size_t in_view = 0, truly_visible = 0;
   double density = 0, recall_ceiling = 1, ms_ground_truth = 0;
+  int image_splat = 1;  ///< error-image point size, pixels
   std::vector<OperatorResult> operators;  ///< in the order of the operator list
 };
 
@@ -413,7 +414,8 @@ std::string index_html(const Report& r, const ErrorImageSettings& colours, bool 
       const ViewResult& view = r.views[v];
       h << "<h3>View " << v << " (" << view.spec.kind << ")</h3>\n<p>" << view.truly_visible
         << " truly visible points, density " << fixed(view.density, 2) << ", recall ceiling "
-        << fixed(view.recall_ceiling) << ".</p>\n<div class=\"row\">\n";
+        << fixed(view.recall_ceiling) << "; points drawn " << view.image_splat << " pixel"
+        << (view.image_splat > 1 ? "s" : "") << " across.</p>\n<div class=\"row\">\n";
       for (std::size_t o = 0; o < r.operators.size(); ++o) {
         const OperatorResult& op = view.operators[o];
         h << "<figure><a href=\"" << html_escape(op.image) << "\"><img src=\"" << html_escape(op.image) << "\" alt=\""
@@ -589,7 +591,19 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   truth_settings.relative_tolerance = o.tolerance;
   truth_settings.threads = o.threads;
   ErrorImageSettings image_settings;
-  image_settings.splat_size = o.image_splat;
+  // Error images draw each point as a square of the median nearest-neighbour distance seen from
+  // the camera, so that close-ups read as surfaces rather than dust. Misses and false claims get
+  // the same size: the picture's red and blue areas then stay in proportion to their counts.
+  const double spacing = dir && !o.no_images && o.image_splat == 0 ? estimate_point_spacing(cloud.positions) : 0;
+  const Vec3d cloud_center = [&] {
+    const Bounds b = bounding_box(cloud.positions);
+    return (to_double(b.min) + to_double(b.max)) * 0.5;
+  }();
+  auto splat_for = [&](const Camera& camera) {
+    if (o.image_splat > 0) return o.image_splat;
+    const double on_screen = spacing * camera.fy / std::max(1e-12, length(eye_position(camera) - cloud_center));
+    return static_cast<int>(std::clamp(std::lround(on_screen), 1L, 16L));
+  };
   std::vector<std::string> warnings;
 
   for (std::size_t v = 0; v < views.size(); ++v) {
@@ -608,6 +622,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
       }
     }
 
+    if (dir && !o.no_images) result.image_splat = splat_for(camera);
     auto score = [&](const std::string& name, const std::vector<std::uint8_t>& predicted, double ms) {
       OperatorResult r;
       r.scores = score_visibility(predicted, truth);
@@ -615,7 +630,10 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
       r.ms = ms;
       if (dir && !o.no_images) {
         r.image = "view" + two_digits(v) + "_" + name + ".png";
-        write_png((*dir / r.image).string(), error_image(camera, view(cloud), predicted, truth, image_settings));
+        ErrorImageSettings settings = image_settings;
+        settings.splat_size = result.image_splat;
+        settings.error_splat_size = result.image_splat;
+        write_png((*dir / r.image).string(), error_image(camera, view(cloud), predicted, truth, settings));
       }
       result.operators.push_back(r);
     };
@@ -738,8 +756,9 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
   cmd->add_option("-o,--output", o->output_dir, "Output folder (created if its parent exists); without it only the table is printed")
       ->group(output_group);
   cmd->add_flag("--no-images", o->no_images, "Skip the per-view error images")->group(output_group);
-  cmd->add_option("--image-splat", o->image_splat, "Error-image point size in pixels")
-      ->check(CLI::Range(1, 64))
+  cmd->add_option("--image-splat", o->image_splat,
+                  "Error-image point size in pixels (0: the point spacing seen from the camera, per view)")
+      ->check(CLI::Range(0, 64))
       ->capture_default_str()
       ->group(output_group);
   given->write_labels = cmd->add_flag("--write-labels", o->write_labels,

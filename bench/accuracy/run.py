@@ -97,6 +97,10 @@ def run_case(pointvis, case, model, folder, images, quiet):
     # 4. The report of the case: our operators, HPR at its documented and at its best radius.
     keep = {hpr["documented_tag"], best}
     run(base + masks(keep) + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
+    for r in hpr["radii"]:  # the other radii's masks are in the sweep's numbers; they are large
+        if r["tag"] not in keep:
+            for view in range(len(sweep["views"])):
+                (folder / r["masks"].format(view=view)).unlink(missing_ok=True)
     result = json.loads((folder / "eval.json").read_text())
     result["hpr"] = hpr
     result["hpr_best_tag"] = best

@@ -32,6 +32,8 @@ struct GroundTruthSettings {
   /// 1e-4 is 300 times that head-on and still above it at a cosine of 1/100, and about 5 times below
   /// the median nearest-neighbour distance of a million points on the dragon (4.8e-4 of its
   /// diagonal): a surface a point spacing in front of a point is never taken for its own.
+  /// Measured on 100k points of the dragon over the 8 views of `pointvis eval`: 1e-5 instead marks
+  /// 0.3 % fewer points visible, 1e-3 1.2 % more; mean F1s move in the third decimal.
   double relative_tolerance = 1e-4;
   /// Worker threads for the rays; 0 = std::thread::hardware_concurrency().
   unsigned threads = 0;
@@ -140,7 +142,9 @@ struct ErrorImageSettings {
   Rgb8 false_positive{235, 30, 30};    ///< red: claimed visible, truly hidden (seen through a gap)
   Rgb8 background{255, 255, 255};
   int splat_size = 1;        ///< pixels across, true positives
-  int error_splat_size = 2;  ///< pixels across, false negatives and false positives, so they stand out
+  /// Pixels across, false negatives and false positives. Larger than splat_size makes single
+  /// errors easier to spot, at the price of areas no longer in proportion to counts.
+  int error_splat_size = 1;
 };
 
 /// Three layers, each drawn with draw_points:

@@ -76,7 +76,7 @@ TEST(XyzRead, LoneCarriageReturnsEndLines) {
 TEST(XyzRead, ValuesBelowTheFloatRangeReadAsTheNearestFloat) {
   // Too small for a float is not an error: such a value is within rounding of zero.
   test::TempDir dir;
-  const PointCloud cloud = read_text(dir, "1e-50 -1e-400 0.00000123456789e-40\n1e-45 12345e-49 0.0e999\n");
+  const PointCloud cloud = read_text(dir, "1e-50 -1e-400 0.00000123456789e-40\n1e-45 12345e-50 0.0e999\n");
   ASSERT_EQ(cloud.size(), 2u);
   EXPECT_EQ(cloud.positions[0].x, 0.0f);
   EXPECT_EQ(cloud.positions[0].y, 0.0f);
@@ -86,7 +86,7 @@ TEST(XyzRead, ValuesBelowTheFloatRangeReadAsTheNearestFloat) {
   EXPECT_EQ(cloud.positions[1].y, 0.0f);
   EXPECT_EQ(cloud.positions[1].z, 0.0f);
   // ... while too large is.
-  EXPECT_THROW(read_text(dir, "1 2 12345e34\n"), Error);
+  EXPECT_THROW(read_text(dir, "1 2 12345e35\n"), Error);
   EXPECT_THROW(read_text(dir, "1 2 0.001e42\n"), Error);
 }
 
