@@ -24,6 +24,7 @@
 
 #include "cli.h"
 #include "pointvis/eval.h"
+#include "pointvis/normals.h"
 
 namespace pointvis::cli {
 
@@ -576,8 +577,11 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   Report report;
   report.title = labels_mode ? o.labels : o.mesh;
   report.description = description.str();
-  for (const auto& op : builtin)
-    report.operators.push_back({op.name, visibility_mode_name(op.settings.mode), visibility_settings_to_json(op.settings)});
+  for (const auto& op : builtin) {
+    json settings = visibility_settings_to_json(op.settings);
+    settings["estimates_missing_normals"] = op.estimates_missing_normals;
+    report.operators.push_back({op.name, visibility_mode_name(op.settings.mode), settings});
+  }
   for (const auto& op : external) report.operators.push_back({op.name, "external", {{"masks", op.pattern}}});
 
   if (dir) {
@@ -585,6 +589,19 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     json cams = json::array();
     for (const auto& v : views) cams.push_back(camera_to_json_value(v.camera));
     write_json_file((*dir / "cameras.json").string(), cams);
+  }
+
+  // As `pointvis visible` does for a cloud without normals; once per cloud, timed apart from the
+  // per-view operator times.
+  std::vector<Vec3f> estimated_normals;
+  double ms_normal_estimate = 0;
+  if (!cloud.has_normals() &&
+      std::any_of(builtin.begin(), builtin.end(), [](const NamedOperator& op) { return op.estimates_missing_normals; })) {
+    auto t = std::chrono::steady_clock::now();
+    estimated_normals = estimate_normals(cloud.positions).normals;
+    ms_normal_estimate = ms_since(t);
+    report.description += " Normals estimated for the operators that estimate missing ones (" +
+                          fixed(ms_normal_estimate, 0) + " ms, once).";
   }
 
   GroundTruthSettings truth_settings;
@@ -623,7 +640,8 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     }
 
     if (dir && !o.no_images) result.image_splat = splat_for(camera);
-    auto score = [&](const std::string& name, const std::vector<std::uint8_t>& predicted, double ms) {
+    auto score = [&](const std::string& name, const std::vector<std::uint8_t>& predicted, double ms,
+                     const PointsView& points) {
       OperatorResult r;
       r.scores = score_visibility(predicted, truth);
       r.pixels = score_pixels(camera, cloud.positions, predicted, truth);
@@ -633,15 +651,17 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
         ErrorImageSettings settings = image_settings;
         settings.splat_size = result.image_splat;
         settings.error_splat_size = result.image_splat;
-        write_png((*dir / r.image).string(), error_image(camera, view(cloud), predicted, truth, settings));
+        write_png((*dir / r.image).string(), error_image(camera, points, predicted, truth, settings));
       }
       result.operators.push_back(r);
     };
     for (const auto& op : builtin) {
-      VisibilityResult vis = compute_visibility(camera, view(cloud), op.settings);
+      PointsView points = view(cloud);
+      if (op.estimates_missing_normals && !cloud.has_normals()) points.normals = estimated_normals;
+      VisibilityResult vis = compute_visibility(camera, points, op.settings);
       for (const auto& w : vis.warnings)
         if (std::find(warnings.begin(), warnings.end(), w) == warnings.end()) warnings.push_back(w);
-      score(op.name, vis.visible, vis.stats.ms_total);
+      score(op.name, vis.visible, vis.stats.ms_total, points);
     }
     for (const auto& op : external) {
       const std::string path = mask_path_for(op.pattern, v);
@@ -649,7 +669,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
       if (mask.size() != cloud.size())
         throw_bad_input(in_file(path), "the mask has " + std::to_string(mask.size()) + " lines; expected one per point, " +
                                            std::to_string(cloud.size()) + " (the points of points.ply, in order)");
-      score(op.name, mask, -1);
+      score(op.name, mask, -1, view(cloud));
     }
     if (!result.operators.empty()) {
       result.truly_visible = result.operators.front().pixels.truly_visible;
@@ -677,6 +697,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   if (dir) {
     json j = report_json(report, input);
     j["warnings"] = warnings;
+    j["ms_normal_estimate"] = estimated_normals.empty() ? json(nullptr) : json(ms_normal_estimate);
     write_json_file((*dir / "eval.json").string(), j);
     write_file_atomic((*dir / "eval.md").string(), md);
     // Last, so a page that exists refers to images that exist.

@@ -181,11 +181,16 @@ PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t>
 struct NamedOperator {
   std::string name;
   VisibilitySettings settings;
+  /// For a cloud without normals, run on estimate_normals(positions) (normals.h, default settings)
+  /// instead, as `pointvis visible` does unless told --no-estimate-normals.
+  bool estimates_missing_normals = false;
 };
 
 /// The operators `pointvis eval` compares, in this order:
-///   "paper"            the paper's rule, stages 1-3 (pixel mode), window k = `paper_k`;
-///   "ours"             surface mode with the library's defaults (`pointvis visible --mode surface`);
+///   "paper"            the paper's rule, stages 1-3 (pixel mode), window k = `paper_k`; without
+///                      normals stage 1 is skipped, as the paper has no other way;
+///   "ours"             `pointvis visible --mode surface` with its defaults: surface mode with the
+///                      library's settings, normals estimated when the cloud has none;
 ///   "paper-cull-depth" pixel mode, stages 1-2 only: one point per pixel after back-point removal,
 ///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon).
 std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSettings{}.k);

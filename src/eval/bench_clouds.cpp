@@ -96,6 +96,7 @@ std::vector<NamedOperator> standard_operators(double paper_k) {
 
   NamedOperator ours{"ours", {}};
   ours.settings.mode = VisibilityMode::surface;
+  ours.estimates_missing_normals = true;
 
   NamedOperator cull_depth{"paper-cull-depth", {}};
   cull_depth.settings.mode = VisibilityMode::pixel;

@@ -10,6 +10,7 @@
 #include <map>
 
 #include "pointvis/io.h"
+#include "pointvis/normals.h"
 #include "pointvis/sample.h"
 #include "test_support.h"
 
@@ -32,12 +33,15 @@ std::map<std::string, MeanScores> evaluate(const std::string& model, bool with_n
   const Bounds box = bounding_box(cloud.positions);
   std::vector<Camera> views = sphere_views(box, 4, 256, 256);
   for (const Camera& c : close_up_views(box, 1, 256, 256)) views.push_back(c);
+  const std::vector<Vec3f> estimated = with_normals ? std::vector<Vec3f>{} : estimate_normals(cloud.positions).normals;
   const RayCaster caster(mesh);
   std::map<std::string, MeanScores> means;
   for (const Camera& camera : views) {
     const auto truth = caster.visible(camera, surface);
     for (const NamedOperator& op : standard_operators()) {
-      const auto predicted = compute_visibility(camera, view(cloud), op.settings).visible;
+      PointsView points = view(cloud);
+      if (op.estimates_missing_normals && !with_normals) points.normals = estimated;
+      const auto predicted = compute_visibility(camera, points, op.settings).visible;
       const VisibilityScores s = score_visibility(predicted, truth);
       const PixelScores p = score_pixels(camera, cloud.positions, predicted, truth);
       MeanScores& m = means[op.name];
@@ -56,7 +60,7 @@ std::map<std::string, MeanScores> evaluate(const std::string& model, bool with_n
 
 TEST(EvalAccuracyRegression, SpotWithNormals) {
   auto m = evaluate("spot.ply", true);
-  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9748
+  EXPECT_GT(m["ours"].f1, 0.975);              // measured 0.9808
   EXPECT_GT(m["paper"].f1, 0.81);              // measured 0.8207 (recall 0.7131: one point per pixel)
   EXPECT_GT(m["paper"].pixel_precision, 0.97); // measured 0.9802
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8003
@@ -66,7 +70,7 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
 
 TEST(EvalAccuracyRegression, BunnyWithNormals) {
   auto m = evaluate("bunny.ply", true);
-  EXPECT_GT(m["ours"].f1, 0.945);              // measured 0.9561
+  EXPECT_GT(m["ours"].f1, 0.955);              // measured 0.9662
   EXPECT_GT(m["paper"].f1, 0.815);             // measured 0.8247
   EXPECT_GT(m["paper"].pixel_precision, 0.95); // measured 0.9600
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8025
@@ -74,7 +78,7 @@ TEST(EvalAccuracyRegression, BunnyWithNormals) {
 
 TEST(EvalAccuracyRegression, SpotWithoutNormals) {
   auto m = evaluate("spot.ply", false);
-  EXPECT_GT(m["ours"].f1, 0.82);               // measured 0.8315
+  EXPECT_GT(m["ours"].f1, 0.955);              // measured 0.9640, on estimated normals
   EXPECT_GT(m["paper"].f1, 0.715);             // measured 0.7279
   EXPECT_GT(m["paper-cull-depth"].f1, 0.58);   // measured 0.5899: without back-point removal
 }

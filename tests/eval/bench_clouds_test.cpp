@@ -74,6 +74,8 @@ TEST(EvalClouds, StandardOperatorsAreThePaperOursAndThePaperWithoutItsWindow) {
   EXPECT_EQ(ops[0].settings.window.k, 12);
   EXPECT_EQ(ops[1].name, "ours");
   EXPECT_EQ(ops[1].settings.mode, VisibilityMode::surface);
+  EXPECT_TRUE(ops[1].estimates_missing_normals);
+  EXPECT_FALSE(ops[0].estimates_missing_normals || ops[2].estimates_missing_normals);
   EXPECT_EQ(ops[2].name, "paper-cull-depth");
   EXPECT_TRUE(ops[2].settings.stages.back_points && ops[2].settings.stages.depth);
   EXPECT_FALSE(ops[2].settings.stages.window);
