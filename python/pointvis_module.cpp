@@ -132,17 +132,33 @@ pointvis::GapMode gaps_from_name(const std::string& gaps) {
   throw py::value_error("gaps: expected \"fill\", \"hide\" or \"mark\", got \"" + gaps + "\"");
 }
 
+// The normals the visibility call gets, as the CLI's normals_for_visibility (cli/common.cpp)
+// chooses them: the caller's when given; else, with `estimate`, estimate_normals with its defaults
+// (16 nearest neighbours, consistently outward), so that back-point removal (paper 2.4) runs; else
+// none, and that stage is skipped. Called without the GIL; `storage` owns estimated normals.
+std::span<const Vec3f> normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
+                                              bool given_none, bool estimate, std::vector<Vec3f>& storage) {
+  if (!given_none || !estimate || positions.empty()) return given;
+  storage = pointvis::estimate_normals(positions).normals;
+  return storage;
+}
+
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
-                          const std::string& mode, double k) {
+                          const std::string& mode, double k, bool estimate_normals) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
   pointvis::VisibilitySettings settings;
   settings.mode = mode_from_name(mode);
   settings.window.k = k;
-  const pointvis::PointsView view{as_vec3f(p), as_vec3f(n), {}};
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const bool given_none = normals.is_none();
   pointvis::VisibilityResult result;
   {
     py::gil_scoped_release unlocked;
+    std::vector<Vec3f> estimated;
+    const pointvis::PointsView view{positions,
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    {}};
     result = pointvis::compute_visibility(camera, view, settings);
   }
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
@@ -153,9 +169,10 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
 
 // Draws what the camera sees, as the CLI's render command does: pixel-mode visibility, then the
 // visible points, then (fill) the inserted points, then (mark) the window-hidden points in pink.
+// Estimated normals (normals_for_visibility) also shade the points, as in the CLI.
 py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                                  const py::object& colors, const std::string& gaps, int splat, bool shading,
-                                 std::array<int, 3> background) {
+                                 std::array<int, 3> background, bool estimate_normals) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
   const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
@@ -169,10 +186,16 @@ py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camer
   look.shading = shading;
   look.background = {static_cast<std::uint8_t>(background[0]), static_cast<std::uint8_t>(background[1]),
                      static_cast<std::uint8_t>(background[2])};
-  const pointvis::PointsView view{as_vec3f(p), as_vec3f(n), as_rgb8(c)};
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const std::span<const Rgb8> rgb = as_rgb8(c);
+  const bool given_none = normals.is_none();
   pointvis::Framebuffer frame;
   {
     py::gil_scoped_release unlocked;
+    std::vector<Vec3f> estimated;
+    const pointvis::PointsView view{positions,
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    rgb};
     const pointvis::VisibilityResult result = pointvis::compute_visibility(camera, view, settings);
     frame = pointvis::make_framebuffer(camera, look.background);
     pointvis::draw_points(frame, camera, view, result.visible, look);
@@ -276,16 +299,19 @@ PYBIND11_MODULE(pointvis, m) {
         "Reads a point cloud (PLY, OBJ, XYZ text, ... by extension). Returns a dict: positions (N x 3 "
         "float32), normals (N x 3 float32 or None), colors (N x 3 uint8 or None).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
-        py::arg("mode") = "surface", py::arg("k") = 20.0,
+        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true,
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
-        "window filter's depth-jump factor. C-contiguous float32 N x 3 arrays are used without a copy; "
+        "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
+        "estimated as estimate_normals(points) does, so back points are removed; estimate_normals=False: "
+        "back-point removal is skipped. C-contiguous float32 N x 3 arrays are used without a copy; "
         "other dtypes or layouts are converted. The GIL is released while it runs.");
   m.def("render", &render, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("colors") = py::none(), py::arg("gaps") = "fill", py::arg("splat") = 1, py::arg("shading") = true,
-        py::arg("background") = std::array<int, 3>{255, 255, 255},
+        py::arg("background") = std::array<int, 3>{255, 255, 255}, py::arg("estimate_normals") = true,
         "Image (H x W x 3 uint8) of the points the camera sees (pixel mode). gaps: \"fill\" (inserted "
-        "points where the window filter hid one), \"hide\" or \"mark\" (hidden points in pink).");
+        "points where the window filter hid one), \"hide\" or \"mark\" (hidden points in pink). "
+        "normals=None: as in visible(), and estimated normals also shade the points.");
   m.def("estimate_normals", &estimate_normals, py::arg("points"), py::arg("k") = 16, py::arg("sensor") = py::none(),
         py::arg("radius") = 0.0, py::arg("threads") = 0,
         "PCA normals over the k nearest neighbours (N x 3 float32). sensor=(x, y, z): normals face it; "

@@ -18,3 +18,6 @@ target_link_libraries(pointvis PRIVATE nanoflann::nanoflann Eigen3::Eigen)
 # Ray-cast ground truth (src/eval): Embree 3 from Debian's libembree-dev, private.
 find_package(embree 3 REQUIRED)
 target_link_libraries(pointvis PRIVATE embree)
+# Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
+find_package(TBB REQUIRED)
+target_link_libraries(pointvis PRIVATE TBB::tbb)

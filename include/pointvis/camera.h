@@ -141,11 +141,9 @@ inline bool project_image(const ProjectionMatrix& P, Vec3f p, float& u, float& v
 
 /// The one definition of "which pixel", in the float arithmetic every hot loop uses: projects p,
 /// and when it lies in front of the camera (z > 0) and inside the image, stores its pixel index
-/// (y * width + x) and depth and returns true. pixel_of() is this same computation.
-inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, Vec3f p,
-                             std::uint32_t& pixel, float& depth) {
-  float u, v, z;
-  if (!project_image(P, p, u, v, z)) return false;
+/// (y * width + x) and depth and returns true. pixel_of() is this same computation, and
+/// image_to_pixel its second half (image coordinates -> pixel index, false outside the image).
+inline bool image_to_pixel(float u, float v, int width, int height, std::uint32_t& pixel) {
   if (!(u >= 0 && v >= 0 && u < static_cast<float>(width) && v < static_cast<float>(height))) return false;
   // u < width in float can still truncate to width when width is not exactly representable
   // near u; clamp so the index is always inside the image.
@@ -153,6 +151,13 @@ inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, V
   x = x < width ? x : width - 1;
   y = y < height ? y : height - 1;
   pixel = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(width) + static_cast<std::uint32_t>(x);
+  return true;
+}
+inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, Vec3f p,
+                             std::uint32_t& pixel, float& depth) {
+  float u, v, z;
+  if (!project_image(P, p, u, v, z)) return false;
+  if (!image_to_pixel(u, v, width, height, pixel)) return false;
   depth = z;
   return true;
 }

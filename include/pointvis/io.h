@@ -56,11 +56,14 @@ void write_ply_mesh(const std::string& path, const Mesh& mesh, const PlyWriteOpt
 Mesh read_obj(const std::string& path);
 
 // ---- XYZ text ---------------------------------------------------------------------------------
-/// One point per line: `x y z`, `x y z nx ny nz`, `x y z r g b` or `x y z nx ny nz r g b`
-/// (colours as integers 0..255). Separators: spaces, tabs or commas. Blank lines and lines
-/// starting with '#' or '//' are skipped. All lines must have the same column count.
+/// One point per line, 3, 6 or 9 columns: `x y z`, `x y z nx ny nz` or `x y z nx ny nz r g b`
+/// (colours as integers 0..255). Six columns are always a normal, never a colour: the file does
+/// not say which, so colours need the nine-column form. Separators: spaces, tabs or commas. Lines
+/// end at "\n", "\r\n" or "\r". Blank lines and lines starting with '#' or '//' are skipped. All
+/// lines must have the same column count; a zero normal is an error naming the line.
 PointCloud read_xyz(const std::string& path);
-/// Writes `x y z [nx ny nz] [r g b]` per line.
+/// Writes `x y z [nx ny nz [r g b]]` per line (shortest float text that reads back the same).
+/// Throws Error(bad_argument) for a cloud with colours but no normals, which XYZ text cannot hold.
 void write_xyz(const std::string& path, const PointCloud& cloud);
 
 // ---- by file extension ------------------------------------------------------------------------

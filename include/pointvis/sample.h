@@ -10,15 +10,22 @@
 namespace pointvis {
 
 /// Area-weighted vertex normals: each triangle adds its unnormalised face normal (whose length is
-/// twice its area) to its three corners; the sums are normalised. A vertex touched only by
-/// degenerate triangles, or by none, gets the zero vector and is counted in `isolated_vertices`.
+/// twice its area) to its three corners; the sums are normalised (in double). A vertex whose sum
+/// has no direction gets the zero vector and is counted in `isolated_vertices`: one on no
+/// triangle, one touched only by degenerate triangles, one whose faces' normals cancel (the
+/// length of the sum at most 1e-9 of the sum of the lengths added, as at a vertex only on a
+/// double-sided patch, a triangle listed in both windings), and one whose triangles have a NaN
+/// or infinite corner. Throws Error(bad_input) at "<mesh>" for normals or colours not one per
+/// vertex, and for a triangle index out of range (naming the triangle).
 std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* isolated_vertices = nullptr);
 
-/// The mesh's vertices as points, every one in order: positions, the mesh's own vertex normals when
-/// it has them, else area-weighted normals; colours carried. A vertex without a normal of its own
-/// (on no triangle, or only on triangles whose normals cancel, such as double-sided patches) takes
-/// the normal of the nearest vertex that has one. The paper's 100,250-point dragon is this of
-/// dragon_vrip_res2. Throws Error(bad_input) when no vertex has a normal.
+/// The mesh's vertices as points, every one in order: positions, the mesh's own vertex normals
+/// when it has them (used as they are), else area-weighted normals; colours carried. In the
+/// area-weighted case a vertex left with the zero vector (every case counted as isolated above:
+/// on no triangle, only on degenerate ones, or only on triangles whose normals cancel, such as
+/// double-sided patches) takes the normal of the nearest vertex that has one (brute force; the
+/// lowest index on a tie). The paper's 100,250-point dragon is this of dragon_vrip_res2. Throws
+/// Error(bad_input) when no vertex gets a normal, and as area_weighted_vertex_normals.
 PointCloud mesh_vertices_to_points(const Mesh& mesh);
 
 enum class SampleNormals {

@@ -157,6 +157,17 @@ struct VisibilitySettings {
   /// widened by 1 / cos of the angle between normal and ray (at most 4x) because a surface seen at
   /// a grazing angle spans more depth within one pixel.
   double surface_tolerance = 0;
+  /// Surface mode: the median nearest-neighbour spacing the splat radius and tolerance scale
+  /// with; 0 = estimate_point_spacing(positions). Give it when running many views of one cloud
+  /// (it is a property of the cloud, not of the view) or a reordered copy of it (the estimate
+  /// samples points by index, so a reordered cloud would get a slightly different estimate).
+  double point_spacing = 0;
+  /// Worker threads for compute_visible_mask: 0 = all cores, 1 = run on the calling thread.
+  int threads = 0;
+  /// compute_visible_mask only: how its window pass visits the pixel winners, by point or by
+  /// pixel (a sweep of the rectangle the points landed in). Same answer either way; `automatic`
+  /// picks by the pixels-per-point ratio. The others exist for benchmarks and tests.
+  enum class WinnerPass { automatic, points, pixels } winner_pass = WinnerPass::automatic;
 };
 
 struct VisibilityStats {
@@ -187,6 +198,42 @@ struct VisibilityResult {
 /// empty result.
 VisibilityResult compute_visibility(const Camera& camera, const PointsView& points,
                                     const VisibilitySettings& settings = {});
+
+// ---- Fast path: the visible mask alone, for many views and many points ---------------------------
+/// Per-view working memory that compute_visible_mask reuses from call to call, so that a view
+/// allocates nothing and never clears a whole image. Plain data with one invariant: between calls
+/// every per-pixel entry holds its empty value (each call restores exactly the entries it wrote).
+/// One scratch per thread of the caller; a default-constructed one is valid for any camera.
+struct VisibilityScratch {
+  int width = 0, height = 0;
+  std::vector<std::uint64_t> keys;    ///< per pixel: (depth bits << 32) | point; all ones when empty
+  std::vector<float> front;           ///< per pixel, surface mode: front-surface depth; +inf when empty
+  std::vector<std::uint8_t> hidden;   ///< per pixel: 1 where stage 3 hid the pixel's point
+  std::vector<std::uint32_t> pixel;   ///< per point: its pixel, kNoPoint when culled
+  std::vector<float> depth;           ///< per point: camera z
+};
+
+/// The `visible` mask of compute_visibility(camera, points, settings), equal entry for entry (the
+/// tests compare them on every kind of scene), without the depth buffer, pixel masks or inserted
+/// points that compute_visibility also returns. Fused passes over the points, split over
+/// `settings.threads` threads: project + cull + back points + depth (a lock-free atomic min per
+/// pixel) [+ splat], then the window test for each pixel winner, [then the surface test]. Every
+/// pass touches only the pixels the points land on, so a view costs O(points) whatever the image
+/// size. Faster when the points are in spatial order (spatial_order). `visible` must hold one
+/// entry per point. Stage 1 runs inside the projection pass; its time is counted in ms_depth.
+/// Throws as compute_visibility does.
+VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& points,
+                                     const VisibilitySettings& settings, std::span<std::uint8_t> visible,
+                                     VisibilityScratch& scratch);
+
+/// A permutation that puts points close in space close in memory: the order of their 3D Morton
+/// (Z-order) codes on a 2^21 grid over the bounding box, ties by index. `order[j]` is the original
+/// index of the j-th point in the new order. Reorder a cloud once and every later view projects
+/// neighbouring points into neighbouring pixels, which keeps the per-pixel buffers in cache.
+std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions);
+
+/// The cloud in the given order: out[j] = in[order[j]] for every attribute (extra properties too).
+PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t> order);
 
 /// Median distance from a point to its nearest neighbour, over up to `samples` points chosen with
 /// `seed` (a uniform grid makes each query O(1) on surface-like clouds). 0 for fewer than 2 points.

@@ -131,13 +131,76 @@ def test_other_dtypes_and_layouts_are_converted():
                                   expected)
 
 
-def test_without_normals_back_points_are_not_removed():
+def test_without_normals_and_estimation_back_points_are_not_removed():
     points, normals = sphere(5000)
     cam = front_camera()
     # Stage 1 needs normals; without them the depth test alone still hides most of the back.
-    seen = pointvis.visible(points, cam, mode="pixel")
+    seen = pointvis.visible(points, cam, mode="pixel", estimate_normals=False)
     facing = np.einsum("ij,ij->i", EYE - points, normals)
     assert seen[facing > 0].sum() > 10 * seen[facing < 0].sum()
+
+
+def sparse_view():
+    """2000 sphere points seen by a 256 x 256 camera: the near hemisphere covers about 19000 pixels
+    (radius 3 tan(asin(1/3)) / tan(30 deg) * 128 = 78 pixels) with about 1000 points, so most
+    pixels in the disk are empty and a far point projecting there wins it unless stage 1 (back
+    points) removes it."""
+    points, normals = sphere(2000)
+    return points, normals, front_camera(size=256)
+
+
+def test_without_normals_they_are_estimated_and_back_points_removed():
+    points, normals, cam = sparse_view()
+    z = points[:, 2]
+    # On the unit sphere dot(eye - p, n) = 3 z - 1: every point with z < 0 faces away by a margin
+    # (< -1) that no estimate within a few degrees of the true normal can cross.
+    far, near_cap = z < 0, z > 0.5
+    for mode in ("pixel", "surface"):
+        estimated = pointvis.visible(points, cam, mode=mode)
+        analytic = pointvis.visible(points, cam, normals=normals, mode=mode)
+        assert estimated[far].sum() == 0
+        assert estimated[near_cap].mean() > 0.98
+        assert (estimated == analytic).mean() > 0.98
+    # The old behaviour, kept with estimate_normals=False: the far hemisphere shows through the gaps.
+    skipped = pointvis.visible(points, cam, mode="pixel", estimate_normals=False)
+    assert skipped[far].mean() > 0.5
+
+
+def test_estimated_normals_agree_with_analytic_ones_on_a_dense_sphere():
+    points, normals = sphere()
+    cam = front_camera()
+    z = points[:, 2]
+    estimated = pointvis.visible(points, cam)
+    analytic = pointvis.visible(points, cam, normals=normals)
+    assert estimated[z < 0].sum() == 0
+    assert estimated[z > 0.5].mean() > 0.95
+    assert (estimated == analytic).mean() > 0.98
+
+
+def test_normals_none_is_the_same_as_estimate_normals_of_the_points():
+    points, _, cam = sparse_view()
+    # The contract: the defaults of estimate_normals (16 neighbours, consistently outward), as the CLI.
+    given = pointvis.estimate_normals(points)
+    for mode in ("pixel", "surface"):
+        np.testing.assert_array_equal(pointvis.visible(points, cam, mode=mode),
+                                      pointvis.visible(points, cam, normals=given, mode=mode))
+    np.testing.assert_array_equal(pointvis.render(points, cam), pointvis.render(points, cam, normals=given))
+
+
+def test_given_normals_are_used_rather_than_estimated():
+    points, _, cam = sparse_view()
+    # Every normal facing away from the eye at z = 3 (dot(eye - p, n) = z - 3 < 0): all back points.
+    away = np.tile(np.array([[0, 0, -1]], dtype=np.float32), (len(points), 1))
+    assert pointvis.visible(points, cam, normals=away).sum() == 0
+    assert pointvis.visible(points, cam, normals=away, estimate_normals=True).sum() == 0
+
+
+def test_empty_cloud_without_normals():
+    cam = front_camera()
+    seen = pointvis.visible(np.zeros((0, 3), dtype=np.float32), cam)
+    assert seen.shape == (0,)
+    image = pointvis.render(np.zeros((0, 3), dtype=np.float32), cam, background=(1, 2, 3))
+    assert np.all(image == np.array([1, 2, 3], dtype=np.uint8))
 
 
 # ---- render -------------------------------------------------------------------------------------
@@ -150,6 +213,16 @@ def test_render_shows_the_sphere_on_the_background():
     for y, x in [(0, 0), (0, 63), (63, 0), (63, 63)]:
         assert tuple(image[y, x]) == background
     assert tuple(image[32, 32]) != background
+
+
+def test_render_without_normals_hides_the_far_side_unless_estimation_is_off():
+    points, normals, cam = sparse_view()
+    colors = np.where(points[:, 2:3] < 0, [[0, 0, 255]], [[255, 0, 0]]).astype(np.uint8)  # far side blue
+    estimated = pointvis.render(points, cam, colors=colors, shading=False)
+    skipped = pointvis.render(points, cam, colors=colors, shading=False, estimate_normals=False)
+    blue = np.array([0, 0, 255], dtype=np.uint8)
+    assert not np.any(np.all(estimated == blue, axis=2))
+    assert np.any(np.all(skipped == blue, axis=2))
 
 
 def test_render_uses_point_colours_unshaded():

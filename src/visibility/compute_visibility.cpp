@@ -5,6 +5,7 @@
 
 #include "depth_key.h"
 #include "splat_depth.h"
+#include "surface_rule.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
@@ -13,18 +14,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Surface mode's constants, in units of the median nearest-neighbour spacing or of one pixel's
-// footprint. Chosen with `pointvis eval` (docs/accuracy.md) on Spot (20k points, 512^2) and the
-// small dragon (100k points, 1024^2), 6 views each: splat radius 1, 1.5, 2, 2.5 x spacing and
-// tolerance 2..7.5 x spacing; 2 and 5 gave the best mean F1 on both (0.987 and 0.959).
-constexpr double kSurfaceSplatRadius = 2.0;
-constexpr double kSurfaceToleranceSpacings = 5.0;
-constexpr double kSurfaceTolerancePixels = 3.75;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
-void check_inputs(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
+}  // namespace
+
+void check_visibility_inputs(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
   validate_camera(camera);
   if (points.has_normals() && points.normals.size() != points.size())
     throw_bad_input(ErrorLocation{}, std::to_string(points.normals.size()) + " normals for " + std::to_string(points.size()) +
@@ -39,12 +35,14 @@ void check_inputs(const Camera& camera, const PointsView& points, const Visibili
     throw_bad_argument("surface mode needs the depth stage");
   if (!(std::isfinite(s.surface_tolerance) && s.surface_tolerance >= 0))
     throw_bad_argument("surface tolerance must be a finite number >= 0");
+  if (!(std::isfinite(s.point_spacing) && s.point_spacing >= 0))
+    throw_bad_argument("point spacing must be a finite number >= 0");
+  if (s.threads < 0 || s.threads > 1024)
+    throw_bad_argument("threads = " + std::to_string(s.threads) + "; expected 0 (all cores) to 1024");
 }
 
-}  // namespace
-
 VisibilityResult compute_visibility(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
-  check_inputs(camera, points, s);
+  check_visibility_inputs(camera, points, s);
   const auto t_start = Clock::now();
   VisibilityResult r;
   const std::size_t n = points.size();
@@ -114,31 +112,20 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
       if (r.hidden_pixels[p]) front[p] = -std::numeric_limits<float>::infinity();
     for (std::size_t j = 0; j < r.inserted.pixel.size(); ++j)
       front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
-    const double spacing = estimate_point_spacing(points.positions);
+    const double spacing = spacing_for(s, points.positions);
     if (spacing > 0) {
       const std::vector<float> splat =
           splat_depth_buffer(camera, points.positions, candidates, kSurfaceSplatRadius * spacing);
       for (std::size_t p = 0; p < front.size(); ++p) front[p] = std::min(front[p], splat[p]);
     }
-    const double f = std::min(camera.fx, camera.fy);
-    const TowardsCamera towards = towards_camera(camera);
+    const SurfaceTolerance tolerance = surface_tolerance_rule(camera, s, spacing);
     for (std::size_t i = 0; i < n; ++i) {
       if (!candidates[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
       const bool winner = r.visible[i] != 0;
       std::uint32_t pixel;
       float depth;
       if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
-      // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
-      const double footprint = camera.projection == Projection::orthographic ? 1.0 / f : depth / f;
-      double tol = s.surface_tolerance > 0
-                       ? s.surface_tolerance
-                       : std::max(kSurfaceToleranceSpacings * spacing, kSurfaceTolerancePixels * footprint);
-      if (points.has_normals()) {
-        // A surface seen at a grazing angle spans more depth within one pixel.
-        const Vec3f v = normalize(towards(points.positions[i]));
-        const double c = std::abs(dot(v, normalize(points.normals[i])));
-        tol /= std::max(c, 0.25);
-      }
+      const double tol = tolerance(depth, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
       // Winners of their pixel face the same test: a winner seen through a gap wider than the
       // window lies far behind the splatted front surface.
       const bool seen = depth <= front[pixel] + tol;

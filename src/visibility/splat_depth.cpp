@@ -19,26 +19,14 @@ std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3
   const bool ortho = camera.projection == Projection::orthographic;
   const float f = static_cast<float>(std::min(camera.fx, camera.fy));
   const float r_world = static_cast<float>(world_radius);
-  constexpr float kMaxRadius = 64;
   for (std::size_t i = 0; i < positions.size(); ++i) {
     if (!candidates.empty() && !candidates[i]) continue;
     float u, v, z;
     if (!project_image(P, positions[i], u, v, z)) continue;
-    const float r = std::clamp(r_world * f / (ortho ? 1.0f : z), 0.5f, kMaxRadius);
-    if (!(u > -r && v > -r && u < static_cast<float>(w) + r && v < static_cast<float>(h) + r)) continue;
-    const int x0 = std::max(0, static_cast<int>(std::floor(u - r))), x1 = std::min(w - 1, static_cast<int>(std::floor(u + r)));
-    const int y0 = std::max(0, static_cast<int>(std::floor(v - r))), y1 = std::min(h - 1, static_cast<int>(std::floor(v + r)));
-    const float r2 = r * r;
-    for (int y = y0; y <= y1; ++y) {
-      const float dy = static_cast<float>(y) + 0.5f - v;
-      float* row = depth.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
-      for (int x = x0; x <= x1; ++x) {
-        const float dx = static_cast<float>(x) + 0.5f - u;
-        // The point's own pixel always counts, whatever the radius.
-        const bool own = x == static_cast<int>(u) && y == static_cast<int>(v);
-        if ((dx * dx + dy * dy <= r2 || own) && z < row[x]) row[x] = z;
-      }
-    }
+    splat_disk(u, v, z, r_world, f, ortho, w, h, [&](int x, int y) {
+      float& d = depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)];
+      d = std::min(d, z);
+    });
   }
   return depth;
 }

@@ -1,0 +1,74 @@
+// The fast path (compute_visible_mask) on the bundled dragon and on a million points sampled on
+// it: image size, thread count, mode, and spatial order against file order.
+// Run: build/bench/pointvis_bench --benchmark_filter=VisibleMask
+#include <benchmark/benchmark.h>
+
+#include "pointvis/pointvis.h"
+
+namespace {
+
+using namespace pointvis;
+
+struct Cloud {
+  PointCloud file_order, spatial;
+  double spacing = 0;
+};
+
+Cloud make_cloud(PointCloud c) {
+  Cloud out;
+  out.spacing = estimate_point_spacing(c.positions);
+  out.spatial = reorder_points(c, spatial_order(c.positions));
+  out.file_order = std::move(c);
+  return out;
+}
+
+const Cloud& dragon() {
+  static const Cloud cloud = make_cloud(read_point_cloud(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply"));
+  return cloud;
+}
+
+const Cloud& dragon_1m() {
+  static const Cloud cloud = [] {
+    const Mesh mesh = read_mesh(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");
+    SampleSettings s;
+    s.count = 1'000'000;
+    return make_cloud(sample_mesh(mesh, s));
+  }();
+  return cloud;
+}
+
+Camera camera_for(const PointCloud& c, int size) {
+  const Bounds b = bounding_box(c.positions);
+  return frame_bounds(b.min, b.max, size, size, 40, {0.2, 0.25, 1});
+}
+
+// Args: image side, threads, surface mode (0/1), spatial order (0/1).
+void run(benchmark::State& state, const Cloud& cloud) {
+  const PointCloud& pts = state.range(3) ? cloud.spatial : cloud.file_order;
+  const Camera c = camera_for(pts, static_cast<int>(state.range(0)));
+  VisibilitySettings s;
+  s.threads = static_cast<int>(state.range(1));
+  s.mode = state.range(2) ? VisibilityMode::surface : VisibilityMode::pixel;
+  s.point_spacing = cloud.spacing;
+  VisibilityScratch scratch;
+  std::vector<std::uint8_t> mask(pts.size());
+  compute_visible_mask(c, view(pts), s, mask, scratch);  // sizes the scratch
+  for (auto _ : state) benchmark::DoNotOptimize(compute_visible_mask(c, view(pts), s, mask, scratch));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(pts.size()));
+}
+
+void BM_VisibleMaskDragon(benchmark::State& state) { run(state, dragon()); }
+void BM_VisibleMaskDragon1M(benchmark::State& state) { run(state, dragon_1m()); }
+
+BENCHMARK(BM_VisibleMaskDragon)
+    ->ArgNames({"size", "threads", "surface", "spatial"})
+    ->ArgsProduct({{512, 1024, 2048}, {1, 2}, {0, 1}, {1}})
+    ->Args({1024, 2, 0, 0})
+    ->Args({1024, 2, 1, 0})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_VisibleMaskDragon1M)
+    ->ArgNames({"size", "threads", "surface", "spatial"})
+    ->ArgsProduct({{1024}, {1, 2}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+
+}  // namespace

@@ -1,0 +1,40 @@
+// Internal: the one place the library hands work to threads (oneTBB from Debian's libtbb-dev).
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+namespace pointvis {
+
+/// Calls body(begin, end) on disjoint ranges covering [0, n), on `threads` threads (0 = all
+/// cores; 1 = on the calling thread, without TBB). Ranges are at least `grain` long. The body
+/// must not throw. Which range runs on which thread varies; callers make results independent of it.
+template <class Body>
+void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& body) {
+  if (n == 0) return;
+  if (threads == 1 || n <= grain) {
+    body(std::size_t{0}, n);
+    return;
+  }
+  auto run = [&] {
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
+                      [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
+  };
+  if (threads <= 0) {
+    run();
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute(run);
+  }
+}
+
+/// The thread count `threads` resolves to (0 = all cores TBB may use).
+inline int resolved_threads(int threads) {
+  return threads > 0 ? threads : std::max(1, tbb::this_task_arena::max_concurrency());
+}
+
+}  // namespace pointvis

@@ -1,0 +1,79 @@
+// A spatial (Morton, Z-order) point order: neighbours in space become neighbours in memory, so a
+// view's projection pass writes neighbouring pixels one after another and its per-pixel buffers
+// stay in cache. A one-time cost per cloud that every later view reuses.
+#include <algorithm>
+#include <cmath>
+
+#include "parallel_for.h"
+#include "pointvis/error.h"
+#include "pointvis/visibility.h"
+
+namespace pointvis {
+namespace {
+
+// Spreads the low 21 bits of v so that bit k lands on bit 3k.
+std::uint64_t spread_bits(std::uint64_t v) {
+  v &= 0x1FFFFF;
+  v = (v | v << 32) & 0x1F00000000FFFFull;
+  v = (v | v << 16) & 0x1F0000FF0000FFull;
+  v = (v | v << 8) & 0x100F00F00F00F00Full;
+  v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+  v = (v | v << 2) & 0x1249249249249249ull;
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
+  const std::size_t n = positions.size();
+  if (n >= kNoPoint) throw_bad_argument("spatial_order: more than 2^32 - 1 points");
+  const Bounds bb = bounding_box(positions);
+  const double extent = std::max({double(bb.max.x) - bb.min.x, double(bb.max.y) - bb.min.y, double(bb.max.z) - bb.min.z});
+  // One cube over the box keeps the cells cubic, so the curve treats the axes alike.
+  const double scale = extent > 0 && std::isfinite(extent) ? (double((1u << 21) - 1)) / extent : 0.0;
+  std::vector<std::uint64_t> code(n);
+  auto cell = [&](float v, float lo) {
+    const double c = (double(v) - lo) * scale;
+    return static_cast<std::uint64_t>(std::clamp(c, 0.0, double((1u << 21) - 1)));
+  };
+  parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Vec3f p = positions[i];
+      code[i] = spread_bits(cell(p.x, bb.min.x)) | spread_bits(cell(p.y, bb.min.y)) << 1 | spread_bits(cell(p.z, bb.min.z)) << 2;
+    }
+  });
+  std::vector<std::uint32_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
+    return code[a] != code[b] ? code[a] < code[b] : a < b;
+  });
+  return order;
+}
+
+PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t> order) {
+  if (order.size() != cloud.size())
+    throw_bad_argument("reorder_points: an order of " + std::to_string(order.size()) + " entries for " +
+                       std::to_string(cloud.size()) + " points");
+  for (std::size_t j = 0; j < order.size(); ++j)
+    if (order[j] >= cloud.size())
+      throw_bad_argument("reorder_points: order[" + std::to_string(j) + "] = " + std::to_string(order[j]) +
+                         " is not a point index (the cloud has " + std::to_string(cloud.size()) + " points)");
+  auto gather = [&](const auto& in, auto& out) {
+    if (in.empty()) return;
+    out.resize(order.size());
+    for (std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
+  };
+  PointCloud out;
+  gather(cloud.positions, out.positions);
+  gather(cloud.normals, out.normals);
+  gather(cloud.colors, out.colors);
+  out.extra.reserve(cloud.extra.size());
+  for (const ScalarAttribute& a : cloud.extra) {
+    ScalarAttribute b{a.name, a.type, {}};
+    gather(a.values, b.values);
+    out.extra.push_back(std::move(b));
+  }
+  return out;
+}
+
+}  // namespace pointvis
