@@ -40,9 +40,11 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // few enough that two threads share a 100k-point view evenly.
 constexpr std::size_t kGrain = 8192;
 constexpr std::size_t kPrefetchAhead = 16;
-// Pass 2 visits pixels instead of points when the written rectangle has at most this many pixels
-// per candidate point (measured: bench/visible_mask_bench.cpp, docs/performance.md).
-constexpr double kSweepPixelsPerPoint = 8;
+// Pass 2 visits pixels instead of points when the cloud's box covers at most this many pixels per
+// candidate point (taken as half the points, the other half being back points). Measured with
+// bench/visible_mask_bench.cpp: at 1024^2 the per-point pass wins on the 100k-point dragon (~8
+// pixels per candidate), the sweep on a million points (~1); docs/performance.md.
+constexpr double kSweepPixelsPerPoint = 3;
 
 // With one thread the plain loads and stores; with several, relaxed atomics (a CAS loop for min,
 // taken only when the value would shrink, which after the first few points of a pixel is rare).
@@ -105,6 +107,27 @@ void fill_huge(std::vector<T>& v, std::size_t n, T value) {
   v.assign(n, value);
 }
 
+// An upper bound on the pixels the points can land in, from the bounding box's corners: the
+// whole image when a corner is behind the camera or the lens is distorted.
+std::size_t screen_area_bound(const Camera& camera, std::span<const Vec3f> positions) {
+  const std::size_t all = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
+  if (positions.empty() || camera.distortion.any()) return all;
+  const Bounds b = bounding_box(positions);
+  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
+  for (int k = 0; k < 8; ++k) {
+    const Vec3d corner{k & 1 ? b.max.x : b.min.x, k & 2 ? b.max.y : b.min.y, k & 4 ? b.max.z : b.min.z};
+    const ImagePoint ip = project(camera, corner);
+    if (!(ip.depth > 0)) return all;
+    u0 = std::min(u0, ip.u);
+    u1 = std::max(u1, ip.u);
+    v0 = std::min(v0, ip.v);
+    v1 = std::max(v1, ip.v);
+  }
+  const double w = std::clamp(u1, 0.0, double(camera.width)) - std::clamp(u0, 0.0, double(camera.width));
+  const double h = std::clamp(v1, 0.0, double(camera.height)) - std::clamp(v0, 0.0, double(camera.height));
+  return static_cast<std::size_t>((w + 1) * (h + 1));
+}
+
 void prepare_scratch(VisibilityScratch& s, int width, int height, std::size_t points, bool surface) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
@@ -138,15 +161,98 @@ struct View {
   float splat_radius;  // world units
   float f;
   bool ortho;
+  bool store_points = true;  // keep each point's pixel and depth for the per-point passes
+  bool sweep = false;        // pass 2 by pixels (then the keys are reset by rectangle)
 };
 
-// Pass 1, in blocks: project a block of points first and prefetch the keys they will update,
-// then update them, so that the cache misses of the scattered updates overlap.
-constexpr std::size_t kBlock = 128;
+// Pass 1, in blocks: project a block of points without branches (a loop the compiler
+// vectorises), then update the keys of the block's pixels, so the projection runs at SIMD width
+// and the cache misses of the scattered updates overlap.
+constexpr std::size_t kBlock = 256;
+
+// project_image + image_to_pixel + the back-point test for points [b0, b1), in their arithmetic
+// (the same float operations in the same order, so the same pixels and depths), written as
+// selects. Returns the counts of points outside the view and of back points.
+template <bool Distorted, bool Back, bool Ortho>
+inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> project_block(const View& v, std::size_t b0, std::size_t b1,
+                                                  std::uint32_t* __restrict block_pixel, float* __restrict block_depth,
+                                                  float* __restrict block_u, float* __restrict block_v) {
+  // Everything the loop reads is copied to locals first: its byte stores (the mask) may alias
+  // anything, which would otherwise force a reload of every field per point and keep the loop
+  // scalar.
+  float m[16];
+  for (int k = 0; k < 16; ++k) m[k] = v.P.m[k];
+  const float k1 = v.P.k1, k2 = v.P.k2, k3 = v.P.k3, p1 = v.P.p1, p2 = v.P.p2;
+  const float fx = v.P.fx, fy = v.P.fy, cx = v.P.cx, cy = v.P.cy;
+  const Vec3f* __restrict pos = v.points.positions.data();
+  const Vec3f* __restrict nrm = v.points.normals.data();
+  const TowardsCamera towards = towards_camera(v.camera);
+  const Vec3f eye = towards.eye, constant = towards.constant;
+  const int iw = v.w, ih = v.h;
+  const float W = static_cast<float>(iw), H = static_cast<float>(ih);
+  std::uint8_t* __restrict visible = v.visible.data();
+  std::uint32_t outside = 0, back = 0;
+  for (std::size_t i = b0; i < b1; ++i) {
+    const Vec3f p = pos[i];
+    const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
+    const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
+    const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
+    const float w = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
+    float u, vv;
+    if constexpr (!Distorted) {
+      u = a / w;
+      vv = b / w;
+    } else {
+      const float x = a / w, y = b / w, r2 = x * x + y * y;
+      const float radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+      const float xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
+      const float yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
+      u = fx * xd + cx;
+      vv = fy * yd + cy;
+    }
+    const bool in_view = (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
+    bool is_back = false;
+    if constexpr (Back) {
+      // towards_camera's V, spelled out per projection so the loop has no branch.
+      const Vec3f n = nrm[i];
+      const Vec3f t = Ortho ? constant : eye - p;
+      is_back = t.x * n.x + t.y * n.y + t.z * n.z < 0;
+    }
+    // Converted only when in range (a float outside int's range has no defined conversion).
+    const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? vv : 0.0f);
+    const int xc = x < iw ? x : iw - 1, yc = y < ih ? y : ih - 1;
+    const std::uint32_t pixel = static_cast<std::uint32_t>(yc) * static_cast<std::uint32_t>(iw) + static_cast<std::uint32_t>(xc);
+    const bool candidate = in_view & !is_back;
+    block_pixel[i - b0] = candidate ? pixel : kNoPoint;
+    block_depth[i - b0] = z;
+    block_u[i - b0] = u;
+    block_v[i - b0] = vv;
+    outside += in_view ? 0u : 1u;
+    back += in_view && is_back ? 1u : 0u;
+    visible[i] = 0;
+  }
+  return {outside, back};
+}
+
+// Compiled twice, for the x86-64 baseline and for AVX2 (chosen at load time by the CPU it runs
+// on): the baseline has no 32-bit integer multiply in SIMD, which keeps the pixel index scalar.
+// The float arithmetic is the same in both (no FMA contraction in ISO C++ mode), so are the results.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+std::pair<std::size_t, std::size_t> project(const View& v, std::size_t b0, std::size_t b1, std::uint32_t* bp, float* bd,
+                                            float* bu, float* bv) {
+  const bool ortho = v.camera.projection == Projection::orthographic;
+  if (v.P.distorted) {
+    if (!v.back) return project_block<true, false, false>(v, b0, b1, bp, bd, bu, bv);
+    return ortho ? project_block<true, true, true>(v, b0, b1, bp, bd, bu, bv) : project_block<true, true, false>(v, b0, b1, bp, bd, bu, bv);
+  }
+  if (!v.back) return project_block<false, false, false>(v, b0, b1, bp, bd, bu, bv);
+  return ortho ? project_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
+}
 
 template <bool Shared>
 void project_points(const View& v, std::size_t begin, std::size_t end) {
-  const TowardsCamera towards = towards_camera(v.camera);
   std::size_t outside = 0, back = 0, candidates = 0;
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   std::uint64_t* keys = v.s.keys.data();
@@ -154,35 +260,22 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   std::uint32_t* pixels = v.s.pixel.data();
   float* depths = v.s.depth.data();
   const bool depth_stage = v.settings.stages.depth;
-  float block_u[kBlock], block_v[kBlock];
+  std::uint32_t block_pixel[kBlock];
+  float block_depth[kBlock], block_u[kBlock], block_v[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t b1 = std::min(end, b0 + kBlock);
-    for (std::size_t i = b0; i < b1; ++i) {
-      const Vec3f p = v.points.positions[i];
-      float x, y, z;
-      std::uint32_t pixel = kNoPoint;
-      v.visible[i] = 0;
-      if (!project_image(v.P, p, x, y, z) || !image_to_pixel(x, y, v.w, v.h, pixel)) {
-        pixels[i] = kNoPoint;
-        ++outside;
-        continue;
-      }
-      if (v.back && dot(towards(p), v.points.normals[i]) < 0) {
-        pixels[i] = kNoPoint;
-        ++back;
-        continue;
-      }
-      pixels[i] = pixel;
-      depths[i] = z;
-      block_u[i - b0] = x;
-      block_v[i - b0] = y;
-      ++candidates;
-      __builtin_prefetch(keys + pixel, 1);
+    const auto [o, bk] = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
+    outside += o;
+    back += bk;
+    if (v.store_points) {
+      std::copy(block_pixel, block_pixel + (b1 - b0), pixels + b0);
+      std::copy(block_depth, block_depth + (b1 - b0), depths + b0);
     }
     for (std::size_t i = b0; i < b1; ++i) {
-      const std::uint32_t pixel = pixels[i];
+      const std::uint32_t pixel = block_pixel[i - b0];
       if (pixel == kNoPoint) continue;
-      const float z = depths[i];
+      const float z = block_depth[i - b0];
+      ++candidates;
       if (depth_stage) store_min<Shared>(keys[pixel], make_depth_key(z, static_cast<std::uint32_t>(i)));
       const int px = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), py = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
       ry0 = std::min(ry0, py);
@@ -429,13 +522,7 @@ VisibilityStats run(View& v, int threads) {
   const std::size_t candidates = v.counts.candidates;
   const bool rect = v.counts.y1.load() >= 0;
   const std::size_t rect_rows = rect ? static_cast<std::size_t>(v.counts.y1.load() - v.counts.y0.load() + 1) : 0;
-  const std::size_t rect_cols = rect ? static_cast<std::size_t>(v.counts.x1.load() - v.counts.x0.load() + 1) : 0;
-  using WinnerPass = VisibilitySettings::WinnerPass;
-  const WinnerPass pass = v.settings.winner_pass;
-  const bool sweep = pass == WinnerPass::pixels ||
-                     (pass == WinnerPass::automatic &&
-                      static_cast<double>(rect_rows * rect_cols) <= kSweepPixelsPerPoint * static_cast<double>(candidates));
-  if (v.settings.stages.depth && sweep) {
+  if (v.sweep) {
     const int x0 = v.counts.x0.load(), x1 = v.counts.x1.load(), y0 = v.counts.y0.load();
     parallel_ranges(rect_rows, threads, 16, [&](std::size_t b, std::size_t e) { sweep_winners(v, x0, x1, b, e, y0); });
     v.counts.depth_hidden = candidates - v.counts.winners;
@@ -452,14 +539,16 @@ VisibilityStats run(View& v, int threads) {
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { test_surface<Shared>(v, tolerance, b, e); });
     st.ms_surface = ms_since(t);
   }
-  parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { reset_pixels<Shared>(v, b, e); });
-  if (v.surface && v.counts.y1.load() >= 0) {
+  if (v.store_points)
+    parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { reset_pixels<Shared>(v, b, e); });
+  if (rect && (v.surface || !v.store_points)) {
+    // Every pixel written lies in the rectangle; reset it row by row.
     const int x0 = v.counts.x0.load(), x1 = v.counts.x1.load(), y0 = v.counts.y0.load();
-    const auto rows = static_cast<std::size_t>(v.counts.y1.load() - y0 + 1);
-    parallel_ranges(rows, threads, 64, [&](std::size_t b, std::size_t e) {
+    parallel_ranges(rect_rows, threads, 64, [&](std::size_t b, std::size_t e) {
       for (std::size_t r = b; r < e; ++r) {
-        float* row = v.s.front.data() + (static_cast<std::size_t>(y0) + r) * static_cast<std::size_t>(v.w);
-        std::fill(row + x0, row + x1 + 1, kInf);
+        const std::size_t row = (static_cast<std::size_t>(y0) + r) * static_cast<std::size_t>(v.w);
+        if (v.surface) std::fill(v.s.front.data() + row + x0, v.s.front.data() + row + x1 + 1, kInf);
+        if (!v.store_points) std::fill(v.s.keys.data() + row + x0, v.s.keys.data() + row + x1 + 1, kEmptyDepthKey);
       }
     });
   }
@@ -511,6 +600,14 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
          static_cast<float>(kSurfaceSplatRadius * spacing),
          static_cast<float>(std::min(camera.fx, camera.fy)),
          camera.projection == Projection::orthographic};
+  using WinnerPass = VisibilitySettings::WinnerPass;
+  v.sweep = s.stages.depth && (s.winner_pass == WinnerPass::pixels ||
+                               (s.winner_pass == WinnerPass::automatic &&
+                                static_cast<double>(screen_area_bound(camera, points.positions)) <=
+                                    kSweepPixelsPerPoint * 0.5 * static_cast<double>(points.size())));
+  // Pixel mode with the sweep needs nothing per point after pass 1: skipping those writes saves
+  // 8 bytes of memory traffic per point.
+  v.store_points = surface || !v.sweep;
   const int threads = resolved_threads(s.threads);
   return threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
 }
