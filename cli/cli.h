@@ -61,6 +61,10 @@ struct RenderOptions {
 
 struct VisibleOptions {
   std::string input, output, mask_path, stats_path;
+  // Many views (batch): cameras from a JSON list or a COLMAP model, one mask per view in out_dir.
+  std::string cameras_path, colmap_dir, out_dir, view_count_path;
+  std::string mask_format = "bits";  ///< batch masks: "bits" (packed) or "text" (as --mask)
+  int threads = 0;                   ///< 0 = all cores
   CameraOptions camera;
   VisibilityMode mode = VisibilityMode::surface;
   double k = 20;

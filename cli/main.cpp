@@ -114,7 +114,22 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   visible_cmd->add_flag("--no-estimate-normals", visible.no_estimate_normals,
                         "For a cloud without normals, skip back-point removal instead of estimating normals");
-  visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line and no warnings");
+  visible_cmd->add_option("--cameras", visible.cameras_path,
+                          "Many views: a JSON list of cameras (the --camera format); needs --out-dir");
+  visible_cmd->add_option("--colmap", visible.colmap_dir,
+                          "Many views: the cameras of a COLMAP text model (cameras.txt, images.txt); needs --out-dir");
+  visible_cmd->add_option("--out-dir", visible.out_dir,
+                          "Many views: folder for one mask per view (view_0000.bits, ...) and views.json");
+  visible_cmd->add_option("--view-count", visible.view_count_path,
+                          "Many views: per point, how many views see it (.ply: a 'view_count' property; else text)");
+  visible_cmd->add_option("--mask-format", visible.mask_format,
+                          "Many views: 'bits' (1 bit per point, LSB first) or 'text' (one 0/1 line per point)")
+      ->check(CLI::IsMember({"bits", "text"}))
+      ->capture_default_str();
+  visible_cmd->add_option("--threads", visible.threads, "Worker threads (0 = all cores)")
+      ->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress line");
 
   SampleOptions sample;
   CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");

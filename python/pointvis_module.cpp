@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <span>
@@ -143,13 +144,57 @@ std::span<const Vec3f> normals_for_visibility(std::span<const Vec3f> positions, 
   return storage;
 }
 
-py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
-                          const std::string& mode, double k, bool estimate_normals) {
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+pointvis::VisibilitySettings visible_settings(const std::string& mode, double k, int threads, double point_spacing) {
+  if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
+  if (!(point_spacing >= 0) || !std::isfinite(point_spacing))
+    throw py::value_error("point_spacing: expected 0 (estimate) or a positive number, got " + std::to_string(point_spacing));
   pointvis::VisibilitySettings settings;
+  settings.point_spacing = point_spacing;
   settings.mode = mode_from_name(mode);
   settings.window.k = k;
+  settings.threads = threads;
+  return settings;
+}
+
+// Per Python thread (the GIL is released, so calls from several threads run at once): the
+// fast path's working memory, kept from call to call so that a view allocates nothing and never
+// clears a whole image. It holds about 13 bytes per pixel of the largest image and 8 bytes per
+// point of the largest cloud this thread has seen.
+pointvis::VisibilityScratch& thread_scratch() {
+  thread_local pointvis::VisibilityScratch scratch;
+  return scratch;
+}
+
+// The fast path: compute_visible_mask writes straight into the numpy array (bool is one byte
+// holding 0 or 1, the library's mask values). Same mask as compute_visibility, entry by entry.
+py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
+                          const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing) {
+  static_assert(sizeof(bool) == sizeof(std::uint8_t));
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const pointvis::VisibilitySettings settings = visible_settings(mode, k, threads, point_spacing);
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const bool given_none = normals.is_none();
+  py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
+  const std::span<std::uint8_t> mask(reinterpret_cast<std::uint8_t*>(out.mutable_data()), p.rows);
+  {
+    py::gil_scoped_release unlocked;
+    std::vector<Vec3f> estimated;
+    const pointvis::PointsView view{positions,
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    {}};
+    pointvis::compute_visible_mask(camera, view, settings, mask, thread_scratch());
+  }
+  return out;
+}
+
+// The reference path, compute_visibility (all its per-stage outputs, then the mask), which
+// visible() used before the fast path: kept, private, for the tests that compare the two.
+py::array_t<bool> visible_reference(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
+                                    const std::string& mode, double k, bool estimate_normals, double point_spacing) {
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const pointvis::VisibilitySettings settings = visible_settings(mode, k, 1, point_spacing);
   const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
   const bool given_none = normals.is_none();
   pointvis::VisibilityResult result;
@@ -165,6 +210,26 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
   bool* dst = out.mutable_data();
   for (std::size_t i = 0; i < p.rows; ++i) dst[i] = result.visible[i] != 0;
   return out;
+}
+
+double estimate_point_spacing(const py::object& points, std::size_t samples, std::uint64_t seed) {
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  py::gil_scoped_release unlocked;
+  return pointvis::estimate_point_spacing(as_vec3f(p), samples, seed);
+}
+
+py::array_t<std::uint32_t> spatial_order(const py::object& points) {
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  if (p.rows > 0xFFFFFFFFull) throw py::value_error("points: more than 2^32 - 1 rows");
+  std::vector<std::uint32_t> order;
+  {
+    py::gil_scoped_release unlocked;
+    order = pointvis::spatial_order(as_vec3f(p));
+  }
+  if (order.empty()) return py::array_t<std::uint32_t>(0);
+  auto* owned = new std::vector<std::uint32_t>(std::move(order));
+  py::capsule free_when_done(owned, [](void* q) { delete static_cast<std::vector<std::uint32_t>*>(q); });
+  return py::array_t<std::uint32_t>(static_cast<py::ssize_t>(owned->size()), owned->data(), free_when_done);
 }
 
 // Draws what the camera sees, as the CLI's render command does: pixel-mode visibility, then the
@@ -299,13 +364,30 @@ PYBIND11_MODULE(pointvis, m) {
         "Reads a point cloud (PLY, OBJ, XYZ text, ... by extension). Returns a dict: positions (N x 3 "
         "float32), normals (N x 3 float32 or None), colors (N x 3 uint8 or None).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
-        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true,
+        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
+        py::arg("point_spacing") = 0.0,
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
         "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
         "estimated as estimate_normals(points) does, so back points are removed; estimate_normals=False: "
-        "back-point removal is skipped. C-contiguous float32 N x 3 arrays are used without a copy; "
-        "other dtypes or layouts are converted. The GIL is released while it runs.");
+        "back-point removal is skipped. threads: worker threads (0 = all cores, 1 = the calling thread); "
+        "the mask is the same for any count. point_spacing: surface mode's median nearest-neighbour spacing "
+        "(0 = estimate_point_spacing(points) on every call; pass it for many views of one cloud). Runs "
+        "the library's fast path (compute_visible_mask), whose mask equals compute_visibility's entry by entry. C-contiguous float32 N x 3 arrays are used "
+        "without a copy; other dtypes or layouts are converted. The GIL is released while it runs.");
+  m.def("_visible_reference", &visible_reference, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
+        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true,
+        py::arg("point_spacing") = 0.0,
+        "visible() through compute_visibility, single-threaded (the path visible() took before the fast "
+        "path); for tests. Same arguments and result as visible().");
+  m.def("estimate_point_spacing", &estimate_point_spacing, py::arg("points"), py::arg("samples") = 2048,
+        py::arg("seed") = 1,
+        "Median distance from a point to its nearest neighbour over up to `samples` points chosen with "
+        "`seed`: what visible(mode=\"surface\") estimates when point_spacing=0. 0.0 for fewer than 2 points.");
+  m.def("spatial_order", &spatial_order, py::arg("points"),
+        "A permutation (uint32 array of length N) that puts points close in space close in memory: 3D "
+        "Morton order on a 2^21 grid over the bounding box, ties by index; order[j] is the original index "
+        "of the j-th point. visible(points[order], ...) then runs faster (the mask comes in the new order).");
   m.def("render", &render, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("colors") = py::none(), py::arg("gaps") = "fill", py::arg("splat") = 1, py::arg("shading") = true,
         py::arg("background") = std::array<int, 3>{255, 255, 255}, py::arg("estimate_normals") = true,

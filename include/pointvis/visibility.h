@@ -211,6 +211,7 @@ struct VisibilityScratch {
   std::vector<std::uint8_t> hidden;   ///< per pixel: 1 where stage 3 hid the pixel's point
   std::vector<std::uint32_t> pixel;   ///< per point: its pixel, kNoPoint when culled
   std::vector<float> depth;           ///< per point: camera z
+  std::vector<float> u, v;            ///< per point, surface mode: image coordinates
 };
 
 /// The `visible` mask of compute_visibility(camera, points, settings), equal entry for entry (the

@@ -203,6 +203,158 @@ def test_empty_cloud_without_normals():
     assert np.all(image == np.array([1, 2, 3], dtype=np.uint8))
 
 
+# ---- the fast path: visible() is compute_visible_mask -------------------------------------------
+def two_planes(spacing=0.01, hole=0.25, seed=5):
+    """A front square [-1, 1]^2 at z = 0 with a square hole |x|, |y| < `hole`, and a back square
+    [-1, 1]^2 at z = -1, both facing +z (normals given), on jittered grids of `spacing`. Seen from
+    (0, 0, 3) the back plane (at distance 4, half-extent 1 -> tan 0.25) lies wholly behind the front
+    one (tan 1/3), except where the hole (tan hole / 3) lets it through: back points with
+    max(|x|, |y|) < 4 / 3 * hole."""
+    rng = np.random.default_rng(seed)
+    g = np.arange(-1.0, 1.0 + 1e-9, spacing)
+    xs, ys = np.meshgrid(g, g)
+    xy = np.stack([xs.ravel(), ys.ravel()], axis=1)
+    xy = np.clip(xy + rng.uniform(-0.3, 0.3, xy.shape) * spacing, -1.0, 1.0)
+    front = xy[np.maximum(np.abs(xy[:, 0]), np.abs(xy[:, 1])) >= hole]
+    points = np.concatenate([np.c_[front, np.zeros(len(front))], np.c_[xy, -np.ones(len(xy))]]).astype(np.float32)
+    normals = np.tile(np.array([[0, 0, 1]], dtype=np.float32), (len(points), 1))
+    return points, normals, len(front)
+
+
+def plane_camera(size=128, eye=(0.0, 0.0, 3.0), target=(0, 0, 0), **keys):
+    return pointvis.Camera(width=size, height=size, eye=list(eye), target=list(target), fov_y_deg=60, **keys)
+
+
+SPHERE_CAMERAS = [
+    dict(width=64, height=64, eye=[0, 0, 3], target=[0, 0, 0], fov_y_deg=60),
+    dict(width=320, height=240, eye=[2.0, 1.0, 2.0], target=[0, 0, 0], fov_y_deg=40),
+    dict(width=256, height=256, eye=[0.2, -1.4, 0.3], target=[0, 0, 0], fov_y_deg=70),   # close-up: sparse on screen
+    dict(width=200, height=100, eye=[-3, 0.5, 0], target=[0, 0.5, 0], fov_y_deg=30),     # sphere partly off-image
+    dict(width=128, height=128, eye=[0, 0, 4], target=[0, 0, 0], projection="orthographic", ortho_height=2.5),
+]
+
+
+@pytest.mark.parametrize("keys", SPHERE_CAMERAS)
+@pytest.mark.parametrize("mode", ["surface", "pixel"])
+def test_fast_visible_equals_compute_visibility_on_a_sphere(keys, mode):
+    points, normals = sphere()
+    cam = pointvis.Camera(**keys)
+    for given, estimate in ((normals, True), (None, True), (None, False)):
+        for k in (20.0, 5.0):
+            fast = pointvis.visible(points, cam, normals=given, mode=mode, k=k, estimate_normals=estimate)
+            reference = pointvis._visible_reference(points, cam, normals=given, mode=mode, k=k,
+                                                    estimate_normals=estimate)
+            np.testing.assert_array_equal(fast, reference)
+
+
+def test_fast_visible_on_a_sphere_sees_the_front_half():
+    points, normals = sphere()
+    cam = front_camera()
+    z = points[:, 2]
+    for mode in ("surface", "pixel"):
+        seen = pointvis.visible(points, cam, normals=normals, mode=mode)
+        assert seen[z < 1.0 / 3.0].sum() == 0  # the eye at z = 3 sees the cap z > 1/3 of the unit sphere
+    assert pointvis.visible(points, cam, normals=normals)[z > 0.5].mean() > 0.95
+
+
+@pytest.mark.parametrize("eye", [(0.0, 0.0, 3.0), (0.05, -0.03, 3.0), (0.0, 0.0, 2.5)])
+def test_two_planes_front_visible_back_hidden_except_through_the_hole(eye):
+    points, normals, n_front = two_planes()
+    cam = plane_camera(eye=eye, target=(eye[0], eye[1], 0.0))
+    x, y = points[:, 0], points[:, 1]
+    front, back = np.arange(len(points)) < n_front, np.arange(len(points)) >= n_front
+    radius = np.maximum(np.abs(x), np.abs(y))
+    through = 4.0 / 3.0 * 0.25  # tan of the hole seen from z = 3, at the back plane's distance 4
+    for given in (normals, None):
+        surface = pointvis.visible(points, cam, normals=given, mode="surface", estimate_normals=False)
+        pixel = pointvis.visible(points, cam, normals=given, mode="pixel", estimate_normals=False)
+        for mode, seen in (("surface", surface), ("pixel", pixel)):
+            np.testing.assert_array_equal(
+                seen, pointvis._visible_reference(points, cam, normals=given, mode=mode, estimate_normals=False))
+            # Behind the front plane, well away from the hole's rim: hidden.
+            assert seen[back & (radius > 1.3 * through)].sum() == 0
+        if eye == (0.0, 0.0, 3.0):
+            assert surface[front].all()  # every point of the front surface
+            # Through the hole, away from its rim (where the window filter hides the far side of the jump).
+            assert surface[back & (radius < 0.8 * through)].mean() > 0.99
+            assert pixel[back & (radius < 0.8 * through)].sum() > 0
+        # Pixel mode: one point per covered pixel; the front plane covers far more pixels than the hole.
+        assert 0 < pixel.sum() <= cam.width * cam.height
+        assert pixel[front].sum() > 5 * pixel[back].sum()
+
+
+def test_threads_do_not_change_the_mask():
+    points, normals = sphere(200000)  # well over the library's per-thread grain (8192 points)
+    rng = np.random.default_rng(3)
+    points = points + rng.normal(0, 0.002, points.shape).astype(np.float32)
+    for keys in SPHERE_CAMERAS[:3]:
+        cam = pointvis.Camera(**keys)
+        for mode in ("surface", "pixel"):
+            one = pointvis.visible(points, cam, normals=normals, mode=mode, threads=1)
+            np.testing.assert_array_equal(pointvis.visible(points, cam, normals=normals, mode=mode, threads=2), one)
+            np.testing.assert_array_equal(pointvis.visible(points, cam, normals=normals, mode=mode, threads=0), one)
+    planes, plane_normals, _ = two_planes(spacing=0.005)
+    cam = plane_camera(size=512)
+    for mode in ("surface", "pixel"):
+        np.testing.assert_array_equal(pointvis.visible(planes, cam, normals=plane_normals, mode=mode, threads=1),
+                                      pointvis.visible(planes, cam, normals=plane_normals, mode=mode, threads=2))
+
+
+def test_threads_must_not_be_negative():
+    points, normals = sphere(100)
+    with pytest.raises(ValueError, match="threads"):
+        pointvis.visible(points, front_camera(), normals=normals, threads=-1)
+
+
+def test_visible_from_several_python_threads_at_once():
+    from concurrent.futures import ThreadPoolExecutor
+    points, normals = sphere(50000)
+    cams = [pointvis.Camera(**keys) for keys in SPHERE_CAMERAS]
+    expected = [pointvis.visible(points, c, normals=normals, threads=1) for c in cams]
+    with ThreadPoolExecutor(max_workers=4) as pool:
+        got = list(pool.map(lambda c: pointvis.visible(points, c, normals=normals, threads=1), cams * 3))
+    for i, mask in enumerate(got):
+        np.testing.assert_array_equal(mask, expected[i % len(cams)])
+
+
+def test_point_spacing_given_is_the_estimate_and_makes_order_irrelevant():
+    points, normals = sphere(20000)
+    spacing = pointvis.estimate_point_spacing(points)
+    # Fibonacci points on the unit sphere: about sqrt(4 pi / n) apart (hexagonal packing, a bit less).
+    assert 0.5 * math.sqrt(4 * math.pi / len(points)) < spacing < 1.5 * math.sqrt(4 * math.pi / len(points))
+    assert pointvis.estimate_point_spacing(points[:1]) == 0.0
+    for keys in SPHERE_CAMERAS[:3]:
+        cam = pointvis.Camera(**keys)
+        seen = pointvis.visible(points, cam, normals=normals)
+        np.testing.assert_array_equal(pointvis.visible(points, cam, normals=normals, point_spacing=spacing), seen)
+        np.testing.assert_array_equal(
+            pointvis._visible_reference(points, cam, normals=normals, point_spacing=spacing), seen)
+        # With the spacing given, surface mode does not depend on the order of the points.
+        order = pointvis.spatial_order(points)
+        reordered = pointvis.visible(points[order], cam, normals=normals[order], point_spacing=spacing)
+        np.testing.assert_array_equal(reordered, seen[order])
+    with pytest.raises(ValueError, match="point_spacing"):
+        pointvis.visible(points, front_camera(), normals=normals, point_spacing=-1.0)
+
+
+def test_spatial_order_is_a_locality_preserving_permutation():
+    points, normals = sphere(20000)
+    rng = np.random.default_rng(1)
+    shuffled = points[rng.permutation(len(points))]
+    order = pointvis.spatial_order(shuffled)
+    assert order.dtype == np.uint32 and order.shape == (len(points),)
+    np.testing.assert_array_equal(np.sort(order), np.arange(len(points)))
+    step = lambda p: np.linalg.norm(np.diff(p, axis=0), axis=1).mean()
+    assert step(shuffled[order]) < 0.1 * step(shuffled)
+    assert pointvis.spatial_order(np.zeros((0, 3), dtype=np.float32)).shape == (0,)
+    # Pixel mode does not depend on the order (no spacing estimate; no exact depth ties here).
+    cam = front_camera(size=128)
+    seen = pointvis.visible(points, cam, normals=normals, mode="pixel")
+    order = pointvis.spatial_order(points)
+    reordered = pointvis.visible(points[order], cam, normals=normals[order], mode="pixel")
+    np.testing.assert_array_equal(reordered, seen[order])
+
+
 # ---- render -------------------------------------------------------------------------------------
 def test_render_shows_the_sphere_on_the_background():
     points, normals = sphere()

@@ -3,6 +3,7 @@
 // POSIX calls rather than iostreams: they report why they failed (errno), which the messages name,
 // and they let the writer check every step (write, fsync, close, rename) of an atomic replace.
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -15,6 +16,7 @@
 #include <system_error>
 #include <vector>
 
+#include "file_view.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 
@@ -61,25 +63,44 @@ std::string random_suffix() {
   return suffix;
 }
 
-}  // namespace
-
-std::vector<std::byte> read_file_bytes(const std::string& path) {
-  int fd_value = -1;
+// Opened for reading and known not to be a folder; `info` describes it.
+int open_for_reading(const std::string& path, struct stat& info) {
+  int fd = -1;
   do {
-    fd_value = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  } while (fd_value < 0 && errno == EINTR);
-  if (fd_value < 0) fail_read(path, "cannot open for reading", errno);
-  FileDescriptor fd(fd_value);
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  } while (fd < 0 && errno == EINTR);
+  if (fd < 0) fail_read(path, "cannot open for reading", errno);
+  if (::fstat(fd, &info) != 0) {
+    const int error_number = errno;
+    ::close(fd);
+    fail_read(path, "cannot query the file", error_number);
+  }
+  if (S_ISDIR(info.st_mode)) {
+    ::close(fd);
+    fail_read(path, "cannot read", EISDIR);
+  }
+  return fd;
+}
 
-  struct stat info {};
-  if (::fstat(fd.get(), &info) != 0) fail_read(path, "cannot query the file", errno);
-  if (S_ISDIR(info.st_mode)) fail_read(path, "cannot read", EISDIR);
+// A read-only mapping of the whole of a regular, non-empty file, or nullptr where mapping is not
+// possible (the caller then reads). MAP_POPULATE maps every page now, in one system call, instead
+// of one page fault per 4 KiB as the parser walks the bytes.
+void* map_whole_file(int fd, const struct stat& info) {
+  if (!S_ISREG(info.st_mode) || info.st_size <= 0) return nullptr;
+  int flags = MAP_PRIVATE;
+#ifdef MAP_POPULATE
+  flags |= MAP_POPULATE;
+#endif
+  void* mapping = ::mmap(nullptr, static_cast<std::size_t>(info.st_size), PROT_READ, flags, fd, 0);
+  return mapping == MAP_FAILED ? nullptr : mapping;
+}
 
-  // One bulk read of the announced size, then on in chunks for pipes and files that grew.
+// One bulk read of the announced size, then on in chunks for pipes and files that grew.
+std::vector<std::byte> read_all(int fd, const struct stat& info, const std::string& path) {
   std::vector<std::byte> bytes(S_ISREG(info.st_mode) ? static_cast<std::size_t>(info.st_size) : 0);
   auto read_some = [&](std::byte* into, std::size_t capacity, std::size_t so_far) -> std::size_t {
     for (;;) {
-      const ssize_t got = ::read(fd.get(), into, capacity);
+      const ssize_t got = ::read(fd, into, capacity);
       if (got >= 0) return static_cast<std::size_t>(got);
       if (errno != EINTR) fail_read(path, "read failed after " + std::to_string(so_far) + " bytes", errno);
     }
@@ -99,6 +120,33 @@ std::vector<std::byte> read_file_bytes(const std::string& path) {
     if (got == 0) return bytes;
     bytes.insert(bytes.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(got));
   }
+}
+
+}  // namespace
+
+FileView::FileView(const std::string& path) {
+  struct stat info {};
+  FileDescriptor fd(open_for_reading(path, info));
+  // The mapping outlives the descriptor; closing it does not unmap.
+  mapping_ = map_whole_file(fd.get(), info);
+  if (mapping_ != nullptr) {
+    data_ = static_cast<const std::byte*>(mapping_);
+    size_ = static_cast<std::size_t>(info.st_size);
+    return;
+  }
+  copy_ = read_all(fd.get(), info, path);
+  data_ = copy_.data();
+  size_ = copy_.size();
+}
+
+FileView::~FileView() {
+  if (mapping_ != nullptr) ::munmap(mapping_, size_);
+}
+
+std::vector<std::byte> read_file_bytes(const std::string& path) {
+  struct stat info {};
+  FileDescriptor fd(open_for_reading(path, info));
+  return read_all(fd.get(), info, path);
 }
 
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {

@@ -35,6 +35,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/point_cloud.h"
+#include "file_view.h"
 
 namespace pointvis {
 namespace {
@@ -510,14 +511,18 @@ struct Context {
   const Plan& plan;
 };
 
-void allocate_vertices(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
-  cloud.positions.resize(n);
-  if (roles.normal[0] >= 0) cloud.normals.resize(n);
-  if (roles.color[0] >= 0) cloud.colors.resize(n);
+void allocate_extras(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
   for (int p : roles.extras) {
     const PlyProperty& property = vertex.properties[static_cast<size_t>(p)];
     cloud.extra.push_back(ScalarAttribute{property.name, property.type, std::vector<double>(n)});
   }
+}
+
+void allocate_vertices(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
+  cloud.positions.resize(n);
+  if (roles.normal[0] >= 0) cloud.normals.resize(n);
+  if (roles.color[0] >= 0) cloud.colors.resize(n);
+  allocate_extras(vertex, roles, n, cloud);
 }
 
 // One vertex from its property values (ascii, and binary records with lists).
@@ -627,6 +632,66 @@ size_t skip_binary_element(const Context& c, const PlyElement& element, size_t o
   return offset;
 }
 
+// One attribute of consecutive fixed-size records seen as a sequence of T (Vec3f or Rgb8) whose
+// bytes lie `stride` apart. Lets std::vector::insert construct the attribute straight from the
+// file bytes: a resize would first zero-fill the whole array, another pass over memory as large
+// as the output. Only what insert uses on a random-access iterator is defined.
+template <class T>
+struct RecordIterator {
+  using iterator_category = std::random_access_iterator_tag;
+  using value_type = T;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const T*;
+  using reference = T;
+
+  const std::byte* at;
+  size_t stride;
+
+  T operator*() const {
+    T value;
+    std::memcpy(&value, at, sizeof value);
+    return value;
+  }
+  RecordIterator& operator++() {
+    at += stride;
+    return *this;
+  }
+  RecordIterator operator++(int) {
+    RecordIterator before = *this;
+    at += stride;
+    return before;
+  }
+  friend difference_type operator-(const RecordIterator& a, const RecordIterator& b) {
+    return (a.at - b.at) / static_cast<difference_type>(a.stride);
+  }
+  friend bool operator==(const RecordIterator& a, const RecordIterator& b) { return a.at == b.at; }
+};
+static_assert(std::is_trivially_copyable_v<Vec3f> && sizeof(Vec3f) == 12);
+static_assert(std::is_trivially_copyable_v<Rgb8> && sizeof(Rgb8) == 3);
+
+// Whether any of `count` positions (and normals, when given) would fail check_vertex: IEEE bit
+// tests (exponent all ones: Inf or NaN; magnitude bits all zero: +-0) that compile to branch-free
+// code, so check_vertex, which builds the messages, runs only where something is wrong.
+bool any_suspect(const Vec3f* positions, const Vec3f* normals, size_t count) {
+  constexpr std::uint32_t kExponent = 0x7f800000u;
+  constexpr std::uint32_t kMagnitude = 0x7fffffffu;
+  auto non_finite = [](std::uint32_t bits) { return (bits & kExponent) == kExponent; };
+  bool suspect = false;
+  for (size_t i = 0; i < count; ++i) {
+    const auto [x, y, z] = positions[i];
+    suspect |= non_finite(std::bit_cast<std::uint32_t>(x)) | non_finite(std::bit_cast<std::uint32_t>(y)) |
+               non_finite(std::bit_cast<std::uint32_t>(z));
+  }
+  if (normals != nullptr)
+    for (size_t i = 0; i < count; ++i) {
+      const std::uint32_t x = std::bit_cast<std::uint32_t>(normals[i].x);
+      const std::uint32_t y = std::bit_cast<std::uint32_t>(normals[i].y);
+      const std::uint32_t z = std::bit_cast<std::uint32_t>(normals[i].z);
+      suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
+    }
+  return suspect;
+}
+
 // The fast path: fixed-size records, decoded one property column at a time. The columns are
 // taken in blocks of records small enough to stay in cache, so the record bytes come from memory
 // once however many properties there are.
@@ -647,7 +712,7 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
            column(props[2]) == column(props[0]) + 8;
   };
   const bool positions_packed = packed_floats(roles.position);
-  const bool normals_packed = cloud.has_normals() && packed_floats(roles.normal);
+  const bool normals_packed = roles.normal[0] >= 0 && packed_floats(roles.normal);
 
   auto read_vec3 = [&](const std::array<int, 3>& props, bool packed, Vec3f* out, size_t begin, size_t end) {
     if (packed) {
@@ -667,31 +732,68 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
       });
   };
 
+  // The common layout (float32 x/y/z and nx/ny/nz, each triple adjacent, in native order; uchar
+  // colours): each attribute array is appended block by block straight from the records, with no
+  // zero-fill and no conversion. The checks run on the block just written, still in cache.
+  auto all_uint8 = [&](const std::array<int, 3>& props) {
+    return type_of(props[0]) == ScalarType::uint8 && type_of(props[1]) == ScalarType::uint8 &&
+           type_of(props[2]) == ScalarType::uint8;
+  };
+  const bool with_normals = roles.normal[0] >= 0;
+  const bool with_colors = roles.color[0] >= 0;
+  auto packed_bytes = [&](const std::array<int, 3>& props) {
+    return column(props[1]) == column(props[0]) + 1 && column(props[2]) == column(props[0]) + 2;
+  };
+  const bool one_pass = positions_packed && (!with_normals || normals_packed) &&
+                        (!with_colors || (all_uint8(roles.color) && packed_bytes(roles.color)));
+  if (one_pass) {
+    allocate_extras(vertex, roles, n, cloud);
+    cloud.positions.reserve(n);
+    if (with_normals) cloud.normals.reserve(n);
+    if (with_colors) cloud.colors.reserve(n);
+  } else {
+    allocate_vertices(vertex, roles, n, cloud);
+  }
+  auto append = [&]<class T>(std::vector<T>& to, int first_property, size_t begin, size_t end) {
+    const std::byte* from = column(first_property);
+    to.insert(to.end(), RecordIterator<T>{from + begin * stride, stride}, RecordIterator<T>{from + end * stride, stride});
+  };
+
   constexpr size_t kBlockBytes = 64 * 1024;
   const size_t block = std::max<size_t>(1, kBlockBytes / std::max<size_t>(1, stride));
   for (size_t begin = 0; begin < n; begin += block) {
     const size_t end = std::min(n, begin + block);
-    read_vec3(roles.position, positions_packed, cloud.positions.data(), begin, end);
-    if (cloud.has_normals()) read_vec3(roles.normal, normals_packed, cloud.normals.data(), begin, end);
-    if (cloud.has_colors())
-      for (size_t ch = 0; ch < 3; ++ch)
-        with_type(type_of(roles.color[ch]), [&]<class T>() {
-          const std::byte* from = column(roles.color[ch]);
-          std::uint8_t Rgb8::*channel = kChannels[ch];
-          Rgb8* colors = cloud.colors.data();
-          for (size_t i = begin; i < end; ++i) colors[i].*channel = color_byte<T>(load<T, kSwap>(from + i * stride));
-        });
+    bool suspect = true;
+    if (one_pass) {
+      append(cloud.positions, roles.position[0], begin, end);
+      if (with_normals) append(cloud.normals, roles.normal[0], begin, end);
+      if (with_colors) append(cloud.colors, roles.color[0], begin, end);
+      suspect = any_suspect(cloud.positions.data() + begin, with_normals ? cloud.normals.data() + begin : nullptr,
+                            end - begin);
+    } else {
+      read_vec3(roles.position, positions_packed, cloud.positions.data(), begin, end);
+      if (cloud.has_normals()) read_vec3(roles.normal, normals_packed, cloud.normals.data(), begin, end);
+      if (cloud.has_colors())
+        for (size_t ch = 0; ch < 3; ++ch)
+          with_type(type_of(roles.color[ch]), [&]<class T>() {
+            const std::byte* from = column(roles.color[ch]);
+            std::uint8_t Rgb8::*channel = kChannels[ch];
+            Rgb8* colors = cloud.colors.data();
+            for (size_t i = begin; i < end; ++i) colors[i].*channel = color_byte<T>(load<T, kSwap>(from + i * stride));
+          });
+    }
     for (size_t k = 0; k < roles.extras.size(); ++k)
       with_type(type_of(roles.extras[k]), [&]<class T>() {
         const std::byte* from = column(roles.extras[k]);
         double* values = cloud.extra[k].values.data();
         for (size_t i = begin; i < end; ++i) values[i] = static_cast<double>(load<T, kSwap>(from + i * stride));
       });
-    for (size_t i = begin; i < end; ++i)
-      check_vertex(cloud, i, [&] {
-        return location(c.file, -1, "vertex", static_cast<std::int64_t>(i),
-                        static_cast<std::int64_t>(offset + i * stride));
-      });
+    if (suspect)
+      for (size_t i = begin; i < end; ++i)
+        check_vertex(cloud, i, [&] {
+          return location(c.file, -1, "vertex", static_cast<std::int64_t>(i),
+                          static_cast<std::int64_t>(offset + i * stride));
+        });
   }
   return offset + n * stride;
 }
@@ -818,9 +920,12 @@ void decode_binary(const Context& c, PlyData& out) {
       fail_truncated(c, element, element.count, c.bytes.size(), min_size);
     }
     if (static_cast<int>(e) == c.plan.vertex_element) {
-      allocate_vertices(element, c.plan.roles, static_cast<size_t>(element.count), out.points);
-      offset = element.has_lists() ? read_variable_vertices<kSwap>(c, element, offset, out.points)
-                                   : read_fixed_vertices<kSwap>(c, element, offset, out.points);
+      if (element.has_lists()) {
+        allocate_vertices(element, c.plan.roles, static_cast<size_t>(element.count), out.points);
+        offset = read_variable_vertices<kSwap>(c, element, offset, out.points);
+      } else {
+        offset = read_fixed_vertices<kSwap>(c, element, offset, out.points);  // allocates them itself
+      }
     } else if (static_cast<int>(e) == c.plan.face_element) {
       // A valid face has at least 3 indices: reserve no more triangles than the bytes could hold.
       const size_t index_size = size_of(element.properties[static_cast<size_t>(c.plan.face_indices)].type);
@@ -1008,8 +1113,8 @@ PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& sour
 }
 
 PlyData read_ply(const std::string& path) {
-  const std::vector<std::byte> bytes = read_file_bytes(path);
-  return read_ply_bytes(bytes, path);
+  const FileView file(path);
+  return read_ply_bytes(file.bytes(), path);
 }
 
 }  // namespace pointvis

@@ -1,5 +1,5 @@
 // Typical point spacing, used to derive the surface-mode depth tolerance from the data.
-// Hand-written: a sorted uniform grid answers the few thousand nearest-neighbour queries this
+// Hand-written: a hashed uniform grid answers the few thousand nearest-neighbour queries this
 // needs faster than building a k-d tree over every point.
 #include <algorithm>
 #include <cmath>
@@ -33,12 +33,25 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
   cell = std::max(cell, longest / 1.0e6);  // keeps grid coordinates within 21 bits
   auto coord = [&](float v, float lo) { return static_cast<std::uint64_t>((double(v) - lo) / cell); };
   auto key_of = [](std::uint64_t x, std::uint64_t y, std::uint64_t z) { return (x << 42) | (y << 21) | z; };
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> cells(n);
+  // Points bucketed by a hash of their cell (counting sort: two linear passes, no comparison
+  // sort). Cells that share a bucket only add candidates; every candidate's true distance is
+  // measured, so the nearest neighbour found is the same as with an exact cell index.
+  std::size_t buckets = 1;
+  while (buckets < 2 * n) buckets <<= 1;
+  const std::uint64_t mask = buckets - 1;
+  auto bucket_of = [mask](std::uint64_t key) { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 17 & mask); };
+  std::vector<std::uint32_t> start(buckets + 1, 0), members(n);
+  std::vector<std::uint32_t> bucket(n);
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3f p = positions[i];
-    cells[i] = {key_of(coord(p.x, bb.min.x), coord(p.y, bb.min.y), coord(p.z, bb.min.z)), static_cast<std::uint32_t>(i)};
+    bucket[i] = static_cast<std::uint32_t>(bucket_of(key_of(coord(p.x, bb.min.x), coord(p.y, bb.min.y), coord(p.z, bb.min.z))));
+    ++start[bucket[i] + 1];
   }
-  std::sort(cells.begin(), cells.end());
+  for (std::size_t b = 0; b < buckets; ++b) start[b + 1] += start[b];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) members[fill[bucket[i]]++] = static_cast<std::uint32_t>(i);
+  }
   const std::uint64_t gx = coord(bb.max.x, bb.min.x), gy = coord(bb.max.y, bb.min.y), gz = coord(bb.max.z, bb.min.z);
 
   std::vector<double> nearest;
@@ -61,10 +74,11 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
                 z > static_cast<long long>(gz))
               continue;
             const std::uint64_t k = key_of(static_cast<std::uint64_t>(x), static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(z));
-            auto it = std::lower_bound(cells.begin(), cells.end(), std::pair<std::uint64_t, std::uint32_t>{k, 0});
-            for (; it != cells.end() && it->first == k; ++it) {
-              if (it->second == i) continue;
-              const Vec3f d = positions[it->second] - p;
+            const std::size_t cell_bucket = bucket_of(k);
+            for (std::uint32_t slot = start[cell_bucket]; slot < start[cell_bucket + 1]; ++slot) {
+              const std::uint32_t j = members[slot];
+              if (j == i) continue;
+              const Vec3f d = positions[j] - p;
               const double dist = std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z);
               if (dist > 0) best = std::min(best, dist);  // duplicates carry no spacing information
             }

@@ -23,10 +23,14 @@ std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3
     if (!candidates.empty() && !candidates[i]) continue;
     float u, v, z;
     if (!project_image(P, positions[i], u, v, z)) continue;
-    splat_disk(u, v, z, r_world, f, ortho, w, h, [&](int x, int y) {
-      float& d = depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)];
-      d = std::min(d, z);
-    });
+    Disk d;
+    if (!disk_of(u, v, z, r_world, f, ortho, w, h, d)) continue;
+    for (int y = d.y0; y <= d.y1; ++y) {
+      int xa, xb;
+      disk_row(d, y, xa, xb);
+      float* row = depth.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+      for (int x = xa; x <= xb; ++x) row[x] = std::min(row[x], z);
+    }
   }
   return depth;
 }

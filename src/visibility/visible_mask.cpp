@@ -145,6 +145,10 @@ void prepare_scratch(VisibilityScratch& s, int width, int height, std::size_t po
     fill_huge(s.pixel, points, std::uint32_t{0});
     fill_huge(s.depth, points, 0.0f);
   }
+  if (surface && s.u.size() < points) {
+    fill_huge(s.u, points, 0.0f);
+    fill_huge(s.v, points, 0.0f);
+  }
 }
 
 struct View {
@@ -256,7 +260,6 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   std::size_t outside = 0, back = 0, candidates = 0;
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   std::uint64_t* keys = v.s.keys.data();
-  float* front = v.s.front.data();
   std::uint32_t* pixels = v.s.pixel.data();
   float* depths = v.s.depth.data();
   const bool depth_stage = v.settings.stages.depth;
@@ -282,23 +285,55 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       ry1 = std::max(ry1, py);
       rx0 = std::min(rx0, px);
       rx1 = std::max(rx1, px);
-      if (v.surface && v.spacing > 0) {
-        DiskRows rows{};
-        const bool hit = splat_disk(block_u[i - b0], block_v[i - b0], z, v.splat_radius, v.f, v.ortho, v.w, v.h, [&](int cx, int cy) {
-          store_min<Shared>(front[static_cast<std::size_t>(cy) * static_cast<std::size_t>(v.w) + static_cast<std::size_t>(cx)], z);
-        }, &rows);
-        if (hit) {
-          ry0 = std::min(ry0, rows.y0);
-          ry1 = std::max(ry1, rows.y1);
-          rx0 = std::min(rx0, rows.x0);
-          rx1 = std::max(rx1, rows.x1);
-        }
-      }
+    }
+    if (v.surface) {
+      std::copy(block_u, block_u + (b1 - b0), v.s.u.data() + b0);
+      std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
   }
   v.counts.outside += outside;
   v.counts.back += back;
   v.counts.candidates += candidates;
+  if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
+}
+
+// Pass 1b (surface mode): every candidate's disk into `front`. Split by bands of rows rather
+// than by points: each thread owns its rows and clips every disk to them, so the min needs no
+// atomics and each row run is a plain loop the compiler vectorises.
+void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
+  const std::size_t n = v.points.size();
+  const int band0 = static_cast<int>(row_begin), band1 = static_cast<int>(row_end) - 1;
+  int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (v.s.pixel[i] == kNoPoint) continue;
+    const float z = v.s.depth[i];
+    Disk d;
+    if (!disk_of(v.s.u[i], v.s.v[i], z, v.splat_radius, v.f, v.ortho, v.w, v.h, d)) continue;
+    const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
+    if (y0 > y1) continue;
+    ry0 = std::min(ry0, y0);
+    ry1 = std::max(ry1, y1);
+    rx0 = std::min(rx0, d.x0);
+    rx1 = std::max(rx1, d.x1);
+    float* front = v.s.front.data();
+    const std::size_t w = static_cast<std::size_t>(v.w);
+    for (int y = y0; y <= y1; ++y) {
+      // disk_row's test on every pixel of the bounding square's row, as selects: for the small
+      // disks of dense clouds this beats finding the run's ends.
+      const float dy = static_cast<float>(y) + 0.5f - d.v;
+      const float dy2 = dy * dy;
+      float* row = front + static_cast<std::size_t>(y) * w;
+      for (int x = d.x0; x <= d.x1; ++x) {
+        const float dx = static_cast<float>(x) + 0.5f - d.u;
+        const float m = std::min(row[x], z);
+        row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
+      }
+    }
+    if (d.own_y >= y0 && d.own_y <= y1) {
+      float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];
+      own = std::min(own, z);
+    }
+  }
   if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
 }
 
@@ -517,6 +552,14 @@ VisibilityStats run(View& v, int threads) {
   const auto t_start = Clock::now();
   parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { project_points<Shared>(v, b, e); });
   st.ms_depth = ms_since(t_start);
+  if (v.surface && v.spacing > 0) {
+    // One band per thread: each band scans every candidate, so more bands would cost more scans.
+    const auto t_splat = Clock::now();
+    const auto rows = static_cast<std::size_t>(v.h);
+    const auto bands = static_cast<std::size_t>(resolved_threads(threads));
+    parallel_ranges(rows, threads, (rows + bands - 1) / bands, [&](std::size_t b, std::size_t e) { splat_band(v, b, e); });
+    st.ms_surface += ms_since(t_splat);
+  }
 
   auto t = Clock::now();
   const std::size_t candidates = v.counts.candidates;
@@ -537,7 +580,7 @@ VisibilityStats run(View& v, int threads) {
     if (v.window) parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { insert_front_depths(v, b, e); });
     v.counts.visible = 0;
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { test_surface<Shared>(v, tolerance, b, e); });
-    st.ms_surface = ms_since(t);
+    st.ms_surface += ms_since(t);
   }
   if (v.store_points)
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { reset_pixels<Shared>(v, b, e); });
