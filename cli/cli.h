@@ -102,6 +102,10 @@ int run_sample(const SampleOptions& options, std::ostream& out, std::ostream& er
 int run_figures(const FiguresOptions& options, const std::string& exe_path, std::ostream& out,
                 std::ostream& err);
 
+/// The bundled models (dragon_res2.ply, spot.ply): beside the sources, or installed beside the
+/// binary (../share/pointvis/data). Throws Error(bad_input) naming where it looked.
+std::vector<std::string> bundled_models(const std::string& exe_path);
+
 /// Subcommands that declare their own options (normals_, eval_, colorize_command.cpp).
 /// `normals` runs from its CLI11 callback during parsing and stores its exit code in `*exit_code`.
 CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
@@ -110,8 +114,17 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
 using CommandRunner = std::function<int(std::ostream&, std::ostream&)>;
 CLI::App* register_eval_command(CLI::App& app, CommandRunner* run);
 CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run);
+/// `bench`: `exe_path` locates the bundled dragon.
+CLI::App* register_bench_command(CLI::App& app, CommandRunner* run, const std::string& exe_path);
 
 // ---- value parsing (throw UsageError naming the option and what was expected) ------------------
+/// Text split at every `separator` (empty parts kept).
+std::vector<std::string> split(const std::string& text, char separator);
+/// Without leading and trailing blanks and tabs.
+std::string trim(const std::string& s);
+/// A finite number (a leading '+' allowed); false for anything else.
+bool to_double(const std::string& text, double* value);
+bool to_int(const std::string& text, int* value);
 struct ImageSize {
   int width = 0, height = 0;
 };

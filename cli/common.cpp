@@ -10,7 +10,6 @@
 #include "cli.h"
 
 namespace pointvis::cli {
-namespace {
 
 std::vector<std::string> split(const std::string& text, char separator) {
   std::vector<std::string> parts;
@@ -46,6 +45,8 @@ bool to_int(const std::string& text, int* value) {
   auto r = std::from_chars(t.data(), t.data() + t.size(), *value);
   return r.ec == std::errc() && r.ptr == t.data() + t.size();
 }
+
+namespace {
 
 [[noreturn]] void usage(const std::string& option, const std::string& expected, const std::string& text) {
   throw UsageError(option + " expects " + expected + "; got '" + text + "'");

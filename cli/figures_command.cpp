@@ -51,6 +51,8 @@ const FigureSpec kFigures[] = {
      {true, true, true}, GapMode::fill},
 };
 
+}  // namespace
+
 std::vector<std::string> bundled_models(const std::string& exe_path) {
   std::vector<fs::path> candidates;
 #ifdef POINTVIS_SOURCE_DATA_DIR
@@ -78,6 +80,8 @@ std::vector<std::string> bundled_models(const std::string& exe_path) {
   throw_bad_input(where, "cannot find the bundled models (looked in: " + (looked.empty() ? "nowhere" : looked) +
                              "); pass the models to draw as INPUT arguments");
 }
+
+namespace {
 
 /// A name safe for file names and HTML: letters, digits, '-', '_' and '.'.
 std::string model_name(const std::string& path, std::set<std::string>* taken) {

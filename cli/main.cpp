@@ -164,9 +164,10 @@ int run(int argc, char** argv) {
     CLI::App* command;
     CommandRunner run;
   };
-  std::vector<Registered> registered(2);
+  std::vector<Registered> registered(3);
   registered[0].command = register_eval_command(app, &registered[0].run);
   registered[1].command = register_colorize_command(app, &registered[1].run);
+  registered[2].command = register_bench_command(app, &registered[2].run, argc > 0 ? argv[0] : "");
   normals_cmd->footer(kExitCodesFooter);
   for (auto& r : registered) r.command->footer(kExitCodesFooter);
 

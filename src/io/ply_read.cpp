@@ -5,11 +5,16 @@
 // the bytes that are left (every record takes at least a known number of bytes), so a tiny file
 // claiming 10^12 vertices fails at once instead of allocating.
 //
-// Speed: binary vertex elements without list properties (nearly every file) have fixed-size
-// records and are decoded column by column, one tight loop per property whose type and byte
-// order are template parameters (a memcpy per record for float32 x/y/z in native order); there
-// is no per-value dispatch. Faces and records with lists are walked record by record, with one
-// type dispatch per list, not per value. ascii goes line by line.
+// Speed (issue 4): read_ply maps the file (file_view.h) instead of copying it. Binary vertex
+// elements without list properties (nearly every file) have fixed-size records. The common
+// layout, float32 x/y/z[/nx/ny/nz] as adjacent triples in native byte order and optional uchar
+// red/green/blue, is appended to the output arrays straight from the records (no zero-fill, no
+// conversion), and the NaN/Inf/zero-normal checks are bit tests over each block just written;
+// check_vertex, which builds the messages, runs only on a block where a test fails, so errors are
+// those of the general path. Other fixed layouts are decoded column by column, one tight loop per
+// property whose type and byte order are template parameters; there is no per-value dispatch.
+// Faces and records with lists are walked record by record, with one type dispatch per list, not
+// per value. ascii goes line by line.
 //
 // An element count of 0 is not an error here: a file with no vertices yields an empty cloud, and
 // the caller decides whether that is acceptable.
@@ -660,6 +665,14 @@ struct RecordIterator {
     RecordIterator before = *this;
     at += stride;
     return before;
+  }
+  RecordIterator& operator--() {
+    at -= stride;
+    return *this;
+  }
+  RecordIterator& operator+=(difference_type k) {
+    at += k * static_cast<difference_type>(stride);
+    return *this;
   }
   friend difference_type operator-(const RecordIterator& a, const RecordIterator& b) {
     return (a.at - b.at) / static_cast<difference_type>(a.stride);

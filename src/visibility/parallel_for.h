@@ -24,7 +24,9 @@ void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
   };
-  if (threads <= 0) {
+  // An arena of our own only when asked for fewer (or more) threads than the current one has:
+  // making one costs about as much as a small view's whole pass.
+  if (threads <= 0 || threads == tbb::this_task_arena::max_concurrency()) {
     run();
   } else {
     tbb::task_arena arena(threads);

@@ -1,0 +1,178 @@
+// `pointvis visible --cameras / --colmap`: one mask per view, equal to what a single-view run
+// writes for the same camera, the view counts that add them up, and the usage errors.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "pointvis/pointvis.h"
+#include "test_support.h"
+
+namespace pointvis {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string quote(const std::string& s) {
+  std::string r = "'";
+  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return r + "'";
+}
+int pointvis_cli(const std::string& args, std::string* output = nullptr) {
+  return test::run_command(quote(test::cli_path()) + " " + args, output);
+}
+
+std::vector<std::uint8_t> text_mask(const std::string& path) {
+  std::vector<std::uint8_t> mask;
+  for (char c : test::read_text(path))
+    if (c == '0' || c == '1') mask.push_back(c == '1');
+  return mask;
+}
+std::vector<std::uint8_t> bits_mask(const std::string& path, std::size_t n) {
+  const std::string bytes = test::read_text(path);
+  EXPECT_EQ(bytes.size(), (n + 7) / 8) << path;
+  std::vector<std::uint8_t> mask(n);
+  for (std::size_t i = 0; i < n && i / 8 < bytes.size(); ++i)
+    mask[i] = (static_cast<unsigned char>(bytes[i / 8]) >> (i % 8)) & 1;
+  return mask;
+}
+
+// Four cameras around Spot, in both forms of the camera JSON.
+std::vector<Camera> ring_cameras(const PointCloud& cloud) {
+  const Bounds b = bounding_box(cloud.positions);
+  const Vec3d c = 0.5 * (to_double(b.min) + to_double(b.max));
+  std::vector<Camera> cams;
+  for (int k = 0; k < 4; ++k) {
+    LookAt la;
+    la.eye = c + Vec3d{2.5 * std::sin(1.6 * k), 0.6, 2.5 * std::cos(1.6 * k)};
+    la.target = c;
+    la.width = 160 + 16 * k;
+    la.height = 120;
+    cams.push_back(make_look_at_camera(la));
+  }
+  return cams;
+}
+
+TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
+  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
+  test::TempDir dir;
+  const std::string model = test::data_path("spot.ply");
+  const PointCloud cloud = read_point_cloud(model);
+  const std::vector<Camera> cams = ring_cameras(cloud);
+  std::string list = "[";
+  for (std::size_t k = 0; k < cams.size(); ++k) list += (k ? "," : "") + camera_to_json(cams[k]);
+  test::write_text(dir.file("cams.json"), list + "]");
+
+  for (const char* mode : {"surface", "pixel"}) {
+    SCOPED_TRACE(mode);
+    std::string folder = "views-";
+    folder.append(mode);
+    const std::string out = dir.file(folder);
+    std::string log;
+    ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --cameras " + quote(dir.file("cams.json")) + " --out-dir " +
+                               quote(out) + " --view-count " + quote(dir.file("count.txt")) + " --mode " + mode + " -q",
+                           &log),
+              0)
+        << log;
+    std::vector<std::uint32_t> expected_count(cloud.size(), 0);
+    for (std::size_t k = 0; k < cams.size(); ++k) {
+      const std::string cam = dir.file("cam" + std::to_string(k) + ".json");
+      test::write_text(cam, camera_to_json(cams[k]));
+      ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --camera " + quote(cam) + " --mask " + quote(dir.file("one.txt")) +
+                                 " --mode " + mode + " -q",
+                             &log),
+                0)
+          << log;
+      const std::vector<std::uint8_t> single = text_mask(dir.file("one.txt"));
+      char name[32];
+      std::snprintf(name, sizeof name, "view_%04zu.bits", k);
+      const std::vector<std::uint8_t> batch = bits_mask((fs::path(out) / name).string(), cloud.size());
+      ASSERT_EQ(single.size(), cloud.size());
+      std::size_t differ = 0, seen = 0;
+      for (std::size_t i = 0; i < single.size(); ++i) {
+        differ += single[i] != batch[i];
+        seen += batch[i];
+        expected_count[i] += batch[i];
+      }
+      EXPECT_EQ(differ, 0u) << "view " << k;
+      EXPECT_GT(seen, cloud.size() / 10) << "view " << k;
+    }
+    const json views = json::parse(test::read_text((fs::path(out) / "views.json").string()));
+    ASSERT_EQ(views.at("views").size(), cams.size());
+    std::vector<std::uint32_t> count;
+    for (const std::string& line : [&] {
+           std::vector<std::string> lines;
+           std::string text = test::read_text(dir.file("count.txt")), cur;
+           for (char c : text)
+             if (c == '\n') lines.push_back(cur), cur.clear();
+             else cur += c;
+           return lines;
+         }())
+      count.push_back(static_cast<std::uint32_t>(std::stoul(line)));
+    EXPECT_EQ(count, expected_count);
+  }
+}
+
+TEST(CliVisibleBatch, TextMasksColmapCamerasAndAPlyViewCount) {
+  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
+  test::TempDir dir;
+  const std::string model = test::data_path("spot.ply");
+  const PointCloud cloud = read_point_cloud(model);
+  // A COLMAP model of one PINHOLE camera looking at Spot from +z (world-to-camera: identity
+  // rotation, so the camera sits at -t; COLMAP's frame is ours).
+  fs::create_directories(dir.file("colmap"));
+  test::write_text(dir.file("colmap/cameras.txt"), "1 PINHOLE 200 150 180 180 100 75\n");
+  test::write_text(dir.file("colmap/images.txt"), "1 0 1 0 0 0 0 3 1 back.png\n\n2 1 0 0 0 0 0 3 1 front.png\n\n");
+  std::string log;
+  ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --colmap " + quote(dir.file("colmap")) + " --out-dir " +
+                             quote(dir.file("out")) + " --mask-format text --view-count " + quote(dir.file("count.ply")) + " -q",
+                         &log),
+            0)
+      << log;
+  const std::vector<std::uint8_t> a = text_mask(dir.file("out/view_0000.mask"));
+  const std::vector<std::uint8_t> b = text_mask(dir.file("out/view_0001.mask"));
+  ASSERT_EQ(a.size(), cloud.size());
+  ASSERT_EQ(b.size(), cloud.size());
+  const json views = json::parse(test::read_text(dir.file("out/views.json")));
+  EXPECT_EQ(views.at("views").at(0).at("name"), "back.png");
+  EXPECT_EQ(views.at("views").at(1).at("name"), "front.png");
+  // Two opposite views of a closed model: a point seen by both lies on the silhouette, so few are.
+  std::size_t both = 0, any = 0;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    both += a[i] && b[i];
+    any += a[i] || b[i];
+  }
+  EXPECT_GT(any, cloud.size() / 4);
+  EXPECT_LT(both * 10, any);
+  const PointCloud counted = read_point_cloud(dir.file("count.ply"));
+  const auto it = std::find_if(counted.extra.begin(), counted.extra.end(), [](const ScalarAttribute& e) { return e.name == "view_count"; });
+  ASSERT_NE(it, counted.extra.end());
+  for (std::size_t i = 0; i < a.size(); ++i) ASSERT_EQ(it->values[i], a[i] + b[i]) << i;
+}
+
+TEST(CliVisibleBatch, UsageErrorsNameTheProblem) {
+  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
+  test::TempDir dir;
+  const std::string model = quote(test::data_path("spot.ply"));
+  test::write_text(dir.file("cams.json"), "[]");
+  std::string log;
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("cams.json")), &log), 2);
+  EXPECT_NE(log.find("--out-dir"), std::string::npos) << log;
+  // Bad camera files are bad input (exit 3), named with what is wrong.
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("cams.json")) + " --out-dir " + quote(dir.file("o")), &log), 3);
+  EXPECT_NE(log.find("empty"), std::string::npos) << log;
+  EXPECT_EQ(pointvis_cli("visible " + model + " --out-dir " + quote(dir.file("o")) + " --eye 0,0,3", &log), 2);
+  EXPECT_NE(log.find("--cameras"), std::string::npos) << log;
+  test::write_text(dir.file("bad.json"), "[{\"width\": 10}]");
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("bad.json")) + " --out-dir " + quote(dir.file("o")), &log), 3)
+      << log;
+  EXPECT_NE(log.find("height"), std::string::npos) << log;
+  EXPECT_EQ(pointvis_cli("visible " + model + " --colmap " + quote(dir.file("nowhere")) + " --out-dir " + quote(dir.file("o")), &log), 3)
+      << log;
+}
+
+}  // namespace
+}  // namespace pointvis
