@@ -63,7 +63,10 @@ TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
   const PointCloud cloud = read_point_cloud(model);
   const std::vector<Camera> cams = ring_cameras(cloud);
   std::string list = "[";
-  for (std::size_t k = 0; k < cams.size(); ++k) list += (k ? "," : "") + camera_to_json(cams[k]);
+  for (std::size_t k = 0; k < cams.size(); ++k) {
+    if (k) list += ",";
+    list += camera_to_json(cams[k]);
+  }
   test::write_text(dir.file("cams.json"), list + "]");
 
   for (const char* mode : {"surface", "pixel"}) {
