@@ -31,22 +31,23 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
   const double extent = std::max({double(bb.max.x) - bb.min.x, double(bb.max.y) - bb.min.y, double(bb.max.z) - bb.min.z});
   // One cube over the box keeps the cells cubic, so the curve treats the axes alike.
   const double scale = extent > 0 && std::isfinite(extent) ? (double((1u << 21) - 1)) / extent : 0.0;
-  std::vector<std::uint64_t> code(n);
   auto cell = [&](float v, float lo) {
     const double c = (double(v) - lo) * scale;
     return static_cast<std::uint64_t>(std::clamp(c, 0.0, double((1u << 21) - 1)));
   };
+  // (code, index) pairs sorted directly: comparing contiguous pairs is several times faster than
+  // sorting indices through a lookup, and the index breaks ties, so the order is deterministic.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Vec3f p = positions[i];
-      code[i] = spread_bits(cell(p.x, bb.min.x)) | spread_bits(cell(p.y, bb.min.y)) << 1 | spread_bits(cell(p.z, bb.min.z)) << 2;
+      keyed[i] = {spread_bits(cell(p.x, bb.min.x)) | spread_bits(cell(p.y, bb.min.y)) << 1 | spread_bits(cell(p.z, bb.min.z)) << 2,
+                  static_cast<std::uint32_t>(i)};
     }
   });
+  std::sort(keyed.begin(), keyed.end());
   std::vector<std::uint32_t> order(n);
-  for (std::size_t i = 0; i < n; ++i) order[i] = static_cast<std::uint32_t>(i);
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) {
-    return code[a] != code[b] ? code[a] < code[b] : a < b;
-  });
+  for (std::size_t j = 0; j < n; ++j) order[j] = keyed[j].second;
   return order;
 }
 

@@ -40,7 +40,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // few enough that two threads share a 100k-point view evenly.
 constexpr std::size_t kGrain = 8192;
 constexpr std::size_t kPrefetchAhead = 16;
-// Pass 2 visits pixels instead of points when the cloud's box covers at most this many pixels per
+// Pass 2 visits pixels instead of points when the cloud covers at most this many pixels per
 // candidate point (taken as half the points, the other half being back points). Measured with
 // bench/visible_mask_bench.cpp: at 1024^2 the per-point pass wins on the 100k-point dragon (~8
 // pixels per candidate), the sweep on a million points (~1); docs/performance.md.
@@ -107,25 +107,28 @@ void fill_huge(std::vector<T>& v, std::size_t n, T value) {
   v.assign(n, value);
 }
 
-// An upper bound on the pixels the points can land in, from the bounding box's corners: the
-// whole image when a corner is behind the camera or the lens is distorted.
-std::size_t screen_area_bound(const Camera& camera, std::span<const Vec3f> positions) {
+// Roughly how many pixels the points cover: the screen rectangle of an evenly strided sample of
+// them (the whole image when a sample point is behind the camera). It only picks the faster of
+// two passes that give the same answer, so an estimate is enough, and a bounding box of every
+// point would cost as much as a small view.
+std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> positions) {
   const std::size_t all = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
-  if (positions.empty() || camera.distortion.any()) return all;
-  const Bounds b = bounding_box(positions);
-  double u0 = 1e300, u1 = -1e300, v0 = 1e300, v1 = -1e300;
-  for (int k = 0; k < 8; ++k) {
-    const Vec3d corner{k & 1 ? b.max.x : b.min.x, k & 2 ? b.max.y : b.min.y, k & 4 ? b.max.z : b.min.z};
-    const ImagePoint ip = project(camera, corner);
-    if (!(ip.depth > 0)) return all;
-    u0 = std::min(u0, ip.u);
-    u1 = std::max(u1, ip.u);
-    v0 = std::min(v0, ip.v);
-    v1 = std::max(v1, ip.v);
+  if (positions.empty()) return all;
+  const ProjectionMatrix P = projection_matrix(camera);
+  constexpr std::size_t kSamples = 1024;
+  const std::size_t step = std::max<std::size_t>(1, positions.size() / kSamples);
+  float u0 = std::numeric_limits<float>::infinity(), u1 = -u0, v0 = u0, v1 = -u0;
+  for (std::size_t i = 0; i < positions.size(); i += step) {
+    float u, v, z;
+    if (!project_image(P, positions[i], u, v, z)) return all;
+    u0 = std::min(u0, u);
+    u1 = std::max(u1, u);
+    v0 = std::min(v0, v);
+    v1 = std::max(v1, v);
   }
-  const double w = std::clamp(u1, 0.0, double(camera.width)) - std::clamp(u0, 0.0, double(camera.width));
-  const double h = std::clamp(v1, 0.0, double(camera.height)) - std::clamp(v0, 0.0, double(camera.height));
-  return static_cast<std::size_t>((w + 1) * (h + 1));
+  const auto clamp_w = [&](float x) { return std::clamp(static_cast<double>(x), 0.0, double(camera.width)); };
+  const auto clamp_h = [&](float y) { return std::clamp(static_cast<double>(y), 0.0, double(camera.height)); };
+  return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
 void prepare_scratch(VisibilityScratch& s, int width, int height, std::size_t points, bool surface) {
@@ -646,7 +649,7 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
   using WinnerPass = VisibilitySettings::WinnerPass;
   v.sweep = s.stages.depth && (s.winner_pass == WinnerPass::pixels ||
                                (s.winner_pass == WinnerPass::automatic &&
-                                static_cast<double>(screen_area_bound(camera, points.positions)) <=
+                                static_cast<double>(screen_area_estimate(camera, points.positions)) <=
                                     kSweepPixelsPerPoint * 0.5 * static_cast<double>(points.size())));
   // Pixel mode with the sweep needs nothing per point after pass 1: skipping those writes saves
   // 8 bytes of memory traffic per point.
