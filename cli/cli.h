@@ -164,8 +164,11 @@ void write_json_file(const std::string& path, const nlohmann::json& value);
 std::string format_ms(double ms);
 /// Normals for the visibility stages: the cloud's own, or (unless `estimate` is false) estimated
 /// from its 16 nearest neighbours, oriented consistently outward (normals.h), with a note on `err`
-/// unless `quiet`. Empty when the cloud has none and estimation is off.
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err);
+/// unless `quiet`, then turned piece by piece to face the `cameras` where they face away from
+/// what those cameras see (orient_pieces_toward_views: an open scan's orientation is otherwise a
+/// guess). Empty when the cloud has none and estimation is off.
+std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
+                                          std::span<const Camera> cameras);
 
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);

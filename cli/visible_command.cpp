@@ -48,7 +48,7 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   PointCloud cloud = read_point_cloud(o.input);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   const VisibilitySettings settings = settings_from(o, stages);
-  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err);
+  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
   PointsView points = view(cloud);
   points.normals = normals;
   std::vector<std::uint8_t> visible(cloud.size());
@@ -138,7 +138,12 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   if (cameras.empty()) throw UsageError("the camera list is empty");
   for (const NamedCamera& c : cameras) validate_camera(c.camera);
   PointCloud cloud = read_point_cloud(o.input);
-  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err);
+  // Estimated normals are checked against up to 16 of the views, spread over the list: enough
+  // votes to orient each piece, at a small fraction of the batch's time.
+  std::vector<Camera> voters;
+  const std::size_t stride = std::max<std::size_t>(1, cameras.size() / 16);
+  for (std::size_t k = 0; k < cameras.size(); k += stride) voters.push_back(cameras[k].camera);
+  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, voters);
   VisibilitySettings settings = settings_from(o, stages);
   // The spacing is the cloud's, so it is estimated once, in file order (what a single-view run
   // estimates too, so both give the same masks).

@@ -10,12 +10,15 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <span>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/colmap.h"
+#include "pointvis/colorize.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
@@ -311,6 +314,247 @@ py::array estimate_normals(const py::object& points, int k, const py::object& se
   return rows3_to_numpy(std::move(estimate.normals), py::dtype::of<float>(), sizeof(float));
 }
 
+// ---- colouring from photos (colorize.h, colmap.h) ------------------------------------------------
+
+py::dict camera_entry(const pointvis::ColmapImage& e) {
+  py::dict d;
+  d["name"] = e.name;
+  d["image_id"] = e.image_id;
+  d["camera_id"] = e.camera_id;
+  d["model"] = e.model;
+  d["camera"] = py::cast(e.camera);
+  return d;
+}
+
+py::list read_colmap(const std::string& dir) {
+  pointvis::ColmapModel model;
+  {
+    py::gil_scoped_release unlocked;
+    model = pointvis::read_colmap_text(dir);
+  }
+  py::list out;
+  for (const auto& e : model.images) out.append(camera_entry(e));
+  return out;
+}
+
+// An H x W x 3 uint8 array as the library's Image (one copy: Image owns its pixels). Other dtypes
+// are refused rather than cast, so a float image in [0, 1] is not silently read as black.
+pointvis::Image image_from_array(const py::handle& obj, const std::string& name) {
+  py::array a = py::array::ensure(obj);
+  if (!a) {
+    PyErr_Clear();
+    throw py::value_error(name + ": expected an H x W x 3 uint8 array, got " +
+                          std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  if (a.ndim() != 3 || a.shape(2) != 3)
+    throw py::value_error(name + ": expected shape (H, W, 3), got " + shape_text(a));
+  if (!a.dtype().is(py::dtype::of<std::uint8_t>()))
+    throw py::value_error(name + ": expected dtype uint8, got " + std::string(py::str(a.dtype())));
+  const auto c = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+  pointvis::Image image;
+  image.height = static_cast<int>(a.shape(0));
+  image.width = static_cast<int>(a.shape(1));
+  image.rgb.assign(c.data(), c.data() + c.size());
+  return image;
+}
+
+pointvis::ColorizeSettings colorize_settings(int margin, double k, double border, std::array<int, 3> unseen_color,
+                                             bool flag_unseen, int threads) {
+  if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
+  for (int v : unseen_color)
+    if (v < 0 || v > 255) throw py::value_error("unseen_color: expected three integers in [0, 255], got " + std::to_string(v));
+  pointvis::ColorizeSettings s;  // the CLI's defaults: margin 2, window k 20, border 1 px, magenta
+  s.occlusion_margin_px = margin;
+  s.visibility.window.k = k;
+  s.visibility.threads = threads;
+  s.border_px = border;
+  s.unseen_color = {static_cast<std::uint8_t>(unseen_color[0]), static_cast<std::uint8_t>(unseen_color[1]),
+                    static_cast<std::uint8_t>(unseen_color[2])};
+  s.flag_unseen = flag_unseen;
+  return s;
+}
+
+// The cloud colorize() gets. Given normals are used as they are (back-point removal on, as the
+// library's contract says for oriented normals). normals=None with `estimate`: estimate_normals
+// with its defaults, and the settings' back-point stage turned off, since estimated normals of an
+// open scan may face away from the cameras (consistent_outward picks the side by a vote, see
+// normals.h): they then serve the weight |cos theta| alone, which ignores the sign (colorize.h,
+// step 5). The point spacing is estimated once for all views instead of once per view (same
+// value). Called without the GIL; `storage` owns estimated normals.
+pointvis::PointsView colorize_view(std::span<const Vec3f> positions, std::span<const Vec3f> given, bool given_none,
+                                   std::span<const Rgb8> colors, bool estimate, pointvis::ColorizeSettings& settings,
+                                   std::vector<Vec3f>& storage) {
+  std::span<const Vec3f> normals = given;
+  if (given_none && estimate && !positions.empty()) {
+    storage = pointvis::estimate_normals(positions).normals;
+    normals = storage;
+    settings.visibility.stages.back_points = false;
+  }
+  if (settings.visibility.point_spacing == 0 && positions.size() > 1)
+    settings.visibility.point_spacing = pointvis::estimate_point_spacing(positions);
+  return {positions, normals, colors};
+}
+
+py::dict view_stats(const pointvis::ColorizeViewStats& s) {
+  py::dict d;
+  d["visible"] = s.visible;
+  d["coloured"] = s.coloured;
+  d["near_border"] = s.near_border;
+  d["occlusion_edge"] = s.occlusion_edge;
+  d["ms"] = s.ms;
+  return d;
+}
+
+py::dict colorize_result(pointvis::ColorizeResult&& r, py::list per_view) {
+  py::dict out;
+  const auto n = static_cast<py::ssize_t>(r.views.size());
+  out["colors"] = rows3_to_numpy(std::move(r.colors), py::dtype::of<std::uint8_t>(), 1);
+  py::array_t<std::uint16_t> views(n);
+  if (n > 0) std::memcpy(views.mutable_data(), r.views.data(), r.views.size() * sizeof(std::uint16_t));
+  py::array_t<bool> coloured(n);
+  bool* dst = coloured.mutable_data();
+  for (py::ssize_t i = 0; i < n; ++i) dst[i] = r.coloured[static_cast<std::size_t>(i)] != 0;
+  out["views"] = views;
+  out["coloured"] = coloured;
+  out["coloured_count"] = r.coloured_count;
+  out["per_view"] = per_view;
+  out["warnings"] = py::cast(r.warnings);
+  return out;
+}
+
+py::dict colorize(const py::object& points, const py::list& cameras, const py::list& images, const py::object& normals,
+                  const py::object& colors, bool estimate_normals, int margin, double k, double border,
+                  std::array<int, 3> unseen_color, bool flag_unseen, int threads) {
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+  pointvis::ColorizeSettings settings = colorize_settings(margin, k, border, unseen_color, flag_unseen, threads);
+  if (cameras.size() != images.size())
+    throw py::value_error("cameras and images: expected one image per camera, got " + std::to_string(cameras.size()) +
+                          " cameras and " + std::to_string(images.size()) + " images");
+  std::vector<pointvis::Camera> cams;
+  std::vector<pointvis::Image> imgs;
+  cams.reserve(cameras.size());
+  imgs.reserve(images.size());
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    const std::string index = std::to_string(i);
+    if (!py::isinstance<pointvis::Camera>(cameras[i]))
+      throw py::type_error("cameras[" + index + "]: expected a pointvis.Camera, got " +
+                           std::string(py::str(py::type::of(cameras[i]).attr("__name__"))));
+    cams.push_back(cameras[i].cast<pointvis::Camera>());
+    imgs.push_back(image_from_array(images[i], "images[" + index + "]"));
+    const pointvis::Camera& cam = cams.back();
+    const pointvis::Image& img = imgs.back();
+    if (img.width != cam.width || img.height != cam.height)
+      throw py::value_error("images[" + index + "]: expected shape (" + std::to_string(cam.height) + ", " +
+                            std::to_string(cam.width) + ", 3), the size of cameras[" + index + "] (" +
+                            std::to_string(cam.width) + "x" + std::to_string(cam.height) + "), got " +
+                            shape_text(py::array::ensure(images[i])));
+  }
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const std::span<const Rgb8> rgb = as_rgb8(c);
+  const bool given_none = normals.is_none();
+  pointvis::ColorizeResult result;
+  {
+    py::gil_scoped_release unlocked;
+    std::vector<Vec3f> estimated;
+    const pointvis::PointsView view = colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated);
+    result = pointvis::colorize(view, cams, imgs, settings);
+  }
+  py::list per_view;
+  for (const auto& s : result.per_view) per_view.append(view_stats(s));
+  return colorize_result(std::move(result), per_view);
+}
+
+// The CLI's `colorize` without the file at either end: the model and the photos are read the way
+// cli/colorize_command.cpp reads them (photo = images_dir / NAME, one at a time; a missing photo is
+// an error unless skip_missing, which skips it with a warning; a photo of another size than its
+// camera is an error), each view added with add_view_colors, then finish_colors.
+struct ViewRecord {
+  std::string name;
+  int image_id = 0;
+  bool skipped = false;
+  pointvis::ColorizeViewStats stats;
+};
+
+py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir, const std::string& images_dir,
+                         const py::object& normals, const py::object& colors, bool estimate_normals, int margin,
+                         double k, double border, std::array<int, 3> unseen_color, bool flag_unseen, bool skip_missing,
+                         int threads) {
+  namespace fs = std::filesystem;
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+  pointvis::ColorizeSettings settings = colorize_settings(margin, k, border, unseen_color, flag_unseen, threads);
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const std::span<const Rgb8> rgb = as_rgb8(c);
+  const bool given_none = normals.is_none();
+  pointvis::ColorizeResult result;
+  std::vector<ViewRecord> records;
+  std::vector<std::string> warnings;
+  {
+    py::gil_scoped_release unlocked;
+    std::error_code ec;
+    if (!fs::is_directory(images_dir, ec))
+      pointvis::throw_bad_input(pointvis::in_file(images_dir),
+                                "not a folder; expected the folder holding the photos named in images.txt");
+    const pointvis::ColmapModel model = pointvis::read_colmap_text(colmap_dir);
+    if (model.images.empty())
+      pointvis::throw_bad_input(pointvis::in_file((fs::path(model.directory) / "images.txt").string()),
+                                "lists no images; expected at least one registered image");
+    std::vector<Vec3f> estimated;
+    const pointvis::PointsView view = colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated);
+    pointvis::ColorAccumulator acc = pointvis::make_color_accumulator(positions.size());
+    for (std::size_t v = 0; v < model.images.size(); ++v) {
+      const pointvis::ColmapImage& entry = model.images[v];
+      ViewRecord& record = records.emplace_back();
+      record.name = entry.name;
+      record.image_id = entry.image_id;
+      const std::string path = (fs::path(images_dir) / entry.name).string();
+      if (skip_missing && !fs::is_regular_file(path, ec)) {
+        warnings.push_back("skipped image " + std::to_string(entry.image_id) + ": " + path + " does not exist");
+        record.skipped = true;
+        continue;
+      }
+      const pointvis::Image image = pointvis::read_image(path);
+      if (image.width != entry.camera.width || image.height != entry.camera.height)
+        pointvis::throw_bad_input(pointvis::in_file(path),
+                                  "is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
+                                      " pixels; expected " + std::to_string(entry.camera.width) + "x" +
+                                      std::to_string(entry.camera.height) + " as camera " +
+                                      std::to_string(entry.camera_id) +
+                                      " of the COLMAP model says (photos resized after the reconstruction?)");
+      record.stats = pointvis::add_view_colors(acc, view, entry.camera, image, settings, v);
+    }
+    result = pointvis::finish_colors(acc, view, settings);
+  }
+  py::list per_view;
+  for (const auto& r : records) {
+    py::dict d = view_stats(r.stats);
+    d["name"] = r.name;
+    d["image_id"] = r.image_id;
+    d["skipped"] = r.skipped;
+    per_view.append(d);
+  }
+  for (auto& w : result.warnings) warnings.push_back(std::move(w));
+  result.warnings = std::move(warnings);
+  return colorize_result(std::move(result), per_view);
+}
+
+void write_cloud(const std::string& path, const py::object& points, const py::object& normals, const py::object& colors) {
+  const Rows3<float> p = as_rows3<float>(points, "points");
+  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
+  const std::span<const Rgb8> rgb = as_rgb8(c);
+  py::gil_scoped_release unlocked;
+  pointvis::PointCloud cloud;
+  cloud.positions.assign(positions.begin(), positions.end());
+  cloud.normals.assign(given.begin(), given.end());
+  cloud.colors.assign(rgb.begin(), rgb.end());
+  pointvis::write_point_cloud(path, cloud);
+}
+
 }  // namespace
 
 PYBIND11_MODULE(pointvis, m) {
@@ -398,4 +642,32 @@ PYBIND11_MODULE(pointvis, m) {
         py::arg("radius") = 0.0, py::arg("threads") = 0,
         "PCA normals over the k nearest neighbours (N x 3 float32). sensor=(x, y, z): normals face it; "
         "otherwise consistently oriented outward.");
+
+  m.def("read_colmap", &read_colmap, py::arg("dir"),
+        "Cameras of a COLMAP text model (read_colmap_text: DIR/cameras.txt and DIR/images.txt, or DIR/sparse/0, "
+        "DIR/0, DIR/sparse). Returns a list, in images.txt order, of dicts: name, image_id, camera_id, model, "
+        "camera (pointvis.Camera).");
+  m.def("colorize", &colorize, py::arg("points"), py::arg("cameras"), py::arg("images"),
+        py::arg("normals") = py::none(), py::arg("colors") = py::none(), py::arg("estimate_normals") = true,
+        py::arg("margin") = 2, py::arg("k") = 20.0, py::arg("border") = 1.0,
+        py::arg("unseen_color") = std::array<int, 3>{255, 0, 255}, py::arg("flag_unseen") = false,
+        py::arg("threads") = 0,
+        "Colours the points from photos: cameras[i] (pointvis.Camera) took images[i] (H x W x 3 uint8, the "
+        "camera's size). Each point takes the weighted mean (linear light) of the photos whose camera sees it "
+        "(surface-mode visibility), skipping occlusion edges (margin pixels) and the image border (border "
+        "pixels). normals: used as given (back points removed); None with estimate_normals: estimated for "
+        "the weight only. colors: the cloud's own, kept by unseen points unless flag_unseen. Returns a dict: "
+        "colors (N x 3 uint8), views (N uint16), coloured (N bool), coloured_count, per_view, warnings.");
+  m.def("colorize_colmap", &colorize_colmap, py::arg("points"), py::arg("colmap_dir"), py::arg("images_dir"),
+        py::arg("normals") = py::none(), py::arg("colors") = py::none(), py::arg("estimate_normals") = true,
+        py::arg("margin") = 2, py::arg("k") = 20.0, py::arg("border") = 1.0,
+        py::arg("unseen_color") = std::array<int, 3>{255, 0, 255}, py::arg("flag_unseen") = false,
+        py::arg("skip_missing") = false, py::arg("threads") = 0,
+        "colorize() with the cameras of a COLMAP text model and the photos images_dir/NAME, read one at a "
+        "time, as `pointvis colorize` does (a missing photo is an error unless skip_missing; a photo of "
+        "another size than its camera is an error). Same dict; per_view also has name, image_id, skipped.");
+  m.def("write", &write_cloud, py::arg("path"), py::arg("points"), py::arg("normals") = py::none(),
+        py::arg("colors") = py::none(),
+        "Writes a point cloud by extension (write_point_cloud: .ply binary, .xyz/.txt text), atomically "
+        "(a temporary file beside the target, then renamed).");
 }

@@ -11,6 +11,7 @@
 #include <span>
 #include <vector>
 
+#include "pointvis/camera.h"
 #include "pointvis/vec.h"
 
 namespace pointvis {
@@ -80,6 +81,9 @@ struct NormalEstimate {
   /// perpendicular to the line when they lie on one; +z when that direction is zero.
   /// consistent_outward may then flip it to agree with its neighbours.
   std::size_t degenerate = 0;
+  /// consistent_outward only (empty otherwise): per point, the connected piece of the neighbour
+  /// graph it was oriented with, numbered from 0. A piece's normals flip together or not at all.
+  std::vector<std::uint32_t> piece;
 };
 
 /// For every point p: the k nearest neighbours (limited by `radius`) through a KD-tree built over
@@ -91,6 +95,18 @@ struct NormalEstimate {
 /// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or 2^32 - 1 points or more;
 /// Error(bad_input) at file "<positions>", element "point" i, for a NaN or infinite coordinate.
 NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {});
+
+/// The sign check consistent_outward cannot make on an open surface (a wall, a room, terrain):
+/// its vote "away from the box centre" turns a wall seen from the front to face away when the
+/// box centre lies in front of it, and then back-point removal hides the whole wall. For every
+/// camera, the points that are nearest in their pixel (a point depth buffer without back-point
+/// removal) vote per piece: +1 when the normal faces that camera, -1 when not. A piece with more
+/// -1 than +1 votes is flipped as a whole. On a closed object the visible points face the camera
+/// when the normals face outward, so a correctly oriented object is left alone. `piece` is
+/// NormalEstimate::piece. Returns the number of points flipped. Throws as compute_visible_mask for
+/// a bad camera, and Error(bad_argument) for spans of unequal length.
+std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::span<Vec3f> normals,
+                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras);
 
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and
 /// points at the viewpoint are left as they are. Spans of unequal length are a programmer error.

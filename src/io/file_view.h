@@ -1,9 +1,9 @@
 // Internal: a whole file as read-only bytes, for parsers that only look at them once (src/io/).
 //
 // Why not read_file_bytes: copying a file out of the page cache into fresh memory costs a page
-// fault per 4 KiB of the destination plus the copy, and std::vector zero-fills it first; for a
-// 27 MB PLY that was most of the load time. Mapping the file read-only with MAP_POPULATE makes
-// the page-cache pages themselves the bytes (about 10x faster here, issue 4).
+// fault per 4 KiB of the destination plus the copy, and std::vector zero-fills it first. Mapping
+// the file read-only with MAP_POPULATE makes the page-cache pages themselves the bytes: for a
+// 27 MB file, about 2 ms against 15-30 ms for a one-off read into new memory (issue 4).
 //
 // Regular files are mapped; pipes, character devices, empty files, and systems where mmap fails
 // fall back to read_file_bytes. Errors are those of read_file_bytes: Error(bad_input) naming the

@@ -248,7 +248,9 @@ Adjacency symmetric_adjacency(std::span<const std::uint32_t> lists, std::size_t 
 // tree at the point of largest z with its normal up; we instead turn each piece as a whole so that
 // most of its normals face away from the box centre, a vote that one stray top point cannot lose.
 void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> normals, const Adjacency& graph,
-                         Vec3d center) {
+                         Vec3d center, std::vector<std::uint32_t>& piece_of) {
+  piece_of.assign(positions.size(), 0);
+  std::uint32_t pieces = 0;
   struct Edge {
     float cost;
     std::uint32_t node, parent;
@@ -285,6 +287,8 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
     }
     if (outward_votes < 0)
       for (std::uint32_t i : piece) normals[i] = -normals[i];
+    for (std::uint32_t i : piece) piece_of[i] = pieces;
+    ++pieces;
   }
 }
 
@@ -354,7 +358,7 @@ NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSe
   if (consistent) {
     const Adjacency graph = symmetric_adjacency(graph_lists, positions.size());
     graph_lists = {};
-    orient_consistently(positions, estimate.normals, graph, orienter.reference);
+    orient_consistently(positions, estimate.normals, graph, orienter.reference, estimate.piece);
   }
   return estimate;
 }

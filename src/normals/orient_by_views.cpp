@@ -1,0 +1,44 @@
+// Orienting consistently oriented pieces by what cameras see (normals.h, orient_pieces_toward_views).
+#include "pointvis/error.h"
+#include "pointvis/normals.h"
+#include "pointvis/visibility.h"
+
+namespace pointvis {
+
+std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::span<Vec3f> normals,
+                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras) {
+  if (normals.size() != positions.size() || piece.size() != positions.size())
+    throw_bad_argument("orient_pieces_toward_views: " + std::to_string(positions.size()) + " positions, " +
+                       std::to_string(normals.size()) + " normals and " + std::to_string(piece.size()) +
+                       " piece ids; expected one of each per point");
+  if (positions.empty() || cameras.empty()) return 0;
+  std::uint32_t pieces = 0;
+  for (std::uint32_t p : piece) pieces = std::max(pieces, p + 1);
+  std::vector<std::int64_t> votes(pieces, 0);
+  // Depth winners only: back points must not be removed here, since their sign is in question.
+  VisibilitySettings s;
+  s.mode = VisibilityMode::pixel;
+  s.stages.back_points = false;
+  s.stages.window = false;
+  VisibilityScratch scratch;
+  std::vector<std::uint8_t> nearest(positions.size());
+  const PointsView points{positions, {}, {}};
+  for (const Camera& camera : cameras) {
+    compute_visible_mask(camera, points, s, nearest, scratch);
+    const TowardsCamera towards = towards_camera(camera);
+    for (std::size_t i = 0; i < positions.size(); ++i)
+      if (nearest[i]) {
+        const float facing = dot(normals[i], towards(positions[i]));
+        votes[piece[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
+      }
+  }
+  std::size_t flipped = 0;
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (votes[piece[i]] < 0) {
+      normals[i] = -normals[i];
+      ++flipped;
+    }
+  return flipped;
+}
+
+}  // namespace pointvis
