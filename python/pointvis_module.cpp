@@ -138,12 +138,17 @@ pointvis::GapMode gaps_from_name(const std::string& gaps) {
 
 // The normals the visibility call gets, as the CLI's normals_for_visibility (cli/common.cpp)
 // chooses them: the caller's when given; else, with `estimate`, estimate_normals with its defaults
-// (16 nearest neighbours, consistently outward), so that back-point removal (paper 2.4) runs; else
-// none, and that stage is skipped. Called without the GIL; `storage` owns estimated normals.
+// (16 nearest neighbours, consistently outward), each piece then turned to face `camera` where it
+// faces away from what the camera sees (orient_pieces_toward_views: an open scan's side is
+// otherwise a guess), so that back-point removal (paper 2.4) runs; else none, and that stage is
+// skipped. Called without the GIL; `storage` owns estimated normals.
 std::span<const Vec3f> normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
-                                              bool given_none, bool estimate, std::vector<Vec3f>& storage) {
+                                              bool given_none, bool estimate, std::vector<Vec3f>& storage,
+                                              const pointvis::Camera& camera) {
   if (!given_none || !estimate || positions.empty()) return given;
-  storage = pointvis::estimate_normals(positions).normals;
+  pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
+  pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, {&camera, 1});
+  storage = std::move(e.normals);
   return storage;
 }
 
@@ -184,7 +189,7 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
     py::gil_scoped_release unlocked;
     std::vector<Vec3f> estimated;
     const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
                                     {}};
     pointvis::compute_visible_mask(camera, view, settings, mask, thread_scratch());
   }
@@ -205,7 +210,7 @@ py::array_t<bool> visible_reference(const py::object& points, const pointvis::Ca
     py::gil_scoped_release unlocked;
     std::vector<Vec3f> estimated;
     const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
                                     {}};
     result = pointvis::compute_visibility(camera, view, settings);
   }
@@ -262,7 +267,7 @@ py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camer
     py::gil_scoped_release unlocked;
     std::vector<Vec3f> estimated;
     const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated),
+                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
                                     rgb};
     const pointvis::VisibilityResult result = pointvis::compute_visibility(camera, view, settings);
     frame = pointvis::make_framebuffer(camera, look.background);

@@ -99,8 +99,9 @@ NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSe
 /// The sign check consistent_outward cannot make on an open surface (a wall, a room, terrain):
 /// its vote "away from the box centre" turns a wall seen from the front to face away when the
 /// box centre lies in front of it, and then back-point removal hides the whole wall. For every
-/// camera, the points that are nearest in their pixel (a point depth buffer without back-point
-/// removal) vote per piece: +1 when the normal faces that camera, -1 when not. A piece with more
+/// camera, the points it sees (surface mode without back-point removal, so that the splats keep
+/// far-side points showing through gaps from voting) vote per piece: +1 when the normal faces
+/// that camera, -1 when not. A piece with more
 /// -1 than +1 votes is flipped as a whole. On a closed object the visible points face the camera
 /// when the normals face outward, so a correctly oriented object is left alone. `piece` is
 /// NormalEstimate::piece. Returns the number of points flipped. Throws as compute_visible_mask for

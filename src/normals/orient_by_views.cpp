@@ -15,19 +15,21 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
   std::uint32_t pieces = 0;
   for (std::uint32_t p : piece) pieces = std::max(pieces, p + 1);
   std::vector<std::int64_t> votes(pieces, 0);
-  // Depth winners only: back points must not be removed here, since their sign is in question.
+  // The seen surface without back-point removal (their sign is what is in question): surface
+  // mode's splats close the gaps between sparse front points, through which points of the far
+  // side would otherwise win pixels and vote the wrong way.
   VisibilitySettings s;
-  s.mode = VisibilityMode::pixel;
+  s.mode = VisibilityMode::surface;
   s.stages.back_points = false;
-  s.stages.window = false;
+  s.point_spacing = estimate_point_spacing(positions);
   VisibilityScratch scratch;
-  std::vector<std::uint8_t> nearest(positions.size());
+  std::vector<std::uint8_t> seen(positions.size());
   const PointsView points{positions, {}, {}};
   for (const Camera& camera : cameras) {
-    compute_visible_mask(camera, points, s, nearest, scratch);
+    compute_visible_mask(camera, points, s, seen, scratch);
     const TowardsCamera towards = towards_camera(camera);
     for (std::size_t i = 0; i < positions.size(); ++i)
-      if (nearest[i]) {
+      if (seen[i]) {
         const float facing = dot(normals[i], towards(positions[i]));
         votes[piece[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
       }
