@@ -158,8 +158,9 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
   nlohmann::json rows = nlohmann::json::array();
 
   out << "\n| cloud | points | image | mode | threads | ms (median) | M points/s | depth pass M points/s | "
-         "depth pass / bandwidth bound | window M points/s | surface M points/s | visible | peak bytes/point |\n"
-      << "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
+         "depth pass / bandwidth bound | window M points/s | surface M points/s | visible | bytes/point held | "
+         "peak RSS growth bytes/point |\n"
+      << "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n"
       << std::flush;
   std::sort(counts.begin(), counts.end());
   for (double count : counts) {
