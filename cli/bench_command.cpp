@@ -82,9 +82,13 @@ double read_bandwidth(unsigned threads) {
     for (unsigned t = 0; t < threads; ++t)
       pool.emplace_back([&, t] {
         const std::size_t b = n * t / threads, e = n * (t + 1) / threads;
-        std::uint64_t s = 0;
-        for (std::size_t i = b; i < e; ++i) s += data[i];
-        sink += s;
+        // Eight independent sums, so the loop is bound by memory, not by one addition chain.
+        std::uint64_t s[8] = {};
+        std::size_t i = b;
+        for (; i + 8 <= e; i += 8)
+          for (int k = 0; k < 8; ++k) s[k] += data[i + static_cast<std::size_t>(k)];
+        for (; i < e; ++i) s[0] += data[i];
+        sink += s[0] + s[1] + s[2] + s[3] + s[4] + s[5] + s[6] + s[7];
       });
     for (auto& th : pool) th.join();
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

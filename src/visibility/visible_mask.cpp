@@ -309,6 +309,10 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   for (std::size_t i = 0; i < n; ++i) {
     if (v.s.pixel[i] == kNoPoint) continue;
+    // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
+    // other bands are dismissed here, before the disk's radius is worked out.
+    const float cv = v.s.v[i];
+    if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
     const float z = v.s.depth[i];
     Disk d;
     if (!disk_of(v.s.u[i], v.s.v[i], z, v.splat_radius, v.f, v.ortho, v.w, v.h, d)) continue;
