@@ -36,6 +36,7 @@ struct ColorizeOptions {
   int margin = ColorizeSettings{}.occlusion_margin_px;
   double k = WindowFilterSettings{}.k;
   bool skip_missing = false;
+  bool no_estimate_normals = false;
   bool quiet = false;
 };
 
@@ -65,7 +66,15 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
                     "lists no images; expected at least one registered image");
 
   const bool progress = !o.quiet && stderr_is_terminal(err);
-  const PointsView points = view(cloud);
+  // A scan without normals gets estimated ones, turned piece by piece to face what the photos see
+  // (up to 16 of them vote), so that back-point removal keeps the far side of an object from
+  // taking the colours of its near side. They are used here only; the output keeps the input's.
+  std::vector<Camera> voters;
+  const std::size_t stride = std::max<std::size_t>(1, model.images.size() / 16);
+  for (std::size_t v = 0; v < model.images.size(); v += stride) voters.push_back(model.images[v].camera);
+  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, voters);
+  PointsView points = view(cloud);
+  points.normals = normals;
   ColorAccumulator acc = make_color_accumulator(cloud.size());
   std::vector<std::string> warnings;
   std::size_t used_views = 0;
@@ -146,6 +155,8 @@ CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
       ->capture_default_str();
   cmd->add_flag("--skip-missing", o->skip_missing,
                 "Skip images of the model missing under --images (with a warning) instead of failing");
+  cmd->add_flag("--no-estimate-normals", o->no_estimate_normals,
+                "For a cloud without normals, skip back-point removal instead of estimating normals");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, summary or warnings");
   *run = [o](std::ostream& out, std::ostream& err) { return run_colorize(*o, out, err); };
   return cmd;

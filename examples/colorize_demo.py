@@ -69,32 +69,6 @@ def png_bytes(image):
             chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
 
 
-def write_las(path, positions, scale=1e-4):
-    """LAS 1.2, point format 0 (x y z, no colour; LAS has no normals), offset 0, every point return 1 of 1."""
-    p = np.asarray(positions, dtype=np.float64)
-    q = np.round(p / scale).astype(np.int64)
-    assert np.all(np.abs(q) < 2**31), "coordinates do not fit LAS int32 at this scale"
-    lo, hi = p.min(axis=0), p.max(axis=0)
-    header = b"".join([
-        b"LASF", struct.pack("<HH", 0, 0), bytes(16),                 # signature, source id, encoding, GUID
-        struct.pack("<BB", 1, 2),                                     # version 1.2
-        b"pointvis colorize_demo".ljust(32, b"\0"), b"examples/colorize_demo.py".ljust(32, b"\0"),
-        struct.pack("<HHHII", 1, 2024, 227, 227, 0),                  # day, year, header size, point offset, VLRs
-        struct.pack("<BHI", 0, 20, len(p)),                           # format 0, 20-byte records, count
-        struct.pack("<5I", len(p), 0, 0, 0, 0),                       # points by return
-        struct.pack("<3d", scale, scale, scale), struct.pack("<3d", 0.0, 0.0, 0.0),
-        struct.pack("<6d", hi[0], lo[0], hi[1], lo[1], hi[2], lo[2]),
-    ])
-    assert len(header) == 227
-    rec = np.zeros(len(p), dtype=[("xyz", "<i4", 3), ("intensity", "<u2"), ("bits", "u1"), ("cls", "u1"),
-                                  ("angle", "i1"), ("user", "u1"), ("source", "<u2")])
-    rec["xyz"] = q
-    rec["bits"] = 1 | (1 << 3)                                        # return 1 of 1
-    with open(path, "wb") as f:
-        f.write(header)
-        f.write(rec.tobytes())
-
-
 PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
@@ -390,12 +364,12 @@ def main():
 
     # 3. The grey scan: positions only (LAS point format 0 has neither colours nor normals).
     scan = os.path.join(out, "scan.las")
-    write_las(scan, positions)
+    pointvis.write(scan, positions)  # LAS 1.2 by extension, no colours, no normals
     scan_back = pointvis.read(scan)
     drift = float(np.abs(scan_back["positions"].astype(np.float64) - positions).max())
     assert len(scan_back["positions"]) == len(positions) and drift < 1e-4, drift
     assert scan_back["colors"] is None and scan_back["normals"] is None
-    print(f"grey scan: {scan} (LAS 1.2, point format 0, scale 1e-4; read back: {len(positions)} points, "
+    print(f"grey scan: {scan} (LAS 1.2, point format 0, scale chosen by pointvis.write; read back: {len(positions)} points, "
           f"max position difference {drift:.1e}, no colours, no normals)\n")
 
     # 4a. The one command.
@@ -425,7 +399,7 @@ def main():
     for w in result["warnings"]:
         print(f"  warning: {w}")
     print(f"  {result['coloured_count']} of {len(positions)} points coloured ({py_ms:.0f} ms wall clock)")
-    failures += score("Python pointvis.colorize_colmap (normals estimated, for the weights)", result["colors"],
+    failures += score("Python pointvis.colorize_colmap (normals estimated, as the CLI does)", result["colors"],
                       result["coloured"], truth, is_wall, hidden_all,
                       spot_hidden, seen_wall)
     # For comparison (not part of the exit status): the Python call without normal estimation, as the CLI runs.
@@ -434,7 +408,7 @@ def main():
           plain["colors"], plain["coloured"], truth, is_wall, hidden_all, spot_hidden, seen_wall)
     same = float((np.abs(result["colors"].astype(int) - cli_colors.astype(int)).max(axis=1) <= 1).mean())
     print(f"CLI and Python agree within 1 level on {same:.1%} of points "
-          f"(Python weights by estimated normals, the CLI by none)")
+          f"(both estimate normals the same way)")
 
     # 5. The commands, for a note.
     print("\nCommands run (paste-ready):\n```sh")

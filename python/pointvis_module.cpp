@@ -381,19 +381,23 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
 
 // The cloud colorize() gets. Given normals are used as they are (back-point removal on, as the
 // library's contract says for oriented normals). normals=None with `estimate`: estimate_normals
-// with its defaults, and the settings' back-point stage turned off, since estimated normals of an
-// open scan may face away from the cameras (consistent_outward picks the side by a vote, see
-// normals.h): they then serve the weight |cos theta| alone, which ignores the sign (colorize.h,
-// step 5). The point spacing is estimated once for all views instead of once per view (same
-// value). Called without the GIL; `storage` owns estimated normals.
+// with its defaults, each connected piece then turned to face what up to 16 of the cameras see
+// (orient_pieces_toward_views), as the CLI's colorize does, so back-point removal keeps the far
+// side of an object from taking its near side's colours. The point spacing is estimated once for
+// all views instead of once per view (same value). Called without the GIL; `storage` owns
+// estimated normals.
 pointvis::PointsView colorize_view(std::span<const Vec3f> positions, std::span<const Vec3f> given, bool given_none,
                                    std::span<const Rgb8> colors, bool estimate, pointvis::ColorizeSettings& settings,
-                                   std::vector<Vec3f>& storage) {
+                                   std::vector<Vec3f>& storage, std::span<const pointvis::Camera> cameras) {
   std::span<const Vec3f> normals = given;
   if (given_none && estimate && !positions.empty()) {
-    storage = pointvis::estimate_normals(positions).normals;
+    pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
+    std::vector<pointvis::Camera> voters;
+    const std::size_t stride = std::max<std::size_t>(1, cameras.size() / 16);
+    for (std::size_t v = 0; v < cameras.size(); v += stride) voters.push_back(cameras[v]);
+    pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, voters);
+    storage = std::move(e.normals);
     normals = storage;
-    settings.visibility.stages.back_points = false;
   }
   if (settings.visibility.point_spacing == 0 && positions.size() > 1)
     settings.visibility.point_spacing = pointvis::estimate_point_spacing(positions);
@@ -463,7 +467,8 @@ py::dict colorize(const py::object& points, const py::list& cameras, const py::l
   {
     py::gil_scoped_release unlocked;
     std::vector<Vec3f> estimated;
-    const pointvis::PointsView view = colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated);
+    const pointvis::PointsView view =
+        colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated, cams);
     result = pointvis::colorize(view, cams, imgs, settings);
   }
   py::list per_view;
@@ -508,7 +513,10 @@ py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir
       pointvis::throw_bad_input(pointvis::in_file((fs::path(model.directory) / "images.txt").string()),
                                 "lists no images; expected at least one registered image");
     std::vector<Vec3f> estimated;
-    const pointvis::PointsView view = colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated);
+    std::vector<pointvis::Camera> model_cameras;
+    for (const pointvis::ColmapImage& entry : model.images) model_cameras.push_back(entry.camera);
+    const pointvis::PointsView view =
+        colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated, model_cameras);
     pointvis::ColorAccumulator acc = pointvis::make_color_accumulator(positions.size());
     for (std::size_t v = 0; v < model.images.size(); ++v) {
       const pointvis::ColmapImage& entry = model.images[v];

@@ -74,7 +74,10 @@ void write_xyz(const std::string& path, const PointCloud& cloud);
 PointCloud read_point_cloud(const std::string& path);
 /// .ply or .obj.
 Mesh read_mesh(const std::string& path);
-/// .ply (options apply) or .xyz/.txt (text).
+/// .ply (options apply), .xyz/.txt (text), .pcd (binary) or .las (LAS 1.2, format 2 with colours
+/// else 0, no normals; the decimal scale at or just above a float's resolution at the largest
+/// coordinate, so reading it back gives the same coordinates to within half a step; offset at the
+/// box's corner). Only PLY takes `options.visible`; the others refuse it (bad_argument).
 void write_point_cloud(const std::string& path, const PointCloud& cloud,
                        const PlyWriteOptions& options = {});
 

@@ -4,6 +4,7 @@
 // own normals when the file has them, else mesh_vertices_to_points' area-weighted normals.
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
@@ -129,9 +130,27 @@ void write_point_cloud(const std::string& path, const PointCloud& cloud, const P
       throw_bad_argument(path + ": XYZ text cannot hold the visible flag; write PLY to keep it");
     return write_xyz(path, cloud);
   }
+  if (ext == ".las" || ext == ".pcd") {
+    if (!options.visible.empty())
+      throw_bad_argument(path + ": this writer does not take the visible flag; write PLY to keep it");
+    if (ext == ".pcd") return write_pcd(path, cloud, PcdEncoding::binary);
+    // The stored integers resolve what a float resolves at the cloud's largest coordinate, in a
+    // decimal step as LAS tools expect (so read_las, and read_point_cloud, give back the same
+    // world coordinates: see LasData::origin), relative to the box's corner so they fit an int32.
+    LasWriteOptions las;
+    if (!cloud.empty()) {
+      const Bounds b = bounding_box(cloud.positions);
+      const double largest = std::max({std::abs(double(b.min.x)), std::abs(double(b.min.y)), std::abs(double(b.min.z)),
+                                       std::abs(double(b.max.x)), std::abs(double(b.max.y)), std::abs(double(b.max.z))});
+      const double step = largest > 0 ? std::pow(10.0, std::ceil(std::log10(2 * largest / 16777216.0))) : 1e-6;
+      las.scale = {step, step, step};
+      las.offset = to_double(b.min);
+    }
+    return write_las(path, cloud, las);
+  }
   throw_bad_argument(path + ": " +
                      (ext.empty() ? std::string("no file extension") : "unsupported extension '" + ext + "'") +
-                     " for writing; expected .ply, .xyz or .txt");
+                     " for writing; expected .ply, .xyz, .txt, .las or .pcd");
 }
 
 }  // namespace pointvis

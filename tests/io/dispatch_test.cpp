@@ -159,11 +159,33 @@ TEST(ReadByExtension, WritePointCloudByExtension) {
     }
   }
   try {
-    write_point_cloud(dir.file("out.las"), cloud);
+    write_point_cloud(dir.file("out.e57"), cloud);
     FAIL() << "expected an Error";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
     EXPECT_NE(std::string(e.what()).find(".ply"), std::string::npos) << e.what();
+  }
+  // PCD keeps everything; LAS keeps positions (to its scale: at the largest coordinate, 6, a
+  // float resolves 3.6e-7, so the step is 1e-6) and colours, and has no normals.
+  {
+    write_point_cloud(dir.file("out.pcd"), cloud);
+    const PointCloud back = read_point_cloud(dir.file("out.pcd"));
+    ASSERT_EQ(back.size(), 2u);
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_EQ(back.positions[i], cloud.positions[i]);
+      EXPECT_EQ(back.normals[i], cloud.normals[i]);
+      EXPECT_EQ(back.colors[i], cloud.colors[i]);
+    }
+    write_point_cloud(dir.file("out.las"), cloud);
+    const PointCloud las = read_point_cloud(dir.file("out.las"));
+    ASSERT_EQ(las.size(), 2u);
+    EXPECT_FALSE(las.has_normals());
+    for (std::size_t i = 0; i < 2; ++i) {
+      EXPECT_NEAR(las.positions[i].x, cloud.positions[i].x, 2e-6);
+      EXPECT_NEAR(las.positions[i].y, cloud.positions[i].y, 2e-6);
+      EXPECT_NEAR(las.positions[i].z, cloud.positions[i].z, 2e-6);
+      EXPECT_EQ(las.colors[i], cloud.colors[i]);
+    }
   }
   // The visible flag has no column in XYZ text; refusing beats dropping it silently.
   const std::vector<std::uint8_t> visible = {1, 0};
