@@ -35,10 +35,15 @@ struct SurfaceTolerance {
   bool orthographic = false;
   TowardsCamera towards;
 
-  double operator()(float depth, Vec3f position, const Vec3f* normal) const {
+  /// The tolerance before the angle widening: what it is without normals.
+  double base(float depth) const {
     // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
     const double footprint = orthographic ? 1.0 / f : depth / f;
-    double tol = fixed > 0 ? fixed : std::max(kSurfaceToleranceSpacings * spacing, kSurfaceTolerancePixels * footprint);
+    return fixed > 0 ? fixed : std::max(kSurfaceToleranceSpacings * spacing, kSurfaceTolerancePixels * footprint);
+  }
+
+  double operator()(float depth, Vec3f position, const Vec3f* normal) const {
+    double tol = base(depth);
     if (normal) {
       // A surface seen at a grazing angle spans more depth within one pixel.
       const Vec3f v = normalize(towards(position));

@@ -1,13 +1,16 @@
 // The fast path (visibility.h, compute_visible_mask): compute_visibility's mask in a few fused,
 // multi-threaded passes over the points, touching only the pixels the points land on.
 //
-// Passes, each split over the threads by point ranges, with a barrier between them:
-//   1. project + cull + back points; atomic min of the (depth | index) key of the point's pixel;
-//      surface mode: atomic min of the point's disk into `front`.
-//   2. per point: is it its pixel's winner? For winners, the window test over the keys around
-//      the pixel (the paper's 3x3 window by default).
-//   3. surface mode: the inserted point's depth for each hidden winner pixel (fill_gaps's rule).
-//   4. surface mode: each candidate against the front surface of its pixel.
+// Passes, each split over the threads, with a barrier between them:
+//   1. by point ranges: project + cull + back points in branch-free blocks, then the atomic min of
+//      the (depth | index) key of each candidate's pixel.
+//   1b. surface mode, by bands of rows: every candidate's disk into `front`, without atomics.
+//   2. the window test of each pixel winner: by point ranges (each candidate checks whether it
+//      won its pixel), or as an image pass over the rows of the rectangle the points landed in,
+//      whichever the cloud's density on screen favours. Pixel mode's mask is final here.
+//   3. surface mode, by points: the inserted point's depth for each hidden winner pixel (the
+//      rule of fill_gaps).
+//   4. surface mode, by points: each candidate against the front surface of its pixel.
 // then the pixels written are reset, so the scratch is ready for the next view without clearing
 // whole images. The keys are 64-bit (depth bits << 32 | index): min over them is the nearest point
 // with ties to the lower index, whatever the order the threads run in, so the result is
@@ -39,7 +42,6 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // Points per range handed to a thread: enough that scheduling costs nothing next to the work,
 // few enough that two threads share a 100k-point view evenly.
 constexpr std::size_t kGrain = 8192;
-constexpr std::size_t kPrefetchAhead = 16;
 // Pass 2 visits pixels instead of points when the cloud covers at most this many pixels per
 // candidate point (taken as half the points, the other half being back points). Measured with
 // bench/visible_mask_bench.cpp: at 1024^2 the per-point pass wins on the 100k-point dragon (~8
@@ -395,18 +397,7 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
   std::size_t depth_hidden = 0, window_hidden = 0, visible = 0;
   const std::uint64_t* keys = v.s.keys.data();
   const bool depth = v.settings.stages.depth;
-  const std::size_t row = static_cast<std::size_t>(v.w);
   for (std::size_t i = begin; i < end; ++i) {
-    // The keys around a pixel a few points ahead: the reads below are gathers over an image
-    // larger than the cache, and their latency, not arithmetic, sets this pass's speed.
-    if (i + kPrefetchAhead < end) {
-      const std::uint32_t ahead = v.s.pixel[i + kPrefetchAhead];
-      if (ahead != kNoPoint && ahead >= row && ahead + row < v.s.keys.size()) {
-        __builtin_prefetch(keys + ahead - row);
-        __builtin_prefetch(keys + ahead);
-        __builtin_prefetch(keys + ahead + row);
-      }
-    }
     const std::uint32_t pixel = v.s.pixel[i];
     if (pixel == kNoPoint) {
       v.visible[i] = 0;
@@ -528,8 +519,25 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     const bool window_hidden = v.window && v.s.hidden[pixel] && index_of_key(v.s.keys[pixel]) == i;
     if (!window_hidden) {
       const float depth = v.s.depth[i];
-      const double tol = tolerance(depth, v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
-      const bool seen = depth <= v.s.front[pixel] + tol;
+      const double front = v.s.front[pixel];
+      // With normals the tolerance is base / max(|cos|, 0.25), so it lies in [base / (1 + 1e-5),
+      // 4 base] (|cos| of two unit floats exceeds 1 by a few ulps at most), unless a normal too
+      // large for its length to be finite makes it NaN. Points clearly inside or outside that
+      // band are decided without the two square roots and the division; the rest, exactly.
+      const double base = tolerance.base(depth);
+      bool seen;
+      if (!normals) {
+        seen = depth <= front + base;
+      } else {
+        const Vec3f n = v.points.normals[i];
+        const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
+        if (tame && depth <= front + base / (1 + 1e-5))
+          seen = true;
+        else if (depth > front + 4 * base)
+          seen = false;
+        else
+          seen = depth <= front + tolerance(depth, v.points.positions[i], &v.points.normals[i]);
+      }
       v.visible[i] = seen;
       visible += seen;
       added += seen && !winner;
