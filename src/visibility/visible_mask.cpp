@@ -42,6 +42,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // Points per range handed to a thread: enough that scheduling costs nothing next to the work,
 // few enough that two threads share a 100k-point view evenly.
 constexpr std::size_t kGrain = 8192;
+constexpr std::size_t kPrefetchAhead = 48;
 // Pass 2 visits pixels instead of points when the cloud covers at most this many pixels per
 // candidate point (taken as half the points, the other half being back points). Measured with
 // bench/visible_mask_bench.cpp: at 1024^2 the per-point pass wins on the 100k-point dragon (~8
@@ -397,7 +398,18 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
   std::size_t depth_hidden = 0, window_hidden = 0, visible = 0;
   const std::uint64_t* keys = v.s.keys.data();
   const bool depth = v.settings.stages.depth;
+  const std::size_t row = static_cast<std::size_t>(v.w), pixels = v.s.keys.size();
+  const std::size_t ahead = kPrefetchAhead;
   for (std::size_t i = begin; i < end; ++i) {
+    // The rows above and below a pixel some points ahead: a winner's window reads them, and
+    // they lie a row's stride (8 KiB at 1024 wide) away, out of cache.
+    if (i + ahead < end) {
+      const std::uint32_t next = v.s.pixel[i + ahead];
+      if (next != kNoPoint && next >= row + 1 && next + row + 1 < pixels) {
+        __builtin_prefetch(keys + next - row - 1);
+        __builtin_prefetch(keys + next + row - 1);
+      }
+    }
     const std::uint32_t pixel = v.s.pixel[i];
     if (pixel == kNoPoint) {
       v.visible[i] = 0;
