@@ -170,6 +170,10 @@ std::string format_ms(double ms);
 std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
                                           std::span<const Camera> cameras);
 
+/// read_point_cloud, with a status line on a terminal's stderr for files of 256 MiB or more (what
+/// is read, then the point count and milliseconds), unless `quiet`.
+PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err);
+
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);
 

@@ -59,7 +59,7 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
   require_output_folder(o.output);
 
   const auto start = std::chrono::steady_clock::now();
-  PointCloud cloud = read_point_cloud(o.input);
+  PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const ColmapModel model = read_colmap_text(o.colmap_dir);
   if (model.images.empty())
     throw_bad_input(in_file((fs::path(model.directory) / "images.txt").string()),

@@ -2,12 +2,14 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
 
 #include "cli.h"
+#include "progress.h"
 
 namespace pointvis::cli {
 
@@ -243,6 +245,23 @@ Image render_visibility(const Camera& camera, const PointCloud& cloud, const Vis
   if (gaps == GapMode::mark && !result.window_hidden.empty())
     draw_points(frame, camera, view(cloud), result.window_hidden, settings, result.window_hidden);
   return std::move(frame.color);
+}
+
+PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err) {
+  // The readers report no progress of their own; for a file large enough to take seconds, a
+  // terminal at least learns what is being read and how long it took.
+  constexpr std::uintmax_t kLargeFile = std::uintmax_t{256} << 20;
+  std::error_code ec;
+  const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+  const bool announce = !quiet && !ec && bytes >= kLargeFile && stderr_is_terminal();
+  const auto t0 = std::chrono::steady_clock::now();
+  if (announce) err << "pointvis: reading " << path << " (" << (bytes >> 20) << " MiB) ..." << std::flush;
+  PointCloud cloud = read_point_cloud(path);
+  if (announce)
+    err << " " << cloud.size() << " points in "
+        << format_ms(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count())
+        << " ms\n";
+  return cloud;
 }
 
 }  // namespace pointvis::cli

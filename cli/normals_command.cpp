@@ -72,7 +72,7 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
     settings.viewpoint = eye_position(read_camera_json(o.camera_path));
   }
 
-  PointCloud cloud = read_point_cloud(o.input);
+  PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const bool replaced = cloud.has_normals();
   const auto start = std::chrono::steady_clock::now();
   NormalEstimate estimate = estimate_normals(cloud.positions, settings);

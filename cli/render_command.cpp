@@ -18,7 +18,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   require_output_folder(o.output);
   if (!o.stats_path.empty()) require_output_folder(o.stats_path);
 
-  PointCloud cloud = read_point_cloud(o.input);
+  PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/true);
 
   VisibilitySettings settings;

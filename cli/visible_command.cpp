@@ -45,7 +45,7 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   for (const auto* path : {&o.output, &o.mask_path, &o.stats_path})
     if (!path->empty()) require_output_folder(*path);
 
-  PointCloud cloud = read_point_cloud(o.input);
+  PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   const VisibilitySettings settings = settings_from(o, stages);
   const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
@@ -137,7 +137,7 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   const std::vector<NamedCamera> cameras = batch_cameras(o);
   if (cameras.empty()) throw UsageError("the camera list is empty");
   for (const NamedCamera& c : cameras) validate_camera(c.camera);
-  PointCloud cloud = read_point_cloud(o.input);
+  PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   // Estimated normals are checked against up to 16 of the views, spread over the list: enough
   // votes to orient each piece, at a small fraction of the batch's time.
   std::vector<Camera> voters;
