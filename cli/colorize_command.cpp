@@ -16,11 +16,11 @@
 #include <memory>
 #include <ostream>
 #include <string>
-#include <unistd.h>
 #include <utility>
 #include <vector>
 
 #include "cli.h"
+#include "progress.h"
 #include "pointvis/colmap.h"
 #include "pointvis/colorize.h"
 
@@ -44,8 +44,6 @@ std::string rgb_text(Rgb8 c) {
   return std::to_string(c.r) + "," + std::to_string(c.g) + "," + std::to_string(c.b);
 }
 
-/// Progress goes to a terminal only: a log file or a pipe gets the summary alone.
-bool stderr_is_terminal(const std::ostream& err) { return &err == &std::cerr && isatty(STDERR_FILENO) == 1; }
 
 int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err) {
   ColorizeSettings settings;
@@ -65,7 +63,8 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
     throw_bad_input(in_file((fs::path(model.directory) / "images.txt").string()),
                     "lists no images; expected at least one registered image");
 
-  const bool progress = !o.quiet && stderr_is_terminal(err);
+  // Progress goes to a terminal only: a log file or a pipe gets the summary alone.
+  const bool progress = !o.quiet && &err == &std::cerr && stderr_is_terminal();
   // A scan without normals gets estimated ones, turned piece by piece to face what the photos see
   // (up to 16 of them vote), so that back-point removal keeps the far side of an object from
   // taking the colours of its near side. They are used here only; the output keeps the input's.

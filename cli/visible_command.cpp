@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli.h"
+#include "pointvis/eval.h"
 #include "progress.h"
 
 namespace pointvis::cli {
@@ -26,13 +27,6 @@ VisibilitySettings settings_from(const VisibleOptions& o, const Stages& stages) 
   s.surface_tolerance = o.tolerance;
   s.threads = o.threads;
   return s;
-}
-
-std::string mask_text(std::span<const std::uint8_t> mask) {
-  std::string text;
-  text.reserve(mask.size() * 2);
-  for (auto v : mask) text += v ? "1\n" : "0\n";
-  return text;
 }
 
 // ---- one view -----------------------------------------------------------------------------------
@@ -65,7 +59,7 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
     ply.visible = visible;
     write_ply(o.output, cloud, ply);
   }
-  if (!o.mask_path.empty()) write_file_atomic(o.mask_path, mask_text(visible));
+  if (!o.mask_path.empty()) write_mask_file(o.mask_path, visible);
   if (!o.stats_path.empty()) {
     nlohmann::json j;
     j["command"] = "visible";
@@ -186,7 +180,7 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
         } else {
           std::vector<std::uint8_t> in_file_order(mask.size());
           for (std::size_t i = 0; i < mask.size(); ++i) in_file_order[i] = mask[inverse[i]];
-          write_file_atomic(path, mask_text(in_file_order));
+          write_mask_file(path, in_file_order);
         }
         if (count)
           for (std::size_t j = 0; j < mask.size(); ++j) (*count)[j] += mask[j];
