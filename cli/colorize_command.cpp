@@ -65,13 +65,12 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
 
   // Progress goes to a terminal only: a log file or a pipe gets the summary alone.
   const bool progress = !o.quiet && &err == &std::cerr && stderr_is_terminal();
-  // A scan without normals gets estimated ones, turned piece by piece to face what the photos see
-  // (up to 16 of them vote), so that back-point removal keeps the far side of an object from
-  // taking the colours of its near side. They are used here only; the output keeps the input's.
-  std::vector<Camera> voters;
-  const std::size_t stride = std::max<std::size_t>(1, model.images.size() / 16);
-  for (std::size_t v = 0; v < model.images.size(); v += stride) voters.push_back(model.images[v].camera);
-  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, voters);
+  // A scan without normals gets estimated ones, turned piece by piece to face what the photos see,
+  // so that back-point removal keeps the far side of an object from taking the colours of its
+  // near side. They are used here only; the output keeps the input's.
+  std::vector<Camera> photo_cameras;
+  for (const ColmapImage& image : model.images) photo_cameras.push_back(image.camera);
+  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, photo_cameras);
   PointsView points = view(cloud);
   points.normals = normals;
   ColorAccumulator acc = make_color_accumulator(cloud.size());

@@ -599,11 +599,10 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
       std::any_of(builtin.begin(), builtin.end(), [](const NamedOperator& op) { return op.estimates_missing_normals; })) {
     auto t = std::chrono::steady_clock::now();
     NormalEstimate estimate = estimate_normals(cloud.positions);
-    // Turned toward what up to 16 of the views see, as `visible --cameras` turns them.
-    std::vector<Camera> voters;
-    const std::size_t stride = std::max<std::size_t>(1, views.size() / 16);
-    for (std::size_t k = 0; k < views.size(); k += stride) voters.push_back(views[k].camera);
-    orient_pieces_toward_views(cloud.positions, estimate.normals, estimate.piece, voters);
+    // Turned toward what the views see, as `visible --cameras` turns them.
+    std::vector<Camera> view_cameras;
+    for (const auto& v : views) view_cameras.push_back(v.camera);
+    orient_pieces_toward_views(cloud.positions, estimate.normals, estimate.piece, view_cameras);
     estimated_normals = std::move(estimate.normals);
     ms_normal_estimate = ms_since(t);
     report.description += " Normals estimated for the operators that estimate missing ones (" +

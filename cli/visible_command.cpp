@@ -132,12 +132,9 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   if (cameras.empty()) throw UsageError("the camera list is empty");
   for (const NamedCamera& c : cameras) validate_camera(c.camera);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
-  // Estimated normals are checked against up to 16 of the views, spread over the list: enough
-  // votes to orient each piece, at a small fraction of the batch's time.
-  std::vector<Camera> voters;
-  const std::size_t stride = std::max<std::size_t>(1, cameras.size() / 16);
-  for (std::size_t k = 0; k < cameras.size(); k += stride) voters.push_back(cameras[k].camera);
-  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, voters);
+  std::vector<Camera> all_cameras;
+  for (const NamedCamera& c : cameras) all_cameras.push_back(c.camera);
+  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, all_cameras);
   VisibilitySettings settings = settings_from(o, stages);
   // The spacing is the cloud's, so it is estimated once, in file order (what a single-view run
   // estimates too, so both give the same masks).

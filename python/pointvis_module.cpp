@@ -381,7 +381,7 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
 
 // The cloud colorize() gets. Given normals are used as they are (back-point removal on, as the
 // library's contract says for oriented normals). normals=None with `estimate`: estimate_normals
-// with its defaults, each connected piece then turned to face what up to 16 of the cameras see
+// with its defaults, each connected piece then turned to face what the cameras see
 // (orient_pieces_toward_views), as the CLI's colorize does, so back-point removal keeps the far
 // side of an object from taking its near side's colours. The point spacing is estimated once for
 // all views instead of once per view (same value). Called without the GIL; `storage` owns
@@ -392,10 +392,7 @@ pointvis::PointsView colorize_view(std::span<const Vec3f> positions, std::span<c
   std::span<const Vec3f> normals = given;
   if (given_none && estimate && !positions.empty()) {
     pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
-    std::vector<pointvis::Camera> voters;
-    const std::size_t stride = std::max<std::size_t>(1, cameras.size() / 16);
-    for (std::size_t v = 0; v < cameras.size(); v += stride) voters.push_back(cameras[v]);
-    pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, voters);
+    pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, cameras);
     storage = std::move(e.normals);
     normals = storage;
   }

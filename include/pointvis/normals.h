@@ -98,16 +98,20 @@ NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSe
 
 /// The sign check consistent_outward cannot make on an open surface (a wall, a room, terrain):
 /// its vote "away from the box centre" turns a wall seen from the front to face away when the
-/// box centre lies in front of it, and then back-point removal hides the whole wall. For every
-/// camera, the points it sees (surface mode without back-point removal, so that the splats keep
+/// box centre lies in front of it, and then back-point removal hides the whole wall. For each
+/// voting camera (below), the points it sees (surface mode without back-point removal, so that the splats keep
 /// far-side points showing through gaps from voting) vote per piece: +1 when the normal faces
 /// that camera, -1 when not. A piece with more
 /// -1 than +1 votes is flipped as a whole. On a closed object the visible points face the camera
 /// when the normals face outward, so a correctly oriented object is left alone. `piece` is
-/// NormalEstimate::piece. Returns the number of points flipped. Throws as compute_visible_mask for
-/// a bad camera, and Error(bad_argument) for spans of unequal length.
+/// NormalEstimate::piece. A long camera list votes in part: every (size / max_views)-th camera
+/// from the first (every camera when that is below 2; max_views 0 = all), about max_views of them,
+/// enough votes per piece at a small part of a batch's time. Returns the number of points flipped.
+/// Throws as compute_visible_mask for a
+/// bad camera, and Error(bad_argument) for spans of unequal length.
 std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::span<Vec3f> normals,
-                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras);
+                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras,
+                                       std::size_t max_views = 16);
 
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and
 /// points at the viewpoint are left as they are. Spans of unequal length are a programmer error.

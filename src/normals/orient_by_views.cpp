@@ -1,4 +1,6 @@
 // Orienting consistently oriented pieces by what cameras see (normals.h, orient_pieces_toward_views).
+#include <algorithm>
+
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/visibility.h"
@@ -6,7 +8,8 @@
 namespace pointvis {
 
 std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::span<Vec3f> normals,
-                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras) {
+                                       std::span<const std::uint32_t> piece, std::span<const Camera> cameras,
+                                       std::size_t max_views) {
   if (normals.size() != positions.size() || piece.size() != positions.size())
     throw_bad_argument("orient_pieces_toward_views: " + std::to_string(positions.size()) + " positions, " +
                        std::to_string(normals.size()) + " normals and " + std::to_string(piece.size()) +
@@ -25,7 +28,9 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
   VisibilityScratch scratch;
   std::vector<std::uint8_t> seen(positions.size());
   const PointsView points{positions, {}, {}};
-  for (const Camera& camera : cameras) {
+  const std::size_t stride = max_views == 0 ? 1 : std::max<std::size_t>(1, cameras.size() / max_views);
+  for (std::size_t k = 0; k < cameras.size(); k += stride) {
+    const Camera& camera = cameras[k];
     compute_visible_mask(camera, points, s, seen, scratch);
     const TowardsCamera towards = towards_camera(camera);
     for (std::size_t i = 0; i < positions.size(); ++i)
