@@ -31,11 +31,15 @@ int quadrant(int dx, int dy) {
 
 }  // namespace
 
+void check_fill_settings(const FillSettings& fill) {
+  if (fill.search_radius < 1 || fill.search_radius > 64)
+    throw_bad_argument("fill search radius " + std::to_string(fill.search_radius) + " is out of range; expected 1..64");
+}
+
 InsertedPoints fill_gaps(const Camera& camera, const DepthBuffer& b, std::span<const std::uint8_t> hidden,
                          const PointsView& points, const WindowFilterSettings& window, const FillSettings& fill) {
   if (hidden.size() != b.depth.size()) throw_bad_argument("fill_gaps: hidden-pixel mask does not match the depth buffer");
-  if (fill.search_radius < 1 || fill.search_radius > 64)
-    throw_bad_argument("fill search radius " + std::to_string(fill.search_radius) + " is out of range; expected 1..64");
+  check_fill_settings(fill);
   const int w = b.width, h = b.height, r = window.radius;
   const WindowExtrema e = window_extrema(b, r, false);
   const TowardsCamera towards = towards_camera(camera);

@@ -29,6 +29,7 @@
 #include "parallel_for.h"
 #include "splat_depth.h"
 #include "surface_rule.h"
+#include "window_extrema.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
@@ -643,13 +644,9 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
                        std::to_string(points.size()) + " points");
   const bool surface = s.mode == VisibilityMode::surface;
   if (s.stages.window) {
-    // The same checks (and messages) as the stages compute_visibility would run.
-    if (!(std::isfinite(s.window.k) && s.window.k > 0))
-      throw_bad_argument("window filter k = " + std::to_string(s.window.k) + " must be a positive number");
-    if (s.window.radius < 1 || s.window.radius > 64)
-      throw_bad_argument("window filter radius " + std::to_string(s.window.radius) + " is out of range; expected 1..64");
-    if (surface && (s.fill.search_radius < 1 || s.fill.search_radius > 64))
-      throw_bad_argument("fill search radius " + std::to_string(s.fill.search_radius) + " is out of range; expected 1..64");
+    // The checks of the stages compute_visibility would run.
+    check_window_settings(s.window);
+    if (surface) check_fill_settings(s.fill);
   }
   prepare_scratch(scratch, camera.width, camera.height, points.size(), surface);
   Counters counts;

@@ -12,13 +12,13 @@ namespace {
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-void check_settings(const WindowFilterSettings& s) {
+}  // namespace
+
+void check_window_settings(const WindowFilterSettings& s) {
   if (!(std::isfinite(s.k) && s.k > 0)) throw_bad_argument("window filter k = " + std::to_string(s.k) + " must be a positive number");
   if (s.radius < 1 || s.radius > 64)
     throw_bad_argument("window filter radius " + std::to_string(s.radius) + " is out of range; expected 1..64");
 }
-
-}  // namespace
 
 WindowExtrema window_extrema(const DepthBuffer& b, int r, bool empty_as_zero) {
   const int w = b.width, h = b.height;
@@ -62,7 +62,7 @@ WindowExtrema window_extrema(const DepthBuffer& b, int r, bool empty_as_zero) {
 }
 
 std::vector<std::uint8_t> window_hidden_pixels(const DepthBuffer& b, const WindowFilterSettings& s) {
-  check_settings(s);
+  check_window_settings(s);
   const WindowExtrema e = window_extrema(b, s.radius, s.empty_pixels_as_zero);
   std::vector<std::uint8_t> hidden(b.depth.size(), 0);
   const double inv_k = 1.0 / s.k;
