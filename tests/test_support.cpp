@@ -68,6 +68,16 @@ int run_command(const std::string& command, std::string* output) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : 255;
 }
 
+std::string shell_quote(const std::string& s) {
+  std::string r = "'";
+  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return r + "'";
+}
+
+int pointvis_cli(const std::string& args, std::string* output) {
+  return run_command(shell_quote(cli_path()) + " " + args, output);
+}
+
 PointCloud grid_plane(float x0, float x1, float y0, float y1, float z, int nx, int ny, bool normal_up) {
   PointCloud c;
   for (int j = 0; j < ny; ++j)

@@ -35,6 +35,10 @@ std::string read_text(const std::string& path);
 
 /// Runs a shell command, returns its exit status (0..255) and fills `output` with stdout+stderr.
 int run_command(const std::string& command, std::string* output = nullptr);
+/// `s` as one POSIX shell word (single quotes, embedded ones escaped).
+std::string shell_quote(const std::string& s);
+/// Runs `pointvis ARGS` (the built binary, cli_path()) as run_command does.
+int pointvis_cli(const std::string& args, std::string* output = nullptr);
 
 /// Points on a regular grid over the rectangle [x0,x1] x [y0,y1] at height z, normal +z or -z.
 PointCloud grid_plane(float x0, float x1, float y0, float y1, float z, int nx, int ny, bool normal_up = true);

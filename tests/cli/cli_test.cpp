@@ -14,20 +14,11 @@
 namespace pointvis {
 namespace {
 
+using test::pointvis_cli;
+using test::shell_quote;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-/// `s` as one shell word.
-std::string shell_quote(const std::string& s) {
-  std::string r = "'";
-  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return r + "'";
-}
-
-/// Runs `pointvis ARGS`; returns the exit code and fills `output` with stdout + stderr.
-int pointvis_cli(const std::string& args, std::string* output = nullptr) {
-  return test::run_command(shell_quote(test::cli_path()) + " " + args, output);
-}
 
 #define SKIP_WITHOUT_CLI()                                                        \
   do {                                                                            \

@@ -13,17 +13,11 @@
 namespace pointvis {
 namespace {
 
+using test::pointvis_cli;
+using test::shell_quote;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string quote(const std::string& s) {
-  std::string r = "'";
-  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return r + "'";
-}
-int pointvis_cli(const std::string& args, std::string* output = nullptr) {
-  return test::run_command(quote(test::cli_path()) + " " + args, output);
-}
 
 std::vector<std::uint8_t> text_mask(const std::string& path) {
   std::vector<std::uint8_t> mask;
@@ -75,8 +69,8 @@ TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
     folder.append(mode);
     const std::string out = dir.file(folder);
     std::string log;
-    ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --cameras " + quote(dir.file("cams.json")) + " --out-dir " +
-                               quote(out) + " --view-count " + quote(dir.file("count.txt")) + " --mode " + mode + " -q",
+    ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(dir.file("cams.json")) + " --out-dir " +
+                               shell_quote(out) + " --view-count " + shell_quote(dir.file("count.txt")) + " --mode " + mode + " -q",
                            &log),
               0)
         << log;
@@ -84,7 +78,7 @@ TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
     for (std::size_t k = 0; k < cams.size(); ++k) {
       const std::string cam = dir.file("cam" + std::to_string(k) + ".json");
       test::write_text(cam, camera_to_json(cams[k]));
-      ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --camera " + quote(cam) + " --mask " + quote(dir.file("one.txt")) +
+      ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --camera " + shell_quote(cam) + " --mask " + shell_quote(dir.file("one.txt")) +
                                  " --mode " + mode + " -q",
                              &log),
                 0)
@@ -130,8 +124,8 @@ TEST(CliVisibleBatch, TextMasksColmapCamerasAndAPlyViewCount) {
   test::write_text(dir.file("colmap/cameras.txt"), "1 PINHOLE 200 150 180 180 100 75\n");
   test::write_text(dir.file("colmap/images.txt"), "1 0 1 0 0 0 0 3 1 back.png\n\n2 1 0 0 0 0 0 3 1 front.png\n\n");
   std::string log;
-  ASSERT_EQ(pointvis_cli("visible " + quote(model) + " --colmap " + quote(dir.file("colmap")) + " --out-dir " +
-                             quote(dir.file("out")) + " --mask-format text --view-count " + quote(dir.file("count.ply")) + " -q",
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --colmap " + shell_quote(dir.file("colmap")) + " --out-dir " +
+                             shell_quote(dir.file("out")) + " --mask-format text --view-count " + shell_quote(dir.file("count.ply")) + " -q",
                          &log),
             0)
       << log;
@@ -159,21 +153,21 @@ TEST(CliVisibleBatch, TextMasksColmapCamerasAndAPlyViewCount) {
 TEST(CliVisibleBatch, UsageErrorsNameTheProblem) {
   if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
   test::TempDir dir;
-  const std::string model = quote(test::data_path("spot.ply"));
+  const std::string model = shell_quote(test::data_path("spot.ply"));
   test::write_text(dir.file("cams.json"), "[]");
   std::string log;
-  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("cams.json")), &log), 2);
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + shell_quote(dir.file("cams.json")), &log), 2);
   EXPECT_NE(log.find("--out-dir"), std::string::npos) << log;
   // Bad camera files are bad input (exit 3), named with what is wrong.
-  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("cams.json")) + " --out-dir " + quote(dir.file("o")), &log), 3);
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + shell_quote(dir.file("cams.json")) + " --out-dir " + shell_quote(dir.file("o")), &log), 3);
   EXPECT_NE(log.find("empty"), std::string::npos) << log;
-  EXPECT_EQ(pointvis_cli("visible " + model + " --out-dir " + quote(dir.file("o")) + " --eye 0,0,3", &log), 2);
+  EXPECT_EQ(pointvis_cli("visible " + model + " --out-dir " + shell_quote(dir.file("o")) + " --eye 0,0,3", &log), 2);
   EXPECT_NE(log.find("--cameras"), std::string::npos) << log;
   test::write_text(dir.file("bad.json"), "[{\"width\": 10}]");
-  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + quote(dir.file("bad.json")) + " --out-dir " + quote(dir.file("o")), &log), 3)
+  EXPECT_EQ(pointvis_cli("visible " + model + " --cameras " + shell_quote(dir.file("bad.json")) + " --out-dir " + shell_quote(dir.file("o")), &log), 3)
       << log;
   EXPECT_NE(log.find("height"), std::string::npos) << log;
-  EXPECT_EQ(pointvis_cli("visible " + model + " --colmap " + quote(dir.file("nowhere")) + " --out-dir " + quote(dir.file("o")), &log), 3)
+  EXPECT_EQ(pointvis_cli("visible " + model + " --colmap " + shell_quote(dir.file("nowhere")) + " --out-dir " + shell_quote(dir.file("o")), &log), 3)
       << log;
 }
 

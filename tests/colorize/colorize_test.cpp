@@ -28,6 +28,8 @@
 namespace pointvis {
 namespace {
 
+using test::shell_quote;
+
 namespace fs = std::filesystem;
 
 constexpr Rgb8 kGrey{128, 128, 128};
@@ -368,13 +370,6 @@ TEST_F(ColorizeClosedLoop, EveryViewContributes) {
   for (const ColorizeViewStats& s : L.result.per_view) per_view_total += s.coloured;
   EXPECT_EQ(samples, per_view_total);
   EXPECT_EQ(coloured, L.result.coloured_count);
-}
-
-/// `s` as one shell word.
-std::string shell_quote(const std::string& s) {
-  std::string r = "'";
-  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return r + "'";
 }
 
 TEST_F(ColorizeClosedLoop, CommandLineGivesTheLibraryResult) {

@@ -14,18 +14,11 @@
 namespace pointvis {
 namespace {
 
+using test::pointvis_cli;
+using test::shell_quote;
+
 namespace fs = std::filesystem;
 using nlohmann::json;
-
-std::string shell_quote(const std::string& s) {
-  std::string r = "'";
-  for (char c : s) r += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return r + "'";
-}
-
-int pointvis_cli(const std::string& args, std::string* output = nullptr) {
-  return test::run_command(shell_quote(test::cli_path()) + " " + args, output);
-}
 
 bool has_eval_command() {
   return !test::cli_path().empty() && pointvis_cli("eval --help") == 0;
