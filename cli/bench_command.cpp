@@ -98,20 +98,12 @@ double read_bandwidth(unsigned threads) {
 
 struct BenchCloud {
   std::string name;
-  std::vector<Vec3f> positions, normals;  // in spatial order
+  SortedPoints points;  // in spatial order
   double spacing = 0;
 };
 
 BenchCloud prepare(std::string name, const PointCloud& cloud) {
-  BenchCloud b;
-  b.name = std::move(name);
-  b.spacing = estimate_point_spacing(cloud.positions);
-  const std::vector<std::uint32_t> order = spatial_order(cloud.positions);
-  b.positions.resize(order.size());
-  b.normals.resize(cloud.normals.empty() ? 0 : order.size());
-  for (std::size_t j = 0; j < order.size(); ++j) b.positions[j] = cloud.positions[order[j]];
-  for (std::size_t j = 0; j < b.normals.size(); ++j) b.normals[j] = cloud.normals[order[j]];
-  return b;
+  return {std::move(name), sort_spatially(cloud.positions, cloud.normals), estimate_point_spacing(cloud.positions)};
 }
 
 // Points uniformly on a unit sphere with outward normals (deterministic).
@@ -184,9 +176,9 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
         }
         cloud = prepare(kind == 0 ? "dragon-sampled" : "sphere", raw);
       }
-      const PointsView points{cloud.positions, cloud.normals, {}};
+      const PointsView points = cloud.points.view();
       std::vector<std::uint8_t> mask(n);
-      const Bounds box = bounding_box(cloud.positions);
+      const Bounds box = bounding_box(cloud.points.positions);
       for (double size : sizes) {
         const int side = static_cast<int>(size);
         const Camera camera = frame_bounds(box.min, box.max, side, side, 40, {0.2, 0.25, 1});

@@ -170,6 +170,15 @@ std::string format_ms(double ms);
 std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
                                           std::span<const Camera> cameras);
 
+/// Positions and normals (may be empty) in spatial_order, with the order: sorted[j] = input[order[j]].
+/// What every multi-view run reorders once.
+struct SortedPoints {
+  std::vector<std::uint32_t> order;
+  std::vector<Vec3f> positions, normals;
+  PointsView view() const { return {positions, normals, {}}; }
+};
+SortedPoints sort_spatially(std::span<const Vec3f> positions, std::span<const Vec3f> normals);
+
 /// read_point_cloud, with a status line on a terminal's stderr for files of 256 MiB or more (what
 /// is read, then the point count and milliseconds), unless `quiet`.
 PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err);

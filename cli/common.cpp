@@ -247,6 +247,16 @@ Image render_visibility(const Camera& camera, const PointCloud& cloud, const Vis
   return std::move(frame.color);
 }
 
+SortedPoints sort_spatially(std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
+  SortedPoints s;
+  s.order = spatial_order(positions);
+  s.positions.resize(s.order.size());
+  s.normals.resize(normals.empty() ? 0 : s.order.size());
+  for (std::size_t j = 0; j < s.order.size(); ++j) s.positions[j] = positions[s.order[j]];
+  for (std::size_t j = 0; j < s.normals.size(); ++j) s.normals[j] = normals[s.order[j]];
+  return s;
+}
+
 PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err) {
   // The readers report no progress of their own; for a file large enough to take seconds, a
   // terminal at least learns what is being read and how long it took.

@@ -141,13 +141,10 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   if (settings.mode == VisibilityMode::surface) settings.point_spacing = estimate_point_spacing(cloud.positions);
 
   // Loaded and reordered once for all views: neighbours in space become neighbours in memory.
-  const std::vector<std::uint32_t> order = spatial_order(cloud.positions);
-  std::vector<std::uint32_t> inverse(order.size());
-  for (std::size_t j = 0; j < order.size(); ++j) inverse[order[j]] = static_cast<std::uint32_t>(j);
-  std::vector<Vec3f> sorted_positions(order.size()), sorted_normals(normals.empty() ? 0 : order.size());
-  for (std::size_t j = 0; j < order.size(); ++j) sorted_positions[j] = cloud.positions[order[j]];
-  for (std::size_t j = 0; j < sorted_normals.size(); ++j) sorted_normals[j] = normals[order[j]];
-  PointsView points{sorted_positions, sorted_normals, {}};
+  const SortedPoints sorted = sort_spatially(cloud.positions, normals);
+  std::vector<std::uint32_t> inverse(sorted.order.size());
+  for (std::size_t j = 0; j < sorted.order.size(); ++j) inverse[sorted.order[j]] = static_cast<std::uint32_t>(j);
+  const PointsView points = sorted.view();
   const double ms_load = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
 
   // Views run in parallel, one thread each, when there are enough of them; a view's own passes
