@@ -3,6 +3,7 @@
 # Release build with the full suite, then the same suite under ASan + UBSan.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+scripts/check-standalone.sh
 scripts/install-deps.sh
 jobs=$(nproc)
 

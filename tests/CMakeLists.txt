@@ -9,7 +9,6 @@ target_link_libraries(pointvis_tests PRIVATE pointvis::pointvis pointvis_warning
 # Data paths come from CMake, never from the working directory (STYLE.md habit 7).
 target_compile_definitions(pointvis_tests PRIVATE
   POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
-  POINTVIS_SHARED_MODELS_DIR="${PROJECT_SOURCE_DIR}/../shared/models"
   POINTVIS_TEST_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
   POINTVIS_CLI_PATH="$<$<TARGET_EXISTS:pointvis_cli>:$<TARGET_FILE:pointvis_cli>>")
 if(TARGET pointvis_cli)

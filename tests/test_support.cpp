@@ -30,9 +30,6 @@ TempDir::~TempDir() {
 }
 
 std::string data_path(const std::string& name) { return std::string(POINTVIS_DATA_DIR) + "/" + name; }
-std::string shared_model_path(const std::string& name) {
-  return std::string(POINTVIS_SHARED_MODELS_DIR) + "/" + name;
-}
 std::string corpus_path(const std::string& name) { return std::string(POINTVIS_TEST_CORPUS_DIR) + "/" + name; }
 std::string cli_path() { return POINTVIS_CLI_PATH; }
 

@@ -25,7 +25,6 @@ class TempDir {
 };
 
 std::string data_path(const std::string& name);           ///< data/ in the repository
-std::string shared_model_path(const std::string& name);   ///< ../shared/models
 std::string corpus_path(const std::string& name);         ///< tests/corpus
 std::string cli_path();                                   ///< the built pointvis binary
 

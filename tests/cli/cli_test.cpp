@@ -344,7 +344,7 @@ TEST(CliSample, VerticesOfSpotAreItsVertexElement) {
                          &out),
             0)
       << out;
-  // spot.ply's header declares 3225 vertices, every one used by a face (shared/models/README.md).
+  // spot.ply's header declares 3225 vertices, every one used by a face (data/README.md).
   PointCloud points = read_point_cloud(dir.file("v.ply"));
   EXPECT_EQ(points.size(), 3225u);
   EXPECT_EQ(points.size(), read_mesh(test::data_path("spot.ply")).positions.size());

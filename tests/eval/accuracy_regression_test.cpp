@@ -23,7 +23,7 @@ struct MeanScores {
 
 /// Mean scores over 4 sphere views and 1 close-up at 256x256 of 20000 points sampled on `model`.
 std::map<std::string, MeanScores> evaluate(const std::string& model, bool with_normals) {
-  const Mesh mesh = read_mesh(test::shared_model_path(model));
+  const Mesh mesh = read_mesh(test::data_path(model));
   SampleSettings sample;
   sample.count = 20000;
   sample.seed = 1;

@@ -29,7 +29,7 @@ bool has_eval_command() {
     if (!has_eval_command()) GTEST_SKIP() << "pointvis is not built with the eval subcommand"; \
   } while (0)
 
-const std::string kSpot = shell_quote(test::shared_model_path("spot.ply"));
+const std::string kSpot = shell_quote(test::data_path("spot.ply"));
 // Small and fast: 4000 points, 2 sphere views and 1 close-up at 96x96.
 const std::string kSmallRun = kSpot + " --points 4000 --views 2 --close-ups 1 --size 96x96 --quiet";
 

@@ -430,7 +430,7 @@ INSTANTIATE_TEST_SUITE_P(PlyAllEncodings, PlyEncodings,
 
 // ---- the bundled model ------------------------------------------------------------------------
 
-// Counts from /work/shared/models/README.md (dragon_res2: 100,250 vertices, 202,520 triangle faces).
+// Counts from data/README.md (dragon_res2: 100,250 vertices, 202,520 triangle faces).
 TEST(PlyBundledData, DragonHasTheDocumentedCounts) {
   const PlyData data = read_ply(test::data_path("dragon_res2.ply"));
   EXPECT_EQ(data.format, PlyFormat::binary_little_endian);

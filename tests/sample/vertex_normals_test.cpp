@@ -177,7 +177,7 @@ TEST(VertexNormals, MeshVerticesToPointsKeepsTheMeshsOwnNormals) {
 
 TEST(VertexNormals, DragonVerticesAreThePapersPointCount) {
   // The paper's 100,250-point dragon is every vertex of dragon_vrip_res2 (count from
-  // ../shared/models/README.md), including the few on no face or only on double-sided patches.
+  // data/README.md), including the few on no face or only on double-sided patches.
   const PlyData ply = read_ply(test::data_path("dragon_res2.ply"));
   Mesh mesh;
   mesh.positions = ply.points.positions;
