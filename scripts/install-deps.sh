@@ -5,7 +5,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libstb-dev libtinyobjloader-dev
-  libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev
+  libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev liblzf-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
   python3-open3d
 )

@@ -21,3 +21,6 @@ target_link_libraries(pointvis PRIVATE embree)
 # Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
 find_package(TBB REQUIRED)
 target_link_libraries(pointvis PRIVATE TBB::tbb)
+# PCD DATA binary_compressed (src/io/pcd_read.cpp): LZF from Debian's liblzf-dev, private.
+find_package(liblzf REQUIRED)
+target_link_libraries(pointvis PRIVATE liblzf::liblzf)

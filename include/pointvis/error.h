@@ -20,13 +20,15 @@ enum class ErrorKind {
 struct ErrorLocation {
   std::string file;             ///< path, or a name such as "<camera json>"
   std::int64_t line = -1;       ///< 1-based text line
+  std::int64_t column = -1;     ///< 1-based column (byte) within `line`, for text
   std::int64_t element = -1;    ///< 0-based element index (vertex, face, point, view)
   std::string element_name;     ///< "vertex", "face", "point", "camera" ...
   std::int64_t byte_offset = -1;
 };
 
 /// Thrown for every bad input, bad argument and failed write. `what()` reads like
-/// "dragon.ply: vertex 17 (byte 1234): coordinate y is NaN; expected a finite number".
+/// "dragon.ply: vertex 17 (byte 1234): coordinate y is NaN; expected a finite number", or for text
+/// "cloud.xyz:12:7: column 3 (z) 'abc' is not a number".
 class Error : public std::runtime_error {
  public:
   Error(ErrorKind kind, ErrorLocation where, const std::string& message);

@@ -27,12 +27,25 @@ struct ScalarAttribute {
 };
 
 /// N points. `normals` and `colors` are either empty or hold exactly N entries.
-/// Normals need not be unit length; a zero normal is rejected by readers.
+///
+/// Unusable points keep their slot: a position with a NaN or infinite coordinate (organised depth
+/// frames mark pixels without a measurement so) is read and kept, so that every per-point output
+/// (masks, counts, PLY properties) still lines up with the input; every algorithm treats such a
+/// point as unusable (never visible, never a neighbour) and counts it. Normals need not be unit
+/// length; a zero or non-finite normal means "no normal for this point" (readers store such normals
+/// as (0, 0, 0)), and algorithms that use normals skip their normal test for that point.
+///
+/// World coordinates: point i is at `origin + positions[i]`, computed in double. Georeferenced
+/// scans (UTM eastings of 500000.123) do not fit a float to the millimetre, so readers of such
+/// files (LAS) keep the large part in `origin` and floats only for the remainder; writers write
+/// world coordinates. Algorithms work in the local frame of `positions`: express cameras in it
+/// with camera_relative_to (camera.h).
 struct PointCloud {
   std::vector<Vec3f> positions;
   std::vector<Vec3f> normals;
   std::vector<Rgb8> colors;
   std::vector<ScalarAttribute> extra;
+  Vec3d origin{};
 
   std::size_t size() const { return positions.size(); }
   bool empty() const { return positions.empty(); }
@@ -63,11 +76,42 @@ struct Mesh {
   std::vector<std::array<std::uint32_t, 3>> triangles;
 };
 
-/// Throws Error(bad_input) naming `source` and the first offending point when an attribute array
-/// has the wrong length, a coordinate is NaN/Inf, or a normal is zero-length or not finite.
+/// Whether a point can be used: every coordinate finite (see PointCloud).
+inline bool is_usable_position(Vec3f p) { return is_finite(p); }
+/// Whether a normal is a direction: finite and not zero (else "no normal for this point").
+inline bool is_usable_normal(Vec3f n) { return is_finite(n) && (n.x != 0 || n.y != 0 || n.z != 0); }
+
+/// Throws Error(bad_input) naming `source` when `normals` or `colors` is neither empty nor one per
+/// point. Non-finite positions and zero or non-finite normals are accepted (see PointCloud).
 void validate_point_cloud(const PointsView& points, const std::string& source);
 
-/// Axis-aligned bounding box of the positions; {+inf,-inf} boxes for an empty span.
+/// Which range colour numbers are in. unit: [0, 1] (Open3D's convention for float colours); byte:
+/// [0, 255]; automatic: unit when every value is within [0, 1], else byte.
+enum class ColorRange { automatic, unit, byte };
+
+/// 8-bit colours from `rgb`, three numbers (r, g, b) per point, in `range`: unit values are scaled
+/// by 255, byte values taken as they are, both rounded to the nearest integer. Throws
+/// Error(bad_input) naming `source` and the first point with a NaN or a value outside the range
+/// (negative, or above 255, or above 1 for unit): such numbers are not colours, and clamping them
+/// would give a silently black or white cloud.
+std::vector<Rgb8> colors_from_numbers(std::span<const double> rgb, ColorRange range, const std::string& source);
+
+/// Below this magnitude a float keeps about a millimetre (its spacing at 1e4 is 0.001).
+inline constexpr double kLocalCoordinateLimit = 1e4;
+
+/// The origin a reader of double-precision coordinates (PLY double properties, PCD F 8, text)
+/// keeps in PointCloud::origin: per axis, 0 when every finite coordinate is within
+/// +-kLocalCoordinateLimit, or when they spread wider than they are large (an origin would not
+/// shorten them); else the floor of the smallest, so that positions run from 0 to the extent.
+/// Non-finite coordinates are ignored. Writing a cloud and reading it back gives the same origin.
+Vec3d choose_origin(std::span<const Vec3d> world);
+
+/// `world - origin` per point as floats (non-finite coordinates stay non-finite). Throws
+/// Error(bad_input) naming `source` and the point when a finite result does not fit a float.
+std::vector<Vec3f> positions_relative_to(std::span<const Vec3d> world, Vec3d origin, const std::string& source);
+
+/// Axis-aligned bounding box of the usable positions (non-finite ones are left out); {+inf,-inf}
+/// boxes when there is none.
 struct Bounds {
   Vec3f min, max;
 };

@@ -54,13 +54,17 @@ struct LasHeaderInfo {
 
 /// A LAS file as read.
 ///
-/// Positions: the world coordinate of point i is `origin + to_double(points.positions[i])`.
-/// LiDAR coordinates (UTM eastings like 500000.123) do not fit a float to a millimetre, so each
-/// world coordinate is computed in double (integer * scale + offset), the origin subtracted in
-/// double, and only the small remainder is stored as float. Per axis, the origin is 0 when floats
-/// already keep the file's resolution there (every |coordinate| * 2^-24 <= scale / 2, so small local
-/// scans read as the file's own numbers), and otherwise floor(the smallest coordinate on that axis)
-/// so positions run from 0 to the extent. An empty cloud has origin (0, 0, 0).
+/// Positions: the world coordinate of point i is `points.origin + to_double(points.positions[i])`
+/// (PointCloud::origin). LiDAR coordinates (UTM eastings like 500000.123) do not fit a float to a
+/// millimetre, so each world coordinate is computed in double (integer * scale + offset), the origin
+/// subtracted in double, and only the small remainder is stored as float. Per axis, the origin is 0
+/// when floats already keep the file's resolution there (every |coordinate| * 2^-24 <= scale / 2, so
+/// small local scans read as the file's own numbers), and otherwise floor(the smallest coordinate on
+/// that axis) so positions run from 0 to the extent. An empty cloud has origin (0, 0, 0).
+///
+/// Point count: a file holding more whole records after the point data offset than its header
+/// declares (before any LAS 1.3 waveform data or LAS 1.4 extended VLRs) is an error: reading only
+/// the declared ones would drop points silently.
 ///
 /// Colours (formats 2, 3, 5, 7, 8, 10): LAS stores 16-bit channels, most writers scaled to 0..65535,
 /// some 0..255. When any channel of any point exceeds 255 every channel is divided by 257 (rounded),
@@ -70,7 +74,6 @@ struct LasHeaderInfo {
 /// formats 0-5, the whole byte of formats 6-10). No normals.
 struct LasData {
   PointCloud points;
-  Vec3d origin{};
   LasHeaderInfo header;
 };
 
@@ -85,51 +88,55 @@ struct LasWriteOptions {
   int point_format = -1;
   /// 2, 3 or 4; -1 picks 4 for formats 6-8, else 2. Formats 6-8 need 4.
   int version_minor = -1;
-  /// The cloud's positions are relative to this: world = origin + position (LasData::origin).
-  Vec3d origin{};
   /// Resolution of the stored integers, per axis, > 0.
   Vec3d scale{0.001, 0.001, 0.001};
-  /// The header offset; unset: `origin`. Every (world - offset) / scale must fit an int32.
+  /// The header offset; unset: the cloud's origin. Every (world - offset) / scale must fit an int32.
   std::optional<Vec3d> offset;
 };
 
-/// Writes x y z, RGB (8-bit channels times 257) when the format has it, and the extras
-/// "intensity" (0..65535) and "classification" (0..31 for formats 0-3, 0..255 for 6-8) when the
-/// cloud has them (else 0). Other extras and normals are not written. Throws Error(bad_argument)
-/// for an unsupported format, a format with RGB but a cloud without colours, a coordinate that
-/// does not fit the integers, or an intensity / classification out of range.
+/// Writes x y z as world coordinates (the cloud's origin + position, PointCloud::origin), RGB
+/// (8-bit channels times 257) when the format has it, and every extra named as read_las names the
+/// fields (LasData) that the format has, each within its field's range (classification 0..31 for
+/// formats 0-3, 0..255 for 6-8; scan_angle rounded to the format's step); fields the cloud lacks
+/// are 0, and every point is return 1 of 1 unless return_number / number_of_returns are given.
+/// Other extras and normals are not written. Throws Error(bad_argument) for an unsupported format,
+/// a format with RGB but a cloud without colours, a NaN or infinite coordinate (LAS has no way to
+/// store one), a coordinate that does not fit the integers, or an extra out of its field's range.
 void write_las(const std::string& path, const PointCloud& cloud, const LasWriteOptions& options = {});
 /// The bytes write_las would write.
 std::vector<std::byte> encode_las(const PointCloud& cloud, const LasWriteOptions& options = {});
 
 // ---- PCD ------------------------------------------------------------------------------------------
-// Point Cloud Library PCD, v0.7 (v0.6 and header lines in any order tolerated): FIELDS, SIZE, TYPE,
-// COUNT (default 1 each), WIDTH, HEIGHT (default 1), VIEWPOINT (default identity), POINTS (default
-// and must equal WIDTH * HEIGHT), DATA ascii | binary. DATA binary_compressed is refused with a
-// clear error. Types: I and U of 1, 2, 4 or 8 bytes, F of 4 or 8 bytes.
+// Point Cloud Library PCD, v0.7 (v0.5, v0.6 and header lines in any order tolerated): FIELDS, SIZE,
+// TYPE, COUNT (default 1 each), WIDTH, HEIGHT (default 1), VIEWPOINT (default identity), POINTS
+// (default and must equal WIDTH * HEIGHT), DATA ascii | binary | binary_compressed (PCL's LZF
+// compression of the fields stored one after another). Types: I and U of 1, 2, 4 or 8 bytes, F of 4
+// or 8 bytes.
 //
-// Fields: x y z required (COUNT 1); normal_x normal_y normal_z optional (all three or none);
-// rgb / rgba optional, 4 bytes packed 0x00RRGGBB (alpha ignored) stored as F (PCL's habit: the
-// float's bits are the integer) or as U/I. Every other field with COUNT 1 becomes an extra of its
-// name and type (8-byte integers become float64); fields with COUNT > 1 (histograms, descriptors)
-// and PCL's padding field "_" are skipped.
+// Fields (standard names match in any case: PDAL writes "X Y Z"): x y z required (COUNT 1);
+// normal_x normal_y normal_z optional (all three or none); colour as rgb / rgba, 4 bytes packed
+// 0x00RRGGBB (alpha ignored) stored as F (PCL's habit: the float's bits are the integer) or as U/I,
+// or as three fields r g b / red green blue (integers 0..255, or floats in [0, 1] or [0, 255]: see
+// colors_from_numbers). Every other field with COUNT 1 becomes an extra of its name and type
+// (8-byte integers become float64); fields with COUNT > 1 (histograms, descriptors) and PCL's
+// padding field "_" are skipped.
 //
-// Invalid points are dropped, not an error, because organized clouds (HEIGHT > 1, one point per
-// sensor pixel) mark missing measurements with NaN: a point whose x, y or z is not finite is dropped
-// and counted in `dropped_invalid_positions`; a point with a finite position but a normal that is
-// not finite or is zero is dropped and counted in `dropped_invalid_normals`. Callers that must not
-// lose points check the counts.
+// Every point keeps its slot, in file order, so that per-point results line up with the file.
+// Organized clouds (HEIGHT > 1, one point per sensor pixel) mark missing measurements with NaN:
+// such points are kept as they are (see PointCloud) and counted in `invalid_positions`; a normal
+// that is not finite or zero becomes (0, 0, 0), "no normal", counted in `invalid_normals`.
 
 struct PcdData {
-  PointCloud points;  ///< the valid points, in file order
+  PointCloud points;  ///< every point, in file order
   std::uint64_t width = 0, height = 0;  ///< as the header states them (height > 1: organized)
-  std::uint64_t dropped_invalid_positions = 0;
-  std::uint64_t dropped_invalid_normals = 0;
+  std::uint64_t invalid_positions = 0;  ///< points kept with a non-finite coordinate
+  std::uint64_t invalid_normals = 0;    ///< normals kept as (0, 0, 0): they were NaN, infinite or zero
   /// VIEWPOINT: sensor position and orientation (quaternion w, x, y, z), as the file gives them; the
   /// points are NOT transformed by it (PCL's convention).
   Vec3d viewpoint_translation{};
   std::array<double, 4> viewpoint_rotation{1, 0, 0, 0};
-  bool binary = false;  ///< DATA binary (else ascii)
+  bool binary = false;      ///< DATA binary or binary_compressed (else ascii)
+  bool compressed = false;  ///< DATA binary_compressed
 };
 
 PcdData read_pcd(const std::string& path);
@@ -146,16 +153,25 @@ void write_pcd(const std::string& path, const PointCloud& cloud, PcdEncoding enc
 // point count, then that many lines `x y z`, `x y z intensity`, `x y z r g b` or
 // `x y z intensity r g b` (colours integers 0..255). Every line has the column count of the first
 // point line. A block with fewer or more point lines than its count is an error naming the line.
-// Intensity becomes the extra "intensity" (float32). Blank lines and '#' / '//' comments are skipped.
+// Intensity becomes the extra "intensity" (float32). Lines, separators and values as for delimited
+// text below.
 
 PointCloud read_pts(const std::string& path);
 PointCloud read_pts_bytes(std::span<const std::byte> bytes, const std::string& source);
 
 // ---- delimited text with a column spec -------------------------------------------------------------
-// One point per line; separators: runs of spaces / tabs, or one comma or semicolon (with blanks
-// around it allowed). Blank lines and lines starting with '#' or '//' are skipped. Numbers are read
-// with std::from_chars (no locale: '.' is the decimal point). Every data line must have exactly as
-// many columns as the spec.
+// One point per line, split by the shared text scanner: lines end at "\n", "\r\n" or "\r";
+// separators are runs of blanks, or one comma, or one semicolon (with blanks around it allowed),
+// one kind per line (a line mixing them, as decimal commas "1,5;2,5" or "1,5 2,5" do, is an error
+// saying so). Blank lines and lines starting with '#' or '//' are skipped. Numbers are read with
+// std::from_chars (no locale: '.' is the decimal point). Every data line must have exactly as many
+// columns as the spec or the first line. Errors name the file, the line and the column.
+//
+// Values: coordinates keep "nan" / "inf" (an unusable point keeps its slot, PointCloud); large
+// coordinates (beyond kLocalCoordinateLimit) are kept relative to an origin (choose_origin), as
+// write_xyz writes them. A zero or non-finite normal becomes (0, 0, 0), "no normal". Colours are
+// numbers 0..255, or all in [0, 1] when written as real numbers ("0.5", "1.0": Open3D's
+// convention, scaled by 255); a colour outside 0..255 is an error.
 
 /// What each column of a text file is, in file order. Names: x y z nx ny nz r g b i (intensity), or
 /// _ to skip the column. x, y, z are required; nx ny nz all or none; r g b all or none.
@@ -168,7 +184,8 @@ PointCloud read_pts_bytes(std::span<const std::byte> bytes, const std::string& s
 ///
 /// Header line: when `skip_header` is set the first non-blank, non-comment line is skipped;
 /// otherwise line 1 (and only line 1) is taken as a header when any of its tokens is not a number.
-/// A non-numeric token on any later line is an error naming the line and the column.
+/// A header naming a column twice (`x,x,y,z`, or `i` and `intensity`) is an error. A non-numeric
+/// token on any later line is an error naming the line and the column.
 struct TextColumns {
   std::vector<std::string> names;
   bool skip_header = false;
@@ -178,9 +195,8 @@ struct TextColumns {
 /// naming the problem for an unknown or repeated name, or a missing x / y / z or partial triple.
 TextColumns parse_text_columns(std::string_view spec);
 
-/// Colours r g b: integers 0..255 (a value like 128.0 is accepted). Intensity: the extra
-/// "intensity" (float32). Coordinates and normals must be finite and fit a float; a zero normal
-/// is an error.
+/// Intensity: the extra "intensity" (float32); other named columns: extras of their name
+/// (float32). Values must fit a float.
 PointCloud read_text_columns(const std::string& path, const TextColumns& columns = {});
 PointCloud read_text_columns_bytes(std::span<const std::byte> bytes, const std::string& source,
                                    const TextColumns& columns = {});

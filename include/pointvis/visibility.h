@@ -21,7 +21,8 @@ inline constexpr std::uint32_t kNoPoint = 0xFFFFFFFFu;
 
 // ---- Stage 1: back points (paper 2.4) -----------------------------------------------------------
 /// A point is a back point when V . N < 0, V = eye - position (from the point towards the eye),
-/// N its normal: the paper's rule with the paper's sign. Edge-on points (V . N == 0) are kept.
+/// N its normal: the paper's rule with the paper's sign. Edge-on points (V . N == 0) are kept, and
+/// so are points without a normal (a zero or NaN N, PointCloud: V . N is not < 0).
 /// Clears `visible[i]` for every back point and returns how many of the set entries it cleared.
 /// `normals` must have one entry per position; spans of unequal length are a programmer error.
 std::size_t remove_back_points(const Camera& camera, std::span<const Vec3f> positions,
@@ -172,6 +173,12 @@ struct VisibilitySettings {
 
 struct VisibilityStats {
   std::size_t points_in = 0;
+  /// Points with a NaN or infinite coordinate (PointCloud: unusable points keep their slot):
+  /// culled before any stage, never visible, and not counted in outside_view.
+  std::size_t invalid_points = 0;
+  /// When stage 1 runs: points whose normal is zero or not finite ("no normal for this point"),
+  /// which pass the back-point test (it is skipped for them). 0 for a cloud without normals.
+  std::size_t points_without_normal = 0;
   std::size_t outside_view = 0;    ///< behind the camera or off the image
   std::size_t back_points = 0;     ///< removed by stage 1 (among points in view)
   std::size_t depth_hidden = 0;    ///< removed by stage 2
@@ -230,12 +237,14 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
                                      VisibilityScratch& scratch);
 
 /// A permutation that puts points close in space close in memory: the order of their 3D Morton
-/// (Z-order) codes on a 2^21 grid over the bounding box, ties by index. `order[j]` is the original
+/// (Z-order) codes on a 2^21 grid over the bounding box, ties by index; unusable points (NaN or
+/// infinite coordinates) last. `order[j]` is the original
 /// index of the j-th point in the new order. Reorder a cloud once and every later view projects
 /// neighbouring points into neighbouring pixels, which keeps the per-pixel buffers in cache.
 std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions);
 
-/// The cloud in the given order: out[j] = in[order[j]] for every attribute (extra properties too).
+/// The cloud in the given order: out[j] = in[order[j]] for every attribute (extra properties too);
+/// the origin is kept.
 PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t> order);
 
 /// Median distance from a point to its nearest neighbour, over up to `samples` points chosen with

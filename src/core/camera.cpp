@@ -1,6 +1,8 @@
 // Pinhole camera maths; conventions are documented once, in include/pointvis/camera.h.
 #include "pointvis/camera.h"
 
+#include <Eigen/Dense>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -39,6 +41,10 @@ void validate_camera(const Camera& c) {
     throw_bad_argument("principal point cx=" + fmt(c.cx) + ", cy=" + fmt(c.cy) + " must be finite");
   for (double v : c.world_to_camera)
     if (!std::isfinite(v)) throw_bad_argument("world_to_camera holds a NaN or infinite entry");
+  for (std::size_t k : {3, 7, 11})
+    if (std::abs(c.world_to_camera[k]) > kMaxCoordinate)
+      throw_bad_argument("world_to_camera translation " + fmt(c.world_to_camera[k]) + " is too far out; expected at most " +
+                         fmt(kMaxCoordinate) + " in magnitude");
   const auto& m = c.world_to_camera;
   if (m[12] != 0 || m[13] != 0 || m[14] != 0 || m[15] != 1)
     throw_bad_argument("world_to_camera last row is [" + fmt(m[12]) + " " + fmt(m[13]) + " " + fmt(m[14]) + " " +
@@ -67,6 +73,57 @@ void validate_camera(const Camera& c) {
     throw_bad_argument("lens distortion is only supported for perspective cameras");
 }
 
+double orthonormalize_rotation(std::array<double, 16>& m) {
+  Eigen::Matrix3d r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = m[static_cast<std::size_t>(4 * i + j)];
+  if (!r.allFinite()) throw_bad_argument("the rotation block holds a NaN or infinite entry");
+  const double deviation = (r * r.transpose() - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
+  if (!(deviation <= kRotationRepairTolerance))
+    throw_bad_argument("the rotation block is not a rotation: its rows are off orthonormal by " + fmt(deviation) +
+                       " (largest |R R^T - I| entry; at most " + fmt(kRotationRepairTolerance) +
+                       " is taken as rounding); expected a rotation without scale or shear");
+  if (r.determinant() < 0)
+    throw_bad_argument("the rotation block is a reflection (determinant " + fmt(r.determinant()) + "); expected a rotation");
+  if (deviation == 0) return 0;
+  // The orthogonal factor of the polar decomposition, U V^T: the rotation nearest to r in the
+  // Frobenius norm. Its determinant is +1 here, since r is close to a rotation.
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(r, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d nearest = svd.matrixU() * svd.matrixV().transpose();
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) m[static_cast<std::size_t>(4 * i + j)] = nearest(i, j);
+  return deviation;
+}
+
+std::array<double, 16> world_to_camera_in_opencv_axes(const std::array<double, 16>& w2c, AxisConvention convention) {
+  std::array<double, 16> out = w2c;
+  // OpenCV's camera axes are OpenGL's with y and z negated: negate those rows of [R t].
+  if (convention == AxisConvention::opengl)
+    for (std::size_t k = 4; k < 12; ++k) out[k] = -out[k];
+  return out;
+}
+
+std::array<double, 16> world_to_camera_from_camera_to_world(const std::array<double, 16>& c2w,
+                                                           AxisConvention convention) {
+  // [R t]^-1 = [R^T, -R^T t] for a rotation R.
+  std::array<double, 16> out{};
+  for (std::size_t i = 0; i < 3; ++i) {
+    for (std::size_t j = 0; j < 3; ++j) out[4 * i + j] = c2w[4 * j + i];
+    out[4 * i + 3] = -(c2w[i] * c2w[3] + c2w[4 + i] * c2w[7] + c2w[8 + i] * c2w[11]);
+  }
+  out[15] = 1;
+  return world_to_camera_in_opencv_axes(out, convention);
+}
+
+Camera camera_relative_to(const Camera& camera, Vec3d origin) {
+  // p_cam = R (origin + local) + t = R local + (R origin + t).
+  Camera out = camera;
+  auto& m = out.world_to_camera;
+  for (std::size_t r = 0; r < 3; ++r)
+    m[4 * r + 3] += m[4 * r] * origin.x + m[4 * r + 1] * origin.y + m[4 * r + 2] * origin.z;
+  return out;
+}
+
 Camera make_pinhole_camera(int width, int height, double fx, double fy, double cx, double cy,
                            const std::array<double, 16>& world_to_camera) {
   Camera c;
@@ -85,15 +142,22 @@ Camera make_look_at_camera(const LookAt& la) {
   check_size(la.width, la.height);
   if (!is_finite(la.eye) || !is_finite(la.target) || !is_finite(la.up) || !std::isfinite(la.fov_y_deg))
     throw_bad_argument("look-at camera has a NaN or infinite eye, target, up or fov_y_deg");
+  for (const auto& [what, v] : {std::pair<const char*, Vec3d>{"eye", la.eye}, {"target", la.target}})
+    if (std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}) > kMaxCoordinate)
+      throw_bad_argument(std::string("look-at camera's ") + what + " (" + fmt(v.x) + ", " + fmt(v.y) + ", " + fmt(v.z) +
+                         ") is too far out; expected coordinates of at most " + fmt(kMaxCoordinate) + " in magnitude");
   if (!(la.fov_y_deg > 0 && la.fov_y_deg < 180))
     throw_bad_argument("fov_y_deg = " + fmt(la.fov_y_deg) + " is out of range; expected degrees in (0, 180)");
-  Vec3d forward = la.target - la.eye;
-  double dist = length(forward);
-  if (!(dist > 0)) throw_bad_argument("look-at camera has eye == target; expected distinct points");
-  forward = forward * (1.0 / dist);
-  double up_len = length(la.up);
-  if (!(up_len > 0)) throw_bad_argument("look-at camera has a zero up vector");
-  Vec3d up = la.up * (1.0 / up_len);
+  // Directions are normalised after scaling by their largest component, so that neither a tiny
+  // nor a huge vector over- or underflows on the way (length() squares the components).
+  const auto unit = [](Vec3d v) {
+    const double largest = std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)});
+    return largest > 0 ? normalize(v * (1.0 / largest)) : Vec3d{};
+  };
+  const Vec3d forward = unit(la.target - la.eye);
+  if (!(length(forward) > 0)) throw_bad_argument("look-at camera has eye == target; expected distinct points");
+  const Vec3d up = unit(la.up);
+  if (!(length(up) > 0)) throw_bad_argument("look-at camera has a zero up vector");
   // Rows of R are the camera axes in world coordinates: right, down (OpenCV's +y), forward.
   Vec3d right = cross(forward, up);
   double right_len = length(right);

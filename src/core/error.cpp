@@ -5,10 +5,11 @@
 namespace pointvis {
 namespace {
 
-// "file:line: vertex 17 (byte 1234)"; each part only when known.
+// "file:line:column: vertex 17 (byte 1234)"; each part only when known.
 std::string format_location(const ErrorLocation& w) {
   std::string s = w.file;
   if (w.line >= 0) s.append(":").append(std::to_string(w.line));
+  if (w.line >= 0 && w.column >= 0) s.append(":").append(std::to_string(w.column));
   std::string detail;
   if (w.element >= 0)
     detail.append(w.element_name.empty() ? "element" : w.element_name).append(" ").append(std::to_string(w.element));

@@ -8,6 +8,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
+#include <span>
 #include <string>
 #include <utility>
 #include <vector>
@@ -58,6 +59,18 @@ Mesh mesh_of(PlyData&& ply) {
   return mesh;
 }
 
+// A cloud keeps unusable points in their slots (PointCloud), but a triangle cannot be drawn, sampled
+// or given a normal through a vertex at NaN: a mesh's vertices must all be finite.
+void check_mesh_vertices(std::span<const Vec3f> positions, const std::string& path) {
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (!is_usable_position(positions[i])) {
+      ErrorLocation where = in_file(path);
+      where.element = static_cast<std::int64_t>(i);
+      where.element_name = "vertex";
+      throw_bad_input(where, "position is NaN or infinite; expected finite coordinates for a mesh's vertices");
+    }
+}
+
 // mesh_vertices_to_points for a PLY without vertex normals, keeping its extra properties (it keeps
 // every vertex in order, so they still line up).
 PointCloud ply_mesh_vertices_as_points(PlyData&& ply) {
@@ -73,7 +86,9 @@ PointCloud read_point_cloud(const std::string& path) {
   switch (kind_of(path)) {
     case FileKind::ply: {
       PlyData ply = read_ply(path);
-      if (ply.triangles.empty() || ply.points.has_normals()) return std::move(ply.points);
+      if (ply.triangles.empty()) return std::move(ply.points);
+      check_mesh_vertices(ply.points.positions, path);
+      if (ply.points.has_normals()) return std::move(ply.points);
       return ply_mesh_vertices_as_points(std::move(ply));
     }
     case FileKind::obj:
@@ -82,8 +97,7 @@ PointCloud read_point_cloud(const std::string& path) {
     case FileKind::xyz_text:
       return read_xyz(path);
     case FileKind::las:
-      // Positions are relative to LasData::origin (float keeps the file's resolution that way);
-      // callers that need world coordinates call read_las.
+      // Positions relative to the origin (PointCloud::origin).
       return std::move(read_las(path).points);
     case FileKind::pcd:
       return std::move(read_pcd(path).points);
@@ -114,11 +128,8 @@ Mesh read_mesh(const std::string& path) {
     case FileKind::unknown:
       unsupported_read(path, ".ply or .obj (a mesh)");
   }
-  if (mesh.triangles.empty()) {
-    ErrorLocation where;
-    where.file = path;
-    throw_bad_input(where, "has no faces; expected a triangle mesh");
-  }
+  if (mesh.triangles.empty()) throw_bad_input(in_file(path), "has no faces; expected a triangle mesh");
+  check_mesh_vertices(mesh.positions, path);
   return mesh;
 }
 
@@ -134,17 +145,19 @@ void write_point_cloud(const std::string& path, const PointCloud& cloud, const P
     if (!options.visible.empty())
       throw_bad_argument(path + ": this writer does not take the visible flag; write PLY to keep it");
     if (ext == ".pcd") return write_pcd(path, cloud, PcdEncoding::binary);
-    // The stored integers resolve what a float resolves at the cloud's largest coordinate, in a
-    // decimal step as LAS tools expect (so read_las, and read_point_cloud, give back the same
-    // world coordinates: see LasData::origin), relative to the box's corner so they fit an int32.
+    // The stored integers resolve what a float resolves at the cloud's largest local coordinate
+    // (its positions are floats relative to its origin), in a decimal step as LAS tools expect, so
+    // read_las and read_point_cloud give back the same world coordinates (LasData::origin); the
+    // offset is the box's world corner, so the integers fit an int32.
     LasWriteOptions las;
-    if (!cloud.empty()) {
-      const Bounds b = bounding_box(cloud.positions);
+    const Bounds b = bounding_box(cloud.positions);
+    if (b.min.x <= b.max.x) {
       const double largest = std::max({std::abs(double(b.min.x)), std::abs(double(b.min.y)), std::abs(double(b.min.z)),
                                        std::abs(double(b.max.x)), std::abs(double(b.max.y)), std::abs(double(b.max.z))});
-      const double step = largest > 0 ? std::pow(10.0, std::ceil(std::log10(2 * largest / 16777216.0))) : 1e-6;
+      const double step =
+          largest > 0 ? std::max(std::pow(10.0, std::ceil(std::log10(2 * largest / 16777216.0))), 1e-9) : 1e-6;
       las.scale = {step, step, step};
-      las.offset = to_double(b.min);
+      las.offset = cloud.origin + to_double(b.min);
     }
     return write_las(path, cloud, las);
   }

@@ -24,20 +24,18 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
+#include "binary_types.h"
+#include "las_fields.h"
+#include "text_scan.h"
 
 namespace pointvis {
 namespace {
 
 using std::size_t;
 
-// Standard record lengths and field offsets of point data record formats 0..10 (spec section 2.6).
-// Formats 0-5 share the 20-byte core of format 0; formats 6-10 the 30-byte core of format 6.
-constexpr size_t kFormatCount = 11;
-constexpr std::uint16_t kStandardLength[kFormatCount] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
-constexpr int kRgbOffset[kFormatCount] = {-1, -1, 20, 28, -1, 28, -1, 30, 30, -1, 30};
-constexpr size_t kIntensityOffset = 12;
-constexpr size_t kLegacyClassificationOffset = 15;  // formats 0-5: class in bits 0-4
-constexpr size_t kClassificationOffset = 16;        // formats 6-10: the whole byte
+using las::kFormatCount;
+using las::kRgbOffset;
+using las::kStandardLength;
 
 constexpr size_t kLegacyHeaderSize = 227;  // LAS 1.0-1.2
 constexpr size_t kHeaderSize13 = 235;      // + start of waveform data
@@ -47,14 +45,7 @@ constexpr size_t kVlrHeaderSize = 54;
 constexpr const char* kLazMessage =
     "compressed LAS (LAZ) is not supported; decompress it with laszip first (laszip -i in.laz -o out.las)";
 
-template <class T>
-T load_le(const std::byte* p) {
-  static_assert(std::is_trivially_copyable_v<T>);
-  std::array<std::byte, sizeof(T)> raw;
-  std::memcpy(raw.data(), p, sizeof(T));
-  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
-  return std::bit_cast<T>(raw);
-}
+using binary::load_le;
 
 ErrorLocation at_byte(const std::string& source, size_t byte) {
   ErrorLocation where;
@@ -176,11 +167,11 @@ LasHeaderInfo parse_header(std::span<const std::byte> bytes, const std::string& 
     if (!(s > 0) || !std::isfinite(s) || !std::isfinite(s * 4294967296.0) ||
         s * 4294967296.0 > static_cast<double>(std::numeric_limits<float>::max()))
       throw_bad_input(at_byte(source, scale_at), std::string(kAxisNames[k]) + " scale factor " +
-                                                     std::to_string(*scale[k]) +
+                                                     text::number_text(*scale[k]) +
                                                      "; expected a finite, non-zero number (such as 0.001)");
     if (!std::isfinite(*offset[k]) || !std::isfinite(std::fabs(*offset[k]) + s * 2147483648.0))
       throw_bad_input(at_byte(source, offset_at), std::string(kAxisNames[k]) + " offset " +
-                                                      std::to_string(*offset[k]) + "; expected a finite number");
+                                                      text::number_text(*offset[k]) + "; expected a finite number");
   }
 
   // VLRs sit between the header and the point data; they are skipped, but the LASzip one marks a
@@ -230,10 +221,24 @@ LasData read_las_bytes(std::span<const std::byte> bytes, const std::string& sour
                         std::to_string(available) + " bytes follow (" + std::to_string(complete) +
                         " complete records); expected the file to hold every record");
   }
+  // Whole records beyond the declared count, before the waveform data (LAS 1.3) or the extended
+  // VLRs (LAS 1.4) that may follow the points: a header whose count is too small would otherwise
+  // drop points silently.
+  size_t records_end = bytes.size();
+  for (const auto& [minor, at] : {std::pair<int, size_t>{3, 227}, {4, 235}})
+    if (h.version_minor >= minor) {
+      const auto begins = load_le<std::uint64_t>(bytes.data() + at);
+      if (begins >= start && begins < records_end) records_end = static_cast<size_t>(begins);
+    }
+  const std::uint64_t present = (records_end - start) / stride;
+  if (present > h.point_count)
+    throw_bad_input(at_point(source, h.point_count, start + h.point_count * stride),
+                    "the header declares " + std::to_string(h.point_count) + " points but " + std::to_string(present) +
+                        " whole records of " + std::to_string(stride) + " bytes follow the point data offset; "
+                        "expected the header's count to match (the file may have been cut or appended to)");
   const size_t n = static_cast<size_t>(h.point_count);
   const std::byte* records = bytes.data() + start;
   const int rgb_offset = kRgbOffset[h.point_format];
-  const bool legacy = h.point_format < 6;
 
   // Pass 1: integer extremes per axis and the largest colour channel.
   std::int32_t lo[3] = {std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max(),
@@ -263,7 +268,7 @@ LasData read_las_bytes(std::span<const std::byte> bytes, const std::string& sour
       origin[k] = origin_for_axis(std::min(a, b), std::max(a, b), scale[k]);
     }
   }
-  data.origin = {origin[0], origin[1], origin[2]};
+  data.points.origin = {origin[0], origin[1], origin[2]};
   // The offset minus the origin, once: each coordinate is then integer * scale + shift, in double.
   const double shift[3] = {offset[0] - origin[0], offset[1] - origin[1], offset[2] - origin[2]};
 
@@ -271,8 +276,6 @@ LasData read_las_bytes(std::span<const std::byte> bytes, const std::string& sour
   PointCloud& cloud = data.points;
   cloud.positions.resize(n);
   if (rgb_offset >= 0) cloud.colors.resize(n);
-  ScalarAttribute intensity{"intensity", ScalarType::uint16, std::vector<double>(n)};
-  ScalarAttribute classification{"classification", ScalarType::uint8, std::vector<double>(n)};
   const bool sixteen_bit = brightest > 255;
   const auto channel = [sixteen_bit](std::uint16_t v) {
     return static_cast<std::uint8_t>(sixteen_bit ? (static_cast<std::uint32_t>(v) + 128u) / 257u : v);
@@ -282,16 +285,30 @@ LasData read_las_bytes(std::span<const std::byte> bytes, const std::string& sour
     cloud.positions[i] = {static_cast<float>(load_le<std::int32_t>(r) * scale[0] + shift[0]),
                           static_cast<float>(load_le<std::int32_t>(r + 4) * scale[1] + shift[1]),
                           static_cast<float>(load_le<std::int32_t>(r + 8) * scale[2] + shift[2])};
-    intensity.values[i] = load_le<std::uint16_t>(r + kIntensityOffset);
-    classification.values[i] =
-        legacy ? load_le<std::uint8_t>(r + kLegacyClassificationOffset) & 0x1F : load_le<std::uint8_t>(r + kClassificationOffset);
     if (rgb_offset >= 0)
       cloud.colors[i] = {channel(load_le<std::uint16_t>(r + rgb_offset)),
                          channel(load_le<std::uint16_t>(r + rgb_offset + 2)),
                          channel(load_le<std::uint16_t>(r + rgb_offset + 4))};
   }
-  cloud.extra.push_back(std::move(intensity));
-  cloud.extra.push_back(std::move(classification));
+  // Every other field of the record's format becomes an extra (las_fields.h), field by field.
+  const int format = h.point_format;
+  const auto add_extra = [&](const char* name, ScalarType type, auto&& value_of) {
+    ScalarAttribute a{name, type, std::vector<double>(n)};
+    for (size_t i = 0; i < n; ++i) a.values[i] = value_of(records + i * stride);
+    cloud.extra.push_back(std::move(a));
+  };
+  for (const las::Field& f : las::kFields) {
+    const las::BitField& b = las::bit_field(f, format);
+    if (b.offset >= 0) add_extra(f.name, f.type, [&](const std::byte* r) { return las::read_bits(r, b); });
+  }
+  add_extra(las::kScanAngle, ScalarType::float32, [&](const std::byte* r) {
+    return las::is_extended(format) ? static_cast<float>(load_le<std::int16_t>(r + 18) * las::kExtendedScanAngleStep)
+                                    : static_cast<float>(load_le<std::int8_t>(r + 16));
+  });
+  if (const int at = las::gps_time_offset(format); at >= 0)
+    add_extra(las::kGpsTime, ScalarType::float64, [at](const std::byte* r) { return load_le<double>(r + at); });
+  if (const int at = las::nir_offset(format); at >= 0)
+    add_extra(las::kNir, ScalarType::uint16, [at](const std::byte* r) { return double(load_le<std::uint16_t>(r + at)); });
   return data;
 }
 

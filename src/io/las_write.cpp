@@ -1,6 +1,6 @@
 // LAS writer (include/pointvis/scan_io.h): LAS 1.2-1.4, point formats 0-3 and 6-8, no VLRs.
-// Field offsets as in the ASPRS LAS 1.4 R15 specification (the reader, src/io/las_read.cpp, keeps
-// its own table; the tests check the two against a third, independent encoder).
+// Field offsets from las_fields.h, the reader's table; the tests check both against an
+// independent encoder.
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -17,21 +17,20 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
+#include "binary_types.h"
+#include "las_fields.h"
+#include "text_scan.h"
+#include "write_checks.h"
 
 namespace pointvis {
 namespace {
 
 using std::size_t;
 
-constexpr std::uint16_t kStandardLength[11] = {20, 28, 26, 34, 57, 63, 30, 36, 38, 59, 67};
-constexpr int kRgbOffset[11] = {-1, -1, 20, 28, -1, 28, -1, 30, 30, -1, 30};
+using las::kRgbOffset;
+using las::kStandardLength;
 
-template <class T>
-void store_le(std::byte* p, T value) {
-  auto raw = std::bit_cast<std::array<std::byte, sizeof(T)>>(value);
-  if constexpr (std::endian::native == std::endian::big) std::reverse(raw.begin(), raw.end());
-  std::memcpy(p, raw.data(), sizeof(T));
-}
+using binary::store_le;
 
 void store_text(std::byte* p, size_t width, std::string_view text) {
   std::memcpy(p, text.data(), std::min(width, text.size()));
@@ -43,35 +42,30 @@ const ScalarAttribute* find_extra(const PointCloud& cloud, std::string_view name
   return nullptr;
 }
 
-// The extra `name` as integers in [0, max], or an error naming the first bad value.
-std::vector<std::uint16_t> integer_extra(const PointCloud& cloud, std::string_view name, unsigned max) {
-  std::vector<std::uint16_t> out;
+// The extra `name` (empty when the cloud has none) as numbers for which `fits` holds, or an error
+// naming the first that does not.
+std::vector<double> extra_values(const PointCloud& cloud, std::string_view name, double low, double high,
+                                 bool whole) {
   const ScalarAttribute* a = find_extra(cloud, name);
-  if (a == nullptr) return out;
+  if (a == nullptr) return {};
   if (a->values.size() != cloud.size())
     throw_bad_argument("extra attribute '" + a->name + "' has " + std::to_string(a->values.size()) + " values for " +
                        std::to_string(cloud.size()) + " points; expected one per point");
-  out.resize(a->values.size());
-  for (size_t i = 0; i < out.size(); ++i) {
+  for (size_t i = 0; i < a->values.size(); ++i) {
     const double v = a->values[i];
-    if (!(v >= 0 && v <= max && v == std::trunc(v)))
-      throw_bad_argument("LAS " + a->name + " of point " + std::to_string(i) + " is " + std::to_string(v) +
-                         "; expected an integer 0.." + std::to_string(max));
-    out[i] = static_cast<std::uint16_t>(v);
+    if (!(v >= low && v <= high && (!whole || v == std::trunc(v))))
+      throw_bad_argument("LAS " + a->name + " of point " + std::to_string(i) + " is " + text::number_text(v) +
+                         "; expected " + (whole ? "an integer " : "a number ") + text::number_text(low) + ".." +
+                         text::number_text(high));
   }
-  return out;
+  return a->values;
 }
 
 }  // namespace
 
 std::vector<std::byte> encode_las(const PointCloud& cloud, const LasWriteOptions& options) {
   const size_t n = cloud.size();
-  if (!cloud.normals.empty() && cloud.normals.size() != n)
-    throw_bad_argument(std::to_string(cloud.normals.size()) + " normals for " + std::to_string(n) +
-                       " points; expected one per point or none");
-  if (!cloud.colors.empty() && cloud.colors.size() != n)
-    throw_bad_argument(std::to_string(cloud.colors.size()) + " colors for " + std::to_string(n) +
-                       " points; expected one per point or none");
+  write_checks::check_lengths(n, cloud.normals.size(), cloud.colors.size());
 
   const int format = options.point_format >= 0 ? options.point_format : (cloud.has_colors() ? 2 : 0);
   if (format > 8 || format == 4 || format == 5)
@@ -91,17 +85,34 @@ std::vector<std::byte> encode_las(const PointCloud& cloud, const LasWriteOptions
                        "; expected LAS 1.4");
 
   const double scale[3] = {options.scale.x, options.scale.y, options.scale.z};
-  const Vec3d offset_vec = options.offset.value_or(options.origin);
+  const Vec3d offset_vec = options.offset.value_or(cloud.origin);
   const double offset[3] = {offset_vec.x, offset_vec.y, offset_vec.z};
-  const double origin[3] = {options.origin.x, options.origin.y, options.origin.z};
+  const double origin[3] = {cloud.origin.x, cloud.origin.y, cloud.origin.z};
   for (size_t k = 0; k < 3; ++k) {
     if (!(scale[k] > 0) || !std::isfinite(scale[k]))
-      throw_bad_argument("LAS scale " + std::to_string(scale[k]) + "; expected a finite number > 0");
+      throw_bad_argument("LAS scale " + text::number_text(scale[k]) + "; expected a finite number > 0");
     if (!std::isfinite(offset[k]) || !std::isfinite(origin[k]))
       throw_bad_argument("LAS offset and origin must be finite");
   }
-  const std::vector<std::uint16_t> intensity = integer_extra(cloud, "intensity", 65535);
-  const std::vector<std::uint16_t> classification = integer_extra(cloud, "classification", format >= 6 ? 255 : 31);
+  // Every field las_fields.h names that the cloud has as an extra is written; the others are 0,
+  // except that every point is return 1 of 1.
+  struct Written {
+    const las::BitField* bits;
+    std::vector<double> values;
+    std::uint32_t fallback;
+  };
+  std::vector<Written> fields;
+  for (const las::Field& f : las::kFields) {
+    const las::BitField& b = las::bit_field(f, format);
+    if (b.offset < 0) continue;
+    const bool is_return = std::string_view(f.name) == "return_number" || std::string_view(f.name) == "number_of_returns";
+    fields.push_back({&b, extra_values(cloud, f.name, 0, (1u << b.bits) - 1, true), is_return ? 1u : 0u});
+  }
+  const bool extended = las::is_extended(format);
+  const std::vector<double> scan_angle = extra_values(cloud, las::kScanAngle, extended ? -180 : -128, extended ? 180 : 127, false);
+  const int gps_at = las::gps_time_offset(format), nir_at = las::nir_offset(format);
+  const std::vector<double> gps_time = gps_at >= 0 ? extra_values(cloud, las::kGpsTime, -1e300, 1e300, false) : std::vector<double>{};
+  const std::vector<double> nir = nir_at >= 0 ? extra_values(cloud, las::kNir, 0, 65535, true) : std::vector<double>{};
 
   const size_t header_size = minor >= 4 ? 375 : minor == 3 ? 235 : 227;
   const size_t record_length = kStandardLength[format];
@@ -114,26 +125,32 @@ std::vector<std::byte> encode_las(const PointCloud& cloud, const LasWriteOptions
     std::byte* r = out.data() + header_size + i * record_length;
     const float p[3] = {cloud.positions[i].x, cloud.positions[i].y, cloud.positions[i].z};
     for (size_t k = 0; k < 3; ++k) {
+      if (!std::isfinite(p[k]))
+        throw_bad_argument("point " + std::to_string(i) + " coordinate " + "xyz"[k] +
+                           " is NaN or infinite, which LAS cannot store; expected finite positions (write PLY or PCD "
+                           "to keep unusable points)");
       const double steps = std::round((origin_minus_offset[k] + static_cast<double>(p[k])) / scale[k]);
       if (!(steps >= std::numeric_limits<std::int32_t>::min() && steps <= std::numeric_limits<std::int32_t>::max()))
         throw_bad_argument("point " + std::to_string(i) + " coordinate " + "xyz"[k] + " = " +
-                           std::to_string(origin[k] + static_cast<double>(p[k])) + " is " + std::to_string(steps) +
-                           " steps of " + std::to_string(scale[k]) + " from the offset " + std::to_string(offset[k]) +
+                           text::number_text(origin[k] + static_cast<double>(p[k])) + " is " +
+                           text::number_text(steps) + " steps of " + text::number_text(scale[k]) + " from the offset " +
+                           text::number_text(offset[k]) +
                            "; expected it to fit a 32-bit integer (choose a larger scale or a closer offset)");
       const auto v = static_cast<std::int32_t>(steps);
       store_le(r + 4 * k, v);
       lo[k] = i == 0 ? v : std::min(lo[k], v);
       hi[k] = i == 0 ? v : std::max(hi[k], v);
     }
-    if (!intensity.empty()) store_le(r + 12, intensity[i]);
-    const auto class_value = static_cast<std::uint8_t>(classification.empty() ? 0 : classification[i]);
-    if (format < 6) {
-      store_le(r + 14, std::uint8_t{0x09});  // return 1 (bits 0-2) of 1 (bits 3-5)
-      store_le(r + 15, class_value);
-    } else {
-      store_le(r + 14, std::uint8_t{0x11});  // return 1 (bits 0-3) of 1 (bits 4-7)
-      store_le(r + 16, class_value);
+    for (const Written& w : fields)
+      las::write_bits(r, *w.bits, w.values.empty() ? w.fallback : static_cast<std::uint32_t>(w.values[i]));
+    if (!scan_angle.empty()) {
+      if (extended)
+        store_le(r + 18, static_cast<std::int16_t>(std::lround(scan_angle[i] / las::kExtendedScanAngleStep)));
+      else
+        store_le(r + 16, static_cast<std::int8_t>(std::lround(scan_angle[i])));
     }
+    if (!gps_time.empty()) store_le(r + gps_at, gps_time[i]);
+    if (!nir.empty()) store_le(r + nir_at, static_cast<std::uint16_t>(nir[i]));
     if (rgb_offset >= 0) {
       // 8-bit channels spread over the full 16-bit range (the specification's convention).
       const Rgb8 c = cloud.colors[i];

@@ -15,6 +15,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <span>
 #include <sstream>
 #include <string>
 #include <string_view>
@@ -24,6 +25,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/io.h"
+#include "text_scan.h"
 
 namespace pointvis {
 namespace {
@@ -31,83 +33,20 @@ namespace {
 // tinyobjloader stores a face's corner count in an unsigned char.
 constexpr std::size_t kMaxFaceCorners = 255;
 
+
 [[noreturn]] void fail_at_line(const std::string& path, std::int64_t line, const std::string& message) {
-  ErrorLocation where;
-  where.file = path;
-  where.line = line;
-  throw_bad_input(where, message);
+  throw_bad_input(text::at_line(path, line), message);
 }
 
-bool is_space(char c) { return c == ' ' || c == '\t'; }
-
-std::vector<std::string_view> split_on_spaces(std::string_view text) {
-  std::vector<std::string_view> tokens;
-  std::size_t i = 0;
-  while (i < text.size()) {
-    while (i < text.size() && is_space(text[i])) ++i;
-    const std::size_t start = i;
-    while (i < text.size() && !is_space(text[i])) ++i;
-    if (i > start) tokens.push_back(text.substr(start, i - start));
-  }
-  return tokens;
-}
-
-std::string quoted(std::string_view token) {
-  constexpr std::size_t kShown = 40;
-  std::string s(token.substr(0, kShown));
-  if (token.size() > kShown) s += "...";
-  return "'" + s + "'";
-}
-
-/// For a token std::from_chars matched but found out of range: true when its magnitude is below 1
-/// (an underflow, which reads as zero), false when above (an overflow, an error). Decided from the
-/// digits: the decimal exponent of the first non-zero digit plus the written exponent.
-bool underflows(std::string_view number) {
-  std::size_t i = 0;
-  if (i < number.size() && (number[i] == '-' || number[i] == '+')) ++i;
-  std::int64_t integer_digits = 0;        // digits before the point
-  std::int64_t first_integer = -1;        // index among them of the first non-zero one
-  std::int64_t first_fraction = -1;       // 1-based place after the point of the first non-zero one
-  std::int64_t fraction_digits = 0;
-  bool after_point = false;
-  for (; i < number.size() && number[i] != 'e' && number[i] != 'E'; ++i) {
-    const char c = number[i];
-    if (c == '.') {
-      after_point = true;
-    } else if (!after_point) {
-      if (c != '0' && first_integer < 0) first_integer = integer_digits;
-      ++integer_digits;
-    } else {
-      ++fraction_digits;
-      if (c != '0' && first_fraction < 0) first_fraction = fraction_digits;
-    }
-  }
-  if (first_integer < 0 && first_fraction < 0) return true;  // all zeros
-  const std::int64_t leading_exponent = first_integer >= 0 ? integer_digits - 1 - first_integer : -first_fraction;
-  std::int64_t written = 0;
-  bool negative = false;
-  if (i < number.size()) {
-    ++i;  // 'e'
-    if (i < number.size() && (number[i] == '-' || number[i] == '+')) negative = number[i++] == '-';
-    // Saturate: an exponent past a billion is far outside every range either way.
-    for (; i < number.size(); ++i) written = std::min<std::int64_t>(written * 10 + (number[i] - '0'), 1000000000);
-  }
-  return leading_exponent + (negative ? -written : written) < 0;
-}
+// tinyobjloader reads doubles; below 2^128 - 2^103 a double rounds to a finite float.
+constexpr double kFloatRoundsToInfinity = 0x1.ffffffp127;
 
 /// A finite number that fits a float; what tinyobjloader will then read from the same token.
 double checked_real(std::string_view token, const std::string& what, const std::string& path, std::int64_t line) {
-  std::string_view digits = token;
-  if (digits.size() > 1 && digits[0] == '+' && digits[1] != '+' && digits[1] != '-') digits.remove_prefix(1);
-  // tinyobjloader reads doubles; below 2^128 - 2^103 a double rounds to a finite float.
-  constexpr double kFloatRoundsToInfinity = 0x1.ffffffp127;
-  double value = 0;
-  const auto [end, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), value);
-  const bool whole_token = end == digits.data() + digits.size();
-  if (ec == std::errc::result_out_of_range && whole_token && underflows(digits)) return 0;
-  if (ec != std::errc() || !whole_token || !std::isfinite(value) || !(std::fabs(value) < kFloatRoundsToInfinity))
-    fail_at_line(path, line, what + " is " + quoted(token) + "; expected a finite number");
-  return value;
+  const text::Parsed<double> v = text::parse_double(token);
+  if (!v.ok() || !std::isfinite(v.value) || !(std::fabs(v.value) < kFloatRoundsToInfinity))
+    fail_at_line(path, line, what + " is " + text::quoted(token) + "; expected a finite number");
+  return v.value;
 }
 
 /// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: non-zero integers that fit an int.
@@ -124,13 +63,13 @@ void check_face_corner(std::string_view corner, std::size_t index, const std::st
       int value = 0;
       const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
       if (ec != std::errc() || end != part.data() + part.size() || value == 0)
-        fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + quoted(corner) +
+        fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + text::quoted(corner) +
                                      "; expected v, v/vt, v//vn or v/vt/vn with non-zero integer indices");
     }
     if (slash == std::string_view::npos) break;
     start = slash + 1;
     if (++field > 2)
-      fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + quoted(corner) +
+      fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + text::quoted(corner) +
                                    "; expected at most three indices v/vt/vn");
   }
 }
@@ -145,72 +84,73 @@ struct ObjScan {
   std::string checked_text;
 };
 
+// Every statement of the OBJ specification (Wavefront, appendix B1), read or not: a line starting
+// with anything else is not OBJ, and a file of such lines is an error rather than an empty mesh.
+bool is_obj_keyword(std::string_view k) {
+  static constexpr std::string_view kKeywords[] = {
+      "v",     "vt",    "vn",      "vp",      "f",         "l",         "p",       "g",      "o",       "s",
+      "mg",    "usemtl", "mtllib", "deg",     "bmat",      "step",      "cstype",  "curv",   "curv2",   "surf",
+      "parm",  "trim",  "hole",    "scrv",    "sp",        "end",       "con",     "lod",    "ctech",   "stech",
+      "bevel", "c_interp", "d_interp", "shadow_obj", "trace_obj", "maplib", "usemap", "call", "csh", "vw", "t"};
+  return std::find(std::begin(kKeywords), std::end(kKeywords), k) != std::end(kKeywords);
+}
+
 ObjScan scan_obj_text(std::string_view text, const std::string& path) {
   ObjScan scan;
   scan.checked_text.reserve(text.size());
-  std::int64_t line_number = 0;
   std::int64_t vertex_count = 0;
-  std::size_t pos = 0;
+  std::vector<std::string_view> tokens;
   // Lines end at "\n", "\r\n" or a lone "\r", as tinyobjloader splits them.
-  while (pos < text.size()) {
-    std::size_t end = pos;
-    while (end < text.size() && text[end] != '\n' && text[end] != '\r') ++end;
-    const std::string_view line = text.substr(pos, end - pos);
-    pos = end;
-    if (pos < text.size() && text[pos] == '\r') ++pos;
-    if (pos < text.size() && text[pos] == '\n') ++pos;
-    ++line_number;
-
-    std::size_t first = 0;
-    while (first < line.size() && is_space(line[first])) ++first;
-    const std::string_view content = line.substr(first);
-    bool keep = true;
-
-    if (content.size() < 2) {
-      keep = false;  // too short for any statement we read
-    } else if (content[0] == 'v' && is_space(content[1])) {
-      const auto tokens = split_on_spaces(content.substr(2));
+  text::LineReader lines(text);
+  text::Line line;
+  while (lines.next(line)) {
+    const std::int64_t line_number = line.number;
+    text::split_blanks(line.text, tokens);
+    const bool keep = !tokens.empty() && (tokens[0] == "v" || tokens[0] == "vn" || tokens[0] == "f");
+    if (!tokens.empty() && tokens[0][0] != '#') {
+      text::check_no_nul(line.text, path, line_number);
+      if (!is_obj_keyword(tokens[0]))
+        throw_bad_input(text::at_token(path, line, tokens[0]),
+                        "unknown statement " + text::quoted(tokens[0]) +
+                            "; expected an OBJ statement (v, vn, vt, f, g, o, usemtl, ...) or a '#' comment");
+    }
+    const std::span<const std::string_view> args = tokens.empty() ? std::span<const std::string_view>()
+                                                                   : std::span(tokens).subspan(1);
+    if (keep && tokens[0] == "v") {
       const std::string vertex = "vertex " + std::to_string(vertex_count + 1);
-      if (tokens.size() != 3 && tokens.size() != 4 && tokens.size() != 6)
-        fail_at_line(path, line_number, vertex + " has " + std::to_string(tokens.size()) +
+      if (args.size() != 3 && args.size() != 4 && args.size() != 6)
+        fail_at_line(path, line_number, vertex + " has " + std::to_string(args.size()) +
                                             " numbers; expected x y z, x y z w, or x y z r g b");
       static constexpr const char* kNames[6] = {"x", "y", "z", "r", "g", "b"};
-      for (std::size_t i = 0; i < tokens.size(); ++i) {
-        const std::string name = tokens.size() == 4 && i == 3 ? "w" : kNames[i];
-        const double value = checked_real(tokens[i], vertex + " " + name, path, line_number);
-        if (i >= 3 && tokens.size() == 6 && !(value >= 0 && value <= 1))
-          fail_at_line(path, line_number, vertex + " colour " + name + " is " + quoted(tokens[i]) +
+      for (std::size_t i = 0; i < args.size(); ++i) {
+        const std::string name = args.size() == 4 && i == 3 ? "w" : kNames[i];
+        const double value = checked_real(args[i], vertex + " " + name, path, line_number);
+        if (i >= 3 && args.size() == 6 && !(value >= 0 && value <= 1))
+          fail_at_line(path, line_number, vertex + " colour " + name + " is " + text::quoted(args[i]) +
                                               "; expected a number in [0, 1]");
       }
       ++vertex_count;
-    } else if (content[0] == 'v' && content[1] == 'n' && content.size() > 2 && is_space(content[2])) {
-      const auto tokens = split_on_spaces(content.substr(3));
-      if (tokens.size() != 3)
-        fail_at_line(path, line_number,
-                     "normal has " + std::to_string(tokens.size()) + " numbers; expected vn nx ny nz");
+    } else if (keep && tokens[0] == "vn") {
+      if (args.size() != 3)
+        fail_at_line(path, line_number, "normal has " + std::to_string(args.size()) + " numbers; expected vn nx ny nz");
       static constexpr const char* kNames[3] = {"nx", "ny", "nz"};
-      for (std::size_t i = 0; i < 3; ++i) checked_real(tokens[i], std::string("normal ") + kNames[i], path, line_number);
-    } else if (content[0] == 'f' && is_space(content[1])) {
-      const auto corners = split_on_spaces(content.substr(2));
-      if (corners.size() < 3)
-        fail_at_line(path, line_number,
-                     "face has " + std::to_string(corners.size()) + " corners; expected at least 3");
-      if (corners.size() > kMaxFaceCorners)
-        fail_at_line(path, line_number, "face has " + std::to_string(corners.size()) + " corners; at most " +
+      for (std::size_t i = 0; i < 3; ++i) checked_real(args[i], std::string("normal ") + kNames[i], path, line_number);
+    } else if (keep) {  // f
+      if (args.size() < 3)
+        fail_at_line(path, line_number, "face has " + std::to_string(args.size()) + " corners; expected at least 3");
+      if (args.size() > kMaxFaceCorners)
+        fail_at_line(path, line_number, "face has " + std::to_string(args.size()) + " corners; at most " +
                                             std::to_string(kMaxFaceCorners) + " are supported");
-      for (std::size_t i = 0; i < corners.size(); ++i) check_face_corner(corners[i], i, path, line_number);
+      for (std::size_t i = 0; i < args.size(); ++i) check_face_corner(args[i], i, path, line_number);
       scan.face_lines.push_back(line_number);
-    } else {
-      keep = false;
     }
-    if (keep) scan.checked_text.append(content);
+    if (keep) scan.checked_text.append(line.content);
     scan.checked_text += '\n';
   }
   return scan;
 }
 
 bool fits_float(Vec3d v) {
-  constexpr double kFloatRoundsToInfinity = 0x1.ffffffp127;
   return std::fabs(v.x) < kFloatRoundsToInfinity && std::fabs(v.y) < kFloatRoundsToInfinity &&
          std::fabs(v.z) < kFloatRoundsToInfinity;
 }
@@ -223,8 +163,11 @@ std::uint8_t channel_from_unit(double c) {
 
 Mesh read_obj(const std::string& path) {
   const std::vector<std::byte> bytes = read_file_bytes(path);
-  const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
-  ObjScan scan = scan_obj_text(text, path);
+  return read_obj_bytes(bytes, path);
+}
+
+Mesh read_obj_bytes(std::span<const std::byte> bytes, const std::string& path) {
+  ObjScan scan = scan_obj_text(text::as_text(bytes), path);
 
   tinyobj::attrib_t attrib;
   std::vector<tinyobj::shape_t> shapes;

@@ -9,9 +9,8 @@
 // elements without list properties (nearly every file) have fixed-size records. The common
 // layout, float32 x/y/z[/nx/ny/nz] as adjacent triples in native byte order and optional uchar
 // red/green/blue, is appended to the output arrays straight from the records (no zero-fill, no
-// conversion), and the NaN/Inf/zero-normal checks are bit tests over each block just written;
-// check_vertex, which builds the messages, runs only on a block where a test fails, so errors are
-// those of the general path. Other fixed layouts are decoded column by column, one tight loop per
+// conversion), and the zero/NaN-normal test is a bit test over each block just written;
+// clear_unusable_normal runs only on a block where it finds one. Other fixed layouts are decoded column by column, one tight loop per
 // property whose type and byte order are template parameters; there is no per-value dispatch.
 // Faces and records with lists are walked record by record, with one type dispatch per list, not
 // per value. ascii goes line by line.
@@ -34,50 +33,31 @@
 #include <string_view>
 #include <system_error>
 #include <type_traits>
+#include <unordered_set>
 #include <utility>
 #include <vector>
 
 #include "pointvis/error.h"
 #include "pointvis/io.h"
-#include "pointvis/point_cloud.h"
+#include "binary_types.h"
 #include "file_view.h"
+#include "pointvis/point_cloud.h"
+#include "text_scan.h"
 
 namespace pointvis {
 namespace {
 
 using std::size_t;
 
-// ---- scalar types -----------------------------------------------------------------------------
+// ---- scalar types (binary_types.h) and text (text_scan.h) ---------------------------------------
 
-constexpr size_t size_of(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8:
-    case ScalarType::uint8: return 1;
-    case ScalarType::int16:
-    case ScalarType::uint16: return 2;
-    case ScalarType::int32:
-    case ScalarType::uint32:
-    case ScalarType::float32: return 4;
-    case ScalarType::float64: return 8;
-  }
-  return 0;
-}
+using binary::is_integer;
+using binary::load;
+using binary::size_of;
+using binary::with_integer_type;
+using binary::with_type;
 
-constexpr bool is_integer(ScalarType t) { return t != ScalarType::float32 && t != ScalarType::float64; }
-
-const char* type_name(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8: return "int8";
-    case ScalarType::uint8: return "uint8";
-    case ScalarType::int16: return "int16";
-    case ScalarType::uint16: return "uint16";
-    case ScalarType::int32: return "int32";
-    case ScalarType::uint32: return "uint32";
-    case ScalarType::float32: return "float32";
-    case ScalarType::float64: return "float64";
-  }
-  return "?";
-}
+const char* type_name(ScalarType t) { return binary::name_of(t); }
 
 std::optional<ScalarType> parse_type_name(std::string_view name) {
   static constexpr std::pair<std::string_view, ScalarType> kNames[] = {
@@ -92,97 +72,19 @@ std::optional<ScalarType> parse_type_name(std::string_view name) {
   return std::nullopt;
 }
 
-// Calls f.template operator()<T>() with the C++ type of `t`: the one place a runtime type becomes
-// a compile-time one, so loops inside `f` have no dispatch.
-template <class F>
-decltype(auto) with_type(ScalarType t, F&& f) {
-  switch (t) {
-    case ScalarType::int8: return f.template operator()<std::int8_t>();
-    case ScalarType::uint8: return f.template operator()<std::uint8_t>();
-    case ScalarType::int16: return f.template operator()<std::int16_t>();
-    case ScalarType::uint16: return f.template operator()<std::uint16_t>();
-    case ScalarType::int32: return f.template operator()<std::int32_t>();
-    case ScalarType::uint32: return f.template operator()<std::uint32_t>();
-    case ScalarType::float32: return f.template operator()<float>();
-    case ScalarType::float64: break;
-  }
-  return f.template operator()<double>();
-}
-
-// Integer types only (list counts and indices; the header parser rejects float ones).
-template <class F>
-decltype(auto) with_integer_type(ScalarType t, F&& f) {
-  switch (t) {
-    case ScalarType::int8: return f.template operator()<std::int8_t>();
-    case ScalarType::uint8: return f.template operator()<std::uint8_t>();
-    case ScalarType::int16: return f.template operator()<std::int16_t>();
-    case ScalarType::uint16: return f.template operator()<std::uint16_t>();
-    case ScalarType::int32: return f.template operator()<std::int32_t>();
-    case ScalarType::uint32:
-    case ScalarType::float32:
-    case ScalarType::float64: break;
-  }
-  return f.template operator()<std::uint32_t>();
-}
-
-template <size_t N>
-struct UnsignedOfSize;
-template <>
-struct UnsignedOfSize<1> {
-  using type = std::uint8_t;
-};
-template <>
-struct UnsignedOfSize<2> {
-  using type = std::uint16_t;
-};
-template <>
-struct UnsignedOfSize<4> {
-  using type = std::uint32_t;
-};
-template <>
-struct UnsignedOfSize<8> {
-  using type = std::uint64_t;
-};
-
-template <class U>
-U byte_swapped(U v) {
-  if constexpr (sizeof(U) == 2) return __builtin_bswap16(v);
-  else if constexpr (sizeof(U) == 4) return __builtin_bswap32(v);
-  else if constexpr (sizeof(U) == 8) return __builtin_bswap64(v);
-  else return v;
-}
-
-// One value of type T at `p` (any alignment); kSwap when the file's byte order is not ours.
-template <class T, bool kSwap>
-T load(const std::byte* p) {
-  using U = typename UnsignedOfSize<sizeof(T)>::type;
-  U bits;
-  std::memcpy(&bits, p, sizeof bits);
-  if constexpr (kSwap) bits = byte_swapped(bits);
-  return std::bit_cast<T>(bits);
-}
-
 template <bool kSwap>
 double load_as_double(ScalarType t, const std::byte* p) {
   return with_type(t, [&]<class T>() { return static_cast<double>(load<T, kSwap>(p)); });
 }
 
-// Colour channels: 8-bit integers as they are; float/double in [0, 1] scaled to 0..255 (rounded,
-// clamped, NaN -> 0); 16-bit unsigned scaled from 0..65535; other integers clamped to 0..255.
+// Colour channels read straight into bytes: uint8 as they are, uint16 scaled from 0..65535. Every
+// other colour type is read as numbers and converted by colors_from_numbers (VertexRoles).
 template <class T>
 std::uint8_t color_byte(T v) {
-  if constexpr (std::is_same_v<T, std::uint8_t>) {
-    return v;
-  } else if constexpr (std::is_floating_point_v<T>) {
-    if (!(v > 0)) return 0;
-    if (v >= 1) return 255;
-    return static_cast<std::uint8_t>(static_cast<double>(v) * 255.0 + 0.5);
-  } else if constexpr (std::is_same_v<T, std::uint16_t>) {
+  if constexpr (std::is_same_v<T, std::uint16_t>)
     return static_cast<std::uint8_t>((static_cast<std::uint32_t>(v) * 255u + 32767u) / 65535u);
-  } else {
-    const auto wide = static_cast<std::int64_t>(v);
-    return wide <= 0 ? std::uint8_t{0} : wide >= 255 ? std::uint8_t{255} : static_cast<std::uint8_t>(wide);
-  }
+  else
+    return static_cast<std::uint8_t>(v);
 }
 
 std::uint8_t color_byte_of(ScalarType t, double v) {
@@ -237,96 +139,41 @@ struct PlyHeader {
   std::int64_t payload_first_line = 0;  ///< 1-based line number of the first payload line (ascii)
 };
 
-std::string_view as_text(std::span<const std::byte> bytes) {
-  return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
-}
-
-constexpr bool is_blank(char c) { return c == ' ' || c == '\t' || c == '\r'; }
-
-// Lines end at '\n'; a '\r' before it (CRLF files) is dropped with the other trailing blanks.
-class LineReader {
- public:
-  LineReader(std::string_view text, size_t pos, std::int64_t lines_before)
-      : text_(text), pos_(pos), line_number_(lines_before) {}
-  bool next(std::string_view& line) {
-    if (pos_ >= text_.size()) return false;
-    const size_t end = text_.find('\n', pos_);
-    const size_t stop = end == std::string_view::npos ? text_.size() : end;
-    line = text_.substr(pos_, stop - pos_);
-    pos_ = end == std::string_view::npos ? text_.size() : end + 1;
-    ++line_number_;
-    while (!line.empty() && is_blank(line.back())) line.remove_suffix(1);
-    return true;
-  }
-  size_t position() const { return pos_; }
-  std::int64_t line_number() const { return line_number_; }
-
- private:
-  std::string_view text_;
-  size_t pos_;
-  std::int64_t line_number_;
-};
-
-class Tokens {
- public:
-  explicit Tokens(std::string_view line) : rest_(line) {}
-  bool next(std::string_view& token) {
-    size_t start = 0;
-    while (start < rest_.size() && is_blank(rest_[start])) ++start;
-    if (start == rest_.size()) return false;
-    size_t end = start;
-    while (end < rest_.size() && !is_blank(rest_[end])) ++end;
-    token = rest_.substr(start, end - start);
-    rest_.remove_prefix(end);
-    return true;
-  }
-
- private:
-  std::string_view rest_;
-};
-
-std::vector<std::string_view> split(std::string_view line) {
-  std::vector<std::string_view> parts;
-  Tokens tokens(line);
-  std::string_view token;
-  while (tokens.next(token)) parts.push_back(token);
-  return parts;
-}
-
 std::uint64_t parse_element_count(std::string_view token, const std::string& file, std::int64_t line,
                                   std::string_view element) {
-  const std::string quoted = "element '" + std::string(element) + "' count '" + std::string(token) + "'";
+  const std::string what = "element " + text::quoted(element) + " count " + text::quoted(token);
   if (!token.empty() && token.front() == '-')
-    throw_bad_input(location(file, line), quoted + " is negative; expected a non-negative integer");
-  std::uint64_t count = 0;
-  const auto [end, ec] = std::from_chars(token.data(), token.data() + token.size(), count);
-  if (ec == std::errc::result_out_of_range)
-    throw_bad_input(location(file, line), quoted + " is too large; expected a count that fits the file");
-  if (ec != std::errc() || end != token.data() + token.size())
-    throw_bad_input(location(file, line), quoted + " is not a number; expected a non-negative integer");
-  return count;
+    throw_bad_input(location(file, line), what + " is negative; expected a non-negative integer");
+  const text::Parsed<std::uint64_t> count = text::parse_integer<std::uint64_t>(token);
+  if (count.status == text::NumberStatus::out_of_range)
+    throw_bad_input(location(file, line), what + " is too large; expected a count that fits the file");
+  if (!count.ok()) throw_bad_input(location(file, line), what + " is not a number; expected a non-negative integer");
+  return count.value;
 }
 
 ScalarType parse_property_type(std::string_view token, const std::string& file, std::int64_t line) {
   if (auto type = parse_type_name(token)) return *type;
-  throw_bad_input(location(file, line), "unknown property type '" + std::string(token) +
-                                            "'; expected one of char/int8, uchar/uint8, short/int16, "
+  throw_bad_input(location(file, line), "unknown property type " + text::quoted(token) +
+                                            "; expected one of char/int8, uchar/uint8, short/int16, "
                                             "ushort/uint16, int/int32, uint/uint32, float/float32, "
                                             "double/float64");
 }
 
 PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file) {
-  const std::string_view text = as_text(bytes);
-  LineReader lines(text, 0, 0);
-  std::string_view line;
-  if (!lines.next(line) || line != "ply")
+  const std::string_view text = text::as_text(bytes);
+  text::LineReader lines(text);
+  text::Line line;
+  if (!lines.next(line) || line.content != "ply")
     throw_bad_input(location(file, 1), text.empty() ? "the file is empty; expected a PLY header starting with 'ply'"
                                                     : "the file does not start with the PLY magic line 'ply'");
   PlyHeader header;
   bool have_format = false;
+  // Names seen so far, so that a header of 200,000 properties is checked in linear time.
+  std::unordered_set<std::string_view> element_names, property_names;
+  std::vector<std::string_view> t;
   while (lines.next(line)) {
-    const std::int64_t n = lines.line_number();
-    const std::vector<std::string_view> t = split(line);
+    const std::int64_t n = line.number;
+    text::split_blanks(line.text, t);
     if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
     const std::string keyword(t[0]);
     if (keyword == "format") {
@@ -336,17 +183,17 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
       else if (t[1] == "binary_little_endian") header.format = PlyFormat::binary_little_endian;
       else if (t[1] == "binary_big_endian") header.format = PlyFormat::binary_big_endian;
       else
-        throw_bad_input(location(file, n), "unknown format '" + std::string(t[1]) +
-                                               "'; expected ascii, binary_little_endian or binary_big_endian");
+        throw_bad_input(location(file, n), "unknown format " + text::quoted(t[1]) +
+                                               "; expected ascii, binary_little_endian or binary_big_endian");
       if (t[2] != "1.0" && t[2] != "1")
-        throw_bad_input(location(file, n), "unsupported PLY version '" + std::string(t[2]) + "'; expected 1.0");
+        throw_bad_input(location(file, n), "unsupported PLY version " + text::quoted(t[2]) + "; expected 1.0");
       have_format = true;
     } else if (keyword == "element") {
       if (t.size() != 3)
         throw_bad_input(location(file, n), "malformed element line; expected 'element <name> <count>'");
-      for (const PlyElement& e : header.elements)
-        if (e.name == t[1])
-          throw_bad_input(location(file, n), "a second element named '" + e.name + "'; expected unique names");
+      if (!element_names.insert(t[1]).second)
+        throw_bad_input(location(file, n), "a second element named " + text::quoted(t[1]) + "; expected unique names");
+      property_names.clear();
       PlyElement element;
       element.name = std::string(t[1]);
       element.count = parse_element_count(t[2], file, n, t[1]);
@@ -365,7 +212,7 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
         property.type = parse_property_type(t[3], file, n);
         property.name = std::string(t[4]);
         if (!is_integer(property.count_type))
-          throw_bad_input(location(file, n), "list '" + property.name + "' has count type " +
+          throw_bad_input(location(file, n), "list " + text::quoted(property.name) + " has count type " +
                                                  type_name(property.count_type) + "; expected an integer type");
       } else {
         if (t.size() != 3)
@@ -374,10 +221,9 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
         property.name = std::string(t[2]);
       }
       PlyElement& element = header.elements.back();
-      for (const PlyProperty& p : element.properties)
-        if (p.name == property.name)
-          throw_bad_input(location(file, n), "element '" + element.name + "' has a second property '" + p.name +
-                                                 "'; expected unique names");
+      if (!property_names.insert(t.back()).second)
+        throw_bad_input(location(file, n), "element " + text::quoted(element.name) + " has a second property " +
+                                               text::quoted(property.name) + "; expected unique names");
       element.properties.push_back(std::move(property));
     } else if (keyword == "end_header") {
       if (t.size() != 1) throw_bad_input(location(file, n), "malformed end_header line; expected 'end_header' alone");
@@ -387,17 +233,18 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
       header.payload_first_line = n + 1;
       return header;
     } else {
-      throw_bad_input(location(file, n), "unknown header keyword '" + keyword +
-                                             "'; expected format, comment, obj_info, element, property or end_header");
+      throw_bad_input(location(file, n), "unknown header keyword " + text::quoted(keyword) +
+                                             "; expected format, comment, obj_info, element, property or end_header");
     }
   }
-  throw_bad_input(location(file, lines.line_number()),
+  throw_bad_input(location(file, lines.number()),
                   "the header has no 'end_header' line; expected one after the properties");
 }
 
 // ---- what each property becomes --------------------------------------------------------------
 
 constexpr float Vec3f::*kAxes[3] = {&Vec3f::x, &Vec3f::y, &Vec3f::z};
+constexpr double Vec3d::*kWideAxes[3] = {&Vec3d::x, &Vec3d::y, &Vec3d::z};
 constexpr std::uint8_t Rgb8::*kChannels[3] = {&Rgb8::r, &Rgb8::g, &Rgb8::b};
 
 struct VertexRoles {
@@ -405,6 +252,11 @@ struct VertexRoles {
   std::array<int, 3> normal{-1, -1, -1};
   std::array<int, 3> color{-1, -1, -1};
   std::vector<int> extras;  ///< property indices, in the order of PointCloud::extra
+  /// The colour properties are neither all uchar nor all ushort: they are read as the last three
+  /// extras and turned into colours by colors_from_numbers (finish_colors), which decides the
+  /// range (floats in [0, 1] or [0, 255]) from every value and refuses values outside both.
+  bool colors_as_numbers = false;
+  bool color_floats = false;
 };
 
 struct Plan {
@@ -413,6 +265,9 @@ struct Plan {
   int face_element = -1;
   int face_indices = -1;  ///< the list property vertex_indices / vertex_index of the face element
   std::uint64_t vertex_count = 0;
+  /// x, y or z is stored wider than a float (double, 32-bit integers): positions are decoded in
+  /// double first and kept relative to an origin when large (PointCloud::origin, choose_origin).
+  bool wide_positions = false;
 };
 
 int find_property(const PlyElement& element, std::string_view name) {
@@ -474,7 +329,33 @@ VertexRoles vertex_roles(const PlyElement& vertex, const std::string& file) {
     if (p.name == "alpha" || p.name == "diffuse_alpha" || (rgb_letters && p.name == "a")) continue;
     roles.extras.push_back(index);
   }
+  if (roles.color[0] >= 0) {
+    const auto all_of_type = [&](ScalarType t) {
+      return std::all_of(roles.color.begin(), roles.color.end(),
+                         [&](int p) { return vertex.properties[static_cast<size_t>(p)].type == t; });
+    };
+    if (!all_of_type(ScalarType::uint8) && !all_of_type(ScalarType::uint16)) {
+      roles.colors_as_numbers = true;
+      roles.color_floats = std::any_of(roles.color.begin(), roles.color.end(), [&](int p) {
+        return !is_integer(vertex.properties[static_cast<size_t>(p)].type);
+      });
+      roles.extras.insert(roles.extras.end(), roles.color.begin(), roles.color.end());
+      roles.color = {-1, -1, -1};
+    }
+  }
   return roles;
+}
+
+// The colours read as numbers (VertexRoles::colors_as_numbers): the last three extras become
+// PointCloud::colors.
+void finish_colors(const VertexRoles& roles, PointCloud& cloud, const std::string& file) {
+  if (!roles.colors_as_numbers) return;
+  const size_t n = cloud.size(), first = cloud.extra.size() - 3;
+  std::vector<double> rgb(3 * n);
+  for (size_t c = 0; c < 3; ++c)
+    for (size_t i = 0; i < n; ++i) rgb[3 * i + c] = cloud.extra[first + c].values[i];
+  cloud.extra.resize(first);
+  cloud.colors = colors_from_numbers(rgb, roles.color_floats ? ColorRange::automatic : ColorRange::byte, file);
 }
 
 Plan make_plan(const PlyHeader& header, const std::string& file) {
@@ -489,6 +370,11 @@ Plan make_plan(const PlyHeader& header, const std::string& file) {
   const PlyElement& vertex = header.elements[static_cast<size_t>(plan.vertex_element)];
   plan.roles = vertex_roles(vertex, file);
   plan.vertex_count = vertex.count;
+  for (int p : plan.roles.position) {
+    const ScalarType t = vertex.properties[static_cast<size_t>(p)].type;
+    plan.wide_positions = plan.wide_positions || t == ScalarType::float64 || t == ScalarType::int32 ||
+                          t == ScalarType::uint32;
+  }
   if (plan.face_element >= 0) {
     const PlyElement& face = header.elements[static_cast<size_t>(plan.face_element)];
     plan.face_indices = find_property(face, "vertex_indices");
@@ -514,6 +400,7 @@ struct Context {
   const std::string& file;
   const PlyHeader& header;
   const Plan& plan;
+  std::vector<Vec3d>* world;  ///< Plan::wide_positions: the positions in double, else null
 };
 
 void allocate_extras(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
@@ -523,7 +410,9 @@ void allocate_extras(const PlyElement& vertex, const VertexRoles& roles, size_t 
   }
 }
 
-void allocate_vertices(const PlyElement& vertex, const VertexRoles& roles, size_t n, PointCloud& cloud) {
+void allocate_vertices(const Context& c, const PlyElement& vertex, size_t n, PointCloud& cloud) {
+  const VertexRoles& roles = c.plan.roles;
+  if (c.world != nullptr) c.world->resize(n);
   cloud.positions.resize(n);
   if (roles.normal[0] >= 0) cloud.normals.resize(n);
   if (roles.color[0] >= 0) cloud.colors.resize(n);
@@ -531,45 +420,25 @@ void allocate_vertices(const PlyElement& vertex, const VertexRoles& roles, size_
 }
 
 // One vertex from its property values (ascii, and binary records with lists).
-void store_vertex_row(std::span<const double> row, const PlyElement& vertex, const VertexRoles& roles, size_t i,
+void store_vertex_row(const Context& c, std::span<const double> row, const PlyElement& vertex, size_t i,
                       PointCloud& cloud) {
+  const VertexRoles& roles = c.plan.roles;
   auto at = [&](int p) { return row[static_cast<size_t>(p)]; };
   for (size_t a = 0; a < 3; ++a) cloud.positions[i].*kAxes[a] = static_cast<float>(at(roles.position[a]));
+  if (c.world != nullptr) (*c.world)[i] = {at(roles.position[0]), at(roles.position[1]), at(roles.position[2])};
   if (cloud.has_normals())
     for (size_t a = 0; a < 3; ++a) cloud.normals[i].*kAxes[a] = static_cast<float>(at(roles.normal[a]));
   if (cloud.has_colors())
-    for (size_t c = 0; c < 3; ++c)
-      cloud.colors[i].*kChannels[c] =
-          color_byte_of(vertex.properties[static_cast<size_t>(roles.color[c])].type, at(roles.color[c]));
+    for (size_t ch = 0; ch < 3; ++ch)
+      cloud.colors[i].*kChannels[ch] =
+          color_byte_of(vertex.properties[static_cast<size_t>(roles.color[ch])].type, at(roles.color[ch]));
   for (size_t k = 0; k < roles.extras.size(); ++k) cloud.extra[k].values[i] = at(roles.extras[k]);
 }
 
-// NaN/Inf coordinates, NaN/Inf normals and zero normals are errors naming the vertex; `where` builds
-// the location only when there is an error.
-template <class Where>
-void check_vertex(const PointCloud& cloud, size_t i, Where&& where) {
-  static constexpr const char* kAxisNames[3] = {"x", "y", "z"};
-  static constexpr const char* kNormalNames[3] = {"nx", "ny", "nz"};
-  auto describe = [](float v) {
-    return std::isnan(v) ? std::string("NaN") : v > 0 ? std::string("+Inf") : std::string("-Inf");
-  };
-  const Vec3f p = cloud.positions[i];
-  if (!is_finite(p)) [[unlikely]] {
-    for (size_t a = 0; a < 3; ++a)
-      if (!std::isfinite(p.*kAxes[a]))
-        throw_bad_input(where(), std::string("coordinate ") + kAxisNames[a] + " is " + describe(p.*kAxes[a]) +
-                                     "; expected a finite number");
-  }
-  if (!cloud.has_normals()) return;
-  const Vec3f n = cloud.normals[i];
-  if (!is_finite(n)) [[unlikely]] {
-    for (size_t a = 0; a < 3; ++a)
-      if (!std::isfinite(n.*kAxes[a]))
-        throw_bad_input(where(), std::string("normal component ") + kNormalNames[a] + " is " + describe(n.*kAxes[a]) +
-                                     "; expected a finite vector");
-  }
-  if (n.x == 0 && n.y == 0 && n.z == 0) [[unlikely]]
-    throw_bad_input(where(), "normal (nx, ny, nz) has zero length; expected a direction");
+// Every vertex keeps its slot (io.h): a non-finite position stays as it is, a normal that is zero
+// or not finite becomes (0, 0, 0), "no normal for this point".
+void clear_unusable_normal(PointCloud& cloud, size_t i) {
+  if (cloud.has_normals() && !is_usable_normal(cloud.normals[i])) cloud.normals[i] = {};
 }
 
 void append_fan(std::span<const std::uint32_t> corners, std::vector<std::array<std::uint32_t, 3>>& triangles) {
@@ -682,26 +551,20 @@ struct RecordIterator {
 static_assert(std::is_trivially_copyable_v<Vec3f> && sizeof(Vec3f) == 12);
 static_assert(std::is_trivially_copyable_v<Rgb8> && sizeof(Rgb8) == 3);
 
-// Whether any of `count` positions (and normals, when given) would fail check_vertex: IEEE bit
+// Whether any of `count` normals is zero or not finite (clear_unusable_normal has work): IEEE bit
 // tests (exponent all ones: Inf or NaN; magnitude bits all zero: +-0) that compile to branch-free
-// code, so check_vertex, which builds the messages, runs only where something is wrong.
-bool any_suspect(const Vec3f* positions, const Vec3f* normals, size_t count) {
+// code, so the per-vertex fix runs only on a block that needs it.
+bool any_unusable_normal(const Vec3f* normals, size_t count) {
   constexpr std::uint32_t kExponent = 0x7f800000u;
   constexpr std::uint32_t kMagnitude = 0x7fffffffu;
   auto non_finite = [](std::uint32_t bits) { return (bits & kExponent) == kExponent; };
   bool suspect = false;
   for (size_t i = 0; i < count; ++i) {
-    const auto [x, y, z] = positions[i];
-    suspect |= non_finite(std::bit_cast<std::uint32_t>(x)) | non_finite(std::bit_cast<std::uint32_t>(y)) |
-               non_finite(std::bit_cast<std::uint32_t>(z));
+    const std::uint32_t x = std::bit_cast<std::uint32_t>(normals[i].x);
+    const std::uint32_t y = std::bit_cast<std::uint32_t>(normals[i].y);
+    const std::uint32_t z = std::bit_cast<std::uint32_t>(normals[i].z);
+    suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
   }
-  if (normals != nullptr)
-    for (size_t i = 0; i < count; ++i) {
-      const std::uint32_t x = std::bit_cast<std::uint32_t>(normals[i].x);
-      const std::uint32_t y = std::bit_cast<std::uint32_t>(normals[i].y);
-      const std::uint32_t z = std::bit_cast<std::uint32_t>(normals[i].z);
-      suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
-    }
   return suspect;
 }
 
@@ -765,7 +628,7 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
     if (with_normals) cloud.normals.reserve(n);
     if (with_colors) cloud.colors.reserve(n);
   } else {
-    allocate_vertices(vertex, roles, n, cloud);
+    allocate_vertices(c, vertex, n, cloud);
   }
   auto append = [&]<class T>(std::vector<T>& to, int first_property, size_t begin, size_t end) {
     const std::byte* from = column(first_property);
@@ -776,15 +639,22 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
   const size_t block = std::max<size_t>(1, kBlockBytes / std::max<size_t>(1, stride));
   for (size_t begin = 0; begin < n; begin += block) {
     const size_t end = std::min(n, begin + block);
-    bool suspect = true;
     if (one_pass) {
       append(cloud.positions, roles.position[0], begin, end);
       if (with_normals) append(cloud.normals, roles.normal[0], begin, end);
       if (with_colors) append(cloud.colors, roles.color[0], begin, end);
-      suspect = any_suspect(cloud.positions.data() + begin, with_normals ? cloud.normals.data() + begin : nullptr,
-                            end - begin);
     } else {
-      read_vec3(roles.position, positions_packed, cloud.positions.data(), begin, end);
+      if (c.world != nullptr) {
+        for (size_t ax = 0; ax < 3; ++ax)
+          with_type(type_of(roles.position[ax]), [&]<class T>() {
+            const std::byte* from = column(roles.position[ax]);
+            double Vec3d::*axis = kWideAxes[ax];
+            Vec3d* world = c.world->data();
+            for (size_t i = begin; i < end; ++i) world[i].*axis = static_cast<double>(load<T, kSwap>(from + i * stride));
+          });
+      } else {
+        read_vec3(roles.position, positions_packed, cloud.positions.data(), begin, end);
+      }
       if (cloud.has_normals()) read_vec3(roles.normal, normals_packed, cloud.normals.data(), begin, end);
       if (cloud.has_colors())
         for (size_t ch = 0; ch < 3; ++ch)
@@ -801,12 +671,8 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
         double* values = cloud.extra[k].values.data();
         for (size_t i = begin; i < end; ++i) values[i] = static_cast<double>(load<T, kSwap>(from + i * stride));
       });
-    if (suspect)
-      for (size_t i = begin; i < end; ++i)
-        check_vertex(cloud, i, [&] {
-          return location(c.file, -1, "vertex", static_cast<std::int64_t>(i),
-                          static_cast<std::int64_t>(offset + i * stride));
-        });
+    if (with_normals && any_unusable_normal(cloud.normals.data() + begin, end - begin))
+      for (size_t i = begin; i < end; ++i) clear_unusable_normal(cloud, i);
   }
   return offset + n * stride;
 }
@@ -817,15 +683,12 @@ size_t read_variable_vertices(const Context& c, const PlyElement& vertex, size_t
   std::vector<double> row(vertex.properties.size());
   auto ignore_list = [](size_t, std::uint64_t, const std::byte*, size_t) {};
   for (size_t i = 0; i < vertex.count; ++i) {
-    const size_t record_offset = offset;
     offset = walk_binary_record<kSwap>(
         c, vertex, i, offset,
         [&](size_t p, const std::byte* at) { row[p] = load_as_double<kSwap>(vertex.properties[p].type, at); },
         ignore_list);
-    store_vertex_row(row, vertex, c.plan.roles, i, cloud);
-    check_vertex(cloud, i, [&] {
-      return location(c.file, -1, "vertex", static_cast<std::int64_t>(i), static_cast<std::int64_t>(record_offset));
-    });
+    store_vertex_row(c, row, vertex, i, cloud);
+    clear_unusable_normal(cloud, i);
   }
   return offset;
 }
@@ -934,7 +797,7 @@ void decode_binary(const Context& c, PlyData& out) {
     }
     if (static_cast<int>(e) == c.plan.vertex_element) {
       if (element.has_lists()) {
-        allocate_vertices(element, c.plan.roles, static_cast<size_t>(element.count), out.points);
+        allocate_vertices(c, element, static_cast<size_t>(element.count), out.points);
         offset = read_variable_vertices<kSwap>(c, element, offset, out.points);
       } else {
         offset = read_fixed_vertices<kSwap>(c, element, offset, out.points);  // allocates them itself
@@ -954,57 +817,21 @@ void decode_binary(const Context& c, PlyData& out) {
 
 // ---- ascii -------------------------------------------------------------------------------------
 
-// Parses one ascii value of type t: integers must be integers in range, floats any decimal or
-// nan/inf spelling std::from_chars accepts. nullopt when the token is not a valid t.
-std::optional<double> parse_ascii_value(std::string_view token, ScalarType t) {
-  if (token.size() > 1 && token.front() == '+' && token[1] != '-') token.remove_prefix(1);
-  const char* first = token.data();
-  const char* last = token.data() + token.size();
-  if (is_integer(t)) {
-    std::int64_t v = 0;
-    const auto [end, ec] = std::from_chars(first, last, v);
-    if (ec != std::errc() || end != last) return std::nullopt;
-    const bool fits = with_integer_type(t, [&]<class T>() {
-      return v >= static_cast<std::int64_t>(std::numeric_limits<T>::min()) &&
-             v <= static_cast<std::int64_t>(std::numeric_limits<T>::max());
-    });
-    if (!fits) return std::nullopt;
-    return static_cast<double>(v);
-  }
-  if (t == ScalarType::float32) {
-    // Parsed as float directly: going through double could round twice and break round trips.
-    float v = 0;
-    const auto [end, ec] = std::from_chars(first, last, v);
-    if (ec == std::errc() && end == last) return v;
-    if (ec == std::errc::result_out_of_range && end == last) {
-      // Underflow is fine (it rounds to zero or a subnormal); overflow is not.
-      double wide = 0;
-      const auto [wide_end, wide_ec] = std::from_chars(first, last, wide);
-      if (wide_ec == std::errc() && wide_end == last && std::fabs(wide) < FLT_MIN) return static_cast<float>(wide);
-    }
-    return std::nullopt;
-  }
-  double v = 0;
-  const auto [end, ec] = std::from_chars(first, last, v);
-  if (ec != std::errc() || end != last) return std::nullopt;
-  return v;
-}
 
 // Walks one ascii record (one line): on_scalar(property, value) per scalar, on_list(property,
 // items) per list. Too few values, non-numeric tokens and extra values are errors naming the line.
 template <class OnScalar, class OnList>
 void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_t index, std::string_view line,
                        std::int64_t line_number, std::vector<double>& items, OnScalar&& on_scalar, OnList&& on_list) {
-  Tokens tokens(line);
+  text::Tokens tokens(line);
   auto where = [&] { return location(c.file, line_number, element.name, as_signed(index)); };
   auto next_value = [&](ScalarType type, const std::string& what) {
     std::string_view token;
     if (!tokens.next(token))
       throw_bad_input(where(), "the line ends early; expected " + what + " (" + type_name(type) + ")");
-    const std::optional<double> value = parse_ascii_value(token, type);
+    const std::optional<double> value = text::parse_value(token, binary::type_of(type));
     if (!value)
-      throw_bad_input(where(),
-                      "'" + std::string(token.substr(0, 40)) + "' is not a valid " + type_name(type) + " for " + what);
+      throw_bad_input(where(), text::quoted(token) + " is not a valid " + type_name(type) + " for " + what);
     return *value;
   };
   for (size_t p = 0; p < element.properties.size(); ++p) {
@@ -1027,13 +854,13 @@ void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_
   }
   std::string_view extra;
   if (tokens.next(extra))
-    throw_bad_input(where(), "more values than the header declares for one " + element.name + " ('" +
-                                 std::string(extra.substr(0, 40)) + "' after the last property); expected " +
+    throw_bad_input(where(), "more values than the header declares for one " + element.name + " (" +
+                                 text::quoted(extra) + " after the last property); expected " +
                                  std::to_string(element.properties.size()) + " properties per line");
 }
 
 void decode_ascii(const Context& c, PlyData& out) {
-  LineReader lines(as_text(c.bytes), c.header.payload_offset, c.header.payload_first_line - 1);
+  text::LineReader lines(text::as_text(c.bytes), c.header.payload_offset, c.header.payload_first_line - 1);
   std::vector<double> row;
   std::vector<double> items;
   std::vector<std::uint32_t> corners;
@@ -1052,25 +879,26 @@ void decode_ascii(const Context& c, PlyData& out) {
     const bool is_vertex = static_cast<int>(e) == c.plan.vertex_element;
     const bool is_face = static_cast<int>(e) == c.plan.face_element;
     if (is_vertex) {
-      allocate_vertices(element, c.plan.roles, allocated, out.points);
+      allocate_vertices(c, element, allocated, out.points);
       row.assign(element.properties.size(), 0.0);
     }
     if (is_face) out.triangles.reserve(allocated);
     const size_t index_property = static_cast<size_t>(c.plan.face_indices);
-    std::string_view line;
+    text::Line record;
     for (std::uint64_t i = 0; i < element.count; ++i) {
-      if (!lines.next(line))
-        throw_bad_input(location(c.file, lines.line_number() + 1, element.name, as_signed(i)),
+      if (!lines.next(record))
+        throw_bad_input(location(c.file, lines.number() + 1, element.name, as_signed(i)),
                         "the file ends after " + std::to_string(i) + " of the " + std::to_string(element.count) + " " +
                             element.name + " records the header declares; expected one record per line");
-      const std::int64_t n = lines.line_number();
+      const std::int64_t n = record.number;
+      const std::string_view line = record.text;
       if (is_vertex) {
         if (i >= allocated)  // unreachable by the bound above; kept so a mistake there cannot write out of range
           throw_bad_input(location(c.file, n, "vertex", as_signed(i)), "more vertex records than the file can hold");
         walk_ascii_record(
             c, element, i, line, n, items, [&](size_t p, double v) { row[p] = v; }, ignore_list);
-        store_vertex_row(row, element, c.plan.roles, static_cast<size_t>(i), out.points);
-        check_vertex(out.points, static_cast<size_t>(i), [&] { return location(c.file, n, "vertex", as_signed(i)); });
+        store_vertex_row(c, row, element, static_cast<size_t>(i), out.points);
+        clear_unusable_normal(out.points, static_cast<size_t>(i));
       } else if (is_face) {
         walk_ascii_record(c, element, i, line, n, items, ignore_scalar, [&](size_t p, std::span<const double> list) {
           if (p != index_property) return;
@@ -1094,10 +922,10 @@ void decode_ascii(const Context& c, PlyData& out) {
     }
   }
   // Unlike binary padding, more text after the last record usually means a count is wrong.
-  std::string_view line;
+  text::Line line;
   while (lines.next(line))
-    if (!line.empty())
-      throw_bad_input(location(c.file, lines.line_number()),
+    if (!line.content.empty())
+      throw_bad_input(location(c.file, line.number),
                       "unexpected data after the last element; expected the end of the file (are the element "
                       "counts in the header right?)");
 }
@@ -1107,7 +935,8 @@ void decode_ascii(const Context& c, PlyData& out) {
 PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& source) {
   const PlyHeader header = parse_header(bytes, source);
   const Plan plan = make_plan(header, source);
-  const Context context{bytes, source, header, plan};
+  std::vector<Vec3d> world;
+  const Context context{bytes, source, header, plan, plan.wide_positions ? &world : nullptr};
   PlyData data;
   data.format = header.format;
   constexpr bool kNativeBig = std::endian::native == std::endian::big;
@@ -1121,6 +950,11 @@ PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& sour
       if constexpr (kNativeBig) decode_binary<false>(context, data);
       else decode_binary<true>(context, data);
       break;
+  }
+  finish_colors(plan.roles, data.points, source);
+  if (plan.wide_positions) {
+    data.points.origin = choose_origin(world);
+    data.points.positions = positions_relative_to(world, data.points.origin, source);
   }
   return data;
 }

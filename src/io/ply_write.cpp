@@ -21,169 +21,54 @@
 
 #include "pointvis/error.h"
 #include "pointvis/io.h"
+#include "binary_types.h"
 #include "pointvis/point_cloud.h"
+#include "text_scan.h"
+#include "write_checks.h"
 
 namespace pointvis {
 namespace {
 
 using std::size_t;
 
-constexpr size_t size_of(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8:
-    case ScalarType::uint8: return 1;
-    case ScalarType::int16:
-    case ScalarType::uint16: return 2;
-    case ScalarType::int32:
-    case ScalarType::uint32:
-    case ScalarType::float32: return 4;
-    case ScalarType::float64: return 8;
-  }
-  return 0;
-}
+using binary::size_of;
+using binary::store;
+using binary::with_type;
 
 // The original PLY names: every reader knows them.
 const char* ply_type_name(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8: return "char";
-    case ScalarType::uint8: return "uchar";
-    case ScalarType::int16: return "short";
-    case ScalarType::uint16: return "ushort";
-    case ScalarType::int32: return "int";
-    case ScalarType::uint32: return "uint";
-    case ScalarType::float32: return "float";
-    case ScalarType::float64: return "double";
-  }
-  return "?";
-}
-
-template <class F>
-decltype(auto) with_type(ScalarType t, F&& f) {
-  switch (t) {
-    case ScalarType::int8: return f.template operator()<std::int8_t>();
-    case ScalarType::uint8: return f.template operator()<std::uint8_t>();
-    case ScalarType::int16: return f.template operator()<std::int16_t>();
-    case ScalarType::uint16: return f.template operator()<std::uint16_t>();
-    case ScalarType::int32: return f.template operator()<std::int32_t>();
-    case ScalarType::uint32: return f.template operator()<std::uint32_t>();
-    case ScalarType::float32: return f.template operator()<float>();
-    case ScalarType::float64: break;
-  }
-  return f.template operator()<double>();
-}
-
-template <size_t N>
-struct UnsignedOfSize;
-template <>
-struct UnsignedOfSize<1> {
-  using type = std::uint8_t;
-};
-template <>
-struct UnsignedOfSize<2> {
-  using type = std::uint16_t;
-};
-template <>
-struct UnsignedOfSize<4> {
-  using type = std::uint32_t;
-};
-template <>
-struct UnsignedOfSize<8> {
-  using type = std::uint64_t;
-};
-
-template <class T, bool kSwap>
-void store(std::byte* p, T value) {
-  using U = typename UnsignedOfSize<sizeof(T)>::type;
-  U bits = std::bit_cast<U>(value);
-  if constexpr (kSwap && sizeof(U) == 2) bits = __builtin_bswap16(bits);
-  if constexpr (kSwap && sizeof(U) == 4) bits = __builtin_bswap32(bits);
-  if constexpr (kSwap && sizeof(U) == 8) bits = __builtin_bswap64(bits);
-  std::memcpy(p, &bits, sizeof bits);
+  static constexpr const char* kNames[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double"};
+  return kNames[static_cast<size_t>(t)];
 }
 
 // What the vertex element is made of; mesh and cloud writers share it.
 struct VertexArrays {
   std::span<const Vec3f> positions;
+  Vec3d origin;  ///< non-zero: positions are written as world coordinates origin + position, in double
   std::span<const Vec3f> normals;
   std::span<const Rgb8> colors;
   std::span<const ScalarAttribute> extra;
   std::span<const std::uint8_t> visible;
 };
 
+// World coordinates in double (PointCloud::origin): a float cannot hold them.
+bool wide(const VertexArrays& v) { return !(v.origin == Vec3d{}); }
+
 // Names the reader gives a meaning to: an extra attribute under one of them would not read back
 // as itself.
-bool is_reserved_name(std::string_view name) {
-  static constexpr std::string_view kReserved[] = {"x",
-                                                   "y",
-                                                   "z",
-                                                   "nx",
-                                                   "ny",
-                                                   "nz",
-                                                   "red",
-                                                   "green",
-                                                   "blue",
-                                                   "alpha",
-                                                   "diffuse_red",
-                                                   "diffuse_green",
-                                                   "diffuse_blue",
-                                                   "diffuse_alpha"};
-  return std::find(std::begin(kReserved), std::end(kReserved), name) != std::end(kReserved);
-}
-
-bool is_valid_name(std::string_view name) {
-  return !name.empty() && std::all_of(name.begin(), name.end(), [](char c) {
-    const auto u = static_cast<unsigned char>(c);
-    return u > 0x20 && u < 0x7F;
-  });
-}
-
-void check_extra_values(const ScalarAttribute& attribute) {
-  with_type(attribute.type, [&]<class T>() {
-    for (size_t i = 0; i < attribute.values.size(); ++i) {
-      const double v = attribute.values[i];
-      bool representable = true;
-      if constexpr (std::is_integral_v<T>) {
-        representable = v == std::trunc(v) && v >= static_cast<double>(std::numeric_limits<T>::min()) &&
-                        v <= static_cast<double>(std::numeric_limits<T>::max());
-      } else if constexpr (std::is_same_v<T, float>) {
-        representable = !std::isfinite(v) || std::fabs(v) <= static_cast<double>(FLT_MAX);
-      }
-      if (!representable)
-        throw_bad_argument("extra attribute '" + attribute.name + "' value " + std::to_string(v) + " at point " +
-                           std::to_string(i) + " cannot be stored as " + ply_type_name(attribute.type) +
-                           "; expected a value of that type");
-    }
-  });
-}
+constexpr std::string_view kReserved[] = {"x",   "y",     "z",     "nx",          "ny",            "nz",
+                                          "red", "green", "blue",  "alpha",       "diffuse_red",   "diffuse_green",
+                                          "diffuse_blue",  "diffuse_alpha"};
 
 void check_vertex_arrays(const VertexArrays& v) {
   const size_t n = v.positions.size();
-  auto mismatch = [&](const char* what, size_t count) {
-    throw_bad_argument(std::to_string(count) + " " + what + " for " + std::to_string(n) +
+  write_checks::check_lengths(n, v.normals.size(), v.colors.size());
+  if (!v.visible.empty() && v.visible.size() != n)
+    throw_bad_argument(std::to_string(v.visible.size()) + " visible flags for " + std::to_string(n) +
                        " points; expected one per point or none");
-  };
-  if (!v.normals.empty() && v.normals.size() != n) mismatch("normals", v.normals.size());
-  if (!v.colors.empty() && v.colors.size() != n) mismatch("colors", v.colors.size());
-  if (!v.visible.empty() && v.visible.size() != n) mismatch("visible flags", v.visible.size());
-  const auto named = [&](std::string_view name) {
-    return std::count_if(v.extra.begin(), v.extra.end(), [&](const ScalarAttribute& a) { return a.name == name; });
-  };
-  for (const ScalarAttribute& a : v.extra) {
-    if (a.values.size() != n)
-      throw_bad_argument("extra attribute '" + a.name + "' has " + std::to_string(a.values.size()) + " values for " +
-                         std::to_string(n) + " points; expected one per point");
-    if (!is_valid_name(a.name))
-      throw_bad_argument("extra attribute name '" + a.name +
-                         "' is not a PLY property name; expected printable "
-                         "characters without spaces");
-    if (is_reserved_name(a.name) || (a.name == "visible" && !v.visible.empty()))
-      throw_bad_argument("extra attribute name '" + a.name + "' is reserved for a standard property");
-    if (named(a.name) > 1) throw_bad_argument("two extra attributes are named '" + a.name + "'; expected unique names");
-    check_extra_values(a);
-  }
-  // r, g, b together would read back as colours.
-  if (named("r") > 0 && named("g") > 0 && named("b") > 0)
-    throw_bad_argument("extra attributes 'r', 'g', 'b' together would read back as colors; rename one");
+  std::vector<std::string_view> reserved(std::begin(kReserved), std::end(kReserved));
+  if (!v.visible.empty()) reserved.push_back("visible");
+  write_checks::check_extras(v.extra, n, {"a PLY property name", reserved});
 }
 
 std::string header_text(const PlyWriteOptions& options, const VertexArrays& v, size_t face_count, bool with_faces) {
@@ -204,7 +89,8 @@ std::string header_text(const PlyWriteOptions& options, const VertexArrays& v, s
     comment.remove_prefix(std::min(end + 1, comment.size()));
   }
   h += "element vertex " + std::to_string(v.positions.size()) + "\n";
-  h += "property float x\nproperty float y\nproperty float z\n";
+  h += wide(v) ? "property double x\nproperty double y\nproperty double z\n"
+                : "property float x\nproperty float y\nproperty float z\n";
   if (!v.normals.empty()) h += "property float nx\nproperty float ny\nproperty float nz\n";
   if (!v.colors.empty()) h += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   for (const ScalarAttribute& a : v.extra) h += std::string("property ") + ply_type_name(a.type) + " " + a.name + "\n";
@@ -218,7 +104,7 @@ std::string header_text(const PlyWriteOptions& options, const VertexArrays& v, s
 }
 
 size_t vertex_record_size(const VertexArrays& v) {
-  size_t bytes = 3 * sizeof(float);
+  size_t bytes = wide(v) ? 3 * sizeof(double) : 3 * sizeof(float);
   if (!v.normals.empty()) bytes += 3 * sizeof(float);
   if (!v.colors.empty()) bytes += 3;
   for (const ScalarAttribute& a : v.extra) bytes += size_of(a.type);
@@ -245,12 +131,22 @@ void fill_binary(std::byte* base, const VertexArrays& v, std::span<const std::ar
   const size_t n = v.positions.size();
   const size_t stride = vertex_record_size(v);
   size_t at = 0;
-  if (!kSwap && stride == sizeof(Vec3f)) {
-    if (n > 0) std::memcpy(base, v.positions.data(), n * sizeof(Vec3f));
+  if (wide(v)) {
+    for (size_t i = 0; i < n; ++i) {
+      const Vec3d world = v.origin + to_double(v.positions[i]);
+      store<double, kSwap>(base + i * stride, world.x);
+      store<double, kSwap>(base + i * stride + 8, world.y);
+      store<double, kSwap>(base + i * stride + 16, world.z);
+    }
+    at += 3 * sizeof(double);
   } else {
-    fill_vec3_column<kSwap>(base, stride, v.positions);
+    if (!kSwap && stride == sizeof(Vec3f)) {
+      if (n > 0) std::memcpy(base, v.positions.data(), n * sizeof(Vec3f));
+    } else {
+      fill_vec3_column<kSwap>(base, stride, v.positions);
+    }
+    at += sizeof(Vec3f);
   }
-  at += sizeof(Vec3f);
   if (!v.normals.empty()) {
     fill_vec3_column<kSwap>(base + at, stride, v.normals);
     at += sizeof(Vec3f);
@@ -277,24 +173,19 @@ void fill_binary(std::byte* base, const VertexArrays& v, std::span<const std::ar
   }
 }
 
-template <class T>
-void append_number(std::string& out, T value) {
-  char buffer[64];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  out.append(buffer, ec == std::errc() ? end : buffer);
-}
+using text::append_number;
+
 
 void append_ascii(std::string& out, const VertexArrays& v, std::span<const std::array<std::uint32_t, 3>> triangles) {
   const size_t n = v.positions.size();
-  auto append_vec3 = [&](Vec3f p) {
-    append_number(out, p.x);
-    out += ' ';
-    append_number(out, p.y);
-    out += ' ';
-    append_number(out, p.z);
-  };
+  auto append_vec3 = [&](Vec3f p) { text::append_triple(out, p.x, p.y, p.z); };
   for (size_t i = 0; i < n; ++i) {
-    append_vec3(v.positions[i]);
+    if (wide(v)) {
+      const Vec3d world = v.origin + to_double(v.positions[i]);
+      text::append_triple(out, world.x, world.y, world.z);
+    } else {
+      append_vec3(v.positions[i]);
+    }
     if (!v.normals.empty()) {
       out += ' ';
       append_vec3(v.normals[i]);
@@ -353,7 +244,7 @@ void write_vertices_and_faces(const std::string& path, const VertexArrays& v,
 }  // namespace
 
 void write_ply(const std::string& path, const PointCloud& cloud, const PlyWriteOptions& options) {
-  const VertexArrays v{cloud.positions, cloud.normals, cloud.colors, cloud.extra, options.visible};
+  const VertexArrays v{cloud.positions, cloud.origin, cloud.normals, cloud.colors, cloud.extra, options.visible};
   write_vertices_and_faces(path, v, {}, false, options);
 }
 
@@ -364,7 +255,7 @@ void write_ply_mesh(const std::string& path, const Mesh& mesh, const PlyWriteOpt
       if (index >= n || index > static_cast<std::uint32_t>(std::numeric_limits<std::int32_t>::max()))
         throw_bad_argument("triangle " + std::to_string(f) + " has vertex index " + std::to_string(index) +
                            "; expected an index below the vertex count " + std::to_string(n));
-  const VertexArrays v{mesh.positions, mesh.normals, mesh.colors, {}, options.visible};
+  const VertexArrays v{mesh.positions, {}, mesh.normals, mesh.colors, {}, options.visible};
   write_vertices_and_faces(path, v, mesh.triangles, true, options);
 }
 

@@ -49,13 +49,16 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
   r.stats.points_in = n;
   r.visible.assign(n, 1);
 
-  // Points that cannot be seen at all: behind the camera or off the image. Counted apart so the
-  // stage counts add up to the input.
+  // Points that cannot be seen at all: unusable (a NaN or infinite coordinate, PointCloud), behind
+  // the camera or off the image. Counted apart so the stage counts add up to the input.
   const ProjectionMatrix P = projection_matrix(camera);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t pixel;
     float depth;
-    if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) {
+    if (!is_usable_position(points.positions[i])) {
+      r.visible[i] = 0;
+      ++r.stats.invalid_points;
+    } else if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) {
       r.visible[i] = 0;
       ++r.stats.outside_view;
     }
@@ -63,9 +66,11 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
 
   auto t = Clock::now();
   if (s.stages.back_points) {
-    if (points.has_normals())
+    if (points.has_normals()) {
+      // A zero or NaN normal ("no normal for this point") passes remove_back_points' test.
       r.stats.back_points = remove_back_points(camera, points.positions, points.normals, r.visible);
-    else
+      for (const Vec3f& normal : points.normals) r.stats.points_without_normal += !is_usable_normal(normal);
+    } else
       r.warnings.push_back("the cloud has no normals: back-point removal (stage 1) skipped");
   }
   r.stats.ms_back_points = ms_since(t);

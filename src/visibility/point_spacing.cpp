@@ -40,14 +40,19 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
   while (buckets < 2 * n) buckets <<= 1;
   const std::uint64_t mask = buckets - 1;
   auto bucket_of = [mask](std::uint64_t key) { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 17 & mask); };
-  std::vector<std::uint32_t> start(buckets + 1, 0), members(n);
+  std::vector<std::uint32_t> start(buckets + 2, 0), members(n);
   std::vector<std::uint32_t> bucket(n);
+  // Unusable points (NaN or infinite coordinates, PointCloud) are left out: they have no cell
+  // (converting NaN to an integer is undefined) and no neighbour. They take the bucket past the
+  // last, which no query visits.
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3f p = positions[i];
-    bucket[i] = static_cast<std::uint32_t>(bucket_of(key_of(coord(p.x, bb.min.x), coord(p.y, bb.min.y), coord(p.z, bb.min.z))));
+    bucket[i] = is_usable_position(p)
+                    ? static_cast<std::uint32_t>(bucket_of(key_of(coord(p.x, bb.min.x), coord(p.y, bb.min.y), coord(p.z, bb.min.z))))
+                    : static_cast<std::uint32_t>(buckets);
     ++start[bucket[i] + 1];
   }
-  for (std::size_t b = 0; b < buckets; ++b) start[b + 1] += start[b];
+  for (std::size_t b = 0; b <= buckets; ++b) start[b + 1] += start[b];
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
     for (std::size_t i = 0; i < n; ++i) members[fill[bucket[i]]++] = static_cast<std::uint32_t>(i);
@@ -60,6 +65,7 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
   for (std::size_t s = 0; s < m; ++s) {
     const std::size_t i = m == n ? s : static_cast<std::size_t>(splitmix64(state) % n);
     const Vec3f p = positions[i];
+    if (!is_usable_position(p)) continue;
     const auto cx = static_cast<long long>(coord(p.x, bb.min.x)), cy = static_cast<long long>(coord(p.y, bb.min.y)),
                cz = static_cast<long long>(coord(p.z, bb.min.z));
     double best = std::numeric_limits<double>::infinity();

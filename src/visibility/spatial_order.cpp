@@ -41,7 +41,10 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
   parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Vec3f p = positions[i];
-      keyed[i] = {spread_bits(cell(p.x, bb.min.x)) | spread_bits(cell(p.y, bb.min.y)) << 1 | spread_bits(cell(p.z, bb.min.z)) << 2,
+      // Unusable points (NaN or infinite coordinates, PointCloud) have no cell: they go last.
+      keyed[i] = {is_usable_position(p) ? spread_bits(cell(p.x, bb.min.x)) | spread_bits(cell(p.y, bb.min.y)) << 1 |
+                                              spread_bits(cell(p.z, bb.min.z)) << 2
+                                        : ~std::uint64_t{0},
                   static_cast<std::uint32_t>(i)};
     }
   });
@@ -65,6 +68,7 @@ PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t
     for (std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
   };
   PointCloud out;
+  out.origin = cloud.origin;
   gather(cloud.positions, out.positions);
   gather(cloud.normals, out.normals);
   gather(cloud.colors, out.colors);

@@ -44,7 +44,7 @@ struct SurfaceTolerance {
 
   double operator()(float depth, Vec3f position, const Vec3f* normal) const {
     double tol = base(depth);
-    if (normal) {
+    if (normal && is_usable_normal(*normal)) {  // a zero or NaN normal: "no normal" (PointCloud)
       // A surface seen at a grazing angle spans more depth within one pixel.
       const Vec3f v = normalize(towards(position));
       const double c = std::abs(dot(v, normalize(*normal)));

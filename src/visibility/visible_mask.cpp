@@ -72,6 +72,7 @@ inline void store(T& slot, T value) {
 }
 
 struct Counters {
+  std::atomic<std::size_t> invalid{0}, without_normal{0};  // VisibilityStats::invalid_points, points_without_normal
   std::atomic<std::size_t> outside{0}, back{0}, candidates{0}, winners{0}, depth_hidden{0}, window_hidden{0}, added{0}, removed{0}, visible{0};
   std::atomic<int> y0{std::numeric_limits<int>::max()}, y1{-1}, x0{std::numeric_limits<int>::max()}, x1{-1};
   void grow_rect(int ylo, int yhi, int xlo, int xhi) {
@@ -183,9 +184,13 @@ constexpr std::size_t kBlock = 256;
 
 // project_image + image_to_pixel + the back-point test for points [b0, b1), in their arithmetic
 // (the same float operations in the same order, so the same pixels and depths), written as
-// selects. Returns the counts of points outside the view and of back points.
+// selects. Returns the counts of points outside the view, of back points, and of the points the
+// view cannot use (VisibilityStats::invalid_points, points_without_normal).
+struct ProjectCounts {
+  std::size_t outside = 0, back = 0, invalid = 0, without_normal = 0;
+};
 template <bool Distorted, bool Back, bool Ortho>
-inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> project_block(const View& v, std::size_t b0, std::size_t b1,
+inline __attribute__((always_inline)) ProjectCounts project_block(const View& v, std::size_t b0, std::size_t b1,
                                                   std::uint32_t* __restrict block_pixel, float* __restrict block_depth,
                                                   float* __restrict block_u, float* __restrict block_v) {
   // Everything the loop reads is copied to locals first: its byte stores (the mask) may alias
@@ -202,9 +207,12 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
   const int iw = v.w, ih = v.h;
   const float W = static_cast<float>(iw), H = static_cast<float>(ih);
   std::uint8_t* __restrict visible = v.visible.data();
-  std::uint32_t outside = 0, back = 0;
+  std::uint32_t outside = 0, back = 0, invalid = 0, without_normal = 0;
   for (std::size_t i = b0; i < b1; ++i) {
     const Vec3f p = pos[i];
+    // An unusable point (a NaN or infinite coordinate, PointCloud) is never in view, and counted
+    // apart from the points off the image: x - x is 0 exactly when x is finite.
+    const bool usable = ((p.x - p.x) == 0) & ((p.y - p.y) == 0) & ((p.z - p.z) == 0);
     const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
     const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
     const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
@@ -221,13 +229,17 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
       u = fx * xd + cx;
       vv = fy * yd + cy;
     }
-    const bool in_view = (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
+    const bool in_view = usable & (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
     bool is_back = false;
     if constexpr (Back) {
-      // towards_camera's V, spelled out per projection so the loop has no branch.
+      // towards_camera's V, spelled out per projection so the loop has no branch. A zero or NaN
+      // normal ("no normal") gives a dot product that is not < 0: the test passes the point.
       const Vec3f n = nrm[i];
       const Vec3f t = Ortho ? constant : eye - p;
       is_back = t.x * n.x + t.y * n.y + t.z * n.z < 0;
+      const bool has_normal = ((n.x - n.x) == 0) & ((n.y - n.y) == 0) & ((n.z - n.z) == 0) &
+                              ((n.x != 0) | (n.y != 0) | (n.z != 0));
+      without_normal += has_normal ? 0u : 1u;
     }
     // Converted only when in range (a float outside int's range has no defined conversion).
     const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? vv : 0.0f);
@@ -238,11 +250,12 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
     block_depth[i - b0] = z;
     block_u[i - b0] = u;
     block_v[i - b0] = vv;
-    outside += in_view ? 0u : 1u;
+    outside += in_view | !usable ? 0u : 1u;
+    invalid += usable ? 0u : 1u;
     back += in_view && is_back ? 1u : 0u;
     visible[i] = 0;
   }
-  return {outside, back};
+  return {outside, back, invalid, without_normal};
 }
 
 // Compiled twice, for the x86-64 baseline and for AVX2 (chosen at load time by the CPU it runs
@@ -251,8 +264,8 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-std::pair<std::size_t, std::size_t> project(const View& v, std::size_t b0, std::size_t b1, std::uint32_t* bp, float* bd,
-                                            float* bu, float* bv) {
+ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32_t* bp, float* bd, float* bu,
+                      float* bv) {
   const bool ortho = v.camera.projection == Projection::orthographic;
   if (v.P.distorted) {
     if (!v.back) return project_block<true, false, false>(v, b0, b1, bp, bd, bu, bv);
@@ -264,7 +277,8 @@ std::pair<std::size_t, std::size_t> project(const View& v, std::size_t b0, std::
 
 template <bool Shared>
 void project_points(const View& v, std::size_t begin, std::size_t end) {
-  std::size_t outside = 0, back = 0, candidates = 0;
+  ProjectCounts counted;
+  std::size_t candidates = 0;
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   std::uint64_t* keys = v.s.keys.data();
   std::uint32_t* pixels = v.s.pixel.data();
@@ -274,9 +288,11 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   float block_depth[kBlock], block_u[kBlock], block_v[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t b1 = std::min(end, b0 + kBlock);
-    const auto [o, bk] = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
-    outside += o;
-    back += bk;
+    const ProjectCounts block = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
+    counted.outside += block.outside;
+    counted.back += block.back;
+    counted.invalid += block.invalid;
+    counted.without_normal += block.without_normal;
     if (v.store_points) {
       std::copy(block_pixel, block_pixel + (b1 - b0), pixels + b0);
       std::copy(block_depth, block_depth + (b1 - b0), depths + b0);
@@ -298,8 +314,10 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
   }
-  v.counts.outside += outside;
-  v.counts.back += back;
+  v.counts.outside += counted.outside;
+  v.counts.back += counted.back;
+  v.counts.invalid += counted.invalid;
+  v.counts.without_normal += counted.without_normal;
   v.counts.candidates += candidates;
   if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
 }
@@ -623,6 +641,8 @@ VisibilityStats run(View& v, int threads) {
       }
     });
   }
+  st.invalid_points = v.counts.invalid;
+  st.points_without_normal = v.counts.without_normal;
   st.outside_view = v.counts.outside;
   st.back_points = v.counts.back;
   st.depth_hidden = v.counts.depth_hidden;

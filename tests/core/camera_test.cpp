@@ -212,5 +212,81 @@ TEST(Camera, DistortionMovesPointsByTheLensModelAndUnprojectInvertsIt) {
   EXPECT_THROW(validate_camera(c), Error);
 }
 
+// Issue 11: a rotation off orthonormal by 1e-4 (a real trajectory's) becomes the nearest rotation.
+TEST(Camera, OrthonormalizeRotationRepairsRoundingAndRefusesTheRest) {
+  // A rotation of 30 degrees about z, rounded to 4 decimals as a log file might print it.
+  const double c = 0.8660, s = 0.5000;  // cos 30 = 0.866025..., so row 0 . row 0 = 0.999956
+  std::array<double, 16> m{c, -s, 0, 1, s, c, 0, 2, 0, 0, 1, 3, 0, 0, 0, 1};
+  const double deviation = orthonormalize_rotation(m);
+  EXPECT_NEAR(deviation, 1 - (c * c + s * s), 1e-12);  // row 0 . row 0 = 0.99995600
+  // The block is a rotation by atan2(s, c) scaled by |(c, s)|: the nearest rotation is that
+  // rotation itself, (c, s) / |(c, s)|.
+  const double norm = std::sqrt(c * c + s * s);
+  EXPECT_NEAR(m[0], c / norm, 1e-12);
+  EXPECT_NEAR(m[1], -s / norm, 1e-12);
+  EXPECT_NEAR(m[4], s / norm, 1e-12);
+  EXPECT_NEAR(m[10], 1, 1e-12);
+  EXPECT_EQ(m[3], 1);  // the translation is kept
+  EXPECT_EQ(m[11], 3);
+  std::array<double, 16> exact{1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_EQ(orthonormalize_rotation(exact), 0);
+  std::array<double, 16> scaled{2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 1};
+  EXPECT_THROW(orthonormalize_rotation(scaled), Error);
+  std::array<double, 16> mirror{-1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_THROW(orthonormalize_rotation(mirror), Error);
+  std::array<double, 16> nan{NAN, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  EXPECT_THROW(orthonormalize_rotation(nan), Error);
+}
+
+TEST(Camera, CameraToWorldInBothConventions) {
+  // OpenGL camera at (1, 2, 3) turned 90 degrees about world y: its -z (view) is world -x, its
+  // +x (right) is world -z... R columns: x_cam = (0,0,-1), y_cam = (0,1,0), z_cam = (1,0,0).
+  const std::array<double, 16> c2w{0, 0, 1, 1, 0, 1, 0, 2, -1, 0, 0, 3, 0, 0, 0, 1};
+  Camera cam = make_pinhole_camera(100, 100, 50, 50, 50, 50,
+                                   world_to_camera_from_camera_to_world(c2w, AxisConvention::opengl));
+  // Looking along world -x from (1, 2, 3): the point (-4, 2, 3) is 5 ahead on the axis.
+  const ImagePoint centre = project(cam, {-4, 2, 3});
+  EXPECT_NEAR(centre.u, 50, 1e-12);
+  EXPECT_NEAR(centre.v, 50, 1e-12);
+  EXPECT_NEAR(centre.depth, 5, 1e-12);
+  // One unit up in the world (+y) is up in the image (smaller v): v = 50 - 50 * 1/5 = 40.
+  EXPECT_NEAR(project(cam, {-4, 3, 3}).v, 40, 1e-12);
+  // Image right is the camera's +x = world -z: u = 50 + 50 * 1/5 = 60.
+  EXPECT_NEAR(project(cam, {-4, 2, 2}).u, 60, 1e-12);
+  EXPECT_NEAR(eye_position(cam).x, 1, 1e-12);
+  // The same matrix as OpenCV axes: the camera looks along its +z = world +x instead.
+  Camera cv = make_pinhole_camera(100, 100, 50, 50, 50, 50,
+                                  world_to_camera_from_camera_to_world(c2w, AxisConvention::opencv));
+  EXPECT_NEAR(project(cv, {6, 2, 3}).depth, 5, 1e-12);
+  EXPECT_NEAR(project(cv, {6, 3, 3}).v, 60, 1e-12);  // OpenCV +y is down: world +y is image down here
+}
+
+// Issue 10 item 5: a world camera expressed in a cloud's local frame (PointCloud::origin).
+TEST(Camera, CameraRelativeToAnOriginSeesTheSameImage) {
+  LookAt la;
+  la.eye = {500005, 4000005, 130};
+  la.target = {500005, 4000005, 100};
+  la.up = {0, 1, 0};
+  la.width = 200;
+  la.height = 200;
+  const Camera world = make_look_at_camera(la);
+  const Vec3d origin{500000, 4000000, 0};
+  const Camera local = camera_relative_to(world, origin);
+  for (Vec3d p : {Vec3d{500001.47, 4000008.97, 100.76}, Vec3d{500005, 4000005, 100}, Vec3d{500009.5, 4000001.25, 90}}) {
+    const ImagePoint a = project(world, p);
+    const ImagePoint b = project(local, p - origin);
+    EXPECT_NEAR(a.u, b.u, 1e-6);
+    EXPECT_NEAR(a.v, b.v, 1e-6);
+    EXPECT_NEAR(a.depth, b.depth, 1e-9);
+  }
+  // The local camera's eye is the world eye minus the origin, exactly enough for floats.
+  const Vec3d eye = eye_position(local);
+  EXPECT_NEAR(eye.x, 5, 1e-9);
+  EXPECT_NEAR(eye.y, 5, 1e-9);
+  EXPECT_NEAR(eye.z, 130, 1e-9);
+  // The float hot loops see the local point right below the eye at the image centre.
+  EXPECT_EQ(pixel_of(local, {5, 5, 100}), 100 * 200 + 100);
+}
+
 }  // namespace
 }  // namespace pointvis

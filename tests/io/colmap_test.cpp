@@ -5,11 +5,15 @@
 
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <span>
 #include <string>
+#include <vector>
 
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
+#include "pointvis/io.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -316,6 +320,11 @@ const Malformed kMalformed[] = {
     {"negative image id", kOneCamera, "-1 1 0 0 0 0 0 0 1 a.jpg\n\n", true, 1, "IMAGE_ID = '-1'"},
     {"points lines dropped", kOneCamera, "1 1 0 0 0 0 0 0 1 a.jpg\n2 1 0 0 0 0 0 0 1 b.jpg\n", true, 2,
      "expected the 2D points line of image 1"},
+    // Issue 10 item 12: these exited 2 (a usage error) without file or line.
+    {"tiny quaternion", kOneCamera, "# h\n1 1e-200 0 0 1e-200 0 0 0 1 a.jpg\n\n", true, 2,
+     "quaternion QW QX QY QZ has norm 1.41421e-200; expected a unit quaternion"},
+    {"huge quaternion", kOneCamera, "1 1e200 1e200 0 0 0 0 0 1 a.jpg\n\n", true, 1, "has norm 1.41421e+200"},
+    {"model with no images", kOneCamera, "# images registered: 0\n", true, -1, "lists no images"},
 };
 
 TEST(ColmapText, MalformedFilesNameFileLineAndExpectation) {
@@ -338,12 +347,175 @@ TEST(ColmapText, MalformedFileOnDiskNamesItsPath) {
   EXPECT_NE(std::string(e.what()).find("cameras.txt:1: "), std::string::npos) << e.what();
 }
 
-TEST(ColmapText, EmptyModelAndCrLfLineEnds) {
-  EXPECT_TRUE(parse_colmap_text("# no cameras\n", "# no images\n", "c", "i").images.empty());
+TEST(ColmapText, CrLfLineEndsAndScaledQuaternions) {
+  // A quaternion scaled by 1e5 is the same rotation, normalised without overflow.
+  const ColmapModel scaled = parse_colmap_text("1 SIMPLE_PINHOLE 64 48 50 32 24\n", "1 0 1e5 0 0 0 0 2 1 a.jpg\n\n", "c", "i");
+  EXPECT_NEAR(scaled.images[0].camera.world_to_camera[5], -1, 1e-15);  // half turn about x
+  EXPECT_NEAR(scaled.images[0].camera.world_to_camera[0], 1, 1e-15);
   const ColmapModel m = parse_colmap_text("1 SIMPLE_PINHOLE 64 48 50 32 24\r\n", "1 1 0 0 0 0 0 2 1 a b.jpg\r\n\r\n",
                                           "c", "i");
   ASSERT_EQ(m.images.size(), 1u);
   EXPECT_EQ(m.images[0].name, "a b.jpg");
+}
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// ---- binary models (issue 9): fixtures made by COLMAP 3.8's own model_converter ---------------------
+//
+// tests/corpus/colmap/binary_model was written by `colmap model_converter --output_type BIN` from a
+// text model, and text_model by converting that binary model back to text: the same reconstruction
+// in both forms, as the real tool writes them.
+
+std::string binary_dir() { return test::corpus_path("colmap/binary_model"); }
+std::string text_dir() { return test::corpus_path("colmap/text_model"); }
+
+TEST(ColmapBinary, ReadsTheSameCamerasAsTheTextModel) {
+  const ColmapModel binary = read_colmap_binary(binary_dir());
+  const ColmapModel text = read_colmap_text(text_dir());
+  EXPECT_TRUE(binary.binary);
+  EXPECT_FALSE(text.binary);
+  ASSERT_EQ(binary.images.size(), 5u);
+  ASSERT_EQ(text.images.size(), binary.images.size());
+  for (std::size_t i = 0; i < binary.images.size(); ++i) {
+    const ColmapImage& b = binary.images[i];
+    const ColmapImage* t = nullptr;
+    for (const ColmapImage& candidate : text.images)
+      if (candidate.image_id == b.image_id) t = &candidate;
+    ASSERT_NE(t, nullptr) << b.image_id;
+    EXPECT_EQ(b.name, t->name);
+    EXPECT_EQ(b.camera_id, t->camera_id);
+    EXPECT_EQ(b.model, t->model);
+    EXPECT_EQ(b.camera.width, t->camera.width);
+    EXPECT_EQ(b.camera.fx, t->camera.fx);
+    EXPECT_EQ(b.camera.cy, t->camera.cy);
+    EXPECT_EQ(b.camera.distortion.k1, t->camera.distortion.k1);
+    // The text holds 17 significant digits: the same doubles, up to the last bit of the rotation.
+    for (std::size_t k = 0; k < 16; ++k) EXPECT_NEAR(b.camera.world_to_camera[k], t->camera.world_to_camera[k], 1e-15);
+  }
+  EXPECT_EQ(read_colmap_model(binary_dir()).images.size(), 5u);
+  EXPECT_TRUE(read_colmap_model(binary_dir()).binary);
+  EXPECT_FALSE(read_colmap_model(text_dir()).binary);
+}
+
+TEST(ColmapBinary, ProjectsAsComputedByHand) {
+  const ColmapModel model = read_colmap_binary(binary_dir());
+  // Image 2: a quarter turn about y, q = (cos 45, 0, sin 45, 0): R = [[0,0,1],[0,1,0],[-1,0,0]],
+  // t = (0, 0, 3); camera 2 PINHOLE 800x600, fx 700, fy 710, cx 401.5, cy 299.5. World (-1, 0.2,
+  // 0.5): R p = (0.5, 0.2, 1), + t = (0.5, 0.2, 4): u = 700 * 0.125 + 401.5 = 489,
+  // v = 710 * 0.05 + 299.5 = 335.
+  const ColmapImage& quarter = image_named(model, "quarter_turn_y.jpg");
+  EXPECT_EQ(quarter.model, "PINHOLE");
+  const ImagePoint p = project(quarter.camera, {-1, 0.2, 0.5});
+  EXPECT_NEAR(p.u, 489, 1e-9);
+  EXPECT_NEAR(p.v, 335, 1e-9);
+  EXPECT_NEAR(p.depth, 4, 1e-12);
+  // Image 10 shares camera 1 (SIMPLE_PINHOLE 640x480, f 500, cx 320, cy 240), identity rotation,
+  // t = (0, 0, 1): world (0.2, -0.1, 1) is at (0.2, -0.1, 2): u = 500 * 0.1 + 320 = 370, v = 215.
+  const ImagePoint q = project(image_named(model, "shares_camera_1.jpg").camera, {0.2, -0.1, 1});
+  EXPECT_NEAR(q.u, 370, 1e-9);
+  EXPECT_NEAR(q.v, 215, 1e-9);
+  // A name with a folder part is kept as it is.
+  EXPECT_EQ(image_named(model, "sub/image_4.jpg").model, "RADIAL");
+}
+
+TEST(ColmapBinary, PointsOfBothFormsAgree) {
+  const PointCloud binary = read_colmap_points(binary_dir());
+  const PointCloud text = read_colmap_points(text_dir());
+  ASSERT_EQ(binary.size(), 3u);
+  ASSERT_EQ(text.size(), 3u);
+  ASSERT_EQ(binary.extra.size(), 3u);
+  EXPECT_EQ(binary.extra[0].name, "point3d_id");
+  EXPECT_EQ(binary.extra[1].name, "error");
+  EXPECT_EQ(binary.extra[2].name, "track_length");
+  // COLMAP writes the two files in different orders: compare point by POINT3D_ID.
+  for (std::size_t i = 0; i < 3; ++i) {
+    std::size_t j = 0;
+    while (j < 3 && text.extra[0].values[j] != binary.extra[0].values[i]) ++j;
+    ASSERT_LT(j, 3u);
+    EXPECT_EQ(binary.positions[i], text.positions[j]);
+    EXPECT_EQ(binary.colors[i], text.colors[j]);
+    for (std::size_t k = 1; k < 3; ++k) EXPECT_EQ(binary.extra[k].values[i], text.extra[k].values[j]);
+  }
+  // Point 7 as points3D.txt gives it: 0.5 -0.25 4, colour 255 128 0, error 0.75, one observation.
+  std::size_t seven = 0;
+  while (binary.extra[0].values[seven] != 7) ++seven;
+  EXPECT_EQ(binary.positions[seven], (Vec3f{0.5f, -0.25f, 4}));
+  EXPECT_EQ(binary.colors[seven], (Rgb8{255, 128, 0}));
+  EXPECT_EQ(binary.extra[1].values[seven], 0.75);
+  EXPECT_EQ(binary.extra[2].values[seven], 1);
+}
+
+std::vector<std::byte> file_bytes(const std::string& path) { return read_file_bytes(path); }
+
+TEST(ColmapBinary, EveryTruncationIsAnErrorNeverACrash) {
+  const std::vector<std::byte> cameras = file_bytes(binary_dir() + "/cameras.bin");
+  const std::vector<std::byte> images = file_bytes(binary_dir() + "/images.bin");
+  for (std::size_t cut = 0; cut < cameras.size(); ++cut) {
+    const Error e = error_of([&] { parse_colmap_binary(std::span(cameras.data(), cut), images, "c.bin", "i.bin"); });
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input) << cut;
+    EXPECT_EQ(e.where().file, "c.bin") << cut;
+    EXPECT_GE(e.where().byte_offset, 0) << cut;
+  }
+  for (std::size_t cut = 0; cut < images.size(); ++cut) {
+    const Error e = error_of([&] { parse_colmap_binary(cameras, std::span(images.data(), cut), "c.bin", "i.bin"); });
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input) << cut;
+    EXPECT_EQ(e.where().file, "i.bin") << cut;
+  }
+  const std::vector<std::byte> points = file_bytes(binary_dir() + "/points3D.bin");
+  for (std::size_t cut = 0; cut < points.size(); ++cut)
+    EXPECT_THROW(parse_colmap_points_binary(std::span(points.data(), cut), "p.bin"), Error) << cut;
+}
+
+// Builds images.bin bytes for one image of camera 1 with the given quaternion.
+std::vector<std::byte> one_image(std::array<double, 4> q, std::uint64_t count = 1, const char* name = "a.jpg") {
+  std::vector<std::byte> out;
+  auto put = [&](const auto& v) {
+    const auto* p = reinterpret_cast<const std::byte*>(&v);
+    out.insert(out.end(), p, p + sizeof v);
+  };
+  put(count);
+  if (count == 0) return out;
+  put(std::uint32_t{1});
+  for (double v : q) put(v);
+  for (double v : {0.0, 0.0, 1.0}) put(v);
+  put(std::uint32_t{1});
+  for (const char* c = name; *c; ++c) put(*c);
+  put('\0');
+  put(std::uint64_t{0});
+  return out;
+}
+
+TEST(ColmapBinary, BadValuesNameTheFileTheImageAndTheByte) {
+  const std::vector<std::byte> cameras = file_bytes(binary_dir() + "/cameras.bin");
+  const auto parse = [&](const std::vector<std::byte>& images) {
+    return error_of([&] { parse_colmap_binary(cameras, images, "c.bin", "i.bin"); });
+  };
+  ASSERT_EQ(parse_colmap_binary(cameras, one_image({1, 0, 0, 0}), "c.bin", "i.bin").images.size(), 1u);
+  Error e = parse(one_image({1e-200, 0, 0, 1e-200}));
+  EXPECT_EQ(e.where().element_name, "image");
+  EXPECT_EQ(e.where().element, 0);
+  EXPECT_EQ(e.where().byte_offset, 12);  // the quaternion, after the count and IMAGE_ID
+  EXPECT_NE(e.message().find("norm 1.41421e-200"), std::string::npos) << e.what();
+  EXPECT_NE(parse(one_image({0, 0, 0, 0})).message().find("is zero"), std::string::npos);
+  EXPECT_NE(parse(one_image({1, 0, 0, 0}, 0)).message().find("lists no images"), std::string::npos);
+  EXPECT_NE(parse(one_image({1, 0, 0, 0}, 1000000000000)).message().find("a count the file can hold"), std::string::npos);
+  std::vector<std::byte> trailing = one_image({1, 0, 0, 0});
+  trailing.push_back(std::byte{7});
+  EXPECT_NE(parse(trailing).message().find("1 bytes after the last record"), std::string::npos);
+  std::vector<std::byte> no_nul = one_image({1, 0, 0, 0}, 1, "a_long_enough_name.jpg");
+  no_nul.resize(no_nul.size() - 9);  // drops the NUL and the point count
+  EXPECT_NE(parse(no_nul).message().find("no terminating NUL"), std::string::npos);
+  // An unsupported model id: 5 is OPENCV_FISHEYE.
+  std::vector<std::byte> fisheye = cameras;
+  const std::int32_t id = 5;
+  std::memcpy(fisheye.data() + 12, &id, 4);  // the first camera's model id
+  const Error model = error_of([&] { parse_colmap_binary(fisheye, one_image({1, 0, 0, 0}), "c.bin", "i.bin"); });
+  EXPECT_NE(model.message().find("model id 5 is not supported"), std::string::npos) << model.what();
+  EXPECT_EQ(model.where().element, 0);
 }
 
 }  // namespace

@@ -197,3 +197,64 @@ TEST(ReadByExtension, WritePointCloudByExtension) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10 item 5: LAS georeferencing was dropped (a point at (500001.47, 4000008.97, 100.76) was
+// written as (1.47, 8.97, 100.76)). Every writer now writes world coordinates and every reader
+// gives them back, through PointCloud::origin.
+TEST(ReadByExtension, UtmCoordinatesRoundTripThroughEveryFormat) {
+  test::TempDir dir;
+  // What read_las gives for a UTM scan: an origin and small float remainders.
+  PointCloud cloud;
+  cloud.origin = {500000, 4000000, 100};
+  cloud.positions = {{1.47f, 8.97f, 0.76f}, {0, 0, 0}, {9.53f, 0.25f, 3.5f}};
+  cloud.colors = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
+  const Vec3d utm = cloud.origin + to_double(cloud.positions[0]);
+  EXPECT_NEAR(utm.x, 500001.47, 1e-6);
+  for (const char* name : {"utm.ply", "utm.pcd", "utm.las", "utm.xyz"}) {
+    const std::string path = dir.file(name);
+    write_point_cloud(path, name == std::string("utm.xyz") ? [&] {
+      PointCloud with_normals = cloud;  // XYZ text needs normals to keep colours
+      with_normals.normals.assign(3, Vec3f{0, 0, 1});
+      return with_normals;
+    }() : cloud);
+    const PointCloud back = read_point_cloud(path);
+    ASSERT_EQ(back.size(), 3u) << name;
+    // LAS resolves what a float resolves at the largest local coordinate (9.53 * 2^-23 = 1.1e-6,
+    // rounded up to a decimal step of 1e-5: within half of it); the others write the double world
+    // coordinate itself (z, 100..103.5, stays a float: within 8e-6).
+    const double tolerance = name == std::string("utm.las") ? 5e-6 + 1e-9 : 1e-5;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Vec3d a = cloud.origin + to_double(cloud.positions[i]), b = back.origin + to_double(back.positions[i]);
+      EXPECT_NEAR(a.x, b.x, tolerance) << name << " point " << i;
+      EXPECT_NEAR(a.y, b.y, tolerance) << name << " point " << i;
+      EXPECT_NEAR(a.z, b.z, tolerance) << name << " point " << i;
+      EXPECT_EQ(back.colors[i], cloud.colors[i]) << name;
+    }
+    // The local positions are small again: floats keep the millimetres.
+    EXPECT_LT(std::abs(back.positions[0].x), 20.0f) << name;
+    EXPECT_LT(std::abs(back.positions[0].y), 20.0f) << name;
+  }
+}
+
+// A mesh's vertices must be usable, although a cloud's need not be.
+TEST(ReadByExtension, MeshWithANaNVertexIsAnError) {
+  test::TempDir dir;
+  const std::string path = dir.file("m.ply");
+  test::write_text(path, "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                         "element face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n");
+  for (bool as_mesh : {true, false}) {
+    try {
+      as_mesh ? static_cast<void>(read_mesh(path)) : static_cast<void>(read_point_cloud(path));
+      ADD_FAILURE() << "accepted";
+    } catch (const Error& e) {
+      EXPECT_EQ(e.where().element, 1) << e.what();
+      EXPECT_NE(std::string(e.what()).find("vertex 1: position is NaN"), std::string::npos) << e.what();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace pointvis

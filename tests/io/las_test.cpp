@@ -193,7 +193,7 @@ TEST_P(LasPointFormats, FieldsAtTheSpecificationsOffsets) {
   EXPECT_EQ(data.header.generating_software, "las_test.cpp");
   ASSERT_EQ(data.points.size(), 3u);
   // Coordinates below 100 with resolutions 0.01..0.5: floats keep them, so the origin is 0.
-  EXPECT_EQ(data.origin, (Vec3d{0, 0, 0}));
+  EXPECT_EQ(data.points.origin, (Vec3d{0, 0, 0}));
   for (std::size_t i = 0; i < 3; ++i) {
     const TestPoint& p = las.points[i];
     EXPECT_FLOAT_EQ(data.points.positions[i].x, static_cast<float>(p.x * 0.01 + 10)) << i;
@@ -299,7 +299,7 @@ TEST(LasRead, EmptyFileHasNoPointsAndZeroOrigin) {
   las.minor = 4;
   const LasData data = read_las_bytes(as_bytes(encode_test_las(las)), "empty.las");
   EXPECT_TRUE(data.points.empty());
-  EXPECT_EQ(data.origin, (Vec3d{0, 0, 0}));
+  EXPECT_EQ(data.points.origin, (Vec3d{0, 0, 0}));
 }
 
 // ---- large coordinates -------------------------------------------------------------------------
@@ -322,22 +322,22 @@ TEST(LasRead, UtmCoordinatesKeepMillimetresThroughTheOrigin) {
     min_x = std::min(min_x, p.x);
     min_y = std::min(min_y, p.y);
   }
-  EXPECT_EQ(data.origin.x, std::floor(500000 + min_x * 0.001));
-  EXPECT_EQ(data.origin.y, std::floor(4200000 + min_y * 0.001));
-  EXPECT_EQ(data.origin.z, 0.0);  // |z| <= 120 m: a float keeps 1 mm there
+  EXPECT_EQ(data.points.origin.x, std::floor(500000 + min_x * 0.001));
+  EXPECT_EQ(data.points.origin.y, std::floor(4200000 + min_y * 0.001));
+  EXPECT_EQ(data.points.origin.z, 0.0);  // |z| <= 120 m: a float keeps 1 mm there
 
   double worst = 0;
   for (std::size_t i = 0; i < las.points.size(); ++i) {
     const TestPoint& p = las.points[i];
     const Vec3d world{500000 + p.x * 0.001, 4200000 + p.y * 0.001, p.z * 0.001};
-    const Vec3d read = data.origin + to_double(data.points.positions[i]);
+    const Vec3d read = data.points.origin + to_double(data.points.positions[i]);
     worst = std::max({worst, std::fabs(read.x - world.x), std::fabs(read.y - world.y), std::fabs(read.z - world.z)});
     EXPECT_GE(data.points.positions[i].x, 0.0f);
   }
   EXPECT_LT(worst, 1e-4);  // floats near 1000 m are exact to ~6e-5 m
   // Without the origin the last point would be off by 2 mm: floats near 5e5 are 1/32 m apart.
   EXPECT_GT(std::fabs(static_cast<double>(static_cast<float>(500000.123)) - 500000.123), 1e-3);
-  const Vec3d last = data.origin + to_double(data.points.positions.back());
+  const Vec3d last = data.points.origin + to_double(data.points.positions.back());
   EXPECT_NEAR(last.x, 500000.123, 1e-4);
 }
 
@@ -380,7 +380,7 @@ TEST_P(LasRoundTrip, WriterThenReaderKeepsEveryField) {
   EXPECT_EQ(data.header.version_minor, format >= 6 ? 4 : 2);
   ASSERT_EQ(data.points.size(), cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    const Vec3d read = data.origin + to_double(data.points.positions[i]);
+    const Vec3d read = data.points.origin + to_double(data.points.positions[i]);
     const Vec3d wrote = to_double(cloud.positions[i]);
     EXPECT_NEAR(read.x, wrote.x, 0.0005 + 1e-6) << i;
     EXPECT_NEAR(read.y, wrote.y, 0.0005 + 1e-6) << i;
@@ -435,17 +435,16 @@ TEST(LasWrite, BytesMatchTheTestEncoder) {
 TEST(LasWrite, LargeCoordinatesThroughTheOrigin) {
   PointCloud cloud;
   cloud.positions = {{0.123f, 0.5f, 12.25f}, {250.5f, 999.875f, 0}};
-  LasWriteOptions options;
-  options.origin = {500000, 4200000, 0};
+  cloud.origin = {500000, 4200000, 0};
   test::TempDir dir;
   const std::string path = dir.file("utm.las");
-  write_las(path, cloud, options);
+  write_las(path, cloud);
   const LasData data = read_las(path);
-  EXPECT_EQ(data.header.offset, options.origin);  // the offset defaults to the origin
+  EXPECT_EQ(data.header.offset, cloud.origin);  // the offset defaults to the origin
   ASSERT_EQ(data.points.size(), 2u);
   for (std::size_t i = 0; i < 2; ++i) {
-    const Vec3d expected = options.origin + to_double(cloud.positions[i]);
-    const Vec3d read = data.origin + to_double(data.points.positions[i]);
+    const Vec3d expected = cloud.origin + to_double(cloud.positions[i]);
+    const Vec3d read = data.points.origin + to_double(data.points.positions[i]);
     EXPECT_NEAR(read.x, expected.x, 0.0005 + 1e-6);
     EXPECT_NEAR(read.y, expected.y, 0.0005 + 1e-6);
     EXPECT_NEAR(read.z, expected.z, 0.0005 + 1e-6);
@@ -578,6 +577,158 @@ TEST(LasRead, EveryTruncationOfAValidFileIsAnError) {
     const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<std::ptrdiff_t>(size));
     EXPECT_THROW(read_las_bytes(as_bytes(cut), "cut.las"), Error) << size;
   }
+}
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 9: real LAS files from PDAL's test data (tests/corpus/real/pdal-las, LICENSE.txt there):
+// every readable one reads, every broken one gets a clear error. The broken ones are PDAL's own
+// broken test files: a point record cut short, a VLR count larger than the VLRs, and a garbage VLR
+// count.
+TEST(LasRealFiles, EveryReadableFileReadsAndEveryBrokenOneSaysWhy) {
+  struct Broken {
+    const char* file;
+    const char* says;
+  };
+  const Broken broken[] = {{"1.2-with-color-clipped.las", "truncated: the header claims 1065 points"},
+                           {"bad_vlr_count.las", "variable length record 2 of 3 does not fit"},
+                           {"garbage_nVariableLength.las", "variable length record 0 of 1069128089 does not fit"}};
+  std::size_t readable = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(test::corpus_path("real/pdal-las"))) {
+    const std::string path = entry.path().string();
+    if (entry.path().extension() != ".las") continue;
+    const std::string name = entry.path().filename().string();
+    const Broken* expected_error = nullptr;
+    for (const Broken& b : broken)
+      if (name == b.file) expected_error = &b;
+    if (expected_error != nullptr) {
+      try {
+        read_las(path);
+        ADD_FAILURE() << name << " was accepted";
+      } catch (const Error& e) {
+        EXPECT_EQ(e.kind(), ErrorKind::bad_input) << name;
+        EXPECT_EQ(e.where().file, path);
+        EXPECT_GE(e.where().byte_offset, 0) << e.what();
+        EXPECT_NE(std::string(e.what()).find(expected_error->says), std::string::npos) << e.what();
+      }
+      continue;
+    }
+    SCOPED_TRACE(name);
+    const LasData las = read_las(path);
+    ++readable;
+    ASSERT_EQ(las.points.size(), las.header.point_count);
+    // Every point is where its record puts it: the integers decoded here, independently, in
+    // double (integer * scale + offset), against the reader's origin + float remainder, to within
+    // half a float step of the remainder. (The header's bounds are no oracle: spurious.las has a
+    // point outside them, on purpose.)
+    const std::vector<std::byte> bytes = read_file_bytes(path);
+    const double scale[3] = {las.header.scale.x, las.header.scale.y, las.header.scale.z};
+    const double offset[3] = {las.header.offset.x, las.header.offset.y, las.header.offset.z};
+    for (std::size_t i = 0; i < las.points.size(); ++i) {
+      const std::byte* record = bytes.data() + las.header.offset_to_point_data + i * las.header.point_record_length;
+      const Vec3f local = las.points.positions[i];
+      const double got[3] = {las.points.origin.x + local.x, las.points.origin.y + local.y, las.points.origin.z + local.z};
+      const float local_axes[3] = {local.x, local.y, local.z};
+      for (std::size_t k = 0; k < 3; ++k) {
+        std::int32_t v;
+        std::memcpy(&v, record + 4 * k, 4);
+        const double expected = v * scale[k] + offset[k];
+        ASSERT_NEAR(got[k], expected, 1e-9 + 6e-8 * std::abs(local_axes[k])) << "point " << i << " axis " << k;
+      }
+    }
+    // What read_point_cloud gives is the same cloud, origin included.
+    const PointCloud cloud = read_point_cloud(path);
+    EXPECT_EQ(cloud.origin, las.points.origin);
+    EXPECT_EQ(cloud.positions, las.points.positions);
+  }
+  EXPECT_EQ(readable, 31u);  // the 34 LAS files copied, less the 3 broken ones
+}
+
+// Issue 10 item 7: more records than the header declares were silently ignored.
+TEST(LasRead, MoreRecordsThanDeclaredIsAnError) {
+  PointCloud cloud;
+  cloud.positions = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
+  std::vector<std::byte> bytes = encode_las(cloud);
+  const std::uint32_t declared = 2;
+  std::memcpy(bytes.data() + 107, &declared, 4);  // the legacy point count
+  try {
+    read_las_bytes(bytes, "short_count.las");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where().element, 2);
+    EXPECT_NE(std::string(e.what()).find("the header declares 2 points but 3 whole records"), std::string::npos)
+        << e.what();
+  }
+  // A partial record after the last one (padding) is not a point.
+  std::vector<std::byte> padded = encode_las(cloud);
+  padded.resize(padded.size() + 5);
+  EXPECT_EQ(read_las_bytes(padded, "padded.las").points.size(), 3u);
+}
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// pointvis.read's need (issue 9): every numeric field of a record is kept in PointCloud::extra.
+TEST(LasRead, EveryFieldOfTheRecordIsAnExtra) {
+  for (int format = 0; format <= 10; ++format) {
+    SCOPED_TRACE("format " + std::to_string(format));
+    TestLas las;
+    las.format = format;
+    las.minor = format >= 6 ? 4 : 2;
+    TestPoint p;
+    // Formats 0-5: class 3 in bits 0-4, flags synthetic + withheld (bits 5 and 7: 0b101 = 5).
+    // Formats 6-10: the whole byte is the class.
+    p.classification_byte = format >= 6 ? 3 : 0b10100011;
+    las.points = {p, p};
+    const LasData data = read_las_bytes(as_bytes(encode_test_las(las)), "fields.las");
+    const auto values = [&](const char* name) {
+      const ScalarAttribute* a = find_extra(data.points, name);
+      return a == nullptr ? std::vector<double>{-1} : a->values;
+    };
+    EXPECT_EQ(values("classification"), (std::vector<double>{3, 3}));
+    EXPECT_EQ(values("classification_flags"), (std::vector<double>(2, format >= 6 ? 0 : 5)));
+    EXPECT_EQ(values("return_number"), (std::vector<double>{0, 0}));  // the encoder leaves byte 14 zero
+    EXPECT_EQ(values("user_data"), (std::vector<double>{0, 0}));
+    EXPECT_EQ(values("scan_angle"), (std::vector<double>{0, 0}));
+    const bool gps = format != 0 && format != 2;
+    const std::vector<double> absent{-1}, zeros{0, 0}, times{1234.5, 1235.5};
+    EXPECT_EQ(values("gps_time"), gps ? times : absent);
+    EXPECT_EQ(values("nir"), format == 8 || format == 10 ? zeros : absent);
+    EXPECT_EQ(values("scanner_channel"), format >= 6 ? zeros : absent);
+  }
+}
+
+TEST(LasWrite, EveryFieldRoundTrips) {
+  for (int format : {1, 3, 6, 8}) {
+    SCOPED_TRACE("format " + std::to_string(format));
+    PointCloud cloud;
+    cloud.positions = {{1, 2, 3}, {4, 5, 6}};
+    if (format == 3 || format == 8) cloud.colors = {{1, 2, 3}, {4, 5, 6}};
+    cloud.extra = {{"return_number", ScalarType::uint8, {1, 2}},   {"number_of_returns", ScalarType::uint8, {2, 2}},
+                   {"user_data", ScalarType::uint8, {7, 9}},       {"point_source_id", ScalarType::uint16, {100, 65535}},
+                   {"gps_time", ScalarType::float64, {1.5, 1e9}},  {"scan_angle", ScalarType::float32, {-12, 30}},
+                   {"edge_of_flight_line", ScalarType::uint8, {0, 1}}, {"classification", ScalarType::uint8, {2, 9}}};
+    if (format == 8) cloud.extra.push_back({"nir", ScalarType::uint16, {10, 60000}});
+    LasWriteOptions options;
+    options.point_format = format;
+    const LasData data = read_las_bytes(encode_las(cloud, options), "round.las");
+    for (const ScalarAttribute& a : cloud.extra) {
+      const ScalarAttribute* b = find_extra(data.points, a.name);
+      ASSERT_NE(b, nullptr) << a.name;
+      EXPECT_EQ(b->values, a.values) << a.name;
+    }
+  }
+  PointCloud bad;
+  bad.positions = {{0, 0, 0}};
+  bad.extra = {{"return_number", ScalarType::uint8, {9}}};  // 3 bits in formats 0-5
+  EXPECT_THROW(encode_las(bad), Error);
 }
 
 }  // namespace

@@ -194,3 +194,39 @@ INSTANTIATE_TEST_SUITE_P(
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10 item 7: an OBJ of pure garbage read as 0 points with exit 0.
+TEST(ObjRead, GarbageIsAnErrorNotAnEmptyMesh) {
+  test::TempDir dir;
+  struct Case {
+    std::string text;
+    std::int64_t line;
+    const char* says;
+  };
+  for (const Case& c : {Case{"hello world\nthis is not an obj\n", 1, "unknown statement 'hello'"},
+                        Case{"1,5;2,5;3,5\n", 1, "unknown statement '1,5;2,5;3,5'"},
+                        Case{"# a comment\nv 0 0 0\nv 1 0 0\nvertex 0 1 0\n", 4, "unknown statement 'vertex'"},
+                        Case{std::string("v 0 0 0\nv\0 1 0 0\n", 17), 2, "NUL byte"}}) {
+    const std::string path = dir.file("g.obj");
+    test::write_text(path, c.text);
+    try {
+      read_obj(path);
+      ADD_FAILURE() << "accepted: " << c.text;
+    } catch (const Error& e) {
+      EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+      EXPECT_EQ(e.where().line, c.line) << e.what();
+      EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
+    }
+  }
+  // Every statement of the format is still accepted (and skipped unless read).
+  const std::string path = dir.file("ok.obj");
+  test::write_text(path, "mtllib a.mtl\no thing\ng part\ns off\nusemtl red\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\n"
+                         "l 1 2\np 3\nf 1 2 3\n");
+  EXPECT_EQ(read_obj(path).triangles.size(), 1u);
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -90,7 +90,7 @@ TEST(PcdRead, AsciiWithPackedRgbNormalsAndExtras) {
   EXPECT_EQ(intensity->values, (std::vector<double>{0.5, 10}));
   EXPECT_EQ(label->type, ScalarType::uint32);
   EXPECT_EQ(label->values, (std::vector<double>{7, 4294967295.0}));
-  EXPECT_EQ(data.dropped_invalid_positions, 0u);
+  EXPECT_EQ(data.invalid_positions, 0u);
 }
 
 TEST(PcdRead, AsciiRgbAsTheFloatWhoseBitsItIs) {
@@ -163,33 +163,74 @@ TEST(PcdRead, BinaryMixedTypesAndUint32Rgb) {
   EXPECT_EQ(data.points.extra[0].values, (std::vector<double>{-7, -14}));
 }
 
-TEST(PcdRead, OrganizedCloudDropsAndCountsNaNPoints) {
-  // A 4 x 2 organized cloud, points 1, 4 and 6 missing (NaN), point 5 with a NaN normal.
+// Issue 10 item 6: NaN points were dropped, so masks had fewer lines than the file had points.
+TEST(PcdRead, OrganizedCloudKeepsNaNPointsInTheirSlots) {
+  // A 4 x 2 organized cloud, points 1, 4 and 6 missing (NaN), point 5 with a NaN normal, point 7
+  // with a zero normal.
   std::string text = header("x y z normal_x normal_y normal_z", "4 4 4 4 4 4", "F F F F F F", "1 1 1 1 1 1", 4, 2,
                             "binary");
-  std::vector<Vec3f> kept;
   for (int i = 0; i < 8; ++i) {
     const bool missing = i == 1 || i == 4 || i == 6;
     const Vec3f p = missing ? Vec3f{kNaN, kNaN, kNaN} : Vec3f{static_cast<float>(i), 0, 1};
-    const Vec3f n = i == 5 ? Vec3f{kNaN, 0, 1} : Vec3f{0, 0, 1};
-    if (!missing && i != 5) kept.push_back(p);
+    const Vec3f n = i == 5 ? Vec3f{kNaN, 0, 1} : i == 7 ? Vec3f{0, 0, 0} : Vec3f{0, 0, 1};
     for (float v : {p.x, p.y, p.z, n.x, n.y, n.z}) put(text, v);
   }
   const PcdData data = read_text(text);
   EXPECT_EQ(data.width, 4u);
   EXPECT_EQ(data.height, 2u);
-  EXPECT_EQ(data.dropped_invalid_positions, 3u);
-  EXPECT_EQ(data.dropped_invalid_normals, 1u);
-  EXPECT_EQ(data.points.positions, kept);
-  EXPECT_EQ(data.points.normals.size(), kept.size());
+  EXPECT_EQ(data.invalid_positions, 3u);
+  EXPECT_EQ(data.invalid_normals, 2u);
+  ASSERT_EQ(data.points.size(), 8u);
+  for (int i = 0; i < 8; ++i) {
+    const bool missing = i == 1 || i == 4 || i == 6;
+    EXPECT_EQ(is_usable_position(data.points.positions[static_cast<std::size_t>(i)]), !missing) << i;
+    if (!missing) {
+      EXPECT_EQ(data.points.positions[static_cast<std::size_t>(i)], (Vec3f{static_cast<float>(i), 0, 1}));
+    }
+  }
+  EXPECT_EQ(data.points.normals[5], (Vec3f{0, 0, 0}));  // "no normal"
+  EXPECT_EQ(data.points.normals[7], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(data.points.normals[3], (Vec3f{0, 0, 1}));
+  validate_point_cloud(view(data.points), "test.pcd");  // accepted as it is
 }
 
-TEST(PcdRead, AsciiNaNPointsAreDroppedToo) {
+TEST(PcdRead, AsciiNaNPointsKeepTheirSlotToo) {
   const std::string text = header("x y z", "4 4 4", "F F F", "1 1 1", 3, 1, "ascii") + "1 2 3\nnan nan nan\n4 5 6\n";
   const PcdData data = read_text(text);
-  EXPECT_EQ(data.dropped_invalid_positions, 1u);
-  ASSERT_EQ(data.points.size(), 2u);
-  EXPECT_EQ(data.points.positions[1], (Vec3f{4, 5, 6}));
+  EXPECT_EQ(data.invalid_positions, 1u);
+  ASSERT_EQ(data.points.size(), 3u);
+  EXPECT_TRUE(std::isnan(data.points.positions[1].x));
+  EXPECT_EQ(data.points.positions[2], (Vec3f{4, 5, 6}));
+}
+
+// Issue 9: PDAL writes field names in upper case.
+TEST(PcdRead, StandardFieldNamesInAnyCase) {
+  const std::string text = header("X Y Z Normal_X NORMAL_Y normal_z Intensity", "4 4 4 4 4 4 2", "F F F F F F U",
+                                  "1 1 1 1 1 1 1", 1, 1, "ascii") + "1 2 3 0 0 1 77\n";
+  const PcdData data = read_text(text);
+  ASSERT_EQ(data.points.size(), 1u);
+  EXPECT_EQ(data.points.positions[0], (Vec3f{1, 2, 3}));
+  EXPECT_EQ(data.points.normals[0], (Vec3f{0, 0, 1}));
+  ASSERT_EQ(data.points.extra.size(), 1u);
+  EXPECT_EQ(data.points.extra[0].name, "Intensity");  // extras keep their spelling
+  const Error e = expect_bad_input([] { read_text(header("x X y z", "4 4 4 4", "F F F F", "1 1 1 1", 1, 1, "ascii") + "1 1 2 3\n"); });
+  EXPECT_NE(std::string(e.what()).find("fields 'x' and 'X' name the same thing"), std::string::npos) << e.what();
+}
+
+// Issue 9: colours as floats in [0, 1] (Open3D's convention) are scaled; out of range is an error.
+TEST(PcdRead, SeparateColourChannelsInEitherRange) {
+  const PcdData unit = read_text(header("x y z r g b", "4 4 4 4 4 4", "F F F F F F", "1 1 1 1 1 1", 2, 1, "ascii") +
+                                 "0 0 0 1 0.5 0\n1 1 1 0.2 0.4 0.6\n");
+  ASSERT_EQ(unit.points.colors.size(), 2u);
+  EXPECT_EQ(unit.points.colors[0], (Rgb8{255, 128, 0}));  // 0.5 * 255 = 127.5 rounds to 128
+  EXPECT_EQ(unit.points.colors[1], (Rgb8{51, 102, 153}));
+  const PcdData bytes = read_text(header("x y z red green blue", "4 4 4 1 1 1", "F F F U U U", "1 1 1 1 1 1", 1, 1,
+                                         "ascii") + "0 0 0 1 0 200\n");
+  EXPECT_EQ(bytes.points.colors[0], (Rgb8{1, 0, 200}));  // integers are 0..255 even when they are 0 or 1
+  const Error e = expect_bad_input([] {
+    read_text(header("x y z r g b", "4 4 4 4 4 4", "F F F F F F", "1 1 1 1 1 1", 1, 1, "ascii") + "0 0 0 300 0 0\n");
+  });
+  EXPECT_NE(std::string(e.what()).find("colour r is 300; expected a number in [0, 255]"), std::string::npos) << e.what();
 }
 
 // ---- writer round trips --------------------------------------------------------------------------
@@ -259,10 +300,11 @@ void PrintTo(const CorpusCase& c, std::ostream* os) { *os << c.file; }
 
 class PcdMalformed : public ::testing::TestWithParam<CorpusCase> {};
 
+// Bytes up to and including the DATA line.
 std::int64_t header_size(const std::string& path) {
   const std::string text = test::read_text(path);
-  const auto at = text.find("DATA binary\n");
-  return at == std::string::npos ? -1 : static_cast<std::int64_t>(at + std::string("DATA binary\n").size());
+  const auto at = text.find("\nDATA ");
+  return at == std::string::npos ? -1 : static_cast<std::int64_t>(text.find('\n', at + 1) + 1);
 }
 
 TEST_P(PcdMalformed, ErrorNamesTheFileAndTheProblem) {
@@ -296,7 +338,10 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"partial_normals.pcd", 3, -1, -1, {"only some of normal_x"}},
         CorpusCase{"points_not_width_times_height.pcd", 10, -1, -1, {"POINTS 3 differs from WIDTH * HEIGHT = 2 * 2"}},
         CorpusCase{"count_not_a_number.pcd", 7, -1, -1, {"WIDTH 'two' is not a count"}},
-        CorpusCase{"binary_compressed.pcd", 11, -1, -1, {"binary_compressed is not supported", "pcl_convert_pcd_ascii_binary"}},
+        CorpusCase{"compressed_truncated_sizes.pcd", -1, 0, 0, {"needs an 8-byte size header"}},
+        CorpusCase{"compressed_wrong_size.pcd", -1, 0, 4, {"binary_compressed data of 100 bytes for POINTS 2 of 12 bytes"}},
+        CorpusCase{"compressed_corrupt.pcd", -1, 0, 8, {"does not decompress (LZF)"}},
+        CorpusCase{"compressed_huge_count.pcd", -1, 0, 0, {"cannot be compressed into the"}},
         CorpusCase{"unknown_data.pcd", 11, -1, -1, {"unknown DATA encoding 'hex'"}},
         CorpusCase{"rgb_wrong_size.pcd", 3, -1, -1, {"field 'rgb' has 2-byte values"}},
         CorpusCase{"non_numeric_ascii.pcd", 13, 1, -1, {"field 'y' value 'abc' is not a valid F 4 number"}},
@@ -335,6 +380,102 @@ TEST(PcdRead, EveryTruncationOfABinaryFileIsAnError) {
   for (std::size_t size = header_bytes; size < text.size(); ++size)
     EXPECT_THROW(read_text(text.substr(0, size)), Error) << size;
   for (std::size_t size = 0; size < header_bytes; ++size) EXPECT_THROW(read_text(text.substr(0, size)), Error) << size;
+}
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// LZF as PCL's binary_compressed uses it, written here from the format: a control byte below 32
+// starts a literal run of (control + 1) bytes; above, a back reference of length (control >> 5) + 2
+// (7 meaning "read one more length byte") to (((control & 31) << 8) | next byte) + 1 bytes back.
+// This encoder emits literal runs and one back reference for every run of 8 equal bytes.
+std::string lzf_encode(const std::string& in) {
+  std::string out;
+  std::size_t i = 0;
+  std::string literal;
+  auto flush = [&] {
+    for (std::size_t k = 0; k < literal.size(); k += 32) {
+      const std::string run = literal.substr(k, 32);
+      out += static_cast<char>(run.size() - 1);
+      out += run;
+    }
+    literal.clear();
+  };
+  while (i < in.size()) {
+    if (i >= 1 && i + 8 <= in.size() && in.compare(i, 8, std::string(8, in[i - 1])) == 0) {
+      flush();
+      out += static_cast<char>((6 << 5) | 0);  // length 6 + 2 = 8, offset 0 + 1 = the byte before
+      out += static_cast<char>(0);
+      i += 8;
+      continue;
+    }
+    literal += in[i++];
+  }
+  flush();
+  return out;
+}
+
+TEST(PcdRead, BinaryCompressedStoresFieldsOneAfterAnother) {
+  // Three points, fields x y z (F 4) and label (U 2): the uncompressed data is every x, then every
+  // y, then every z, then every label.
+  const float x[3] = {1, 2, 3}, y[3] = {-1, kNaN, 0.5f}, z[3] = {0, 0, 0};
+  const std::uint16_t label[3] = {7, 8, 65535};
+  std::string plain;
+  for (float v : x) put(plain, v);
+  for (float v : y) put(plain, v);
+  for (float v : z) put(plain, v);
+  for (std::uint16_t v : label) put(plain, v);
+  const std::string packed = lzf_encode(plain);
+  ASSERT_NE(packed.find(static_cast<char>(6 << 5)), std::string::npos);  // the zeros of z used a back reference
+  std::string text = header("x y z label", "4 4 4 2", "F F F U", "1 1 1 1", 3, 1, "binary_compressed");
+  put(text, static_cast<std::uint32_t>(packed.size()));
+  put(text, static_cast<std::uint32_t>(plain.size()));
+  text += packed;
+  const PcdData data = read_text(text);
+  EXPECT_TRUE(data.binary);
+  EXPECT_TRUE(data.compressed);
+  ASSERT_EQ(data.points.size(), 3u);
+  EXPECT_EQ(data.points.positions[0], (Vec3f{1, -1, 0}));
+  EXPECT_TRUE(std::isnan(data.points.positions[1].y));
+  EXPECT_EQ(data.points.positions[2], (Vec3f{3, 0.5f, 0}));
+  EXPECT_EQ(data.invalid_positions, 1u);
+  ASSERT_EQ(data.points.extra.size(), 1u);
+  EXPECT_EQ(data.points.extra[0].values, (std::vector<double>{7, 8, 65535}));
+  // Every truncation is an error, never zeros.
+  for (std::size_t size = text.size() - packed.size() - 8; size < text.size(); ++size)
+    EXPECT_THROW(read_text(text.substr(0, size)), Error) << size;
+}
+
+// Issue 9: 13 of the 18 PCD files in PCL's test folder are binary_compressed. The values compared
+// were read with Open3D (tests/corpus/real/README.md).
+TEST(PcdRead, RealPclFilesReadAsOpen3DReadsThem) {
+  const PcdData table = read_pcd(test::corpus_path("real/pcl-pcd/table_scene_mug_stereo_textured.pcd"));
+  EXPECT_TRUE(table.compressed);
+  EXPECT_EQ(table.width, 640u);
+  EXPECT_EQ(table.height, 480u);
+  ASSERT_EQ(table.points.size(), 640u * 480u);  // every pixel keeps its slot
+  EXPECT_EQ(table.invalid_positions, 97920u);
+  EXPECT_EQ(table.points.positions[6538], (Vec3f{-0.3819099962711334f, -0.448199987411499f, 2.0257999897003174f}));
+  EXPECT_EQ(table.points.colors[6538], (Rgb8{67, 67, 62}));
+  EXPECT_EQ(table.points.positions[158452], (Vec3f{0.04211200028657913f, 0.019070999696850777f, 0.7781000137329102f}));
+  EXPECT_EQ(table.points.colors[158452], (Rgb8{157, 158, 105}));
+  EXPECT_EQ(table.points.colors[300789], (Rgb8{233, 235, 19}));
+  EXPECT_TRUE(std::isnan(table.points.positions[0].x));
+
+  const PcdData milk = read_pcd(test::corpus_path("real/pcl-pcd/milk.pcd"));
+  ASSERT_EQ(milk.points.size(), 13704u);
+  EXPECT_EQ(milk.invalid_positions, 0u);
+  EXPECT_EQ(milk.points.positions[0], (Vec3f{-0.13160760700702667f, -0.2095429003238678f, 0.7720000147819519f}));
+  EXPECT_EQ(milk.points.positions[6852], (Vec3f{-0.053214289247989655f, -0.2518810033798218f, 0.7450001239776611f}));
+  EXPECT_EQ(milk.points.positions[13703], (Vec3f{0.013806669972836971f, -0.18820670247077942f, 0.7630000114440918f}));
+
+  const PcdData bunny = read_pcd(test::corpus_path("real/pcl-pcd/bunny.pcd"));
+  ASSERT_EQ(bunny.points.size(), 397u);
+  EXPECT_EQ(bunny.points.positions[0], (Vec3f{0.0054216f, 0.11349f, 0.040749f}));
+  EXPECT_EQ(bunny.points.positions[396], (Vec3f{-0.07793f, 0.17516f, -0.0444f}));
 }
 
 }  // namespace

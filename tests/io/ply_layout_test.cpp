@@ -176,9 +176,6 @@ TEST(PlyLayouts, EveryLayoutReadsBackWhatWasWrittenInBothByteOrders) {
     }
 }
 
-// The same defect at the same vertex gives the same message from the one-pass layout (little
-// endian, native) and the general one (big endian: every value goes through the typed loads);
-// only the byte offset, which the format line shifts by three bytes, may differ.
 std::string message_of(const std::string& file) {
   try {
     read_ply_bytes(as_bytes(file), "memory");
@@ -190,34 +187,25 @@ std::string message_of(const std::string& file) {
   return {};
 }
 
-// Every run of digits becomes one '#'.
-std::string without_digits(const std::string& s) {
-  std::string out;
-  for (const char c : s) {
-    const bool digit = c >= '0' && c <= '9';
-    if (!digit) out += c;
-    else if (out.empty() || out.back() != '#') out += '#';
-  }
-  return out;
-}
-
-TEST(PlyLayouts, DefectsAreFoundAtTheSameVertexByBothPaths) {
+// An unusable vertex (PointCloud: a NaN or infinite coordinate keeps its slot; a NaN or zero
+// normal becomes (0, 0, 0)) is read the same by the one-pass layout (little endian, native) and the
+// general one (big endian: every value goes through the typed loads).
+TEST(PlyLayouts, UnusableVerticesAreKeptTheSameByBothPaths) {
   const std::vector<Property> full = layouts()[2].properties;
   struct Defect {
     const char* name;
     std::size_t vertex;
     std::string property;
     double value;
-    const char* message_part;
   };
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   const Defect defects[] = {
-      {"NaN y", 7000, "y", nan, "coordinate y is NaN"},
-      {"+Inf x", 0, "x", inf, "coordinate x is +Inf"},
-      {"-Inf z", kPoints - 1, "z", -inf, "coordinate z is -Inf"},
-      {"NaN nz", 4321, "nz", nan, "normal component nz is NaN"},
-      {"zero normal", 2500, "", 0.0, "zero length"},
+      {"NaN y", 7000, "y", nan},
+      {"+Inf x", 0, "x", inf},
+      {"-Inf z", kPoints - 1, "z", -inf},
+      {"NaN nz", 4321, "nz", nan},
+      {"zero normal", 2500, "", 0.0},
   };
   for (const Defect& d : defects) {
     auto value = [&](const std::string& name, std::size_t i) {
@@ -226,12 +214,18 @@ TEST(PlyLayouts, DefectsAreFoundAtTheSameVertexByBothPaths) {
       if (i == d.vertex && d.property.empty() && name == "nz") return 0.0;
       return value_of(name, i);
     };
-    const std::string fast = message_of(encode(full, false, value));
-    const std::string general = message_of(encode(full, true, value));
-    EXPECT_NE(fast.find(d.message_part), std::string::npos) << d.name << ": " << fast;
-    EXPECT_NE(fast.find(std::to_string(d.vertex)), std::string::npos) << d.name << ": " << fast;
-    EXPECT_EQ(without_digits(fast), without_digits(general)) << d.name;
-    EXPECT_NE(general.find(std::to_string(d.vertex)), std::string::npos) << d.name << ": " << general;
+    const PointCloud fast = read_ply_bytes(as_bytes(encode(full, false, value)), "memory").points;
+    const PointCloud general = read_ply_bytes(as_bytes(encode(full, true, value)), "memory").points;
+    ASSERT_EQ(fast.size(), static_cast<std::size_t>(kPoints)) << d.name;
+    ASSERT_EQ(general.size(), fast.size()) << d.name;
+    EXPECT_EQ(std::memcmp(fast.positions.data(), general.positions.data(), fast.size() * sizeof(Vec3f)), 0) << d.name;
+    EXPECT_EQ(fast.normals, general.normals) << d.name;
+    const bool position_defect = d.property == "x" || d.property == "y" || d.property == "z";
+    EXPECT_EQ(is_usable_position(fast.positions[d.vertex]), !position_defect) << d.name;
+    if (!position_defect) {
+      EXPECT_EQ(fast.normals[d.vertex], (Vec3f{0, 0, 0})) << d.name;  // "no normal"
+    }
+    EXPECT_TRUE(is_usable_normal(fast.normals[d.vertex == 0 ? 1 : d.vertex - 1])) << d.name;  // a neighbour is intact
   }
 }
 

@@ -265,7 +265,7 @@ TEST_P(PlyEncodings, AllScalarTypesConvert) {
   const std::vector<Record> records = {
       {i16(-3), i16(7), i8(-128), f64(0.5), f64(-0.25), f64(1e-300), f32(0), f32(1), f64(0.2), u8(9), u16(65535),
        u8(255), i8(-1), i32(-2147483647 - 1), i32(5), u32(4294967295.0), u32(0), u16(12)},
-      {i16(32767), i16(-32768), i8(127), f64(1), f64(0), f64(0), f32(0.5), f32(2), f64(-0.5), u8(0), u16(0), u8(0),
+      {i16(32767), i16(-32768), i8(127), f64(1), f64(0), f64(0), f32(0.5), f32(0.75), f64(0.1), u8(0), u16(0), u8(0),
        i8(0), i32(2147483647), i32(-5), u32(1), u32(2), u16(0)},
       {i16(0), i16(0), i8(0), f64(0), f64(0), f64(-1), f32(0.999), f32(0.0019), f64(0.0021), u8(1), u16(1), u8(1),
        i8(1), i32(1), i32(1), u32(1), u32(1), u16(1)},
@@ -278,10 +278,11 @@ TEST_P(PlyEncodings, AllScalarTypesConvert) {
   // double -> float conversion of each normal component; 1e-300 underflows to 0 as a float.
   EXPECT_EQ(c.normals[0], (Vec3f{0.5f, -0.25f, static_cast<float>(1e-300)}));
   EXPECT_EQ(c.normals[2], (Vec3f{0, 0, -1}));
-  // Float colours: v in [0, 1] -> round(255 v), clamped: 0 -> 0, 1 -> 255, 0.2 -> 51, 0.5 -> 127.5
-  // rounds up to 128, 2 -> 255, -0.5 -> 0, 0.999 -> 254.7 -> 255, 0.0019 -> 0.48 -> 0, 0.0021 -> 0.54 -> 1.
+  // Float colours, all in [0, 1]: v -> round(255 v): 0 -> 0, 1 -> 255, 0.2 -> 51, 0.5 -> 127.5 rounds
+  // up to 128, 0.75 -> 191.25 -> 191, 0.1 -> 25.5 -> 26, 0.999 -> 254.7 -> 255, 0.0019 -> 0.48 -> 0,
+  // 0.0021 -> 0.54 -> 1.
   EXPECT_EQ(c.colors[0], (Rgb8{0, 255, 51}));
-  EXPECT_EQ(c.colors[1], (Rgb8{128, 255, 0}));
+  EXPECT_EQ(c.colors[1], (Rgb8{128, 191, 26}));
   EXPECT_EQ(c.colors[2], (Rgb8{255, 0, 1}));
   // alpha is dropped; every other property is an extra with its type and exact value.
   const std::vector<std::pair<std::string, ScalarType>> extras = {
@@ -504,10 +505,6 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"non_numeric_ascii.ply", 10, "vertex", 2, -1, {"'abc' is not a valid float32", "'y'"}},
         CorpusCase{"too_few_values_ascii.ply", 9, "vertex", 1, -1, {"ends early", "'z'"}},
         CorpusCase{"extra_values_ascii.ply", 9, "vertex", 1, -1, {"more values", "'4'"}},
-        CorpusCase{"nan_coordinate_ascii.ply", 9, "vertex", 1, -1, {"coordinate y is NaN"}},
-        CorpusCase{"inf_coordinate_binary.ply", -1, "vertex", 2, 24, {"coordinate z is +Inf"}},
-        CorpusCase{"zero_normal_ascii.ply", 12, "vertex", 1, -1, {"zero length"}},
-        CorpusCase{"nan_normal_binary.ply", -1, "vertex", 1, 24, {"normal component nx is NaN"}},
         CorpusCase{"bad_face_index_ascii.ply", 15, "face", 1, -1, {"corner 2 has vertex index 7", "0..3"}},
         CorpusCase{"negative_face_index_binary.ply", -1, "face", 1, 48 + 13 + 1 + 4, {"vertex index -1"}},
         CorpusCase{"degenerate_face_ascii.ply", 15, "face", 1, -1, {"has 2 corners", "at least 3"}}),
@@ -724,6 +721,124 @@ TEST(PlyWriter, AsciiFloatsUseTheShortestExactText) {
   const std::string text = test::read_text(dir.file("a.ply"));
   EXPECT_NE(text.find("end_header\n0.1 -0 1e-45\n"), std::string::npos) << text;
   EXPECT_EQ(text.find("comment"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10 item 6: unusable vertices keep their slot; zero or NaN normals become "no normal".
+TEST(PlyUnusableVertices, KeepTheirSlot) {
+  const PlyData nan = read_ply(test::corpus_path("ply/nan_coordinate_ascii.ply"));
+  ASSERT_EQ(nan.points.size(), 2u);
+  EXPECT_TRUE(std::isnan(nan.points.positions[1].y));
+  EXPECT_EQ(nan.points.positions[1].x, 1);
+  const PlyData inf = read_ply(test::corpus_path("ply/inf_coordinate_binary.ply"));
+  ASSERT_EQ(inf.points.size(), 3u);
+  EXPECT_TRUE(std::isinf(inf.points.positions[2].z));
+  const PlyData zero = read_ply(test::corpus_path("ply/zero_normal_ascii.ply"));
+  ASSERT_EQ(zero.points.normals.size(), 2u);
+  EXPECT_EQ(zero.points.normals[0], (Vec3f{0, 0, 1}));
+  EXPECT_EQ(zero.points.normals[1], (Vec3f{0, 0, 0}));
+  const PlyData nan_normal = read_ply(test::corpus_path("ply/nan_normal_binary.ply"));
+  ASSERT_EQ(nan_normal.points.normals.size(), 2u);
+  EXPECT_EQ(nan_normal.points.normals[1], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(nan_normal.points.positions[1], (Vec3f{1, 0, 0}));
+  // The fast path (float x y z nx ny nz, native order) and the column path agree.
+  PointCloud cloud;
+  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+  cloud.positions = {{0, 0, 0}, {kNaN, kNaN, kNaN}, {1, 2, 3}};
+  cloud.normals = {{0, 0, 1}, {0, 0, 1}, {kNaN, 0, 0}};
+  const test::TempDir dir;
+  write_ply(dir.file("c.ply"), cloud);
+  const PlyData back = read_ply(dir.file("c.ply"));
+  ASSERT_EQ(back.points.size(), 3u);
+  EXPECT_TRUE(std::isnan(back.points.positions[1].x));
+  EXPECT_EQ(back.points.normals[2], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(back.points.normals[1], (Vec3f{0, 0, 1}));
+}
+
+// Issue 9: colours as floats in [0, 1] (Open3D's convention) are scaled, floats in 0..255 taken as
+// they are, and anything outside both is an error (it used to clamp to black or white).
+TEST(PlyColours, EveryRangeOrAnError) {
+  const std::string xyz = "element vertex 2\nproperty float x\nproperty float y\nproperty float z\n";
+  const std::string rgb_float = "property float red\nproperty float green\nproperty float blue\n";
+  const PlyData bytes_as_floats = read_encoded(encode_ply(
+      PlyFormat::binary_little_endian, xyz + rgb_float,
+      {{f32(0), f32(0), f32(0), f32(255), f32(128), f32(0)}, {f32(0), f32(0), f32(0), f32(1), f32(0.4), f32(12.5)}}));
+  EXPECT_EQ(bytes_as_floats.points.colors, (std::vector<Rgb8>{{255, 128, 0}, {1, 0, 13}}));
+  const PlyData unit = read_encoded(encode_ply(
+      PlyFormat::ascii, xyz + rgb_float,
+      {{f32(0), f32(0), f32(0), f32(1), f32(0.5), f32(0)}, {f32(0), f32(0), f32(0), f32(0.2), f32(0.4), f32(0.6)}}));
+  EXPECT_EQ(unit.points.colors, (std::vector<Rgb8>{{255, 128, 0}, {51, 102, 153}}));
+  const std::string rgb_int = "property int red\nproperty int green\nproperty int blue\n";
+  const PlyData ints = read_encoded(encode_ply(
+      PlyFormat::ascii, xyz + rgb_int,
+      {{f32(0), f32(0), f32(0), i32(1), i32(0), i32(0)}, {f32(0), f32(0), f32(0), i32(200), i32(255), i32(7)}}));
+  EXPECT_EQ(ints.points.colors, (std::vector<Rgb8>{{1, 0, 0}, {200, 255, 7}}));  // integers: never [0, 1]
+  const std::string rgb_short = "property ushort red\nproperty ushort green\nproperty ushort blue\n";
+  const PlyData shorts = read_encoded(encode_ply(
+      PlyFormat::ascii, xyz + rgb_short,
+      {{f32(0), f32(0), f32(0), u16(65535), u16(0), u16(257)}, {f32(0), f32(0), f32(0), u16(128), u16(32896), u16(1)}}));
+  EXPECT_EQ(shorts.points.colors, (std::vector<Rgb8>{{255, 0, 1}, {0, 128, 0}}));  // scaled from 0..65535
+  const Error negative = expect_bad_input([&] {
+    read_encoded(encode_ply(
+        PlyFormat::ascii, xyz + rgb_float,
+        {{f32(0), f32(0), f32(0), f32(0.5), f32(0.5), f32(0.5)}, {f32(0), f32(0), f32(0), f32(-0.5), f32(0), f32(0)}}));
+  });
+  EXPECT_NE(std::string(negative.what()).find("point 1: colour r is -0.5; expected a number in [0, 255]"),
+            std::string::npos)
+      << negative.what();
+  expect_bad_input([&] {
+    read_encoded(encode_ply(PlyFormat::ascii, xyz + rgb_int,
+                            {{f32(0), f32(0), f32(0), i32(300), i32(0), i32(0)}, {f32(0), f32(0), f32(0), i32(0), i32(0), i32(0)}}));
+  });
+}
+
+// Issue 10 item 10: the duplicate-name check was quadratic (200,000 properties took 30 s).
+TEST(PlyHeader, ManyPropertiesAreCheckedInLinearTime) {
+  std::string header = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\nproperty float z\n";
+  constexpr int kExtras = 200000;
+  for (int k = 0; k < kExtras; ++k) header += "property uchar p" + std::to_string(k) + "\n";
+  header += "end_header\n0 0 0";
+  for (int k = 0; k < kExtras; ++k) header += " 1";
+  header += "\n";
+  const PlyData data = read_ply_bytes(std::as_bytes(std::span<const char>(header.data(), header.size())), "wide.ply");
+  EXPECT_EQ(data.points.extra.size(), static_cast<std::size_t>(kExtras));
+  // A repeated name among them is still found, naming both.
+  const std::string repeated = header.replace(header.find("p199999\n"), 7, "p123456");
+  const Error e = expect_bad_input(
+      [&] { read_ply_bytes(std::as_bytes(std::span<const char>(repeated.data(), repeated.size())), "wide.ply"); });
+  EXPECT_NE(std::string(e.what()).find("second property 'p123456'"), std::string::npos) << e.what();
+}
+
+// Issue 10 item 5: a cloud with an origin is written as double world coordinates and read back
+// with the same world coordinates.
+TEST(PlyOrigin, UtmCoordinatesRoundTripInDouble) {
+  PointCloud cloud;
+  cloud.origin = {500000, 4000000, 100};
+  cloud.positions = {{1.47f, 8.97f, 0.76f}, {0, 0, 0}, {9.5f, 0.25f, 3}};
+  for (PlyFormat format : {PlyFormat::ascii, PlyFormat::binary_little_endian, PlyFormat::binary_big_endian}) {
+    const test::TempDir dir;
+    PlyWriteOptions options;
+    options.format = format;
+    write_ply(dir.file("utm.ply"), cloud, options);
+    EXPECT_NE(test::read_text(dir.file("utm.ply")).find("property double x"), std::string::npos);
+    const PlyData back = read_ply(dir.file("utm.ply"));
+    ASSERT_EQ(back.points.size(), 3u);
+    // choose_origin: floor of the smallest coordinate on the axes beyond 1e4, 0 on z (100..103).
+    EXPECT_EQ(back.points.origin, (Vec3d{500000, 4000000, 0}));
+    for (std::size_t i = 0; i < 3; ++i) {
+      const Vec3d a = cloud.origin + to_double(cloud.positions[i]), b = back.points.origin + to_double(back.points.positions[i]);
+      EXPECT_EQ(a.x, b.x) << i;  // exact: the double world coordinate was written and read
+      EXPECT_EQ(a.y, b.y) << i;
+      EXPECT_NEAR(a.z, b.z, 1e-5) << i;  // a float at 100 keeps 8e-6
+    }
+  }
+  // 500001.47 as a float is 500001.46875: the point of keeping an origin.
+  EXPECT_NE(static_cast<double>(static_cast<float>(500001.47)), 500001.47);
 }
 
 }  // namespace

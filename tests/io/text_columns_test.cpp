@@ -138,10 +138,7 @@ TEST(TextColumnsRead, MalformedLinesNameTheLine) {
            Case{"1,,2,3\n", "x,y,z", 1, "empty column 2"},
            Case{"1,2,3,\n", "x,y,z", 1, "ends with a separator"},
            Case{"1 2 3 0 0 256\n", "x,y,z,r,g,b", 1, "column 6 (b) '256' is not a colour"},
-           Case{"1 2 3 0 0 1.5\n", "x,y,z,r,g,b", 1, "'1.5' is not a colour"},
-           Case{"1 2 3\n1 inf 3\n", "x,y,z", 2, "column 2 (y) is 'inf'; expected a finite number"},
            Case{"1 2 1e39\n", "x,y,z", 1, "does not fit a 32-bit float"},
-           Case{"1 2 3 0 0 0\n", "x,y,z,nx,ny,nz", 1, "normal (nx ny nz) is zero"},
            Case{std::string("1 2 3\n4 5\0 6\n", 13), "x,y,z", 2, "NUL byte"},
        }) {
     const Error e = expect_error(ErrorKind::bad_input, [&] { read_columns(c.text, c.spec); });
@@ -305,12 +302,99 @@ INSTANTIATE_TEST_SUITE_P(
         PtsCase{"non_numeric.pts", 3, {"column 2 (y) 'x' is not a number"}},
         PtsCase{"colour_out_of_range.pts", 2, {"column 6 (g) '256' is not a colour"}},
         PtsCase{"column_count_changes.pts", 3, {"3 columns; expected 4"}},
-        PtsCase{"five_columns.pts", 2, {"5 columns; expected 3 (x y z)"}},
-        PtsCase{"nan_coordinate.pts", 3, {"column 2 (y) is 'nan'; expected a finite number"}}),
+        PtsCase{"five_columns.pts", 2, {"5 columns; expected 3 (x y z)"}}),
     [](const ::testing::TestParamInfo<PtsCase>& param_info) {
       std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10 item 7: "1,5;2,5;3,5" (decimal commas) parsed as six columns.
+TEST(TextColumnsRead, DecimalCommasAreAnErrorSayingSo) {
+  for (const std::string text : {"1,5;2,5;3,5\n", "1,5 2,5 3,5\n", "1.5;2.5;3.5\n4,5;5,5;6,5\n"}) {
+    const Error e = expect_error(ErrorKind::bad_input, [&] { read_columns(text); });
+    const std::string m = e.what();
+    EXPECT_NE(m.find("decimal commas"), std::string::npos) << text << ": " << m;
+    EXPECT_GE(e.where().column, 1) << m;
+  }
+  const Error e = expect_error(ErrorKind::bad_input, [] { read_columns("1,5;2,5;3,5\n"); });
+  EXPECT_EQ(e.where().line, 1);
+  EXPECT_EQ(e.where().column, 4);  // the ';' after "1,5"
+  EXPECT_NE(std::string(e.what()).find("test.csv:1:4: separates columns with both commas and semicolons"),
+            std::string::npos)
+      << e.what();
+  // One kind per line is fine, blanks around it included.
+  EXPECT_EQ(read_columns("1.5 ; 2.5 ; 3.5\n").positions[0], (Vec3f{1.5f, 2.5f, 3.5f}));
+  EXPECT_EQ(read_columns("1.5, 2.5, 3.5\n").positions[0], (Vec3f{1.5f, 2.5f, 3.5f}));
+}
+
+// Issue 10 item 7: a header "x,x,y,z" failed only when the cloud was written.
+TEST(TextColumnsAuto, AHeaderNamingAColumnTwiceIsAnError) {
+  const Error e = expect_error(ErrorKind::bad_input, [] { read_columns("x,x,y,z\n1,2,3,4\n"); });
+  EXPECT_EQ(e.where().line, 1);
+  EXPECT_EQ(e.where().column, 3);
+  EXPECT_NE(std::string(e.what()).find("names 'x' in column 2 and 'x' in column 1"), std::string::npos) << e.what();
+  EXPECT_NE(std::string(expect_error(ErrorKind::bad_input, [] { read_columns("x y z i intensity\n1 2 3 4 5\n"); }).what())
+                .find("in column 5 and 'i' in column 4"),
+            std::string::npos);
+  EXPECT_THROW(read_columns("x y z GpsTime GpsTime\n1 2 3 4 5\n"), Error);
+}
+
+// Issue 9: colours as floats in [0, 1] (Open3D's convention) are scaled to 0..255.
+TEST(TextColumnsRead, UnitColoursAreScaledWhenWrittenAsReals) {
+  const PointCloud unit = read_columns("x y z r g b\n0 0 0 1.0 0.5 0\n1 1 1 0.2 0.4 0.6\n");
+  EXPECT_EQ(unit.colors, (std::vector<Rgb8>{{255, 128, 0}, {51, 102, 153}}));
+  const PointCloud bytes = read_columns("x y z r g b\n0 0 0 1 0 0\n1 1 1 0 1 1\n");  // integers: 0..255
+  EXPECT_EQ(bytes.colors, (std::vector<Rgb8>{{1, 0, 0}, {0, 1, 1}}));
+  const PointCloud mixed = read_columns("x y z r g b\n0 0 0 1.0 0.5 0\n1 1 1 200 0 0\n");  // 200: 0..255
+  EXPECT_EQ(mixed.colors, (std::vector<Rgb8>{{1, 1, 0}, {200, 0, 0}}));
+  const Error e = expect_error(ErrorKind::bad_input, [] { read_columns("x y z r g b\n0 0 0 -0.5 0 0\n"); });
+  EXPECT_EQ(e.where().line, 2);
+  EXPECT_NE(std::string(e.what()).find("'-0.5' is not a colour"), std::string::npos) << e.what();
+}
+
+// Issue 10 item 6: unusable points keep their slot.
+TEST(TextColumnsRead, NaNCoordinatesAndZeroNormalsAreKept) {
+  const PointCloud cloud = read_columns("1 2 3 0 0 1\nnan 2 3 0 0 1\n4 5 6 0 0 0\n7 8 9 nan 0 1\n");
+  ASSERT_EQ(cloud.size(), 4u);
+  EXPECT_TRUE(std::isnan(cloud.positions[1].x));
+  EXPECT_EQ(cloud.normals[2], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(cloud.normals[3], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(cloud.normals[0], (Vec3f{0, 0, 1}));
+  const PointCloud pts = read_pts_bytes(bytes_of("2\n0 0 0\n1 nan 1\n"), "scan.pts");
+  ASSERT_EQ(pts.size(), 2u);
+  EXPECT_TRUE(std::isnan(pts.positions[1].y));
+}
+
+// Issue 10 item 10: a header of 100,000 columns took ~8 s (a quadratic name check).
+TEST(TextColumnsAuto, WideHeadersAreReadInLinearTime) {
+  constexpr int kColumns = 100000;
+  std::string text = "x,y,z";
+  for (int k = 0; k < kColumns; ++k) text += ",c" + std::to_string(k);
+  text += "\n1,2,3";
+  for (int k = 0; k < kColumns; ++k) text += ",0";
+  text += "\n";
+  const PointCloud cloud = read_columns(text);
+  ASSERT_EQ(cloud.extra.size(), static_cast<std::size_t>(kColumns));
+  EXPECT_EQ(cloud.extra.back().name, "c99999");
+}
+
+// Issue 10 item 5: large coordinates are kept relative to an origin, in double.
+TEST(TextColumnsRead, UtmCoordinatesKeepTheirMillimetres) {
+  const PointCloud cloud = read_columns("500001.47 4000008.97 100.76\n500010.01 4000000.02 99.5\n");
+  EXPECT_EQ(cloud.origin, (Vec3d{500001, 4000000, 0}));
+  EXPECT_NEAR(cloud.origin.x + cloud.positions[0].x, 500001.47, 1e-6);
+  EXPECT_NEAR(cloud.origin.y + cloud.positions[0].y, 4000008.97, 1e-6);
+  EXPECT_EQ(cloud.positions[0].z, 100.76f);
+  EXPECT_NEAR(cloud.origin.x + cloud.positions[1].x, 500010.01, 1e-6);
+  // A cloud of small coordinates has no origin and reads as the file's own floats.
+  EXPECT_EQ(read_columns("1.5 2 3\n").origin, (Vec3d{0, 0, 0}));
+}
 
 }  // namespace
 }  // namespace pointvis

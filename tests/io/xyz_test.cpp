@@ -9,6 +9,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/io.h"
+#include "pointvis/scan_io.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -178,8 +179,6 @@ TEST(XyzWrite, ColoursWithoutNormalsAreRefused) {
 TEST(XyzWrite, InvalidCloudIsRefused) {
   test::TempDir dir;
   PointCloud cloud;
-  cloud.positions = {{1, 2, std::numeric_limits<float>::quiet_NaN()}};
-  EXPECT_THROW(write_xyz(dir.file("d.xyz"), cloud), Error);
   cloud.positions = {{1, 2, 3}, {4, 5, 6}};
   cloud.normals = {{0, 0, 1}};  // one normal for two points
   EXPECT_THROW(write_xyz(dir.file("d.xyz"), cloud), Error);
@@ -212,23 +211,71 @@ TEST_P(XyzCorpus, FailsNamingTheLine) {
 INSTANTIATE_TEST_SUITE_P(
     XyzMalformed, XyzCorpus,
     ::testing::Values(MalformedXyz{"non_numeric.xyz", 4, "'abc' is not a number"},
-                      MalformedXyz{"inconsistent_columns.xyz", 3, "same columns"},
-                      MalformedXyz{"nan_coordinate.xyz", 3, "finite"},
-                      MalformedXyz{"inf_coordinate.xyz", 2, "finite"},
-                      MalformedXyz{"zero_normal.xyz", 2, "normal"},
-                      MalformedXyz{"colour_300.xyz", 2, "0..255"},
-                      MalformedXyz{"colour_not_integer.xyz", 2, "0..255"},
-                      MalformedXyz{"four_columns.xyz", 1, "4 columns"},
-                      MalformedXyz{"seven_columns.xyz", 1, "7 columns"},
+                      MalformedXyz{"inconsistent_columns.xyz", 3, "3 columns; expected 6 (as the first line)"},
+                      MalformedXyz{"colour_300.xyz", 2, "'300' is not a colour"},
                       MalformedXyz{"empty_column.xyz", 1, "empty column"},
-                      MalformedXyz{"trailing_comma.xyz", 2, "comma"},
-                      MalformedXyz{"float_overflow.xyz", 2, "float"},
-                      MalformedXyz{"too_many_columns.xyz", 2, "more than 9"},
+                      MalformedXyz{"trailing_comma.xyz", 2, "both blanks and commas"},
+                      MalformedXyz{"float_overflow.xyz", 2, "does not fit a 32-bit float"},
+                      MalformedXyz{"too_many_columns.xyz", 2, "12 columns; expected 3"},
                       MalformedXyz{"trailing_garbage.xyz", 2, "not a number"}),
     [](const ::testing::TestParamInfo<MalformedXyz>& param_info) {
       std::string name = param_info.param.file;
       return name.substr(0, name.find('.'));
     });
+
+}  // namespace
+}  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 12: read_xyz is read_text_columns' automatic mode: one parser, one set of rules.
+TEST(XyzRead, IsTheTextColumnsParser) {
+  test::TempDir dir;
+  const std::string text = "x;y;z;intensity\n1;2;3;4\n5;6;7;8\n";
+  test::write_text(dir.file("a.xyz"), text);
+  test::write_text(dir.file("a.csv"), text);
+  const PointCloud xyz = read_xyz(dir.file("a.xyz")), csv = read_text_columns(dir.file("a.csv"));
+  EXPECT_EQ(xyz.positions, csv.positions);
+  ASSERT_EQ(xyz.extra.size(), 1u);
+  EXPECT_EQ(xyz.extra[0].values, csv.extra[0].values);
+}
+
+// Issue 10 item 6: NaN points keep their slot, a zero normal is "no normal".
+TEST(XyzRead, UnusablePointsKeepTheirSlot) {
+  test::TempDir dir;
+  test::write_text(dir.file("n.xyz"), "1 2 3 0 0 1\nnan nan nan 0 0 1\n4 5 inf 0 0 0\n");
+  const PointCloud cloud = read_xyz(dir.file("n.xyz"));
+  ASSERT_EQ(cloud.size(), 3u);
+  EXPECT_TRUE(std::isnan(cloud.positions[1].x));
+  EXPECT_TRUE(std::isinf(cloud.positions[2].z));
+  EXPECT_EQ(cloud.normals[2], (Vec3f{0, 0, 0}));
+  // And write_xyz writes them back as they are.
+  write_xyz(dir.file("back.xyz"), cloud);
+  const PointCloud back = read_xyz(dir.file("back.xyz"));
+  EXPECT_TRUE(std::isnan(back.positions[1].y));
+  EXPECT_TRUE(std::isinf(back.positions[2].z));
+}
+
+// Issue 10 item 5: world coordinates written with the digits of their double, read back relative
+// to an origin.
+TEST(XyzWrite, UtmCoordinatesRoundTrip) {
+  test::TempDir dir;
+  PointCloud cloud;
+  cloud.origin = {500000, 4000000, 0};
+  cloud.positions = {{1.47f, 8.97f, 100.76f}, {9.5f, 0.25f, 90}};
+  write_xyz(dir.file("utm.xyz"), cloud);
+  const std::string text = test::read_text(dir.file("utm.xyz"));
+  EXPECT_EQ(text.rfind("500001.47", 0), 0u) << text;
+  const PointCloud back = read_xyz(dir.file("utm.xyz"));
+  EXPECT_EQ(back.origin, (Vec3d{500001, 4000000, 0}));  // floor of the smallest x and y
+  for (std::size_t i = 0; i < 2; ++i) {
+    const Vec3d a = cloud.origin + to_double(cloud.positions[i]), b = back.origin + to_double(back.positions[i]);
+    EXPECT_EQ(a.x, b.x);
+    EXPECT_EQ(a.y, b.y);
+    EXPECT_EQ(a.z, b.z);  // below 1e4: the float nearest to the text, as written
+  }
+}
 
 }  // namespace
 }  // namespace pointvis

@@ -43,7 +43,6 @@ write("partial_normals.pcd", header(fields="x y z normal_x normal_y", size="4 4 
                                     count="1 1 1 1 1") + "0 0 0 0 1\n1 1 1 0 1\n")
 write("points_not_width_times_height.pcd", header(width=2, height=2, points=3) + "0 0 0\n" * 3)
 write("count_not_a_number.pcd", header().replace("WIDTH 2", "WIDTH two") + "0 0 0\n1 1 1\n")
-write("binary_compressed.pcd", header(data="binary_compressed") + "\0\0\0\0")
 write("unknown_data.pcd", header(data="hex"))
 write("rgb_wrong_size.pcd", header(fields="x y z rgb", size="4 4 4 2", type_="F F F U", count="1 1 1 1") +
       "0 0 0 1\n1 1 1 1\n")
@@ -62,3 +61,11 @@ write("integer_field_float_value.pcd", header(fields="x y z label", size="4 4 4 
 write("truncated_binary.pcd", header(width=4, data="binary").encode() + xyz((0, 0, 0), (1, 1, 1), (2, 2, 2))[:30])
 write("huge_count_binary.pcd", header(width=1000000000, data="binary").encode() + xyz((0, 0, 0)))
 write("trailing_bytes_binary.pcd", header(width=2, data="binary").encode() + xyz((0, 0, 0), (1, 1, 1)) + b"\0\0\0")
+
+# ---- binary_compressed problems (payload: uint32 compressed size, uint32 size, LZF bytes) --------
+write("compressed_truncated_sizes.pcd", header(data="binary_compressed").encode() + b"\0\0\0")
+write("compressed_wrong_size.pcd", header(data="binary_compressed").encode() + struct.pack("<II", 4, 100) + b"\0" * 4)
+# 0xFF: a back reference before the start of the output, which LZF refuses.
+write("compressed_corrupt.pcd", header(data="binary_compressed").encode() + struct.pack("<II", 5, 24) + b"\xff" * 5)
+write("compressed_huge_count.pcd", header(width=1000000000, data="binary_compressed").encode() +
+      struct.pack("<II", 4, 12) + b"\0" * 4)

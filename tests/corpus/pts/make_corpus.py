@@ -24,4 +24,3 @@ write("non_numeric.pts", "2\n0 0 0 5\n1 x 1 5\n")                          # lin
 write("colour_out_of_range.pts", "1\n0 0 0 5 255 256 0\n")                 # line 2, column 6
 write("column_count_changes.pts", "2\n0 0 0 5\n1 1 1\n")                   # line 3
 write("five_columns.pts", "1\n0 0 0 1 2\n")                                # line 2
-write("nan_coordinate.pts", "2\n0 0 0\n1 nan 1\n")                         # line 3
