@@ -3,7 +3,7 @@
 # them in a folder of their own and replays tests/corpus.
 #
 # The fuzzers link an instrumented copy of the library, pointvis_fuzz_library, built here from the
-# library's own sources, include folders and dependencies (read from the pointvis target, which is
+# library's own sources (those the parsers use), include folders and dependencies (read from the pointvis target, which is
 # left as it is), with coverage instrumentation and ASan + UBSan: so the fuzzers are guided by, and
 # check, the parser code rather than only their own files.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
@@ -16,6 +16,9 @@ get_target_property(pointvis_sources pointvis SOURCES)
 get_target_property(pointvis_source_dir pointvis SOURCE_DIR)
 get_target_property(pointvis_links pointvis LINK_LIBRARIES)
 list(TRANSFORM pointvis_sources PREPEND "${pointvis_source_dir}/" REGEX "^[^/]")
+# The parsers and what they call (core, io, and sample for a mesh read as a cloud): the rest of the
+# library is not linked into a fuzzer, so it need not be compiled for one.
+list(FILTER pointvis_sources INCLUDE REGEX "/src/(core|io|sample)/")
 add_library(pointvis_fuzz_library STATIC ${pointvis_sources})
 target_include_directories(pointvis_fuzz_library
   PUBLIC ${PROJECT_SOURCE_DIR}/include

@@ -11,16 +11,17 @@ set_target_properties(pointvis PROPERTIES POSITION_INDEPENDENT_CODE ON)
 target_link_libraries(pointvis
   PRIVATE pointvis_warnings nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader PkgConfig::STB
   PUBLIC pointvis_sanitizers Threads::Threads)
-# Normal estimation (src/normals): KD-tree and 3x3 eigen solver, both header-only, private.
-find_package(nanoflann REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+# Normal estimation (src/normals): KD-tree and 3x3 eigen solver, both header-only, private. The
+# packages are found GLOBAL so that fuzz/ can build its instrumented copy of the library with them.
+find_package(nanoflann REQUIRED GLOBAL)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE GLOBAL)
 target_link_libraries(pointvis PRIVATE nanoflann::nanoflann Eigen3::Eigen)
 # Ray-cast ground truth (src/eval): Embree 3 from Debian's libembree-dev, private.
-find_package(embree 3 REQUIRED)
+find_package(embree 3 REQUIRED GLOBAL)
 target_link_libraries(pointvis PRIVATE embree)
 # Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
-find_package(TBB REQUIRED)
+find_package(TBB REQUIRED GLOBAL)
 target_link_libraries(pointvis PRIVATE TBB::tbb)
 # PCD DATA binary_compressed (src/io/pcd_read.cpp): LZF from Debian's liblzf-dev, private.
-find_package(liblzf REQUIRED)
+find_package(liblzf REQUIRED GLOBAL)
 target_link_libraries(pointvis PRIVATE liblzf::liblzf)

@@ -126,29 +126,16 @@ constexpr U byte_swapped(U v) {
   else return v;
 }
 
+/// The unsigned integer of N bytes (1, 2, 4 or 8).
 template <std::size_t N>
-struct UnsignedOfSize;
-template <>
-struct UnsignedOfSize<1> {
-  using type = std::uint8_t;
-};
-template <>
-struct UnsignedOfSize<2> {
-  using type = std::uint16_t;
-};
-template <>
-struct UnsignedOfSize<4> {
-  using type = std::uint32_t;
-};
-template <>
-struct UnsignedOfSize<8> {
-  using type = std::uint64_t;
-};
+using UnsignedOfSize = std::conditional_t<N == 1, std::uint8_t,
+                                          std::conditional_t<N == 2, std::uint16_t,
+                                                             std::conditional_t<N == 4, std::uint32_t, std::uint64_t>>>;
 
 /// One value of type T at `p` (any alignment); kSwap when the data's byte order is not ours.
 template <class T, bool kSwap>
 T load(const std::byte* p) {
-  using U = typename UnsignedOfSize<sizeof(T)>::type;
+  using U = UnsignedOfSize<sizeof(T)>;
   U bits;
   std::memcpy(&bits, p, sizeof bits);
   if constexpr (kSwap) bits = byte_swapped(bits);
@@ -156,7 +143,7 @@ T load(const std::byte* p) {
 }
 template <class T, bool kSwap>
 void store(std::byte* p, T value) {
-  using U = typename UnsignedOfSize<sizeof(T)>::type;
+  using U = UnsignedOfSize<sizeof(T)>;
   U bits = std::bit_cast<U>(value);
   if constexpr (kSwap) bits = byte_swapped(bits);
   std::memcpy(p, &bits, sizeof bits);

@@ -60,9 +60,8 @@ void check_face_corner(std::string_view corner, std::size_t index, const std::st
     // Only the texture coordinate may be left out, as in `v//vn`.
     const bool may_be_empty = field == 1 && slash != std::string_view::npos;
     if (!(part.empty() && may_be_empty)) {
-      int value = 0;
-      const auto [end, ec] = std::from_chars(part.data(), part.data() + part.size(), value);
-      if (ec != std::errc() || end != part.data() + part.size() || value == 0)
+      const text::Parsed<int> value = text::parse_integer<int>(part);
+      if (!value.ok() || value.value == 0)
         fail_at_line(path, line, "face corner " + std::to_string(index + 1) + " is " + text::quoted(corner) +
                                      "; expected v, v/vt, v//vn or v/vt/vn with non-zero integer indices");
     }

@@ -178,12 +178,10 @@ Header parse_header(std::string_view text, const std::string& source) {
       if (args.size() != 1)
         throw_bad_input(at_line(source, n),
                         "malformed DATA line; expected 'DATA ascii', 'DATA binary' or 'DATA binary_compressed'");
-      if (args[0] == "ascii") h.encoding = DataEncoding::ascii;
-      else if (args[0] == "binary") h.encoding = DataEncoding::binary;
-      else if (args[0] == "binary_compressed") h.encoding = DataEncoding::binary_compressed;
-      else
-        throw_bad_input(at_line(source, n), "unknown DATA encoding " + text::quoted(args[0]) +
-                                                "; expected ascii, binary or binary_compressed");
+      static constexpr std::pair<std::string_view, DataEncoding> kEncodings[] = {
+          {"ascii", DataEncoding::ascii}, {"binary", DataEncoding::binary},
+          {"binary_compressed", DataEncoding::binary_compressed}};
+      h.encoding = text::keyword(args[0], kEncodings, at_line(source, n), "DATA encoding");
       h.payload_offset = lines.position();
       h.payload_first_line = n + 1;
       h.data_line = n;

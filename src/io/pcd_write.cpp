@@ -92,19 +92,11 @@ void write_pcd(const std::string& path, const PointCloud& cloud, PcdEncoding enc
     std::string out = std::move(header);
     out.reserve(out.size() + n * 40);
     for (size_t i = 0; i < n; ++i) {
-      if (wide) {
-        const Vec3d p = cloud.origin + to_double(cloud.positions[i]);
-        text::append_triple(out, p.x, p.y, p.z);
-      } else {
-        const Vec3f p = cloud.positions[i];
-        text::append_triple(out, p.x, p.y, p.z);
-      }
+      text::append_position(out, cloud, i);
       if (cloud.has_normals()) {
         const Vec3f nrm = cloud.normals[i];
-        for (float v : {nrm.x, nrm.y, nrm.z}) {
-          out += ' ';
-          text::append_number(out, v);
-        }
+        out += ' ';
+        text::append_triple(out, nrm.x, nrm.y, nrm.z);
       }
       if (cloud.has_colors()) {
         out += ' ';

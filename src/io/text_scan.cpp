@@ -223,4 +223,14 @@ std::optional<double> parse_value(std::string_view token, binary::Type type) {
   });
 }
 
+void append_position(std::string& out, const PointCloud& cloud, std::size_t i) {
+  if (!(cloud.origin == Vec3d{})) {
+    const Vec3d p = cloud.origin + to_double(cloud.positions[i]);
+    append_triple(out, p.x, p.y, p.z);
+  } else {
+    const Vec3f p = cloud.positions[i];
+    append_triple(out, p.x, p.y, p.z);
+  }
+}
+
 }  // namespace pointvis::text

@@ -22,6 +22,7 @@
 #include <string_view>
 #include <system_error>
 #include <type_traits>
+#include <utility>
 #include <vector>
 
 #include "binary_types.h"
@@ -172,6 +173,35 @@ void append_number(std::string& out, T value) {
   const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
   out.append(buffer, ec == std::errc() ? end : buffer);
 }
+
+/// The value `name` stands for in `table`, or nullopt (keywords of a header: format names, types).
+template <class T, std::size_t N>
+std::optional<T> lookup(std::string_view name, const std::pair<std::string_view, T> (&table)[N]) {
+  for (const auto& [key, value] : table)
+    if (key == name) return value;
+  return std::nullopt;
+}
+
+/// "a, b or c": the names of `table`, for "expected ..." in a message.
+template <class T, std::size_t N>
+std::string names_of(const std::pair<std::string_view, T> (&table)[N]) {
+  std::string out;
+  for (std::size_t k = 0; k < N; ++k) out.append(k == 0 ? "" : k + 1 == N ? " or " : ", ").append(table[k].first);
+  return out;
+}
+
+/// lookup, or Error(bad_input) at `where`: "unknown <what> 'name'; expected <names_of(table)>".
+template <class T, std::size_t N>
+T keyword(std::string_view name, const std::pair<std::string_view, T> (&table)[N], const ErrorLocation& where,
+          const char* what) {
+  if (const std::optional<T> value = lookup(name, table)) return *value;
+  throw_bad_input(where, std::string("unknown ") + what + " " + quoted(name) + "; expected " + names_of(table));
+}
+
+/// Appends point i's position as "x y z": for a cloud with an origin the world coordinate
+/// (PointCloud::origin + position) in double, with the digits that read back as the same double;
+/// otherwise the float, shortest.
+void append_position(std::string& out, const PointCloud& cloud, std::size_t i);
 
 /// Appends "x y z": the three numbers as append_number writes them, blank-separated.
 template <class T>

@@ -21,17 +21,8 @@ void write_xyz(const std::string& path, const PointCloud& cloud) {
                               "; write PLY instead, or give the cloud normals");
   std::string out;
   out.reserve(cloud.size() * (cloud.has_normals() ? 72 : 36));
-  // World coordinates (PointCloud::origin) in double, with the digits that read back as the same
-  // double; a cloud without an origin as floats, shortest.
-  const bool wide = !(cloud.origin == Vec3d{});
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (wide) {
-      const Vec3d p = cloud.origin + to_double(cloud.positions[i]);
-      text::append_triple(out, p.x, p.y, p.z);
-    } else {
-      const Vec3f p = cloud.positions[i];
-      text::append_triple(out, p.x, p.y, p.z);
-    }
+    text::append_position(out, cloud, i);  // world coordinates in double for a cloud with an origin
     if (cloud.has_normals()) {
       const Vec3f n = cloud.normals[i];
       out += ' ';

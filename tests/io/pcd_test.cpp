@@ -480,3 +480,31 @@ TEST(PcdRead, RealPclFilesReadAsOpen3DReadsThem) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10 item 10: a header of 100,000 fields took ~8 s (a quadratic duplicate check).
+TEST(PcdRead, WideHeadersAreReadInLinearTime) {
+  constexpr int kFields = 100000;
+  std::string fields = "x y z", sizes = "4 4 4", types = "F F F", counts = "1 1 1", values = "1 2 3";
+  for (int k = 0; k < kFields; ++k) {
+    fields += " f" + std::to_string(k);
+    sizes += " 1";
+    types += " U";
+    counts += " 1";
+    values += " 7";
+  }
+  const PcdData data = read_text(header(fields, sizes, types, counts, 1, 1, "ascii") + values + "\n");
+  ASSERT_EQ(data.points.extra.size(), static_cast<std::size_t>(kFields));
+  EXPECT_EQ(data.points.extra.back().name, "f99999");
+  EXPECT_EQ(data.points.extra.back().values, (std::vector<double>{7}));
+  // A repeated name is still found.
+  const std::string repeated = header(fields + " f5", sizes + " 1", types + " U", counts + " 1", 1, 1, "ascii") +
+                               values + " 7\n";
+  const Error e = expect_bad_input([&] { read_text(repeated); });
+  EXPECT_NE(std::string(e.what()).find("a second field 'f5'"), std::string::npos) << e.what();
+}
+
+}  // namespace
+}  // namespace pointvis
