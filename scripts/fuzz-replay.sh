@@ -56,7 +56,7 @@ for t in $(printf '%s\n' "${!corpora[@]}" | sort); do
       tail -20 "$build/fuzz_${t}.log"
       status=1
     else
-      echo "fuzzed: $t for ${seconds} s ($(grep -o 'stat::number_of_executed_units: [0-9]*' "$build/fuzz_${t}.log" || true))"
+      echo "fuzzed: $t for ${seconds} s ($(grep -oE '^#[0-9]+ +DONE.*exec/s: [0-9]+' "$build/fuzz_${t}.log" || true))"
     fi
     rm -rf "$work"
   fi

@@ -454,9 +454,9 @@ void decode_ascii(std::string_view text, const Header& h, size_t slots, Columns&
     }
     size_t value = 0;
     do {
-      const ErrorLocation where = at_point(source, line_number, point, -1);
+      const auto where = [&] { return at_point(source, line_number, point, -1); };
       if (value == owner.size())
-        throw_bad_input(where, "more than the " + std::to_string(owner.size()) +
+        throw_bad_input(where(), "more than the " + std::to_string(owner.size()) +
                                    " values the FIELDS give; expected one line per point");
       const Field& f = *owner[value];
       ++value;
@@ -473,14 +473,14 @@ void decode_ascii(std::string_view text, const Header& h, size_t slots, Columns&
             packed = static_cast<std::uint32_t>(as_signed.value);
         }
         if (!packed)
-          throw_bad_input(where, "field " + text::quoted(f.name) + " value " + text::quoted(token) +
-                                     " is not a packed colour; expected an integer");
+          throw_bad_input(where(), "field " + text::quoted(f.name) + " value " + text::quoted(token) +
+                                       " is not a packed colour; expected an integer");
         c.colors[point] = unpack_rgb(*packed);
         continue;
       }
       const std::optional<double> v = text::parse_value(token, f.type);
       if (!v)
-        throw_bad_input(where, "field " + text::quoted(f.name) + " value " + text::quoted(token) + " is not a valid " +
+        throw_bad_input(where(), "field " + text::quoted(f.name) + " value " + text::quoted(token) + " is not a valid " +
                                    pcd_type_name(f.type) + (binary::is_float(f.type) ? " number" : " integer"));
       store_value(f, point, *v, c, cloud);
     } while (tokens.next(token));

@@ -822,22 +822,23 @@ void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_
                        std::int64_t line_number, std::vector<double>& items, OnScalar&& on_scalar, OnList&& on_list) {
   text::Tokens tokens(line);
   auto where = [&] { return location(c.file, line_number, element.name, as_signed(index)); };
-  auto next_value = [&](ScalarType type, const std::string& what) {
+  // `what` names the value, built only for a message: the loop runs once per value.
+  auto next_value = [&](ScalarType type, auto&& what) {
     std::string_view token;
     if (!tokens.next(token))
-      throw_bad_input(where(), "the line ends early; expected " + what + " (" + type_name(type) + ")");
+      throw_bad_input(where(), "the line ends early; expected " + what() + " (" + type_name(type) + ")");
     const std::optional<double> value = text::parse_value(token, binary::type_of(type));
     if (!value)
-      throw_bad_input(where(), text::quoted(token) + " is not a valid " + type_name(type) + " for " + what);
+      throw_bad_input(where(), text::quoted(token) + " is not a valid " + type_name(type) + " for " + what());
     return *value;
   };
   for (size_t p = 0; p < element.properties.size(); ++p) {
     const PlyProperty& property = element.properties[p];
     if (!property.is_list) {
-      on_scalar(p, next_value(property.type, "property '" + property.name + "'"));
+      on_scalar(p, next_value(property.type, [&] { return "property '" + property.name + "'"; }));
       continue;
     }
-    const double count = next_value(property.count_type, "the count of list '" + property.name + "'");
+    const double count = next_value(property.count_type, [&] { return "the count of list '" + property.name + "'"; });
     if (count < 0)
       throw_bad_input(where(), "list '" + property.name + "' has count " +
                                    std::to_string(static_cast<std::int64_t>(count)) +
@@ -845,8 +846,9 @@ void walk_ascii_record(const Context& c, const PlyElement& element, std::uint64_
     items.clear();
     const auto n = static_cast<std::uint64_t>(count);
     for (std::uint64_t k = 0; k < n; ++k)
-      items.push_back(next_value(property.type, "item " + std::to_string(k) + " of the " + std::to_string(n) +
-                                                    " in list '" + property.name + "'"));
+      items.push_back(next_value(property.type, [&] {
+        return "item " + std::to_string(k) + " of the " + std::to_string(n) + " in list '" + property.name + "'";
+      }));
     on_list(p, std::span<const double>(items));
   }
   std::string_view extra;
