@@ -116,6 +116,8 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run);
 CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run);
 /// `bench`: `exe_path` locates the bundled dragon.
 CLI::App* register_bench_command(CLI::App& app, CommandRunner* run, const std::string& exe_path);
+/// `view`: the browser viewer (view_command.cpp, pointvis/viewer.h).
+CLI::App* register_view_command(CLI::App& app, CommandRunner* run);
 
 // ---- value parsing (throw UsageError naming the option and what was expected) ------------------
 /// Text split at every `separator` (empty parts kept).

@@ -164,10 +164,11 @@ int run(int argc, char** argv) {
     CLI::App* command;
     CommandRunner run;
   };
-  std::vector<Registered> registered(3);
+  std::vector<Registered> registered(4);
   registered[0].command = register_eval_command(app, &registered[0].run);
   registered[1].command = register_colorize_command(app, &registered[1].run);
   registered[2].command = register_bench_command(app, &registered[2].run, argc > 0 ? argv[0] : "");
+  registered[3].command = register_view_command(app, &registered[3].run);
   normals_cmd->footer(kExitCodesFooter);
   for (auto& r : registered) r.command->footer(kExitCodesFooter);
 

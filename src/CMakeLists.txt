@@ -1,5 +1,7 @@
 # One algorithm per file, grouped by pipeline stage; new files are picked up by the glob.
 file(GLOB_RECURSE POINTVIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The viewer (src/viewer) is a library of its own, with cpp-httplib.
+list(FILTER POINTVIS_SOURCES EXCLUDE REGEX "/src/viewer/")
 
 add_library(pointvis ${POINTVIS_SOURCES})
 add_library(pointvis::pointvis ALIAS pointvis)
@@ -21,3 +23,5 @@ target_link_libraries(pointvis PRIVATE embree)
 # Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
 find_package(TBB REQUIRED)
 target_link_libraries(pointvis PRIVATE TBB::tbb)
+
+add_subdirectory(viewer)

@@ -1,0 +1,75 @@
+// `pointvis view`: the browser viewer (pointvis/viewer.h). Reads the files, then either serves the
+// page on a local port until interrupted or writes a static copy with --export.
+#include <CLI/CLI.hpp>
+#include <memory>
+#include <ostream>
+
+#include "cli.h"
+#include "pointvis/viewer.h"
+
+namespace pointvis::cli {
+namespace {
+
+struct ViewOptions {
+  ViewerSources sources;
+  ViewerServerSettings server;
+  std::string export_dir;
+  bool no_estimate_normals = false;
+  bool quiet = false;
+};
+
+int run_view(ViewOptions o, std::ostream& out, std::ostream& err) {
+  o.sources.estimate_normals = !o.no_estimate_normals;
+  if (!o.export_dir.empty()) require_output_folder(o.export_dir);
+  const ViewerScene scene = load_viewer_scene(o.sources);
+  if (!o.quiet)
+    for (const std::string& note : scene.notes) err << "pointvis: note: " << note << "\n";
+  if (!o.export_dir.empty()) {
+    export_viewer(scene, o.export_dir);
+    if (!o.quiet)
+      out << o.sources.cloud_path << ": " << scene.positions.size() << " points, " << scene.cameras.size()
+          << " cameras; open " << o.export_dir << "/index.html (static: no live visibility)\n";
+    return kExitSuccess;
+  }
+  ViewerServer server(scene, o.server);
+  if (!is_loopback_host(o.server.host))
+    err << "pointvis: warning: listening on " << o.server.host
+        << ", so other machines can reach the page and the cloud; the default, 127.0.0.1, keeps it on this one\n";
+  out << o.sources.cloud_path << ": " << scene.positions.size() << " points, " << scene.cameras.size()
+      << " cameras\npointvis view: open " << server.url() << " (Ctrl-C stops)" << std::endl;
+  server.run();
+  return kExitSuccess;
+}
+
+}  // namespace
+
+CLI::App* register_view_command(CLI::App& app, CommandRunner* run) {
+  auto o = std::make_shared<ViewOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "view", "Open a cloud in the browser: orbit it, see its cameras and masks, and its visibility live as you move");
+  cmd->add_option("CLOUD", o->sources.cloud_path, "Point cloud or mesh (.ply, .las, .pcd, .xyz, ...)")->required();
+  cmd->add_option("--mask", o->sources.mask_path, "A mask to colour by: text (one 0/1 per point) or .bits");
+  cmd->add_option("--masks", o->sources.masks_dir,
+                  "A `pointvis visible --out-dir` folder: its cameras (views.json) and their masks");
+  cmd->add_option("--view-count", o->sources.view_count_path,
+                  "Views per point to colour by: text (one count per line) or the .ply of `visible --view-count`");
+  cmd->add_option("--cameras", o->sources.cameras_path, "Camera JSON list, drawn as frusta");
+  cmd->add_option("--colmap", o->sources.colmap_dir, "COLMAP text model whose images are drawn as frusta");
+  cmd->add_option("--up", o->sources.up, "World up for orbiting: auto (z for .las, else y), x, y, z, -x, -y, -z")
+      ->capture_default_str();
+  cmd->add_option("--port", o->server.port, "Port to listen on (0: a free one)")->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  cmd->add_option("--host", o->server.host, "Address to listen on; other than 127.0.0.1 exposes the cloud to the network")
+      ->capture_default_str();
+  cmd->add_option("--export", o->export_dir,
+                  "Write a static folder (index.html + data) that opens without a server, instead of serving");
+  cmd->add_option("--threads", o->sources.threads, "Live-visibility threads (0: all cores)")->check(CLI::Range(0, 1024))
+      ->capture_default_str();
+  cmd->add_flag("--no-estimate-normals", o->no_estimate_normals,
+                "For a cloud without normals, skip back-point removal instead of estimating normals");
+  cmd->add_flag("-q,--quiet", o->quiet, "No notes");
+  *run = [o](std::ostream& out, std::ostream& err) { return run_view(*o, out, err); };
+  return cmd;
+}
+
+}  // namespace pointvis::cli

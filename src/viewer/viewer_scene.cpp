@@ -1,0 +1,256 @@
+// The viewer's scene (viewer.h): the files of `pointvis view` read once and put in progressive order.
+#include <algorithm>
+#include <cctype>
+#include <charconv>
+#include <cmath>
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "pointvis/colmap.h"
+#include "pointvis/error.h"
+#include "pointvis/eval.h"
+#include "pointvis/io.h"
+#include "pointvis/normals.h"
+#include "pointvis/viewer.h"
+
+namespace pointvis {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+std::string lower_extension(const std::string& path) { return lower(fs::path(path).extension().string()); }
+
+Vec3d parse_up(const std::string& up, const std::string& cloud_path) {
+  const std::string u = lower(up);
+  if (u == "auto") {
+    const std::string ext = lower_extension(cloud_path);
+    return ext == ".las" || ext == ".laz" ? Vec3d{0, 0, 1} : Vec3d{0, 1, 0};
+  }
+  const double sign = !u.empty() && u[0] == '-' ? -1.0 : 1.0;
+  const std::string axis = !u.empty() && (u[0] == '-' || u[0] == '+') ? u.substr(1) : u;
+  if (axis == "x") return {sign, 0, 0};
+  if (axis == "y") return {0, sign, 0};
+  if (axis == "z") return {0, 0, sign};
+  throw_bad_argument("up axis '" + up + "': expected auto, x, y, z, -x, -y or -z");
+}
+
+std::vector<std::uint8_t> read_any_mask(const std::string& path, std::size_t points) {
+  if (lower_extension(path) == ".bits") return unpack_mask_bits(read_file_bytes(path), points, path);
+  std::vector<std::uint8_t> mask = read_mask_file(path);
+  if (mask.size() != points)
+    throw_bad_input(in_file(path), "holds " + std::to_string(mask.size()) + " mask lines; expected one per point (" +
+                                       std::to_string(points) + ")");
+  return mask;
+}
+
+std::vector<std::uint32_t> read_view_count(const std::string& path, std::size_t points) {
+  std::vector<std::uint32_t> counts;
+  if (lower_extension(path) == ".ply") {
+    PointCloud c = read_point_cloud(path);
+    auto it = std::find_if(c.extra.begin(), c.extra.end(), [](const ScalarAttribute& a) { return a.name == "view_count"; });
+    if (it == c.extra.end())
+      throw_bad_input(in_file(path), "has no vertex property 'view_count'; expected the PLY `pointvis visible --view-count` writes");
+    for (double v : it->values) counts.push_back(static_cast<std::uint32_t>(std::max(0.0, v)));
+  } else {
+    const std::vector<std::byte> bytes = read_file_bytes(path);
+    const char* p = reinterpret_cast<const char*>(bytes.data());
+    const char* end = p + bytes.size();
+    std::int64_t line = 0;
+    while (p < end) {
+      ++line;
+      const char* eol = std::find(p, end, '\n');
+      const char* b = p;
+      const char* e = eol;
+      while (b < e && (*b == ' ' || *b == '\t')) ++b;
+      while (e > b && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r')) --e;
+      p = eol < end ? eol + 1 : end;
+      if (b == e) continue;
+      std::uint32_t v = 0;
+      auto r = std::from_chars(b, e, v);
+      if (r.ec != std::errc() || r.ptr != e) {
+        ErrorLocation w = in_file(path);
+        w.line = line;
+        throw_bad_input(w, "'" + std::string(b, std::min<std::size_t>(20, static_cast<std::size_t>(e - b))) +
+                               "' is not a view count; expected a non-negative integer");
+      }
+      counts.push_back(v);
+    }
+  }
+  if (counts.size() != points)
+    throw_bad_input(in_file(path), "holds " + std::to_string(counts.size()) + " view counts; expected one per point (" +
+                                       std::to_string(points) + ")");
+  return counts;
+}
+
+// `pointvis visible --out-dir DIR`'s views.json: the cameras and the mask file of each view.
+std::vector<ViewerCamera> read_masks_dir(const std::string& dir) {
+  const std::string index = (fs::path(dir) / "views.json").string();
+  const std::vector<std::byte> bytes = read_file_bytes(index);
+  nlohmann::json j = nlohmann::json::parse(reinterpret_cast<const char*>(bytes.data()),
+                                           reinterpret_cast<const char*>(bytes.data()) + bytes.size(), nullptr, false);
+  if (j.is_discarded() || !j.is_object() || !j.contains("views") || !j["views"].is_array())
+    throw_bad_input(in_file(index), "expected the views.json `pointvis visible --out-dir` writes (an object with \"views\")");
+  std::vector<ViewerCamera> cameras;
+  for (std::size_t k = 0; k < j["views"].size(); ++k) {
+    const nlohmann::json& v = j["views"][k];
+    ErrorLocation where = in_file(index);
+    where.element = static_cast<std::int64_t>(k);
+    where.element_name = "view";
+    if (!v.is_object() || !v.contains("file") || !v["file"].is_string() || !v.contains("camera"))
+      throw_bad_input(where, "expected {\"file\": NAME, \"camera\": {...}}");
+    const std::string file = v["file"].get<std::string>();
+    // Only a plain file name inside DIR: views.json must not lead the server elsewhere.
+    if (file.empty() || file.find('/') != std::string::npos || file.find('\\') != std::string::npos || file[0] == '.')
+      throw_bad_input(where, "file '" + file + "' is not a plain file name inside " + dir);
+    ViewerCamera c;
+    c.camera = camera_from_json(v["camera"].dump(), index + " view " + std::to_string(k));
+    c.name = v.contains("name") && v["name"].is_string() ? v["name"].get<std::string>() : "camera " + std::to_string(k);
+    c.mask_path = (fs::path(dir) / file).string();
+    std::error_code ec;
+    if (!fs::is_regular_file(c.mask_path, ec)) throw_bad_input(where, "mask file " + c.mask_path + " is missing");
+    cameras.push_back(std::move(c));
+  }
+  return cameras;
+}
+
+ViewerScalar make_scalar(std::string name, std::span<const double> input_values, std::span<const std::uint32_t> order) {
+  ViewerScalar s;
+  s.name = std::move(name);
+  s.values.resize(order.size());
+  bool any = false;
+  for (std::size_t j = 0; j < order.size(); ++j) {
+    const double v = input_values[order[j]];
+    s.values[j] = static_cast<float>(v);
+    if (!std::isfinite(v)) continue;
+    s.min = any ? std::min(s.min, v) : v;
+    s.max = any ? std::max(s.max, v) : v;
+    any = true;
+  }
+  return s;
+}
+
+}  // namespace
+
+std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
+  std::string bytes((mask.size() + 7) / 8, '\0');
+  for (std::size_t i = 0; i < mask.size(); ++i)
+    if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));
+  return bytes;
+}
+
+std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points, const std::string& source) {
+  if (bytes.size() != (points + 7) / 8)
+    throw_bad_input(in_file(source), "holds " + std::to_string(bytes.size()) + " bytes; a bit mask of " +
+                                         std::to_string(points) + " points is " + std::to_string((points + 7) / 8));
+  std::vector<std::uint8_t> mask(points);
+  for (std::size_t i = 0; i < points; ++i) mask[i] = (std::to_integer<unsigned>(bytes[i / 8]) >> (i % 8)) & 1u;
+  return mask;
+}
+
+ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
+                              std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
+                              const ViewerSources& sources) {
+  validate_point_cloud(view(cloud), sources.cloud_path.empty() ? "<cloud>" : sources.cloud_path);
+  const std::size_t n = cloud.size();
+  if (!given_mask.empty() && given_mask.size() != n)
+    throw_bad_argument("make_viewer_scene: the mask has " + std::to_string(given_mask.size()) + " entries for " +
+                       std::to_string(n) + " points");
+  if (!view_count.empty() && view_count.size() != n)
+    throw_bad_argument("make_viewer_scene: the view count has " + std::to_string(view_count.size()) + " entries for " +
+                       std::to_string(n) + " points");
+  for (const ViewerCamera& c : cameras) validate_camera(c.camera);
+
+  ViewerScene scene;
+  scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
+  scene.input_points = n;
+  scene.up = parse_up(sources.up, sources.cloud_path);
+  scene.bounds = bounding_box(cloud.positions);
+  // In file order, as `pointvis visible` estimates it, so both compute the same masks.
+  scene.point_spacing = estimate_point_spacing(cloud.positions);
+  scene.settings.mode = VisibilityMode::surface;
+  scene.settings.point_spacing = scene.point_spacing;
+  scene.settings.threads = sources.threads;
+
+  ProgressiveOrder progressive = progressive_order(cloud.positions, sources.first_level_points);
+  scene.order = std::move(progressive.order);
+  for (std::size_t l = 0; l + 1 < progressive.level_begin.size(); ++l)
+    for (std::size_t b = progressive.level_begin[l]; b < progressive.level_begin[l + 1]; b += kMaxChunkPoints)
+      scene.chunk_begin.push_back(b);
+  scene.chunk_begin.push_back(n);
+  const std::span<const std::uint32_t> order = scene.order;
+
+  // Normals as `pointvis visible` chooses them (cli normals_for_visibility): the cloud's own, or
+  // estimated, consistent and outward, then turned piece by piece toward what the cameras see.
+  std::vector<Vec3f> normals = cloud.normals;
+  if (normals.empty() && sources.estimate_normals && n > 0) {
+    NormalEstimate e = estimate_normals(cloud.positions);
+    std::vector<Camera> views;
+    for (const ViewerCamera& c : cameras) views.push_back(c.camera);
+    const std::size_t flipped = orient_pieces_toward_views(cloud.positions, e.normals, e.piece, views);
+    normals = std::move(e.normals);
+    scene.normals_estimated = true;
+    scene.notes.push_back("the cloud has no normals; estimated them from the 16 nearest neighbours" +
+                          (flipped ? ", " + std::to_string(flipped) + " turned to face the cameras" : std::string()));
+  } else if (normals.empty()) {
+    scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
+  }
+
+  scene.positions.resize(n);
+  for (std::size_t j = 0; j < n; ++j) scene.positions[j] = cloud.positions[order[j]];
+  if (!normals.empty()) {
+    scene.normals.resize(n);
+    for (std::size_t j = 0; j < n; ++j) scene.normals[j] = normals[order[j]];
+  }
+  if (cloud.has_colors()) {
+    scene.colors.resize(n);
+    for (std::size_t j = 0; j < n; ++j) scene.colors[j] = cloud.colors[order[j]];
+  }
+  for (const ScalarAttribute& a : cloud.extra) scene.scalars.push_back(make_scalar(a.name, a.values, order));
+  if (!view_count.empty()) {
+    std::vector<double> v(view_count.begin(), view_count.end());
+    scene.scalars.push_back(make_scalar("view count", v, order));
+  }
+  if (!given_mask.empty()) {
+    scene.given_mask.resize(n);
+    for (std::size_t j = 0; j < n; ++j) scene.given_mask[j] = given_mask[order[j]] != 0;
+  }
+  scene.cameras = std::move(cameras);
+  return scene;
+}
+
+ViewerScene load_viewer_scene(const ViewerSources& sources) {
+  PointCloud cloud = read_point_cloud(sources.cloud_path);
+  std::vector<ViewerCamera> cameras;
+  if (!sources.cameras_path.empty()) {
+    std::vector<Camera> list = read_cameras_json(sources.cameras_path);
+    for (std::size_t k = 0; k < list.size(); ++k) cameras.push_back({"camera " + std::to_string(k), list[k], {}});
+  }
+  if (!sources.colmap_dir.empty())
+    for (ColmapImage& image : read_colmap_text(sources.colmap_dir).images)
+      cameras.push_back({image.name, std::move(image.camera), {}});
+  if (!sources.masks_dir.empty()) {
+    std::vector<ViewerCamera> views = read_masks_dir(sources.masks_dir);
+    if (cameras.empty()) {
+      cameras = std::move(views);
+    } else {
+      if (views.size() != cameras.size())
+        throw_bad_input(in_file((fs::path(sources.masks_dir) / "views.json").string()),
+                        "lists " + std::to_string(views.size()) + " views; expected one per camera given (" +
+                            std::to_string(cameras.size()) + ")");
+      for (std::size_t k = 0; k < views.size(); ++k) cameras[k].mask_path = views[k].mask_path;
+    }
+  }
+  std::vector<std::uint8_t> mask;
+  if (!sources.mask_path.empty()) mask = read_any_mask(sources.mask_path, cloud.size());
+  std::vector<std::uint32_t> counts;
+  if (!sources.view_count_path.empty()) counts = read_view_count(sources.view_count_path, cloud.size());
+  return make_viewer_scene(cloud, std::move(cameras), mask, counts, sources);
+}
+
+}  // namespace pointvis

@@ -1,0 +1,115 @@
+// The socket loop of `pointvis view` (viewer.h): cpp-httplib (Debian's libcpp-httplib-dev) passing
+// every request to handle_viewer_request. Nothing here decides what a request means.
+#include <httplib.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cctype>
+
+#include "pointvis/error.h"
+#include "pointvis/viewer.h"
+
+namespace pointvis {
+
+bool is_loopback_host(const std::string& host) {
+  if (host == "localhost" || host == "::1" || host == "[::1]") return true;
+  // 127.0.0.0/8 written as a dotted quad.
+  if (host.rfind("127.", 0) != 0) return false;
+  int dots = 0;
+  for (char c : host) {
+    if (c == '.') ++dots;
+    else if (!std::isdigit(static_cast<unsigned char>(c))) return false;
+  }
+  return dots == 3;
+}
+
+struct ViewerServer::Impl {
+  const ViewerScene& scene;
+  ViewerWorkspace workspace;
+  httplib::Server server;
+  std::string host;
+  int port = 0;
+
+  explicit Impl(const ViewerScene& s) : scene(s) {}
+
+  // Names this server answers to: a page from another site that resolves its own name to this
+  // address (DNS rebinding) sends its own Host and is refused.
+  bool host_allowed(const std::string& value) const {
+    const std::string suffix = ":" + std::to_string(port);
+    if (value.size() <= suffix.size() || value.compare(value.size() - suffix.size(), suffix.size(), suffix) != 0)
+      return false;
+    const std::string name = value.substr(0, value.size() - suffix.size());
+    if (name == host || (host.find(':') != std::string::npos && name == "[" + host + "]")) return true;
+    if (is_loopback_host(host)) return is_loopback_host(name);
+    // Bound to a wider address (0.0.0.0, a LAN address): whatever name the user typed reaches it.
+    return true;
+  }
+
+  void handle(const httplib::Request& req, httplib::Response& res) {
+    if (!host_allowed(req.get_header_value("Host"))) {
+      res.status = 403;
+      res.set_content("this server answers to " + host + ":" + std::to_string(port) + " only\n", "text/plain");
+      return;
+    }
+    ViewerRequest request{req.method, req.path, req.body};
+    ViewerResponse response = handle_viewer_request(scene, workspace, request);
+    res.status = response.status;
+    for (const auto& [name, value] : response.headers) res.set_header(name, value);
+    res.set_header("X-Content-Type-Options", "nosniff");
+    res.set_header("Cache-Control", "no-store");
+    res.set_content(std::move(response.body), response.content_type);
+  }
+};
+
+ViewerServer::ViewerServer(const ViewerScene& scene, const ViewerServerSettings& settings)
+    : impl_(std::make_unique<Impl>(scene)) {
+  if (settings.port < 0 || settings.port > 65535)
+    throw_bad_argument("port " + std::to_string(settings.port) + ": expected 0 (any free port) .. 65535");
+  Impl& s = *impl_;
+  s.host = settings.host;
+  s.server.set_payload_max_length(kMaxViewerRequestBytes);
+  s.server.set_read_timeout(5, 0);
+  s.server.set_write_timeout(30, 0);
+  s.server.set_keep_alive_max_count(1000);
+  auto handler = [&s](const httplib::Request& req, httplib::Response& res) { s.handle(req, res); };
+  s.server.Get(".*", handler);
+  s.server.Post(".*", handler);
+  s.server.Put(".*", handler);
+  s.server.Delete(".*", handler);
+  s.server.Patch(".*", handler);
+  s.server.Options(".*", handler);
+  s.server.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
+    res.status = 500;
+    res.set_content("internal error\n", "text/plain");
+  });
+  // cpp-httplib answers what it cannot parse (bad request lines, oversized headers or bodies)
+  // itself, with 400 / 413 / 414; give those a body too.
+  s.server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
+    if (res.body.empty()) res.set_content("bad request (status " + std::to_string(res.status) + ")\n", "text/plain");
+  });
+  if (settings.port == 0) {
+    s.port = s.server.bind_to_any_port(settings.host);
+    if (s.port <= 0) throw_bad_argument("cannot listen on " + settings.host + " (no free port, or not an address of this machine)");
+  } else {
+    if (!s.server.bind_to_port(settings.host, settings.port))
+      throw_bad_argument("cannot listen on " + settings.host + ":" + std::to_string(settings.port) +
+                         " (in use, or not an address of this machine)");
+    s.port = settings.port;
+  }
+}
+
+ViewerServer::~ViewerServer() { impl_->server.stop(); }
+
+int ViewerServer::port() const { return impl_->port; }
+
+std::string ViewerServer::url() const {
+  const std::string& h = impl_->host;
+  const std::string shown = h == "0.0.0.0" ? "127.0.0.1" : h.find(':') != std::string::npos ? "[" + h + "]" : h;
+  return "http://" + shown + ":" + std::to_string(impl_->port) + "/";
+}
+
+void ViewerServer::run() { impl_->server.listen_after_bind(); }
+
+void ViewerServer::stop() { impl_->server.stop(); }
+
+}  // namespace pointvis
