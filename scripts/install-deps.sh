@@ -8,6 +8,7 @@ packages=(
   libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
   python3-open3d
+  libcpp-httplib-dev chromium nodejs
 )
 missing=()
 for p in "${packages[@]}"; do
@@ -18,4 +19,18 @@ if ((${#missing[@]})); then
   [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
   "${sudo_cmd[@]}" apt-get update
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+fi
+
+# npm ships with Node.js from some sources and as Debian's own package otherwise.
+if ! command -v npm >/dev/null; then
+  sudo_cmd=()
+  [[ $(id -u) -eq 0 ]] || sudo_cmd=(sudo)
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends npm
+fi
+# The viewer's browser test drives chromium with puppeteer-core, pinned in its package-lock.json.
+browser_test="$(dirname "$0")/../tests/viewer/browser"
+pinned=$(node -p "require('$browser_test/package.json').dependencies['puppeteer-core']")
+installed=$(node -p "try { require('$browser_test/node_modules/puppeteer-core/package.json').version } catch { '' }")
+if [[ "$installed" != "$pinned" ]]; then
+  (cd "$browser_test" && npm ci --no-audit --no-fund)
 fi

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/error.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/visibility.h"
 
@@ -201,6 +202,8 @@ std::span<const ViewerAsset> viewer_assets();
 struct ViewerServerSettings {
   std::string host = "127.0.0.1";
   int port = 0;  ///< 0 = a free port chosen by the system
+  /// How long a connection may take to send its request (a stalled client holds a worker thread).
+  double read_timeout_s = 5;
 };
 
 /// cpp-httplib's server around handle_viewer_request. Binds in the constructor (Error(bad_argument)

@@ -190,7 +190,13 @@ Camera parse_viewer_camera(const std::string& body) {
   if (body.size() > kMaxViewerRequestBytes)
     throw_bad_input(in_file("request body"), "holds " + std::to_string(body.size()) + " bytes; expected a camera JSON of at most " +
                                                  std::to_string(kMaxViewerRequestBytes));
-  Camera c = camera_from_json(body, "request body");
+  Camera c;
+  try {
+    c = camera_from_json(body, "request body");
+  } catch (const nlohmann::json::exception& e) {
+    // camera_from_json lets nlohmann's out_of_range through for numbers like 1e400.
+    throw_bad_input(in_file("request body"), std::string("not a camera JSON: ") + e.what());
+  }
   if (c.width > kMaxLiveImageSide || c.height > kMaxLiveImageSide)
     throw_bad_input(in_file("request body"), "image " + std::to_string(c.width) + "x" + std::to_string(c.height) +
                                                  "; expected width and height of at most " +

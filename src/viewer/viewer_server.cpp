@@ -1,6 +1,7 @@
 // The socket loop of `pointvis view` (viewer.h): cpp-httplib (Debian's libcpp-httplib-dev) passing
 // every request to handle_viewer_request. Nothing here decides what a request means.
 #include <httplib.h>
+#include <sys/socket.h>
 
 #include <algorithm>
 #include <atomic>
@@ -39,7 +40,9 @@ struct ViewerServer::Impl {
     if (value.size() <= suffix.size() || value.compare(value.size() - suffix.size(), suffix.size(), suffix) != 0)
       return false;
     const std::string name = value.substr(0, value.size() - suffix.size());
-    if (name == host || (host.find(':') != std::string::npos && name == "[" + host + "]")) return true;
+    const bool bracketed = name.size() == host.size() + 2 && name.front() == '[' && name.back() == ']' &&
+                           name.compare(1, host.size(), host) == 0;  // an IPv6 host
+    if (name == host || bracketed) return true;
     if (is_loopback_host(host)) return is_loopback_host(name);
     // Bound to a wider address (0.0.0.0, a LAN address): whatever name the user typed reaches it.
     return true;
@@ -63,12 +66,22 @@ struct ViewerServer::Impl {
 
 ViewerServer::ViewerServer(const ViewerScene& scene, const ViewerServerSettings& settings)
     : impl_(std::make_unique<Impl>(scene)) {
+  if (!(settings.read_timeout_s > 0 && settings.read_timeout_s <= 3600))
+    throw_bad_argument("read timeout " + std::to_string(settings.read_timeout_s) + " s: expected (0, 3600]");
   if (settings.port < 0 || settings.port > 65535)
     throw_bad_argument("port " + std::to_string(settings.port) + ": expected 0 (any free port) .. 65535");
   Impl& s = *impl_;
   s.host = settings.host;
   s.server.set_payload_max_length(kMaxViewerRequestBytes);
-  s.server.set_read_timeout(5, 0);
+  // cpp-httplib's default sets SO_REUSEPORT, which lets a second server (a second `pointvis view
+  // --port N`, or another user's program) bind the same port and take half the connections.
+  // SO_REUSEADDR alone still allows a restart on a port in TIME_WAIT.
+  s.server.set_socket_options([](int sock) {
+    int yes = 1;
+    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
+  });
+  const auto read_timeout_us = static_cast<long long>(settings.read_timeout_s * 1e6);
+  s.server.set_read_timeout(static_cast<time_t>(read_timeout_us / 1000000), static_cast<time_t>(read_timeout_us % 1000000));
   s.server.set_write_timeout(30, 0);
   s.server.set_keep_alive_max_count(1000);
   auto handler = [&s](const httplib::Request& req, httplib::Response& res) { s.handle(req, res); };

@@ -909,8 +909,12 @@ function showMaskLegend() {
 
 // ---- drawing ---------------------------------------------------------------------------------------------
 
+function loop(now) {
+  requestAnimationFrame(loop);
+  frame(now);
+}
+
 function frame(now) {
-  requestAnimationFrame(frame);
   if (!state.renderer) return;
   stepAnimation(now);
   const canvas = $("view");
@@ -1116,7 +1120,7 @@ async function start() {
     if (!s.live_visibility && !STATIC) $("live").disabled = true;
     installControls();
     installPanel();
-    requestAnimationFrame(frame);
+    requestAnimationFrame(loop);
     await loadChunks();
   } catch (e) {
     reportError(e);
@@ -1129,6 +1133,20 @@ window.pointvisViewer = {
   setCamera,
   selectCamera,
   screenOfWorld: toScreen,
+  frustumSegments: (k) => frustumSegments(state.scene.cameras[k].camera),
+  /// The canvas's pixels (RGBA, rows top first) as base64, after drawing the current state.
+  readPixels: () => {
+    frame(performance.now());
+    const canvas = $("view"), copy = document.createElement("canvas");
+    copy.width = canvas.width;
+    copy.height = canvas.height;
+    const ctx = copy.getContext("2d");
+    ctx.drawImage(canvas, 0, 0);
+    const bytes = ctx.getImageData(0, 0, copy.width, copy.height).data;
+    let text = "";
+    for (let i = 0; i < bytes.length; i += 0x8000) text += String.fromCharCode.apply(null, bytes.subarray(i, i + 0x8000));
+    return { width: copy.width, height: copy.height, rgba: btoa(text) };
+  },
   state: () => ({
     points: state.scene ? state.scene.points : 0, loaded: state.renderer ? state.renderer.loaded : 0,
     allLoaded: state.allLoaded, firstPointsMs: state.firstPointsMs, frames: state.frames,

@@ -1,0 +1,230 @@
+// The viewer's request handlers, without a socket: every route, the answers a page relies on, and
+// malformed requests (which must get a 4xx, never an exception).
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <nlohmann/json.hpp>
+
+#include "pointvis/eval.h"
+#include "pointvis/io.h"
+#include "pointvis/viewer.h"
+#include "test_support.h"
+#include "viewer_scenes.h"
+
+namespace pointvis {
+namespace {
+
+ViewerScene scene_of(const PointCloud& cloud, std::vector<ViewerCamera> cameras = {},
+                     std::span<const std::uint8_t> mask = {}, std::span<const std::uint32_t> counts = {}) {
+  ViewerSources sources;
+  sources.cloud_path = "scene.ply";
+  sources.first_level_points = 4096;
+  return make_viewer_scene(cloud, std::move(cameras), mask, counts, sources);
+}
+
+ViewerResponse get(const ViewerScene& scene, ViewerWorkspace& ws, const std::string& path) {
+  return handle_viewer_request(scene, ws, {"GET", path, {}});
+}
+
+std::vector<std::uint8_t> bits_of(const ViewerResponse& r, std::size_t n) {
+  return unpack_mask_bits(std::as_bytes(std::span(r.body.data(), r.body.size())), n, "response");
+}
+
+TEST(ViewerRequests, LiveVisibilityHidesTheWallBehindTheSphereAndOnlyThat) {
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  const ViewerScene scene = scene_of(s.cloud);
+  ViewerWorkspace ws;
+  const ViewerResponse r = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)});
+  ASSERT_EQ(r.status, 200) << r.body;
+  ASSERT_EQ(r.body.size(), (s.cloud.size() + 7) / 8);
+  const std::vector<std::uint8_t> mask = bits_of(r, s.cloud.size());
+  std::size_t visible = 0;
+  for (std::uint8_t v : mask) visible += v;
+  EXPECT_EQ(r.headers.at("X-Pointvis-Visible"), std::to_string(visible));
+  EXPECT_GT(std::stod(r.headers.at("X-Pointvis-Ms")), 0.0);
+
+  // Wall points clearly behind the sphere (the line of sight passes 2 spacings inside it) are hidden;
+  // wall points clearly beside it (2 spacings outside, and inside the image) are visible.
+  const Vec3d eye = eye_position(s.camera);
+  const double margin = 2 * scene.point_spacing;
+  std::size_t shadow = 0, shadow_hidden = 0, lit = 0, lit_visible = 0;
+  for (std::size_t j = 0; j < scene.positions.size(); ++j) {
+    if (scene.order[j] >= s.wall_points) continue;
+    if (pixel_of(s.camera, to_double(scene.positions[j])) < 0) continue;
+    const double clearance = test::sight_line_clearance(s, eye, to_double(scene.positions[j]));
+    if (clearance < -margin) ++shadow, shadow_hidden += !mask[j];
+    if (clearance > margin) ++lit, lit_visible += mask[j];
+  }
+  ASSERT_GT(shadow, 1000u);
+  ASSERT_GT(lit, 10000u);
+  EXPECT_EQ(shadow_hidden, shadow);
+  EXPECT_EQ(lit_visible, lit);
+
+  // The same answer as the library's fast path on the cloud in its file order (what `pointvis
+  // visible` computes), point for point.
+  VisibilitySettings settings;
+  settings.mode = VisibilityMode::surface;
+  settings.point_spacing = estimate_point_spacing(s.cloud.positions);
+  std::vector<std::uint8_t> direct(s.cloud.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(s.camera, view(s.cloud), settings, direct, scratch);
+  std::size_t differ = 0;
+  for (std::size_t j = 0; j < mask.size(); ++j) differ += mask[j] != direct[scene.order[j]];
+  EXPECT_EQ(differ, 0u);
+}
+
+TEST(ViewerRequests, ChunksCarryTheCloudInProgressiveOrder) {
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  const ViewerScene scene = scene_of(s.cloud);
+  ViewerWorkspace ws;
+  const nlohmann::json j = nlohmann::json::parse(get(scene, ws, "/api/scene").body);
+  EXPECT_EQ(j["points"], s.cloud.size());
+  EXPECT_TRUE(j["has_colors"]);
+  EXPECT_TRUE(j["has_normals"]);
+  ASSERT_EQ(j["chunks"].size(), scene.chunk_begin.size() - 1);
+  std::size_t total = 0;
+  for (std::size_t k = 0; k < j["chunks"].size(); ++k) {
+    const std::size_t begin = j["chunks"][k]["begin"], count = j["chunks"][k]["count"];
+    EXPECT_EQ(begin, total);
+    total += count;
+    const std::string p = get(scene, ws, "/api/points/" + std::to_string(k) + "/positions").body;
+    const std::string c = get(scene, ws, "/api/points/" + std::to_string(k) + "/colors").body;
+    const std::string n = get(scene, ws, "/api/points/" + std::to_string(k) + "/normals").body;
+    ASSERT_EQ(p.size(), 12 * count);
+    ASSERT_EQ(c.size(), 3 * count);
+    ASSERT_EQ(n.size(), 3 * count);
+    for (std::size_t i = 0; i < count; ++i) {
+      const std::uint32_t input = scene.order[begin + i];
+      float xyz[3];
+      std::memcpy(xyz, p.data() + 12 * i, 12);
+      ASSERT_EQ(xyz[0], s.cloud.positions[input].x);
+      ASSERT_EQ(xyz[2], s.cloud.positions[input].z);
+      ASSERT_EQ(static_cast<unsigned char>(c[3 * i]), s.cloud.colors[input].r);
+      // Normals as int8: the unit normal times 127, rounded.
+      const Vec3f nf = normalize(s.cloud.normals[input]);
+      ASSERT_NEAR(static_cast<signed char>(n[3 * i + 2]), nf.z * 127, 0.5 + 1e-3);
+    }
+  }
+  EXPECT_EQ(total, s.cloud.size());
+  // Level 0 is a subsample of the whole scene: wall and sphere both.
+  std::size_t wall_first = 0;
+  for (std::size_t p = 0; p < scene.chunk_begin[1]; ++p) wall_first += scene.order[p] < s.wall_points;
+  EXPECT_GT(wall_first, 0u);
+  EXPECT_LT(wall_first, scene.chunk_begin[1]);
+}
+
+TEST(ViewerRequests, GivenMaskViewCountAndScalarsArePermutedLikeThePoints) {
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  std::vector<std::uint8_t> mask(s.cloud.size());
+  std::vector<std::uint32_t> counts(s.cloud.size());
+  for (std::size_t i = 0; i < mask.size(); ++i) mask[i] = i % 3 == 0, counts[i] = static_cast<std::uint32_t>(i % 7);
+  PointCloud cloud = s.cloud;
+  cloud.extra.push_back({"intensity", ScalarType::float32, {}});
+  for (std::size_t i = 0; i < cloud.size(); ++i) cloud.extra.back().values.push_back(static_cast<double>(i));
+  const ViewerScene scene = scene_of(cloud, {}, mask, counts);
+  ViewerWorkspace ws;
+  const std::vector<std::uint8_t> sent = bits_of(get(scene, ws, "/api/mask"), cloud.size());
+  const std::string intensity = get(scene, ws, "/api/scalars/0").body;
+  const std::string view_count = get(scene, ws, "/api/scalars/1").body;
+  ASSERT_EQ(intensity.size(), 4 * cloud.size());
+  for (std::size_t j = 0; j < cloud.size(); ++j) {
+    const std::uint32_t i = scene.order[j];
+    ASSERT_EQ(sent[j], mask[i]);
+    float a, b;
+    std::memcpy(&a, intensity.data() + 4 * j, 4);
+    std::memcpy(&b, view_count.data() + 4 * j, 4);
+    ASSERT_EQ(a, static_cast<float>(i));
+    ASSERT_EQ(b, static_cast<float>(counts[i]));
+  }
+  const nlohmann::json j = nlohmann::json::parse(viewer_scene_json(scene, true));
+  EXPECT_EQ(j["scalars"][0]["name"], "intensity");
+  EXPECT_EQ(j["scalars"][0]["max"], static_cast<double>(cloud.size() - 1));
+  EXPECT_EQ(j["scalars"][1]["name"], "view count");
+  EXPECT_EQ(j["scalars"][1]["max"], 6.0);
+}
+
+TEST(ViewerRequests, CameraMaskComesFromItsFileOrIsComputedForThatCamera) {
+  test::TempDir dir;
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  std::vector<std::uint8_t> file_mask(s.cloud.size());
+  for (std::size_t i = 0; i < file_mask.size(); ++i) file_mask[i] = i % 5 == 1;
+  write_mask_file(dir.file("view_0000.mask"), file_mask);
+  std::vector<ViewerCamera> cameras{{"from file", s.camera, dir.file("view_0000.mask")}, {"computed", s.camera, {}}};
+  const ViewerScene scene = scene_of(s.cloud, cameras);
+  ViewerWorkspace ws;
+  const std::vector<std::uint8_t> a = bits_of(get(scene, ws, "/api/cameras/0/mask"), s.cloud.size());
+  for (std::size_t j = 0; j < a.size(); ++j) ASSERT_EQ(a[j], file_mask[scene.order[j]]);
+  const ViewerResponse computed = get(scene, ws, "/api/cameras/1/mask");
+  const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)});
+  EXPECT_EQ(computed.body, live.body);
+  EXPECT_TRUE(computed.headers.count("X-Pointvis-Ms"));
+}
+
+TEST(ViewerRequests, ThePageIsServedFromTheCompiledInAssets) {
+  const ViewerScene scene = scene_of(test::grid_plane(0, 1, 0, 1, 0, 10, 10));
+  ViewerWorkspace ws;
+  const ViewerResponse index = get(scene, ws, "/");
+  EXPECT_EQ(index.status, 200);
+  EXPECT_NE(index.body.find("viewer.js"), std::string::npos);
+  EXPECT_EQ(index.content_type.rfind("text/html", 0), 0u);
+  EXPECT_EQ(get(scene, ws, "/viewer.js").content_type.rfind("text/javascript", 0), 0u);
+  EXPECT_EQ(get(scene, ws, "/viewer.css").status, 200);
+  EXPECT_EQ(get(scene, ws, "/index.html").body, index.body);
+}
+
+TEST(ViewerRequests, MalformedRequestsGetA4xxNamingWhatWasExpected) {
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  std::vector<ViewerCamera> cameras{{"c", s.camera, {}}};
+  const ViewerScene scene = scene_of(s.cloud, cameras);
+  ViewerWorkspace ws;
+  const std::size_t chunks = scene.chunk_begin.size() - 1;
+  for (const std::string& path :
+       {"/api/points/" + std::to_string(chunks) + "/positions", std::string("/api/points/-1/positions"),
+        std::string("/api/points/01/positions"), std::string("/api/points/1x/positions"), std::string("/api/points//positions"),
+        std::string("/api/points/0/heights"), std::string("/api/points/0"), std::string("/api/points/0/positions/x"),
+        std::string("/api/points/99999999999999999999/positions"), std::string("/api/scalars/0"),
+        std::string("/api/cameras/1/mask"), std::string("/api/cameras/0"), std::string("/api/mask"),
+        std::string("/api/nothing"), std::string("/../../etc/passwd"), std::string("/api/../viewer.js"),
+        std::string("/%2e%2e/etc/passwd"), std::string("/data/dragon_res2.ply"), std::string("")}) {
+    const ViewerResponse r = get(scene, ws, path);
+    EXPECT_EQ(r.status, 404) << path;
+    EXPECT_FALSE(r.body.empty()) << path;
+  }
+  EXPECT_EQ(handle_viewer_request(scene, ws, {"PUT", "/api/scene", {}}).status, 405);
+  EXPECT_EQ(handle_viewer_request(scene, ws, {"GET", "/api/visibility", {}}).status, 405);
+  EXPECT_EQ(handle_viewer_request(scene, ws, {"POST", "/api/scene", {}}).status, 405);
+  EXPECT_EQ(handle_viewer_request(scene, ws, {"POST", "/api/visibility", std::string(kMaxViewerRequestBytes + 1, ' ')}).status,
+            413);
+
+  std::string big = camera_to_json(s.camera);
+  big.replace(big.find("\"width\":320"), 11, "\"width\":4097");
+  for (const std::string& body :
+       {std::string(), std::string("not json"), std::string("{\"width\":320"), std::string("[]"), std::string("{}"),
+        std::string("{\"width\":320,\"height\":240}"), big,
+        std::string("{\"width\":0,\"height\":240,\"eye\":[0,0,3],\"target\":[0,0,0]}"),
+        std::string("{\"width\":320,\"height\":240,\"eye\":[0,0,0],\"target\":[0,0,0]}"),
+        std::string("{\"width\":320,\"height\":240,\"fx\":-1,\"fy\":1,\"cx\":0,\"cy\":0,\"world_to_camera\":[1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]}"),
+        std::string("{\"width\":320,\"height\":240,\"fx\":1,\"fy\":1,\"cx\":0,\"cy\":0,\"world_to_camera\":[2,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1]}"),
+        std::string("{\"width\":1e400,\"height\":240,\"eye\":[0,0,3],\"target\":[0,0,0]}"),
+        std::string("{\"width\":\"320\",\"height\":240,\"eye\":[0,0,3],\"target\":[0,0,0]}"),
+        std::string(20000, '[')}) {
+    const ViewerResponse r = handle_viewer_request(scene, ws, {"POST", "/api/visibility", body});
+    EXPECT_EQ(r.status, 400) << body.substr(0, 80) << " -> " << r.body;
+    EXPECT_NE(r.body.find("request body"), std::string::npos) << r.body;
+  }
+  // The server still answers after all that.
+  EXPECT_EQ(handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)}).status, 200);
+}
+
+TEST(ViewerScene, BitMasksRoundTripAndRefuseTheWrongLength) {
+  std::vector<std::uint8_t> mask{1, 0, 1, 1, 0, 0, 0, 1, 1, 0, 1};
+  const std::string bits = pack_mask_bits(mask);
+  ASSERT_EQ(bits.size(), 2u);
+  EXPECT_EQ(static_cast<unsigned char>(bits[0]), 0b10001101u);
+  EXPECT_EQ(static_cast<unsigned char>(bits[1]), 0b101u);
+  EXPECT_EQ(unpack_mask_bits(std::as_bytes(std::span(bits.data(), bits.size())), mask.size(), "m"), mask);
+  EXPECT_THROW(unpack_mask_bits(std::as_bytes(std::span(bits.data(), 1)), mask.size(), "m"), Error);
+}
+
+}  // namespace
+}  // namespace pointvis
