@@ -28,7 +28,7 @@ if ! command -v npm >/dev/null; then
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends npm
 fi
 # The viewer's browser test drives chromium with puppeteer-core, pinned in its package-lock.json.
-browser_test="$(dirname "$0")/../tests/viewer/browser"
+browser_test="$(cd "$(dirname "$0")/.." && pwd)/tests/viewer/browser"
 pinned=$(node -p "require('$browser_test/package.json').dependencies['puppeteer-core']")
 installed=$(node -p "try { require('$browser_test/node_modules/puppeteer-core/package.json').version } catch { '' }")
 if [[ "$installed" != "$pinned" ]]; then
