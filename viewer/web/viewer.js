@@ -661,7 +661,7 @@ function frustumCorners(c, depth) {
 }
 
 function frustumSegments(c) {
-  const depth = sceneRadius() * 0.12;
+  const depth = sceneRadius() * 0.25;
   const { eye, up, corners } = frustumCorners(c, depth);
   const segments = [];
   for (let i = 0; i < 4; ++i) segments.push([eye, corners[i]], [corners[i], corners[(i + 1) % 4]]);

@@ -325,7 +325,8 @@ try {
     const bits = new Uint8Array(await r.arrayBuffer());
     const scene = await (await fetch("/api/scene")).json();
     const positions = [];
-    for (let k = 0; k < scene.chunks.length; ++k) positions.push(...new Float32Array(await (await fetch(`/api/points/${k}/positions`)).arrayBuffer()));
+    for (let k = 0; k < scene.chunks.length; ++k)
+      for (const x of new Float32Array(await (await fetch(`/api/points/${k}/positions`)).arrayBuffer())) positions.push(x);
     return { bits: Array.from(bits), positions };
   }, savedCamera);
   const fileIndex = new Map(filePositions.map((p, i) => [p.join(","), i]));
@@ -373,7 +374,7 @@ try {
     const ds = await startServer(dragon, ["--cameras", path.join(tmp, "dragon_cams.json")]);
     children.push(ds.child);
     const dp = await openPage(ds.url);
-    const far = lookAt([0.45, 0.35, 0.75], centre, 40);
+    const far = lookAt([0.4, 0.55, 0.8], add(centre, [-0.09, 0, 0]), 40);
     await dp.evaluate((c) => window.pointvisViewer.setCamera(c), far);
     await settle(dp);
     await dp.screenshot({ path: path.join(DOCS, "viewer_dragon_cameras.png") });
