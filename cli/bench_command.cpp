@@ -135,7 +135,7 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
     else if (trim(m) == "surface") modes.push_back(VisibilityMode::surface);
     else throw UsageError("--modes: '" + m + "' is not pixel or surface");
   }
-  if (!o.json_path.empty()) require_output_folder(o.json_path);
+  prepare_command_outputs({{o.mesh, "--mesh"}}, {{o.json_path, "--json"}});
   const int repeat = o.quick ? std::min(o.repeat, 5) : o.repeat;
 
   const std::string mesh_path = o.mesh.empty() ? bundled_models(exe_path).front() : o.mesh;

@@ -145,9 +145,11 @@ Stages parse_stages(const std::string& option, const std::string& text);
 /// required.
 Camera resolve_camera(const CameraOptions& options, const PointCloud& cloud, bool allow_framing);
 
-/// Throws Error(write_failed) unless the folder `path` would be written into exists, so a command
-/// fails before its work rather than after it.
-void require_output_folder(const std::string& path);
+/// prepare_outputs (files.h) for a command, before any work: outputs that are inputs or each other
+/// refused, missing folders created (as mkdir -p), every location checked writable. Paths left
+/// empty (options not given) are skipped.
+void prepare_command_outputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
+                             const std::vector<NamedPath>& folders = {});
 
 /// Lower-case extension with the dot (".ply"), empty when there is none.
 std::string lower_extension(const std::string& path);

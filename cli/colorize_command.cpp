@@ -54,7 +54,9 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
   std::error_code ec;
   if (!fs::is_directory(o.images_dir, ec))
     throw_bad_input(in_file(o.images_dir), "not a folder; expected the folder holding the photos named in images.txt");
-  require_output_folder(o.output);
+  prepare_command_outputs({{o.input, "INPUT"}, {(fs::path(o.colmap_dir) / "cameras.txt").string(), "--colmap"},
+                           {(fs::path(o.colmap_dir) / "images.txt").string(), "--colmap"}},
+                          {{o.output, "-o"}});
 
   const auto start = std::chrono::steady_clock::now();
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);

@@ -149,13 +149,9 @@ Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allo
   return make_look_at_camera(look_at);
 }
 
-void require_output_folder(const std::string& path) {
-  namespace fs = std::filesystem;
-  fs::path folder = fs::path(path).parent_path();
-  if (folder.empty()) folder = ".";
-  std::error_code ec;
-  if (!fs::is_directory(folder, ec))
-    throw_write_failed(path, "cannot write here: the folder '" + folder.string() + "' does not exist");
+void prepare_command_outputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
+                             const std::vector<NamedPath>& folders) {
+  prepare_outputs(inputs, outputs, folders);
 }
 
 std::string lower_extension(const std::string& path) {

@@ -164,16 +164,11 @@ std::string two_digits(std::size_t i) {
   return buf;
 }
 
-/// Creates the output folder (one level, like mkdir) so that a mistyped parent fails early.
-fs::path prepare_output_folder(const std::string& path) {
+/// Creates the output folder (as mkdir -p) and checks it can be written before any work.
+fs::path prepare_output_folder(const std::string& path, const std::vector<NamedPath>& inputs) {
   fs::path dir(path);
   if (!dir.has_filename()) dir = dir.parent_path();  // "out/" names the folder "out"
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) {
-    require_output_folder(dir.string());
-    fs::create_directory(dir, ec);
-    if (ec) throw_write_failed(path, "cannot create the folder: " + ec.message());
-  }
+  prepare_command_outputs(inputs, {}, {{dir.string(), "-o"}});
   return dir;
 }
 
@@ -494,7 +489,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   ImageSize size{kDefaultImageSide, kDefaultImageSide};
   if (!o.size.empty()) size = parse_size("--size", o.size);
   std::optional<fs::path> dir;
-  if (!o.output_dir.empty()) dir = prepare_output_folder(o.output_dir);
+  if (!o.output_dir.empty()) dir = prepare_output_folder(o.output_dir, {{o.mesh, "MESH"}, {o.labels, "--labels"}});
   if (!dir && (o.write_labels))
     throw UsageError("--write-labels writes into the output folder; give -o DIR");
 

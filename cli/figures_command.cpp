@@ -196,30 +196,31 @@ int run_figures(const FiguresOptions& o, const std::string& exe_path, std::ostre
   if (!(o.k > 0)) throw UsageError("--k expects a positive number");
   std::vector<std::string> inputs = o.inputs.empty() ? bundled_models(exe_path) : o.inputs;
 
-  // The output folder is created (one level, like mkdir) so that a mistyped parent fails early.
-  std::error_code ec;
+  // The output folder is created (as mkdir -p) and checked before any work.
   fs::path dir(o.output_dir);
   if (!dir.has_filename()) dir = dir.parent_path();  // "out/" names the folder "out"
-  if (!fs::is_directory(dir, ec)) {
-    require_output_folder(dir.string());
-    fs::create_directory(dir, ec);
-    if (ec) throw_write_failed(o.output_dir, "cannot create the folder: " + ec.message());
+  std::vector<NamedPath> input_paths;
+  for (const std::string& input : inputs) input_paths.push_back({input, "INPUT"});
+  prepare_command_outputs(input_paths, {}, {{dir.string(), "-o"}});
+
+  // Every model is read before any figure is written, so a bad input leaves the folder as it was
+  // rather than holding some models' figures and no index.html.
+  std::vector<PointCloud> clouds;
+  for (const auto& input : inputs) {
+    clouds.push_back(read_point_cloud(input));
+    if (clouds.back().empty()) throw_bad_input(in_file(input), "the model has no points to draw");
   }
 
   std::set<std::string> taken;
   std::vector<ModelResult> models;
   nlohmann::json stats_models = nlohmann::json::array();
-  for (const auto& input : inputs) {
+  for (std::size_t m = 0; m < inputs.size(); ++m) {
+    const std::string& input = inputs[m];
+    const PointCloud& cloud = clouds[m];
     ModelResult model;
     model.input = input;
     model.name = model_name(input, &taken);
-    PointCloud cloud = read_point_cloud(input);
     model.points = cloud.size();
-    if (cloud.empty()) {
-      ErrorLocation where;
-      where.file = input;
-      throw_bad_input(where, "the model has no points to draw");
-    }
     Bounds box = bounding_box(cloud.positions);
     Vec3d from = default_view_from(box);
     Camera full = frame_bounds(box.min, box.max, size.width, size.height, kDefaultFovDeg, from);

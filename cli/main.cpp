@@ -208,6 +208,8 @@ int exit_code(ErrorKind kind) {
 
 int main(int argc, char** argv) {
   using namespace pointvis::cli;
+  // An interrupted command (Ctrl-C, kill) leaves no temporary files behind.
+  pointvis::remove_temporary_files_on_signals();
   try {
     return run(argc, argv);
   } catch (const UsageError& e) {

@@ -66,7 +66,7 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = parse_vec3("--sensor", o.sensor);
   }
-  require_output_folder(o.output);
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera_path, "--camera"}}, {{o.output, "-o"}});
   if (!o.camera_path.empty()) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = eye_position(read_camera_json(o.camera_path));

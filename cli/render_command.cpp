@@ -15,8 +15,8 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   // Without stage 2 nothing decides which point owns a pixel; draw in input order, later over
   // earlier, which shows the points seen through gaps (paper Figure 1).
   render.depth_test = stages.depth;
-  require_output_folder(o.output);
-  if (!o.stats_path.empty()) require_output_folder(o.stats_path);
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}},
+                          {{o.output, "-o"}, {o.stats_path, "--stats"}});
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/true);

@@ -9,7 +9,7 @@ int run_sample(const SampleOptions& o, std::ostream& out, std::ostream&) {
   if (o.vertices == o.count_given)
     throw UsageError("give exactly one of --vertices (the mesh's vertices) or -n N (N surface samples)");
   if (o.count_given && o.count == 0) throw UsageError("-n expects a positive number of points; got 0");
-  require_output_folder(o.output);
+  prepare_command_outputs({{o.mesh, "MESH"}}, {{o.output, "-o"}});
 
   Mesh mesh = read_mesh(o.mesh);
   PointCloud cloud;

@@ -36,8 +36,8 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   if (!o.output.empty() && lower_extension(o.output) != ".ply")
     throw UsageError("-o must name a .ply file (the visibility is written as the PLY vertex property 'visible'); got '" +
                      o.output + "'");
-  for (const auto* path : {&o.output, &o.mask_path, &o.stats_path})
-    if (!path->empty()) require_output_folder(*path);
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}},
+                          {{o.output, "-o"}, {o.mask_path, "--mask"}, {o.stats_path, "--stats"}});
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
@@ -120,12 +120,9 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   if (!o.camera.camera_path.empty() || !o.camera.eye.empty())
     throw UsageError("--camera / --eye give one camera; --cameras and --colmap give the list, use one or the other");
   namespace fs = std::filesystem;
-  std::error_code ec;
-  if (!fs::is_directory(o.out_dir, ec)) fs::create_directories(o.out_dir, ec);
-  if (!fs::is_directory(o.out_dir, ec))
-    throw_write_failed(o.out_dir, "cannot create the output folder" + (ec ? ": " + ec.message() : std::string()));
-  if (!o.view_count_path.empty()) require_output_folder(o.view_count_path);
-  if (!o.stats_path.empty()) require_output_folder(o.stats_path);
+  prepare_command_outputs({{o.input, "INPUT"}, {o.cameras_path, "--cameras"}},
+                          {{o.view_count_path, "--view-count"}, {o.stats_path, "--stats"}},
+                          {{o.out_dir, "--out-dir"}});
 
   const auto t0 = std::chrono::steady_clock::now();
   const std::vector<NamedCamera> cameras = batch_cameras(o);

@@ -1,8 +1,8 @@
 // Reading and writing clouds and meshes. Every reader is safe on untrusted input: it checks
 // every read and throws Error(bad_input) naming the file and the line (text) or element index
 // and byte offset (binary) and what was expected. Nothing is ever read past the data, and a
-// truncated file is an error, never zeros. Writers write to a temporary file beside the target
-// and rename it, so a failure never leaves a partial file; they throw Error(write_failed).
+// truncated file is an error, never zeros. Writers go through write_file_atomic (files.h), so a
+// failure never leaves a partial or destroyed file; they throw Error(write_failed).
 #pragma once
 
 #include <cstddef>
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "pointvis/files.h"
 #include "pointvis/point_cloud.h"
 
 namespace pointvis {
@@ -80,12 +81,5 @@ Mesh read_mesh(const std::string& path);
 /// box's corner). Only PLY takes `options.visible`; the others refuse it (bad_argument).
 void write_point_cloud(const std::string& path, const PointCloud& cloud,
                        const PlyWriteOptions& options = {});
-
-// ---- files ------------------------------------------------------------------------------------
-/// Whole file into memory; Error(bad_input) naming the path when it cannot be opened or read.
-std::vector<std::byte> read_file_bytes(const std::string& path);
-/// Writes `bytes` to `path` atomically (temporary file in the same folder, then rename).
-void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
-void write_file_atomic(const std::string& path, const std::string& text);
 
 }  // namespace pointvis

@@ -5,6 +5,8 @@
 #include "pointvis/colmap.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
+#include "pointvis/eval.h"
+#include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
 #include "pointvis/point_cloud.h"

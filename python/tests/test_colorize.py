@@ -320,8 +320,11 @@ def test_write_positions_only_and_errors(tmp_path):
     assert back["normals"] is None and back["colors"] is None
     with pytest.raises(ValueError, match="colors: expected"):
         pointvis.write(path, positions, colors=np.zeros((3, 3), np.uint8))
+    (tmp_path / "a_file").write_text("x")  # missing folders are made, but not where a file is
     with pytest.raises(OSError):
-        pointvis.write(str(tmp_path / "no" / "such" / "dir" / "p.ply"), positions)
+        pointvis.write(str(tmp_path / "a_file" / "dir" / "p.ply"), positions)
+    pointvis.write(str(tmp_path / "new" / "dir" / "p.ply"), positions)
+    assert len(pointvis.read(str(tmp_path / "new" / "dir" / "p.ply"))["positions"]) == len(positions)
 
 
 def test_colorized_cloud_ends_in_a_file(photographed, tmp_path):

@@ -1,7 +1,6 @@
-// Whole-file reads and atomic writes (include/pointvis/io.h, STYLE.md habit 11).
+// Whole-file reads (include/pointvis/files.h); writes are in file_write.cpp.
 //
-// POSIX calls rather than iostreams: they report why they failed (errno), which the messages name,
-// and they let the writer check every step (write, fsync, close, rename) of an atomic replace.
+// POSIX calls rather than iostreams: they report why they failed (errno), which the messages name.
 #include <fcntl.h>
 #include <sys/mman.h>
 #include <sys/stat.h>
@@ -10,57 +9,23 @@
 #include <cerrno>
 #include <cstddef>
 #include <cstdint>
-#include <random>
 #include <span>
 #include <string>
 #include <system_error>
 #include <vector>
 
 #include "file_view.h"
+#include "posix_file.h"
 #include "pointvis/error.h"
-#include "pointvis/io.h"
+#include "pointvis/files.h"
 
 namespace pointvis {
 namespace {
-
-// Thread-safe text for an errno value (strerror itself may share a static buffer).
-std::string os_reason(int error_number) { return std::generic_category().message(error_number); }
 
 [[noreturn]] void fail_read(const std::string& path, const std::string& what, int error_number) {
   ErrorLocation where;
   where.file = path;
   throw_bad_input(where, what + ": " + os_reason(error_number));
-}
-
-// Closes the descriptor on every path out of a function; close errors matter only for writes,
-// which close explicitly and check.
-class FileDescriptor {
- public:
-  explicit FileDescriptor(int fd) : fd_(fd) {}
-  ~FileDescriptor() {
-    if (fd_ >= 0) ::close(fd_);
-  }
-  FileDescriptor(const FileDescriptor&) = delete;
-  FileDescriptor& operator=(const FileDescriptor&) = delete;
-  int get() const { return fd_; }
-  /// Closes now; returns 0 or the errno of the failed close.
-  int close_now() {
-    const int fd = fd_;
-    fd_ = -1;
-    return ::close(fd) == 0 ? 0 : errno;
-  }
-
- private:
-  int fd_;
-};
-
-std::string random_suffix() {
-  std::random_device device;
-  const std::uint64_t value = (static_cast<std::uint64_t>(device()) << 32) ^ device();
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string suffix(16, '0');
-  for (std::size_t i = 0; i < suffix.size(); ++i) suffix[i] = kHex[(value >> (4 * i)) & 0xF];
-  return suffix;
 }
 
 // Opened for reading and known not to be a folder; `info` describes it.
@@ -147,50 +112,6 @@ std::vector<std::byte> read_file_bytes(const std::string& path) {
   struct stat info {};
   FileDescriptor fd(open_for_reading(path, info));
   return read_all(fd.get(), info, path);
-}
-
-void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
-  std::string temp_path;
-  int fd_value = -1;
-  for (int attempt = 0; attempt < 16 && fd_value < 0; ++attempt) {
-    temp_path = path + ".tmp-" + random_suffix();
-    fd_value = ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd_value < 0 && errno != EEXIST && errno != EINTR) break;
-  }
-  if (fd_value < 0)
-    throw_write_failed(path, "cannot create the temporary file '" + temp_path + "': " + os_reason(errno));
-  FileDescriptor fd(fd_value);
-
-  // Every failure from here on removes the temporary file, so nothing partial is left behind.
-  auto fail = [&](const std::string& step, int error_number) {
-    if (fd.get() >= 0) fd.close_now();
-    ::unlink(temp_path.c_str());
-    throw_write_failed(path, step + " '" + temp_path + "' failed: " + os_reason(error_number));
-  };
-
-  std::size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t put = ::write(fd.get(), bytes.data() + written, bytes.size() - written);
-    if (put < 0) {
-      if (errno == EINTR) continue;
-      fail("writing " + std::to_string(bytes.size()) + " bytes to", errno);
-    }
-    if (put == 0) fail("writing to", EIO);
-    written += static_cast<std::size_t>(put);
-  }
-  // The data must be on disk before the rename makes it visible under the real name; otherwise a
-  // crash could leave an empty file where the old one was.
-  if (::fsync(fd.get()) != 0 && errno != EINVAL && errno != EROFS) fail("flushing", errno);
-  if (const int close_error = fd.close_now(); close_error != 0) fail("closing", close_error);
-  if (::rename(temp_path.c_str(), path.c_str()) != 0) {
-    const int rename_error = errno;
-    ::unlink(temp_path.c_str());
-    throw_write_failed(path, "cannot rename '" + temp_path + "' over the target: " + os_reason(rename_error));
-  }
-}
-
-void write_file_atomic(const std::string& path, const std::string& text) {
-  write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
 }
 
 }  // namespace pointvis

@@ -477,10 +477,12 @@ TEST(CliErrors, MalformedCameraJsonIsAnInputErrorNamingTheKey) {
   EXPECT_FALSE(fs::exists(dir.file("m.txt")));
 }
 
-TEST(CliErrors, OutputIntoMissingFolderIsAnOutputErrorAndLeavesNothing) {
+TEST(CliErrors, OutputWhereNoFolderCanBeMadeIsAnOutputErrorAndLeavesNothing) {
+  // Missing folders are created (as mkdir -p); one whose place a file takes cannot be.
   SKIP_WITHOUT_CLI();
   test::TempDir dir;
-  std::string folder = dir.file("no_such_folder");
+  test::write_text(dir.file("a_file"), "x");
+  std::string folder = dir.file("a_file/sub");
   std::string out;
   EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " --size 32x32 -o " +
                              shell_quote(folder + "/x.png"),
@@ -495,7 +497,7 @@ TEST(CliErrors, OutputIntoMissingFolderIsAnOutputErrorAndLeavesNothing) {
             4)
       << out;
   EXPECT_FALSE(fs::exists(folder));
-  EXPECT_TRUE(fs::is_empty(dir.path()));
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
 }
 
 TEST(CliErrors, DegenerateLookAtIsAUsageError) {

@@ -149,7 +149,8 @@ TEST(EvalCli, BadOptionsAndInputsFailWithTheirExitCodes) {
       << out;
   EXPECT_NE(out.find("short_0.txt"), std::string::npos) << out;
   EXPECT_EQ(pointvis_cli("eval " + shell_quote(dir.file("missing.ply")) + " --quiet", &out), 3) << out;
-  EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " -o " + shell_quote(dir.file("no/such/dir")), &out), 4) << out;
+  test::write_text(dir.file("a_file"), "x");  // a folder cannot be made where a file is
+  EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " -o " + shell_quote(dir.file("a_file/dir")), &out), 4) << out;
 }
 
 }  // namespace

@@ -80,18 +80,9 @@ TEST(FileIo, DirectoryIsBadInput) {
   EXPECT_NE(std::string(e.what()).find("Is a directory"), std::string::npos) << e.what();
 }
 
-TEST(FileIo, WriteIntoMissingDirectoryFailsAndLeavesNothing) {
-  const test::TempDir dir;
-  const std::string path = dir.file("no/such/folder/out.bin");
-  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(path, std::string("x")); });
-  EXPECT_EQ(e.where().file, path);
-  EXPECT_NE(std::string(e.what()).find("No such file or directory"), std::string::npos) << e.what();
-  EXPECT_TRUE(names_in(dir.path()).empty());
-}
-
-TEST(FileIo, RenameOntoADirectoryFailsAndRemovesTheTemporary) {
-  // The temporary file is written in full, then the rename fails: this exercises the clean-up
-  // after a late failure, and works for every user, root included.
+TEST(FileIo, WritingOverADirectoryFailsAndLeavesItAsItWas) {
+  // (A missing folder is now created, and a read-only or full file system is tested in a private
+  // mount namespace: tests/io/output_paths_test.cpp.)
   const test::TempDir dir;
   const fs::path target = dir.path() / "occupied";
   fs::create_directory(target);
@@ -101,21 +92,6 @@ TEST(FileIo, RenameOntoADirectoryFailsAndRemovesTheTemporary) {
   EXPECT_NE(std::string(e.what()).find(target.string()), std::string::npos) << e.what();
   EXPECT_EQ(names_in(dir.path()), std::vector<std::string>{"occupied"});
   EXPECT_EQ(test::read_text((target / "inside").string()), "keep");
-}
-
-TEST(FileIo, WriteIntoReadOnlyDirectoryFailsAndLeavesNothing) {
-  if (::geteuid() == 0)
-    GTEST_SKIP() << "running as root: permission bits do not stop root from creating files, so a read-only "
-                    "folder cannot make the write fail";
-  const test::TempDir dir;
-  const fs::path locked = dir.path() / "locked";
-  fs::create_directory(locked);
-  fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
-  const std::string path = (locked / "out.bin").string();
-  const Error e = expect_error(ErrorKind::write_failed, [&] { write_file_atomic(path, std::string("x")); });
-  EXPECT_NE(std::string(e.what()).find("Permission denied"), std::string::npos) << e.what();
-  EXPECT_TRUE(names_in(locked).empty());
-  fs::permissions(locked, fs::perms::owner_all);  // so that TempDir can remove it
 }
 
 }  // namespace

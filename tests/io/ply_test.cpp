@@ -702,7 +702,8 @@ TEST(PlyWriter, BadArgumentsThrowAndWriteNothing) {
 
 TEST(PlyWriter, FailedWriteIsWriteFailedNamingThePath) {
   const test::TempDir dir;
-  const std::string path = dir.file("missing/out.ply");
+  test::write_text(dir.file("a_file"), "x");  // a folder cannot be made where a file is
+  const std::string path = dir.file("a_file/out.ply");
   try {
     write_ply(path, test::random_sphere({0, 0, 0}, 1.0f, 10, 1));
     ADD_FAILURE() << "expected Error(write_failed)";
@@ -710,7 +711,7 @@ TEST(PlyWriter, FailedWriteIsWriteFailedNamingThePath) {
     EXPECT_EQ(e.kind(), ErrorKind::write_failed);
     EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
   }
-  EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
+  EXPECT_EQ(test::read_text(dir.file("a_file")), "x");
 }
 
 TEST(PlyWriter, AsciiFloatsUseTheShortestExactText) {

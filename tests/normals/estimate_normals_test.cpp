@@ -608,7 +608,8 @@ TEST(EstimateNormalsCli, BadOptionsAndInputsGiveDistinctExitCodes) {
       << output;
   EXPECT_EQ(test::run_command(test::cli_path() + " normals " + dir.file("missing.ply") + out, &output), 3) << output;
   EXPECT_NE(output.find("missing.ply"), std::string::npos) << output;
-  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + " -o " + dir.file("no/such/folder/out.ply"), &output),
+  test::write_text(dir.file("a_file"), "x");  // a folder cannot be made where a file is
+  EXPECT_EQ(test::run_command(test::cli_path() + " normals " + in + " -o " + dir.file("a_file/folder/out.ply"), &output),
             4)
       << output;
 }

@@ -68,13 +68,20 @@ TEST(ImageIo, WritePngOverwritesAndLeavesNoTemporaryFile) {
   EXPECT_EQ(files, 1u);
 }
 
-TEST(ImageIo, WritePngToMissingFolderThrowsWriteFailedAndLeavesNothing) {
+TEST(ImageIo, WritePngWhereNoFolderCanBeMadeThrowsWriteFailedAndLeavesNothing) {
   test::TempDir dir;
-  const std::string path = (dir.path() / "no_such_folder" / "out.png").string();
+  test::write_text(dir.file("a_file"), "x");  // missing folders are created, but not over a file
+  const std::string path = (dir.path() / "a_file" / "sub" / "out.png").string();
   const Error e = expect_error(ErrorKind::write_failed, [&] { write_png(path, test_pattern(3, 3)); });
   EXPECT_NE(std::string(e.what()).find("out.png"), std::string::npos) << e.what();
-  EXPECT_FALSE(std::filesystem::exists(dir.path() / "no_such_folder"));
-  EXPECT_TRUE(folder_is_empty(dir.path()));
+  EXPECT_EQ(test::read_text(dir.file("a_file")), "x");
+}
+
+TEST(ImageIo, WritePngCreatesMissingFolders) {
+  test::TempDir dir;
+  const std::string path = (dir.path() / "new" / "folder" / "out.png").string();
+  write_png(path, test_pattern(3, 3));
+  EXPECT_EQ(read_image(path).rgb, test_pattern(3, 3).rgb);
 }
 
 TEST(ImageIo, WritePngRejectsEmptyOrMisSizedImages) {

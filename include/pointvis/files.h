@@ -1,0 +1,64 @@
+// Reading whole files, and writing outputs so that nothing the user has is ever destroyed
+// (STYLE.md habit 11): what every reader and writer of the library goes through.
+#pragma once
+
+#include <cstddef>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace pointvis {
+
+/// Whole file into memory; Error(bad_input) naming the path when it cannot be opened or read.
+std::vector<std::byte> read_file_bytes(const std::string& path);
+
+/// Writes `bytes` to `path`, never leaving a partial or destroyed file behind:
+/// - "-" is standard output.
+/// - A path that exists and is not a regular file (a character or block device, a FIFO, a socket)
+///   is opened and written in place: it is never replaced by a regular file.
+/// - A symbolic link (or a chain of them) is followed: its final target is replaced, the link kept.
+/// - Otherwise the bytes go to a temporary file beside the (final) target, which is flushed to
+///   disk and then renamed over the target, so the target holds either its old contents or all of
+///   the new ones. A replaced file keeps its permission bits. Missing parent folders are created
+///   first, as `mkdir -p` would.
+/// Temporaries are named `.NAME.pointvis-tmp-XXXXXXXXXXXXXXXX` and hold an advisory lock while
+/// in use, so a later write to NAME recognises those a dead process left behind and removes them;
+/// remove_temporary_files_now() removes this process's own (for signal handlers).
+/// Throws Error(write_failed) naming the path, the step that failed and the system's reason.
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
+void write_file_atomic(const std::string& path, const std::string& text);
+
+/// Removes every temporary file this process's write_file_atomic calls have open right now.
+/// Async-signal-safe (it only reads lock-free atomics and calls unlink), for a front end's
+/// SIGINT/SIGTERM handler; a write whose temporary was removed fails instead of renaming.
+void remove_temporary_files_now() noexcept;
+
+/// Installs handlers for SIGINT, SIGTERM and SIGHUP that call remove_temporary_files_now() and then
+/// end the process by the same signal (default action), so an interrupted command leaves no
+/// temporary files. For programs (the CLI); a library user decides about its own signals.
+void remove_temporary_files_on_signals();
+
+/// A file or folder a command names, with what it is called on the command line ("-o", "--mask",
+/// "INPUT"), so messages say which option is at fault.
+struct NamedPath {
+  std::string path;
+  std::string name;
+};
+
+/// What a command will read and write, checked before any work starts, so a long run never fails
+/// at its end for a reason known at its beginning:
+/// - `outputs`: files. Missing parent folders are created (as `mkdir -p`); the folder that will
+///   hold each (a symbolic link's final target) must accept a new file (checked by creating and
+///   removing one); an existing folder in an output's place is refused. "-" (standard output)
+///   may appear once.
+/// - `folders`: output folders (for example one mask per view); created when missing, and
+///   checked the same way.
+/// - An output that is the same file as an input, compared by identity (device and inode, so
+///   hard links, symbolic links and other spellings are caught), is refused; so are two outputs
+///   naming one file.
+/// Throws Error(bad_argument) for an output that is an input or another output, and
+/// Error(write_failed) naming the path and the reason for a location that cannot be written.
+void prepare_outputs(std::span<const NamedPath> inputs, std::span<const NamedPath> outputs,
+                     std::span<const NamedPath> folders = {});
+
+}  // namespace pointvis

@@ -1,0 +1,247 @@
+// Writes that never destroy (include/pointvis/files.h, STYLE.md habit 11).
+//
+// A regular file is replaced by rename from a temporary beside it, so readers of the old file (and
+// mappings of it) keep what they had and a failure leaves the old contents. What must not be
+// replaced is written in place: devices and FIFOs (replacing /dev/null with a regular file is the
+// bug this guards against), and a symbolic link, whose target is what the user means.
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cerrno>
+#include <climits>
+#include <cstddef>
+#include <cstdint>
+#include <ctime>
+#include <filesystem>
+#include <random>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "pointvis/error.h"
+#include "pointvis/files.h"
+#include "posix_file.h"
+#include "temporary_files.h"
+
+namespace pointvis {
+namespace {
+
+constexpr const char* kTemporaryMarker = ".pointvis-tmp-";
+
+extern "C" void remove_temporaries_and_reraise(int signal_number) {
+  remove_temporary_files_now();
+  ::signal(signal_number, SIG_DFL);
+  ::raise(signal_number);
+}
+
+// ---- paths --------------------------------------------------------------------------------------
+std::string random_suffix() {
+  std::random_device device;
+  const std::uint64_t value = (static_cast<std::uint64_t>(device()) << 32) ^ device();
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string suffix(16, '0');
+  for (std::size_t i = 0; i < suffix.size(); ++i) suffix[i] = kHex[(value >> (4 * i)) & 0xF];
+  return suffix;
+}
+
+std::string folder_of(const std::string& path) {
+  const std::string folder = std::filesystem::path(path).parent_path().string();
+  return folder.empty() ? std::string(".") : folder;
+}
+
+std::string name_of(const std::string& path) { return std::filesystem::path(path).filename().string(); }
+
+// Every write_file_atomic call ends here or in a successful write.
+[[noreturn]] void fail(const std::string& path, const std::string& what, int error_number) {
+  throw_write_failed(path, what + ": " + os_reason(error_number));
+}
+
+bool write_all(int fd, std::span<const std::byte> bytes, int* error_number) {
+  std::size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t put = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (put < 0) {
+      if (errno == EINTR) continue;
+      *error_number = errno;
+      return false;
+    }
+    if (put == 0) {
+      *error_number = EIO;
+      return false;
+    }
+    written += static_cast<std::size_t>(put);
+  }
+  return true;
+}
+
+void create_parent_folders(const std::string& path) {
+  const std::filesystem::path folder = std::filesystem::path(path).parent_path();
+  if (folder.empty()) return;
+  std::error_code ec;
+  if (std::filesystem::is_directory(folder, ec)) return;
+  std::filesystem::create_directories(folder, ec);
+  if (ec) throw_write_failed(path, "cannot create the folder '" + folder.string() + "': " + ec.message());
+}
+
+// A temporary older than this, unlocked, is stale even if its writer might only be between
+// creating it and locking it (microseconds): the margin makes that race harmless.
+constexpr std::time_t kStaleAfterSeconds = 5;
+
+// Removes `.NAME.pointvis-tmp-*` files beside `target` that no live writer holds locked: what a
+// killed or crashed earlier run left behind.
+void remove_stale_temporaries(const std::string& target) {
+  const std::string folder = folder_of(target);
+  const std::string prefix = "." + name_of(target) + kTemporaryMarker;
+  DIR* dir = ::opendir(folder.c_str());
+  if (dir == nullptr) return;
+  std::vector<std::string> stale;
+  while (const dirent* entry = ::readdir(dir)) {
+    const std::string name = entry->d_name;
+    if (name.size() != prefix.size() + 16 || name.compare(0, prefix.size(), prefix) != 0) continue;
+    const std::string path = folder + "/" + name;
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
+    if (fd < 0) continue;
+    struct stat info {};
+    const bool old_regular = ::fstat(fd, &info) == 0 && S_ISREG(info.st_mode) &&
+                             info.st_mtime + kStaleAfterSeconds < std::time(nullptr);
+    if (old_regular && ::flock(fd, LOCK_EX | LOCK_NB) == 0) stale.push_back(path);
+    ::close(fd);
+  }
+  ::closedir(dir);
+  for (const std::string& path : stale) ::unlink(path.c_str());
+}
+
+void write_in_place(const std::string& path, int fd, std::span<const std::byte> bytes) {
+  int error_number = 0;
+  if (!write_all(fd, bytes, &error_number))
+    fail(path, "writing " + std::to_string(bytes.size()) + " bytes failed", error_number);
+}
+
+}  // namespace
+
+std::string resolve_output_target(const std::string& path) {
+  std::string current = path;
+  for (int hop = 0; hop < 40; ++hop) {
+    struct stat info {};
+    if (::lstat(current.c_str(), &info) != 0 || !S_ISLNK(info.st_mode)) return current;
+    std::vector<char> buffer(static_cast<std::size_t>(info.st_size > 0 ? info.st_size : PATH_MAX) + 1);
+    const ssize_t length = ::readlink(current.c_str(), buffer.data(), buffer.size());
+    if (length < 0) fail(path, "cannot read the symbolic link '" + current + "'", errno);
+    std::string link(buffer.data(), static_cast<std::size_t>(length));
+    current = (!link.empty() && link[0] == '/') ? link : (std::filesystem::path(current).parent_path() / link).string();
+  }
+  fail(path, "cannot follow the symbolic links", ELOOP);
+}
+
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
+  if (path.empty()) throw_write_failed(path, "no output path given");
+  if (path == "-") {
+    write_in_place("<standard output>", STDOUT_FILENO, bytes);
+    return;
+  }
+  const std::string target = resolve_output_target(path);
+  struct stat info {};
+  const bool exists = ::stat(target.c_str(), &info) == 0;
+  if (exists && S_ISDIR(info.st_mode)) fail(path, "cannot write a file here", EISDIR);
+  if (exists && !S_ISREG(info.st_mode)) {
+    // A device, FIFO or socket: written in place, never replaced (O_NONBLOCK would make a FIFO
+    // without a reader fail; a blocking open waits for one, as shell redirection does).
+    int fd = -1;
+    do {
+      fd = ::open(target.c_str(), O_WRONLY | O_CLOEXEC | O_NOCTTY);
+    } while (fd < 0 && errno == EINTR);
+    if (fd < 0) fail(path, "cannot open for writing", errno);
+    FileDescriptor file(fd);
+    write_in_place(path, file.get(), bytes);
+    if (const int close_error = file.close_now(); close_error != 0) fail(path, "closing failed", close_error);
+    return;
+  }
+
+  create_parent_folders(target);
+  remove_stale_temporaries(target);
+  const std::string prefix = folder_of(target) + "/." + name_of(target) + kTemporaryMarker;
+  std::string temp_path;
+  int fd_value = -1;
+  int open_error = 0;
+  for (int attempt = 0; attempt < 16 && fd_value < 0; ++attempt) {
+    temp_path = prefix + random_suffix();
+    fd_value = ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    open_error = errno;
+    if (fd_value < 0 && open_error != EEXIST && open_error != EINTR) break;
+  }
+  if (fd_value < 0)
+    fail(path, "cannot create a temporary file in '" + folder_of(target) + "'", open_error);
+  FileDescriptor fd(fd_value);
+  const RegisteredTemporary registered(temp_path);
+  // Held until the descriptor closes (by us, or by the kernel when the process dies): what tells a
+  // later run that this temporary is in use.
+  ::flock(fd.get(), LOCK_EX | LOCK_NB);
+
+  // Every failure from here on removes the temporary file, so nothing partial is left behind.
+  auto fail_and_remove = [&](const std::string& step, int error_number) {
+    fd.close_now();
+    ::unlink(temp_path.c_str());
+    fail(path, step, error_number);
+  };
+  if (exists) ::fchmod(fd.get(), info.st_mode & 07777);  // a replaced file keeps its permissions
+  int error_number = 0;
+  if (!write_all(fd.get(), bytes, &error_number))
+    fail_and_remove("writing " + std::to_string(bytes.size()) + " bytes to '" + temp_path + "' failed", error_number);
+  // The data must be on disk before the rename makes it visible under the real name; otherwise a
+  // crash could leave an empty file where the old one was.
+  if (::fsync(fd.get()) != 0 && errno != EINVAL && errno != EROFS)
+    fail_and_remove("flushing '" + temp_path + "' failed", errno);
+  // Renamed while still open and locked, so no other run can take it for stale in between.
+  if (::rename(temp_path.c_str(), target.c_str()) != 0)
+    fail_and_remove("cannot rename '" + temp_path + "' over the target", errno);
+  fd.close_now();  // the data are on disk and in place; a close error can no longer lose them
+}
+
+void write_file_atomic(const std::string& path, const std::string& text) {
+  write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
+}
+
+// Signals are process-wide, so the list of temporaries a signal handler must remove is too: the
+// one piece of global state in the library, written only by RegisteredTemporary and read only by
+// remove_temporary_files_now. Lock-free atomics, so a handler can read them.
+namespace {
+std::array<std::atomic<const char*>, kTemporarySlots> g_temporaries{};
+static_assert(std::atomic<const char*>::is_always_lock_free);
+}  // namespace
+
+RegisteredTemporary::RegisteredTemporary(const std::string& path) : path_(path) {
+  for (std::size_t i = 0; i < kTemporarySlots; ++i) {
+    const char* expected = nullptr;
+    if (g_temporaries[i].compare_exchange_strong(expected, path_.c_str())) {
+      slot_ = i;
+      return;
+    }
+  }
+  // More than kTemporarySlots writes at once: this one is not removed on a signal, but the next
+  // write to the same target still recognises it as stale.
+}
+
+RegisteredTemporary::~RegisteredTemporary() {
+  if (slot_ < kTemporarySlots) g_temporaries[slot_].store(nullptr);
+}
+
+void remove_temporary_files_now() noexcept {
+  for (const std::atomic<const char*>& slot : g_temporaries)
+    if (const char* path = slot.load()) ::unlink(path);
+}
+
+void remove_temporary_files_on_signals() {
+  struct sigaction action {};
+  action.sa_handler = remove_temporaries_and_reraise;
+  sigemptyset(&action.sa_mask);
+  action.sa_flags = SA_RESETHAND;
+  for (int signal_number : {SIGINT, SIGTERM, SIGHUP}) ::sigaction(signal_number, &action, nullptr);
+}
+
+}  // namespace pointvis
