@@ -20,7 +20,10 @@ struct ViewOptions {
 
 int run_view(ViewOptions o, std::ostream& out, std::ostream& err) {
   o.sources.estimate_normals = !o.no_estimate_normals;
-  if (!o.export_dir.empty()) require_output_folder(o.export_dir);
+  if (!o.export_dir.empty())
+    prepare_command_outputs({{o.sources.cloud_path, "CLOUD"}, {o.sources.mask_path, "--mask"},
+                             {o.sources.view_count_path, "--view-count"}},
+                            {}, {{o.export_dir, "--export"}});
   const ViewerScene scene = load_viewer_scene(o.sources);
   if (!o.quiet)
     for (const std::string& note : scene.notes) err << "pointvis: note: " << note << "\n";

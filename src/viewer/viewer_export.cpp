@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pointvis/error.h"
+#include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/viewer.h"
 

@@ -10,6 +10,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/viewer.h"
 

@@ -10,6 +10,7 @@
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
 #include "pointvis/viewer.h"

@@ -36,7 +36,8 @@ struct ViewerServer::Impl {
   // Names this server answers to: a page from another site that resolves its own name to this
   // address (DNS rebinding) sends its own Host and is refused.
   bool host_allowed(const std::string& value) const {
-    const std::string suffix = ":" + std::to_string(port);
+    std::string suffix = ":";  // built by append: "literal" + string trips GCC 12's -Wrestrict
+    suffix += std::to_string(port);
     if (value.size() <= suffix.size() || value.compare(value.size() - suffix.size(), suffix.size(), suffix) != 0)
       return false;
     const std::string name = value.substr(0, value.size() - suffix.size());
