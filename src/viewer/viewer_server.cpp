@@ -6,6 +6,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cctype>
+#include <chrono>
+#include <mutex>
+#include <thread>
 
 #include "pointvis/error.h"
 #include "pointvis/viewer.h"
@@ -30,6 +33,12 @@ struct ViewerServer::Impl {
   httplib::Server server;
   std::string host;
   int port = 0;
+  // cpp-httplib's stop() does nothing when it comes before listen_after_bind() has started, and
+  // the loop then runs for ever: run() and stop() agree through these who goes first.
+  std::mutex lifecycle;
+  bool stop_requested = false;
+  bool started = false;
+  std::atomic<bool> finished{false};
 
   explicit Impl(const ViewerScene& s) : scene(s) {}
 
@@ -112,7 +121,7 @@ ViewerServer::ViewerServer(const ViewerScene& scene, const ViewerServerSettings&
   }
 }
 
-ViewerServer::~ViewerServer() { impl_->server.stop(); }
+ViewerServer::~ViewerServer() { stop(); }
 
 int ViewerServer::port() const { return impl_->port; }
 
@@ -122,8 +131,27 @@ std::string ViewerServer::url() const {
   return "http://" + shown + ":" + std::to_string(impl_->port) + "/";
 }
 
-void ViewerServer::run() { impl_->server.listen_after_bind(); }
+void ViewerServer::run() {
+  Impl& s = *impl_;
+  {
+    std::lock_guard lock(s.lifecycle);
+    if (s.stop_requested) return;
+    s.started = true;
+  }
+  s.server.listen_after_bind();
+  s.finished = true;
+}
 
-void ViewerServer::stop() { impl_->server.stop(); }
+void ViewerServer::stop() {
+  Impl& s = *impl_;
+  {
+    std::lock_guard lock(s.lifecycle);
+    s.stop_requested = true;
+    if (!s.started) return;  // run() will see the request and return at once
+  }
+  // run() has started: wait until its loop is up (or it gave up), so that stop() reaches it.
+  while (!s.server.is_running() && !s.finished) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  s.server.stop();
+}
 
 }  // namespace pointvis

@@ -176,6 +176,18 @@ TEST(ViewerServer, FuzzedRequestsGetClientErrorsAndNeverStopTheServer) {
   EXPECT_EQ(http_exchange(port, post_request(port, "/api/visibility", camera)), 200);
 }
 
+TEST(ViewerServer, StopBeforeOrJustAfterRunNeverHangs) {
+  // cpp-httplib ignores a stop() that comes before its loop starts; a server stopped at once (as
+  // a test that finishes quickly does) must still end.
+  const ViewerScene scene = sphere_wall_scene();
+  {
+    ViewerServer server(scene, {});
+    server.stop();
+    server.run();  // returns at once
+  }
+  for (int i = 0; i < 20; ++i) RunningServer running(scene);  // run() in a thread, stopped at once
+}
+
 TEST(ViewerServer, RefusesAPortInUseAndKnowsLoopbackNames) {
   RunningServer running(sphere_wall_scene());
   ViewerServerSettings same;
