@@ -116,6 +116,8 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run);
 CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run);
 /// `bench`: `exe_path` locates the bundled dragon.
 CLI::App* register_bench_command(CLI::App& app, CommandRunner* run, const std::string& exe_path);
+/// `view`: the browser viewer (view_command.cpp, pointvis/viewer.h).
+CLI::App* register_view_command(CLI::App& app, CommandRunner* run);
 
 // ---- value parsing (throw UsageError naming the option and what was expected) ------------------
 /// Text split at every `separator` (empty parts kept).
@@ -145,9 +147,11 @@ Stages parse_stages(const std::string& option, const std::string& text);
 /// required.
 Camera resolve_camera(const CameraOptions& options, const PointCloud& cloud, bool allow_framing);
 
-/// Throws Error(write_failed) unless the folder `path` would be written into exists, so a command
-/// fails before its work rather than after it.
-void require_output_folder(const std::string& path);
+/// prepare_outputs (files.h) for a command, before any work: outputs that are inputs or each other
+/// refused, missing folders created (as mkdir -p), every location checked writable. Paths left
+/// empty (options not given) are skipped.
+void prepare_command_outputs(const std::vector<NamedPath>& inputs, const std::vector<NamedPath>& outputs,
+                             const std::vector<NamedPath>& folders = {});
 
 /// Lower-case extension with the dot (".ply"), empty when there is none.
 std::string lower_extension(const std::string& path);

@@ -1,5 +1,7 @@
 # One algorithm per file, grouped by pipeline stage; new files are picked up by the glob.
 file(GLOB_RECURSE POINTVIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The viewer (src/viewer) is a library of its own, with cpp-httplib.
+list(FILTER POINTVIS_SOURCES EXCLUDE REGEX "/src/viewer/")
 
 add_library(pointvis ${POINTVIS_SOURCES})
 add_library(pointvis::pointvis ALIAS pointvis)
@@ -25,3 +27,5 @@ target_link_libraries(pointvis PRIVATE TBB::tbb)
 # PCD DATA binary_compressed (src/io/pcd_read.cpp): LZF from Debian's liblzf-dev, private.
 find_package(liblzf REQUIRED GLOBAL)
 target_link_libraries(pointvis PRIVATE liblzf::liblzf)
+
+add_subdirectory(viewer)
