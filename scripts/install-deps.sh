@@ -6,6 +6,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   nlohmann-json3-dev libcli11-dev libstb-dev libtinyobjloader-dev
   libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev liblzf-dev
+  clang libclang-rt-14-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
   python3-open3d
   libcpp-httplib-dev chromium nodejs

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "pointvis/camera.h"
+#include "pointvis/camera_io.h"
 #include "pointvis/colmap.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
