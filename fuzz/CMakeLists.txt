@@ -1,20 +1,38 @@
-# libFuzzer targets (POINTVIS_BUILD_FUZZ=ON, clang only), one per parser: every
-# fuzz/<name>_fuzz.cpp becomes the executable pointvis_<name>_fuzz. In such a build the library
-# itself carries the coverage instrumentation and the sanitizers, so the fuzzers are guided by, and
-# check, the parser code rather than only their own file. Use a build folder of its own.
+# libFuzzer targets (POINTVIS_BUILD_FUZZ=ON, clang only), one per parser: fuzz/<name>_fuzz.cpp
+# becomes the executable pointvis_<name>_fuzz, and ctest replays its seed corpus (tests/corpus/...)
+# once as the test fuzz_replay.<name>. A new target is one more line in the list below.
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "POINTVIS_BUILD_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
 endif()
 
-set(POINTVIS_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-target_compile_options(pointvis PRIVATE -fsanitize=fuzzer-no-link ${POINTVIS_FUZZ_SANITIZERS})
-target_link_options(pointvis INTERFACE -fsanitize=address,undefined)
+# source, seed corpus folder under tests/corpus
+set(fuzzers
+  colmap_fuzz.cpp colmap_fuzz
+  las_fuzz.cpp    las
+  pcd_fuzz.cpp    pcd
+  ply_fuzz.cpp    ply
+)
 
-file(GLOB POINTVIS_FUZZ_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_fuzz.cpp)
-foreach(source IN LISTS POINTVIS_FUZZ_SOURCES)
-  get_filename_component(name ${source} NAME_WE)
-  add_executable(pointvis_${name} ${source})
-  target_compile_options(pointvis_${name} PRIVATE -fsanitize=fuzzer ${POINTVIS_FUZZ_SANITIZERS})
-  target_link_options(pointvis_${name} PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(pointvis_${name} PRIVATE pointvis::pointvis pointvis_warnings)
-endforeach()
+# The fuzzers link an instrumented copy of the library (coverage for libFuzzer's guidance, ASan
+# and UBSan for its checks), so that they are guided by, and check, the parser code rather than
+# only their own file; the library target `pointvis` stays as configured.
+set(fuzz_flags -fsanitize=fuzzer-no-link ${POINTVIS_SANITIZER_FLAGS})
+pointvis_add_library(pointvis_fuzz_instrumented STATIC)
+target_compile_options(pointvis_fuzz_instrumented PRIVATE ${fuzz_flags})
+target_link_libraries(pointvis_fuzz_instrumented PRIVATE $<BUILD_INTERFACE:pointvis_warnings>)
+
+while(fuzzers)
+  list(POP_FRONT fuzzers source corpus)
+  string(REGEX REPLACE "_fuzz[.]cpp$" "" name ${source})
+  add_executable(pointvis_${name}_fuzz ${source})
+  target_compile_options(pointvis_${name}_fuzz PRIVATE -fsanitize=fuzzer ${POINTVIS_SANITIZER_FLAGS})
+  target_link_options(pointvis_${name}_fuzz PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(pointvis_${name}_fuzz PRIVATE pointvis_fuzz_instrumented pointvis_warnings)
+  if(POINTVIS_BUILD_TESTS)
+    # -runs=0: run every input of the corpus once, mutate nothing, write nothing; a crash, a
+    # sanitizer report or a leak fails the test.
+    add_test(NAME fuzz_replay.${name}
+      COMMAND pointvis_${name}_fuzz -runs=0 ${PROJECT_SOURCE_DIR}/tests/corpus/${corpus})
+    set_tests_properties(fuzz_replay.${name} PROPERTIES LABELS fuzz_replay TIMEOUT 300)
+  endif()
+endwhile()

@@ -1,23 +1,49 @@
-# One algorithm per file, grouped by pipeline stage; new files are picked up by the glob.
-file(GLOB_RECURSE POINTVIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# The library: one algorithm per file, grouped by pipeline stage. Each source is listed here; a new
+# file goes into its stage's line (scripts/check-sources-listed.sh fails CI on a tracked .cpp that
+# no CMakeLists.txt names).
+set(sources
+  colorize/colorize.cpp
+  core/camera.cpp core/error.cpp core/point_cloud.cpp
+  eval/bench_clouds.cpp eval/error_image.cpp eval/mask_file.cpp eval/ray_cast.cpp eval/scores.cpp
+  eval/views.cpp
+  io/camera_json.cpp io/colmap_read.cpp io/dispatch.cpp io/file_io.cpp io/file_write.cpp
+  io/las_read.cpp io/las_write.cpp io/obj_read.cpp io/output_paths.cpp io/pcd_read.cpp
+  io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/text_columns.cpp io/xyz.cpp
+  normals/estimate_normals.cpp normals/orient_by_views.cpp
+  render/draw_points.cpp render/image_io.cpp render/shade.cpp
+  sample/mesh_sample.cpp sample/vertex_normals.cpp
+  visibility/back_points.cpp visibility/compute_visibility.cpp visibility/depth_buffer.cpp
+  visibility/fill_gaps.cpp visibility/pixel_sequences.cpp visibility/point_spacing.cpp
+  visibility/spatial_order.cpp visibility/splat_depth.cpp visibility/visible_mask.cpp
+  visibility/window_filter.cpp
+)
+list(TRANSFORM sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
+set_property(GLOBAL PROPERTY POINTVIS_LIBRARY_SOURCES ${sources})
 
-add_library(pointvis ${POINTVIS_SOURCES})
+# Defines the library target `name` (extra arguments go to add_library: STATIC, SHARED) from the
+# sources above, with their include folders and dependencies. `pointvis` is made here; fuzz/ makes
+# an instrumented copy with its own flags rather than changing this one from outside.
+# Dependencies are PRIVATE: no public header includes them. For a static library CMake still puts
+# the linked ones on a consumer's link line; the installed config finds them again
+# (cmake/pointvisDependencies.cmake). The header-only ones are build-tree only.
+function(pointvis_add_library name)
+  get_property(library_sources GLOBAL PROPERTY POINTVIS_LIBRARY_SOURCES)
+  add_library(${name} ${ARGN} ${library_sources})
+  target_include_directories(${name}
+    PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+    PRIVATE ${CMAKE_CURRENT_FUNCTION_LIST_DIR})
+  target_compile_features(${name} PUBLIC cxx_std_20)
+  set_target_properties(${name} PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(${name} PRIVATE
+    Threads::Threads TBB::tbb tinyobjloader::tinyobjloader pointvis::embree pointvis::stb
+    $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:nanoflann::nanoflann>
+    $<BUILD_INTERFACE:Eigen3::Eigen>)
+endfunction()
+
+pointvis_add_library(pointvis)
 add_library(pointvis::pointvis ALIAS pointvis)
-target_include_directories(pointvis
-  PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>
-  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_compile_features(pointvis PUBLIC cxx_std_20)
-set_target_properties(pointvis PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_link_libraries(pointvis
-  PRIVATE pointvis_warnings nlohmann_json::nlohmann_json tinyobjloader::tinyobjloader PkgConfig::STB
-  PUBLIC pointvis_sanitizers Threads::Threads)
-# Normal estimation (src/normals): KD-tree and 3x3 eigen solver, both header-only, private.
-find_package(nanoflann REQUIRED)
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-target_link_libraries(pointvis PRIVATE nanoflann::nanoflann Eigen3::Eigen)
-# Ray-cast ground truth (src/eval): Embree 3 from Debian's libembree-dev, private.
-find_package(embree 3 REQUIRED)
-target_link_libraries(pointvis PRIVATE embree)
-# Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
-find_package(TBB REQUIRED)
-target_link_libraries(pointvis PRIVATE TBB::tbb)
+pointvis_use_build_flags(pointvis)
+# Static by default; with BUILD_SHARED_LIBS=ON libpointvis.so.0.1 (SONAME): in 0.x a minor version
+# may break the ABI, so the SONAME carries it.
+set_target_properties(pointvis PROPERTIES VERSION ${PROJECT_VERSION}
+  SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})

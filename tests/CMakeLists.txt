@@ -1,11 +1,32 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-file(GLOB_RECURSE POINTVIS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_test.cpp)
-add_executable(pointvis_tests ${POINTVIS_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/test_support.cpp)
+# One test file per library source, in the folder of its stage (tests/ mirrors src/); each is
+# listed here (scripts/check-sources-listed.sh fails CI on a tracked test file left out, which
+# would otherwise never run).
+set(sources
+  test_support.cpp
+  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp
+  colorize/colorize_test.cpp
+  core/camera_test.cpp
+  eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
+  eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/scores_test.cpp
+  eval/views_test.cpp
+  io/camera_json_test.cpp io/colmap_test.cpp io/dispatch_test.cpp io/file_io_test.cpp
+  io/file_write_test.cpp io/las_test.cpp io/obj_test.cpp io/output_paths_test.cpp io/pcd_test.cpp
+  io/ply_layout_test.cpp io/ply_test.cpp io/text_columns_test.cpp io/xyz_test.cpp
+  normals/estimate_normals_test.cpp normals/orient_by_views_test.cpp
+  render/draw_points_test.cpp render/image_io_test.cpp render/shade_test.cpp
+  sample/mesh_sample_test.cpp sample/vertex_normals_test.cpp
+  visibility/back_points_test.cpp visibility/compute_visibility_test.cpp
+  visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/splat_depth_test.cpp
+  visibility/visible_mask_test.cpp visibility/window_filter_test.cpp
+)
+add_executable(pointvis_tests ${sources})
 target_include_directories(pointvis_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
-target_link_libraries(pointvis_tests PRIVATE pointvis::pointvis pointvis_warnings GTest::gtest_main
+target_link_libraries(pointvis_tests PRIVATE pointvis::pointvis GTest::gtest_main
   nlohmann_json::nlohmann_json)
+pointvis_use_build_flags(pointvis_tests)
 # Data paths come from CMake, never from the working directory (STYLE.md habit 7).
 target_compile_definitions(pointvis_tests PRIVATE
   POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
