@@ -8,6 +8,12 @@ packages=(
   libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
   python3-open3d
+  # pip install --no-build-isolation . (setup.py) into a virtual environment, offline
+  python3-pip python3-setuptools python3-wheel python3-venv
+  # CI's clang build (ASan+UBSan, libFuzzer) and a compiler cache shared by its builds
+  clang libclang-rt-dev ccache
+  # cpack -G DEB: Depends from dpkg-shlibdeps, which needs file
+  dpkg-dev file
 )
 missing=()
 for p in "${packages[@]}"; do
