@@ -3,14 +3,15 @@ find_package(CLI11 REQUIRED)
 set(sources
   main.cpp common.cpp progress.cpp
   bench_command.cpp colorize_command.cpp eval_command.cpp figures_command.cpp normals_command.cpp
-  render_command.cpp sample_command.cpp visible_command.cpp
+  render_command.cpp sample_command.cpp view_command.cpp visible_command.cpp
 )
 add_executable(pointvis_cli ${sources})
 # $<1:...> keeps multi-config generators from adding a per-configuration folder: the binary is
 # always <build>/cli/pointvis, beside <build>/share (below).
 set_target_properties(pointvis_cli PROPERTIES OUTPUT_NAME pointvis
   RUNTIME_OUTPUT_DIRECTORY "$<1:${CMAKE_CURRENT_BINARY_DIR}>")
-target_link_libraries(pointvis_cli PRIVATE pointvis::pointvis CLI11::CLI11 nlohmann_json::nlohmann_json)
+target_link_libraries(pointvis_cli PRIVATE pointvis::pointvis pointvis::viewer CLI11::CLI11
+  nlohmann_json::nlohmann_json)
 pointvis_use_build_flags(pointvis_cli)
 target_compile_definitions(pointvis_cli PRIVATE POINTVIS_VERSION="${PROJECT_VERSION}")
 

@@ -10,9 +10,10 @@ set(POINTVIS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/pointvis)
 install(TARGETS pointvis EXPORT pointvisTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT development
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime NAMELINK_COMPONENT development)
-# Every header in include/pointvis is public (the private ones live in src/).
+# The headers of include/pointvis (the private ones live in src/), except viewer.h: the viewer
+# library (src/viewer, cpp-httplib) is built into the CLI and not installed.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/include/pointvis DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-  COMPONENT development FILES_MATCHING PATTERN "*.h")
+  COMPONENT development FILES_MATCHING PATTERN "*.h" PATTERN "viewer.h" EXCLUDE)
 install(EXPORT pointvisTargets NAMESPACE pointvis:: FILE pointvis-targets.cmake
   DESTINATION ${POINTVIS_CMAKE_DIR} COMPONENT development)
 

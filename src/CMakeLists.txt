@@ -47,3 +47,9 @@ pointvis_use_build_flags(pointvis)
 # may break the ABI, so the SONAME carries it.
 set_target_properties(pointvis PROPERTIES VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+
+# The browser viewer behind `pointvis view`: a library of its own (cpp-httplib), built for the CLI
+# and its tests only, so that the core library and a parent project need no HTTP server.
+if(POINTVIS_BUILD_CLI OR POINTVIS_BUILD_TESTS)
+  add_subdirectory(viewer)
+endif()
