@@ -49,6 +49,8 @@ class CMakeBuild(build_ext):
             "-DPOINTVIS_BUILD_PYTHON=ON",
             "-DPOINTVIS_BUILD_TESTS=OFF", "-DPOINTVIS_BUILD_CLI=OFF", "-DPOINTVIS_BUILD_BENCH=OFF",
             "-DPOINTVIS_INSTALL=OFF",
+            # The wheel holds the module alone: libpointvis goes inside it.
+            "-DBUILD_SHARED_LIBS=OFF",
         ]
         if not (build_dir / "CMakeCache.txt").exists() and shutil.which("ninja"):
             configure += ["-G", "Ninja"]
