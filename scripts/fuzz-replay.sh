@@ -14,20 +14,13 @@ build=build-fuzz
 CC=clang CXX=clang++ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DPOINTVIS_BUILD_FUZZ=ON \
   -DPOINTVIS_BUILD_TESTS=OFF -DPOINTVIS_BUILD_CLI=OFF -DPOINTVIS_BUILD_BENCH=OFF -DPOINTVIS_BUILD_PYTHON=OFF >/dev/null
 
-# target: the corpora it reads (folders of tests/corpus) and its options.
-declare -A corpora=(
-  [ply]="ply"
-  [las]="las real/pdal-las"
-  [pcd]="pcd real/pcl-pcd"
-  [obj]="obj"
-  [text_columns]="xyz text_columns"
-  [pts]="pts"
-  [colmap]="colmap_fuzz"
-  [colmap_binary]="colmap_binary"
-  [camera_json]="camera_json"
-  [nerf]="nerf"
-)
-declare -A options=([colmap]="-dict=fuzz/colmap.dict")
+# target, its corpora (folders of tests/corpus, comma-separated) and options: the table fuzz/CMakeLists.txt
+# writes, so that the mapping lives in one place.
+declare -A corpora=() options=()
+while read -r t dirs opts; do
+  corpora[$t]=${dirs//,/ }
+  options[$t]=${opts:-}
+done < "$build/fuzz/targets.txt"
 
 targets=()
 for t in "${!corpora[@]}"; do targets+=("pointvis_${t}_fuzz"); done
