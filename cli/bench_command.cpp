@@ -98,12 +98,12 @@ double read_bandwidth(unsigned threads) {
 
 struct BenchCloud {
   std::string name;
-  SortedPoints points;  // in spatial order
+  PointCloud points;  // in spatial order
   double spacing = 0;
 };
 
 BenchCloud prepare(std::string name, const PointCloud& cloud) {
-  return {std::move(name), sort_spatially(cloud.positions, cloud.normals), estimate_point_spacing(cloud.positions)};
+  return {std::move(name), reorder_points(cloud, spatial_order(cloud.positions)), estimate_point_spacing(cloud.positions)};
 }
 
 // Points uniformly on a unit sphere with outward normals (deterministic).
@@ -176,7 +176,7 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
         }
         cloud = prepare(kind == 0 ? "dragon-sampled" : "sphere", raw);
       }
-      const PointsView points = cloud.points.view();
+      const PointsView points = view(cloud.points);
       std::vector<std::uint8_t> mask(n);
       const Bounds box = bounding_box(cloud.points.positions);
       for (double size : sizes) {
@@ -201,11 +201,8 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
             }
             // What this view holds: the cloud and its mask, plus the scratch (per point and per
             // pixel), from the vectors' own sizes; and the process's peak resident growth.
-            const auto bytes_of = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
             const double working_set =
-                static_cast<double>(n * (sizeof(Vec3f) * (points.has_normals() ? 2 : 1) + 1) + bytes_of(scratch.keys) +
-                                    bytes_of(scratch.front) + bytes_of(scratch.hidden) + bytes_of(scratch.pixel) +
-                                    bytes_of(scratch.depth) + bytes_of(scratch.u) + bytes_of(scratch.v)) /
+                static_cast<double>(n * (sizeof(Vec3f) * (points.has_normals() ? 2 : 1) + 1) + scratch.bytes_held()) /
                 static_cast<double>(n);
             const std::size_t hwm = status_bytes("VmHWM:");
             const double peak_per_point = static_cast<double>(hwm - std::min(rss_before, hwm)) / static_cast<double>(n);

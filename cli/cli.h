@@ -37,6 +37,8 @@ class UsageError : public std::runtime_error {
 /// is thinner in, so an elongated model shows its long side, from a little above and to one side.
 Vec3d default_view_from(const Bounds& box);
 inline constexpr int kDefaultImageSide = 1024;
+/// Upper bound of every point-count option (sample -n, eval -n): 24 bytes a point, about 2.4 GB.
+inline constexpr std::size_t kMaxSampleCount = 100'000'000;
 inline constexpr double kDefaultFovDeg = 40;
 
 /// Camera options as typed; empty strings mean "not given".
@@ -45,12 +47,20 @@ struct CameraOptions {
   std::string eye, target, up, fov, size;
 };
 
+/// Formats read_point_cloud reads (help texts list them all).
+inline constexpr const char* kCloudFormats = ".ply, .las, .pcd, .xyz, .txt, .csv, .pts, .obj";
+
 struct RenderOptions {
   std::string input, output, stats_path;
   CameraOptions camera;
+  // Many views: cameras from a JSON list or a COLMAP model, one image per view in out_dir.
+  std::string cameras_path, colmap_dir, out_dir;
+  std::string image_format = "png";  ///< many views: png or jpg
+  int threads = 0;
+  int memory_budget_mib = 0;
   double k = 20;
   GapMode gaps = GapMode::fill;
-  std::string stages = "cull,depth,window";
+  std::string stages = "back_points,depth,window";
   int splat = 1;
   SplatShape splat_shape = SplatShape::square;
   bool no_shading = false;
@@ -65,10 +75,11 @@ struct VisibleOptions {
   std::string cameras_path, colmap_dir, out_dir, view_count_path;
   std::string mask_format = "bits";  ///< batch masks: "bits" (packed) or "text" (as --mask)
   int threads = 0;                   ///< 0 = all cores
+  int memory_budget_mib = 0;         ///< 0 = default_memory_budget()
   CameraOptions camera;
   VisibilityMode mode = VisibilityMode::surface;
-  double k = 20;
-  std::string stages = "cull,depth,window";
+  double k = WindowFilterSettings{}.k;
+  std::string stages = "back_points,depth,window";
   double tolerance = 0;
   bool tolerance_given = false;
   bool no_estimate_normals = false;
@@ -136,7 +147,9 @@ Vec3d parse_vec3(const std::string& option, const std::string& text);
 double parse_number(const std::string& option, const std::string& text);
 /// "r,g,b", integers 0..255.
 Rgb8 parse_color(const std::string& option, const std::string& text);
-/// A comma-separated subset of cull, depth, window (or "none"); window needs depth.
+/// A comma-separated subset of back_points, depth, window (or "none"); window needs depth.
+/// "cull", the name this option had before it took the library's (Stages::back_points), is
+/// accepted for back_points.
 Stages parse_stages(const std::string& option, const std::string& text);
 
 /// The camera the options describe. `--camera` excludes every look-at option. With --eye, the
@@ -164,22 +177,16 @@ std::string visibility_mode_name(VisibilityMode mode);
 void write_json_file(const std::string& path, const nlohmann::json& value);
 /// Milliseconds with two decimals, for summary lines and pages.
 std::string format_ms(double ms);
-/// Normals for the visibility stages: the cloud's own, or (unless `estimate` is false) estimated
-/// from its 16 nearest neighbours, oriented consistently outward (normals.h), with a note on `err`
-/// unless `quiet`, then turned piece by piece to face the `cameras` where they face away from
-/// what those cameras see (orient_pieces_toward_views: an open scan's orientation is otherwise a
-/// guess). Empty when the cloud has none and estimation is off.
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
-                                          std::span<const Camera> cameras);
-
-/// Positions and normals (may be empty) in spatial_order, with the order: sorted[j] = input[order[j]].
-/// What every multi-view run reorders once.
-struct SortedPoints {
-  std::vector<std::uint32_t> order;
-  std::vector<Vec3f> positions, normals;
-  PointsView view() const { return {positions, normals, {}}; }
+/// Cameras of a JSON list (--cameras) or a COLMAP model (--colmap; names = its image names),
+/// checked. Throws Error(bad_input) naming the file for an empty list.
+struct NamedCameras {
+  std::vector<Camera> cameras;
+  std::vector<std::string> names;  ///< one per camera; empty strings for a JSON list
 };
-SortedPoints sort_spatially(std::span<const Vec3f> positions, std::span<const Vec3f> normals);
+NamedCameras read_camera_list(const std::string& cameras_path, const std::string& colmap_dir);
+
+/// "pointvis: note: ..." about normals the batch estimated, unless it estimated none.
+void print_normals_note(const VisibleMasksResult& result, std::ostream& err);
 
 /// read_point_cloud, with a status line on a terminal's stderr for files of 256 MiB or more (what
 /// is read, then the point count and milliseconds), unless `quiet`.
@@ -187,11 +194,5 @@ PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostr
 
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);
-
-/// Draws a visibility result the way the paper's figures show it: the visible points; in fill mode
-/// also the inserted points; in mark mode also the window-hidden points, painted mark_color.
-/// `settings.depth_test` is the caller's (off reproduces Figure 1's painter's order).
-Image render_visibility(const Camera& camera, const PointCloud& cloud, const VisibilityResult& result,
-                        GapMode gaps, const RenderSettings& settings);
 
 }  // namespace pointvis::cli

@@ -95,10 +95,10 @@ Stages parse_stages(const std::string& option, const std::string& text) {
   if (trim(text) == "none") return stages;
   for (const auto& raw : split(text, ',')) {
     std::string name = trim(raw);
-    if (name == "cull") stages.back_points = true;
+    if (name == "back_points" || name == "cull") stages.back_points = true;
     else if (name == "depth") stages.depth = true;
     else if (name == "window") stages.window = true;
-    else usage(option, "a comma-separated list of cull, depth, window (or none)", text);
+    else usage(option, "a comma-separated list of back_points, depth, window (or none)", text);
   }
   if (stages.window && !stages.depth)
     throw UsageError(option + ": the window stage filters the depth stage's buffer; add depth (got '" + text + "')");
@@ -181,7 +181,7 @@ nlohmann::json camera_to_json_value(const Camera& camera) { return nlohmann::jso
 
 nlohmann::json stages_to_json(const Stages& stages) {
   auto list = nlohmann::json::array();
-  if (stages.back_points) list.push_back("cull");
+  if (stages.back_points) list.push_back("back_points");
   if (stages.depth) list.push_back("depth");
   if (stages.window) list.push_back("window");
   return list;
@@ -210,47 +210,36 @@ std::string format_ms(double ms) {
   return buf;
 }
 
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
-                                          std::span<const Camera> cameras) {
-  if (cloud.has_normals()) return cloud.normals;
-  if (!estimate || cloud.empty()) return {};
-  NormalEstimate e = estimate_normals(cloud.positions);
-  // Consistent and outward is right for objects; an open scan (a wall, a room) may come out facing
-  // away from the cameras that look at it, and back-point removal would then hide all of it.
-  const std::size_t flipped = orient_pieces_toward_views(cloud.positions, e.normals, e.piece, cameras);
-  if (!quiet)
-    err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
-        << (e.degenerate ? " (" + std::to_string(e.degenerate) + " points without a plane around them)" : "")
-        << (flipped ? ", " + std::to_string(flipped) + " turned to face the camera" : "")
-        << " (--no-estimate-normals to skip back-point removal instead)\n";
-  return std::move(e.normals);
+NamedCameras read_camera_list(const std::string& cameras_path, const std::string& colmap_dir) {
+  NamedCameras list;
+  if (!cameras_path.empty()) {
+    list.cameras = read_cameras_json(cameras_path);
+    list.names.assign(list.cameras.size(), std::string());
+    if (list.cameras.empty()) throw_bad_input(in_file(cameras_path), "the camera list is empty; expected at least one camera");
+  }
+  if (!colmap_dir.empty()) {
+    ColmapModel model = read_colmap_text(colmap_dir);
+    if (model.images.empty())
+      throw_bad_input(in_file((std::filesystem::path(model.directory) / "images.txt").string()),
+                      "lists no images; expected at least one registered image");
+    for (ColmapImage& image : model.images) {
+      list.cameras.push_back(std::move(image.camera));
+      list.names.push_back(image.name);
+    }
+  }
+  return list;
+}
+
+void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
+  if (!r.normals_estimated) return;
+  err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
+      << (r.normals_degenerate ? " (" + std::to_string(r.normals_degenerate) + " points without a plane around them)" : "")
+      << (r.normals_turned ? ", " + std::to_string(r.normals_turned) + " turned to face the camera" : "")
+      << " (--no-estimate-normals to skip back-point removal instead)\n";
 }
 
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {
   for (const auto& w : warnings) err << "pointvis: warning: " << w << "\n";
-}
-
-Image render_visibility(const Camera& camera, const PointCloud& cloud, const VisibilityResult& result, GapMode gaps,
-                        const RenderSettings& settings) {
-  Framebuffer frame = make_framebuffer(camera, settings.background);
-  draw_points(frame, camera, view(cloud), result.visible, settings);
-  if (gaps == GapMode::fill && !result.inserted.positions.empty())
-    draw_points(frame, camera, result.inserted.view(), {}, settings);
-  // Window-hidden points won their pixels in the depth buffer, so drawing them last with the depth
-  // test shows them exactly where the filter removed them (paper Figure 6).
-  if (gaps == GapMode::mark && !result.window_hidden.empty())
-    draw_points(frame, camera, view(cloud), result.window_hidden, settings, result.window_hidden);
-  return std::move(frame.color);
-}
-
-SortedPoints sort_spatially(std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
-  SortedPoints s;
-  s.order = spatial_order(positions);
-  s.positions.resize(s.order.size());
-  s.normals.resize(normals.empty() ? 0 : s.order.size());
-  for (std::size_t j = 0; j < s.order.size(); ++j) s.positions[j] = positions[s.order[j]];
-  for (std::size_t j = 0; j < s.normals.size(); ++j) s.normals[j] = normals[s.order[j]];
-  return s;
 }
 
 PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err) {

@@ -260,7 +260,7 @@ int run_figures(const FiguresOptions& o, const std::string& exe_path, std::ostre
       render.splat_shape = SplatShape::square;
       model.splat_size = render.splat_size;
       FigureResult figure{&spec, model.name + "_fig" + std::to_string(spec.number) + ".png", result.stats};
-      write_png((dir / figure.file).string(), render_visibility(image_camera, cloud, result, spec.gaps, render));
+      write_png((dir / figure.file).string(), render_visibility(image_camera, view(cloud), result, spec.gaps, render));
       figures_json.push_back({{"figure", spec.number},
                               {"file", figure.file},
                               {"caption", spec.caption},

@@ -1,6 +1,7 @@
 // `pointvis`: the command line over the library. This file only declares options (CLI11) and maps
 // failures to exit codes; the subcommands live in *_command.cpp.
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <exception>
 #include <functional>
 #include <iostream>
@@ -22,6 +23,18 @@ const char* const kExitCodesFooter =
     "Exit codes: 0 success; 2 usage error (bad, missing or contradictory options or values);\n"
     "3 input error (unreadable or malformed file, bad camera JSON); 4 output error (cannot write);\n"
     "1 anything else. Errors print one line: \"pointvis: error: ...\".\n";
+
+/// A number > 0, with a message that prints what was typed (CLI's PositiveNumber prints the smallest
+/// double in full).
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value = 0;
+        if (!to_double(text, &value) || !(value > 0)) return "expected a positive number; got '" + text + "'";
+        return {};
+      },
+      "POSITIVE");
+}
 
 const std::map<std::string, GapMode> kGapModes{{"hide", GapMode::hide}, {"fill", GapMode::fill}, {"mark", GapMode::mark}};
 const std::map<std::string, VisibilityMode> kVisibilityModes{{"pixel", VisibilityMode::pixel},
@@ -61,8 +74,59 @@ CLI::Option* add_choice(CLI::App* app, const std::string& name, Enum* target, co
 
 CLI::Option* add_k(CLI::App* app, double* k) {
   return app->add_option("--k", *k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
-      ->check(CLI::PositiveNumber)
+      ->check(positive_number())
       ->capture_default_str();
+}
+
+void add_threads(CLI::App* app, int* threads) {
+  app->add_option("--threads", *threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
+}
+
+void add_memory_budget(CLI::App* app, int* mib) {
+  app->add_option("--memory-budget", *mib,
+                  "Many views: MiB the views running at once may use together; fewer run at once when they would "
+                  "not fit (0 = half the physical memory)")
+      ->check(CLI::Range(0, 1 << 30))
+      ->capture_default_str();
+}
+
+/// The name of `names` closest to `typed` (edit distance, at most 2 edits or a third of its length),
+/// or empty when none is that close.
+std::string nearest_name(const std::string& typed, const std::vector<std::string>& names) {
+  std::string best;
+  std::size_t best_distance = std::max<std::size_t>(2, typed.size() / 3) + 1;
+  for (const std::string& name : names) {
+    std::vector<std::size_t> row(name.size() + 1);
+    for (std::size_t j = 0; j <= name.size(); ++j) row[j] = j;
+    for (std::size_t i = 1; i <= typed.size(); ++i) {
+      std::size_t diagonal = row[0];
+      row[0] = i;
+      for (std::size_t j = 1; j <= name.size(); ++j) {
+        const std::size_t above = row[j];
+        row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (typed[i - 1] == name[j - 1] ? 0 : 1)});
+        diagonal = above;
+      }
+    }
+    if (row[name.size()] < best_distance) {
+      best_distance = row[name.size()];
+      best = name;
+    }
+  }
+  return best;
+}
+
+/// A first argument that is no option and no subcommand: say so and suggest the nearest one.
+bool unknown_subcommand(const CLI::App& app, int argc, char** argv) {
+  if (argc < 2 || argv[1][0] == '-') return false;
+  std::vector<std::string> names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+  const std::string typed = argv[1];
+  if (std::find(names.begin(), names.end(), typed) != names.end()) return false;
+  const std::string near = nearest_name(typed, names);
+  std::cerr << "pointvis: error: unknown command '" << typed << "'"
+            << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << CLI::detail::join(names, ", ")
+            << "; see pointvis --help)\n";
+  return true;
 }
 
 CLI::App* add_subcommand(CLI::App& app, const std::string& name, const std::string& description) {
@@ -78,14 +142,24 @@ int run(int argc, char** argv) {
   app.require_subcommand(1);
 
   RenderOptions render;
-  CLI::App* render_cmd = add_subcommand(app, "render", "Compute visibility and render what the camera sees to a PNG");
-  render_cmd->add_option("INPUT", render.input, "Point cloud or mesh (.ply, .obj, .xyz)")->required();
-  render_cmd->add_option("-o,--output", render.output, "Output PNG")->required();
+  CLI::App* render_cmd = add_subcommand(app, "render", "Compute visibility and render what the camera sees to a PNG or JPEG");
+  render_cmd->add_option("INPUT", render.input, std::string("Point cloud or mesh (") + kCloudFormats + ")")->required();
+  render_cmd->add_option("-o,--output", render.output, "Output image: .png, .jpg or .jpeg");
   add_camera_options(render_cmd, &render.camera);
+  render_cmd->add_option("--cameras", render.cameras_path,
+                         "Many views: a JSON list of cameras (the --camera format); needs --out-dir")->group("Camera");
+  render_cmd->add_option("--colmap", render.colmap_dir,
+                         "Many views: the cameras of a COLMAP text model (cameras.txt, images.txt); needs --out-dir")
+      ->group("Camera");
+  render_cmd->add_option("--out-dir", render.out_dir, "Many views: folder for one image per view (view_0000.png, ...) and views.json");
+  render_cmd->add_option("--image-format", render.image_format, "Many views: png or jpg")
+      ->check(CLI::IsMember({"png", "jpg"}))
+      ->capture_default_str();
   add_k(render_cmd, &render.k);
   add_choice(render_cmd, "--gaps", &render.gaps, kGapModes,
              "Window-hidden points: hide, fill (inserted points) or mark (pink)");
-  render_cmd->add_option("--stages", render.stages, "Stages to run, a subset of cull,depth,window")
+  render_cmd->add_option("--stages", render.stages,
+                         "Stages to run, a subset of back_points,depth,window ('cull' is accepted for back_points)")
       ->capture_default_str();
   render_cmd->add_option("--splat", render.splat, "Splat size in pixels")->check(CLI::Range(1, 64))->capture_default_str();
   add_choice(render_cmd, "--splat-shape", &render.splat_shape, kSplatShapes, "Splat shape");
@@ -94,11 +168,13 @@ int run(int argc, char** argv) {
   render_cmd->add_option("--stats", render.stats_path, "Write counts, timings and the camera as JSON");
   render_cmd->add_flag("--no-estimate-normals", render.no_estimate_normals,
                        "For a cloud without normals, skip back-point removal instead of estimating normals");
+  add_threads(render_cmd, &render.threads);
+  add_memory_budget(render_cmd, &render.memory_budget_mib);
   render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line and no warnings");
 
   VisibleOptions visible;
   CLI::App* visible_cmd = add_subcommand(app, "visible", "Per-point visibility: a PLY property, a mask file, stats");
-  visible_cmd->add_option("INPUT", visible.input, "Point cloud or mesh (.ply, .obj, .xyz)")->required();
+  visible_cmd->add_option("INPUT", visible.input, std::string("Point cloud or mesh (") + kCloudFormats + ")")->required();
   visible_cmd->add_option("-o,--output", visible.output, "Output PLY with a uchar 'visible' vertex property");
   visible_cmd->add_option("--mask", visible.mask_path, "Output text file: one line per input point, 1 or 0");
   visible_cmd->add_option("--stats", visible.stats_path, "Write counts, timings and the camera as JSON");
@@ -106,7 +182,8 @@ int run(int argc, char** argv) {
   add_choice(visible_cmd, "--mode", &visible.mode, kVisibilityModes,
              "pixel (one point per pixel) or surface (every point on the seen surface)");
   add_k(visible_cmd, &visible.k);
-  visible_cmd->add_option("--stages", visible.stages, "Stages to run, a subset of cull,depth,window")
+  visible_cmd->add_option("--stages", visible.stages,
+                          "Stages to run, a subset of back_points,depth,window ('cull' is accepted for back_points)")
       ->capture_default_str();
   CLI::Option* tolerance = visible_cmd->add_option(
       "--tolerance", visible.tolerance, "Surface mode: depth tolerance in world units (0 = from the point spacing)")
@@ -115,9 +192,9 @@ int run(int argc, char** argv) {
   visible_cmd->add_flag("--no-estimate-normals", visible.no_estimate_normals,
                         "For a cloud without normals, skip back-point removal instead of estimating normals");
   visible_cmd->add_option("--cameras", visible.cameras_path,
-                          "Many views: a JSON list of cameras (the --camera format); needs --out-dir");
+                          "Many views: a JSON list of cameras (the --camera format); with --out-dir, --view-count or --stats");
   visible_cmd->add_option("--colmap", visible.colmap_dir,
-                          "Many views: the cameras of a COLMAP text model (cameras.txt, images.txt); needs --out-dir");
+                          "Many views: the cameras of a COLMAP text model (cameras.txt, images.txt); as --cameras");
   visible_cmd->add_option("--out-dir", visible.out_dir,
                           "Many views: folder for one mask per view (view_0000.bits, ...) and views.json");
   visible_cmd->add_option("--view-count", visible.view_count_path,
@@ -126,17 +203,17 @@ int run(int argc, char** argv) {
                           "Many views: 'bits' (1 bit per point, LSB first) or 'text' (one 0/1 line per point)")
       ->check(CLI::IsMember({"bits", "text"}))
       ->capture_default_str();
-  visible_cmd->add_option("--threads", visible.threads, "Worker threads (0 = all cores)")
-      ->check(CLI::Range(0, 1024))
-      ->capture_default_str();
+  add_threads(visible_cmd, &visible.threads);
+  add_memory_budget(visible_cmd, &visible.memory_budget_mib);
   visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress line");
 
   SampleOptions sample;
   CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");
   sample_cmd->add_option("MESH", sample.mesh, "Triangle mesh (.ply, .obj)")->required();
-  sample_cmd->add_option("-o,--output", sample.output, "Output point cloud (.ply, .xyz)")->required();
+  sample_cmd->add_option("-o,--output", sample.output, "Output point cloud (.ply, .xyz, .txt, .pcd, .las)")->required();
   CLI::Option* vertices = sample_cmd->add_flag("--vertices", sample.vertices, "Take the mesh's vertices (as the paper did)");
-  CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area");
+  CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area")
+                           ->check(CLI::Range(std::size_t{1}, kMaxSampleCount));
   CLI::Option* seed = sample_cmd->add_option("--seed", sample.seed, "Random seed for -n")->capture_default_str();
   CLI::Option* normals = add_choice(sample_cmd, "--normals", &sample.normals, kSampleNormals, "Normals of the samples");
   vertices->excludes(count);
@@ -148,7 +225,7 @@ int run(int argc, char** argv) {
   CLI::App* figures_cmd =
       add_subcommand(app, "figures", "Render the paper's figure sequence (Figures 1, 4, 6, 7, 8) with an index.html");
   figures_cmd->add_option("INPUT", figures.inputs, "Models (default: the bundled dragon_res2.ply and spot.ply)");
-  figures_cmd->add_option("-o,--output", figures.output_dir, "Output folder (created if its parent exists)")->required();
+  figures_cmd->add_option("-o,--output", figures.output_dir, "Output folder (created if missing)")->required();
   figures_cmd->add_option("--size", figures.size, "Image size WxH in pixels (default 1024x1024)");
   add_k(figures_cmd, &figures.k);
   figures_cmd->add_option("--pixel-scale", figures.pixel_scale,
@@ -171,6 +248,7 @@ int run(int argc, char** argv) {
   normals_cmd->footer(kExitCodesFooter);
   for (auto& r : registered) r.command->footer(kExitCodesFooter);
 
+  if (unknown_subcommand(app, argc, argv)) return kExitUsage;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

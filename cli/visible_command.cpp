@@ -1,32 +1,35 @@
 // `pointvis visible`: which input points a camera sees, as a PLY property, a mask file and stats;
-// or, with --cameras / --colmap, which points each of many cameras sees, one mask per view.
-#include <algorithm>
-#include <atomic>
-#include <chrono>
+// or, with --cameras / --colmap, which points each of many cameras sees: one mask per view, how
+// many views see each point, and views.json. Both are one compute_visible_masks call (pipeline.h).
+#include <cmath>
 #include <cstdio>
-#include <exception>
 #include <filesystem>
-#include <mutex>
 #include <ostream>
-#include <thread>
 
 #include "cli.h"
-#include "pointvis/eval.h"
+#include "pointvis/pipeline.h"
 #include "progress.h"
 
 namespace pointvis::cli {
 namespace {
 
-constexpr const char* kNoNormalsWarning = "the cloud has no normals: back-point removal (stage 1) skipped";
+namespace fs = std::filesystem;
 
-VisibilitySettings settings_from(const VisibleOptions& o, const Stages& stages) {
-  VisibilitySettings s;
-  s.mode = o.mode;
-  s.stages = stages;
-  s.window.k = o.k;
-  s.surface_tolerance = o.tolerance;
-  s.threads = o.threads;
+VisibleMasksSettings settings_from(const VisibleOptions& o, const Stages& stages) {
+  VisibleMasksSettings s;
+  s.visibility.mode = o.mode;
+  s.visibility.stages = stages;
+  s.visibility.window.k = o.k;
+  s.visibility.surface_tolerance = o.tolerance;
+  s.visibility.threads = o.threads;
+  s.estimate_missing_normals = !o.no_estimate_normals;
+  s.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
   return s;
+}
+
+nlohmann::json settings_json(const VisibleOptions& o, const Stages& stages) {
+  return {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
+          {"tolerance", o.tolerance}, {"threads", o.threads}};
 }
 
 // ---- one view -----------------------------------------------------------------------------------
@@ -40,17 +43,17 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
                           {{o.output, "-o"}, {o.mask_path, "--mask"}, {o.stats_path, "--stats"}});
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
-  Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
-  const VisibilitySettings settings = settings_from(o, stages);
-  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
-  PointsView points = view(cloud);
-  points.normals = normals;
-  std::vector<std::uint8_t> visible(cloud.size());
-  VisibilityScratch scratch;
-  const VisibilityStats stats = compute_visible_mask(camera, points, settings, visible, scratch);
-  std::vector<std::string> warnings;
-  if (stages.back_points && !points.has_normals()) warnings.push_back(kNoNormalsWarning);
-  if (!o.quiet) print_warnings(warnings, err);
+  const Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
+  std::vector<std::uint8_t> visible;
+  const VisibleMasksResult result = compute_visible_masks(
+      view(cloud), {&camera, 1}, settings_from(o, stages),
+      [&](const VisibleView& v) { visible.assign(v.visible.begin(), v.visible.end()); });
+  result.rethrow_if_failed();
+  const VisibilityStats& stats = result.stats[0];
+  if (!o.quiet) {
+    print_normals_note(result, err);
+    print_warnings(result.warnings, err);
+  }
 
   if (!o.output.empty()) {
     // A cloud read back from an earlier run already carries `visible`; replace it, never duplicate it.
@@ -67,10 +70,9 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
     j["points"] = cloud.size();
     j["image"] = {{"width", camera.width}, {"height", camera.height}};
     j["camera"] = camera_to_json_value(camera);
-    j["settings"] = {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
-                     {"tolerance", o.tolerance}, {"threads", o.threads}};
+    j["settings"] = settings_json(o, stages);
     j["stats"] = stats_to_json(stats);
-    j["warnings"] = warnings;
+    j["warnings"] = result.warnings;
     write_json_file(o.stats_path, j);
   }
   if (!o.quiet)
@@ -80,168 +82,131 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
 }
 
 // ---- many views ---------------------------------------------------------------------------------
-struct NamedCamera {
-  Camera camera;
-  std::string name;  ///< COLMAP image name, empty for a JSON list
-};
-
-std::vector<NamedCamera> batch_cameras(const VisibleOptions& o) {
-  std::vector<NamedCamera> cameras;
-  if (!o.cameras_path.empty())
-    for (Camera& c : read_cameras_json(o.cameras_path)) cameras.push_back({std::move(c), {}});
-  if (!o.colmap_dir.empty())
-    for (ColmapImage& image : read_colmap_text(o.colmap_dir).images) cameras.push_back({std::move(image.camera), image.name});
-  return cameras;
-}
-
-// Mask bytes in file order (bit i = point i, least significant bit first), from a mask in the
-// spatial order: file point i is sorted point inverse[i].
-std::string packed_bits(std::span<const std::uint8_t> sorted_mask, std::span<const std::uint32_t> inverse) {
-  const std::size_t n = inverse.size();
-  std::string bytes((n + 7) / 8, '\0');
-  for (std::size_t i = 0; i < n; i += 8) {
-    unsigned byte = 0;
-    for (std::size_t b = 0; b < 8 && i + b < n; ++b) byte |= static_cast<unsigned>(sorted_mask[inverse[i + b]] != 0) << b;
-    bytes[i / 8] = static_cast<char>(byte);
-  }
-  return bytes;
-}
-
 std::string view_file_name(std::size_t index, const std::string& format) {
   char name[32];
   std::snprintf(name, sizeof name, "view_%04zu.%s", index, format == "bits" ? "bits" : "mask");
   return name;
 }
 
+void write_view_count(const std::string& path, PointCloud& cloud, const std::vector<std::uint32_t>& view_count,
+                      std::size_t views) {
+  if (lower_extension(path) == ".ply") {
+    ScalarAttribute a{"view_count", views < 65536 ? ScalarType::uint16 : ScalarType::uint32, {}};
+    a.values.assign(view_count.begin(), view_count.end());
+    std::erase_if(cloud.extra, [](const ScalarAttribute& e) { return e.name == "view_count"; });
+    cloud.extra.push_back(std::move(a));
+    write_ply(path, cloud);
+    return;
+  }
+  std::string text;
+  text.reserve(view_count.size() * 3);
+  for (std::uint32_t c : view_count) (text += std::to_string(c)) += '\n';
+  write_file_atomic(path, text);
+}
+
 int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& out, std::ostream& err) {
-  if (o.out_dir.empty()) throw UsageError("--cameras / --colmap write one mask per view: give --out-dir DIR");
+  if (o.out_dir.empty() && o.view_count_path.empty() && o.stats_path.empty())
+    throw UsageError("--cameras / --colmap: nothing to write; give --out-dir DIR (one mask per view), "
+                     "--view-count FILE and/or --stats FILE");
   if (!o.output.empty() || !o.mask_path.empty())
     throw UsageError("-o and --mask are for one camera; with --cameras / --colmap the masks go to --out-dir");
   if (!o.camera.camera_path.empty() || !o.camera.eye.empty())
     throw UsageError("--camera / --eye give one camera; --cameras and --colmap give the list, use one or the other");
-  namespace fs = std::filesystem;
   prepare_command_outputs({{o.input, "INPUT"}, {o.cameras_path, "--cameras"}},
                           {{o.view_count_path, "--view-count"}, {o.stats_path, "--stats"}},
                           {{o.out_dir, "--out-dir"}});
 
-  const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<NamedCamera> cameras = batch_cameras(o);
-  if (cameras.empty()) throw UsageError("the camera list is empty");
-  for (const NamedCamera& c : cameras) validate_camera(c.camera);
+  const NamedCameras cameras = read_camera_list(o.cameras_path, o.colmap_dir);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
-  std::vector<Camera> all_cameras;
-  for (const NamedCamera& c : cameras) all_cameras.push_back(c.camera);
-  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, all_cameras);
-  VisibilitySettings settings = settings_from(o, stages);
-  // The spacing is the cloud's, so it is estimated once, in file order (what a single-view run
-  // estimates too, so both give the same masks).
-  if (settings.mode == VisibilityMode::surface) settings.point_spacing = estimate_point_spacing(cloud.positions);
 
-  // Loaded and reordered once for all views: neighbours in space become neighbours in memory.
-  const SortedPoints sorted = sort_spatially(cloud.positions, normals);
-  std::vector<std::uint32_t> inverse(sorted.order.size());
-  for (std::size_t j = 0; j < sorted.order.size(); ++j) inverse[sorted.order[j]] = static_cast<std::uint32_t>(j);
-  const PointsView points = sorted.view();
-  const double ms_load = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-
-  // Views run in parallel, one thread each, when there are enough of them; a view's own passes
-  // use the threads otherwise.
-  const unsigned cores = o.threads > 0 ? static_cast<unsigned>(o.threads) : std::max(1u, std::thread::hardware_concurrency());
-  const unsigned workers = static_cast<unsigned>(std::min<std::size_t>(cores, cameras.size()));
-  settings.threads = workers > 1 ? 1 : static_cast<int>(cores);
-
-  std::vector<VisibilityStats> stats(cameras.size());
-  std::vector<std::vector<std::uint32_t>> counts(o.view_count_path.empty() ? 0 : workers);
-  std::atomic<std::size_t> next{0};
-  std::atomic<bool> failed{false};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  ProgressLine progress(err, "views", cameras.size(), !o.quiet);
-  auto work = [&](unsigned worker) {
-    VisibilityScratch scratch;
-    std::vector<std::uint8_t> mask(points.size());
-    std::vector<std::uint32_t>* count = counts.empty() ? nullptr : &counts[worker];
-    if (count) count->assign(points.size(), 0);
-    try {
-      for (std::size_t k = next++; k < cameras.size() && !failed; k = next++) {
-        stats[k] = compute_visible_mask(cameras[k].camera, points, settings, mask, scratch);
-        const std::string path = (fs::path(o.out_dir) / view_file_name(k, o.mask_format)).string();
-        if (o.mask_format == "bits") {
-          write_file_atomic(path, packed_bits(mask, inverse));
-        } else {
-          std::vector<std::uint8_t> in_file_order(mask.size());
-          for (std::size_t i = 0; i < mask.size(); ++i) in_file_order[i] = mask[inverse[i]];
-          write_mask_file(path, in_file_order);
+  VisibleMasksSettings settings = settings_from(o, stages);
+  settings.count_views = !o.view_count_path.empty();
+  ProgressLine progress(err, "views", cameras.cameras.size(), !o.quiet);
+  const bool write_masks = !o.out_dir.empty();
+  const VisibleMasksResult result =
+      compute_visible_masks(view(cloud), cameras.cameras, settings, [&](const VisibleView& v) {
+        if (write_masks) {
+          const std::string path = (fs::path(o.out_dir) / view_file_name(v.index, o.mask_format)).string();
+          if (o.mask_format == "bits")
+            write_file_atomic(path, pack_mask_bits(v.visible));
+          else
+            write_mask_file(path, v.visible);
         }
-        if (count)
-          for (std::size_t j = 0; j < mask.size(); ++j) (*count)[j] += mask[j];
         progress.advance();
-      }
-    } catch (...) {
-      std::lock_guard lock(failure_mutex);
-      if (!failure) failure = std::current_exception();
-      failed = true;
-    }
-  };
-  std::vector<std::thread> threads;
-  for (unsigned w = 1; w < workers; ++w) threads.emplace_back(work, w);
-  work(0);
-  for (std::thread& t : threads) t.join();
+      });
   progress.finish();
-  if (failure) std::rethrow_exception(failure);
 
-  std::vector<std::uint32_t> view_count;
-  if (!o.view_count_path.empty()) {
-    view_count.assign(points.size(), 0);
-    for (std::size_t i = 0; i < view_count.size(); ++i)
-      for (const auto& c : counts) view_count[i] += c[inverse[i]];
-    if (lower_extension(o.view_count_path) == ".ply") {
-      ScalarAttribute a{"view_count", cameras.size() < 65536 ? ScalarType::uint16 : ScalarType::uint32, {}};
-      a.values.assign(view_count.begin(), view_count.end());
-      std::erase_if(cloud.extra, [](const ScalarAttribute& e) { return e.name == "view_count"; });
-      cloud.extra.push_back(std::move(a));
-      write_ply(o.view_count_path, cloud);
-    } else {
-      std::string text;
-      text.reserve(view_count.size() * 3);
-      for (std::uint32_t c : view_count) (text += std::to_string(c)) += '\n';
-      write_file_atomic(o.view_count_path, text);
-    }
-  }
+  // A view count over some of the views would be a wrong answer; it is written only when all ran.
+  if (!o.view_count_path.empty() && result.complete())
+    write_view_count(o.view_count_path, cloud, result.view_count, cameras.cameras.size());
 
-  const double ms_total = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   nlohmann::json views = nlohmann::json::array();
+  nlohmann::json missing = nlohmann::json::array();
   std::size_t visible_sum = 0;
-  for (std::size_t k = 0; k < cameras.size(); ++k) {
-    visible_sum += stats[k].visible;
-    nlohmann::json v = {{"file", view_file_name(k, o.mask_format)}, {"visible", stats[k].visible},
-                        {"camera", camera_to_json_value(cameras[k].camera)}, {"stats", stats_to_json(stats[k])}};
-    if (!cameras[k].name.empty()) v["name"] = cameras[k].name;
+  for (std::size_t k = 0; k < cameras.cameras.size(); ++k) {
+    const bool done = result.status[k] == ViewStatus::done;
+    nlohmann::json v = {{"index", k}, {"camera", camera_to_json_value(cameras.cameras[k])}};
+    if (!cameras.names[k].empty()) v["name"] = cameras.names[k];
+    if (done) {
+      visible_sum += result.stats[k].visible;
+      if (write_masks) v["file"] = view_file_name(k, o.mask_format);
+      v["visible"] = result.stats[k].visible;
+      v["stats"] = stats_to_json(result.stats[k]);
+    } else {
+      v["status"] = result.status[k] == ViewStatus::failed ? "failed" : "not run";
+      missing.push_back(k);
+    }
     views.push_back(std::move(v));
   }
+  nlohmann::json failures = nlohmann::json::array();
+  for (const ViewFailure& f : result.failures) failures.push_back({{"view", f.view}, {"error", f.message}});
   nlohmann::json j;
   j["command"] = "visible";
   j["input"] = o.input;
   j["points"] = cloud.size();
-  j["mask_format"] = o.mask_format;
-  j["mask_format_help"] = o.mask_format == "bits"
-                              ? "ceil(points / 8) bytes; point i is bit (i % 8) of byte i / 8, least significant "
-                                "bit first: numpy.unpackbits(numpy.fromfile(f, numpy.uint8), bitorder='little')[:points]"
-                              : "one line per point, 1 (visible) or 0";
-  j["settings"] = {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
-                   {"tolerance", o.tolerance}, {"point_spacing", settings.point_spacing}, {"threads", cores}};
-  j["ms_load"] = ms_load;
-  j["ms_total"] = ms_total;
+  j["complete"] = result.complete();
+  j["views_written"] = result.views_done();
+  j["views_missing"] = missing;
+  if (!failures.empty()) j["failures"] = failures;
+  if (write_masks) {
+    j["mask_format"] = o.mask_format;
+    j["mask_format_help"] = o.mask_format == "bits"
+                                ? "ceil(points / 8) bytes; point i is bit (i % 8) of byte i / 8, least significant "
+                                  "bit first: numpy.unpackbits(numpy.fromfile(f, numpy.uint8), bitorder='little')[:points]"
+                                : "one line per point, 1 (visible) or 0";
+  }
+  nlohmann::json s = settings_json(o, stages);
+  s["point_spacing"] = result.point_spacing;
+  s["concurrent_views"] = result.concurrent_views;
+  s["threads_per_view"] = result.threads_per_view;
+  j["settings"] = s;
+  j["ms_load"] = result.ms_prepare;
+  j["ms_total"] = result.ms_total;
   j["views"] = std::move(views);
-  if (!points.has_normals() && stages.back_points) j["warnings"] = {kNoNormalsWarning};
-  write_json_file((fs::path(o.out_dir) / "views.json").string(), j);
+  j["warnings"] = result.warnings;
+  if (write_masks) write_json_file((fs::path(o.out_dir) / "views.json").string(), j);
   if (!o.stats_path.empty()) write_json_file(o.stats_path, j);
+
   if (!o.quiet) {
-    if (!points.has_normals() && stages.back_points) print_warnings({kNoNormalsWarning}, err);
-    out << o.input << ": " << cloud.size() << " points, " << cameras.size() << " views, "
-        << format_ms(static_cast<double>(visible_sum) / static_cast<double>(cameras.size())) << " visible per view ("
-        << visibility_mode_name(o.mode) << " mode), " << format_ms(ms_total) << " ms in all (" << format_ms(ms_load)
-        << " ms to load and reorder); masks in " << o.out_dir << "\n";
+    print_normals_note(result, err);
+    print_warnings(result.warnings, err);
+  }
+  if (!result.complete()) {
+    err << "pointvis: " << result.views_done() << " of " << cameras.cameras.size() << " views done, "
+        << missing.size() << " missing";
+    if (write_masks) err << " (listed in " << (fs::path(o.out_dir) / "views.json").string() << ")";
+    if (!o.view_count_path.empty()) err << "; " << o.view_count_path << " not written";
+    err << "\n";
+    result.rethrow_if_failed();
+  }
+  if (!o.quiet) {
+    const double done = static_cast<double>(std::max<std::size_t>(1, result.views_done()));
+    out << o.input << ": " << cloud.size() << " points, " << cameras.cameras.size() << " views, "
+        << std::llround(static_cast<double>(visible_sum) / done) << " visible per view ("
+        << visibility_mode_name(o.mode) << " mode), " << format_ms(result.ms_total) << " ms in all ("
+        << format_ms(result.ms_prepare) << " ms to prepare)";
+    if (write_masks) out << "; masks in " << o.out_dir;
+    out << "\n";
   }
   return kExitSuccess;
 }

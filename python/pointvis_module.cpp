@@ -7,6 +7,7 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -22,6 +23,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
+#include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
 #include "pointvis/visibility.h"
@@ -136,62 +138,44 @@ pointvis::GapMode gaps_from_name(const std::string& gaps) {
   throw py::value_error("gaps: expected \"fill\", \"hide\" or \"mark\", got \"" + gaps + "\"");
 }
 
-// The normals the visibility call gets, as the CLI's normals_for_visibility (cli/common.cpp)
-// chooses them: the caller's when given; else, with `estimate`, estimate_normals with its defaults
-// (16 nearest neighbours, consistently outward), each piece then turned to face `camera` where it
-// faces away from what the camera sees (orient_pieces_toward_views: an open scan's side is
-// otherwise a guess), so that back-point removal (paper 2.4) runs; else none, and that stage is
-// skipped. Called without the GIL; `storage` owns estimated normals.
-std::span<const Vec3f> normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
-                                              bool given_none, bool estimate, std::vector<Vec3f>& storage,
-                                              const pointvis::Camera& camera) {
-  if (!given_none || !estimate || positions.empty()) return given;
-  pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
-  pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, {&camera, 1});
-  storage = std::move(e.normals);
-  return storage;
-}
-
-pointvis::VisibilitySettings visible_settings(const std::string& mode, double k, int threads, double point_spacing) {
+pointvis::VisibleMasksSettings visible_settings(const std::string& mode, double k, bool estimate_normals, int threads,
+                                                double point_spacing) {
   if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
   if (!(point_spacing >= 0) || !std::isfinite(point_spacing))
     throw py::value_error("point_spacing: expected 0 (estimate) or a positive number, got " + std::to_string(point_spacing));
-  pointvis::VisibilitySettings settings;
-  settings.point_spacing = point_spacing;
-  settings.mode = mode_from_name(mode);
-  settings.window.k = k;
-  settings.threads = threads;
+  pointvis::VisibleMasksSettings settings;
+  settings.visibility.point_spacing = point_spacing;
+  settings.visibility.mode = mode_from_name(mode);
+  settings.visibility.window.k = k;
+  settings.visibility.threads = threads;
+  settings.estimate_missing_normals = estimate_normals;
   return settings;
 }
 
 // Per Python thread (the GIL is released, so calls from several threads run at once): the
 // fast path's working memory, kept from call to call so that a view allocates nothing and never
-// clears a whole image. It holds about 13 bytes per pixel of the largest image and 8 bytes per
-// point of the largest cloud this thread has seen.
-pointvis::VisibilityScratch& thread_scratch() {
+// clears a whole image.
+std::span<pointvis::VisibilityScratch> thread_scratch() {
   thread_local pointvis::VisibilityScratch scratch;
-  return scratch;
+  return {&scratch, 1};
 }
 
-// The fast path: compute_visible_mask writes straight into the numpy array (bool is one byte
-// holding 0 or 1, the library's mask values). Same mask as compute_visibility, entry by entry.
+// One view through the library's batch call (compute_visible_masks: normals chosen as the CLI
+// chooses them, the fast path), its mask copied into the numpy array.
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                           const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing) {
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const pointvis::VisibilitySettings settings = visible_settings(mode, k, threads, point_spacing);
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const bool given_none = normals.is_none();
+  const pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, threads, point_spacing);
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
-  const std::span<std::uint8_t> mask(reinterpret_cast<std::uint8_t*>(out.mutable_data()), p.rows);
+  auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    {}};
-    pointvis::compute_visible_mask(camera, view, settings, mask, thread_scratch());
+    pointvis::compute_visible_masks({as_vec3f(p), as_vec3f(n), {}}, {&camera, 1}, settings,
+                                    [&](const pointvis::VisibleView& v) { std::copy(v.visible.begin(), v.visible.end(), dst); },
+                                    thread_scratch())
+        .rethrow_if_failed();
   }
   return out;
 }
@@ -202,21 +186,16 @@ py::array_t<bool> visible_reference(const py::object& points, const pointvis::Ca
                                     const std::string& mode, double k, bool estimate_normals, double point_spacing) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const pointvis::VisibilitySettings settings = visible_settings(mode, k, 1, point_spacing);
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const bool given_none = normals.is_none();
-  pointvis::VisibilityResult result;
+  pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, 1, point_spacing);
+  settings.full_results = true;
+  py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
+  auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    {}};
-    result = pointvis::compute_visibility(camera, view, settings);
+    pointvis::compute_visible_masks({as_vec3f(p), as_vec3f(n), {}}, {&camera, 1}, settings,
+                                    [&](const pointvis::VisibleView& v) { std::copy(v.visible.begin(), v.visible.end(), dst); })
+        .rethrow_if_failed();
   }
-  py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
-  bool* dst = out.mutable_data();
-  for (std::size_t i = 0; i < p.rows; ++i) dst[i] = result.visible[i] != 0;
   return out;
 }
 
@@ -240,9 +219,8 @@ py::array_t<std::uint32_t> spatial_order(const py::object& points) {
   return py::array_t<std::uint32_t>(static_cast<py::ssize_t>(owned->size()), owned->data(), free_when_done);
 }
 
-// Draws what the camera sees, as the CLI's render command does: pixel-mode visibility, then the
-// visible points, then (fill) the inserted points, then (mark) the window-hidden points in pink.
-// Estimated normals (normals_for_visibility) also shade the points, as in the CLI.
+// What the CLI's render command draws (render_views): pixel-mode visibility, then the visible points,
+// (fill) the inserted points, (mark) the window-hidden points in pink; estimated normals also shade.
 py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                                  const py::object& colors, const std::string& gaps, int splat, bool shading,
                                  std::array<int, 3> background, bool estimate_normals) {
@@ -251,33 +229,22 @@ py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camer
   const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
   for (int v : background)
     if (v < 0 || v > 255) throw py::value_error("background: expected three integers in [0, 255], got " + std::to_string(v));
-  pointvis::VisibilitySettings settings;
-  settings.mode = pointvis::VisibilityMode::pixel;
-  settings.gaps = gaps_from_name(gaps);
+  pointvis::VisibleMasksSettings settings;
+  settings.visibility.mode = pointvis::VisibilityMode::pixel;
+  settings.visibility.gaps = gaps_from_name(gaps);
+  settings.estimate_missing_normals = estimate_normals;
   pointvis::RenderSettings look;
   look.splat_size = splat;
   look.shading = shading;
   look.background = {static_cast<std::uint8_t>(background[0]), static_cast<std::uint8_t>(background[1]),
                      static_cast<std::uint8_t>(background[2])};
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const std::span<const Rgb8> rgb = as_rgb8(c);
-  const bool given_none = normals.is_none();
-  pointvis::Framebuffer frame;
+  pointvis::Image image;
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    rgb};
-    const pointvis::VisibilityResult result = pointvis::compute_visibility(camera, view, settings);
-    frame = pointvis::make_framebuffer(camera, look.background);
-    pointvis::draw_points(frame, camera, view, result.visible, look);
-    if (settings.gaps == pointvis::GapMode::fill && !result.inserted.positions.empty())
-      pointvis::draw_points(frame, camera, result.inserted.view(), {}, look);
-    if (settings.gaps == pointvis::GapMode::mark && !result.window_hidden.empty())
-      pointvis::draw_points(frame, camera, view, result.window_hidden, look, result.window_hidden);
+    pointvis::render_views({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, {&camera, 1}, settings, look,
+                           [&](std::size_t, const pointvis::Image& drawn, const pointvis::VisibilityStats&) { image = drawn; })
+        .rethrow_if_failed();
   }
-  const pointvis::Image& image = frame.color;
   py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(image.height), static_cast<py::ssize_t>(image.width),
                                  py::ssize_t{3}});
   std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());

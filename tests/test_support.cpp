@@ -72,7 +72,35 @@ std::string shell_quote(const std::string& s) {
 }
 
 int pointvis_cli(const std::string& args, std::string* output) {
+  // A test of the command line fails, never skips, where the binary is missing: a test that skips
+  // when what it tests is gone cannot fail.
+  if (cli_path().empty()) {
+    ADD_FAILURE() << "the pointvis binary is not built (POINTVIS_CLI_PATH is empty); the CLI tests need it";
+    if (output) output->clear();
+    return -1;
+  }
   return run_command(shell_quote(cli_path()) + " " + args, output);
+}
+
+Camera look_at(Vec3d eye, Vec3d target, int width, int height, double fov_y_deg, Vec3d up) {
+  LookAt la;
+  la.eye = eye;
+  la.target = target;
+  la.up = up;
+  la.width = width;
+  la.height = height;
+  la.fov_y_deg = fov_y_deg;
+  return make_look_at_camera(la);
+}
+
+std::string camera_list_json(const std::vector<Camera>& cameras) {
+  std::string list = "[";
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    if (k > 0) list.push_back(',');
+    list.append(camera_to_json(cameras[k]));
+  }
+  list.push_back(']');
+  return list;
 }
 
 PointCloud grid_plane(float x0, float x1, float y0, float y1, float z, int nx, int ny, bool normal_up) {

@@ -1,11 +1,16 @@
 // Helpers shared by the tests: temporary folders, data paths, small synthetic scenes.
 #pragma once
 
+#include <gtest/gtest.h>
+
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "pointvis/camera.h"
+#include "pointvis/error.h"
 #include "pointvis/point_cloud.h"
 
 namespace pointvis::test {
@@ -36,8 +41,29 @@ std::string read_text(const std::string& path);
 int run_command(const std::string& command, std::string* output = nullptr);
 /// `s` as one POSIX shell word (single quotes, embedded ones escaped).
 std::string shell_quote(const std::string& s);
-/// Runs `pointvis ARGS` (the built binary, cli_path()) as run_command does.
+/// Runs `pointvis ARGS` (the built binary, cli_path()) as run_command does; a test failure (and -1)
+/// when the binary is not built.
 int pointvis_cli(const std::string& args, std::string* output = nullptr);
+
+/// Runs `f`, which must throw pointvis::Error of `kind`, and returns the error (a test failure, and an
+/// empty error of that kind, when it throws nothing or another kind).
+template <class F>
+Error expect_error(ErrorKind kind, F&& f) {
+  try {
+    std::forward<F>(f)();
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), kind) << e.what();
+    return e;
+  }
+  ADD_FAILURE() << "expected a pointvis::Error";
+  return Error(kind, {}, "");
+}
+
+/// make_look_at_camera of a perspective camera.
+Camera look_at(Vec3d eye, Vec3d target, int width, int height, double fov_y_deg = 40, Vec3d up = {0, 1, 0});
+
+/// A JSON list of cameras (camera_to_json each), what --cameras reads.
+std::string camera_list_json(const std::vector<Camera>& cameras);
 
 /// Points on a regular grid over the rectangle [x0,x1] x [y0,y1] at height z, normal +z or -z.
 PointCloud grid_plane(float x0, float x1, float y0, float y1, float z, int nx, int ny, bool normal_up = true);

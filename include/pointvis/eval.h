@@ -203,5 +203,9 @@ std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSetti
 std::vector<std::uint8_t> read_mask_file(const std::string& path);
 /// Writes a mask file atomically; Error(write_failed).
 void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask);
+/// A mask packed one bit per point: point i is bit (i % 8) of byte i / 8, least significant bit
+/// first, ceil(N / 8) bytes (numpy.unpackbits(numpy.fromfile(f, numpy.uint8), bitorder='little')):
+/// what `pointvis visible --mask-format bits` writes.
+std::string pack_mask_bits(std::span<const std::uint8_t> mask);
 
 }  // namespace pointvis

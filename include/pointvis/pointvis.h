@@ -9,6 +9,7 @@
 #include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
+#include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
 #include "pointvis/scan_io.h"

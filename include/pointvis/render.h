@@ -9,6 +9,7 @@
 
 #include "pointvis/camera.h"
 #include "pointvis/point_cloud.h"
+#include "pointvis/visibility.h"
 
 namespace pointvis {
 
@@ -76,12 +77,34 @@ Image render_points(const Camera& camera, const PointsView& points,
                     std::span<const std::uint8_t> mask, const RenderSettings& settings = {},
                     std::span<const std::uint8_t> marked = {});
 
+/// A visibility result drawn the way the paper's figures show it: the points `result.visible` marks;
+/// with GapMode::fill also the inserted points; with GapMode::mark also the window-hidden points,
+/// painted `settings.mark_color` (drawn last, with the depth test: they won their pixels in the depth
+/// buffer, so they show exactly where the filter removed them, paper Figure 6). `points` are the
+/// points the result was computed for (their normals shade them). `settings.depth_test` is the
+/// caller's (off reproduces Figure 1's painter's order). Throws as draw_points does, and
+/// Error(bad_argument) for a result of another size than `points`.
+Image render_visibility(const Camera& camera, const PointsView& points, const VisibilityResult& result, GapMode gaps,
+                        const RenderSettings& settings);
+
 /// The shading rule above for one point; `to_eye` and `normal` need not be unit.
 Rgb8 shade(Rgb8 base, Vec3d normal, Vec3d to_eye, Vec3d to_light, const Material& material,
            double intensity);
 
-/// PNG through stb_image_write, written atomically. Throws Error(write_failed).
+enum class ImageFormat { png, jpeg };
+/// The format a file name asks for: .png, or .jpg / .jpeg (any case). Throws Error(bad_argument)
+/// naming the path for any other extension, so an image is never written under a wrong name.
+ImageFormat image_format_for_path(const std::string& path);
+
+/// PNG through stb_image_write, written atomically. Throws Error(bad_argument) for an image that is
+/// not width x height x 3 bytes of a size in [1, kMaxImageSide], Error(write_failed) when the file
+/// cannot be written.
 void write_png(const std::string& path, const Image& image);
+/// Baseline JPEG of `quality` in [1, 100] through stb_image_write, written atomically; throws as
+/// write_png does, and Error(bad_argument) for a quality out of range.
+void write_jpeg(const std::string& path, const Image& image, int quality = 95);
+/// write_png or write_jpeg by image_format_for_path(path).
+void write_image(const std::string& path, const Image& image);
 /// PNG/JPEG/BMP/TGA through stb_image, converted to RGB. Throws Error(bad_input).
 Image read_image(const std::string& path);
 

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -193,6 +194,11 @@ struct VisibilityResult {
   std::vector<std::string> warnings;        ///< e.g. "cloud has no normals: back-point removal skipped"
 };
 
+/// The warnings compute_visibility reports for these inputs (a stage that cannot run as asked, such
+/// as back-point removal on a cloud without normals), for callers of the fast path, which reports
+/// none itself.
+std::vector<std::string> visibility_warnings(const PointsView& points, const VisibilitySettings& settings);
+
 /// Runs the enabled stages in the paper's order. Throws Error(bad_argument) for a bad camera or
 /// settings and Error(bad_input) for attribute arrays of the wrong length. An empty cloud gives an
 /// empty result.
@@ -200,18 +206,37 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
                                     const VisibilitySettings& settings = {});
 
 // ---- Fast path: the visible mask alone, for many views and many points ---------------------------
+class VisibilityScratch;
+namespace detail {
+struct ScratchBuffers;
+ScratchBuffers& buffers(VisibilityScratch& scratch);
+}  // namespace detail
+
 /// Per-view working memory that compute_visible_mask reuses from call to call, so that a view
-/// allocates nothing and never clears a whole image. Plain data with one invariant: between calls
-/// every per-pixel entry holds its empty value (each call restores exactly the entries it wrote).
-/// One scratch per thread of the caller; a default-constructed one is valid for any camera.
-struct VisibilityScratch {
-  int width = 0, height = 0;
-  std::vector<std::uint64_t> keys;    ///< per pixel: (depth bits << 32) | point; all ones when empty
-  std::vector<float> front;           ///< per pixel, surface mode: front-surface depth; +inf when empty
-  std::vector<std::uint8_t> hidden;   ///< per pixel: 1 where stage 3 hid the pixel's point
-  std::vector<std::uint32_t> pixel;   ///< per point: its pixel, kNoPoint when culled
-  std::vector<float> depth;           ///< per point: camera z
-  std::vector<float> u, v;            ///< per point, surface mode: image coordinates
+/// allocates nothing and never clears a whole image: about 13 bytes per pixel of the largest image
+/// and 16 per point of the largest cloud it has seen. Opaque, with one invariant that
+/// compute_visible_mask keeps: between calls every per-pixel entry holds its empty value (each call
+/// restores exactly the entries it wrote; a call that failed half-way leaves it marked, and the
+/// next call clears it whole). One scratch per thread of the caller; a default-constructed one is
+/// valid for any camera. Movable, not copyable.
+class VisibilityScratch {
+ public:
+  VisibilityScratch() noexcept;
+  ~VisibilityScratch();
+  VisibilityScratch(VisibilityScratch&&) noexcept;
+  VisibilityScratch& operator=(VisibilityScratch&&) noexcept;
+  VisibilityScratch(const VisibilityScratch&) = delete;
+  VisibilityScratch& operator=(const VisibilityScratch&) = delete;
+
+  /// Bytes its buffers hold now.
+  std::size_t bytes_held() const;
+  /// Bytes compute_visible_mask makes a fresh scratch hold for one view of `width` x `height`
+  /// pixels over `points` points in `mode`.
+  static std::size_t bytes_needed(int width, int height, std::size_t points, VisibilityMode mode);
+
+ private:
+  friend detail::ScratchBuffers& detail::buffers(VisibilityScratch& scratch);
+  std::unique_ptr<detail::ScratchBuffers> buffers_;  ///< made by the first call
 };
 
 /// The `visible` mask of compute_visibility(camera, points, settings), equal entry for entry (the

@@ -61,4 +61,12 @@ void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask
   write_file_atomic(path, text);
 }
 
+std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
+  const std::size_t n = mask.size();
+  std::string bytes((n + 7) / 8, '\0');
+  for (std::size_t i = 0; i < n; ++i)
+    if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));
+  return bytes;
+}
+
 }  // namespace pointvis

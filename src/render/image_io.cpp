@@ -1,12 +1,14 @@
-// PNG output and image input through stb. Debian's libstb.so already holds the stb_image and
+// PNG and JPEG output and image input through stb. Debian's libstb.so already holds the stb_image and
 // stb_image_write implementations, so only the declarations are included here (defining
 // STB_*_IMPLEMENTATION as well would duplicate those symbols).
 #include <stb_image.h>
 #include <stb_image_write.h>
 
+#include <cctype>
 #include <climits>
 #include <cstddef>
 #include <cstring>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -29,25 +31,56 @@ struct StbImageFree {
   void operator()(unsigned char* pixels) const { stbi_image_free(pixels); }
 };
 
-}  // namespace
 
-void write_png(const std::string& path, const Image& image) {
+void check_image_to_write(const std::string& path, const Image& image) {
   if (image.width < 1 || image.height < 1)
-    throw_bad_argument("write_png " + path + ": image is " + std::to_string(image.width) + "x" +
+    throw_bad_argument("writing " + path + ": image is " + std::to_string(image.width) + "x" +
                        std::to_string(image.height) + "; expected at least 1x1 pixels");
   if (image.width > kMaxImageSide || image.height > kMaxImageSide)
-    throw_bad_argument("write_png " + path + ": image is " + std::to_string(image.width) + "x" +
+    throw_bad_argument("writing " + path + ": image is " + std::to_string(image.width) + "x" +
                        std::to_string(image.height) + "; expected sides of at most " +
                        std::to_string(kMaxImageSide) + " pixels");
   const std::size_t expected = 3 * static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
   if (image.rgb.size() != expected)
-    throw_bad_argument("write_png " + path + ": image holds " + std::to_string(image.rgb.size()) +
+    throw_bad_argument("writing " + path + ": image holds " + std::to_string(image.rgb.size()) +
                        " bytes; expected " + std::to_string(expected) + " (3 per pixel)");
+}
+
+}  // namespace
+
+ImageFormat image_format_for_path(const std::string& path) {
+  std::string ext = std::filesystem::path(path).extension().string();
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (ext == ".png") return ImageFormat::png;
+  if (ext == ".jpg" || ext == ".jpeg") return ImageFormat::jpeg;
+  throw_bad_argument("'" + path + "': cannot tell the image format from the extension '" + ext +
+                     "'; expected .png, .jpg or .jpeg");
+}
+
+void write_png(const std::string& path, const Image& image) {
+  check_image_to_write(path, image);
   std::vector<std::byte> encoded;
   if (stbi_write_png_to_func(append_to_buffer, &encoded, image.width, image.height, 3, image.rgb.data(),
                              3 * image.width) == 0)
     throw_write_failed(path, "PNG encoding failed");
   write_file_atomic(path, encoded);
+}
+
+void write_jpeg(const std::string& path, const Image& image, int quality) {
+  check_image_to_write(path, image);
+  if (quality < 1 || quality > 100)
+    throw_bad_argument("JPEG quality " + std::to_string(quality) + " is out of range; expected 1 to 100");
+  std::vector<std::byte> encoded;
+  if (stbi_write_jpg_to_func(append_to_buffer, &encoded, image.width, image.height, 3, image.rgb.data(), quality) == 0)
+    throw_write_failed(path, "JPEG encoding failed");
+  write_file_atomic(path, encoded);
+}
+
+void write_image(const std::string& path, const Image& image) {
+  if (image_format_for_path(path) == ImageFormat::jpeg)
+    write_jpeg(path, image);
+  else
+    write_png(path, image);
 }
 
 Image read_image(const std::string& path) {

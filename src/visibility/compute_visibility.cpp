@@ -41,6 +41,13 @@ void check_visibility_inputs(const Camera& camera, const PointsView& points, con
     throw_bad_argument("threads = " + std::to_string(s.threads) + "; expected 0 (all cores) to 1024");
 }
 
+std::vector<std::string> visibility_warnings(const PointsView& points, const VisibilitySettings& s) {
+  std::vector<std::string> warnings;
+  if (s.stages.back_points && !points.has_normals())
+    warnings.push_back("the cloud has no normals: back-point removal (stage 1) skipped");
+  return warnings;
+}
+
 VisibilityResult compute_visibility(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
   check_visibility_inputs(camera, points, s);
   const auto t_start = Clock::now();
@@ -62,12 +69,9 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
   }
 
   auto t = Clock::now();
-  if (s.stages.back_points) {
-    if (points.has_normals())
-      r.stats.back_points = remove_back_points(camera, points.positions, points.normals, r.visible);
-    else
-      r.warnings.push_back("the cloud has no normals: back-point removal (stage 1) skipped");
-  }
+  r.warnings = visibility_warnings(points, s);
+  if (s.stages.back_points && points.has_normals())
+    r.stats.back_points = remove_back_points(camera, points.positions, points.normals, r.visible);
   r.stats.ms_back_points = ms_since(t);
   // Surface mode needs the candidates (in view, not back points) again after stage 2.
   std::vector<std::uint8_t> candidates;

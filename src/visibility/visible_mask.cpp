@@ -16,7 +16,10 @@
 // with ties to the lower index, whatever the order the threads run in, so the result is
 // deterministic. Every rule here is the one compute_visibility applies (the shared pieces live in
 // surface_rule.h, splat_depth.h and camera.h), and the tests compare the two masks entry by entry.
+#include <algorithm>
 #include <atomic>
+#include <memory>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -27,6 +30,7 @@
 
 #include "depth_key.h"
 #include "parallel_for.h"
+#include "scratch.h"
 #include "splat_depth.h"
 #include "surface_rule.h"
 #include "window_extrema.h"
@@ -135,7 +139,7 @@ std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> po
   return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
-void prepare_scratch(VisibilityScratch& s, int width, int height, std::size_t points, bool surface) {
+void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
@@ -163,7 +167,7 @@ struct View {
   const PointsView& points;
   const VisibilitySettings& settings;
   std::span<std::uint8_t> visible;
-  VisibilityScratch& s;
+  detail::ScratchBuffers& s;
   Counters& counts;
   ProjectionMatrix P;
   int w, h;
@@ -648,14 +652,18 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
     check_window_settings(s.window);
     if (surface) check_fill_settings(s.fill);
   }
-  prepare_scratch(scratch, camera.width, camera.height, points.size(), surface);
+  detail::ScratchBuffers& buffers = detail::buffers(scratch);
+  // The invariant (every per-pixel entry empty between calls) holds unless a call threw half-way.
+  if (buffers.in_use) buffers = detail::ScratchBuffers{};
+  buffers.in_use = true;
+  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface);
   Counters counts;
   const double spacing = surface ? spacing_for(s, points.positions) : 0.0;
   View v{camera,
          points,
          s,
          visible,
-         scratch,
+         buffers,
          counts,
          projection_matrix(camera),
          camera.width,
@@ -676,7 +684,37 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
   // 8 bytes of memory traffic per point.
   v.store_points = surface || !v.sweep;
   const int threads = resolved_threads(s.threads);
-  return threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
+  const VisibilityStats stats = threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
+  buffers.in_use = false;
+  return stats;
+}
+
+namespace detail {
+ScratchBuffers& buffers(VisibilityScratch& scratch) {
+  if (!scratch.buffers_) scratch.buffers_ = std::make_unique<ScratchBuffers>();
+  return *scratch.buffers_;
+}
+}  // namespace detail
+
+VisibilityScratch::VisibilityScratch() noexcept = default;
+VisibilityScratch::~VisibilityScratch() = default;
+VisibilityScratch::VisibilityScratch(VisibilityScratch&&) noexcept = default;
+VisibilityScratch& VisibilityScratch::operator=(VisibilityScratch&&) noexcept = default;
+
+std::size_t VisibilityScratch::bytes_held() const {
+  if (!buffers_) return 0;
+  const detail::ScratchBuffers& s = *buffers_;
+  const auto bytes = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
+  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + bytes(s.pixel) + bytes(s.depth) + bytes(s.u) + bytes(s.v);
+}
+
+std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
+  // What prepare_scratch allocates.
+  const bool surface = mode == VisibilityMode::surface;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
+  const std::size_t per_pixel = sizeof(std::uint64_t) + (surface ? sizeof(float) + sizeof(std::uint8_t) : 0);
+  const std::size_t per_point = sizeof(std::uint32_t) + sizeof(float) + (surface ? 2 * sizeof(float) : 0);
+  return pixels * per_pixel + points * per_point;
 }
 
 }  // namespace pointvis

@@ -210,6 +210,54 @@ TEST(CliRender, CameraFileSetsTheImageSize) {
   EXPECT_EQ(image.height, 96);
 }
 
+TEST(CliRender, JpegByExtensionAndOtherExtensionsRefused) {
+  test::TempDir dir;
+  const std::string spot = shell_quote(test::data_path("spot.ply"));
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + spot + " -o " + shell_quote(dir.file("spot.JPG")) + " --size 96x64 -q", &out), 0) << out;
+  const std::string bytes = test::read_text(dir.file("spot.JPG"));
+  ASSERT_GE(bytes.size(), 3u);
+  EXPECT_EQ(static_cast<unsigned char>(bytes[0]), 0xFF);  // JPEG's start-of-image marker, not PNG's
+  EXPECT_EQ(static_cast<unsigned char>(bytes[1]), 0xD8);
+  const Image image = read_image(dir.file("spot.JPG"));
+  EXPECT_EQ(image.width, 96);
+  EXPECT_EQ(image.height, 64);
+  // An extension it cannot write is refused before any work, and nothing is written.
+  EXPECT_EQ(pointvis_cli("render " + spot + " -o " + shell_quote(dir.file("spot.bmp")) + " -q", &out), 2) << out;
+  EXPECT_NE(out.find(".png, .jpg or .jpeg"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir.file("spot.bmp")));
+}
+
+TEST(CliRender, CameraListGivesOneImagePerViewSameAsSingleRuns) {
+  test::TempDir dir;
+  const std::string spot = test::data_path("spot.ply");
+  const Bounds box = bounding_box(read_point_cloud(spot).positions);
+  std::vector<Camera> cams;
+  for (const Vec3d from : {Vec3d{0, 0, 1}, Vec3d{1, 0.3, 0}}) cams.push_back(frame_bounds(box.min, box.max, 80, 60, 40, from));
+  test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
+  std::string out;
+  ASSERT_EQ(pointvis_cli("render " + shell_quote(spot) + " --cameras " + shell_quote(dir.file("cams.json")) + " --out-dir " +
+                             shell_quote(dir.file("out")) + " -q",
+                         &out),
+            0)
+      << out;
+  const json views = json::parse(test::read_text(dir.file("out/views.json")));
+  EXPECT_TRUE(views.at("complete").get<bool>());
+  ASSERT_EQ(views.at("views").size(), 2u);
+  for (std::size_t k = 0; k < cams.size(); ++k) {
+    test::write_text(dir.file("one.json"), camera_to_json(cams[k]));
+    ASSERT_EQ(pointvis_cli("render " + shell_quote(spot) + " --camera " + shell_quote(dir.file("one.json")) + " -o " +
+                               shell_quote(dir.file("one.png")) + " -q",
+                           &out),
+              0)
+        << out;
+    const std::string file = views.at("views").at(k).at("file").get<std::string>();
+    EXPECT_EQ(read_image(dir.file("out/" + file)).rgb, read_image(dir.file("one.png")).rgb) << file;
+  }
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(spot) + " --cameras " + shell_quote(dir.file("cams.json")) + " -q", &out), 2);
+  EXPECT_NE(out.find("--out-dir"), std::string::npos) << out;
+}
+
 // ---- visible ----------------------------------------------------------------------------------
 
 struct VisibleRun {
@@ -278,7 +326,9 @@ TEST(CliVisible, CloudWithoutNormalsGetsEstimatedNormalsUnlessTurnedOff) {
                          &out),
             0)
       << out;
-  EXPECT_NE(out.find("back-point removal (stage 1) skipped"), std::string::npos) << out;
+  // What the user asked for is not warned about (issue 9), nor is it a note about estimating.
+  EXPECT_EQ(out.find("warning"), std::string::npos) << out;
+  EXPECT_EQ(out.find("estimated"), std::string::npos) << out;
   const json raw = json::parse(test::read_text(dir.file("raw.json")));
   EXPECT_EQ(raw.at("stats").at("back_points").get<std::size_t>(), 0u);
 }

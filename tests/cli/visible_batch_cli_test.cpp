@@ -2,6 +2,7 @@
 // writes for the same camera, the view counts that add them up, and the usage errors.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -51,17 +52,11 @@ std::vector<Camera> ring_cameras(const PointCloud& cloud) {
 }
 
 TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
-  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
   test::TempDir dir;
   const std::string model = test::data_path("spot.ply");
   const PointCloud cloud = read_point_cloud(model);
   const std::vector<Camera> cams = ring_cameras(cloud);
-  std::string list = "[";
-  for (std::size_t k = 0; k < cams.size(); ++k) {
-    if (k) list += ",";
-    list += camera_to_json(cams[k]);
-  }
-  test::write_text(dir.file("cams.json"), list + "]");
+  test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
 
   for (const char* mode : {"surface", "pixel"}) {
     SCOPED_TRACE(mode);
@@ -114,7 +109,6 @@ TEST(CliVisibleBatch, EachViewsMaskEqualsTheSingleViewRunAndViewCountsAddUp) {
 }
 
 TEST(CliVisibleBatch, TextMasksColmapCamerasAndAPlyViewCount) {
-  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
   test::TempDir dir;
   const std::string model = test::data_path("spot.ply");
   const PointCloud cloud = read_point_cloud(model);
@@ -151,7 +145,6 @@ TEST(CliVisibleBatch, TextMasksColmapCamerasAndAPlyViewCount) {
 }
 
 TEST(CliVisibleBatch, UsageErrorsNameTheProblem) {
-  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
   test::TempDir dir;
   const std::string model = shell_quote(test::data_path("spot.ply"));
   test::write_text(dir.file("cams.json"), "[]");
@@ -169,6 +162,85 @@ TEST(CliVisibleBatch, UsageErrorsNameTheProblem) {
   EXPECT_NE(log.find("height"), std::string::npos) << log;
   EXPECT_EQ(pointvis_cli("visible " + model + " --colmap " + shell_quote(dir.file("nowhere")) + " --out-dir " + shell_quote(dir.file("o")), &log), 3)
       << log;
+}
+
+std::string write_ring_cameras(const test::TempDir& dir, const PointCloud& cloud) {
+  const std::string path = dir.file("cams.json");
+  test::write_text(path, test::camera_list_json(ring_cameras(cloud)));
+  return path;
+}
+
+TEST(CliVisibleBatch, ViewCountWithoutMaskFolder) {
+  test::TempDir dir;
+  const std::string model = test::data_path("spot.ply");
+  const PointCloud cloud = read_point_cloud(model);
+  const std::string cams = write_ring_cameras(dir, cloud);
+  std::string log;
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams) + " --view-count " +
+                             shell_quote(dir.file("count.txt")) + " --stats " + shell_quote(dir.file("stats.json")),
+                         &log),
+            0)
+      << log;
+  // The summary counts points, so it prints an integer (issue 9: not "321371.00").
+  EXPECT_NE(log.find(" visible per view"), std::string::npos) << log;
+  EXPECT_EQ(log.find(".00 visible per view"), std::string::npos) << log;
+  const std::string counts = test::read_text(dir.file("count.txt"));
+  EXPECT_EQ(static_cast<std::size_t>(std::count(counts.begin(), counts.end(), '\n')), cloud.size());
+  const json stats = json::parse(test::read_text(dir.file("stats.json")));
+  EXPECT_TRUE(stats.at("complete").get<bool>());
+  EXPECT_EQ(stats.at("views_written").get<std::size_t>(), 4u);
+  // Nothing to write at all is a usage error.
+  EXPECT_EQ(pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams), &log), 2);
+  EXPECT_NE(log.find("--out-dir"), std::string::npos) << log;
+}
+
+TEST(CliVisibleBatch, AViewThatCannotBeWrittenIsRecordedAsMissing) {
+  test::TempDir dir;
+  const std::string model = test::data_path("spot.ply");
+  const PointCloud cloud = read_point_cloud(model);
+  const std::string cams = write_ring_cameras(dir, cloud);
+  // A folder where view 2's mask goes: that write fails, the others do not.
+  fs::create_directories(dir.file("out/view_0002.bits"));
+  std::string log;
+  const int code = pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams) + " --out-dir " +
+                                    shell_quote(dir.file("out")) + " --view-count " + shell_quote(dir.file("count.txt")) +
+                                    " --threads 1",
+                                &log);
+  EXPECT_EQ(code, 4) << log;
+  EXPECT_NE(log.find("view_0002.bits"), std::string::npos) << log;
+  EXPECT_NE(log.find("2 of 4 views done, 2 missing"), std::string::npos) << log;
+  const json views = json::parse(test::read_text(dir.file("out/views.json")));
+  EXPECT_FALSE(views.at("complete").get<bool>());
+  EXPECT_EQ(views.at("views_missing"), json::parse("[2, 3]"));
+  EXPECT_EQ(views.at("views").at(2).at("status"), "failed");
+  EXPECT_EQ(views.at("views").at(3).at("status"), "not run");
+  EXPECT_EQ(views.at("failures").at(0).at("view"), 2);
+  EXPECT_TRUE(fs::exists(dir.file("out/view_0000.bits")));
+  EXPECT_TRUE(fs::exists(dir.file("out/view_0001.bits")));
+  EXPECT_FALSE(fs::exists(dir.file("out/view_0003.bits")));
+  // A count over half the views would be a wrong answer: not written.
+  EXPECT_FALSE(fs::exists(dir.file("count.txt")));
+}
+
+TEST(CliVisibleBatch, TheMemoryBudgetRunsFewerViewsAtOnceAndSaysSo) {
+  test::TempDir dir;
+  const std::string model = test::data_path("spot.ply");
+  // Two views of 600 x 600 pixels need about 4.7 MiB each in surface mode: one fits in 5 MiB.
+  const Bounds box = bounding_box(read_point_cloud(model).positions);
+  const std::string cams = dir.file("cams.json");
+  test::write_text(cams, test::camera_list_json({frame_bounds(box.min, box.max, 600, 600),
+                                                  frame_bounds(box.min, box.max, 600, 600, 40, {1, 0, 0})}));
+  std::string log;
+  ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams) + " --out-dir " +
+                             shell_quote(dir.file("out")) + " --threads 4 --memory-budget 5",
+                         &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("warning: the memory budget of 5.0 MiB holds the working memory of 1 view at once"), std::string::npos)
+      << log;
+  EXPECT_NE(log.find("running 1 at a time instead of 2"), std::string::npos) << log;
+  const json views = json::parse(test::read_text(dir.file("out/views.json")));
+  EXPECT_EQ(views.at("settings").at("concurrent_views"), 1);
 }
 
 }  // namespace

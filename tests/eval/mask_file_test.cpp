@@ -41,5 +41,11 @@ TEST(EvalMaskFile, BadLinesNameTheLine) {
   EXPECT_THROW(read_mask_file(dir.file("missing.txt")), Error);
 }
 
+TEST(PackMaskBits, LeastSignificantBitFirst) {
+  EXPECT_EQ(pack_mask_bits(std::vector<std::uint8_t>{}), "");
+  const std::vector<std::uint8_t> mask{1, 0, 0, 0, 0, 0, 0, 1, 0, 1};
+  EXPECT_EQ(pack_mask_bits(mask), std::string("\x81\x02", 2));
+}
+
 }  // namespace
 }  // namespace pointvis

@@ -10,6 +10,7 @@
 #include "pointvis/io.h"
 #include "pointvis/visibility.h"
 #include "scenes.h"
+#include "visibility/scratch.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -25,7 +26,8 @@ Camera look_at(Vec3d eye, Vec3d target, int w, int h, double fov = 40) {
   return make_look_at_camera(la);
 }
 
-void expect_scratch_clean(const VisibilityScratch& s) {
+void expect_scratch_clean(VisibilityScratch& scratch) {
+  const detail::ScratchBuffers& s = detail::buffers(scratch);
   EXPECT_TRUE(std::all_of(s.keys.begin(), s.keys.end(), [](std::uint64_t k) { return k == ~std::uint64_t{0}; }));
   EXPECT_TRUE(std::all_of(s.front.begin(), s.front.end(), [](float d) { return d == std::numeric_limits<float>::infinity(); }));
   EXPECT_TRUE(std::all_of(s.hidden.begin(), s.hidden.end(), [](std::uint8_t h) { return h == 0; }));

@@ -1,0 +1,265 @@
+// Many views of one cloud (pipeline.h, compute_visible_masks): normals, spacing and order once,
+// then the views, several at once, each worker with its own scratch and masks.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <mutex>
+#include <new>
+#include <optional>
+
+#if defined(__unix__)
+#include <unistd.h>
+#endif
+
+#include "pointvis/error.h"
+#include "pointvis/pipeline.h"
+#include "visibility/parallel_for.h"
+#include "visibility/surface_rule.h"
+#include "visibility/window_extrema.h"
+
+namespace pointvis {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+std::string mebibytes(std::uint64_t bytes) {
+  char text[32];
+  const double mib = static_cast<double>(bytes) / (1024.0 * 1024.0);
+  std::snprintf(text, sizeof text, mib < 10 ? "%.1f MiB" : "%.0f MiB", mib);
+  return text;
+}
+
+// What one concurrent view holds besides its scratch: its masks and view counts.
+struct Worker {
+  VisibilityScratch own_scratch;
+  VisibilityScratch* scratch = &own_scratch;
+  std::vector<std::uint8_t> mask;          // in the order the views run in
+  std::vector<std::uint8_t> mask_input;    // in input order (spatial order only)
+  std::vector<std::uint32_t> count;        // in the order the views run in (count_views only)
+  std::atomic<bool> busy{false};
+};
+
+// compute_visibility's working memory per view beyond the fast path's, roughly: the depth
+// buffer, the pixel masks and the per-point result arrays.
+std::uint64_t full_result_bytes(int width, int height, std::size_t points) {
+  const auto pixels = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  return pixels * 24 + static_cast<std::uint64_t>(points) * 8;
+}
+
+void check_inputs(const PointsView& points, std::span<const Camera> cameras, const VisibleMasksSettings& s) {
+  for (std::size_t k = 0; k < cameras.size(); ++k) {
+    try {
+      validate_camera(cameras[k]);
+    } catch (const Error& e) {
+      ErrorLocation where = e.where();
+      where.element = static_cast<std::int64_t>(k);
+      where.element_name = "camera";
+      throw Error(e.kind(), where, e.message());
+    }
+  }
+  if (!cameras.empty()) check_visibility_inputs(cameras[0], points, s.visibility);
+  if (s.visibility.stages.window) {
+    check_window_settings(s.visibility.window);
+    if (s.visibility.mode == VisibilityMode::surface) check_fill_settings(s.visibility.fill);
+  }
+  if (s.full_results && s.order == PointOrder::spatial)
+    throw_bad_argument("full_results hands back compute_visibility's result in input order; it needs "
+                       "PointOrder::input or automatic, not spatial");
+  if (s.max_concurrent_views < 0)
+    throw_bad_argument("max_concurrent_views = " + std::to_string(s.max_concurrent_views) +
+                       "; expected 0 (as many as fit) or a positive count");
+}
+
+}  // namespace
+
+std::uint64_t default_memory_budget() {
+  constexpr std::uint64_t kFallback = std::uint64_t{4} << 30;
+#if defined(_SC_PHYS_PAGES) && defined(_SC_PAGE_SIZE)
+  const long pages = sysconf(_SC_PHYS_PAGES), page = sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page > 0) return static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page) / 2;
+#endif
+  return kFallback;
+}
+
+std::uint64_t visible_masks_bytes_per_view(int width, int height, std::size_t points, VisibilityMode mode,
+                                           bool count_views) {
+  return VisibilityScratch::bytes_needed(width, height, points, mode) + 2 * static_cast<std::uint64_t>(points) +
+         (count_views ? sizeof(std::uint32_t) * static_cast<std::uint64_t>(points) : 0);
+}
+
+std::size_t VisibleMasksResult::views_done() const {
+  return static_cast<std::size_t>(std::count(status.begin(), status.end(), ViewStatus::done));
+}
+
+void VisibleMasksResult::rethrow_if_failed() const {
+  if (first_failure) std::rethrow_exception(first_failure);
+}
+
+VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<const Camera> cameras,
+                                         const VisibleMasksSettings& settings, const VisibleViewCallback& on_view,
+                                         std::span<VisibilityScratch> scratch) {
+  const auto t0 = Clock::now();
+  check_inputs(input, cameras, settings);
+  VisibleMasksResult r;
+  const std::size_t views = cameras.size(), n = input.size();
+  r.status.assign(views, ViewStatus::not_run);
+  r.stats.assign(views, VisibilityStats{});
+  if (views == 0) return r;
+
+  // 1. Normals, once for every view.
+  const VisibilityNormals normals =
+      normals_for_visibility(input.positions, input.normals, settings.estimate_missing_normals, cameras);
+  r.normals_estimated = normals.was_estimated();
+  r.normals_degenerate = normals.degenerate;
+  r.normals_turned = normals.turned;
+  const PointsView points{input.positions, normals.normals, input.colors};
+  VisibilitySettings vs = settings.visibility;
+  // Declining the estimate means skipping back-point removal: asked for, so not warned about.
+  if (!points.has_normals() && !settings.estimate_missing_normals) vs.stages.back_points = false;
+  r.warnings = visibility_warnings(points, vs);
+
+  // 2. The spacing is the cloud's, estimated once in input order (what one view estimates too).
+  if (vs.mode == VisibilityMode::surface) {
+    if (vs.point_spacing == 0) vs.point_spacing = estimate_point_spacing(points.positions);
+    r.point_spacing = vs.point_spacing;
+  }
+
+  // 3. The order: neighbours in space become neighbours in memory, once for all views.
+  const bool spatial = settings.order == PointOrder::spatial ||
+                       (settings.order == PointOrder::automatic && views >= 2 && !settings.full_results);
+  std::vector<std::uint32_t> order;
+  std::vector<Vec3f> sorted_positions, sorted_normals;
+  PointsView run_points{points.positions, points.normals, {}};
+  if (spatial) {
+    order = spatial_order(points.positions);
+    sorted_positions.resize(n);
+    for (std::size_t j = 0; j < n; ++j) sorted_positions[j] = points.positions[order[j]];
+    if (points.has_normals()) {
+      sorted_normals.resize(n);
+      for (std::size_t j = 0; j < n; ++j) sorted_normals[j] = points.normals[order[j]];
+    }
+    run_points = {sorted_positions, sorted_normals, {}};
+  }
+
+  // 4. How many views at once: threads, the caller's limits, then the memory budget.
+  const int threads = resolved_threads(vs.threads);
+  std::size_t concurrent = std::min<std::size_t>(static_cast<std::size_t>(threads), views);
+  if (settings.max_concurrent_views > 0)
+    concurrent = std::min(concurrent, static_cast<std::size_t>(settings.max_concurrent_views));
+  if (!scratch.empty()) concurrent = std::min(concurrent, scratch.size());
+  std::uint64_t per_view = 0;
+  const Camera* largest = &cameras[0];
+  for (const Camera& c : cameras) {
+    std::uint64_t bytes = visible_masks_bytes_per_view(c.width, c.height, n, vs.mode, settings.count_views);
+    if (settings.full_results) bytes += full_result_bytes(c.width, c.height, n);
+    if (bytes > per_view) {
+      per_view = bytes;
+      largest = &c;
+    }
+  }
+  const std::uint64_t budget = settings.memory_budget > 0 ? settings.memory_budget : default_memory_budget();
+  const std::size_t fit = static_cast<std::size_t>(std::max<std::uint64_t>(1, budget / std::max<std::uint64_t>(1, per_view)));
+  if (concurrent > fit) {
+    r.warnings.push_back("the memory budget of " + mebibytes(budget) + " holds the working memory of " +
+                         std::to_string(fit) + " view" + (fit == 1 ? "" : "s") + " at once (" + mebibytes(per_view) +
+                         " each for " + std::to_string(largest->width) + "x" + std::to_string(largest->height) +
+                         " pixels and " + std::to_string(n) + " points); running " + std::to_string(fit) +
+                         " at a time instead of " + std::to_string(concurrent));
+    concurrent = fit;
+  }
+  r.concurrent_views = static_cast<int>(concurrent);
+  r.threads_per_view = concurrent > 1 ? 1 : threads;
+  vs.threads = r.threads_per_view;
+
+  std::vector<std::unique_ptr<Worker>> workers(concurrent);
+  for (std::size_t w = 0; w < concurrent; ++w) {
+    workers[w] = std::make_unique<Worker>();
+    if (!scratch.empty()) workers[w]->scratch = &scratch[w];
+  }
+  r.ms_prepare = ms_since(t0);
+
+  // 5. The views. A failure stops the views not yet started; the ones running finish.
+  std::atomic<bool> stop{false};
+  std::mutex record_mutex;
+  auto run_view = [&](std::size_t k, Worker& w) {
+    if (stop.load()) return;
+    try {
+      const Camera& camera = cameras[k];
+      VisibilityStats stats;
+      std::optional<VisibilityResult> full;
+      std::span<const std::uint8_t> mask_input;
+      if (settings.full_results) {
+        full = compute_visibility(camera, points, vs);
+        stats = full->stats;
+        mask_input = full->visible;
+      } else {
+        w.mask.resize(n);
+        stats = compute_visible_mask(camera, run_points, vs, w.mask, *w.scratch);
+        if (spatial) {
+          w.mask_input.resize(n);
+          for (std::size_t j = 0; j < n; ++j) w.mask_input[order[j]] = w.mask[j];
+          mask_input = w.mask_input;
+        } else {
+          mask_input = w.mask;
+        }
+      }
+      if (on_view) on_view(VisibleView{k, camera, mask_input, stats, full ? &*full : nullptr, points});
+      if (settings.count_views) {
+        const std::span<const std::uint8_t> counted = settings.full_results ? mask_input : std::span<const std::uint8_t>(w.mask);
+        w.count.resize(n, 0);
+        for (std::size_t j = 0; j < n; ++j) w.count[j] += counted[j];
+      }
+      std::lock_guard lock(record_mutex);
+      r.stats[k] = stats;
+      r.status[k] = ViewStatus::done;
+    } catch (...) {
+      stop = true;
+      const std::exception_ptr failure = std::current_exception();
+      std::string message = "unknown failure";
+      try {
+        std::rethrow_exception(failure);
+      } catch (const std::bad_alloc&) {
+        message = "out of memory";
+      } catch (const std::exception& e) {
+        message = e.what();
+      } catch (...) {
+      }
+      std::lock_guard lock(record_mutex);
+      r.status[k] = ViewStatus::failed;
+      r.failures.push_back({k, message});
+      if (!r.first_failure) r.first_failure = failure;
+    }
+  };
+  if (concurrent == 1) {
+    for (std::size_t k = 0; k < views; ++k) run_view(k, *workers[0]);
+  } else {
+    // At most `concurrent` bodies run at once, so a free worker is always there to take.
+    parallel_ranges(views, static_cast<int>(concurrent), 1, [&](std::size_t begin, std::size_t end) {
+      Worker* mine = nullptr;
+      while (!mine)
+        for (auto& w : workers)
+          if (!w->busy.exchange(true)) {
+            mine = w.get();
+            break;
+          }
+      for (std::size_t k = begin; k < end; ++k) run_view(k, *mine);
+      mine->busy = false;
+    });
+  }
+  std::sort(r.failures.begin(), r.failures.end(), [](const ViewFailure& a, const ViewFailure& b) { return a.view < b.view; });
+
+  if (settings.count_views) {
+    r.view_count.assign(n, 0);
+    for (const auto& w : workers) {
+      if (w->count.empty()) continue;
+      for (std::size_t j = 0; j < n; ++j) r.view_count[spatial ? order[j] : j] += w->count[j];
+    }
+  }
+  r.ms_total = ms_since(t0);
+  return r;
+}
+
+}  // namespace pointvis
