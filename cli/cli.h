@@ -12,9 +12,11 @@
 #include <nlohmann/json.hpp>
 
 #include "pointvis/pointvis.h"
+#include "pointvis/report.h"
 
 namespace CLI {
 class App;
+class Validator;
 }
 
 namespace pointvis::cli {
@@ -32,10 +34,6 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Where the default view looks from, towards the bounding-box centre: a side view of a y-up model
-/// (the bundled dragon and Spot are y-up). It looks along whichever horizontal axis, x or z, the box
-/// is thinner in, so an elongated model shows its long side, from a little above and to one side.
-Vec3d default_view_from(const Bounds& box);
 inline constexpr int kDefaultImageSide = 1024;
 /// Upper bound of every point-count option (sample -n, eval -n): 24 bytes a point, about 2.4 GB.
 inline constexpr std::size_t kMaxSampleCount = 100'000'000;
@@ -139,8 +137,13 @@ bool to_int(const std::string& text, int* value);
 struct ImageSize {
   int width = 0, height = 0;
 };
+/// CLI11 check for a number > 0 whose message shows what was typed (CLI::PositiveNumber's shows
+/// the smallest double in full).
+CLI::Validator positive_number();
 /// "WxH", e.g. "1024x768".
 ImageSize parse_size(const std::string& option, const std::string& text);
+/// --size: when `text` is not empty, parse_size into *width and *height; else they stay.
+void apply_size_option(const std::string& text, int* width, int* height);
 /// "x,y,z".
 Vec3d parse_vec3(const std::string& option, const std::string& text);
 /// A finite number.
@@ -171,8 +174,6 @@ std::string lower_extension(const std::string& path);
 nlohmann::json stats_to_json(const VisibilityStats& stats);
 nlohmann::json camera_to_json_value(const Camera& camera);
 nlohmann::json stages_to_json(const Stages& stages);
-std::string gap_mode_name(GapMode mode);
-std::string visibility_mode_name(VisibilityMode mode);
 /// Pretty-printed, written atomically.
 void write_json_file(const std::string& path, const nlohmann::json& value);
 /// Milliseconds with two decimals, for summary lines and pages.

@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <ostream>
 
+#include <CLI/CLI.hpp>
+
 #include "cli.h"
 #include "progress.h"
 
@@ -67,6 +69,13 @@ ImageSize parse_size(const std::string& option, const std::string& text) {
   return s;
 }
 
+void apply_size_option(const std::string& text, int* width, int* height) {
+  if (text.empty()) return;
+  const ImageSize size = parse_size("--size", text);
+  *width = size.width;
+  *height = size.height;
+}
+
 Vec3d parse_vec3(const std::string& option, const std::string& text) {
   auto parts = split(text, ',');
   Vec3d v;
@@ -105,10 +114,16 @@ Stages parse_stages(const std::string& option, const std::string& text) {
   return stages;
 }
 
-Vec3d default_view_from(const Bounds& box) {
-  double along_x = static_cast<double>(box.max.x) - box.min.x;
-  double along_z = static_cast<double>(box.max.z) - box.min.z;
-  return along_z <= along_x ? Vec3d{0.4, 0.3, 1.0} : Vec3d{1.0, 0.3, 0.4};
+// A number > 0, with a message that prints what was typed (CLI's PositiveNumber prints the smallest
+/// double in full).
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value = 0;
+        if (!to_double(text, &value) || !(value > 0)) return "expected a positive number; got '" + text + "'";
+        return {};
+      },
+      "POSITIVE");
 }
 
 Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allow_framing) {
@@ -122,11 +137,7 @@ Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allo
   LookAt look_at;
   look_at.width = look_at.height = kDefaultImageSide;
   look_at.fov_y_deg = kDefaultFovDeg;
-  if (!o.size.empty()) {
-    auto s = parse_size("--size", o.size);
-    look_at.width = s.width;
-    look_at.height = s.height;
-  }
+  apply_size_option(o.size, &look_at.width, &look_at.height);
   if (!o.fov.empty()) look_at.fov_y_deg = parse_number("--fov", o.fov);
   if (!o.up.empty()) look_at.up = parse_vec3("--up", o.up);
   if (o.eye.empty() && !o.target.empty()) throw UsageError("--target needs --eye (where the camera stands)");
@@ -160,45 +171,11 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-nlohmann::json stats_to_json(const VisibilityStats& s) {
-  return {{"points_in", s.points_in},
-          {"outside_view", s.outside_view},
-          {"back_points", s.back_points},
-          {"depth_hidden", s.depth_hidden},
-          {"window_hidden", s.window_hidden},
-          {"filled", s.filled},
-          {"surface_added", s.surface_added},
-          {"visible", s.visible},
-          {"ms_back_points", s.ms_back_points},
-          {"ms_depth", s.ms_depth},
-          {"ms_window", s.ms_window},
-          {"ms_fill", s.ms_fill},
-          {"ms_surface", s.ms_surface},
-          {"ms_total", s.ms_total}};
-}
+nlohmann::json stats_to_json(const VisibilityStats& s) { return nlohmann::json::parse(visibility_stats_json(s)); }
 
 nlohmann::json camera_to_json_value(const Camera& camera) { return nlohmann::json::parse(camera_to_json(camera)); }
 
-nlohmann::json stages_to_json(const Stages& stages) {
-  auto list = nlohmann::json::array();
-  if (stages.back_points) list.push_back("back_points");
-  if (stages.depth) list.push_back("depth");
-  if (stages.window) list.push_back("window");
-  return list;
-}
-
-std::string gap_mode_name(GapMode mode) {
-  switch (mode) {
-    case GapMode::hide: return "hide";
-    case GapMode::fill: return "fill";
-    case GapMode::mark: return "mark";
-  }
-  return "?";
-}
-
-std::string visibility_mode_name(VisibilityMode mode) {
-  return mode == VisibilityMode::pixel ? "pixel" : "surface";
-}
+nlohmann::json stages_to_json(const Stages& stages) { return stage_names(stages); }
 
 void write_json_file(const std::string& path, const nlohmann::json& value) {
   write_file_atomic(path, value.dump(2) + "\n");

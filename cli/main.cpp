@@ -24,18 +24,6 @@ const char* const kExitCodesFooter =
     "3 input error (unreadable or malformed file, bad camera JSON); 4 output error (cannot write);\n"
     "1 anything else. Errors print one line: \"pointvis: error: ...\".\n";
 
-/// A number > 0, with a message that prints what was typed (CLI's PositiveNumber prints the smallest
-/// double in full).
-CLI::Validator positive_number() {
-  return CLI::Validator(
-      [](std::string& text) -> std::string {
-        double value = 0;
-        if (!to_double(text, &value) || !(value > 0)) return "expected a positive number; got '" + text + "'";
-        return {};
-      },
-      "POSITIVE");
-}
-
 const std::map<std::string, GapMode> kGapModes{{"hide", GapMode::hide}, {"fill", GapMode::fill}, {"mark", GapMode::mark}};
 const std::map<std::string, VisibilityMode> kVisibilityModes{{"pixel", VisibilityMode::pixel},
                                                              {"surface", VisibilityMode::surface}};

@@ -11,7 +11,6 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
 #include <span>
 #include <string>
 #include <utility>
@@ -331,7 +330,7 @@ pointvis::Image image_from_array(const py::handle& obj, const std::string& name)
 }
 
 pointvis::ColorizeSettings colorize_settings(int margin, double k, double border, std::array<int, 3> unseen_color,
-                                             bool flag_unseen, int threads) {
+                                             bool flag_unseen, int threads, bool estimate_normals) {
   if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
   for (int v : unseen_color)
     if (v < 0 || v > 255) throw py::value_error("unseen_color: expected three integers in [0, 255], got " + std::to_string(v));
@@ -343,29 +342,8 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
   s.unseen_color = {static_cast<std::uint8_t>(unseen_color[0]), static_cast<std::uint8_t>(unseen_color[1]),
                     static_cast<std::uint8_t>(unseen_color[2])};
   s.flag_unseen = flag_unseen;
+  s.estimate_missing_normals = estimate_normals;
   return s;
-}
-
-// The cloud colorize() gets. Given normals are used as they are (back-point removal on, as the
-// library's contract says for oriented normals). normals=None with `estimate`: estimate_normals
-// with its defaults, each connected piece then turned to face what the cameras see
-// (orient_pieces_toward_views), as the CLI's colorize does, so back-point removal keeps the far
-// side of an object from taking its near side's colours. The point spacing is estimated once for
-// all views instead of once per view (same value). Called without the GIL; `storage` owns
-// estimated normals.
-pointvis::PointsView colorize_view(std::span<const Vec3f> positions, std::span<const Vec3f> given, bool given_none,
-                                   std::span<const Rgb8> colors, bool estimate, pointvis::ColorizeSettings& settings,
-                                   std::vector<Vec3f>& storage, std::span<const pointvis::Camera> cameras) {
-  std::span<const Vec3f> normals = given;
-  if (given_none && estimate && !positions.empty()) {
-    pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
-    pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, cameras);
-    storage = std::move(e.normals);
-    normals = storage;
-  }
-  if (settings.visibility.point_spacing == 0 && positions.size() > 1)
-    settings.visibility.point_spacing = pointvis::estimate_point_spacing(positions);
-  return {positions, normals, colors};
 }
 
 py::dict view_stats(const pointvis::ColorizeViewStats& s) {
@@ -401,7 +379,8 @@ py::dict colorize(const py::object& points, const py::list& cameras, const py::l
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
   const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
-  pointvis::ColorizeSettings settings = colorize_settings(margin, k, border, unseen_color, flag_unseen, threads);
+  const pointvis::ColorizeSettings settings =
+      colorize_settings(margin, k, border, unseen_color, flag_unseen, threads, estimate_normals);
   if (cameras.size() != images.size())
     throw py::value_error("cameras and images: expected one image per camera, got " + std::to_string(cameras.size()) +
                           " cameras and " + std::to_string(images.size()) + " images");
@@ -424,98 +403,43 @@ py::dict colorize(const py::object& points, const py::list& cameras, const py::l
                             std::to_string(cam.width) + "x" + std::to_string(cam.height) + "), got " +
                             shape_text(py::array::ensure(images[i])));
   }
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const std::span<const Rgb8> rgb = as_rgb8(c);
-  const bool given_none = normals.is_none();
   pointvis::ColorizeResult result;
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view =
-        colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated, cams);
-    result = pointvis::colorize(view, cams, imgs, settings);
+    result = pointvis::colorize({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, cams, imgs, settings);
   }
   py::list per_view;
   for (const auto& s : result.per_view) per_view.append(view_stats(s));
   return colorize_result(std::move(result), per_view);
 }
 
-// The CLI's `colorize` without the file at either end: the model and the photos are read the way
-// cli/colorize_command.cpp reads them (photo = images_dir / NAME, one at a time; a missing photo is
-// an error unless skip_missing, which skips it with a warning; a photo of another size than its
-// camera is an error), each view added with add_view_colors, then finish_colors.
-struct ViewRecord {
-  std::string name;
-  int image_id = 0;
-  bool skipped = false;
-  pointvis::ColorizeViewStats stats;
-};
-
+// The CLI's `colorize` without the file at either end: one colorize_colmap call.
 py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir, const std::string& images_dir,
                          const py::object& normals, const py::object& colors, bool estimate_normals, int margin,
                          double k, double border, std::array<int, 3> unseen_color, bool flag_unseen, bool skip_missing,
-                         int threads) {
-  namespace fs = std::filesystem;
+                         int threads, bool allow_outside_folder) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
   const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
-  pointvis::ColorizeSettings settings = colorize_settings(margin, k, border, unseen_color, flag_unseen, threads);
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const std::span<const Rgb8> rgb = as_rgb8(c);
-  const bool given_none = normals.is_none();
-  pointvis::ColorizeResult result;
-  std::vector<ViewRecord> records;
-  std::vector<std::string> warnings;
+  const pointvis::ColorizeSettings settings =
+      colorize_settings(margin, k, border, unseen_color, flag_unseen, threads, estimate_normals);
+  pointvis::ColmapPhotoSettings photos;
+  photos.skip_missing = skip_missing;
+  photos.allow_outside_folder = allow_outside_folder;
+  pointvis::ColmapColorizeResult result;
   {
     py::gil_scoped_release unlocked;
-    std::error_code ec;
-    if (!fs::is_directory(images_dir, ec))
-      pointvis::throw_bad_input(pointvis::in_file(images_dir),
-                                "not a folder; expected the folder holding the photos named in images.txt");
-    const pointvis::ColmapModel model = pointvis::read_colmap_text(colmap_dir);
-    if (model.images.empty())
-      pointvis::throw_bad_input(pointvis::in_file((fs::path(model.directory) / "images.txt").string()),
-                                "lists no images; expected at least one registered image");
-    std::vector<Vec3f> estimated;
-    std::vector<pointvis::Camera> model_cameras;
-    for (const pointvis::ColmapImage& entry : model.images) model_cameras.push_back(entry.camera);
-    const pointvis::PointsView view =
-        colorize_view(positions, given, given_none, rgb, estimate_normals, settings, estimated, model_cameras);
-    pointvis::ColorAccumulator acc = pointvis::make_color_accumulator(positions.size());
-    for (std::size_t v = 0; v < model.images.size(); ++v) {
-      const pointvis::ColmapImage& entry = model.images[v];
-      ViewRecord& record = records.emplace_back();
-      record.name = entry.name;
-      record.image_id = entry.image_id;
-      const std::string path = (fs::path(images_dir) / entry.name).string();
-      if (skip_missing && !fs::is_regular_file(path, ec)) {
-        warnings.push_back("skipped image " + std::to_string(entry.image_id) + ": " + path + " does not exist");
-        record.skipped = true;
-        continue;
-      }
-      const pointvis::Image image = pointvis::read_image(path);
-      if (image.width != entry.camera.width || image.height != entry.camera.height)
-        pointvis::throw_bad_input(pointvis::in_file(path),
-                                  "is " + std::to_string(image.width) + "x" + std::to_string(image.height) +
-                                      " pixels; expected " + std::to_string(entry.camera.width) + "x" +
-                                      std::to_string(entry.camera.height) + " as camera " +
-                                      std::to_string(entry.camera_id) +
-                                      " of the COLMAP model says (photos resized after the reconstruction?)");
-      record.stats = pointvis::add_view_colors(acc, view, entry.camera, image, settings, v);
-    }
-    result = pointvis::finish_colors(acc, view, settings);
+    result = pointvis::colorize_colmap({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, colmap_dir, images_dir, settings, photos);
   }
   py::list per_view;
-  for (const auto& r : records) {
-    py::dict d = view_stats(r.stats);
-    d["name"] = r.name;
-    d["image_id"] = r.image_id;
-    d["skipped"] = r.skipped;
+  for (std::size_t v = 0; v < result.images.size(); ++v) {
+    py::dict d = view_stats(result.colors.per_view[v]);
+    d["name"] = result.images[v].name;
+    d["image_id"] = result.images[v].image_id;
+    d["skipped"] = result.colors.per_view[v].skipped;
     per_view.append(d);
   }
-  for (auto& w : result.warnings) warnings.push_back(std::move(w));
-  result.warnings = std::move(warnings);
-  return colorize_result(std::move(result), per_view);
+  return colorize_result(std::move(result.colors), per_view);
 }
 
 void write_cloud(const std::string& path, const py::object& points, const py::object& normals, const py::object& colors) {
@@ -639,10 +563,11 @@ PYBIND11_MODULE(pointvis, m) {
         py::arg("normals") = py::none(), py::arg("colors") = py::none(), py::arg("estimate_normals") = true,
         py::arg("margin") = 2, py::arg("k") = 20.0, py::arg("border") = 1.0,
         py::arg("unseen_color") = std::array<int, 3>{255, 0, 255}, py::arg("flag_unseen") = false,
-        py::arg("skip_missing") = false, py::arg("threads") = 0,
+        py::arg("skip_missing") = false, py::arg("threads") = 0, py::arg("allow_outside_folder") = false,
         "colorize() with the cameras of a COLMAP text model and the photos images_dir/NAME, read one at a "
         "time, as `pointvis colorize` does (a missing photo is an error unless skip_missing; a photo of "
-        "another size than its camera is an error). Same dict; per_view also has name, image_id, skipped.");
+        "another size than its camera is an error; an image name leading outside images_dir is refused unless "
+        "allow_outside_folder). Same dict; per_view also has name, image_id, skipped.");
   m.def("write", &write_cloud, py::arg("path"), py::arg("points"), py::arg("normals") = py::none(),
         py::arg("colors") = py::none(),
         "Writes a point cloud by extension (write_point_cloud: .ply binary, .xyz/.txt text), atomically "

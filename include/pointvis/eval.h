@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <span>
 #include <string>
@@ -149,10 +150,10 @@ struct ErrorImageSettings {
 
 /// Three layers, each drawn with draw_points:
 /// 1. true positives, shaded from their normals (flat without normals), with the depth test;
-/// 2. false negatives in flat blue (depth-tested among themselves), shown only in pixels that no
-///    true positive covers: blue marks where the operator leaves the visible surface empty. (A
-///    miss in a pixel that already shows a found point, as one point per pixel must miss, would
-///    otherwise win or lose that pixel by a depth difference far below the point spacing.)
+/// 2. false negatives in flat blue (depth-tested among themselves) over the true positives, so that
+///    every miss shows, also the one in a pixel that holds a found point (as one point per pixel
+///    must miss): a miss is truly visible, so no visible surface lies in front of it, and deciding
+///    such a pixel by depth would turn on differences far below the point spacing;
 /// 3. false positives in flat red *without* a depth test, on top of everything: they are truly
 ///    hidden, so a depth test would hide exactly the errors the picture is for.
 /// Throws as draw_points does, and Error(bad_argument) for masks of the wrong length.
@@ -194,6 +195,135 @@ struct NamedOperator {
 ///   "paper-cull-depth" pixel mode, stages 1-2 only: one point per pixel after back-point removal,
 ///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon).
 std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSettings{}.k);
+
+// ---- The evaluation (`pointvis eval`) -------------------------------------------------------------
+
+inline constexpr int kMaxEvalViews = 1000;                  ///< sphere views, close-ups: each at most this
+inline constexpr std::size_t kMaxEvalPoints = 100'000'000;  ///< sampled points at most (about 2.4 GB)
+
+/// An operator given by its masks (another program's answers on the same points and cameras).
+struct ExternalOperator {
+  std::string name;     ///< letters, digits, '-', '_', '.'; unique among the operators
+  std::string pattern;  ///< mask file per view (read_mask_file); "{view}" is replaced by the view index
+};
+
+/// What run_eval evaluates, on which views, and what it writes.
+struct EvalSettings {
+  /// Exactly one of: a triangle mesh (points sampled on it or its vertices, truth by ray casting),
+  /// or a PLY whose 'visible' vertex property holds the truth for its one camera (`camera_files`).
+  std::string mesh;
+  std::string labels;
+  /// Mesh: `points` samples over the surface area (SampleSettings, face normals) with `seed`, or
+  /// the mesh's vertices; in [1, kMaxEvalPoints].
+  std::size_t points = 100000;
+  bool vertices = false;
+  std::uint64_t seed = 1;
+  /// Mesh: Gaussian position noise, sigma per coordinate as a fraction of the bounding-box
+  /// diagonal (the truth stays that of the exact points), >= 0; and a cloud one half of which is 10
+  /// times denser than the other (nonuniform_subset, keeping 1 in 10 points with x above the centre).
+  double noise = 0;
+  bool nonuniform = false;
+  /// Mesh: the operators see the points without normals.
+  bool remove_normals = false;
+  /// The ray casting's tolerance (its `threads` is replaced by `threads` below).
+  GroundTruthSettings truth;
+  /// Worker threads of the ray casting and of the operators: 0 = all cores.
+  int threads = 0;
+  /// Views: every camera of these files first (each one camera or a list), then `sphere_views`
+  /// sphere_views() and `close_ups` close_up_views() of `width` x `height` pixels and `fov_y_deg`
+  /// around the points' bounding box (mesh only; each count in [0, kMaxEvalViews]).
+  std::vector<std::string> camera_files;
+  int sphere_views = 6;
+  int close_ups = 2;
+  int width = 1024, height = 1024;
+  double fov_y_deg = 40;
+  /// standard_operators(paper_k), then these.
+  double paper_k = 20;
+  std::vector<ExternalOperator> external;
+  /// Folder for points.ply, cameras.json, eval.json, eval.md and index.html (written last, so a
+  /// page that exists refers to images that exist); empty: nothing is written.
+  std::string output_dir;
+  /// With output_dir: error images per view and operator; their point size in pixels (0: the point
+  /// spacing seen from the camera, per view, in [1, 16]); labels_V.ply and camera_V.json per view.
+  bool images = true;
+  int image_splat = 0;
+  bool write_labels = false;
+};
+
+/// Where an operator of the report comes from.
+struct EvalOperatorInfo {
+  std::string name;
+  std::string kind;  ///< "pixel", "surface" or "external"
+  VisibilitySettings settings;           ///< library operators
+  bool estimates_missing_normals = false;
+  std::string masks;                     ///< external: the file pattern
+};
+
+struct EvalOperatorResult {
+  VisibilityScores scores;
+  PixelScores pixels;
+  double ms = -1;     ///< the operator's own time for the view; -1 for external masks
+  std::string image;  ///< error image file in the output folder; empty when none was written
+};
+
+struct EvalView {
+  Camera camera;
+  std::string kind;    ///< "camera", "sphere", "close-up"
+  std::string source;  ///< the camera file, for kind "camera"
+  std::size_t in_view = 0, truly_visible = 0;
+  double density = 0, recall_ceiling = 1, ms_ground_truth = 0;
+  int image_splat = 1;                        ///< error-image point size, pixels
+  std::vector<EvalOperatorResult> operators;  ///< in the order of EvalReport::operators
+};
+
+/// What was evaluated, as eval.json's top-level keys say it.
+struct EvalInput {
+  std::string mesh, labels;     ///< one of them
+  std::size_t points = 0;
+  bool vertices = false;
+  std::size_t count = 0;        ///< sampled points (0 with vertices)
+  std::uint64_t seed = 1;
+  double noise = 0;
+  bool nonuniform = false;
+  bool normals = true;          ///< the operators saw normals
+  double relative_tolerance = 0, tolerance = 0, diagonal = 0;  ///< mesh: the truth's tolerance
+};
+
+struct EvalReport {
+  std::string title;        ///< what was evaluated (the mesh or labels file)
+  std::string description;  ///< points, views, truth, in sentences
+  EvalInput input;
+  std::vector<EvalOperatorInfo> operators;
+  std::vector<EvalView> views;
+  std::vector<std::string> warnings;
+  double ms_normal_estimate = -1;  ///< normals estimated once for the operators that do; -1: none
+  ErrorImageSettings image_colours;
+  bool images = false;             ///< error images were written
+};
+
+/// One operator's scores averaged over the views (min_f1: the least F1 of any view; ms over the
+/// views it was timed in, `timed` false for external masks).
+struct OperatorMeans {
+  double precision = 0, recall = 0, f1 = 0, accuracy = 0, pixel_precision = 0, pixel_recall = 0, ms = 0;
+  double min_f1 = 1;
+  bool timed = false;
+};
+OperatorMeans operator_means(const EvalReport& report, std::size_t op);
+double mean_density(const EvalReport& report);
+double mean_recall_ceiling(const EvalReport& report);
+
+/// Called once per view after it was scored, in view order.
+using EvalViewCallback = std::function<void(const EvalReport& report, std::size_t view)>;
+
+/// The evaluation: the points (sampled, noised, thinned as the settings say), the views, the truth
+/// per view (ray cast, or the labels), every operator's masks through compute_visible_masks (the
+/// library operators' normals estimated once for those that estimate them) and the external ones
+/// read, their scores, error images, and (with output_dir) the files listed in EvalSettings.
+/// Throws Error(bad_argument) for settings out of range or contradictory (both or neither of mesh
+/// and labels, labels with other than one camera, a repeated or badly named external operator, a
+/// pattern without {view} for several views, write_labels without output_dir), Error(bad_input)
+/// for unreadable inputs or masks of the wrong length (naming the file), Error(write_failed).
+EvalReport run_eval(const EvalSettings& settings, const EvalViewCallback& on_view = {});
 
 // ---- Mask files ---------------------------------------------------------------------------------
 

@@ -12,6 +12,7 @@
 #include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
+#include "pointvis/report.h"
 #include "pointvis/scan_io.h"
 #include "pointvis/sample.h"
 #include "pointvis/vec.h"

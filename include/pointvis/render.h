@@ -87,6 +87,62 @@ Image render_points(const Camera& camera, const PointsView& points,
 Image render_visibility(const Camera& camera, const PointsView& points, const VisibilityResult& result, GapMode gaps,
                         const RenderSettings& settings);
 
+// ---- The paper's figure sequence (`pointvis figures`) --------------------------------------------
+
+/// Where a default view looks from, towards the bounding-box centre: a side view of a y-up model
+/// (the bundled dragon and Spot are y-up). It looks along whichever horizontal axis, x or z, the box
+/// is thinner in, so an elongated model shows its long side, from a little above and to one side.
+Vec3d default_view_from(const Bounds& box);
+
+struct FiguresSettings {
+  int width = 1024, height = 1024;  ///< image size, [1, kMaxImageSide]
+  double fov_y_deg = 40;
+  double k = 20;                    ///< the window filter's k
+  /// Image pixels per visibility pixel, [1, 16]; 0: the median point spacing seen from the camera,
+  /// rounded (about one point per visibility pixel, as the paper's rules assume).
+  int pixel_scale = 0;
+  std::string generator = "pointvis";  ///< named on the page ("pointvis 0.1.0")
+};
+
+/// One picture of the sequence.
+struct PaperFigure {
+  int number = 0;        ///< the paper's figure number: 1, 4, 6, 7, 8
+  std::string title;     ///< short, for alt text
+  std::string caption;   ///< what it shows
+  Stages stages;
+  GapMode gaps = GapMode::hide;
+  bool depth_test = true;
+  std::string file;      ///< PNG in the output folder
+  VisibilityStats stats;
+};
+
+struct PaperFiguresModel {
+  std::string name;   ///< from the input's file name: letters, digits, '-', '_', '.'; unique
+  std::string input;
+  std::size_t points = 0;
+  int pixel_scale = 1, splat_size = 1;
+  Camera visibility_camera, image_camera;
+  std::vector<PaperFigure> figures;
+  std::vector<std::string> warnings;
+};
+
+struct PaperFiguresReport {
+  FiguresSettings settings;
+  std::vector<PaperFiguresModel> models;
+  bool complete = true;  ///< false: `error` ended the run after the models listed
+  std::string error;
+};
+
+/// For each cloud (inputs[i] names clouds[i]): Figures 1, 4, 6, 7 and 8 of the paper (back points
+/// only without a depth test; + view-point visibility; window-hidden points marked; removed;
+/// filled), each a PNG `NAME_figN.png` in `output_dir`, drawn from default_view_from, with
+/// visibility computed at 1/pixel_scale of the image size and each point drawn over its block;
+/// then stats.json, then index.html (last, so a page that exists refers to images that exist).
+/// When a model fails, stats.json records the models done and the error, no index.html is written,
+/// and the error is rethrown. Throws Error(bad_argument) for bad settings or an empty cloud.
+PaperFiguresReport write_paper_figures(std::span<const std::string> inputs, std::span<const PointCloud> clouds,
+                                       const FiguresSettings& settings, const std::string& output_dir);
+
 /// The shading rule above for one point; `to_eye` and `normal` need not be unit.
 Rgb8 shade(Rgb8 base, Vec3d normal, Vec3d to_eye, Vec3d to_light, const Material& material,
            double intensity);

@@ -14,6 +14,7 @@
 #include <utility>
 #include <vector>
 
+#include "colorize_checks.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
 
@@ -38,7 +39,9 @@ const std::array<double, 256>& linear_table() {
   return table;
 }
 
-void check_settings(const ColorizeSettings& s) {
+}  // namespace
+
+void check_colorize_settings(const ColorizeSettings& s) {
   if (s.occlusion_margin_px < 0 || s.occlusion_margin_px > kMaxOcclusionMargin)
     throw_bad_argument("occlusion_margin_px = " + std::to_string(s.occlusion_margin_px) +
                        " is out of range; expected 0 to " + std::to_string(kMaxOcclusionMargin) + " pixels");
@@ -46,6 +49,8 @@ void check_settings(const ColorizeSettings& s) {
     throw_bad_argument("border_px = " + std::to_string(s.border_px) +
                        " is out of range; expected a finite number of pixels >= 0.5 (the bilinear footprint)");
 }
+
+namespace {
 
 void check_image(const Image& image, const Camera& camera, size_t view_index) {
   const size_t pixels = static_cast<size_t>(std::max(image.width, 0)) * static_cast<size_t>(std::max(image.height, 0));
@@ -119,25 +124,38 @@ ColorAccumulator make_color_accumulator(size_t point_count) {
   return a;
 }
 
-ColorizeViewStats add_view_colors(ColorAccumulator& acc, const PointsView& cloud, const Camera& camera,
-                                  const Image& image, const ColorizeSettings& settings, size_t view_index) {
+namespace {
+
+// Stage 2's depth buffer over the points in view that are not back points: what
+// compute_visibility builds, and what the occlusion-edge test reads.
+DepthBuffer candidate_depth_buffer(const Camera& camera, const PointsView& cloud, const VisibilitySettings& s) {
+  std::vector<std::uint8_t> candidates(cloud.size(), 1);
+  if (s.stages.back_points && cloud.has_normals()) remove_back_points(camera, cloud.positions, cloud.normals, candidates);
+  return build_depth_buffer(camera, cloud.positions, candidates);
+}
+
+}  // namespace
+
+ColorizeViewStats add_visible_view_colors(ColorAccumulator& acc, const PointsView& cloud, const Camera& camera,
+                                          const Image& image, std::span<const std::uint8_t> visible,
+                                          const ColorizeSettings& settings, size_t view_index) {
   const auto t0 = std::chrono::steady_clock::now();
-  check_settings(settings);
+  check_colorize_settings(settings);
   validate_camera(camera);
   check_image(image, camera, view_index);
   const size_t n = cloud.size();
   if (acc.weight.size() != n || acc.linear_rgb.size() != 3 * n || acc.views.size() != n)
     throw_bad_argument("colour accumulator holds " + std::to_string(acc.weight.size()) + " points; expected the cloud's " +
                        std::to_string(n) + " (use make_color_accumulator)");
+  if (visible.size() != n)
+    throw_bad_argument("view " + std::to_string(view_index) + ": a visible mask of " + std::to_string(visible.size()) +
+                       " entries for " + std::to_string(n) + " points");
   validate_point_cloud(cloud, "cloud");
 
-  const VisibilityResult vis = compute_visibility(camera, cloud, settings.visibility);
-  for (const auto& w : vis.warnings)
-    if (std::find(acc.warnings.begin(), acc.warnings.end(), w) == acc.warnings.end()) acc.warnings.push_back(w);
-
-  const bool edge_test = settings.occlusion_margin_px > 0 && !vis.depth.depth.empty();
+  const bool edge_test = settings.occlusion_margin_px > 0 && settings.visibility.stages.depth;
   const std::vector<float> nearest_around =
-      edge_test ? window_min_depth(vis.depth, settings.occlusion_margin_px) : std::vector<float>{};
+      edge_test ? window_min_depth(candidate_depth_buffer(camera, cloud, settings.visibility), settings.occlusion_margin_px)
+                : std::vector<float>{};
   const double inv_k = 1.0 / settings.visibility.window.k;
 
   const ProjectionMatrix P = projection_matrix(camera);
@@ -149,7 +167,7 @@ ColorizeViewStats add_view_colors(ColorAccumulator& acc, const PointsView& cloud
 
   ColorizeViewStats stats;
   for (size_t i = 0; i < n; ++i) {
-    if (!vis.visible[i]) continue;
+    if (!visible[i]) continue;
     ++stats.visible;
     const Vec3f p = cloud.positions[i];
     float u = 0, v = 0, z = 0;
@@ -182,6 +200,19 @@ ColorizeViewStats add_view_colors(ColorAccumulator& acc, const PointsView& cloud
     if (acc.views[i] < std::numeric_limits<std::uint16_t>::max()) ++acc.views[i];
     ++stats.coloured;
   }
+  stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  return stats;
+}
+
+ColorizeViewStats add_view_colors(ColorAccumulator& acc, const PointsView& cloud, const Camera& camera,
+                                  const Image& image, const ColorizeSettings& settings, size_t view_index) {
+  const auto t0 = std::chrono::steady_clock::now();
+  check_colorize_settings(settings);
+  check_image(image, camera, view_index);
+  const VisibilityResult vis = compute_visibility(camera, cloud, settings.visibility);
+  for (const auto& w : vis.warnings)
+    if (std::find(acc.warnings.begin(), acc.warnings.end(), w) == acc.warnings.end()) acc.warnings.push_back(w);
+  ColorizeViewStats stats = add_visible_view_colors(acc, cloud, camera, image, vis.visible, settings, view_index);
   stats.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return stats;
 }
@@ -219,18 +250,9 @@ ColorizeResult colorize(const PointsView& cloud, std::span<const Camera> cameras
   if (cameras.size() != images.size())
     throw_bad_argument(std::to_string(cameras.size()) + " cameras and " + std::to_string(images.size()) +
                        " images; expected one image per camera");
-  check_settings(settings);
-  validate_point_cloud(cloud, "cloud");
-  ColorAccumulator acc = make_color_accumulator(cloud.size());
-  std::vector<ColorizeViewStats> per_view;
-  per_view.reserve(cameras.size());
-  for (size_t v = 0; v < cameras.size(); ++v) {
-    per_view.push_back(add_view_colors(acc, cloud, cameras[v], images[v], settings, v));
-    if (progress) progress(v, cameras.size(), per_view.back());
-  }
-  ColorizeResult r = finish_colors(acc, cloud, settings);
-  r.per_view = std::move(per_view);
-  return r;
+  for (size_t v = 0; v < cameras.size(); ++v) check_image(images[v], cameras[v], v);
+  return colorize_views(
+      cloud, cameras, [&](std::size_t view, Image&, std::string&) { return &images[view]; }, settings, progress);
 }
 
 }  // namespace pointvis

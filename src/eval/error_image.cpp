@@ -42,8 +42,11 @@ Image error_image(const Camera& camera, const PointsView& points, std::span<cons
   render.material.base_color = settings.false_negative;
   Framebuffer missed = make_framebuffer(camera, settings.background);
   draw_points(missed, camera, uncoloured, false_negative, render);
+  // Over the found points whatever their depth: a miss is truly visible, so nothing visible lies in
+  // front of it by more than the truth's tolerance, and a one-point-per-pixel operator's misses sit
+  // in the pixels of the points it found (issue 9: 2,477 misses must not show as 30 blue pixels).
   for (std::size_t pixel = 0; pixel < found.depth.size(); ++pixel)
-    if (std::isinf(found.depth[pixel]) && !std::isinf(missed.depth[pixel]))
+    if (!std::isinf(missed.depth[pixel]))
       for (std::size_t c = 0; c < 3; ++c) found.color.rgb[3 * pixel + c] = missed.color.rgb[3 * pixel + c];
 
   render.material.base_color = settings.false_positive;

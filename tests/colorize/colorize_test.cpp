@@ -373,13 +373,9 @@ TEST_F(ColorizeClosedLoop, EveryViewContributes) {
 }
 
 TEST_F(ColorizeClosedLoop, CommandLineGivesTheLibraryResult) {
-  if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";
+  ASSERT_FALSE(test::cli_path().empty()) << "the pointvis binary is not built";
   const std::string cli = shell_quote(test::cli_path());
   std::string output;
-  // Skipped (not failed) until cli/main.cpp registers the subcommand (register_colorize_command).
-  test::run_command(cli + " --help", &output);
-  if (output.find("colorize") == std::string::npos)
-    GTEST_SKIP() << "the colorize subcommand is not registered in cli/main.cpp";
   const ClosedLoop& L = *loop_;
   const std::string out_path = L.dir.file("coloured.ply");
   const int rc = test::run_command(cli + " colorize " + shell_quote(L.cloud_path) + " --colmap " +
@@ -564,10 +560,16 @@ TEST(Colorize, CloudWithoutNormalsIsColouredWithEqualCosines) {
   cloud.normals.clear();
   const Camera cameras[] = {frontal_camera(2), frontal_camera(4)};
   const Image photos[] = {uniform_image(cameras[0], {255, 255, 255}), uniform_image(cameras[1], {0, 0, 0})};
-  const ColorizeResult r = colorize(view(cloud), cameras, photos);
+  ColorizeSettings settings;
+  settings.estimate_missing_normals = false;
+  const ColorizeResult r = colorize(view(cloud), cameras, photos, settings);
   EXPECT_EQ(r.colors[cloud.size() / 2].r, linear_to_srgb(0.8));
-  EXPECT_FALSE(r.warnings.empty());  // back-point removal skipped, said once
-  EXPECT_EQ(r.warnings.size(), 1u);
+  EXPECT_TRUE(r.warnings.empty());  // back-point removal skipped, as asked: no warning
+  // By default the normals are estimated: on this frontal patch they face both cameras, so the
+  // cosines are equal (1) all the same.
+  const ColorizeResult estimated = colorize(view(cloud), cameras, photos);
+  EXPECT_EQ(estimated.colors[cloud.size() / 2].r, linear_to_srgb(0.8));
+  EXPECT_TRUE(estimated.warnings.empty());
 }
 
 TEST(Colorize, OrthographicViewColours) {
@@ -621,6 +623,42 @@ TEST(Colorize, ProgressIsCalledOncePerView) {
     seen.push_back(v);
   });
   EXPECT_EQ(seen, (std::vector<std::size_t>{0, 1, 2}));
+}
+
+// Issue 10, item 11: an image name from a model never opens a file outside the photo folder unless
+// the caller allows it.
+TEST(ColorizeColmap, ImageNamesLeavingThePhotoFolderAreRefusedUnlessAllowed) {
+  test::TempDir dir;
+  const PointCloud cloud = patch(0.2f, 21);
+  const Camera camera = frontal_camera(2, 32);
+  fs::create_directories(dir.file("model"));
+  fs::create_directories(dir.file("photos"));
+  write_png(dir.file("outside.png"), uniform_image(camera, {10, 200, 30}));
+  test::write_text(dir.file("model/cameras.txt"), "1 PINHOLE 32 32 " + std::to_string(camera.fx) + " " +
+                                                      std::to_string(camera.fy) + " 16 16\n");
+  // world_to_camera of the frontal camera: the eye at +2 on z looking down -z is a half turn about y.
+  const auto write_images = [&](const std::string& name) {
+    test::write_text(dir.file("model/images.txt"), "7 0 0 1 0 0 0 2 1 " + name + "\n\n");
+  };
+  fs::create_directories(dir.file("photos/a"));
+  for (const std::string& name : {std::string("../outside.png"), dir.file("outside.png"), std::string("a/../../outside.png")}) {
+    SCOPED_TRACE(name);
+    write_images(name);
+    const Error e = test::expect_error(ErrorKind::bad_input, [&] {
+      colorize_colmap(view(cloud), dir.file("model"), dir.file("photos"));
+    });
+    EXPECT_NE(std::string(e.what()).find("images.txt: image 7"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("leads outside the photo folder"), std::string::npos) << e.what();
+    ColmapPhotoSettings allow;
+    allow.allow_outside_folder = true;
+    const ColmapColorizeResult r = colorize_colmap(view(cloud), dir.file("model"), dir.file("photos"), {}, allow);
+    EXPECT_EQ(r.photos_used, 1u);
+    EXPECT_EQ(r.colors.colors[cloud.size() / 2], (Rgb8{10, 200, 30}));
+  }
+  // Inside the folder, "a/../" is fine.
+  fs::copy_file(dir.file("outside.png"), dir.file("photos/inside.png"));
+  write_images("a/../inside.png");
+  EXPECT_EQ(colorize_colmap(view(cloud), dir.file("model"), dir.file("photos")).photos_used, 1u);
 }
 
 }  // namespace

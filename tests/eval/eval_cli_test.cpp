@@ -1,6 +1,5 @@
 // `pointvis eval` end to end: the files it writes agree with each other, labels round-trip, an
 // external mask equal to the truth scores 1, and bad options fail with the documented exit codes.
-// Skipped while the binary has no eval subcommand (it is registered in cli/main.cpp).
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -20,15 +19,6 @@ using test::shell_quote;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-bool has_eval_command() {
-  return !test::cli_path().empty() && pointvis_cli("eval --help") == 0;
-}
-
-#define SKIP_WITHOUT_EVAL_CLI()                                                                 \
-  do {                                                                                          \
-    if (!has_eval_command()) GTEST_SKIP() << "pointvis is not built with the eval subcommand"; \
-  } while (0)
-
 const std::string kSpot = shell_quote(test::data_path("spot.ply"));
 // Small and fast: 4000 points, 2 sphere views and 1 close-up at 96x96.
 const std::string kSmallRun = kSpot + " --points 4000 --views 2 --close-ups 1 --size 96x96 --quiet";
@@ -36,7 +26,6 @@ const std::string kSmallRun = kSpot + " --points 4000 --views 2 --close-ups 1 --
 json read_json(const std::string& path) { return json::parse(test::read_text(path)); }
 
 TEST(EvalCli, MeshRunWritesConsistentFiles) {
-  SKIP_WITHOUT_EVAL_CLI();
   test::TempDir dir;
   std::string out;
   ASSERT_EQ(pointvis_cli("eval " + kSmallRun + " -o " + shell_quote(dir.file("run")), &out), 0) << out;
@@ -65,7 +54,6 @@ TEST(EvalCli, MeshRunWritesConsistentFiles) {
 }
 
 TEST(EvalCli, LabelsRoundTripAndATruthMaskScoresOne) {
-  SKIP_WITHOUT_EVAL_CLI();
   test::TempDir dir;
   std::string out;
   const std::string run = shell_quote(dir.file("run"));
@@ -109,7 +97,6 @@ TEST(EvalCli, LabelsRoundTripAndATruthMaskScoresOne) {
 }
 
 TEST(EvalCli, HarderCloudsOptionsReachTheOutput) {
-  SKIP_WITHOUT_EVAL_CLI();
   test::TempDir dir;
   std::string out;
   ASSERT_EQ(pointvis_cli("eval " + kSmallRun + " --no-images --noise 0.005 --nonuniform --no-normals -o " +
@@ -130,7 +117,6 @@ TEST(EvalCli, HarderCloudsOptionsReachTheOutput) {
 }
 
 TEST(EvalCli, BadOptionsAndInputsFailWithTheirExitCodes) {
-  SKIP_WITHOUT_EVAL_CLI();
   test::TempDir dir;
   std::string out;
   EXPECT_EQ(pointvis_cli("eval --quiet", &out), 2) << out;  // nothing to evaluate
@@ -151,6 +137,35 @@ TEST(EvalCli, BadOptionsAndInputsFailWithTheirExitCodes) {
   EXPECT_EQ(pointvis_cli("eval " + shell_quote(dir.file("missing.ply")) + " --quiet", &out), 3) << out;
   test::write_text(dir.file("a_file"), "x");  // a folder cannot be made where a file is
   EXPECT_EQ(pointvis_cli("eval " + kSmallRun + " -o " + shell_quote(dir.file("a_file/dir")), &out), 4) << out;
+}
+
+// Issue 9: --views N is N views (the default close-ups are not added to a count the user gave).
+TEST(EvalCli, ViewsMeansWhatItSays) {
+  test::TempDir dir;
+  std::string out;
+  ASSERT_EQ(pointvis_cli("eval " + kSpot + " --points 2000 --views 2 --size 64x64 --no-images --quiet -o " +
+                             shell_quote(dir.file("two")),
+                         &out),
+            0)
+      << out;
+  const json two = read_json(dir.file("two/eval.json"));
+  ASSERT_EQ(two.at("views").size(), 2u);
+  for (const json& v : two.at("views")) EXPECT_EQ(v.at("kind"), "sphere");
+  ASSERT_EQ(pointvis_cli("eval " + kSpot + " --points 2000 --close-ups 1 --size 64x64 --no-images --quiet -o " +
+                             shell_quote(dir.file("one")),
+                         &out),
+            0)
+      << out;
+  const json one = read_json(dir.file("one/eval.json"));
+  ASSERT_EQ(one.at("views").size(), 1u);
+  EXPECT_EQ(one.at("views")[0].at("kind"), "close-up");
+  // Every count has an upper bound: a huge view count is refused before any work (issue 10 item 9).
+  EXPECT_EQ(pointvis_cli("eval " + kSpot + " --views 2147483647 --quiet", &out), 2) << out;
+  EXPECT_EQ(pointvis_cli("eval " + kSpot + " --points 0 --quiet", &out), 2) << out;
+  // --k 0 names what was typed, not a 300-digit bound (issue 10 item 12).
+  EXPECT_EQ(pointvis_cli("eval " + kSpot + " --k 0 --quiet", &out), 2) << out;
+  EXPECT_NE(out.find("expected a positive number; got '0'"), std::string::npos) << out;
+  EXPECT_LT(out.size(), 300u) << out;
 }
 
 }  // namespace
