@@ -337,5 +337,9 @@ void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask
 /// first, ceil(N / 8) bytes (numpy.unpackbits(numpy.fromfile(f, numpy.uint8), bitorder='little')):
 /// what `pointvis visible --mask-format bits` writes.
 std::string pack_mask_bits(std::span<const std::uint8_t> mask);
+/// The inverse: `points` entries of 0 or 1. Throws Error(bad_input) naming `source` unless
+/// bytes.size() == ceil(points / 8).
+std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points,
+                                           const std::string& source);
 
 }  // namespace pointvis

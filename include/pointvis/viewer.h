@@ -37,6 +37,7 @@
 
 #include "pointvis/camera.h"
 #include "pointvis/error.h"
+#include "pointvis/eval.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/visibility.h"
 
@@ -128,11 +129,7 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
                               std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
                               const ViewerSources& sources);
 
-/// ceil(N / 8) bytes, bit j % 8 of byte j / 8 = mask[j] != 0.
-std::string pack_mask_bits(std::span<const std::uint8_t> mask);
-/// The inverse; Error(bad_input) naming `source` unless bytes.size() == ceil(points / 8).
-std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points,
-                                           const std::string& source);
+// pack_mask_bits / unpack_mask_bits: eval.h (the mask files every command reads and writes).
 
 // ---- Requests -------------------------------------------------------------------------------------
 

@@ -69,4 +69,13 @@ std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
   return bytes;
 }
 
+std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points, const std::string& source) {
+  if (bytes.size() != (points + 7) / 8)
+    throw_bad_input(in_file(source), "holds " + std::to_string(bytes.size()) + " bytes; a bit mask of " +
+                                         std::to_string(points) + " points is " + std::to_string((points + 7) / 8));
+  std::vector<std::uint8_t> mask(points);
+  for (std::size_t i = 0; i < points; ++i) mask[i] = (std::to_integer<unsigned>(bytes[i / 8]) >> (i % 8)) & 1u;
+  return mask;
+}
+
 }  // namespace pointvis

@@ -138,22 +138,6 @@ ViewerScalar make_scalar(std::string name, std::span<const double> input_values,
 
 }  // namespace
 
-std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
-  std::string bytes((mask.size() + 7) / 8, '\0');
-  for (std::size_t i = 0; i < mask.size(); ++i)
-    if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));
-  return bytes;
-}
-
-std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points, const std::string& source) {
-  if (bytes.size() != (points + 7) / 8)
-    throw_bad_input(in_file(source), "holds " + std::to_string(bytes.size()) + " bytes; a bit mask of " +
-                                         std::to_string(points) + " points is " + std::to_string((points + 7) / 8));
-  std::vector<std::uint8_t> mask(points);
-  for (std::size_t i = 0; i < points; ++i) mask[i] = (std::to_integer<unsigned>(bytes[i / 8]) >> (i % 8)) & 1u;
-  return mask;
-}
-
 ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
                               std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
                               const ViewerSources& sources) {
