@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <ostream>
 
+#include <CLI/CLI.hpp>
+
 #include "cli.h"
 #include "progress.h"
 
@@ -67,6 +69,13 @@ ImageSize parse_size(const std::string& option, const std::string& text) {
   return s;
 }
 
+void apply_size_option(const std::string& text, int* width, int* height) {
+  if (text.empty()) return;
+  const ImageSize size = parse_size("--size", text);
+  *width = size.width;
+  *height = size.height;
+}
+
 Vec3d parse_vec3(const std::string& option, const std::string& text) {
   auto parts = split(text, ',');
   Vec3d v;
@@ -95,20 +104,26 @@ Stages parse_stages(const std::string& option, const std::string& text) {
   if (trim(text) == "none") return stages;
   for (const auto& raw : split(text, ',')) {
     std::string name = trim(raw);
-    if (name == "cull") stages.back_points = true;
+    if (name == "back_points" || name == "cull") stages.back_points = true;
     else if (name == "depth") stages.depth = true;
     else if (name == "window") stages.window = true;
-    else usage(option, "a comma-separated list of cull, depth, window (or none)", text);
+    else usage(option, "a comma-separated list of back_points, depth, window (or none)", text);
   }
   if (stages.window && !stages.depth)
     throw UsageError(option + ": the window stage filters the depth stage's buffer; add depth (got '" + text + "')");
   return stages;
 }
 
-Vec3d default_view_from(const Bounds& box) {
-  double along_x = static_cast<double>(box.max.x) - box.min.x;
-  double along_z = static_cast<double>(box.max.z) - box.min.z;
-  return along_z <= along_x ? Vec3d{0.4, 0.3, 1.0} : Vec3d{1.0, 0.3, 0.4};
+// A number > 0, with a message that prints what was typed (CLI's PositiveNumber prints the smallest
+/// double in full).
+CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double value = 0;
+        if (!to_double(text, &value) || !(value > 0)) return "expected a positive number; got '" + text + "'";
+        return {};
+      },
+      "POSITIVE");
 }
 
 Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allow_framing) {
@@ -122,11 +137,7 @@ Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allo
   LookAt look_at;
   look_at.width = look_at.height = kDefaultImageSide;
   look_at.fov_y_deg = kDefaultFovDeg;
-  if (!o.size.empty()) {
-    auto s = parse_size("--size", o.size);
-    look_at.width = s.width;
-    look_at.height = s.height;
-  }
+  apply_size_option(o.size, &look_at.width, &look_at.height);
   if (!o.fov.empty()) look_at.fov_y_deg = parse_number("--fov", o.fov);
   if (!o.up.empty()) look_at.up = parse_vec3("--up", o.up);
   if (o.eye.empty() && !o.target.empty()) throw UsageError("--target needs --eye (where the camera stands)");
@@ -160,45 +171,11 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-nlohmann::json stats_to_json(const VisibilityStats& s) {
-  return {{"points_in", s.points_in},
-          {"outside_view", s.outside_view},
-          {"back_points", s.back_points},
-          {"depth_hidden", s.depth_hidden},
-          {"window_hidden", s.window_hidden},
-          {"filled", s.filled},
-          {"surface_added", s.surface_added},
-          {"visible", s.visible},
-          {"ms_back_points", s.ms_back_points},
-          {"ms_depth", s.ms_depth},
-          {"ms_window", s.ms_window},
-          {"ms_fill", s.ms_fill},
-          {"ms_surface", s.ms_surface},
-          {"ms_total", s.ms_total}};
-}
+nlohmann::json stats_to_json(const VisibilityStats& s) { return nlohmann::json::parse(visibility_stats_json(s)); }
 
 nlohmann::json camera_to_json_value(const Camera& camera) { return nlohmann::json::parse(camera_to_json(camera)); }
 
-nlohmann::json stages_to_json(const Stages& stages) {
-  auto list = nlohmann::json::array();
-  if (stages.back_points) list.push_back("cull");
-  if (stages.depth) list.push_back("depth");
-  if (stages.window) list.push_back("window");
-  return list;
-}
-
-std::string gap_mode_name(GapMode mode) {
-  switch (mode) {
-    case GapMode::hide: return "hide";
-    case GapMode::fill: return "fill";
-    case GapMode::mark: return "mark";
-  }
-  return "?";
-}
-
-std::string visibility_mode_name(VisibilityMode mode) {
-  return mode == VisibilityMode::pixel ? "pixel" : "surface";
-}
+nlohmann::json stages_to_json(const Stages& stages) { return stage_names(stages); }
 
 void write_json_file(const std::string& path, const nlohmann::json& value) {
   write_file_atomic(path, value.dump(2) + "\n");
@@ -210,47 +187,36 @@ std::string format_ms(double ms) {
   return buf;
 }
 
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
-                                          std::span<const Camera> cameras) {
-  if (cloud.has_normals()) return cloud.normals;
-  if (!estimate || cloud.empty()) return {};
-  NormalEstimate e = estimate_normals(cloud.positions);
-  // Consistent and outward is right for objects; an open scan (a wall, a room) may come out facing
-  // away from the cameras that look at it, and back-point removal would then hide all of it.
-  const std::size_t flipped = orient_pieces_toward_views(cloud.positions, e.normals, e.piece, cameras);
-  if (!quiet)
-    err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
-        << (e.degenerate ? " (" + std::to_string(e.degenerate) + " points without a plane around them)" : "")
-        << (flipped ? ", " + std::to_string(flipped) + " turned to face the camera" : "")
-        << " (--no-estimate-normals to skip back-point removal instead)\n";
-  return std::move(e.normals);
+NamedCameras read_camera_list(const std::string& cameras_path, const std::string& colmap_dir) {
+  NamedCameras list;
+  if (!cameras_path.empty()) {
+    list.cameras = read_cameras_json(cameras_path);
+    list.names.assign(list.cameras.size(), std::string());
+    if (list.cameras.empty()) throw_bad_input(in_file(cameras_path), "the camera list is empty; expected at least one camera");
+  }
+  if (!colmap_dir.empty()) {
+    ColmapModel model = read_colmap_text(colmap_dir);
+    if (model.images.empty())
+      throw_bad_input(in_file((std::filesystem::path(model.directory) / "images.txt").string()),
+                      "lists no images; expected at least one registered image");
+    for (ColmapImage& image : model.images) {
+      list.cameras.push_back(std::move(image.camera));
+      list.names.push_back(image.name);
+    }
+  }
+  return list;
+}
+
+void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
+  if (!r.normals_estimated) return;
+  err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
+      << (r.normals_degenerate ? " (" + std::to_string(r.normals_degenerate) + " points without a plane around them)" : "")
+      << (r.normals_turned ? ", " + std::to_string(r.normals_turned) + " turned to face the camera" : "")
+      << " (--no-estimate-normals to skip back-point removal instead)\n";
 }
 
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {
   for (const auto& w : warnings) err << "pointvis: warning: " << w << "\n";
-}
-
-Image render_visibility(const Camera& camera, const PointCloud& cloud, const VisibilityResult& result, GapMode gaps,
-                        const RenderSettings& settings) {
-  Framebuffer frame = make_framebuffer(camera, settings.background);
-  draw_points(frame, camera, view(cloud), result.visible, settings);
-  if (gaps == GapMode::fill && !result.inserted.positions.empty())
-    draw_points(frame, camera, result.inserted.view(), {}, settings);
-  // Window-hidden points won their pixels in the depth buffer, so drawing them last with the depth
-  // test shows them exactly where the filter removed them (paper Figure 6).
-  if (gaps == GapMode::mark && !result.window_hidden.empty())
-    draw_points(frame, camera, view(cloud), result.window_hidden, settings, result.window_hidden);
-  return std::move(frame.color);
-}
-
-SortedPoints sort_spatially(std::span<const Vec3f> positions, std::span<const Vec3f> normals) {
-  SortedPoints s;
-  s.order = spatial_order(positions);
-  s.positions.resize(s.order.size());
-  s.normals.resize(normals.empty() ? 0 : s.order.size());
-  for (std::size_t j = 0; j < s.order.size(); ++j) s.positions[j] = positions[s.order[j]];
-  for (std::size_t j = 0; j < s.normals.size(); ++j) s.normals[j] = normals[s.order[j]];
-  return s;
 }
 
 PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostream& err) {

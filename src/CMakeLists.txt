@@ -2,17 +2,20 @@
 # file goes into its stage's line (scripts/check-sources-listed.sh fails CI on a tracked .cpp that
 # no CMakeLists.txt names).
 set(sources
-  colorize/colorize.cpp
+  colorize/colorize.cpp colorize/colorize_colmap.cpp colorize/colorize_views.cpp
   core/camera.cpp core/error.cpp core/point_cloud.cpp
   eval/bench_clouds.cpp eval/error_image.cpp eval/mask_file.cpp eval/ray_cast.cpp eval/scores.cpp
-  eval/views.cpp
+  eval/views.cpp eval/run_eval.cpp
   io/camera_json.cpp io/colmap_binary.cpp io/colmap_model.cpp io/colmap_read.cpp io/dispatch.cpp
   io/file_io.cpp io/file_write.cpp io/json_fields.cpp io/las_read.cpp io/las_write.cpp
   io/nerf_transforms.cpp io/obj_read.cpp io/open3d_camera.cpp io/output_paths.cpp io/pcd_read.cpp
   io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/read_cameras.cpp io/text_columns.cpp
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
-  normals/estimate_normals.cpp normals/orient_by_views.cpp
-  render/draw_points.cpp render/image_io.cpp render/shade.cpp
+  normals/estimate_normals.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
+  pipeline/render_views.cpp pipeline/visible_masks.cpp
+  render/draw_points.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
+  render/shade.cpp
+  report/eval_report.cpp report/figures_report.cpp report/html_escape.cpp report/names.cpp
   sample/mesh_sample.cpp sample/vertex_normals.cpp
   visibility/back_points.cpp visibility/compute_visibility.cpp visibility/depth_buffer.cpp
   visibility/fill_gaps.cpp visibility/pixel_sequences.cpp visibility/point_spacing.cpp

@@ -10,14 +10,18 @@ set(sources
   colorize/colorize_test.cpp
   core/camera_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
-  eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/scores_test.cpp
-  eval/views_test.cpp
+  eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/run_eval_test.cpp
+  eval/scores_test.cpp eval/views_test.cpp
   io/camera_json_test.cpp io/colmap_test.cpp io/dispatch_test.cpp io/file_io_test.cpp
   io/file_write_test.cpp io/las_test.cpp io/obj_test.cpp io/output_paths_test.cpp io/pcd_test.cpp
   io/nerf_transforms_test.cpp io/open3d_camera_test.cpp io/ply_layout_test.cpp io/ply_test.cpp
   io/read_cameras_test.cpp io/text_columns_test.cpp io/xyz_test.cpp
-  normals/estimate_normals_test.cpp normals/orient_by_views_test.cpp
-  render/draw_points_test.cpp render/image_io_test.cpp render/shade_test.cpp
+  normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp
+  normals/orient_by_views_test.cpp
+  pipeline/visible_masks_test.cpp
+  render/draw_points_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
+  render/shade_test.cpp
+  report/eval_report_test.cpp
   sample/mesh_sample_test.cpp sample/vertex_normals_test.cpp
   visibility/back_points_test.cpp visibility/compute_visibility_test.cpp
   visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/splat_depth_test.cpp
