@@ -1,4 +1,9 @@
 find_package(GTest REQUIRED)
+# Many tests run the built CLI end to end; without it they could only skip, and a test that skips
+# when what it tests is missing cannot fail.
+if(NOT TARGET pointvis_cli)
+  message(FATAL_ERROR "POINTVIS_BUILD_TESTS needs POINTVIS_BUILD_CLI=ON (the suite runs the pointvis binary)")
+endif()
 include(GoogleTest)
 
 # One test file per library source, in the folder of its stage (tests/ mirrors src/); each is

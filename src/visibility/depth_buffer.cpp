@@ -5,17 +5,20 @@
 // gives the same first element in one linear pass. Each pixel holds one 64-bit key,
 // (depth bits << 32) | point index: for positive floats the IEEE bit pattern orders like the
 // value, so the smallest key is the nearest point, and equal depths resolve to the lower index.
-#include <cassert>
 #include <limits>
+#include <string>
 
 #include "depth_key.h"
+#include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
 namespace pointvis {
 
 std::vector<std::uint64_t> build_depth_keys(const Camera& camera, std::span<const Vec3f> positions,
                                             std::span<const std::uint8_t> candidates) {
-  assert(candidates.empty() || candidates.size() == positions.size());
+  if (!candidates.empty() && candidates.size() != positions.size())
+    throw_bad_argument("build_depth_keys: " + std::to_string(candidates.size()) + " candidate flags for " +
+                       std::to_string(positions.size()) + " points; expected one per point, or none for all");
   const auto pixels = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
   std::vector<std::uint64_t> keys(pixels, kEmptyDepthKey);
   const ProjectionMatrix P = projection_matrix(camera);
@@ -61,7 +64,9 @@ std::size_t keep_depth_winners(const DepthBuffer& buffer, std::span<std::uint8_t
   std::vector<std::uint8_t> winner(visible.size(), 0);
   for (std::uint32_t i : buffer.point)
     if (i != kNoPoint) {
-      assert(i < visible.size());
+      if (i >= visible.size())
+        throw_bad_argument("keep_depth_winners: the depth buffer names point " + std::to_string(i) + " of a mask of " +
+                           std::to_string(visible.size()) + "; expected the buffer of these points");
       winner[i] = 1;
     }
   std::size_t cleared = 0;

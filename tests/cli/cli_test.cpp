@@ -20,11 +20,6 @@ using test::shell_quote;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-#define SKIP_WITHOUT_CLI()                                                        \
-  do {                                                                            \
-    if (test::cli_path().empty()) GTEST_SKIP() << "pointvis_cli is not built";    \
-  } while (0)
-
 /// A camera framing `model` (as the CLI's default view would, but from +z), as a JSON file.
 std::string write_framing_camera(const test::TempDir& dir, const std::string& model, int side) {
   PointCloud cloud = read_point_cloud(model);
@@ -65,7 +60,6 @@ void expect_counts_add_up(const json& s) {
 // ---- render -----------------------------------------------------------------------------------
 
 TEST(CliRender, DragonFillsPartOfTheFramedView) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string png = dir.file("dragon.png");
   std::string out;
@@ -98,7 +92,6 @@ TEST(CliRender, DragonFillsPartOfTheFramedView) {
 }
 
 TEST(CliRender, StatsJsonCountsAddUpAndHoldTheCamera) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = test::data_path("spot.ply");
   std::string out;
@@ -131,7 +124,6 @@ TEST(CliRender, StatsJsonCountsAddUpAndHoldTheCamera) {
 }
 
 TEST(CliRender, EyeWithoutTargetAimsAtTheBoundingBoxCentre) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = test::data_path("spot.ply");
   std::string out;
@@ -155,7 +147,6 @@ TEST(CliRender, EyeWithoutTargetAimsAtTheBoundingBoxCentre) {
 }
 
 TEST(CliRender, WithoutDepthStageNothingIsDepthOrWindowHidden) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string out;
   ASSERT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("f1.png")) +
@@ -170,7 +161,6 @@ TEST(CliRender, WithoutDepthStageNothingIsDepthOrWindowHidden) {
 }
 
 TEST(CliRender, WindowStageWithoutDepthIsAUsageError) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string out;
   EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
@@ -183,7 +173,6 @@ TEST(CliRender, WindowStageWithoutDepthIsAUsageError) {
 }
 
 TEST(CliRender, CameraFileWithLookAtOptionsIsAUsageError) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 64);
   std::string out;
@@ -196,7 +185,6 @@ TEST(CliRender, CameraFileWithLookAtOptionsIsAUsageError) {
 }
 
 TEST(CliRender, CameraFileSetsTheImageSize) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 96);
   std::string out;
@@ -278,7 +266,6 @@ VisibleRun run_visible(const test::TempDir& dir, const std::string& camera, cons
 }
 
 TEST(CliVisible, MaskHasOneLinePerPointAndMatchesStatsInBothModes) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string camera = write_framing_camera(dir, test::data_path("spot.ply"), 256);
   std::size_t n = read_point_cloud(test::data_path("spot.ply")).size();
@@ -299,7 +286,6 @@ TEST(CliVisible, MaskHasOneLinePerPointAndMatchesStatsInBothModes) {
 // A cloud without normals (XYZ text of a sphere): by default its normals are estimated, so back
 // points are removed; --no-estimate-normals skips stage 1 with a warning instead.
 TEST(CliVisible, CloudWithoutNormalsGetsEstimatedNormalsUnlessTurnedOff) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   PointCloud sphere = test::random_sphere({0, 0, 0}, 1, 4000, 21);
   sphere.normals.clear();
@@ -334,7 +320,6 @@ TEST(CliVisible, CloudWithoutNormalsGetsEstimatedNormalsUnlessTurnedOff) {
 }
 
 TEST(CliVisible, PlyOutputCarriesTheMask) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = test::data_path("spot.ply");
   std::string camera = write_framing_camera(dir, spot, 128);
@@ -370,7 +355,6 @@ TEST(CliVisible, PlyOutputCarriesTheMask) {
 }
 
 TEST(CliVisible, NeedsAnOutputAndACamera) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = test::data_path("spot.ply");
   std::string camera = write_framing_camera(dir, spot, 64);
@@ -386,7 +370,6 @@ TEST(CliVisible, NeedsAnOutputAndACamera) {
 // ---- sample -----------------------------------------------------------------------------------
 
 TEST(CliSample, VerticesOfSpotAreItsVertexElement) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string out;
   ASSERT_EQ(pointvis_cli("sample " + shell_quote(test::data_path("spot.ply")) + " --vertices -o " +
@@ -402,7 +385,6 @@ TEST(CliSample, VerticesOfSpotAreItsVertexElement) {
 }
 
 TEST(CliSample, SameSeedGivesTheSameFileAndAnotherSeedDoesNot) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = shell_quote(test::data_path("spot.ply"));
   std::string out;
@@ -416,7 +398,6 @@ TEST(CliSample, SameSeedGivesTheSameFileAndAnotherSeedDoesNot) {
 }
 
 TEST(CliSample, NeedsExactlyOneOfVerticesAndCount) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string spot = shell_quote(test::data_path("spot.ply"));
   std::string out;
@@ -430,7 +411,6 @@ TEST(CliSample, NeedsExactlyOneOfVerticesAndCount) {
 // ---- figures ----------------------------------------------------------------------------------
 
 TEST(CliFigures, SpotGivesFiveFiguresAndAnIndexThatShowsThem) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string figures = dir.file("figs");
   std::string out;
@@ -475,7 +455,6 @@ void expect_one_error_line(const std::string& out) {
 }
 
 TEST(CliErrors, UnknownOptionIsAUsageError) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string out;
   EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
@@ -488,7 +467,6 @@ TEST(CliErrors, UnknownOptionIsAUsageError) {
 }
 
 TEST(CliErrors, BadOptionValuesAreUsageErrors) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string base = "render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) + " ";
   std::string out;
@@ -501,7 +479,6 @@ TEST(CliErrors, BadOptionValuesAreUsageErrors) {
 }
 
 TEST(CliErrors, MissingInputIsAnInputErrorNamingThePath) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string missing = dir.file("no_such_cloud.ply");
   std::string out;
@@ -511,7 +488,6 @@ TEST(CliErrors, MissingInputIsAnInputErrorNamingThePath) {
 }
 
 TEST(CliErrors, MalformedCameraJsonIsAnInputErrorNamingTheKey) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string camera = dir.file("bad_camera.json");
   test::write_text(camera, R"({"width": 64, "height": 64, "eye": [0, 0, 3], "target": "origin"})");
@@ -529,7 +505,6 @@ TEST(CliErrors, MalformedCameraJsonIsAnInputErrorNamingTheKey) {
 
 TEST(CliErrors, OutputWhereNoFolderCanBeMadeIsAnOutputErrorAndLeavesNothing) {
   // Missing folders are created (as mkdir -p); one whose place a file takes cannot be.
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   test::write_text(dir.file("a_file"), "x");
   std::string folder = dir.file("a_file/sub");
@@ -551,7 +526,6 @@ TEST(CliErrors, OutputWhereNoFolderCanBeMadeIsAnOutputErrorAndLeavesNothing) {
 }
 
 TEST(CliErrors, DegenerateLookAtIsAUsageError) {
-  SKIP_WITHOUT_CLI();
   test::TempDir dir;
   std::string out;
   EXPECT_EQ(pointvis_cli("render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) +
@@ -569,7 +543,6 @@ TEST(CliErrors, DegenerateLookAtIsAUsageError) {
 }
 
 TEST(CliErrors, HelpAndVersionSucceed) {
-  SKIP_WITHOUT_CLI();
   std::string out;
   EXPECT_EQ(pointvis_cli("--help", &out), 0) << out;
   EXPECT_NE(out.find("Exit codes"), std::string::npos) << out;

@@ -536,12 +536,7 @@ TEST(EstimateNormals, OrientTowardAndAwayFlipOnlyWrongSigns) {
 
 // ---- the command --------------------------------------------------------------------------------
 
-bool normals_command_available() {
-  return !test::cli_path().empty() && test::run_command(test::cli_path() + " normals --help") == 0;
-}
-
 TEST(EstimateNormalsCli, WritesNormalsFacingTheSensorAndKeepsColours) {
-  if (!normals_command_available()) GTEST_SKIP() << "`pointvis normals` is not registered in cli/main.cpp";
   test::TempDir dir;
   PointCloud cloud;
   cloud.positions = unit_grid(12);
@@ -588,7 +583,6 @@ TEST(EstimateNormalsCli, WritesNormalsFacingTheSensorAndKeepsColours) {
 }
 
 TEST(EstimateNormalsCli, BadOptionsAndInputsGiveDistinctExitCodes) {
-  if (!normals_command_available()) GTEST_SKIP() << "`pointvis normals` is not registered in cli/main.cpp";
   test::TempDir dir;
   PointCloud cloud;
   cloud.positions = unit_grid(5);

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "pointvis/error.h"
 #include "pointvis/visibility.h"
 #include "test_support.h"
 
@@ -43,6 +44,24 @@ TEST(BackPoints, OnlyClearsAndCountsSetEntries) {
   std::vector<std::uint8_t> vis{1};
   EXPECT_EQ(remove_back_points(c, pos, nrm, vis), 0u);
   EXPECT_EQ(vis[0], 1);
+}
+
+// Spans of different lengths are an error in every build (not an assert compiled out in Release),
+// and the mask is left as it was.
+TEST(BackPoints, MismatchedSpansThrowBadArgument) {
+  LookAt la;
+  la.eye = {0, 0, 10};
+  const Camera c = make_look_at_camera(la);
+  std::vector<Vec3f> positions(3, Vec3f{0, 0, 0}), normals(2, Vec3f{0, 0, 1});
+  std::vector<std::uint8_t> visible(3, 1);
+  try {
+    remove_back_points(c, positions, normals, visible);
+    ADD_FAILURE() << "no error for 3 positions and 2 normals";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
+    EXPECT_NE(e.message().find("2 normals"), std::string::npos) << e.message();
+  }
+  EXPECT_EQ(visible, std::vector<std::uint8_t>(3, 1));
 }
 
 }  // namespace

@@ -5,6 +5,7 @@
 #include <limits>
 #include <random>
 
+#include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
 namespace pointvis {
@@ -96,6 +97,17 @@ TEST(DepthBuffer, KeepDepthWinnersClearsEveryOtherPoint) {
       EXPECT_EQ(visible[i], 1);
     }
   }
+}
+
+// Sizes that do not match are an error in every build (not an assert compiled out in Release).
+TEST(DepthBuffer, MismatchedSizesThrowBadArgument) {
+  Scene s = random_scene(5, 500);
+  std::vector<std::uint8_t> too_few(s.points.size() - 1, 1);
+  EXPECT_THROW(build_depth_buffer(s.camera, s.points, too_few), Error);
+  const DepthBuffer d = build_depth_buffer(s.camera, s.points);
+  ASSERT_TRUE(std::any_of(d.point.begin(), d.point.end(), [](std::uint32_t i) { return i != kNoPoint; }));
+  std::vector<std::uint8_t> none;  // every winner lies outside it
+  EXPECT_THROW(keep_depth_winners(d, none), Error);
 }
 
 TEST(PixelSequences, AreTheBruteForceSortedLists) {
