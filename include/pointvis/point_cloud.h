@@ -85,6 +85,14 @@ inline bool is_usable_normal(Vec3f n) { return is_finite(n) && (n.x != 0 || n.y 
 /// point. Non-finite positions and zero or non-finite normals are accepted (see PointCloud).
 void validate_point_cloud(const PointsView& points, const std::string& source);
 
+/// Throws Error(bad_input) naming `source` and the vertex or triangle at fault unless `normals` and
+/// `colors` are empty or one per vertex, every vertex is finite (a triangle cannot be drawn, sampled
+/// or given a normal through a vertex at NaN) and every triangle index is below the vertex count.
+/// What every mesh consumer (sampling, vertex normals, the ray caster, the readers) checks.
+void validate_mesh(const Mesh& mesh, const std::string& source = "<mesh>");
+/// validate_mesh's vertex check alone: every position finite.
+void validate_mesh_vertices(std::span<const Vec3f> positions, const std::string& source);
+
 /// Which range colour numbers are in. unit: [0, 1] (Open3D's convention for float colours); byte:
 /// [0, 255]; automatic: unit when every value is within [0, 1], else byte.
 enum class ColorRange { automatic, unit, byte };

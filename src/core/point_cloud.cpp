@@ -87,6 +87,39 @@ std::vector<Vec3f> positions_relative_to(std::span<const Vec3d> world, Vec3d ori
   return out;
 }
 
+void validate_mesh_vertices(std::span<const Vec3f> positions, const std::string& source) {
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (!is_usable_position(positions[i])) {
+      ErrorLocation where = in_file(source);
+      where.element = static_cast<std::int64_t>(i);
+      where.element_name = "vertex";
+      throw_bad_input(where, "position is NaN or infinite; expected finite coordinates for a mesh's vertices");
+    }
+}
+
+void validate_mesh(const Mesh& mesh, const std::string& source) {
+  const std::size_t vertex_count = mesh.positions.size();
+  const auto at = [&](std::size_t element, const char* name) {
+    ErrorLocation where = in_file(source);
+    where.element = static_cast<std::int64_t>(element);
+    where.element_name = name;
+    return where;
+  };
+  const auto per_vertex = [&](std::size_t count, const char* what) {
+    if (count != 0 && count != vertex_count)
+      throw_bad_input(in_file(source), std::to_string(count) + " " + what + " for " + std::to_string(vertex_count) +
+                                           " vertices; expected one per vertex or none");
+  };
+  per_vertex(mesh.normals.size(), "normals");
+  per_vertex(mesh.colors.size(), "colors");
+  validate_mesh_vertices(mesh.positions, source);
+  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
+    for (std::uint32_t corner : mesh.triangles[t])
+      if (corner >= vertex_count)
+        throw_bad_input(at(t, "triangle"), "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
+                                               std::to_string(vertex_count) + " vertices");
+}
+
 Bounds bounding_box(std::span<const Vec3f> positions) {
   constexpr float inf = std::numeric_limits<float>::infinity();
   Bounds b{{inf, inf, inf}, {-inf, -inf, -inf}};

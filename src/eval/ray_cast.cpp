@@ -35,13 +35,6 @@ const char* embree_error_name(RTCError code) {
 
 ErrorLocation embree_location() { return in_file("<embree>"); }
 
-ErrorLocation mesh_location(std::size_t element, const char* name) {
-  ErrorLocation where = in_file("<mesh>");
-  where.element = static_cast<std::int64_t>(element);
-  where.element_name = name;
-  return where;
-}
-
 // Points per work item: large enough that the atomic counter is never contended, small enough
 // that threads finish together.
 constexpr std::size_t kChunk = 4096;
@@ -89,18 +82,12 @@ RayCaster::RayCaster(const Mesh& mesh) : scene_(std::make_unique<Scene>()) {
   Vec3f lo{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
            std::numeric_limits<float>::infinity()};
   Vec3f hi = -lo;
-  for (std::size_t i = 0; i < vertices; ++i) {
-    const Vec3f p = mesh.positions[i];
-    if (!is_finite(p)) throw_bad_input(mesh_location(i, "vertex"), "coordinate is not finite; expected a finite number");
+  validate_mesh(mesh);
+  for (const Vec3f& p : mesh.positions) {
     lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
     hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
   }
   if (vertices > 0) scene_->diagonal = length(to_double(hi) - to_double(lo));
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-    for (std::uint32_t v : mesh.triangles[t])
-      if (v >= vertices)
-        throw_bad_input(mesh_location(t, "triangle"), "vertex index " + std::to_string(v) + " is out of range; expected below " +
-                                                          std::to_string(vertices));
 
   scene_->device = rtcNewDevice(nullptr);
   if (!scene_->device)

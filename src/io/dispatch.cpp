@@ -59,18 +59,6 @@ Mesh mesh_of(PlyData&& ply) {
   return mesh;
 }
 
-// A cloud keeps unusable points in their slots (PointCloud), but a triangle cannot be drawn, sampled
-// or given a normal through a vertex at NaN: a mesh's vertices must all be finite.
-void check_mesh_vertices(std::span<const Vec3f> positions, const std::string& path) {
-  for (std::size_t i = 0; i < positions.size(); ++i)
-    if (!is_usable_position(positions[i])) {
-      ErrorLocation where = in_file(path);
-      where.element = static_cast<std::int64_t>(i);
-      where.element_name = "vertex";
-      throw_bad_input(where, "position is NaN or infinite; expected finite coordinates for a mesh's vertices");
-    }
-}
-
 // mesh_vertices_to_points for a PLY without vertex normals, keeping its extra properties (it keeps
 // every vertex in order, so they still line up).
 PointCloud ply_mesh_vertices_as_points(PlyData&& ply) {
@@ -87,7 +75,8 @@ PointCloud read_point_cloud(const std::string& path) {
     case FileKind::ply: {
       PlyData ply = read_ply(path);
       if (ply.triangles.empty()) return std::move(ply.points);
-      check_mesh_vertices(ply.points.positions, path);
+      // A cloud keeps unusable points in their slots (PointCloud), a mesh cannot (validate_mesh).
+      validate_mesh_vertices(ply.points.positions, path);
       if (ply.points.has_normals()) return std::move(ply.points);
       return ply_mesh_vertices_as_points(std::move(ply));
     }
@@ -129,7 +118,7 @@ Mesh read_mesh(const std::string& path) {
       unsupported_read(path, ".ply or .obj (a mesh)");
   }
   if (mesh.triangles.empty()) throw_bad_input(in_file(path), "has no faces; expected a triangle mesh");
-  check_mesh_vertices(mesh.positions, path);
+  validate_mesh(mesh, path);
   return mesh;
 }
 

@@ -51,30 +51,6 @@ class Xoshiro256 {
   std::uint64_t state_[4]{};
 };
 
-ErrorLocation mesh_location(std::int64_t triangle = -1) {
-  ErrorLocation where;
-  where.file = "<mesh>";
-  where.element = triangle;
-  if (triangle >= 0) where.element_name = "triangle";
-  return where;
-}
-
-void check_mesh(const Mesh& mesh) {
-  const std::size_t vertex_count = mesh.positions.size();
-  if (!mesh.normals.empty() && mesh.normals.size() != vertex_count)
-    throw_bad_input(mesh_location(), std::to_string(mesh.normals.size()) + " normals for " +
-                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
-  if (!mesh.colors.empty() && mesh.colors.size() != vertex_count)
-    throw_bad_input(mesh_location(), std::to_string(mesh.colors.size()) + " colors for " +
-                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-    for (std::uint32_t corner : mesh.triangles[t])
-      if (corner >= vertex_count)
-        throw_bad_input(mesh_location(static_cast<std::int64_t>(t)),
-                        "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
-                            std::to_string(vertex_count) + " vertices");
-}
-
 Vec3d twice_area_normal(const Mesh& mesh, const std::array<std::uint32_t, 3>& tri) {
   const Vec3d a = to_double(mesh.positions[tri[0]]);
   return cross(to_double(mesh.positions[tri[1]]) - a, to_double(mesh.positions[tri[2]]) - a);
@@ -88,7 +64,7 @@ std::uint8_t blend_channel(double wa, std::uint8_t a, double wb, std::uint8_t b,
 }  // namespace
 
 PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
-  check_mesh(mesh);
+  validate_mesh(mesh);
   PointCloud cloud;
   if (settings.count == 0) return cloud;
 
@@ -101,9 +77,9 @@ PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
     cumulative[t] = total;
   }
   if (!std::isfinite(total))
-    throw_bad_input(mesh_location(), "surface area is not finite; expected finite vertex positions");
+    throw_bad_input(in_file("<mesh>"), "surface area is not finite; expected finite vertex positions");
   if (!(total > 0))
-    throw_bad_input(mesh_location(), std::to_string(mesh.triangles.size()) +
+    throw_bad_input(in_file("<mesh>"), std::to_string(mesh.triangles.size()) +
                                          " triangles of total area 0; expected a triangle of positive area");
 
   const bool interpolate_normals = settings.normals == SampleNormals::interpolated;

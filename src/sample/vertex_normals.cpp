@@ -15,32 +15,6 @@ namespace pointvis {
 
 namespace {
 
-ErrorLocation mesh_location(std::int64_t triangle = -1) {
-  ErrorLocation where;
-  where.file = "<mesh>";
-  where.element = triangle;
-  if (triangle >= 0) where.element_name = "triangle";
-  return where;
-}
-
-// Per-vertex arrays the right length and every triangle index in range, so that nothing below
-// reads out of bounds.
-void check_mesh(const Mesh& mesh) {
-  const std::size_t vertex_count = mesh.positions.size();
-  if (!mesh.normals.empty() && mesh.normals.size() != vertex_count)
-    throw_bad_input(mesh_location(), std::to_string(mesh.normals.size()) + " normals for " +
-                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
-  if (!mesh.colors.empty() && mesh.colors.size() != vertex_count)
-    throw_bad_input(mesh_location(), std::to_string(mesh.colors.size()) + " colors for " +
-                                         std::to_string(vertex_count) + " vertices; expected one per vertex or none");
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
-    for (std::uint32_t corner : mesh.triangles[t])
-      if (corner >= vertex_count)
-        throw_bad_input(mesh_location(static_cast<std::int64_t>(t)),
-                        "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
-                            std::to_string(vertex_count) + " vertices");
-}
-
 // Vertices with no normal of their own (on no triangle, or only on triangles whose normals cancel,
 // as on the dragon's double-sided patches) take the normal of the nearest vertex that has one:
 // they are scanner samples lying on the surface next to it. The paper's 100,250-point dragon is
@@ -52,7 +26,7 @@ void borrow_nearest_normals(const Mesh& mesh, std::vector<Vec3f>& normals) {
     (normals[i].x == 0 && normals[i].y == 0 && normals[i].z == 0 ? missing : donors).push_back(i);
   if (missing.empty()) return;
   if (donors.empty())
-    throw_bad_input(mesh_location(), "no vertex has a normal (no triangle of positive area); expected a surface");
+    throw_bad_input(in_file("<mesh>"), "no vertex has a normal (no triangle of positive area); expected a surface");
   for (std::size_t i : missing) {
     const Vec3f p = mesh.positions[i];
     double best = std::numeric_limits<double>::infinity();
@@ -72,7 +46,7 @@ void borrow_nearest_normals(const Mesh& mesh, std::vector<Vec3f>& normals) {
 }  // namespace
 
 std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* isolated_vertices) {
-  check_mesh(mesh);
+  validate_mesh(mesh);
   // Sums in double: a vertex of a fine mesh collects many small cross products of similar size.
   std::vector<Vec3d> sums(mesh.positions.size());
   // Sum of the lengths added to each vertex: the scale of the rounding noise in its sum.
@@ -108,7 +82,7 @@ std::vector<Vec3f> area_weighted_vertex_normals(const Mesh& mesh, std::size_t* i
 }
 
 PointCloud mesh_vertices_to_points(const Mesh& mesh) {
-  check_mesh(mesh);
+  validate_mesh(mesh);
   const bool own_normals = !mesh.normals.empty();
   const bool has_colors = !mesh.colors.empty();
   PointCloud cloud;
