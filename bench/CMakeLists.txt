@@ -2,8 +2,9 @@
 find_package(benchmark REQUIRED)
 set(sources
   normals_bench.cpp ply_read_bench.cpp render_bench.cpp visibility_bench.cpp visible_mask_bench.cpp
+  viewer_live_bench.cpp
 )
 add_executable(pointvis_bench ${sources})
-target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis benchmark::benchmark_main)
+target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis pointvis::viewer benchmark::benchmark_main)
 pointvis_use_build_flags(pointvis_bench)
 target_compile_definitions(pointvis_bench PRIVATE POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

@@ -1,8 +1,11 @@
 // `pointvis view`: the browser viewer (pointvis/viewer.h). Reads the files, then either serves the
 // page on a local port until interrupted or writes a static copy with --export.
 #include <CLI/CLI.hpp>
+#include <exception>
+#include <iomanip>
 #include <memory>
 #include <ostream>
+#include <thread>
 
 #include "cli.h"
 #include "pointvis/viewer.h"
@@ -20,27 +23,50 @@ struct ViewOptions {
 
 int run_view(ViewOptions o, std::ostream& out, std::ostream& err) {
   o.sources.estimate_normals = !o.no_estimate_normals;
-  if (!o.export_dir.empty())
+  if (!o.export_dir.empty()) {
     prepare_command_outputs({{o.sources.cloud_path, "CLOUD"}, {o.sources.mask_path, "--mask"},
                              {o.sources.view_count_path, "--view-count"}},
                             {}, {{o.export_dir, "--export"}});
-  const ViewerScene scene = load_viewer_scene(o.sources);
-  if (!o.quiet)
-    for (const std::string& note : scene.notes) err << "pointvis: note: " << note << "\n";
-  if (!o.export_dir.empty()) {
+    const ViewerScene scene = load_viewer_scene(o.sources);
+    if (!o.quiet)
+      for (const std::string& note : scene.notes) err << "pointvis: note: " << note << "\n";
     export_viewer(scene, o.export_dir);
     if (!o.quiet)
       out << o.sources.cloud_path << ": " << scene.positions.size() << " points, " << scene.cameras.size()
           << " cameras; open " << o.export_dir << "/index.html (static: no live visibility)\n";
     return kExitSuccess;
   }
-  ViewerServer server(scene, o.server);
+  // The server answers at once and the page draws each stage as it is published (a coarse level
+  // as soon as the cloud is read); a preparation that fails stops the server and fails the command.
+  ViewerSceneSlot slot;
+  ViewerServer server(slot, o.server);
   if (!is_loopback_host(o.server.host))
     err << "pointvis: warning: listening on " << o.server.host
         << ", so other machines can reach the page and the cloud; the default, 127.0.0.1, keeps it on this one\n";
-  out << o.sources.cloud_path << ": " << scene.positions.size() << " points, " << scene.cameras.size()
-      << " cameras\npointvis view: open " << server.url() << " (Ctrl-C stops)" << std::endl;
+  out << "pointvis view: open " << server.url() << " (Ctrl-C stops); reading " << o.sources.cloud_path << std::endl;
+  std::exception_ptr failure;
+  std::thread prepare([&] {
+    try {
+      load_viewer_scene_in_steps(o.sources, slot);
+      const std::shared_ptr<const ViewerScene> scene = slot.scene();
+      if (!o.quiet)
+        for (const std::string& note : scene->notes) err << "pointvis: note: " << note << "\n";
+      out << o.sources.cloud_path << ": " << scene->input_points << " points, " << scene->cameras.size()
+          << " cameras, ready in " << std::fixed << std::setprecision(1) << scene->ms_prepared / 1000 << " s"
+          << std::defaultfloat << std::endl;
+    } catch (const std::exception& e) {
+      failure = std::current_exception();
+      slot.fail(e.what());
+      server.stop();
+    } catch (...) {
+      failure = std::current_exception();
+      slot.fail("unknown error");
+      server.stop();
+    }
+  });
   server.run();
+  prepare.join();
+  if (failure) std::rethrow_exception(failure);
   return kExitSuccess;
 }
 

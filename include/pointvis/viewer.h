@@ -47,16 +47,24 @@ namespace pointvis {
 
 /// A permutation of the points in levels, coarse first: `order[j]` is the input index of the j-th
 /// point sent; level l is [level_begin[l], level_begin[l+1]).
-/// Built from the spatial (Morton) order S of the points: with stride s = 2^L, the smallest power
-/// of two that makes N / s <= `first_level_points`, level 0 is S[0], S[s], S[2s], ... and level
-/// l >= 1 the S[i] whose index i has its lowest set bit at position L - l. So the first m levels
-/// together are every 2^(L-m+1)-th point along the Morton curve, a subsample stratified over the
-/// bounding box, and each level is in Morton order (which keeps the visibility passes cache
-/// friendly when they run over the points in this order). Level sizes double after the first two.
+/// Level 0 is progressive_first_level: every s-th point of the input, s = ceil(N /
+/// first_level_points), in their Morton order. It needs no sort of the whole cloud, so a server
+/// shows it while the rest is still being ordered. As a subsample it is as good as the file's
+/// order: uniform along a scan, a random sample of a shuffled file. The other points follow in
+/// the spatial (Morton) order S of their own: with stride 2^L, the smallest power of two that
+/// makes their count / 2^L <= `first_level_points`, level 1 is S[0], S[2^L], S[2 * 2^L], ... and
+/// level l >= 2 the S[i] whose index i has its lowest set bit at position L - l + 1. So every
+/// prefix of levels is a subsample spread over the bounding box, and each level is in Morton
+/// order (which keeps the visibility passes cache friendly when they run over the points in this
+/// order). Level sizes double after the first three. N <= first_level_points: one level.
 struct ProgressiveOrder {
   std::vector<std::uint32_t> order;
   std::vector<std::size_t> level_begin;  ///< levels + 1 offsets; {0} for no points
 };
+/// Level 0 of progressive_order alone (ceil(N / ceil(N / first_level_points)) points), at the cost
+/// of a sort of those points only. Throws Error(bad_argument) for first_level_points == 0.
+std::vector<std::uint32_t> progressive_first_level(std::span<const Vec3f> positions,
+                                                   std::size_t first_level_points = 65536);
 /// Throws Error(bad_argument) for first_level_points == 0.
 ProgressiveOrder progressive_order(std::span<const Vec3f> positions, std::size_t first_level_points = 65536);
 
@@ -76,10 +84,21 @@ struct ViewerScalar {
   double min = 0, max = 0;  ///< over the finite values; 0, 0 when there are none
 };
 
-/// Everything the page shows, in progressive order, prepared once by make_viewer_scene.
+/// How far the preparation of a scene has got (make_viewer_scene's on_stage, ViewerSceneSlot).
+enum class ViewerStage {
+  coarse,    ///< level 0 only (chunk 0: positions, colours), bounds, spacing, up, cameras
+  points,    ///< every chunk's positions and colours, scalars and masks; no normals yet
+  complete,  ///< everything: normals, and the settings live visibility and camera masks use
+};
+
+/// Everything the page shows, in progressive order, prepared once by make_viewer_scene. Before the
+/// complete stage the arrays hold what that stage has (ViewerStage): `positions`, `order` and
+/// `colors` one entry per point of chunk_begin's chunks, which are the final scene's first ones.
 struct ViewerScene {
+  ViewerStage stage = ViewerStage::complete;
+  double ms_prepared = 0;                ///< from the start of the preparation to this stage
   std::string name;                      ///< shown on the page (the cloud's file name, no folder)
-  std::size_t input_points = 0;
+  std::size_t input_points = 0;          ///< the whole cloud's count, in every stage
   std::vector<std::uint32_t> order;      ///< progressive position j = input point order[j]
   std::vector<std::size_t> chunk_begin;  ///< chunks sent one request each: levels split at kMaxChunkPoints
   std::vector<Vec3f> positions;
@@ -123,11 +142,40 @@ struct ViewerSources {
 ViewerScene load_viewer_scene(const ViewerSources& sources);
 
 /// The preparation load_viewer_scene does after reading: progressive order, spacing, normals
-/// (estimated and oriented toward `cameras` when the cloud has none and `estimate_normals`), masks
-/// and scalars permuted. `given_mask` and `view_count`: empty or one per input point.
+/// (normals_for_visibility: the cloud's own, or estimated and turned toward `cameras` when it has
+/// none and `estimate_normals`), masks and scalars permuted. `given_mask` and `view_count`: empty
+/// or one per input point. `on_stage`, when given, sees the scene as it stands after the coarse
+/// stage and, when normals are estimated, after the points stage (before the normals, the slow
+/// part); the complete scene is the one returned. Throws before on_stage is called for inputs of
+/// the wrong length (Error(bad_argument)) or a cloud that validate_point_cloud refuses.
 ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
                               std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
-                              const ViewerSources& sources);
+                              const ViewerSources& sources,
+                              const std::function<void(const ViewerScene&)>& on_stage = {});
+
+/// The scene a server answers from while it is being prepared: snapshots, each immutable and
+/// complete for its stage, replaced as the preparation goes on. A request works on the snapshot
+/// current when it arrived. Thread-safe; empty (null) until the first publish.
+class ViewerSceneSlot {
+ public:
+  ViewerSceneSlot() = default;
+  explicit ViewerSceneSlot(std::shared_ptr<const ViewerScene> scene) : scene_(std::move(scene)) {}
+  std::shared_ptr<const ViewerScene> scene() const;
+  void publish(std::shared_ptr<const ViewerScene> scene);
+  /// The preparation failed: requests for data get a 500 with this message from then on.
+  void fail(std::string message);
+  std::string failure() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::shared_ptr<const ViewerScene> scene_;
+  std::string failure_;
+};
+
+/// load_viewer_scene, publishing each stage to `slot` as it is reached (the coarse one as soon as
+/// the cloud is read), the complete scene last. Throws as load_viewer_scene does, after publishing
+/// nothing more (the caller decides what the server does then: ViewerSceneSlot::fail).
+void load_viewer_scene_in_steps(const ViewerSources& sources, ViewerSceneSlot& slot);
 
 // pack_mask_bits / unpack_mask_bits: eval.h (the mask files every command reads and writes).
 
@@ -175,9 +223,18 @@ struct ViewerWorkspace {
 ///   /api/cameras/K/mask                          camera K's mask, bits: its --masks file, else computed
 ///   POST /api/visibility                         body: camera JSON; answer: bits, with headers
 ///                                                X-Pointvis-Ms (compute_visible_mask's ms_total),
+///                                                X-Pointvis-Encode-Ms (packing the bits),
+///                                                X-Pointvis-Wall-Ms (the whole handler),
 ///                                                X-Pointvis-Visible (count)
+/// Chunks and scalars exist once their stage is reached (404 before, like any index out of range);
+/// camera masks and live visibility answer 503 before the complete stage.
 /// Never throws for a bad request: 400 / 404 / 405 / 413 with a text body saying what was expected.
 ViewerResponse handle_viewer_request(const ViewerScene& scene, ViewerWorkspace& workspace,
+                                     const ViewerRequest& request);
+/// The same on the slot's current snapshot; before the first one the page is served, /api/scene
+/// says {"stage": "reading"} and other routes answer 503; after ViewerSceneSlot::fail, /api/scene
+/// says {"stage": "failed", "error": ...} and other data routes answer 500 with the message.
+ViewerResponse handle_viewer_request(const ViewerSceneSlot& slot, ViewerWorkspace& workspace,
                                      const ViewerRequest& request);
 
 /// The scene's description served as /api/scene (and written by the export).
@@ -205,9 +262,12 @@ struct ViewerServerSettings {
 
 /// cpp-httplib's server around handle_viewer_request. Binds in the constructor (Error(bad_argument)
 /// when the address cannot be bound), serves in run() until stop() (callable from any thread).
+/// The scene (or the slot) must outlive the server.
 class ViewerServer {
  public:
   ViewerServer(const ViewerScene& scene, const ViewerServerSettings& settings);
+  /// Serves whatever `slot` holds when each request arrives (a scene still being prepared).
+  ViewerServer(const ViewerSceneSlot& slot, const ViewerServerSettings& settings);
   ~ViewerServer();
   ViewerServer(const ViewerServer&) = delete;
   ViewerServer& operator=(const ViewerServer&) = delete;
@@ -220,6 +280,7 @@ class ViewerServer {
 
  private:
   struct Impl;
+  void start(const ViewerServerSettings& settings);  ///< binds
   std::unique_ptr<Impl> impl_;
 };
 

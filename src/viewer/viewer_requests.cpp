@@ -78,18 +78,44 @@ std::string chunk_normals(const ViewerScene& s, std::size_t b, std::size_t e) {
   return out;
 }
 
-ViewerResponse mask_response(std::span<const std::uint8_t> mask, const VisibilityStats* stats, double ms_wall) {
+double ms_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// The bits and the headers of a mask answer; `stats` when it was computed now (its count then
+// saves a pass over the mask).
+ViewerResponse mask_response(std::span<const std::uint8_t> mask, const VisibilityStats* stats,
+                             std::chrono::steady_clock::time_point t0) {
+  const auto t_encode = std::chrono::steady_clock::now();
   ViewerResponse r = binary_response(pack_mask_bits(mask));
   std::size_t visible = 0;
-  for (std::uint8_t v : mask) visible += v != 0;
+  if (stats) {
+    visible = stats->visible;
+  } else {
+    for (std::uint8_t v : mask) visible += v != 0;
+  }
   r.headers["X-Pointvis-Visible"] = std::to_string(visible);
   if (stats) r.headers["X-Pointvis-Ms"] = std::to_string(stats->ms_total);
-  r.headers["X-Pointvis-Wall-Ms"] = std::to_string(ms_wall);
+  r.headers["X-Pointvis-Encode-Ms"] = std::to_string(ms_since(t_encode));
+  r.headers["X-Pointvis-Wall-Ms"] = std::to_string(ms_since(t0));
   return r;
 }
 
-double ms_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+ViewerResponse not_ready(const ViewerScene& scene) {
+  ViewerResponse r = text_response(503, "the cloud is still being prepared (" +
+                                            std::string(scene.stage == ViewerStage::coarse ? "ordering" : "normals") +
+                                            "); ask again when /api/scene says \"complete\"");
+  r.headers["Retry-After"] = "1";
+  return r;
+}
+
+const char* stage_name(ViewerStage stage) {
+  switch (stage) {
+    case ViewerStage::coarse: return "coarse";
+    case ViewerStage::points: return "points";
+    case ViewerStage::complete: return "complete";
+  }
+  return "complete";
 }
 
 ViewerResponse camera_mask(const ViewerScene& scene, ViewerWorkspace& ws, std::size_t k) {
@@ -109,11 +135,11 @@ ViewerResponse camera_mask(const ViewerScene& scene, ViewerWorkspace& ws, std::s
                                                 " mask entries; expected one per point (" +
                                                 std::to_string(scene.input_points) + ")");
     for (std::size_t j = 0; j < ws.mask.size(); ++j) ws.mask[j] = in_file_order[scene.order[j]];
-    return mask_response(ws.mask, nullptr, ms_since(t0));
+    return mask_response(ws.mask, nullptr, t0);
   }
   const PointsView points{scene.positions, scene.normals, {}};
   const VisibilityStats stats = compute_visible_mask(c.camera, points, scene.settings, ws.mask, ws.camera_scratch);
-  return mask_response(ws.mask, &stats, ms_since(t0));
+  return mask_response(ws.mask, &stats, t0);
 }
 
 ViewerResponse live_visibility(const ViewerScene& scene, ViewerWorkspace& ws, const std::string& body) {
@@ -129,13 +155,14 @@ ViewerResponse live_visibility(const ViewerScene& scene, ViewerWorkspace& ws, co
   ws.mask.resize(scene.positions.size());
   const PointsView points{scene.positions, scene.normals, {}};
   const VisibilityStats stats = compute_visible_mask(camera, points, scene.settings, ws.mask, ws.live_scratch);
-  return mask_response(ws.mask, &stats, ms_since(t0));
+  return mask_response(ws.mask, &stats, t0);
 }
 
 ViewerResponse route(const ViewerScene& scene, ViewerWorkspace& ws, const ViewerRequest& req) {
   const std::string& path = req.path;
   if (path == "/api/visibility") {
     if (req.method != "POST") return text_response(405, "POST a camera JSON to /api/visibility");
+    if (scene.stage != ViewerStage::complete) return not_ready(scene);
     return live_visibility(scene, ws, req.body);
   }
   if (req.method != "GET") return text_response(405, "only GET here (POST goes to /api/visibility)");
@@ -158,7 +185,7 @@ ViewerResponse route(const ViewerScene& scene, ViewerWorkspace& ws, const Viewer
   }
   if (path == "/api/mask") {
     if (scene.given_mask.empty()) return text_response(404, "no --mask was given");
-    return mask_response(scene.given_mask, nullptr, 0);
+    return mask_response(scene.given_mask, nullptr, std::chrono::steady_clock::now());
   }
   const std::vector<std::string_view> seg = path_segments(path);  // "api", ...
   std::size_t k = 0;
@@ -180,6 +207,7 @@ ViewerResponse route(const ViewerScene& scene, ViewerWorkspace& ws, const Viewer
   if (seg.size() == 4 && seg[1] == "cameras" && seg[3] == "mask") {
     if (!parse_index(seg[2], scene.cameras.size(), &k))
       return text_response(404, "camera index: expected 0 .. " + std::to_string(scene.cameras.size()) + " exclusive");
+    if (scene.stage != ViewerStage::complete) return not_ready(scene);
     return camera_mask(scene, ws, k);
   }
   return text_response(404, "no such route: " + path.substr(0, 200));
@@ -222,11 +250,34 @@ ViewerResponse handle_viewer_request(const ViewerScene& scene, ViewerWorkspace& 
   }
 }
 
+ViewerResponse handle_viewer_request(const ViewerSceneSlot& slot, ViewerWorkspace& workspace, const ViewerRequest& request) {
+  const std::shared_ptr<const ViewerScene> scene = slot.scene();
+  const std::string failure = scene && scene->stage == ViewerStage::complete ? std::string() : slot.failure();
+  if (scene && failure.empty()) return handle_viewer_request(*scene, workspace, request);
+  // Nothing to show yet, or the preparation failed: the page's own files still, and its scene
+  // route says which.
+  if (request.path.rfind("/api/", 0) != 0) return handle_viewer_request(ViewerScene{}, workspace, request);
+  if (request.path == "/api/scene" && request.method == "GET") {
+    ViewerResponse r;
+    r.content_type = "application/json";
+    nlohmann::json j = {{"stage", failure.empty() ? "reading" : "failed"}};
+    if (!failure.empty()) j["error"] = failure;
+    r.body = j.dump();
+    return r;
+  }
+  if (!failure.empty()) return text_response(500, failure);
+  ViewerResponse r = text_response(503, "the cloud is still being read; ask again when /api/scene says \"complete\"");
+  r.headers["Retry-After"] = "1";
+  return r;
+}
+
 std::string viewer_scene_json(const ViewerScene& scene, bool live_visibility) {
   using nlohmann::json;
   json j;
   j["name"] = scene.name;
-  j["points"] = scene.positions.size();
+  j["stage"] = stage_name(scene.stage);
+  j["ms_prepared"] = scene.ms_prepared;
+  j["points"] = scene.input_points;
   j["chunks"] = json::array();
   for (std::size_t k = 0; k + 1 < scene.chunk_begin.size(); ++k)
     j["chunks"].push_back({{"begin", scene.chunk_begin[k]}, {"count", scene.chunk_begin[k + 1] - scene.chunk_begin[k]}});
@@ -239,7 +290,7 @@ std::string viewer_scene_json(const ViewerScene& scene, bool live_visibility) {
   j["has_normals"] = !scene.normals.empty();
   j["normals_estimated"] = scene.normals_estimated;
   j["has_mask"] = !scene.given_mask.empty();
-  j["live_visibility"] = live_visibility;
+  j["live_visibility"] = live_visibility && scene.stage == ViewerStage::complete;
   j["max_live_side"] = kMaxLiveImageSide;
   j["scalars"] = json::array();
   for (const ViewerScalar& s : scene.scalars) j["scalars"].push_back({{"name", s.name}, {"min", s.min}, {"max", s.max}});

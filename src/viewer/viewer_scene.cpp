@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cctype>
 #include <charconv>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 
@@ -12,7 +13,7 @@
 #include "pointvis/eval.h"
 #include "pointvis/files.h"
 #include "pointvis/io.h"
-#include "pointvis/normals.h"
+#include "pointvis/pipeline.h"
 #include "pointvis/viewer.h"
 
 namespace pointvis {
@@ -136,82 +137,18 @@ ViewerScalar make_scalar(std::string name, std::span<const double> input_values,
   return s;
 }
 
-}  // namespace
-
-ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
-                              std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
-                              const ViewerSources& sources) {
-  validate_point_cloud(view(cloud), sources.cloud_path.empty() ? "<cloud>" : sources.cloud_path);
-  const std::size_t n = cloud.size();
-  if (!given_mask.empty() && given_mask.size() != n)
-    throw_bad_argument("make_viewer_scene: the mask has " + std::to_string(given_mask.size()) + " entries for " +
-                       std::to_string(n) + " points");
-  if (!view_count.empty() && view_count.size() != n)
-    throw_bad_argument("make_viewer_scene: the view count has " + std::to_string(view_count.size()) + " entries for " +
-                       std::to_string(n) + " points");
-  for (const ViewerCamera& c : cameras) validate_camera(c.camera);
-
-  ViewerScene scene;
-  scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
-  scene.input_points = n;
-  scene.up = parse_up(sources.up, sources.cloud_path);
-  scene.bounds = bounding_box(cloud.positions);
-  // In file order, as `pointvis visible` estimates it, so both compute the same masks.
-  scene.point_spacing = estimate_point_spacing(cloud.positions);
-  scene.settings.mode = VisibilityMode::surface;
-  scene.settings.point_spacing = scene.point_spacing;
-  scene.settings.threads = sources.threads;
-
-  ProgressiveOrder progressive = progressive_order(cloud.positions, sources.first_level_points);
-  scene.order = std::move(progressive.order);
-  for (std::size_t l = 0; l + 1 < progressive.level_begin.size(); ++l)
-    for (std::size_t b = progressive.level_begin[l]; b < progressive.level_begin[l + 1]; b += kMaxChunkPoints)
-      scene.chunk_begin.push_back(b);
-  scene.chunk_begin.push_back(n);
-  const std::span<const std::uint32_t> order = scene.order;
-
-  // Normals as `pointvis visible` chooses them (cli normals_for_visibility): the cloud's own, or
-  // estimated, consistent and outward, then turned piece by piece toward what the cameras see.
-  std::vector<Vec3f> normals = cloud.normals;
-  if (normals.empty() && sources.estimate_normals && n > 0) {
-    NormalEstimate e = estimate_normals(cloud.positions);
-    std::vector<Camera> views;
-    for (const ViewerCamera& c : cameras) views.push_back(c.camera);
-    const std::size_t flipped = orient_pieces_toward_views(cloud.positions, e.normals, e.piece, views);
-    normals = std::move(e.normals);
-    scene.normals_estimated = true;
-    scene.notes.push_back("the cloud has no normals; estimated them from the 16 nearest neighbours" +
-                          (flipped ? ", " + std::to_string(flipped) + " turned to face the cameras" : std::string()));
-  } else if (normals.empty()) {
-    scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
-  }
-
-  scene.positions.resize(n);
-  for (std::size_t j = 0; j < n; ++j) scene.positions[j] = cloud.positions[order[j]];
-  if (!normals.empty()) {
-    scene.normals.resize(n);
-    for (std::size_t j = 0; j < n; ++j) scene.normals[j] = normals[order[j]];
-  }
-  if (cloud.has_colors()) {
-    scene.colors.resize(n);
-    for (std::size_t j = 0; j < n; ++j) scene.colors[j] = cloud.colors[order[j]];
-  }
-  for (const ScalarAttribute& a : cloud.extra) scene.scalars.push_back(make_scalar(a.name, a.values, order));
-  if (!view_count.empty()) {
-    std::vector<double> v(view_count.begin(), view_count.end());
-    scene.scalars.push_back(make_scalar("view count", v, order));
-  }
-  if (!given_mask.empty()) {
-    scene.given_mask.resize(n);
-    for (std::size_t j = 0; j < n; ++j) scene.given_mask[j] = given_mask[order[j]] != 0;
-  }
-  scene.cameras = std::move(cameras);
-  return scene;
-}
-
-ViewerScene load_viewer_scene(const ViewerSources& sources) {
-  PointCloud cloud = read_point_cloud(sources.cloud_path);
+// The files of `pointvis view`, read; the cameras first (cheap, and a bad camera file fails
+// before the cloud is read).
+struct ViewerInputs {
+  PointCloud cloud;
   std::vector<ViewerCamera> cameras;
+  std::vector<std::uint8_t> mask;
+  std::vector<std::uint32_t> counts;
+};
+
+ViewerInputs read_viewer_inputs(const ViewerSources& sources) {
+  ViewerInputs in;
+  std::vector<ViewerCamera>& cameras = in.cameras;
   if (!sources.cameras_path.empty()) {
     std::vector<Camera> list = read_cameras_json(sources.cameras_path);
     for (std::size_t k = 0; k < list.size(); ++k) cameras.push_back({"camera " + std::to_string(k), list[k], {}});
@@ -231,11 +168,145 @@ ViewerScene load_viewer_scene(const ViewerSources& sources) {
       for (std::size_t k = 0; k < views.size(); ++k) cameras[k].mask_path = views[k].mask_path;
     }
   }
-  std::vector<std::uint8_t> mask;
-  if (!sources.mask_path.empty()) mask = read_any_mask(sources.mask_path, cloud.size());
-  std::vector<std::uint32_t> counts;
-  if (!sources.view_count_path.empty()) counts = read_view_count(sources.view_count_path, cloud.size());
-  return make_viewer_scene(cloud, std::move(cameras), mask, counts, sources);
+  in.cloud = read_point_cloud(sources.cloud_path);
+  if (!sources.mask_path.empty()) in.mask = read_any_mask(sources.mask_path, in.cloud.size());
+  if (!sources.view_count_path.empty()) in.counts = read_view_count(sources.view_count_path, in.cloud.size());
+  return in;
+}
+
+}  // namespace
+
+ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
+                              std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
+                              const ViewerSources& sources, const std::function<void(const ViewerScene&)>& on_stage) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto ms_since_start = [t0] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
+  validate_point_cloud(view(cloud), sources.cloud_path.empty() ? "<cloud>" : sources.cloud_path);
+  const std::size_t n = cloud.size();
+  if (!given_mask.empty() && given_mask.size() != n)
+    throw_bad_argument("make_viewer_scene: the mask has " + std::to_string(given_mask.size()) + " entries for " +
+                       std::to_string(n) + " points");
+  if (!view_count.empty() && view_count.size() != n)
+    throw_bad_argument("make_viewer_scene: the view count has " + std::to_string(view_count.size()) + " entries for " +
+                       std::to_string(n) + " points");
+  for (const ViewerCamera& c : cameras) validate_camera(c.camera);
+
+  ViewerScene scene;
+  scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
+  scene.input_points = n;
+  scene.up = parse_up(sources.up, sources.cloud_path);
+  scene.bounds = bounding_box(cloud.positions);
+  scene.settings.mode = VisibilityMode::surface;
+  scene.settings.threads = sources.threads;
+  scene.cameras = std::move(cameras);
+  const auto gather = [](const auto& from, std::span<const std::uint32_t> order) {
+    std::vector<typename std::decay_t<decltype(from)>::value_type> out(order.size());
+    for (std::size_t j = 0; j < order.size(); ++j) out[j] = from[order[j]];
+    return out;
+  };
+
+  if (on_stage) {
+    // Level 0 alone, which costs a sort of its own points only: what the page draws first.
+    scene.stage = ViewerStage::coarse;
+    scene.order = progressive_first_level(cloud.positions, sources.first_level_points);
+    scene.chunk_begin = {0, scene.order.size()};
+    scene.positions = gather(cloud.positions, scene.order);
+    if (cloud.has_colors()) scene.colors = gather(cloud.colors, scene.order);
+    // For the splats only, until the estimate below (a pass over the whole cloud): the level's own
+    // spacing, scaled to the whole cloud's density on a surface (spacing ~ 1 / sqrt(points)).
+    scene.point_spacing = estimate_point_spacing(scene.positions) *
+                          std::sqrt(static_cast<double>(scene.positions.size()) / static_cast<double>(n));
+    scene.ms_prepared = ms_since_start();
+    on_stage(scene);
+  }
+  // In file order, as `pointvis visible` estimates it, so both compute the same masks.
+  scene.point_spacing = estimate_point_spacing(cloud.positions);
+  scene.settings.point_spacing = scene.point_spacing;
+
+  ProgressiveOrder progressive = progressive_order(cloud.positions, sources.first_level_points);
+  scene.order = std::move(progressive.order);
+  scene.chunk_begin.clear();
+  for (std::size_t l = 0; l + 1 < progressive.level_begin.size(); ++l)
+    for (std::size_t b = progressive.level_begin[l]; b < progressive.level_begin[l + 1]; b += kMaxChunkPoints)
+      scene.chunk_begin.push_back(b);
+  scene.chunk_begin.push_back(n);
+  const std::span<const std::uint32_t> order = scene.order;
+  scene.positions = gather(cloud.positions, order);
+  if (cloud.has_colors()) scene.colors = gather(cloud.colors, order);
+  for (const ScalarAttribute& a : cloud.extra) scene.scalars.push_back(make_scalar(a.name, a.values, order));
+  if (!view_count.empty()) {
+    std::vector<double> v(view_count.begin(), view_count.end());
+    scene.scalars.push_back(make_scalar("view count", v, order));
+  }
+  if (!given_mask.empty()) {
+    scene.given_mask.resize(n);
+    for (std::size_t j = 0; j < n; ++j) scene.given_mask[j] = given_mask[order[j]] != 0;
+  }
+
+  const bool will_estimate = cloud.normals.empty() && sources.estimate_normals && n > 0;
+  if (on_stage && will_estimate) {
+    scene.stage = ViewerStage::points;
+    scene.ms_prepared = ms_since_start();
+    on_stage(scene);
+  }
+
+  // Normals as `pointvis visible` chooses them: the library's policy, on the points in file order.
+  std::vector<Camera> views;
+  for (const ViewerCamera& c : scene.cameras) views.push_back(c.camera);
+  const VisibilityNormals normals = normals_for_visibility(cloud.positions, cloud.normals, will_estimate, views);
+  if (normals.was_estimated()) {
+    scene.normals_estimated = true;
+    scene.notes.push_back("the cloud has no normals; estimated them from the 16 nearest neighbours" +
+                          (normals.turned ? ", " + std::to_string(normals.turned) + " turned to face the cameras"
+                                          : std::string()));
+  } else if (normals.normals.empty()) {
+    scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
+  }
+  if (!normals.normals.empty()) scene.normals = gather(normals.normals, order);
+  scene.stage = ViewerStage::complete;
+  scene.ms_prepared = ms_since_start();
+  return scene;
+}
+
+void load_viewer_scene_in_steps(const ViewerSources& sources, ViewerSceneSlot& slot) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ViewerInputs in = read_viewer_inputs(sources);
+  const double ms_read = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  ViewerScene scene = make_viewer_scene(in.cloud, std::move(in.cameras), in.mask, in.counts, sources,
+                                        [&](const ViewerScene& stage) {
+                                          auto snapshot = std::make_shared<ViewerScene>(stage);
+                                          snapshot->ms_prepared += ms_read;
+                                          slot.publish(std::move(snapshot));
+                                        });
+  scene.ms_prepared += ms_read;
+  slot.publish(std::make_shared<const ViewerScene>(std::move(scene)));
+}
+
+std::shared_ptr<const ViewerScene> ViewerSceneSlot::scene() const {
+  std::lock_guard lock(mutex_);
+  return scene_;
+}
+
+void ViewerSceneSlot::publish(std::shared_ptr<const ViewerScene> scene) {
+  std::lock_guard lock(mutex_);
+  scene_ = std::move(scene);
+}
+
+void ViewerSceneSlot::fail(std::string message) {
+  std::lock_guard lock(mutex_);
+  failure_ = std::move(message);
+}
+
+std::string ViewerSceneSlot::failure() const {
+  std::lock_guard lock(mutex_);
+  return failure_;
+}
+
+ViewerScene load_viewer_scene(const ViewerSources& sources) {
+  ViewerInputs in = read_viewer_inputs(sources);
+  return make_viewer_scene(in.cloud, std::move(in.cameras), in.mask, in.counts, sources);
 }
 
 }  // namespace pointvis

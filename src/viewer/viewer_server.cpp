@@ -28,7 +28,8 @@ bool is_loopback_host(const std::string& host) {
 }
 
 struct ViewerServer::Impl {
-  const ViewerScene& scene;
+  ViewerSceneSlot owned_slot;  // for a scene given whole
+  const ViewerSceneSlot& slot;
   ViewerWorkspace workspace;
   httplib::Server server;
   std::string host;
@@ -40,7 +41,9 @@ struct ViewerServer::Impl {
   bool started = false;
   std::atomic<bool> finished{false};
 
-  explicit Impl(const ViewerScene& s) : scene(s) {}
+  // The aliasing constructor with no owner: a pointer to the caller's scene, which outlives us.
+  explicit Impl(const ViewerScene& s) : owned_slot(std::shared_ptr<const ViewerScene>(std::shared_ptr<void>(), &s)), slot(owned_slot) {}
+  explicit Impl(const ViewerSceneSlot& s) : slot(s) {}
 
   // Names this server answers to: a page from another site that resolves its own name to this
   // address (DNS rebinding) sends its own Host and is refused.
@@ -65,7 +68,7 @@ struct ViewerServer::Impl {
       return;
     }
     ViewerRequest request{req.method, req.path, req.body};
-    ViewerResponse response = handle_viewer_request(scene, workspace, request);
+    ViewerResponse response = handle_viewer_request(slot, workspace, request);
     res.status = response.status;
     for (const auto& [name, value] : response.headers) res.set_header(name, value);
     res.set_header("X-Content-Type-Options", "nosniff");
@@ -76,6 +79,15 @@ struct ViewerServer::Impl {
 
 ViewerServer::ViewerServer(const ViewerScene& scene, const ViewerServerSettings& settings)
     : impl_(std::make_unique<Impl>(scene)) {
+  start(settings);
+}
+
+ViewerServer::ViewerServer(const ViewerSceneSlot& slot, const ViewerServerSettings& settings)
+    : impl_(std::make_unique<Impl>(slot)) {
+  start(settings);
+}
+
+void ViewerServer::start(const ViewerServerSettings& settings) {
   if (!(settings.read_timeout_s > 0 && settings.read_timeout_s <= 3600))
     throw_bad_argument("read timeout " + std::to_string(settings.read_timeout_s) + " s: expected (0, 3600]");
   if (settings.port < 0 || settings.port > 65535)

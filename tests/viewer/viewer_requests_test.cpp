@@ -7,6 +7,7 @@
 
 #include "pointvis/eval.h"
 #include "pointvis/io.h"
+#include "pointvis/pipeline.h"
 #include "pointvis/viewer.h"
 #include "test_support.h"
 #include "viewer_scenes.h"
@@ -111,6 +112,103 @@ TEST(ViewerRequests, ChunksCarryTheCloudInProgressiveOrder) {
   for (std::size_t p = 0; p < scene.chunk_begin[1]; ++p) wall_first += scene.order[p] < s.wall_points;
   EXPECT_GT(wall_first, 0u);
   EXPECT_LT(wall_first, scene.chunk_begin[1]);
+}
+
+TEST(ViewerScene, StagesPublishTheCoarseLevelFirstThenThePointsThenTheNormals) {
+  test::SphereWall s = test::sphere_in_front_of_wall();
+  s.cloud.normals.clear();  // so that the normals are estimated: the stage the page must not wait for
+  ViewerSources sources;
+  sources.cloud_path = "scene.ply";
+  sources.first_level_points = 4096;
+  std::vector<ViewerScene> stages;
+  const ViewerScene done = make_viewer_scene(s.cloud, {{"camera 0", s.camera, {}}}, {}, {}, sources,
+                                             [&](const ViewerScene& stage) { stages.push_back(stage); });
+  ASSERT_EQ(stages.size(), 2u);
+  const ViewerScene& coarse = stages[0];
+  const ViewerScene& points = stages[1];
+  EXPECT_EQ(coarse.stage, ViewerStage::coarse);
+  EXPECT_EQ(points.stage, ViewerStage::points);
+  EXPECT_EQ(done.stage, ViewerStage::complete);
+  // The coarse stage is the final scene's first chunk, and only that: ceil(45600 / 12) points.
+  const std::size_t first = (s.cloud.size() + 11) / 12;
+  ASSERT_EQ(coarse.chunk_begin, (std::vector<std::size_t>{0, first}));
+  ASSERT_EQ(done.chunk_begin[1], first);
+  ASSERT_EQ(coarse.positions.size(), first);
+  EXPECT_EQ(coarse.input_points, s.cloud.size());
+  for (std::size_t j = 0; j < first; ++j) {
+    ASSERT_EQ(coarse.order[j], done.order[j]);
+    ASSERT_EQ(coarse.positions[j].x, done.positions[j].x);
+    ASSERT_EQ(coarse.colors[j].r, done.colors[j].r);
+  }
+  // The coarse spacing (for the splats) is the level's, scaled to the whole cloud: near the estimate.
+  EXPECT_GT(coarse.point_spacing, 0.5 * done.point_spacing);
+  EXPECT_LT(coarse.point_spacing, 2 * done.point_spacing);
+  EXPECT_TRUE(coarse.normals.empty());
+  ASSERT_EQ(coarse.cameras.size(), 1u);
+  // The points stage has every point, in the final order, without normals yet.
+  EXPECT_EQ(points.order, done.order);
+  EXPECT_EQ(points.chunk_begin, done.chunk_begin);
+  EXPECT_TRUE(points.normals.empty());
+  // The normals are the library's choice for this cloud and camera (what `pointvis visible` uses).
+  const std::vector<Camera> cams{s.camera};
+  const VisibilityNormals expected = normals_for_visibility(s.cloud.positions, {}, true, cams);
+  ASSERT_TRUE(done.normals_estimated);
+  ASSERT_EQ(done.normals.size(), s.cloud.size());
+  for (std::size_t j = 0; j < done.order.size(); ++j) {
+    ASSERT_EQ(done.normals[j].x, expected.normals[done.order[j]].x) << j;
+    ASSERT_EQ(done.normals[j].z, expected.normals[done.order[j]].z) << j;
+  }
+
+  // What the server answers from each stage.
+  ViewerWorkspace ws;
+  nlohmann::json j = nlohmann::json::parse(get(coarse, ws, "/api/scene").body);
+  EXPECT_EQ(j["stage"], "coarse");
+  EXPECT_EQ(j["points"], s.cloud.size());
+  EXPECT_EQ(j["chunks"].size(), 1u);
+  EXPECT_FALSE(j["live_visibility"]);
+  EXPECT_EQ(get(coarse, ws, "/api/points/0/positions").body.size(), 12 * first);
+  EXPECT_EQ(get(coarse, ws, "/api/points/1/positions").status, 404);
+  const std::string camera = camera_to_json(s.camera);
+  EXPECT_EQ(handle_viewer_request(coarse, ws, {"POST", "/api/visibility", camera}).status, 503);
+  EXPECT_EQ(handle_viewer_request(points, ws, {"POST", "/api/visibility", camera}).status, 503);
+  EXPECT_EQ(get(points, ws, "/api/cameras/0/mask").status, 503);
+  EXPECT_EQ(nlohmann::json::parse(get(points, ws, "/api/scene").body)["stage"], "points");
+  j = nlohmann::json::parse(get(done, ws, "/api/scene").body);
+  EXPECT_EQ(j["stage"], "complete");
+  EXPECT_TRUE(j["live_visibility"]);
+  EXPECT_EQ(handle_viewer_request(done, ws, {"POST", "/api/visibility", camera}).status, 200);
+
+  // A cloud with normals of its own has no points stage: nothing slow comes after the order.
+  std::size_t calls = 0;
+  const test::SphereWall with_normals = test::sphere_in_front_of_wall();
+  make_viewer_scene(with_normals.cloud, {}, {}, {}, sources, [&](const ViewerScene&) { ++calls; });
+  EXPECT_EQ(calls, 1u);
+}
+
+TEST(ViewerScene, ASlotAnswersBeforeTheFirstStageAndAfterAFailure) {
+  ViewerSceneSlot slot;
+  ViewerWorkspace ws;
+  auto get_slot = [&](const std::string& path) { return handle_viewer_request(slot, ws, {"GET", path, {}}); };
+  EXPECT_EQ(nlohmann::json::parse(get_slot("/api/scene").body)["stage"], "reading");
+  EXPECT_EQ(get_slot("/").status, 200);
+  EXPECT_EQ(get_slot("/viewer.js").status, 200);
+  EXPECT_EQ(get_slot("/api/points/0/positions").status, 503);
+  EXPECT_EQ(handle_viewer_request(slot, ws, {"POST", "/api/visibility", "{}"}).status, 503);
+
+  const test::SphereWall s = test::sphere_in_front_of_wall();
+  slot.publish(std::make_shared<const ViewerScene>(scene_of(s.cloud)));
+  EXPECT_EQ(nlohmann::json::parse(get_slot("/api/scene").body)["stage"], "complete");
+  slot.fail("ignored: the scene is complete");
+  EXPECT_EQ(get_slot("/api/points/0/positions").status, 200);
+
+  ViewerSceneSlot failed;
+  failed.fail("scan.ply: line 3: expected a number");
+  const ViewerResponse r = handle_viewer_request(failed, ws, {"GET", "/api/scene", {}});
+  const nlohmann::json j = nlohmann::json::parse(r.body);
+  EXPECT_EQ(j["stage"], "failed");
+  EXPECT_EQ(j["error"], "scan.ply: line 3: expected a number");
+  EXPECT_EQ(handle_viewer_request(failed, ws, {"GET", "/api/points/0/positions", {}}).status, 500);
+  EXPECT_EQ(handle_viewer_request(failed, ws, {"GET", "/index.html", {}}).status, 200);
 }
 
 TEST(ViewerRequests, GivenMaskViewCountAndScalarsArePermutedLikeThePoints) {

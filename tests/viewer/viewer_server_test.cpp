@@ -14,6 +14,7 @@
 #include <set>
 #include <thread>
 
+#include "pointvis/io.h"
 #include "pointvis/viewer.h"
 #include "test_support.h"
 #include "viewer_scenes.h"
@@ -116,6 +117,40 @@ TEST(ViewerServer, ServesThePageAndAnswersLiveVisibilityOnLoopback) {
   // Another site's page that resolves its own name to this address gets nothing.
   EXPECT_EQ(http_exchange(port, get_request(port, "/api/scene", "attacker.example:" + std::to_string(port))), 403);
   EXPECT_EQ(http_exchange(port, get_request(port, "/api/scene", "localhost:" + std::to_string(port))), 200);
+}
+
+TEST(ViewerServer, AnswersWhileTheSceneIsReadAndPreparedInSteps) {
+  ViewerSceneSlot slot;
+  ViewerServerSettings settings;
+  settings.read_timeout_s = kReadTimeoutS;
+  ViewerServer server(slot, settings);
+  std::thread serving([&] { server.run(); });
+  const int port = server.port();
+  std::string answer;
+  // Before anything is read the page is served and the scene says so.
+  EXPECT_EQ(http_exchange(port, get_request(port, "/")), 200);
+  EXPECT_EQ(http_exchange(port, get_request(port, "/api/scene"), &answer), 200);
+  EXPECT_NE(answer.find("\"stage\":\"reading\""), std::string::npos) << answer;
+  EXPECT_EQ(http_exchange(port, get_request(port, "/api/points/0/positions")), 503);
+
+  test::SphereWall s = test::sphere_in_front_of_wall();
+  s.cloud.normals.clear();
+  const test::TempDir dir;
+  ViewerSources sources;
+  sources.cloud_path = dir.file("scene.ply");
+  sources.first_level_points = 4096;
+  write_ply(sources.cloud_path, s.cloud);
+  load_viewer_scene_in_steps(sources, slot);
+  EXPECT_EQ(http_exchange(port, get_request(port, "/api/scene"), &answer), 200);
+  EXPECT_NE(answer.find("\"stage\":\"complete\""), std::string::npos);
+  EXPECT_EQ(http_exchange(port, post_request(port, "/api/visibility", camera_to_json(s.camera))), 200);
+  // The stepwise scene is load_viewer_scene's.
+  const ViewerScene whole = load_viewer_scene(sources);
+  EXPECT_EQ(slot.scene()->order, whole.order);
+  EXPECT_EQ(slot.scene()->normals.size(), whole.normals.size());
+  EXPECT_GT(slot.scene()->ms_prepared, 0.0);
+  server.stop();
+  serving.join();
 }
 
 TEST(ViewerServer, FuzzedRequestsGetClientErrorsAndNeverStopTheServer) {

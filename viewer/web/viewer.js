@@ -9,8 +9,10 @@
 // and live visibility sends it to the server.
 //
 // Every per-point array (positions, colours, normals, scalars, bit masks) is in the server's
-// progressive order, so point j of every buffer is vertex j, and bit masks are read in the vertex
-// shader by gl_VertexID.
+// progressive order. Each chunk has GPU buffers of its own (drawn as it arrives, no copy of the
+// whole cloud), and bit masks are read in the vertex shader at the chunk's first index plus
+// gl_VertexID. The server publishes the scene in stages (viewer.h, ViewerStage): the page polls
+// /api/scene and loads each chunk, then the normals, as they appear.
 
 const STATIC = !!window.POINTVIS_STATIC;
 const MASK_TEXTURE_WIDTH = 4096;  // bytes per row of a bit-mask texture
@@ -227,6 +229,7 @@ uniform sampler2D u_colormap;
 uniform usampler2D u_dim_mask, u_given_mask;
 uniform bool u_dim, u_normal_light;
 uniform float u_dim_factor;
+uniform int u_first;  // the chunk's first point in the progressive order
 out vec3 v_color;
 bool bit_of(usampler2D t, int id) {
   int b = id >> 3;
@@ -242,14 +245,14 @@ void main() {
   vec3 c = u_uniform_color;
   if (u_color_mode == 1) c = a_color;
   else if (u_color_mode == 2) c = ramp((a_scalar - u_range.x) / span);
-  else if (u_color_mode == 3) c = bit_of(u_given_mask, gl_VertexID) ? u_mask_set : u_mask_unset;
+  else if (u_color_mode == 3) c = bit_of(u_given_mask, u_first + gl_VertexID) ? u_mask_set : u_mask_unset;
   else if (u_color_mode == 4) c = ramp((dot(a_position, u_up) - u_range.x) / span);
   if (u_normal_light) {
     vec3 n = mat3(u_view) * a_normal;
     float l = length(n) > 0.0 ? abs(dot(normalize(n), normalize(-p.xyz))) : 1.0;
     c *= 0.25 + 0.75 * l;
   }
-  if (u_dim && !bit_of(u_dim_mask, gl_VertexID)) c *= u_dim_factor;
+  if (u_dim && !bit_of(u_dim_mask, u_first + gl_VertexID)) c *= u_dim_factor;
   v_color = c;
 }`;
 
@@ -360,22 +363,12 @@ class Renderer {
     this.composite = compile(gl, QUAD_VS, COMPOSITE_FS);
     this.lines = compile(gl, LINE_VS, LINE_FS);
     this.count = pointCount;
-    this.loaded = 0;
-    const buffer = (bytes) => {
-      const b = gl.createBuffer();
-      gl.bindBuffer(gl.ARRAY_BUFFER, b);
-      gl.bufferData(gl.ARRAY_BUFFER, Math.max(bytes, 4), gl.STATIC_DRAW);
-      return b;
-    };
-    this.positionBuffer = buffer(pointCount * 12);
-    this.colorBuffer = null;
-    this.normalBuffer = null;
-    this.scalarBuffer = null;
+    this.loaded = 0;   // points of the chunks loaded (a prefix of the progressive order)
+    this.chunks = [];  // {begin, count, vao, position, color, normal, scalar}: buffers of one chunk each
+    this.hasColors = false;
+    this.hasNormals = false;
+    this.scalarValues = null;
     this.lineBuffer = gl.createBuffer();
-    this.vao = gl.createVertexArray();
-    gl.bindVertexArray(this.vao);
-    this.bindAttribute("a_position", this.positionBuffer, 3, gl.FLOAT, false);
-    gl.bindVertexArray(null);
     this.lineVao = gl.createVertexArray();
     gl.bindVertexArray(this.lineVao);
     gl.bindBuffer(gl.ARRAY_BUFFER, this.lineBuffer);
@@ -395,12 +388,19 @@ class Renderer {
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_WRAP_S, gl.CLAMP_TO_EDGE);
     this.target = null;
   }
-  bindAttribute(name, buffer, size, type, normalized) {
+  /// A buffer holding `data`, bound to attribute `name` of the chunk's vertex array.
+  chunkAttribute(chunk, name, data, size, type, normalized) {
     const gl = this.gl, loc = this.points.attribute(name);
-    if (loc < 0) return;
-    gl.bindBuffer(gl.ARRAY_BUFFER, buffer);
-    gl.enableVertexAttribArray(loc);
-    gl.vertexAttribPointer(loc, size, type, normalized, 0, 0);
+    const b = gl.createBuffer();
+    gl.bindVertexArray(chunk.vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, b);
+    gl.bufferData(gl.ARRAY_BUFFER, data, gl.STATIC_DRAW);
+    if (loc >= 0) {
+      gl.enableVertexAttribArray(loc);
+      gl.vertexAttribPointer(loc, size, type, normalized, 0, 0);
+    }
+    gl.bindVertexArray(null);
+    return b;
   }
   maskTexture(rows) {
     const gl = this.gl, t = gl.createTexture();
@@ -420,43 +420,32 @@ class Renderer {
     gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, MASK_TEXTURE_WIDTH, this.maskBytes / MASK_TEXTURE_WIDTH, gl.RED_INTEGER,
       gl.UNSIGNED_BYTE, padded);
   }
-  /// Copies one chunk's attribute into its place; creates the colour and normal buffers on first use.
-  uploadChunk(begin, count, positions, colors, normals) {
+  /// Chunk k (points begin .. begin + count of the progressive order), in buffers of its own.
+  addChunk(k, begin, count, positions, colors) {
     const gl = this.gl;
-    gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.positionBuffer);
-    gl.bufferSubData(gl.ARRAY_BUFFER, begin * 12, new Float32Array(positions));
-    if (colors) {
-      if (!this.colorBuffer) {
-        this.colorBuffer = gl.createBuffer();
-        gl.bindBuffer(gl.ARRAY_BUFFER, this.colorBuffer);
-        gl.bufferData(gl.ARRAY_BUFFER, this.count * 3, gl.STATIC_DRAW);
-        this.bindAttribute("a_color", this.colorBuffer, 3, gl.UNSIGNED_BYTE, true);
-      }
-      gl.bindBuffer(gl.ARRAY_BUFFER, this.colorBuffer);
-      gl.bufferSubData(gl.ARRAY_BUFFER, begin * 3, new Uint8Array(colors));
-    }
-    if (normals) {
-      if (!this.normalBuffer) {
-        this.normalBuffer = gl.createBuffer();
-        gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
-        gl.bufferData(gl.ARRAY_BUFFER, this.count * 3, gl.STATIC_DRAW);
-        this.bindAttribute("a_normal", this.normalBuffer, 3, gl.BYTE, true);
-      }
-      gl.bindBuffer(gl.ARRAY_BUFFER, this.normalBuffer);
-      gl.bufferSubData(gl.ARRAY_BUFFER, begin * 3, new Int8Array(normals));
-    }
-    gl.bindVertexArray(null);
-    this.loaded = Math.max(this.loaded, begin + count);
+    if (k !== this.chunks.length || begin !== this.loaded) throw new Error(`chunk ${k} at ${begin} arrived out of order`);
+    const chunk = { begin, count, vao: gl.createVertexArray(), normal: null, scalar: null };
+    chunk.position = this.chunkAttribute(chunk, "a_position", new Float32Array(positions), 3, gl.FLOAT, false);
+    chunk.color = colors ? this.chunkAttribute(chunk, "a_color", new Uint8Array(colors), 3, gl.UNSIGNED_BYTE, true) : null;
+    this.hasColors ||= !!colors;
+    if (this.scalarValues)
+      chunk.scalar = this.chunkAttribute(chunk, "a_scalar", this.scalarValues.subarray(begin, begin + count), 1, gl.FLOAT, false);
+    this.chunks.push(chunk);
+    this.loaded = begin + count;
   }
+  setChunkNormals(k, normals) {
+    const chunk = this.chunks[k];
+    if (chunk.normal) this.gl.deleteBuffer(chunk.normal);
+    chunk.normal = this.chunkAttribute(chunk, "a_normal", new Int8Array(normals), 3, this.gl.BYTE, true);
+    this.hasNormals = this.chunks.every((c) => c.normal);
+  }
+  /// One float per point of the progressive order (at least the chunks loaded).
   setScalars(values) {
-    const gl = this.gl;
-    gl.bindVertexArray(this.vao);
-    if (!this.scalarBuffer) this.scalarBuffer = gl.createBuffer();
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.scalarBuffer);
-    gl.bufferData(gl.ARRAY_BUFFER, new Float32Array(values), gl.STATIC_DRAW);
-    this.bindAttribute("a_scalar", this.scalarBuffer, 1, gl.FLOAT, false);
-    gl.bindVertexArray(null);
+    this.scalarValues = new Float32Array(values);  // kept for the chunks still to come
+    for (const chunk of this.chunks) {
+      if (chunk.scalar) this.gl.deleteBuffer(chunk.scalar);
+      chunk.scalar = this.chunkAttribute(chunk, "a_scalar", this.scalarValues.subarray(chunk.begin, chunk.begin + chunk.count), 1, this.gl.FLOAT, false);
+    }
   }
   setLines(vertices) {
     const gl = this.gl;
@@ -518,7 +507,7 @@ class Renderer {
     gl.uniform3fv(u.u_mask_unset, MASK_COLORS.unset);
     gl.uniform1i(u.u_dim, o.dim ? 1 : 0);
     gl.uniform1f(u.u_dim_factor, DIM_FACTOR);
-    gl.uniform1i(u.u_normal_light, o.lighting === "normals" && this.normalBuffer ? 1 : 0);
+    gl.uniform1i(u.u_normal_light, o.lighting === "normals" && this.hasNormals ? 1 : 0);
     gl.activeTexture(gl.TEXTURE0);
     gl.bindTexture(gl.TEXTURE_2D, this.colormap);
     gl.uniform1i(u.u_colormap, 0);
@@ -528,12 +517,15 @@ class Renderer {
     gl.activeTexture(gl.TEXTURE2);
     gl.bindTexture(gl.TEXTURE_2D, this.givenMask);
     gl.uniform1i(u.u_given_mask, 2);
-    gl.bindVertexArray(this.vao);
-    // Attributes without a buffer read a constant (locations of -1 were compiled out).
-    if (!this.colorBuffer && P.attribute("a_color") >= 0) gl.vertexAttrib3f(P.attribute("a_color"), 1, 1, 1);
-    if (!this.normalBuffer && P.attribute("a_normal") >= 0) gl.vertexAttrib3f(P.attribute("a_normal"), 0, 0, 0);
-    if (!this.scalarBuffer && P.attribute("a_scalar") >= 0) gl.vertexAttrib1f(P.attribute("a_scalar"), 0);
-    if (this.loaded > 0) gl.drawArrays(gl.POINTS, 0, this.loaded);
+    // Attributes without a buffer in a chunk read a constant (locations of -1 were compiled out).
+    if (P.attribute("a_color") >= 0) gl.vertexAttrib3f(P.attribute("a_color"), 1, 1, 1);
+    if (P.attribute("a_normal") >= 0) gl.vertexAttrib3f(P.attribute("a_normal"), 0, 0, 0);
+    if (P.attribute("a_scalar") >= 0) gl.vertexAttrib1f(P.attribute("a_scalar"), 0);
+    for (const chunk of this.chunks) {
+      gl.uniform1i(u.u_first, chunk.begin);
+      gl.bindVertexArray(chunk.vao);
+      gl.drawArrays(gl.POINTS, 0, chunk.count);
+    }
     gl.bindVertexArray(null);
 
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
@@ -585,7 +577,7 @@ function projectionMatrix(fovY, aspect, near, far) {
 const $ = (id) => document.getElementById(id);
 const state = {
   scene: null, renderer: null, view: new View(), home: null,
-  loadedChunks: 0, allLoaded: false, firstPointsMs: null, startMs: performance.now(),
+  loadedChunks: 0, allLoaded: false, firstPointsMs: null, allLoadedMs: null, firstChunkMs: null, startMs: performance.now(), pendingCameraMask: -1,
   colorMode: 0, range: [0, 1], scalarIndex: -1,
   dim: false, dimSource: "none", dimVersion: 0,
   live: { inFlight: false, sentVersion: -1, ms: null, wallMs: null, roundTripMs: null, visible: null, requests: 0, errors: 0 },
@@ -766,6 +758,13 @@ async function requestLiveVisibility() {
 }
 
 async function showCameraMask(k) {
+  if (!STATIC && state.scene.stage !== "complete") {
+    // The server computes masks once the normals are ready (503 before): ask again then.
+    state.pendingCameraMask = k;
+    $("visibility-info").textContent = `${state.scene.cameras[k].name}: its mask comes when the cloud is ready`;
+    return;
+  }
+  state.pendingCameraMask = -1;
   const t0 = performance.now();
   const { buffer, headers } = await loadBytes(`cameras/${k}/mask`);
   if (state.selectedCamera !== k) return;
@@ -838,14 +837,15 @@ function setCamera(c) {
 // ---- colour modes --------------------------------------------------------------------------------------
 
 function buildColorModes() {
-  const s = state.scene, select = $("color-mode");
+  const s = state.scene, select = $("color-mode"), previous = select.value;
+  while (select.options.length) select.remove(0);
   const modes = [];
   if (s.has_colors) modes.push(["rgb", "RGB"]);
   modes.push(["uniform", "Uniform"], ["height", "Height"]);
   s.scalars.forEach((sc, i) => modes.push(["scalar:" + i, sc.name]));
   if (s.has_mask) modes.push(["mask", "Mask (--mask)"]);
   for (const [value, label] of modes) select.add(new Option(label, value));
-  select.value = s.has_colors ? "rgb" : "uniform";
+  select.value = modes.some(([value]) => value === previous) ? previous : s.has_colors ? "rgb" : "uniform";
 }
 
 async function applyColorMode() {
@@ -1020,7 +1020,7 @@ function installControls() {
     const k = e.key.length === 1 ? e.key.toLowerCase() : e.key;
     if (keys[e.key]) { keys[e.key](); userMoved(); e.preventDefault(); }
     else if (k === "r") resetView();
-    else if (k === "l" && !STATIC) { $("live").checked = !$("live").checked; onLiveToggled(); }
+    else if (k === "l" && !STATIC && !$("live").disabled) { $("live").checked = !$("live").checked; onLiveToggled(); }
     else if (k === "h" && !STATIC) { $("hold").checked = !$("hold").checked; onLiveToggled(); }
   });
 }
@@ -1083,27 +1083,78 @@ function reportError(e) {
 
 // ---- start -----------------------------------------------------------------------------------------------
 
-async function loadChunks() {
-  const s = state.scene, t0 = performance.now();
-  for (let k = 0; k < s.chunks.length; ++k) {
-    const { begin, count } = s.chunks[k];
-    const parts = [loadBytes(`points/${k}/positions`)];
-    parts.push(s.has_colors ? loadBytes(`points/${k}/colors`) : null);
-    parts.push(s.has_normals ? loadBytes(`points/${k}/normals`) : null);
-    const [p, c, n] = await Promise.all(parts);
-    state.renderer.uploadChunk(begin, count, p.buffer, c && c.buffer, n && n.buffer);
-    state.loadedChunks = k + 1;
-    state.redraw = true;
-    setStatus(`${s.name}: ${formatCount(begin + count)} of ${formatCount(s.points)} points` +
-      (k + 1 < s.chunks.length ? ` (chunk ${k + 1} of ${s.chunks.length})` : ` loaded in ${((performance.now() - t0) / 1000).toFixed(1)} s`));
+const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
+
+/// A later description of the scene (the server publishes it in stages): its first chunks must be
+/// those already loaded; what the new stage adds (scalars, masks, normals, live visibility) is
+/// offered on the page.
+function adoptScene(next) {
+  const s = state.scene;
+  for (let k = 0; k < state.loadedChunks; ++k)
+    if (!next.chunks[k] || next.chunks[k].begin !== s.chunks[k].begin || next.chunks[k].count !== s.chunks[k].count)
+      throw new Error(`the server's chunk ${k} changed between stages`);
+  const modesChanged = next.scalars.length !== s.scalars.length || next.has_mask !== s.has_mask || next.has_colors !== s.has_colors;
+  state.scene = next;
+  if (modesChanged) buildColorModes();
+  $("lighting").querySelector('option[value="normals"]').disabled = !next.has_normals;
+  if (!STATIC) $("live").disabled = !next.live_visibility;
+  if (next.stage === "complete" && state.pendingCameraMask >= 0 && state.pendingCameraMask === state.selectedCamera)
+    showCameraMask(state.selectedCamera).catch(reportError);
+}
+
+async function loadChunk(k) {
+  const s = state.scene, { begin, count } = s.chunks[k];
+  const [p, c] = await Promise.all([loadBytes(`points/${k}/positions`), s.has_colors ? loadBytes(`points/${k}/colors`) : null]);
+  state.renderer.addChunk(k, begin, count, p.buffer, c && c.buffer);
+  if (k === 0) state.firstChunkMs = performance.now() - state.startMs;
+  state.loadedChunks = k + 1;
+  state.redraw = true;
+}
+
+/// Chunks as the server publishes them, coarse first, then the normals (which come last when the
+/// server estimates them).
+async function loadProgressively() {
+  const t0 = performance.now();
+  let next = null;
+  for (;;) {
+    const s = state.scene;
+    while (state.loadedChunks < s.chunks.length) {
+      // The next description is asked for while the chunks load, so a new stage is seen at once.
+      if (!next && s.stage !== "complete") next = loadSceneDescription();
+      await loadChunk(state.loadedChunks);
+      setStatus(`${s.name}: ${formatCount(state.renderer.loaded)} of ${formatCount(s.points)} points` +
+        (s.stage === "complete" ? "" : `; the server is ${s.stage === "coarse" ? "ordering the rest" : "estimating normals"}`));
+    }
+    if (s.stage === "complete") break;
+    const described = await (next || loadSceneDescription());
+    next = null;
+    if (described.stage === "failed") throw new Error("the server could not prepare the cloud: " + described.error);
+    if (described.stage === s.stage) { await sleep(100); continue; }
+    adoptScene(described);
   }
+  const s = state.scene;
+  if (s.has_normals)
+    for (let k = 0; k < s.chunks.length; ++k) {
+      const { buffer } = await loadBytes(`points/${k}/normals`);
+      state.renderer.setChunkNormals(k, buffer);
+    }
   state.allLoaded = true;
+  state.allLoadedMs = performance.now() - state.startMs;
+  state.redraw = true;
+  setStatus(`${s.name}: ${formatCount(s.points)} points loaded in ${((performance.now() - t0) / 1000).toFixed(1)} s` +
+    (STATIC ? "" : ` (the server prepared them in ${(s.ms_prepared / 1000).toFixed(1)} s)`));
 }
 
 async function start() {
   try {
-    state.scene = await loadSceneDescription();
-    const s = state.scene;
+    let s = await loadSceneDescription();
+    while (s.stage === "reading") {
+      setStatus("the server is reading the cloud…");
+      await sleep(50);
+      s = await loadSceneDescription();
+    }
+    if (s.stage === "failed") throw new Error("the server could not prepare the cloud: " + s.error);
+    state.scene = s;
     document.title = `${s.name} — pointvis view`;
     $("title").textContent = s.name;
     state.renderer = new Renderer($("view"), s.points);
@@ -1116,12 +1167,12 @@ async function start() {
       s.cameras.forEach((c, k) => $("camera-list").add(new Option(c.name, String(k))));
       buildFrusta();
     }
-    if (!s.has_normals) $("lighting").querySelector('option[value="normals"]').disabled = true;
+    $("lighting").querySelector('option[value="normals"]').disabled = !s.has_normals;
     if (!s.live_visibility && !STATIC) $("live").disabled = true;
     installControls();
     installPanel();
     requestAnimationFrame(loop);
-    await loadChunks();
+    await loadProgressively();
   } catch (e) {
     reportError(e);
   }
@@ -1149,7 +1200,8 @@ window.pointvisViewer = {
   },
   state: () => ({
     points: state.scene ? state.scene.points : 0, loaded: state.renderer ? state.renderer.loaded : 0,
-    allLoaded: state.allLoaded, firstPointsMs: state.firstPointsMs, frames: state.frames,
+    allLoaded: state.allLoaded, firstPointsMs: state.firstPointsMs, firstChunkMs: state.firstChunkMs, allLoadedMs: state.allLoadedMs, frames: state.frames,
+    stage: state.scene ? state.scene.stage : "reading", chunks: state.loadedChunks,
     viewVersion: state.viewVersion, dimSource: state.dimSource, dimVersion: state.dimVersion,
     live: { ...state.live }, selectedCamera: state.selectedCamera, animating: !!state.animation,
     redrawPending: state.redraw, error: state.error,
