@@ -97,6 +97,7 @@ enum class ViewerStage {
 struct ViewerScene {
   ViewerStage stage = ViewerStage::complete;
   double ms_prepared = 0;                ///< from the start of the preparation to this stage
+  double ms_read = 0;                    ///< of which reading the files (load_viewer_scene_in_steps)
   std::string name;                      ///< shown on the page (the cloud's file name, no folder)
   std::size_t input_points = 0;          ///< the whole cloud's count, in every stage
   std::vector<std::uint32_t> order;      ///< progressive position j = input point order[j]

@@ -277,6 +277,7 @@ std::string viewer_scene_json(const ViewerScene& scene, bool live_visibility) {
   j["name"] = scene.name;
   j["stage"] = stage_name(scene.stage);
   j["ms_prepared"] = scene.ms_prepared;
+  j["ms_read"] = scene.ms_read;
   j["points"] = scene.input_points;
   j["chunks"] = json::array();
   for (std::size_t k = 0; k + 1 < scene.chunk_begin.size(); ++k)

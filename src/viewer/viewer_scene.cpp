@@ -278,9 +278,11 @@ void load_viewer_scene_in_steps(const ViewerSources& sources, ViewerSceneSlot& s
                                         [&](const ViewerScene& stage) {
                                           auto snapshot = std::make_shared<ViewerScene>(stage);
                                           snapshot->ms_prepared += ms_read;
+                                          snapshot->ms_read = ms_read;
                                           slot.publish(std::move(snapshot));
                                         });
   scene.ms_prepared += ms_read;
+  scene.ms_read = ms_read;
   slot.publish(std::make_shared<const ViewerScene>(std::move(scene)));
 }
 

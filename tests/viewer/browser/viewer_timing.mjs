@@ -42,7 +42,7 @@ const poll = (async () => {
   while (polling) {
     try {
       const s = await (await fetch(url + "api/scene")).json();
-      if (!(s.stage in stages)) stages[s.stage] = { at: Date.now() - t0, prepared: s.ms_prepared };
+      if (!(s.stage in stages)) stages[s.stage] = { at: Date.now() - t0, prepared: s.ms_prepared, read: s.ms_read };
       if (s.stage === "complete" || s.stage === "failed") return;
     } catch (e) { /* not up yet */ }
     await new Promise((r) => setTimeout(r, 20));
@@ -66,9 +66,10 @@ console.log(`${args.cloud}: ${scene.points} points, ${scene.chunks.length} chunk
 console.log(`URL printed after ${tUrl} ms; page requested at ${tPage} ms`);
 console.log(`first draw (${first.loaded} points) at ${first.at} ms after the command started (${first.page.toFixed(0)} ms after the page started; its chunk was on the GPU at ${first.chunk.toFixed(0)} ms)`);
 for (const [name, v] of Object.entries(stages))
-  console.log(`stage ${name}: seen at ${v.at} ms` + (v.prepared !== undefined ? ` (prepared in ${v.prepared.toFixed(0)} ms, reading included)` : ""));
+  console.log(`stage ${name}: seen at ${v.at} ms` + (v.prepared !== undefined ? ` (prepared in ${v.prepared.toFixed(0)} ms, of which reading the file ${v.read.toFixed(0)} ms)` : ""));
 console.log(`server ready (complete) after ${scene.ms_prepared.toFixed(0)} ms of preparation; whole cloud on the page at ${tAll} ms`);
 
+if (requests > 0) {
 // Live visibility: the page's own camera, orbited a little each time (each answer is a fresh view).
 const live = await page.evaluate(async (n) => {
   const v = window.pointvisViewer, rows = [];
@@ -92,6 +93,7 @@ const col = (k) => live.rows.map((r) => r[k]);
 console.log(`live visibility, ${requests} views of ${live.width}x${live.height}, medians: compute ${median(col("ms")).toFixed(1)} ms, ` +
   `encode ${median(col("encode")).toFixed(2)} ms, handler ${median(col("wall")).toFixed(1)} ms, round trip ${median(col("trip")).toFixed(1)} ms ` +
   `(${live.rows[0].bytes} bytes, ${median(col("visible"))} visible); load average ${os.loadavg().map((x) => x.toFixed(1)).join(" ")}`);
+}
 child.kill("SIGTERM");
 await browser.close();
 fs.rmSync(tmp, { recursive: true, force: true });
