@@ -1,7 +1,8 @@
 # Google Benchmark suite (speed lives here, never in tests): one file per stage.
 find_package(benchmark REQUIRED)
 set(sources
-  normals_bench.cpp ply_read_bench.cpp render_bench.cpp visibility_bench.cpp visible_mask_bench.cpp
+  normals_bench.cpp ply_read_bench.cpp render_bench.cpp spacing_masks_bench.cpp visibility_bench.cpp
+  visible_mask_bench.cpp
 )
 add_executable(pointvis_bench ${sources})
 target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis benchmark::benchmark_main)

@@ -6,7 +6,7 @@ include(GoogleTest)
 # would otherwise never run).
 set(sources
   test_support.cpp
-  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp
+  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp cli/visible_cli_test.cpp
   colorize/colorize_test.cpp
   core/camera_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
@@ -24,7 +24,8 @@ set(sources
   report/eval_report_test.cpp
   sample/mesh_sample_test.cpp sample/vertex_normals_test.cpp
   visibility/back_points_test.cpp visibility/compute_visibility_test.cpp
-  visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/splat_depth_test.cpp
+  visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/point_spacing_test.cpp
+  visibility/splat_depth_test.cpp
   visibility/visible_mask_test.cpp visibility/window_filter_test.cpp
   viewer/progressive_order_test.cpp viewer/viewer_export_test.cpp viewer/viewer_requests_test.cpp
   viewer/viewer_server_test.cpp

@@ -272,8 +272,12 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions);
 /// the origin is kept.
 PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t> order);
 
-/// Median distance from a point to its nearest neighbour, over up to `samples` points chosen with
-/// `seed` (a uniform grid makes each query O(1) on surface-like clouds). 0 for fewer than 2 points.
+/// Median distance from a point to its nearest other point (exact, over the whole cloud; points at
+/// distance 0, duplicates, are skipped), over `samples` points drawn with `seed` (all of them when
+/// `samples` >= the cloud's size); deterministic. Points with non-finite coordinates are neither
+/// drawn nor neighbours. Costs one streaming pass over the points (a few ms per million; more
+/// only for clouds far from a surface, such as a volume) and memory for the sample only. 0 for
+/// fewer than 2 usable points, or when every usable point lies at one spot.
 double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples = 2048,
                               std::uint64_t seed = 1);
 

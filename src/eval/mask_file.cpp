@@ -55,16 +55,25 @@ std::vector<std::uint8_t> read_mask_file(const std::string& path) {
 }
 
 void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask) {
-  std::string text;
-  text.reserve(2 * mask.size());
-  for (std::uint8_t v : mask) text += v ? "1\n" : "0\n";
+  // Two bytes per point written by index (a loop the compiler vectorises), not appended.
+  std::string text(2 * mask.size(), '\n');
+  char* out = text.data();
+  for (std::size_t i = 0; i < mask.size(); ++i) out[2 * i] = static_cast<char>('0' + (mask[i] != 0));
   write_file_atomic(path, text);
 }
 
 std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
   const std::size_t n = mask.size();
   std::string bytes((n + 7) / 8, '\0');
-  for (std::size_t i = 0; i < n; ++i)
+  // Eight points per byte, branch-free: the mask of a view is about half ones, in no pattern.
+  const std::size_t whole = n / 8;
+  for (std::size_t b = 0; b < whole; ++b) {
+    const std::uint8_t* m = mask.data() + 8 * b;
+    unsigned byte = 0;
+    for (unsigned k = 0; k < 8; ++k) byte |= unsigned(m[k] != 0) << k;
+    bytes[b] = static_cast<char>(byte);
+  }
+  for (std::size_t i = 8 * whole; i < n; ++i)
     if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));
   return bytes;
 }

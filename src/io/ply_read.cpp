@@ -40,6 +40,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "binary_types.h"
+#include "core/huge_pages.h"
 #include "file_view.h"
 #include "pointvis/point_cloud.h"
 #include "text_scan.h"
@@ -621,9 +622,9 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
                         (!with_colors || (all_uint8(roles.color) && packed_bytes(roles.color)));
   if (one_pass) {
     allocate_extras(vertex, roles, n, cloud);
-    cloud.positions.reserve(n);
-    if (with_normals) cloud.normals.reserve(n);
-    if (with_colors) cloud.colors.reserve(n);
+    detail::reserve_huge(cloud.positions, n);
+    if (with_normals) detail::reserve_huge(cloud.normals, n);
+    if (with_colors) detail::reserve_huge(cloud.colors, n);
   } else {
     allocate_vertices(c, vertex, n, cloud);
   }

@@ -1,9 +1,22 @@
 // Typical point spacing, used to derive the surface-mode depth tolerance from the data.
-// Hand-written: a hashed uniform grid answers the few thousand nearest-neighbour queries this
-// needs faster than building a k-d tree over every point.
+//
+// The answer is the median, over a deterministic sample of the points, of each sample point's exact
+// distance to its nearest other point (distance 0, a duplicate, carries no spacing and is skipped).
+// Exact nearest neighbours need every point near each sample, but not an index over the whole
+// cloud: with a search radius r and grid cells of side 2r, every point within r of a sample lies in
+// the 2 x 2 x 2 block of cells that holds the sample's cube of half-side r. So the few thousand
+// samples mark those cells in a small table, and one streaming pass over the points (a test in a
+// 32 KiB bitmap per point, which stays in the L1 cache) measures only the points that fall in a
+// marked cell. A sample whose nearest point found is within r has its exact answer; once more than
+// half the samples do, the median is exact too (every unresolved sample's distance exceeds r, so
+// it sorts after the median). Otherwise r grows and the pass repeats; r starts from the samples'
+// spacing among themselves, so one pass is the rule.
+// Hand-written: no packaged library answers "median nearest-neighbour distance of a sample" without
+// building a k-d tree over every point, which costs 10-20 x this pass.
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include "pointvis/visibility.h"
 
@@ -17,85 +30,212 @@ std::uint64_t splitmix64(std::uint64_t& state) {
   return z ^ (z >> 31);
 }
 
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
+// Grid coordinates are clamped to +-kHalfRange so that three of them pack into one 64-bit key; the
+// radius is kept large enough that every sample's cell is well inside that range (below), so a
+// clamped point is farther than r from every sample and the clamp changes no answer.
+constexpr std::int64_t kHalfRange = std::int64_t{1} << 20;
+constexpr double kSampleRangeCells = double(std::int64_t{1} << 19);
+constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
+// A found distance counts as exact when it is below r by more than the rounding of the cell index.
+constexpr double kExactMargin = 1 + 1e-6;
+
+std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
+
+// The grid of one round: cells of side 2r from `origin`; the 8 cells around each sample, each with
+// the list of samples it is near.
+class MarkedCells {
+ public:
+  MarkedCells(Vec3f origin, double r, std::span<const Vec3f> positions, std::span<const std::uint32_t> samples)
+      : ox_(origin.x), oy_(origin.y), oz_(origin.z), inv_(1 / (2 * r)) {
+    const std::size_t marks = 8 * samples.size();
+    int table_bits = 4;
+    while ((std::size_t{1} << table_bits) < 2 * marks) ++table_bits;
+    table_shift_ = 64 - table_bits;
+    keys_.assign(std::size_t{1} << table_bits, kEmptyKey);
+    heads_.assign(keys_.size(), kNone);
+    // 16 filter bits per marked cell (a 32 KiB bitmap for the default 2048 samples): about 6 % of
+    // the unmarked cells pass the filter to the table.
+    const int filter_bits = std::max(table_bits + 3, 9);
+    filter_shift_ = 64 - filter_bits;
+    filter_.assign((std::size_t{1} << filter_bits) / 64, 0);
+    links_.reserve(marks);
+    for (std::uint32_t q = 0; q < samples.size(); ++q) {
+      const Vec3f p = positions[samples[q]];
+      // The lower of the two cells per axis: the one that holds p - r.
+      const std::int64_t cx = coord(p.x, ox_ + r), cy = coord(p.y, oy_ + r), cz = coord(p.z, oz_ + r);
+      for (std::int64_t dz = 0; dz <= 1; ++dz)
+        for (std::int64_t dy = 0; dy <= 1; ++dy)
+          for (std::int64_t dx = 0; dx <= 1; ++dx) {
+            const std::uint64_t key = pack(cx + dx, cy + dy, cz + dz);
+            const std::size_t slot = find_slot(key);
+            keys_[slot] = key;
+            links_.push_back({q, heads_[slot]});
+            heads_[slot] = static_cast<std::uint32_t>(links_.size() - 1);
+            const std::uint64_t h = hash_key(key) >> filter_shift_;
+            filter_[h >> 6] |= std::uint64_t{1} << (h & 63);
+          }
+    }
+  }
+
+  // Calls near(sample) for every sample whose 8 cells hold p.
+  template <class Near>
+  void for_samples_near(Vec3f p, const Near& near) const {
+    const std::uint64_t key = pack(coord(p.x, ox_), coord(p.y, oy_), coord(p.z, oz_));
+    const std::uint64_t h = hash_key(key) >> filter_shift_;
+    if (!(filter_[h >> 6] >> (h & 63) & 1)) return;
+    const std::size_t slot = find_slot(key);
+    if (keys_[slot] != key) return;
+    for (std::uint32_t link = heads_[slot]; link != kNone; link = links_[link].next) near(links_[link].sample);
+  }
+
+ private:
+  static constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  struct Link {
+    std::uint32_t sample, next;
+  };
+
+  // The cell index plus kHalfRange, clamped to [0, 2 kHalfRange): non-negative before the
+  // conversion, so truncation is the floor (std::floor is a library call on baseline x86-64, and
+  // this runs three times per point).
+  std::int64_t coord(float v, double o) const {
+    const double c = std::min(std::max((double(v) - o) * inv_ + double(kHalfRange), 0.0), double(2 * kHalfRange - 1));
+    return static_cast<std::int64_t>(c);
+  }
+  static std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
+    // A sample's neighbour cell may lie one past the clamp range; clamping it again only merges it
+    // with the edge cell (which only adds candidates: every candidate's distance is measured).
+    auto field = [](std::int64_t c) { return static_cast<std::uint64_t>(std::clamp<std::int64_t>(c, 0, 2 * kHalfRange - 1)); };
+    return field(x) << 42 | field(y) << 21 | field(z);
+  }
+  std::size_t find_slot(std::uint64_t key) const {
+    const std::size_t mask = keys_.size() - 1;
+    std::size_t slot = static_cast<std::size_t>(hash_key(key) >> table_shift_);
+    while (keys_[slot] != key && keys_[slot] != kEmptyKey) slot = (slot + 1) & mask;
+    return slot;
+  }
+
+  double ox_, oy_, oz_, inv_;
+  int table_shift_ = 0, filter_shift_ = 0;
+  std::vector<std::uint64_t> keys_, filter_;
+  std::vector<std::uint32_t> heads_;
+  std::vector<Link> links_;
+};
+
+// Axis-aligned box, in double.
+struct Box {
+  double lo[3] = {kInfinity, kInfinity, kInfinity}, hi[3] = {-kInfinity, -kInfinity, -kInfinity};
+  void add(Vec3f p) {
+    const double c[3] = {p.x, p.y, p.z};
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], c[a]);
+      hi[a] = std::max(hi[a], c[a]);
+    }
+  }
+  double side(int a) const { return hi[a] >= lo[a] ? hi[a] - lo[a] : 0; }
+  double longest_side() const { return std::max({side(0), side(1), side(2)}); }
+  double diagonal() const { return std::sqrt(side(0) * side(0) + side(1) * side(1) + side(2) * side(2)); }
+};
+
+double distance(Vec3f a, Vec3f b) {
+  const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+// A first search radius: the samples' own median nearest-neighbour distance, scaled from the
+// sample's density to the cloud's as on a surface (spacing ~ 1 / sqrt(density)), times 1.5 so
+// that a regular grid resolves in the first round. A volume-filling cloud starts too small and
+// grows a round or two; a curve starts too large and only measures more candidates.
+double initial_radius(std::span<const Vec3f> positions, std::span<const std::uint32_t> samples, std::size_t n) {
+  // Only a start, so float squared distances in a loop the compiler vectorises.
+  const std::size_t k = std::min<std::size_t>(samples.size(), 512);
+  std::vector<float> x(k), y(k), z(k);
+  for (std::size_t a = 0; a < k; ++a) {
+    const Vec3f p = positions[samples[a]];
+    x[a] = p.x, y[a] = p.y, z[a] = p.z;
+  }
+  std::vector<double> nearest;
+  nearest.reserve(k);
+  constexpr float kNone = std::numeric_limits<float>::infinity();
+  for (std::size_t a = 0; a < k; ++a) {
+    float best = kNone;
+    for (std::size_t b = 0; b < k; ++b) {
+      const float dx = x[b] - x[a], dy = y[b] - y[a], dz = z[b] - z[a];
+      const float d2 = dx * dx + dy * dy + dz * dz;
+      best = d2 > 0 && d2 < best ? d2 : best;
+    }
+    if (best < kNone) nearest.push_back(std::sqrt(double(best)));
+  }
+  if (nearest.empty()) return 0;
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
+  return 1.5 * nearest[nearest.size() / 2] * std::sqrt(double(k) / double(n));
+}
+
 }  // namespace
 
 double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples, std::uint64_t seed) {
   const std::size_t n = positions.size();
   if (n < 2 || samples == 0) return 0;
-  const Bounds bb = bounding_box(positions);
-  const double ex = double(bb.max.x) - bb.min.x, ey = double(bb.max.y) - bb.min.y, ez = double(bb.max.z) - bb.min.z;
-  // Points on a surface: spacing ~ sqrt(area / n); the box's surface area stands in for the
-  // unknown area. A cell of that size holds a few points, so a query touches few of them.
-  const double area = 2 * (ex * ey + ey * ez + ez * ex);
-  double cell = std::sqrt(std::max(area, 1e-30) / static_cast<double>(n));
-  const double longest = std::max({ex, ey, ez});
-  if (!(cell > 0) || !std::isfinite(cell)) return 0;
-  cell = std::max(cell, longest / 1.0e6);  // keeps grid coordinates within 21 bits
-  auto coord = [&](float v, float lo) { return static_cast<std::uint64_t>((double(v) - lo) / cell); };
-  auto key_of = [](std::uint64_t x, std::uint64_t y, std::uint64_t z) { return (x << 42) | (y << 21) | z; };
-  // Points bucketed by a hash of their cell (counting sort: two linear passes, no comparison
-  // sort). Cells that share a bucket only add candidates; every candidate's true distance is
-  // measured, so the nearest neighbour found is the same as with an exact cell index.
-  std::size_t buckets = 1;
-  while (buckets < 2 * n) buckets <<= 1;
-  const std::uint64_t mask = buckets - 1;
-  auto bucket_of = [mask](std::uint64_t key) { return static_cast<std::size_t>((key * 0x9E3779B97F4A7C15ull) >> 17 & mask); };
-  std::vector<std::uint32_t> start(buckets + 2, 0), members(n);
-  std::vector<std::uint32_t> bucket(n);
-  // Unusable points (NaN or infinite coordinates, PointCloud) are left out: they have no cell
-  // (converting NaN to an integer is undefined) and no neighbour. They take the bucket past the
-  // last, which no query visits.
-  for (std::size_t i = 0; i < n; ++i) {
-    const Vec3f p = positions[i];
-    bucket[i] = is_usable_position(p)
-                    ? static_cast<std::uint32_t>(bucket_of(key_of(coord(p.x, bb.min.x), coord(p.y, bb.min.y), coord(p.z, bb.min.z))))
-                    : static_cast<std::uint32_t>(buckets);
-    ++start[bucket[i] + 1];
-  }
-  for (std::size_t b = 0; b <= buckets; ++b) start[b + 1] += start[b];
+  // The sample: `samples` draws with replacement (every point when that is all of them); unusable
+  // points (NaN or infinite coordinates, PointCloud) have no neighbour and are left out.
+  std::vector<std::uint32_t> sample;
   {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) members[fill[bucket[i]]++] = static_cast<std::uint32_t>(i);
-  }
-  const std::uint64_t gx = coord(bb.max.x, bb.min.x), gy = coord(bb.max.y, bb.min.y), gz = coord(bb.max.z, bb.min.z);
-
-  std::vector<double> nearest;
-  std::uint64_t state = seed;
-  const std::size_t m = std::min(samples, n);
-  for (std::size_t s = 0; s < m; ++s) {
-    const std::size_t i = m == n ? s : static_cast<std::size_t>(splitmix64(state) % n);
-    const Vec3f p = positions[i];
-    if (!is_usable_position(p)) continue;
-    const auto cx = static_cast<long long>(coord(p.x, bb.min.x)), cy = static_cast<long long>(coord(p.y, bb.min.y)),
-               cz = static_cast<long long>(coord(p.z, bb.min.z));
-    double best = std::numeric_limits<double>::infinity();
-    // Grow shells of cells until the nearest point found is closer than every unvisited cell.
-    for (long long ring = 0; ring <= 16; ++ring) {
-      for (long long dz = -ring; dz <= ring; ++dz)
-        for (long long dy = -ring; dy <= ring; ++dy)
-          for (long long dx = -ring; dx <= ring; ++dx) {
-            if (std::max({std::llabs(dx), std::llabs(dy), std::llabs(dz)}) != ring) continue;
-            const long long x = cx + dx, y = cy + dy, z = cz + dz;
-            if (x < 0 || y < 0 || z < 0 || x > static_cast<long long>(gx) || y > static_cast<long long>(gy) ||
-                z > static_cast<long long>(gz))
-              continue;
-            const std::uint64_t k = key_of(static_cast<std::uint64_t>(x), static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(z));
-            const std::size_t cell_bucket = bucket_of(k);
-            for (std::uint32_t slot = start[cell_bucket]; slot < start[cell_bucket + 1]; ++slot) {
-              const std::uint32_t j = members[slot];
-              if (j == i) continue;
-              const Vec3f d = positions[j] - p;
-              const double dist = std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z);
-              if (dist > 0) best = std::min(best, dist);  // duplicates carry no spacing information
-            }
-          }
-      if (best <= static_cast<double>(ring) * cell) break;
+    std::uint64_t state = seed;
+    const std::size_t m = std::min(samples, n);
+    sample.reserve(m);
+    for (std::size_t s = 0; s < m; ++s) {
+      const std::size_t i = m == n ? s : static_cast<std::size_t>(splitmix64(state) % n);
+      if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
     }
-    if (std::isfinite(best)) nearest.push_back(best);
   }
-  if (nearest.empty()) return 0;
-  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
-  return nearest[nearest.size() / 2];
+  if (sample.empty()) return 0;
+  Box sample_box;
+  for (std::uint32_t i : sample) sample_box.add(positions[i]);
+  const double sample_extent = sample_box.longest_side();
+
+  double r = initial_radius(positions, sample, n);
+  double cloud_extent = -1;  // measured in the first pass, when needed
+  std::vector<double> best(sample.size(), kInfinity);
+  for (int round = 0;; ++round) {
+    if (!(r > 0) || !std::isfinite(r)) {
+      // Every sample point coincides with the others: start from the cloud's extent instead.
+      if (cloud_extent < 0) {
+        Box box;
+        for (Vec3f p : positions)
+          if (is_usable_position(p)) box.add(p);
+        cloud_extent = box.diagonal();
+      }
+      r = cloud_extent / std::sqrt(double(n));
+      if (!(r > 0) || !std::isfinite(r)) return 0;  // all usable points at one spot
+    }
+    r = std::max(r, sample_extent / kSampleRangeCells);
+    const MarkedCells cells(positions[sample[0]], r, positions, sample);
+    const bool measure_extent = cloud_extent < 0;
+    Box box;
+    for (std::size_t j = 0; j < n; ++j) {
+      const Vec3f p = positions[j];
+      if (!is_usable_position(p)) continue;
+      if (measure_extent) box.add(p);
+      cells.for_samples_near(p, [&](std::uint32_t q) {
+        const double d = distance(p, positions[sample[q]]);
+        if (d > 0 && d < best[q]) best[q] = d;
+      });
+    }
+    if (measure_extent) cloud_extent = box.diagonal();
+
+    const auto exact = static_cast<std::size_t>(
+        std::count_if(best.begin(), best.end(), [&](double d) { return d * kExactMargin <= r; }));
+    // Cells wider than the cloud hold every point near every sample: nothing is left to find.
+    const bool everything_seen = r > cloud_extent;
+    if (2 * exact > sample.size() || everything_seen) {
+      // A sample point has no neighbour at a distance only when every usable point lies on it; then
+      // no sample has one, and there is no spacing.
+      std::nth_element(best.begin(), best.begin() + static_cast<std::ptrdiff_t>(best.size() / 2), best.end());
+      const double median = best[best.size() / 2];
+      return std::isfinite(median) ? median : 0;
+    }
+    r *= 4;
+  }
 }
 
 }  // namespace pointvis

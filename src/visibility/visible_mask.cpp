@@ -24,10 +24,7 @@
 #include <cmath>
 #include <limits>
 
-#if defined(__linux__)
-#include <sys/mman.h>
-#endif
-
+#include "core/huge_pages.h"
 #include "depth_key.h"
 #include "parallel_for.h"
 #include "scratch.h"
@@ -105,14 +102,7 @@ template <class T>
 void fill_huge(std::vector<T>& v, std::size_t n, T value) {
   v.clear();
   v.shrink_to_fit();
-  v.reserve(n);
-#if defined(__linux__) && defined(MADV_HUGEPAGE)
-  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
-  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
-  const std::uintptr_t end = begin + n * sizeof(T);
-  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = end & ~(kHuge - 1);
-  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
-#endif
+  detail::reserve_huge(v, n);
   v.assign(n, value);
 }
 

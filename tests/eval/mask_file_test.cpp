@@ -47,5 +47,30 @@ TEST(PackMaskBits, LeastSignificantBitFirst) {
   EXPECT_EQ(pack_mask_bits(mask), std::string("\x81\x02", 2));
 }
 
+// Every length around the 8-point blocks, and nonzero values other than 1 (a mask of counts): the
+// text and the bits say 1 for each, and read back as 1.
+TEST(PackMaskBits, RoundTripsEveryLengthAndNonzeroValue) {
+  test::TempDir dir;
+  std::uint32_t state = 12345;
+  for (std::size_t n = 0; n <= 24; ++n) {
+    std::vector<std::uint8_t> mask(n), ones(n);
+    std::string text;
+    for (std::size_t i = 0; i < n; ++i) {
+      state = state * 1664525u + 1013904223u;
+      mask[i] = static_cast<std::uint8_t>((state >> 24) % 3);  // 0, 1 or 2
+      ones[i] = mask[i] != 0;
+      text += ones[i] ? "1\n" : "0\n";
+    }
+    const std::string bits = pack_mask_bits(mask);
+    ASSERT_EQ(bits.size(), (n + 7) / 8);
+    for (std::size_t i = 0; i < n; ++i)
+      EXPECT_EQ((static_cast<unsigned char>(bits[i / 8]) >> (i % 8)) & 1u, ones[i]) << "n " << n << " point " << i;
+    EXPECT_EQ(unpack_mask_bits(std::as_bytes(std::span(bits.data(), bits.size())), n, "m"), ones);
+    write_mask_file(dir.file("m.txt"), mask);
+    EXPECT_EQ(test::read_text(dir.file("m.txt")), text);
+    EXPECT_EQ(read_mask_file(dir.file("m.txt")), ones);
+  }
+}
+
 }  // namespace
 }  // namespace pointvis
