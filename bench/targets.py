@@ -108,6 +108,7 @@ def main():
     parser.add_argument("--batch-reps", type=int, default=1, help="runs of each many-view command")
     parser.add_argument("--no-open3d", action="store_true")
     parser.add_argument("--no-normals-rows", action="store_true", help="skip the clouds without normals")
+    parser.add_argument("--o3d-reps", type=int, default=3, help="runs of the Open3D script (median)")
     parser.add_argument("--o3d-exponent", type=float, default=3.5)
     parser.add_argument("--tmp", help="work folder (default: a new temporary one)")
     args = parser.parse_args()
@@ -143,10 +144,12 @@ def main():
             for name, binary in binaries:  # interleaved: both see the same machine state
                 print(f"{label} [{name}] {r + 1}/{reps}", file=sys.stderr, flush=True)
                 results.setdefault((label, name), []).append(timed([binary] + cmd))
+                print(f"  wall {results[(label, name)][-1][0]:.3f} s, cpu {results[(label, name)][-1][1]:.3f} s",
+                      file=sys.stderr, flush=True)
     if not args.no_open3d:
         script = work / "hpr.py"
         script.write_text(OPEN3D_SCRIPT)
-        for r in range(max(1, min(args.reps, 3))):
+        for r in range(args.o3d_reps):
             print(f"Open3D HPR {r + 1}", file=sys.stderr, flush=True)
             results.setdefault(("Open3D HPR", "o3d"), []).append(
                 timed(["/usr/bin/python3", str(script), str(cloud), str(work / "cam.json"), str(args.o3d_exponent),
