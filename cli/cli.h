@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "pointvis/color_map.h"
 #include "pointvis/pointvis.h"
 #include "pointvis/report.h"
 
@@ -59,7 +60,8 @@ struct RenderOptions {
   double k = 20;
   GapMode gaps = GapMode::fill;
   std::string stages = "back_points,depth,window";
-  int splat = 1;
+  int splat = 0;  ///< 0: screen_scale_for
+  std::string color_by, mask_path, view_count_path;
   SplatShape splat_shape = SplatShape::square;
   bool no_shading = false;
   bool no_estimate_normals = false;
@@ -68,7 +70,7 @@ struct RenderOptions {
 };
 
 struct VisibleOptions {
-  std::string input, output, mask_path, stats_path;
+  std::string input, output, mask_path, stats_path, preview_path;
   // Many views (batch): cameras from a JSON list or a COLMAP model, one mask per view in out_dir.
   std::string cameras_path, colmap_dir, out_dir, view_count_path;
   std::string mask_format = "bits";  ///< batch masks: "bits" (packed) or "text" (as --mask)

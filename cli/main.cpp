@@ -149,7 +149,17 @@ int run(int argc, char** argv) {
   render_cmd->add_option("--stages", render.stages,
                          "Stages to run, a subset of back_points,depth,window ('cull' is accepted for back_points)")
       ->capture_default_str();
-  render_cmd->add_option("--splat", render.splat, "Splat size in pixels")->check(CLI::Range(1, 64))->capture_default_str();
+  render_cmd->add_option("--splat", render.splat,
+                         "Splat size in pixels; 0: from the point spacing on screen, so the surface looks closed")
+      ->check(CLI::Range(0, 64))
+      ->capture_default_str();
+  render_cmd->add_option("--color-by", render.color_by,
+                         "Colour points by 'visible' (needs --mask), 'view_count' (--view-count, or the input's "
+                         "property) or any numeric vertex property (x, y, z, intensity, ...), with a legend");
+  render_cmd->add_option("--mask", render.mask_path,
+                         "--color-by visible: a mask of the input's points (visible --mask text, or a .bits file)");
+  render_cmd->add_option("--view-count", render.view_count_path,
+                         "--color-by view_count: the counts `visible --view-count` wrote (.ply or text)");
   add_choice(render_cmd, "--splat-shape", &render.splat_shape, kSplatShapes, "Splat shape");
   render_cmd->add_flag("--no-shading", render.no_shading, "Flat colours instead of lighting");
   render_cmd->add_option("--background", render.background, "Background colour r,g,b")->capture_default_str();
@@ -166,6 +176,8 @@ int run(int argc, char** argv) {
   visible_cmd->add_option("-o,--output", visible.output, "Output PLY with a uchar 'visible' vertex property");
   visible_cmd->add_option("--mask", visible.mask_path, "Output text file: one line per input point, 1 or 0");
   visible_cmd->add_option("--stats", visible.stats_path, "Write counts, timings and the camera as JSON");
+  visible_cmd->add_option("--preview", visible.preview_path,
+                          "Output image (.png, .jpg): the view, visible points in colour, hidden ones grey");
   add_camera_options(visible_cmd, &visible.camera);
   add_choice(visible_cmd, "--mode", &visible.mode, kVisibilityModes,
              "pixel (one point per pixel) or surface (every point on the seen surface)");

@@ -1,5 +1,6 @@
 // `pointvis render`: visibility (pixel mode), then a picture of what the camera sees; or, with
 // --cameras / --colmap, one picture per camera. One render_views call (pipeline.h) either way.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
@@ -18,9 +19,30 @@ std::string view_image_name(std::size_t index, const std::string& format) {
   return name;
 }
 
-nlohmann::json settings_json(const RenderOptions& o, const Stages& stages, const RenderSettings& render) {
-  return {{"mode", "pixel"}, {"stages", stages_to_json(stages)}, {"gaps", gap_mode_name(o.gaps)}, {"k", o.k},
-          {"splat", o.splat}, {"shading", render.shading}, {"depth_test", render.depth_test}};
+nlohmann::json settings_json(const RenderOptions& o, const Stages& stages, const RenderSettings& render,
+                             const std::vector<ScreenScale>& scales) {
+  nlohmann::json j = {{"mode", "pixel"}, {"stages", stages_to_json(stages)}, {"gaps", gap_mode_name(o.gaps)}, {"k", o.k},
+                      {"splat", o.splat}, {"shading", render.shading}, {"depth_test", render.depth_test}};
+  if (!scales.empty()) j["splat_used"] = scales[0].splat_size, j["pixel_scale"] = scales[0].pixel_scale;
+  if (!o.color_by.empty()) j["color_by"] = o.color_by;
+  return j;
+}
+
+// --color-by: the per-point values the name asks for, coloured, with their legend (color_map.h).
+PointColoring coloring_for(const RenderOptions& o, const PointCloud& cloud) {
+  if (o.color_by == "visible") {
+    if (o.mask_path.empty())
+      throw UsageError("--color-by visible needs --mask FILE: a mask of the input's points (`pointvis visible --mask`, "
+                       "or a view_NNNN.bits of `visible --out-dir`)");
+    return color_by_mask(read_point_mask(o.mask_path, cloud.size()), fs::path(o.mask_path).filename().string() + ":");
+  }
+  if (o.color_by == "view_count" && !o.view_count_path.empty())
+    return color_by_values(read_view_counts(o.view_count_path, cloud.size()), "view count");
+  if (o.color_by == "view_count" && std::none_of(cloud.extra.begin(), cloud.extra.end(),
+                                                 [](const ScalarAttribute& a) { return a.name == "view_count"; }))
+    throw UsageError("--color-by view_count needs --view-count FILE (what `visible --view-count` wrote), or an INPUT "
+                     "with a view_count property");
+  return color_by_values(point_property(cloud, o.color_by), o.color_by);
 }
 
 }  // namespace
@@ -29,7 +51,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   const Stages stages = parse_stages("--stages", o.stages);
   RenderSettings render;
   render.background = parse_color("--background", o.background);
-  render.splat_size = o.splat;
+  render.splat_size = o.splat;  // 0: from the point spacing, per view (render_views)
   render.splat_shape = o.splat_shape;
   render.shading = !o.no_shading;
   // Without stage 2 nothing decides which point owns a pixel; draw in input order, later over
@@ -45,11 +67,24 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
     if (o.output.empty()) throw UsageError("give -o IMAGE (.png or .jpg), or --cameras / --colmap with --out-dir");
     if (!o.out_dir.empty()) throw UsageError("--out-dir goes with a camera list: give --cameras CAMS.json or --colmap DIR");
   }
-  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}, {o.cameras_path, "--cameras"}},
+  if (o.color_by.empty() && (!o.mask_path.empty() || !o.view_count_path.empty()))
+    throw UsageError("--mask and --view-count give the values of --color-by visible / view_count: add --color-by");
+  if (!o.mask_path.empty() && o.color_by != "visible") throw UsageError("--mask goes with --color-by visible");
+  if (!o.view_count_path.empty() && o.color_by != "view_count")
+    throw UsageError("--view-count goes with --color-by view_count");
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}, {o.cameras_path, "--cameras"},
+                           {o.mask_path, "--mask"}, {o.view_count_path, "--view-count"}},
                           {{o.output, "-o"}, {o.stats_path, "--stats"}}, {{o.out_dir, "--out-dir"}});
   if (!many) image_format_for_path(o.output);  // refuses an extension it cannot write, before any work
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
+  PointColoring coloring;
+  if (!o.color_by.empty()) {
+    coloring = coloring_for(o, cloud);
+    cloud.colors = coloring.colors;
+    // Lighting still shows the shape, but a highlight would shift the colours off the map.
+    render.material.specular = 0;
+  }
   NamedCameras cameras;
   if (many)
     cameras = read_camera_list(o.cameras_path, o.colmap_dir);
@@ -65,11 +100,21 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.estimate_missing_normals = !o.no_estimate_normals;
   settings.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
   ProgressLine progress(err, "views", cameras.cameras.size(), many && !o.quiet);
-  const VisibleMasksResult result =
-      render_views(view(cloud), cameras.cameras, settings, render, [&](std::size_t k, const Image& image, const VisibilityStats&) {
-        write_image(many ? (fs::path(o.out_dir) / view_image_name(k, o.image_format)).string() : o.output, image);
+  std::vector<ScreenScale> scales;
+  const VisibleMasksResult result = render_closed_views(
+      view(cloud), cameras.cameras, settings, render,
+      [&](std::size_t k, const Image& image, const VisibilityStats&) {
+        const std::string path = many ? (fs::path(o.out_dir) / view_image_name(k, o.image_format)).string() : o.output;
+        if (o.color_by.empty()) {
+          write_image(path, image);
+        } else {
+          Image with_legend = image;
+          draw_legend(with_legend, coloring.legend);
+          write_image(path, with_legend);
+        }
         progress.advance();
-      });
+      },
+      &scales);
   progress.finish();
   if (!o.quiet) {
     print_normals_note(result, err);
@@ -81,7 +126,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
     j["command"] = "render";
     j["input"] = o.input;
     j["points"] = cloud.size();
-    j["settings"] = settings_json(o, stages, render);
+    j["settings"] = settings_json(o, stages, render, scales);
     j["warnings"] = result.warnings;
     if (many) {
       nlohmann::json views = nlohmann::json::array(), missing = nlohmann::json::array();
@@ -117,6 +162,9 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
     err << "\n";
     result.rethrow_if_failed();
   }
+  if (!o.quiet && !o.color_by.empty() && coloring.legend.swatches.empty())
+    out << "coloured by " << o.color_by << ": " << legend_number(coloring.legend.range.lo, coloring.legend.integers)
+        << " (dark purple) to " << legend_number(coloring.legend.range.hi, coloring.legend.integers) << " (yellow)\n";
   if (!o.quiet) {
     if (many) {
       out << o.input << ": " << cloud.size() << " points, " << cameras.cameras.size() << " views -> " << o.out_dir
@@ -125,7 +173,8 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
       const Camera& camera = cameras.cameras[0];
       const VisibilityStats& s = result.stats[0];
       out << o.input << ": " << cloud.size() << " points, " << s.visible << " visible, " << s.filled << " inserted; "
-          << camera.width << "x" << camera.height << " -> " << o.output << " (" << format_ms(s.ms_total) << " ms)\n";
+          << camera.width << "x" << camera.height << ", splat " << scales[0].splat_size << " -> " << o.output << " ("
+          << format_ms(s.ms_total) << " ms)\n";
     }
   }
   return kExitSuccess;

@@ -32,22 +32,36 @@ nlohmann::json settings_json(const VisibleOptions& o, const Stages& stages) {
           {"tolerance", o.tolerance}, {"threads", o.threads}};
 }
 
+// The --preview picture: the splat from the point spacing, so the surface looks closed.
+RenderSettings preview_settings() {
+  RenderSettings r;
+  r.splat_size = 0;
+  return r;
+}
+
 // ---- one view -----------------------------------------------------------------------------------
 int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& out, std::ostream& err) {
-  if (o.output.empty() && o.mask_path.empty() && o.stats_path.empty())
-    throw UsageError("nothing to write: give at least one of -o OUT.ply, --mask MASK.txt, --stats STATS.json");
+  if (o.output.empty() && o.mask_path.empty() && o.stats_path.empty() && o.preview_path.empty())
+    throw UsageError(
+        "nothing to write: give at least one of -o OUT.ply, --mask MASK.txt, --stats STATS.json, --preview IMAGE.png");
   if (!o.output.empty() && lower_extension(o.output) != ".ply")
     throw UsageError("-o must name a .ply file (the visibility is written as the PLY vertex property 'visible'); got '" +
                      o.output + "'");
   prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}},
-                          {{o.output, "-o"}, {o.mask_path, "--mask"}, {o.stats_path, "--stats"}});
+                          {{o.output, "-o"}, {o.mask_path, "--mask"}, {o.stats_path, "--stats"},
+                           {o.preview_path, "--preview"}});
+  if (!o.preview_path.empty()) image_format_for_path(o.preview_path);  // before any work
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   std::vector<std::uint8_t> visible;
   const VisibleMasksResult result = compute_visible_masks(
       view(cloud), {&camera, 1}, settings_from(o, stages),
-      [&](const VisibleView& v) { visible.assign(v.visible.begin(), v.visible.end()); });
+      [&](const VisibleView& v) {
+        visible.assign(v.visible.begin(), v.visible.end());
+        // Here, while v.points carries the normals the view used (estimated ones shade it too).
+        if (!o.preview_path.empty()) write_image(o.preview_path, render_mask_preview(v.camera, v.points, v.visible, preview_settings()));
+      });
   result.rethrow_if_failed();
   const VisibilityStats& stats = result.stats[0];
   if (!o.quiet) {
@@ -218,6 +232,8 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
     throw UsageError("--tolerance applies to --mode surface only");
   const Stages stages = parse_stages("--stages", o.stages);
   const bool many = !o.cameras_path.empty() || !o.colmap_dir.empty();
+  if (many && !o.preview_path.empty())
+    throw UsageError("--preview draws one view: give --camera or --eye (for many views, `pointvis render --cameras`)");
   if (!many && (!o.out_dir.empty() || !o.view_count_path.empty()))
     throw UsageError("--out-dir and --view-count go with a camera list: give --cameras CAMS.json or --colmap DIR");
   return many ? run_many_views(o, stages, out, err) : run_one_view(o, stages, out, err);

@@ -18,6 +18,7 @@
 
 #include "pointvis/camera.h"
 #include "pointvis/colmap.h"
+#include "pointvis/color_map.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
@@ -25,6 +26,7 @@
 #include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
+#include "pointvis/sample.h"
 #include "pointvis/visibility.h"
 
 #ifndef POINTVIS_VERSION
@@ -109,7 +111,66 @@ py::array rows3_to_numpy(std::vector<T>&& rows, py::dtype dtype, std::size_t ite
   return py::array(dtype, {n, py::ssize_t{3}}, {3 * item, item}, owned->data(), free_when_done);
 }
 
+// What a points argument may be: an N x 3 array (anything numpy.asarray turns into one), the dict
+// pointvis.read returns, or any object with a `points` attribute (an Open3D or trimesh PointCloud:
+// duck-typed, so pointvis never imports Open3D). From a dict or such an object, `normals` and
+// `colors` come along unless given; empty ones (Open3D's when the cloud has none) count as absent.
+struct CloudArgs {
+  py::object points, normals, colors;
+};
+
+bool has_rows(const py::object& o) { return !o.is_none() && py::len(o) > 0; }
+
+CloudArgs cloud_args(const py::object& points, const py::object& normals, const py::object& colors) {
+  CloudArgs out{points, normals, colors};
+  py::object from;  // the dict or object the attributes come from
+  if (py::isinstance<py::dict>(points)) {
+    const py::dict d = py::reinterpret_borrow<py::dict>(points);
+    if (!d.contains("positions")) throw py::value_error("points: a dict needs 'positions' (as pointvis.read returns)");
+    out.points = d["positions"];
+    if (normals.is_none() && d.contains("normals") && has_rows(d["normals"])) out.normals = d["normals"];
+    if (colors.is_none() && d.contains("colors") && has_rows(d["colors"])) out.colors = d["colors"];
+    return out;
+  }
+  if (py::isinstance<py::array>(points) || !py::hasattr(points, "points")) return out;
+  const py::object asarray = py::module_::import("numpy").attr("asarray");
+  out.points = asarray(points.attr("points"));
+  if (normals.is_none() && py::hasattr(points, "normals")) {
+    py::object n = asarray(points.attr("normals"));
+    if (has_rows(n)) out.normals = n;
+  }
+  if (colors.is_none() && py::hasattr(points, "colors")) {
+    py::object c = asarray(points.attr("colors"));
+    if (has_rows(c)) out.colors = c;
+  }
+  return out;
+}
+
+// Colours as the library takes them: uint8 as they are; any other numbers through
+// colors_from_numbers (floats in [0, 1] are Open3D's convention and scaled by 255; values outside
+// any colour range are an error rather than a black or white cloud).
+Rows3<std::uint8_t> color_rows(const py::object& obj, std::size_t expected) {
+  if (obj.is_none()) return {};
+  py::array a = py::array::ensure(obj);
+  if (!a) {
+    PyErr_Clear();
+    throw py::value_error("colors: expected an N x 3 numeric array, got " + std::string(py::str(py::type::of(obj).attr("__name__"))));
+  }
+  if (a.dtype().is(py::dtype::of<std::uint8_t>())) return optional_rows3<std::uint8_t>(a, "colors", expected);
+  const Rows3<double> numbers = optional_rows3<double>(a, "colors", expected);
+  std::vector<Rgb8> rgb = pointvis::colors_from_numbers({numbers.array.data(), 3 * numbers.rows},
+                                                        pointvis::ColorRange::automatic, "colors");
+  Rows3<std::uint8_t> out;
+  out.array = py::array_t<std::uint8_t, py::array::c_style>::ensure(
+      rows3_to_numpy(std::move(rgb), py::dtype::of<std::uint8_t>(), 1));
+  out.rows = numbers.rows;
+  return out;
+}
+
 pointvis::Camera camera_from_keys(const py::kwargs& keys) {
+  if (keys.contains("eye") && !keys.contains("target") && !keys.contains("world_to_camera"))
+    throw py::value_error("Camera(eye=...) needs target=[x, y, z] (where it looks); to aim at a cloud and fit all of "
+                          "it in view, use pointvis.Camera.framing(points, eye=[x, y, z])");
   // json.dumps, so numbers and lists mean exactly what they mean in a camera file; numpy arrays
   // are flattened row-major (a 4 x 4 world_to_camera becomes the file's 16 numbers) and numpy
   // scalars become Python numbers. The library then applies the file's rules and messages.
@@ -122,6 +183,29 @@ pointvis::Camera camera_from_keys(const py::kwargs& keys) {
   });
   const std::string text = py::module_::import("json").attr("dumps")(keys, py::arg("default") = to_plain).cast<std::string>();
   return pointvis::camera_from_json(text, "<pointvis.Camera keywords>");
+}
+
+// A camera from a dict (the JSON object), a JSON text (starting with '{'), or a file path.
+pointvis::Camera camera_from_json_any(const py::object& source) {
+  if (py::isinstance<py::dict>(source)) {
+    const std::string text = py::module_::import("json").attr("dumps")(source).cast<std::string>();
+    return pointvis::camera_from_json(text, "<camera dict>");
+  }
+  const std::string text = py::str(py::module_::import("os").attr("fspath")(source)).cast<std::string>();
+  const std::size_t first = text.find_first_not_of(" \t\r\n");
+  if (first != std::string::npos && text[first] == '{') return pointvis::camera_from_json(text, "<camera json text>");
+  return pointvis::read_camera_json(text);
+}
+
+pointvis::Camera camera_framing(const py::object& points, const py::object& eye, int width, int height,
+                                double fov_y_deg, std::array<double, 3> up) {
+  const CloudArgs args = cloud_args(points, py::none(), py::none());
+  const Rows3<float> p = as_rows3<float>(args.points, "points");
+  const pointvis::Bounds box = pointvis::bounding_box(as_vec3f(p));
+  if (eye.is_none()) return pointvis::frame_view(box, nullptr, width, height, fov_y_deg, {up[0], up[1], up[2]});
+  const auto e = eye.cast<std::array<double, 3>>();
+  const pointvis::Vec3d at{e[0], e[1], e[2]};
+  return pointvis::frame_view(box, &at, width, height, fov_y_deg, {up[0], up[1], up[2]});
 }
 
 pointvis::VisibilityMode mode_from_name(const std::string& mode) {
@@ -164,8 +248,9 @@ std::span<pointvis::VisibilityScratch> thread_scratch() {
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                           const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing) {
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
+  const CloudArgs args = cloud_args(points, normals, py::none());
+  const Rows3<float> p = as_rows3<float>(args.points, "points");
+  const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
   const pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, threads, point_spacing);
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
   auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
@@ -220,12 +305,45 @@ py::array_t<std::uint32_t> spatial_order(const py::object& points) {
 
 // What the CLI's render command draws (render_views): pixel-mode visibility, then the visible points,
 // (fill) the inserted points, (mark) the window-hidden points in pink; estimated normals also shade.
+py::array_t<std::uint8_t> image_to_numpy(const pointvis::Image& image) {
+  py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(image.height), static_cast<py::ssize_t>(image.width),
+                                 py::ssize_t{3}});
+  std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
+  return out;
+}
+
+// color_by: a bool array (a mask: visible / hidden) or numbers (viridis over their range).
+pointvis::PointColoring coloring_from(const py::object& values, std::size_t expected, const std::string& title) {
+  py::array a = py::array::ensure(values);
+  if (!a || a.ndim() != 1 || static_cast<std::size_t>(a.shape(0)) != expected) {
+    PyErr_Clear();
+    throw py::value_error("color_by: expected one value per point (" + std::to_string(expected) + "), got " +
+                          (a ? "shape " + shape_text(a) : std::string(py::str(py::type::of(values).attr("__name__")))));
+  }
+  if (a.dtype().kind() == 'b') {
+    const auto m = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    return pointvis::color_by_mask({m.data(), expected}, title);
+  }
+  const auto v = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(a);
+  if (!v) throw py::value_error("color_by: expected numbers or bools, got dtype " + std::string(py::str(a.dtype())));
+  return pointvis::color_by_values({v.data(), expected}, title);
+}
+
 py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                                  const py::object& colors, const std::string& gaps, int splat, bool shading,
-                                 std::array<int, 3> background, bool estimate_normals) {
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+                                 std::array<int, 3> background, bool estimate_normals, const py::object& color_by,
+                                 const std::string& legend) {
+  const CloudArgs args = cloud_args(points, normals, colors);
+  const Rows3<float> p = as_rows3<float>(args.points, "points");
+  const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
+  Rows3<std::uint8_t> c = color_rows(args.colors, p.rows);
+  if (splat < 0 || splat > 64) throw py::value_error("splat: expected 0 (from the point spacing) to 64, got " + std::to_string(splat));
+  pointvis::PointColoring coloring;
+  const bool colored = !color_by.is_none();
+  if (colored) {
+    coloring = coloring_from(color_by, p.rows, legend);
+    c = {};
+  }
   for (int v : background)
     if (v < 0 || v > 255) throw py::value_error("background: expected three integers in [0, 255], got " + std::to_string(v));
   pointvis::VisibleMasksSettings settings;
@@ -237,16 +355,62 @@ py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camer
   look.shading = shading;
   look.background = {static_cast<std::uint8_t>(background[0]), static_cast<std::uint8_t>(background[1]),
                      static_cast<std::uint8_t>(background[2])};
+  if (colored) look.material.specular = 0;  // a highlight would shift the colours off the map
+  const std::span<const Rgb8> rgb = colored ? std::span<const Rgb8>(coloring.colors) : as_rgb8(c);
   pointvis::Image image;
   {
     py::gil_scoped_release unlocked;
-    pointvis::render_views({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, {&camera, 1}, settings, look,
+    pointvis::render_closed_views({as_vec3f(p), as_vec3f(n), rgb}, {&camera, 1}, settings, look,
                            [&](std::size_t, const pointvis::Image& drawn, const pointvis::VisibilityStats&) { image = drawn; })
         .rethrow_if_failed();
+    if (colored) pointvis::draw_legend(image, coloring.legend);
   }
-  py::array_t<std::uint8_t> out({static_cast<py::ssize_t>(image.height), static_cast<py::ssize_t>(image.width),
-                                 py::ssize_t{3}});
-  std::memcpy(out.mutable_data(), image.rgb.data(), image.rgb.size());
+  return image_to_numpy(image);
+}
+
+py::array_t<std::uint8_t> preview(const py::object& points, const pointvis::Camera& camera, const py::object& mask,
+                                  const py::object& normals, const py::object& colors, int splat, bool shading) {
+  const CloudArgs args = cloud_args(points, normals, colors);
+  const Rows3<float> p = as_rows3<float>(args.points, "points");
+  const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
+  const Rows3<std::uint8_t> c = color_rows(args.colors, p.rows);
+  const auto m = py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>::ensure(mask);
+  if (!m || m.ndim() != 1 || static_cast<std::size_t>(m.shape(0)) != p.rows) {
+    PyErr_Clear();
+    throw py::value_error("mask: expected one bool per point (" + std::to_string(p.rows) + ")");
+  }
+  if (splat < 0 || splat > 64) throw py::value_error("splat: expected 0 (from the point spacing) to 64, got " + std::to_string(splat));
+  pointvis::RenderSettings look;
+  look.splat_size = splat;
+  look.shading = shading;
+  pointvis::Image image;
+  {
+    py::gil_scoped_release unlocked;
+    image = pointvis::render_mask_preview(camera, {as_vec3f(p), as_vec3f(n), as_rgb8(c)}, {m.data(), p.rows}, look);
+  }
+  return image_to_numpy(image);
+}
+
+void write_image(const std::string& path, const py::object& image);
+
+py::dict sample(const std::string& mesh_path, std::size_t n, std::uint64_t seed, const std::string& normals) {
+  pointvis::SampleSettings settings;
+  settings.count = n;
+  settings.seed = seed;
+  if (normals == "face") settings.normals = pointvis::SampleNormals::face;
+  else if (normals == "interpolated") settings.normals = pointvis::SampleNormals::interpolated;
+  else throw py::value_error("normals: expected \"face\" or \"interpolated\", got \"" + normals + "\"");
+  pointvis::PointCloud cloud;
+  {
+    py::gil_scoped_release unlocked;
+    cloud = pointvis::sample_mesh(pointvis::read_mesh(mesh_path), settings);
+  }
+  py::dict out;
+  const bool has_colors = cloud.has_colors();
+  out["positions"] = rows3_to_numpy(std::move(cloud.positions), py::dtype::of<float>(), sizeof(float));
+  out["normals"] = rows3_to_numpy(std::move(cloud.normals), py::dtype::of<float>(), sizeof(float));
+  out["colors"] = has_colors ? py::object(rows3_to_numpy(std::move(cloud.colors), py::dtype::of<std::uint8_t>(), 1))
+                             : py::object(py::none());
   return out;
 }
 
@@ -263,6 +427,35 @@ py::dict read_cloud(const std::string& path) {
                                : py::object(py::none());
   out["colors"] = has_colors ? py::object(rows3_to_numpy(std::move(cloud.colors), py::dtype::of<std::uint8_t>(), 1))
                              : py::object(py::none());
+  // Every other vertex property, by its name, in the type it was read as.
+  py::dict properties;
+  for (const pointvis::ScalarAttribute& a : cloud.extra) {
+    py::array values;
+    auto fill = [&](auto tag) {
+      using T = decltype(tag);
+      py::array_t<T> v(static_cast<py::ssize_t>(a.values.size()));
+      T* d = v.mutable_data();
+      for (std::size_t i = 0; i < a.values.size(); ++i) d[i] = static_cast<T>(a.values[i]);
+      values = v;
+    };
+    switch (a.type) {
+      case pointvis::ScalarType::int8: fill(std::int8_t{}); break;
+      case pointvis::ScalarType::uint8: fill(std::uint8_t{}); break;
+      case pointvis::ScalarType::int16: fill(std::int16_t{}); break;
+      case pointvis::ScalarType::uint16: fill(std::uint16_t{}); break;
+      case pointvis::ScalarType::int32: fill(std::int32_t{}); break;
+      case pointvis::ScalarType::uint32: fill(std::uint32_t{}); break;
+      case pointvis::ScalarType::float32: fill(float{}); break;
+      case pointvis::ScalarType::float64: fill(double{}); break;
+    }
+    properties[py::str(a.name)] = values;
+  }
+  out["properties"] = properties;
+  py::array_t<double> origin(3);
+  origin.mutable_data()[0] = cloud.origin.x;
+  origin.mutable_data()[1] = cloud.origin.y;
+  origin.mutable_data()[2] = cloud.origin.z;
+  out["origin"] = origin;
   return out;
 }
 
@@ -327,6 +520,12 @@ pointvis::Image image_from_array(const py::handle& obj, const std::string& name)
   image.width = static_cast<int>(a.shape(1));
   image.rgb.assign(c.data(), c.data() + c.size());
   return image;
+}
+
+void write_image(const std::string& path, const py::object& image) {
+  const pointvis::Image img = image_from_array(image, "image");
+  py::gil_scoped_release unlocked;
+  pointvis::write_image(path, img);
 }
 
 pointvis::ColorizeSettings colorize_settings(int margin, double k, double border, std::array<int, 3> unseen_color,
@@ -475,7 +674,18 @@ PYBIND11_MODULE(pointvis, m) {
                                "JSON: width, height, eye, target, up, fov_y_deg, projection, ortho_height, or "
                                "width, height, fx, fy, cx, cy, world_to_camera, distortion.")
       .def(py::init(&camera_from_keys))
-      .def_static("from_json", &pointvis::read_camera_json, py::arg("path"), "Reads a camera JSON file.")
+      .def_static("from_json", &camera_from_json_any, py::arg("source"),
+                  "A camera from JSON: a dict (the JSON object, e.g. json.load's result), a JSON text "
+                  "starting with '{', or the path of a camera file (str or os.PathLike). The keys and "
+                  "rules are the camera file's (docs/cli.md); an unknown key is an error naming the "
+                  "nearest valid one.")
+      .def_static("framing", &camera_framing, py::arg("points"), py::arg("eye") = py::none(), py::arg("width") = 1024,
+                  py::arg("height") = 1024, py::arg("fov_y_deg") = 40.0, py::arg("up") = std::array<double, 3>{0, 1, 0},
+                  "A look-at camera (default 1024 x 1024, 40 degrees) aimed at the centre of the points' "
+                  "bounding box that shows all of it (frame_view). eye=[x, y, z]: from there when the whole "
+                  "box is in view from there, else from the nearest point on the same line from the centre "
+                  "where it is. eye=None: the default side view of `pointvis render` (a y-up model seen from "
+                  "a little above). points: as in visible().")
       .def("to_json", [](const pointvis::Camera& c) { return pointvis::camera_to_json(c); },
            "The intrinsics form, which round-trips any camera.")
       .def_property_readonly("width", [](const pointvis::Camera& c) { return c.width; })
@@ -506,8 +716,11 @@ PYBIND11_MODULE(pointvis, m) {
       });
 
   m.def("read", &read_cloud, py::arg("path"),
-        "Reads a point cloud (PLY, OBJ, XYZ text, ... by extension). Returns a dict: positions (N x 3 "
-        "float32), normals (N x 3 float32 or None), colors (N x 3 uint8 or None).");
+        "Reads a point cloud by extension (PLY, LAS, PCD, XYZ/TXT/CSV/PTS text, OBJ). Returns a dict: "
+        "positions (N x 3 float32, relative to origin), normals (N x 3 float32 or None), colors (N x 3 "
+        "uint8 or None), properties (dict: every other vertex property by name, e.g. intensity, "
+        "classification, view_count, as 1-D arrays of the type it was stored as), origin (3 float64: "
+        "world = origin + positions; 0 unless the file's coordinates are large, as georeferenced LAS are).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
         py::arg("point_spacing") = 0.0,
@@ -534,11 +747,32 @@ PYBIND11_MODULE(pointvis, m) {
         "Morton order on a 2^21 grid over the bounding box, ties by index; order[j] is the original index "
         "of the j-th point. visible(points[order], ...) then runs faster (the mask comes in the new order).");
   m.def("render", &render, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
-        py::arg("colors") = py::none(), py::arg("gaps") = "fill", py::arg("splat") = 1, py::arg("shading") = true,
+        py::arg("colors") = py::none(), py::arg("gaps") = "fill", py::arg("splat") = 0, py::arg("shading") = true,
         py::arg("background") = std::array<int, 3>{255, 255, 255}, py::arg("estimate_normals") = true,
-        "Image (H x W x 3 uint8) of the points the camera sees (pixel mode). gaps: \"fill\" (inserted "
-        "points where the window filter hid one), \"hide\" or \"mark\" (hidden points in pink). "
-        "normals=None: as in visible(), and estimated normals also shade the points.");
+        py::arg("color_by") = py::none(), py::arg("legend") = "",
+        "Image (H x W x 3 uint8) of the points the camera sees (pixel mode), as `pointvis render` draws it. "
+        "gaps: \"fill\" (inserted points where the window filter hid one), \"hide\" or \"mark\" (hidden "
+        "points in pink). splat: pixels across each point; 0 chooses it from the point spacing on screen so "
+        "the surface looks closed (screen_scale_for). normals=None: as in visible(), and estimated normals "
+        "also shade the points. colors: uint8, or floats in [0, 1] (Open3D's) scaled by 255. color_by: one "
+        "value per point instead of colours: bools (a mask: visible orange, hidden grey) or numbers "
+        "(viridis over their range), with a legend strip along the bottom titled `legend`. points: an "
+        "N x 3 array, the dict read() returns, or any object with a `points` attribute (an Open3D "
+        "PointCloud: its normals and colors are used too unless given).");
+  m.def("preview", &preview, py::arg("points"), py::arg("camera"), py::arg("mask"), py::arg("normals") = py::none(),
+        py::arg("colors") = py::none(), py::arg("splat") = 0, py::arg("shading") = true,
+        "What `pointvis visible --preview` draws (render_mask_preview): every point through a depth test, those "
+        "`mask` (one bool per point, e.g. visible()'s result) sets in their own colour (orange without "
+        "colours), the others grey, with a legend counting both. Grey pixels are hidden points a plain depth "
+        "buffer would show. H x W x 3 uint8; splat 0: from the point spacing.");
+  m.def("write_image", &write_image, py::arg("path"), py::arg("image"),
+        "Writes an H x W x 3 uint8 array as .png, or .jpg / .jpeg (quality 95), by extension, atomically "
+        "(any other extension is an error, so an image is never saved under a wrong name).");
+  m.def("sample", &sample, py::arg("mesh"), py::arg("n") = 100000, py::arg("seed") = 1, py::arg("normals") = "face",
+        "n points spread uniformly over the area of the mesh file `mesh` (.ply, .obj), as `pointvis sample` "
+        "does; the same seed gives the same points on every platform. normals: \"face\" (the triangle's) or "
+        "\"interpolated\" (blended vertex normals). Returns a dict like read(): positions, normals (N x 3 "
+        "float32), colors (N x 3 uint8, interpolated, or None).");
   m.def("estimate_normals", &estimate_normals, py::arg("points"), py::arg("k") = 16, py::arg("sensor") = py::none(),
         py::arg("radius") = 0.0, py::arg("threads") = 0,
         "PCA normals over the k nearest neighbours (N x 3 float32). sensor=(x, y, z): normals face it; "

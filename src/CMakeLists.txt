@@ -13,8 +13,9 @@ set(sources
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
   normals/estimate_normals.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
   pipeline/render_views.cpp pipeline/visible_masks.cpp
-  render/draw_points.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
-  render/shade.cpp
+  render/draw_points.cpp render/frame_view.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
+  render/bitmap_font.cpp render/color_by.cpp render/color_map.cpp render/legend.cpp render/mask_preview.cpp
+  render/render_closed_views.cpp render/screen_scale.cpp render/shade.cpp
   report/eval_report.cpp report/figures_report.cpp report/html_escape.cpp report/names.cpp
   sample/mesh_sample.cpp sample/vertex_normals.cpp
   visibility/back_points.cpp visibility/compute_visibility.cpp visibility/depth_buffer.cpp

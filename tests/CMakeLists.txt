@@ -6,7 +6,7 @@ include(GoogleTest)
 # would otherwise never run).
 set(sources
   test_support.cpp
-  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp
+  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/render_color_cli_test.cpp cli/visible_batch_cli_test.cpp
   colorize/colorize_test.cpp
   core/camera_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
@@ -19,8 +19,9 @@ set(sources
   normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp
   normals/orient_by_views_test.cpp
   pipeline/visible_masks_test.cpp
-  render/draw_points_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
-  render/shade_test.cpp
+  render/draw_points_test.cpp render/frame_view_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
+  render/color_by_test.cpp render/color_map_test.cpp render/legend_test.cpp render/mask_preview_test.cpp
+  render/screen_scale_test.cpp render/shade_test.cpp
   report/eval_report_test.cpp
   sample/mesh_sample_test.cpp sample/vertex_normals_test.cpp
   visibility/back_points_test.cpp visibility/compute_visibility_test.cpp

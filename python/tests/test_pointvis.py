@@ -434,3 +434,136 @@ def test_readme_example():
     seen = pv.visible(cloud["positions"], camera, normals=cloud["normals"])
     image = pv.render(cloud["positions"], camera, normals=cloud["normals"], splat=3)
     assert 0 < seen.sum() < len(seen) and image.shape == (240, 320, 3)
+
+
+# ---- what a newcomer reaches for first ----------------------------------------------------------
+def test_read_returns_every_vertex_property(tmp_path):
+    path = tmp_path / "props.ply"
+    path.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                     b"property float z\nproperty ushort intensity\nproperty float confidence\nend_header\n"
+                     b"0 0 0 10 0.5\n1 0 0 20 0.25\n0 1 0 30 1\n")
+    cloud = pointvis.read(str(path))
+    props = cloud["properties"]
+    assert set(props) == {"intensity", "confidence"}
+    assert props["intensity"].dtype == np.uint16
+    np.testing.assert_array_equal(props["intensity"], [10, 20, 30])
+    np.testing.assert_allclose(props["confidence"], [0.5, 0.25, 1])
+    np.testing.assert_array_equal(cloud["origin"], [0, 0, 0])
+
+
+def test_camera_from_json_takes_a_dict_a_string_or_a_path(tmp_path):
+    keys = {"width": 64, "height": 48, "eye": [0, 0, 3], "target": [0, 0, 0], "fov_y_deg": 50}
+    from_dict = pointvis.Camera.from_json(keys)
+    from_text = pointvis.Camera.from_json(json.dumps(keys))
+    path = tmp_path / "cam.json"
+    path.write_text(json.dumps(keys))
+    from_path = pointvis.Camera.from_json(path)  # os.PathLike
+    for cam in (from_text, from_path):
+        np.testing.assert_allclose(cam.world_to_camera, from_dict.world_to_camera)
+        assert cam.fy == from_dict.fy and cam.width == 64
+    with pytest.raises(ValueError, match="fov_y_deg"):
+        pointvis.Camera.from_json({"width": 64, "height": 48, "eye": [0, 0, 3], "target": [0, 0, 0], "fovy": 50})
+
+
+def test_camera_eye_alone_points_to_framing_and_framing_shows_the_whole_cloud():
+    points, _ = sphere(2000)
+    with pytest.raises(ValueError, match="framing"):
+        pointvis.Camera(eye=[0, 0, 3])
+    # An eye too close for the whole sphere: moved back along its own line.
+    cam = pointvis.Camera.framing(points, eye=[0, 0, 1.5], width=100, height=80)
+    assert cam.width == 100 and cam.height == 80
+    assert cam.eye[2] > 1.5 and abs(cam.eye[0]) < 1e-9 and abs(cam.eye[1]) < 1e-9
+    image = pointvis.render(points, cam, splat=1)
+    # The sphere's outline is inside the image: its border rows and columns are background.
+    white = np.all(image == 255, axis=2)
+    assert white[0, :].all() and white[-1, :].all() and white[:, 0].all() and white[:, -1].all()
+    assert not white.all()
+    far = pointvis.Camera.framing(points, eye=[0, 0, 30])
+    np.testing.assert_allclose(far.eye, [0, 0, 30], atol=1e-9)
+    assert pointvis.Camera.framing(points).width == 1024
+
+
+class FakeOpen3DCloud:
+    """Open3D's PointCloud as far as pointvis sees it: points, normals, colors (floats in [0, 1])."""
+
+    def __init__(self, points, normals, colors):
+        self.points, self.normals, self.colors = points.astype(np.float64), normals.astype(np.float64), colors
+
+
+def test_an_object_with_points_is_accepted_with_its_normals_and_unit_colours():
+    points, normals = sphere(4000)
+    cam = front_camera()
+    cloud = FakeOpen3DCloud(points, normals, np.tile([[1.0, 0.0, 0.0]], (len(points), 1)))
+    np.testing.assert_array_equal(pointvis.visible(cloud, cam), pointvis.visible(points, cam, normals=normals))
+    image = pointvis.render(cloud, cam, shading=False)
+    assert tuple(image[32, 32]) == (255, 0, 0)  # 1.0 is full red, not 1 of 255
+    empty = FakeOpen3DCloud(points, np.zeros((0, 3)), np.zeros((0, 3)))  # Open3D's "none"
+    assert pointvis.visible(empty, cam).shape == (len(points),)
+
+
+def test_render_accepts_the_dict_read_returns():
+    cloud = pointvis.read(os.path.join(DATA_DIR, "spot.ply"))
+    cam = pointvis.Camera.framing(cloud, width=96, height=96)
+    assert pointvis.render(cloud, cam).shape == (96, 96, 3)
+
+
+def test_render_color_by_values_and_mask_draw_the_map_and_a_legend():
+    points, normals = sphere()
+    cam = front_camera(size=128)
+    height = points[:, 1].astype(np.float64)
+    image = pointvis.render(points, cam, normals=normals, color_by=height, legend="y", shading=False)
+    # Top of the sphere (image row small, world y large: +y is up, image v down) is yellow-ish,
+    # the bottom purple-ish: green channel high at the top, low at the bottom.
+    column = image[:, 64]
+    inside = np.where(~np.all(column == 255, axis=1))[0]
+    top, bottom = column[inside[0] + 2], column[inside[-1] - 2]
+    assert top[1] > bottom[1] + 100
+    # The legend strip along the bottom shows the map's both ends.
+    strip = image[-20:].reshape(-1, 3)
+    assert any((strip == [0x44, 0x01, 0x54]).all(axis=1)) and any((strip == [0xfd, 0xe7, 0x25]).all(axis=1))
+    seen = pointvis.visible(points, cam, normals=normals)
+    masked = pointvis.render(points, cam, normals=normals, color_by=seen, shading=False)
+    assert tuple(masked[64, 64]) == (240, 130, 30)
+    with pytest.raises(ValueError, match="color_by"):
+        pointvis.render(points, cam, color_by=height[:5])
+
+
+def test_preview_colours_visible_points_and_greys_hidden_ones():
+    points, normals = sphere()
+    cam = front_camera(size=128)
+    mask = points[:, 0] < 0  # the half with x < 0 (image left) "visible"
+    image = pointvis.preview(points, cam, mask, normals=normals, shading=False)
+    assert tuple(image[64, 40]) == (240, 130, 30)
+    assert tuple(image[64, 88]) == (150, 150, 150)
+    with pytest.raises(ValueError, match="mask"):
+        pointvis.preview(points, cam, mask[:3])
+
+
+def test_write_image_png_and_jpeg_and_refuses_other_names(tmp_path):
+    image = np.zeros((8, 12, 3), dtype=np.uint8)
+    image[:, :6] = (255, 0, 0)
+    pointvis.write_image(str(tmp_path / "a.png"), image)
+    pointvis.write_image(str(tmp_path / "a.jpg"), image)
+    assert (tmp_path / "a.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert (tmp_path / "a.jpg").read_bytes()[:2] == b"\xff\xd8"
+    with pytest.raises(ValueError, match="a.bmp"):
+        pointvis.write_image(str(tmp_path / "a.bmp"), image)
+    with pytest.raises(ValueError, match="uint8"):
+        pointvis.write_image(str(tmp_path / "b.png"), image.astype(np.float32))
+
+
+def test_sample_is_area_uniform_and_repeatable():
+    mesh = os.path.join(DATA_DIR, "spot.ply")
+    a = pointvis.sample(mesh, n=5000, seed=3)
+    b = pointvis.sample(mesh, n=5000, seed=3)
+    assert a["positions"].shape == (5000, 3) and a["normals"].shape == (5000, 3)
+    np.testing.assert_array_equal(a["positions"], b["positions"])
+    assert not np.array_equal(a["positions"], pointvis.sample(mesh, n=5000, seed=4)["positions"])
+    np.testing.assert_allclose(np.linalg.norm(a["normals"], axis=1), 1, atol=1e-5)
+
+
+def test_every_function_has_a_docstring():
+    for name in dir(pointvis):
+        obj = getattr(pointvis, name)
+        if callable(obj) and not name.startswith("_"):
+            assert obj.__doc__ and len(obj.__doc__.strip()) > 20, name

@@ -493,7 +493,7 @@ TEST(CliErrors, BadOptionValuesAreUsageErrors) {
   std::string base = "render " + shell_quote(test::data_path("spot.ply")) + " -o " + shell_quote(dir.file("x.png")) + " ";
   std::string out;
   for (const char* bad : {"--k -1", "--k 0", "--size 12x", "--size 0x10", "--eye 1,2", "--gaps sometimes",
-                          "--background 1,2,300", "--splat 0", "--stages cull,depht", "--target 0,0,0"}) {
+                          "--background 1,2,300", "--splat 65", "--stages cull,depht", "--target 0,0,0"}) {
     EXPECT_EQ(pointvis_cli(base + bad, &out), 2) << bad << "\n" << out;
     expect_one_error_line(out);
   }
