@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iostream>
 #include <ostream>
 
 #include "cli.h"
@@ -12,6 +13,9 @@ namespace pointvis::cli {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Clouds from this size on take a second or more to get normals.
+constexpr std::size_t kNormalsNoteSize = 200000;
 
 std::string view_image_name(std::size_t index, const std::string& format) {
   char name[32];
@@ -99,6 +103,12 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.visibility.threads = o.threads;
   settings.estimate_missing_normals = !o.no_estimate_normals;
   settings.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
+  // Estimating normals is the longest step on a large scan (about a minute for 5M points) and
+  // reports no progress of its own: say what is happening, on a terminal, so it is no silent hang.
+  if (!o.quiet && !cloud.has_normals() && !o.no_estimate_normals && cloud.size() >= kNormalsNoteSize &&
+      &err == &std::cerr && stderr_is_terminal())
+    err << "pointvis: estimating normals for " << cloud.size()
+        << " points (the file has none; --no-estimate-normals skips back-point removal instead) ...\n";
   ProgressLine progress(err, "views", cameras.cameras.size(), many && !o.quiet);
   std::vector<ScreenScale> scales;
   const VisibleMasksResult result = render_closed_views(
