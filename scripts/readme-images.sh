@@ -15,7 +15,7 @@ echo '[{"width":512,"height":512,"eye":[0,0.15,0.45],"target":[0,0.12,0]},
 "$B" render data/dragon_res2.ply -o docs/images/height.png --size 512x512 --color-by y -q
 "$B" visible data/dragon_res2.ply --camera "$out/cam.json" --mask "$out/mask.txt" --preview docs/images/preview.png -q
 "$B" render data/dragon_res2.ply -o docs/images/seen.png --size 512x512 --color-by visible --mask "$out/mask.txt" \
-  --eye -0.3,0.2,-0.3 -q
+  --eye -0.25,0.25,0.4 -q
 "$B" visible data/dragon_res2.ply --cameras "$out/cams.json" --view-count "$out/counts.ply" -q
 "$B" render "$out/counts.ply" -o docs/images/counts.png --size 512x512 --color-by view_count -q
 "$B" render data/spot.ply -o docs/images/spot.png --size 512x512 -q

@@ -514,7 +514,7 @@ def test_render_color_by_values_and_mask_draw_the_map_and_a_legend():
     image = pointvis.render(points, cam, normals=normals, color_by=height, legend="y", shading=False)
     # Top of the sphere (image row small, world y large: +y is up, image v down) is yellow-ish,
     # the bottom purple-ish: green channel high at the top, low at the bottom.
-    column = image[:, 64]
+    column = image[:110, 64]  # above the legend strip (15 rows at this size)
     inside = np.where(~np.all(column == 255, axis=1))[0]
     top, bottom = column[inside[0] + 2], column[inside[-1] - 2]
     assert top[1] > bottom[1] + 100
