@@ -14,6 +14,11 @@
 namespace pointvis {
 namespace {
 
+using test::expect_error;
+using test::TempDir;
+using test::write_bytes;
+using test::write_text;
+
 PointCloud three_points() {
   PointCloud c;
   c.positions = {{0, 0, 0}, {1, 2, 3}, {2, 4, 6}};
