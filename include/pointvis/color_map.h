@@ -94,10 +94,9 @@ struct ScreenScale {
 /// of the camera (the 25th percentile of camera z over up to 4096 evenly strided points), so that
 /// the near half of a receding surface closes as well as the middle; for an orthographic camera,
 /// times fy alone. Then pixel_scale = that spacing rounded, in [1, 16] (the paper's per-pixel
-/// rules assume about one point per pixel, section 2.5); splat_size = 2.5 x the spacing rounded up
-/// (a sampled surface's gaps reach about twice its nearest-neighbour distance, and the coarser
-/// visibility pass leaves a few pixels without a winner), at least pixel_scale + 2 when
-/// pixel_scale > 1 (a splat is centred anywhere in its block), in [1, 64].
+/// rules assume about one point per pixel, section 2.5); splat_size = 3.2 x the spacing rounded up
+/// (a jittered grid's gaps reach two cells, about 3.2 nearest-neighbour distances), at least
+/// pixel_scale + 2 when pixel_scale > 1 (a splat is centred anywhere in its block), in [1, 64].
 /// A cloud with no point in front of the camera gets {0, 1, 1}.
 ScreenScale screen_scale_for(const Camera& camera, std::span<const Vec3f> positions, double world_spacing = 0);
 

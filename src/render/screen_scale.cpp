@@ -14,11 +14,11 @@ namespace {
 constexpr int kMaxPixelScale = 16;
 constexpr int kMaxSplat = 64;
 constexpr std::size_t kDepthSamples = 4096;
-// Splat pixels per nearest-neighbour spacing on screen. The gaps of a sampled surface reach about
-// twice its nearest-neighbour distance (a jittered grid's do); 2.5 also closes the pixels that the
-// coarser visibility pass leaves without a winner (judged on the bundled dragon and Spot, and the
-// jittered planes of screen_scale_test, which fail at 2).
-constexpr double kSplatPerSpacing = 2.5;
+// Splat pixels per nearest-neighbour spacing on screen. A jittered grid of cell c (how scanners and
+// mesh vertices spread: one point per cell) has gaps up to 2c between neighbours and a median
+// nearest-neighbour distance of about 0.63c, so a square splat of 2c = 3.2 x that distance covers
+// every pixel; screen_scale_test checks it on such planes, dense, sparse and receding.
+constexpr double kSplatPerSpacing = 3.2;
 
 }  // namespace
 

@@ -41,17 +41,17 @@ PointCloud jittered_plane(int cells, double z0, double slope, unsigned seed) {
 }
 
 TEST(ScreenScale, PlaneFacingTheCameraGetsSpacingTimesFocalOverDepth) {
-  // A regular grid of spacing 0.05 at depth 4: 0.05 * 200 / 4 = 2.5 pixels.
+  // A regular grid of spacing 0.06 at depth 4: 0.06 * 200 / 4 = 3 pixels.
   PointCloud cloud;
-  for (int j = 0; j < 40; ++j)
-    for (int i = 0; i < 40; ++i) cloud.positions.push_back(Vec3f{-1 + 0.05f * i, -1 + 0.05f * j, 4});
+  for (int j = 0; j < 34; ++j)
+    for (int i = 0; i < 34; ++i) cloud.positions.push_back(Vec3f{-1 + 0.06f * i, -1 + 0.06f * j, 4});
   const ScreenScale s = screen_scale_for(camera_200(), cloud.positions);
-  EXPECT_NEAR(s.spacing_px, 2.5, 1e-3);
-  EXPECT_EQ(s.pixel_scale, 3);  // 2.5 rounds away from zero
-  EXPECT_EQ(s.splat_size, 7);   // ceil(2.5 x 2.5)
+  EXPECT_NEAR(s.spacing_px, 3, 1e-3);
+  EXPECT_EQ(s.pixel_scale, 3);
+  EXPECT_EQ(s.splat_size, 10);  // ceil(3.2 x 3)
   // The spacing given is used as it is.
   EXPECT_NEAR(screen_scale_for(camera_200(), cloud.positions, 0.01).spacing_px, 0.5, 1e-9);
-  EXPECT_EQ(screen_scale_for(camera_200(), cloud.positions, 0.01).splat_size, 2);  // ceil(2.5 x 0.5)
+  EXPECT_EQ(screen_scale_for(camera_200(), cloud.positions, 0.01).splat_size, 2);  // ceil(3.2 x 0.5)
   EXPECT_EQ(screen_scale_for(camera_200(), cloud.positions, 0.01).pixel_scale, 1);
 }
 
