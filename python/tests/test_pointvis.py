@@ -370,8 +370,9 @@ def test_render_shows_the_sphere_on_the_background():
 def test_render_without_normals_hides_the_far_side_unless_estimation_is_off():
     points, normals, cam = sparse_view()
     colors = np.where(points[:, 2:3] < 0, [[0, 0, 255]], [[255, 0, 0]]).astype(np.uint8)  # far side blue
-    estimated = pointvis.render(points, cam, colors=colors, shading=False)
-    skipped = pointvis.render(points, cam, colors=colors, shading=False, estimate_normals=False)
+    # One-pixel points, so the far side shows through the gaps when nothing removes it.
+    estimated = pointvis.render(points, cam, colors=colors, shading=False, splat=1)
+    skipped = pointvis.render(points, cam, colors=colors, shading=False, estimate_normals=False, splat=1)
     blue = np.array([0, 0, 255], dtype=np.uint8)
     assert not np.any(np.all(estimated == blue, axis=2))
     assert np.any(np.all(skipped == blue, axis=2))
@@ -472,7 +473,8 @@ def test_camera_eye_alone_points_to_framing_and_framing_shows_the_whole_cloud():
     # An eye too close for the whole sphere: moved back along its own line.
     cam = pointvis.Camera.framing(points, eye=[0, 0, 1.5], width=100, height=80)
     assert cam.width == 100 and cam.height == 80
-    assert cam.eye[2] > 1.5 and abs(cam.eye[0]) < 1e-9 and abs(cam.eye[1]) < 1e-9
+    # On the line from the box centre (within 1e-3 of the origin for these points) through the eye.
+    assert cam.eye[2] > 1.5 and abs(cam.eye[0]) < 1e-3 and abs(cam.eye[1]) < 1e-3
     image = pointvis.render(points, cam, splat=1)
     # The sphere's outline is inside the image: its border rows and columns are background.
     white = np.all(image == 255, axis=2)
