@@ -24,6 +24,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
+#include "las_layout.h"
 
 namespace pointvis {
 namespace {
@@ -302,5 +303,20 @@ LasData read_las(const std::string& path) {
   const std::vector<std::byte> bytes = read_file_bytes(path);
   return read_las_bytes(bytes, path);
 }
+
+}  // namespace pointvis
+
+// ---- for the chunked reader (las_layout.h) -------------------------------------------------------
+// Added for streaming (point_stream.cpp): the header parser and origin rule above, exposed so that
+// a file decoded in chunks is checked and positioned as read_las does it. Nothing above changed.
+namespace pointvis {
+
+LasHeaderInfo parse_las_header(std::span<const std::byte> head, const std::string& source) {
+  return parse_header(head, source);
+}
+
+double las_origin_for_axis(double lowest, double highest, double scale) { return origin_for_axis(lowest, highest, scale); }
+
+void throw_laz_unsupported(const std::string& path) { throw_bad_input(in_file(path), kLazMessage); }
 
 }  // namespace pointvis

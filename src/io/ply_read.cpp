@@ -41,6 +41,7 @@
 #include "pointvis/io.h"
 #include "pointvis/point_cloud.h"
 #include "file_view.h"
+#include "ply_layout.h"
 
 namespace pointvis {
 namespace {
@@ -1128,6 +1129,55 @@ PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& sour
 PlyData read_ply(const std::string& path) {
   const FileView file(path);
   return read_ply_bytes(file.bytes(), path);
+}
+
+}  // namespace pointvis
+
+// ---- for the chunked reader (ply_layout.h) -------------------------------------------------------
+// Added for streaming (point_stream.cpp): the header parser and property roles above, exposed so
+// that a file decoded in chunks holds exactly what read_ply reads. Nothing above changed for it.
+
+namespace pointvis {
+
+PlyVertexLayout ply_vertex_layout(std::span<const std::byte> header_bytes, const std::string& source) {
+  const PlyHeader header = parse_header(header_bytes, source);
+  const Plan plan = make_plan(header, source);
+  PlyVertexLayout layout;
+  layout.format = header.format;
+  layout.payload_offset = header.payload_offset;
+  layout.payload_first_line = header.payload_first_line;
+  for (int e = 0; e < plan.vertex_element; ++e) {
+    const PlyElement& before = header.elements[static_cast<size_t>(e)];
+    layout.records_before = before.count > std::numeric_limits<std::uint64_t>::max() - layout.records_before
+                                ? std::numeric_limits<std::uint64_t>::max()
+                                : layout.records_before + before.count;
+    const std::uint64_t size = before.min_record_size();
+    constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
+    if (before.has_lists()) layout.fixed_before = false;
+    else if (size > 0 && (before.count > kMax / size || layout.bytes_before > kMax - before.count * size))
+      layout.bytes_before = kMax;  // more than any file holds: the reader reports it truncated
+    else layout.bytes_before += before.count * size;
+  }
+  const PlyElement& vertex = header.elements[static_cast<size_t>(plan.vertex_element)];
+  layout.vertex_count = vertex.count;
+  layout.has_lists = vertex.has_lists();
+  layout.record_size = vertex.min_record_size();
+  layout.property_count = vertex.properties.size();
+  std::vector<size_t> offsets(vertex.properties.size());
+  for (size_t p = 0, at = 0; p < vertex.properties.size(); at += size_of(vertex.properties[p].type), ++p) {
+    offsets[p] = at;
+    layout.property_types.push_back(vertex.properties[p].type);
+    layout.property_names.push_back(vertex.properties[p].name);
+  }
+  auto field = [&](int p) {
+    const auto k = static_cast<size_t>(p);
+    return PlyVertexLayout::Field{vertex.properties[k].type, offsets[k], k};
+  };
+  for (size_t a = 0; a < 3; ++a) layout.position[a] = field(plan.roles.position[a]);
+  layout.has_normals = plan.roles.normal[0] >= 0;
+  if (layout.has_normals)
+    for (size_t a = 0; a < 3; ++a) layout.normal[a] = field(plan.roles.normal[a]);
+  return layout;
 }
 
 }  // namespace pointvis

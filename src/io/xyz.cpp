@@ -17,6 +17,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/io.h"
+#include "xyz_bytes.h"
 
 namespace pointvis {
 namespace {
@@ -171,6 +172,11 @@ void append_integer(std::string& out, unsigned value) {
 
 PointCloud read_xyz(const std::string& path) {
   const std::vector<std::byte> bytes = read_file_bytes(path);
+  return read_xyz_bytes(bytes, path);
+}
+
+// Split from read_xyz for the chunked reader (xyz_bytes.h), which hands it whole lines of a file.
+PointCloud read_xyz_bytes(std::span<const std::byte> bytes, const std::string& path) {
   const std::string_view text(reinterpret_cast<const char*>(bytes.data()), bytes.size());
 
   PointCloud cloud;

@@ -30,6 +30,7 @@
 #include "splat_depth.h"
 #include "surface_rule.h"
 #include "window_extrema.h"
+#include "mask_rules.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
@@ -348,51 +349,6 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
 }
 
-// The window rule of window_hidden_pixels (visibility.h) at pixel (x, y) holding depth d.
-inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, const WindowFilterSettings& ws) {
-  const double mx = std::bit_cast<float>(hi);
-  const double mn = ws.empty_pixels_as_zero && any_empty ? 0.0 : static_cast<double>(std::bit_cast<float>(lo));
-  const double meandep = 0.5 * (mx + mn);
-  return d > meandep && (mx - mn) > d * (1.0 / ws.k);
-}
-
-inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, float d, const WindowFilterSettings& ws) {
-  const int r = ws.radius;
-  std::uint32_t lo = ~0u, hi = 0;
-  bool any_empty = false;
-  if (r == 1 && x > 0 && y > 0 && x + 1 < w && y + 1 < h) {
-    // The paper's 3x3 window away from the border, without branches: an empty key's high word
-    // is all ones, above every depth, so it never wins the min, and is masked out of the max.
-    const std::uint64_t* c = keys + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
-    const std::ptrdiff_t row = w;
-    std::uint32_t empty = 0;
-    for (const std::uint64_t* q : {c - row, c, c + row})
-      for (int dx = -1; dx <= 1; ++dx) {
-        const auto bits = static_cast<std::uint32_t>(q[dx] >> 32);
-        const std::uint32_t is_empty = bits == ~0u ? ~0u : 0u;
-        empty |= is_empty;
-        lo = std::min(lo, bits);
-        hi = std::max(hi, bits & ~is_empty);
-      }
-    return window_rule(lo, hi, empty != 0, d, ws);
-  }
-  for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
-    const std::uint64_t* row = keys + static_cast<std::size_t>(yy) * static_cast<std::size_t>(w);
-    for (int xx = std::max(0, x - r); xx <= std::min(w - 1, x + r); ++xx) {
-      const std::uint64_t key = row[xx];
-      // Positive floats order like their bit patterns, so min and max run on the key's high word.
-      const auto bits = static_cast<std::uint32_t>(key >> 32);
-      if (key == kEmptyDepthKey) {
-        any_empty = true;
-      } else {
-        lo = std::min(lo, bits);
-        hi = std::max(hi, bits);
-      }
-    }
-  }
-  return window_rule(lo, hi, any_empty, d, ws);
-}
-
 // Pass 2: winners and the window test. In pixel mode this writes the final mask.
 template <bool Shared>
 void test_winners(const View& v, std::size_t begin, std::size_t end) {
@@ -489,33 +445,7 @@ void insert_front_depths(const View& v, std::size_t begin, std::size_t end) {
     const std::uint32_t pixel = v.s.pixel[i];
     if (pixel == kNoPoint || !v.s.hidden[pixel] || index_of_key(keys[pixel]) != i) continue;
     const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
-    const int ylo = std::max(0, y - r), yhi = std::min(v.h - 1, y + r), xlo = std::max(0, x - r), xhi = std::min(v.w - 1, x + r);
-    // fill_gaps's meandep: the window's extrema over occupied pixels, in float.
-    float mn = kInf, mx = -kInf;
-    for (int yy = ylo; yy <= yhi; ++yy)
-      for (int xx = xlo; xx <= xhi; ++xx) {
-        const std::uint64_t key = keys[static_cast<std::size_t>(yy) * static_cast<std::size_t>(v.w) + static_cast<std::size_t>(xx)];
-        if (key == kEmptyDepthKey) continue;
-        mn = std::min(mn, depth_of_key(key));
-        mx = std::max(mx, depth_of_key(key));
-      }
-    const float meandep = 0.5f * (mx + mn);
-    double depth_sum = 0;
-    int front = 0;
-    for (int yy = ylo; yy <= yhi; ++yy)
-      for (int xx = xlo; xx <= xhi; ++xx) {
-        const std::size_t q = static_cast<std::size_t>(yy) * static_cast<std::size_t>(v.w) + static_cast<std::size_t>(xx);
-        const std::uint64_t key = keys[q];
-        if (v.s.hidden[q] || key == kEmptyDepthKey || !(depth_of_key(key) < meandep)) continue;
-        depth_sum += depth_of_key(key);
-        ++front;
-      }
-    float inserted = -kInf;
-    if (front > 0) {
-      // The same float round trip as the inserted point's position in fill_gaps.
-      const Vec3f pos = to_float(unproject(v.camera, x + 0.5, y + 0.5, depth_sum / front));
-      inserted = static_cast<float>(to_camera(v.camera, to_double(pos)).z);
-    }
+    const float inserted = inserted_front_depth(v.camera, keys, v.s.hidden.data(), v.w, v.h, x, y, r);
     v.s.front[pixel] = std::min(inserted, v.s.front[pixel]);
   }
 }
@@ -532,25 +462,8 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     const bool window_hidden = v.window && v.s.hidden[pixel] && index_of_key(v.s.keys[pixel]) == i;
     if (!window_hidden) {
       const float depth = v.s.depth[i];
-      const double front = v.s.front[pixel];
-      // With normals the tolerance is base / max(|cos|, 0.25), so it lies in [base / (1 + 1e-5),
-      // 4 base] (|cos| of two unit floats exceeds 1 by a few ulps at most), unless a normal too
-      // large for its length to be finite makes it NaN. Points clearly inside or outside that
-      // band are decided without the two square roots and the division; the rest, exactly.
-      const double base = tolerance.base(depth);
-      bool seen;
-      if (!normals) {
-        seen = depth <= front + base;
-      } else {
-        const Vec3f n = v.points.normals[i];
-        const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
-        if (tame && depth <= front + base / (1 + 1e-5))
-          seen = true;
-        else if (depth > front + 4 * base)
-          seen = false;
-        else
-          seen = depth <= front + tolerance(depth, v.points.positions[i], &v.points.normals[i]);
-      }
+      const bool seen = on_front_surface(tolerance, depth, v.s.front[pixel], v.points.positions[i],
+                                         normals ? &v.points.normals[i] : nullptr);
       v.visible[i] = seen;
       visible += seen;
       added += seen && !winner;

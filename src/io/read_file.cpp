@@ -1,0 +1,90 @@
+// Piecewise file reads for the chunked readers (read_file.h).
+#include "read_file.h"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <system_error>
+#include <utility>
+
+#include "pointvis/error.h"
+
+namespace pointvis {
+namespace {
+
+[[noreturn]] void fail(const std::string& path, const std::string& what, int error_number) {
+  throw_bad_input(in_file(path), what + ": " + std::generic_category().message(error_number));
+}
+
+}  // namespace
+
+ReadFile::ReadFile(const std::string& path) : path_(path) {
+  do {
+    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  } while (fd_ < 0 && errno == EINTR);
+  if (fd_ < 0) fail(path, "cannot open for reading", errno);
+  struct stat info {};
+  if (::fstat(fd_, &info) != 0) {
+    const int error_number = errno;
+    ::close(fd_);
+    fd_ = -1;
+    fail(path, "cannot query the file", error_number);
+  }
+  if (S_ISDIR(info.st_mode)) {
+    ::close(fd_);
+    fd_ = -1;
+    fail(path, "cannot read", EISDIR);
+  }
+  size_ = S_ISREG(info.st_mode) ? static_cast<std::uint64_t>(info.st_size) : 0;
+#if defined(POSIX_FADV_SEQUENTIAL)
+  // The chunked readers go front to back; a larger read-ahead window helps when the file is on disk.
+  ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+#endif
+}
+
+ReadFile::~ReadFile() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+ReadFile::ReadFile(ReadFile&& other) noexcept
+    : path_(std::move(other.path_)), fd_(std::exchange(other.fd_, -1)), size_(other.size_) {}
+
+ReadFile& ReadFile::operator=(ReadFile&& other) noexcept {
+  if (this != &other) {
+    if (fd_ >= 0) ::close(fd_);
+    path_ = std::move(other.path_);
+    fd_ = std::exchange(other.fd_, -1);
+    size_ = other.size_;
+  }
+  return *this;
+}
+
+std::size_t ReadFile::read_at(std::uint64_t offset, std::span<std::byte> into) const {
+  std::size_t done = 0;
+  while (done < into.size()) {
+    const ssize_t got = ::pread(fd_, into.data() + done, into.size() - done, static_cast<off_t>(offset + done));
+    if (got < 0) {
+      if (errno == EINTR) continue;
+      fail(path_, "read of " + std::to_string(into.size()) + " bytes at byte " + std::to_string(offset) + " failed",
+           errno);
+    }
+    if (got == 0) break;
+    done += static_cast<std::size_t>(got);
+  }
+  return done;
+}
+
+void ReadFile::read_exactly(std::uint64_t offset, std::span<std::byte> into) const {
+  const std::size_t got = read_at(offset, into);
+  if (got != into.size()) {
+    ErrorLocation where = in_file(path_);
+    where.byte_offset = static_cast<std::int64_t>(offset + got);
+    throw_bad_input(where, "the file ends at byte " + std::to_string(offset + got) + ", before the " +
+                               std::to_string(into.size()) + " bytes from byte " + std::to_string(offset) +
+                               " that its header promised; was it truncated while being read?");
+  }
+}
+
+}  // namespace pointvis

@@ -1,0 +1,39 @@
+// Internal: a large output written piece by piece without holding it, atomically as every writer
+// of the library (STYLE.md habit 11): the pieces go to a temporary file beside the path, and
+// commit() renames it over the path once all is written. Destroyed before commit(), it removes the
+// temporary, so a failure never leaves a partial file. Errors: Error(write_failed) naming the path.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+
+namespace pointvis {
+
+class StreamedFile {
+ public:
+  explicit StreamedFile(const std::string& path);
+  ~StreamedFile();
+  StreamedFile(const StreamedFile&) = delete;
+  StreamedFile& operator=(const StreamedFile&) = delete;
+  StreamedFile(StreamedFile&& other) noexcept;
+  StreamedFile& operator=(StreamedFile&& other) noexcept;
+
+  const std::string& path() const { return path_; }
+  const std::string& temp_path() const { return temp_path_; }
+  /// Writes `bytes` at `offset` of the file (pieces may come in any order).
+  void write_at(std::uint64_t offset, std::span<const std::byte> bytes);
+  /// Writes `bytes` after the last byte written by append.
+  void append(std::span<const std::byte> bytes);
+  /// Flushes, closes and renames the temporary over the path.
+  void commit();
+
+ private:
+  void discard() noexcept;
+  std::string path_, temp_path_;
+  int fd_ = -1;
+  std::uint64_t appended_ = 0;
+};
+
+}  // namespace pointvis

@@ -1,0 +1,500 @@
+// Streamed visibility (include/pointvis/stream.h): two passes over the file per batch of views,
+// with compute_visible_mask's rules (src/visibility/mask_rules.h and the headers it includes).
+//
+// Threads: a chunk's work is split into tasks of (view, slice of the chunk's points). With at
+// least as many views as threads each view is one task, so its buffers are touched by one thread
+// and plain stores do (as compute_visible_mask with one thread); with fewer views the slices of a
+// view share its keys through atomic min (as compute_visible_mask with threads), and the splat then
+// runs as a second step by bands of rows over the chunk's projected points, without atomics.
+// Either way the min over keys and over splat depths does not depend on the order, so neither do
+// the masks.
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <future>
+#include <limits>
+#include <memory>
+
+#include "pointvis/error.h"
+#include "pointvis/stream.h"
+#include "stream/chunk_pipeline.h"
+#include "stream/stream_internal.h"
+#include "visibility/depth_key.h"
+#include "visibility/mask_rules.h"
+#include "visibility/parallel_for.h"
+#include "visibility/splat_depth.h"
+#include "visibility/surface_rule.h"
+#include "visibility/window_extrema.h"
+
+namespace pointvis {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+constexpr float kInf = std::numeric_limits<float>::infinity();
+
+template <bool Shared, class T>
+inline void store_min(T& slot, T value) {
+  if constexpr (Shared) {
+    std::atomic_ref<T> a(slot);
+    T current = a.load(std::memory_order_relaxed);
+    while (value < current && !a.compare_exchange_weak(current, value, std::memory_order_relaxed)) {
+    }
+  } else {
+    if (value < slot) slot = value;
+  }
+}
+
+// One view of a batch: its camera folded for the loops, its per-pixel buffers and its counts.
+struct ViewState {
+  const Camera& camera;
+  ProjectionMatrix P;
+  TowardsCamera towards;
+  int w, h;
+  bool back;           // stage 1 runs (settings ask for it and the cloud has normals)
+  bool splat;          // surface mode with a positive spacing
+  float splat_radius;  // world units
+  float f;
+  bool ortho;
+  SurfaceTolerance tolerance;
+  std::vector<std::uint64_t> keys;  // (depth bits << 32) | point index; kEmptyDepthKey where empty
+  std::vector<float> front;         // surface: the splat after pass 1, the front surface after the pixel pass
+  std::vector<std::uint8_t> hidden; // 1 where stage 3 hid the pixel's winner
+  // Pass 1 with shared views in surface mode: the chunk's projections, for the splat by bands.
+  std::vector<float> cu, cv, cz;
+  std::vector<std::uint8_t> candidate;
+  std::vector<std::uint8_t> bits;  // pass 2: the chunk's mask bytes
+  std::atomic<std::uint64_t> outside{0}, back_points{0}, candidates{0}, depth_hidden{0}, window_hidden{0}, added{0},
+      removed{0}, visible{0};
+
+  ViewState(const Camera& c, const VisibilitySettings& s, bool has_normals, double spacing)
+      : camera(c),
+        P(projection_matrix(c)),
+        towards(towards_camera(c)),
+        w(c.width),
+        h(c.height),
+        back(s.stages.back_points && has_normals),
+        splat(s.mode == VisibilityMode::surface && spacing > 0),
+        splat_radius(static_cast<float>(kSurfaceSplatRadius * spacing)),
+        f(static_cast<float>(std::min(c.fx, c.fy))),
+        ortho(c.projection == Projection::orthographic),
+        tolerance(surface_tolerance_rule(c, s, spacing)) {
+    const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+    keys.assign(pixels, kEmptyDepthKey);
+    hidden.assign(pixels, 0);
+    if (s.mode == VisibilityMode::surface) front.assign(pixels, kInf);
+  }
+  void clear() {
+    std::fill(keys.begin(), keys.end(), kEmptyDepthKey);
+    std::fill(hidden.begin(), hidden.end(), std::uint8_t{0});
+    std::fill(front.begin(), front.end(), kInf);
+    for (auto* c : {&outside, &back_points, &candidates, &depth_hidden, &window_hidden, &added, &removed, &visible}) *c = 0;
+  }
+};
+
+// The projection of one point as compute_visible_mask's pass 1 does it (camera.h's
+// project_image + image_to_pixel, the same float operations), and its back-point test.
+struct Projected {
+  float u, v, z;
+  std::uint32_t pixel;
+};
+enum class Cull { candidate, outside, back };
+inline Cull project_point(const ViewState& view, const PointChunk& chunk, std::size_t i, Projected& out) {
+  const Vec3f p = chunk.positions[i];
+  if (!project_image(view.P, p, out.u, out.v, out.z) || !image_to_pixel(out.u, out.v, view.w, view.h, out.pixel))
+    return Cull::outside;
+  if (view.back && dot(view.towards(p), chunk.normals[i]) < 0) return Cull::back;
+  return Cull::candidate;
+}
+
+// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1].
+inline void splat_disk(ViewState& view, float u, float v, float z, int band0, int band1) {
+  if (v + 65.0f < static_cast<float>(band0) || v - 65.0f > static_cast<float>(band1 + 1)) return;
+  Disk d;
+  if (!disk_of(u, v, z, view.splat_radius, view.f, view.ortho, view.w, view.h, d)) return;
+  const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
+  if (y0 > y1) return;
+  float* front = view.front.data();
+  const std::size_t w = static_cast<std::size_t>(view.w);
+  for (int y = y0; y <= y1; ++y) {
+    const float dy = static_cast<float>(y) + 0.5f - d.v;
+    const float dy2 = dy * dy;
+    float* row = front + static_cast<std::size_t>(y) * w;
+    for (int x = d.x0; x <= d.x1; ++x) {
+      const float dx = static_cast<float>(x) + 0.5f - d.u;
+      const float m = std::min(row[x], z);
+      row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
+    }
+  }
+  if (d.own_y >= y0 && d.own_y <= y1) {
+    float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];
+    own = std::min(own, z);
+  }
+}
+
+// Pass 1 over points [b, e) of a chunk for one view. `Shared`: other threads work on this view
+// too (atomic keys; the splat is left to splat_band, from the stored projections).
+template <bool Shared>
+void project_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
+  std::uint64_t outside = 0, back = 0, candidates = 0;
+  const bool depth = s.stages.depth;
+  for (std::size_t i = b; i < e; ++i) {
+    Projected q;
+    const Cull cull = project_point(view, chunk, i, q);
+    if constexpr (Shared) {
+      if (view.splat) view.candidate[i] = cull == Cull::candidate;
+    }
+    if (cull != Cull::candidate) {
+      outside += cull == Cull::outside;
+      back += cull == Cull::back;
+      continue;
+    }
+    ++candidates;
+    if (depth) store_min<Shared>(view.keys[q.pixel], make_depth_key(q.z, static_cast<std::uint32_t>(chunk.first + i)));
+    if (view.splat) {
+      if constexpr (Shared) {
+        view.cu[i] = q.u;
+        view.cv[i] = q.v;
+        view.cz[i] = q.z;
+      } else {
+        splat_disk(view, q.u, q.v, q.z, 0, view.h - 1);
+      }
+    }
+  }
+  view.outside += outside;
+  view.back_points += back;
+  view.candidates += candidates;
+}
+
+void splat_band(ViewState& view, std::size_t points, int band0, int band1) {
+  for (std::size_t i = 0; i < points; ++i)
+    if (view.candidate[i]) splat_disk(view, view.cu[i], view.cv[i], view.cz[i], band0, band1);
+}
+
+// The pixel pass, rows [y0, y1): stage 3 for each pixel's winner.
+void hide_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) {
+  if (!s.stages.window) return;
+  for (int y = y0; y < y1; ++y)
+    for (int x = 0; x < view.w; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(view.w) + static_cast<std::size_t>(x);
+      const std::uint64_t key = view.keys[p];
+      if (key == kEmptyDepthKey) continue;
+      view.hidden[p] = window_hides(view.keys.data(), view.w, view.h, x, y, depth_of_key(key), s.window);
+    }
+}
+
+// Surface mode, after hide_pixels on every row: the front surface of each pixel.
+void front_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) {
+  for (int y = y0; y < y1; ++y)
+    for (int x = 0; x < view.w; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(view.w) + static_cast<std::size_t>(x);
+      const std::uint64_t key = view.keys[p];
+      if (key == kEmptyDepthKey) continue;
+      const float depth = view.hidden[p] ? inserted_front_depth(view.camera, view.keys.data(), view.hidden.data(), view.w,
+                                                                view.h, x, y, s.window.radius)
+                                         : depth_of_key(key);
+      view.front[p] = std::min(view.front[p], depth);
+    }
+}
+
+// Pass 2 over points [b, e) of a chunk (b a multiple of 8): the decisions, as mask bytes.
+void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
+  std::uint64_t depth_hidden = 0, window_hidden = 0, added = 0, removed = 0, visible = 0;
+  const bool surface = s.mode == VisibilityMode::surface, depth = s.stages.depth, window = s.stages.window;
+  const bool normals = chunk.normals.size() == chunk.positions.size() && !chunk.normals.empty();
+  auto decide = [&](std::size_t i) -> unsigned {
+    Projected q;
+    if (project_point(view, chunk, i, q) != Cull::candidate) return 0;
+    if (!depth) {
+      ++visible;
+      return 1;
+    }
+    const bool winner = view.keys[q.pixel] == make_depth_key(q.z, static_cast<std::uint32_t>(chunk.first + i));
+    depth_hidden += !winner;
+    if (winner && window && view.hidden[q.pixel]) {
+      ++window_hidden;
+      return 0;
+    }
+    if (!surface) {
+      visible += winner;
+      return winner ? 1u : 0u;
+    }
+    const bool seen = on_front_surface(view.tolerance, q.z, view.front[q.pixel], chunk.positions[i],
+                                       normals ? &chunk.normals[i] : nullptr);
+    visible += seen;
+    added += seen && !winner;
+    removed += !seen && winner;
+    return seen ? 1u : 0u;
+  };
+  for (std::size_t i = b; i < e; i += 8) {
+    unsigned byte = 0;
+    const std::size_t stop = std::min(e, i + 8);
+    for (std::size_t k = i; k < stop; ++k) byte |= decide(k) << (k - i);
+    view.bits[i / 8] = static_cast<std::uint8_t>(byte);
+  }
+  view.depth_hidden += depth_hidden;
+  view.window_hidden += window_hidden;
+  view.added += added;
+  view.removed += removed;
+  view.visible += visible;
+}
+
+struct Run {
+  const std::string& path;
+  std::span<const Camera> cameras;
+  const VisibilitySettings& settings;
+  const MaskSink& on_bits;
+  std::size_t chunk_points;
+  const StreamPart& part;
+  PointReadOptions read;
+  StreamStats& stats;
+  int threads;
+  IntegerBounds bounds;  // LAS: of the points the last pass 1 read
+};
+
+// One pass over this process's points; `body(chunk)` for each chunk in order. Returns the reader's
+// LAS integer bounds. Throws bad_argument past kNoPoint points (the keys' index is 32-bit).
+template <class Body>
+IntegerBounds each_chunk(Run& run, const Body& body) {
+  PointChunkReader reader(run.path, run.read);
+  reader.select(run.part.first, run.part.end);
+  ChunkPipeline chunks(reader, run.chunk_points);
+  while (const PointChunk* chunk = chunks.next()) {
+    if (chunk->first + chunk->size() >= kNoPoint)
+      throw_bad_argument(run.path + ": more than 2^32 - 2 points; the depth keys hold a 32-bit point index");
+    body(*chunk);
+  }
+  ++run.stats.file_passes;
+  return reader.integer_bounds();
+}
+
+void pass1(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::uint64_t& points_read) {
+  const std::size_t count = views.size();
+  const std::size_t slices = std::max<std::size_t>(1, static_cast<std::size_t>(run.threads) / count);
+  const bool surface = run.settings.mode == VisibilityMode::surface;
+  run.bounds = each_chunk(run, [&](const PointChunk& chunk) {
+    const std::size_t m = chunk.size();
+    points_read += m;
+    if (slices == 1) {
+      parallel_ranges(count, run.threads, 1, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) project_range<false>(*views[k], run.settings, chunk, 0, m);
+      });
+      return;
+    }
+    for (auto& v : views)
+      if (v->splat) {
+        v->cu.resize(m);
+        v->cv.resize(m);
+        v->cz.resize(m);
+        v->candidate.resize(m);
+      }
+    parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t t = b; t < e; ++t) {
+        const std::size_t k = t / slices, slice = t % slices;
+        project_range<true>(*views[k], run.settings, chunk, m * slice / slices, m * (slice + 1) / slices);
+      }
+    });
+    if (surface)
+      parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
+        for (std::size_t t = b; t < e; ++t) {
+          ViewState& v = *views[t / slices];
+          if (!v.splat) continue;
+          const std::size_t slice = t % slices, rows = static_cast<std::size_t>(v.h);
+          const int band0 = static_cast<int>(rows * slice / slices), band1 = static_cast<int>(rows * (slice + 1) / slices) - 1;
+          if (band0 <= band1) splat_band(v, m, band0, band1);
+        }
+      });
+  });
+}
+
+void pass2(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::size_t first_view) {
+  const std::size_t count = views.size();
+  const std::size_t slices = std::max<std::size_t>(1, static_cast<std::size_t>(run.threads) / count);
+  each_chunk(run, [&](const PointChunk& chunk) {
+    const std::size_t m = chunk.size();
+    for (auto& v : views) v->bits.assign((m + 7) / 8, 0);
+    parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t t = b; t < e; ++t) {
+        const std::size_t k = t / slices, slice = t % slices;
+        // Slice ends on multiples of 8, so that each slice owns its mask bytes.
+        const std::size_t lo = std::min(m, (m * slice / slices + 7) / 8 * 8);
+        const std::size_t hi = slice + 1 == slices ? m : std::min(m, (m * (slice + 1) / slices + 7) / 8 * 8);
+        if (lo < hi) decide_range(*views[k], run.settings, chunk, lo, hi);
+      }
+    });
+    for (std::size_t k = 0; k < count; ++k)
+      run.on_bits(MaskBits{first_view + k, chunk.first, m, std::span<const std::uint8_t>(views[k]->bits)});
+  });
+}
+
+void pixel_pass(Run& run, std::vector<std::unique_ptr<ViewState>>& views) {
+  constexpr std::size_t kRows = 16;
+  // Tasks of kRows rows of one view; stage 3 everywhere first, since the front surface of a hidden
+  // pixel depends on its neighbours' flags.
+  std::vector<std::pair<std::size_t, int>> tasks;
+  for (std::size_t k = 0; k < views.size(); ++k)
+    for (int y = 0; y < views[k]->h; y += static_cast<int>(kRows)) tasks.emplace_back(k, y);
+  auto each = [&](auto&& f) {
+    parallel_ranges(tasks.size(), run.threads, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t t = b; t < e; ++t) {
+        ViewState& v = *views[tasks[t].first];
+        f(v, tasks[t].second, std::min(v.h, tasks[t].second + static_cast<int>(kRows)));
+      }
+    });
+  };
+  each([&](ViewState& v, int y0, int y1) { hide_pixels(v, run.settings, y0, y1); });
+  if (run.settings.mode == VisibilityMode::surface)
+    each([&](ViewState& v, int y0, int y1) { front_pixels(v, run.settings, y0, y1); });
+}
+
+}  // namespace
+
+std::uint64_t stream_bytes_per_view(const Camera& camera, const VisibilitySettings& settings) {
+  const auto pixels = static_cast<std::uint64_t>(camera.width) * static_cast<std::uint64_t>(camera.height);
+  return pixels * (settings.mode == VisibilityMode::surface ? 13 : 9);
+}
+
+StreamStats stream_visible_masks(const std::string& path, std::span<const Camera> cameras,
+                                 const VisibilitySettings& settings, const MaskSink& on_bits,
+                                 const StreamSettings& stream, const StreamPart& part) {
+  const auto t_start = Clock::now();
+  for (const Camera& camera : cameras) check_visibility_inputs(camera, PointsView{}, settings);
+  if (settings.stages.window) {
+    check_window_settings(settings.window);
+    if (settings.mode == VisibilityMode::surface) check_fill_settings(settings.fill);
+  }
+  if (part.first % 8 != 0)
+    throw_bad_argument("a streamed part must start at a multiple of 8 points; got " + std::to_string(part.first));
+  if (!on_bits) throw_bad_argument("stream_visible_masks: no mask sink");
+  const std::size_t chunk_points = std::max<std::size_t>(8, (stream.chunk_points + 7) / 8 * 8);
+
+  StreamStats st;
+  PointReadOptions read;
+  st.file = PointChunkReader(path, read).info();
+  const PointFileInfo& info = st.file;
+  if (info.record_size == 0 && (part.first != 0 || part.end != std::numeric_limits<std::uint64_t>::max()))
+    throw_bad_argument(path + ": a " + std::string(point_file_format_name(info.format)) +
+                       " file cannot be split between processes (its records have no fixed size); convert it to "
+                       "binary PLY");
+  if (info.count_known && info.point_count >= kNoPoint)
+    throw_bad_argument(path + ": " + std::to_string(info.point_count) +
+                       " points; a streamed run takes at most 2^32 - 2 (the depth keys hold a 32-bit point index)");
+  st.points = info.count_known ? info.point_count : 0;
+  st.views.resize(cameras.size());
+  if (cameras.empty()) return st;
+
+  const int threads = resolved_threads(settings.threads);
+  const bool surface = settings.mode == VisibilityMode::surface;
+  const bool las = info.format == PointFileFormat::las;
+  bool origin_checked = !las;
+  // LAS: the first whole pass tells whether the header's bounds gave read_las's origin; when not,
+  // that pass is repeated with it (point_stream.h).
+  auto origin_holds = [&](const IntegerBounds& local) {
+    if (origin_checked) return true;
+    origin_checked = true;
+    const Vec3d actual = las_origin_for_bounds(info, reduce_bounds(local, part));
+    const Vec3d used = read.origin.value_or(info.origin);
+    if (actual.x == used.x && actual.y == used.y && actual.z == used.z) return true;
+    read.origin = actual;
+    st.origin_repeated = true;
+    return false;
+  };
+
+  double spacing = settings.point_spacing;
+  if (surface && !(spacing > 0)) {
+    const auto t = Clock::now();
+    for (;;) {
+      IntegerBounds bounds;
+      spacing = stream_point_spacing_pass(path, 2048, 1, part, read, &bounds, &st.file_passes);
+      if (origin_holds(bounds)) break;
+    }
+    st.spacing_estimated = true;
+    st.ms_spacing = ms_since(t);
+  }
+  st.point_spacing = surface ? spacing : 0;
+  if (!info.has_normals && settings.stages.back_points)
+    st.warnings.push_back("the cloud has no normals: back-point removal (stage 1) skipped");
+
+  // Batches: as many views as the view memory holds, at least one.
+  std::vector<std::pair<std::size_t, std::size_t>> batches;
+  for (std::size_t k = 0; k < cameras.size();) {
+    std::size_t end = k + 1;
+    std::uint64_t bytes = stream_bytes_per_view(cameras[k], settings);
+    while (end < cameras.size() && stream.view_memory > 0 &&
+           bytes + stream_bytes_per_view(cameras[end], settings) <= stream.view_memory)
+      bytes += stream_bytes_per_view(cameras[end++], settings);
+    if (stream.view_memory == 0) end = cameras.size();
+    batches.emplace_back(k, end);
+    k = end;
+  }
+  st.batches = batches.size();
+  for (const auto& [b, e] : batches) st.views_per_batch = std::max(st.views_per_batch, e - b);
+
+  Run run{path, cameras, settings, on_bits, chunk_points, part, read, st, threads, {}};
+  std::uint64_t points_read = 0;
+  for (const auto& [first_view, end_view] : batches) {
+    std::vector<std::unique_ptr<ViewState>> views;
+    for (std::size_t k = first_view; k < end_view; ++k)
+      views.push_back(std::make_unique<ViewState>(cameras[k], settings, info.has_normals, spacing));
+
+    auto t = Clock::now();
+    for (;;) {
+      points_read = 0;
+      run.read = read;
+      agree(part, [&] { pass1(run, views, points_read); });
+      if (origin_holds(run.bounds)) break;
+      for (auto& v : views) v->clear();
+    }
+    st.ms_pass1 += ms_since(t);
+
+    t = Clock::now();
+    for (auto& v : views) {
+      if (part.min_u64) {
+        part.min_u64(v->keys);
+        st.bytes_reduced += v->keys.size() * sizeof(std::uint64_t);
+      }
+      if (part.min_u32 && v->splat) {
+        // Positive floats and +inf order as their bit patterns: a min over the bits is the min.
+        part.min_u32(std::span<std::uint32_t>(reinterpret_cast<std::uint32_t*>(v->front.data()), v->front.size()));
+        st.bytes_reduced += v->front.size() * sizeof(float);
+      }
+    }
+    st.ms_reduce += ms_since(t);
+
+    t = Clock::now();
+    pixel_pass(run, views);
+    st.ms_pixels += ms_since(t);
+
+    t = Clock::now();
+    agree(part, [&] { pass2(run, views, first_view); });
+    st.ms_pass2 += ms_since(t);
+
+    std::vector<std::uint64_t> counts;
+    for (auto& v : views)
+      for (auto* c : {&v->outside, &v->back_points, &v->candidates, &v->depth_hidden, &v->window_hidden, &v->added,
+                      &v->removed, &v->visible})
+        counts.push_back(c->load());
+    if (part.sum_u64) part.sum_u64(counts);
+    for (std::size_t k = 0; k < views.size(); ++k) {
+      const std::uint64_t* c = counts.data() + 8 * k;
+      VisibilityStats& vs = st.views[first_view + k];
+      vs.outside_view = c[0];
+      vs.back_points = c[1];
+      vs.depth_hidden = c[3];
+      vs.window_hidden = c[4];
+      vs.surface_added = c[5];
+      vs.surface_removed = c[6];
+      vs.visible = c[7];
+    }
+  }
+  if (!info.count_known) st.points = points_read;
+  for (VisibilityStats& vs : st.views) vs.points_in = info.count_known ? info.point_count : points_read;
+  st.file.origin = read.origin.value_or(info.origin);
+  st.ms_total = ms_since(t_start);
+  return st;
+}
+
+}  // namespace pointvis
