@@ -15,6 +15,9 @@ option(POINTVIS_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(POINTVIS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(POINTVIS_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
 option(POINTVIS_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The MPI driver (src/mpi/, include/pointvis/mpi_stream.h) and `mpirun ... pointvis visible --stream`:
+# Debian's OpenMPI (libopenmpi-dev). Off by default; scripts/test.sh turns it on for its Release build.
+option(POINTVIS_MPI "Build the MPI driver for distributed streamed visibility (needs MPI)" OFF)
 # The Python module (python/): skipped with a message when pybind11 is not found.
 option(POINTVIS_BUILD_PYTHON "Build the Python module pointvis (needs pybind11)" ON)
 
@@ -25,6 +28,9 @@ find_package(tinyobjloader REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 find_package(Threads REQUIRED)
+if(POINTVIS_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 
 add_subdirectory(src)
 if(POINTVIS_BUILD_CLI)

@@ -8,3 +8,8 @@ target_link_libraries(pointvis_cli PRIVATE pointvis::pointvis pointvis_warnings 
 # or installed beside the binary.
 target_compile_definitions(pointvis_cli PRIVATE POINTVIS_SOURCE_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   POINTVIS_VERSION="${PROJECT_VERSION}")
+if(POINTVIS_MPI)
+  # `mpirun -n R pointvis visible ... --stream` (cli/visible_stream_command.cpp).
+  target_link_libraries(pointvis_cli PRIVATE pointvis::mpi)
+  target_compile_definitions(pointvis_cli PRIVATE POINTVIS_HAVE_MPI=1)
+endif()

@@ -73,6 +73,12 @@ struct VisibleOptions {
   bool tolerance_given = false;
   bool no_estimate_normals = false;
   bool quiet = false;
+  // Streaming (cli/visible_stream_command.cpp, include/pointvis/stream.h).
+  bool stream = false;               ///< --stream: read the cloud in chunks, never whole
+  std::string memory_budget;         ///< --memory-budget, e.g. "4G"; empty: default_memory_budget()
+  std::size_t chunk_points = std::size_t{1} << 20;
+  double point_spacing = 0;          ///< --point-spacing; 0 = estimated
+  std::string distribute = "auto";   ///< --distribute under mpirun: auto, points or views
 };
 
 struct SampleOptions {
@@ -97,6 +103,13 @@ struct FiguresOptions {
 /// Each returns the exit code; failures are thrown (UsageError, pointvis::Error) and mapped in main.
 int run_render(const RenderOptions& options, std::ostream& out, std::ostream& err);
 int run_visible(const VisibleOptions& options, std::ostream& out, std::ostream& err);
+/// `visible` over a cloud read in chunks (--stream, or chosen by should_stream).
+int run_visible_streamed(const VisibleOptions& options, const Stages& stages, std::ostream& out, std::ostream& err);
+/// --stream given, an MPI launch of several processes, or a .ply/.las/.xyz input whose in-memory
+/// run would exceed --memory-budget (in_memory_bytes_estimate, stream.h; a note says so on `err`).
+bool should_stream(const VisibleOptions& options, std::ostream& err);
+/// "4G", "512M", "1.5T", "100000" (bytes; K/M/G/T are powers of 1024).
+std::uint64_t parse_byte_size(const std::string& option, const std::string& text);
 int run_sample(const SampleOptions& options, std::ostream& out, std::ostream& err);
 /// `exe_path` locates the installed data folder when no INPUT is given.
 int run_figures(const FiguresOptions& options, const std::string& exe_path, std::ostream& out,

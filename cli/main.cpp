@@ -130,6 +130,29 @@ int run(int argc, char** argv) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
   visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress line");
+  visible_cmd->add_option("--point-spacing", visible.point_spacing,
+                          "Surface mode: the cloud's point spacing in world units (0 = estimated; views.json records it)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  const char* scale = "Large clouds";
+  visible_cmd->add_flag("--stream", visible.stream,
+                        "Read the cloud in chunks, never whole: two passes over the file per batch of views "
+                        "(.ply, .las, .xyz; normals are not estimated)")
+      ->group(scale);
+  visible_cmd->add_option("--memory-budget", visible.memory_budget,
+                          "Memory to stay within, e.g. 4G: streams when the in-memory run would need more, and "
+                          "sizes the batches of views (default: half the RAM)")
+      ->group(scale);
+  visible_cmd->add_option("--chunk-points", visible.chunk_points, "Points read and projected at a time when streaming")
+      ->check(CLI::Range(std::size_t{8}, std::size_t{1} << 28))
+      ->capture_default_str()
+      ->group(scale);
+  visible_cmd->add_option("--distribute", visible.distribute,
+                          "Under mpirun: split the points or the views between processes (auto: by the rule of "
+                          "docs/performance.md)")
+      ->check(CLI::IsMember({"auto", "points", "views"}))
+      ->capture_default_str()
+      ->group(scale);
 
   SampleOptions sample;
   CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");

@@ -25,6 +25,7 @@ VisibilitySettings settings_from(const VisibleOptions& o, const Stages& stages) 
   s.stages = stages;
   s.window.k = o.k;
   s.surface_tolerance = o.tolerance;
+  s.point_spacing = o.point_spacing;
   s.threads = o.threads;
   return s;
 }
@@ -138,7 +139,8 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   VisibilitySettings settings = settings_from(o, stages);
   // The spacing is the cloud's, so it is estimated once, in file order (what a single-view run
   // estimates too, so both give the same masks).
-  if (settings.mode == VisibilityMode::surface) settings.point_spacing = estimate_point_spacing(cloud.positions);
+  if (settings.mode == VisibilityMode::surface && !(o.point_spacing > 0))
+    settings.point_spacing = estimate_point_spacing(cloud.positions);
 
   // Loaded and reordered once for all views: neighbours in space become neighbours in memory.
   const SortedPoints sorted = sort_spatially(cloud.positions, normals);
@@ -258,6 +260,7 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
   const bool many = !o.cameras_path.empty() || !o.colmap_dir.empty();
   if (!many && (!o.out_dir.empty() || !o.view_count_path.empty()))
     throw UsageError("--out-dir and --view-count go with a camera list: give --cameras CAMS.json or --colmap DIR");
+  if (should_stream(o, err)) return run_visible_streamed(o, stages, out, err);  // visible_stream_command.cpp
   return many ? run_many_views(o, stages, out, err) : run_one_view(o, stages, out, err);
 }
 

@@ -1,5 +1,7 @@
 # One algorithm per file, grouped by pipeline stage; new files are picked up by the glob.
 file(GLOB_RECURSE POINTVIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+# src/mpi/ is the separate library pointvis_mpi below (only with POINTVIS_MPI).
+list(FILTER POINTVIS_SOURCES EXCLUDE REGEX "/src/mpi/")
 
 add_library(pointvis ${POINTVIS_SOURCES})
 add_library(pointvis::pointvis ALIAS pointvis)
@@ -21,3 +23,13 @@ target_link_libraries(pointvis PRIVATE embree)
 # Threads for the per-view passes (src/visibility/parallel_for.h): oneTBB, private.
 find_package(TBB REQUIRED)
 target_link_libraries(pointvis PRIVATE TBB::tbb)
+
+# The MPI driver: its own library, so that pointvis itself never needs MPI.
+if(POINTVIS_MPI)
+  file(GLOB POINTVIS_MPI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/mpi/*.cpp)
+  add_library(pointvis_mpi ${POINTVIS_MPI_SOURCES})
+  add_library(pointvis::mpi ALIAS pointvis_mpi)
+  target_include_directories(pointvis_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(pointvis_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(pointvis_mpi PUBLIC pointvis MPI::MPI_CXX PRIVATE pointvis_warnings)
+endif()

@@ -158,4 +158,9 @@ std::uint64_t in_memory_bytes_estimate(const PointFileInfo& info, std::size_t wo
 /// Half of the physical memory (sysconf), the default memory budget of `pointvis visible`.
 std::uint64_t default_memory_budget();
 
+/// How many processes an MPI launcher started this one among (OpenMPI's OMPI_COMM_WORLD_SIZE, or
+/// PMI_SIZE of MPICH and Slurm), from the environment alone; 0 when no launcher did. Lets a build
+/// without MPI refuse to run as one of many copies that would each write every output.
+int launched_process_count();
+
 }  // namespace pointvis

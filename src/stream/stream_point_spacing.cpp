@@ -3,9 +3,9 @@
 // point. Hand-written: a nearest-neighbour search whose queries are few and fixed and whose data
 // stream by once is not what a k-d tree library offers.
 //
-// The samples are registered in a coarse hash grid of cell R (the search radius), in every cell
-// their ball of radius R reaches (at most 27); each streamed point looks up only its own cell,
-// which for most points of a large cloud holds no sample.
+// The samples are registered in a coarse hash grid of cell R / 2 (R the search radius), in every
+// cell their ball's bounding box reaches (at most 125); each streamed point looks up only its own
+// cell, which for most points of a large cloud holds no sample.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -28,7 +28,11 @@ std::uint64_t splitmix64(std::uint64_t& state) {
   return z ^ (z >> 31);
 }
 
-constexpr double kSearchCells = 32;
+// The search radius in cells of estimate_point_spacing's size; that function gives up after 16 of
+// its own cells, which are a little larger (its box holds every point, not only the samples).
+constexpr double kSearchCells = 24;
+// Grid cells of half the radius: a sample's box reaches at most 5 per axis.
+constexpr double kCellsPerRadius = 2;
 
 struct Sample {
   std::uint64_t index;
@@ -71,7 +75,8 @@ void read_sample_positions(const std::string& path, const PointReadOptions& read
 // cell to the samples whose ball reaches it.
 class SampleGrid {
  public:
-  SampleGrid(const std::vector<Sample>& samples, Vec3f lo, Vec3f hi, double radius) : radius_(radius) {
+  SampleGrid(const std::vector<Sample>& samples, Vec3f lo, Vec3f hi, double radius)
+      : radius_(radius), cell_(radius / kCellsPerRadius) {
     for (std::size_t a = 0; a < 3; ++a) {
       near_lo_[a] = static_cast<double>(lo.*kAxes[a]) - radius;
       near_hi_[a] = static_cast<double>(hi.*kAxes[a]) + radius;
@@ -129,14 +134,14 @@ class SampleGrid {
   // Cell coordinates relative to the box's corner minus one radius, so they are >= 0 for every
   // point near the box (others are dismissed before).
   long long coordinate(double v, std::size_t a) const {
-    return static_cast<long long>(std::floor((v - near_lo_[a]) / radius_));
+    return static_cast<long long>(std::floor((v - near_lo_[a]) / cell_));
   }
   static std::uint64_t key(long long x, long long y, long long z) {
     return (static_cast<std::uint64_t>(x) << 42) | (static_cast<std::uint64_t>(y) << 21) | static_cast<std::uint64_t>(z);
   }
   static std::size_t hash(std::uint64_t k) { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> 20); }
 
-  double radius_;
+  double radius_, cell_;
   double near_lo_[3], near_hi_[3];
   std::vector<Slot> table_;
   std::vector<std::uint32_t> members_;
@@ -200,6 +205,8 @@ double stream_point_spacing_pass(const std::string& path, std::size_t samples, s
       hi = {std::max(hi.x, s.position.x), std::max(hi.y, s.position.y), std::max(hi.z, s.position.z)};
     }
     const SampleGrid grid(chosen, lo, hi, radius);
+    // A float bound a little above radius^2, so that rounding never dismisses a point within R.
+    const float radius2 = static_cast<float>(radius * radius * 1.001);
     const int threads = resolved_threads(0);
     std::vector<std::vector<double>> per_thread(static_cast<std::size_t>(threads), best);
     PointChunkReader reader(path, read);
@@ -219,6 +226,7 @@ double stream_point_spacing_pass(const std::string& path, std::size_t samples, s
               if (chosen[s].index == chunk->first + i) continue;
               // estimate_point_spacing's arithmetic: the difference in float, its length in double.
               const Vec3f d = q - chosen[s].position;
+              if (!(d.x * d.x + d.y * d.y + d.z * d.z <= radius2)) continue;  // far: skip the exact length
               const double dist = std::sqrt(double(d.x) * d.x + double(d.y) * d.y + double(d.z) * d.z);
               if (dist > 0 && dist <= radius) mine[s] = std::min(mine[s], dist);
             }
