@@ -88,6 +88,7 @@ struct SampleOptions {
   bool count_given = false;
   std::uint64_t seed = 1;
   SampleNormals normals = SampleNormals::face;
+  bool no_normals = false;  ///< --no-normals: positions only (12 bytes a point in PLY)
   bool quiet = false;
 };
 

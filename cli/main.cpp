@@ -157,7 +157,9 @@ int run(int argc, char** argv) {
   SampleOptions sample;
   CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");
   sample_cmd->add_option("MESH", sample.mesh, "Triangle mesh (.ply, .obj)")->required();
-  sample_cmd->add_option("-o,--output", sample.output, "Output point cloud (.ply, .xyz)")->required();
+  sample_cmd->add_option("-o,--output", sample.output,
+                         "Output point cloud (.ply, .xyz); a .ply with -n is written as the points are made, so any N fits")
+      ->required();
   CLI::Option* vertices = sample_cmd->add_flag("--vertices", sample.vertices, "Take the mesh's vertices (as the paper did)");
   CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area");
   CLI::Option* seed = sample_cmd->add_option("--seed", sample.seed, "Random seed for -n")->capture_default_str();
@@ -165,6 +167,7 @@ int run(int argc, char** argv) {
   vertices->excludes(count);
   seed->needs(count);
   normals->needs(count);
+  sample_cmd->add_flag("--no-normals", sample.no_normals, "Write positions only (with -n)");
   sample_cmd->add_flag("-q,--quiet", sample.quiet, "No summary line");
 
   FiguresOptions figures;

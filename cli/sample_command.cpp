@@ -11,7 +11,22 @@ int run_sample(const SampleOptions& o, std::ostream& out, std::ostream&) {
   if (o.count_given && o.count == 0) throw UsageError("-n expects a positive number of points; got 0");
   require_output_folder(o.output);
 
+  if (o.no_normals && o.vertices) throw UsageError("--no-normals goes with -n N (surface samples)");
   Mesh mesh = read_mesh(o.mesh);
+  if (o.count_given && lower_extension(o.output) == ".ply") {
+    // Streamed to the file chunk by chunk, so any count fits in memory (issue 14's 10^9 points).
+    SampleSettings settings;
+    settings.count = o.count;
+    settings.seed = o.seed;
+    settings.normals = o.normals;
+    SampleFileOptions file;
+    file.normals = !o.no_normals;
+    sample_mesh_to_ply(mesh, settings, o.output, file);
+    if (!o.quiet)
+      out << o.mesh << ": " << mesh.positions.size() << " vertices, " << mesh.triangles.size() << " triangles -> "
+          << o.count << " points in " << o.output << "\n";
+    return kExitSuccess;
+  }
   PointCloud cloud;
   if (o.vertices) {
     cloud = mesh_vertices_to_points(mesh);
@@ -21,6 +36,7 @@ int run_sample(const SampleOptions& o, std::ostream& out, std::ostream&) {
     settings.seed = o.seed;
     settings.normals = o.normals;
     cloud = sample_mesh(mesh, settings);
+    if (o.no_normals) cloud.normals.clear();
   }
   write_point_cloud(o.output, cloud);
   if (!o.quiet)

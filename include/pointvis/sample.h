@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
+#include <string>
 
 #include "pointvis/point_cloud.h"
 
@@ -44,5 +46,28 @@ struct SampleSettings {
 /// every platform (own PRNG, not std distributions). Colours are interpolated when the mesh has
 /// them. Throws Error(bad_input) for a mesh with no triangles of positive area.
 PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings = {});
+
+/// sample_mesh's points without holding them: on_chunk(first, chunk) for consecutive chunks of up
+/// to `chunk_points` points, points [first, first + chunk.size()), in order; together they are
+/// sample_mesh(mesh, settings), bit for bit (the random draws are made in order, the points from
+/// them on `threads` threads: 0 = all cores). `with_normals` false leaves the chunks' normals empty.
+/// Throws as sample_mesh, and Error(bad_argument) for chunk_points 0 or threads out of 0..1024.
+void sample_mesh_chunks(const Mesh& mesh, const SampleSettings& settings, std::size_t chunk_points,
+                        const std::function<void(std::uint64_t first, const PointCloud& chunk)>& on_chunk,
+                        bool with_normals = true, int threads = 0);
+
+struct SampleFileOptions {
+  bool normals = true;                       ///< write nx ny nz
+  std::size_t chunk_points = std::size_t{1} << 20;
+  int threads = 0;                           ///< 0 = all cores
+};
+
+/// sample_mesh's points streamed into a binary PLY (this machine's byte order) at `path` (x y z float, nx ny nz
+/// float unless options.normals is off, red green blue uchar when the mesh has colours): memory
+/// O(chunk) for any count, 12 (or 24) bytes a point on disk. read_ply of the file gives
+/// sample_mesh's cloud (without normals when they are off). Written under a temporary name and
+/// renamed when complete (Error(write_failed)); throws as sample_mesh_chunks.
+void sample_mesh_to_ply(const Mesh& mesh, const SampleSettings& settings, const std::string& path,
+                        const SampleFileOptions& options = {});
 
 }  // namespace pointvis

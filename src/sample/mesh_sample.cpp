@@ -7,11 +7,13 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "pointvis/error.h"
 #include "pointvis/sample.h"
+#include "visibility/parallel_for.h"
 
 namespace pointvis {
 namespace {
@@ -85,45 +87,36 @@ std::uint8_t blend_channel(double wa, std::uint8_t a, double wb, std::uint8_t b,
   return static_cast<std::uint8_t>(std::clamp(std::floor(v + 0.5), 0.0, 255.0));
 }
 
-}  // namespace
-
-PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
-  check_mesh(mesh);
-  PointCloud cloud;
-  if (settings.count == 0) return cloud;
-
-  // cumulative[t] = total area of triangles 0..t (times two); a triangle of zero area adds a step
-  // of zero width, which the search below never lands in.
-  std::vector<double> cumulative(mesh.triangles.size());
+// What every point needs, worked out once: the cumulative areas and the vertex normals.
+struct Sampler {
+  const Mesh& mesh;
+  std::vector<double> cumulative;  // cumulative[t] = total area of triangles 0..t (times two)
   double total = 0;
-  for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
-    total += length(twice_area_normal(mesh, mesh.triangles[t]));
-    cumulative[t] = total;
+  bool interpolate_normals = false;
+  std::vector<Vec3f> vertex_normals;
+  bool has_colors = false;
+
+  // After check_mesh.
+  Sampler(const Mesh& m, const SampleSettings& settings) : mesh(m) {
+    // A triangle of zero area adds a step of zero width, which the search below never lands in.
+    cumulative.resize(mesh.triangles.size());
+    for (std::size_t t = 0; t < mesh.triangles.size(); ++t) {
+      total += length(twice_area_normal(mesh, mesh.triangles[t]));
+      cumulative[t] = total;
+    }
+    if (!std::isfinite(total))
+      throw_bad_input(mesh_location(), "surface area is not finite; expected finite vertex positions");
+    if (!(total > 0))
+      throw_bad_input(mesh_location(), std::to_string(mesh.triangles.size()) +
+                                           " triangles of total area 0; expected a triangle of positive area");
+    interpolate_normals = settings.normals == SampleNormals::interpolated;
+    if (interpolate_normals) vertex_normals = mesh.normals.empty() ? area_weighted_vertex_normals(mesh) : mesh.normals;
+    has_colors = !mesh.colors.empty();
   }
-  if (!std::isfinite(total))
-    throw_bad_input(mesh_location(), "surface area is not finite; expected finite vertex positions");
-  if (!(total > 0))
-    throw_bad_input(mesh_location(), std::to_string(mesh.triangles.size()) +
-                                         " triangles of total area 0; expected a triangle of positive area");
 
-  const bool interpolate_normals = settings.normals == SampleNormals::interpolated;
-  const std::vector<Vec3f> vertex_normals =
-      !interpolate_normals ? std::vector<Vec3f>{}
-      : mesh.normals.empty() ? area_weighted_vertex_normals(mesh)
-                             : mesh.normals;
-  const bool has_colors = !mesh.colors.empty();
-
-  cloud.positions.resize(settings.count);
-  cloud.normals.resize(settings.count);
-  if (has_colors) cloud.colors.resize(settings.count);
-
-  Xoshiro256 rng(settings.seed);
-  for (std::size_t i = 0; i < settings.count; ++i) {
-    // Three draws per point, always in this order, so that point i depends only on the seed.
-    const double pick = rng.uniform() * total;
-    const double r1 = rng.uniform();
-    const double r2 = rng.uniform();
-
+  // Point i of cloud from its three draws.
+  void point(double pick_draw, double r1, double r2, PointCloud& cloud, std::size_t i) const {
+    const double pick = pick_draw * total;
     const auto found = std::upper_bound(cumulative.begin(), cumulative.end(), pick);
     // pick < total, but guard against total rounding onto the last step's edge.
     const std::size_t t =
@@ -140,16 +133,18 @@ PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
     const Vec3d c = to_double(mesh.positions[tri[2]]);
     cloud.positions[i] = to_float(a * wa + b * wb + c * wc);
 
-    const Vec3d face_normal = normalize(twice_area_normal(mesh, tri));
-    Vec3d normal = face_normal;
-    if (interpolate_normals) {
-      const Vec3d blended = to_double(vertex_normals[tri[0]]) * wa + to_double(vertex_normals[tri[1]]) * wb +
-                            to_double(vertex_normals[tri[2]]) * wc;
-      // Opposed corner normals can cancel; the face normal is then the only sensible direction.
-      const Vec3d unit = normalize(blended);
-      if (is_finite(unit) && (unit.x != 0 || unit.y != 0 || unit.z != 0)) normal = unit;
+    if (!cloud.normals.empty()) {
+      const Vec3d face_normal = normalize(twice_area_normal(mesh, tri));
+      Vec3d normal = face_normal;
+      if (interpolate_normals) {
+        const Vec3d blended = to_double(vertex_normals[tri[0]]) * wa + to_double(vertex_normals[tri[1]]) * wb +
+                              to_double(vertex_normals[tri[2]]) * wc;
+        // Opposed corner normals can cancel; the face normal is then the only sensible direction.
+        const Vec3d unit = normalize(blended);
+        if (is_finite(unit) && (unit.x != 0 || unit.y != 0 || unit.z != 0)) normal = unit;
+      }
+      cloud.normals[i] = to_float(normal);
     }
-    cloud.normals[i] = to_float(normal);
 
     if (has_colors) {
       const Rgb8 ca = mesh.colors[tri[0]], cb = mesh.colors[tri[1]], cc = mesh.colors[tri[2]];
@@ -157,6 +152,54 @@ PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
                          blend_channel(wa, ca.b, wb, cb.b, wc, cc.b)};
     }
   }
+};
+
+}  // namespace
+
+namespace {
+
+// The points in chunks into `chunk`, handed to on_chunk(first, chunk), which may take them.
+template <class OnChunk>
+void generate(const Mesh& mesh, const SampleSettings& settings, std::size_t chunk_points, bool with_normals, int threads,
+              OnChunk&& on_chunk) {
+  check_mesh(mesh);
+  if (settings.count == 0) return;
+  const Sampler sampler(mesh, settings);
+  Xoshiro256 rng(settings.seed);
+  PointCloud chunk;
+  std::vector<double> draws;
+  for (std::uint64_t first = 0; first < settings.count;) {
+    const std::size_t m = static_cast<std::size_t>(std::min<std::uint64_t>(chunk_points, settings.count - first));
+    // Three draws per point, always in this order, so that point i depends only on the seed; drawn
+    // here in order, the points are then made on any number of threads.
+    draws.resize(3 * m);
+    for (double& d : draws) d = rng.uniform();
+    chunk.positions.resize(m);
+    chunk.normals.resize(with_normals ? m : 0);
+    chunk.colors.resize(sampler.has_colors ? m : 0);
+    parallel_ranges(m, threads, 4096, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) sampler.point(draws[3 * i], draws[3 * i + 1], draws[3 * i + 2], chunk, i);
+    });
+    on_chunk(first, chunk);
+    first += m;
+  }
+}
+
+}  // namespace
+
+void sample_mesh_chunks(const Mesh& mesh, const SampleSettings& settings, std::size_t chunk_points,
+                        const std::function<void(std::uint64_t first, const PointCloud& chunk)>& on_chunk,
+                        bool with_normals, int threads) {
+  if (chunk_points == 0) throw_bad_argument("sample_mesh_chunks: chunk_points must be at least 1");
+  if (threads < 0 || threads > 1024) throw_bad_argument("sample_mesh_chunks: threads must be 0 (all cores) to 1024");
+  generate(mesh, settings, chunk_points, with_normals, threads,
+           [&](std::uint64_t first, PointCloud& chunk) { on_chunk(first, chunk); });
+}
+
+PointCloud sample_mesh(const Mesh& mesh, const SampleSettings& settings) {
+  PointCloud cloud;
+  generate(mesh, settings, std::max<std::size_t>(1, settings.count), true, 1,
+           [&](std::uint64_t, PointCloud& chunk) { cloud = std::move(chunk); });
   return cloud;
 }
 
