@@ -8,6 +8,7 @@ packages=(
   libnanoflann-dev libeigen3-dev libtbb-dev libembree-dev
   python3 python3-dev python3-numpy python3-pytest pybind11-dev
   python3-open3d
+  libopenmpi-dev openmpi-bin
 )
 missing=()
 for p in "${packages[@]}"; do
