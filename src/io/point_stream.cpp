@@ -366,7 +366,8 @@ void take_ply(PlyData&& data, PointChunk& chunk) {
   chunk.normals = std::move(data.points.normals);
 }
 
-void next_binary_ply(State& s, PointChunk& chunk, std::uint64_t count) {
+// The general path: the records behind a header of their own, through read_ply_bytes.
+void decode_binary_ply(State& s, PointChunk& chunk, std::uint64_t count) {
   const std::string header = synthetic_ply_header(s.ply, count);
   const std::size_t stride = s.ply.record_size;
   s.buffer.resize(header.size() + static_cast<std::size_t>(count) * stride);
@@ -379,6 +380,55 @@ void next_binary_ply(State& s, PointChunk& chunk, std::uint64_t count) {
     rethrow_shifted(e, {static_cast<std::int64_t>(s.next_point), 0, static_cast<std::int64_t>(at) - static_cast<std::int64_t>(header.size())},
                     e.message());
   }
+}
+
+// x y z (and nx ny nz) as three adjacent float32 in this machine's byte order: then a record's
+// floats are its bytes, which is what read_ply's own fast path copies too.
+bool packed_floats(const PlyVertexLayout& p, const std::array<PlyVertexLayout::Field, 3>& f) {
+  const bool native = (p.format == PlyFormat::binary_little_endian) == (std::endian::native == std::endian::little);
+  return native && f[0].type == ScalarType::float32 && f[1].type == ScalarType::float32 &&
+         f[2].type == ScalarType::float32 && f[1].offset == f[0].offset + 4 && f[2].offset == f[0].offset + 8;
+}
+
+// Whether any value would fail read_ply's checks (non-finite coordinate; non-finite or zero
+// normal): IEEE bit tests, branch-free, over a chunk just read.
+bool any_suspect(const std::vector<Vec3f>& positions, const std::vector<Vec3f>& normals) {
+  constexpr std::uint32_t kExponent = 0x7f800000u, kMagnitude = 0x7fffffffu;
+  auto non_finite = [](std::uint32_t bits) { return (bits & kExponent) == kExponent; };
+  bool suspect = false;
+  for (const Vec3f& p : positions)
+    suspect |= non_finite(std::bit_cast<std::uint32_t>(p.x)) | non_finite(std::bit_cast<std::uint32_t>(p.y)) |
+               non_finite(std::bit_cast<std::uint32_t>(p.z));
+  for (const Vec3f& n : normals) {
+    const std::uint32_t x = std::bit_cast<std::uint32_t>(n.x), y = std::bit_cast<std::uint32_t>(n.y),
+                        z = std::bit_cast<std::uint32_t>(n.z);
+    suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
+  }
+  return suspect;
+}
+
+void next_binary_ply(State& s, PointChunk& chunk, std::uint64_t count) {
+  const PlyVertexLayout& p = s.ply;
+  if (!packed_floats(p, p.position) || (p.has_normals && !packed_floats(p, p.normal))) return decode_binary_ply(s, chunk, count);
+  // The common layouts, straight into the chunk's own arrays (kept from chunk to chunk, so nothing
+  // is allocated or zero-filled per chunk); a chunk with a suspect value goes the general way,
+  // which reports it in read_ply's words.
+  const std::size_t n = static_cast<std::size_t>(count), stride = p.record_size;
+  const std::uint64_t at = s.info.data_offset + s.next_point * stride;
+  chunk.positions.resize(n);
+  chunk.normals.resize(p.has_normals ? n : 0);
+  if (stride == sizeof(Vec3f) && p.position[0].offset == 0) {
+    s.file.read_exactly(at, std::as_writable_bytes(std::span<Vec3f>(chunk.positions)));
+  } else {
+    s.buffer.resize(n * stride);
+    s.file.read_exactly(at, s.buffer);
+    const std::byte* r = s.buffer.data();
+    for (std::size_t i = 0; i < n; ++i, r += stride) {
+      std::memcpy(&chunk.positions[i], r + p.position[0].offset, sizeof(Vec3f));
+      if (p.has_normals) std::memcpy(&chunk.normals[i], r + p.normal[0].offset, sizeof(Vec3f));
+    }
+  }
+  if (any_suspect(chunk.positions, chunk.normals)) decode_binary_ply(s, chunk, count);
 }
 
 void next_ascii_ply(State& s, PointChunk& chunk, std::uint64_t count) {

@@ -17,6 +17,10 @@
 #include <limits>
 #include <memory>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 #include "pointvis/error.h"
 #include "pointvis/stream.h"
 #include "stream/chunk_pipeline.h"
@@ -46,6 +50,23 @@ inline void store_min(T& slot, T value) {
   } else {
     if (value < slot) slot = value;
   }
+}
+
+// The per-pixel buffers are read at random (points in file order land anywhere), so with 4 KiB
+// pages most accesses to a large image miss the TLB; transparent huge pages, asked for before
+// the first touch, remove most of those misses (Linux; elsewhere this is a plain assign).
+template <class T>
+void assign_huge(std::vector<T>& v, std::size_t n, T value) {
+  v.clear();
+  v.shrink_to_fit();
+  v.reserve(n);
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+  constexpr std::uintptr_t kHuge = std::uintptr_t{2} << 20;
+  const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t lo = (begin + kHuge - 1) & ~(kHuge - 1), hi = (begin + n * sizeof(T)) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#endif
+  v.assign(n, value);
 }
 
 // One view of a batch: its camera folded for the loops, its per-pixel buffers and its counts.
@@ -83,9 +104,9 @@ struct ViewState {
         ortho(c.projection == Projection::orthographic),
         tolerance(surface_tolerance_rule(c, s, spacing)) {
     const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
-    keys.assign(pixels, kEmptyDepthKey);
-    hidden.assign(pixels, 0);
-    if (s.mode == VisibilityMode::surface) front.assign(pixels, kInf);
+    assign_huge(keys, pixels, kEmptyDepthKey);
+    assign_huge(hidden, pixels, std::uint8_t{0});
+    if (s.mode == VisibilityMode::surface) assign_huge(front, pixels, kInf);
   }
   void clear() {
     std::fill(keys.begin(), keys.end(), kEmptyDepthKey);
@@ -135,32 +156,44 @@ inline void splat_disk(ViewState& view, float u, float v, float z, int band0, in
   }
 }
 
+// Points are taken in blocks: the block is projected first, the pixels it lands on are prefetched,
+// then its keys are updated, so that the cache misses of a block (points in file order land
+// anywhere in the image) overlap instead of following one another.
+constexpr std::size_t kBlock = 64;
+
 // Pass 1 over points [b, e) of a chunk for one view. `Shared`: other threads work on this view
 // too (atomic keys; the splat is left to splat_band, from the stored projections).
 template <bool Shared>
 void project_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
   std::uint64_t outside = 0, back = 0, candidates = 0;
   const bool depth = s.stages.depth;
-  for (std::size_t i = b; i < e; ++i) {
-    Projected q;
-    const Cull cull = project_point(view, chunk, i, q);
-    if constexpr (Shared) {
-      if (view.splat) view.candidate[i] = cull == Cull::candidate;
-    }
-    if (cull != Cull::candidate) {
+  Projected q[kBlock];
+  for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
+    const std::size_t n = std::min(kBlock, e - b0);
+    for (std::size_t j = 0; j < n; ++j) {
+      const Cull cull = project_point(view, chunk, b0 + j, q[j]);
       outside += cull == Cull::outside;
       back += cull == Cull::back;
-      continue;
+      if (cull != Cull::candidate) q[j].pixel = kNoPoint;
+      else __builtin_prefetch(view.keys.data() + q[j].pixel);
     }
-    ++candidates;
-    if (depth) store_min<Shared>(view.keys[q.pixel], make_depth_key(q.z, static_cast<std::uint32_t>(chunk.first + i)));
-    if (view.splat) {
+    for (std::size_t j = 0; j < n; ++j) {
+      const std::size_t i = b0 + j;
+      const bool candidate = q[j].pixel != kNoPoint;
       if constexpr (Shared) {
-        view.cu[i] = q.u;
-        view.cv[i] = q.v;
-        view.cz[i] = q.z;
-      } else {
-        splat_disk(view, q.u, q.v, q.z, 0, view.h - 1);
+        if (view.splat) view.candidate[i] = candidate;
+      }
+      if (!candidate) continue;
+      ++candidates;
+      if (depth) store_min<Shared>(view.keys[q[j].pixel], make_depth_key(q[j].z, static_cast<std::uint32_t>(chunk.first + i)));
+      if (view.splat) {
+        if constexpr (Shared) {
+          view.cu[i] = q[j].u;
+          view.cv[i] = q[j].v;
+          view.cz[i] = q[j].z;
+        } else {
+          splat_disk(view, q[j].u, q[j].v, q[j].z, 0, view.h - 1);
+        }
       }
     }
   }
@@ -200,14 +233,14 @@ void front_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) 
     }
 }
 
-// Pass 2 over points [b, e) of a chunk (b a multiple of 8): the decisions, as mask bytes.
+// Pass 2 over points [b, e) of a chunk (b a multiple of 8): the decisions, as mask bytes; in
+// blocks as pass 1, prefetching what each candidate reads.
 void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
   std::uint64_t depth_hidden = 0, window_hidden = 0, added = 0, removed = 0, visible = 0;
   const bool surface = s.mode == VisibilityMode::surface, depth = s.stages.depth, window = s.stages.window;
   const bool normals = chunk.normals.size() == chunk.positions.size() && !chunk.normals.empty();
-  auto decide = [&](std::size_t i) -> unsigned {
-    Projected q;
-    if (project_point(view, chunk, i, q) != Cull::candidate) return 0;
+  auto decide = [&](std::size_t i, const Projected& q) -> unsigned {
+    if (q.pixel == kNoPoint) return 0;
     if (!depth) {
       ++visible;
       return 1;
@@ -229,11 +262,25 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
     removed += !seen && winner;
     return seen ? 1u : 0u;
   };
-  for (std::size_t i = b; i < e; i += 8) {
-    unsigned byte = 0;
-    const std::size_t stop = std::min(e, i + 8);
-    for (std::size_t k = i; k < stop; ++k) byte |= decide(k) << (k - i);
-    view.bits[i / 8] = static_cast<std::uint8_t>(byte);
+  static_assert(kBlock % 8 == 0);
+  Projected q[kBlock];
+  for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
+    const std::size_t n = std::min(kBlock, e - b0);
+    for (std::size_t j = 0; j < n; ++j) {
+      if (project_point(view, chunk, b0 + j, q[j]) != Cull::candidate) {
+        q[j].pixel = kNoPoint;
+        continue;
+      }
+      __builtin_prefetch(view.keys.data() + q[j].pixel);
+      if (window) __builtin_prefetch(view.hidden.data() + q[j].pixel);
+      if (surface) __builtin_prefetch(view.front.data() + q[j].pixel);
+    }
+    for (std::size_t j = 0; j < n; j += 8) {
+      unsigned byte = 0;
+      const std::size_t stop = std::min(n, j + 8);
+      for (std::size_t k = j; k < stop; ++k) byte |= decide(b0 + k, q[k]) << (k - j);
+      view.bits[(b0 + j) / 8] = static_cast<std::uint8_t>(byte);
+    }
   }
   view.depth_hidden += depth_hidden;
   view.window_hidden += window_hidden;
