@@ -28,6 +28,7 @@
 #include "visibility/depth_key.h"
 #include "visibility/mask_rules.h"
 #include "visibility/parallel_for.h"
+#include "visibility/project_block.h"
 #include "visibility/splat_depth.h"
 #include "visibility/surface_rule.h"
 #include "visibility/window_extrema.h"
@@ -72,8 +73,7 @@ void assign_huge(std::vector<T>& v, std::size_t n, T value) {
 // One view of a batch: its camera folded for the loops, its per-pixel buffers and its counts.
 struct ViewState {
   const Camera& camera;
-  ProjectionMatrix P;
-  TowardsCamera towards;
+  BlockProjection projection;
   int w, h;
   bool back;           // stage 1 runs (settings ask for it and the cloud has normals)
   bool splat;          // surface mode with a positive spacing
@@ -87,14 +87,14 @@ struct ViewState {
   // Pass 1 with shared views in surface mode: the chunk's projections, for the splat by bands.
   std::vector<float> cu, cv, cz;
   std::vector<std::uint8_t> candidate;
-  std::vector<std::uint8_t> bits;  // pass 2: the chunk's mask bytes
+  std::vector<std::uint8_t> decisions;  // pass 2: 0 or 1 per point of the chunk, in file order
+  std::vector<std::uint8_t> bits;       // pass 2: the chunk's mask bytes
   std::atomic<std::uint64_t> outside{0}, back_points{0}, candidates{0}, depth_hidden{0}, window_hidden{0}, added{0},
       removed{0}, visible{0};
 
   ViewState(const Camera& c, const VisibilitySettings& s, bool has_normals, double spacing)
       : camera(c),
-        P(projection_matrix(c)),
-        towards(towards_camera(c)),
+        projection(block_projection(c, s.stages.back_points && has_normals)),
         w(c.width),
         h(c.height),
         back(s.stages.back_points && has_normals),
@@ -115,21 +115,6 @@ struct ViewState {
     for (auto* c : {&outside, &back_points, &candidates, &depth_hidden, &window_hidden, &added, &removed, &visible}) *c = 0;
   }
 };
-
-// The projection of one point as compute_visible_mask's pass 1 does it (camera.h's
-// project_image + image_to_pixel, the same float operations), and its back-point test.
-struct Projected {
-  float u, v, z;
-  std::uint32_t pixel;
-};
-enum class Cull { candidate, outside, back };
-inline Cull project_point(const ViewState& view, const PointChunk& chunk, std::size_t i, Projected& out) {
-  const Vec3f p = chunk.positions[i];
-  if (!project_image(view.P, p, out.u, out.v, out.z) || !image_to_pixel(out.u, out.v, view.w, view.h, out.pixel))
-    return Cull::outside;
-  if (view.back && dot(view.towards(p), chunk.normals[i]) < 0) return Cull::back;
-  return Cull::candidate;
-}
 
 // compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1].
 inline void splat_disk(ViewState& view, float u, float v, float z, int band0, int band1) {
@@ -159,7 +144,7 @@ inline void splat_disk(ViewState& view, float u, float v, float z, int band0, in
 // Points are taken in blocks: the block is projected first, the pixels it lands on are prefetched,
 // then its keys are updated, so that the cache misses of a block (points in file order land
 // anywhere in the image) overlap instead of following one another.
-constexpr std::size_t kBlock = 64;
+constexpr std::size_t kBlock = 128;
 
 // Pass 1 over points [b, e) of a chunk for one view. `Shared`: other threads work on this view
 // too (atomic keys; the splat is left to splat_band, from the stored projections).
@@ -167,32 +152,36 @@ template <bool Shared>
 void project_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
   std::uint64_t outside = 0, back = 0, candidates = 0;
   const bool depth = s.stages.depth;
-  Projected q[kBlock];
+  std::uint32_t pixel[kBlock];
+  float z[kBlock], u[kBlock], v[kBlock];
+  const Vec3f* normals = chunk.normals.empty() ? nullptr : chunk.normals.data();
   for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
     const std::size_t n = std::min(kBlock, e - b0);
-    for (std::size_t j = 0; j < n; ++j) {
-      const Cull cull = project_point(view, chunk, b0 + j, q[j]);
-      outside += cull == Cull::outside;
-      back += cull == Cull::back;
-      if (cull != Cull::candidate) q[j].pixel = kNoPoint;
-      else __builtin_prefetch(view.keys.data() + q[j].pixel);
-    }
+    const BlockCounts counts =
+        project_block(view.projection, chunk.positions.data() + b0, normals ? normals + b0 : nullptr, n, pixel, z, u, v);
+    outside += counts.outside;
+    back += counts.back;
+    for (std::size_t j = 0; j < n; ++j)
+      if (pixel[j] != kNoPoint) __builtin_prefetch(view.keys.data() + pixel[j]);
     for (std::size_t j = 0; j < n; ++j) {
       const std::size_t i = b0 + j;
-      const bool candidate = q[j].pixel != kNoPoint;
+      const bool candidate = pixel[j] != kNoPoint;
       if constexpr (Shared) {
         if (view.splat) view.candidate[i] = candidate;
       }
       if (!candidate) continue;
       ++candidates;
-      if (depth) store_min<Shared>(view.keys[q[j].pixel], make_depth_key(q[j].z, static_cast<std::uint32_t>(chunk.first + i)));
+      if (depth) {
+        const auto index = static_cast<std::uint32_t>(chunk.first + i);
+        store_min<Shared>(view.keys[pixel[j]], make_depth_key(z[j], index));
+      }
       if (view.splat) {
         if constexpr (Shared) {
-          view.cu[i] = q[j].u;
-          view.cv[i] = q[j].v;
-          view.cz[i] = q[j].z;
+          view.cu[i] = u[j];
+          view.cv[i] = v[j];
+          view.cz[i] = z[j];
         } else {
-          splat_disk(view, q[j].u, q[j].v, q[j].z, 0, view.h - 1);
+          splat_disk(view, u[j], v[j], z[j], 0, view.h - 1);
         }
       }
     }
@@ -233,60 +222,67 @@ void front_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) 
     }
 }
 
-// Pass 2 over points [b, e) of a chunk (b a multiple of 8): the decisions, as mask bytes; in
-// blocks as pass 1, prefetching what each candidate reads.
+// Pass 2 over points [b, e) of a chunk: each one's decision, 0 or 1, into view.decisions; in
+// blocks as pass 1, prefetching what it reads.
 void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
   std::uint64_t depth_hidden = 0, window_hidden = 0, added = 0, removed = 0, visible = 0;
   const bool surface = s.mode == VisibilityMode::surface, depth = s.stages.depth, window = s.stages.window;
-  const bool normals = chunk.normals.size() == chunk.positions.size() && !chunk.normals.empty();
-  auto decide = [&](std::size_t i, const Projected& q) -> unsigned {
-    if (q.pixel == kNoPoint) return 0;
+  const bool normals = !chunk.normals.empty();
+  std::uint32_t pixel[kBlock];
+  float z[kBlock], u[kBlock], v[kBlock];
+  const Vec3f* chunk_normals = normals ? chunk.normals.data() : nullptr;
+  auto decide = [&](std::size_t i, std::uint32_t p, float depth_here) -> std::uint8_t {
+    if (p == kNoPoint) return 0;
     if (!depth) {
       ++visible;
       return 1;
     }
-    const bool winner = view.keys[q.pixel] == make_depth_key(q.z, static_cast<std::uint32_t>(chunk.first + i));
+    const auto index = static_cast<std::uint32_t>(chunk.first + i);
+    const bool winner = view.keys[p] == make_depth_key(depth_here, index);
     depth_hidden += !winner;
-    if (winner && window && view.hidden[q.pixel]) {
+    if (winner && window && view.hidden[p]) {
       ++window_hidden;
       return 0;
     }
     if (!surface) {
       visible += winner;
-      return winner ? 1u : 0u;
+      return winner;
     }
-    const bool seen = on_front_surface(view.tolerance, q.z, view.front[q.pixel], chunk.positions[i],
+    const bool seen = on_front_surface(view.tolerance, depth_here, view.front[p], chunk.positions[i],
                                        normals ? &chunk.normals[i] : nullptr);
     visible += seen;
     added += seen && !winner;
     removed += !seen && winner;
-    return seen ? 1u : 0u;
+    return seen;
   };
-  static_assert(kBlock % 8 == 0);
-  Projected q[kBlock];
+  std::uint8_t* decisions = view.decisions.data();
   for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
     const std::size_t n = std::min(kBlock, e - b0);
+    project_block(view.projection, chunk.positions.data() + b0, chunk_normals ? chunk_normals + b0 : nullptr, n, pixel, z, u, v);
     for (std::size_t j = 0; j < n; ++j) {
-      if (project_point(view, chunk, b0 + j, q[j]) != Cull::candidate) {
-        q[j].pixel = kNoPoint;
-        continue;
-      }
-      __builtin_prefetch(view.keys.data() + q[j].pixel);
-      if (window) __builtin_prefetch(view.hidden.data() + q[j].pixel);
-      if (surface) __builtin_prefetch(view.front.data() + q[j].pixel);
+      if (pixel[j] == kNoPoint) continue;
+      __builtin_prefetch(view.keys.data() + pixel[j]);
+      if (window) __builtin_prefetch(view.hidden.data() + pixel[j]);
+      if (surface) __builtin_prefetch(view.front.data() + pixel[j]);
     }
-    for (std::size_t j = 0; j < n; j += 8) {
-      unsigned byte = 0;
-      const std::size_t stop = std::min(n, j + 8);
-      for (std::size_t k = j; k < stop; ++k) byte |= decide(b0 + k, q[k]) << (k - j);
-      view.bits[(b0 + j) / 8] = static_cast<std::uint8_t>(byte);
-    }
+    for (std::size_t j = 0; j < n; ++j) decisions[b0 + j] = decide(b0 + j, pixel[j], z[j]);
   }
   view.depth_hidden += depth_hidden;
   view.window_hidden += window_hidden;
   view.added += added;
   view.removed += removed;
   view.visible += visible;
+}
+
+// The decisions of points [b, e) of the chunk (b a multiple of 8) as mask bytes.
+void pack_bits(ViewState& view, std::size_t b, std::size_t e) {
+  const std::uint8_t* d = view.decisions.data();
+  for (std::size_t i = b; i < e; i += 8) {
+    unsigned byte = 0;
+    const std::size_t stop = std::min(e, i + 8);
+    for (std::size_t k = i; k < stop; ++k) byte |= static_cast<unsigned>(d[k]) << (k - i);
+    view.bits[i / 8] = static_cast<std::uint8_t>(byte);
+  }
 }
 
 struct Run {
@@ -302,8 +298,8 @@ struct Run {
   IntegerBounds bounds;  // LAS: of the points the last pass 1 read
 };
 
-// One pass over this process's points; `body(chunk)` for each chunk in order. Returns the reader's
-// LAS integer bounds. Throws bad_argument past kNoPoint points (the keys' index is 32-bit).
+// One pass over this process's points; `body(chunk)` for each chunk, in order. Returns the reader's LAS integer bounds. Throws bad_argument past
+// kNoPoint points (the keys' index is 32-bit).
 template <class Body>
 IntegerBounds each_chunk(Run& run, const Body& body) {
   PointChunkReader reader(run.path, run.read);
@@ -318,9 +314,15 @@ IntegerBounds each_chunk(Run& run, const Body& body) {
   return reader.integer_bounds();
 }
 
+// Tasks of (view, slice of the chunk's points): one per view when there are enough views to keep
+// every thread busy, else as many slices of each view as there are threads per view.
+std::size_t slices_per_view(const Run& run, std::size_t views) {
+  return std::max<std::size_t>(1, static_cast<std::size_t>(run.threads) / views);
+}
+
 void pass1(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::uint64_t& points_read) {
   const std::size_t count = views.size();
-  const std::size_t slices = std::max<std::size_t>(1, static_cast<std::size_t>(run.threads) / count);
+  const std::size_t slices = slices_per_view(run, count);
   const bool surface = run.settings.mode == VisibilityMode::surface;
   run.bounds = each_chunk(run, [&](const PointChunk& chunk) {
     const std::size_t m = chunk.size();
@@ -359,17 +361,26 @@ void pass1(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::uint64
 
 void pass2(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::size_t first_view) {
   const std::size_t count = views.size();
-  const std::size_t slices = std::max<std::size_t>(1, static_cast<std::size_t>(run.threads) / count);
+  const std::size_t slices = slices_per_view(run, count);
   each_chunk(run, [&](const PointChunk& chunk) {
     const std::size_t m = chunk.size();
-    for (auto& v : views) v->bits.assign((m + 7) / 8, 0);
+    for (auto& v : views) {
+      v->decisions.resize(m);
+      v->bits.assign((m + 7) / 8, 0);
+    }
+    parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
+      for (std::size_t t = b; t < e; ++t) {
+        const std::size_t k = t / slices, slice = t % slices;
+        decide_range(*views[k], run.settings, chunk, m * slice / slices, m * (slice + 1) / slices);
+      }
+    });
     parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
       for (std::size_t t = b; t < e; ++t) {
         const std::size_t k = t / slices, slice = t % slices;
         // Slice ends on multiples of 8, so that each slice owns its mask bytes.
         const std::size_t lo = std::min(m, (m * slice / slices + 7) / 8 * 8);
         const std::size_t hi = slice + 1 == slices ? m : std::min(m, (m * (slice + 1) / slices + 7) / 8 * 8);
-        if (lo < hi) decide_range(*views[k], run.settings, chunk, lo, hi);
+        if (lo < hi) pack_bits(*views[k], lo, hi);
       }
     });
     for (std::size_t k = 0; k < count; ++k)
