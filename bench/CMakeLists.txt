@@ -5,3 +5,8 @@ if(POINTVIS_BENCH_SOURCES)
   target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis benchmark::benchmark_main)
   target_compile_definitions(pointvis_bench PRIVATE POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
 endif()
+if(POINTVIS_MPI)
+  # The per-pixel allreduce alone (bench/mpi/allreduce_bench.cpp), for the MPI cost model.
+  add_executable(pointvis_mpi_allreduce_bench ${CMAKE_CURRENT_SOURCE_DIR}/mpi/allreduce_bench.cpp)
+  target_link_libraries(pointvis_mpi_allreduce_bench PRIVATE MPI::MPI_CXX)
+endif()
