@@ -9,8 +9,10 @@
 //   pass 2: every chunk again: each point's decision, written as mask bits in input order.
 //
 // Memory: per view in flight 9 bytes per pixel (pixel mode: keys, hidden flags) or 13 (surface
-// mode: and the front surface), plus two chunks of points; the masks go to the caller as they are
-// made. The views of a batch share the passes; more views than `StreamSettings::view_memory` holds
+// mode: and the front surface) and 1.2 bytes per chunk point (its decisions and mask bytes), plus
+// two chunks of positions and normals (24 bytes a point each); when a batch has fewer views than
+// threads, each further thread working on a view holds its own 8 (pixel mode) or 12 bytes per pixel
+// of that view during pass 1. The masks go to the caller as they are made. The views of a batch share the passes; more views than `StreamSettings::view_memory` holds
 // are run in several batches, each reading the file twice.
 //
 // The masks equal compute_visible_mask's on the same points in file order with the same settings

@@ -76,7 +76,7 @@ void read_sample_positions(const std::string& path, const PointReadOptions& read
 class SampleGrid {
  public:
   SampleGrid(const std::vector<Sample>& samples, Vec3f lo, Vec3f hi, double radius)
-      : radius_(radius), cell_(radius / kCellsPerRadius) {
+      : inverse_cell_(kCellsPerRadius / radius) {
     for (std::size_t a = 0; a < 3; ++a) {
       near_lo_[a] = static_cast<double>(lo.*kAxes[a]) - radius;
       near_hi_[a] = static_cast<double>(hi.*kAxes[a]) + radius;
@@ -97,6 +97,12 @@ class SampleGrid {
     std::sort(entries.begin(), entries.end());
     std::size_t slots = 16;
     while (slots < 2 * entries.size()) slots <<= 1;
+    // A bit per hash of an occupied cell, 32 bits per cell: most points of a large cloud are in no
+    // sample's cells, and this dismisses them from a table that stays in cache, instead of a
+    // probe of the larger one.
+    filter_bits_ = 64;
+    while (filter_bits_ < 32 * entries.size()) filter_bits_ <<= 1;
+    filter_.assign(filter_bits_ / 64, 0);
     mask_ = slots - 1;
     table_.assign(slots, Slot{});
     for (std::size_t k = 0; k < entries.size();) {
@@ -106,6 +112,7 @@ class SampleGrid {
       while (table_[slot].end != 0) slot = (slot + 1) & mask_;
       table_[slot] = {entries[k].first, static_cast<std::uint32_t>(members_.size() - (end - k)),
                       static_cast<std::uint32_t>(members_.size())};
+      filter_[filter_bit(entries[k].first) / 64] |= std::uint64_t{1} << (filter_bit(entries[k].first) % 64);
       k = end;
     }
   }
@@ -117,6 +124,8 @@ class SampleGrid {
       if (!(v >= near_lo_[a] && v <= near_hi_[a])) return {0, 0};
     }
     const std::uint64_t k = key(coordinate(p.x, 0), coordinate(p.y, 1), coordinate(p.z, 2));
+    const std::size_t bit = filter_bit(k);
+    if (!((filter_[bit / 64] >> (bit % 64)) & 1)) return {0, 0};
     for (std::size_t slot = hash(k) & mask_;; slot = (slot + 1) & mask_) {
       const Slot& s = table_[slot];
       if (s.end == 0) return {0, 0};
@@ -134,18 +143,23 @@ class SampleGrid {
   // Cell coordinates relative to the box's corner minus one radius, so they are >= 0 for every
   // point near the box (others are dismissed before).
   long long coordinate(double v, std::size_t a) const {
-    return static_cast<long long>(std::floor((v - near_lo_[a]) / cell_));
+    return static_cast<long long>((v - near_lo_[a]) * inverse_cell_);
   }
   static std::uint64_t key(long long x, long long y, long long z) {
     return (static_cast<std::uint64_t>(x) << 42) | (static_cast<std::uint64_t>(y) << 21) | static_cast<std::uint64_t>(z);
   }
   static std::size_t hash(std::uint64_t k) { return static_cast<std::size_t>((k * 0x9E3779B97F4A7C15ull) >> 20); }
+  std::size_t filter_bit(std::uint64_t k) const {
+    return static_cast<std::size_t>((k * 0xC2B2AE3D27D4EB4Full) >> 17) & (filter_bits_ - 1);
+  }
 
-  double radius_, cell_;
+  double inverse_cell_;
   double near_lo_[3], near_hi_[3];
   std::vector<Slot> table_;
   std::vector<std::uint32_t> members_;
   std::size_t mask_ = 0;
+  std::vector<std::uint64_t> filter_;
+  std::size_t filter_bits_ = 64;
 };
 
 }  // namespace

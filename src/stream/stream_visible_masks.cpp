@@ -3,11 +3,10 @@
 //
 // Threads: a chunk's work is split into tasks of (view, slice of the chunk's points). With at
 // least as many views as threads each view is one task, so its buffers are touched by one thread
-// and plain stores do (as compute_visible_mask with one thread); with fewer views the slices of a
-// view share its keys through atomic min (as compute_visible_mask with threads), and the splat then
-// runs as a second step by bands of rows over the chunk's projected points, without atomics.
-// Either way the min over keys and over splat depths does not depend on the order, so neither do
-// the masks.
+// and plain stores do. With fewer views, each slice of a view has private per-pixel buffers for
+// pass 1 (keys and splat), merged by min when the pass ends: no atomics, and no slice waits for
+// another. Either way the min over keys and over splat depths does not depend on the order, so
+// neither do the masks.
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -41,18 +40,6 @@ double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-template <bool Shared, class T>
-inline void store_min(T& slot, T value) {
-  if constexpr (Shared) {
-    std::atomic_ref<T> a(slot);
-    T current = a.load(std::memory_order_relaxed);
-    while (value < current && !a.compare_exchange_weak(current, value, std::memory_order_relaxed)) {
-    }
-  } else {
-    if (value < slot) slot = value;
-  }
-}
-
 // The per-pixel buffers are read at random (points in file order land anywhere), so with 4 KiB
 // pages most accesses to a large image miss the TLB; transparent huge pages, asked for before
 // the first touch, remove most of those misses (Linux; elsewhere this is a plain assign).
@@ -84,9 +71,10 @@ struct ViewState {
   std::vector<std::uint64_t> keys;  // (depth bits << 32) | point index; kEmptyDepthKey where empty
   std::vector<float> front;         // surface: the splat after pass 1, the front surface after the pixel pass
   std::vector<std::uint8_t> hidden; // 1 where stage 3 hid the pixel's winner
-  // Pass 1 with shared views in surface mode: the chunk's projections, for the splat by bands.
-  std::vector<float> cu, cv, cz;
-  std::vector<std::uint8_t> candidate;
+  // Pass 1 when several threads share the view: the keys and splat of slices 1, 2, ... (slice 0
+  // writes `keys` and `front`), merged into those after the pass.
+  std::vector<std::vector<std::uint64_t>> slice_keys;
+  std::vector<std::vector<float>> slice_front;
   std::vector<std::uint8_t> decisions;  // pass 2: 0 or 1 per point of the chunk, in file order
   std::vector<std::uint8_t> bits;       // pass 2: the chunk's mask bytes
   std::atomic<std::uint64_t> outside{0}, back_points{0}, candidates{0}, depth_hidden{0}, window_hidden{0}, added{0},
@@ -108,22 +96,34 @@ struct ViewState {
     assign_huge(hidden, pixels, std::uint8_t{0});
     if (s.mode == VisibilityMode::surface) assign_huge(front, pixels, kInf);
   }
+  // Private pass-1 buffers for `slices` - 1 more threads.
+  void add_slices(std::size_t slices) {
+    slice_keys.resize(slices - 1);
+    slice_front.resize(front.empty() ? 0 : slices - 1);
+    for (auto& k : slice_keys) assign_huge(k, keys.size(), kEmptyDepthKey);
+    for (auto& f : slice_front) assign_huge(f, front.size(), kInf);
+  }
+  std::uint64_t* keys_of(std::size_t slice) { return slice == 0 ? keys.data() : slice_keys[slice - 1].data(); }
+  float* front_of(std::size_t slice) {
+    return front.empty() ? nullptr : slice == 0 ? front.data() : slice_front[slice - 1].data();
+  }
   void clear() {
     std::fill(keys.begin(), keys.end(), kEmptyDepthKey);
     std::fill(hidden.begin(), hidden.end(), std::uint8_t{0});
     std::fill(front.begin(), front.end(), kInf);
+    for (auto& k : slice_keys) std::fill(k.begin(), k.end(), kEmptyDepthKey);
+    for (auto& f : slice_front) std::fill(f.begin(), f.end(), kInf);
     for (auto* c : {&outside, &back_points, &candidates, &depth_hidden, &window_hidden, &added, &removed, &visible}) *c = 0;
   }
 };
 
 // compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1].
-inline void splat_disk(ViewState& view, float u, float v, float z, int band0, int band1) {
+inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, int band0, int band1) {
   if (v + 65.0f < static_cast<float>(band0) || v - 65.0f > static_cast<float>(band1 + 1)) return;
   Disk d;
   if (!disk_of(u, v, z, view.splat_radius, view.f, view.ortho, view.w, view.h, d)) return;
   const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
   if (y0 > y1) return;
-  float* front = view.front.data();
   const std::size_t w = static_cast<std::size_t>(view.w);
   for (int y = y0; y <= y1; ++y) {
     const float dy = static_cast<float>(y) + 0.5f - d.v;
@@ -146,10 +146,10 @@ inline void splat_disk(ViewState& view, float u, float v, float z, int band0, in
 // anywhere in the image) overlap instead of following one another.
 constexpr std::size_t kBlock = 128;
 
-// Pass 1 over points [b, e) of a chunk for one view. `Shared`: other threads work on this view
-// too (atomic keys; the splat is left to splat_band, from the stored projections).
-template <bool Shared>
-void project_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e) {
+// Pass 1 over points [b, e) of a chunk for one view, into the per-pixel buffers `keys` and
+// `front` (the view's own, or a slice's).
+void project_range(ViewState& view, const VisibilitySettings& s, const PointChunk& chunk, std::size_t b, std::size_t e,
+                   std::uint64_t* keys, float* front) {
   std::uint64_t outside = 0, back = 0, candidates = 0;
   const bool depth = s.stages.depth;
   std::uint32_t pixel[kBlock];
@@ -162,28 +162,16 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
     outside += counts.outside;
     back += counts.back;
     for (std::size_t j = 0; j < n; ++j)
-      if (pixel[j] != kNoPoint) __builtin_prefetch(view.keys.data() + pixel[j]);
+      if (pixel[j] != kNoPoint) __builtin_prefetch(keys + pixel[j]);
     for (std::size_t j = 0; j < n; ++j) {
-      const std::size_t i = b0 + j;
-      const bool candidate = pixel[j] != kNoPoint;
-      if constexpr (Shared) {
-        if (view.splat) view.candidate[i] = candidate;
-      }
-      if (!candidate) continue;
+      if (pixel[j] == kNoPoint) continue;
       ++candidates;
       if (depth) {
-        const auto index = static_cast<std::uint32_t>(chunk.first + i);
-        store_min<Shared>(view.keys[pixel[j]], make_depth_key(z[j], index));
+        const std::uint64_t key = make_depth_key(z[j], static_cast<std::uint32_t>(chunk.first + b0 + j));
+        std::uint64_t& slot = keys[pixel[j]];
+        slot = key < slot ? key : slot;
       }
-      if (view.splat) {
-        if constexpr (Shared) {
-          view.cu[i] = u[j];
-          view.cv[i] = v[j];
-          view.cz[i] = z[j];
-        } else {
-          splat_disk(view, u[j], v[j], z[j], 0, view.h - 1);
-        }
-      }
+      if (view.splat) splat_disk(view, front, u[j], v[j], z[j], 0, view.h - 1);
     }
   }
   view.outside += outside;
@@ -191,9 +179,12 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
   view.candidates += candidates;
 }
 
-void splat_band(ViewState& view, std::size_t points, int band0, int band1) {
-  for (std::size_t i = 0; i < points; ++i)
-    if (view.candidate[i]) splat_disk(view, view.cu[i], view.cv[i], view.cz[i], band0, band1);
+// After pass 1: the slices' buffers into the view's own, pixels [p0, p1).
+void merge_slices(ViewState& view, std::size_t p0, std::size_t p1) {
+  for (const auto& k : view.slice_keys)
+    for (std::size_t p = p0; p < p1; ++p) view.keys[p] = std::min(view.keys[p], k[p]);
+  for (const auto& f : view.slice_front)
+    for (std::size_t p = p0; p < p1; ++p) view.front[p] = std::min(view.front[p], f[p]);
 }
 
 // The pixel pass, rows [y0, y1): stage 3 for each pixel's winner.
@@ -323,40 +314,24 @@ std::size_t slices_per_view(const Run& run, std::size_t views) {
 void pass1(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::uint64_t& points_read) {
   const std::size_t count = views.size();
   const std::size_t slices = slices_per_view(run, count);
-  const bool surface = run.settings.mode == VisibilityMode::surface;
+  if (slices > 1)
+    for (auto& v : views)
+      if (v->slice_keys.size() != slices - 1) v->add_slices(slices);
   run.bounds = each_chunk(run, [&](const PointChunk& chunk) {
     const std::size_t m = chunk.size();
     points_read += m;
-    if (slices == 1) {
-      parallel_ranges(count, run.threads, 1, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) project_range<false>(*views[k], run.settings, chunk, 0, m);
-      });
-      return;
-    }
-    for (auto& v : views)
-      if (v->splat) {
-        v->cu.resize(m);
-        v->cv.resize(m);
-        v->cz.resize(m);
-        v->candidate.resize(m);
-      }
     parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
       for (std::size_t t = b; t < e; ++t) {
-        const std::size_t k = t / slices, slice = t % slices;
-        project_range<true>(*views[k], run.settings, chunk, m * slice / slices, m * (slice + 1) / slices);
+        ViewState& v = *views[t / slices];
+        const std::size_t slice = t % slices;
+        project_range(v, run.settings, chunk, m * slice / slices, m * (slice + 1) / slices, v.keys_of(slice), v.front_of(slice));
       }
     });
-    if (surface)
-      parallel_ranges(count * slices, run.threads, 1, [&](std::size_t b, std::size_t e) {
-        for (std::size_t t = b; t < e; ++t) {
-          ViewState& v = *views[t / slices];
-          if (!v.splat) continue;
-          const std::size_t slice = t % slices, rows = static_cast<std::size_t>(v.h);
-          const int band0 = static_cast<int>(rows * slice / slices), band1 = static_cast<int>(rows * (slice + 1) / slices) - 1;
-          if (band0 <= band1) splat_band(v, m, band0, band1);
-        }
-      });
   });
+  if (slices == 1) return;
+  constexpr std::size_t kPixels = std::size_t{1} << 16;
+  for (auto& v : views)
+    parallel_ranges(v->keys.size(), run.threads, kPixels, [&](std::size_t b, std::size_t e) { merge_slices(*v, b, e); });
 }
 
 void pass2(Run& run, std::vector<std::unique_ptr<ViewState>>& views, std::size_t first_view) {
@@ -452,8 +427,10 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   // that pass is repeated with it (point_stream.h).
   auto origin_holds = [&](const IntegerBounds& local) {
     if (origin_checked) return true;
+    const IntegerBounds all = reduce_bounds(local, part);
+    if (all.empty()) return true;  // no point read (yet): nothing to tell, and nothing placed wrong
     origin_checked = true;
-    const Vec3d actual = las_origin_for_bounds(info, reduce_bounds(local, part));
+    const Vec3d actual = las_origin_for_bounds(info, all);
     const Vec3d used = read.origin.value_or(info.origin);
     if (actual.x == used.x && actual.y == used.y && actual.z == used.z) return true;
     read.origin = actual;

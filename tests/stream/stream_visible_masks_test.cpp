@@ -243,6 +243,26 @@ TEST(StreamVisibleMasks, LasWithMisleadingHeaderBoundsRepeatsAPassAndStillAgrees
   }
 }
 
+TEST(StreamVisibleMasks, LasOfOnePointKeepsReadLasOrigin) {
+  // One point far from the origin: no spacing can be estimated (fewer than 2 points), so the first
+  // whole pass that tells the origin is pass 1, not the spacing pass.
+  TempDir dir;
+  test::LasPoints las;
+  las.offset = {500000.0, 4000000.0, 0.0};
+  las.xyz = {{12345, -6789, 1000}};
+  las.true_bounds = false;
+  test::write_test_las(dir.file("one.las"), las);
+  const LasData data = read_las(dir.file("one.las"));
+  const Vec3f p = data.points.positions[0];
+  const std::vector<Camera> cams{look_at(to_double(p) + Vec3d{0, 0, 5}, to_double(p), 64)};
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  CollectedMasks got;
+  const StreamStats st = stream_visible_masks(dir.file("one.las"), cams, s, got.sink(1, 1));
+  EXPECT_EQ(st.file.origin, data.origin);
+  EXPECT_EQ(got.masks[0], std::vector<std::uint8_t>{1});
+}
+
 TEST(StreamPointSpacing, EqualsTheInMemoryEstimateAndIsDeterministic) {
   TempDir dir;
   const PointCloud dragon = dragon_with_duplicates();
