@@ -640,6 +640,14 @@ bool PointChunkReader::next(PointChunk& chunk, std::size_t max_points) {
       break;
   }
   s.next_point += chunk.size();
+  if (s.info.record_size > 0) {
+    // The chunk after the next one, read ahead by the system while this one is processed and the
+    // next one read: the reads of a file on disk then overlap instead of each waiting in turn.
+    const std::uint64_t ahead = s.next_point + count;
+    if (ahead < s.end_point)
+      s.file.will_need(s.info.data_offset + ahead * s.info.record_size,
+                       std::min<std::uint64_t>(count, s.end_point - ahead) * s.info.record_size);
+  }
   return true;
 }
 

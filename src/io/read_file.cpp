@@ -76,6 +76,15 @@ std::size_t ReadFile::read_at(std::uint64_t offset, std::span<std::byte> into) c
   return done;
 }
 
+void ReadFile::will_need(std::uint64_t offset, std::uint64_t length) const {
+#if defined(POSIX_FADV_WILLNEED)
+  if (length > 0) ::posix_fadvise(fd_, static_cast<off_t>(offset), static_cast<off_t>(length), POSIX_FADV_WILLNEED);
+#else
+  (void)offset;
+  (void)length;
+#endif
+}
+
 void ReadFile::read_exactly(std::uint64_t offset, std::span<std::byte> into) const {
   const std::size_t got = read_at(offset, into);
   if (got != into.size()) {

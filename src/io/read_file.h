@@ -27,6 +27,10 @@ class ReadFile {
   /// Reads exactly into.size() bytes at `offset`, or throws saying the file ended (was it truncated
   /// while being read?).
   void read_exactly(std::uint64_t offset, std::span<std::byte> into) const;
+  /// Asks the system to start reading [offset, offset + length) into the page cache now
+  /// (posix_fadvise WILLNEED), so that a later read of it need not wait for the disk. A hint:
+  /// never fails.
+  void will_need(std::uint64_t offset, std::uint64_t length) const;
 
  private:
   std::string path_;

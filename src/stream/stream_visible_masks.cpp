@@ -101,7 +101,7 @@ struct ViewState {
     slice_keys.resize(slices - 1);
     slice_front.resize(front.empty() ? 0 : slices - 1);
     for (auto& k : slice_keys) assign_huge(k, keys.size(), kEmptyDepthKey);
-    for (auto& f : slice_front) assign_huge(f, front.size(), kInf);
+    for (auto& buffer : slice_front) assign_huge(buffer, front.size(), kInf);
   }
   std::uint64_t* keys_of(std::size_t slice) { return slice == 0 ? keys.data() : slice_keys[slice - 1].data(); }
   float* front_of(std::size_t slice) {
@@ -112,7 +112,7 @@ struct ViewState {
     std::fill(hidden.begin(), hidden.end(), std::uint8_t{0});
     std::fill(front.begin(), front.end(), kInf);
     for (auto& k : slice_keys) std::fill(k.begin(), k.end(), kEmptyDepthKey);
-    for (auto& f : slice_front) std::fill(f.begin(), f.end(), kInf);
+    for (auto& buffer : slice_front) std::fill(buffer.begin(), buffer.end(), kInf);
     for (auto* c : {&outside, &back_points, &candidates, &depth_hidden, &window_hidden, &added, &removed, &visible}) *c = 0;
   }
 };
@@ -161,8 +161,19 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
         project_block(view.projection, chunk.positions.data() + b0, normals ? normals + b0 : nullptr, n, pixel, z, u, v);
     outside += counts.outside;
     back += counts.back;
-    for (std::size_t j = 0; j < n; ++j)
-      if (pixel[j] != kNoPoint) __builtin_prefetch(keys + pixel[j]);
+    for (std::size_t j = 0; j < n; ++j) {
+      if (pixel[j] == kNoPoint) continue;
+      __builtin_prefetch(keys + pixel[j]);
+      if (view.splat) {
+        // The disk's rows: its own and, for the small disks of dense clouds, the one on the side
+        // of the pixel's centre it lies on.
+        const std::size_t w = static_cast<std::size_t>(view.w);
+        __builtin_prefetch(front + pixel[j]);
+        const bool upper = v[j] - std::floor(v[j]) < 0.5f;
+        if (upper && pixel[j] >= w) __builtin_prefetch(front + pixel[j] - w);
+        if (!upper && pixel[j] + w < view.front.size()) __builtin_prefetch(front + pixel[j] + w);
+      }
+    }
     for (std::size_t j = 0; j < n; ++j) {
       if (pixel[j] == kNoPoint) continue;
       ++candidates;
