@@ -63,7 +63,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.visibility.gaps = o.gaps;
   settings.visibility.threads = o.threads;
   settings.estimate_missing_normals = !o.no_estimate_normals;
-  settings.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
+  settings.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
   ProgressLine progress(err, "views", cameras.cameras.size(), many && !o.quiet);
   const VisibleMasksResult result =
       render_views(view(cloud), cameras.cameras, settings, render, [&](std::size_t k, const Image& image, const VisibilityStats&) {

@@ -9,17 +9,19 @@ set(sources
   io/camera_json.cpp io/colmap_binary.cpp io/colmap_model.cpp io/colmap_read.cpp io/dispatch.cpp
   io/file_io.cpp io/file_write.cpp io/json_fields.cpp io/las_read.cpp io/las_write.cpp
   io/nerf_transforms.cpp io/obj_read.cpp io/open3d_camera.cpp io/output_paths.cpp io/pcd_read.cpp
-  io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/read_cameras.cpp io/text_columns.cpp
+  io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/point_stream.cpp io/read_cameras.cpp
+  io/read_file.cpp io/streamed_file.cpp io/text_columns.cpp
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
   normals/estimate_normals.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
   pipeline/render_views.cpp pipeline/visible_masks.cpp
   render/draw_points.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
   render/shade.cpp
   report/eval_report.cpp report/figures_report.cpp report/html_escape.cpp report/names.cpp
-  sample/mesh_sample.cpp sample/vertex_normals.cpp
+  sample/mesh_sample.cpp sample/sample_to_ply.cpp sample/vertex_normals.cpp
+  stream/stream_mask_files.cpp stream/stream_point_spacing.cpp stream/stream_visible_masks.cpp
   visibility/back_points.cpp visibility/compute_visibility.cpp visibility/depth_buffer.cpp
   visibility/fill_gaps.cpp visibility/pixel_sequences.cpp visibility/point_spacing.cpp
-  visibility/spatial_order.cpp visibility/splat_depth.cpp visibility/visible_mask.cpp
+  visibility/project_block.cpp visibility/spatial_order.cpp visibility/splat_depth.cpp visibility/visible_mask.cpp
   visibility/window_filter.cpp
 )
 list(TRANSFORM sources PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/)
@@ -53,6 +55,16 @@ pointvis_use_build_flags(pointvis)
 # may break the ABI, so the SONAME carries it.
 set_target_properties(pointvis PROPERTIES VERSION ${PROJECT_VERSION}
   SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+
+# The MPI driver (src/mpi): a library of its own, so that pointvis itself never needs MPI.
+if(POINTVIS_MPI)
+  add_library(pointvis_mpi mpi/mpi_stream.cpp)
+  add_library(pointvis::mpi ALIAS pointvis_mpi)
+  target_include_directories(pointvis_mpi PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(pointvis_mpi PROPERTIES POSITION_INDEPENDENT_CODE ON)
+  target_link_libraries(pointvis_mpi PUBLIC pointvis MPI::MPI_CXX)
+  pointvis_use_build_flags(pointvis_mpi)
+endif()
 
 # The browser viewer behind `pointvis view`: a library of its own (cpp-httplib), built for the CLI
 # and its tests only, so that the core library and a parent project need no HTTP server.

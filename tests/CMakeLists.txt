@@ -7,6 +7,7 @@ include(GoogleTest)
 set(sources
   test_support.cpp
   cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp
+  cli/visible_stream_cli_test.cpp
   colorize/colorize_test.cpp
   core/camera_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
@@ -22,13 +23,18 @@ set(sources
   render/draw_points_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
   render/shade_test.cpp
   report/eval_report_test.cpp
-  sample/mesh_sample_test.cpp sample/vertex_normals_test.cpp
+  sample/mesh_sample_test.cpp sample/sample_to_ply_test.cpp sample/vertex_normals_test.cpp
+  stream/point_stream_test.cpp stream/stream_visible_masks_test.cpp
   visibility/back_points_test.cpp visibility/compute_visibility_test.cpp
   visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/splat_depth_test.cpp
   visibility/visible_mask_test.cpp visibility/window_filter_test.cpp
   viewer/progressive_order_test.cpp viewer/viewer_export_test.cpp viewer/viewer_requests_test.cpp
   viewer/viewer_server_test.cpp
 )
+# tests/mpi run `mpirun ... pointvis`: only in builds with the MPI driver (POINTVIS_MPI).
+if(POINTVIS_MPI)
+  list(APPEND sources mpi/mpi_stream_cli_test.cpp)
+endif()
 add_executable(pointvis_tests ${sources})
 target_include_directories(pointvis_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(pointvis_tests PRIVATE pointvis::pointvis pointvis::viewer GTest::gtest_main
@@ -39,6 +45,9 @@ target_compile_definitions(pointvis_tests PRIVATE
   POINTVIS_DATA_DIR="${PROJECT_SOURCE_DIR}/data"
   POINTVIS_TEST_CORPUS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/corpus"
   POINTVIS_CLI_PATH="$<$<TARGET_EXISTS:pointvis_cli>:$<TARGET_FILE:pointvis_cli>>")
+if(POINTVIS_MPI)
+  target_compile_definitions(pointvis_tests PRIVATE POINTVIS_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+endif()
 if(TARGET pointvis_cli)
   add_dependencies(pointvis_tests pointvis_cli)
 endif()

@@ -232,7 +232,7 @@ TEST(CliVisibleBatch, TheMemoryBudgetRunsFewerViewsAtOnceAndSaysSo) {
                                                   frame_bounds(box.min, box.max, 600, 600, 40, {1, 0, 0})}));
   std::string log;
   ASSERT_EQ(pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams) + " --out-dir " +
-                             shell_quote(dir.file("out")) + " --threads 4 --memory-budget 5",
+                             shell_quote(dir.file("out")) + " --threads 4 --memory-budget 5M",
                          &log),
             0)
       << log;
