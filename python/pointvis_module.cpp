@@ -25,6 +25,7 @@
 #include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
+#include "pointvis/stream.h"
 #include "pointvis/visibility.h"
 
 #ifndef POINTVIS_VERSION
@@ -195,6 +196,67 @@ py::array_t<bool> visible_reference(const py::object& points, const pointvis::Ca
                                     [&](const pointvis::VisibleView& v) { std::copy(v.visible.begin(), v.visible.end(), dst); })
         .rethrow_if_failed();
   }
+  return out;
+}
+
+// The masks of a cloud read from its file in chunks (stream_visible_masks, stream.h): the points
+// are never held, only the masks, as packed bits while the run goes. Returns a (views, N) bool
+// array, or with packed=True the (views, ceil(N / 8)) uint8 bits themselves (point i is bit i % 8
+// of byte i / 8, least significant first: numpy.unpackbits(..., bitorder="little")).
+py::array visible_file(const std::string& path, const py::list& cameras, const std::string& mode, double k, int threads,
+                       double point_spacing, std::size_t chunk_points, bool packed) {
+  if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
+  if (!(point_spacing >= 0) || !std::isfinite(point_spacing))
+    throw py::value_error("point_spacing: expected 0 (estimate) or a positive number, got " + std::to_string(point_spacing));
+  if (chunk_points == 0) throw py::value_error("chunk_points: expected a positive count");
+  std::vector<pointvis::Camera> cams;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (!py::isinstance<pointvis::Camera>(cameras[i]))
+      throw py::type_error("cameras[" + std::to_string(i) + "]: expected a pointvis.Camera, got " +
+                           std::string(py::str(py::type::of(cameras[i]).attr("__name__"))));
+    cams.push_back(cameras[i].cast<pointvis::Camera>());
+  }
+  pointvis::VisibilitySettings settings;
+  settings.mode = mode_from_name(mode);
+  settings.window.k = k;
+  settings.threads = threads;
+  settings.point_spacing = point_spacing;
+  pointvis::StreamSettings stream;
+  stream.chunk_points = chunk_points;
+  std::vector<std::vector<std::uint8_t>> bits(cams.size());
+  std::uint64_t points = 0;
+  {
+    py::gil_scoped_release unlocked;
+    const pointvis::StreamStats stats = pointvis::stream_visible_masks(
+        path, cams, settings,
+        [&](const pointvis::MaskBits& m) {
+          std::vector<std::uint8_t>& b = bits[m.view];
+          b.resize(static_cast<std::size_t>((m.first + m.count + 7) / 8));
+          std::copy(m.bytes.begin(), m.bytes.end(), b.begin() + static_cast<std::ptrdiff_t>(m.first / 8));
+        },
+        stream);
+    points = stats.points;
+  }
+  const auto views = static_cast<py::ssize_t>(cams.size());
+  const std::size_t row_bytes = static_cast<std::size_t>((points + 7) / 8);
+  if (packed) {
+    py::array_t<std::uint8_t> out({views, static_cast<py::ssize_t>(row_bytes)});
+    auto rows = out.mutable_unchecked<2>();
+    for (py::ssize_t v = 0; v < views; ++v) {
+      const std::vector<std::uint8_t>& b = bits[static_cast<std::size_t>(v)];
+      std::fill(&rows(v, 0), &rows(v, 0) + row_bytes, std::uint8_t{0});
+      std::copy(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(std::min(b.size(), row_bytes)), &rows(v, 0));
+    }
+    return out;
+  }
+  static_assert(sizeof(bool) == sizeof(std::uint8_t));
+  py::array_t<bool> out({views, static_cast<py::ssize_t>(points)});
+  auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
+  for (std::size_t v = 0; v < bits.size(); ++v)
+    for (std::uint64_t i = 0; i < points; ++i) {
+      const std::size_t byte = static_cast<std::size_t>(i / 8);
+      dst[v * points + i] = byte < bits[v].size() ? (bits[v][byte] >> (i % 8)) & 1 : 0;
+    }
   return out;
 }
 
@@ -525,6 +587,17 @@ PYBIND11_MODULE(pointvis, m) {
         py::arg("point_spacing") = 0.0,
         "visible() through compute_visibility, single-threaded (the path visible() took before the fast "
         "path); for tests. Same arguments and result as visible().");
+  m.def("visible_file", &visible_file, py::arg("path"), py::arg("cameras"), py::arg("mode") = "surface",
+        py::arg("k") = 20.0, py::arg("threads") = 0, py::arg("point_spacing") = 0.0,
+        py::arg("chunk_points") = std::size_t{1} << 20, py::arg("packed") = false,
+        "Per camera and point, whether the camera sees it, for a cloud file read in chunks and never held "
+        "whole (.ply, .las, .xyz; the library's streamed path, as `pointvis visible --stream`): memory is the "
+        "per-view buffers and the masks. cameras: a list of pointvis.Camera. Returns a (len(cameras), N) bool "
+        "array, or with packed=True the (len(cameras), ceil(N / 8)) uint8 bits (point i is bit i % 8 of byte "
+        "i // 8: numpy.unpackbits(bits, axis=1, bitorder=\"little\")[:, :N]). Equal to visible(points, camera, "
+        "normals, estimate_normals=False) on the file's points: normals are the file's, never estimated (without "
+        "them back-point removal is skipped). point_spacing: surface mode's spacing (0 = estimated from a "
+        "sample of the file, as estimate_point_spacing). The GIL is released while it runs.");
   m.def("estimate_point_spacing", &estimate_point_spacing, py::arg("points"), py::arg("samples") = 2048,
         py::arg("seed") = 1,
         "Median distance from a point to its nearest neighbour over up to `samples` points chosen with "

@@ -13,11 +13,15 @@
 //   normals (read_point_cloud derives area-weighted ones from the faces); faces and other elements
 //   after the vertices are not checked. A vertex element with list properties, or one preceded by
 //   an element with list properties (binary), is refused: its records have no fixed place.
-// - LAS: positions are relative to the origin of LasData (scan_io.h), which read_las computes from
-//   every point's coordinates. A chunked reader cannot see every point first, so it uses the same
-//   rule on the header's bounds; `integer_bounds()` tells, after a whole pass, whether the points
-//   agree with them (they do when the file's header is right), and `PointReadOptions::origin` lets
-//   a caller that found out otherwise read again with read_las's origin (stream.h does this).
+// - The origin (PointCloud::origin): the whole-file readers choose it from every point's
+//   coordinates (read_las always, to keep the file's resolution; read_ply for double or integer
+//   coordinates and the text reader for coordinates beyond kLocalCoordinateLimit, by choose_origin).
+//   A chunked reader cannot see every point first, so it starts from a guess, `info().origin`: for
+//   LAS read_las's rule on the header's bounds, for text the first point's, for PLY (0, 0, 0).
+//   `coordinate_bounds()` tells, after a whole pass, which origin the whole-file reader chose
+//   (origin_for_bounds), and `PointReadOptions::origin` lets a caller that found out otherwise read
+//   again with it (stream.h does this). The guess is right for every file whose coordinates need no
+//   origin (float PLY, small coordinates) and for LAS files whose header bounds are right.
 // - XYZ text states no point count: `info().count_known` is false until `count_points` counted them.
 //
 // Thread safety: one reader per thread; different readers of one file are independent.
@@ -56,27 +60,31 @@ struct PointFileInfo {
   /// Where the points start: the first record, or for XYZ text the first data line (after a
   /// header line and comments; for ascii PLY the line after end_header).
   std::uint64_t data_offset = 0;
-  /// LAS: positions are world coordinates minus this (see the top of this file); else (0, 0, 0).
+  /// Positions are world coordinates minus this (see the top of this file).
   Vec3d origin{};
   /// LAS: the header's scale, offset and stated bounds, to tell the origin from point bounds.
   Vec3d las_scale{1, 1, 1}, las_offset{}, las_bounds_min{}, las_bounds_max{};
 };
 
-/// LAS: the smallest and largest stored integer coordinate per axis over the points read.
-struct IntegerBounds {
-  std::array<std::int64_t, 3> lo{std::numeric_limits<std::int64_t>::max(), std::numeric_limits<std::int64_t>::max(),
-                                 std::numeric_limits<std::int64_t>::max()};
-  std::array<std::int64_t, 3> hi{std::numeric_limits<std::int64_t>::min(), std::numeric_limits<std::int64_t>::min(),
-                                 std::numeric_limits<std::int64_t>::min()};
-  bool empty() const { return hi[0] < lo[0]; }
+/// The smallest and largest world coordinate per axis over the points read (finite ones only;
+/// lo > hi on an axis with none), of the coordinates that can move the origin: LAS, PLY double or
+/// integer coordinates, text. Empty for float PLY.
+struct CoordinateBounds {
+  Vec3d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+           std::numeric_limits<double>::infinity()};
+  Vec3d hi{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+           -std::numeric_limits<double>::infinity()};
+  bool empty() const { return !(lo.x <= hi.x) && !(lo.y <= hi.y) && !(lo.z <= hi.z); }
+  /// Takes in the finite coordinates of `world`.
+  void widen(const Vec3d& world);
 };
 
-/// read_las's origin (LasData::origin) for a file whose points span `bounds` (all points of the
-/// file); (0, 0, 0) for empty bounds or a file that is not LAS.
-Vec3d las_origin_for_bounds(const PointFileInfo& info, const IntegerBounds& bounds);
+/// The origin the whole-file reader gives a file whose points span `bounds` (all points of the
+/// file): read_las's rule for LAS, choose_origin's for the others; (0, 0, 0) for empty bounds.
+Vec3d origin_for_bounds(const PointFileInfo& info, const CoordinateBounds& bounds);
 
 struct PointReadOptions {
-  /// LAS: decode positions relative to this origin instead of the header-bounds one.
+  /// Decode positions relative to this origin instead of `info().origin`'s guess (see the top).
   std::optional<Vec3d> origin;
 };
 
@@ -110,9 +118,9 @@ class PointChunkReader {
   /// ends before the points its header declares.
   bool next(PointChunk& chunk, std::size_t max_points);
 
-  /// LAS: the integer bounds of the points read since opening (every point read, across
-  /// selections). Empty for other formats.
-  const IntegerBounds& integer_bounds() const;
+  /// The coordinate bounds of the points read since opening (every point read, across
+  /// selections).
+  const CoordinateBounds& coordinate_bounds() const;
 
   struct State;  ///< the implementation's (src/io/point_stream.cpp)
 

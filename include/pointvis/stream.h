@@ -23,6 +23,11 @@
 // Surface mode without settings.point_spacing: the spacing is estimated first, by
 // stream_point_spacing (one more pass over the file, two more for text files).
 //
+// The origin (point_stream.h): the first whole pass finds the one the whole-file reader chooses;
+// when the reader's guess was another (georeferenced PLY with double coordinates, text with large
+// coordinates whose first point is not the smallest, LAS with wrong header bounds), that pass is
+// repeated in the right frame (StreamStats::origin_repeated), one more pass over the file.
+//
 // What it does not do that the in-memory CLI path does: normals are never estimated (a cloud
 // without normals skips back-point removal, stage 1), and files are read as point_stream.h says
 // (PLY: the vertex element only).
@@ -89,14 +94,14 @@ struct MaskBits {
 using MaskSink = std::function<void(const MaskBits&)>;
 
 struct StreamStats {
-  PointFileInfo file;            ///< as read (LAS: `origin` is the one the positions are relative to)
+  PointFileInfo file;            ///< as read; `origin` is the one the positions were relative to
   std::uint64_t points = 0;      ///< points in the file (all processes' parts)
   double point_spacing = 0;      ///< surface mode: the spacing used (given or estimated)
   bool spacing_estimated = false;
   std::size_t views_per_batch = 0;
   std::size_t batches = 0;
   std::size_t file_passes = 0;   ///< full passes over this process's part, counting spacing and repeats
-  bool origin_repeated = false;  ///< LAS: the header's bounds misled, a pass was repeated (point_stream.h)
+  bool origin_repeated = false;  ///< the reader's guess of the origin was not the file's: a pass was repeated (point_stream.h)
   double ms_spacing = 0, ms_pass1 = 0, ms_reduce = 0, ms_pixels = 0, ms_pass2 = 0, ms_total = 0;
   std::uint64_t bytes_reduced = 0;   ///< bytes this process handed to the min reductions
   std::vector<VisibilityStats> views;  ///< per view, the counts compute_visible_mask returns (ms_*: 0)
@@ -122,8 +127,8 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
 /// median of true nearest-neighbour distances (0 excluded, as duplicates) whenever each sample's
 /// nearest neighbour lies within R and within estimate_point_spacing's own search (16 of its
 /// cells); samples with no neighbour within R are left out. `points` as estimate_point_spacing:
-/// 0 for fewer than 2 points. `part`: each process searches its own points (LAS positions as
-/// `origin` says).
+/// 0 for fewer than 2 points. `part`: each process searches its own points (positions as
+/// `read.origin` says).
 double stream_point_spacing(const std::string& path, std::size_t samples = 2048, std::uint64_t seed = 1,
                             const StreamPart& part = {}, const PointReadOptions& read = {});
 

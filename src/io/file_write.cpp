@@ -97,7 +97,9 @@ constexpr std::time_t kStaleAfterSeconds = 5;
 // killed or crashed earlier run left behind.
 void remove_stale_temporaries(const std::string& target) {
   const std::string folder = folder_of(target);
-  const std::string prefix = "." + name_of(target) + kTemporaryMarker;
+  std::string prefix = ".";  // appended piece by piece: GCC 12 warns (-Wrestrict) falsely on "." + name
+  prefix += name_of(target);
+  prefix += kTemporaryMarker;
   DIR* dir = ::opendir(folder.c_str());
   if (dir == nullptr) return;
   std::vector<std::string> stale;
@@ -139,6 +141,31 @@ std::string resolve_output_target(const std::string& path) {
   fail(path, "cannot follow the symbolic links", ELOOP);
 }
 
+TemporaryBeside create_temporary_beside(const std::string& path) {
+  const std::string target = resolve_output_target(path);
+  struct stat info {};
+  const bool exists = ::stat(target.c_str(), &info) == 0;
+  if (exists && S_ISDIR(info.st_mode)) fail(path, "cannot write a file here", EISDIR);
+  create_parent_folders(target);
+  remove_stale_temporaries(target);
+  const std::string prefix = folder_of(target) + "/." + name_of(target) + kTemporaryMarker;
+  std::string temp_path;
+  int fd = -1;
+  int open_error = 0;
+  for (int attempt = 0; attempt < 16 && fd < 0; ++attempt) {
+    temp_path = prefix + random_suffix();
+    fd = ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
+    open_error = errno;
+    if (fd < 0 && open_error != EEXIST && open_error != EINTR) break;
+  }
+  if (fd < 0) fail(path, "cannot create a temporary file in '" + folder_of(target) + "'", open_error);
+  // Held until the descriptor closes (by the writer, or by the kernel when the process dies): what
+  // tells a later run that this temporary is in use.
+  ::flock(fd, LOCK_EX | LOCK_NB);
+  if (exists && S_ISREG(info.st_mode)) ::fchmod(fd, info.st_mode & 07777);  // a replaced file keeps its permissions
+  return {target, temp_path, fd};
+}
+
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
   if (path.empty()) throw_write_failed(path, "no output path given");
   if (path == "-") {
@@ -163,25 +190,10 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
     return;
   }
 
-  create_parent_folders(target);
-  remove_stale_temporaries(target);
-  const std::string prefix = folder_of(target) + "/." + name_of(target) + kTemporaryMarker;
-  std::string temp_path;
-  int fd_value = -1;
-  int open_error = 0;
-  for (int attempt = 0; attempt < 16 && fd_value < 0; ++attempt) {
-    temp_path = prefix + random_suffix();
-    fd_value = ::open(temp_path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    open_error = errno;
-    if (fd_value < 0 && open_error != EEXIST && open_error != EINTR) break;
-  }
-  if (fd_value < 0)
-    fail(path, "cannot create a temporary file in '" + folder_of(target) + "'", open_error);
-  FileDescriptor fd(fd_value);
+  const TemporaryBeside temporary = create_temporary_beside(path);
+  const std::string& temp_path = temporary.path;
+  FileDescriptor fd(temporary.fd);
   const RegisteredTemporary registered(temp_path);
-  // Held until the descriptor closes (by us, or by the kernel when the process dies): what tells a
-  // later run that this temporary is in use.
-  ::flock(fd.get(), LOCK_EX | LOCK_NB);
 
   // Every failure from here on removes the temporary file, so nothing partial is left behind.
   auto fail_and_remove = [&](const std::string& step, int error_number) {
@@ -189,7 +201,6 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
     ::unlink(temp_path.c_str());
     fail(path, step, error_number);
   };
-  if (exists) ::fchmod(fd.get(), info.st_mode & 07777);  // a replaced file keeps its permissions
   int error_number = 0;
   if (!write_all(fd.get(), bytes, &error_number))
     fail_and_remove("writing " + std::to_string(bytes.size()) + " bytes to '" + temp_path + "' failed", error_number);

@@ -43,6 +43,7 @@
 #include "file_view.h"
 #include "pointvis/point_cloud.h"
 #include "text_scan.h"
+#include "chunk_frame.h"
 #include "ply_layout.h"
 
 namespace pointvis {
@@ -932,7 +933,10 @@ void decode_ascii(const Context& c, PlyData& out) {
 
 }  // namespace
 
-PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& source) {
+namespace {
+
+// `frame`: the chunked reader's (chunk_frame.h); null for a whole file.
+PlyData decode_ply(std::span<const std::byte> bytes, const std::string& source, ChunkFrame* frame) {
   const PlyHeader header = parse_header(bytes, source);
   const Plan plan = make_plan(header, source);
   std::vector<Vec3d> world;
@@ -953,10 +957,21 @@ PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& sour
   }
   finish_colors(plan.roles, data.points, source);
   if (plan.wide_positions) {
-    data.points.origin = choose_origin(world);
+    if (frame != nullptr) {
+      for (const Vec3d& w : world) frame->bounds.widen(w);
+      data.points.origin = frame->origin;
+    } else {
+      data.points.origin = choose_origin(world);
+    }
     data.points.positions = positions_relative_to(world, data.points.origin, source);
   }
   return data;
+}
+
+}  // namespace
+
+PlyData read_ply_bytes(std::span<const std::byte> bytes, const std::string& source) {
+  return decode_ply(bytes, source, nullptr);
 }
 
 PlyData read_ply(const std::string& path) {
@@ -971,6 +986,10 @@ PlyData read_ply(const std::string& path) {
 // that a file decoded in chunks holds exactly what read_ply reads. Nothing above changed for it.
 
 namespace pointvis {
+
+PlyData read_ply_bytes_in_frame(std::span<const std::byte> bytes, const std::string& source, ChunkFrame& frame) {
+  return decode_ply(bytes, source, &frame);
+}
 
 PlyVertexLayout ply_vertex_layout(std::span<const std::byte> header_bytes, const std::string& source) {
   const PlyHeader header = parse_header(header_bytes, source);

@@ -19,6 +19,7 @@
 #include <string_view>
 #include <utility>
 
+#include "chunk_frame.h"
 #include "las_layout.h"
 #include "ply_layout.h"
 #include "pointvis/error.h"
@@ -102,17 +103,23 @@ const char* point_file_format_name(PointFileFormat format) {
   return "?";
 }
 
-Vec3d las_origin_for_bounds(const PointFileInfo& info, const IntegerBounds& b) {
-  if (info.format != PointFileFormat::las || b.empty()) return {};
-  const double scale[3] = {info.las_scale.x, info.las_scale.y, info.las_scale.z};
-  const double offset[3] = {info.las_offset.x, info.las_offset.y, info.las_offset.z};
-  double origin[3];
-  for (std::size_t k = 0; k < 3; ++k) {
-    // read_las's arithmetic: the extreme integers times the scale plus the offset.
-    const double a = static_cast<double>(static_cast<std::int32_t>(b.lo[k])) * scale[k] + offset[k];
-    const double c = static_cast<double>(static_cast<std::int32_t>(b.hi[k])) * scale[k] + offset[k];
-    origin[k] = las_origin_for_axis(std::min(a, c), std::max(a, c), scale[k]);
+void CoordinateBounds::widen(const Vec3d& w) {
+  if (std::isfinite(w.x)) lo.x = std::min(lo.x, w.x), hi.x = std::max(hi.x, w.x);
+  if (std::isfinite(w.y)) lo.y = std::min(lo.y, w.y), hi.y = std::max(hi.y, w.y);
+  if (std::isfinite(w.z)) lo.z = std::min(lo.z, w.z), hi.z = std::max(hi.z, w.z);
+}
+
+Vec3d origin_for_bounds(const PointFileInfo& info, const CoordinateBounds& b) {
+  if (info.format != PointFileFormat::las) {
+    // choose_origin looks at each axis's smallest and largest finite coordinate only.
+    const Vec3d corners[2] = {b.lo, b.hi};
+    return choose_origin(corners);
   }
+  const double lo[3] = {b.lo.x, b.lo.y, b.lo.z}, hi[3] = {b.hi.x, b.hi.y, b.hi.z};
+  const double scale[3] = {info.las_scale.x, info.las_scale.y, info.las_scale.z};
+  double origin[3] = {0, 0, 0};
+  for (std::size_t k = 0; k < 3; ++k)
+    if (lo[k] <= hi[k]) origin[k] = las_origin_for_axis(lo[k], hi[k], scale[k]);
   return {origin[0], origin[1], origin[2]};
 }
 
@@ -123,7 +130,7 @@ struct PointChunkReader::State {
   ReadFile file;
   PlyVertexLayout ply;
   Vec3d las_shift{};  // offset - origin, per axis
-  IntegerBounds bounds;
+  CoordinateBounds bounds;
   std::vector<std::byte> buffer;  // binary: synthetic header + records
   std::uint64_t next_point = 0, end_point = 0;
 
@@ -369,6 +376,14 @@ std::string synthetic_ply_header(const PlyVertexLayout& p, std::uint64_t count) 
   return h;
 }
 
+// A piece of the file through read_ply_bytes, in the file's frame (chunk_frame.h).
+PlyData read_ply_in_frame(State& s, std::span<const std::byte> bytes) {
+  ChunkFrame frame{s.info.origin, s.bounds};
+  PlyData data = read_ply_bytes_in_frame(bytes, s.info.path, frame);
+  s.bounds = frame.bounds;
+  return data;
+}
+
 void take_ply(PlyData&& data, PointChunk& chunk) {
   chunk.positions = std::move(data.points.positions);
   chunk.normals = std::move(data.points.normals);
@@ -383,7 +398,7 @@ void decode_binary_ply(State& s, PointChunk& chunk, std::uint64_t count) {
   const std::uint64_t at = s.info.data_offset + s.next_point * stride;
   s.file.read_exactly(at, std::span<std::byte>(s.buffer).subspan(header.size()));
   try {
-    take_ply(read_ply_bytes(s.buffer, s.info.path), chunk);
+    take_ply(read_ply_in_frame(s, s.buffer), chunk);
   } catch (const Error& e) {
     rethrow_shifted(e, {static_cast<std::int64_t>(s.next_point), 0, static_cast<std::int64_t>(at) - static_cast<std::int64_t>(header.size())},
                     e.message());
@@ -487,7 +502,7 @@ void next_ascii_ply(State& s, PointChunk& chunk, std::uint64_t count) {
   bytes.append(s.text.data() + s.text_begin, end - s.text_begin);
   const std::int64_t header_lines = static_cast<std::int64_t>(std::count(header.begin(), header.end(), '\n'));
   try {
-    take_ply(read_ply_bytes(std::as_bytes(std::span<const char>(bytes)), s.info.path), chunk);
+    take_ply(read_ply_in_frame(s, std::as_bytes(std::span<const char>(bytes))), chunk);
   } catch (const Error& e) {
     rethrow_shifted(e, {static_cast<std::int64_t>(s.next_point), s.line - (header_lines + 1), 0}, e.message());
   }
@@ -503,7 +518,6 @@ void next_las(State& s, PointChunk& chunk, std::uint64_t count) {
   chunk.normals.clear();
   const double scale[3] = {s.info.las_scale.x, s.info.las_scale.y, s.info.las_scale.z};
   const double shift[3] = {s.las_shift.x, s.las_shift.y, s.las_shift.z};
-  IntegerBounds& b = s.bounds;
   std::int32_t lo[3] = {std::numeric_limits<std::int32_t>::max(), std::numeric_limits<std::int32_t>::max(),
                         std::numeric_limits<std::int32_t>::max()};
   std::int32_t hi[3] = {std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::min(),
@@ -520,10 +534,17 @@ void next_las(State& s, PointChunk& chunk, std::uint64_t count) {
     chunk.positions[i] = {static_cast<float>(v[0] * scale[0] + shift[0]), static_cast<float>(v[1] * scale[1] + shift[1]),
                           static_cast<float>(v[2] * scale[2] + shift[2])};
   }
+  if (count == 0) return;
+  // The world coordinates of the extreme integers (read_las's arithmetic, integer * scale + offset):
+  // their min and max are the points' (the map is monotonic), which decide read_las's origin.
+  const double offset[3] = {s.info.las_offset.x, s.info.las_offset.y, s.info.las_offset.z};
+  double a[3], c[3];
   for (std::size_t k = 0; k < 3; ++k) {
-    b.lo[k] = std::min<std::int64_t>(b.lo[k], lo[k]);
-    b.hi[k] = std::max<std::int64_t>(b.hi[k], hi[k]);
+    a[k] = static_cast<double>(lo[k]) * scale[k] + offset[k];
+    c[k] = static_cast<double>(hi[k]) * scale[k] + offset[k];
   }
+  s.bounds.widen({std::min(a[0], c[0]), std::min(a[1], c[1]), std::min(a[2], c[2])});
+  s.bounds.widen({std::max(a[0], c[0]), std::max(a[1], c[1]), std::max(a[2], c[2])});
 }
 
 // Up to `count` data lines; false when the file has none left.
@@ -562,18 +583,13 @@ bool next_xyz(State& s, PointChunk& chunk, std::uint64_t count) {
   std::string bytes = s.xyz_prefix;
   bytes.append(s.text.data() + s.text_begin, block_end - s.text_begin);
   try {
-    PointCloud cloud = read_text_columns_bytes(std::as_bytes(std::span<const char>(bytes)), s.info.path);
+    ChunkFrame frame{s.info.origin, s.bounds};
+    PointCloud cloud =
+        read_text_columns_bytes_in_frame(std::as_bytes(std::span<const char>(bytes)), s.info.path, {}, frame);
+    s.bounds = frame.bounds;
     if (s.xyz_prefix_lines > 0) {
       cloud.positions.erase(cloud.positions.begin());
       if (cloud.has_normals()) cloud.normals.erase(cloud.normals.begin());
-    }
-    if (!(cloud.origin == s.info.origin)) {
-      // This block's coordinates chose another origin than the file's first point: move them to
-      // the file's, in double.
-      const Vec3d shift{cloud.origin.x - s.info.origin.x, cloud.origin.y - s.info.origin.y,
-                        cloud.origin.z - s.info.origin.z};
-      for (Vec3f& p : cloud.positions)
-        p = {static_cast<float>(p.x + shift.x), static_cast<float>(p.y + shift.y), static_cast<float>(p.z + shift.z)};
     }
     chunk.positions = std::move(cloud.positions);
     chunk.normals = std::move(cloud.normals);
@@ -602,8 +618,8 @@ PointChunkReader::PointChunkReader(const std::string& path, const PointReadOptio
   else
     throw_bad_input(in_file(path), (ext.empty() ? std::string("no file extension") : "unsupported extension '" + ext + "'") +
                                        " for reading in chunks; expected .ply, .las or .xyz");
+  if (options.origin) s.info.origin = *options.origin;
   if (s.info.format == PointFileFormat::las) {
-    if (options.origin) s.info.origin = *options.origin;
     s.las_shift = {s.info.las_offset.x - s.info.origin.x, s.info.las_offset.y - s.info.origin.y,
                    s.info.las_offset.z - s.info.origin.z};
   }
@@ -615,7 +631,7 @@ PointChunkReader::PointChunkReader(PointChunkReader&&) noexcept = default;
 PointChunkReader& PointChunkReader::operator=(PointChunkReader&&) noexcept = default;
 
 const PointFileInfo& PointChunkReader::info() const { return state_->info; }
-const IntegerBounds& PointChunkReader::integer_bounds() const { return state_->bounds; }
+const CoordinateBounds& PointChunkReader::coordinate_bounds() const { return state_->bounds; }
 
 void PointChunkReader::select(std::uint64_t first, std::uint64_t end) {
   State& s = *state_;

@@ -2,45 +2,46 @@
 #include "streamed_file.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
-#include <random>
+#include <memory>
 #include <system_error>
 #include <utility>
 
 #include "pointvis/error.h"
+#include "posix_file.h"
+#include "temporary_files.h"
 
 namespace pointvis {
 namespace {
 
 std::string reason(int error_number) { return std::generic_category().message(error_number); }
 
-std::string random_suffix() {
-  std::random_device device;
-  const std::uint64_t value = (static_cast<std::uint64_t>(device()) << 32) ^ device();
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string suffix(16, '0');
-  for (std::size_t i = 0; i < suffix.size(); ++i) suffix[i] = kHex[(value >> (4 * i)) & 0xF];
-  return suffix;
-}
-
 }  // namespace
 
 StreamedFile::StreamedFile(const std::string& path) : path_(path) {
-  for (int attempt = 0; attempt < 16 && fd_ < 0; ++attempt) {
-    temp_path_ = path + ".tmp-" + random_suffix();
-    fd_ = ::open(temp_path_.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
-    if (fd_ < 0 && errno != EEXIST && errno != EINTR) break;
-  }
-  if (fd_ < 0) throw_write_failed(path, "cannot create the temporary file '" + temp_path_ + "': " + reason(errno));
+  // Pieces are written at their offsets, which a device or FIFO cannot take, and write_file_atomic's
+  // rule is never to replace one by a regular file.
+  struct stat info {};
+  if (::stat(resolve_output_target(path).c_str(), &info) == 0 && !S_ISREG(info.st_mode) && !S_ISDIR(info.st_mode))
+    throw_write_failed(path, "is not a regular file; expected a regular file or a new path (this output is written in "
+                             "pieces at their offsets)");
+  TemporaryBeside temporary = create_temporary_beside(path);  // write_file_atomic's temporaries
+  target_ = std::move(temporary.target);
+  temp_path_ = std::move(temporary.path);
+  fd_ = temporary.fd;
+  registered_ = std::make_unique<RegisteredTemporary>(temp_path_);
 }
 
 StreamedFile::~StreamedFile() { discard(); }
 
 StreamedFile::StreamedFile(StreamedFile&& other) noexcept
     : path_(std::move(other.path_)),
+      target_(std::move(other.target_)),
       temp_path_(std::move(other.temp_path_)),
+      registered_(std::move(other.registered_)),
       fd_(std::exchange(other.fd_, -1)),
       appended_(other.appended_) {
   other.temp_path_.clear();
@@ -50,7 +51,9 @@ StreamedFile& StreamedFile::operator=(StreamedFile&& other) noexcept {
   if (this != &other) {
     discard();
     path_ = std::move(other.path_);
+    target_ = std::move(other.target_);
     temp_path_ = std::move(other.temp_path_);
+    registered_ = std::move(other.registered_);
     fd_ = std::exchange(other.fd_, -1);
     appended_ = other.appended_;
     other.temp_path_.clear();
@@ -63,6 +66,7 @@ void StreamedFile::discard() noexcept {
   fd_ = -1;
   if (!temp_path_.empty()) ::unlink(temp_path_.c_str());
   temp_path_.clear();
+  registered_.reset();
 }
 
 void StreamedFile::write_at(std::uint64_t offset, std::span<const std::byte> bytes) {
@@ -96,10 +100,12 @@ void StreamedFile::commit() {
   };
   // On disk before the rename makes it visible under the real name (as write_file_atomic).
   if (::fsync(fd_) != 0 && errno != EINVAL && errno != EROFS) fail("flushing", errno);
-  const int fd = std::exchange(fd_, -1);
-  if (::close(fd) != 0) fail("closing", errno);
-  if (::rename(temp.c_str(), path_.c_str()) != 0) fail("renaming over the target", errno);
+  // Renamed while still open and locked, so no other run takes it for stale in between (as
+  // write_file_atomic); a close error after the rename can no longer lose the data.
+  if (::rename(temp.c_str(), target_.c_str()) != 0) fail("renaming over the target", errno);
+  ::close(std::exchange(fd_, -1));
   temp_path_.clear();
+  registered_.reset();
 }
 
 }  // namespace pointvis

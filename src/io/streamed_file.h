@@ -1,15 +1,19 @@
 // Internal: a large output written piece by piece without holding it, atomically as every writer
 // of the library (STYLE.md habit 11): the pieces go to a temporary file beside the path, and
-// commit() renames it over the path once all is written. Destroyed before commit(), it removes the
+// commit() renames it over the path once all is written. The temporary is write_file_atomic's
+// (temporary_files.h: named `.NAME.pointvis-tmp-<hex>`, locked, removed on signals). Destroyed before commit(), it removes the
 // temporary, so a failure never leaves a partial file. Errors: Error(write_failed) naming the path.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 
 namespace pointvis {
+
+class RegisteredTemporary;
 
 class StreamedFile {
  public:
@@ -31,7 +35,8 @@ class StreamedFile {
 
  private:
   void discard() noexcept;
-  std::string path_, temp_path_;
+  std::string path_, target_, temp_path_;  // target_: path_ with symbolic links followed
+  std::unique_ptr<RegisteredTemporary> registered_;  // removed by remove_temporary_files_now while open
   int fd_ = -1;
   std::uint64_t appended_ = 0;
 };

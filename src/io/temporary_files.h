@@ -25,4 +25,19 @@ class RegisteredTemporary {
   std::size_t slot_ = kTemporarySlots;
 };
 
+/// A temporary file for a new version of `path`, made as write_file_atomic makes its own (the one
+/// policy for every atomic output, whole or written in pieces as streamed_file.h's): beside the
+/// final target of `path` (symbolic links followed; missing parent folders created), named
+/// `.NAME.pointvis-tmp-<16 hex digits>`, created exclusively (with the target's permission bits
+/// when it exists) and locked, after the stale temporaries of that target are removed. The caller
+/// registers it (RegisteredTemporary), writes, flushes and renames it over `target` while still
+/// holding the descriptor, or unlinks it. Throws Error(write_failed) naming `path`; a target that
+/// is a folder is refused.
+struct TemporaryBeside {
+  std::string target;  ///< the final target of `path`, to rename the temporary over
+  std::string path;    ///< the temporary
+  int fd = -1;         ///< open for writing and locked; the caller's to close
+};
+TemporaryBeside create_temporary_beside(const std::string& path);
+
 }  // namespace pointvis

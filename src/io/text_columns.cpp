@@ -22,6 +22,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
+#include "chunk_frame.h"
 #include "text_scan.h"
 
 namespace pointvis {
@@ -271,10 +272,16 @@ class PointAppender {
   }
   /// The colours, once every value is known: in [0, 1] when every one is and some are written as
   /// real numbers, else 0..255 (every value was checked to be in 0..255 when read).
-  void finish(const std::string& source) {
+  /// `frame`: the chunked reader's (chunk_frame.h), whose origin is taken; null for a whole file.
+  void finish(const std::string& source, ChunkFrame* frame) {
     // Coordinates too large for a float's millimetre are kept relative to an origin, from their
     // doubles (those within kLocalCoordinateLimit differ from their float by at most 0.5 mm).
-    cloud_.origin = choose_origin(world_);
+    if (frame != nullptr) {
+      for (const Vec3d& w : world_) frame->bounds.widen(w);
+      cloud_.origin = frame->origin;
+    } else {
+      cloud_.origin = choose_origin(world_);
+    }
     if (!(cloud_.origin == Vec3d{})) {
       // Only the shifted axes change: the others keep the float nearest to their text.
       const std::vector<Vec3f> local = positions_relative_to(world_, cloud_.origin, source);
@@ -321,8 +328,10 @@ TextColumns parse_text_columns(std::string_view spec) {
   return out;
 }
 
-PointCloud read_text_columns_bytes(std::span<const std::byte> bytes, const std::string& source,
-                                   const TextColumns& columns) {
+namespace {
+
+PointCloud decode_text_columns(std::span<const std::byte> bytes, const std::string& source, const TextColumns& columns,
+                               ChunkFrame* frame) {
   const std::string_view text = text::as_text(bytes);
   PointCloud cloud;
   std::optional<PointAppender> appender;
@@ -380,8 +389,21 @@ PointCloud read_text_columns_bytes(std::span<const std::byte> bytes, const std::
                                               "; use _ in a column spec to skip a column");
     appender->append(tokens, source, line);
   }
-  if (appender) appender->finish(source);
+  if (appender) appender->finish(source, frame);
   return cloud;
+}
+
+}  // namespace
+
+PointCloud read_text_columns_bytes(std::span<const std::byte> bytes, const std::string& source,
+                                   const TextColumns& columns) {
+  return decode_text_columns(bytes, source, columns, nullptr);
+}
+
+// For the chunked reader (chunk_frame.h).
+PointCloud read_text_columns_bytes_in_frame(std::span<const std::byte> bytes, const std::string& source,
+                                            const TextColumns& columns, ChunkFrame& frame) {
+  return decode_text_columns(bytes, source, columns, &frame);
 }
 
 PointCloud read_text_columns(const std::string& path, const TextColumns& columns) {
@@ -461,7 +483,7 @@ PointCloud read_pts_bytes(std::span<const std::byte> bytes, const std::string& s
     throw_bad_input(at_line(source, block_line), "the file ends after " + std::to_string(block_read) + " of the " +
                                                      std::to_string(block_count) + " points declared on line " +
                                                      std::to_string(block_line));
-  if (appender) appender->finish(source);
+  if (appender) appender->finish(source, nullptr);
   return cloud;
 }
 

@@ -3,15 +3,18 @@
 #include "pointvis/mpi_stream.h"
 
 #include <mpi.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <random>
+#include <memory>
+#include <utility>
 #include <string>
 #include <vector>
 
+#include "io/temporary_files.h"
 #include "pointvis/error.h"
 
 namespace pointvis {
@@ -85,23 +88,23 @@ StreamPart mpi_part(std::uint64_t first, std::uint64_t end, bool reduce, double*
   return part;
 }
 
-std::string random_suffix() {
-  std::random_device device;
-  const std::uint64_t value = (static_cast<std::uint64_t>(device()) << 32) ^ device();
-  char text[17];
-  std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(value));
-  return text;
-}
-
-// The outputs as files every process writes into (MPI-IO), under temporary names rank 0 picked;
-// commit() renames them on rank 0 after everyone closed them. Destroyed uncommitted (on every
-// process: failures are agreed), they are closed and removed.
+// The outputs as files every process writes into (MPI-IO), under the temporaries rank 0 made
+// with write_file_atomic's policy (temporary_files.h: `.NAME.pointvis-tmp-<hex>` beside the target,
+// locked and registered on rank 0 while they exist); commit() renames them on rank 0 after every
+// process closed its view of them. Destroyed uncommitted (on every process: failures are agreed),
+// they are closed and removed.
 class SharedFiles {
  public:
-  SharedFiles(std::span<const std::string> outputs, int rank) : outputs_(outputs.begin(), outputs.end()), rank_(rank) {
+  SharedFiles(std::span<const std::string> outputs, int rank) : outputs_(outputs.begin(), outputs.end()) {
     std::string names;
-    if (rank == 0)
-      for (const std::string& out : outputs_) names += out + ".tmp-" + random_suffix() + '\n';
+    agreed([&] {
+      if (rank != 0) return;
+      for (const std::string& out : outputs_) {
+        const TemporaryBeside t = create_temporary_beside(out);
+        owned_.push_back(std::make_unique<Owned>(t));
+        names += t.path + '\n';
+      }
+    });
     unsigned long long length = names.size();
     MPI_Bcast(&length, 1, MPI_UNSIGNED_LONG_LONG, 0, MPI_COMM_WORLD);
     names.resize(static_cast<std::size_t>(length));
@@ -115,21 +118,15 @@ class SharedFiles {
     for (std::size_t k = 0; k < outputs_.size(); ++k) {
       int code = MPI_SUCCESS;
       agreed([&] {
-        code = MPI_File_open(MPI_COMM_WORLD, temps_[k].c_str(), MPI_MODE_CREATE | MPI_MODE_EXCL | MPI_MODE_WRONLY,
-                             MPI_INFO_NULL, &files_[k]);
+        code = MPI_File_open(MPI_COMM_WORLD, temps_[k].c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &files_[k]);
         if (code != MPI_SUCCESS) {
           files_[k] = MPI_FILE_NULL;
-          throw_write_failed(outputs_[k], "cannot create the temporary file '" + temps_[k] + "': " + mpi_message(code));
+          throw_write_failed(outputs_[k], "cannot open the temporary file '" + temps_[k] + "': " + mpi_message(code));
         }
       });
     }
   }
-  ~SharedFiles() {
-    if (committed_) return;
-    close_all();
-    if (rank_ == 0)
-      for (const std::string& t : temps_) std::remove(t.c_str());
-  }
+  ~SharedFiles() { close_all(); }  // then owned_ removes the temporaries not renamed
   SharedFiles(const SharedFiles&) = delete;
   SharedFiles& operator=(const SharedFiles&) = delete;
 
@@ -151,23 +148,37 @@ class SharedFiles {
     });
     close_all();
     agreed([&] {
-      if (rank_ != 0) return;
-      for (std::size_t k = 0; k < temps_.size(); ++k)
-        if (std::rename(temps_[k].c_str(), outputs_[k].c_str()) != 0)
+      // Renamed while rank 0 still holds each temporary open and locked, as write_file_atomic does.
+      for (std::size_t k = 0; k < owned_.size(); ++k) {
+        if (std::rename(temps_[k].c_str(), owned_[k]->temporary.target.c_str()) != 0)
           throw_write_failed(outputs_[k], "cannot rename '" + temps_[k] + "' over the target");
+        owned_[k]->renamed = true;
+      }
     });
-    committed_ = true;
+    owned_.clear();
   }
 
  private:
+  // Rank 0's hold on a temporary: open, locked and registered until renamed or removed.
+  struct Owned {
+    explicit Owned(const TemporaryBeside& t) : temporary(t), registered(t.path) {}
+    ~Owned() {
+      if (!renamed) ::unlink(temporary.path.c_str());
+      ::close(temporary.fd);
+    }
+    Owned(const Owned&) = delete;
+    Owned& operator=(const Owned&) = delete;
+    TemporaryBeside temporary;
+    RegisteredTemporary registered;
+    bool renamed = false;
+  };
   void close_all() {
     for (MPI_File& f : files_)
       if (f != MPI_FILE_NULL) MPI_File_close(&f);
   }
   std::vector<std::string> outputs_, temps_;
   std::vector<MPI_File> files_;
-  int rank_;
-  bool committed_ = false;
+  std::vector<std::unique_ptr<Owned>> owned_;
 };
 
 }  // namespace

@@ -27,12 +27,12 @@ void agree(const StreamPart& part, Phase&& phase) {
   if (any) throw_bad_input(ErrorLocation{}, "another process of the distributed run failed (it reports why)");
 }
 
-/// The bounds over every process (`part.min_u64`), or `local` alone.
-IntegerBounds reduce_bounds(const IntegerBounds& local, const StreamPart& part);
+/// The bounds over every process (`part.min_f64`), or `local` alone.
+CoordinateBounds reduce_bounds(const CoordinateBounds& local, const StreamPart& part);
 
-/// stream_point_spacing, also returning the LAS integer bounds of the pass over every point (of
+/// stream_point_spacing, also returning the coordinate bounds of the pass over every point (of
 /// this process) and counting the whole-file passes it made in `passes`.
 double stream_point_spacing_pass(const std::string& path, std::size_t samples, std::uint64_t seed, const StreamPart& part,
-                                 const PointReadOptions& read, IntegerBounds* bounds, std::size_t* passes);
+                                 const PointReadOptions& read, CoordinateBounds* bounds, std::size_t* passes);
 
 }  // namespace pointvis

@@ -164,26 +164,19 @@ class SampleGrid {
 
 }  // namespace
 
-IntegerBounds reduce_bounds(const IntegerBounds& local, const StreamPart& part) {
-  if (!part.min_u64) return local;
-  // Signed to unsigned keeping the order (flip the sign bit); the max as the min of the complement.
-  constexpr std::uint64_t kSign = std::uint64_t{1} << 63;
-  std::vector<std::uint64_t> v(6);
-  for (std::size_t a = 0; a < 3; ++a) {
-    v[a] = static_cast<std::uint64_t>(local.lo[a]) ^ kSign;
-    v[3 + a] = ~(static_cast<std::uint64_t>(local.hi[a]) ^ kSign);
-  }
-  part.min_u64(v);
-  IntegerBounds out;
-  for (std::size_t a = 0; a < 3; ++a) {
-    out.lo[a] = static_cast<std::int64_t>(v[a] ^ kSign);
-    out.hi[a] = static_cast<std::int64_t>(~v[3 + a] ^ kSign);
-  }
+CoordinateBounds reduce_bounds(const CoordinateBounds& local, const StreamPart& part) {
+  if (!part.min_f64) return local;
+  // The max as the min of the negation (exact in double; infinities included).
+  std::vector<double> v = {local.lo.x, local.lo.y, local.lo.z, -local.hi.x, -local.hi.y, -local.hi.z};
+  part.min_f64(v);
+  CoordinateBounds out;
+  out.lo = {v[0], v[1], v[2]};
+  out.hi = {-v[3], -v[4], -v[5]};
   return out;
 }
 
 double stream_point_spacing_pass(const std::string& path, std::size_t samples, std::uint64_t seed, const StreamPart& part,
-                                 const PointReadOptions& read, IntegerBounds* bounds, std::size_t* passes) {
+                                 const PointReadOptions& read, CoordinateBounds* bounds, std::size_t* passes) {
   std::size_t passes_here = 0;
   std::vector<Sample> chosen;
   double radius = 0;
@@ -210,7 +203,7 @@ double stream_point_spacing_pass(const std::string& path, std::size_t samples, s
     radius = std::isfinite(cell) ? kSearchCells * cell : 0;
   });
   std::vector<double> best(chosen.size(), std::numeric_limits<double>::infinity());
-  IntegerBounds local;
+  CoordinateBounds local;
   agree(part, [&] {
     if (chosen.empty() || !(radius > 0)) return;
     Vec3f lo = chosen[0].position, hi = lo;
@@ -251,7 +244,7 @@ double stream_point_spacing_pass(const std::string& path, std::size_t samples, s
     ++passes_here;
     for (const auto& mine : per_thread)
       for (std::size_t s = 0; s < best.size(); ++s) best[s] = std::min(best[s], mine[s]);
-    local = reader.integer_bounds();
+    local = reader.coordinate_bounds();
   });
   if (part.min_f64 && !best.empty()) part.min_f64(best);
   if (bounds) *bounds = local;

@@ -297,13 +297,13 @@ struct Run {
   PointReadOptions read;
   StreamStats& stats;
   int threads;
-  IntegerBounds bounds;  // LAS: of the points the last pass 1 read
+  CoordinateBounds bounds;  // of the points the last pass 1 read
 };
 
-// One pass over this process's points; `body(chunk)` for each chunk, in order. Returns the reader's LAS integer bounds. Throws bad_argument past
+// One pass over this process's points; `body(chunk)` for each chunk, in order. Returns the reader's coordinate bounds. Throws bad_argument past
 // kNoPoint points (the keys' index is 32-bit).
 template <class Body>
-IntegerBounds each_chunk(Run& run, const Body& body) {
+CoordinateBounds each_chunk(Run& run, const Body& body) {
   PointChunkReader reader(run.path, run.read);
   reader.select(run.part.first, run.part.end);
   ChunkPipeline chunks(reader, run.chunk_points);
@@ -313,7 +313,7 @@ IntegerBounds each_chunk(Run& run, const Body& body) {
     body(*chunk);
   }
   ++run.stats.file_passes;
-  return reader.integer_bounds();
+  return reader.coordinate_bounds();
 }
 
 // Tasks of (view, slice of the chunk's points): one per view when there are enough views to keep
@@ -432,16 +432,16 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
 
   const int threads = resolved_threads(settings.threads);
   const bool surface = settings.mode == VisibilityMode::surface;
-  const bool las = info.format == PointFileFormat::las;
-  bool origin_checked = !las;
-  // LAS: the first whole pass tells whether the header's bounds gave read_las's origin; when not,
-  // that pass is repeated with it (point_stream.h).
-  auto origin_holds = [&](const IntegerBounds& local) {
+  bool origin_checked = false;
+  // The first whole pass tells whether the reader's guess of the origin (LAS: from the header's
+  // bounds; text: the first point's; PLY: none) is the whole-file reader's; when not, that pass is
+  // repeated with it (point_stream.h).
+  auto origin_holds = [&](const CoordinateBounds& local) {
     if (origin_checked) return true;
-    const IntegerBounds all = reduce_bounds(local, part);
+    const CoordinateBounds all = reduce_bounds(local, part);
     if (all.empty()) return true;  // no point read (yet): nothing to tell, and nothing placed wrong
     origin_checked = true;
-    const Vec3d actual = las_origin_for_bounds(info, all);
+    const Vec3d actual = origin_for_bounds(info, all);
     const Vec3d used = read.origin.value_or(info.origin);
     if (actual.x == used.x && actual.y == used.y && actual.z == used.z) return true;
     read.origin = actual;
@@ -453,7 +453,7 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   if (surface && !(spacing > 0)) {
     const auto t = Clock::now();
     for (;;) {
-      IntegerBounds bounds;
+      CoordinateBounds bounds;
       spacing = stream_point_spacing_pass(path, 2048, 1, part, read, &bounds, &st.file_passes);
       if (origin_holds(bounds)) break;
     }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "pointvis/pointvis.h"
+#include "stream/stream_test_support.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -97,13 +98,12 @@ TEST_F(MpiStream, EveryProcessCountGivesTheSingleProcessMasks) {
 }
 
 TEST_F(MpiStream, AFailureOnOneProcessLeavesNoOutput) {
-  // A NaN in the last process's points.
-  std::string bytes = test::read_text(dir.file("cloud.ply"));
-  std::memset(bytes.data() + bytes.find("end_header\n") + 11 + 39000 * 24 + 4, 0xFF, 4);
-  test::write_text(dir.file("cloud.ply"), bytes);
+  // A coordinate no float holds in the last process's points.
+  test::write_ply_with_a_bad_vertex(dir.file("cloud.ply"), read_point_cloud(dir.file("cloud.ply")), 39000);
   std::string out;
   EXPECT_NE(mpirun(3, run_args(dir.file("bad"), "--distribute points"), &out), 0);
-  EXPECT_NE(out.find("vertex 39000"), std::string::npos) << out;
+  EXPECT_NE(out.find("39000"), std::string::npos) << out;
+  EXPECT_NE(out.find("does not fit a 32-bit float"), std::string::npos) << out;
   EXPECT_NE(out.find("another process"), std::string::npos) << out;
   std::size_t files = 0;
   for (const auto& e : fs::directory_iterator(dir.file("bad"))) {

@@ -30,6 +30,7 @@ bool same_bits(Vec3f a, Vec3f b) {
 
 void expect_same_points(const PointCloud& whole, const PointCloud& chunked) {
   ASSERT_EQ(chunked.size(), whole.size());
+  EXPECT_EQ(chunked.origin, whole.origin);
   ASSERT_EQ(chunked.has_normals(), whole.has_normals());
   std::size_t differ = 0;
   for (std::size_t i = 0; i < whole.size(); ++i) {
@@ -44,7 +45,7 @@ void expect_chunks_match(const std::string& path) {
   const PointCloud whole = read_point_cloud(path);
   for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{1000}, std::size_t{1} << 20}) {
     SCOPED_TRACE("chunk " + std::to_string(chunk));
-    expect_same_points(whole, read_in_chunks(path, chunk));
+    expect_same_points(whole, test::read_in_chunks_in_file_frame(path, chunk));
   }
   const PointFileInfo info = inspect_point_file(path);
   EXPECT_EQ(count_points(info), whole.size());
@@ -103,6 +104,10 @@ TEST(PointStream, PlyPropertyTypesAndElementsBeforeTheVertices) {
   const std::string path = dir.file("types.ply");
   test::write_bytes(path, bytes);
   expect_chunks_match(path);
+  // y is an int near -1e6: read_ply keeps it relative to an origin, which the reader finds out.
+  bool repeated = false;
+  EXPECT_EQ(test::read_in_chunks_in_file_frame(path, 1000, &repeated).origin, (Vec3d{0, -1000000, 0}));
+  EXPECT_TRUE(repeated);
   // The same in ascii, the element before the vertices taking two lines.
   std::string ascii =
       "ply\nformat ascii 1.0\nelement camera 2\nproperty float a\nelement vertex 4\nproperty double x\n"
@@ -147,7 +152,7 @@ TEST(PointStream, LasHeaderBoundsThatMisleadAreFoundOut) {
   while (reader.next(chunk, 33)) {
   }
   EXPECT_NE(reader.info().origin, data.points.origin);
-  const Vec3d found = las_origin_for_bounds(reader.info(), reader.integer_bounds());
+  const Vec3d found = origin_for_bounds(reader.info(), reader.coordinate_bounds());
   EXPECT_EQ(found, data.points.origin);
   PointReadOptions again;
   again.origin = found;
@@ -156,10 +161,13 @@ TEST(PointStream, LasHeaderBoundsThatMisleadAreFoundOut) {
 
 TEST(PointStream, XyzLineEndsCommentsAndChunkBoundaries) {
   TempDir dir;
-  // Every line-end style, comments and blank lines in between, a last line without newline.
+  // Every line-end style, comments and blank lines in between, a last line without newline; blanks
+  // or commas between the values (one kind per line, as the text reader requires).
   std::string text = "# header comment\n\n";
   for (int i = 0; i < 500; ++i) {
-    text += std::to_string(i) + " " + std::to_string(i * 0.5) + ",-" + std::to_string(i) + "e-2 0 0 1";
+    const std::string sep = i % 4 == 0 ? "," : " ";
+    text += std::to_string(i) + sep + std::to_string(i * 0.5) + sep + "-" + std::to_string(i) + "e-2" + sep + "0" + sep +
+            "0" + sep + "1";
     text += i % 3 == 0 ? "\r\n" : i % 3 == 1 ? "\r" : "\n";
     if (i % 50 == 0) text += "   // comment\n\t\n";
   }
@@ -171,6 +179,14 @@ TEST(PointStream, XyzLineEndsCommentsAndChunkBoundaries) {
   // Three columns.
   test::write_text(dir.file("three.xyz"), "1 2 3\n4 5 6\n\n7 8 9\n");
   expect_chunks_match(dir.file("three.xyz"));
+  // Georeferenced coordinates, the smallest not first: read_xyz's origin is found after a pass.
+  std::string utm;
+  for (int i = 0; i < 300; ++i)
+    utm += std::to_string(500000.125 + (i * 37 % 101) * 0.5) + " " + std::to_string(4000000.5 - i * 0.25) + " " +
+           std::to_string(i % 7) + "\n";
+  test::write_text(dir.file("utm.xyz"), utm);
+  expect_chunks_match(dir.file("utm.xyz"));
+  EXPECT_NE(read_point_cloud(dir.file("utm.xyz")).origin, (Vec3d{}));
   // No data at all.
   test::write_text(dir.file("empty.xyz"), "# nothing\n\n");
   expect_chunks_match(dir.file("empty.xyz"));
@@ -223,27 +239,43 @@ std::string chunked_error(const std::string& path, std::size_t chunk) {
 TEST(PointStream, BadRecordsFailAsTheWholeFileReadersFail) {
   TempDir dir;
   PointCloud cloud = awkward_cloud(3000, true);
-  // A NaN coordinate at vertex 2345 and a zero normal at vertex 1234, in every PLY encoding.
+  // A NaN coordinate at vertex 2345 and a zero normal at vertex 1234, in every PLY encoding: the
+  // points keep their slots (PointCloud), the zero normal reads as "no normal", chunked as whole.
+  // In ascii, a token that is no number at vertex 2000 is an error, the same one.
   for (PlyFormat format : {PlyFormat::binary_little_endian, PlyFormat::binary_big_endian, PlyFormat::ascii}) {
     const std::string path = dir.file("bad" + std::to_string(static_cast<int>(format)) + ".ply");
     PlyWriteOptions options;
     options.format = format;
-    PointCloud good = cloud;
-    write_ply(path, good, options);
+    PointCloud patched = cloud;
+    patched.normals[1234] = {0, 0, 0};
+    write_ply(path, patched, options);
     // Patch the value after writing (the writer checks its input).
     std::string bytes = test::read_text(path);
     const std::size_t payload = bytes.find("end_header\n") + 11;
+    auto line_start = [&](int line) {
+      std::size_t at = payload;
+      for (int k = 0; k < line; ++k) at = bytes.find('\n', at) + 1;
+      return at;
+    };
     if (format != PlyFormat::ascii) {
       // All ones: a NaN in either byte order. y of vertex 2345 (24-byte records).
       std::memset(bytes.data() + payload + 2345 * 24 + 4, 0xFF, 4);
     } else {
-      std::size_t at = payload;
-      for (int line = 0; line < 2345; ++line) at = bytes.find('\n', at) + 1;
+      const std::size_t at = line_start(2345);
       bytes.replace(at, bytes.find(' ', at) - at, "nan");
     }
     test::write_text(path, bytes);
-    for (std::size_t chunk : {std::size_t{1000}, std::size_t{7}}) EXPECT_EQ(chunked_error(path, chunk), whole_error(path));
-    EXPECT_NE(whole_error(path), "no error");
+    expect_chunks_match(path);
+    const PointCloud whole = read_point_cloud(path);
+    EXPECT_TRUE(std::isnan(whole.positions[2345].x) || std::isnan(whole.positions[2345].y));
+    EXPECT_EQ(whole.normals[1234], (Vec3f{0, 0, 0}));
+    if (format == PlyFormat::ascii) {
+      const std::size_t at = line_start(2000);
+      bytes.replace(at, bytes.find(' ', at) - at, "1.5x");
+      test::write_text(path, bytes);
+      for (std::size_t chunk : {std::size_t{1000}, std::size_t{7}}) EXPECT_EQ(chunked_error(path, chunk), whole_error(path));
+      EXPECT_NE(whole_error(path), "no error");
+    }
   }
   // Truncated binary PLY: the whole-file reader's message.
   write_ply(dir.file("cut.ply"), cloud);

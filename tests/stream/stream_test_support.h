@@ -23,8 +23,10 @@
 
 namespace pointvis::test {
 
-/// Every point of `path` through PointChunkReader, `chunk` at a time.
-inline PointCloud read_in_chunks(const std::string& path, std::size_t chunk, const PointReadOptions& options = {}) {
+/// The file through a PointChunkReader, `chunk` points at a time; `origin` is the reader's.
+/// `origin_guess_held`: whether the coordinate bounds of the pass give that origin.
+inline PointCloud read_in_chunks(const std::string& path, std::size_t chunk, const PointReadOptions& options = {},
+                                 bool* origin_guess_held = nullptr) {
   PointChunkReader reader(path, options);
   PointCloud cloud;
   PointChunk c;
@@ -33,7 +35,42 @@ inline PointCloud read_in_chunks(const std::string& path, std::size_t chunk, con
     cloud.positions.insert(cloud.positions.end(), c.positions.begin(), c.positions.end());
     cloud.normals.insert(cloud.normals.end(), c.normals.begin(), c.normals.end());
   }
+  cloud.origin = reader.info().origin;
+  if (origin_guess_held != nullptr) *origin_guess_held = origin_for_bounds(reader.info(), reader.coordinate_bounds()) == cloud.origin;
   return cloud;
+}
+
+/// `cloud` as a binary PLY of double coordinates (an origin of (1e5, 0, 0): write_ply writes world
+/// coordinates in double) in which vertex `bad`'s x is 1e300: no reader can keep that as a float,
+/// so reading the file fails at that vertex and nowhere before it (a bad record half-way).
+inline void write_ply_with_a_bad_vertex(const std::string& path, PointCloud cloud, std::size_t bad) {
+  cloud.origin = {1e5, 0, 0};
+  write_ply(path, cloud);
+  std::string bytes = read_text(path);
+  const std::size_t payload = bytes.find("end_header\n") + 11;
+  if (bytes.find("property double x\nproperty double y\nproperty double z\n") > payload)
+    throw std::logic_error("write_ply did not write double coordinates");
+  const std::size_t record = 3 * sizeof(double) + (cloud.has_normals() ? 3 * sizeof(float) : 0);
+  const double huge = 1e300;  // little-endian, as write_ply writes by default on this machine
+  std::memcpy(bytes.data() + payload + bad * record, &huge, sizeof huge);
+  write_text(path, bytes);
+}
+
+/// read_in_chunks in the whole file's frame, as a streamed run reads it: a first pass with the
+/// reader's guess of the origin, and, when its coordinate bounds tell another, a second pass with
+/// that one (point_stream.h). `repeated`: whether the second pass was needed.
+inline PointCloud read_in_chunks_in_file_frame(const std::string& path, std::size_t chunk, bool* repeated = nullptr) {
+  bool held = false;
+  PointCloud first = read_in_chunks(path, chunk, {}, &held);
+  if (repeated != nullptr) *repeated = !held;
+  if (held) return first;
+  PointChunkReader probe(path);
+  PointChunk c;
+  while (probe.next(c, chunk)) {
+  }
+  PointReadOptions options;
+  options.origin = origin_for_bounds(probe.info(), probe.coordinate_bounds());
+  return read_in_chunks(path, chunk, options);
 }
 
 /// A LAS file of `format` (0..10) holding these integer coordinates, with scale and offset; the

@@ -373,14 +373,16 @@ TEST(StreamVisibleMaskFiles, WritesBitsAndTextAtomically) {
     EXPECT_EQ(unpacked, ref.masks[k]);
   }
   // A bad record half-way: an error, and neither a mask file nor a temporary left behind.
-  std::string bytes = test::read_text(dir.file("s.ply"));
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  std::memcpy(bytes.data() + bytes.find("end_header\n") + 11 + 2500 * 24, &nan, 4);
   TempDir out;
-  test::write_text(out.file("bad.ply"), bytes);
+  test::write_ply_with_a_bad_vertex(out.file("bad.ply"), cloud, 2500);
   const std::vector<std::string> outputs{out.file("m.bits")};
-  EXPECT_THROW(stream_visible_mask_files(out.file("bad.ply"), std::span(cams).first(1), s, outputs, MaskFileFormat::bits, stream),
-               Error);
+  try {
+    stream_visible_mask_files(out.file("bad.ply"), std::span(cams).first(1), s, outputs, MaskFileFormat::bits, stream);
+    ADD_FAILURE() << "a coordinate beyond the float range was accepted";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
+    EXPECT_NE(std::string(e.what()).find("2500"), std::string::npos) << e.what();
+  }
   std::size_t files = 0;
   for (const auto& entry : std::filesystem::directory_iterator(out.path())) files += entry.path().filename() != "bad.ply";
   EXPECT_EQ(files, 0u);
