@@ -243,6 +243,30 @@ TEST(StreamVisibleMasks, LasWithMisleadingHeaderBoundsRepeatsAPassAndStillAgrees
   }
 }
 
+TEST(StreamVisibleMasks, GeoreferencedPlyAndTextFindTheirOriginAndAgree) {
+  // UTM-like coordinates in double PLY properties and in text: the whole-file readers keep them
+  // relative to an origin from every point; the streamed run finds it after a pass and repeats it.
+  TempDir dir;
+  PointCloud cloud = test::random_sphere({0, 0, 0}, 20.0f, 4000, 5);
+  cloud.origin = {500000.0, 4000000.0, 0.0};
+  write_ply(dir.file("utm.ply"), cloud);
+  write_xyz(dir.file("utm.xyz"), cloud);
+  for (const std::string& path : {dir.file("utm.ply"), dir.file("utm.xyz")}) {
+    SCOPED_TRACE(path);
+    const PointCloud whole = read_point_cloud(path);
+    ASSERT_NE(whole.origin, (Vec3d{0, 0, 0}));
+    const std::vector<Camera> cams = cameras_around(whole, 96);
+    VisibilitySettings s;
+    s.point_spacing = estimate_point_spacing(whole.positions);
+    const Reference ref = in_memory(whole, cams, s);
+    CollectedMasks got;
+    const StreamStats st = stream_visible_masks(path, cams, s, got.sink(cams.size(), whole.size()));
+    EXPECT_TRUE(st.origin_repeated);
+    EXPECT_EQ(st.file.origin, whole.origin);
+    for (std::size_t k = 0; k < cams.size(); ++k) EXPECT_EQ(differences(got.masks[k], ref.masks[k]), 0u) << "view " << k;
+  }
+}
+
 TEST(StreamVisibleMasks, LasOfOnePointKeepsReadLasOrigin) {
   // One point far from the origin: no spacing can be estimated (fewer than 2 points), so the first
   // whole pass that tells the origin is pass 1, not the spacing pass.
