@@ -21,6 +21,10 @@ option(POINTVIS_BUILD_BENCH "Build the Google Benchmark suite" ${PROJECT_IS_TOP_
 option(POINTVIS_BUILD_PYTHON "Build the Python module pointvis (needs pybind11 and a Python with numpy)"
   ${PROJECT_IS_TOP_LEVEL})
 option(POINTVIS_BUILD_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# The MPI driver (src/mpi/, include/pointvis/mpi_stream.h) behind `mpirun ... pointvis visible
+# --stream`: Debian's OpenMPI (libopenmpi-dev). Off by default; scripts/test.sh turns it on for its
+# Release build.
+option(POINTVIS_MPI "Build the MPI driver for distributed streamed visibility (needs MPI)" OFF)
 option(POINTVIS_INSTALL "Generate the install rules, the package config and the CPack setup"
   ${PROJECT_IS_TOP_LEVEL})
 option(POINTVIS_SANITIZE "Build pointvis's own targets with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
@@ -37,6 +41,9 @@ include(cmake/pointvisDependencies.cmake)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(nanoflann REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+if(POINTVIS_MPI)
+  find_package(MPI REQUIRED COMPONENTS CXX)
+endif()
 
 add_subdirectory(src)
 if(POINTVIS_BUILD_CLI)

@@ -4,6 +4,7 @@ set(sources
   main.cpp common.cpp progress.cpp
   bench_command.cpp colorize_command.cpp eval_command.cpp figures_command.cpp normals_command.cpp
   render_command.cpp sample_command.cpp view_command.cpp visible_command.cpp
+  visible_stream_command.cpp
 )
 add_executable(pointvis_cli ${sources})
 # $<1:...> keeps multi-config generators from adding a per-configuration folder: the binary is
@@ -14,6 +15,11 @@ target_link_libraries(pointvis_cli PRIVATE pointvis::pointvis pointvis::viewer C
   nlohmann_json::nlohmann_json)
 pointvis_use_build_flags(pointvis_cli)
 target_compile_definitions(pointvis_cli PRIVATE POINTVIS_VERSION="${PROJECT_VERSION}")
+if(POINTVIS_MPI)
+  # `mpirun -n R pointvis visible ... --stream` (cli/visible_stream_command.cpp).
+  target_link_libraries(pointvis_cli PRIVATE pointvis::mpi)
+  target_compile_definitions(pointvis_cli PRIVATE POINTVIS_HAVE_MPI=1)
+endif()
 
 # The data the CLI reads by default (the bundled models of `figures` and `bench`) with their
 # credits. The CLI looks for them beside its binary, in ../share/pointvis/data: the build tree gets

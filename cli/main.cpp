@@ -70,14 +70,11 @@ void add_threads(CLI::App* app, int* threads) {
   app->add_option("--threads", *threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
 }
 
-void add_memory_budget(CLI::App* app, int* mib) {
-  app->add_option("--memory-budget", *mib,
-                  "Many views: MiB the views running at once may use together; fewer run at once when they would "
-                  "not fit (0 = half the physical memory)")
-      ->check(CLI::Range(0, 1 << 30))
-      ->capture_default_str();
+void add_memory_budget(CLI::App* app, std::string* size) {
+  app->add_option("--memory-budget", *size,
+                  "Memory to stay within, e.g. 4G, 512M or a byte count (default: half the RAM): fewer views run at "
+                  "once when they would not fit, and `visible` streams a cloud whose in-memory run would need more");
 }
-
 /// The name of `names` closest to `typed` (edit distance, at most 2 edits or a third of its length),
 /// or empty when none is that close.
 std::string nearest_name(const std::string& typed, const std::vector<std::string>& names) {
@@ -167,7 +164,7 @@ int run(int argc, char** argv) {
   render_cmd->add_flag("--no-estimate-normals", render.no_estimate_normals,
                        "For a cloud without normals, skip back-point removal instead of estimating normals");
   add_threads(render_cmd, &render.threads);
-  add_memory_budget(render_cmd, &render.memory_budget_mib);
+  add_memory_budget(render_cmd, &render.memory_budget);
   render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line and no warnings");
 
   VisibleOptions visible;
@@ -204,13 +201,35 @@ int run(int argc, char** argv) {
       ->check(CLI::IsMember({"bits", "text"}))
       ->capture_default_str();
   add_threads(visible_cmd, &visible.threads);
-  add_memory_budget(visible_cmd, &visible.memory_budget_mib);
+  add_memory_budget(visible_cmd, &visible.memory_budget);
   visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress line");
+  visible_cmd->add_option("--point-spacing", visible.point_spacing,
+                          "Surface mode: the cloud's point spacing in world units (0 = estimated; views.json records it)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+  const char* scale = "Large clouds";
+  visible_cmd->add_flag("--stream", visible.stream,
+                        "Read the cloud in chunks, never whole: two passes over the file per batch of views "
+                        "(.ply, .las, .xyz; normals are not estimated)")
+      ->group(scale);
+  visible_cmd->add_option("--chunk-points", visible.chunk_points, "Points read and projected at a time when streaming")
+      ->check(CLI::Range(std::size_t{8}, std::size_t{1} << 28))
+      ->capture_default_str()
+      ->group(scale);
+  visible_cmd->add_option("--distribute", visible.distribute,
+                          "Under mpirun: split the points or the views between processes (auto: by the rule of "
+                          "docs/performance.md)")
+      ->check(CLI::IsMember({"auto", "points", "views"}))
+      ->capture_default_str()
+      ->group(scale);
 
   SampleOptions sample;
   CLI::App* sample_cmd = add_subcommand(app, "sample", "Turn a mesh into a point cloud");
   sample_cmd->add_option("MESH", sample.mesh, "Triangle mesh (.ply, .obj)")->required();
-  sample_cmd->add_option("-o,--output", sample.output, "Output point cloud (.ply, .xyz, .txt, .pcd, .las)")->required();
+  sample_cmd->add_option("-o,--output", sample.output,
+                         "Output point cloud (.ply, .xyz, .txt, .pcd, .las); a .ply with -n is written as the points are "
+                         "made, so any N fits")
+      ->required();
   CLI::Option* vertices = sample_cmd->add_flag("--vertices", sample.vertices, "Take the mesh's vertices (as the paper did)");
   CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area")
                            ->check(CLI::Range(std::size_t{1}, kMaxSampleCount));
@@ -219,6 +238,7 @@ int run(int argc, char** argv) {
   vertices->excludes(count);
   seed->needs(count);
   normals->needs(count);
+  sample_cmd->add_flag("--no-normals", sample.no_normals, "Write positions only (with -n)");
   sample_cmd->add_flag("-q,--quiet", sample.quiet, "No summary line");
 
   FiguresOptions figures;

@@ -102,7 +102,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.visibility.gaps = o.gaps;
   settings.visibility.threads = o.threads;
   settings.estimate_missing_normals = !o.no_estimate_normals;
-  settings.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
+  settings.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
   // Estimating normals is the longest step on a large scan (about a minute for 5M points) and
   // reports no progress of its own: say what is happening, on a terminal, so it is no silent hang.
   if (!o.quiet && !cloud.has_normals() && !o.no_estimate_normals && cloud.size() >= kNormalsNoteSize &&

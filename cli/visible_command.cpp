@@ -21,9 +21,10 @@ VisibleMasksSettings settings_from(const VisibleOptions& o, const Stages& stages
   s.visibility.stages = stages;
   s.visibility.window.k = o.k;
   s.visibility.surface_tolerance = o.tolerance;
+  s.visibility.point_spacing = o.point_spacing;
   s.visibility.threads = o.threads;
   s.estimate_missing_normals = !o.no_estimate_normals;
-  s.memory_budget = static_cast<std::uint64_t>(o.memory_budget_mib) << 20;
+  s.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
   return s;
 }
 
@@ -236,6 +237,7 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
     throw UsageError("--preview draws one view: give --camera or --eye (for many views, `pointvis render --cameras`)");
   if (!many && (!o.out_dir.empty() || !o.view_count_path.empty()))
     throw UsageError("--out-dir and --view-count go with a camera list: give --cameras CAMS.json or --colmap DIR");
+  if (should_stream(o, err)) return run_visible_streamed(o, stages, out, err);  // visible_stream_command.cpp
   return many ? run_many_views(o, stages, out, err) : run_one_view(o, stages, out, err);
 }
 

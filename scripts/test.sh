@@ -32,8 +32,11 @@ step() {
 
 step "Release build, warnings as errors"
 # Debian's python3 is the interpreter install-deps.sh gave numpy and pytest to.
+# It also builds and tests the MPI driver (POINTVIS_MPI, off by default), whose tests run `mpirun`
+# on a few small clouds; the sanitizer build leaves it out (OpenMPI's own allocations would read as
+# leaks).
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release -DPOINTVIS_WARNINGS_AS_ERRORS=ON \
-  -DPython3_EXECUTABLE=/usr/bin/python3 "${launcher[@]}"
+  -DPOINTVIS_MPI=ON -DPython3_EXECUTABLE=/usr/bin/python3 "${launcher[@]}"
 cmake --build build
 ctest --test-dir build --output-on-failure
 
