@@ -23,7 +23,7 @@ HalfMasked half_masked_plane() {
   HalfMasked h;
   for (int j = 0; j <= 200; ++j)
     for (int i = 0; i <= 200; ++i) {
-      const float x = -1 + 0.01f * i, y = -1 + 0.01f * j;
+      const float x = -1 + 0.01f * static_cast<float>(i), y = -1 + 0.01f * static_cast<float>(j);
       h.cloud.positions.push_back({x, y, 4});
       h.mask.push_back(x < -0.005f ? 1 : 0);
     }

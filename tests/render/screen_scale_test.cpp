@@ -44,7 +44,7 @@ TEST(ScreenScale, PlaneFacingTheCameraGetsSpacingTimesFocalOverDepth) {
   // A regular grid of spacing 0.06 at depth 4: 0.06 * 200 / 4 = 3 pixels.
   PointCloud cloud;
   for (int j = 0; j < 34; ++j)
-    for (int i = 0; i < 34; ++i) cloud.positions.push_back(Vec3f{-1 + 0.06f * i, -1 + 0.06f * j, 4});
+    for (int i = 0; i < 34; ++i) cloud.positions.push_back(Vec3f{-1 + 0.06f * static_cast<float>(i), -1 + 0.06f * static_cast<float>(j), 4});
   const ScreenScale s = screen_scale_for(camera_200(), cloud.positions);
   EXPECT_NEAR(s.spacing_px, 3, 1e-3);
   EXPECT_EQ(s.pixel_scale, 3);

@@ -85,7 +85,7 @@ TEST(PointSpacing, RecoversTheStepOfRegularGrids) {
   for (int z = 0; z < 30; ++z)
     for (int y = 0; y < 30; ++y)
       for (int x = 0; x < 30; ++x) {
-        const Vec3f p{x * step, y * step, z * step};
+        const Vec3f p{static_cast<float>(x) * step, static_cast<float>(y) * step, static_cast<float>(z) * step};
         volume.push_back(p);
         tilted.push_back({c * p.x - s * p.y + 7, s * p.x + c * p.y - 3, p.z});
       }
@@ -100,7 +100,7 @@ TEST(PointSpacing, SampleOfAJitteredGridIsWithinThreePercentOfTheWholeCloud) {
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> jitter(-0.1f, 0.1f);
   for (int y = 0; y < 50; ++y)
-    for (int x = 0; x < 50; ++x) p.push_back({x + jitter(rng), y + jitter(rng), 0.5f * jitter(rng)});
+    for (int x = 0; x < 50; ++x) p.push_back({static_cast<float>(x) + jitter(rng), static_cast<float>(y) + jitter(rng), 0.5f * jitter(rng)});
   const double whole = brute_force_spacing(p);
   EXPECT_GT(whole, 0.75);
   EXPECT_LT(whole, 1.0);
