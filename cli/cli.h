@@ -162,13 +162,14 @@ std::string visibility_mode_name(VisibilityMode mode);
 void write_json_file(const std::string& path, const nlohmann::json& value);
 /// Milliseconds with two decimals, for summary lines and pages.
 std::string format_ms(double ms);
-/// Normals for the visibility stages: the cloud's own, or (unless `estimate` is false) estimated
-/// from its 16 nearest neighbours, oriented consistently outward (normals.h), with a note on `err`
-/// unless `quiet`, then turned piece by piece to face the `cameras` where they face away from
-/// what those cameras see (orient_pieces_toward_views: an open scan's orientation is otherwise a
-/// guess). Empty when the cloud has none and estimation is off.
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
-                                          std::span<const Camera> cameras);
+/// Normals for the visibility stages: the cloud's own, or (unless `estimate` is false) the
+/// library's normals_for_visibility for these cameras (normals.h: estimated, turned patch by patch
+/// to face what the cameras see; with the cloud's thickness for the tolerance), with a note on
+/// `err` unless `quiet`. Empty when the cloud has none and estimation is off.
+VisibilityNormals normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
+                                         std::span<const Camera> cameras);
+/// The note normals_for_visibility prints.
+void print_normals_note(std::size_t degenerate, std::size_t flipped, std::ostream& err);
 
 /// Positions and normals (may be empty) in spatial_order, with the order: sorted[j] = input[order[j]].
 /// What every multi-view run reorders once.

@@ -70,7 +70,7 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
   // near side. They are used here only; the output keeps the input's.
   std::vector<Camera> photo_cameras;
   for (const ColmapImage& image : model.images) photo_cameras.push_back(image.camera);
-  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, photo_cameras);
+  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, photo_cameras).normals;
   PointsView points = view(cloud);
   points.normals = normals;
   ColorAccumulator acc = make_color_accumulator(cloud.size());

@@ -214,20 +214,20 @@ std::string format_ms(double ms) {
   return buf;
 }
 
-std::vector<Vec3f> normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
-                                          std::span<const Camera> cameras) {
-  if (cloud.has_normals()) return cloud.normals;
+VisibilityNormals normals_for_visibility(const PointCloud& cloud, bool estimate, bool quiet, std::ostream& err,
+                                         std::span<const Camera> cameras) {
+  if (cloud.has_normals()) return {cloud.normals, {}, {}, 0, 0};
   if (!estimate || cloud.empty()) return {};
-  NormalEstimate e = estimate_normals(cloud.positions);
-  // Consistent and outward is right for objects; an open scan (a wall, a room) may come out facing
-  // away from the cameras that look at it, and back-point removal would then hide all of it.
-  const std::size_t flipped = orient_pieces_toward_views(cloud.positions, e.normals, e.piece, cameras);
-  if (!quiet)
-    err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
-        << (e.degenerate ? " (" + std::to_string(e.degenerate) + " points without a plane around them)" : "")
-        << (flipped ? ", " + std::to_string(flipped) + " turned to face the camera" : "")
-        << " (--no-estimate-normals to skip back-point removal instead)\n";
-  return std::move(e.normals);
+  VisibilityNormals n = pointvis::normals_for_visibility(cloud.positions, cameras);
+  if (!quiet) print_normals_note(n.degenerate, n.flipped, err);
+  return n;
+}
+
+void print_normals_note(std::size_t degenerate, std::size_t flipped, std::ostream& err) {
+  err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
+      << (degenerate ? " (" + std::to_string(degenerate) + " points without a plane around them)" : "")
+      << (flipped ? ", " + std::to_string(flipped) + " turned to face the camera" : "")
+      << " (--no-estimate-normals to skip back-point removal instead)\n";
 }
 
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {

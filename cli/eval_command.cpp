@@ -25,6 +25,7 @@
 #include "cli.h"
 #include "pointvis/eval.h"
 #include "pointvis/normals.h"
+#include "pointvis/scan_simulation.h"
 
 namespace pointvis::cli {
 
@@ -40,7 +41,7 @@ constexpr int kDefaultCloseUps = 2;
 constexpr std::size_t kDefaultSampleCount = 100000;
 
 struct EvalOptions {
-  std::string mesh, labels, output_dir, size;
+  std::string mesh, labels, scan, output_dir, size;
   std::size_t points = kDefaultSampleCount;
   bool vertices = false;
   std::uint64_t seed = 1;
@@ -51,11 +52,13 @@ struct EvalOptions {
   double k = WindowFilterSettings{}.k;
   std::vector<std::string> operator_masks;
   double noise = 0;
+  double outliers = 0;
   bool nonuniform = false;
   bool no_normals = false;
   double tolerance = GroundTruthSettings{}.relative_tolerance;
   unsigned threads = 0;
   bool no_images = false;
+  bool alternatives = false;
   bool write_labels = false;
   int image_splat = 0;  ///< 0: from the point spacing on screen, per view
   bool quiet = false;
@@ -473,9 +476,19 @@ json report_json(const Report& r, const json& input) {
 
 int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out, std::ostream& err) {
   const bool labels_mode = !o.labels.empty();
+  const bool scan_mode = !o.scan.empty();
+  if (scan_mode && (labels_mode || !o.mesh.empty() || !o.cameras.empty()))
+    throw UsageError("--scan SPEC.json holds the scan, its views and their truth; give it without MESH, --labels or --camera");
+  if (scan_mode)
+    for (const auto& [name, option] :
+         {std::pair{"--points", given.points}, {"--vertices", given.vertices}, {"--seed", given.seed},
+          {"--views", given.views}, {"--close-ups", given.close_ups}, {"--noise", given.noise},
+          {"--nonuniform", given.nonuniform}, {"--size", given.size}, {"--fov", given.fov}})
+      if (given.given(option)) throw UsageError(std::string(name) + " applies to a sampled mesh; --scan SPEC.json fixes the points and views");
+  if (!(std::isfinite(o.outliers) && o.outliers >= 0 && o.outliers <= 1)) throw UsageError("--outliers expects a fraction in [0, 1]");
   if (labels_mode && !o.mesh.empty())
     throw UsageError("give MESH (ground truth by ray casting) or --labels GT.ply (ground truth read), not both");
-  if (!labels_mode && o.mesh.empty())
+  if (!labels_mode && !scan_mode && o.mesh.empty())
     throw UsageError("nothing to evaluate: give MESH, or --labels GT.ply --camera CAM.json");
   if (labels_mode) {
     for (const auto& [name, option] :
@@ -504,7 +517,23 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   std::vector<std::uint8_t> read_truth;
   json input;
   std::ostringstream description;
-  if (labels_mode) {
+  // --scan: the scan simulations and real frames of scan_simulation.h. The operators see the
+  // measured positions; the truth is cast at each point's true hit, or read from each view's
+  // measured depth (then some points are not scored: scan_labels).
+  std::optional<ScanCase> scan;
+  PointCloud scan_cloud;
+  if (scan_mode) {
+    scan = load_scan_case(o.scan);
+    scan_cloud = std::move(scan->points.cloud);
+    surface.positions = scan->points.surface.empty() ? scan_cloud.positions : std::move(scan->points.surface);
+    if (scan->scene) caster.emplace(std::move(*scan->scene));
+    input = {{"scan", o.scan},
+             {"points", surface.size()},
+             {"ground_truth", scan->labels.empty() ? "ray_cast" : "depth_images"},
+             {"relative_tolerance", o.tolerance}};
+    if (caster) input["diagonal"] = caster->diagonal();
+    description << scan->description;
+  } else if (labels_mode) {
     if (lower_extension(o.labels) != ".ply")
       throw UsageError("--labels must name a .ply file with a 'uchar visible' vertex property; got '" + o.labels + "'");
     surface = read_point_cloud(o.labels);
@@ -543,8 +572,17 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
                 << o.tolerance << " of the diagonal).";
   }
   if (surface.empty()) throw_bad_input(in_file(labels_mode ? o.labels : o.mesh), "no points to evaluate");
+  if (o.outliers > 0) {
+    if (!caster) throw UsageError("--outliers needs a mesh to cast the outliers' truth against");
+    const std::size_t added = add_outliers(surface, o.outliers, o.seed);
+    if (scan_mode)  // the same outliers for the operators
+      scan_cloud.positions.insert(scan_cloud.positions.end(), surface.positions.end() - static_cast<std::ptrdiff_t>(added),
+                                  surface.positions.end());
+    input["outliers"] = added;
+    description << " " << added << " outliers added uniformly in the bounding box (their truth cast at their own position).";
+  }
 
-  PointCloud cloud = surface;  // what the operators see
+  PointCloud cloud = scan_mode ? std::move(scan_cloud) : surface;  // what the operators see
   if (o.noise > 0) add_position_noise(cloud.positions, o.noise * caster->diagonal(), o.seed);
   if (o.no_normals) cloud.normals.clear();
 
@@ -555,7 +593,9 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   if (labels_mode && views.size() != 1)
     throw UsageError("--labels holds the truth of one view; the --camera files hold " + std::to_string(views.size()) +
                      " cameras");
-  if (!labels_mode) {
+  if (scan_mode)
+    for (const Camera& c : scan->views) views.push_back({c, "held-out", o.scan});
+  if (!labels_mode && !scan_mode) {
     const bool explicit_cameras = !o.cameras.empty();
     const int sphere = given.given(given.views) || !explicit_cameras ? o.views : 0;
     const int close = given.given(given.close_ups) || !explicit_cameras ? o.close_ups : 0;
@@ -565,17 +605,19 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     for (const Camera& c : close_up_views(box, close, size.width, size.height, o.fov)) views.push_back({c, "close-up", ""});
   }
   if (views.empty()) throw UsageError("no views: give --views V, --close-ups C or --camera CAM.json");
-  if (!labels_mode) {
+  if (!labels_mode && !scan_mode) {
     description << " " << views.size() << " views";
     if (!o.cameras.empty()) description << " (cameras from files first)";
     description << " at " << size.width << "x" << size.height << " where generated, fov " << o.fov << " degrees.";
   }
 
   // ---- operators --------------------------------------------------------------------------
-  const std::vector<NamedOperator> builtin = standard_operators(o.k);
+  std::vector<NamedOperator> builtin = standard_operators(o.k);
+  if (o.alternatives)
+    for (NamedOperator& op : alternative_operators(scan_mode && !scan->points.sensor.empty())) builtin.push_back(std::move(op));
   const std::vector<ExternalOperator> external = parse_operator_masks(o.operator_masks, builtin, views.size());
   Report report;
-  report.title = labels_mode ? o.labels : o.mesh;
+  report.title = scan_mode ? o.scan : labels_mode ? o.labels : o.mesh;
   report.description = description.str();
   for (const auto& op : builtin) {
     json settings = visibility_settings_to_json(op.settings);
@@ -591,22 +633,34 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     write_json_file((*dir / "cameras.json").string(), cams);
   }
 
-  // As `pointvis visible` does for a cloud without normals; once per cloud, timed apart from the
-  // per-view operator times.
-  std::vector<Vec3f> estimated_normals;
+  // As `pointvis visible` does for a cloud without normals: estimated once per cloud (per
+  // orientation rule the operators use), timed apart; turned for each view in the operator's time.
+  std::map<ViewOrientation, CloudNormals> estimated;
+  std::map<ViewOrientation, std::vector<Vec3f>> batch_normals;  // batch_votes: one answer for all views
   double ms_normal_estimate = 0;
-  if (!cloud.has_normals() &&
-      std::any_of(builtin.begin(), builtin.end(), [](const NamedOperator& op) { return op.estimates_missing_normals; })) {
-    auto t = std::chrono::steady_clock::now();
-    NormalEstimate estimate = estimate_normals(cloud.positions);
-    // Turned toward what the views see, as `visible --cameras` turns them.
-    std::vector<Camera> view_cameras;
-    for (const auto& v : views) view_cameras.push_back(v.camera);
-    orient_pieces_toward_views(cloud.positions, estimate.normals, estimate.piece, view_cameras);
-    estimated_normals = std::move(estimate.normals);
-    ms_normal_estimate = ms_since(t);
-    report.description += " Normals estimated for the operators that estimate missing ones (" +
-                          fixed(ms_normal_estimate, 0) + " ms, once).";
+  const double cloud_spacing = estimate_point_spacing(cloud.positions);
+  if (!cloud.has_normals()) {
+    for (const NamedOperator& op : builtin) {
+      if (!op.estimates_missing_normals || estimated.count(op.orientation)) continue;
+      auto t = std::chrono::steady_clock::now();
+      VisibilityNormalsSettings ns;
+      ns.orientation = op.orientation;
+      if (scan_mode) {
+        ns.sensor_positions = scan->points.sensor_positions;
+        ns.sensor_of_point = scan->points.sensor;
+      }
+      estimated[op.orientation] = estimate_cloud_normals(cloud.positions, ns);
+      const double ms = ms_since(t);
+      if (op.orientation == ViewOrientation::patch_votes) ms_normal_estimate = ms;
+      if (op.orientation == ViewOrientation::batch_votes) {
+        std::vector<Camera> view_cameras;
+        for (const auto& v : views) view_cameras.push_back(v.camera);
+        batch_normals[op.orientation] = orient_for_cameras(estimated[op.orientation], cloud.positions, view_cameras);
+      }
+    }
+    if (!estimated.empty())
+      report.description += " Normals estimated for the operators that estimate missing ones (" +
+                            fixed(ms_normal_estimate, 0) + " ms, once per cloud; turned per view).";
   }
 
   GroundTruthSettings truth_settings;
@@ -633,8 +687,25 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     result.spec = views[v];
     const Camera& camera = views[v].camera;
     auto t = std::chrono::steady_clock::now();
-    std::vector<std::uint8_t> truth = labels_mode ? read_truth : caster->visible(camera, surface.positions, truth_settings);
-    result.ms_ground_truth = labels_mode ? 0 : ms_since(t);
+    const bool depth_truth = scan_mode && !scan->labels.empty();
+    std::vector<std::uint8_t> truth = labels_mode ? read_truth
+                                      : depth_truth ? scan->labels[v]
+                                                    : caster->visible(camera, surface.positions, truth_settings);
+    result.ms_ground_truth = labels_mode || depth_truth ? 0 : ms_since(t);
+    // Depth-image truth leaves some points unscored: the scores count only the others.
+    std::vector<std::uint32_t> scored;
+    if (depth_truth) {
+      for (std::uint32_t i = 0; i < truth.size(); ++i)
+        if (truth[i] != kLabelUnscored) scored.push_back(i);
+    }
+    auto only_scored = [&](const auto& values) {
+      std::remove_cvref_t<decltype(values)> kept;
+      kept.reserve(scored.size());
+      for (std::uint32_t i : scored) kept.push_back(values[i]);
+      return kept;
+    };
+    const std::vector<Vec3f> scored_positions = depth_truth ? only_scored(cloud.positions) : std::vector<Vec3f>{};
+    if (depth_truth) truth = only_scored(truth);
     {
       const ProjectionMatrix projection = projection_matrix(camera);
       for (const Vec3f& p : cloud.positions) {
@@ -648,25 +719,46 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
     auto score = [&](const std::string& name, const std::vector<std::uint8_t>& predicted, double ms,
                      const PointsView& points) {
       OperatorResult r;
-      r.scores = score_visibility(predicted, truth);
-      r.pixels = score_pixels(camera, cloud.positions, predicted, truth);
+      const std::vector<std::uint8_t> subset = depth_truth ? only_scored(predicted) : std::vector<std::uint8_t>{};
+      const std::vector<std::uint8_t>& scored_predicted = depth_truth ? subset : predicted;
+      r.scores = score_visibility(scored_predicted, truth);
+      r.pixels = score_pixels(camera, depth_truth ? scored_positions : cloud.positions, scored_predicted, truth);
       r.ms = ms;
       if (dir && !o.no_images) {
         r.image = "view" + two_digits(v) + "_" + name + ".png";
         ErrorImageSettings settings = image_settings;
         settings.splat_size = result.image_splat;
         settings.error_splat_size = result.image_splat;
-        write_png((*dir / r.image).string(), error_image(camera, points, predicted, truth, settings));
+        const PointsView shown = depth_truth ? PointsView{scored_positions, {}, {}} : points;
+        write_png((*dir / r.image).string(), error_image(camera, shown, scored_predicted, truth, settings));
       }
       result.operators.push_back(r);
     };
     for (const auto& op : builtin) {
       PointsView points = view(cloud);
-      if (op.estimates_missing_normals && !cloud.has_normals()) points.normals = estimated_normals;
-      VisibilityResult vis = compute_visibility(camera, points, op.settings);
+      VisibilitySettings settings = op.settings;
+      std::vector<Vec3f> turned;
+      double ms_turn = 0;
+      if (op.estimates_missing_normals && !cloud.has_normals()) {
+        const CloudNormals& cn = estimated.at(op.orientation);
+        if (op.follows_cloud) {
+          settings.point_thickness = cn.thickness;
+          settings.point_spacings = cn.spacing;
+        }
+        settings.point_spacing = cloud_spacing;
+        const auto t_turn = std::chrono::steady_clock::now();
+        if (op.orientation == ViewOrientation::batch_votes) {
+          points.normals = batch_normals.at(op.orientation);
+        } else {
+          turned = orient_for_cameras(cn, cloud.positions, {&camera, 1}, settings);
+          points.normals = turned;
+        }
+        ms_turn = ms_since(t_turn);
+      }
+      VisibilityResult vis = compute_visibility(camera, points, settings);
       for (const auto& w : vis.warnings)
         if (std::find(warnings.begin(), warnings.end(), w) == warnings.end()) warnings.push_back(w);
-      score(op.name, vis.visible, vis.stats.ms_total, points);
+      score(op.name, vis.visible, vis.stats.ms_total + ms_turn, points);
     }
     for (const auto& op : external) {
       const std::string path = mask_path_for(op.pattern, v);
@@ -702,7 +794,7 @@ int run_eval(const EvalOptions& o, const GivenOptions& given, std::ostream& out,
   if (dir) {
     json j = report_json(report, input);
     j["warnings"] = warnings;
-    j["ms_normal_estimate"] = estimated_normals.empty() ? json(nullptr) : json(ms_normal_estimate);
+    j["ms_normal_estimate"] = estimated.empty() ? json(nullptr) : json(ms_normal_estimate);
     write_json_file((*dir / "eval.json").string(), j);
     write_file_atomic((*dir / "eval.md").string(), md);
     // Last, so a page that exists refers to images that exist.
@@ -741,6 +833,13 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
                                     "Keep every point with x below the centre and 1 in 10 of the others")
                           ->group(points_group);
   cmd->add_flag("--no-normals", o->no_normals, "Remove the normals before running the operators")->group(points_group);
+  cmd->add_option("--outliers", o->outliers, "Add this fraction of outliers, uniform in the bounding box")
+      ->capture_default_str()
+      ->group(points_group);
+  cmd->add_option("--scan", o->scan,
+                  "SPEC.json: a simulated LiDAR or fused RGB-D scan, or real RGB-D frames, with its views and truth "
+                  "(include/pointvis/scan_simulation.h); instead of MESH")
+      ->group(points_group);
 
   const char* views_group = "Views";
   given->views = cmd->add_option("--views", o->views, "Cameras on a Fibonacci sphere, framing the model (0 with --camera)")
@@ -782,6 +881,9 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
   cmd->add_option("-o,--output", o->output_dir, "Output folder (created if its parent exists); without it only the table is printed")
       ->group(output_group);
   cmd->add_flag("--no-images", o->no_images, "Skip the per-view error images")->group(output_group);
+  cmd->add_flag("--alternatives", o->alternatives,
+                "Also score the alternatives to ours that docs/accuracy.md measures (alternative_operators in eval.h)")
+      ->group(ops_group);
   cmd->add_option("--image-splat", o->image_splat,
                   "Error-image point size in pixels (0: the point spacing seen from the camera, per view)")
       ->check(CLI::Range(0, 64))

@@ -27,7 +27,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.window.k = o.k;
   settings.gaps = o.gaps;
   // Estimated normals also shade the picture; nothing of the cloud is written back.
-  cloud.normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
+  cloud.normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1}).normals;
   VisibilityResult result = compute_visibility(camera, view(cloud), settings);
   if (!o.quiet) print_warnings(result.warnings, err);
 

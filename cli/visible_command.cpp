@@ -41,10 +41,12 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
-  const VisibilitySettings settings = settings_from(o, stages);
-  const std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
+  VisibilitySettings settings = settings_from(o, stages);
+  const VisibilityNormals normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, {&camera, 1});
+  settings.point_thickness = normals.thickness;
+  settings.point_spacings = normals.spacing;
   PointsView points = view(cloud);
-  points.normals = normals;
+  points.normals = normals.normals;
   std::vector<std::uint8_t> visible(cloud.size());
   VisibilityScratch scratch;
   const VisibilityStats stats = compute_visible_mask(camera, points, settings, visible, scratch);
@@ -134,14 +136,23 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   std::vector<Camera> all_cameras;
   for (const NamedCamera& c : cameras) all_cameras.push_back(c.camera);
-  std::vector<Vec3f> normals = normals_for_visibility(cloud, !o.no_estimate_normals, o.quiet, err, all_cameras);
+  // Estimated normals: once for the cloud, in file order (as a single-view run estimates them),
+  // then turned for each view alone, so a view's mask does not depend on the others.
+  const bool estimate = !cloud.has_normals() && !o.no_estimate_normals && !cloud.empty();
+  const CloudNormals estimated = estimate ? estimate_cloud_normals(cloud.positions) : CloudNormals{};
+  if (estimate && !o.quiet) print_normals_note(estimated.degenerate, 0, err);
   VisibilitySettings settings = settings_from(o, stages);
   // The spacing is the cloud's, so it is estimated once, in file order (what a single-view run
   // estimates too, so both give the same masks).
   if (settings.mode == VisibilityMode::surface) settings.point_spacing = estimate_point_spacing(cloud.positions);
 
   // Loaded and reordered once for all views: neighbours in space become neighbours in memory.
-  const SortedPoints sorted = sort_spatially(cloud.positions, normals);
+  const SortedPoints sorted = sort_spatially(cloud.positions, estimate ? estimated.normals : cloud.normals);
+  const CloudNormals sorted_estimate = estimate ? reorder_cloud_normals(estimated, sorted.order) : CloudNormals{};
+  if (estimate) {
+    settings.point_thickness = sorted_estimate.thickness;
+    settings.point_spacings = sorted_estimate.spacing;
+  }
   std::vector<std::uint32_t> inverse(sorted.order.size());
   for (std::size_t j = 0; j < sorted.order.size(); ++j) inverse[sorted.order[j]] = static_cast<std::uint32_t>(j);
   const PointsView points = sorted.view();
@@ -167,7 +178,13 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
     if (count) count->assign(points.size(), 0);
     try {
       for (std::size_t k = next++; k < cameras.size() && !failed; k = next++) {
-        stats[k] = compute_visible_mask(cameras[k].camera, points, settings, mask, scratch);
+        if (estimate) {
+          const std::vector<Vec3f> turned =
+              orient_for_cameras(sorted_estimate, sorted.positions, {&cameras[k].camera, 1}, settings, nullptr, &scratch);
+          stats[k] = compute_visible_mask(cameras[k].camera, {points.positions, turned, {}}, settings, mask, scratch);
+        } else {
+          stats[k] = compute_visible_mask(cameras[k].camera, points, settings, mask, scratch);
+        }
         const std::string path = (fs::path(o.out_dir) / view_file_name(k, o.mask_format)).string();
         if (o.mask_format == "bits") {
           write_file_atomic(path, packed_bits(mask, inverse));

@@ -137,19 +137,19 @@ pointvis::GapMode gaps_from_name(const std::string& gaps) {
 }
 
 // The normals the visibility call gets, as the CLI's normals_for_visibility (cli/common.cpp)
-// chooses them: the caller's when given; else, with `estimate`, estimate_normals with its defaults
-// (16 nearest neighbours, consistently outward), each piece then turned to face `camera` where it
-// faces away from what the camera sees (orient_pieces_toward_views: an open scan's side is
-// otherwise a guess), so that back-point removal (paper 2.4) runs; else none, and that stage is
-// skipped. Called without the GIL; `storage` owns estimated normals.
+// chooses them: the caller's when given; else, with `estimate`, the library's
+// normals_for_visibility for `camera` (normals.h: estimated, turned patch by patch to face what
+// the camera sees, so that back-point removal, paper 2.4, runs), whose thickness `settings`'
+// tolerance then follows; else none, and that stage is skipped. Called without the GIL; `storage`
+// owns estimated normals and thickness.
 std::span<const Vec3f> normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
-                                              bool given_none, bool estimate, std::vector<Vec3f>& storage,
-                                              const pointvis::Camera& camera) {
+                                              bool given_none, bool estimate, pointvis::VisibilityNormals& storage,
+                                              const pointvis::Camera& camera, pointvis::VisibilitySettings& settings) {
   if (!given_none || !estimate || positions.empty()) return given;
-  pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
-  pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, {&camera, 1});
-  storage = std::move(e.normals);
-  return storage;
+  storage = pointvis::normals_for_visibility(positions, {&camera, 1});
+  settings.point_thickness = storage.thickness;
+  settings.point_spacings = storage.spacing;
+  return storage.normals;
 }
 
 pointvis::VisibilitySettings visible_settings(const std::string& mode, double k, int threads, double point_spacing) {
@@ -180,17 +180,16 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const pointvis::VisibilitySettings settings = visible_settings(mode, k, threads, point_spacing);
+  pointvis::VisibilitySettings settings = visible_settings(mode, k, threads, point_spacing);
   const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
   const bool given_none = normals.is_none();
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
   const std::span<std::uint8_t> mask(reinterpret_cast<std::uint8_t*>(out.mutable_data()), p.rows);
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    {}};
+    pointvis::VisibilityNormals estimated;
+    const pointvis::PointsView view{
+        positions, normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera, settings), {}};
     pointvis::compute_visible_mask(camera, view, settings, mask, thread_scratch());
   }
   return out;
@@ -202,16 +201,15 @@ py::array_t<bool> visible_reference(const py::object& points, const pointvis::Ca
                                     const std::string& mode, double k, bool estimate_normals, double point_spacing) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const pointvis::VisibilitySettings settings = visible_settings(mode, k, 1, point_spacing);
+  pointvis::VisibilitySettings settings = visible_settings(mode, k, 1, point_spacing);
   const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
   const bool given_none = normals.is_none();
   pointvis::VisibilityResult result;
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    {}};
+    pointvis::VisibilityNormals estimated;
+    const pointvis::PointsView view{
+        positions, normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera, settings), {}};
     result = pointvis::compute_visibility(camera, view, settings);
   }
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
@@ -265,10 +263,9 @@ py::array_t<std::uint8_t> render(const py::object& points, const pointvis::Camer
   pointvis::Framebuffer frame;
   {
     py::gil_scoped_release unlocked;
-    std::vector<Vec3f> estimated;
-    const pointvis::PointsView view{positions,
-                                    normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera),
-                                    rgb};
+    pointvis::VisibilityNormals estimated;
+    const pointvis::PointsView view{
+        positions, normals_for_visibility(positions, given, given_none, estimate_normals, estimated, camera, settings), rgb};
     const pointvis::VisibilityResult result = pointvis::compute_visibility(camera, view, settings);
     frame = pointvis::make_framebuffer(camera, look.background);
     pointvis::draw_points(frame, camera, view, result.visible, look);
@@ -380,9 +377,9 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
 }
 
 // The cloud colorize() gets. Given normals are used as they are (back-point removal on, as the
-// library's contract says for oriented normals). normals=None with `estimate`: estimate_normals
-// with its defaults, each connected piece then turned to face what the cameras see
-// (orient_pieces_toward_views), as the CLI's colorize does, so back-point removal keeps the far
+// library's contract says for oriented normals). normals=None with `estimate`: the library's
+// normals_for_visibility for the photos' cameras (patches turned to face what they see), as the
+// CLI's colorize does, so back-point removal keeps the far
 // side of an object from taking its near side's colours. The point spacing is estimated once for
 // all views instead of once per view (same value). Called without the GIL; `storage` owns
 // estimated normals.
@@ -391,9 +388,7 @@ pointvis::PointsView colorize_view(std::span<const Vec3f> positions, std::span<c
                                    std::vector<Vec3f>& storage, std::span<const pointvis::Camera> cameras) {
   std::span<const Vec3f> normals = given;
   if (given_none && estimate && !positions.empty()) {
-    pointvis::NormalEstimate e = pointvis::estimate_normals(positions);
-    pointvis::orient_pieces_toward_views(positions, e.normals, e.piece, cameras);
-    storage = std::move(e.normals);
+    storage = pointvis::normals_for_visibility(positions, cameras).normals;
     normals = storage;
   }
   if (settings.visibility.point_spacing == 0 && positions.size() > 1)

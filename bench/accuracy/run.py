@@ -66,23 +66,153 @@ def build_row_scene(scene, path):
     path.write_bytes(header.encode("ascii") + v.tobytes() + face_records.tobytes())
 
 
+def read_model(model):
+    import open3d as o3d
+    mesh = o3d.io.read_triangle_mesh(str(ROOT / model))
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    f = np.asarray(mesh.triangles, dtype=np.int64)
+    if len(f) == 0:
+        sys.exit(f"{model}: no triangles")
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    return (v - (lo + hi) / 2) / np.linalg.norm(hi - lo), f
+
+
+def write_mesh_ply(path, v, f, comment):
+    v = np.asarray(v).astype("<f4")
+    header = (f"ply\nformat binary_little_endian 1.0\ncomment {comment}\n"
+              f"element vertex {len(v)}\nproperty float x\nproperty float y\nproperty float z\n"
+              f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n")
+    face_records = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<i4", 3)])
+    face_records["n"] = 3
+    face_records["i"] = f
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(header.encode("ascii") + v.tobytes() + face_records.tobytes())
+
+
+def build_ground_scene(scene, path):
+    """Models scaled to a unit bounding-box diagonal, standing on y = 0 in a row (gap apart, each
+    turned about y by its angle), on a square floor reaching `margin` beyond them. The floor is one
+    grid of triangles; the models' bottoms touch it. Returns the objects' box (lo, hi)."""
+    vertices, faces, x = [], [], 0.0
+    for model, angle in zip(scene["models"], scene.get("angles_deg", [0] * len(scene["models"]))):
+        v, f = read_model(model)
+        a = np.radians(angle)
+        rot = np.array([[np.cos(a), 0, np.sin(a)], [0, 1, 0], [-np.sin(a), 0, np.cos(a)]])
+        v = v @ rot.T
+        v[:, 1] -= v[:, 1].min()
+        width = v[:, 0].max() - v[:, 0].min()
+        v[:, 0] += x - v[:, 0].min()
+        v[:, 2] -= (v[:, 2].max() + v[:, 2].min()) / 2
+        x += width + scene["gap"]
+        faces.append(f + sum(len(q) for q in vertices))
+        vertices.append(v)
+    v = np.concatenate(vertices)
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    center = (lo + hi) / 2
+    half = max(hi[0] - lo[0], hi[2] - lo[2]) / 2 + scene["margin"]
+    n = 16
+    g = np.linspace(-half, half, n + 1)
+    floor_v = np.array([[center[0] + a, 0.0, center[2] + b] for b in g for a in g])
+    floor_f = []
+    for j in range(n):
+        for i in range(n):
+            q = j * (n + 1) + i
+            floor_f += [[q, q + n + 1, q + 1], [q + 1, q + n + 1, q + n + 2]]  # facing +y
+    f = np.concatenate(faces + [np.array(floor_f) + len(v)])
+    write_mesh_ply(path, np.concatenate([v, floor_v]), f, "ground scene of bench/accuracy/manifest.json")
+    return lo, hi
+
+
+def ground_cameras(box, views, size, fov=40.0):
+    """Look-at cameras around the objects' box: per view (azimuth, elevation, distance) in degrees
+    and in framing distances (1 = the objects' bounding sphere fills the field of view), looking at
+    the box centre at 40 % of its height. Low elevations graze the floor."""
+    lo, hi = np.asarray(box[0]), np.asarray(box[1])
+    width, height = (int(t) for t in size.split("x"))
+    target = np.array([(lo[0] + hi[0]) / 2, 0.4 * hi[1], (lo[2] + hi[2]) / 2])
+    radius = np.linalg.norm(hi - lo) / 2
+    half = np.radians(fov) / 2
+    cams = []
+    for az, el, dist in views:
+        a, e = np.radians(az), np.radians(el)
+        direction = np.array([np.cos(e) * np.cos(a), np.sin(e), np.cos(e) * np.sin(a)])
+        eye = target + direction * dist * radius / np.sin(half)
+        cams.append({"width": width, "height": height, "eye": eye.tolist(), "target": target.tolist(),
+                     "up": [0, 1, 0], "fov_y_deg": fov})
+    return cams
+
+
+def prepare_scene(manifest, name, out):
+    """Builds a manifest scene once per run; returns (mesh path, objects' box or None)."""
+    scene = manifest["scenes"][name]
+    path = out / "scenes" / f"{name}.ply"
+    box_path = out / "scenes" / f"{name}.box.json"
+    if not path.exists() or not box_path.exists():
+        if scene.get("kind") == "ground":
+            lo, hi = build_ground_scene(scene, path)
+            box_path.write_text(json.dumps([lo.tolist(), hi.tolist()]))
+        else:
+            build_row_scene(scene, path)
+            box_path.write_text("null")
+    return path, json.loads(box_path.read_text())
+
+
+def prepare_scan_spec(manifest, case, out, folder):
+    """The --scan file of a case: a committed one (scan_file), or one written from the manifest's
+    scan block over a generated scene (its views: the scene's cameras; a fused scan's trajectory:
+    a ring of frames around the objects)."""
+    if "scan_file" in case:
+        return ROOT / "bench" / "accuracy" / case["scan_file"]
+    scan = dict(case["scan"])
+    mesh, box = prepare_scene(manifest, scan.pop("scene"), out)
+    scan["mesh"] = str(mesh)
+    if scan["kind"] == "lidar":
+        views = folder / "views.json"
+        views.write_text(json.dumps(ground_cameras(box, case["cameras"], case["size"]), indent=1))
+        scan["views"] = str(views)
+        lo, hi = np.asarray(box[0]), np.asarray(box[1])
+        center = (lo + hi) / 2
+        scan["stations"] = [[center[0] + dx, h, center[2] + dz] for dx, h, dz in scan["stations"]]
+    elif scan["kind"] == "fused":
+        ring = scan.pop("ring")
+        frames = [(ring["azimuth0_deg"] + k * ring["azimuth_step_deg"], ring["elevation_deg"], ring["distance"])
+                  for k in range(ring["frames"])]
+        trajectory = folder / "trajectory.json"
+        trajectory.write_text(json.dumps(ground_cameras(box, frames, ring["size"], ring.get("fov_y_deg", 55)), indent=1))
+        scan["trajectory"] = str(trajectory)
+        held = [k for k in range(ring["frames"]) if k % ring["hold_out_every"] == ring["hold_out_every"] // 2]
+        scan["held_out"] = held
+        scan["fuse"] = [k for k in range(ring["frames"]) if k not in held]
+    spec = folder / "scan.json"
+    spec.write_text(json.dumps(scan, indent=1))
+    return spec
+
+
 # ---- one case -----------------------------------------------------------------------------------
-def eval_args(pointvis, case, model, folder):
-    args = [pointvis, "eval", model, "-o", folder, "--views", case["views"], "--close-ups", case["close_ups"],
-            "--size", case["size"], "--seed", case["seed"]]
-    args += ["--vertices"] if case.get("vertices") else ["--points", case["points"]]
-    if case["noise"]:
-        args += ["--noise", case["noise"]]
-    if case["nonuniform"]:
-        args += ["--nonuniform"]
-    if case["no_normals"]:
-        args += ["--no-normals"]
+def eval_args(pointvis, case, model, folder, scan_spec=None, cameras=None):
+    if scan_spec is not None:
+        args = [pointvis, "eval", "--scan", scan_spec, "-o", folder]
+    else:
+        args = [pointvis, "eval", model, "-o", folder, "--seed", case["seed"]]
+        if cameras is not None:
+            args += ["--camera", cameras]
+        else:
+            args += ["--views", case["views"], "--close-ups", case["close_ups"], "--size", case["size"]]
+        args += ["--vertices"] if case.get("vertices") else ["--points", case["points"]]
+        if case["noise"]:
+            args += ["--noise", case["noise"]]
+        if case["nonuniform"]:
+            args += ["--nonuniform"]
+        if case["no_normals"]:
+            args += ["--no-normals"]
+    if case.get("outliers"):
+        args += ["--outliers", case["outliers"]]
     return args
 
 
-def run_case(pointvis, case, model, folder, images, quiet):
+def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, cameras=None):
     start = time.time()
-    base = eval_args(pointvis, case, model, folder)
+    base = eval_args(pointvis, case, model, folder, scan_spec, cameras)
     # 1. points.ply and cameras.json, for HPR to run on exactly the same points and cameras.
     run(base + ["--no-images", "--quiet"], quiet)
     # 2. HPR at every radius of the sweep.
@@ -115,22 +245,36 @@ def summarize(case, result):
     best = result["hpr_best_tag"]
     documented = result["hpr"]["documented_tag"]
     hpr_ms = {r["tag"]: float(np.mean(r["ms"])) for r in result["hpr"]["radii"]}
-    ours_vs_best = [v["operators"]["ours"]["f1"] >= v["operators"][f"hpr-{best}"]["f1"] for v in views]
+    f1 = lambda v, op: v["operators"][op]["f1"]
     mean = lambda key: float(np.mean([v[key] for v in views]))
     pixel = lambda op, key: float(np.mean([v["operators"][op]["pixel"][key] for v in views]))
     return {
-        "name": case["name"], "points": result["points"], "size": case["size"], "views": len(views),
-        "with_normals": not case["no_normals"], "noise": case["noise"],
-        "paper": s["paper"], "ours": s["ours"], "cull_depth": s["paper-cull-depth"],
+        "name": case["name"], "split": case["split"], "points": result["points"], "size": case["size"],
+        "views": len(views), "with_normals": not case["no_normals"], "noise": case["noise"],
+        "outliers": case.get("outliers", 0), "kind": case_kind(case),
+        "paper": s["paper"], "ours": s["ours"], "cull_depth": s["paper-cull-depth"], "in_view": s["in-view"],
         "hpr_documented": s[f"hpr-{documented}"], "hpr_best": s[f"hpr-{best}"], "best_tag": best,
         "hpr_best_exponent": float(best[1:]), "hpr_sweep_f1": result["hpr_sweep_f1"],
-        "ours_at_least_hpr_views": sum(ours_vs_best),
+        "ours_at_least_hpr_views": sum(f1(v, "ours") >= f1(v, f"hpr-{best}") for v in views),
+        "ours_above_in_view_views": sum(f1(v, "ours") > f1(v, "in-view") for v in views),
+        "per_view": [{"ours": f1(v, "ours"), "hpr_best": f1(v, f"hpr-{best}"), "in_view": f1(v, "in-view"),
+                      "paper": f1(v, "paper")} for v in views],
         "paper_pixel_precision": pixel("paper", "pixel_precision"),
         "cull_depth_pixel_precision": pixel("paper-cull-depth", "pixel_precision"),
         "recall_ceiling": mean("recall_ceiling"), "density": mean("density"),
         "ms_truth": mean("ms_ground_truth"), "ms_hpr_documented": hpr_ms[documented], "ms_hpr_best": hpr_ms[best],
-        "wall_s": result["wall_s"],
+        "ms_normals": result.get("ms_normal_estimate"), "wall_s": result["wall_s"],
     }
+
+
+def case_kind(case):
+    if "scan_file" in case:
+        return "real RGB-D frames"
+    if "scan" in case:
+        return {"lidar": "simulated LiDAR", "fused": "simulated fused RGB-D"}[case["scan"]["kind"]]
+    if "scene" in case:
+        return "scene " + case["scene"]
+    return pathlib.Path(case["model"]).stem
 
 
 # ---- the report -----------------------------------------------------------------------------------
@@ -138,43 +282,103 @@ def f4(x):
     return f"{x:.4f}"
 
 
-def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command):
+SPLITS = [("train", "Training cases (issue 11): the defaults were chosen on these"),
+          ("held-out", "Held-out cases (issue 11): never tuned on"),
+          ("issue-3", "The cases of issue 3 (clean samples of meshes; the table before issue 11)")]
+
+
+def f1_table(w, rows):
+    w("| case | what | points | views | in-view | paper | ours | HPR r=100d | HPR best | best r | ours min F1 | ours >= HPR best | ours > in-view |")
+    w("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        w(f"| {r['name']} | {r['kind']}{'' if r['with_normals'] else ', no normals'} | {r['points']} | {r['views']} | "
+          f"{f4(r['in_view']['f1'])} | {f4(r['paper']['f1'])} | **{f4(r['ours']['f1'])}** | "
+          f"{f4(r['hpr_documented']['f1'])} | {f4(r['hpr_best']['f1'])} | d x 10^{r['hpr_best_exponent']:g} | "
+          f"{f4(r['ours']['min_f1'])} | {r['ours_at_least_hpr_views']}/{r['views']} | {r['ours_above_in_view_views']}/{r['views']} |")
+    w("")
+
+
+def targets_issue_11(w, rows):
+    held = [r for r in rows if r["split"] == "held-out"]
+    clean = [r for r in held if r["noise"] == 0 and r["outliers"] == 0 and "scan" not in r["kind"]
+             and "RGB-D" not in r["kind"] and "LiDAR" not in r["kind"]]
+    no_normals = [r for r in clean if not r["with_normals"]]
+    with_normals = [r for r in clean if r["with_normals"]]
+    fused = [r for r in held if "RGB-D" in r["kind"]]
+    noisy = [r for r in held if abs(r["noise"] - 0.005) < 1e-9]
+    outliers = [r for r in held if r["outliers"] >= 0.01]
+
+    def verdict(ok):
+        return "met" if ok else "**missed**"
+
+    def worst(subset, key):
+        return min(subset, key=lambda r: r["ours"][key])
+
+    w("| target (held-out cases) | measured | |")
+    w("|---|---|---|")
+    for label, subset, mean_min, view_min in [("no normals: mean F1 >= 0.98, no view below 0.95", no_normals, 0.98, 0.95),
+                                              ("with normals: mean F1 >= 0.99, no view below 0.97", with_normals, 0.99, 0.97)]:
+        if subset:
+            a, b = worst(subset, "f1"), worst(subset, "min_f1")
+            w(f"| {label} | worst mean {f4(a['ours']['f1'])} ({a['name']}), worst view {f4(b['ours']['min_f1'])} ({b['name']}) | "
+              f"{verdict(a['ours']['f1'] >= mean_min and b['ours']['min_f1'] >= view_min)} |")
+    if fused:
+        lost = [(r["name"], i) for r in fused for i, v in enumerate(r["per_view"])
+                if not (v["ours"] > v["in_view"] and v["ours"] > v["hpr_best"])]
+        w(f"| fused scans: above in-view and HPR best on every held-out view | "
+          f"{len(lost)} view(s) not above both{': ' + ', '.join(f'{n} view {i}' for n, i in lost) if lost else ''}; "
+          f"ours " + ", ".join(f"{r['name']} {f4(r['ours']['f1'])} (in-view {f4(r['in_view']['f1'])}, HPR {f4(r['hpr_best']['f1'])})" for r in fused)
+          + f" | {verdict(not lost)} |")
+    if noisy:
+        a = worst(noisy, "f1")
+        w(f"| 0.5 % noise: mean F1 >= 0.95 at 100k and 1M | worst {f4(a['ours']['f1'])} ({a['name']}) | {verdict(a['ours']['f1'] >= 0.95)} |")
+    if outliers:
+        a = worst(outliers, "f1")
+        w(f"| 1 % outliers: mean F1 >= 0.97 | worst {f4(a['ours']['f1'])} ({a['name']}) | {verdict(a['ours']['f1'] >= 0.97)} |")
+    lost = [r["name"] for r in rows if r["ours_at_least_hpr_views"] < r["views"]]
+    w(f"| at least HPR best on every view of every case (all splits) | {len(lost)} case(s) with a view lost"
+      f"{': ' + ', '.join(lost) if lost else ''} | {verdict(not lost)} |")
+    w("")
+
+
+def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command, notes):
     out = []
     w = out.append
-    w("# Accuracy against ray-cast ground truth\n")
+    w("# Accuracy against ground truth\n")
     w(f"Regenerate with `{command}` from the repository root (builds nothing; this run took "
-      f"{total_s:.0f} s, {cpu_s:.0f} s of CPU, on {os.cpu_count()} cores). Generated {datetime.date.today().isoformat()} by {pointvis_version}, "
+      f"{total_s:.0f} s, {cpu_s:.0f} s of CPU, on {os.cpu_count()} cores shared with other work). Generated "
+      f"{datetime.date.today().isoformat()} by {pointvis_version}, "
       f"Open3D {rows[0]['open3d'] if rows and 'open3d' in rows[0] else '?'}; cases from "
       "[bench/accuracy/manifest.json](../bench/accuracy/manifest.json).\n")
-    w("Each case samples points on a mesh (area-uniform, face normals; or takes its vertices), places "
-      "the cameras (a Fibonacci sphere of framing views plus close-ups, where the points are sparse on "
-      "screen; include/pointvis/eval.h) and labels a point truly visible when it lands in the image and "
-      "the ray from the eye first meets the mesh at the point (Embree, tolerance 1e-4 of the diagonal). "
-      "Operators: **paper**: the paper's three stages, one point per pixel, k = 20; **ours**: "
-      "`pointvis visible --mode surface` with its defaults (normals estimated when the cloud has none); "
-      "**cull+depth**: the paper without its window "
-      "filter; **HPR**: Katz et al.'s hidden point removal through Open3D's "
-      "`PointCloud.hidden_point_removal`, at its documented radius (diameter x 100) and at the best radius "
-      "of a sweep (diameter x 10^e), picked per case by mean F1, its mask ANDed with the in-image mask. "
-      "All numbers are means over the views of a case.\n")
-
+    w("Each case samples points on a mesh (area-uniform, face normals; or takes its vertices), or simulates a scan "
+      "of it, or fuses real depth frames; places the cameras and labels each point truly visible or hidden. On meshes "
+      "the truth is ray cast (Embree, tolerance 1e-4 of the diagonal) at the point's exact position on the surface "
+      "(before any noise; an outlier's at its own position): visible when it lands in the image and the ray from the "
+      "eye first meets the mesh there. On real frames it is each held-out frame's own measured depth "
+      "(include/pointvis/scan_simulation.h, depth_image_labels). Operators: **in-view**: every point that lands in "
+      "the image is called visible, the trivial baseline an operator must beat; **paper**: the paper's three stages, "
+      "one point per pixel, k = 20; **ours**: `pointvis visible --mode surface` with its defaults (normals estimated "
+      "when the cloud has none); **cull+depth**: the paper without its window filter; **HPR**: Katz et al.'s hidden "
+      "point removal through Open3D's `PointCloud.hidden_point_removal`, at its documented radius (diameter x 100) "
+      "and at the best radius of a sweep (diameter x 10^e), picked per case by mean F1, its mask ANDed with the "
+      "in-image mask. All numbers are means over the views of a case.\n")
+    for note in notes:
+        w(note + "\n")
     w("## Point F1\n")
-    w("| case | points | image | views | paper | ours | cull+depth | HPR r=100d | HPR best | best r | ours >= HPR best |")
-    w("|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for r in rows:
-        w(f"| {r['name']} | {r['points']} | {r['size']} | {r['views']} | {f4(r['paper']['f1'])} | "
-          f"**{f4(r['ours']['f1'])}** | {f4(r['cull_depth']['f1'])} | {f4(r['hpr_documented']['f1'])} | "
-          f"{f4(r['hpr_best']['f1'])} | d x 10^{r['hpr_best_exponent']:g} | "
-          f"{r['ours_at_least_hpr_views']}/{r['views']} views |")
-    w("")
+    for split, title in SPLITS:
+        subset = [r for r in rows if r["split"] == split]
+        if subset:
+            w(f"### {title}\n")
+            f1_table(w, subset)
+    w("## Targets of issue 11\n")
+    targets_issue_11(w, rows)
     w("## Precision and recall\n")
-    w("| case | paper P | paper R | ours P | ours R | cull+depth P | cull+depth R | HPR best P | HPR best R | ours min F1 |")
+    w("| case | in-view P | paper P | paper R | ours P | ours R | cull+depth P | cull+depth R | HPR best P | HPR best R |")
     w("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        w(f"| {r['name']} | {f4(r['paper']['precision'])} | {f4(r['paper']['recall'])} | "
+        w(f"| {r['name']} | {f4(r['in_view']['precision'])} | {f4(r['paper']['precision'])} | {f4(r['paper']['recall'])} | "
           f"{f4(r['ours']['precision'])} | {f4(r['ours']['recall'])} | {f4(r['cull_depth']['precision'])} | "
-          f"{f4(r['cull_depth']['recall'])} | {f4(r['hpr_best']['precision'])} | {f4(r['hpr_best']['recall'])} | "
-          f"{f4(r['ours']['min_f1'])} |")
+          f"{f4(r['cull_depth']['recall'])} | {f4(r['hpr_best']['precision'])} | {f4(r['hpr_best']['recall'])} |")
     w("")
     w("## The paper's one-point-per-pixel rule\n")
     w("Pixel precision: displayed pixels (those holding a point called visible) that show a truly visible "
@@ -200,17 +404,21 @@ def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command):
         w(f"| {r['name']} | " + " | ".join(cells) + " |")
     w("")
     w("## Time per view (ms)\n")
-    w("Single runs on a shared machine: read them as orders of magnitude.\n")
-    w("| case | ground truth (Embree) | paper | ours | cull+depth | HPR r=100d | HPR best r |")
-    w("|---|---:|---:|---:|---:|---:|---:|")
+    w("Single runs on a shared machine: read them as orders of magnitude. Normals: the estimate (and orientation) "
+      "once per cloud, for clouds without normals.\n")
+    w("| case | ground truth | normals (once) | paper | ours | cull+depth | HPR r=100d | HPR best r |")
+    w("|---|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
-        w(f"| {r['name']} | {r['ms_truth']:.1f} | {r['paper']['ms']:.1f} | {r['ours']['ms']:.1f} | "
+        normals = "" if r["ms_normals"] is None else f"{r['ms_normals']:.0f}"
+        w(f"| {r['name']} | {r['ms_truth']:.1f} | {normals} | {r['paper']['ms']:.1f} | {r['ours']['ms']:.1f} | "
           f"{r['cull_depth']['ms']:.1f} | {r['ms_hpr_documented']:.1f} | {r['ms_hpr_best']:.1f} |")
     w("")
     w("## Targets of issue 3\n")
-    with_normals = [r for r in rows if r["with_normals"] and r["noise"] == 0]
-    without = [r for r in rows if not r["with_normals"]]
-    noisy = [r for r in rows if r["noise"] >= 0.005]
+    old = [r for r in rows if r["split"] == "issue-3"]
+    with_normals = [r for r in old if r["with_normals"] and r["noise"] == 0]
+    without = [r for r in old if not r["with_normals"]]
+    noisy = [r for r in old if r["noise"] >= 0.005]
+
     def target(label, subset, key, threshold):
         if not subset:
             return f"| {label} | - | no case |"
@@ -222,24 +430,28 @@ def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command):
     w(target("ours F1 >= 0.98 with normals", with_normals, "ours", 0.98))
     w(target("ours F1 >= 0.96 without normals", without, "ours", 0.96))
     w(target("ours F1 >= 0.95 at 0.5 % noise", noisy, "ours", 0.95))
-    lost = [r for r in rows if r["ours_at_least_hpr_views"] < r["views"]]
+    lost = [r for r in old if r["ours_at_least_hpr_views"] < r["views"]]
     w(f"| ours >= HPR best radius on every model and view | {len(lost)} case(s) with a view lost"
       f"{': ' + ', '.join(r['name'] for r in lost) if lost else ''} | {'met' if not lost else '**missed**'} |")
-    dragon = [r for r in rows if r["name"] == "dragon-100k"]
+    dragon = [r for r in old if r["name"] == "dragon-100k"]
     if dragon:
         v = dragon[0]["paper_pixel_precision"]
         w(f"| paper pixel precision >= 0.99 on the dragon at 1024x1024 | {v:.4f} (dragon-100k) | "
           f"{'met' if v >= 0.99 else '**missed**'} |")
     w("")
     w("## Cases\n")
-    w("| case | model | points | noise (of diagonal) | non-uniform | normals | HPR exponents |")
-    w("|---|---|---|---:|---|---|---|")
+    w("| case | split | model or scan | points | noise (of diagonal) | outliers | non-uniform | normals | HPR exponents |")
+    w("|---|---|---|---|---:|---:|---|---|---|")
     for c in manifest["cases"]:
-        model = c.get("model") or f"scene '{c['scene']}': " + ", ".join(
-            pathlib.Path(m).stem for m in manifest["scenes"][c["scene"]]["models"])
-        points = "vertices" if c.get("vertices") else str(c["points"])
-        w(f"| {c['name']} | {model} | {points} | {c['noise']} | {'yes' if c['nonuniform'] else ''} | "
-          f"{'removed' if c['no_normals'] else 'face'} | {c['hpr_exponents']} |")
+        if "scan" in c or "scan_file" in c:
+            model = case_kind(c) + (f" over scene '{c['scan']['scene']}'" if "scan" in c else f" ({c['scan_file']})")
+            points = "from the scan"
+        else:
+            model = c.get("model") or f"scene '{c['scene']}': " + ", ".join(
+                pathlib.Path(m).stem for m in manifest["scenes"][c["scene"]]["models"])
+            points = "vertices" if c.get("vertices") else str(c["points"])
+        w(f"| {c['name']} | {c['split']} | {model} | {points} | {c['noise']} | {c.get('outliers', 0)} | "
+          f"{'yes' if c['nonuniform'] else ''} | {'removed' if c['no_normals'] else 'face'} | {c['hpr_exponents']} |")
     w("")
     w("Per-view numbers, error images (found: grey-green, missed: blue, hidden but called visible: red) and "
       "an F1-against-density plot are in each case's index.html under the output folder.\n")
@@ -254,6 +466,7 @@ def main():
     parser.add_argument("--doc", default=str(ROOT / "docs" / "accuracy.md"), help="the Markdown report to write")
     parser.add_argument("--cases", help="comma-separated case names (default: all); the doc then lists only them")
     parser.add_argument("--no-images", action="store_true", help="skip the error images (faster)")
+    parser.add_argument("--note", action="append", default=[], help="a Markdown file whose text goes under the introduction")
     parser.add_argument("--quiet", action="store_true")
     args = parser.parse_args()
 
@@ -276,15 +489,19 @@ def main():
     for case in cases:
         if not args.quiet:
             print(f"{case['name']}:", flush=True)
-        if "scene" in case:
-            model = out / "scenes" / f"{case['scene']}.ply"
-            if not model.exists():
-                build_row_scene(manifest["scenes"][case["scene"]], model)
-        else:
-            model = ROOT / case["model"]
         folder = out / case["name"]
         folder.mkdir(exist_ok=True)
-        result = run_case(pointvis, case, model, folder, not args.no_images, args.quiet)
+        model, scan_spec, cameras = None, None, None
+        if "scan" in case or "scan_file" in case:
+            scan_spec = prepare_scan_spec(manifest, case, out, folder)
+        elif "scene" in case:
+            model, box = prepare_scene(manifest, case["scene"], out)
+            if box is not None:  # a ground scene: cameras around the objects, some grazing the floor
+                cameras = folder / "views.json"
+                cameras.write_text(json.dumps(ground_cameras(box, case["cameras"], case["size"]), indent=1))
+        else:
+            model = ROOT / case["model"]
+        result = run_case(pointvis, case, model, folder, not args.no_images, args.quiet, scan_spec, cameras)
         row = summarize(case, result)
         row["open3d"] = result["hpr"]["open3d"]
         rows.append(row)
@@ -297,7 +514,8 @@ def main():
     cpu = children.ru_utime + children.ru_stime
 
     command = REGENERATE + (f" --cases {args.cases}" if args.cases else "")
-    doc = markdown(rows, manifest, total, cpu, version, command)
+    notes = [pathlib.Path(n).read_text().strip() for n in args.note]
+    doc = markdown(rows, manifest, total, cpu, version, command, notes)
     doc_path = pathlib.Path(args.doc)
     doc_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = doc_path.with_suffix(".md.tmp")

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/normals.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
 #include "pointvis/visibility.h"
@@ -62,6 +63,14 @@ class RayCaster {
 
   /// Bounding-box diagonal of the mesh's vertices (0 for an empty mesh): the tolerance's unit.
   double diagonal() const;
+
+  /// Per ray i (origin[i], unit direction[i]): the distance along it to the first surface hit, or
+  /// +infinity when it meets nothing. What a range sensor measures (simulate_lidar_scan,
+  /// render_depth in scan_simulation.h). `origins` holds one entry per ray, or a single entry
+  /// shared by every ray (one sensor position). Throws Error(bad_argument) for other lengths or a
+  /// non-finite origin or direction, Error(bad_input) when Embree reports an error.
+  std::vector<float> first_hits(std::span<const Vec3f> origins, std::span<const Vec3f> directions,
+                                unsigned threads = 0) const;
 
  private:
   struct Scene;
@@ -174,6 +183,12 @@ void add_position_noise(std::span<Vec3f> positions, double sigma, std::uint64_t 
 std::vector<std::uint32_t> nonuniform_subset(std::span<const Vec3f> positions, double keep_fraction,
                                              std::uint64_t seed);
 
+/// Appends round(fraction x size) outliers, as photogrammetry leaves them: points uniform in the
+/// bounding box of the cloud as it was, each coordinate from a hash of (seed, index). Where the
+/// cloud has normals the outliers get random unit normals, colours grey, extra attributes 0.
+/// Returns how many were added. Throws Error(bad_argument) for a fraction outside [0, 1].
+std::size_t add_outliers(PointCloud& cloud, double fraction, std::uint64_t seed);
+
 /// The points at `indices`, every attribute (extra ones too) carried.
 PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t> indices);
 
@@ -181,9 +196,14 @@ PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t>
 struct NamedOperator {
   std::string name;
   VisibilitySettings settings;
-  /// For a cloud without normals, run on estimate_normals(positions) (normals.h, default settings)
-  /// instead, as `pointvis visible` does unless told --no-estimate-normals.
+  /// For a cloud without normals, run on normals estimated once per cloud and turned for each
+  /// view as `orientation` says (normals.h, estimate_cloud_normals and orient_for_cameras), as
+  /// `pointvis visible` does unless told --no-estimate-normals.
   bool estimates_missing_normals = false;
+  ViewOrientation orientation = ViewOrientation::patch_votes;
+  /// With estimated normals: the splats and the tolerance follow the cloud's local thickness and
+  /// spacing (VisibilitySettings::point_thickness, point_spacings).
+  bool follows_cloud = true;
 };
 
 /// The operators `pointvis eval` compares, in this order:
@@ -192,8 +212,21 @@ struct NamedOperator {
 ///   "ours"             `pointvis visible --mode surface` with its defaults: surface mode with the
 ///                      library's settings, normals estimated when the cloud has none;
 ///   "paper-cull-depth" pixel mode, stages 1-2 only: one point per pixel after back-point removal,
-///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon).
+///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon);
+///   "in-view"          the trivial baseline: every point that lands in the image is visible (no
+///                      stage runs).
 std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSettings{}.k);
+
+/// The alternatives to "ours" that docs/accuracy.md measures (`pointvis eval --alternatives`), all
+/// surface mode on estimated normals:
+///   "ours-global"        patch votes; splats and tolerance from the cloud's median spacing and
+///                        the pixel footprint alone (no local thickness or spacing);
+///   "ours-toward-camera" every normal turned toward the camera (no back-point removal);
+///   "ours-batch-votes"   the rule before issue 11: consistent_outward, pieces turned by the votes
+///                        of every view of the batch, global tolerance;
+///   "ours-sensors"       (only with `with_sensors`) normals turned toward the sensor that measured
+///                        each point, with thickness.
+std::vector<NamedOperator> alternative_operators(bool with_sensors);
 
 // ---- Mask files ---------------------------------------------------------------------------------
 

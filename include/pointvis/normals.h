@@ -8,10 +8,13 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
+#include <functional>
 #include <span>
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/visibility.h"
 #include "pointvis/vec.h"
 
 namespace pointvis {
@@ -30,9 +33,10 @@ enum class NormalOrientation {
   /// centre. Outward everywhere on a closed object, concavities included, where away_from_center
   /// fails (on the bundled dragon it gets about 30 % of the signs wrong). An open scan comes out
   /// consistent, on the side the vote picks; a room scanned from inside comes out facing away
-  /// from the scanner (give toward_viewpoint instead). Costs a second, single-threaded pass (on a
-  /// shuffled million-point sphere about 1.2 times the estimate's time on one thread) and about
-  /// 100 bytes per point while it runs.
+  /// from the scanner (give toward_viewpoint instead). The tree is built by Kruskal's algorithm
+  /// (a sort of the 6n edges and a union-find): a small part of the estimate's time, and about 40
+  /// bytes per point while it runs. For visibility from known cameras, normals_for_visibility
+  /// below does better than any one global sign.
   consistent_outward,
   /// dot(n, p - c) >= 0 with c the centre of the bounding box, point by point: outward for a
   /// convex object, wrong in every concavity; cheap. The box centre rather than the mean: scans
@@ -61,19 +65,44 @@ struct NormalSettings {
   /// The scanner or camera position for toward_viewpoint (world units); ignored otherwise.
   /// Must be finite when used.
   Vec3d viewpoint;
-  /// Worker threads: 0 = std::thread::hardware_concurrency(). The result does not depend on it
-  /// (each point's normal is computed from the same neighbours by the same arithmetic).
-  /// Must be in [0, kMaxNormalThreads].
+  /// Worker threads, as VisibilitySettings::threads: 0 = all cores, 1 = the calling thread only.
+  /// The result does not depend on it (each point's normal is computed from the same neighbours
+  /// by the same arithmetic). Must be in [0, kMaxNormalThreads].
   int threads = 0;
+  /// Neighbourhood scales tried where the k nearest are not flat: 1 = the k nearest only (the
+  /// classic estimate). With s > 1, a point whose k nearest are not flat (their spread across the
+  /// fitted plane above 0.3 of their spread along it, as when noise spans several point spacings) is fitted
+  /// again to the k nearest of every 4th, 16th, ... point (each scale doubles the radius), up to
+  /// s scales, and keeps the flattest fit. Clean samples stay at the first scale (but for creases).
+  /// Ignored (1) when `radius` > 0. Must be in [1, kMaxNormalScales].
+  int scales = 6;
 };
 
 inline constexpr int kMinNormalNeighbours = 3;
 inline constexpr int kMaxNormalNeighbours = 1000;
 inline constexpr int kMaxNormalThreads = 1024;
+inline constexpr int kMaxNormalScales = 8;
+
+/// Progress of a long estimate: `done` of `total` points. Called from the worker threads, one
+/// call at a time (the library serialises them), about every 4096 points.
+using NormalProgress = std::function<void(std::size_t done, std::size_t total)>;
 
 struct NormalEstimate {
-  /// One unit normal per position (never zero, so the cloud can be written and read back).
+  /// One normal per position: unit, except the zero vector for a position with a NaN or infinite
+  /// coordinate (it has no neighbourhood, and is nobody's neighbour).
   std::vector<Vec3f> normals;
+  /// Per point: the thickness of the surface around it, the root-mean-square distance of the
+  /// fitted neighbourhood from its plane (world units): the noise where the surface is flat, more
+  /// at creases and on curved parts seen at a coarse scale. 0 for degenerate points.
+  std::vector<float> thickness;
+  /// Per point: the local point spacing, from the density of the fitted neighbourhood (k points
+  /// within the distance r of the farthest, over pi r^2): the median nearest-neighbour distance a
+  /// random sample of that density has (estimate_point_spacing's measure, but local), world units.
+  /// Follows density that varies over the cloud (a LiDAR scan's range falloff, sparse scan lines).
+  /// 0 where fewer than 2 neighbours.
+  std::vector<float> spacing;
+  /// Points with a NaN or infinite coordinate (zero normal, thickness and spacing 0).
+  std::size_t without_position = 0;
   /// Points whose neighbourhood does not define a plane: fewer than 3 neighbours (a cloud of
   /// 1 or 2 points, or `radius` leaving too few), or neighbours all on one line or one spot
   /// (spread across the line below 1e-4 of the spread along it). Their normal is the orientation
@@ -86,15 +115,18 @@ struct NormalEstimate {
   std::vector<std::uint32_t> piece;
 };
 
-/// For every point p: the k nearest neighbours (limited by `radius`) through a KD-tree built over
-/// `positions` (nanoflann, no copy of the points); their covariance about their mean; the normal
-/// is the eigenvector of its smallest eigenvalue, oriented as `settings.orientation` says.
-/// Multi-threaded over points (all but the propagation of consistent_outward); deterministic
-/// whatever the thread count. No global state: concurrent calls are safe. Empty input: empty result.
+/// For every point p: the k nearest neighbours (exact; limited by `radius`) from a hierarchy of
+/// uniform grids over the points (about 16 bytes per point); their covariance about their mean,
+/// in double; the normal is the eigenvector of its smallest eigenvalue (closed form), at the
+/// flattest of `settings.scales` scales, oriented as `settings.orientation` says. Multi-threaded
+/// over points through the library's thread pool (all of it, the orientation's union-find
+/// aside); deterministic whatever the thread count. No global state: concurrent calls are safe.
+/// Empty input: empty result. `progress` (may be empty) hears about the estimate's progress.
 /// Throws Error(bad_argument) for k outside [3, 1000], a negative, NaN or infinite radius, threads
-/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or 2^32 - 1 points or more;
-/// Error(bad_input) at file "<positions>", element "point" i, for a NaN or infinite coordinate.
-NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {});
+/// outside [0, 1024], scales outside [1, 8], a non-finite viewpoint used by toward_viewpoint, or
+/// 2^32 - 1 points or more.
+NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {},
+                                const NormalProgress& progress = {});
 
 /// The sign check consistent_outward cannot make on an open surface (a wall, a room, terrain):
 /// its vote "away from the box centre" turns a wall seen from the front to face away when the
@@ -113,11 +145,111 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
                                        std::span<const std::uint32_t> piece, std::span<const Camera> cameras,
                                        std::size_t max_views = 16);
 
+// ---- Normals for visibility from known cameras ------------------------------------------------------
+
+/// How normals_for_visibility turns estimated normals for the cameras that will look at the cloud.
+/// Back-point removal (paper 2.4) needs each normal to face the side its surface is seen from;
+/// what matters for a view is whether a surface faces *that* camera, which no global rule knows
+/// for open surfaces, floors and objects standing on them. Measured in docs/accuracy.md.
+enum class ViewOrientation {
+  /// The default. The cloud is cut into patches of consistently oriented normals (the spanning
+  /// forest of consistent_outward, with edges cut at creases of more than 60 degrees, edges that
+  /// leave the tangent plane by more than 30 degrees (crossing a thin part), and pieces capped at
+  /// `patch_points`); for each view, the points it sees without back-point removal vote per
+  /// patch, and a patch with more votes facing away is turned. A view's normals depend on that
+  /// view alone.
+  patch_votes,
+  /// Every normal turned toward the camera: back-point removal removes nothing, and only the
+  /// normals' angles (the tolerance's widening) are used.
+  toward_camera,
+  /// consistent_outward, then orient_pieces_toward_views with all the cameras given at once: the
+  /// rule before issue 11. A view's normals depend on the other cameras.
+  batch_votes,
+  /// Each point's normal turned toward the sensor that measured it (`sensor_positions`,
+  /// `sensor_of_point`): right for a scan when the file says where it was taken from.
+  toward_sensors,
+};
+
+struct VisibilityNormalsSettings {
+  /// k, scales, threads of the estimate; its orientation is ignored (the ViewOrientation decides).
+  NormalSettings estimate;
+  ViewOrientation orientation = ViewOrientation::patch_votes;
+  /// patch_votes: the largest patch, in points; > 0. Small enough that one patch seldom spans a
+  /// surface and the floor it stands on; large enough to gather votes.
+  std::size_t patch_points = 2000;
+  /// toward_sensors: the sensor positions, and per point the index of its sensor.
+  std::span<const Vec3d> sensor_positions;
+  std::span<const std::uint32_t> sensor_of_point;
+};
+
+/// The part of normals_for_visibility that depends on the cloud alone, computed once per cloud.
+struct CloudNormals {
+  ViewOrientation orientation = ViewOrientation::patch_votes;
+  /// Unit (zero for non-finite positions); consistent within each patch (patch_votes), toward
+  /// each point's sensor (toward_sensors), consistently outward (batch_votes), arbitrary sign
+  /// otherwise.
+  std::vector<Vec3f> normals;
+  std::vector<std::uint32_t> patch;  ///< patch_votes: per point; batch_votes: the piece
+  std::uint32_t patches = 0;
+  /// patch_votes: neighbouring patches (a < b) and how their normals relate across their border:
+  /// the count of neighbour pairs whose normals agree minus those that disagree (edges at creases
+  /// and across thin parts left out). A patch's view votes are its own plus its neighbours',
+  /// signed by this relation, so that a patch the view barely sees (the far side just behind a
+  /// silhouette) follows the patches beside it that the view sees well.
+  struct PatchLink {
+    std::uint32_t a, b;
+    std::int32_t relation;
+  };
+  std::vector<PatchLink> links;
+  std::vector<std::uint32_t> patch_sizes;  ///< patch_votes: points per patch
+  /// Per point: NormalEstimate::thickness, each held to 3 x the cloud's median (so that creases
+  /// and thin parts, whose spread is geometry rather than noise, keep a tight tolerance), for
+  /// VisibilitySettings::point_thickness.
+  std::vector<float> thickness;
+  /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
+  std::vector<float> spacing;
+  std::size_t degenerate = 0, without_position = 0;
+};
+
+/// Estimates the normals and prepares their orientation. Throws as estimate_normals, and
+/// Error(bad_argument) for patch_points 0 or, with toward_sensors, sensor arrays that do not fit
+/// the cloud (an index out of range, a non-finite position).
+CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings = {},
+                                    const NormalProgress& progress = {});
+
+/// The normals visibility from `cameras` uses: `cloud` turned as its orientation says. One camera
+/// for one view (patch_votes, toward_camera); batch_votes takes the whole batch; toward_sensors
+/// ignores the cameras. patch_votes runs one visibility pass per camera (`settings`, in surface
+/// mode without back-point removal; its point_spacing and point_thickness should be the cloud's);
+/// with several cameras their votes add up (of more than 16, every (size / 16)-th votes). `flipped` (may be null) gets how many normals differ
+/// from `cloud.normals`. `scratch` (may be null) is the caller's per-thread working memory for the
+/// passes (compute_visible_mask). Throws as compute_visible_mask, and Error(bad_argument) for a
+/// cloud of another size.
+std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,
+                                      std::span<const Camera> cameras, const VisibilitySettings& settings = {},
+                                      std::size_t* flipped = nullptr, VisibilityScratch* scratch = nullptr);
+
+/// The same cloud in another order (reorder_points, spatial_order): out[j] = in[order[j]] for
+/// every per-point array. Throws Error(bad_argument) for an index out of range.
+CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order);
+
+/// estimate_cloud_normals + orient_for_cameras: the normals `pointvis visible`, `render` and the
+/// Python module use for a cloud without normals, and for the tolerance, the cloud's thickness.
+struct VisibilityNormals {
+  std::vector<Vec3f> normals;
+  std::vector<float> thickness, spacing;
+  std::size_t degenerate = 0, flipped = 0;
+};
+VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Camera> cameras,
+                                         const VisibilityNormalsSettings& settings = {},
+                                         const NormalProgress& progress = {});
+
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and
-/// points at the viewpoint are left as they are. Spans of unequal length are a programmer error.
+/// points at the viewpoint are left as they are. Throws Error(bad_argument) for spans of unequal
+/// length.
 std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d viewpoint);
 
-/// Flips every normal with dot(n, p - center) < 0; returns how many it flipped.
+/// Flips every normal with dot(n, p - center) < 0; returns how many it flipped. Throws as above.
 std::size_t orient_normals_away_from(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d center);
 
 }  // namespace pointvis

@@ -157,6 +157,17 @@ struct VisibilitySettings {
   /// widened by 1 / cos of the angle between normal and ray (at most 4x) because a surface seen at
   /// a grazing angle spans more depth within one pixel.
   double surface_tolerance = 0;
+  /// Surface mode, with the derived tolerance: per point, the local thickness of the surface
+  /// (world units, e.g. NormalEstimate::thickness: noise, registration layers), or empty. The
+  /// tolerance is then at least 4 x the point's thickness (before the angle widening), so a
+  /// thick, noisy surface keeps its whole layer while a thin, clean one stays tight. Must hold one
+  /// entry per point (finite, >= 0) when not empty; the caller keeps it alive during the call.
+  std::span<const float> point_thickness;
+  /// Surface mode: per point, the local point spacing (world units, e.g. NormalEstimate::spacing),
+  /// or empty. Where given (> 0), a point's splat disk and the tolerance's spacing term scale
+  /// with it instead of with point_spacing: the disks then close the gaps of sparse regions (far
+  /// LiDAR scan lines) without swelling in dense ones. Same rules as point_thickness.
+  std::span<const float> point_spacings;
   /// Surface mode: the median nearest-neighbour spacing the splat radius and tolerance scale
   /// with; 0 = estimate_point_spacing(positions). Give it when running many views of one cloud
   /// (it is a property of the cloud, not of the view) or a reordered copy of it (the estimate

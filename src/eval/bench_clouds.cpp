@@ -11,23 +11,12 @@
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "random.h"
 
 namespace pointvis {
-namespace {
 
-// splitmix64's finaliser over (seed, counter): a counter-based generator, so the value for point i
-// does not depend on how many points came before it.
-std::uint64_t hash64(std::uint64_t seed, std::uint64_t counter) {
-  std::uint64_t z = seed * 0x9e3779b97f4a7c15ULL + counter * 0xd1b54a32d192ed03ULL + 0x632be59bd9b4e019ULL;
-  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
-  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
-  return z ^ (z >> 31);
-}
-
-/// Uniform in (0, 1]: never 0, so its logarithm is finite.
-double uniform_open_zero(std::uint64_t bits) { return static_cast<double>((bits >> 11) + 1) * 0x1.0p-53; }
-
-}  // namespace
+using detail::hash64;
+using detail::uniform_open_zero;
 
 void add_position_noise(std::span<Vec3f> positions, double sigma, std::uint64_t seed) {
   if (!(std::isfinite(sigma) && sigma >= 0))
@@ -69,6 +58,29 @@ std::vector<std::uint32_t> nonuniform_subset(std::span<const Vec3f> positions, d
   return kept;
 }
 
+std::size_t add_outliers(PointCloud& cloud, double fraction, std::uint64_t seed) {
+  if (!(fraction >= 0 && fraction <= 1))
+    throw_bad_argument("outliers: fraction = " + std::to_string(fraction) + "; expected a number in [0, 1]");
+  const std::size_t n = cloud.size();
+  const auto count = static_cast<std::size_t>(std::llround(fraction * static_cast<double>(n)));
+  if (count == 0) return 0;
+  const Bounds box = bounding_box(cloud.positions);
+  const Vec3d lo = to_double(box.min), extent = to_double(box.max) - lo;
+  const std::uint64_t stream = seed ^ 0x4f1bbcdcbfa53e0bULL;
+  for (std::size_t k = 0; k < count; ++k) {
+    auto u = [&](std::uint64_t axis) { return uniform_open_zero(hash64(stream, 8 * k + axis)); };
+    cloud.positions.push_back(to_float(lo + Vec3d{u(0) * extent.x, u(1) * extent.y, u(2) * extent.z}));
+    if (cloud.has_normals()) {
+      // A uniform direction: z uniform in [-1, 1], angle uniform.
+      const double z = 2 * u(3) - 1, phi = 2 * std::numbers::pi * u(4), r = std::sqrt(std::max(0.0, 1 - z * z));
+      cloud.normals.push_back(to_float(Vec3d{r * std::cos(phi), r * std::sin(phi), z}));
+    }
+    if (cloud.has_colors()) cloud.colors.push_back({128, 128, 128});
+    for (ScalarAttribute& a : cloud.extra) a.values.push_back(0);
+  }
+  return count;
+}
+
 PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t> indices) {
   PointCloud out;
   out.positions.reserve(indices.size());
@@ -101,7 +113,27 @@ std::vector<NamedOperator> standard_operators(double paper_k) {
   NamedOperator cull_depth{"paper-cull-depth", {}};
   cull_depth.settings.mode = VisibilityMode::pixel;
   cull_depth.settings.stages.window = false;
-  return {paper, ours, cull_depth};
+  // The trivial baseline every table shows: an operator that does not beat it is not working.
+  NamedOperator in_view{"in-view", {}};
+  in_view.settings.mode = VisibilityMode::pixel;
+  in_view.settings.stages = {false, false, false};
+  return {paper, ours, cull_depth, in_view};
+}
+
+std::vector<NamedOperator> alternative_operators(bool with_sensors) {
+  auto surface = [](const char* name, ViewOrientation orientation, bool follows_cloud) {
+    NamedOperator op{name, {}};
+    op.settings.mode = VisibilityMode::surface;
+    op.estimates_missing_normals = true;
+    op.orientation = orientation;
+    op.follows_cloud = follows_cloud;
+    return op;
+  };
+  std::vector<NamedOperator> ops = {surface("ours-global", ViewOrientation::patch_votes, false),
+                                    surface("ours-toward-camera", ViewOrientation::toward_camera, true),
+                                    surface("ours-batch-votes", ViewOrientation::batch_votes, false)};
+  if (with_sensors) ops.push_back(surface("ours-sensors", ViewOrientation::toward_sensors, true));
+  return ops;
 }
 
 }  // namespace pointvis

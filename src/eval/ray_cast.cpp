@@ -225,6 +225,61 @@ std::vector<std::uint8_t> RayCaster::visible(const Camera& camera, std::span<con
   return visible;
 }
 
+std::vector<float> RayCaster::first_hits(std::span<const Vec3f> origins, std::span<const Vec3f> directions,
+                                         unsigned threads) const {
+  if (origins.size() != directions.size() && origins.size() != 1)
+    throw_bad_argument("first_hits: " + std::to_string(origins.size()) + " origins for " +
+                       std::to_string(directions.size()) + " directions; expected one per ray or one for all");
+  for (const Vec3f& o : origins)
+    if (!is_finite(o)) throw_bad_argument("first_hits: a ray origin has a NaN or infinite coordinate");
+  for (const Vec3f& d : directions)
+    if (!is_finite(d) || !(length(d) > 0)) throw_bad_argument("first_hits: a ray direction is zero, NaN or infinite");
+  std::vector<float> hits(directions.size(), std::numeric_limits<float>::infinity());
+  if (directions.empty()) return hits;
+  RTCScene scene = scene_->scene;
+  auto cast = [&](std::size_t i) {
+    const Vec3f o = origins.size() == 1 ? origins[0] : origins[i];
+    const Vec3f d = directions[i];
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    RTCRayHit rh{};
+    rh.ray.org_x = o.x;
+    rh.ray.org_y = o.y;
+    rh.ray.org_z = o.z;
+    rh.ray.tnear = 0;
+    rh.ray.dir_x = d.x;
+    rh.ray.dir_y = d.y;
+    rh.ray.dir_z = d.z;
+    rh.ray.time = 0;
+    rh.ray.tfar = std::numeric_limits<float>::infinity();
+    rh.ray.mask = 0xFFFFFFFFu;  // Debian's Embree is built with ray masks
+    rh.ray.id = 0;
+    rh.ray.flags = 0;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(scene, &context, &rh);
+    // tfar is a parameter along the direction; scaled to a distance for directions not of unit length.
+    if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) hits[i] = rh.ray.tfar * static_cast<float>(length(d));
+  };
+  threads = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+  const std::size_t chunks = (directions.size() + kChunk - 1) / kChunk;
+  threads = static_cast<unsigned>(std::min<std::size_t>(threads, chunks));
+  std::atomic<std::size_t> next_chunk{0};
+  auto work = [&] {
+    for (std::size_t c = next_chunk++; c < chunks; c = next_chunk++) {
+      const std::size_t end = std::min(directions.size(), (c + 1) * kChunk);
+      for (std::size_t i = c * kChunk; i < end; ++i) cast(i);
+    }
+  };
+  {
+    std::vector<std::jthread> workers;
+    for (unsigned t = 1; t < threads; ++t) workers.emplace_back(work);
+    work();
+  }
+  scene_->check("casting rays");
+  return hits;
+}
+
 std::vector<std::uint8_t> ray_cast_visibility(const Mesh& mesh, const Camera& camera, std::span<const Vec3f> points,
                                               const GroundTruthSettings& settings) {
   return RayCaster(mesh).visible(camera, points, settings);

@@ -4,21 +4,20 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cassert>
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <queue>
+#include <mutex>
+#include <numbers>
 #include <string>
-#include <system_error>
-#include <thread>
 #include <vector>
 
-#include <Eigen/Eigenvalues>
-
-#include "normals/point_kd_tree.h"
+#include "normals/normal_field.h"
+#include "normals/neighbour_grid.h"
 #include "pointvis/error.h"
 #include "pointvis/point_cloud.h"
+#include "pointvis/visibility.h"
+#include "visibility/parallel_for.h"
 
 namespace pointvis {
 namespace {
@@ -26,14 +25,18 @@ namespace {
 // A neighbourhood whose spread across its main axis is below this fraction of the spread along it
 // (ratio of standard deviations, squared for the eigenvalues) is a line: its plane is undefined.
 constexpr double kLineEigenvalueRatio = 1e-8;  // (1e-4)^2
-// Neighbours per point kept for the orientation graph of consistent_outward: the nearest 6 (of the
-// k used for the fit) join a sampled surface into one piece without bridging far across gaps,
-// and keep the graph at 24 bytes per point before it is made symmetric.
-constexpr std::size_t kGraphDegree = 6;
-constexpr std::uint32_t kNoNeighbour = std::numeric_limits<std::uint32_t>::max();
-// Points per unit of work handed to a thread: large enough that the shared counter is touched
-// rarely, small enough that threads finish together on uneven clouds.
-constexpr std::size_t kPointsPerChunk = 2048;
+// A neighbourhood is taken as a plane, and no coarser scale is tried, when its spread across the
+// fitted plane is below this fraction of its spread along the plane's second axis:
+// sqrt(lambda0 / lambda1). A disk of radius r with noise sigma across it gives 2 sigma / r, so
+// this asks for r above about 6 sigma, where the normal tilts by a few degrees at most; a blob
+// of k = 16 points drawn from a ball (noise of many spacings) gives about 0.8, and below 0.3
+// rarely. Clean samples are far flatter (a sphere of radius 10 spacings at k = 16: ~0.02).
+constexpr double kFlatEnough = 0.3;
+// Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
+// grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
+constexpr std::size_t kScaleStep = 4;
+// Points per unit of work handed to a thread, and per progress report.
+constexpr std::size_t kPointsPerChunk = 4096;
 
 void check_settings(const NormalSettings& s) {
   if (s.k < kMinNormalNeighbours || s.k > kMaxNormalNeighbours)
@@ -45,26 +48,11 @@ void check_settings(const NormalSettings& s) {
   if (s.threads < 0 || s.threads > kMaxNormalThreads)
     throw_bad_argument("normal estimation: threads = " + std::to_string(s.threads) + "; expected 0 (all cores) to " +
                        std::to_string(kMaxNormalThreads));
+  if (s.scales < 1 || s.scales > kMaxNormalScales)
+    throw_bad_argument("normal estimation: scales = " + std::to_string(s.scales) + "; expected 1 to " +
+                       std::to_string(kMaxNormalScales));
   if (s.orientation == NormalOrientation::toward_viewpoint && !is_finite(s.viewpoint))
     throw_bad_argument("normal estimation: the viewpoint has a NaN or infinite coordinate; expected a finite position");
-}
-
-void check_positions(std::span<const Vec3f> positions) {
-  if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
-    throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
-                       " points; at most 4294967294 are supported (32-bit indices)");
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const Vec3f p = positions[i];
-    if (is_finite(p)) continue;
-    const char axis = !std::isfinite(p.x) ? 'x' : (!std::isfinite(p.y) ? 'y' : 'z');
-    const float value = axis == 'x' ? p.x : (axis == 'y' ? p.y : p.z);
-    ErrorLocation where;
-    where.file = "<positions>";
-    where.element = static_cast<std::int64_t>(i);
-    where.element_name = "point";
-    throw_bad_input(where, std::string("coordinate ") + axis + " is " + (std::isnan(value) ? "NaN" : "infinite") +
-                               "; expected finite coordinates to estimate normals");
-  }
 }
 
 // The sign rule of one NormalOrientation, and the direction a degenerate point's normal takes.
@@ -83,9 +71,17 @@ struct Orienter {
   }
 };
 
-Vec3d box_center(std::span<const Vec3f> positions) {
-  const Bounds box = bounding_box(positions);
-  return 0.5 * (to_double(box.min) + to_double(box.max));
+Vec3d finite_box_center(std::span<const Vec3f> positions) {
+  Vec3d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+           std::numeric_limits<double>::infinity()};
+  Vec3d hi = -lo;
+  for (const Vec3f& q : positions) {
+    if (!is_finite(q)) continue;
+    const Vec3d p = to_double(q);
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  }
+  return is_finite(lo) ? 0.5 * (lo + hi) : Vec3d{};
 }
 
 // consistent_outward starts from the per-point away_from_center rule, which also gives its
@@ -94,277 +90,321 @@ Orienter make_orienter(std::span<const Vec3f> positions, const NormalSettings& s
   Orienter o;
   o.mode = s.orientation == NormalOrientation::consistent_outward ? NormalOrientation::away_from_center : s.orientation;
   if (o.mode == NormalOrientation::toward_viewpoint) o.reference = s.viewpoint;
-  if (o.mode == NormalOrientation::away_from_center) o.reference = box_center(positions);
+  if (o.mode == NormalOrientation::away_from_center) o.reference = finite_box_center(positions);
   return o;
 }
 
-Vec3d from_eigen(const Eigen::Vector3d& v) { return {v.x(), v.y(), v.z()}; }
+// ---- the 3x3 symmetric eigenproblem, in closed form ---------------------------------------------
 
-// Per-thread scratch, allocated before the threads start so that workers never allocate.
-struct Scratch {
-  std::vector<std::uint32_t> indices;
-  std::vector<float> squared_distances;
+struct Eigen3 {
+  double values[3];  // ascending
+  Vec3d smallest;    // unit eigenvector of values[0]
+  Vec3d largest;     // unit eigenvector of values[2]
+  bool ok = false;
 };
 
-struct PointNormal {
-  Vec3d normal;  // unit
-  bool degenerate = false;
+// The eigenvector of eigenvalue `lambda`: the longest cross product of two rows of A - lambda I
+// (each row is orthogonal to it). Accurate when lambda is apart from the other two eigenvalues,
+// the only case whose answer is well defined.
+Vec3d eigenvector(const double a[3][3], double lambda) {
+  const Vec3d r0{a[0][0] - lambda, a[0][1], a[0][2]}, r1{a[1][0], a[1][1] - lambda, a[1][2]},
+      r2{a[2][0], a[2][1], a[2][2] - lambda};
+  const Vec3d c[3] = {cross(r0, r1), cross(r0, r2), cross(r1, r2)};
+  const double l[3] = {dot(c[0], c[0]), dot(c[1], c[1]), dot(c[2], c[2])};
+  const int best = l[0] >= l[1] ? (l[0] >= l[2] ? 0 : 2) : (l[1] >= l[2] ? 1 : 2);
+  return l[best] > 0 ? c[best] * (1 / std::sqrt(l[best])) : Vec3d{};
+}
+
+// Eigenvalues by the trigonometric solution of the characteristic cubic (Smith, "Eigenvalues of
+// a symmetric 3x3 matrix", CACM 1961), in double on a matrix scaled to unit size, so the small
+// eigenvalue of a flat neighbourhood keeps an absolute error of ~1e-16 of the largest: its
+// eigenvector (the normal) is then accurate to about that, far below any noise.
+Eigen3 solve_symmetric(const double m[3][3]) {
+  Eigen3 e;
+  double scale = 0;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) scale = std::max(scale, std::abs(m[i][j]));
+  if (!(scale > 0) || !std::isfinite(scale)) return e;
+  double a[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) a[i][j] = m[i][j] / scale;
+  const double q = (a[0][0] + a[1][1] + a[2][2]) / 3;
+  const double p1 = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+  const double p2 = (a[0][0] - q) * (a[0][0] - q) + (a[1][1] - q) * (a[1][1] - q) + (a[2][2] - q) * (a[2][2] - q) + 2 * p1;
+  if (!(p2 > 0)) return e;  // a multiple of the identity: no direction stands out
+  const double p = std::sqrt(p2 / 6);
+  double b[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) b[i][j] = (a[i][j] - (i == j ? q : 0)) / p;
+  const double det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0]) +
+                     b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
+  const double phi = std::acos(std::clamp(det / 2, -1.0, 1.0)) / 3;
+  const double largest = q + 2 * p * std::cos(phi);
+  const double smallest = q + 2 * p * std::cos(phi + 2 * std::numbers::pi / 3);
+  const double middle = 3 * q - largest - smallest;
+  e.values[0] = smallest * scale;
+  e.values[1] = middle * scale;
+  e.values[2] = largest * scale;
+  e.smallest = eigenvector(a, smallest);
+  e.largest = eigenvector(a, largest);
+  e.ok = e.smallest != Vec3d{};
+  return e;
+}
+
+// ---- one neighbourhood --------------------------------------------------------------------------
+
+struct Fit {
+  Vec3d normal;        // unit, unoriented
+  Vec3d along;         // the main axis (for neighbourhoods on a line)
+  double flatness = 1; // sqrt(lambda0 / lambda1): 0 for a plane, about 1 for a ball
+  double thickness = 0;
+  double spacing = 0;  // local spacing: median nearest-neighbour distance of an even sample this dense
+  bool plane = false;  // a plane is defined (at least 3 neighbours, not on one spot)
+  bool line = false;
 };
 
-// Unit normal of point i from its neighbourhood, oriented. When `graph_row` is given, it receives
-// the nearest kGraphDegree neighbours other than i itself (kNoNeighbour where there are fewer).
-PointNormal normal_at(std::size_t i, std::span<const Vec3f> positions, const detail::PointKdTree& tree,
-                      std::size_t k, double squared_radius, const Orienter& orienter, Scratch& scratch,
-                      std::uint32_t* graph_row) {
-  const Vec3f p = positions[i];
-  const float query[3] = {p.x, p.y, p.z};
-  std::size_t found = tree.knnSearch(query, k, scratch.indices.data(), scratch.squared_distances.data());
-  if (squared_radius > 0) {
-    std::size_t kept = 0;
-    for (std::size_t j = 0; j < found; ++j)
-      if (static_cast<double>(scratch.squared_distances[j]) <= squared_radius) scratch.indices[kept++] = scratch.indices[j];
-    found = kept;
-  }
-  if (graph_row) {
-    // nanoflann returns the k nearest sorted by distance, so the first ones are the nearest.
-    std::size_t stored = 0;
-    for (std::size_t j = 0; j < found && stored < kGraphDegree; ++j)
-      if (scratch.indices[j] != i) graph_row[stored++] = scratch.indices[j];
-  }
-
-  const Vec3d position = to_double(p);
-  Vec3d preferred = normalize(orienter.preferred_direction(position));
-  if (preferred == Vec3d{}) preferred = {0, 0, 1};
-  PointNormal result{preferred, true};
-  if (found < 3) return result;
-
-  // Covariance about the neighbourhood mean, in double: positions far from the origin lose
-  // nothing in the differences, and float sums of squares would.
+// Covariance about the neighbourhood mean, in double: positions far from the origin lose nothing
+// in the differences, and float sums of squares would.
+// `squared_radius`: the squared distance to the farthest of the `found`; `represented`: how many
+// points of the cloud each of them stands for (1, or the subsample's step).
+Fit fit_plane(std::span<const Vec3f> positions, const std::uint32_t* indices, std::size_t found, double squared_radius,
+              double represented) {
+  Fit f;
+  // found points (about found - 1/2 of them inside the radius) on pi r^2 of surface: a random
+  // sample that dense has a median nearest-neighbour distance of 0.47 / sqrt(density).
+  if (found >= 2 && squared_radius > 0)
+    f.spacing = 0.47 * std::sqrt(std::numbers::pi * squared_radius / ((static_cast<double>(found) - 0.5) * represented));
+  if (found < 3) return f;
   Vec3d mean;
-  for (std::size_t j = 0; j < found; ++j) mean = mean + to_double(positions[scratch.indices[j]]);
+  for (std::size_t j = 0; j < found; ++j) mean = mean + to_double(positions[indices[j]]);
   mean = mean * (1.0 / static_cast<double>(found));
-  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   for (std::size_t j = 0; j < found; ++j) {
-    const Vec3d d = to_double(positions[scratch.indices[j]]) - mean;
-    const Eigen::Vector3d e(d.x, d.y, d.z);
-    covariance.noalias() += e * e.transpose();
+    const Vec3d d = to_double(positions[indices[j]]) - mean;
+    c[0][0] += d.x * d.x;
+    c[0][1] += d.x * d.y;
+    c[0][2] += d.x * d.z;
+    c[1][1] += d.y * d.y;
+    c[1][2] += d.y * d.z;
+    c[2][2] += d.z * d.z;
   }
-  // compute() (tridiagonalisation + QR) rather than computeDirect(): the closed form loses the
-  // small eigenvector's accuracy exactly when the neighbourhood is flat, the usual case here.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
-  const Eigen::Vector3d eigenvalues = solver.eigenvalues();  // ascending
-  if (solver.info() != Eigen::Success || !(eigenvalues(2) > 0)) return result;  // all on one spot
-
-  Vec3d normal = from_eigen(solver.eigenvectors().col(0));
-  const bool on_a_line = eigenvalues(1) <= kLineEigenvalueRatio * eigenvalues(2);
-  if (on_a_line) {
-    // Any direction across the line fits; take the preferred one, made perpendicular to it.
-    const Vec3d along = from_eigen(solver.eigenvectors().col(2));
-    const Vec3d across = preferred - dot(preferred, along) * along;
-    if (length(across) > 1e-6) normal = across;
-  }
-  if (orienter.mode != NormalOrientation::none && dot(normal, preferred) < 0) normal = -normal;
-  result.normal = normalize(normal);
-  result.degenerate = on_a_line;
-  return result;
+  c[1][0] = c[0][1];
+  c[2][0] = c[0][2];
+  c[2][1] = c[1][2];
+  const Eigen3 e = solve_symmetric(c);
+  if (!e.ok || !(e.values[2] > 0)) return f;  // all on one spot
+  f.plane = true;
+  f.normal = e.smallest;
+  f.along = e.largest;
+  const double l0 = std::max(0.0, e.values[0]), l1 = std::max(0.0, e.values[1]);
+  f.flatness = l1 > 0 ? std::sqrt(l0 / l1) : 1;
+  f.thickness = std::sqrt(l0 / static_cast<double>(found));
+  f.line = e.values[1] <= kLineEigenvalueRatio * e.values[2];
+  return f;
 }
 
-// Spreads the low 21 bits of v so that two zero bits follow each: bit i moves to bit 3i.
-std::uint64_t spread_bits_by_3(std::uint64_t v) {
-  v &= 0x1FFFFF;
-  v = (v | (v << 32)) & 0x1F00000000FFFFull;
-  v = (v | (v << 16)) & 0x1F0000FF0000FFull;
-  v = (v | (v << 8)) & 0x100F00F00F00F00Full;
-  v = (v | (v << 4)) & 0x10C30C30C30C30C3ull;
-  v = (v | (v << 2)) & 0x1249249249249249ull;
-  return v;
-}
-
-// The points in Morton (Z-curve) order of their position in the bounding box. Visiting them in this
-// order keeps consecutive KD-tree queries in the same part of the tree and of the point array:
-// on a shuffled million-point cloud the queries run about five times faster than in input order.
-// The order changes only which point is computed when, never a result.
-std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
-  const Bounds box = bounding_box(positions);
-  const Vec3d lo = to_double(box.min), extent = to_double(box.max) - lo;
-  constexpr double kCells = 2097151;  // 2^21 - 1 per axis
-  auto cell = [&](double x, double x0, double size) {
-    return size > 0 ? static_cast<std::uint64_t>((x - x0) / size * kCells) : std::uint64_t{0};
-  };
-  struct Keyed {
-    std::uint64_t key;
-    std::uint32_t index;
-  };
-  std::vector<Keyed> keyed(positions.size());
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const Vec3d p = to_double(positions[i]);
-    keyed[i] = {spread_bits_by_3(cell(p.x, lo.x, extent.x)) | (spread_bits_by_3(cell(p.y, lo.y, extent.y)) << 1) |
-                    (spread_bits_by_3(cell(p.z, lo.z, extent.z)) << 2),
-                static_cast<std::uint32_t>(i)};
-  }
-  std::sort(keyed.begin(), keyed.end(),
-            [](const Keyed& a, const Keyed& b) { return a.key != b.key ? a.key < b.key : a.index < b.index; });
-  std::vector<std::uint32_t> order(positions.size());
-  for (std::size_t i = 0; i < keyed.size(); ++i) order[i] = keyed[i].index;
-  return order;
-}
-
-// ---- consistent_outward ---------------------------------------------------------------------------
-
-// The neighbour lists made symmetric (j lists i or i lists j), as compressed rows: the
-// neighbours of i are nodes[begin[i]] .. nodes[begin[i + 1] - 1]. A pair that lists each other
-// appears twice, which only costs a stale queue entry below.
-struct Adjacency {
-  std::vector<std::size_t> begin;
-  std::vector<std::uint32_t> nodes;
-};
-
-Adjacency symmetric_adjacency(std::span<const std::uint32_t> lists, std::size_t point_count) {
-  Adjacency a;
-  a.begin.assign(point_count + 1, 0);
-  for (std::size_t i = 0; i < point_count; ++i)
-    for (std::size_t slot = 0; slot < kGraphDegree; ++slot)
-      if (const std::uint32_t j = lists[i * kGraphDegree + slot]; j != kNoNeighbour) {
-        ++a.begin[i + 1];
-        ++a.begin[j + 1];
-      }
-  for (std::size_t i = 0; i < point_count; ++i) a.begin[i + 1] += a.begin[i];
-  a.nodes.resize(a.begin[point_count]);
-  std::vector<std::size_t> next(a.begin.begin(), a.begin.end() - 1);
-  for (std::size_t i = 0; i < point_count; ++i)
-    for (std::size_t slot = 0; slot < kGraphDegree; ++slot)
-      if (const std::uint32_t j = lists[i * kGraphDegree + slot]; j != kNoNeighbour) {
-        a.nodes[next[i]++] = j;
-        a.nodes[next[j]++] = static_cast<std::uint32_t>(i);
-      }
-  return a;
-}
+// ---- consistent_outward -----------------------------------------------------------------------------
 
 // Hoppe, DeRose, Duchamp, McDonald, Stuetzle, "Surface reconstruction from unorganized points"
-// (SIGGRAPH 1992), section 3.3: orient along a minimum spanning tree of the neighbour graph with
-// edge cost 1 - |n_i . n_j|, so that the sign crosses between nearly parallel normals first and
-// reaches creases and thin parts last. Prim's algorithm from the lowest unvisited index, one
-// connected piece at a time; ties go to the lower index, so the result is fixed. Hoppe roots the
-// tree at the point of largest z with its normal up; we instead turn each piece as a whole so that
-// most of its normals face away from the box centre, a vote that one stray top point cannot lose.
-void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> normals, const Adjacency& graph,
-                         Vec3d center, std::vector<std::uint32_t>& piece_of) {
-  piece_of.assign(positions.size(), 0);
-  std::uint32_t pieces = 0;
-  struct Edge {
-    float cost;
-    std::uint32_t node, parent;
-  };
-  auto later = [](const Edge& a, const Edge& b) {
-    if (a.cost != b.cost) return a.cost > b.cost;
-    if (a.node != b.node) return a.node > b.node;
-    return a.parent > b.parent;
-  };
-  std::priority_queue<Edge, std::vector<Edge>, decltype(later)> frontier(later);
-  std::vector<std::uint8_t> visited(positions.size(), 0);
-  std::vector<std::uint32_t> piece;
-  for (std::size_t seed = 0; seed < positions.size(); ++seed) {
-    if (visited[seed]) continue;
-    piece.clear();
-    frontier.push({0, static_cast<std::uint32_t>(seed), static_cast<std::uint32_t>(seed)});
-    while (!frontier.empty()) {
-      const Edge e = frontier.top();
-      frontier.pop();
-      if (visited[e.node]) continue;
-      visited[e.node] = 1;
-      piece.push_back(e.node);
-      Vec3f& n = normals[e.node];
-      if (dot(n, normals[e.parent]) < 0) n = -n;
-      for (std::size_t a = graph.begin[e.node]; a < graph.begin[e.node + 1]; ++a) {
-        const std::uint32_t j = graph.nodes[a];
-        if (!visited[j]) frontier.push({1.0f - std::abs(dot(n, normals[j])), j, e.node});
-      }
-    }
-    std::int64_t outward_votes = 0;
-    for (std::uint32_t i : piece) {
-      const double facing = dot(to_double(normals[i]), to_double(positions[i]) - center);
-      outward_votes += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
-    }
-    if (outward_votes < 0)
-      for (std::uint32_t i : piece) normals[i] = -normals[i];
-    for (std::uint32_t i : piece) piece_of[i] = pieces;
-    ++pieces;
+// (SIGGRAPH 1992), section 3.3: orient along a maximum spanning tree of the neighbour graph with
+// weight |n_i . n_j|, so that the sign crosses between nearly parallel normals first and reaches
+// creases and thin parts last. Built here by Kruskal's algorithm (edges sorted once, a union-find
+// that keeps each point's sign relative to its root) rather than Prim's priority queue: the same
+// tree up to ties, at a fraction of the cost. Ties go to the lower edge index, so the result is
+// fixed. Hoppe roots the tree at the point of largest z with its normal up; we instead turn each
+// piece as a whole so that most of its normals face away from the box centre, a vote that one
+// stray top point cannot lose.
+void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> normals,
+                         std::span<const std::uint32_t> graph, Vec3d center, std::vector<std::uint32_t>& piece_of) {
+  const std::size_t n = positions.size();
+  const detail::PieceSigns pieces = detail::propagate_signs(normals, graph, {});
+  std::vector<std::int64_t> votes(pieces.count, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!is_finite(positions[i])) continue;
+    const Vec3f normal = pieces.flip[i] ? -normals[i] : normals[i];
+    const double facing = dot(to_double(normal), to_double(positions[i]) - center);
+    votes[pieces.piece[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
   }
-}
-
-int worker_count(int requested, std::size_t points) {
-  unsigned threads = requested > 0 ? static_cast<unsigned>(requested) : std::thread::hardware_concurrency();
-  const std::size_t chunks = (points + kPointsPerChunk - 1) / kPointsPerChunk;
-  return static_cast<int>(std::clamp<std::size_t>(std::min<std::size_t>(threads, chunks), 1, kMaxNormalThreads));
+  for (std::size_t i = 0; i < n; ++i) {
+    const bool flip = pieces.flip[i] != (votes[pieces.piece[i]] < 0);
+    if (flip) normals[i] = -normals[i];
+  }
+  piece_of = pieces.piece;
 }
 
 }  // namespace
 
-NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings) {
+namespace detail {
+
+NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
+                                  const NormalProgress& progress, bool want_graph) {
   check_settings(settings);
-  check_positions(positions);
-  NormalEstimate estimate;
-  if (positions.empty()) return estimate;
-  estimate.normals.resize(positions.size());
+  if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
+                       " points; at most 4294967294 are supported (32-bit indices)");
+  NormalField field;
+  NormalEstimate& estimate = field.estimate;
+  const std::size_t n = positions.size();
+  if (n == 0) return field;
+  estimate.normals.assign(n, Vec3f{});
+  estimate.thickness.assign(n, 0.0f);
+  estimate.spacing.assign(n, 0.0f);
 
-  const detail::PointSpanAdaptor dataset{positions};
-  const detail::PointKdTree tree(3, dataset, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  // The grid's cells about the distance of the k-th neighbour: from the median nearest-neighbour
+  // spacing of a sample, k points of a surface lie within about sqrt(k / pi) spacings of a
+  // point where the sampling is even and up to twice that where it is random.
+  std::vector<Vec3f> finite_copy;
+  std::span<const Vec3f> finite_positions = positions;
+  for (const Vec3f& p : positions)
+    if (!is_finite(p)) ++estimate.without_position;
+  if (estimate.without_position > 0) {
+    finite_copy.reserve(n - estimate.without_position);
+    for (const Vec3f& p : positions)
+      if (is_finite(p)) finite_copy.push_back(p);
+    finite_positions = finite_copy;
+  }
+  const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), n - estimate.without_position);
+  const double spacing = estimate_point_spacing(finite_positions);
+  const auto cell_for = [&](double s) { return s > 0 ? 1.5 * s * std::sqrt(static_cast<double>(k) / std::numbers::pi) : 0.0; };
+  const detail::NeighbourGrid grid(positions, cell_for(spacing));
+  finite_copy = {};
+
+  // Coarser scales: every kScaleStep^s-th point of the grid's order, for neighbourhoods where the
+  // finest one is not flat (noise of several spacings makes it a blob).
+  const int scales = settings.radius > 0 ? 1 : settings.scales;
+  std::vector<std::vector<Vec3f>> scale_points;
+  std::vector<detail::NeighbourGrid> scale_grids;
+  for (int s = 1; s < scales; ++s) {
+    const std::size_t step = static_cast<std::size_t>(std::pow(kScaleStep, s));
+    if (grid.size() / step < 4 * k) break;
+    std::vector<Vec3f> sub;
+    sub.reserve(grid.size() / step + 1);
+    for (std::size_t j = 0; j < grid.size(); j += step) sub.push_back(positions[grid.order()[j]]);
+    scale_points.push_back(std::move(sub));
+  }
+  for (std::size_t s = 0; s < scale_points.size(); ++s)
+    scale_grids.emplace_back(scale_points[s], cell_for(spacing * std::pow(2.0, static_cast<double>(s + 1))));
+
   const Orienter orienter = make_orienter(positions, settings);
-  const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), positions.size());
   const double squared_radius = settings.radius * settings.radius;
-  const std::vector<std::uint32_t> order = spatial_order(positions);
-  const bool consistent = settings.orientation == NormalOrientation::consistent_outward;
-  std::vector<std::uint32_t> graph_lists(consistent ? positions.size() * kGraphDegree : 0, kNoNeighbour);
+  if (want_graph) field.graph.assign(n * kGraphDegree, kNoNeighbour);
 
-  const int workers = worker_count(settings.threads, positions.size());
-  std::vector<Scratch> scratch(static_cast<std::size_t>(workers));
-  for (Scratch& s : scratch) {
+  const int threads = resolved_threads(settings.threads);
+  struct Scratch {
+    detail::NeighbourGrid::Scratch grid;
+    std::vector<detail::NeighbourGrid::Scratch> scales;
+    std::vector<std::uint32_t> indices;
+    std::vector<float> squared_distances;
+  };
+  std::atomic<std::size_t> degenerate{0};
+  std::atomic<std::size_t> done{0};
+  std::mutex progress_mutex;
+  const std::size_t total = grid.size();
+
+  // Each point's normal depends only on the grids and the point, and is written to its own slot,
+  // so how chunks fall to threads changes nothing in the result.
+  parallel_ranges(grid.size(), threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
+    Scratch s;
+    s.scales.resize(scale_grids.size());
     s.indices.resize(k);
     s.squared_distances.resize(k);
-  }
-  std::vector<std::size_t> degenerate(static_cast<std::size_t>(workers), 0);
-  std::atomic<std::size_t> next_chunk{0};
-  const std::size_t chunk_count = (positions.size() + kPointsPerChunk - 1) / kPointsPerChunk;
-
-  // Each point's normal depends only on the tree and the point, and is written to its own slot,
-  // so how chunks fall to threads changes nothing in the result.
-  auto work = [&](std::size_t worker) {
-    std::size_t worker_degenerate = 0;
-    for (std::size_t chunk = next_chunk++; chunk < chunk_count; chunk = next_chunk++) {
-      const std::size_t end = std::min(positions.size(), (chunk + 1) * kPointsPerChunk);
-      for (std::size_t j = chunk * kPointsPerChunk; j < end; ++j) {
-        const std::size_t i = order[j];
-        const PointNormal n = normal_at(i, positions, tree, k, squared_radius, orienter, scratch[worker],
-                                        consistent ? graph_lists.data() + i * kGraphDegree : nullptr);
-        estimate.normals[i] = to_float(n.normal);
-        worker_degenerate += n.degenerate ? 1 : 0;
+    std::size_t local_degenerate = 0;
+    for (std::size_t chunk = begin; chunk < end; chunk += kPointsPerChunk) {
+      const std::size_t chunk_end = std::min(end, chunk + kPointsPerChunk);
+      for (std::size_t j = chunk; j < chunk_end; ++j) {
+        const std::uint32_t i = grid.order()[j];
+        std::size_t found = grid.nearest(j, k, s.indices.data(), s.squared_distances.data(), s.grid);
+        if (squared_radius > 0) {
+          std::size_t kept = 0;
+          for (std::size_t m = 0; m < found; ++m)
+            if (static_cast<double>(s.squared_distances[m]) <= squared_radius) s.indices[kept++] = s.indices[m];
+          found = kept;
+        }
+        if (want_graph) {
+          // The nearest ones come first, so the graph row holds the kGraphDegree nearest.
+          std::size_t stored = 0;
+          for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
+            if (s.indices[m] != i) field.graph[i * kGraphDegree + stored++] = s.indices[m];
+        }
+        Fit fit = fit_plane(positions, s.indices.data(), found,
+                            found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
+        if (fit.plane && !fit.line && fit.flatness > kFlatEnough) {
+          for (std::size_t level = 0; level < scale_grids.size(); ++level) {
+            const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
+                                                                s.squared_distances.data(), s.scales[level]);
+            const Fit coarse = fit_plane(scale_points[level], s.indices.data(), f,
+                                         f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
+                                         std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
+            if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
+            if (fit.flatness <= kFlatEnough) break;
+          }
+        }
+        const Vec3d position = to_double(positions[i]);
+        Vec3d preferred = normalize(orienter.preferred_direction(position));
+        if (preferred == Vec3d{}) preferred = {0, 0, 1};
+        Vec3d normal = preferred;
+        bool is_degenerate = !fit.plane || fit.line;
+        if (fit.plane) {
+          normal = fit.normal;
+          if (fit.line) {
+            // Any direction across the line fits; take the preferred one, made perpendicular to it.
+            const Vec3d across = preferred - dot(preferred, fit.along) * fit.along;
+            if (length(across) > 1e-6) normal = across;
+          }
+          if (orienter.mode != NormalOrientation::none && dot(normal, preferred) < 0) normal = -normal;
+        }
+        estimate.normals[i] = to_float(normalize(normal));
+        estimate.thickness[i] = static_cast<float>(fit.thickness);
+        estimate.spacing[i] = static_cast<float>(fit.spacing);
+        local_degenerate += is_degenerate ? 1 : 0;
+      }
+      if (progress) {
+        const std::size_t now = done += chunk_end - chunk;
+        const std::lock_guard lock(progress_mutex);
+        progress(now, total);
       }
     }
-    degenerate[worker] = worker_degenerate;
-  };
+    degenerate += local_degenerate;
+  });
+  estimate.degenerate = degenerate;
 
-  std::vector<std::thread> threads;
-  threads.reserve(static_cast<std::size_t>(workers - 1));
-  try {
-    for (int w = 1; w < workers; ++w) threads.emplace_back(work, static_cast<std::size_t>(w));
-  } catch (const std::system_error&) {
-    // The system refused another thread: the ones started and this one share the work instead.
+  if (settings.orientation == NormalOrientation::consistent_outward) {
+    std::vector<std::uint32_t> own_graph;
+    if (!want_graph) {
+      // The orientation needs the neighbour lists, which the estimate did not keep: the same
+      // grid answers them again (a small part of the estimate's time).
+      own_graph.assign(n * kGraphDegree, kNoNeighbour);
+      parallel_ranges(grid.size(), threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
+        detail::NeighbourGrid::Scratch gs;
+        std::vector<std::uint32_t> idx(kGraphDegree + 1);
+        std::vector<float> d2(kGraphDegree + 1);
+        for (std::size_t j = begin; j < end; ++j) {
+          const std::uint32_t i = grid.order()[j];
+          std::size_t found = grid.nearest(j, std::min(k, kGraphDegree + 1), idx.data(), d2.data(), gs);
+          std::size_t stored = 0;
+          for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
+            if (idx[m] != i && (squared_radius == 0 || static_cast<double>(d2[m]) <= squared_radius))
+              own_graph[i * kGraphDegree + stored++] = idx[m];
+        }
+      });
+    }
+    orient_consistently(positions, estimate.normals, want_graph ? field.graph : own_graph, orienter.reference,
+                        estimate.piece);
   }
-  work(0);
-  for (std::thread& t : threads) t.join();
+  return field;
+}
 
-  for (std::size_t d : degenerate) estimate.degenerate += d;
+}  // namespace detail
 
-  if (consistent) {
-    const Adjacency graph = symmetric_adjacency(graph_lists, positions.size());
-    graph_lists = {};
-    orient_consistently(positions, estimate.normals, graph, orienter.reference, estimate.piece);
-  }
-  return estimate;
+NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings,
+                                const NormalProgress& progress) {
+  return std::move(detail::estimate_normal_field(positions, settings, progress, false).estimate);
 }
 
 std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d viewpoint) {
-  assert(positions.size() == normals.size());
+  if (positions.size() != normals.size())
+    throw_bad_argument("orient_normals_toward: " + std::to_string(positions.size()) + " positions and " +
+                       std::to_string(normals.size()) + " normals; expected one normal per position");
   std::size_t flipped = 0;
   for (std::size_t i = 0; i < normals.size(); ++i) {
     if (dot(to_double(normals[i]), viewpoint - to_double(positions[i])) < 0) {
@@ -376,7 +416,9 @@ std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Ve
 }
 
 std::size_t orient_normals_away_from(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d center) {
-  assert(positions.size() == normals.size());
+  if (positions.size() != normals.size())
+    throw_bad_argument("orient_normals_away_from: " + std::to_string(positions.size()) + " positions and " +
+                       std::to_string(normals.size()) + " normals; expected one normal per position");
   std::size_t flipped = 0;
   for (std::size_t i = 0; i < normals.size(); ++i) {
     if (dot(to_double(normals[i]), to_double(positions[i]) - center) < 0) {

@@ -37,6 +37,12 @@ void check_visibility_inputs(const Camera& camera, const PointsView& points, con
     throw_bad_argument("surface tolerance must be a finite number >= 0");
   if (!(std::isfinite(s.point_spacing) && s.point_spacing >= 0))
     throw_bad_argument("point spacing must be a finite number >= 0");
+  if (!s.point_thickness.empty() && s.point_thickness.size() != points.size())
+    throw_bad_argument(std::to_string(s.point_thickness.size()) + " point thicknesses for " + std::to_string(points.size()) +
+                       " points; expected one per point or none");
+  if (!s.point_spacings.empty() && s.point_spacings.size() != points.size())
+    throw_bad_argument(std::to_string(s.point_spacings.size()) + " point spacings for " + std::to_string(points.size()) +
+                       " points; expected one per point or none");
   if (s.threads < 0 || s.threads > 1024)
     throw_bad_argument("threads = " + std::to_string(s.threads) + "; expected 0 (all cores) to 1024");
 }
@@ -114,8 +120,13 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
       front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
     const double spacing = spacing_for(s, points.positions);
     if (spacing > 0) {
+      std::vector<float> radii;
+      if (!s.point_spacings.empty()) {
+        radii.resize(n);
+        for (std::size_t i = 0; i < n; ++i) radii[i] = splat_radius_for(spacing_of(s.point_spacings, spacing, i));
+      }
       const std::vector<float> splat =
-          splat_depth_buffer(camera, points.positions, candidates, kSurfaceSplatRadius * spacing);
+          splat_depth_buffer(camera, points.positions, candidates, splat_radius_for(spacing), radii, points.normals);
       for (std::size_t p = 0; p < front.size(); ++p) front[p] = std::min(front[p], splat[p]);
     }
     const SurfaceTolerance tolerance = surface_tolerance_rule(camera, s, spacing);
@@ -125,7 +136,7 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
       std::uint32_t pixel;
       float depth;
       if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
-      const double tol = tolerance(depth, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
+      const double tol = tolerance(depth, i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
       // Winners of their pixel face the same test: a winner seen through a gap wider than the
       // window lies far behind the splatted front surface.
       const bool seen = depth <= front[pixel] + tol;

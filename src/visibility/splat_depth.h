@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <span>
 #include <vector>
 
@@ -11,10 +12,13 @@
 
 namespace pointvis {
 
-/// Per pixel, the nearest depth of any candidate point whose disk of `world_radius` (projected
-/// at the point's depth, at least half a pixel) covers the pixel centre; +inf elsewhere.
+/// Per pixel, the nearest depth any candidate point's splat writes there: its disk of
+/// `world_radius` (or of `point_radii[i]` where given: one per point) projected at the point's
+/// depth, at least half a pixel, covering the pixel centre, at the depth of the point's tangent
+/// plane there when `normals` are given (splat_slope), else at the point's own depth; +inf elsewhere.
 std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3f> positions,
-                                      std::span<const std::uint8_t> candidates, double world_radius);
+                                      std::span<const std::uint8_t> candidates, float world_radius,
+                                      std::span<const float> point_radii = {}, std::span<const Vec3f> normals = {});
 
 /// The disk of one point, shared by splat_depth_buffer and the fast path so they cover the same
 /// pixels: the pixels (x, y) whose centre lies within the disk of world radius `r_world` around the
@@ -40,6 +44,48 @@ inline bool disk_of(float u, float v, float z, float r_world, float f, bool orth
   d.own_x = static_cast<int>(u);
   d.own_y = static_cast<int>(v);
   return true;
+}
+
+/// How a splat's depth changes across its disk: depth(x, y) = z + gu * dx + gv * dy with
+/// dx = x + 0.5 - u, dy = y + 0.5 - v (pixel centres), so that a surface seen at a grazing angle
+/// (a floor from a low camera) is covered at its own depth rather than at each splat's centre
+/// depth, which a screen-aligned disk of constant depth puts in front of the surface's farther
+/// points: the visibility pass of surface splatting with oriented splats (Zwicker et al. 2001),
+/// linearised over the disk. The gradient is that of the tangent plane, from the images of two
+/// points of it one disk radius from p; it is held to a depth change of kMaxSplatRise disk radii
+/// across the disk (a normal within 76 degrees of the ray, as the tolerance's widening), so that
+/// points at a silhouette, whose normals are edge-on, do not throw their splats far in front.
+/// Zero (a flat disk) without a normal, when a tangent point is behind the camera, or where the
+/// plane is edge-on.
+struct SplatSlope {
+  float gu = 0, gv = 0;
+};
+inline float max_splat_rise() { static const float c = std::getenv("PV_RISE") ? static_cast<float>(std::atof(std::getenv("PV_RISE"))) : 4.0f; return c; }  // EXPERIMENT
+inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float u, float v, float z, float r_world,
+                              float r_pixels) {
+  SplatSlope s;
+  const float nn = n.x * n.x + n.y * n.y + n.z * n.z;
+  if (!(nn > 0) || !(r_world > 0) || !(r_pixels > 0)) return s;
+  // Two tangent directions: n x (the axis least aligned with n), and n x that.
+  const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+  const Vec3f axis = ax <= ay && ax <= az ? Vec3f{1, 0, 0} : (ay <= az ? Vec3f{0, 1, 0} : Vec3f{0, 0, 1});
+  const Vec3f t1 = normalize(cross(n, axis));
+  const Vec3f t2 = normalize(cross(n, t1));
+  float u1, v1, z1, u2, v2, z2;
+  if (!project_image(P, p + t1 * r_world, u1, v1, z1) || !project_image(P, p + t2 * r_world, u2, v2, z2)) return s;
+  const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
+  const float det = du1 * dv2 - du2 * dv1;
+  if (!(std::abs(det) > 1e-12f)) return s;
+  float gu = (dz1 * dv2 - dz2 * dv1) / det, gv = (du1 * dz2 - du2 * dz1) / det;
+  const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = max_splat_rise() * r_world;
+  if (!(rise <= limit)) {
+    if (!std::isfinite(rise)) return s;
+    gu *= limit / rise;
+    gv *= limit / rise;
+  }
+  s.gu = gu;
+  s.gv = gv;
+  return s;
 }
 
 /// The covered pixels of row y as one run [xa, xb] (empty when xa > xb). The test is convex in x,

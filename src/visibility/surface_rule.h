@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 
 #include "pointvis/visibility.h"
 
@@ -16,6 +17,14 @@ namespace pointvis {
 inline constexpr double kSurfaceSplatRadius = 2.0;
 inline constexpr double kSurfaceToleranceSpacings = 5.0;
 inline constexpr double kSurfaceTolerancePixels = 3.75;
+// The tolerance's floor where the cloud's local thickness is known (VisibilitySettings::
+// point_thickness, the rms distance of a point's neighbourhood from its fitted plane): the front
+// surface of a pixel is the nearest of many noisy points, about 2 standard deviations in front
+// of the surface, and a point on it lies up to about 2 behind, so the band spans 4. Chosen with
+// `pointvis eval` on the training cases of bench/accuracy/manifest.json (docs/accuracy.md).
+inline constexpr double kSurfaceToleranceThickness = 4.0;
+// The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
+inline double surface_min_cos() { static const double c = std::getenv("PV_MINCOS") ? std::atof(std::getenv("PV_MINCOS")) : 0.25; return c; }  // EXPERIMENT
 
 /// Throws for a bad camera or settings (bad_argument) and attribute arrays of the wrong length
 /// (bad_input); compute_visibility's documented checks.
@@ -26,6 +35,15 @@ inline double spacing_for(const VisibilitySettings& s, std::span<const Vec3f> po
   return s.point_spacing > 0 ? s.point_spacing : estimate_point_spacing(positions);
 }
 
+/// The spacing point i's splat and tolerance scale with: its own (settings.point_spacings) where
+/// given and positive, else the cloud's.
+inline double spacing_of(std::span<const float> spacings, double cloud_spacing, std::size_t i) {
+  return !spacings.empty() && spacings[i] > 0 ? static_cast<double>(spacings[i]) : cloud_spacing;
+}
+
+/// The world radius of a point's splat disk, in the float both paths use.
+inline float splat_radius_for(double spacing) { return static_cast<float>(kSurfaceSplatRadius * spacing); }
+
 /// How far behind the front surface of its pixel a point at `depth` may lie and still count as on
 /// it (VisibilitySettings::surface_tolerance). `f` = min(fx, fy).
 struct SurfaceTolerance {
@@ -34,21 +52,27 @@ struct SurfaceTolerance {
   double f = 1;
   bool orthographic = false;
   TowardsCamera towards;
+  std::span<const float> thickness;  ///< settings.point_thickness: per point, or empty
+  std::span<const float> spacings;   ///< settings.point_spacings: per point, or empty
 
-  /// The tolerance before the angle widening: what it is without normals.
-  double base(float depth) const {
+  /// The tolerance of point i before the angle widening: what it is without normals.
+  double base(float depth, std::size_t i) const {
+    if (fixed > 0) return fixed;
     // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
     const double footprint = orthographic ? 1.0 / f : depth / f;
-    return fixed > 0 ? fixed : std::max(kSurfaceToleranceSpacings * spacing, kSurfaceTolerancePixels * footprint);
+    const double tol = std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
+    // A NaN thickness loses the comparison and is ignored.
+    static const double k_thick = std::getenv("PV_THICK_K") ? std::atof(std::getenv("PV_THICK_K")) : kSurfaceToleranceThickness;  // EXPERIMENT
+    return thickness.empty() ? tol : std::max(tol, k_thick * static_cast<double>(thickness[i]));
   }
 
-  double operator()(float depth, Vec3f position, const Vec3f* normal) const {
-    double tol = base(depth);
+  double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal) const {
+    double tol = base(depth, i);
     if (normal) {
       // A surface seen at a grazing angle spans more depth within one pixel.
       const Vec3f v = normalize(towards(position));
       const double c = std::abs(dot(v, normalize(*normal)));
-      tol /= std::max(c, 0.25);
+      tol /= std::max(c, surface_min_cos());
     }
     return tol;
   }
@@ -56,7 +80,7 @@ struct SurfaceTolerance {
 
 inline SurfaceTolerance surface_tolerance_rule(const Camera& camera, const VisibilitySettings& s, double spacing) {
   return {s.surface_tolerance, spacing, std::min(camera.fx, camera.fy), camera.projection == Projection::orthographic,
-          towards_camera(camera)};
+          towards_camera(camera), s.point_thickness, s.point_spacings};
 }
 
 }  // namespace pointvis

@@ -319,7 +319,12 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
     if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
     const float z = v.s.depth[i];
     Disk d;
-    if (!disk_of(v.s.u[i], v.s.v[i], z, v.splat_radius, v.f, v.ortho, v.w, v.h, d)) continue;
+    const float radius = v.settings.point_spacings.empty() ? v.splat_radius
+                                                           : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
+    if (!disk_of(v.s.u[i], v.s.v[i], z, radius, v.f, v.ortho, v.w, v.h, d)) continue;
+    const SplatSlope slope = v.points.has_normals() ? splat_slope(v.P, v.points.positions[i], v.points.normals[i], v.s.u[i],
+                                                                  v.s.v[i], z, radius, std::sqrt(d.r2))
+                                                    : SplatSlope{};
     const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
     if (y0 > y1) continue;
     ry0 = std::min(ry0, y0);
@@ -336,7 +341,7 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
       float* row = front + static_cast<std::size_t>(y) * w;
       for (int x = d.x0; x <= d.x1; ++x) {
         const float dx = static_cast<float>(x) + 0.5f - d.u;
-        const float m = std::min(row[x], z);
+        const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
         row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
       }
     }
@@ -537,7 +542,7 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
       // 4 base] (|cos| of two unit floats exceeds 1 by a few ulps at most), unless a normal too
       // large for its length to be finite makes it NaN. Points clearly inside or outside that
       // band are decided without the two square roots and the division; the rest, exactly.
-      const double base = tolerance.base(depth);
+      const double base = tolerance.base(depth, i);
       bool seen;
       if (!normals) {
         seen = depth <= front + base;
@@ -546,10 +551,10 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
         const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
         if (tame && depth <= front + base / (1 + 1e-5))
           seen = true;
-        else if (depth > front + 4 * base)
+        else if (depth > front + base / surface_min_cos())
           seen = false;
         else
-          seen = depth <= front + tolerance(depth, v.points.positions[i], &v.points.normals[i]);
+          seen = depth <= front + tolerance(depth, i, v.points.positions[i], &v.points.normals[i]);
       }
       v.visible[i] = seen;
       visible += seen;
@@ -664,7 +669,7 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
          s.stages.window,
          s.stages.back_points && points.has_normals(),
          spacing,
-         static_cast<float>(kSurfaceSplatRadius * spacing),
+         splat_radius_for(spacing),
          static_cast<float>(std::min(camera.fx, camera.fy)),
          camera.projection == Projection::orthographic};
   using WinnerPass = VisibilitySettings::WinnerPass;

@@ -65,9 +65,9 @@ TEST(EvalClouds, NonuniformSubsetKeepsOneHalfAndATenthOfTheOther) {
   EXPECT_EQ(picked.extra[0].values, (std::vector<double>{9, 7}));
 }
 
-TEST(EvalClouds, StandardOperatorsAreThePaperOursAndThePaperWithoutItsWindow) {
+TEST(EvalClouds, StandardOperatorsAreThePaperOursThePaperWithoutItsWindowAndInView) {
   const auto ops = standard_operators(12);
-  ASSERT_EQ(ops.size(), 3u);
+  ASSERT_EQ(ops.size(), 4u);
   EXPECT_EQ(ops[0].name, "paper");
   EXPECT_EQ(ops[0].settings.mode, VisibilityMode::pixel);
   EXPECT_TRUE(ops[0].settings.stages.window);
@@ -79,6 +79,8 @@ TEST(EvalClouds, StandardOperatorsAreThePaperOursAndThePaperWithoutItsWindow) {
   EXPECT_EQ(ops[2].name, "paper-cull-depth");
   EXPECT_TRUE(ops[2].settings.stages.back_points && ops[2].settings.stages.depth);
   EXPECT_FALSE(ops[2].settings.stages.window);
+  EXPECT_EQ(ops[3].name, "in-view");
+  EXPECT_FALSE(ops[3].settings.stages.back_points || ops[3].settings.stages.depth || ops[3].settings.stages.window);
 }
 
 }  // namespace

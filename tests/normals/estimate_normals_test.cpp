@@ -322,6 +322,51 @@ TEST(EstimateNormals, NoiseOfOneThousandthTiltsFewNormalsPastFiveDegrees) {
   }
 }
 
+// Noise of 5 spacings: 20000 points on a 2 x 2 square (spacing ~0.014 by area), sigma 0.07. The
+// 16 nearest (radius ~0.04) are a blob, not a plane, so one scale gets the normal wrong; the
+// coarser scales fit every 4th, 16th, ... point (radius x 2, x 4, ...) and reach flat ones at
+// 1 in 256 (radius ~0.5, 7 sigma). Thickness is then the noise: the rms distance from the fitted
+// plane is sigma, less the part the fit absorbs (k = 16 points: about (1 - 3/16) sigma^2).
+TEST(EstimateNormals, CoarserScalesFitANoisyPlaneAndMeasureItsNoise) {
+  Samples s = tilted_plane(20000, 21);
+  const double sigma = 0.07;
+  add_gaussian_noise(s, sigma, 22);
+  NormalSettings one = unoriented();
+  one.scales = 1;
+  const NormalSettings several = unoriented();  // the default scales
+  auto within_10_deg = [&](const NormalEstimate& e) {
+    std::size_t good = 0;
+    for (std::size_t i = 0; i < e.normals.size(); ++i) good += line_angle_deg(to_double(e.normals[i]), s.normals[i]) <= 10;
+    return static_cast<double>(good) / static_cast<double>(e.normals.size());
+  };
+  const NormalEstimate single = estimate_normals(s.positions, one);
+  const NormalEstimate multi = estimate_normals(s.positions, several);
+  EXPECT_LT(within_10_deg(single), 0.5);
+  EXPECT_GT(within_10_deg(multi), 0.85);  // the square's border and the flat-enough cut leave a few
+  std::vector<float> t = multi.thickness;
+  std::nth_element(t.begin(), t.begin() + static_cast<std::ptrdiff_t>(t.size() / 2), t.end());
+  const double median = t[t.size() / 2];
+  EXPECT_GT(median, 0.75 * sigma);
+  EXPECT_LT(median, 1.15 * sigma);
+}
+
+TEST(EstimateNormals, ThicknessOfACleanPlaneIsRoundingAndProgressCountsEveryPoint) {
+  const Samples s = tilted_plane(20000, 23);
+  std::size_t calls = 0, last_done = 0, total_seen = 0;
+  bool increasing = true;
+  const NormalEstimate e = estimate_normals(s.positions, unoriented(), [&](std::size_t done, std::size_t total) {
+    ++calls;
+    increasing = increasing && done > last_done;
+    last_done = done;
+    total_seen = total;
+  });
+  for (float t : e.thickness) ASSERT_LT(t, 1e-6f);  // float coordinates of points on an exact plane
+  EXPECT_GE(calls, 4u);  // 20000 points in chunks of 4096
+  EXPECT_TRUE(increasing);
+  EXPECT_EQ(last_done, s.positions.size());
+  EXPECT_EQ(total_seen, s.positions.size());
+}
+
 // ---- threads --------------------------------------------------------------------------------
 
 TEST(EstimateNormals, ThreadCountDoesNotChangeTheResult) {
@@ -490,28 +535,20 @@ TEST(EstimateNormals, RejectsBadSettings) {
   EXPECT_NO_THROW(estimate_normals(grid, edge));
 }
 
-TEST(EstimateNormals, NonFinitePositionNamesThePoint) {
-  std::vector<Vec3f> grid = unit_grid(4);
-  grid[7].y = std::nanf("");
-  try {
-    estimate_normals(grid, NormalSettings{});
-    FAIL() << "no Error thrown";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
-    EXPECT_EQ(e.where().element, 7);
-    EXPECT_EQ(e.where().element_name, "point");
-    EXPECT_NE(std::string(e.what()).find("point 7"), std::string::npos) << e.what();
-    EXPECT_NE(e.message().find("coordinate y is NaN"), std::string::npos) << e.what();
-  }
-  grid[7].y = 0;
-  grid[3].z = -INFINITY;
-  try {
-    estimate_normals(grid, NormalSettings{});
-    FAIL() << "no Error thrown";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.where().element, 3);
-    EXPECT_NE(e.message().find("coordinate z is infinite"), std::string::npos) << e.what();
-  }
+TEST(EstimateNormals, NonFinitePositionsGetNoNormalAndTheRestAreUnchanged) {
+  std::vector<Vec3f> grid = unit_grid(6);
+  const NormalEstimate clean = estimate_normals(grid, NormalSettings{});
+  // Appended points with NaN and infinite coordinates: nobody's neighbours, so the others keep
+  // exactly their normals; theirs is the zero vector.
+  grid.push_back({0.5f, std::nanf(""), 0});
+  grid.push_back({0, 0, -INFINITY});
+  const NormalEstimate e = estimate_normals(grid, NormalSettings{});
+  ASSERT_EQ(e.normals.size(), grid.size());
+  EXPECT_EQ(e.without_position, 2u);
+  for (std::size_t i = 0; i < clean.normals.size(); ++i) EXPECT_EQ(e.normals[i], clean.normals[i]) << i;
+  EXPECT_EQ(e.normals[grid.size() - 2], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(e.normals[grid.size() - 1], (Vec3f{0, 0, 0}));
+  EXPECT_EQ(e.thickness[grid.size() - 1], 0.0f);
 }
 
 // ---- orienting existing normals ---------------------------------------------------------------

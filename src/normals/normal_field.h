@@ -1,0 +1,63 @@
+// Internal: what estimate_normals computes besides the normals, for the orientation steps that
+// need it (normals_for_visibility), and the sign propagation they share.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "pointvis/normals.h"
+
+namespace pointvis::detail {
+
+/// Neighbours per point kept for the orientation graph: the nearest 6 (of the k used for the fit)
+/// join a sampled surface into one piece without bridging far across gaps.
+inline constexpr std::size_t kGraphDegree = 6;
+inline constexpr std::uint32_t kNoNeighbour = std::numeric_limits<std::uint32_t>::max();
+
+struct NormalField {
+  NormalEstimate estimate;
+  /// With want_graph: per point, its kGraphDegree nearest other points (kNoNeighbour where fewer).
+  std::vector<std::uint32_t> graph;
+};
+
+/// estimate_normals, keeping the neighbour graph when asked.
+NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
+                                  const NormalProgress& progress, bool want_graph);
+
+/// Which graph edges may carry a sign, and how large a piece may grow.
+struct PropagationLimits {
+  /// Edges between normals at more than acos(min_abs_cos) are cut (creases); 0 keeps every edge.
+  float min_abs_cos = 0;
+  /// With positions: edges whose direction leaves either end's tangent plane by more than
+  /// asin(max_off_plane) are cut (they cross a thin part instead of running along the surface);
+  /// 1 keeps every edge.
+  float max_off_plane = 1;
+  std::span<const Vec3f> positions;
+  /// With positions: per point, the surface's thickness (NormalEstimate::thickness). An edge is
+  /// only cut as off-plane when its offset along the normals also exceeds 3 x the two points'
+  /// thicknesses together: on a noisy surface neighbours lie off each other's planes by the noise.
+  std::span<const float> thickness;
+  /// Pieces stop growing at this many points (patches of bounded size); 0 = unbounded.
+  std::size_t max_piece = 0;
+};
+
+struct PieceSigns {
+  std::vector<std::uint32_t> piece;  ///< per point, numbered from 0 in order of each piece's lowest index
+  std::vector<std::uint8_t> flip;    ///< per point: 1 where its normal must flip to agree with its piece
+  std::uint32_t count = 0;
+};
+
+/// Whether the edge i - j may carry a sign under `limits` (crease and thin-part cuts; the size
+/// cap aside).
+bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normals, std::uint32_t i, std::uint32_t j);
+
+/// Kruskal's maximum spanning forest of the graph under weight |n_i . n_j| (edges by falling
+/// weight, ties by edge index), each point's sign kept relative to its piece's root by a
+/// union-find with parity. Points with a zero normal join nothing.
+PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::uint32_t> graph,
+                           const PropagationLimits& limits);
+
+}  // namespace pointvis::detail

@@ -1,0 +1,262 @@
+// Normals for visibility from known cameras (normals.h, normals_for_visibility): estimated once per
+// cloud, turned per view so that each surface faces the camera that sees it.
+#include <algorithm>
+#include <cmath>
+#include <string>
+#include <cstdlib>
+
+#include "normals/normal_field.h"
+#include "pointvis/error.h"
+#include "pointvis/normals.h"
+
+namespace pointvis {
+namespace {
+
+// Patches: edges between normals more than 60 degrees apart are creases (a floor meeting an
+// object, the rim of a box), and an edge leaving either end's tangent plane by more than 30
+// degrees crosses a thin part (from one side of a sheet to the other) rather than running along
+// the surface. Both stop the sign from travelling. Chosen with `pointvis eval` on the training
+// cases (docs/accuracy.md: 45 and 75 degrees, and no off-plane cut, scored lower).
+constexpr float kCreaseCos = 0.5f;
+constexpr float kMaxOffPlane = 0.5f;
+constexpr std::size_t kMaxVotingViews = 16;
+
+void check(const VisibilityNormalsSettings& s, std::size_t points) {
+  if (s.orientation == ViewOrientation::patch_votes && s.patch_points == 0)
+    throw_bad_argument("normals for visibility: patch_points = 0; expected a patch size of at least 1 point");
+  if (s.orientation == ViewOrientation::toward_sensors) {
+    if (s.sensor_of_point.size() != points)
+      throw_bad_argument("normals for visibility: " + std::to_string(s.sensor_of_point.size()) + " sensor indices for " +
+                         std::to_string(points) + " points; toward_sensors needs one per point");
+    for (const Vec3d& p : s.sensor_positions)
+      if (!is_finite(p)) throw_bad_argument("normals for visibility: a sensor position is not finite");
+    for (std::size_t i = 0; i < points; ++i)
+      if (s.sensor_of_point[i] >= s.sensor_positions.size())
+        throw_bad_argument("normals for visibility: point " + std::to_string(i) + " names sensor " +
+                           std::to_string(s.sensor_of_point[i]) + " of " + std::to_string(s.sensor_positions.size()));
+  }
+}
+
+// A point's thickness is its neighbourhood's spread across the fitted plane: the noise where the
+// surface is smooth, but also the geometry where it is not (a crease, a thin part, a curved part
+// fitted at a coarse scale), where a wider tolerance only lets the far side through. The noise of
+// a scan varies slowly (with range, from frame to frame), the geometry's excess is local: each
+// thickness is held to kNoiseSpread times the cloud's median, which is about 0 on clean samples
+// and the noise on noisy ones. Chosen on the training cases (docs/accuracy.md): without the clamp
+// clean clouds lost up to 0.01 of F1; 2 and 3 scored alike, 3 kept more of the fused scans' layers.
+constexpr float kNoiseSpread = 3;
+
+void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
+  std::vector<float> sorted;
+  sorted.reserve(thickness.size());
+  for (float t : thickness)
+    if (t > 0) sorted.push_back(t);  // degenerate points (0) carry no measurement
+  if (sorted.empty()) return;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const float limit = kNoiseSpread * sorted[sorted.size() / 2];
+  for (float& t : thickness) t = std::min(t, limit);
+}
+
+// The edges between patches that the patches' limits allow (not at a crease, not across a thin
+// part), summed per pair of patches: +1 where the two normals agree, -1 where they disagree.
+std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits& limits, std::span<const Vec3f> normals,
+                                                 std::span<const std::uint32_t> patch, std::span<const std::uint32_t> graph) {
+  struct Pair {
+    std::uint64_t key;
+    std::int32_t relation;
+  };
+  std::vector<Pair> pairs;
+  for (std::size_t i = 0; i < normals.size(); ++i) {
+    const Vec3f ni = normals[i];
+    if (ni == Vec3f{}) continue;
+    for (std::size_t slot = 0; slot < detail::kGraphDegree; ++slot) {
+      const std::uint32_t j = graph[i * detail::kGraphDegree + slot];
+      if (j == detail::kNoNeighbour || patch[j] == patch[i] ||
+          !detail::edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j))
+        continue;
+      const float c = dot(ni, normals[j]);
+      const std::uint32_t a = std::min(patch[i], patch[j]), b = std::max(patch[i], patch[j]);
+      pairs.push_back({(std::uint64_t{a} << 32) | b, c > 0 ? 1 : -1});
+    }
+  }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.key < y.key; });
+  std::vector<CloudNormals::PatchLink> links;
+  for (std::size_t k = 0; k < pairs.size();) {
+    std::int32_t sum = 0;
+    std::size_t e = k;
+    for (; e < pairs.size() && pairs[e].key == pairs[k].key; ++e) sum += pairs[e].relation;
+    if (sum != 0)
+      links.push_back({static_cast<std::uint32_t>(pairs[k].key >> 32), static_cast<std::uint32_t>(pairs[k].key), sum});
+    k = e;
+  }
+  return links;
+}
+
+}  // namespace
+
+CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
+                                    const NormalProgress& progress) {
+  check(settings, positions.size());
+  NormalSettings estimate = settings.estimate;
+  const bool patches = settings.orientation == ViewOrientation::patch_votes;
+  estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward
+                                                                              : NormalOrientation::none;
+  detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches);
+  CloudNormals out;
+  out.orientation = settings.orientation;
+  out.degenerate = field.estimate.degenerate;
+  out.without_position = field.estimate.without_position;
+  out.thickness = std::move(field.estimate.thickness);
+  clamp_to_the_clouds_noise(out.thickness);
+  out.spacing = std::move(field.estimate.spacing);
+  out.normals = std::move(field.estimate.normals);
+  if (settings.orientation == ViewOrientation::batch_votes) {
+    out.patch = std::move(field.estimate.piece);
+    for (std::uint32_t p : out.patch) out.patches = std::max(out.patches, p + 1);
+  } else if (patches) {
+    detail::PropagationLimits limits;
+    limits.min_abs_cos = kCreaseCos;
+    limits.max_off_plane = kMaxOffPlane;
+    limits.positions = positions;
+    limits.thickness = out.thickness;
+    limits.max_piece = std::getenv("PV_PATCH") ? std::atol(std::getenv("PV_PATCH")) : settings.patch_points;  // EXPERIMENT
+    const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits);
+    for (std::size_t i = 0; i < out.normals.size(); ++i)
+      if (signs.flip[i]) out.normals[i] = -out.normals[i];
+    out.patch = signs.piece;
+    out.patches = signs.count;
+    out.links = patch_links(limits, out.normals, out.patch, field.graph);
+    out.patch_sizes.assign(out.patches, 0);
+    for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
+  } else if (settings.orientation == ViewOrientation::toward_sensors) {
+    for (std::size_t i = 0; i < out.normals.size(); ++i) {
+      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(positions[i]);
+      if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
+    }
+  }
+  return out;
+}
+
+std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,
+                                      std::span<const Camera> cameras, const VisibilitySettings& settings,
+                                      std::size_t* flipped, VisibilityScratch* scratch) {
+  if (cloud.normals.size() != positions.size())
+    throw_bad_argument("orient_for_cameras: normals for " + std::to_string(cloud.normals.size()) + " points, " +
+                       std::to_string(positions.size()) + " positions; expected the cloud the normals were estimated for");
+  std::vector<Vec3f> normals = cloud.normals;
+  std::size_t changed = 0;
+  switch (cloud.orientation) {
+    case ViewOrientation::toward_sensors: break;
+    case ViewOrientation::toward_camera:
+      for (const Camera& camera : cameras.first(std::min<std::size_t>(cameras.size(), 1))) {
+        const TowardsCamera towards = towards_camera(camera);
+        for (std::size_t i = 0; i < normals.size(); ++i)
+          if (dot(normals[i], towards(positions[i])) < 0) {
+            normals[i] = -normals[i];
+            ++changed;
+          }
+      }
+      break;
+    case ViewOrientation::batch_votes:
+      changed = orient_pieces_toward_views(positions, normals, cloud.patch, cameras);
+      break;
+    case ViewOrientation::patch_votes: {
+      if (cameras.empty() || positions.empty()) break;
+      // What each camera sees without back-point removal (the normals' signs are in question),
+      // in surface mode, whose splats keep far-side points seen through gaps from voting.
+      VisibilitySettings s = settings;
+      s.mode = VisibilityMode::surface;
+      s.stages.back_points = false;
+      if (s.point_spacing == 0) s.point_spacing = estimate_point_spacing(positions);
+      VisibilityScratch own_scratch;
+      VisibilityScratch& passes = scratch ? *scratch : own_scratch;
+      std::vector<std::uint8_t> seen(positions.size());
+      std::vector<std::int64_t> votes(cloud.patches, 0);
+      const PointsView points{positions, cloud.normals, {}};
+      // A long camera list (colorize's photos) votes in part: about kMaxVotingViews evenly strided
+      // cameras give enough votes per patch at a small part of the batch's time.
+      const std::size_t stride = std::max<std::size_t>(1, cameras.size() / kMaxVotingViews);
+      for (std::size_t c = 0; c < cameras.size(); c += stride) {
+        const Camera& camera = cameras[c];
+        compute_visible_mask(camera, points, s, seen, passes);
+        const TowardsCamera towards = towards_camera(camera);
+        for (std::size_t i = 0; i < positions.size(); ++i)
+          if (seen[i]) {
+            const float facing = dot(cloud.normals[i], towards(positions[i]));
+            votes[cloud.patch[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
+          }
+      }
+      // Each patch decides on its votes plus its neighbours', signed by how their normals relate,
+      // each neighbour's share in proportion to the border they share and all of them together
+      // at most the patch's own size: a patch the view sees well decides for itself, one it
+      // barely sees (a sliver of the far side within the tolerance behind a silhouette, whose
+      // few votes all point the wrong way) follows the neighbours the view sees.
+      std::vector<double> decision(votes.begin(), votes.end());
+      std::vector<double> border(cloud.patches, 0);
+      for (const CloudNormals::PatchLink& link : cloud.links) {
+        border[link.a] += std::abs(link.relation);
+        border[link.b] += std::abs(link.relation);
+      }
+      const char* mode = std::getenv("PV_LINK");  // EXPERIMENT
+      if (!mode || mode[0] != '0')
+      for (const CloudNormals::PatchLink& link : cloud.links) {
+        const double sign = link.relation > 0 ? 1 : -1, weight = std::abs(link.relation);
+        auto pull = [&](std::uint32_t to, std::uint32_t from) {
+          const double size = static_cast<double>(cloud.patch_sizes[to]);
+          const double v = mode && mode[0] == '2' ? static_cast<double>(votes[from]) : std::clamp(static_cast<double>(votes[from]), -size, size);
+          decision[to] += sign * v * (mode && mode[0] == '2' ? 1.0 : weight / border[to]);
+        };
+        pull(link.a, link.b);
+        pull(link.b, link.a);
+      }
+      for (std::size_t i = 0; i < normals.size(); ++i)
+        if (decision[cloud.patch[i]] < 0) {
+          normals[i] = -normals[i];
+          ++changed;
+        }
+      break;
+    }
+  }
+  if (flipped) *flipped = changed;
+  return normals;
+}
+
+CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order) {
+  CloudNormals out;
+  out.orientation = cloud.orientation;
+  out.patches = cloud.patches;
+  out.degenerate = cloud.degenerate;
+  out.without_position = cloud.without_position;
+  auto take = [&](const auto& from, auto& to) {
+    if (from.empty()) return;
+    to.resize(order.size());
+    for (std::size_t j = 0; j < order.size(); ++j) {
+      if (order[j] >= from.size()) throw_bad_argument("reorder_cloud_normals: index " + std::to_string(order[j]) + " out of range");
+      to[j] = from[order[j]];
+    }
+  };
+  take(cloud.normals, out.normals);
+  take(cloud.patch, out.patch);
+  take(cloud.thickness, out.thickness);
+  take(cloud.spacing, out.spacing);
+  out.links = cloud.links;
+  out.patch_sizes = cloud.patch_sizes;
+  return out;
+}
+
+VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Camera> cameras,
+                                         const VisibilityNormalsSettings& settings, const NormalProgress& progress) {
+  CloudNormals cloud = estimate_cloud_normals(positions, settings, progress);
+  VisibilitySettings vote;
+  vote.threads = settings.estimate.threads;
+  vote.point_thickness = cloud.thickness;
+  vote.point_spacings = cloud.spacing;
+  VisibilityNormals out;
+  out.normals = orient_for_cameras(cloud, positions, cameras, vote, &out.flipped);
+  out.degenerate = cloud.degenerate;
+  out.thickness = std::move(cloud.thickness);
+  out.spacing = std::move(cloud.spacing);
+  return out;
+}
+
+}  // namespace pointvis

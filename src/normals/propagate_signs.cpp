@@ -1,0 +1,126 @@
+// Sign propagation over the neighbour graph (normal_field.h): Kruskal's maximum spanning forest
+// with a union-find that keeps each point's parity relative to its root.
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <numeric>
+
+#include "normals/normal_field.h"
+
+namespace pointvis::detail {
+namespace {
+
+struct Edge {
+  std::uint32_t key;  // ~bits of the weight: ascending key = descending weight
+  std::uint32_t a, b;
+};
+
+// LSD radix sort on the 32-bit key, 8 bits a pass; stable, so ties keep the edge order.
+void sort_edges(std::vector<Edge>& edges) {
+  std::vector<Edge> buffer(edges.size());
+  for (int shift = 0; shift < 32; shift += 8) {
+    std::size_t count[257] = {};
+    for (const Edge& e : edges) ++count[((e.key >> shift) & 0xFF) + 1];
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (const Edge& e : edges) buffer[count[(e.key >> shift) & 0xFF]++] = e;
+    edges.swap(buffer);
+  }
+}
+
+struct UnionFind {
+  std::vector<std::uint32_t> parent, size;
+  std::vector<std::uint8_t> parity;  // relative to the parent
+
+  explicit UnionFind(std::size_t n) : parent(n), size(n, 1), parity(n, 0) {
+    std::iota(parent.begin(), parent.end(), 0u);
+  }
+  // Root of x and x's parity relative to it; compresses the path.
+  std::uint32_t find(std::uint32_t x, std::uint8_t& p) {
+    std::uint32_t root = x;
+    p = 0;
+    while (parent[root] != root) {
+      p ^= parity[root];
+      root = parent[root];
+    }
+    // Second walk: point every node on the path at the root with its parity to the root.
+    std::uint8_t to_root = p;
+    while (parent[x] != x) {
+      const std::uint32_t next = parent[x];
+      const std::uint8_t step = parity[x];
+      parent[x] = root;
+      parity[x] = to_root;
+      to_root ^= step;
+      x = next;
+    }
+    return root;
+  }
+};
+
+}  // namespace
+
+bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normals, std::uint32_t i, std::uint32_t j) {
+  const Vec3f ni = normals[i], nj = normals[j];
+  if (ni == Vec3f{} || nj == Vec3f{}) return false;
+  if (std::abs(dot(ni, nj)) < limits.min_abs_cos) return false;
+  if (limits.max_off_plane < 1 && limits.positions.size() == normals.size()) {
+    const Vec3f d = limits.positions[j] - limits.positions[i];
+    const float offset = std::max(std::abs(dot(d, ni)), std::abs(dot(d, nj)));
+    if (offset > limits.max_off_plane * length(d)) {
+      const float noise = limits.thickness.empty() ? 0.0f : 3 * (limits.thickness[i] + limits.thickness[j]);
+      if (offset > noise) return false;
+    }
+  }
+  return true;
+}
+
+PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::uint32_t> graph,
+                           const PropagationLimits& limits) {
+  const std::size_t n = normals.size();
+  std::vector<Edge> edges;
+  edges.reserve(graph.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3f ni = normals[i];
+    if (ni == Vec3f{}) continue;
+    for (std::size_t slot = 0; slot < kGraphDegree; ++slot) {
+      const std::uint32_t j = graph[i * kGraphDegree + slot];
+      if (j == kNoNeighbour || !edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
+      const float w = std::abs(dot(ni, normals[j]));
+      edges.push_back({~std::bit_cast<std::uint32_t>(std::min(w, 1.0f)), static_cast<std::uint32_t>(i), j});
+    }
+  }
+  sort_edges(edges);
+  UnionFind sets(n);
+  for (const Edge& e : edges) {
+    std::uint8_t pa, pb;
+    const std::uint32_t ra = sets.find(e.a, pa), rb = sets.find(e.b, pb);
+    if (ra == rb) continue;
+    if (limits.max_piece > 0 && sets.size[ra] + sets.size[rb] > limits.max_piece) continue;
+    // b must end up with the sign that makes n_a . n_b >= 0.
+    const std::uint8_t relation = dot(normals[e.a], normals[e.b]) < 0 ? 1 : 0;
+    const std::uint8_t link = pa ^ pb ^ relation;
+    // Union by size: the smaller set hangs under the larger root.
+    if (sets.size[ra] >= sets.size[rb]) {
+      sets.parent[rb] = ra;
+      sets.parity[rb] = link;
+      sets.size[ra] += sets.size[rb];
+    } else {
+      sets.parent[ra] = rb;
+      sets.parity[ra] = link;
+      sets.size[rb] += sets.size[ra];
+    }
+  }
+  PieceSigns out;
+  out.piece.resize(n);
+  out.flip.resize(n);
+  std::vector<std::uint32_t> id(n, kNoNeighbour);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint8_t p;
+    const std::uint32_t root = sets.find(static_cast<std::uint32_t>(i), p);
+    if (id[root] == kNoNeighbour) id[root] = out.count++;
+    out.piece[i] = id[root];
+    out.flip[i] = p;
+  }
+  return out;
+}
+
+}  // namespace pointvis::detail

@@ -1,0 +1,113 @@
+// The grid's k nearest against brute force (every point measured, sorted by squared distance,
+// ties to the lower index) on clouds that stress it: a surface, a cluster 1000x denser than the
+// rest, isolated far points, duplicates, non-finite entries, k above the cloud's size.
+#include "normals/neighbour_grid.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace pointvis {
+namespace {
+
+std::uint64_t next(std::uint64_t& state) {
+  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+double uniform(std::uint64_t& state) { return static_cast<double>(next(state) >> 11) * 0x1.0p-53; }
+
+struct Neighbours {
+  std::vector<std::uint32_t> indices;
+  std::vector<float> d2;
+};
+
+Neighbours brute_force(const std::vector<Vec3f>& points, Vec3f q, std::size_t k) {
+  std::vector<std::pair<float, std::uint32_t>> all;
+  for (std::uint32_t i = 0; i < points.size(); ++i) {
+    if (!is_finite(points[i])) continue;
+    const float dx = points[i].x - q.x, dy = points[i].y - q.y, dz = points[i].z - q.z;
+    all.push_back({(dx * dx + dy * dy) + dz * dz, i});
+  }
+  const std::size_t kept = std::min(k, all.size());
+  std::partial_sort(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(kept), all.end());
+  Neighbours n;
+  for (std::size_t m = 0; m < std::min(k, all.size()); ++m) {
+    n.d2.push_back(all[m].first);
+    n.indices.push_back(all[m].second);
+  }
+  return n;
+}
+
+void expect_exact(const std::vector<Vec3f>& points, double cell, std::size_t k) {
+  const detail::NeighbourGrid grid(points, cell);
+  detail::NeighbourGrid::Scratch scratch;
+  std::vector<std::uint32_t> indices(k);
+  std::vector<float> d2(k);
+  std::size_t checked = 0;
+  // Every third query: each one is exact or not on its own, and the grid's order mixes regions.
+  for (std::size_t j = 0; j < grid.size(); j += 3) {
+    const std::uint32_t i = grid.order()[j];
+    const std::size_t found = grid.nearest(j, k, indices.data(), d2.data(), scratch);
+    const Neighbours expected = brute_force(points, points[i], k);
+    ASSERT_EQ(found, expected.indices.size()) << "point " << i;
+    for (std::size_t m = 0; m < found; ++m) {
+      ASSERT_EQ(indices[m], expected.indices[m]) << "point " << i << ", neighbour " << m;
+      ASSERT_EQ(d2[m], expected.d2[m]);
+    }
+    ++checked;
+  }
+  EXPECT_GT(checked, 0u);
+}
+
+TEST(NeighbourGrid, MatchesBruteForceOnASphereAtEveryCellSize) {
+  std::uint64_t state = 1;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 3000; ++i) {
+    const double z = 2 * uniform(state) - 1, phi = 6.283185307179586 * uniform(state), r = std::sqrt(1 - z * z);
+    points.push_back(to_float(Vec3d{r * std::cos(phi), r * std::sin(phi), z}));
+  }
+  for (double cell : {0.01, 0.05, 0.2, 1.0, 5.0}) expect_exact(points, cell, 16);
+}
+
+TEST(NeighbourGrid, MatchesBruteForceWithADenseClusterFarPointsAndDuplicates) {
+  std::uint64_t state = 7;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 1500; ++i) points.push_back(to_float(Vec3d{uniform(state), 0, uniform(state)}));  // a plane
+  for (int i = 0; i < 1500; ++i)  // 1000x denser in a corner
+    points.push_back(to_float(Vec3d{0.3 + 0.01 * uniform(state), 0.001 * uniform(state), 0.3 + 0.01 * uniform(state)}));
+  for (int i = 0; i < 20; ++i) points.push_back(to_float(Vec3d{10 * uniform(state), 50 + uniform(state), -20 * uniform(state)}));
+  for (int i = 0; i < 30; ++i) points.push_back(points[static_cast<std::size_t>(i) * 7]);  // exact duplicates
+  points.push_back({std::numeric_limits<float>::quiet_NaN(), 0, 0});
+  points.push_back({0, std::numeric_limits<float>::infinity(), 0});
+  for (double cell : {0.002, 0.03, 0.5}) expect_exact(points, cell, 12);
+  const detail::NeighbourGrid grid(points, 0.03);
+  EXPECT_EQ(grid.size(), points.size() - 2);  // the non-finite ones are left out
+}
+
+TEST(NeighbourGrid, KAboveTheCloudSizeGivesEveryPointAndQueriesAnywhereAreExact) {
+  const std::vector<Vec3f> few = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 3}, {5, 5, 5}};
+  expect_exact(few, 0.1, 16);
+  std::uint64_t state = 3;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 2000; ++i) points.push_back(to_float(Vec3d{uniform(state), uniform(state), 0.1 * uniform(state)}));
+  const detail::NeighbourGrid grid(points, 0.05);
+  detail::NeighbourGrid::Scratch scratch;
+  std::vector<std::uint32_t> indices(10);
+  std::vector<float> d2(10);
+  for (const Vec3f q : {Vec3f{0.5f, 0.5f, 0.05f}, Vec3f{-3, 2, 1}, Vec3f{0.99f, 0.01f, 0.5f}}) {
+    const std::size_t found = grid.nearest_to(q, 10, indices.data(), d2.data(), scratch);
+    const Neighbours expected = brute_force(points, q, 10);
+    ASSERT_EQ(found, 10u);
+    EXPECT_EQ(indices, expected.indices);
+  }
+  EXPECT_EQ(grid.nearest_to({std::numeric_limits<float>::quiet_NaN(), 0, 0}, 10, indices.data(), d2.data(), scratch), 0u);
+}
+
+}  // namespace
+}  // namespace pointvis
