@@ -233,17 +233,6 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
 /// every per-point array. Throws Error(bad_argument) for an index out of range.
 CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order);
 
-/// estimate_cloud_normals + orient_for_cameras: the normals `pointvis visible`, `render` and the
-/// Python module use for a cloud without normals, and for the tolerance, the cloud's thickness.
-struct VisibilityNormals {
-  std::vector<Vec3f> normals;
-  std::vector<float> thickness, spacing;
-  std::size_t degenerate = 0, flipped = 0;
-};
-VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Camera> cameras,
-                                         const VisibilityNormalsSettings& settings = {},
-                                         const NormalProgress& progress = {});
-
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and
 /// points at the viewpoint are left as they are. Throws Error(bad_argument) for spans of unequal
 /// length.

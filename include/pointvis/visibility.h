@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -21,7 +22,8 @@ inline constexpr std::uint32_t kNoPoint = 0xFFFFFFFFu;
 
 // ---- Stage 1: back points (paper 2.4) -----------------------------------------------------------
 /// A point is a back point when V . N < 0, V = eye - position (from the point towards the eye),
-/// N its normal: the paper's rule with the paper's sign. Edge-on points (V . N == 0) are kept.
+/// N its normal: the paper's rule with the paper's sign. Edge-on points (V . N == 0) are kept, and
+/// so are points without a normal (a zero or NaN N, PointCloud: V . N is not < 0).
 /// Clears `visible[i]` for every back point and returns how many of the set entries it cleared.
 /// `normals` must have one entry per position; spans of unequal length are a programmer error.
 std::size_t remove_back_points(const Camera& camera, std::span<const Vec3f> positions,
@@ -183,6 +185,12 @@ struct VisibilitySettings {
 
 struct VisibilityStats {
   std::size_t points_in = 0;
+  /// Points with a NaN or infinite coordinate (PointCloud: unusable points keep their slot):
+  /// culled before any stage, never visible, and not counted in outside_view.
+  std::size_t invalid_points = 0;
+  /// When stage 1 runs: points whose normal is zero or not finite ("no normal for this point"),
+  /// which pass the back-point test (it is skipped for them). 0 for a cloud without normals.
+  std::size_t points_without_normal = 0;
   std::size_t outside_view = 0;    ///< behind the camera or off the image
   std::size_t back_points = 0;     ///< removed by stage 1 (among points in view)
   std::size_t depth_hidden = 0;    ///< removed by stage 2
@@ -204,6 +212,11 @@ struct VisibilityResult {
   std::vector<std::string> warnings;        ///< e.g. "cloud has no normals: back-point removal skipped"
 };
 
+/// The warnings compute_visibility reports for these inputs (a stage that cannot run as asked, such
+/// as back-point removal on a cloud without normals), for callers of the fast path, which reports
+/// none itself.
+std::vector<std::string> visibility_warnings(const PointsView& points, const VisibilitySettings& settings);
+
 /// Runs the enabled stages in the paper's order. Throws Error(bad_argument) for a bad camera or
 /// settings and Error(bad_input) for attribute arrays of the wrong length. An empty cloud gives an
 /// empty result.
@@ -211,18 +224,37 @@ VisibilityResult compute_visibility(const Camera& camera, const PointsView& poin
                                     const VisibilitySettings& settings = {});
 
 // ---- Fast path: the visible mask alone, for many views and many points ---------------------------
+class VisibilityScratch;
+namespace detail {
+struct ScratchBuffers;
+ScratchBuffers& buffers(VisibilityScratch& scratch);
+}  // namespace detail
+
 /// Per-view working memory that compute_visible_mask reuses from call to call, so that a view
-/// allocates nothing and never clears a whole image. Plain data with one invariant: between calls
-/// every per-pixel entry holds its empty value (each call restores exactly the entries it wrote).
-/// One scratch per thread of the caller; a default-constructed one is valid for any camera.
-struct VisibilityScratch {
-  int width = 0, height = 0;
-  std::vector<std::uint64_t> keys;    ///< per pixel: (depth bits << 32) | point; all ones when empty
-  std::vector<float> front;           ///< per pixel, surface mode: front-surface depth; +inf when empty
-  std::vector<std::uint8_t> hidden;   ///< per pixel: 1 where stage 3 hid the pixel's point
-  std::vector<std::uint32_t> pixel;   ///< per point: its pixel, kNoPoint when culled
-  std::vector<float> depth;           ///< per point: camera z
-  std::vector<float> u, v;            ///< per point, surface mode: image coordinates
+/// allocates nothing and never clears a whole image: about 13 bytes per pixel of the largest image
+/// and 16 per point of the largest cloud it has seen. Opaque, with one invariant that
+/// compute_visible_mask keeps: between calls every per-pixel entry holds its empty value (each call
+/// restores exactly the entries it wrote; a call that failed half-way leaves it marked, and the
+/// next call clears it whole). One scratch per thread of the caller; a default-constructed one is
+/// valid for any camera. Movable, not copyable.
+class VisibilityScratch {
+ public:
+  VisibilityScratch() noexcept;
+  ~VisibilityScratch();
+  VisibilityScratch(VisibilityScratch&&) noexcept;
+  VisibilityScratch& operator=(VisibilityScratch&&) noexcept;
+  VisibilityScratch(const VisibilityScratch&) = delete;
+  VisibilityScratch& operator=(const VisibilityScratch&) = delete;
+
+  /// Bytes its buffers hold now.
+  std::size_t bytes_held() const;
+  /// Bytes compute_visible_mask makes a fresh scratch hold for one view of `width` x `height`
+  /// pixels over `points` points in `mode`.
+  static std::size_t bytes_needed(int width, int height, std::size_t points, VisibilityMode mode);
+
+ private:
+  friend detail::ScratchBuffers& detail::buffers(VisibilityScratch& scratch);
+  std::unique_ptr<detail::ScratchBuffers> buffers_;  ///< made by the first call
 };
 
 /// The `visible` mask of compute_visibility(camera, points, settings), equal entry for entry (the
@@ -241,12 +273,14 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
                                      VisibilityScratch& scratch);
 
 /// A permutation that puts points close in space close in memory: the order of their 3D Morton
-/// (Z-order) codes on a 2^21 grid over the bounding box, ties by index. `order[j]` is the original
+/// (Z-order) codes on a 2^21 grid over the bounding box, ties by index; unusable points (NaN or
+/// infinite coordinates) last. `order[j]` is the original
 /// index of the j-th point in the new order. Reorder a cloud once and every later view projects
 /// neighbouring points into neighbouring pixels, which keeps the per-pixel buffers in cache.
 std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions);
 
-/// The cloud in the given order: out[j] = in[order[j]] for every attribute (extra properties too).
+/// The cloud in the given order: out[j] = in[order[j]] for every attribute (extra properties too);
+/// the origin is kept.
 PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t> order);
 
 /// Median distance from a point to its nearest neighbour, over up to `samples` points chosen with

@@ -3,6 +3,7 @@
 #include <stb_image.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <fstream>
 #include <memory>
@@ -164,29 +165,18 @@ std::vector<Camera> read_trajectory_log(const std::string& path, const Camera& i
     }
     if (m[3][0] != 0 || m[3][1] != 0 || m[3][2] != 0 || m[3][3] != 1)
       fail(line, "the last row of a pose must be 0 0 0 1");
-    // Camera-to-world rotation Rc (columns are the camera axes in the world): orthonormalised by
-    // Gram-Schmidt on its columns, refused when it is clearly not a rotation.
-    Vec3d c0{m[0][0], m[1][0], m[2][0]}, c1{m[0][1], m[1][1], m[2][1]}, c2{m[0][2], m[1][2], m[2][2]};
-    const double off = std::max({std::abs(dot(c0, c0) - 1), std::abs(dot(c1, c1) - 1), std::abs(dot(c2, c2) - 1),
-                                 std::abs(dot(c0, c1)), std::abs(dot(c0, c2)), std::abs(dot(c1, c2))});
-    if (!(off <= 1e-2) || dot(cross(c0, c1), c2) <= 0)
-      fail(line, "the pose's rotation block is not a rotation (orthonormality off by " + std::to_string(off) +
-                     ", or a reflection)");
-    c0 = normalize(c0);
-    c1 = normalize(c1 - dot(c1, c0) * c0);
-    c2 = cross(c0, c1);
-    const Vec3d t{m[0][3], m[1][3], m[2][3]};
-    // world_to_camera = [Rc^T, -Rc^T t].
-    Camera camera = intrinsics;
-    const Vec3d rows[3] = {c0, c1, c2};
-    for (int r = 0; r < 3; ++r) {
-      camera.world_to_camera[4 * r + 0] = rows[r].x;
-      camera.world_to_camera[4 * r + 1] = rows[r].y;
-      camera.world_to_camera[4 * r + 2] = rows[r].z;
-      camera.world_to_camera[4 * r + 3] = -dot(rows[r], t);
+    // Camera-to-world, OpenCV axes; the rotation made exact as every camera reader does
+    // (camera.h: the file's digits leave it off by ~1e-4; clearly not a rotation is refused).
+    std::array<double, 16> pose{};
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 4; ++c) pose[static_cast<std::size_t>(4 * r + c)] = m[r][c];
+    try {
+      orthonormalize_rotation(pose);
+    } catch (const Error& e) {
+      fail(line, "the pose's rotation block: " + e.message());
     }
-    camera.world_to_camera[12] = camera.world_to_camera[13] = camera.world_to_camera[14] = 0;
-    camera.world_to_camera[15] = 1;
+    Camera camera = intrinsics;
+    camera.world_to_camera = world_to_camera_from_camera_to_world(pose, AxisConvention::opencv);
     validate_camera(camera);
     cameras.push_back(camera);
   }

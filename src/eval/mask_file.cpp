@@ -61,4 +61,21 @@ void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask
   write_file_atomic(path, text);
 }
 
+std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
+  const std::size_t n = mask.size();
+  std::string bytes((n + 7) / 8, '\0');
+  for (std::size_t i = 0; i < n; ++i)
+    if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));
+  return bytes;
+}
+
+std::vector<std::uint8_t> unpack_mask_bits(std::span<const std::byte> bytes, std::size_t points, const std::string& source) {
+  if (bytes.size() != (points + 7) / 8)
+    throw_bad_input(in_file(source), "holds " + std::to_string(bytes.size()) + " bytes; a bit mask of " +
+                                         std::to_string(points) + " points is " + std::to_string((points + 7) / 8));
+  std::vector<std::uint8_t> mask(points);
+  for (std::size_t i = 0; i < points; ++i) mask[i] = (std::to_integer<unsigned>(bytes[i / 8]) >> (i % 8)) & 1u;
+  return mask;
+}
+
 }  // namespace pointvis

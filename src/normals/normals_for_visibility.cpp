@@ -3,11 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
-#include <cstdlib>
 
 #include "normals/normal_field.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
+#include "pointvis/pipeline.h"
 
 namespace pointvis {
 namespace {
@@ -119,7 +119,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     limits.max_off_plane = kMaxOffPlane;
     limits.positions = positions;
     limits.thickness = out.thickness;
-    limits.max_piece = std::getenv("PV_PATCH") ? std::atol(std::getenv("PV_PATCH")) : settings.patch_points;  // EXPERIMENT
+    limits.max_piece = settings.patch_points;
     const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits);
     for (std::size_t i = 0; i < out.normals.size(); ++i)
       if (signs.flip[i]) out.normals[i] = -out.normals[i];
@@ -197,14 +197,12 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
         border[link.a] += std::abs(link.relation);
         border[link.b] += std::abs(link.relation);
       }
-      const char* mode = std::getenv("PV_LINK");  // EXPERIMENT
-      if (!mode || mode[0] != '0')
       for (const CloudNormals::PatchLink& link : cloud.links) {
         const double sign = link.relation > 0 ? 1 : -1, weight = std::abs(link.relation);
         auto pull = [&](std::uint32_t to, std::uint32_t from) {
           const double size = static_cast<double>(cloud.patch_sizes[to]);
-          const double v = mode && mode[0] == '2' ? static_cast<double>(votes[from]) : std::clamp(static_cast<double>(votes[from]), -size, size);
-          decision[to] += sign * v * (mode && mode[0] == '2' ? 1.0 : weight / border[to]);
+          const double v = std::clamp(static_cast<double>(votes[from]), -size, size);
+          decision[to] += sign * v * weight / border[to];
         };
         pull(link.a, link.b);
         pull(link.b, link.a);
@@ -244,15 +242,21 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   return out;
 }
 
-VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Camera> cameras,
+VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
+                                         bool estimate, std::span<const Camera> cameras,
                                          const VisibilityNormalsSettings& settings, const NormalProgress& progress) {
+  VisibilityNormals out;
+  if (!given.empty() || !estimate || positions.empty()) {
+    out.normals = given;
+    return out;
+  }
   CloudNormals cloud = estimate_cloud_normals(positions, settings, progress);
   VisibilitySettings vote;
   vote.threads = settings.estimate.threads;
   vote.point_thickness = cloud.thickness;
   vote.point_spacings = cloud.spacing;
-  VisibilityNormals out;
-  out.normals = orient_for_cameras(cloud, positions, cameras, vote, &out.flipped);
+  out.estimated = orient_for_cameras(cloud, positions, cameras, vote, &out.turned);
+  out.normals = out.estimated;
   out.degenerate = cloud.degenerate;
   out.thickness = std::move(cloud.thickness);
   out.spacing = std::move(cloud.spacing);

@@ -60,7 +60,7 @@ inline bool disk_of(float u, float v, float z, float r_world, float f, bool orth
 struct SplatSlope {
   float gu = 0, gv = 0;
 };
-inline float max_splat_rise() { static const float c = std::getenv("PV_RISE") ? static_cast<float>(std::atof(std::getenv("PV_RISE"))) : 4.0f; return c; }  // EXPERIMENT
+inline constexpr float kMaxSplatRise = 4.0f;
 inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float u, float v, float z, float r_world,
                               float r_pixels) {
   SplatSlope s;
@@ -77,7 +77,7 @@ inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float
   const float det = du1 * dv2 - du2 * dv1;
   if (!(std::abs(det) > 1e-12f)) return s;
   float gu = (dz1 * dv2 - dz2 * dv1) / det, gv = (du1 * dz2 - du2 * dz1) / det;
-  const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = max_splat_rise() * r_world;
+  const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = kMaxSplatRise * r_world;
   if (!(rise <= limit)) {
     if (!std::isfinite(rise)) return s;
     gu *= limit / rise;

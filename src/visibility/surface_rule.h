@@ -24,7 +24,7 @@ inline constexpr double kSurfaceTolerancePixels = 3.75;
 // `pointvis eval` on the training cases of bench/accuracy/manifest.json (docs/accuracy.md).
 inline constexpr double kSurfaceToleranceThickness = 4.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
-inline double surface_min_cos() { static const double c = std::getenv("PV_MINCOS") ? std::atof(std::getenv("PV_MINCOS")) : 0.25; return c; }  // EXPERIMENT
+inline constexpr double kSurfaceMinCos = 0.25;
 
 /// Throws for a bad camera or settings (bad_argument) and attribute arrays of the wrong length
 /// (bad_input); compute_visibility's documented checks.
@@ -62,17 +62,16 @@ struct SurfaceTolerance {
     const double footprint = orthographic ? 1.0 / f : depth / f;
     const double tol = std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
     // A NaN thickness loses the comparison and is ignored.
-    static const double k_thick = std::getenv("PV_THICK_K") ? std::atof(std::getenv("PV_THICK_K")) : kSurfaceToleranceThickness;  // EXPERIMENT
-    return thickness.empty() ? tol : std::max(tol, k_thick * static_cast<double>(thickness[i]));
+    return thickness.empty() ? tol : std::max(tol, kSurfaceToleranceThickness * static_cast<double>(thickness[i]));
   }
 
   double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal) const {
     double tol = base(depth, i);
-    if (normal) {
+    if (normal && is_usable_normal(*normal)) {  // a zero or NaN normal: "no normal" (PointCloud)
       // A surface seen at a grazing angle spans more depth within one pixel.
       const Vec3f v = normalize(towards(position));
       const double c = std::abs(dot(v, normalize(*normal)));
-      tol /= std::max(c, surface_min_cos());
+      tol /= std::max(c, kSurfaceMinCos);
     }
     return tol;
   }

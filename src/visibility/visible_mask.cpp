@@ -16,7 +16,10 @@
 // with ties to the lower index, whatever the order the threads run in, so the result is
 // deterministic. Every rule here is the one compute_visibility applies (the shared pieces live in
 // surface_rule.h, splat_depth.h and camera.h), and the tests compare the two masks entry by entry.
+#include <algorithm>
 #include <atomic>
+#include <memory>
+#include <utility>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -27,6 +30,7 @@
 
 #include "depth_key.h"
 #include "parallel_for.h"
+#include "scratch.h"
 #include "splat_depth.h"
 #include "surface_rule.h"
 #include "window_extrema.h"
@@ -72,6 +76,7 @@ inline void store(T& slot, T value) {
 }
 
 struct Counters {
+  std::atomic<std::size_t> invalid{0}, without_normal{0};  // VisibilityStats::invalid_points, points_without_normal
   std::atomic<std::size_t> outside{0}, back{0}, candidates{0}, winners{0}, depth_hidden{0}, window_hidden{0}, added{0}, removed{0}, visible{0};
   std::atomic<int> y0{std::numeric_limits<int>::max()}, y1{-1}, x0{std::numeric_limits<int>::max()}, x1{-1};
   void grow_rect(int ylo, int yhi, int xlo, int xhi) {
@@ -135,7 +140,7 @@ std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> po
   return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
-void prepare_scratch(VisibilityScratch& s, int width, int height, std::size_t points, bool surface) {
+void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
@@ -163,7 +168,7 @@ struct View {
   const PointsView& points;
   const VisibilitySettings& settings;
   std::span<std::uint8_t> visible;
-  VisibilityScratch& s;
+  detail::ScratchBuffers& s;
   Counters& counts;
   ProjectionMatrix P;
   int w, h;
@@ -183,9 +188,13 @@ constexpr std::size_t kBlock = 256;
 
 // project_image + image_to_pixel + the back-point test for points [b0, b1), in their arithmetic
 // (the same float operations in the same order, so the same pixels and depths), written as
-// selects. Returns the counts of points outside the view and of back points.
+// selects. Returns the counts of points outside the view, of back points, and of the points the
+// view cannot use (VisibilityStats::invalid_points, points_without_normal).
+struct ProjectCounts {
+  std::size_t outside = 0, back = 0, invalid = 0, without_normal = 0;
+};
 template <bool Distorted, bool Back, bool Ortho>
-inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> project_block(const View& v, std::size_t b0, std::size_t b1,
+inline __attribute__((always_inline)) ProjectCounts project_block(const View& v, std::size_t b0, std::size_t b1,
                                                   std::uint32_t* __restrict block_pixel, float* __restrict block_depth,
                                                   float* __restrict block_u, float* __restrict block_v) {
   // Everything the loop reads is copied to locals first: its byte stores (the mask) may alias
@@ -202,9 +211,12 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
   const int iw = v.w, ih = v.h;
   const float W = static_cast<float>(iw), H = static_cast<float>(ih);
   std::uint8_t* __restrict visible = v.visible.data();
-  std::uint32_t outside = 0, back = 0;
+  std::uint32_t outside = 0, back = 0, invalid = 0, without_normal = 0;
   for (std::size_t i = b0; i < b1; ++i) {
     const Vec3f p = pos[i];
+    // An unusable point (a NaN or infinite coordinate, PointCloud) is never in view, and counted
+    // apart from the points off the image: x - x is 0 exactly when x is finite.
+    const bool usable = ((p.x - p.x) == 0) & ((p.y - p.y) == 0) & ((p.z - p.z) == 0);
     const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
     const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
     const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
@@ -221,13 +233,17 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
       u = fx * xd + cx;
       vv = fy * yd + cy;
     }
-    const bool in_view = (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
+    const bool in_view = usable & (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
     bool is_back = false;
     if constexpr (Back) {
-      // towards_camera's V, spelled out per projection so the loop has no branch.
+      // towards_camera's V, spelled out per projection so the loop has no branch. A zero or NaN
+      // normal ("no normal") gives a dot product that is not < 0: the test passes the point.
       const Vec3f n = nrm[i];
       const Vec3f t = Ortho ? constant : eye - p;
       is_back = t.x * n.x + t.y * n.y + t.z * n.z < 0;
+      const bool has_normal = ((n.x - n.x) == 0) & ((n.y - n.y) == 0) & ((n.z - n.z) == 0) &
+                              ((n.x != 0) | (n.y != 0) | (n.z != 0));
+      without_normal += has_normal ? 0u : 1u;
     }
     // Converted only when in range (a float outside int's range has no defined conversion).
     const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? vv : 0.0f);
@@ -238,11 +254,12 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
     block_depth[i - b0] = z;
     block_u[i - b0] = u;
     block_v[i - b0] = vv;
-    outside += in_view ? 0u : 1u;
+    outside += in_view | !usable ? 0u : 1u;
+    invalid += usable ? 0u : 1u;
     back += in_view && is_back ? 1u : 0u;
     visible[i] = 0;
   }
-  return {outside, back};
+  return {outside, back, invalid, without_normal};
 }
 
 // Compiled twice, for the x86-64 baseline and for AVX2 (chosen at load time by the CPU it runs
@@ -251,8 +268,8 @@ inline __attribute__((always_inline)) std::pair<std::size_t, std::size_t> projec
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-std::pair<std::size_t, std::size_t> project(const View& v, std::size_t b0, std::size_t b1, std::uint32_t* bp, float* bd,
-                                            float* bu, float* bv) {
+ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32_t* bp, float* bd, float* bu,
+                      float* bv) {
   const bool ortho = v.camera.projection == Projection::orthographic;
   if (v.P.distorted) {
     if (!v.back) return project_block<true, false, false>(v, b0, b1, bp, bd, bu, bv);
@@ -264,7 +281,8 @@ std::pair<std::size_t, std::size_t> project(const View& v, std::size_t b0, std::
 
 template <bool Shared>
 void project_points(const View& v, std::size_t begin, std::size_t end) {
-  std::size_t outside = 0, back = 0, candidates = 0;
+  ProjectCounts counted;
+  std::size_t candidates = 0;
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   std::uint64_t* keys = v.s.keys.data();
   std::uint32_t* pixels = v.s.pixel.data();
@@ -274,9 +292,11 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   float block_depth[kBlock], block_u[kBlock], block_v[kBlock];
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t b1 = std::min(end, b0 + kBlock);
-    const auto [o, bk] = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
-    outside += o;
-    back += bk;
+    const ProjectCounts block = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
+    counted.outside += block.outside;
+    counted.back += block.back;
+    counted.invalid += block.invalid;
+    counted.without_normal += block.without_normal;
     if (v.store_points) {
       std::copy(block_pixel, block_pixel + (b1 - b0), pixels + b0);
       std::copy(block_depth, block_depth + (b1 - b0), depths + b0);
@@ -298,8 +318,10 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
   }
-  v.counts.outside += outside;
-  v.counts.back += back;
+  v.counts.outside += counted.outside;
+  v.counts.back += counted.back;
+  v.counts.invalid += counted.invalid;
+  v.counts.without_normal += counted.without_normal;
   v.counts.candidates += candidates;
   if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
 }
@@ -551,7 +573,7 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
         const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
         if (tame && depth <= front + base / (1 + 1e-5))
           seen = true;
-        else if (depth > front + base / surface_min_cos())
+        else if (depth > front + base / kSurfaceMinCos)
           seen = false;
         else
           seen = depth <= front + tolerance(depth, i, v.points.positions[i], &v.points.normals[i]);
@@ -628,6 +650,8 @@ VisibilityStats run(View& v, int threads) {
       }
     });
   }
+  st.invalid_points = v.counts.invalid;
+  st.points_without_normal = v.counts.without_normal;
   st.outside_view = v.counts.outside;
   st.back_points = v.counts.back;
   st.depth_hidden = v.counts.depth_hidden;
@@ -653,14 +677,18 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
     check_window_settings(s.window);
     if (surface) check_fill_settings(s.fill);
   }
-  prepare_scratch(scratch, camera.width, camera.height, points.size(), surface);
+  detail::ScratchBuffers& buffers = detail::buffers(scratch);
+  // The invariant (every per-pixel entry empty between calls) holds unless a call threw half-way.
+  if (buffers.in_use) buffers = detail::ScratchBuffers{};
+  buffers.in_use = true;
+  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface);
   Counters counts;
   const double spacing = surface ? spacing_for(s, points.positions) : 0.0;
   View v{camera,
          points,
          s,
          visible,
-         scratch,
+         buffers,
          counts,
          projection_matrix(camera),
          camera.width,
@@ -681,7 +709,37 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
   // 8 bytes of memory traffic per point.
   v.store_points = surface || !v.sweep;
   const int threads = resolved_threads(s.threads);
-  return threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
+  const VisibilityStats stats = threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
+  buffers.in_use = false;
+  return stats;
+}
+
+namespace detail {
+ScratchBuffers& buffers(VisibilityScratch& scratch) {
+  if (!scratch.buffers_) scratch.buffers_ = std::make_unique<ScratchBuffers>();
+  return *scratch.buffers_;
+}
+}  // namespace detail
+
+VisibilityScratch::VisibilityScratch() noexcept = default;
+VisibilityScratch::~VisibilityScratch() = default;
+VisibilityScratch::VisibilityScratch(VisibilityScratch&&) noexcept = default;
+VisibilityScratch& VisibilityScratch::operator=(VisibilityScratch&&) noexcept = default;
+
+std::size_t VisibilityScratch::bytes_held() const {
+  if (!buffers_) return 0;
+  const detail::ScratchBuffers& s = *buffers_;
+  const auto bytes = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
+  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + bytes(s.pixel) + bytes(s.depth) + bytes(s.u) + bytes(s.v);
+}
+
+std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
+  // What prepare_scratch allocates.
+  const bool surface = mode == VisibilityMode::surface;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
+  const std::size_t per_pixel = sizeof(std::uint64_t) + (surface ? sizeof(float) + sizeof(std::uint8_t) : 0);
+  const std::size_t per_point = sizeof(std::uint32_t) + sizeof(float) + (surface ? 2 * sizeof(float) : 0);
+  return pixels * per_pixel + points * per_point;
 }
 
 }  // namespace pointvis
