@@ -58,6 +58,38 @@ BENCHMARK(BM_NormalsMillionPoints)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// What visibility from a known camera pays for a cloud without normals (issue 11's target: 1M
+// points oriented in at most 1 s on 2 cores): estimate_cloud_normals (the estimate, its patches
+// and their links, once per cloud), then orient_for_cameras for one view (one surface-mode pass
+// without back-point removal, then the patch votes), as compute_visible_masks does per view.
+void BM_VisibilityNormalsMillionPoints(benchmark::State& state) {
+  const std::vector<Vec3f>& points = million_sphere_points();
+  VisibilityNormalsSettings settings;
+  settings.estimate.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_cloud_normals(points, settings));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(points.size()));
+}
+BENCHMARK(BM_VisibilityNormalsMillionPoints)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_OrientForOneViewMillionPoints(benchmark::State& state) {
+  const std::vector<Vec3f>& points = million_sphere_points();
+  static const CloudNormals cloud = estimate_cloud_normals(points);
+  Camera camera;
+  camera.width = camera.height = 1024;
+  camera.fx = camera.fy = 1200;
+  camera.cx = camera.cy = 512;
+  camera.world_to_camera[11] = 3;  // the eye at z = -3, looking along +z at the sphere
+  VisibilitySettings vote;
+  vote.threads = static_cast<int>(state.range(0));
+  vote.point_thickness = cloud.thickness;
+  vote.point_spacings = cloud.spacing;
+  vote.point_spacing = estimate_point_spacing(points);
+  VisibilityScratch scratch;
+  for (auto _ : state) benchmark::DoNotOptimize(orient_for_cameras(cloud, points, {&camera, 1}, vote, nullptr, &scratch));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(points.size()));
+}
+BENCHMARK(BM_OrientForOneViewMillionPoints)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_NormalsDragon(benchmark::State& state) {
   static const PointCloud dragon = read_point_cloud(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");
   NormalSettings settings;

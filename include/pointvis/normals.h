@@ -220,7 +220,9 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
 /// The normals visibility from `cameras` uses: `cloud` turned as its orientation says. One camera
 /// for one view (patch_votes, toward_camera); batch_votes takes the whole batch; toward_sensors
 /// ignores the cameras. patch_votes runs one visibility pass per camera (`settings`, in surface
-/// mode without back-point removal; its point_spacing and point_thickness should be the cloud's);
+/// mode on the positions alone, so neither back-point removal nor the angle widening uses the
+/// signs in question; a patch none of whose points nor neighbours any view sees is turned away
+/// from a single camera; its point_spacing and point_thickness should be the cloud's);
 /// with several cameras their votes add up (of more than 16, every (size / 16)-th votes). `flipped` (may be null) gets how many normals differ
 /// from `cloud.normals`. `scratch` (may be null) is the caller's per-thread working memory for the
 /// passes (compute_visible_mask). Throws as compute_visible_mask, and Error(bad_argument) for a

@@ -172,7 +172,11 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       VisibilityScratch& passes = scratch ? *scratch : own_scratch;
       std::vector<std::uint8_t> seen(positions.size());
       std::vector<std::int64_t> votes(cloud.patches, 0);
-      const PointsView points{positions, cloud.normals, {}};
+      // The pass sees the points without normals: their signs are what is in question, and with
+      // them the tolerance would widen at grazing angles (by up to 4x), most of all just behind a
+      // silhouette, where the far side's first points would then be "seen" and vote their patch
+      // the wrong way (a dense sphere in a 64-pixel image turned a whole band of the near side).
+      const PointsView points{positions, {}, {}};
       // A long camera list (colorize's photos) votes in part: about kMaxVotingViews evenly strided
       // cameras give enough votes per patch at a small part of the batch's time.
       const std::size_t stride = std::max<std::size_t>(1, cameras.size() / kMaxVotingViews);
@@ -207,11 +211,20 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
         pull(link.a, link.b);
         pull(link.b, link.a);
       }
-      for (std::size_t i = 0; i < normals.size(); ++i)
-        if (decision[cloud.patch[i]] < 0) {
+      // A patch no voting view sees, nor any neighbour of it, has no evidence either way: its sign
+      // is the propagation's guess. With one view, whose pass above found none of it visible, it is
+      // turned to face away from that camera, so that back-point removal agrees with the pass (in
+      // pixel mode it would otherwise show through the gaps of the near side).
+      const bool one_view = cameras.size() == 1;
+      const TowardsCamera towards = towards_camera(cameras[0]);
+      for (std::size_t i = 0; i < normals.size(); ++i) {
+        const double d = decision[cloud.patch[i]];
+        const bool flip = d < 0 || (d == 0 && one_view && dot(normals[i], towards(positions[i])) > 0);
+        if (flip) {
           normals[i] = -normals[i];
           ++changed;
         }
+      }
       break;
     }
   }

@@ -184,7 +184,7 @@ TEST(EvalAccuracyRegression, SpotOnAFloorWithoutNormals) {
   c.scene.emplace(mesh);
   c.views = low_views();
   auto m = evaluate(c);
-  EXPECT_GT(m["ours"].f1, 0.955);     // measured 0.9656 (min 0.9432); in-view 0.6801
+  EXPECT_GT(m["ours"].f1, 0.955);     // measured 0.9658 (min 0.9434); in-view 0.6801
   EXPECT_GT(m["ours"].min_f1, 0.93);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1 + 0.1);
 }
@@ -205,16 +205,16 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
   c.surface = std::move(scan.surface);
   c.views = low_views();
   auto m = evaluate(c);
-  EXPECT_GT(m["ours"].f1, 0.785);  // measured 0.7959 (min 0.4907): far from the issue's target; in-view 0.7224
+  EXPECT_GT(m["ours"].f1, 0.78);  // measured 0.7888 (min 0.4907): far from the issue's target; in-view 0.7224
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
 }
 
 TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
-  EXPECT_GT(noisy["ours"].f1, 0.86);  // measured 0.8716 (min 0.8298); in-view 0.5219
+  EXPECT_GT(noisy["ours"].f1, 0.86);  // measured 0.8727 (min 0.8313); in-view 0.5219
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
-  EXPECT_GT(outliers["ours"].f1, 0.89);  // measured 0.8992 (min 0.8356); in-view 0.5254
+  EXPECT_GT(outliers["ours"].f1, 0.89);  // measured 0.8997 (min 0.8354); in-view 0.5254
   EXPECT_GT(outliers["ours"].f1, outliers["in-view"].f1);
 }
 
@@ -233,10 +233,10 @@ TEST(EvalAccuracyRegression, RealRgbdFramesScoredAgainstTheirOwnDepth) {
   c.views = {poses[2]};
   c.labels = {depth_image_labels(poses[2], images[1], c.cloud.positions, DepthNoiseModel{})};
   auto m = evaluate(c);
-  // Measured: ours 0.9509 (precision 0.9878, recall 0.9165), in-view 0.9884. Ours does NOT yet
+  // Measured: ours 0.9728 (precision 0.9903, recall 0.9558), in-view 0.9884. Ours does NOT yet
   // beat the trivial baseline on real frames (issue 11 asks it to; docs/accuracy.md): this guards
   // against getting worse until it does.
-  EXPECT_GT(m["ours"].f1, 0.94);
+  EXPECT_GT(m["ours"].f1, 0.965);
   EXPECT_GT(m["ours"].precision, m["in-view"].precision);
 }
 

@@ -39,7 +39,7 @@ TEST(EvalCli, MeshRunWritesConsistentFiles) {
   EXPECT_EQ(read_cameras_json(dir.file("run/cameras.json")).size(), 3u);
   EXPECT_EQ(read_point_cloud(dir.file("run/points.ply")).size(), 4000u);
   for (const json& v : j.at("views")) {
-    ASSERT_EQ(v.at("operators").size(), 3u);
+    ASSERT_EQ(v.at("operators").size(), 4u);  // paper, ours, paper-cull-depth, in-view
     for (const auto& [name, s] : v.at("operators").items()) {
       const auto tp = s.at("true_positives").get<std::size_t>(), fn = s.at("false_negatives").get<std::size_t>();
       EXPECT_EQ(tp + s.at("false_positives").get<std::size_t>() + fn + s.at("true_negatives").get<std::size_t>(),
