@@ -210,9 +210,14 @@ def eval_args(pointvis, case, model, folder, scan_spec=None, cameras=None):
     return args
 
 
-def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, cameras=None):
+def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, cameras=None, hpr=True):
     start = time.time()
     base = eval_args(pointvis, case, model, folder, scan_spec, cameras)
+    if not hpr:  # our operators and the in-view baseline only
+        run(base + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
+        result = json.loads((folder / "eval.json").read_text())
+        result["wall_s"] = time.time() - start
+        return result
     # 1. points.ply and cameras.json, for HPR to run on exactly the same points and cameras.
     run(base + ["--no-images", "--quiet"], quiet)
     # 2. HPR at every radius of the sweep.
@@ -468,6 +473,9 @@ def main():
     parser.add_argument("--no-images", action="store_true", help="skip the error images (faster)")
     parser.add_argument("--note", action="append", default=[], help="a Markdown file whose text goes under the introduction")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--no-hpr", action="store_true",
+                        help="skip Open3D's HPR: print each case's operators (mean and min F1, the in-view baseline "
+                             "beside them) and write OUT/summary-no-hpr.json instead of the doc")
     args = parser.parse_args()
 
     pointvis = pathlib.Path(args.pointvis).resolve()
@@ -501,7 +509,21 @@ def main():
                 cameras.write_text(json.dumps(ground_cameras(box, case["cameras"], case["size"]), indent=1))
         else:
             model = ROOT / case["model"]
-        result = run_case(pointvis, case, model, folder, not args.no_images, args.quiet, scan_spec, cameras)
+        result = run_case(pointvis, case, model, folder, not args.no_images, args.quiet, scan_spec, cameras,
+                          hpr=not args.no_hpr)
+        if args.no_hpr:
+            views = result["views"]
+            row = {"name": case["name"], "split": case["split"], "points": result["points"], "views": len(views),
+                   "wall_s": result["wall_s"], "operators": {}}
+            for op, s in result["summary"].items():
+                f1s = [v["operators"][op]["f1"] for v in views]
+                row["operators"][op] = {"f1": s["f1"], "min_f1": min(f1s), "precision": s["precision"],
+                                        "recall": s["recall"]}
+            rows.append(row)
+            print(f"  {case['name']} ({result['points']} points, {len(views)} views, {row['wall_s']:.0f} s): " +
+                  ", ".join(f"{op} {o['f1']:.4f} (min {o['min_f1']:.4f})" for op, o in row["operators"].items()),
+                  flush=True)
+            continue
         row = summarize(case, result)
         row["open3d"] = result["hpr"]["open3d"]
         rows.append(row)
@@ -513,6 +535,9 @@ def main():
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = children.ru_utime + children.ru_stime
 
+    if args.no_hpr:
+        (out / "summary-no-hpr.json").write_text(json.dumps(rows, indent=2) + "\n")
+        return
     command = REGENERATE + (f" --cases {args.cases}" if args.cases else "")
     notes = [pathlib.Path(n).read_text().strip() for n in args.note]
     doc = markdown(rows, manifest, total, cpu, version, command, notes)

@@ -359,8 +359,10 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
         local_degenerate += is_degenerate ? 1 : 0;
       }
       if (progress) {
-        const std::size_t now = done += chunk_end - chunk;
+        // Counted under the lock, so the reports arrive in increasing order whichever thread
+        // finishes first.
         const std::lock_guard lock(progress_mutex);
+        const std::size_t now = done += chunk_end - chunk;
         progress(now, total);
       }
     }
