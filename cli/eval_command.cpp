@@ -29,7 +29,7 @@ constexpr int kDefaultSphereViews = 6;
 constexpr int kDefaultCloseUps = 2;
 
 struct EvalOptions {
-  std::string mesh, labels, output_dir, size;
+  std::string mesh, labels, scan, output_dir, size;
   std::size_t points = EvalSettings{}.points;
   bool vertices = false;
   std::uint64_t seed = 1;
@@ -40,6 +40,8 @@ struct EvalOptions {
   double k = WindowFilterSettings{}.k;
   std::vector<std::string> operator_masks;
   double noise = 0;
+  double outliers = 0;
+  bool alternatives = false;
   bool nonuniform = false;
   bool no_normals = false;
   double tolerance = GroundTruthSettings{}.relative_tolerance;
@@ -76,10 +78,18 @@ std::vector<ExternalOperator> parse_operator_masks(const std::vector<std::string
 
 EvalSettings settings_from(const EvalOptions& o, const GivenOptions& given) {
   const bool labels_mode = !o.labels.empty();
-  if (labels_mode && !o.mesh.empty())
+  if (!o.scan.empty()) {
+    if (labels_mode || !o.mesh.empty() || !o.cameras.empty())
+      throw UsageError("--scan SPEC.json holds the scan, its views and their truth; give it without MESH, --labels or --camera");
+    for (const auto& [name, option] :
+         {std::pair{"--points", given.points}, {"--vertices", given.vertices}, {"--views", given.views},
+          {"--close-ups", given.close_ups}, {"--noise", given.noise}, {"--nonuniform", given.nonuniform},
+          {"--size", given.size}, {"--fov", given.fov}})
+      if (given.given(option)) throw UsageError(std::string(name) + " applies to a sampled mesh; --scan SPEC.json fixes the points and views");
+  } else if (labels_mode && !o.mesh.empty())
     throw UsageError("give MESH (ground truth by ray casting) or --labels GT.ply (ground truth read), not both");
-  if (!labels_mode && o.mesh.empty())
-    throw UsageError("nothing to evaluate: give MESH, or --labels GT.ply --camera CAM.json");
+  if (!labels_mode && o.mesh.empty() && o.scan.empty())
+    throw UsageError("nothing to evaluate: give MESH, --scan SPEC.json, or --labels GT.ply --camera CAM.json");
   if (labels_mode) {
     for (const auto& [name, option] :
          {std::pair{"--points", given.points}, {"--vertices", given.vertices}, {"--seed", given.seed},
@@ -97,6 +107,9 @@ EvalSettings settings_from(const EvalOptions& o, const GivenOptions& given) {
   EvalSettings s;
   s.mesh = o.mesh;
   s.labels = o.labels;
+  s.scan = o.scan;
+  s.outliers = o.outliers;
+  s.alternatives = o.alternatives;
   s.points = o.points;
   s.vertices = o.vertices;
   s.seed = o.seed;
@@ -130,7 +143,7 @@ int run_eval_command(const EvalOptions& o, const GivenOptions& given, std::ostre
     if (!dir.has_filename()) dir = dir.parent_path();  // "out/" names the folder "out"
     settings.output_dir = dir.string();
     // The folder is made (as mkdir -p) and checked writable before any work.
-    prepare_command_outputs({{o.mesh, "MESH"}, {o.labels, "--labels"}}, {}, {{settings.output_dir, "-o"}});
+    prepare_command_outputs({{o.mesh, "MESH"}, {o.labels, "--labels"}, {o.scan, "--scan"}}, {}, {{settings.output_dir, "-o"}});
   }
   const EvalReport report = run_eval(settings, [&](const EvalReport& r, std::size_t v) {
     if (o.quiet) return;
@@ -176,6 +189,15 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
                                     "Keep every point with x below the centre and 1 in 10 of the others")
                           ->group(points_group);
   cmd->add_flag("--no-normals", o->no_normals, "Remove the normals before running the operators")->group(points_group);
+  cmd->add_option("--outliers", o->outliers, "Add this fraction of outliers, uniform in the bounding box")
+      ->capture_default_str()
+      ->group(points_group);
+  cmd->add_option("--scan", o->scan,
+                  "SPEC.json: a simulated LiDAR or fused RGB-D scan, or real RGB-D frames, with its views and truth "
+                  "(include/pointvis/scan_simulation.h); instead of MESH")
+      ->group(points_group);
+  cmd->add_flag("--alternatives", o->alternatives,
+                "Also score the alternatives to ours that docs/accuracy.md measures (alternative_operators in eval.h)");
 
   const char* views_group = "Views";
   given->views = cmd->add_option("--views", o->views,

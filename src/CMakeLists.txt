@@ -5,7 +5,8 @@ set(sources
   colorize/colorize.cpp colorize/colorize_colmap.cpp colorize/colorize_views.cpp
   core/camera.cpp core/error.cpp core/point_cloud.cpp
   eval/bench_clouds.cpp eval/error_image.cpp eval/mask_file.cpp eval/ray_cast.cpp eval/scores.cpp
-  eval/views.cpp eval/run_eval.cpp
+  eval/views.cpp eval/run_eval.cpp eval/depth_images.cpp eval/fused_scan.cpp eval/lidar_scan.cpp
+  eval/scan_case.cpp
   io/camera_json.cpp io/colmap_binary.cpp io/colmap_model.cpp io/colmap_read.cpp io/dispatch.cpp
   io/file_io.cpp io/file_write.cpp io/json_fields.cpp io/las_read.cpp io/las_write.cpp
   io/nerf_transforms.cpp io/obj_read.cpp io/open3d_camera.cpp io/output_paths.cpp io/pcd_read.cpp
@@ -13,6 +14,7 @@ set(sources
   io/read_file.cpp io/streamed_file.cpp io/text_columns.cpp
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
   normals/estimate_normals.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
+  normals/neighbour_grid.cpp normals/propagate_signs.cpp
   pipeline/render_views.cpp pipeline/visible_masks.cpp
   render/draw_points.cpp render/frame_view.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
   render/bitmap_font.cpp render/color_by.cpp render/color_map.cpp render/legend.cpp render/mask_preview.cpp

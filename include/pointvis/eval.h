@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/normals.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
 #include "pointvis/visibility.h"
@@ -63,6 +64,14 @@ class RayCaster {
 
   /// Bounding-box diagonal of the mesh's vertices (0 for an empty mesh): the tolerance's unit.
   double diagonal() const;
+
+  /// Per ray i (origin[i], unit direction[i]): the distance along it to the first surface hit, or
+  /// +infinity when it meets nothing. What a range sensor measures (simulate_lidar_scan,
+  /// render_depth in scan_simulation.h). `origins` holds one entry per ray, or a single entry
+  /// shared by every ray (one sensor position). Throws Error(bad_argument) for other lengths or a
+  /// non-finite origin or direction, Error(bad_input) when Embree reports an error.
+  std::vector<float> first_hits(std::span<const Vec3f> origins, std::span<const Vec3f> directions,
+                                unsigned threads = 0) const;
 
  private:
   struct Scene;
@@ -175,6 +184,12 @@ void add_position_noise(std::span<Vec3f> positions, double sigma, std::uint64_t 
 std::vector<std::uint32_t> nonuniform_subset(std::span<const Vec3f> positions, double keep_fraction,
                                              std::uint64_t seed);
 
+/// Appends round(fraction x size) outliers, as photogrammetry leaves them: points uniform in the
+/// bounding box of the cloud as it was, each coordinate from a hash of (seed, index). Where the
+/// cloud has normals the outliers get random unit normals, colours grey, extra attributes 0.
+/// Returns how many were added. Throws Error(bad_argument) for a fraction outside [0, 1].
+std::size_t add_outliers(PointCloud& cloud, double fraction, std::uint64_t seed);
+
 /// The points at `indices`, every attribute (extra ones too) carried.
 PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t> indices);
 
@@ -182,9 +197,14 @@ PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t>
 struct NamedOperator {
   std::string name;
   VisibilitySettings settings;
-  /// For a cloud without normals, run on estimate_normals(positions) (normals.h, default settings)
-  /// instead, as `pointvis visible` does unless told --no-estimate-normals.
+  /// For a cloud without normals, run on normals estimated once per cloud and turned for each
+  /// view as `orientation` says (normals.h, estimate_cloud_normals and orient_for_cameras), as
+  /// `pointvis visible` does unless told --no-estimate-normals.
   bool estimates_missing_normals = false;
+  ViewOrientation orientation = ViewOrientation::patch_votes;
+  /// With estimated normals: the splats and the tolerance follow the cloud's local thickness and
+  /// spacing (VisibleMasksSettings::normals_follow_cloud).
+  bool follows_cloud = true;
 };
 
 /// The operators `pointvis eval` compares, in this order:
@@ -193,8 +213,21 @@ struct NamedOperator {
 ///   "ours"             `pointvis visible --mode surface` with its defaults: surface mode with the
 ///                      library's settings, normals estimated when the cloud has none;
 ///   "paper-cull-depth" pixel mode, stages 1-2 only: one point per pixel after back-point removal,
-///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon).
+///                      the reference issue 3 quotes (0.72 point precision on the vertex dragon);
+///   "in-view"          the trivial baseline: every point that lands in the image is visible (no
+///                      stage runs). An operator that does not beat it is not working.
 std::vector<NamedOperator> standard_operators(double paper_k = WindowFilterSettings{}.k);
+
+/// The alternatives to "ours" that docs/accuracy.md measures (EvalSettings::alternatives,
+/// `pointvis eval --alternatives`), all surface mode on estimated normals:
+///   "ours-global"        patch votes; splats and tolerance from the cloud's median spacing and
+///                        the pixel footprint alone (no local thickness or spacing);
+///   "ours-toward-camera" every normal turned toward the camera (no back-point removal);
+///   "ours-batch-votes"   the rule before issue 11: consistent_outward, pieces turned by the votes
+///                        of every view of the batch, global tolerance;
+///   "ours-sensors"       (only with `with_sensors`) normals turned toward the sensor that measured
+///                        each point, with thickness.
+std::vector<NamedOperator> alternative_operators(bool with_sensors);
 
 // ---- The evaluation (`pointvis eval`) -------------------------------------------------------------
 
@@ -211,8 +244,13 @@ struct ExternalOperator {
 struct EvalSettings {
   /// Exactly one of: a triangle mesh (points sampled on it or its vertices, truth by ray casting),
   /// or a PLY whose 'visible' vertex property holds the truth for its one camera (`camera_files`).
+  /// Or a scan case (load_scan_case, scan_simulation.h: simulated LiDAR, simulated fused RGB-D,
+  /// real RGB-D frames): its points, views and truth (ray cast at each point's true hit, or each
+  /// view's measured depth, which leaves some points unscored); the sampling, noise and view
+  /// settings below then do not apply.
   std::string mesh;
   std::string labels;
+  std::string scan;
   /// Mesh: `points` samples over the surface area (SampleSettings, face normals) with `seed`, or
   /// the mesh's vertices; in [1, kMaxEvalPoints].
   std::size_t points = 100000;
@@ -225,6 +263,11 @@ struct EvalSettings {
   bool nonuniform = false;
   /// Mesh: the operators see the points without normals.
   bool remove_normals = false;
+  /// Mesh or simulated scan: this fraction of outliers added (add_outliers with `seed`), their
+  /// truth cast at their own position; in [0, 1].
+  double outliers = 0;
+  /// Also score alternative_operators() (after the standard ones).
+  bool alternatives = false;
   /// The ray casting's tolerance (its `threads` is replaced by `threads` below).
   GroundTruthSettings truth;
   /// Worker threads of the ray casting and of the operators: 0 = all cores.
@@ -278,7 +321,8 @@ struct EvalView {
 
 /// What was evaluated, as eval.json's top-level keys say it.
 struct EvalInput {
-  std::string mesh, labels;     ///< one of them
+  std::string mesh, labels, scan;  ///< one of them
+  std::size_t outliers = 0;     ///< outliers added
   std::size_t points = 0;
   bool vertices = false;
   std::size_t count = 0;        ///< sampled points (0 with vertices)

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/normals.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
 #include "pointvis/visibility.h"
@@ -43,8 +44,12 @@ struct VisibilityNormals {
   std::vector<Vec3f> estimated;
   /// Of the estimate: points whose neighbourhood defines no plane (NormalEstimate::degenerate).
   std::size_t degenerate = 0;
-  /// Of the estimate: points turned to face the cameras (orient_pieces_toward_views).
+  /// Of the estimate: points turned to face the cameras (orient_for_cameras).
   std::size_t turned = 0;
+  /// Of the estimate (else empty): per point, the surface's local thickness and spacing
+  /// (CloudNormals), for VisibilitySettings::point_thickness and point_spacings, so that the
+  /// surface tolerance follows the cloud's noise.
+  std::vector<float> thickness, spacing;
   bool was_estimated() const { return !estimated.empty(); }
 
   VisibilityNormals() = default;
@@ -56,12 +61,15 @@ struct VisibilityNormals {
 };
 
 /// The normals the visibility stages get for a cloud: `given` when it is not empty; else, with
-/// `estimate`, estimate_normals(positions) with its defaults (16 nearest neighbours, consistently
-/// outward), each connected piece then turned to face what `cameras` see where it faces away
-/// (orient_pieces_toward_views: an open scan's side is otherwise a guess); else none. Throws as
-/// estimate_normals and orient_pieces_toward_views do.
+/// `estimate`, estimate_cloud_normals(positions, settings) (normals.h: 16 nearest neighbours, cut
+/// into patches at creases and thin parts) turned for `cameras` by orient_for_cameras (with one
+/// camera: that view's answer alone; with several, their votes add up, as colorize wants for its
+/// photos), with the cloud's thickness and spacing; else none. Throws as estimate_cloud_normals
+/// and orient_for_cameras do.
 VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,
-                                         bool estimate, std::span<const Camera> cameras);
+                                         bool estimate, std::span<const Camera> cameras,
+                                         const VisibilityNormalsSettings& settings = {},
+                                         const NormalProgress& progress = {});
 
 // ---- Many views ------------------------------------------------------------------------------------
 
@@ -84,6 +92,15 @@ struct VisibleMasksSettings {
   /// For a cloud without normals: estimate them (normals_for_visibility) so that back-point removal
   /// runs. false: stage 1 is skipped, as asked, and no warning says so.
   bool estimate_missing_normals = true;
+  /// How missing normals are estimated and turned (normals.h). With patch_votes (the default) and
+  /// toward_camera the estimate is made once and turned for each view by that view alone, so a
+  /// view's mask does not depend on the other views of the batch; batch_votes turns them once by
+  /// the votes of every view (the rule before issue 11); toward_sensors by the sensors given.
+  VisibilityNormalsSettings normals;
+  /// With estimated normals: the surface tolerance and splats follow the cloud's local thickness
+  /// and spacing (VisibilitySettings::point_thickness, point_spacings). false: the cloud's median
+  /// spacing and the pixel footprint alone (what docs/accuracy.md compares against).
+  bool normals_follow_cloud = true;
   /// At most this many views at once; 0 = as many as threads and the memory budget allow. 1 runs
   /// the views one after the other, in order, with every callback on the calling thread.
   int max_concurrent_views = 0;

@@ -15,6 +15,7 @@
 #include "pointvis/pipeline.h"
 #include "pointvis/report.h"
 #include "pointvis/sample.h"
+#include "pointvis/scan_simulation.h"
 
 namespace pointvis {
 namespace {
@@ -49,9 +50,15 @@ std::string mask_path_for(const std::string& pattern, std::size_t view) {
 
 void check_settings(const EvalSettings& s) {
   const bool labels = !s.labels.empty();
-  if (labels == !s.mesh.empty())
-    throw_bad_argument(labels ? "give a mesh (truth by ray casting) or labels (truth read), not both"
-                              : "nothing to evaluate: give a mesh, or labels with the camera they were made for");
+  const int sources = int{labels} + int{!s.mesh.empty()} + int{!s.scan.empty()};
+  if (sources > 1)
+    throw_bad_argument("give one of a mesh (truth by ray casting), labels (truth read) or a scan case, not several");
+  if (sources == 0)
+    throw_bad_argument("nothing to evaluate: give a mesh, labels with the camera they were made for, or a scan case");
+  if (!s.scan.empty() && !s.camera_files.empty())
+    throw_bad_argument("a scan case names its own views; give it without camera files");
+  if (!(std::isfinite(s.outliers) && s.outliers >= 0 && s.outliers <= 1))
+    throw_bad_argument("outliers: expected a fraction in [0, 1]");
   if (!s.vertices && (s.points < 1 || s.points > kMaxEvalPoints))
     throw_bad_argument("points = " + std::to_string(s.points) + "; expected 1 to " + std::to_string(kMaxEvalPoints));
   for (const auto& [name, count] : {std::pair{"sphere views", s.sphere_views}, std::pair{"close-ups", s.close_ups}})
@@ -132,12 +139,35 @@ struct Points {
   PointCloud cloud;    ///< what the operators see
   std::vector<std::uint8_t> labels;
   std::optional<RayCaster> caster;
+  /// A scan case: its views, and per view the depth-image truth (kLabel*; empty with a mesh).
+  std::vector<Camera> scan_views;
+  std::vector<std::vector<std::uint8_t>> scan_labels;
+  std::vector<Vec3d> sensor_positions;
+  std::vector<std::uint32_t> sensor;
 };
 
 Points make_points(const EvalSettings& s, EvalReport& report, std::ostringstream& description) {
   Points p;
   EvalInput& in = report.input;
-  if (!s.labels.empty()) {
+  if (!s.scan.empty()) {
+    ScanCase scan = load_scan_case(s.scan);
+    p.cloud = std::move(scan.points.cloud);
+    p.cloud.normals.clear();
+    p.surface.positions = scan.points.surface.empty() ? p.cloud.positions : std::move(scan.points.surface);
+    if (scan.scene) p.caster.emplace(std::move(*scan.scene));
+    p.scan_views = std::move(scan.views);
+    p.scan_labels = std::move(scan.labels);
+    p.sensor_positions = std::move(scan.points.sensor_positions);
+    p.sensor = std::move(scan.points.sensor);
+    in.scan = s.scan;
+    in.normals = false;
+    in.relative_tolerance = s.truth.relative_tolerance;
+    if (p.caster) {
+      in.diagonal = p.caster->diagonal();
+      in.tolerance = s.truth.relative_tolerance * in.diagonal;
+    }
+    description << scan.description;
+  } else if (!s.labels.empty()) {
     p.surface = read_point_cloud(s.labels);
     p.labels = take_labels(p.surface, s.labels);
     in.labels = s.labels;
@@ -173,16 +203,49 @@ Points make_points(const EvalSettings& s, EvalReport& report, std::ostringstream
     description << (s.remove_normals ? ", normals removed" : ", with normals")
                 << "; ground truth by ray casting (tolerance " << s.truth.relative_tolerance << " of the diagonal).";
   }
-  if (p.surface.empty()) throw_bad_input(in_file(s.labels.empty() ? s.mesh : s.labels), "no points to evaluate");
+  const std::string& source = !s.scan.empty() ? s.scan : s.labels.empty() ? s.mesh : s.labels;
+  if (p.surface.empty()) throw_bad_input(in_file(source), "no points to evaluate");
+  if (s.scan.empty()) {
+    p.cloud = p.surface;
+    if (s.noise > 0) add_position_noise(p.cloud.positions, s.noise * p.caster->diagonal(), s.seed);
+    if (s.remove_normals) p.cloud.normals.clear();
+  }
+  if (s.outliers > 0) {
+    if (!p.caster) throw_bad_argument("outliers need a mesh to cast their truth against");
+    const std::size_t before = p.surface.size();
+    const std::size_t added = add_outliers(p.surface, s.outliers, s.seed);
+    // The same outliers for the operators, at their own position (noise does not move them).
+    p.cloud.positions.insert(p.cloud.positions.end(), p.surface.positions.begin() + static_cast<std::ptrdiff_t>(before),
+                             p.surface.positions.end());
+    if (p.cloud.has_normals() || !p.surface.normals.empty()) {
+      if (p.cloud.normals.empty()) p.surface.normals.resize(p.surface.positions.size());
+      else p.cloud.normals.insert(p.cloud.normals.end(), p.surface.normals.begin() + static_cast<std::ptrdiff_t>(before),
+                                  p.surface.normals.end());
+    }
+    if (!p.cloud.colors.empty()) p.cloud.colors.resize(p.cloud.positions.size(), Rgb8{128, 128, 128});
+    for (ScalarAttribute& a : p.cloud.extra) a.values.resize(p.cloud.positions.size(), 0);
+    if (!p.sensor.empty()) p.sensor.resize(p.cloud.positions.size(), 0);
+    in.outliers = added;
+    description << " " << added << " outliers added uniformly in the bounding box (their truth cast at their own position).";
+  }
   in.points = p.surface.size();
-  p.cloud = p.surface;
-  if (s.noise > 0) add_position_noise(p.cloud.positions, s.noise * p.caster->diagonal(), s.seed);
-  if (s.remove_normals) p.cloud.normals.clear();
   return p;
 }
 
-std::vector<EvalView> make_views(const EvalSettings& s, const PointCloud& surface, std::ostringstream& description) {
+std::vector<EvalView> make_views(const EvalSettings& s, const Points& p, std::ostringstream& description) {
+  const PointCloud& surface = p.surface;
   std::vector<EvalView> views;
+  if (!s.scan.empty()) {
+    for (const Camera& c : p.scan_views) {
+      EvalView v;
+      v.camera = c;
+      v.kind = "held-out";
+      v.source = s.scan;
+      views.push_back(std::move(v));
+    }
+    if (views.empty()) throw_bad_input(in_file(s.scan), "the scan case names no views to score");
+    return views;
+  }
   for (const auto& path : s.camera_files)
     for (const Camera& c : read_cameras_json(path)) {
       EvalView v;
@@ -228,16 +291,18 @@ void add_warnings(std::vector<std::string>& to, const std::vector<std::string>& 
 
 EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
   check_settings(s);
-  const std::vector<NamedOperator> builtin = standard_operators(s.paper_k);
-  check_external(s.external, builtin);
+  std::vector<NamedOperator> builtin = standard_operators(s.paper_k);
   const bool write = !s.output_dir.empty();
   const fs::path dir(s.output_dir);
   EvalReport report;
   std::ostringstream description;
   Points p = make_points(s, report, description);
-  std::vector<EvalView> views = make_views(s, p.surface, description);
+  if (s.alternatives)
+    for (NamedOperator& op : alternative_operators(!p.sensor.empty())) builtin.push_back(std::move(op));
+  check_external(s.external, builtin);
+  std::vector<EvalView> views = make_views(s, p, description);
   check_patterns(s.external, views.size());
-  report.title = s.labels.empty() ? s.mesh : s.labels;
+  report.title = !s.scan.empty() ? s.scan : s.labels.empty() ? s.mesh : s.labels;
   report.description = description.str();
   for (const auto& op : builtin)
     report.operators.push_back({op.name, visibility_mode_name(op.settings.mode), op.settings, op.estimates_missing_normals, {}});
@@ -260,9 +325,16 @@ EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
   truth_settings.threads = static_cast<unsigned>(s.threads);
   for (std::size_t v = 0; v < views.size(); ++v) {
     const auto t = Clock::now();
-    truths.emplace_back(p.caster ? p.caster->visible(cameras[v], p.surface.positions, truth_settings)
-                                 : std::vector<std::uint8_t>(p.labels));
-    views[v].ms_ground_truth = p.caster ? ms_since(t) : 0;
+    const bool depth_truth = !p.scan_labels.empty();
+    auto visible_labels = [](const std::vector<std::uint8_t>& labels) {
+      std::vector<std::uint8_t> mask(labels.size());
+      for (std::size_t i = 0; i < labels.size(); ++i) mask[i] = labels[i] == kLabelVisible;
+      return mask;
+    };
+    truths.emplace_back(depth_truth ? visible_labels(p.scan_labels[v])
+                        : p.caster  ? p.caster->visible(cameras[v], p.surface.positions, truth_settings)
+                                    : std::vector<std::uint8_t>(p.labels));
+    views[v].ms_ground_truth = p.caster && !depth_truth ? ms_since(t) : 0;
     views[v].operators.resize(report.operators.size());
   }
 
@@ -280,15 +352,37 @@ EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
   }
   const auto score = [&](std::size_t v, std::size_t o, std::span<const std::uint8_t> predicted, double ms,
                          const PointsView& points) {
-    const std::vector<std::uint8_t> truth = truths[v].unpack();
+    std::vector<std::uint8_t> truth = truths[v].unpack();
     EvalOperatorResult& r = views[v].operators[o];
+    r.ms = ms;
+    const std::string image = "view" + two_digits(v) + "_" + report.operators[o].name + ".png";
+    ErrorImageSettings colours = report.image_colours;
+    colours.splat_size = colours.error_splat_size = views[v].image_splat;
+    if (!p.scan_labels.empty()) {
+      // Depth-image truth leaves some points unscored (no depth there, or in front of what the
+      // sensor saw): the scores and the image count only the others.
+      const std::vector<std::uint8_t>& labels = p.scan_labels[v];
+      std::vector<std::uint8_t> kept_predicted, kept_truth;
+      std::vector<Vec3f> kept_positions;
+      for (std::size_t i = 0; i < labels.size(); ++i)
+        if (labels[i] != kLabelUnscored) {
+          kept_predicted.push_back(predicted[i]);
+          kept_truth.push_back(labels[i] == kLabelVisible ? 1 : 0);
+          kept_positions.push_back(cloud.positions[i]);
+        }
+      r.scores = score_visibility(kept_predicted, kept_truth);
+      r.pixels = score_pixels(views[v].camera, kept_positions, kept_predicted, kept_truth);
+      if (report.images) {
+        r.image = image;
+        write_png((dir / r.image).string(),
+                  error_image(views[v].camera, {kept_positions, {}, {}}, kept_predicted, kept_truth, colours));
+      }
+      return;
+    }
     r.scores = score_visibility(predicted, truth);
     r.pixels = score_pixels(views[v].camera, cloud.positions, predicted, truth);
-    r.ms = ms;
     if (report.images) {
-      r.image = "view" + two_digits(v) + "_" + report.operators[o].name + ".png";
-      ErrorImageSettings colours = report.image_colours;
-      colours.splat_size = colours.error_splat_size = views[v].image_splat;
+      r.image = image;
       write_png((dir / r.image).string(), error_image(views[v].camera, points, predicted, truth, colours));
     }
   };
@@ -301,6 +395,10 @@ EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
     batch.visibility = op.settings;
     batch.visibility.threads = s.threads;
     batch.estimate_missing_normals = op.estimates_missing_normals;
+    batch.normals.orientation = op.orientation;
+    batch.normals.sensor_positions = p.sensor_positions;
+    batch.normals.sensor_of_point = p.sensor;
+    batch.normals_follow_cloud = op.follows_cloud;
     batch.max_concurrent_views = 1;
     const VisibleMasksResult result = compute_visible_masks(view(cloud), cameras, batch, [&](const VisibleView& v) {
       score(v.index, o, v.visible, v.stats.ms_total, v.points);
@@ -316,7 +414,7 @@ EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
     char ms[32];
     std::snprintf(ms, sizeof ms, "%.0f", report.ms_normal_estimate);
     report.description += std::string(" Normals estimated for the operators that estimate missing ones (") + ms +
-                          " ms, once).";
+                          " ms, once per operator; turned per view in its time).";
   }
   for (std::size_t e = 0; e < s.external.size(); ++e)
     for (std::size_t v = 0; v < views.size(); ++v) {

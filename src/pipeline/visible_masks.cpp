@@ -39,6 +39,8 @@ struct Worker {
   std::vector<std::uint8_t> mask;          // in the order the views run in
   std::vector<std::uint8_t> mask_input;    // in input order (spatial order only)
   std::vector<std::uint32_t> count;        // in the order the views run in (count_views only)
+  std::vector<Vec3f> normals;              // this view's turned estimate, input order (per-view turning)
+  std::vector<Vec3f> run_normals;          // the same in the order the views run in (spatial order only)
   std::atomic<bool> busy{false};
 };
 
@@ -109,39 +111,69 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   r.stats.assign(views, VisibilityStats{});
   if (views == 0) return r;
 
-  // 1. Normals, once for every view.
-  const VisibilityNormals normals =
-      normals_for_visibility(input.positions, input.normals, settings.estimate_missing_normals, cameras);
-  r.normals_estimated = normals.was_estimated();
-  r.normals_degenerate = normals.degenerate;
-  r.normals_turned = normals.turned;
-  const PointsView points{input.positions, normals.normals, input.colors};
+  // 1. Normals: the cloud's own, or estimated once. Turned once for all views where the rule
+  // does not depend on the view (batch_votes, toward_sensors), else for each view alone (step 5).
+  const bool estimate = input.normals.empty() && settings.estimate_missing_normals && n > 0;
+  const ViewOrientation rule = settings.normals.orientation;
+  const bool turn_per_view = estimate && (rule == ViewOrientation::patch_votes || rule == ViewOrientation::toward_camera);
+  CloudNormals cloud;
+  std::vector<Vec3f> shared_normals;  // estimated and turned once (not turn_per_view)
   VisibilitySettings vs = settings.visibility;
+  if (estimate) {
+    cloud = estimate_cloud_normals(input.positions, settings.normals);
+    r.normals_estimated = true;
+    r.normals_degenerate = cloud.degenerate;
+    if (settings.normals_follow_cloud) {
+      vs.point_thickness = cloud.thickness;
+      vs.point_spacings = cloud.spacing;
+    }
+  }
+  // The spacing is the cloud's, estimated once in input order (what one view estimates too). The
+  // votes of patch_votes run in surface mode, so they need it whatever the mode.
+  if (vs.mode == VisibilityMode::surface || turn_per_view) {
+    if (vs.point_spacing == 0) vs.point_spacing = estimate_point_spacing(input.positions);
+    if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
+  }
+  if (estimate && !turn_per_view) {
+    VisibilitySettings vote = vs;
+    vote.point_thickness = cloud.thickness;
+    vote.point_spacings = cloud.spacing;
+    shared_normals = orient_for_cameras(cloud, input.positions, cameras, vote, &r.normals_turned);
+  }
+  // The settings the votes of each view get (input order, the cloud's thickness whatever the
+  // operator's tolerance does: the votes must see the noisy front layer whole).
+  VisibilitySettings vote_settings = vs;
+  vote_settings.point_thickness = cloud.thickness;
+  vote_settings.point_spacings = cloud.spacing;
+  const std::span<const Vec3f> shared =
+      estimate ? (turn_per_view ? std::span<const Vec3f>(cloud.normals) : std::span<const Vec3f>(shared_normals)) : input.normals;
+  const PointsView points{input.positions, shared, input.colors};
   // Declining the estimate means skipping back-point removal: asked for, so not warned about.
   if (!points.has_normals() && !settings.estimate_missing_normals) vs.stages.back_points = false;
   r.warnings = visibility_warnings(points, vs);
-
-  // 2. The spacing is the cloud's, estimated once in input order (what one view estimates too).
-  if (vs.mode == VisibilityMode::surface) {
-    if (vs.point_spacing == 0) vs.point_spacing = estimate_point_spacing(points.positions);
-    r.point_spacing = vs.point_spacing;
-  }
+  if (vs.mode != VisibilityMode::surface) vs.point_spacing = settings.visibility.point_spacing;
 
   // 3. The order: neighbours in space become neighbours in memory, once for all views.
   const bool spatial = settings.order == PointOrder::spatial ||
                        (settings.order == PointOrder::automatic && views >= 2 && !settings.full_results);
   std::vector<std::uint32_t> order;
   std::vector<Vec3f> sorted_positions, sorted_normals;
+  std::vector<float> sorted_thickness, sorted_spacing;
   PointsView run_points{points.positions, points.normals, {}};
+  VisibilitySettings run_vs = vs;
   if (spatial) {
     order = spatial_order(points.positions);
-    sorted_positions.resize(n);
-    for (std::size_t j = 0; j < n; ++j) sorted_positions[j] = points.positions[order[j]];
-    if (points.has_normals()) {
-      sorted_normals.resize(n);
-      for (std::size_t j = 0; j < n; ++j) sorted_normals[j] = points.normals[order[j]];
-    }
+    auto sort = [&](const auto& from, auto& to) {
+      to.resize(n);
+      for (std::size_t j = 0; j < n; ++j) to[j] = from[order[j]];
+    };
+    sort(points.positions, sorted_positions);
+    if (points.has_normals() && !turn_per_view) sort(points.normals, sorted_normals);
+    if (!vs.point_thickness.empty()) sort(vs.point_thickness, sorted_thickness);
+    if (!vs.point_spacings.empty()) sort(vs.point_spacings, sorted_spacing);
     run_points = {sorted_positions, sorted_normals, {}};
+    run_vs.point_thickness = sorted_thickness;
+    run_vs.point_spacings = sorted_spacing;
   }
 
   // 4. How many views at once: threads, the caller's limits, then the memory budget.
@@ -172,7 +204,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   }
   r.concurrent_views = static_cast<int>(concurrent);
   r.threads_per_view = concurrent > 1 ? 1 : threads;
-  vs.threads = r.threads_per_view;
+  vs.threads = run_vs.threads = vote_settings.threads = r.threads_per_view;
 
   std::vector<std::unique_ptr<Worker>> workers(concurrent);
   for (std::size_t w = 0; w < concurrent; ++w) {
@@ -191,13 +223,31 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       VisibilityStats stats;
       std::optional<VisibilityResult> full;
       std::span<const std::uint8_t> mask_input;
+      // This view's normals: turned by its own votes, in input order (what a one-view call
+      // computes too), then carried into the run order.
+      PointsView view_points = points, view_run_points = run_points;
+      std::size_t turned = 0;
+      double ms_turn = 0;
+      if (turn_per_view) {
+        const auto t_turn = Clock::now();
+        w.normals = orient_for_cameras(cloud, input.positions, {&camera, 1}, vote_settings, &turned, w.scratch);
+        view_points.normals = w.normals;
+        if (spatial) {
+          w.run_normals.resize(n);
+          for (std::size_t j = 0; j < n; ++j) w.run_normals[j] = w.normals[order[j]];
+          view_run_points.normals = w.run_normals;
+        } else {
+          view_run_points.normals = w.normals;
+        }
+        ms_turn = ms_since(t_turn);
+      }
       if (settings.full_results) {
-        full = compute_visibility(camera, points, vs);
+        full = compute_visibility(camera, view_points, vs);
         stats = full->stats;
         mask_input = full->visible;
       } else {
         w.mask.resize(n);
-        stats = compute_visible_mask(camera, run_points, vs, w.mask, *w.scratch);
+        stats = compute_visible_mask(camera, view_run_points, run_vs, w.mask, *w.scratch);
         if (spatial) {
           w.mask_input.resize(n);
           for (std::size_t j = 0; j < n; ++j) w.mask_input[order[j]] = w.mask[j];
@@ -206,13 +256,16 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
           mask_input = w.mask;
         }
       }
-      if (on_view) on_view(VisibleView{k, camera, mask_input, stats, full ? &*full : nullptr, points});
+      // The view's time includes the turning of its normals.
+      stats.ms_total += ms_turn;
+      if (on_view) on_view(VisibleView{k, camera, mask_input, stats, full ? &*full : nullptr, view_points});
       if (settings.count_views) {
         const std::span<const std::uint8_t> counted = settings.full_results ? mask_input : std::span<const std::uint8_t>(w.mask);
         w.count.resize(n, 0);
         for (std::size_t j = 0; j < n; ++j) w.count[j] += counted[j];
       }
       std::lock_guard lock(record_mutex);
+      r.normals_turned += turned;
       r.stats[k] = stats;
       r.status[k] = ViewStatus::done;
     } catch (...) {

@@ -95,6 +95,10 @@ struct ViewState {
     assign_huge(keys, pixels, kEmptyDepthKey);
     assign_huge(hidden, pixels, std::uint8_t{0});
     if (s.mode == VisibilityMode::surface) assign_huge(front, pixels, kInf);
+    // Per-point thickness and spacing (VisibilitySettings::point_thickness, point_spacings) index a
+    // cloud held in memory; a streamed one has none, so the cloud-wide rule applies.
+    tolerance.thickness = {};
+    tolerance.spacings = {};
   }
   // Private pass-1 buffers for `slices` - 1 more threads.
   void add_slices(std::size_t slices) {
@@ -250,7 +254,7 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
       visible += winner;
       return winner;
     }
-    const bool seen = on_front_surface(view.tolerance, depth_here, view.front[p], chunk.positions[i],
+    const bool seen = on_front_surface(view.tolerance, depth_here, view.front[p], i, chunk.positions[i],
                                        normals ? &chunk.normals[i] : nullptr);
     visible += seen;
     added += seen && !winner;

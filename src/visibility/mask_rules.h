@@ -98,20 +98,21 @@ inline float inserted_front_depth(const Camera& camera, const std::uint64_t* key
 }
 
 // Surface mode's test of one point at `depth` against the front surface `front` of its pixel:
-// depth <= front + tolerance(depth, position, normal), with `normal` null for a cloud without
-// normals. With normals the tolerance is base / max(|cos|, 0.25), so it lies in [base / (1 + 1e-5),
-// 4 base] (|cos| of two unit floats exceeds 1 by a few ulps at most), unless a normal too large for
-// its length to be finite makes it NaN. Points clearly inside or outside that band are decided
-// without the two square roots and the division; the rest, exactly.
-inline bool on_front_surface(const SurfaceTolerance& tolerance, float depth, double front, const Vec3f& position,
-                             const Vec3f* normal) {
-  const double base = tolerance.base(depth);
+// depth <= front + tolerance(depth, i, position, normal) for point i, with `normal` null for a
+// cloud without normals. With normals the tolerance is base / max(|cos|, kSurfaceMinCos), so it
+// lies in [base / (1 + 1e-5), base / kSurfaceMinCos] (|cos| of two unit floats exceeds 1 by a few
+// ulps at most), unless a normal too large for its length to be finite makes it NaN. Points clearly
+// inside or outside that band are decided without the two square roots and the division; the rest,
+// exactly.
+inline bool on_front_surface(const SurfaceTolerance& tolerance, float depth, double front, std::size_t i,
+                             const Vec3f& position, const Vec3f* normal) {
+  const double base = tolerance.base(depth, i);
   if (normal == nullptr) return depth <= front + base;
   const Vec3f n = *normal;
   const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
   if (tame && depth <= front + base / (1 + 1e-5)) return true;
-  if (depth > front + 4 * base) return false;
-  return depth <= front + tolerance(depth, position, normal);
+  if (depth > front + base / kSurfaceMinCos) return false;
+  return depth <= front + tolerance(depth, i, position, normal);
 }
 
 }  // namespace pointvis

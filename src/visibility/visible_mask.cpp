@@ -332,7 +332,12 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
     if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
     const float z = v.s.depth[i];
     Disk d;
-    if (!disk_of(v.s.u[i], v.s.v[i], z, v.splat_radius, v.f, v.ortho, v.w, v.h, d)) continue;
+    const float radius = v.settings.point_spacings.empty() ? v.splat_radius
+                                                           : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
+    if (!disk_of(v.s.u[i], v.s.v[i], z, radius, v.f, v.ortho, v.w, v.h, d)) continue;
+    const SplatSlope slope = v.points.has_normals() ? splat_slope(v.P, v.points.positions[i], v.points.normals[i], v.s.u[i],
+                                                                  v.s.v[i], z, radius, std::sqrt(d.r2))
+                                                    : SplatSlope{};
     const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
     if (y0 > y1) continue;
     ry0 = std::min(ry0, y0);
@@ -349,7 +354,7 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
       float* row = front + static_cast<std::size_t>(y) * w;
       for (int x = d.x0; x <= d.x1; ++x) {
         const float dx = static_cast<float>(x) + 0.5f - d.u;
-        const float m = std::min(row[x], z);
+        const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
         row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
       }
     }
@@ -474,7 +479,7 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     const bool window_hidden = v.window && v.s.hidden[pixel] && index_of_key(v.s.keys[pixel]) == i;
     if (!window_hidden) {
       const float depth = v.s.depth[i];
-      const bool seen = on_front_surface(tolerance, depth, v.s.front[pixel], v.points.positions[i],
+      const bool seen = on_front_surface(tolerance, depth, v.s.front[pixel], i, v.points.positions[i],
                                          normals ? &v.points.normals[i] : nullptr);
       v.visible[i] = seen;
       visible += seen;
@@ -595,7 +600,7 @@ VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& poi
          s.stages.window,
          s.stages.back_points && points.has_normals(),
          spacing,
-         static_cast<float>(kSurfaceSplatRadius * spacing),
+         splat_radius_for(spacing),
          static_cast<float>(std::min(camera.fx, camera.fy)),
          camera.projection == Projection::orthographic};
   using WinnerPass = VisibilitySettings::WinnerPass;

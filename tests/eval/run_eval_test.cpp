@@ -32,7 +32,7 @@ TEST(RunEval, ScoresAreThoseOfTheOperatorsRunByHand) {
   });
   EXPECT_EQ(called, 3u);
   ASSERT_EQ(r.views.size(), 3u);
-  ASSERT_EQ(r.operators.size(), 3u);
+  ASSERT_EQ(r.operators.size(), 4u);  // paper, ours, paper-cull-depth, in-view
   EXPECT_EQ(r.operators[0].name, "paper");
   EXPECT_EQ(r.views[2].kind, "close-up");
   EXPECT_EQ(r.input.points, 3000u);

@@ -224,6 +224,29 @@ TEST(ComputeVisibleMasks, NormalsAreEstimatedOnceUnlessDeclinedAndDecliningIsNot
   ASSERT_EQ(single.warnings.size(), 1u);
 }
 
+// Issue 11: with estimated normals a view's mask must not depend on the other views of the batch
+// (the orientation votes of each view are its own), in surface and pixel mode, with the points
+// reordered for the batch and in input order alone.
+TEST(ComputeVisibleMasks, WithEstimatedNormalsEachViewsMaskIsItsOwnWhateverTheBatch) {
+  Scene s = make_scene();
+  s.cloud.normals.clear();
+  for (const VisibilityMode mode : {VisibilityMode::surface, VisibilityMode::pixel}) {
+    VisibleMasksSettings settings;
+    settings.visibility.mode = mode;
+    std::vector<std::vector<std::uint8_t>> batch(s.cameras.size());
+    compute_visible_masks(view(s.cloud), s.cameras, settings, [&](const VisibleView& v) {
+      batch[v.index].assign(v.visible.begin(), v.visible.end());
+    }).rethrow_if_failed();
+    for (std::size_t k = 0; k < s.cameras.size(); ++k) {
+      std::vector<std::uint8_t> alone;
+      compute_visible_masks(view(s.cloud), {&s.cameras[k], 1}, settings, [&](const VisibleView& v) {
+        alone.assign(v.visible.begin(), v.visible.end());
+      }).rethrow_if_failed();
+      EXPECT_EQ(alone, batch[k]) << "view " << k << (mode == VisibilityMode::surface ? " surface" : " pixel");
+    }
+  }
+}
+
 TEST(ComputeVisibleMasks, BadCamerasAndSettingsThrowBeforeAnyView) {
   Scene s = make_scene();
   s.cameras[3].width = 0;
