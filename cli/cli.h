@@ -157,8 +157,9 @@ Rgb8 parse_color(const std::string& option, const std::string& text);
 /// accepted for back_points.
 Stages parse_stages(const std::string& option, const std::string& text);
 
-/// The camera the options describe. `--camera` excludes every look-at option. With --eye, the
-/// target defaults to the bounding-box centre of `cloud`. With neither and `allow_framing`, the
+/// The camera the options describe, in world coordinates (`--eye`, `--target` and camera files are;
+/// the library meets it with the cloud's PointCloud::origin). `--camera` excludes every look-at
+/// option. With --eye, the target defaults to the bounding-box centre of `cloud`. With neither and `allow_framing`, the
 /// view frames the cloud's bounding box from default_view_from; without `allow_framing` a camera is
 /// required.
 Camera resolve_camera(const CameraOptions& options, const PointCloud& cloud, bool allow_framing);

@@ -152,11 +152,15 @@ Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allo
                        "--camera, or --eye and --target");
     box = bounding_box(cloud.positions);
   }
+  // The box is in the cloud's local frame; the camera returned is in world coordinates, as a
+  // typed --eye is (world = cloud.origin + local).
   if (o.eye.empty())
-    return frame_bounds(box.min, box.max, look_at.width, look_at.height, look_at.fov_y_deg, default_view_from(box),
-                        look_at.up);
+    return camera_relative_to(frame_bounds(box.min, box.max, look_at.width, look_at.height, look_at.fov_y_deg,
+                                           default_view_from(box), look_at.up),
+                              -cloud.origin);
   look_at.eye = parse_vec3("--eye", o.eye);
-  look_at.target = o.target.empty() ? (to_double(box.min) + to_double(box.max)) * 0.5 : parse_vec3("--target", o.target);
+  look_at.target = o.target.empty() ? cloud.origin + (to_double(box.min) + to_double(box.max)) * 0.5
+                                    : parse_vec3("--target", o.target);
   return make_look_at_camera(look_at);
 }
 

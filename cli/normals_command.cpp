@@ -75,13 +75,20 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const bool replaced = cloud.has_normals();
   const auto start = std::chrono::steady_clock::now();
-  NormalEstimate estimate = estimate_normals(cloud.positions, settings);
+  // --sensor and --camera are in world coordinates; the positions are relative to the origin.
+  NormalSettings local = settings;
+  local.viewpoint = settings.viewpoint - cloud.origin;
+  NormalEstimate estimate = estimate_normals(cloud.positions, local);
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   cloud.normals = std::move(estimate.normals);
   write_point_cloud(o.output, cloud);
 
   if (!o.quiet) {
     if (replaced) print_warnings({o.input + " already had normals; they were replaced"}, err);
+    if (estimate.unusable > 0)
+      print_warnings({std::to_string(estimate.unusable) +
+                      " points have a NaN or infinite coordinate: they keep their place, with no normal (0, 0, 0)"},
+                     err);
     if (estimate.degenerate > 0)
       print_warnings({std::to_string(estimate.degenerate) +
                       " points had fewer than 3 neighbours or neighbours on one line; their normals point along "

@@ -36,6 +36,7 @@ namespace py = pybind11;
 namespace {
 
 using pointvis::Rgb8;
+using pointvis::Vec3d;
 using pointvis::Vec3f;
 
 // An N x 3 array of T as the library sees it, plus the numpy array that owns the memory.
@@ -159,10 +160,31 @@ std::span<pointvis::VisibilityScratch> thread_scratch() {
   return {&scratch, 1};
 }
 
+// origin=(x, y, z) of read()'s dict (PointCloud::origin): where the positions are, so that a camera
+// in world coordinates meets them (in_local_frame). None: the positions are world coordinates.
+// Three finite numbers (a tuple, list or array), else ValueError naming the argument (a plain
+// cast raises RuntimeError, which says nothing about what was expected).
+Vec3d three_numbers(const py::object& value, const char* name) {
+  std::array<double, 3> xyz{};
+  try {
+    xyz = value.cast<std::array<double, 3>>();
+  } catch (const py::cast_error&) {
+    throw py::value_error(std::string(name) + " must be three numbers (x, y, z); got " +
+                          py::repr(value).cast<std::string>());
+  }
+  const Vec3d v{xyz[0], xyz[1], xyz[2]};
+  if (!pointvis::is_finite(v)) throw py::value_error(std::string(name) + " must be three finite numbers");
+  return v;
+}
+
+Vec3d origin_of(const py::object& origin) { return origin.is_none() ? Vec3d{} : three_numbers(origin, "origin"); }
+
 // One view through the library's batch call (compute_visible_masks: normals chosen as the CLI
 // chooses them, the fast path), its mask copied into the numpy array.
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
-                          const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing) {
+                          const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
+                          const py::object& origin) {
+  const Vec3d where = origin_of(origin);
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
@@ -171,7 +193,7 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
   auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
     py::gil_scoped_release unlocked;
-    pointvis::compute_visible_masks({as_vec3f(p), as_vec3f(n), {}}, {&camera, 1}, settings,
+    pointvis::compute_visible_masks({as_vec3f(p), as_vec3f(n), {}, where}, {&camera, 1}, settings,
                                     [&](const pointvis::VisibleView& v) { std::copy(v.visible.begin(), v.visible.end(), dst); },
                                     thread_scratch())
         .rethrow_if_failed();
@@ -263,6 +285,7 @@ py::dict read_cloud(const std::string& path) {
                                : py::object(py::none());
   out["colors"] = has_colors ? py::object(rows3_to_numpy(std::move(cloud.colors), py::dtype::of<std::uint8_t>(), 1))
                              : py::object(py::none());
+  out["origin"] = py::make_tuple(cloud.origin.x, cloud.origin.y, cloud.origin.z);
   return out;
 }
 
@@ -273,9 +296,9 @@ py::array estimate_normals(const py::object& points, int k, const py::object& se
   settings.radius = radius;
   settings.threads = threads;
   if (!sensor.is_none()) {
-    const auto xyz = sensor.cast<std::array<double, 3>>();
+    const Vec3d xyz = three_numbers(sensor, "sensor");
     settings.orientation = pointvis::NormalOrientation::toward_viewpoint;
-    settings.viewpoint = {xyz[0], xyz[1], xyz[2]};
+    settings.viewpoint = xyz;
   }
   pointvis::NormalEstimate estimate;
   {
@@ -442,7 +465,9 @@ py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir
   return colorize_result(std::move(result.colors), per_view);
 }
 
-void write_cloud(const std::string& path, const py::object& points, const py::object& normals, const py::object& colors) {
+void write_cloud(const std::string& path, const py::object& points, const py::object& normals, const py::object& colors,
+                 const py::object& origin) {
+  const Vec3d where = origin_of(origin);
   const Rows3<float> p = as_rows3<float>(points, "points");
   const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
   const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
@@ -453,6 +478,7 @@ void write_cloud(const std::string& path, const py::object& points, const py::ob
   cloud.positions.assign(positions.begin(), positions.end());
   cloud.normals.assign(given.begin(), given.end());
   cloud.colors.assign(rgb.begin(), rgb.end());
+  cloud.origin = where;
   pointvis::write_point_cloud(path, cloud);
 }
 
@@ -507,10 +533,12 @@ PYBIND11_MODULE(pointvis, m) {
 
   m.def("read", &read_cloud, py::arg("path"),
         "Reads a point cloud (PLY, OBJ, XYZ text, ... by extension). Returns a dict: positions (N x 3 "
-        "float32), normals (N x 3 float32 or None), colors (N x 3 uint8 or None).");
+        "float32), normals (N x 3 float32 or None), colors (N x 3 uint8 or None), origin (x, y, z): point i is at "
+        "origin + positions[i] in world coordinates (large for georeferenced LAS; pass it as origin= to visible "
+        "and write, whose cameras are in world coordinates).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
-        py::arg("point_spacing") = 0.0,
+        py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(),
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
         "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
@@ -569,7 +597,7 @@ PYBIND11_MODULE(pointvis, m) {
         "another size than its camera is an error; an image name leading outside images_dir is refused unless "
         "allow_outside_folder). Same dict; per_view also has name, image_id, skipped.");
   m.def("write", &write_cloud, py::arg("path"), py::arg("points"), py::arg("normals") = py::none(),
-        py::arg("colors") = py::none(),
+        py::arg("colors") = py::none(), py::arg("origin") = py::none(),
         "Writes a point cloud by extension (write_point_cloud: .ply binary, .xyz/.txt text), atomically "
         "(a temporary file beside the target, then renamed).");
 }

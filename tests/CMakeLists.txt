@@ -6,9 +6,10 @@ include(GoogleTest)
 # would otherwise never run).
 set(sources
   test_support.cpp
-  cli/cli_test.cpp cli/output_safety_cli_test.cpp cli/visible_batch_cli_test.cpp
+  cli/cli_test.cpp cli/georeferenced_cli_test.cpp cli/output_safety_cli_test.cpp
+  cli/unusable_input_cli_test.cpp cli/visible_batch_cli_test.cpp
   colorize/colorize_test.cpp
-  core/camera_test.cpp core/unusable_points_test.cpp
+  core/camera_test.cpp core/georeferenced_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
   eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/run_eval_test.cpp
   eval/scores_test.cpp eval/views_test.cpp

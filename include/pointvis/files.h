@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <span>
 #include <string>
 #include <vector>
@@ -10,7 +11,15 @@
 namespace pointvis {
 
 /// Whole file into memory; Error(bad_input) naming the path when it cannot be opened or read.
+/// A file whose size is not known in advance (a pipe, a device, a file that grows while it is read)
+/// is read up to `max_unsized_bytes` (default: max_unsized_read_bytes()); one that goes on beyond
+/// is Error(bad_input) naming it, so an endless input ends in an error, never in exhausted memory.
 std::vector<std::byte> read_file_bytes(const std::string& path);
+std::vector<std::byte> read_file_bytes(const std::string& path, std::uint64_t max_unsized_bytes);
+
+/// The most bytes read_file_bytes (and every reader) takes from a file of unknown size: half the
+/// physical memory, and at most half the address space the process may use (RLIMIT_AS).
+std::uint64_t max_unsized_read_bytes();
 
 /// Writes `bytes` to `path`, never leaving a partial or destroyed file behind:
 /// - "-" is standard output.

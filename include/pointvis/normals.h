@@ -72,8 +72,11 @@ inline constexpr int kMaxNormalNeighbours = 1000;
 inline constexpr int kMaxNormalThreads = 1024;
 
 struct NormalEstimate {
-  /// One unit normal per position (never zero, so the cloud can be written and read back).
+  /// One unit normal per usable position; (0, 0, 0), "no normal" (PointCloud), for a position with a
+  /// NaN or infinite coordinate, which keeps its slot and is no other point's neighbour.
   std::vector<Vec3f> normals;
+  /// Points with a NaN or infinite coordinate (their normal is (0, 0, 0)).
+  std::size_t unusable = 0;
   /// Points whose neighbourhood does not define a plane: fewer than 3 neighbours (a cloud of
   /// 1 or 2 points, or `radius` leaving too few), or neighbours all on one line or one spot
   /// (spread across the line below 1e-4 of the spread along it). Their normal is the orientation
@@ -92,8 +95,8 @@ struct NormalEstimate {
 /// Multi-threaded over points (all but the propagation of consistent_outward); deterministic
 /// whatever the thread count. No global state: concurrent calls are safe. Empty input: empty result.
 /// Throws Error(bad_argument) for k outside [3, 1000], a negative, NaN or infinite radius, threads
-/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or 2^32 - 1 points or more;
-/// Error(bad_input) at file "<positions>", element "point" i, for a NaN or infinite coordinate.
+/// outside [0, 1024], a non-finite viewpoint used by toward_viewpoint, or 2^32 - 1 points or more.
+/// Points with a NaN or infinite coordinate are left out (NormalEstimate::unusable).
 NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings = {});
 
 /// The sign check consistent_outward cannot make on an open surface (a wall, a room, terrain):

@@ -111,13 +111,14 @@ std::uint64_t visible_masks_bytes_per_view(int width, int height, std::size_t po
 /// What on_view receives for a view that ran. Everything is valid only during the call.
 struct VisibleView {
   std::size_t index;                       ///< position of the camera in `cameras`
-  const Camera& camera;
+  const Camera& camera;                    ///< as given, in world coordinates
   std::span<const std::uint8_t> visible;   ///< per input point, 1 = visible
   const VisibilityStats& stats;
   /// VisibleMasksSettings::full_results only (else null): compute_visibility's result, indexed
   /// like the input points.
   const VisibilityResult* full;
-  /// The input points with the normals the views used (the estimate, when one was made).
+  /// The input points with the normals the views used (the estimate, when one was made), and the
+  /// input's origin: pass them with `camera` to any function taking both (in_local_frame).
   const PointsView& points;
 };
 
@@ -165,7 +166,9 @@ struct VisibleMasksResult {
   void rethrow_if_failed() const;
 };
 
-/// The visible mask of every camera over one cloud (steps at the top of this file). Throws before
+/// The visible mask of every camera over one cloud (steps at the top of this file). The cameras are
+/// in world coordinates and `points.origin` says where the positions are (PointsView): each camera
+/// is expressed relative to it once, before any pass (in_local_frame). Throws before
 /// any view runs for a bad camera (naming its index) or bad settings (as compute_visibility does),
 /// a cloud whose normals are neither empty nor one per point, full_results with a spatial order,
 /// and as normals_for_visibility does; a view that fails afterwards (out of memory, a callback that

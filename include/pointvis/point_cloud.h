@@ -54,18 +54,23 @@ struct PointCloud {
 };
 
 /// A non-owning view of a cloud's attributes, what algorithms take.
-/// `normals` / `colors` are empty or `positions.size()` long.
+/// `normals` / `colors` are empty or `positions.size()` long. `origin` is PointCloud::origin: point i
+/// is at `origin + positions[i]` in world coordinates. Every function that takes a PointsView and a
+/// Camera takes the camera in world coordinates (as files and users give it) and meets the two in
+/// the local frame (in_local_frame, visibility.h), so a camera at UTM coordinates sees a cloud read
+/// from a georeferenced LAS file. Results indexed by point or pixel do not depend on the frame.
 struct PointsView {
   std::span<const Vec3f> positions;
   std::span<const Vec3f> normals;
   std::span<const Rgb8> colors;
+  Vec3d origin{};
 
   std::size_t size() const { return positions.size(); }
   bool has_normals() const { return !normals.empty(); }
   bool has_colors() const { return !colors.empty(); }
 };
 
-inline PointsView view(const PointCloud& c) { return {c.positions, c.normals, c.colors}; }
+inline PointsView view(const PointCloud& c) { return {c.positions, c.normals, c.colors, c.origin}; }
 
 /// A triangle mesh. Per-vertex `normals` / `colors` are empty or one per vertex.
 /// Triangles index `positions` counter-clockwise seen from outside (outward normal by right hand).

@@ -201,6 +201,17 @@ struct VisibilityResult {
   std::vector<std::string> warnings;        ///< e.g. "cloud has no normals: back-point removal skipped"
 };
 
+/// A camera and points in one frame: the frame of the positions (PointsView::origin zero).
+struct LocalFrame {
+  Camera camera;
+  PointsView points;
+};
+/// `world_camera` (world coordinates) expressed relative to `points.origin` (camera_relative_to,
+/// in double), and `points` with its origin cleared: what every function taking a Camera and a
+/// PointsView works on, so that each applies the origin once, at its entry. When the origin is zero
+/// both come back unchanged.
+LocalFrame in_local_frame(const Camera& world_camera, const PointsView& points);
+
 /// The warnings compute_visibility reports for these inputs (a stage that cannot run as asked, such
 /// as back-point removal on a cloud without normals), for callers of the fast path, which reports
 /// none itself.

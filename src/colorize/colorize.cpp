@@ -136,9 +136,13 @@ DepthBuffer candidate_depth_buffer(const Camera& camera, const PointsView& cloud
 
 }  // namespace
 
-ColorizeViewStats add_visible_view_colors(ColorAccumulator& acc, const PointsView& cloud, const Camera& camera,
+ColorizeViewStats add_visible_view_colors(ColorAccumulator& acc, const PointsView& world_cloud, const Camera& world_camera,
                                           const Image& image, std::span<const std::uint8_t> visible,
                                           const ColorizeSettings& settings, size_t view_index) {
+  // A camera in world coordinates meets positions relative to the cloud's origin here, once.
+  const LocalFrame local = in_local_frame(world_camera, world_cloud);
+  const Camera& camera = local.camera;
+  const PointsView& cloud = local.points;
   const auto t0 = std::chrono::steady_clock::now();
   check_colorize_settings(settings);
   validate_camera(camera);

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "pointvis/error.h"
+#include "pointvis/visibility.h"
 
 namespace pointvis {
 
@@ -96,6 +97,14 @@ Bounds bounding_box(std::span<const Vec3f> positions) {
     b.max = {std::max(b.max.x, p.x), std::max(b.max.y, p.y), std::max(b.max.z, p.z)};
   }
   return b;
+}
+
+LocalFrame in_local_frame(const Camera& world_camera, const PointsView& points) {
+  LocalFrame local{world_camera, points};
+  if (points.origin.x != 0 || points.origin.y != 0 || points.origin.z != 0)
+    local.camera = camera_relative_to(world_camera, points.origin);
+  local.points.origin = {};
+  return local;
 }
 
 }  // namespace pointvis

@@ -11,8 +11,12 @@
 
 namespace pointvis {
 
-Image error_image(const Camera& camera, const PointsView& points, std::span<const std::uint8_t> predicted,
+Image error_image(const Camera& world_camera, const PointsView& world_points, std::span<const std::uint8_t> predicted,
                   std::span<const std::uint8_t> truth, const ErrorImageSettings& settings) {
+  // A camera in world coordinates meets positions relative to the cloud's origin here, once.
+  const LocalFrame local = in_local_frame(world_camera, world_points);
+  const Camera& camera = local.camera;
+  const PointsView& points = local.points;
   if (predicted.size() != points.size() || truth.size() != points.size())
     throw_bad_argument("error_image: masks of " + std::to_string(predicted.size()) + " and " +
                        std::to_string(truth.size()) + " entries for " + std::to_string(points.size()) +

@@ -3,10 +3,13 @@
 // POSIX calls rather than iostreams: they report why they failed (errno), which the messages name.
 #include <fcntl.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdio>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -60,8 +63,9 @@ void* map_whole_file(int fd, const struct stat& info) {
   return mapping == MAP_FAILED ? nullptr : mapping;
 }
 
-// One bulk read of the announced size, then on in chunks for pipes and files that grew.
-std::vector<std::byte> read_all(int fd, const struct stat& info, const std::string& path) {
+// One bulk read of the announced size, then on in chunks for pipes and files that grew, up to
+// `max_unsized` bytes beyond the announced size.
+std::vector<std::byte> read_all(int fd, const struct stat& info, const std::string& path, std::uint64_t max_unsized) {
   std::vector<std::byte> bytes(S_ISREG(info.st_mode) ? static_cast<std::size_t>(info.st_size) : 0);
   auto read_some = [&](std::byte* into, std::size_t capacity, std::size_t so_far) -> std::size_t {
     for (;;) {
@@ -80,9 +84,23 @@ std::vector<std::byte> read_all(int fd, const struct stat& info, const std::stri
     filled += got;
   }
   std::vector<std::byte> chunk(65536);
+  const std::uint64_t limit = static_cast<std::uint64_t>(bytes.size()) + max_unsized;
   for (;;) {
     const std::size_t got = read_some(chunk.data(), chunk.size(), bytes.size());
     if (got == 0) return bytes;
+    if (bytes.size() + got > limit) {
+      ErrorLocation where;
+      where.file = path;
+      char mib[32];
+      std::snprintf(mib, sizeof mib, "%g", static_cast<double>(max_unsized) / (1 << 20));
+      throw_bad_input(where, std::string("read more than ") + mib +
+                                 " MiB without reaching the end; expected a file that ends (a pipe or device is read "
+                                 "up to half the memory this process may use)");
+    }
+    // Growing by doubling, but never past the limit: the buffer stays within it.
+    if (bytes.capacity() < bytes.size() + got)
+      bytes.reserve(static_cast<std::size_t>(
+          std::min<std::uint64_t>(limit, std::max<std::uint64_t>(2 * bytes.capacity(), bytes.size() + got))));
     bytes.insert(bytes.end(), chunk.begin(), chunk.begin() + static_cast<std::ptrdiff_t>(got));
   }
 }
@@ -99,7 +117,7 @@ FileView::FileView(const std::string& path) {
     size_ = static_cast<std::size_t>(info.st_size);
     return;
   }
-  copy_ = read_all(fd.get(), info, path);
+  copy_ = read_all(fd.get(), info, path, max_unsized_read_bytes());
   data_ = copy_.data();
   size_ = copy_.size();
 }
@@ -108,10 +126,22 @@ FileView::~FileView() {
   if (mapping_ != nullptr) ::munmap(mapping_, size_);
 }
 
-std::vector<std::byte> read_file_bytes(const std::string& path) {
+std::vector<std::byte> read_file_bytes(const std::string& path) { return read_file_bytes(path, max_unsized_read_bytes()); }
+
+std::vector<std::byte> read_file_bytes(const std::string& path, std::uint64_t max_unsized_bytes) {
   struct stat info {};
   FileDescriptor fd(open_for_reading(path, info));
-  return read_all(fd.get(), info, path);
+  return read_all(fd.get(), info, path, max_unsized_bytes);
+}
+
+std::uint64_t max_unsized_read_bytes() {
+  std::uint64_t limit = std::uint64_t{4} << 30;  // where the physical memory is unknown
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page_size > 0) limit = static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size) / 2;
+  struct rlimit address_space {};
+  if (::getrlimit(RLIMIT_AS, &address_space) == 0 && address_space.rlim_cur != RLIM_INFINITY)
+    limit = std::min<std::uint64_t>(limit, static_cast<std::uint64_t>(address_space.rlim_cur) / 2);
+  return limit;
 }
 
 }  // namespace pointvis

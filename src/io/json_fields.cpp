@@ -14,7 +14,14 @@ namespace {
 struct TooDeep {};
 
 // nlohmann's own message, cut short and made printable (its "last read" part quotes the input).
-std::string tamed(std::string_view message) { return text::printable(message, 200); }
+// nlohmann's message without its "[json.exception.out_of_range.406] " tag, which tells a user nothing.
+std::string tamed(std::string_view message) {
+  if (message.starts_with("[json.exception.")) {
+    const auto end = message.find("] ");
+    if (end != std::string_view::npos) message.remove_prefix(end + 2);
+  }
+  return text::printable(message, 200);
+}
 
 std::string normalized(std::string_view name) {
   std::string out;

@@ -53,18 +53,6 @@ void check_positions(std::span<const Vec3f> positions) {
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
                        " points; at most 4294967294 are supported (32-bit indices)");
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const Vec3f p = positions[i];
-    if (is_finite(p)) continue;
-    const char axis = !std::isfinite(p.x) ? 'x' : (!std::isfinite(p.y) ? 'y' : 'z');
-    const float value = axis == 'x' ? p.x : (axis == 'y' ? p.y : p.z);
-    ErrorLocation where;
-    where.file = "<positions>";
-    where.element = static_cast<std::int64_t>(i);
-    where.element_name = "point";
-    throw_bad_input(where, std::string("coordinate ") + axis + " is " + (std::isnan(value) ? "NaN" : "infinite") +
-                               "; expected finite coordinates to estimate normals");
-  }
 }
 
 // The sign rule of one NormalOrientation, and the direction a degenerate point's normal takes.
@@ -303,6 +291,32 @@ int worker_count(int requested, std::size_t points) {
 NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings) {
   check_settings(settings);
   check_positions(positions);
+  // Unusable points (NaN or infinite coordinates, PointCloud) keep their slot with "no normal" and
+  // are no one's neighbour: the usable ones are estimated on their own and put back in place.
+  const std::size_t usable = static_cast<std::size_t>(std::count_if(positions.begin(), positions.end(), is_usable_position));
+  if (usable < positions.size()) {
+    std::vector<Vec3f> kept;
+    kept.reserve(usable);
+    for (const Vec3f& p : positions)
+      if (is_usable_position(p)) kept.push_back(p);
+    NormalEstimate part = estimate_normals(kept, settings);
+    NormalEstimate estimate;
+    estimate.unusable = positions.size() - usable;
+    estimate.degenerate = part.degenerate;
+    estimate.normals.assign(positions.size(), Vec3f{0, 0, 0});
+    // One piece more than the estimate has holds the unusable points; it never sees a camera.
+    std::uint32_t unusable_piece = 0;
+    for (std::uint32_t p : part.piece) unusable_piece = std::max(unusable_piece, p + 1);
+    const bool pieces = settings.orientation == NormalOrientation::consistent_outward;
+    if (pieces) estimate.piece.assign(positions.size(), unusable_piece);
+    for (std::size_t i = 0, j = 0; i < positions.size(); ++i) {
+      if (!is_usable_position(positions[i])) continue;
+      estimate.normals[i] = part.normals[j];
+      if (pieces) estimate.piece[i] = part.piece[j];
+      ++j;
+    }
+    return estimate;
+  }
   NormalEstimate estimate;
   if (positions.empty()) return estimate;
   estimate.normals.resize(positions.size());

@@ -109,13 +109,19 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   r.stats.assign(views, VisibilityStats{});
   if (views == 0) return r;
 
+  // 0. The cameras are in world coordinates; every pass works relative to the cloud's origin.
+  std::vector<Camera> local_cameras(cameras.begin(), cameras.end());
+  for (Camera& c : local_cameras) c = in_local_frame(c, input).camera;
+
   // 1. Normals, once for every view.
   const VisibilityNormals normals =
-      normals_for_visibility(input.positions, input.normals, settings.estimate_missing_normals, cameras);
+      normals_for_visibility(input.positions, input.normals, settings.estimate_missing_normals, local_cameras);
   r.normals_estimated = normals.was_estimated();
   r.normals_degenerate = normals.degenerate;
   r.normals_turned = normals.turned;
-  const PointsView points{input.positions, normals.normals, input.colors};
+  const PointsView points{input.positions, normals.normals, input.colors};  // local frame
+  // What on_view gets: the input's frame, with the cameras as given.
+  const PointsView callback_points{input.positions, normals.normals, input.colors, input.origin};
   VisibilitySettings vs = settings.visibility;
   // Declining the estimate means skipping back-point removal: asked for, so not warned about.
   if (!points.has_normals() && !settings.estimate_missing_normals) vs.stages.back_points = false;
@@ -187,7 +193,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   auto run_view = [&](std::size_t k, Worker& w) {
     if (stop.load()) return;
     try {
-      const Camera& camera = cameras[k];
+      const Camera& camera = local_cameras[k];
       VisibilityStats stats;
       std::optional<VisibilityResult> full;
       std::span<const std::uint8_t> mask_input;
@@ -206,7 +212,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
           mask_input = w.mask;
         }
       }
-      if (on_view) on_view(VisibleView{k, camera, mask_input, stats, full ? &*full : nullptr, points});
+      if (on_view) on_view(VisibleView{k, cameras[k], mask_input, stats, full ? &*full : nullptr, callback_points});
       if (settings.count_views) {
         const std::span<const std::uint8_t> counted = settings.full_results ? mask_input : std::span<const std::uint8_t>(w.mask);
         w.count.resize(n, 0);

@@ -80,6 +80,9 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
   model.name = model_name(input, taken);
   model.points = cloud.size();
   const Bounds box = bounding_box(cloud.positions);
+  // The cameras frame the box of the positions, so they meet them in the positions' own frame.
+  PointsView points = view(cloud);
+  points.origin = {};
   const Vec3d from = default_view_from(box);
   const Camera full = frame_bounds(box.min, box.max, s.width, s.height, s.fov_y_deg, from);
   model.pixel_scale = s.pixel_scale > 0 ? s.pixel_scale : pixel_scale_for(cloud, box, full);
@@ -102,7 +105,7 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
     settings.stages = spec.stages;
     settings.window.k = s.k;
     settings.gaps = spec.gaps;
-    const VisibilityResult result = compute_visibility(camera, view(cloud), settings);
+    const VisibilityResult result = compute_visibility(camera, points, settings);
     for (const auto& w : result.warnings)
       if (std::find(model.warnings.begin(), model.warnings.end(), w) == model.warnings.end()) model.warnings.push_back(w);
     // Every figure is shaded so that surfaces read as surfaces; what changes from figure to
@@ -114,7 +117,7 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
     render.splat_shape = SplatShape::square;
     PaperFigure figure{spec.number, spec.title, spec.caption, spec.stages, spec.gaps, render.depth_test,
                        model.name + "_fig" + std::to_string(spec.number) + ".png", result.stats};
-    write_png((dir / figure.file).string(), render_visibility(model.image_camera, view(cloud), result, spec.gaps, render));
+    write_png((dir / figure.file).string(), render_visibility(model.image_camera, points, result, spec.gaps, render));
     model.figures.push_back(std::move(figure));
   }
   return model;

@@ -4,8 +4,12 @@
 
 namespace pointvis {
 
-Image render_visibility(const Camera& camera, const PointsView& points, const VisibilityResult& result, GapMode gaps,
-                        const RenderSettings& settings) {
+Image render_visibility(const Camera& world_camera, const PointsView& world_points, const VisibilityResult& result,
+                        GapMode gaps, const RenderSettings& settings) {
+  // A camera in world coordinates meets positions relative to the cloud's origin here, once.
+  const LocalFrame local = in_local_frame(world_camera, world_points);
+  const Camera& camera = local.camera;
+  const PointsView& points = local.points;
   if (result.visible.size() != points.size() ||
       (!result.window_hidden.empty() && result.window_hidden.size() != points.size()))
     throw_bad_argument("render_visibility: a result for " + std::to_string(result.visible.size()) + " points; the cloud has " +

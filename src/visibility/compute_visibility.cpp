@@ -48,7 +48,12 @@ std::vector<std::string> visibility_warnings(const PointsView& points, const Vis
   return warnings;
 }
 
-VisibilityResult compute_visibility(const Camera& camera, const PointsView& points, const VisibilitySettings& s) {
+VisibilityResult compute_visibility(const Camera& world_camera, const PointsView& world_points,
+                                    const VisibilitySettings& s) {
+  // A camera in world coordinates meets positions relative to the cloud's origin here, once.
+  const LocalFrame local = in_local_frame(world_camera, world_points);
+  const Camera& camera = local.camera;
+  const PointsView& points = local.points;
   check_visibility_inputs(camera, points, s);
   const auto t_start = Clock::now();
   VisibilityResult r;

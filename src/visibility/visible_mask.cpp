@@ -660,8 +660,13 @@ VisibilityStats run(View& v, int threads) {
 
 }  // namespace
 
-VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& points, const VisibilitySettings& s,
-                                     std::span<std::uint8_t> visible, VisibilityScratch& scratch) {
+VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsView& world_points,
+                                     const VisibilitySettings& s, std::span<std::uint8_t> visible,
+                                     VisibilityScratch& scratch) {
+  // A camera in world coordinates meets positions relative to the cloud's origin here, once.
+  const LocalFrame local = in_local_frame(world_camera, world_points);
+  const Camera& camera = local.camera;
+  const PointsView& points = local.points;
   check_visibility_inputs(camera, points, s);
   if (visible.size() != points.size())
     throw_bad_argument("compute_visible_mask: " + std::to_string(visible.size()) + " mask entries for " +

@@ -179,6 +179,9 @@ TEST(CameraJson, OverflowingNumberIsBadInputNamingTheFile) {
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::bad_input);
     EXPECT_EQ(std::string(e.what()).rfind(path, 0), 0u) << e.what();
+    // Readable: what was wrong, without nlohmann's internal exception tag.
+    EXPECT_EQ(std::string(e.what()).find("json.exception"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1e400"), std::string::npos) << e.what();
   }
 }
 

@@ -96,3 +96,32 @@ TEST(FileIo, WritingOverADirectoryFailsAndLeavesItAsItWas) {
 
 }  // namespace
 }  // namespace pointvis
+
+namespace pointvis {
+namespace {
+
+// Issue 10, item 9: `/dev/zero` behind a .ply name grew memory without limit. The endless input
+// here is the test's own: `yes` writing into a FIFO in a temporary folder (it ends by SIGPIPE when
+// the reader gives up).
+TEST(FileIo, EndlessInputIsAnErrorAtTheLimitNotExhaustedMemory) {
+  const test::TempDir dir;
+  const std::string fifo = dir.file("endless.ply");
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  ASSERT_EQ(test::run_command("yes > " + test::shell_quote(fifo) + " 2>/dev/null &"), 0);
+  const Error e = test::expect_error(ErrorKind::bad_input, [&] { read_file_bytes(fifo, std::uint64_t{1} << 20); });
+  const std::string m = e.what();
+  EXPECT_EQ(m.rfind(fifo, 0), 0u) << m;
+  EXPECT_NE(m.find("more than 1 MiB without reaching the end"), std::string::npos) << m;
+  // A stream that ends within the limit is read whole.
+  const std::string short_fifo = dir.file("short.txt");
+  ASSERT_EQ(::mkfifo(short_fifo.c_str(), 0600), 0);
+  ASSERT_EQ(test::run_command("printf 'abc' > " + test::shell_quote(short_fifo) + " &"), 0);
+  EXPECT_EQ(read_file_bytes(short_fifo, 1 << 20).size(), 3u);
+  // The default limit is a real bound: below the physical memory.
+  EXPECT_GT(max_unsized_read_bytes(), 0u);
+  EXPECT_LT(max_unsized_read_bytes(), static_cast<std::uint64_t>(::sysconf(_SC_PHYS_PAGES)) *
+                                          static_cast<std::uint64_t>(::sysconf(_SC_PAGE_SIZE)));
+}
+
+}  // namespace
+}  // namespace pointvis

@@ -490,31 +490,41 @@ TEST(EstimateNormals, RejectsBadSettings) {
   EXPECT_NO_THROW(estimate_normals(grid, edge));
 }
 
-TEST(EstimateNormals, NonFinitePositionNamesThePoint) {
-  std::vector<Vec3f> grid = unit_grid(4);
-  grid[7].y = std::nanf("");
-  try {
-    estimate_normals(grid, NormalSettings{});
-    FAIL() << "no Error thrown";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
-    EXPECT_EQ(e.where().element, 7);
-    EXPECT_EQ(e.where().element_name, "point");
-    EXPECT_NE(std::string(e.what()).find("point 7"), std::string::npos) << e.what();
-    EXPECT_NE(e.message().find("coordinate y is NaN"), std::string::npos) << e.what();
+TEST(EstimateNormals, NonFinitePositionsKeepTheirSlotWithoutANormal) {
+  // Issue 10, item 6: an organised scan's NaN pixels are kept (PointCloud); estimating normals for
+  // such a cloud must neither fail nor let them disturb their neighbours.
+  const std::vector<Vec3f> clean = unit_grid(6);
+  std::vector<Vec3f> grid = clean;
+  grid.insert(grid.begin() + 7, Vec3f{std::nanf(""), 0, 0});
+  grid.push_back(Vec3f{0, -INFINITY, 0});
+  for (const NormalOrientation orientation : {NormalOrientation::consistent_outward, NormalOrientation::none}) {
+    NormalSettings s;
+    s.orientation = orientation;
+    const NormalEstimate with = estimate_normals(grid, s);
+    const NormalEstimate without = estimate_normals(clean, s);
+    ASSERT_EQ(with.normals.size(), grid.size());
+    EXPECT_EQ(with.unusable, 2u);
+    EXPECT_EQ(without.unusable, 0u);
+    EXPECT_FALSE(is_usable_normal(with.normals[7]));
+    EXPECT_FALSE(is_usable_normal(with.normals.back()));
+    EXPECT_EQ(with.degenerate, without.degenerate);
+    for (std::size_t i = 0, j = 0; i < grid.size(); ++i) {
+      if (!is_usable_position(grid[i])) continue;
+      EXPECT_EQ(with.normals[i].x, without.normals[j].x) << i;
+      EXPECT_EQ(with.normals[i].y, without.normals[j].y) << i;
+      EXPECT_EQ(with.normals[i].z, without.normals[j].z) << i;
+      ++j;
+    }
+    EXPECT_EQ(with.piece.size(), orientation == NormalOrientation::consistent_outward ? grid.size() : 0u);
   }
-  grid[7].y = 0;
-  grid[3].z = -INFINITY;
-  try {
-    estimate_normals(grid, NormalSettings{});
-    FAIL() << "no Error thrown";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.where().element, 3);
-    EXPECT_NE(e.message().find("coordinate z is infinite"), std::string::npos) << e.what();
-  }
+  // Nothing usable at all: every slot kept, none with a normal.
+  const std::vector<Vec3f> none(3, Vec3f{std::nanf(""), 1, 1});
+  const NormalEstimate e = estimate_normals(none, NormalSettings{});
+  EXPECT_EQ(e.unusable, 3u);
+  ASSERT_EQ(e.normals.size(), 3u);
+  EXPECT_FALSE(is_usable_normal(e.normals[0]));
+  EXPECT_EQ(e.piece.size(), 3u) << "consistent_outward gives every point a piece";
 }
-
-// ---- orienting existing normals ---------------------------------------------------------------
 
 TEST(EstimateNormals, OrientTowardAndAwayFlipOnlyWrongSigns) {
   const Samples s = unit_sphere(200, 14);
