@@ -415,6 +415,34 @@ def test_estimate_normals_on_a_plane_face_the_sensor():
     np.testing.assert_allclose(normals, np.tile([0, 0, -1], (len(plane), 1)), atol=1e-4)
 
 
+def test_estimate_normals_with_a_malformed_sensor_is_a_value_error():
+    # Issue 10, item 12: sensor=(0, 0) raised RuntimeError from the cast, saying nothing useful.
+    plane = np.zeros((10, 3), dtype=np.float32)
+    plane[:, 0] = np.arange(10)
+    for bad in [(0, 0), (0, 0, 0, 0), "abc", (0, float("nan"), 1)]:
+        with pytest.raises(ValueError, match="sensor"):
+            pointvis.estimate_normals(plane, sensor=bad)
+
+
+def test_georeferenced_las_meets_world_cameras_through_origin(tmp_path):
+    # Issue 10, item 5: a cloud at UTM coordinates is read relative to an origin; the camera is in
+    # world coordinates and visible(..., origin=) meets the two; write(..., origin=) keeps them.
+    xs, ys = np.meshgrid(np.linspace(0, 10, 41), np.linspace(0, 10, 41))
+    local = np.stack([xs.ravel(), ys.ravel(), np.full(xs.size, 100.0)], axis=1).astype(np.float32)
+    origin = (500000.0, 4000000.0, 0.0)
+    path = str(tmp_path / "utm.las")
+    pointvis.write(path, local, origin=origin)
+    cloud = pointvis.read(path)
+    world = np.asarray(cloud["origin"]) + cloud["positions"].astype(np.float64)
+    np.testing.assert_allclose(world, np.asarray(origin) + local.astype(np.float64), atol=1e-3)
+    camera = pointvis.Camera(width=128, height=128, eye=[500005, 4000005, 130], target=[500005, 4000005, 100],
+                             fov_y_deg=60)
+    seen = pointvis.visible(cloud["positions"], camera, origin=cloud["origin"])
+    assert seen.sum() > 0.9 * len(local)
+    # Without the origin, the world camera looks at nothing.
+    assert pointvis.visible(cloud["positions"], camera).sum() == 0
+
+
 def test_estimate_normals_on_a_sphere_point_outward():
     points, truth = sphere(3000)
     normals = pointvis.estimate_normals(points, k=12)

@@ -257,6 +257,25 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   }
   std::sort(r.failures.begin(), r.failures.end(), [](const ViewFailure& a, const ViewFailure& b) { return a.view < b.view; });
 
+  // A camera that has not one usable point in front of it and inside its image is most often a
+  // camera in other coordinates than the cloud's: say so rather than answer "0 visible" silently.
+  std::vector<std::size_t> blind;
+  for (std::size_t k = 0; k < views; ++k) {
+    const VisibilityStats& st = r.stats[k];
+    if (r.status[k] == ViewStatus::done && st.points_in > st.invalid_points &&
+        st.outside_view + st.invalid_points == st.points_in)
+      blind.push_back(k);
+  }
+  if (!blind.empty()) {
+    std::string which;
+    for (std::size_t i = 0; i < blind.size() && i < 5; ++i) which += (i ? ", " : "") + std::to_string(blind[i]);
+    if (blind.size() > 5) which += ", ...";
+    r.warnings.push_back(std::to_string(blind.size()) + " of " + std::to_string(views) + " camera" +
+                         (views == 1 ? "" : "s") + " (" + which + (blind.size() == 1 ? ") has" : ") have") +
+                         " no point of the cloud in front of them and inside the image; check that the "
+                         "cameras are in the cloud's coordinates");
+  }
+
   if (settings.count_views) {
     r.view_count.assign(n, 0);
     for (const auto& w : workers) {

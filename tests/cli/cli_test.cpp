@@ -478,6 +478,22 @@ TEST(CliErrors, BadOptionValuesAreUsageErrors) {
   EXPECT_FALSE(fs::exists(dir.file("x.png")));
 }
 
+// Issue 10, item 12: `--k 0` printed the smallest double in 300 digits, `--fov 0` said the eye was NaN.
+TEST(CliErrors, ZeroKAndZeroFovSayWhatWasWrongReadably) {
+  test::TempDir dir;
+  const std::string base = "visible " + shell_quote(test::data_path("spot.ply")) + " --eye 1,1,1 --mask " +
+                           shell_quote(dir.file("m.txt")) + " ";
+  std::string out;
+  EXPECT_EQ(pointvis_cli(base + "--k 0", &out), 2) << out;
+  EXPECT_NE(out.find("got '0'"), std::string::npos) << out;
+  EXPECT_LT(out.size(), 200u) << out;
+  EXPECT_EQ(pointvis_cli(base + "--fov 0", &out), 2) << out;
+  EXPECT_NE(out.find("(0, 180)"), std::string::npos) << out;
+  EXPECT_EQ(out.find("nan"), std::string::npos) << out;
+  EXPECT_EQ(out.find("NaN"), std::string::npos) << out;
+  expect_one_error_line(out);
+}
+
 TEST(CliErrors, MissingInputIsAnInputErrorNamingThePath) {
   test::TempDir dir;
   std::string missing = dir.file("no_such_cloud.ply");

@@ -74,6 +74,21 @@ TEST(Georeferenced, BatchSeesWhatTheLocalCameraSees) {
   }
 }
 
+TEST(Georeferenced, ACameraThatSeesNoPointIsWarnedAbout) {
+  // The symptom: a world camera over positions taken for world coordinates saw 0 points
+  // and nothing said why.
+  PointCloud cloud = utm_ground();
+  cloud.origin = {};
+  const Camera cameras[] = {world_camera(), local_camera()};
+  const VisibleMasksResult r = compute_visible_masks(view(cloud), cameras, {}, {});
+  EXPECT_EQ(r.stats[0].visible, 0u);
+  EXPECT_EQ(r.stats[1].visible, cloud.size());
+  bool warned = false;
+  for (const std::string& w : r.warnings)
+    if (w.find("1 of 2 cameras (0)") != std::string::npos && w.find("coordinates") != std::string::npos) warned = true;
+  EXPECT_TRUE(warned) << testing::PrintToString(r.warnings);
+}
+
 TEST(Georeferenced, SingleViewCallsApplyTheOriginToo) {
   const PointCloud cloud = utm_ground();
   const VisibilityResult r = compute_visibility(world_camera(), view(cloud));
