@@ -37,7 +37,7 @@ struct NormalsOptions {
 
 std::string format_number(double value) {
   char text[32];
-  std::snprintf(text, sizeof text, "%g", value);
+  std::snprintf(text, sizeof text, "%.10g", value);  // a UTM sensor keeps its metres
   return text;
 }
 

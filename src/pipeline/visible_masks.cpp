@@ -271,9 +271,8 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     for (std::size_t i = 0; i < blind.size() && i < 5; ++i) which += (i ? ", " : "") + std::to_string(blind[i]);
     if (blind.size() > 5) which += ", ...";
     r.warnings.push_back(std::to_string(blind.size()) + " of " + std::to_string(views) + " camera" +
-                         (views == 1 ? "" : "s") + " (" + which + (blind.size() == 1 ? ") has" : ") have") +
-                         " no point of the cloud in front of them and inside the image; check that the "
-                         "cameras are in the cloud's coordinates");
+                         (views == 1 ? "" : "s") + " (" + which + (blind.size() == 1 ? ") has no point of the cloud in front of it" : ") have no point of the cloud in front of them") +
+                         " and inside the image; check that the cameras are in the cloud's coordinates");
   }
 
   if (settings.count_views) {

@@ -31,7 +31,9 @@ std::string visibility_stats_json(const VisibilityStats& s) {
       {"depth_hidden", s.depth_hidden},   {"window_hidden", s.window_hidden}, {"filled", s.filled},
       {"surface_added", s.surface_added}, {"visible", s.visible},             {"ms_back_points", s.ms_back_points},
       {"ms_depth", s.ms_depth},           {"ms_window", s.ms_window},         {"ms_fill", s.ms_fill},
-      {"ms_surface", s.ms_surface},       {"ms_total", s.ms_total}};
+      {"ms_surface", s.ms_surface},       {"ms_total", s.ms_total},
+      // Unusable points keep their slot and are counted (issue 10, item 6).
+      {"invalid_points", s.invalid_points}, {"points_without_normal", s.points_without_normal}};
   return j.dump();
 }
 

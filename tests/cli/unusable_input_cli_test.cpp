@@ -29,10 +29,13 @@ TEST(UnusableInputCli, NanPointsWithoutNormalsKeepTheirMaskLine) {
   test::write_text(pcd, text);
   std::string output;
   ASSERT_EQ(pointvis_cli("visible " + shell_quote(pcd) + " --eye 1,1,5 --target 1,1,0 --mask " +
-                             shell_quote(dir.file("mask.txt")),
+                             shell_quote(dir.file("mask.txt")) + " --stats " + shell_quote(dir.file("stats.json")),
                          &output),
             0)
       << output;
+  // The stats count them.
+  EXPECT_NE(test::read_text(dir.file("stats.json")).find("\"invalid_points\": 2"), std::string::npos)
+      << test::read_text(dir.file("stats.json"));
   const std::string mask = test::read_text(dir.file("mask.txt"));
   ASSERT_EQ(std::count(mask.begin(), mask.end(), '\n'), 9) << mask;
   EXPECT_EQ(mask.substr(2, 2), "0\n") << "point 1 is NaN: invisible\n" << mask;
