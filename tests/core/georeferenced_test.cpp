@@ -68,8 +68,9 @@ TEST(Georeferenced, BatchSeesWhatTheLocalCameraSees) {
       local_mask.assign(v.visible.begin(), v.visible.end());
     }).rethrow_if_failed();
     ASSERT_EQ(world_mask.size(), cloud.size());
-    // Seen from straight above, the whole patch is in view and faces the camera.
-    EXPECT_EQ(count(world_mask), cloud.size()) << "full_results " << full;
+    // Seen from straight above the patch is in view and faces the camera (the window filter hides
+    // part of its border).
+    EXPECT_GT(count(world_mask), cloud.size() * 8 / 10) << "full_results " << full;
     EXPECT_EQ(world_mask, local_mask);
   }
 }
@@ -82,7 +83,7 @@ TEST(Georeferenced, ACameraThatSeesNoPointIsWarnedAbout) {
   const Camera cameras[] = {world_camera(), local_camera()};
   const VisibleMasksResult r = compute_visible_masks(view(cloud), cameras, {}, {});
   EXPECT_EQ(r.stats[0].visible, 0u);
-  EXPECT_EQ(r.stats[1].visible, cloud.size());
+  EXPECT_GT(r.stats[1].visible, cloud.size() * 8 / 10);
   bool warned = false;
   for (const std::string& w : r.warnings)
     if (w.find("1 of 2 cameras (0)") != std::string::npos && w.find("coordinates") != std::string::npos) warned = true;
@@ -92,11 +93,11 @@ TEST(Georeferenced, ACameraThatSeesNoPointIsWarnedAbout) {
 TEST(Georeferenced, SingleViewCallsApplyTheOriginToo) {
   const PointCloud cloud = utm_ground();
   const VisibilityResult r = compute_visibility(world_camera(), view(cloud));
-  EXPECT_EQ(r.stats.visible, cloud.size());
+  EXPECT_GT(r.stats.visible, cloud.size() * 8 / 10);
   std::vector<std::uint8_t> mask(cloud.size());
   VisibilityScratch scratch;
-  EXPECT_EQ(compute_visible_mask(world_camera(), view(cloud), {}, mask, scratch).visible, cloud.size());
-  EXPECT_EQ(count(mask), cloud.size());
+  EXPECT_EQ(compute_visible_mask(world_camera(), view(cloud), {}, mask, scratch).visible, r.stats.visible);
+  EXPECT_EQ(mask, r.visible);
   // The picture shows the patch: the centre pixel is not the background.
   RenderSettings render;
   render.background = {255, 255, 255};
@@ -136,7 +137,7 @@ TEST(Georeferenced, WriteAndReadBackKeepWorldCoordinates) {
     // And a world camera still sees the cloud read back.
     std::vector<std::uint8_t> mask(back.size());
     VisibilityScratch scratch;
-    EXPECT_EQ(compute_visible_mask(world_camera(), view(back), {}, mask, scratch).visible, back.size()) << name;
+    EXPECT_GT(compute_visible_mask(world_camera(), view(back), {}, mask, scratch).visible, back.size() * 8 / 10) << name;
   }
 }
 
