@@ -111,6 +111,10 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   r.stats.assign(views, VisibilityStats{});
   if (views == 0) return r;
 
+  // 0. The cameras are in world coordinates; every pass works relative to the cloud's origin.
+  std::vector<Camera> local_cameras(cameras.begin(), cameras.end());
+  for (Camera& c : local_cameras) c = in_local_frame(c, input).camera;
+
   // 1. Normals: the cloud's own, or estimated once. Turned once for all views where the rule
   // does not depend on the view (batch_votes, toward_sensors), else for each view alone (step 5).
   const bool estimate = input.normals.empty() && settings.estimate_missing_normals && n > 0;
@@ -138,7 +142,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     VisibilitySettings vote = vs;
     vote.point_thickness = cloud.thickness;
     vote.point_spacings = cloud.spacing;
-    shared_normals = orient_for_cameras(cloud, input.positions, cameras, vote, &r.normals_turned);
+    shared_normals = orient_for_cameras(cloud, input.positions, local_cameras, vote, &r.normals_turned);
   }
   // The settings the votes of each view get (input order, the cloud's thickness whatever the
   // operator's tolerance does: the votes must see the noisy front layer whole).
@@ -219,7 +223,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   auto run_view = [&](std::size_t k, Worker& w) {
     if (stop.load()) return;
     try {
-      const Camera& camera = cameras[k];
+      const Camera& camera = local_cameras[k];
       VisibilityStats stats;
       std::optional<VisibilityResult> full;
       std::span<const std::uint8_t> mask_input;
@@ -256,9 +260,12 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
           mask_input = w.mask;
         }
       }
-      // The view's time includes the turning of its normals.
+      // The view's time includes the turning of its normals. What on_view gets: the input's frame,
+      // with the camera as given.
       stats.ms_total += ms_turn;
-      if (on_view) on_view(VisibleView{k, camera, mask_input, stats, full ? &*full : nullptr, view_points});
+      PointsView callback_points = view_points;
+      callback_points.origin = input.origin;
+      if (on_view) on_view(VisibleView{k, cameras[k], mask_input, stats, full ? &*full : nullptr, callback_points});
       if (settings.count_views) {
         const std::span<const std::uint8_t> counted = settings.full_results ? mask_input : std::span<const std::uint8_t>(w.mask);
         w.count.resize(n, 0);
@@ -303,6 +310,24 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     });
   }
   std::sort(r.failures.begin(), r.failures.end(), [](const ViewFailure& a, const ViewFailure& b) { return a.view < b.view; });
+
+  // A camera that has not one usable point in front of it and inside its image is most often a
+  // camera in other coordinates than the cloud's: say so rather than answer "0 visible" silently.
+  std::vector<std::size_t> blind;
+  for (std::size_t k = 0; k < views; ++k) {
+    const VisibilityStats& st = r.stats[k];
+    if (r.status[k] == ViewStatus::done && st.points_in > st.invalid_points &&
+        st.outside_view + st.invalid_points == st.points_in)
+      blind.push_back(k);
+  }
+  if (!blind.empty()) {
+    std::string which;
+    for (std::size_t i = 0; i < blind.size() && i < 5; ++i) which += (i ? ", " : "") + std::to_string(blind[i]);
+    if (blind.size() > 5) which += ", ...";
+    r.warnings.push_back(std::to_string(blind.size()) + " of " + std::to_string(views) + " camera" +
+                         (views == 1 ? "" : "s") + " (" + which + (blind.size() == 1 ? ") has no point of the cloud in front of it" : ") have no point of the cloud in front of them") +
+                         " and inside the image; check that the cameras are in the cloud's coordinates");
+  }
 
   if (settings.count_views) {
     r.view_count.assign(n, 0);

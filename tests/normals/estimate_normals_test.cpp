@@ -551,8 +551,6 @@ TEST(EstimateNormals, NonFinitePositionsGetNoNormalAndTheRestAreUnchanged) {
   EXPECT_EQ(e.thickness[grid.size() - 1], 0.0f);
 }
 
-// ---- orienting existing normals ---------------------------------------------------------------
-
 TEST(EstimateNormals, OrientTowardAndAwayFlipOnlyWrongSigns) {
   const Samples s = unit_sphere(200, 14);
   std::vector<Vec3f> normals;
