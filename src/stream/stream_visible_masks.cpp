@@ -68,6 +68,7 @@ struct ViewState {
   float f;
   bool ortho;
   SurfaceTolerance tolerance;
+  ProjectionMatrix P;  // for the splats' slopes
   std::vector<std::uint64_t> keys;  // (depth bits << 32) | point index; kEmptyDepthKey where empty
   std::vector<float> front;         // surface: the splat after pass 1, the front surface after the pixel pass
   std::vector<std::uint8_t> hidden; // 1 where stage 3 hid the pixel's winner
@@ -90,7 +91,8 @@ struct ViewState {
         splat_radius(static_cast<float>(kSurfaceSplatRadius * spacing)),
         f(static_cast<float>(std::min(c.fx, c.fy))),
         ortho(c.projection == Projection::orthographic),
-        tolerance(surface_tolerance_rule(c, s, spacing)) {
+        tolerance(surface_tolerance_rule(c, s, spacing)),
+        P(projection_matrix(c)) {
     const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
     assign_huge(keys, pixels, kEmptyDepthKey);
     assign_huge(hidden, pixels, std::uint8_t{0});
@@ -121,11 +123,15 @@ struct ViewState {
   }
 };
 
-// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1].
-inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, int band0, int band1) {
+// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1]: tilted
+// along the point's normal where the cloud has normals (splat_slope), as there.
+inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, const Vec3f& position,
+                       const Vec3f* normal, int band0, int band1) {
   if (v + 65.0f < static_cast<float>(band0) || v - 65.0f > static_cast<float>(band1 + 1)) return;
   Disk d;
   if (!disk_of(u, v, z, view.splat_radius, view.f, view.ortho, view.w, view.h, d)) return;
+  const SplatSlope slope =
+      normal ? splat_slope(view.P, position, *normal, u, v, z, view.splat_radius, std::sqrt(d.r2)) : SplatSlope{};
   const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
   if (y0 > y1) return;
   const std::size_t w = static_cast<std::size_t>(view.w);
@@ -135,7 +141,7 @@ inline void splat_disk(const ViewState& view, float* front, float u, float v, fl
     float* row = front + static_cast<std::size_t>(y) * w;
     for (int x = d.x0; x <= d.x1; ++x) {
       const float dx = static_cast<float>(x) + 0.5f - d.u;
-      const float m = std::min(row[x], z);
+      const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
       row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
     }
   }
@@ -186,7 +192,9 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
         std::uint64_t& slot = keys[pixel[j]];
         slot = key < slot ? key : slot;
       }
-      if (view.splat) splat_disk(view, front, u[j], v[j], z[j], 0, view.h - 1);
+      if (view.splat)
+        splat_disk(view, front, u[j], v[j], z[j], chunk.positions[b0 + j], normals ? normals + b0 + j : nullptr, 0,
+                   view.h - 1);
     }
   }
   view.outside += outside;
@@ -483,12 +491,26 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   st.batches = batches.size();
   for (const auto& [b, e] : batches) st.views_per_batch = std::max(st.views_per_batch, e - b);
 
-  Run run{path, cameras, settings, on_bits, chunk_points, part, read, st, threads, {}};
+  // The cameras are in world coordinates (as everywhere in the library); the passes work relative
+  // to the origin the points are read with, so the cameras are moved into that frame, again when a
+  // pass finds that the origin must change.
+  std::vector<Camera> local_cameras(cameras.begin(), cameras.end());
+  const auto place_cameras = [&] {
+    PointsView frame;
+    frame.origin = read.origin.value_or(info.origin);
+    for (std::size_t k = 0; k < cameras.size(); ++k) local_cameras[k] = in_local_frame(cameras[k], frame).camera;
+  };
+  place_cameras();
+  Run run{path, local_cameras, settings, on_bits, chunk_points, part, read, st, threads, {}};
   std::uint64_t points_read = 0;
   for (const auto& [first_view, end_view] : batches) {
     std::vector<std::unique_ptr<ViewState>> views;
-    for (std::size_t k = first_view; k < end_view; ++k)
-      views.push_back(std::make_unique<ViewState>(cameras[k], settings, info.has_normals, spacing));
+    const auto make_views = [&] {
+      views.clear();
+      for (std::size_t k = first_view; k < end_view; ++k)
+        views.push_back(std::make_unique<ViewState>(local_cameras[k], settings, info.has_normals, spacing));
+    };
+    make_views();
 
     auto t = Clock::now();
     for (;;) {
@@ -496,7 +518,8 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
       run.read = read;
       agree(part, [&] { pass1(run, views, points_read); });
       if (origin_holds(run.bounds)) break;
-      for (auto& v : views) v->clear();
+      place_cameras();
+      make_views();
     }
     st.ms_pass1 += ms_since(t);
 

@@ -67,6 +67,10 @@ TEST(CliVisible, OneViewEqualsTheStagedReferenceInEveryMode) {
           << log;
       VisibilitySettings s;
       s.mode = mode;
+      // Estimated normals come with the cloud's local thickness and spacing, which the command's
+      // tolerance and splats follow (VisibleMasksSettings::normals_follow_cloud).
+      s.point_thickness = normals.thickness;
+      s.point_spacings = normals.spacing;
       const VisibilityResult reference = compute_visibility(camera, points, s);
       const std::vector<std::uint8_t> mask = text_mask(dir.file("m.txt"));
       ASSERT_EQ(mask.size(), cloud.size());

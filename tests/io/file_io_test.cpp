@@ -107,7 +107,9 @@ TEST(FileIo, EndlessInputIsAnErrorAtTheLimitNotExhaustedMemory) {
   const test::TempDir dir;
   const std::string fifo = dir.file("endless.ply");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  ASSERT_EQ(test::run_command("yes > " + test::shell_quote(fifo) + " 2>/dev/null &"), 0);
+  // The writer runs in a subshell whose output is /dev/null first: opening the FIFO blocks until this
+  // process opens it, and run_command waits for everything that holds its pipe.
+  ASSERT_EQ(test::run_command("(yes > " + test::shell_quote(fifo) + ") >/dev/null 2>&1 &"), 0);
   const Error e = test::expect_error(ErrorKind::bad_input, [&] { read_file_bytes(fifo, std::uint64_t{1} << 20); });
   const std::string m = e.what();
   EXPECT_EQ(m.rfind(fifo, 0), 0u) << m;
@@ -115,7 +117,7 @@ TEST(FileIo, EndlessInputIsAnErrorAtTheLimitNotExhaustedMemory) {
   // A stream that ends within the limit is read whole.
   const std::string short_fifo = dir.file("short.txt");
   ASSERT_EQ(::mkfifo(short_fifo.c_str(), 0600), 0);
-  ASSERT_EQ(test::run_command("printf 'abc' > " + test::shell_quote(short_fifo) + " &"), 0);
+  ASSERT_EQ(test::run_command("(printf 'abc' > " + test::shell_quote(short_fifo) + ") >/dev/null 2>&1 &"), 0);
   EXPECT_EQ(read_file_bytes(short_fifo, 1 << 20).size(), 3u);
   // The default limit is a real bound: below the physical memory.
   EXPECT_GT(max_unsized_read_bytes(), 0u);

@@ -75,6 +75,11 @@ std::vector<Camera> cameras_around(const PointCloud& cloud, int size) {
   cams.push_back(distorted);
   cams.push_back(look_at(c + Vec3d{3 * r, 0, 0}, c + Vec3d{6 * r, 0, 0}, size));  // looks away
   cams.push_back(look_at(c, c + Vec3d{1, 0.2, 0}, size, 90));                      // inside
+  // Cameras are in world coordinates: a cloud read with an origin (georeferenced) has them there.
+  // in_local_frame with the opposite origin moves a camera from the cloud's frame into the world.
+  PointsView to_world;
+  to_world.origin = Vec3d{0, 0, 0} - cloud.origin;
+  for (Camera& cam : cams) cam = in_local_frame(cam, to_world).camera;
   return cams;
 }
 
@@ -278,7 +283,8 @@ TEST(StreamVisibleMasks, LasOfOnePointKeepsReadLasOrigin) {
   test::write_test_las(dir.file("one.las"), las);
   const LasData data = read_las(dir.file("one.las"));
   const Vec3f p = data.points.positions[0];
-  const std::vector<Camera> cams{look_at(to_double(p) + Vec3d{0, 0, 5}, to_double(p), 64)};
+  const Vec3d world = to_double(p) + data.points.origin;  // cameras are in world coordinates
+  const std::vector<Camera> cams{look_at(world + Vec3d{0, 0, 5}, world, 64)};
   VisibilitySettings s;
   s.mode = VisibilityMode::surface;
   CollectedMasks got;
