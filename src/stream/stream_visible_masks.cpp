@@ -503,7 +503,9 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   place_cameras();
   Run run{path, local_cameras, settings, on_bits, chunk_points, part, read, st, threads, {}};
   std::uint64_t points_read = 0;
-  for (const auto& [first_view, end_view] : batches) {
+  for (const auto& batch : batches) {
+    // Plain variables, not a structured binding: clang 14 cannot capture those in a lambda.
+    const std::size_t first_view = batch.first, end_view = batch.second;
     std::vector<std::unique_ptr<ViewState>> views;
     const auto make_views = [&] {
       views.clear();
