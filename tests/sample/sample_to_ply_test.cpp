@@ -29,7 +29,9 @@ TEST(SampleMeshChunks, ConcatenatedChunksAreSampleMesh) {
     s.seed = 42;
     s.normals = normals;
     const PointCloud whole = sample_mesh(mesh, s);
-    for (auto [chunk, threads] : {std::pair{std::size_t{1000}, 2}, std::pair{std::size_t{7}, 1}, std::pair{std::size_t{1} << 20, 0}}) {
+    for (const auto& setting : {std::pair{std::size_t{1000}, 2}, std::pair{std::size_t{7}, 1}, std::pair{std::size_t{1} << 20, 0}}) {
+      const std::size_t chunk = setting.first;  // not a structured binding: clang 14 cannot capture those
+      const int threads = setting.second;
       PointCloud joined;
       sample_mesh_chunks(mesh, s, chunk, [&](std::uint64_t first, const PointCloud& c) {
         EXPECT_EQ(first, joined.size());
