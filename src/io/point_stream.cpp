@@ -458,7 +458,10 @@ void next_ascii_ply(State& s, PointChunk& chunk, std::uint64_t count) {
   // Ascii PLY lines end at '\n' (read_ply's LineReader); every record is one line.
   auto next_line_end = [&](std::size_t from) -> std::size_t {
     for (;;) {
-      const char* found = static_cast<const char*>(std::memchr(s.text.data() + from, '\n', s.text_end - from));
+      // memchr on an empty range still needs a valid pointer, which an empty buffer's data() is not.
+      const char* found = s.text_end > from
+                              ? static_cast<const char*>(std::memchr(s.text.data() + from, '\n', s.text_end - from))
+                              : nullptr;
       if (found != nullptr) return static_cast<std::size_t>(found - s.text.data());
       const std::size_t begin_before = s.text_begin;
       if (!s.read_more()) return s.text_end > from ? s.text_end : std::string_view::npos;

@@ -75,7 +75,7 @@ std::string encode(const std::vector<Property>& properties, bool big_endian, Val
     for (const Property& p : properties) {
       const double v = value(p.name, i);
       switch (p.type) {
-        case ScalarType::uint8: put(out, static_cast<std::uint8_t>(v), big_endian); break;
+        case ScalarType::uint8: put(out, static_cast<std::uint8_t>(static_cast<int>(v)), big_endian); break;  // via int: a negative value wraps, not UB
         case ScalarType::float32: put(out, static_cast<float>(v), big_endian); break;
         case ScalarType::float64: put(out, v, big_endian); break;
         case ScalarType::int16: put(out, static_cast<std::int16_t>(v), big_endian); break;
