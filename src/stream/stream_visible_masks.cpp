@@ -134,21 +134,7 @@ inline void splat_disk(const ViewState& view, float* front, float u, float v, fl
       normal ? splat_slope(view.P, position, *normal, u, v, z, view.splat_radius, std::sqrt(d.r2)) : SplatSlope{};
   const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
   if (y0 > y1) return;
-  const std::size_t w = static_cast<std::size_t>(view.w);
-  for (int y = y0; y <= y1; ++y) {
-    const float dy = static_cast<float>(y) + 0.5f - d.v;
-    const float dy2 = dy * dy;
-    float* row = front + static_cast<std::size_t>(y) * w;
-    for (int x = d.x0; x <= d.x1; ++x) {
-      const float dx = static_cast<float>(x) + 0.5f - d.u;
-      const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
-      row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
-    }
-  }
-  if (d.own_y >= y0 && d.own_y <= y1) {
-    float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];
-    own = std::min(own, z);
-  }
+  splat_disk_rows(front, static_cast<std::size_t>(view.w), d, z, slope, y0, y1);
 }
 
 // Points are taken in blocks: the block is projected first, the pixels it lands on are prefetched,

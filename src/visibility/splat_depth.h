@@ -88,6 +88,28 @@ inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float
   return s;
 }
 
+/// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a
+/// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
+/// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
+inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
+  for (int y = y0; y <= y1; ++y) {
+    // disk_row's test on every pixel of the bounding square's row, as selects: for the small
+    // disks of dense clouds this beats finding the run's ends.
+    const float dy = static_cast<float>(y) + 0.5f - d.v;
+    const float dy2 = dy * dy;
+    float* row = front + static_cast<std::size_t>(y) * w;
+    for (int x = d.x0; x <= d.x1; ++x) {
+      const float dx = static_cast<float>(x) + 0.5f - d.u;
+      const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
+      row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
+    }
+  }
+  if (d.own_y >= y0 && d.own_y <= y1) {
+    float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];
+    own = std::min(own, z);
+  }
+}
+
 /// The covered pixels of row y as one run [xa, xb] (empty when xa > xb). The test is convex in x,
 /// so the run is contiguous: a square root gives its ends, and the exact float test then moves
 /// each end until it agrees, so the run is exactly the pixels the per-pixel test accepts. The own

@@ -344,24 +344,7 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
     ry1 = std::max(ry1, y1);
     rx0 = std::min(rx0, d.x0);
     rx1 = std::max(rx1, d.x1);
-    float* front = v.s.front.data();
-    const std::size_t w = static_cast<std::size_t>(v.w);
-    for (int y = y0; y <= y1; ++y) {
-      // disk_row's test on every pixel of the bounding square's row, as selects: for the small
-      // disks of dense clouds this beats finding the run's ends.
-      const float dy = static_cast<float>(y) + 0.5f - d.v;
-      const float dy2 = dy * dy;
-      float* row = front + static_cast<std::size_t>(y) * w;
-      for (int x = d.x0; x <= d.x1; ++x) {
-        const float dx = static_cast<float>(x) + 0.5f - d.u;
-        const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
-        row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
-      }
-    }
-    if (d.own_y >= y0 && d.own_y <= y1) {
-      float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];
-      own = std::min(own, z);
-    }
+    splat_disk_rows(v.s.front.data(), static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
   }
   if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
 }
