@@ -17,8 +17,9 @@ namespace pointvis {
 std::vector<std::byte> read_file_bytes(const std::string& path);
 std::vector<std::byte> read_file_bytes(const std::string& path, std::uint64_t max_unsized_bytes);
 
-/// The most bytes read_file_bytes (and every reader) takes from a file of unknown size: half the
-/// physical memory, and at most half the address space the process may use (RLIMIT_AS).
+/// The most bytes read_file_bytes (and every reader) takes from a file of unknown size: a third of
+/// the physical memory, and at most a third of the address space the process may use (RLIMIT_AS),
+/// so that the buffer's last doubling (old and new held at once) still fits.
 std::uint64_t max_unsized_read_bytes();
 
 /// Writes `bytes` to `path`, never leaving a partial or destroyed file behind:

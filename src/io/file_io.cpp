@@ -95,7 +95,7 @@ std::vector<std::byte> read_all(int fd, const struct stat& info, const std::stri
       std::snprintf(mib, sizeof mib, "%g", static_cast<double>(max_unsized) / (1 << 20));
       throw_bad_input(where, std::string("read more than ") + mib +
                                  " MiB without reaching the end; expected a file that ends (a pipe or device is read "
-                                 "up to half the memory this process may use)");
+                                 "up to a third of the memory this process may use)");
     }
     // Growing by doubling, but never past the limit: the buffer stays within it.
     if (bytes.capacity() < bytes.size() + got)
@@ -135,12 +135,15 @@ std::vector<std::byte> read_file_bytes(const std::string& path, std::uint64_t ma
 }
 
 std::uint64_t max_unsized_read_bytes() {
+  // A third, not a half: the buffer grows by doubling, so while it is moved to its last size the old
+  // and the new one are both held, up to 1.5 x the limit; at a half of RLIMIT_AS that left too
+  // little for the rest of the process, which then ran out of memory instead of reporting the input.
   std::uint64_t limit = std::uint64_t{4} << 30;  // where the physical memory is unknown
   const long pages = ::sysconf(_SC_PHYS_PAGES), page_size = ::sysconf(_SC_PAGE_SIZE);
-  if (pages > 0 && page_size > 0) limit = static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size) / 2;
+  if (pages > 0 && page_size > 0) limit = static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page_size) / 3;
   struct rlimit address_space {};
   if (::getrlimit(RLIMIT_AS, &address_space) == 0 && address_space.rlim_cur != RLIM_INFINITY)
-    limit = std::min<std::uint64_t>(limit, static_cast<std::uint64_t>(address_space.rlim_cur) / 2);
+    limit = std::min<std::uint64_t>(limit, static_cast<std::uint64_t>(address_space.rlim_cur) / 3);
   return limit;
 }
 
