@@ -47,20 +47,38 @@ TEST(UnusableInputCli, NanPointsWithoutNormalsKeepTheirMaskLine) {
   EXPECT_NE(output.find("2 points"), std::string::npos) << "the summary counts the unusable points\n" << output;
 }
 
+// The limit under test comes from the address space the process may use (ulimit -v). AddressSanitizer
+// reserves terabytes of shadow address space at start, so a sanitized CLI cannot run under such a
+// limit at all; that build leaves this test out (the read limit itself is tested with an explicit
+// size in FileIo, which every build runs).
+#if defined(__SANITIZE_ADDRESS__)
+#define POINTVIS_TEST_ADDRESS_SANITIZER 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define POINTVIS_TEST_ADDRESS_SANITIZER 1
+#endif
+#endif
+#ifndef POINTVIS_TEST_ADDRESS_SANITIZER
 TEST(UnusableInputCli, EndlessInputBehindAPlyNameIsAnInputError) {
   const test::TempDir dir;
   const std::string fifo = dir.file("zero.ply");
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
-  // The process may use 1 GiB of address space, so the reader stops after at most half of it.
+  // The process may use 1 GiB of address space, so the reader stops after at most a third of it.
+  // The writer's own output goes to /dev/null before it blocks opening the FIFO: were it still the
+  // test's pipe, a CLI that never opens the FIFO would leave the test waiting for ever instead of
+  // failing. It is killed once the CLI has answered.
   std::string output;
-  const int code = test::run_command("yes > " + shell_quote(fifo) + " 2>/dev/null & ulimit -v 1048576; " +
-                                         shell_quote(test::cli_path()) + " visible " + shell_quote(fifo) +
-                                         " --eye 1,1,1 --mask " + shell_quote(dir.file("m.txt")),
+  const int code = test::run_command("( yes > " + shell_quote(fifo) + " ) >/dev/null 2>&1 & writer=$!; " +
+                                         "ulimit -v 1048576; " + shell_quote(test::cli_path()) + " visible " +
+                                         shell_quote(fifo) + " --eye 1,1,1 --mask " +
+                                         shell_quote(dir.file("m.txt")) + "; code=$?; kill $writer 2>/dev/null; " +
+                                         "exit $code",
                                      &output);
   EXPECT_EQ(code, 3) << output;
   EXPECT_NE(output.find(fifo), std::string::npos) << output;
   EXPECT_NE(output.find("without reaching the end"), std::string::npos) << output;
 }
+#endif
 
 }  // namespace
 }  // namespace pointvis
