@@ -67,6 +67,7 @@ struct RenderOptions {
   bool no_estimate_normals = false;
   std::string background = "255,255,255";
   bool quiet = false;
+  bool progress = false;  ///< --progress: progress lines even where stderr is no terminal
 };
 
 struct VisibleOptions {
@@ -83,6 +84,7 @@ struct VisibleOptions {
   bool tolerance_given = false;
   bool no_estimate_normals = false;
   bool quiet = false;
+  bool progress = false;             ///< --progress: progress lines even where stderr is no terminal
   // Streaming (cli/visible_stream_command.cpp, include/pointvis/stream.h).
   bool stream = false;               ///< --stream: read the cloud in chunks, never whole
   std::string memory_budget;         ///< --memory-budget (parse_byte_size); empty: default_memory_budget()

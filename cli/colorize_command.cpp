@@ -38,6 +38,7 @@ struct ColorizeOptions {
   bool allow_outside_images = false;
   bool no_estimate_normals = false;
   bool quiet = false;
+  bool progress = false;  ///< --progress
 };
 
 std::string rgb_text(Rgb8 c) {
@@ -61,8 +62,8 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
 
   const auto start = std::chrono::steady_clock::now();
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
-  // Progress goes to a terminal only: a log file or a pipe gets the summary alone.
-  const bool progress = !o.quiet && &err == &std::cerr && stderr_is_terminal();
+  // A line per photo, on a terminal or with --progress: a log file or a pipe gets the summary alone.
+  const bool progress = progress_mode(o.quiet, o.progress, err) != ProgressMode::off;
   const ColmapColorizeResult result = colorize_colmap(
       view(cloud), o.colmap_dir, o.images_dir, settings, photos,
       [&](std::size_t v, std::size_t views, const ColorizeViewStats& s) {
@@ -133,6 +134,7 @@ CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
   cmd->add_flag("--no-estimate-normals", o->no_estimate_normals,
                 "For a cloud without normals, skip back-point removal instead of estimating normals");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, summary or warnings");
+  add_progress_flag(*cmd, o->progress);
   *run = [o](std::ostream& out, std::ostream& err) { return run_colorize(*o, out, err); };
   return cmd;
 }

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "progress.h"
 
 #ifndef POINTVIS_VERSION
 #define POINTVIS_VERSION "unknown"
@@ -165,7 +166,8 @@ int run(int argc, char** argv) {
                        "For a cloud without normals, skip back-point removal instead of estimating normals");
   add_threads(render_cmd, &render.threads);
   add_memory_budget(render_cmd, &render.memory_budget);
-  render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line and no warnings");
+  render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line, no warnings and no progress lines");
+  add_progress_flag(*render_cmd, render.progress);
 
   VisibleOptions visible;
   CLI::App* visible_cmd = add_subcommand(app, "visible", "Per-point visibility: a PLY property, a mask file, stats");
@@ -202,7 +204,8 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   add_threads(visible_cmd, &visible.threads);
   add_memory_budget(visible_cmd, &visible.memory_budget);
-  visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress line");
+  visible_cmd->add_flag("-q,--quiet", visible.quiet, "No summary line, no warnings and no progress lines");
+  add_progress_flag(*visible_cmd, visible.progress);
   visible_cmd->add_option("--point-spacing", visible.point_spacing,
                           "Surface mode: the cloud's point spacing in world units (0 = estimated; views.json records it)")
       ->check(CLI::NonNegativeNumber)

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "cli.h"
+#include "progress.h"
 #include "pointvis/normals.h"
 
 namespace pointvis::cli {
@@ -33,6 +34,7 @@ struct NormalsOptions {
   std::string orient = "outward";  ///< --orient, used without --sensor / --camera: a kOrientations name
   int threads = NormalSettings{}.threads;
   bool quiet = false;
+  bool progress = false;  ///< --progress
 };
 
 std::string format_number(double value) {
@@ -78,7 +80,10 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
   // --sensor and --camera are in world coordinates; the positions are relative to the origin.
   NormalSettings local = settings;
   local.viewpoint = settings.viewpoint - cloud.origin;
-  NormalEstimate estimate = estimate_normals(cloud.positions, local);
+  StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
+  NormalEstimate estimate = estimate_normals(cloud.positions, local,
+                                             [&steps](std::size_t done, std::size_t total) { steps("normals", done, total); });
+  steps.finish();
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   cloud.normals = std::move(estimate.normals);
   write_point_cloud(o.output, cloud);
@@ -139,7 +144,8 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
   cmd->add_option("--threads", options->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, kMaxNormalThreads))
       ->capture_default_str();
-  cmd->add_flag("-q,--quiet", options->quiet, "No summary line and no warnings");
+  cmd->add_flag("-q,--quiet", options->quiet, "No summary line, no warnings and no progress line");
+  add_progress_flag(*cmd, options->progress);
   cmd->callback([options, &out, &err, exit_code] { *exit_code = run_normals(*options, out, err); });
   return cmd;
 }

@@ -14,9 +14,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// Clouds from this size on take a second or more to get normals.
-constexpr std::size_t kNormalsNoteSize = 200000;
-
 std::string view_image_name(std::size_t index, const std::string& format) {
   char name[32];
   std::snprintf(name, sizeof name, "view_%04zu.%s", index, format.c_str());
@@ -103,13 +100,8 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.visibility.threads = o.threads;
   settings.estimate_missing_normals = !o.no_estimate_normals;
   settings.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
-  // Estimating normals is the longest step on a large scan (about a minute for 5M points) and
-  // reports no progress of its own: say what is happening, on a terminal, so it is no silent hang.
-  if (!o.quiet && !cloud.has_normals() && !o.no_estimate_normals && cloud.size() >= kNormalsNoteSize &&
-      &err == &std::cerr && stderr_is_terminal())
-    err << "pointvis: estimating normals for " << cloud.size()
-        << " points (the file has none; --no-estimate-normals skips back-point removal instead) ...\n";
-  ProgressLine progress(err, "views", cameras.cameras.size(), many && !o.quiet);
+  StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
+  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
   std::vector<ScreenScale> scales;
   const VisibleMasksResult result = render_closed_views(
       view(cloud), cameras.cameras, settings, render,
@@ -122,10 +114,9 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
           draw_legend(with_legend, coloring.legend);
           write_image(path, with_legend);
         }
-        progress.advance();
       },
       &scales);
-  progress.finish();
+  steps.finish();
   if (!o.quiet) {
     print_normals_note(result, err);
     print_warnings(result.warnings, err);

@@ -56,13 +56,17 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   std::vector<std::uint8_t> visible;
+  StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
+  VisibleMasksSettings settings = settings_from(o, stages);
+  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
   const VisibleMasksResult result = compute_visible_masks(
-      view(cloud), {&camera, 1}, settings_from(o, stages),
+      view(cloud), {&camera, 1}, settings,
       [&](const VisibleView& v) {
         visible.assign(v.visible.begin(), v.visible.end());
         // Here, while v.points carries the normals the view used (estimated ones shade it too).
         if (!o.preview_path.empty()) write_image(o.preview_path, render_mask_preview(v.camera, v.points, v.visible, preview_settings()));
       });
+  steps.finish();
   result.rethrow_if_failed();
   const VisibilityStats& stats = result.stats[0];
   if (!o.quiet) {
@@ -136,7 +140,8 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
 
   VisibleMasksSettings settings = settings_from(o, stages);
   settings.count_views = !o.view_count_path.empty();
-  ProgressLine progress(err, "views", cameras.cameras.size(), !o.quiet);
+  StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
+  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
   const bool write_masks = !o.out_dir.empty();
   const VisibleMasksResult result =
       compute_visible_masks(view(cloud), cameras.cameras, settings, [&](const VisibleView& v) {
@@ -147,9 +152,8 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
           else
             write_mask_file(path, v.visible);
         }
-        progress.advance();
       });
-  progress.finish();
+  steps.finish();
 
   // A view count over some of the views would be a wrong answer; it is written only when all ran.
   if (!o.view_count_path.empty() && result.complete())

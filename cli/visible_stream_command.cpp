@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "cli.h"
+#include "progress.h"
 #include "pointvis/point_stream.h"
 #include "pointvis/stream.h"
 
@@ -160,6 +161,10 @@ int run_visible_streamed(const VisibleOptions& o, const Stages& stages, std::ost
   stream.chunk_points = o.chunk_points;
   const std::uint64_t chunk_bytes = 4 * 24 * static_cast<std::uint64_t>(o.chunk_points);
   stream.view_memory = budget > chunk_bytes ? budget - chunk_bytes : 1;
+  // Under mpirun each process reads its own share: their lines would overwrite one another, so a
+  // distributed run reports its passes in views.json only.
+  StepProgressLines steps(err, launched > 0 ? ProgressMode::off : progress_mode(o.quiet, o.progress, err));
+  stream.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
 
   StreamStats stats;
   int rank = 0;
@@ -182,6 +187,7 @@ int run_visible_streamed(const VisibleOptions& o, const Stages& stages, std::ost
 #else
   stats = stream_visible_mask_files(o.input, cams.cameras, settings, outputs, format, stream);
 #endif
+  steps.finish();
   if (rank != 0) return kExitSuccess;  // rank 0 reports for the run
 
   std::vector<std::string> warnings = stats.warnings;

@@ -37,8 +37,8 @@ struct GroundTruthSettings {
   /// Measured on 100k points of the dragon over the 8 views of `pointvis eval`: 1e-5 instead marks
   /// 0.3 % fewer points visible, 1e-3 1.2 % more; mean F1s move in the third decimal.
   double relative_tolerance = 1e-4;
-  /// Worker threads for the rays; 0 = std::thread::hardware_concurrency().
-  unsigned threads = 0;
+  /// Worker threads for the rays; 0 = all cores (as `threads` everywhere in the library).
+  int threads = 0;
 };
 
 /// An Embree 3 scene of one mesh, built once and cast against from any number of views.
@@ -71,7 +71,7 @@ class RayCaster {
   /// shared by every ray (one sensor position). Throws Error(bad_argument) for other lengths or a
   /// non-finite origin or direction, Error(bad_input) when Embree reports an error.
   std::vector<float> first_hits(std::span<const Vec3f> origins, std::span<const Vec3f> directions,
-                                unsigned threads = 0) const;
+                                int threads = 0) const;
 
  private:
   struct Scene;

@@ -22,6 +22,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "pointvis/camera.h"
@@ -83,6 +84,10 @@ enum class PointOrder {
               ///< points of one pixel lie at exactly the same depth.
 };
 
+/// Hears how far a step of compute_visible_masks has gone: `done` of `total` units, rising to
+/// `total` as the step ends.
+using StepProgress = std::function<void(std::string_view step, std::size_t done, std::size_t total)>;
+
 struct VisibleMasksSettings {
   /// Per view. `threads` is the whole call's thread count (0 = all cores): several views run at
   /// once, one thread each, when there are at least two views and two threads; a single view (or
@@ -114,6 +119,13 @@ struct VisibleMasksSettings {
   /// scratch, the masks, the view counts); fewer views run at once when it would be exceeded, and a
   /// warning says so. At least one view always runs. 0 = default_memory_budget().
   std::uint64_t memory_budget = 0;
+  /// The steps, which take seconds each on a large cloud, for a front end's progress line:
+  /// "normals" (the estimate, in points), "spacing" and "order" (0 of n points as the step starts,
+  /// n of n as it ends), then "views" (0 of the cameras as the views start, then one more as each
+  /// ends, done or failed, after its on_view). Only the steps that run are reported, in that order
+  /// and one call at a time (from whichever thread did the work); it must not throw. Empty: nothing
+  /// is reported.
+  StepProgress progress;
 };
 
 /// Half the machine's physical memory (Linux: sysconf), or 4 GiB where that is unknown.

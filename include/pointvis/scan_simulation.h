@@ -48,7 +48,7 @@ struct LidarScanSettings {
   double range_noise_per_unit = 0;
   Vec3d up{0, 1, 0};                 ///< the scanner's spin axis (need not be unit; not zero)
   std::uint64_t seed = 1;
-  unsigned threads = 0;              ///< ray-casting threads; 0 = one per core
+  int threads = 0;                   ///< ray-casting threads; 0 = all cores
 };
 
 /// Casts every ray of every station; a ray that meets nothing gives no point. Points are in
@@ -66,7 +66,7 @@ struct DepthImage {
 /// The depth a perfect sensor at `camera` measures: per pixel, camera z of the first hit of the
 /// ray through the pixel centre (x + 0.5, y + 0.5); 0 where the ray meets nothing. Perspective,
 /// undistorted cameras only (Error(bad_argument) otherwise).
-DepthImage render_depth(const RayCaster& scene, const Camera& camera, unsigned threads = 0);
+DepthImage render_depth(const RayCaster& scene, const Camera& camera, int threads = 0);
 
 /// Every `stride`-th pixel in x and y (from pixel 0) with a depth > 0, unprojected through its
 /// centre with `cameras[k]` (the pose the fusion believes), as one cloud; sensor = frame index,
@@ -124,7 +124,7 @@ struct FusedScanSettings {
   double drift_translation = 0.003;  ///< per frame: sigma of each axis of the translation step (world); >= 0
   int stride = 2;                    ///< every stride-th pixel in x and y; >= 1
   std::uint64_t seed = 1;
-  unsigned threads = 0;
+  int threads = 0;  ///< ray-casting threads; 0 = all cores
 };
 
 /// Frames are fused in order; the drift of frame k is the sum of k random steps (frame 0 exact).

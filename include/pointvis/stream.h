@@ -60,6 +60,12 @@ struct StreamSettings {
   /// Bytes the per-view buffers of one batch may take (stream_bytes_per_view each); 0 = every
   /// view in one batch. At least one view runs per batch whatever this says.
   std::uint64_t view_memory = 0;
+  /// How far the passes over the file have gone, for a front end's progress line (pipeline.h's
+  /// StepProgress): "spacing" (0 of n points as the estimate starts, n of n as it ends), then per
+  /// batch "depth pass" and "mask pass", in this process's points read (total 0 while a text
+  /// file's count is unknown), " (views A-B of N)" (" (view A of N)" for one) added to the name when
+  /// there are several batches. On the calling thread; it must not throw. Empty: nothing is reported.
+  StepProgress progress;
 };
 
 /// A process's share of a distributed run and how it meets the others. The default is a run on

@@ -108,7 +108,13 @@ struct ViewerScene {
   std::vector<Rgb8> colors;              ///< empty when the cloud has none
   std::vector<ViewerScalar> scalars;
   std::vector<std::uint8_t> given_mask;  ///< --mask, one 0/1 per point; empty when not given
+  /// In the frame of `positions` (the cloud's local frame): cameras given in world coordinates
+  /// (every camera file) are moved into it by make_viewer_scene (in_local_frame), and the page's
+  /// cameras are in it too.
   std::vector<ViewerCamera> cameras;
+  /// The cloud's origin (PointCloud::origin): world = positions + origin. The page shows it and
+  /// adds it to a camera it exports.
+  Vec3d origin{};
   Vec3d up{0, 1, 0};                     ///< the world's up for orbiting (unit)
   double point_spacing = 0;              ///< median nearest-neighbour spacing (estimate_point_spacing)
   Bounds bounds{};
@@ -142,7 +148,8 @@ struct ViewerSources {
 /// views.json entry naming a file outside DIR), Error(bad_argument) for a bad `up`.
 ViewerScene load_viewer_scene(const ViewerSources& sources);
 
-/// The preparation load_viewer_scene does after reading: progressive order, spacing, normals
+/// The preparation load_viewer_scene does after reading: the cameras, which are in world
+/// coordinates, moved into the cloud's local frame (ViewerScene::cameras); progressive order, spacing, normals
 /// (normals_for_visibility: the cloud's own, or estimated and turned toward `cameras` when it has
 /// none and `estimate_normals`), masks and scalars permuted. `given_mask` and `view_count`: empty
 /// or one per input point. `on_stage`, when given, sees the scene as it stands after the coarse

@@ -38,7 +38,7 @@ struct StbFree {
 
 }  // namespace
 
-DepthImage render_depth(const RayCaster& scene, const Camera& camera, unsigned threads) {
+DepthImage render_depth(const RayCaster& scene, const Camera& camera, int threads) {
   check_perspective(camera, "render_depth");
   const Vec3d eye = eye_position(camera);
   const Vec3d forward = view_direction(camera);

@@ -11,11 +11,11 @@
 #include <limits>
 #include <mutex>
 #include <string>
-#include <thread>
 #include <vector>
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "visibility/parallel_for.h"
 
 namespace pointvis {
 namespace {
@@ -35,7 +35,7 @@ const char* embree_error_name(RTCError code) {
 
 ErrorLocation embree_location() { return in_file("<embree>"); }
 
-// Points per work item: large enough that the atomic counter is never contended, small enough
+// Rays per work item at least: large enough that handing out work costs nothing, small enough
 // that threads finish together.
 constexpr std::size_t kChunk = 4096;
 
@@ -193,27 +193,16 @@ std::vector<std::uint8_t> RayCaster::visible(const Camera& camera, std::span<con
     return ray.tfar == -std::numeric_limits<float>::infinity() ? 0 : 1;
   };
 
-  unsigned threads = settings.threads ? settings.threads : std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t chunks = (points.size() + kChunk - 1) / kChunk;
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, chunks));
-  std::atomic<std::size_t> next_chunk{0};
-  auto work = [&] {
-    for (std::size_t c = next_chunk++; c < chunks; c = next_chunk++) {
-      const std::size_t end = std::min(points.size(), (c + 1) * kChunk);
-      for (std::size_t i = c * kChunk; i < end; ++i) visible[i] = cast(i);
-    }
-  };
-  {
-    std::vector<std::jthread> workers;
-    for (unsigned t = 1; t < threads; ++t) workers.emplace_back(work);
-    work();
-  }  // joins
+  // The library's one thread pool (parallel_for.h), so `threads` means what it means everywhere.
+  parallel_ranges(points.size(), settings.threads, kChunk, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) visible[i] = cast(i);
+  });
   scene_->check("casting rays");
   return visible;
 }
 
 std::vector<float> RayCaster::first_hits(std::span<const Vec3f> origins, std::span<const Vec3f> directions,
-                                         unsigned threads) const {
+                                         int threads) const {
   if (origins.size() != directions.size() && origins.size() != 1)
     throw_bad_argument("first_hits: " + std::to_string(origins.size()) + " origins for " +
                        std::to_string(directions.size()) + " directions; expected one per ray or one for all");
@@ -248,21 +237,9 @@ std::vector<float> RayCaster::first_hits(std::span<const Vec3f> origins, std::sp
     // tfar is a parameter along the direction; scaled to a distance for directions not of unit length.
     if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) hits[i] = rh.ray.tfar * static_cast<float>(length(d));
   };
-  threads = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-  const std::size_t chunks = (directions.size() + kChunk - 1) / kChunk;
-  threads = static_cast<unsigned>(std::min<std::size_t>(threads, chunks));
-  std::atomic<std::size_t> next_chunk{0};
-  auto work = [&] {
-    for (std::size_t c = next_chunk++; c < chunks; c = next_chunk++) {
-      const std::size_t end = std::min(directions.size(), (c + 1) * kChunk);
-      for (std::size_t i = c * kChunk; i < end; ++i) cast(i);
-    }
-  };
-  {
-    std::vector<std::jthread> workers;
-    for (unsigned t = 1; t < threads; ++t) workers.emplace_back(work);
-    work();
-  }
+  parallel_ranges(directions.size(), threads, kChunk, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) cast(i);
+  });
   scene_->check("casting rays");
   return hits;
 }

@@ -322,7 +322,7 @@ EvalReport run_eval(const EvalSettings& s, const EvalViewCallback& on_view) {
   for (const EvalView& v : views) cameras.push_back(v.camera);
   std::vector<PackedMask> truths;
   GroundTruthSettings truth_settings = s.truth;
-  truth_settings.threads = static_cast<unsigned>(s.threads);
+  truth_settings.threads = s.threads;
   for (std::size_t v = 0; v < views.size(); ++v) {
     const auto t = Clock::now();
     const bool depth_truth = !p.scan_labels.empty();

@@ -25,6 +25,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <optional>
@@ -174,6 +175,17 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
   std::vector<std::string_view> t;
   while (lines.next(line)) {
     const std::int64_t n = line.number;
+    // A header is text: a control byte (a NUL most often) means a damaged or non-PLY file, and
+    // would otherwise surface as a misleading "lacks 'x'" once it is glued to a name.
+    if (const auto bad = std::find_if(line.text.begin(), line.text.end(),
+                                      [](char c) { return static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r' && c != '\v' && c != '\f'; });
+        bad != line.text.end()) {
+      char code[8];
+      std::snprintf(code, sizeof code, "0x%02x", static_cast<unsigned>(static_cast<unsigned char>(*bad)));
+      throw_bad_input(location(file, n), std::string(*bad == '\0' ? "a NUL byte" : "a control byte") + " (" + code +
+                                             ") at column " + std::to_string(bad - line.text.begin() + 1) +
+                                             " of the header; expected text up to 'end_header' (is the file damaged?)");
+    }
     text::split_blanks(line.text, t);
     if (t.empty() || t[0] == "comment" || t[0] == "obj_info") continue;
     const std::string keyword(t[0]);

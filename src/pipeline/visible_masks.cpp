@@ -75,6 +75,10 @@ void check_inputs(const PointsView& points, std::span<const Camera> cameras, con
                        "; expected 0 (as many as fit) or a positive count");
 }
 
+void report(const VisibleMasksSettings& s, std::string_view step, std::size_t done, std::size_t total) {
+  if (s.progress) s.progress(step, done, total);
+}
+
 }  // namespace
 
 std::uint64_t default_memory_budget() {
@@ -124,7 +128,10 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   std::vector<Vec3f> shared_normals;  // estimated and turned once (not turn_per_view)
   VisibilitySettings vs = settings.visibility;
   if (estimate) {
-    cloud = estimate_cloud_normals(input.positions, settings.normals);
+    NormalProgress normals_progress;
+    if (settings.progress)
+      normals_progress = [&](std::size_t done, std::size_t total) { settings.progress("normals", done, total); };
+    cloud = estimate_cloud_normals(input.positions, settings.normals, normals_progress);
     r.normals_estimated = true;
     r.normals_degenerate = cloud.degenerate;
     if (settings.normals_follow_cloud) {
@@ -135,7 +142,11 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   // The spacing is the cloud's, estimated once in input order (what one view estimates too). The
   // votes of patch_votes run in surface mode, so they need it whatever the mode.
   if (vs.mode == VisibilityMode::surface || turn_per_view) {
-    if (vs.point_spacing == 0) vs.point_spacing = estimate_point_spacing(input.positions);
+    if (vs.point_spacing == 0) {
+      report(settings, "spacing", 0, n);
+      vs.point_spacing = estimate_point_spacing(input.positions);
+      report(settings, "spacing", n, n);
+    }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
   }
   if (estimate && !turn_per_view) {
@@ -166,6 +177,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   PointsView run_points{points.positions, points.normals, {}};
   VisibilitySettings run_vs = vs;
   if (spatial) {
+    report(settings, "order", 0, n);
     order = spatial_order(points.positions);
     auto sort = [&](const auto& from, auto& to) {
       to.resize(n);
@@ -178,6 +190,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     run_points = {sorted_positions, sorted_normals, {}};
     run_vs.point_thickness = sorted_thickness;
     run_vs.point_spacings = sorted_spacing;
+    report(settings, "order", n, n);
   }
 
   // 4. How many views at once: threads, the caller's limits, then the memory budget.
@@ -220,6 +233,8 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   // 5. The views. A failure stops the views not yet started; the ones running finish.
   std::atomic<bool> stop{false};
   std::mutex record_mutex;
+  std::size_t views_ended = 0;  // under record_mutex
+  report(settings, "views", 0, views);
   auto run_view = [&](std::size_t k, Worker& w) {
     if (stop.load()) return;
     try {
@@ -275,6 +290,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       r.normals_turned += turned;
       r.stats[k] = stats;
       r.status[k] = ViewStatus::done;
+      report(settings, "views", ++views_ended, views);
     } catch (...) {
       stop = true;
       const std::exception_ptr failure = std::current_exception();
@@ -291,6 +307,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       r.status[k] = ViewStatus::failed;
       r.failures.push_back({k, message});
       if (!r.first_failure) r.first_failure = failure;
+      report(settings, "views", ++views_ended, views);
     }
   };
   if (concurrent == 1) {

@@ -296,6 +296,9 @@ struct Run {
   StreamStats& stats;
   int threads;
   CoordinateBounds bounds;  // of the points the last pass 1 read
+  const StepProgress& progress;
+  std::string step;          // the pass each_chunk reports as
+  std::uint64_t total = 0;   // this process's points, 0 when unknown
 };
 
 // One pass over this process's points; `body(chunk)` for each chunk, in order. Returns the reader's coordinate bounds. Throws bad_argument past
@@ -305,10 +308,14 @@ CoordinateBounds each_chunk(Run& run, const Body& body) {
   PointChunkReader reader(run.path, run.read);
   reader.select(run.part.first, run.part.end);
   ChunkPipeline chunks(reader, run.chunk_points);
+  std::uint64_t done = 0;
+  if (run.progress) run.progress(run.step, 0, run.total);
   while (const PointChunk* chunk = chunks.next()) {
     if (chunk->first + chunk->size() >= kNoPoint)
       throw_bad_argument(run.path + ": more than 2^32 - 2 points; the depth keys hold a 32-bit point index");
     body(*chunk);
+    done += chunk->size();
+    if (run.progress) run.progress(run.step, done, run.total);
   }
   ++run.stats.file_passes;
   return reader.coordinate_bounds();
@@ -427,6 +434,9 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   st.points = info.count_known ? info.point_count : 0;
   st.views.resize(cameras.size());
   if (cameras.empty()) return st;
+  // This process's points, for the progress lines; 0 while unknown (text).
+  const std::uint64_t part_points =
+      info.count_known ? std::min<std::uint64_t>(part.end, info.point_count) - std::min<std::uint64_t>(part.first, info.point_count) : 0;
 
   const int threads = resolved_threads(settings.threads);
   const bool surface = settings.mode == VisibilityMode::surface;
@@ -450,6 +460,7 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
   double spacing = settings.point_spacing;
   if (surface && !(spacing > 0)) {
     const auto t = Clock::now();
+    if (stream.progress) stream.progress("spacing", 0, part_points);
     for (;;) {
       CoordinateBounds bounds;
       spacing = stream_point_spacing_pass(path, 2048, 1, part, read, &bounds, &st.file_passes);
@@ -457,6 +468,7 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
     }
     st.spacing_estimated = true;
     st.ms_spacing = ms_since(t);
+    if (stream.progress) stream.progress("spacing", part_points, part_points);
   }
   st.point_spacing = surface ? spacing : 0;
   if (!info.has_normals && settings.stages.back_points)
@@ -487,7 +499,14 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
     for (std::size_t k = 0; k < cameras.size(); ++k) local_cameras[k] = in_local_frame(cameras[k], frame).camera;
   };
   place_cameras();
-  Run run{path, local_cameras, settings, on_bits, chunk_points, part, read, st, threads, {}};
+  Run run{path, local_cameras, settings, on_bits, chunk_points, part, read, st, threads, {}, stream.progress, {}, part_points};
+  const auto step_name = [&](const char* pass, std::size_t first_view, std::size_t end_view) {
+    if (batches.size() == 1) return std::string(pass);
+    const std::string views = end_view - first_view == 1
+                                  ? "view " + std::to_string(end_view)
+                                  : "views " + std::to_string(first_view + 1) + "-" + std::to_string(end_view);
+    return std::string(pass) + " (" + views + " of " + std::to_string(cameras.size()) + ")";
+  };
   std::uint64_t points_read = 0;
   for (const auto& batch : batches) {
     // Plain variables, not a structured binding: clang 14 cannot capture those in a lambda.
@@ -501,6 +520,7 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
     make_views();
 
     auto t = Clock::now();
+    run.step = step_name("depth pass", first_view, end_view);
     for (;;) {
       points_read = 0;
       run.read = read;
@@ -530,6 +550,9 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
     st.ms_pixels += ms_since(t);
 
     t = Clock::now();
+    run.step = step_name("mask pass", first_view, end_view);
+    // The first pass has counted a file whose header did not say.
+    if (run.total == 0) run.total = points_read;
     agree(part, [&] { pass2(run, views, first_view); });
     st.ms_pass2 += ms_since(t);
 

@@ -295,6 +295,8 @@ std::string viewer_scene_json(const ViewerScene& scene, bool live_visibility) {
   j["max_live_side"] = kMaxLiveImageSide;
   j["scalars"] = json::array();
   for (const ViewerScalar& s : scene.scalars) j["scalars"].push_back({{"name", s.name}, {"min", s.min}, {"max", s.max}});
+  // world = position + origin; the cameras below are in the positions' frame.
+  j["origin"] = {scene.origin.x, scene.origin.y, scene.origin.z};
   j["cameras"] = json::array();
   for (const ViewerCamera& c : scene.cameras) {
     json cam = json::parse(camera_to_json(c.camera));

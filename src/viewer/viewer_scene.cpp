@@ -192,11 +192,15 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     throw_bad_argument("make_viewer_scene: the view count has " + std::to_string(view_count.size()) + " entries for " +
                        std::to_string(n) + " points");
   for (const ViewerCamera& c : cameras) validate_camera(c.camera);
+  // Camera files are in world coordinates, the positions relative to the cloud's origin: the
+  // scene, and the page with it, works in the positions' frame.
+  for (ViewerCamera& c : cameras) c.camera = in_local_frame(c.camera, view(cloud)).camera;
 
   ViewerScene scene;
   scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
   scene.input_points = n;
   scene.up = parse_up(sources.up, sources.cloud_path);
+  scene.origin = cloud.origin;
   scene.bounds = bounding_box(cloud.positions);
   scene.settings.mode = VisibilityMode::surface;
   scene.settings.threads = sources.threads;

@@ -71,7 +71,7 @@ TEST(UnusableInputCli, EndlessInputBehindAPlyNameIsAnInputError) {
   const int code = test::run_command("( yes > " + shell_quote(fifo) + " ) >/dev/null 2>&1 & writer=$!; " +
                                          "ulimit -v 1048576; " + shell_quote(test::cli_path()) + " visible " +
                                          shell_quote(fifo) + " --eye 1,1,1 --mask " +
-                                         shell_quote(dir.file("m.txt")) + "; code=$?; kill $writer 2>/dev/null; " +
+                                         shell_quote(dir.file("m.txt")) + " 2>&1; code=$?; kill $writer 2>/dev/null; " +
                                          "exit $code",
                                      &output);
   EXPECT_EQ(code, 3) << output;

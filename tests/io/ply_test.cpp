@@ -493,6 +493,7 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"missing_vertex.ply", 7, "", -1, -1, {"no element 'vertex'"}},
         CorpusCase{"missing_z.ply", 3, "vertex", -1, -1, {"lacks 'z'"}},
         CorpusCase{"partial_normals.ply", 3, "vertex", -1, -1, {"lacks 'nz'"}},
+        CorpusCase{"nul_in_header.ply", 4, "", -1, -1, {"a NUL byte (0x00) at column 17 of the header"}},
         CorpusCase{"count_not_a_number.ply", 3, "", -1, -1, {"'many'", "not a number"}},
         CorpusCase{"negative_count.ply", 3, "", -1, -1, {"'-3'", "negative"}},
         CorpusCase{"float_list_count.ply", 8, "", -1, -1, {"count type float32", "integer"}},

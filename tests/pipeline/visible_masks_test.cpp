@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <mutex>
 #include <set>
@@ -269,6 +270,88 @@ TEST(ComputeVisibleMasks, BadCamerasAndSettingsThrowBeforeAnyView) {
     EXPECT_TRUE(v.visible.empty());
   });
   EXPECT_TRUE(empty.complete());
+}
+
+// The steps a front end draws progress lines from: only those that run, in order, each rising from
+// its start to its total, the views counted as they end (done or failed), never two calls at once.
+struct StepRecord {
+  std::string step;
+  std::size_t done, total;
+};
+
+std::vector<StepRecord> record_steps(const PointsView& points, std::span<const Camera> cameras,
+                                     VisibleMasksSettings settings, const VisibleViewCallback& on_view = {}) {
+  std::vector<StepRecord> steps;
+  std::atomic<int> inside{0};
+  settings.progress = [&](std::string_view step, std::size_t done, std::size_t total) {
+    EXPECT_EQ(inside.fetch_add(1), 0) << "two progress calls at once";
+    steps.push_back({std::string(step), done, total});
+    inside.fetch_sub(1);
+  };
+  compute_visible_masks(points, cameras, settings, on_view);
+  return steps;
+}
+
+// The steps' names in order of first appearance, each checked to rise to its total.
+std::vector<std::string> step_names(const std::vector<StepRecord>& steps) {
+  std::vector<std::string> names;
+  for (std::size_t i = 0; i < steps.size(); ++i) {
+    const StepRecord& r = steps[i];
+    if (names.empty() || names.back() != r.step) {
+      EXPECT_TRUE(std::find(names.begin(), names.end(), r.step) == names.end()) << r.step << " reported twice";
+      names.push_back(r.step);
+    } else {
+      EXPECT_GE(r.done, steps[i - 1].done) << r.step;
+      EXPECT_EQ(r.total, steps[i - 1].total) << r.step;
+    }
+    EXPECT_LE(r.done, r.total) << r.step;
+    const bool last = i + 1 == steps.size() || steps[i + 1].step != r.step;
+    if (last) {
+      EXPECT_EQ(r.done, r.total) << r.step << " ends short of its total";
+    }
+  }
+  return names;
+}
+
+TEST(ComputeVisibleMasks, ProgressReportsEachStepThatRunsInOrderUpToItsTotal) {
+  Scene s = make_scene();
+  const std::size_t n = s.cloud.size(), views = s.cameras.size();
+  VisibleMasksSettings settings;
+  settings.visibility.threads = 3;
+
+  // Normals estimated, surface mode, several views: every step.
+  PointCloud bare = s.cloud;
+  bare.normals.clear();
+  settings.visibility.mode = VisibilityMode::surface;
+  std::vector<StepRecord> steps = record_steps(view(bare), s.cameras, settings);
+  EXPECT_EQ(step_names(steps), (std::vector<std::string>{"normals", "spacing", "order", "views"}));
+  const auto count_of = [&](const std::string& name) {
+    return std::count_if(steps.begin(), steps.end(), [&](const StepRecord& r) { return r.step == name; });
+  };
+  EXPECT_GT(count_of("normals"), 1) << "the estimate reports as it goes, not only at its end";
+  for (const StepRecord& r : steps) {
+    if (r.step == "spacing" || r.step == "order") {
+      EXPECT_EQ(r.total, n) << r.step;
+    }
+    if (r.step == "views") {
+      EXPECT_EQ(r.total, views);
+    }
+  }
+  EXPECT_EQ(count_of("views"), static_cast<std::ptrdiff_t>(views) + 1) << "0 of them, then one more per view";
+
+  // The cloud's own normals, pixel mode, one view: neither estimate, spacing nor order runs.
+  settings.visibility.mode = VisibilityMode::pixel;
+  steps = record_steps(view(s.cloud), {&s.cameras[0], 1}, settings);
+  EXPECT_EQ(step_names(steps), (std::vector<std::string>{"views"}));
+
+  // A failing view counts as ended; views never started are not counted.
+  settings.max_concurrent_views = 1;
+  steps = record_steps(view(s.cloud), s.cameras, settings, [](const VisibleView& v) {
+    if (v.index == 1) throw std::runtime_error("disk full");
+  });
+  ASSERT_FALSE(steps.empty());
+  EXPECT_EQ(steps.back().step, "views");
+  EXPECT_EQ(steps.back().done, 2u) << "views 0 and 1 ended, the others never started";
 }
 
 }  // namespace

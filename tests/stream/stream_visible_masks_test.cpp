@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <tuple>
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
@@ -329,6 +330,44 @@ TEST(StreamVisibleMasks, EstimatesTheSpacingItselfInSurfaceMode) {
   s.point_spacing = st.point_spacing;
   const Reference ref = in_memory(dragon, cams, s);
   for (std::size_t k = 0; k < cams.size(); ++k) EXPECT_EQ(differences(got.masks[k], ref.masks[k]), 0u) << "view " << k;
+}
+
+TEST(StreamVisibleMasks, ProgressFollowsEachPassOfEachBatchToThePointCount) {
+  TempDir dir;
+  const PointCloud dragon = dragon_with_duplicates();
+  write_ply(dir.file("dragon.ply"), dragon);
+  std::vector<Camera> cams = cameras_around(dragon, 64);
+  cams.resize(3);  // three views of one size
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  StreamSettings stream;
+  stream.chunk_points = dragon.size() / 5;  // several chunks a pass
+  stream.view_memory = stream_bytes_per_view(cams[0], s) * 2;  // batches of 2 views: 1-2, 3
+  std::vector<std::tuple<std::string, std::size_t, std::size_t>> calls;
+  stream.progress = [&](std::string_view step, std::size_t done, std::size_t total) {
+    calls.emplace_back(std::string(step), done, total);
+  };
+  CollectedMasks got;
+  const StreamStats st = stream_visible_masks(dir.file("dragon.ply"), cams, s, got.sink(cams.size(), dragon.size()), stream);
+  ASSERT_EQ(st.batches, 2u);
+  // Each step in order, from 0 to the point count, with the chunks between.
+  std::vector<std::string> steps;
+  for (std::size_t i = 0; i < calls.size(); ++i) {
+    const auto& [step, done, total] = calls[i];
+    EXPECT_EQ(total, dragon.size()) << step;
+    if (steps.empty() || steps.back() != step) {
+      steps.push_back(step);
+      EXPECT_EQ(done, 0u) << step << " starts at 0";
+    } else {
+      EXPECT_GT(done, std::get<1>(calls[i - 1])) << step;
+    }
+    if (i + 1 == calls.size() || std::get<0>(calls[i + 1]) != step) {
+      EXPECT_EQ(done, total) << step << " ends at the count";
+    }
+  }
+  EXPECT_EQ(steps, (std::vector<std::string>{"spacing", "depth pass (views 1-2 of 3)", "mask pass (views 1-2 of 3)",
+                                              "depth pass (view 3 of 3)", "mask pass (view 3 of 3)"}));
+  EXPECT_GT(calls.size(), 1 + 4 * st.batches) << "the passes report chunk by chunk";
 }
 
 TEST(StreamVisibleMasks, SplitBetweenProcessesGivesTheSameMasks) {

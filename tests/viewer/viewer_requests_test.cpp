@@ -258,6 +258,40 @@ TEST(ViewerRequests, CameraMaskComesFromItsFileOrIsComputedForThatCamera) {
   EXPECT_TRUE(computed.headers.count("X-Pointvis-Ms"));
 }
 
+TEST(ViewerScene, CameraFilesInWorldCoordinatesMeetAGeoreferencedCloud) {
+  // The scene of the test above, georeferenced: positions relative to a UTM-like origin, the camera
+  // (as every camera file) in world coordinates.
+  test::SphereWall s = test::sphere_in_front_of_wall();
+  const Vec3d origin{512000.25, 5400000.5, 310};
+  s.cloud.origin = origin;
+  LookAt la;
+  la.eye = Vec3d{0, 0, 3} + origin;
+  la.target = origin;
+  la.width = 320;
+  la.height = 240;
+  la.fov_y_deg = 50;
+  const Camera world = make_look_at_camera(la);
+  const ViewerScene scene = scene_of(s.cloud, {{"world", world, {}}});
+  EXPECT_EQ(scene.origin, origin);
+  // The scene's camera is in the positions' frame: the page orbits and asks with it.
+  const Vec3d eye = eye_position(scene.cameras[0].camera);
+  EXPECT_NEAR(eye.x, 0, 1e-6);
+  EXPECT_NEAR(eye.y, 0, 1e-6);
+  EXPECT_NEAR(eye.z, 3, 1e-6);
+  ViewerWorkspace ws;
+  const ViewerResponse from_file = get(scene, ws, "/api/cameras/0/mask");
+  ASSERT_EQ(from_file.status, 200) << from_file.body;
+  const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)});
+  EXPECT_EQ(from_file.body, live.body) << "the world camera and the same camera in the local frame see the same points";
+  std::size_t visible = 0;
+  for (std::uint8_t v : bits_of(from_file, s.cloud.size())) visible += v;
+  EXPECT_GT(visible, s.cloud.size() / 4) << "a camera left in world coordinates would see nothing";
+  // The page learns the origin, to show world coordinates and export world cameras.
+  const nlohmann::json j = nlohmann::json::parse(get(scene, ws, "/api/scene").body);
+  EXPECT_DOUBLE_EQ(j["origin"][0].get<double>(), origin.x);
+  EXPECT_DOUBLE_EQ(j["origin"][1].get<double>(), origin.y);
+}
+
 TEST(ViewerRequests, ThePageIsServedFromTheCompiledInAssets) {
   const ViewerScene scene = scene_of(test::grid_plane(0, 1, 0, 1, 0, 10, 10));
   ViewerWorkspace ws;

@@ -5,8 +5,10 @@
 // Cameras follow pointvis's camera JSON (include/pointvis/camera.h): OpenCV frame (+x right, +y
 // down, +z forward), world_to_camera = [R t; 0 0 0 1] row-major, pixel (i, j) covers
 // [i, i+1) x [j, j+1). The page's own view is such a camera with the canvas's drawing-buffer size,
-// square pixels and the principal point at the centre; "Save camera" writes exactly that camera,
-// and live visibility sends it to the server.
+// square pixels and the principal point at the centre, in the frame of the positions the server
+// sends (the cloud's local frame: world = position + the scene's `origin`). Live visibility sends it
+// as it is; "Save camera" writes it in world coordinates, as camera files are, and "Load camera"
+// reads one such.
 //
 // Every per-point array (positions, colours, normals, scalars, bit masks) is in the server's
 // progressive order. Each chunk has GPU buffers of its own (drawn as it arrives, no copy of the
@@ -1043,8 +1045,29 @@ function onLiveToggled() {
   state.redraw = true;
 }
 
+/// A camera JSON moved between the page's frame (the cloud's positions, which the scene's cameras
+/// and the live requests use) and the world's (camera files, `pointvis visible --camera`):
+/// world = local + origin. sign +1: local to world; -1: world to local.
+function shiftCameraJson(c, origin, sign) {
+  const o = (origin || [0, 0, 0]).map((x) => sign * x);
+  if (!o.some((x) => x !== 0) || c === null || typeof c !== "object") return c;
+  const out = { ...c };
+  if (Array.isArray(c.eye) && Array.isArray(c.target)) {
+    out.eye = c.eye.map((x, i) => x + o[i]);
+    out.target = c.target.map((x, i) => x + o[i]);
+    return out;
+  }
+  const m = c.world_to_camera;
+  if (!Array.isArray(m) || m.length !== 16) return c;  // parseCameraJson says what is wrong
+  // x_camera = R x + t, and x = x' - o: t' = t - R o.
+  const w = m.slice();
+  for (let r = 0; r < 3; ++r) w[4 * r + 3] = m[4 * r + 3] - (m[4 * r] * o[0] + m[4 * r + 1] * o[1] + m[4 * r + 2] * o[2]);
+  out.world_to_camera = w;
+  return out;
+}
+
 function saveCamera() {
-  const json = JSON.stringify(currentCameraJson(), null, 1) + "\n";
+  const json = JSON.stringify(shiftCameraJson(currentCameraJson(), state.scene.origin, +1), null, 1) + "\n";
   const a = document.createElement("a");
   a.href = URL.createObjectURL(new Blob([json], { type: "application/json" }));
   a.download = "camera.json";
@@ -1064,7 +1087,7 @@ function installPanel() {
   $("load-camera").addEventListener("change", async (e) => {
     const file = e.target.files[0];
     if (!file) return;
-    try { setCamera(JSON.parse(await file.text())); } catch (err) { reportError(err); }
+    try { setCamera(shiftCameraJson(JSON.parse(await file.text()), state.scene.origin, -1)); } catch (err) { reportError(err); }
     e.target.value = "";
   });
   $("camera-list").addEventListener("change", (e) => selectCamera(parseInt(e.target.value, 10)));
@@ -1181,6 +1204,8 @@ async function start() {
 // For tests and scripting: the page's camera and state.
 window.pointvisViewer = {
   cameraJson: currentCameraJson,
+  /// The current camera as "Save camera" writes it (world coordinates).
+  savedCameraJson: () => shiftCameraJson(currentCameraJson(), state.scene.origin, +1),
   setCamera,
   selectCamera,
   screenOfWorld: toScreen,

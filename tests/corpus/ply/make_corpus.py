@@ -32,6 +32,9 @@ write("missing_end_header.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + XY
 write("missing_vertex.ply", "ply\nformat ascii 1.0\nelement point 1\n" + XYZ + "end_header\n0 0 0\n")
 write("missing_z.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
       "end_header\n0 0\n")
+# A NUL byte glued to a property name (a damaged header): said as such, not as "lacks 'x'".
+write("nul_in_header.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\0\nproperty float y\n"
+      "property float z\nend_header\n0 0 0\n")
 write("partial_normals.ply", "ply\nformat ascii 1.0\nelement vertex 1\n" + XYZ +
       "property float nx\nproperty float ny\nend_header\n0 0 0 0 1\n")
 write("count_not_a_number.ply", "ply\nformat ascii 1.0\nelement vertex many\n" + XYZ + "end_header\n")
