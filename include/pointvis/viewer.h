@@ -31,6 +31,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <vector>
@@ -160,6 +161,18 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
                               std::span<const std::uint8_t> given_mask, std::span<const std::uint32_t> view_count,
                               const ViewerSources& sources,
                               const std::function<void(const ViewerScene&)>& on_stage = {});
+
+/// The coarse stage straight from the file, before the whole of it is read: the points
+/// progressive_first_level picks (every s-th record, s = ceil(N / first_level_points)) read one by
+/// one from a file with fixed-size records (binary PLY, LAS), so that the page shows a large cloud
+/// after first_level_points small reads rather than after the whole file. Positions only (colours
+/// come with the points stage), in the frame of the reader's origin (PointFileInfo::origin: for LAS
+/// the header's bounds; the whole-file read may choose another where those are wrong, and the page
+/// then reloads what it drew). nullopt where it would not help or cannot be done: text formats,
+/// fewer than 16 x first_level_points points, a file or camera the reads or checks fail on (the
+/// whole preparation then says why). Throws Error(bad_argument) for first_level_points == 0.
+std::optional<ViewerScene> coarse_viewer_scene_from_file(const ViewerSources& sources,
+                                                         std::vector<ViewerCamera> cameras);
 
 /// The scene a server answers from while it is being prepared: snapshots, each immutable and
 /// complete for its stage, replaced as the preparation goes on. A request works on the snapshot

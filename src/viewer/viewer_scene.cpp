@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <limits>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -14,6 +16,7 @@
 #include "pointvis/files.h"
 #include "pointvis/io.h"
 #include "pointvis/pipeline.h"
+#include "pointvis/point_stream.h"
 #include "pointvis/viewer.h"
 
 namespace pointvis {
@@ -146,9 +149,8 @@ struct ViewerInputs {
   std::vector<std::uint32_t> counts;
 };
 
-ViewerInputs read_viewer_inputs(const ViewerSources& sources) {
-  ViewerInputs in;
-  std::vector<ViewerCamera>& cameras = in.cameras;
+std::vector<ViewerCamera> read_viewer_cameras(const ViewerSources& sources) {
+  std::vector<ViewerCamera> cameras;
   if (!sources.cameras_path.empty()) {
     std::vector<Camera> list = read_cameras_json(sources.cameras_path);
     for (std::size_t k = 0; k < list.size(); ++k) cameras.push_back({"camera " + std::to_string(k), list[k], {}});
@@ -168,6 +170,12 @@ ViewerInputs read_viewer_inputs(const ViewerSources& sources) {
       for (std::size_t k = 0; k < views.size(); ++k) cameras[k].mask_path = views[k].mask_path;
     }
   }
+  return cameras;
+}
+
+ViewerInputs read_viewer_inputs(const ViewerSources& sources, std::vector<ViewerCamera> cameras) {
+  ViewerInputs in;
+  in.cameras = std::move(cameras);
   in.cloud = read_point_cloud(sources.cloud_path);
   if (!sources.mask_path.empty()) in.mask = read_any_mask(sources.mask_path, in.cloud.size());
   if (!sources.view_count_path.empty()) in.counts = read_view_count(sources.view_count_path, in.cloud.size());
@@ -274,9 +282,81 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
   return scene;
 }
 
+std::optional<ViewerScene> coarse_viewer_scene_from_file(const ViewerSources& sources,
+                                                         std::vector<ViewerCamera> cameras) {
+  const auto t0 = std::chrono::steady_clock::now();
+  // Below this stride the sample touches most of the file's pages anyway: the whole read is as quick.
+  constexpr std::uint64_t kMinStride = 16;
+  if (sources.first_level_points == 0) throw_bad_argument("coarse_viewer_scene_from_file: first_level_points must be at least 1");
+  try {
+    PointChunkReader reader(sources.cloud_path);
+    const PointFileInfo& info = reader.info();
+    const std::uint64_t n = info.point_count;
+    if (info.record_size == 0 || !info.count_known || n >= std::numeric_limits<std::uint32_t>::max()) return std::nullopt;
+    // The points progressive_first_level picks: every stride-th of the file.
+    const std::uint64_t stride = (n + sources.first_level_points - 1) / sources.first_level_points;
+    if (stride < kMinStride) return std::nullopt;
+    const std::uint64_t m = (n + stride - 1) / stride;
+    std::vector<Vec3f> sample;
+    sample.reserve(m);
+    PointChunk chunk;
+    // Picks less than a few pages apart: blocks of whole strides, read in order (a few large
+    // reads beat a system call per pick); farther apart, one record per read.
+    constexpr std::uint64_t kPicksApartForSingleReads = 8192;  // bytes
+    if (stride * info.record_size < kPicksApartForSingleReads) {
+      const std::size_t block = static_cast<std::size_t>(stride) * 4096;
+      while (reader.next(chunk, block))
+        for (std::size_t i = 0; i < chunk.size(); i += static_cast<std::size_t>(stride)) sample.push_back(chunk.positions[i]);
+    } else {
+      for (std::uint64_t k = 0; k < m; ++k) {
+        reader.select(k * stride, k * stride + 1);
+        if (!reader.next(chunk, 1)) return std::nullopt;
+        sample.push_back(chunk.positions[0]);
+      }
+    }
+    if (sample.size() != m) return std::nullopt;
+    for (ViewerCamera& c : cameras) validate_camera(c.camera);
+    PointsView frame;
+    frame.origin = info.origin;
+    for (ViewerCamera& c : cameras) c.camera = in_local_frame(c.camera, frame).camera;
+
+    ViewerScene scene;
+    scene.stage = ViewerStage::coarse;
+    scene.name = fs::path(sources.cloud_path).filename().string();
+    scene.input_points = static_cast<std::size_t>(n);
+    scene.up = parse_up(sources.up, sources.cloud_path);
+    scene.origin = info.origin;
+    scene.settings.mode = VisibilityMode::surface;
+    scene.settings.threads = sources.threads;
+    scene.cameras = std::move(cameras);
+    // progressive_first_level's order: the Morton order of the picked points among themselves.
+    const std::vector<std::uint32_t> morton = spatial_order(sample);
+    scene.order.resize(morton.size());
+    scene.positions.resize(morton.size());
+    for (std::size_t j = 0; j < morton.size(); ++j) {
+      scene.order[j] = static_cast<std::uint32_t>(morton[j] * stride);
+      scene.positions[j] = sample[morton[j]];
+    }
+    scene.chunk_begin = {0, scene.order.size()};
+    scene.bounds = bounding_box(scene.positions);
+    // As make_viewer_scene's coarse stage: the sample's spacing scaled to the whole cloud's density.
+    scene.point_spacing = estimate_point_spacing(scene.positions) *
+                          std::sqrt(static_cast<double>(scene.positions.size()) / static_cast<double>(n));
+    scene.ms_prepared = scene.ms_read =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    return scene;
+  } catch (const Error&) {
+    return std::nullopt;  // the whole read says what is wrong with the file
+  }
+}
+
 void load_viewer_scene_in_steps(const ViewerSources& sources, ViewerSceneSlot& slot) {
   const auto t0 = std::chrono::steady_clock::now();
-  ViewerInputs in = read_viewer_inputs(sources);
+  std::vector<ViewerCamera> cameras = read_viewer_cameras(sources);
+  // A large file with fixed-size records shows its coarse level before it is read whole.
+  if (std::optional<ViewerScene> coarse = coarse_viewer_scene_from_file(sources, cameras))
+    slot.publish(std::make_shared<const ViewerScene>(std::move(*coarse)));
+  ViewerInputs in = read_viewer_inputs(sources, std::move(cameras));
   const double ms_read = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   ViewerScene scene = make_viewer_scene(in.cloud, std::move(in.cameras), in.mask, in.counts, sources,
                                         [&](const ViewerScene& stage) {
@@ -311,7 +391,7 @@ std::string ViewerSceneSlot::failure() const {
 }
 
 ViewerScene load_viewer_scene(const ViewerSources& sources) {
-  ViewerInputs in = read_viewer_inputs(sources);
+  ViewerInputs in = read_viewer_inputs(sources, read_viewer_cameras(sources));
   return make_viewer_scene(in.cloud, std::move(in.cameras), in.mask, in.counts, sources);
 }
 

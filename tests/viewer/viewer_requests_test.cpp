@@ -8,6 +8,7 @@
 #include "pointvis/eval.h"
 #include "pointvis/io.h"
 #include "pointvis/pipeline.h"
+#include "pointvis/scan_io.h"
 #include "pointvis/viewer.h"
 #include "test_support.h"
 #include "viewer_scenes.h"
@@ -183,6 +184,61 @@ TEST(ViewerScene, StagesPublishTheCoarseLevelFirstThenThePointsThenTheNormals) {
   const test::SphereWall with_normals = test::sphere_in_front_of_wall();
   make_viewer_scene(with_normals.cloud, {}, {}, {}, sources, [&](const ViewerScene&) { ++calls; });
   EXPECT_EQ(calls, 1u);
+}
+
+TEST(ViewerScene, TheCoarseStageReadStraightFromTheFileIsTheWholeReadsFirstChunk) {
+  test::TempDir dir;
+  test::SphereWall s = test::sphere_in_front_of_wall();
+  ViewerSources sources;
+  const std::vector<ViewerCamera> cameras{{"camera 0", s.camera, {}}};
+  // Binary PLY of floats, and a georeferenced LAS (its origin from the header, which the whole read
+  // confirms).
+  PointCloud geo = s.cloud;
+  geo.origin = {651000, 4810000, 120};
+  write_ply(dir.file("cloud.ply"), s.cloud);
+  write_las(dir.file("cloud.las"), geo);
+  // 512 points: picks 90 records apart, read in blocks; 8: 5,700 apart, one read each.
+  for (const auto& [name, first_level] : {std::pair<std::string, std::size_t>{"cloud.ply", 512}, {"cloud.las", 512},
+                                          {"cloud.ply", 8}, {"cloud.las", 8}}) {
+    SCOPED_TRACE(name + ", first level of " + std::to_string(first_level));
+    sources.cloud_path = dir.file(name);
+    sources.first_level_points = first_level;
+    const std::optional<ViewerScene> coarse = coarse_viewer_scene_from_file(sources, cameras);
+    ASSERT_TRUE(coarse.has_value());
+    std::vector<ViewerScene> stages;
+    const PointCloud cloud = read_point_cloud(sources.cloud_path);
+    make_viewer_scene(cloud, cameras, {}, {}, sources, [&](const ViewerScene& stage) { stages.push_back(stage); });
+    ASSERT_FALSE(stages.empty());
+    const ViewerScene& whole = stages[0];  // the coarse stage of the whole read
+    EXPECT_EQ(coarse->stage, ViewerStage::coarse);
+    EXPECT_EQ(coarse->input_points, cloud.size());
+    EXPECT_EQ(coarse->origin, cloud.origin);
+    EXPECT_EQ(coarse->chunk_begin, whole.chunk_begin);
+    EXPECT_EQ(coarse->order, whole.order);
+    ASSERT_EQ(coarse->positions.size(), whole.positions.size());
+    for (std::size_t j = 0; j < whole.positions.size(); ++j) {
+      ASSERT_EQ(coarse->positions[j].x, whole.positions[j].x) << j;
+      ASSERT_EQ(coarse->positions[j].z, whole.positions[j].z) << j;
+    }
+    EXPECT_TRUE(coarse->colors.empty()) << "positions only: colours come with the points stage";
+    ASSERT_EQ(coarse->cameras.size(), 1u);
+    EXPECT_NEAR(eye_position(coarse->cameras[0].camera).z, eye_position(whole.cameras[0].camera).z, 1e-6);
+    EXPECT_GT(coarse->point_spacing, 0.5 * whole.point_spacing);
+    EXPECT_LT(coarse->point_spacing, 2 * whole.point_spacing);
+  }
+  // Where it would not help: a stride under 16 (the whole read is as quick), a text file.
+  sources.cloud_path = dir.file("cloud.ply");
+  sources.first_level_points = 4096;
+  EXPECT_FALSE(coarse_viewer_scene_from_file(sources, cameras).has_value());
+  sources.first_level_points = 512;
+  write_point_cloud(dir.file("cloud.xyz"), s.cloud);
+  sources.cloud_path = dir.file("cloud.xyz");
+  EXPECT_FALSE(coarse_viewer_scene_from_file(sources, cameras).has_value());
+  // A file the reads cannot read: nullopt, and the whole read reports it.
+  test::write_text(dir.file("bad.ply"), "ply\nformat binary_little_endian 1.0\nelement vertex 100000\n"
+                                        "property float x\nproperty float y\nproperty float z\nend_header\n");
+  sources.cloud_path = dir.file("bad.ply");
+  EXPECT_FALSE(coarse_viewer_scene_from_file(sources, cameras).has_value());
 }
 
 TEST(ViewerScene, ASlotAnswersBeforeTheFirstStageAndAfterAFailure) {

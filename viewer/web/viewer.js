@@ -435,6 +435,18 @@ class Renderer {
     this.chunks.push(chunk);
     this.loaded = begin + count;
   }
+  /// Forgets every chunk (their buffers too), so that they load again from chunk 0.
+  dropChunks() {
+    const gl = this.gl;
+    for (const chunk of this.chunks) {
+      for (const b of [chunk.position, chunk.color, chunk.normal, chunk.scalar]) if (b) gl.deleteBuffer(b);
+      gl.deleteVertexArray(chunk.vao);
+    }
+    this.chunks = [];
+    this.loaded = 0;
+    this.hasColors = false;
+    this.hasNormals = false;
+  }
   setChunkNormals(k, normals) {
     const chunk = this.chunks[k];
     if (chunk.normal) this.gl.deleteBuffer(chunk.normal);
@@ -1113,6 +1125,20 @@ const sleep = (ms) => new Promise((resolve) => setTimeout(resolve, ms));
 /// offered on the page.
 function adoptScene(next) {
   const s = state.scene;
+  // The coarse stage may come straight from the file (coarse_viewer_scene_from_file: positions
+  // only, in the frame of the file header's origin). When the whole read brings colours, or another
+  // origin, what was drawn is loaded again, and the view moves with the frame.
+  const shift = sub(s.origin || [0, 0, 0], next.origin || [0, 0, 0]);
+  const moved = shift.some((x) => x !== 0);
+  if (moved || (next.has_colors && !s.has_colors)) {
+    state.renderer.dropChunks();
+    state.loadedChunks = 0;
+    if (moved) {
+      for (const v of [state.view, state.home]) if (v) v.eye = add(v.eye, shift);
+      state.scene = next;
+      if (next.cameras.length) buildFrusta();
+    }
+  }
   for (let k = 0; k < state.loadedChunks; ++k)
     if (!next.chunks[k] || next.chunks[k].begin !== s.chunks[k].begin || next.chunks[k].count !== s.chunks[k].count)
       throw new Error(`the server's chunk ${k} changed between stages`);
