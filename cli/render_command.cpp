@@ -163,9 +163,10 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
     err << "\n";
     result.rethrow_if_failed();
   }
-  if (!o.quiet && !o.color_by.empty() && coloring.legend.swatches.empty())
+  if (!o.quiet && !o.color_by.empty() && o.color_by != "visible")
     out << "coloured by " << o.color_by << ": " << legend_number(coloring.legend.range.lo, coloring.legend.integers)
-        << " (dark purple) to " << legend_number(coloring.legend.range.hi, coloring.legend.integers) << " (yellow)\n";
+        << " (dark purple) to " << legend_number(coloring.legend.range.hi, coloring.legend.integers) << " (yellow)"
+        << (coloring.legend.swatches.empty() ? "" : ", one colour per value") << "\n";
   if (!o.quiet) {
     if (many) {
       out << o.input << ": " << cloud.size() << " points, " << cameras.cameras.size() << " views -> " << o.out_dir

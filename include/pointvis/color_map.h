@@ -134,9 +134,14 @@ struct PointColoring {
 /// "visible N" and "hidden M" (the counts), titled `title`.
 PointColoring color_by_mask(std::span<const std::uint8_t> mask, const std::string& title);
 
-/// viridis over the values' finite range (colors_for_values); the legend is the bar, titled
-/// `title`, its ends labelled as integers when every finite value is one. Values are not required
-/// to be finite (non-finite ones get kNoValueColor).
+/// Whole-number values spanning fewer than this many integers get a swatch per value present.
+inline constexpr std::size_t kMaxValueSwatches = 12;
+
+/// viridis over the values' finite range (colors_for_values), titled `title`. The legend is the
+/// bar, its ends labelled as integers when every finite value is one; when every finite value is
+/// a whole number and they span fewer than kMaxValueSwatches integers (view counts of a small
+/// batch), one swatch per value present instead, labelled with it. Values are not required to be
+/// finite (non-finite ones get kNoValueColor).
 PointColoring color_by_values(std::span<const double> values, const std::string& title);
 
 /// The values of one numeric vertex property: "x", "y", "z" (world coordinates, origin added), or

@@ -53,6 +53,19 @@ PointColoring color_by_values(std::span<const double> values, const std::string&
   c.legend.integers = std::all_of(values.begin(), values.end(),
                                   [](double v) { return !std::isfinite(v) || v == std::round(v); });
   c.colors = colors_for_values(values, c.legend.range);
+  // A few whole numbers (view counts of a small batch): a bar would suggest values between them,
+  // so each value present gets its own swatch, in the colour its points have.
+  const ValueRange& r = c.legend.range;
+  if (c.legend.integers && r.finite > 0 && r.hi - r.lo < static_cast<double>(kMaxValueSwatches)) {
+    std::vector<bool> present(static_cast<std::size_t>(r.hi - r.lo) + 1, false);
+    for (double v : values)
+      if (std::isfinite(v)) present[static_cast<std::size_t>(v - r.lo)] = true;
+    for (std::size_t k = 0; k < present.size(); ++k) {
+      if (!present[k]) continue;
+      const double v = r.lo + static_cast<double>(k);
+      c.legend.swatches.emplace_back(colors_for_values({&v, 1}, r)[0], legend_number(v, true));
+    }
+  }
   return c;
 }
 

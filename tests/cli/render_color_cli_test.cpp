@@ -107,7 +107,8 @@ TEST(RenderColorBy, ViewCountFromTheBatch) {
                          &out),
             0)
       << out;
-  EXPECT_NE(out.find("coloured by view_count: 0 (dark purple) to 2 (yellow)"), std::string::npos) << out;
+  EXPECT_NE(out.find("coloured by view_count: 0 (dark purple) to 2 (yellow), one colour per value"), std::string::npos)
+      << out;
   EXPECT_EQ(pointvis_cli("render " + spot() + " -o " + shell_quote(dir.file("d.png")) + " --color-by view_count", &out), 2)
       << out;
 }

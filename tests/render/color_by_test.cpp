@@ -2,6 +2,7 @@
 // through the files the batch writes, and the errors for files that do not fit the cloud.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -46,6 +47,27 @@ TEST(ColorByValues, RangeAndIntegerLabels) {
   EXPECT_TRUE(c.legend.integers);
   EXPECT_EQ(c.legend.range.hi, 6);
   EXPECT_FALSE(color_by_values(std::vector<double>{0.5, 1}, "t").legend.integers);
+}
+
+TEST(ColorByValues, AFewWholeNumbersGetASwatchEachTheirPointsColour) {
+  // View counts of a 6-view batch: 0, 2, 3 and 6 occur, 1, 4 and 5 do not.
+  const std::vector<double> counts{0, 2, 2, 3, 6, NAN};
+  const PointColoring c = color_by_values(counts, "view count");
+  ASSERT_EQ(c.legend.swatches.size(), 4u);
+  const std::vector<std::string> labels{"0", "2", "3", "6"};
+  for (std::size_t k = 0; k < 4; ++k) EXPECT_EQ(c.legend.swatches[k].second, labels[k]);
+  EXPECT_EQ(c.legend.swatches[0].first, c.colors[0]);
+  EXPECT_EQ(c.legend.swatches[1].first, c.colors[1]);
+  EXPECT_EQ(c.legend.swatches[2].first, c.colors[3]);
+  EXPECT_EQ(c.legend.swatches[3].first, c.colors[4]);
+  EXPECT_EQ(c.colors[5], kNoValueColor);
+  // A wide range, or values between whole numbers: the bar.
+  std::vector<double> wide(13);
+  for (std::size_t i = 0; i < wide.size(); ++i) wide[i] = static_cast<double>(i);
+  EXPECT_TRUE(color_by_values(wide, "n").legend.swatches.empty());
+  wide.pop_back();
+  EXPECT_EQ(color_by_values(wide, "n").legend.swatches.size(), 12u) << "0..11: 12 values, each a swatch";
+  EXPECT_TRUE(color_by_values(std::vector<double>{0, 0.5, 1}, "t").legend.swatches.empty());
 }
 
 TEST(PointProperty, CoordinatesExtrasAndColours) {
