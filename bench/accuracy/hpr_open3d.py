@@ -11,7 +11,7 @@ points (as in Open3D's documentation, whose example uses radius = diameter * 100
 
 HPR ignores the image: it keeps every point on the convex hull of the flipped cloud, wherever it
 projects. The masks here are ANDed with the in-view mask (the same float arithmetic as
-pointvis::project_to_pixel), so points outside the image are not counted against it.
+pointvis::pixel_of), so points outside the image are not counted against it.
 
 Run with Debian's /usr/bin/python3 (python3-open3d, python3-numpy).
 """
@@ -74,7 +74,7 @@ def camera_eye(camera):
 
 
 def in_view_mask(points, camera):
-    """pointvis::project_to_pixel for an undistorted perspective camera, in the same float32 steps."""
+    """pointvis::pixel_of for an undistorted perspective camera, in the same float32 steps."""
     if camera.get("projection", "perspective") != "perspective" or any(camera.get("distortion", {}).values()):
         sys.exit("hpr_open3d.py: only undistorted perspective cameras are supported (HPR needs an eye point)")
     m = np.array(camera["world_to_camera"], dtype=np.float64).reshape(4, 4)

@@ -27,7 +27,6 @@
 #pragma once
 
 #include <array>
-#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -148,65 +147,6 @@ Vec3d to_camera(const Camera& camera, Vec3d world);
 /// Camera frame -> world.
 Vec3d to_world(const Camera& camera, Vec3d cam);
 
-/// The camera's projection folded into float rows for the hot loops. Without distortion,
-/// (a, b, w, z) = M (x, y, z, 1), u = a / w, v = b / w, depth = z: for a perspective camera
-/// rows 0-1 are K [R t] and w = z; for an orthographic one w = 1. With distortion, rows 0-2 are
-/// [R t] (the camera frame) and the lens model of the top of this file follows.
-struct ProjectionMatrix {
-  float m[16];
-  bool distorted = false;
-  float fx = 0, fy = 0, cx = 0, cy = 0;
-  float k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
-};
-ProjectionMatrix projection_matrix(const Camera& camera);
-
-/// Image coordinates and depth of p in float arithmetic; false when p is not in front of the
-/// camera (depth <= 0), and then u, v are unset.
-inline bool project_image(const ProjectionMatrix& P, Vec3f p, float& u, float& v, float& depth) {
-  const float* m = P.m;
-  const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
-  if (!(z > 0)) return false;
-  const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
-  const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
-  const float w = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
-  if (!P.distorted) {
-    u = a / w;
-    v = b / w;
-  } else {
-    const float x = a / w, y = b / w, r2 = x * x + y * y;
-    const float radial = 1 + r2 * (P.k1 + r2 * (P.k2 + r2 * P.k3));
-    const float xd = x * radial + 2 * P.p1 * x * y + P.p2 * (r2 + 2 * x * x);
-    const float yd = y * radial + P.p1 * (r2 + 2 * y * y) + 2 * P.p2 * x * y;
-    u = P.fx * xd + P.cx;
-    v = P.fy * yd + P.cy;
-  }
-  depth = z;
-  return true;
-}
-
-/// The one definition of "which pixel", in the float arithmetic every hot loop uses: projects p,
-/// and when it lies in front of the camera (z > 0) and inside the image, stores its pixel index
-/// (y * width + x) and depth and returns true. pixel_of() is this same computation, and
-/// image_to_pixel its second half (image coordinates -> pixel index, false outside the image).
-inline bool image_to_pixel(float u, float v, int width, int height, std::uint32_t& pixel) {
-  if (!(u >= 0 && v >= 0 && u < static_cast<float>(width) && v < static_cast<float>(height))) return false;
-  // u < width in float can still truncate to width when width is not exactly representable
-  // near u; clamp so the index is always inside the image.
-  int x = static_cast<int>(u), y = static_cast<int>(v);
-  x = x < width ? x : width - 1;
-  y = y < height ? y : height - 1;
-  pixel = static_cast<std::uint32_t>(y) * static_cast<std::uint32_t>(width) + static_cast<std::uint32_t>(x);
-  return true;
-}
-inline bool project_to_pixel(const ProjectionMatrix& P, int width, int height, Vec3f p,
-                             std::uint32_t& pixel, float& depth) {
-  float u, v, z;
-  if (!project_image(P, p, u, v, z)) return false;
-  if (!image_to_pixel(u, v, width, height, pixel)) return false;
-  depth = z;
-  return true;
-}
-
 /// Image coordinates and depth of a world point; `depth <= 0` means behind the camera.
 struct ImagePoint {
   double u = 0, v = 0, depth = 0;
@@ -214,7 +154,9 @@ struct ImagePoint {
 ImagePoint project(const Camera& camera, Vec3d world);
 
 /// Pixel index (y * width + x) a world point lands in, or -1 when it is behind the camera or
-/// outside the image: project_to_pixel on the point rounded to float.
+/// outside the image. This is the one definition of "which pixel" every pass of the library uses:
+/// the point rounded to float and projected in float arithmetic (u = fx x / z + cx, ... as at the
+/// top of this file, then floor), so a user's pixel_of agrees with the masks entry by entry.
 long long pixel_of(const Camera& camera, Vec3d world);
 
 /// The world point seen at image coordinates (u, v) at the given depth (camera z).

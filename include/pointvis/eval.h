@@ -26,7 +26,7 @@ namespace pointvis {
 
 struct GroundTruthSettings {
   /// Tolerance as a fraction of the mesh's bounding-box diagonal. A point is truly visible when it
-  /// lands in the image (project_to_pixel, the operators' own rule) and nothing on the mesh crosses
+  /// lands in the image (pixel_of, the operators' own rule) and nothing on the mesh crosses
   /// the segment from the camera to the point except within `relative_tolerance x diagonal` of the
   /// point itself. Sampled points lie on their triangle up to float rounding (about 6e-8 of the
   /// coordinates' magnitude); Embree's hit distance errs by a few float ulps of the ray length
@@ -169,29 +169,7 @@ struct ErrorImageSettings {
 Image error_image(const Camera& camera, const PointsView& points, std::span<const std::uint8_t> predicted,
                   std::span<const std::uint8_t> truth, const ErrorImageSettings& settings = {});
 
-// ---- Benchmark clouds and operators -------------------------------------------------------------
-
-/// Adds isotropic Gaussian noise, standard deviation `sigma` world units per coordinate, to every
-/// position. Deterministic for `seed`: a counter-based hash of (seed, index) through Box-Muller, so
-/// point i moves the same whatever the cloud's size.
-/// Throws Error(bad_argument) for a negative or non-finite sigma.
-void add_position_noise(std::span<Vec3f> positions, double sigma, std::uint64_t seed);
-
-/// Indices (ascending) of a subset whose density differs 1 : 1/keep_fraction between halves: every
-/// point with x below the bounding-box centre, and each other point with probability
-/// `keep_fraction`, decided by a hash of (seed, index), so the choice does not depend on order.
-/// Throws Error(bad_argument) for keep_fraction outside [0, 1].
-std::vector<std::uint32_t> nonuniform_subset(std::span<const Vec3f> positions, double keep_fraction,
-                                             std::uint64_t seed);
-
-/// Appends round(fraction x size) outliers, as photogrammetry leaves them: points uniform in the
-/// bounding box of the cloud as it was, each coordinate from a hash of (seed, index). Where the
-/// cloud has normals the outliers get random unit normals, colours grey, extra attributes 0.
-/// Returns how many were added. Throws Error(bad_argument) for a fraction outside [0, 1].
-std::size_t add_outliers(PointCloud& cloud, double fraction, std::uint64_t seed);
-
-/// The points at `indices`, every attribute (extra ones too) carried.
-PointCloud select_points(const PointCloud& cloud, std::span<const std::uint32_t> indices);
+// ---- Operators ----------------------------------------------------------------------------------
 
 /// A visibility operator of the library under a name.
 struct NamedOperator {
@@ -258,13 +236,14 @@ struct EvalSettings {
   std::uint64_t seed = 1;
   /// Mesh: Gaussian position noise, sigma per coordinate as a fraction of the bounding-box
   /// diagonal (the truth stays that of the exact points), >= 0; and a cloud one half of which is 10
-  /// times denser than the other (nonuniform_subset, keeping 1 in 10 points with x above the centre).
+  /// times denser than the other (nonuniform_subset in bench.h, keeping 1 in 10 points with x
+  /// above the centre).
   double noise = 0;
   bool nonuniform = false;
   /// Mesh: the operators see the points without normals.
   bool remove_normals = false;
-  /// Mesh or simulated scan: this fraction of outliers added (add_outliers with `seed`), their
-  /// truth cast at their own position; in [0, 1].
+  /// Mesh or simulated scan: this fraction of outliers added (add_outliers in bench.h, with
+  /// `seed`), their truth cast at their own position; in [0, 1].
   double outliers = 0;
   /// Also score alternative_operators() (after the standard ones).
   bool alternatives = false;

@@ -88,7 +88,7 @@ struct DepthNoiseModel {
   double sigma(double z) const { return quadratic * z * z + constant; }
 };
 
-/// Per point, against the view's own measurement D at the pixel it lands in (project_to_pixel):
+/// Per point, against the view's own measurement D at the pixel it lands in (pixel_of, camera.h):
 ///   kLabelUnscored  outside the image, or D = 0 (no depth there), or z < D - band (in front of
 ///                   what the sensor saw: free-space noise or an outlier, neither seen nor hidden);
 ///   kLabelVisible   |z - D| <= band;

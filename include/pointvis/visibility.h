@@ -178,9 +178,11 @@ struct VisibilitySettings {
   double point_spacing = 0;
   /// Worker threads for compute_visible_mask: 0 = all cores, 1 = run on the calling thread.
   int threads = 0;
-  /// compute_visible_mask only: how its window pass visits the pixel winners, by point or by
-  /// pixel (a sweep of the rectangle the points landed in). Same answer either way; `automatic`
-  /// picks by the pixels-per-point ratio. The others exist for benchmarks and tests.
+  /// A tuning knob of compute_visible_mask, not something a user needs to set: how its window
+  /// pass visits the pixel winners, by point or by pixel (a sweep of the rectangle the points
+  /// landed in). The mask is the same either way, only the time differs; `automatic` picks by the
+  /// pixels-per-point ratio. The benchmarks and the tests force the other two to time and check
+  /// each.
   enum class WinnerPass { automatic, points, pixels } winner_pass = WinnerPass::automatic;
 };
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "colorize_checks.h"
+#include "core/projection.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
 
@@ -162,7 +163,7 @@ ColorizeViewStats add_visible_view_colors(ColorAccumulator& acc, const PointsVie
                 : std::vector<float>{};
   const double inv_k = 1.0 / settings.visibility.window.k;
 
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   const bool orthographic = camera.projection == Projection::orthographic;
   const Vec3d eye = eye_position(camera);
   const double pixels_per_area = camera.fx * camera.fy;  // (pixels per world unit at distance 1)^2
@@ -177,7 +178,7 @@ ColorizeViewStats add_visible_view_colors(ColorAccumulator& acc, const PointsVie
     float u = 0, v = 0, z = 0;
     std::uint32_t pixel = 0;
     float pixel_depth = 0;
-    if (!project_image(P, p, u, v, z) || !project_to_pixel(P, camera.width, camera.height, p, pixel, pixel_depth))
+    if (!detail::project_image(P, p, u, v, z) || !detail::project_to_pixel(P, camera.width, camera.height, p, pixel, pixel_depth))
       continue;  // visible implies in view; kept for safety
     if (!(u >= b && v >= b && u <= w_max && v <= h_max)) {
       ++stats.near_border;

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "pointvis/error.h"
+#include "core/projection.h"
 
 namespace pointvis {
 namespace {
@@ -226,6 +227,8 @@ TowardsCamera towards_camera(const Camera& c) {
   return t;
 }
 
+namespace detail {
+
 ProjectionMatrix projection_matrix(const Camera& c) {
   const auto& m = c.world_to_camera;
   ProjectionMatrix p{};
@@ -255,6 +258,8 @@ ProjectionMatrix projection_matrix(const Camera& c) {
   p.p2 = static_cast<float>(c.distortion.p2);
   return p;
 }
+
+}  // namespace detail
 
 namespace {
 
@@ -301,7 +306,7 @@ ImagePoint project(const Camera& c, Vec3d world) {
 long long pixel_of(const Camera& c, Vec3d world) {
   std::uint32_t pixel = 0;
   float depth = 0;
-  if (!project_to_pixel(projection_matrix(c), c.width, c.height, to_float(world), pixel, depth)) return -1;
+  if (!detail::project_to_pixel(detail::projection_matrix(c), c.width, c.height, to_float(world), pixel, depth)) return -1;
   return pixel;
 }
 

@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "pointvis/bench.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "random.h"

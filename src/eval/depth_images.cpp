@@ -13,6 +13,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_simulation.h"
+#include "core/projection.h"
 
 namespace pointvis {
 namespace {
@@ -86,12 +87,12 @@ std::vector<std::uint8_t> depth_image_labels(const Camera& camera, const DepthIm
   check_image(image, camera, "depth_image_labels");
   if (!(std::isfinite(band_sigmas) && band_sigmas > 0))
     throw_bad_argument("depth_image_labels: band_sigmas = " + std::to_string(band_sigmas) + "; expected a finite number > 0");
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   std::vector<std::uint8_t> labels(positions.size(), kLabelUnscored);
   for (std::size_t i = 0; i < positions.size(); ++i) {
     std::uint32_t pixel = 0;
     float z = 0;
-    if (!project_to_pixel(P, camera.width, camera.height, positions[i], pixel, z)) continue;
+    if (!detail::project_to_pixel(P, camera.width, camera.height, positions[i], pixel, z)) continue;
     const double measured = image.depth[pixel];
     if (!(measured > 0)) continue;
     const double band = band_sigmas * std::sqrt(2.0) * noise.sigma(measured);

@@ -15,6 +15,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "core/projection.h"
 #include "visibility/parallel_for.h"
 
 namespace pointvis {
@@ -145,7 +146,7 @@ std::vector<std::uint8_t> RayCaster::visible(const Camera& camera, std::span<con
   std::vector<std::uint8_t> visible(points.size(), 0);
   if (points.empty()) return visible;
 
-  const ProjectionMatrix projection = projection_matrix(camera);
+  const detail::ProjectionMatrix projection = detail::projection_matrix(camera);
   const bool orthographic = camera.projection == Projection::orthographic;
   const Vec3d eye = eye_position(camera);
   const Vec3d forward = view_direction(camera);
@@ -155,7 +156,7 @@ std::vector<std::uint8_t> RayCaster::visible(const Camera& camera, std::span<con
   auto cast = [&](std::size_t i) -> std::uint8_t {
     std::uint32_t pixel = 0;
     float depth = 0;
-    if (!project_to_pixel(projection, camera.width, camera.height, points[i], pixel, depth)) return 0;
+    if (!detail::project_to_pixel(projection, camera.width, camera.height, points[i], pixel, depth)) return 0;
     const Vec3d p = to_double(points[i]);
     Vec3d origin, direction;
     double distance = 0;

@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "pointvis/bench.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "pointvis/io.h"

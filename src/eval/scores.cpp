@@ -7,6 +7,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "core/projection.h"
 
 namespace pointvis {
 namespace {
@@ -50,7 +51,7 @@ PixelScores score_pixels(const Camera& camera, std::span<const Vec3f> positions,
   if (positions.size() >= kNoPoint)
     throw_bad_argument("score_pixels: " + std::to_string(positions.size()) + " points; expected fewer than 2^32 - 1");
 
-  const ProjectionMatrix projection = projection_matrix(camera);
+  const detail::ProjectionMatrix projection = detail::projection_matrix(camera);
   const std::size_t pixels = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
   std::vector<float> displayed_depth(pixels, std::numeric_limits<float>::infinity());
   std::vector<std::uint32_t> displayed(pixels, kNoPoint);
@@ -60,7 +61,7 @@ PixelScores score_pixels(const Camera& camera, std::span<const Vec3f> positions,
     if (!predicted[i] && !truth[i]) continue;
     std::uint32_t pixel = 0;
     float depth = 0;
-    if (!project_to_pixel(projection, camera.width, camera.height, positions[i], pixel, depth)) continue;
+    if (!detail::project_to_pixel(projection, camera.width, camera.height, positions[i], pixel, depth)) continue;
     if (truth[i]) {
       ++s.truly_visible;
       covered[pixel] = 1;

@@ -11,8 +11,8 @@
 //   the point's own pixel, like the square (a radius of 1/2 could otherwise miss every centre).
 // Every pixel of a splat gets the point's depth and colour.
 //
-// Which pixel a point lands in is project_to_pixel() (camera.h), the one definition that
-// pixel_of() and the visibility pass use too, so a 1-pixel rendering of the visible points shows
+// Which pixel a point lands in is detail::project_to_pixel() (core/projection.h), the one
+// definition that pixel_of() and the visibility pass use too, so a 1-pixel rendering of the visible points shows
 // exactly the pixels of the visibility depth buffer.
 #include <algorithm>
 #include <cmath>
@@ -25,6 +25,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/render.h"
+#include "core/projection.h"
 
 namespace pointvis {
 namespace {
@@ -40,15 +41,15 @@ struct ProjectedPoint {
 
 // Projects `p`. Returns false when it is behind the camera, or outside the image and, when
 // `reach` > 0, too far outside for a splat reaching `reach` pixels from it to touch the image.
-bool project_point(const ProjectionMatrix& proj, int width, int height, Vec3f p, float reach,
+bool project_point(const detail::ProjectionMatrix& proj, int width, int height, Vec3f p, float reach,
                    ProjectedPoint& out) {
   std::uint32_t pixel = 0;
   float depth = 0;
   // u and v (the same computation, which the compiler shares) are needed for the splat
   // footprint and for splat centres just outside the image.
   float u = 0, v = 0;
-  if (!project_image(proj, p, u, v, depth)) return false;
-  if (project_to_pixel(proj, width, height, p, pixel, depth)) {
+  if (!detail::project_image(proj, p, u, v, depth)) return false;
+  if (detail::project_to_pixel(proj, width, height, p, pixel, depth)) {
     const auto w = static_cast<std::uint32_t>(width);
     out = {u, v, depth, static_cast<int>(pixel % w), static_cast<int>(pixel / w)};
     return true;
@@ -119,7 +120,7 @@ void draw_points(Framebuffer& target, const Camera& camera, const PointsView& po
   if (n >= kNoWinner)
     throw_bad_argument("draw_points: " + std::to_string(n) + " points; expected fewer than 2^32 - 1 per call");
 
-  const ProjectionMatrix proj = projection_matrix(camera);
+  const detail::ProjectionMatrix proj = detail::projection_matrix(camera);
   const bool lit = settings.shading && points.has_normals();
   const bool disk = settings.splat_shape == SplatShape::disk && size > 1;
   const float half = 0.5f * static_cast<float>(size);

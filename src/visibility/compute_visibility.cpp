@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "depth_key.h"
+#include "core/projection.h"
 #include "splat_depth.h"
 #include "surface_rule.h"
 #include "pointvis/error.h"
@@ -69,14 +70,14 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
 
   // Points that cannot be seen at all: unusable (a NaN or infinite coordinate, PointCloud), behind
   // the camera or off the image. Counted apart so the stage counts add up to the input.
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t pixel;
     float depth;
     if (!is_usable_position(points.positions[i])) {
       r.visible[i] = 0;
       ++r.stats.invalid_points;
-    } else if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) {
+    } else if (!detail::project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) {
       r.visible[i] = 0;
       ++r.stats.outside_view;
     }
@@ -150,7 +151,7 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
       const bool winner = r.visible[i] != 0;
       std::uint32_t pixel;
       float depth;
-      if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
+      if (!detail::project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
       const double tol = tolerance(depth, i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
       // Winners of their pixel face the same test: a winner seen through a gap wider than the
       // window lies far behind the splatted front surface.

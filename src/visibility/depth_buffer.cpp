@@ -9,6 +9,7 @@
 #include <string>
 
 #include "depth_key.h"
+#include "core/projection.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 
@@ -21,13 +22,13 @@ std::vector<std::uint64_t> build_depth_keys(const Camera& camera, std::span<cons
                        std::to_string(positions.size()) + " points; expected one per point, or none for all");
   const auto pixels = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
   std::vector<std::uint64_t> keys(pixels, kEmptyDepthKey);
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   const bool all = candidates.empty();
   for (std::size_t i = 0; i < positions.size(); ++i) {
     if (!all && !candidates[i]) continue;
     std::uint32_t pixel;
     float depth;
-    if (!project_to_pixel(P, camera.width, camera.height, positions[i], pixel, depth)) continue;
+    if (!detail::project_to_pixel(P, camera.width, camera.height, positions[i], pixel, depth)) continue;
     const std::uint64_t key = make_depth_key(depth, static_cast<std::uint32_t>(i));
     if (key < keys[pixel]) keys[pixel] = key;
   }

@@ -6,6 +6,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
+#include "core/projection.h"
 
 namespace pointvis {
 
@@ -14,7 +15,7 @@ PixelSequences build_pixel_sequences(const Camera& camera, std::span<const Vec3f
   validate_camera(camera);
   if (positions.size() >= kNoPoint) throw_bad_argument("more than 2^32 - 1 points");
   const auto pixels = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   std::vector<std::uint32_t> pixel_of_point(positions.size(), kNoPoint);
   std::vector<float> depth_of_point(positions.size());
   PixelSequences s;
@@ -25,7 +26,7 @@ PixelSequences build_pixel_sequences(const Camera& camera, std::span<const Vec3f
     if (!candidates.empty() && !candidates[i]) continue;
     std::uint32_t pixel;
     float depth;
-    if (!project_to_pixel(P, camera.width, camera.height, positions[i], pixel, depth)) continue;
+    if (!detail::project_to_pixel(P, camera.width, camera.height, positions[i], pixel, depth)) continue;
     pixel_of_point[i] = pixel;
     depth_of_point[i] = depth;
     ++s.begin[pixel + 1];

@@ -1,20 +1,72 @@
-// Internal: camera.h's projection (project_image + image_to_pixel) and stage 1's back-point test
+// Internal: core/projection.h's projection (project_image + image_to_pixel) and stage 1's back-point test
 // for a block of points, written as selects so the compiler vectorises the loop, over plain
 // arrays. The float operations are those of project_image in its order, so every point gets the
 // same pixel and depth as there (the streaming tests compare the masks bit for bit with
-// compute_visible_mask's). compute_visible_mask (visible_mask.cpp) has the same loop over its own
-// View; the streamed passes (src/stream/) use this one.
+// compute_visible_mask's). compute_visible_mask (visible_mask.cpp) runs its own loop over its View
+// (it also counts unusable points and clears the mask as it goes), the streamed passes
+// (src/stream/) run project_block; both loops are made of the per-point pieces below, so they
+// cannot drift apart.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
 
 #include "pointvis/camera.h"
+#include "core/projection.h"
 
 namespace pointvis {
 
+// The streamed passes (src/stream/stream_visible_masks.cpp) name these unqualified, as they did when
+// camera.h declared them; until that file says detail:: itself, this internal header lends them.
+using detail::ProjectionMatrix;
+using detail::projection_matrix;
+
+/// A ProjectionMatrix's numbers as a plain local of the loop: the loops' stores (the mask's bytes)
+/// may alias anything, and a member read through a reference would be reloaded per point, which
+/// keeps the loop scalar.
+struct ProjectionLocals {
+  float m[16];
+  float k1, k2, k3, p1, p2;
+  float fx, fy, cx, cy;
+};
+inline ProjectionLocals projection_locals(const detail::ProjectionMatrix& P) {
+  ProjectionLocals l;
+  for (int k = 0; k < 16; ++k) l.m[k] = P.m[k];
+  l.k1 = P.k1, l.k2 = P.k2, l.k3 = P.k3, l.p1 = P.p1, l.p2 = P.p2;
+  l.fx = P.fx, l.fy = P.fy, l.cx = P.cx, l.cy = P.cy;
+  return l;
+}
+
+/// detail::project_image without its early return: camera z, and the image coordinates u, v
+/// (meaningless where z <= 0, and then left to the caller's select).
+template <bool Distorted>
+inline __attribute__((always_inline)) void project_point(const ProjectionLocals& l, Vec3f p, float& z, float& u,
+                                                         float& v) {
+  z = detail::camera_depth(l, p);
+  detail::image_coordinates<Distorted>(l, p, u, v);
+}
+
+/// Stage 1's test with towards_camera's V spelled out per projection, so the loop has no branch:
+/// true when the normal n faces away from the camera. A zero or NaN normal ("no normal") gives a
+/// dot product that is not < 0, so the point passes.
+template <bool Ortho>
+inline __attribute__((always_inline)) bool faces_away(Vec3f p, Vec3f n, Vec3f eye, Vec3f constant) {
+  const Vec3f t = Ortho ? constant : eye - p;
+  return t.x * n.x + t.y * n.y + t.z * n.z < 0;
+}
+
+/// detail::image_to_pixel as selects: the pixel index (y * width + x) of (u, v), clamped as there.
+/// u and v are converted only when in_view (a float outside int's range has no defined
+/// conversion); the index is meaningless otherwise.
+inline __attribute__((always_inline)) std::uint32_t clamped_pixel(bool in_view, float u, float v, int width,
+                                                                  int height) {
+  const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? v : 0.0f);
+  const int xc = x < width ? x : width - 1, yc = y < height ? y : height - 1;
+  return static_cast<std::uint32_t>(yc) * static_cast<std::uint32_t>(width) + static_cast<std::uint32_t>(xc);
+}
+
 struct BlockProjection {
-  ProjectionMatrix P;
+  detail::ProjectionMatrix P;
   TowardsCamera towards;
   int width = 0, height = 0;
   bool orthographic = false;

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "splat_depth.h"
+#include "core/projection.h"
 
 namespace pointvis {
 
@@ -16,14 +17,14 @@ std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3
   const int w = camera.width, h = camera.height;
   std::vector<float> depth(static_cast<std::size_t>(w) * static_cast<std::size_t>(h),
                            std::numeric_limits<float>::infinity());
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   const bool ortho = camera.projection == Projection::orthographic;
   const float f = static_cast<float>(std::min(camera.fx, camera.fy));
 
   for (std::size_t i = 0; i < positions.size(); ++i) {
     if (!candidates.empty() && !candidates[i]) continue;
     float u, v, z;
-    if (!project_image(P, positions[i], u, v, z)) continue;
+    if (!detail::project_image(P, positions[i], u, v, z)) continue;
     Disk d;
     const float r_world = point_radii.empty() ? world_radius : point_radii[i];
     if (!disk_of(u, v, z, r_world, f, ortho, w, h, d)) continue;

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "core/projection.h"
 
 namespace pointvis {
 
@@ -61,7 +62,7 @@ struct SplatSlope {
   float gu = 0, gv = 0;
 };
 inline constexpr float kMaxSplatRise = 4.0f;
-inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float u, float v, float z, float r_world,
+inline SplatSlope splat_slope(const detail::ProjectionMatrix& P, Vec3f p, Vec3f n, float u, float v, float z, float r_world,
                               float r_pixels) {
   SplatSlope s;
   const float nn = n.x * n.x + n.y * n.y + n.z * n.z;
@@ -72,7 +73,7 @@ inline SplatSlope splat_slope(const ProjectionMatrix& P, Vec3f p, Vec3f n, float
   const Vec3f t1 = normalize(cross(n, axis));
   const Vec3f t2 = normalize(cross(n, t1));
   float u1, v1, z1, u2, v2, z2;
-  if (!project_image(P, p + t1 * r_world, u1, v1, z1) || !project_image(P, p + t2 * r_world, u2, v2, z2)) return s;
+  if (!detail::project_image(P, p + t1 * r_world, u1, v1, z1) || !detail::project_image(P, p + t2 * r_world, u2, v2, z2)) return s;
   const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
   const float det = du1 * dv2 - du2 * dv1;
   if (!(std::abs(det) > 1e-12f)) return s;

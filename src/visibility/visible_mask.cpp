@@ -15,7 +15,7 @@
 // whole images. The keys are 64-bit (depth bits << 32 | index): min over them is the nearest point
 // with ties to the lower index, whatever the order the threads run in, so the result is
 // deterministic. Every rule here is the one compute_visibility applies (the shared pieces live in
-// surface_rule.h, splat_depth.h and camera.h), and the tests compare the two masks entry by entry.
+// surface_rule.h, splat_depth.h and core/projection.h), and the tests compare the two masks entry by entry.
 #include <algorithm>
 #include <atomic>
 #include <memory>
@@ -25,8 +25,10 @@
 #include <limits>
 
 #include "core/huge_pages.h"
+#include "core/projection.h"
 #include "depth_key.h"
 #include "parallel_for.h"
+#include "project_block.h"
 #include "scratch.h"
 #include "splat_depth.h"
 #include "surface_rule.h"
@@ -114,13 +116,13 @@ void fill_huge(std::vector<T>& v, std::size_t n, T value) {
 std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> positions) {
   const std::size_t all = static_cast<std::size_t>(camera.width) * static_cast<std::size_t>(camera.height);
   if (positions.empty()) return all;
-  const ProjectionMatrix P = projection_matrix(camera);
+  const detail::ProjectionMatrix P = detail::projection_matrix(camera);
   constexpr std::size_t kSamples = 1024;
   const std::size_t step = std::max<std::size_t>(1, positions.size() / kSamples);
   float u0 = std::numeric_limits<float>::infinity(), u1 = -u0, v0 = u0, v1 = -u0;
   for (std::size_t i = 0; i < positions.size(); i += step) {
     float u, v, z;
-    if (!project_image(P, positions[i], u, v, z)) return all;
+    if (!detail::project_image(P, positions[i], u, v, z)) return all;
     u0 = std::min(u0, u);
     u1 = std::max(u1, u);
     v0 = std::min(v0, v);
@@ -161,7 +163,7 @@ struct View {
   std::span<std::uint8_t> visible;
   detail::ScratchBuffers& s;
   Counters& counts;
-  ProjectionMatrix P;
+  detail::ProjectionMatrix P;
   int w, h;
   bool surface, window, back;
   double spacing;      // surface mode: point spacing; 0 = no splat
@@ -185,16 +187,13 @@ struct ProjectCounts {
   std::size_t outside = 0, back = 0, invalid = 0, without_normal = 0;
 };
 template <bool Distorted, bool Back, bool Ortho>
-inline __attribute__((always_inline)) ProjectCounts project_block(const View& v, std::size_t b0, std::size_t b1,
+inline __attribute__((always_inline)) ProjectCounts project_view_block(const View& v, std::size_t b0, std::size_t b1,
                                                   std::uint32_t* __restrict block_pixel, float* __restrict block_depth,
                                                   float* __restrict block_u, float* __restrict block_v) {
   // Everything the loop reads is copied to locals first: its byte stores (the mask) may alias
   // anything, which would otherwise force a reload of every field per point and keep the loop
   // scalar.
-  float m[16];
-  for (int k = 0; k < 16; ++k) m[k] = v.P.m[k];
-  const float k1 = v.P.k1, k2 = v.P.k2, k3 = v.P.k3, p1 = v.P.p1, p2 = v.P.p2;
-  const float fx = v.P.fx, fy = v.P.fy, cx = v.P.cx, cy = v.P.cy;
+  const ProjectionLocals l = projection_locals(v.P);
   const Vec3f* __restrict pos = v.points.positions.data();
   const Vec3f* __restrict nrm = v.points.normals.data();
   const TowardsCamera towards = towards_camera(v.camera);
@@ -208,38 +207,18 @@ inline __attribute__((always_inline)) ProjectCounts project_block(const View& v,
     // An unusable point (a NaN or infinite coordinate, PointCloud) is never in view, and counted
     // apart from the points off the image: x - x is 0 exactly when x is finite.
     const bool usable = ((p.x - p.x) == 0) & ((p.y - p.y) == 0) & ((p.z - p.z) == 0);
-    const float z = m[12] * p.x + m[13] * p.y + m[14] * p.z + m[15];
-    const float a = m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3];
-    const float b = m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7];
-    const float w = m[8] * p.x + m[9] * p.y + m[10] * p.z + m[11];
-    float u, vv;
-    if constexpr (!Distorted) {
-      u = a / w;
-      vv = b / w;
-    } else {
-      const float x = a / w, y = b / w, r2 = x * x + y * y;
-      const float radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
-      const float xd = x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x);
-      const float yd = y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y;
-      u = fx * xd + cx;
-      vv = fy * yd + cy;
-    }
+    float z, u, vv;
+    project_point<Distorted>(l, p, z, u, vv);
     const bool in_view = usable & (z > 0) & (u >= 0) & (vv >= 0) & (u < W) & (vv < H);
     bool is_back = false;
     if constexpr (Back) {
-      // towards_camera's V, spelled out per projection so the loop has no branch. A zero or NaN
-      // normal ("no normal") gives a dot product that is not < 0: the test passes the point.
       const Vec3f n = nrm[i];
-      const Vec3f t = Ortho ? constant : eye - p;
-      is_back = t.x * n.x + t.y * n.y + t.z * n.z < 0;
+      is_back = faces_away<Ortho>(p, n, eye, constant);
       const bool has_normal = ((n.x - n.x) == 0) & ((n.y - n.y) == 0) & ((n.z - n.z) == 0) &
                               ((n.x != 0) | (n.y != 0) | (n.z != 0));
       without_normal += has_normal ? 0u : 1u;
     }
-    // Converted only when in range (a float outside int's range has no defined conversion).
-    const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? vv : 0.0f);
-    const int xc = x < iw ? x : iw - 1, yc = y < ih ? y : ih - 1;
-    const std::uint32_t pixel = static_cast<std::uint32_t>(yc) * static_cast<std::uint32_t>(iw) + static_cast<std::uint32_t>(xc);
+    const std::uint32_t pixel = clamped_pixel(in_view, u, vv, iw, ih);
     const bool candidate = in_view & !is_back;
     block_pixel[i - b0] = candidate ? pixel : kNoPoint;
     block_depth[i - b0] = z;
@@ -263,11 +242,11 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
                       float* bv) {
   const bool ortho = v.camera.projection == Projection::orthographic;
   if (v.P.distorted) {
-    if (!v.back) return project_block<true, false, false>(v, b0, b1, bp, bd, bu, bv);
-    return ortho ? project_block<true, true, true>(v, b0, b1, bp, bd, bu, bv) : project_block<true, true, false>(v, b0, b1, bp, bd, bu, bv);
+    if (!v.back) return project_view_block<true, false, false>(v, b0, b1, bp, bd, bu, bv);
+    return ortho ? project_view_block<true, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<true, true, false>(v, b0, b1, bp, bd, bu, bv);
   }
-  if (!v.back) return project_block<false, false, false>(v, b0, b1, bp, bd, bu, bv);
-  return ortho ? project_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
+  if (!v.back) return project_view_block<false, false, false>(v, b0, b1, bp, bd, bu, bv);
+  return ortho ? project_view_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
 }
 
 template <bool Shared>
@@ -581,7 +560,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
          visible,
          buffers,
          counts,
-         projection_matrix(camera),
+         detail::projection_matrix(camera),
          camera.width,
          camera.height,
          surface,

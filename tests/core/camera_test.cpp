@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "pointvis/error.h"
+#include "core/projection.h"
 
 namespace pointvis {
 namespace {
@@ -90,14 +91,14 @@ TEST(Camera, ProjectToPixelAgreesWithDoubleProjection) {
   la.width = 320;
   la.height = 200;
   Camera c = make_look_at_camera(la);
-  ProjectionMatrix P = projection_matrix(c);
+  detail::ProjectionMatrix P = detail::projection_matrix(c);
   // Points at pixel centres: float and double must agree (no boundary ambiguity there).
   for (int y = 5; y < 200; y += 17)
     for (int x = 3; x < 320; x += 23) {
       Vec3f p = to_float(unproject(c, x + 0.5, y + 0.5, 2.5));
       std::uint32_t pixel;
       float depth;
-      ASSERT_TRUE(project_to_pixel(P, c.width, c.height, p, pixel, depth));
+      ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, p, pixel, depth));
       EXPECT_EQ(pixel, static_cast<std::uint32_t>(y * 320 + x));
       EXPECT_NEAR(depth, 2.5, 1e-5);
     }
@@ -205,7 +206,7 @@ TEST(Camera, DistortionMovesPointsByTheLensModelAndUnprojectInvertsIt) {
     // The float hot-loop form agrees with the double one.
     std::uint32_t pixel;
     float depth;
-    ASSERT_TRUE(project_to_pixel(projection_matrix(c), c.width, c.height, to_float(w), pixel, depth));
+    ASSERT_TRUE(detail::project_to_pixel(detail::projection_matrix(c), c.width, c.height, to_float(w), pixel, depth));
     EXPECT_EQ(pixel, static_cast<std::uint32_t>(static_cast<int>(ip.v) * 200 + static_cast<int>(ip.u)));
   }
   c.projection = Projection::orthographic;

@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <map>
 
+#include "pointvis/bench.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
@@ -136,12 +137,10 @@ std::vector<Camera> low_views() {
   std::vector<Camera> views;
   for (const auto& [azimuth, elevation, distance] :
        {std::tuple{20.0, 5.0, 1.6}, {110.0, 12.0, 1.5}, {200.0, 25.0, 1.4}, {290.0, 40.0, 1.5}, {60.0, 15.0, 0.8}}) {
-    LookAt la;
     const double a = azimuth * 3.14159265358979 / 180, e = elevation * 3.14159265358979 / 180;
-    la.target = {0, 0.25, 0};
-    la.eye = la.target + distance * Vec3d{std::cos(e) * std::cos(a), std::sin(e), std::cos(e) * std::sin(a)};
-    la.width = la.height = 256;
-    views.push_back(make_look_at_camera(la));
+    const Vec3d target{0, 0.25, 0};
+    const Vec3d eye = target + distance * Vec3d{std::cos(e) * std::cos(a), std::sin(e), std::cos(e) * std::sin(a)};
+    views.push_back(test::look_at(eye, target, 256, 256));
   }
   return views;
 }

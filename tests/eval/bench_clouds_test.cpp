@@ -1,4 +1,5 @@
 // Noise, non-uniform subsets and the standard operators of the benchmark.
+#include "pointvis/bench.h"
 #include "pointvis/eval.h"
 
 #include <gtest/gtest.h>

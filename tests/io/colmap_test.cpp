@@ -14,6 +14,7 @@
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
+#include "core/projection.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -84,7 +85,7 @@ void expect_projects_like_colmap(const ColmapImage& image, const ColmapIntrinsic
   EXPECT_NEAR(p.v, expected[1], 1e-9) << image.name;
   // The float path every hot loop uses agrees to float precision.
   float u = 0, v = 0, z = 0;
-  ASSERT_TRUE(project_image(projection_matrix(image.camera), to_float(world), u, v, z)) << image.name;
+  ASSERT_TRUE(detail::project_image(detail::projection_matrix(image.camera), to_float(world), u, v, z)) << image.name;
   EXPECT_NEAR(u, expected[0], 1e-3) << image.name;
   EXPECT_NEAR(v, expected[1], 1e-3) << image.name;
 }

@@ -7,6 +7,8 @@
 
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
+#include "core/projection.h"
+#include "test_support.h"
 
 namespace pointvis {
 namespace {
@@ -19,12 +21,7 @@ struct Scene {
 // Random points in a box in front of a 40x30 camera, many per pixel, some outside the view and
 // some behind the eye; a few exact duplicates to exercise the tie rule.
 Scene random_scene(std::uint64_t seed, std::size_t n) {
-  LookAt la;
-  la.eye = {0, 0, 4};
-  la.width = 40;
-  la.height = 30;
-  la.fov_y_deg = 50;
-  Scene s{make_look_at_camera(la), {}};
+  Scene s{test::look_at({0, 0, 4}, {0, 0, 0}, 40, 30, 50), {}};
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<float> u(-2.5f, 2.5f), z(-3.0f, 5.0f);
   for (std::size_t i = 0; i < n; ++i) s.points.push_back({u(rng), u(rng), z(rng)});
@@ -39,12 +36,12 @@ struct Brute {
 Brute brute_force(const Scene& s, const std::vector<std::uint8_t>& candidates) {
   Brute b;
   b.per_pixel.resize(static_cast<std::size_t>(s.camera.width * s.camera.height));
-  ProjectionMatrix P = projection_matrix(s.camera);
+  detail::ProjectionMatrix P = detail::projection_matrix(s.camera);
   for (std::size_t i = 0; i < s.points.size(); ++i) {
     if (!candidates.empty() && !candidates[i]) continue;
     std::uint32_t pixel;
     float depth;
-    if (project_to_pixel(P, s.camera.width, s.camera.height, s.points[i], pixel, depth))
+    if (detail::project_to_pixel(P, s.camera.width, s.camera.height, s.points[i], pixel, depth))
       b.per_pixel[pixel].push_back({depth, static_cast<std::uint32_t>(i)});
   }
   for (auto& v : b.per_pixel) std::sort(v.begin(), v.end());
@@ -134,11 +131,7 @@ TEST(PixelSequences, AreTheBruteForceSortedLists) {
 }
 
 TEST(DepthBuffer, EmptyCloudGivesAnEmptyBuffer) {
-  LookAt la;
-  la.eye = {0, 0, 1};
-  la.width = 8;
-  la.height = 4;
-  DepthBuffer d = build_depth_buffer(make_look_at_camera(la), {});
+  DepthBuffer d = build_depth_buffer(test::look_at({0, 0, 1}, {0, 0, 0}, 8, 4), {});
   EXPECT_EQ(d.point.size(), 32u);
   EXPECT_TRUE(std::all_of(d.point.begin(), d.point.end(), [](auto i) { return i == kNoPoint; }));
 }
