@@ -1,7 +1,7 @@
 # Google Benchmark suite (speed lives here, never in tests): one file per stage.
 find_package(benchmark REQUIRED)
 set(sources
-  normals_bench.cpp ply_read_bench.cpp render_bench.cpp spacing_masks_bench.cpp stream_bench.cpp
+  bench_support.cpp normals_bench.cpp ply_read_bench.cpp render_bench.cpp spacing_masks_bench.cpp stream_bench.cpp
   visibility_bench.cpp visible_mask_bench.cpp viewer_live_bench.cpp
 )
 add_executable(pointvis_bench ${sources})

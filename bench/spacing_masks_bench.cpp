@@ -8,21 +8,14 @@
 #include <random>
 #include <unistd.h>
 
+#include "bench_support.h"
 #include "pointvis/pointvis.h"
 
 namespace {
 
 using namespace pointvis;
 
-const PointCloud& dragon_1m() {
-  static const PointCloud cloud = [] {
-    const Mesh mesh = read_mesh(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");
-    SampleSettings s;
-    s.count = 1'000'000;
-    return sample_mesh(mesh, s);
-  }();
-  return cloud;
-}
+using pointvis::bench::dragon_1m;
 
 // Half ones in no pattern, like a view's mask.
 const std::vector<std::uint8_t>& mask_1m() {

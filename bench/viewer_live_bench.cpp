@@ -6,6 +6,7 @@
 // Run: build/bench/pointvis_bench --benchmark_filter=Viewer
 #include <benchmark/benchmark.h>
 
+#include "bench_support.h"
 #include "pointvis/pointvis.h"
 #include "pointvis/viewer.h"
 
@@ -13,19 +14,9 @@ namespace {
 
 using namespace pointvis;
 
-const PointCloud& dragon_1m_cloud() {
-  static const PointCloud cloud = [] {
-    const Mesh mesh = read_mesh(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");
-    SampleSettings s;
-    s.count = 1'000'000;
-    return sample_mesh(mesh, s);
-  }();
-  return cloud;
-}
-
 // The server's scene: progressive order, the cloud's own normals (sample_mesh gives face normals).
 const ViewerScene& dragon_1m_scene() {
-  static const ViewerScene scene = make_viewer_scene(dragon_1m_cloud(), {}, {}, {}, ViewerSources{});
+  static const ViewerScene scene = make_viewer_scene(bench::dragon_1m(), {}, {}, {}, ViewerSources{});
   return scene;
 }
 
@@ -80,13 +71,13 @@ BENCHMARK(BM_ViewerLiveEncode)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // What the page waits for: the coarse level (progressive_first_level) against the whole order.
 void BM_ViewerFirstLevel(benchmark::State& state) {
-  const PointCloud& cloud = dragon_1m_cloud();
+  const PointCloud& cloud = bench::dragon_1m();
   for (auto _ : state) benchmark::DoNotOptimize(progressive_first_level(cloud.positions));
 }
 BENCHMARK(BM_ViewerFirstLevel)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_ViewerProgressiveOrder(benchmark::State& state) {
-  const PointCloud& cloud = dragon_1m_cloud();
+  const PointCloud& cloud = bench::dragon_1m();
   for (auto _ : state) benchmark::DoNotOptimize(progressive_order(cloud.positions));
 }
 BENCHMARK(BM_ViewerProgressiveOrder)->Unit(benchmark::kMillisecond)->UseRealTime();

@@ -3,6 +3,7 @@
 // Run: build/bench/pointvis_bench --benchmark_filter=VisibleMask
 #include <benchmark/benchmark.h>
 
+#include "bench_support.h"
 #include "pointvis/pointvis.h"
 
 namespace {
@@ -28,12 +29,7 @@ const Cloud& dragon() {
 }
 
 const Cloud& dragon_1m() {
-  static const Cloud cloud = [] {
-    const Mesh mesh = read_mesh(std::string(POINTVIS_DATA_DIR) + "/dragon_res2.ply");
-    SampleSettings s;
-    s.count = 1'000'000;
-    return make_cloud(sample_mesh(mesh, s));
-  }();
+  static const Cloud cloud = make_cloud(pointvis::bench::dragon_1m());
   return cloud;
 }
 

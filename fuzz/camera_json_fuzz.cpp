@@ -8,6 +8,7 @@
 #include <string>
 #include <string_view>
 
+#include "fuzz_checks.h"
 #include "io/camera_formats.h"
 #include "io/json_fields.h"
 #include "pointvis/camera.h"
@@ -20,14 +21,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const pointvis::CameraSet set = value.is_object() && value.contains("class_name")
                                         ? pointvis::camera_formats::open3d_camera(value, "<fuzz>")
                                         : pointvis::camera_formats::camera_json(value, "<fuzz>");
-    if (set.cameras.empty()) __builtin_trap();
-    for (const pointvis::NamedCamera& c : set.cameras) {
-      try {
-        pointvis::validate_camera(c.camera);
-      } catch (const pointvis::Error&) {
-        __builtin_trap();
-      }
-    }
+    pointvis::fuzz::require_valid_cameras(set);
   } catch (const pointvis::Error&) {
   }
   // The single-camera entry point the CLI and Python call, on the same bytes.

@@ -10,6 +10,7 @@
 #include <set>
 #include <span>
 
+#include "fuzz_checks.h"
 #include "pointvis/camera.h"
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
@@ -26,11 +27,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       std::set<int> ids;
       for (const pointvis::ColmapImage& image : model.images) {
         if (!ids.insert(image.image_id).second || image.name.empty()) __builtin_trap();
-        try {
-          pointvis::validate_camera(image.camera);
-        } catch (const pointvis::Error&) {
-          __builtin_trap();
-        }
+        pointvis::fuzz::require_valid_camera(image.camera);
       }
     } catch (const pointvis::Error&) {
     }

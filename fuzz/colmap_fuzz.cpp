@@ -11,6 +11,7 @@
 #include <set>
 #include <string_view>
 
+#include "fuzz_checks.h"
 #include "pointvis/camera.h"
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
@@ -31,11 +32,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       constexpr std::string_view kBlanks = " \t\r\f\v";  // the reader's blanks: NAME is trimmed of them
       if (kBlanks.find(image.name.front()) != std::string_view::npos) __builtin_trap();
       if (kBlanks.find(image.name.back()) != std::string_view::npos) __builtin_trap();
-      try {
-        pointvis::validate_camera(image.camera);
-      } catch (const pointvis::Error&) {
-        __builtin_trap();
-      }
+      pointvis::fuzz::require_valid_camera(image.camera);
       for (double v : image.camera.world_to_camera)
         if (!std::isfinite(v)) __builtin_trap();
     }

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string_view>
 
+#include "fuzz_checks.h"
 #include "io/camera_formats.h"
 #include "io/json_fields.h"
 #include "pointvis/camera.h"
@@ -17,14 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     const pointvis::json_fields::json value = pointvis::json_fields::parse(text, "<fuzz>");
     const pointvis::CameraSet set =
         pointvis::camera_formats::nerf_transforms(value, "/nonexistent-pointvis-fuzz/transforms.json", false);
-    if (set.cameras.empty()) __builtin_trap();
-    for (const pointvis::NamedCamera& c : set.cameras) {
-      try {
-        pointvis::validate_camera(c.camera);
-      } catch (const pointvis::Error&) {
-        __builtin_trap();
-      }
-    }
+    pointvis::fuzz::require_valid_cameras(set);
   } catch (const pointvis::Error&) {
   }
   return 0;

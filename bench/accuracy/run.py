@@ -39,31 +39,15 @@ def run(cmd, quiet):
 # ---- the multi-model scene ------------------------------------------------------------------------
 def build_row_scene(scene, path):
     """Models scaled to a unit bounding-box diagonal, centred in y and z, packed along x with a gap."""
-    import open3d as o3d
     vertices, faces, x = [], [], 0.0
     for model in scene["models"]:
-        mesh = o3d.io.read_triangle_mesh(str(ROOT / model))
-        v = np.asarray(mesh.vertices, dtype=np.float64)
-        f = np.asarray(mesh.triangles, dtype=np.int64)
-        if len(f) == 0:
-            sys.exit(f"{model}: no triangles")
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        v = (v - (lo + hi) / 2) / np.linalg.norm(hi - lo)
+        v, f = read_model(model)
         width = v[:, 0].max() - v[:, 0].min()
         v[:, 0] += x + width / 2
         x += width + scene["gap"]
         faces.append(f + sum(len(a) for a in vertices))
         vertices.append(v)
-    v = np.concatenate(vertices).astype("<f4")
-    f = np.concatenate(faces)
-    header = (f"ply\nformat binary_little_endian 1.0\ncomment row scene of bench/accuracy/manifest.json\n"
-              f"element vertex {len(v)}\nproperty float x\nproperty float y\nproperty float z\n"
-              f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n")
-    face_records = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<i4", 3)])
-    face_records["n"] = 3
-    face_records["i"] = f
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_bytes(header.encode("ascii") + v.tobytes() + face_records.tobytes())
+    write_mesh_ply(path, np.concatenate(vertices), np.concatenate(faces), "row scene of bench/accuracy/manifest.json")
 
 
 def read_model(model):

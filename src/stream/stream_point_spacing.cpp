@@ -16,17 +16,10 @@
 #include "stream/chunk_pipeline.h"
 #include "stream/stream_internal.h"
 #include "visibility/parallel_for.h"
+#include "visibility/spacing_sample.h"
 
 namespace pointvis {
 namespace {
-
-// estimate_point_spacing's sample order (point_spacing.cpp): the same generator, seed and draws.
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 // The search radius in cells of estimate_point_spacing's size; that function gives up after 16 of
 // its own cells, which are a little larger (its box holds every point, not only the samples).
@@ -186,9 +179,8 @@ double stream_point_spacing_pass(const std::string& path, std::size_t samples, s
     if (!info.count_known) ++passes_here;  // the counting scan of a text file
     n = count_points(info);
     if (n < 2 || samples == 0) return;
-    const std::uint64_t m = std::min<std::uint64_t>(samples, n);
-    std::uint64_t state = seed;
-    for (std::uint64_t s = 0; s < m; ++s) chosen.push_back({m == n ? s : splitmix64(state) % n, {}});
+    // estimate_point_spacing's sample: the same draws from the same seed.
+    detail::draw_spacing_samples(n, samples, seed, [&](std::uint64_t i) { chosen.push_back({i, {}}); });
     read_sample_positions(path, read, chosen, &passes_here);
     Vec3f lo = chosen[0].position, hi = lo;
     for (const Sample& s : chosen) {

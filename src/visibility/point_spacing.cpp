@@ -19,16 +19,10 @@
 #include <vector>
 
 #include "pointvis/visibility.h"
+#include "spacing_sample.h"
 
 namespace pointvis {
 namespace {
-
-std::uint64_t splitmix64(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Grid coordinates are clamped to +-kHalfRange so that three of them pack into one 64-bit key; the
@@ -179,15 +173,10 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
   // The sample: `samples` draws with replacement (every point when that is all of them); unusable
   // points (NaN or infinite coordinates, PointCloud) have no neighbour and are left out.
   std::vector<std::uint32_t> sample;
-  {
-    std::uint64_t state = seed;
-    const std::size_t m = std::min(samples, n);
-    sample.reserve(m);
-    for (std::size_t s = 0; s < m; ++s) {
-      const std::size_t i = m == n ? s : static_cast<std::size_t>(splitmix64(state) % n);
-      if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
-    }
-  }
+  sample.reserve(std::min(samples, n));
+  detail::draw_spacing_samples(n, samples, seed, [&](std::uint64_t i) {
+    if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
+  });
   if (sample.empty()) return 0;
   Box sample_box;
   for (std::uint32_t i : sample) sample_box.add(positions[i]);
