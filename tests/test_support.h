@@ -59,6 +59,23 @@ Error expect_error(ErrorKind kind, F&& f) {
   return Error(kind, {}, "");
 }
 
+/// expect_error(ErrorKind::bad_input, f): what every reader's test of a malformed file asks.
+template <class F>
+Error expect_bad_input(F&& f) {
+  return expect_error(ErrorKind::bad_input, std::forward<F>(f));
+}
+
+/// The name INSTANTIATE_TEST_SUITE_P gives a corpus case whose parameter has a `file` member: the
+/// file name up to its first '.' ("nan_offset.las" -> "nan_offset"), since test names may hold
+/// letters, digits and '_' only.
+struct CorpusCaseName {
+  template <class Param>
+  std::string operator()(const ::testing::TestParamInfo<Param>& info) const {
+    const std::string file = info.param.file;
+    return file.substr(0, file.find('.'));
+  }
+};
+
 /// make_look_at_camera of a perspective camera.
 Camera look_at(Vec3d eye, Vec3d target, int width, int height, double fov_y_deg = 40, Vec3d up = {0, 1, 0});
 

@@ -291,12 +291,8 @@ TEST(CliVisible, CloudWithoutNormalsGetsEstimatedNormalsUnlessTurnedOff) {
   sphere.normals.clear();
   const std::string cloud = dir.file("sphere.xyz");
   write_xyz(cloud, sphere);
-  LookAt la;
-  la.eye = {0, 0, 4};
-  la.width = 128;
-  la.height = 128;
   const std::string camera = dir.file("camera.json");
-  test::write_text(camera, camera_to_json(make_look_at_camera(la)));
+  test::write_text(camera, camera_to_json(test::look_at({0, 0, 4}, {0, 0, 0}, 128, 128)));
   std::string out;
   ASSERT_EQ(pointvis_cli("visible " + shell_quote(cloud) + " --camera " + shell_quote(camera) + " --mode pixel --stats " +
                              shell_quote(dir.file("est.json")),

@@ -41,12 +41,8 @@ std::vector<Camera> ring_cameras(const PointCloud& cloud) {
   const Vec3d c = 0.5 * (to_double(b.min) + to_double(b.max));
   std::vector<Camera> cams;
   for (int k = 0; k < 4; ++k) {
-    LookAt la;
-    la.eye = c + Vec3d{2.5 * std::sin(1.6 * k), 0.6, 2.5 * std::cos(1.6 * k)};
-    la.target = c;
-    la.width = 160 + 16 * k;
-    la.height = 120;
-    cams.push_back(make_look_at_camera(la));
+    const Vec3d eye = c + Vec3d{2.5 * std::sin(1.6 * k), 0.6, 2.5 * std::cos(1.6 * k)};
+    cams.push_back(test::look_at(eye, c, 160 + 16 * k, 120));
   }
   return cams;
 }

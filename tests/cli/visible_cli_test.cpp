@@ -42,12 +42,7 @@ TEST(CliVisible, OneViewEqualsTheStagedReferenceInEveryMode) {
 
   const Bounds b = bounding_box(spot.positions);
   const Vec3d c = 0.5 * (to_double(b.min) + to_double(b.max));
-  LookAt la;
-  la.eye = c + Vec3d{1.2, 0.7, 2.4};
-  la.target = c;
-  la.width = 200;
-  la.height = 150;
-  const Camera camera = make_look_at_camera(la);
+  const Camera camera = test::look_at(c + Vec3d{1.2, 0.7, 2.4}, c, 200, 150);
   test::write_text(dir.file("cam.json"), camera_to_json(camera));
 
   for (const std::string& input : {with_normals, without_normals}) {

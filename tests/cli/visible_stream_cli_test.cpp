@@ -19,15 +19,6 @@ using test::shell_quote;
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-std::string camera_list(const std::vector<Camera>& cams) {
-  std::string list = "[";
-  for (std::size_t k = 0; k < cams.size(); ++k) {
-    if (k) list += ",";
-    list += camera_to_json(cams[k]);
-  }
-  return list + "]";
-}
-
 std::vector<Camera> three_views(const PointCloud& cloud) {
   const Bounds b = bounding_box(cloud.positions);
   std::vector<Camera> cams;
@@ -59,7 +50,7 @@ TEST(CliVisibleStream, MasksAreThoseOfTheLibraryInFileOrder) {
   sample.count = 30000;
   EXPECT_EQ(cloud.positions, sample_mesh(read_mesh(test::data_path("spot.ply")), sample).positions);
   const std::vector<Camera> cams = three_views(cloud);
-  test::write_text(dir.file("cams.json"), camera_list(cams));
+  test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
   test::write_text(dir.file("cam.json"), camera_to_json(cams[1]));
   const double spacing = estimate_point_spacing(cloud.positions);
   for (const char* mode : {"surface", "pixel"}) {

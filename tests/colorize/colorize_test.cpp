@@ -92,15 +92,7 @@ Scene make_scene() {
 std::vector<Camera> scene_cameras() {
   const Vec3d eyes[] = {{0.2, 0.1, 3.4}, {1.6, 0.5, 3.0}, {-1.5, -0.6, 3.1}, {0.4, 1.7, 2.9}};
   std::vector<Camera> cameras;
-  for (const Vec3d& eye : eyes) {
-    LookAt la;
-    la.eye = eye;
-    la.target = {0, 0, 0.3};
-    la.fov_y_deg = 45;
-    la.width = 200;
-    la.height = 200;
-    cameras.push_back(make_look_at_camera(la));
-  }
+  for (const Vec3d& eye : eyes) cameras.push_back(test::look_at(eye, {0, 0, 0.3}, 200, 200, 45));
   return cameras;
 }
 
@@ -440,13 +432,7 @@ Image uniform_image(const Camera& c, Rgb8 color) {
 }
 
 Camera frontal_camera(double distance, int side = 64, double fov = 40) {
-  LookAt la;
-  la.eye = {0, 0, distance};
-  la.target = {0, 0, 0};
-  la.fov_y_deg = fov;
-  la.width = side;
-  la.height = side;
-  return make_look_at_camera(la);
+  return test::look_at({0, 0, distance}, {0, 0, 0}, side, side, fov);
 }
 
 /// A small patch in the plane z = 0 facing +z, with the centre point at index (n*n)/2.
@@ -500,11 +486,8 @@ TEST(Colorize, ObliqueViewWeighsByTheCosine) {
   const PointCloud cloud = patch(0.05f, 11);
   const double d = 3;
   const Camera frontal = frontal_camera(d);
-  LookAt la;
-  la.eye = {d * std::sin(kPi / 3), 0, d * std::cos(kPi / 3)};
-  la.target = {0, 0, 0};
-  la.width = la.height = 64;
-  const Camera cameras[] = {frontal, make_look_at_camera(la)};
+  const Camera oblique = test::look_at({d * std::sin(kPi / 3), 0, d * std::cos(kPi / 3)}, {0, 0, 0}, 64, 64);
+  const Camera cameras[] = {frontal, oblique};
   const Image photos[] = {uniform_image(cameras[0], {255, 255, 255}), uniform_image(cameras[1], {0, 0, 0})};
   const ColorizeResult r = colorize(view(cloud), cameras, photos);
   const std::size_t centre = cloud.size() / 2;

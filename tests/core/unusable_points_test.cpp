@@ -19,14 +19,7 @@ namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
-Camera front_camera() {
-  LookAt la;
-  la.eye = {0, 0, 5};
-  la.target = {0, 0, 0};
-  la.width = 64;
-  la.height = 64;
-  return make_look_at_camera(la);
-}
+Camera front_camera() { return test::look_at({0, 0, 5}, {0, 0, 0}, 64, 64); }
 
 // A plane facing the camera, with every 7th point made unusable and every 5th without a normal.
 PointCloud plane_with_holes(std::size_t& unusable, std::size_t& without_normal) {

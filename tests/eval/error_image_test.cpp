@@ -12,12 +12,7 @@ namespace pointvis {
 namespace {
 
 TEST(EvalErrorImage, ColoursEachClassAndKeepsFalseClaimsOnTop) {
-  LookAt la;
-  la.eye = {0, 0, 5};
-  la.target = {0, 0, 0};
-  la.fov_y_deg = 60;
-  la.width = la.height = 64;
-  const Camera camera = make_look_at_camera(la);
+  const Camera camera = test::look_at({0, 0, 5}, {0, 0, 0}, 64, 64, 60);
   const std::vector<Vec3f> positions{
       {0, 0, 0},     // 0 true positive
       {0, 0, -1},    // 1 false positive, straight behind 0

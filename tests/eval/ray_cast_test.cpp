@@ -30,12 +30,7 @@ void add_square(Mesh& mesh, float x0, float x1, float y0, float y1, float z) {
 }
 
 Camera eye_on_z(double distance, int side = 256, double fov = 60) {
-  LookAt la;
-  la.eye = {0, 0, distance};
-  la.target = {0, 0, 0};
-  la.fov_y_deg = fov;
-  la.width = la.height = side;
-  return make_look_at_camera(la);
+  return test::look_at({0, 0, distance}, {0, 0, 0}, side, side, fov);
 }
 
 /// The cube [-1, 1]^3 with a square hole |x|, |y| < 0.5 in its front face (z = 1).

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "pointvis/error.h"
+#include "test_support.h"
 
 namespace pointvis {
 namespace {
@@ -59,11 +60,7 @@ TEST(Scores, EmptyCasesAreDefined) {
 }
 
 TEST(Scores, PixelScoresOfHandPlacedPoints) {
-  LookAt la;
-  la.eye = {0, 0, 10};
-  la.target = {0, 0, 0};
-  la.width = la.height = 20;
-  const Camera camera = make_look_at_camera(la);
+  const Camera camera = test::look_at({0, 0, 10}, {0, 0, 0}, 20, 20);
   // A point at the centre of pixel (x, y), at camera depth z.
   auto at = [&](int x, int y, double z) { return to_float(unproject(camera, x + 0.5, y + 0.5, z)); };
   std::vector<Vec3f> positions;
@@ -95,18 +92,16 @@ TEST(Scores, PixelScoresOfHandPlacedPoints) {
 }
 
 TEST(Scores, PixelScoresOfNothing) {
-  LookAt la;
-  la.eye = {0, 0, 10};
-  la.width = la.height = 8;
+  const Camera camera = test::look_at({0, 0, 10}, {0, 0, 0}, 8, 8);
   const std::vector<Vec3f> positions{{0, 0, 0}};
   const std::vector<std::uint8_t> zero{0};
-  const PixelScores s = score_pixels(make_look_at_camera(la), positions, zero, zero);
+  const PixelScores s = score_pixels(camera, positions, zero, zero);
   EXPECT_EQ(s.displayed_pixels, 0u);
   EXPECT_DOUBLE_EQ(s.pixel_precision, 1);
   EXPECT_DOUBLE_EQ(s.pixel_recall, 1);
   EXPECT_DOUBLE_EQ(s.recall_ceiling, 1);
   EXPECT_DOUBLE_EQ(s.density, 0);
-  EXPECT_THROW(score_pixels(make_look_at_camera(la), positions, zero, std::vector<std::uint8_t>{}), Error);
+  EXPECT_THROW(score_pixels(camera, positions, zero, std::vector<std::uint8_t>{}), Error);
 }
 
 }  // namespace

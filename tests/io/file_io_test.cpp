@@ -24,17 +24,7 @@ std::vector<std::string> names_in(const fs::path& dir) {
   return names;
 }
 
-template <class F>
-Error expect_error(ErrorKind kind, F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), kind) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error, nothing was thrown";
-  return Error(kind, {}, "nothing thrown");
-}
+using test::expect_error;
 
 TEST(FileIo, BytesRoundTripExactly) {
   const test::TempDir dir;

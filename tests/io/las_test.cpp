@@ -131,17 +131,7 @@ std::span<const std::byte> as_bytes(const std::vector<std::uint8_t>& v) {
   return std::as_bytes(std::span<const std::uint8_t>(v));
 }
 
-template <class F>
-Error expect_bad_input(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error(bad_input), nothing was thrown";
-  return Error(ErrorKind::bad_argument, {}, "nothing thrown");
-}
+using test::expect_bad_input;
 
 template <class F>
 Error expect_bad_argument(F&& f) {
@@ -563,10 +553,7 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"huge_count_64bit.las", 375 + 2 * 30, 2, {"truncated", "claims 1000000000000 points"}},
         CorpusCase{"laz_format_bit.las", 104, -1, {"compressed LAS (LAZ) is not supported", "laszip"}},
         CorpusCase{"laz_vlr.las", 227, -1, {"compressed LAS (LAZ) is not supported", "laszip"}}),
-    [](const ::testing::TestParamInfo<CorpusCase>& param_info) {
-      std::string name = param_info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 TEST(LasRead, EveryTruncationOfAValidFileIsAnError) {
   TestLas las;

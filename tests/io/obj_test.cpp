@@ -161,15 +161,10 @@ class ObjCorpus : public ::testing::TestWithParam<MalformedObj> {};
 TEST_P(ObjCorpus, FailsNamingTheLine) {
   const MalformedObj& c = GetParam();
   const std::string path = test::corpus_path(std::string("obj/") + c.file);
-  try {
-    read_obj(path);
-    FAIL() << c.file << " was accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
-    EXPECT_EQ(e.where().file, path);
-    EXPECT_EQ(e.where().line, c.line) << e.what();
-    EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
-  }
+  const Error e = test::expect_bad_input([&] { read_obj(path); });
+  EXPECT_EQ(e.where().file, path);
+  EXPECT_EQ(e.where().line, c.line) << e.what();
+  EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -187,10 +182,7 @@ INSTANTIATE_TEST_SUITE_P(
                       MalformedObj{"non_numeric_index.obj", 4, "'x'"},
                       MalformedObj{"index_overflow.obj", 4, "corner 3"},
                       MalformedObj{"two_corner_face.obj", 4, "at least 3"}),
-    [](const ::testing::TestParamInfo<MalformedObj>& param_info) {
-      std::string name = param_info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 }  // namespace
 }  // namespace pointvis

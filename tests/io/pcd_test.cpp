@@ -26,17 +26,7 @@ namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
 
-template <class F>
-Error expect_bad_input(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error(bad_input), nothing was thrown";
-  return Error(ErrorKind::bad_argument, {}, "nothing thrown");
-}
+using test::expect_bad_input;
 
 const ScalarAttribute* find_extra(const PointCloud& cloud, const std::string& name) {
   for (const ScalarAttribute& a : cloud.extra)
@@ -354,10 +344,7 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"truncated_binary.pcd", -1, 2, 24, {"truncated: POINTS claims 4 records of 12 bytes", "30 bytes"}},
         CorpusCase{"huge_count_binary.pcd", -1, 1, 12, {"truncated: POINTS claims 1000000000 records"}},
         CorpusCase{"trailing_bytes_binary.pcd", -1, 2, 24, {"3 bytes after the last of the 2 points"}}),
-    [](const ::testing::TestParamInfo<CorpusCase>& param_info) {
-      std::string name = param_info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 TEST(PcdRead, ShortLinesBeyondWhatTheDataCanHoldAreLineErrors) {
   // POINTS 5 of 7 values in 4 bytes of data: no record fits, and the short line must still be

@@ -122,18 +122,7 @@ void expect_identical(std::span<const Vec3f> expected, std::span<const Vec3f> ac
   }
 }
 
-/// Runs `f`, expects Error(bad_input) and returns it.
-template <class F>
-Error expect_bad_input(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error(bad_input), nothing was thrown";
-  return Error(ErrorKind::bad_argument, {}, "nothing thrown");
-}
+using test::expect_bad_input;
 
 class PlyEncodings : public ::testing::TestWithParam<PlyFormat> {};
 std::string encoding_label(const ::testing::TestParamInfo<PlyFormat>& info) { return format_name(info.param); }
@@ -509,10 +498,7 @@ INSTANTIATE_TEST_SUITE_P(
         CorpusCase{"bad_face_index_ascii.ply", 15, "face", 1, -1, {"corner 2 has vertex index 7", "0..3"}},
         CorpusCase{"negative_face_index_binary.ply", -1, "face", 1, 48 + 13 + 1 + 4, {"vertex index -1"}},
         CorpusCase{"degenerate_face_ascii.ply", 15, "face", 1, -1, {"has 2 corners", "at least 3"}}),
-    [](const ::testing::TestParamInfo<CorpusCase>& corpus_case) {
-      std::string name = corpus_case.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 TEST(PlyMalformedCorpus, EmptyCloudIsNotAnError) {
   const PlyData data = read_ply(test::corpus_path("ply/empty_cloud.ply"));

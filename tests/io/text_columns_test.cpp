@@ -20,17 +20,7 @@
 namespace pointvis {
 namespace {
 
-template <class F>
-Error expect_error(ErrorKind kind, F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), kind) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error, nothing was thrown";
-  return Error(kind, {}, "nothing thrown");
-}
+using test::expect_error;
 
 const ScalarAttribute* find_extra(const PointCloud& cloud, const std::string& name) {
   for (const ScalarAttribute& a : cloud.extra)
@@ -303,10 +293,7 @@ INSTANTIATE_TEST_SUITE_P(
         PtsCase{"colour_out_of_range.pts", 2, {"column 6 (g) '256' is not a colour"}},
         PtsCase{"column_count_changes.pts", 3, {"3 columns; expected 4"}},
         PtsCase{"five_columns.pts", 2, {"5 columns; expected 3 (x y z)"}}),
-    [](const ::testing::TestParamInfo<PtsCase>& param_info) {
-      std::string name = param_info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 }  // namespace
 }  // namespace pointvis

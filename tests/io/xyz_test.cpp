@@ -197,15 +197,10 @@ class XyzCorpus : public ::testing::TestWithParam<MalformedXyz> {};
 TEST_P(XyzCorpus, FailsNamingTheLine) {
   const MalformedXyz& c = GetParam();
   const std::string path = test::corpus_path(std::string("xyz/") + c.file);
-  try {
-    read_xyz(path);
-    FAIL() << c.file << " was accepted";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_input);
-    EXPECT_EQ(e.where().file, path);
-    EXPECT_EQ(e.where().line, c.line) << e.what();
-    EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
-  }
+  const Error e = test::expect_bad_input([&] { read_xyz(path); });
+  EXPECT_EQ(e.where().file, path);
+  EXPECT_EQ(e.where().line, c.line) << e.what();
+  EXPECT_NE(std::string(e.what()).find(c.says), std::string::npos) << e.what();
 }
 
 INSTANTIATE_TEST_SUITE_P(
@@ -218,10 +213,7 @@ INSTANTIATE_TEST_SUITE_P(
                       MalformedXyz{"float_overflow.xyz", 2, "does not fit a 32-bit float"},
                       MalformedXyz{"too_many_columns.xyz", 2, "12 columns; expected 3"},
                       MalformedXyz{"trailing_garbage.xyz", 2, "not a number"}),
-    [](const ::testing::TestParamInfo<MalformedXyz>& param_info) {
-      std::string name = param_info.param.file;
-      return name.substr(0, name.find('.'));
-    });
+    test::CorpusCaseName{});
 
 }  // namespace
 }  // namespace pointvis

@@ -24,15 +24,6 @@ int mpirun(int ranks, const std::string& args, std::string* out) {
                            out);
 }
 
-std::string camera_list(const std::vector<Camera>& cams) {
-  std::string list = "[";
-  for (std::size_t k = 0; k < cams.size(); ++k) {
-    if (k) list += ",";
-    list += camera_to_json(cams[k]);
-  }
-  return list + "]";
-}
-
 class MpiStream : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -47,7 +38,7 @@ class MpiStream : public ::testing::Test {
     std::vector<Camera> cams;
     for (Vec3d d : {Vec3d{0, 0, 1}, Vec3d{1, 0.5, 0}, Vec3d{0, -1, 0.3}, Vec3d{-1, 0.2, -1}, Vec3d{0.4, 0.4, -1}})
       cams.push_back(frame_bounds(b.min, b.max, 96, 80, 40, d));
-    test::write_text(dir.file("cams.json"), camera_list(cams));
+    test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
     views = cams.size();
   }
   std::string run_args(const std::string& out_dir, const std::string& extra) const {

@@ -10,14 +10,7 @@
 namespace pointvis {
 namespace {
 
-Camera front_camera() {
-  LookAt la;
-  la.eye = {0, 0, 6};
-  la.target = {0, 0, 0};
-  la.width = 128;
-  la.height = 128;
-  return make_look_at_camera(la);
-}
+Camera front_camera() { return test::look_at({0, 0, 6}, {0, 0, 0}, 128, 128); }
 
 TEST(OrientByViews, TurnsAWallBackToFaceItsCameraAndLeavesASphereOutward) {
   // A wall at z = -2 behind a sphere at the origin: the box centre is in front of the wall, so

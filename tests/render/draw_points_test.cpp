@@ -55,16 +55,6 @@ Image render_one(const Camera& camera, Vec3f p, const RenderSettings& settings) 
   return render_points(camera, view(cloud), {}, settings);
 }
 
-template <class F>
-void expect_error_kind(ErrorKind kind, F&& f) {
-  try {
-    f();
-    ADD_FAILURE() << "expected pointvis::Error";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), kind) << e.what();
-  }
-}
-
 // Oracle for the square footprint along one axis: pixel i is covered when its centre c = i + 1/2
 // satisfies -N/2 < c - u <= N/2 (the N centres nearest to u).
 bool in_square(int i, double u, int size) {
@@ -102,7 +92,7 @@ TEST(RenderFramebuffer, StartsAsBackgroundWithInfiniteDepth) {
   for (float d : fb.depth) ASSERT_TRUE(std::isinf(d) && d > 0);
   Camera bad = camera;
   bad.fx = 0;
-  expect_error_kind(ErrorKind::bad_argument, [&] { make_framebuffer(bad, kWhite); });
+  test::expect_error(ErrorKind::bad_argument, [&] { make_framebuffer(bad, kWhite); });
 }
 
 TEST(RenderPoint, SinglePointLandsAtPixelOf) {
@@ -345,19 +335,19 @@ TEST(RenderArguments, BadSettingsAndSizesThrowBadArgument) {
   RenderSettings settings;
   for (int size : {0, -1, 65}) {
     settings.splat_size = size;
-    expect_error_kind(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), {}, settings); });
+    test::expect_error(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), {}, settings); });
   }
   settings.splat_size = 64;
   EXPECT_NO_THROW(render_points(camera, view(cloud), {}, settings));
   settings.splat_size = 1;
   const std::vector<std::uint8_t> three{1, 1, 1};
-  expect_error_kind(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), three, settings); });
-  expect_error_kind(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), {}, settings, three); });
+  test::expect_error(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), three, settings); });
+  test::expect_error(ErrorKind::bad_argument, [&] { render_points(camera, view(cloud), {}, settings, three); });
   Framebuffer other = make_framebuffer(make_pinhole_camera(48, 64, 50, 50, 24, 32, kIdentity), kWhite);
-  expect_error_kind(ErrorKind::bad_argument, [&] { draw_points(other, camera, view(cloud), {}, settings); });
+  test::expect_error(ErrorKind::bad_argument, [&] { draw_points(other, camera, view(cloud), {}, settings); });
   Framebuffer truncated = make_framebuffer(camera, kWhite);
   truncated.depth.pop_back();
-  expect_error_kind(ErrorKind::bad_argument, [&] { draw_points(truncated, camera, view(cloud), {}, settings); });
+  test::expect_error(ErrorKind::bad_argument, [&] { draw_points(truncated, camera, view(cloud), {}, settings); });
 }
 
 // `n` points spread evenly over a sphere (golden-angle spiral), outward normals.

@@ -28,17 +28,7 @@ Image test_pattern(int width, int height) {
   return image;
 }
 
-template <class F>
-Error expect_error(ErrorKind kind, F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), kind) << e.what();
-    return e;
-  }
-  ADD_FAILURE() << "expected pointvis::Error";
-  return Error(kind, {}, "");
-}
+using test::expect_error;
 
 bool folder_is_empty(const std::filesystem::path& folder) {
   return std::filesystem::directory_iterator(folder) == std::filesystem::directory_iterator();

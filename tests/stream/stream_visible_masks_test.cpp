@@ -46,13 +46,7 @@ struct CollectedMasks {
 };
 
 Camera look_at(Vec3d eye, Vec3d target, int size, double fov = 40) {
-  LookAt la;
-  la.eye = eye;
-  la.target = target;
-  la.width = size;
-  la.height = size;
-  la.fov_y_deg = fov;
-  return make_look_at_camera(la);
+  return test::look_at(eye, target, size, size, fov);
 }
 
 // Views of every kind: around the cloud, a close-up, an orthographic one, a distorted one, one

@@ -264,13 +264,7 @@ TEST(ViewerScene, CameraFilesInWorldCoordinatesMeetAGeoreferencedCloud) {
   test::SphereWall s = test::sphere_in_front_of_wall();
   const Vec3d origin{512000.25, 5400000.5, 310};
   s.cloud.origin = origin;
-  LookAt la;
-  la.eye = Vec3d{0, 0, 3} + origin;
-  la.target = origin;
-  la.width = 320;
-  la.height = 240;
-  la.fov_y_deg = 50;
-  const Camera world = make_look_at_camera(la);
+  const Camera world = test::look_at(Vec3d{0, 0, 3} + origin, origin, 320, 240, 50);
   const ViewerScene scene = scene_of(s.cloud, {{"world", world, {}}});
   EXPECT_EQ(scene.origin, origin);
   // The scene's camera is in the positions' frame: the page orbits and asks with it.

@@ -13,11 +13,7 @@ namespace {
 // (eye - p) . p >= 0  <=>  10 p.z >= |p|^2 = 1  <=>  p.z >= 0.1.
 TEST(BackPoints, SphereKeepsExactlyThePointsFacingTheEye) {
   PointCloud s = test::random_sphere({0, 0, 0}, 1, 20000, 7);
-  LookAt la;
-  la.eye = {0, 0, 10};
-  la.width = 64;
-  la.height = 64;
-  Camera c = make_look_at_camera(la);
+  Camera c = test::look_at({0, 0, 10}, {0, 0, 0}, 64, 64);
   std::vector<std::uint8_t> visible(s.size(), 1);
   std::size_t removed = remove_back_points(c, s.positions, s.normals, visible);
   std::size_t expected_removed = 0;
@@ -32,9 +28,7 @@ TEST(BackPoints, SphereKeepsExactlyThePointsFacingTheEye) {
 
 TEST(BackPoints, OnlyClearsAndCountsSetEntries) {
   PointCloud plane = test::grid_plane(-1, 1, -1, 1, 0, 4, 4, /*normal_up=*/false);  // faces -z
-  LookAt la;
-  la.eye = {0, 0, 5};
-  Camera c = make_look_at_camera(la);
+  Camera c = test::look_at({0, 0, 5}, {0, 0, 0}, 1024, 1024);
   std::vector<std::uint8_t> visible(plane.size(), 1);
   visible[3] = 0;
   EXPECT_EQ(remove_back_points(c, plane.positions, plane.normals, visible), plane.size() - 1);
@@ -49,18 +43,12 @@ TEST(BackPoints, OnlyClearsAndCountsSetEntries) {
 // Spans of different lengths are an error in every build (not an assert compiled out in Release),
 // and the mask is left as it was.
 TEST(BackPoints, MismatchedSpansThrowBadArgument) {
-  LookAt la;
-  la.eye = {0, 0, 10};
-  const Camera c = make_look_at_camera(la);
+  const Camera c = test::look_at({0, 0, 10}, {0, 0, 0}, 1024, 1024);
   std::vector<Vec3f> positions(3, Vec3f{0, 0, 0}), normals(2, Vec3f{0, 0, 1});
   std::vector<std::uint8_t> visible(3, 1);
-  try {
-    remove_back_points(c, positions, normals, visible);
-    ADD_FAILURE() << "no error for 3 positions and 2 normals";
-  } catch (const Error& e) {
-    EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
-    EXPECT_NE(e.message().find("2 normals"), std::string::npos) << e.message();
-  }
+  const Error e =
+      test::expect_error(ErrorKind::bad_argument, [&] { remove_back_points(c, positions, normals, visible); });
+  EXPECT_NE(e.message().find("2 normals"), std::string::npos) << e.message();
   EXPECT_EQ(visible, std::vector<std::uint8_t>(3, 1));
 }
 

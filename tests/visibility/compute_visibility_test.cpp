@@ -15,14 +15,7 @@ std::size_t count(const std::vector<std::uint8_t>& v) {
   return n;
 }
 
-Camera sphere_camera() {
-  LookAt la;
-  la.eye = {0, 0, 4};
-  la.width = 256;
-  la.height = 256;
-  la.fov_y_deg = 40;
-  return make_look_at_camera(la);
-}
+Camera sphere_camera() { return test::look_at({0, 0, 4}, {0, 0, 0}, 256, 256); }
 
 TEST(ComputeVisibility, StageCountsAddUpToTheInput) {
   PointCloud s = test::random_sphere({0, 0, 0}, 1, 30000, 3);

@@ -16,15 +16,7 @@
 namespace pointvis {
 namespace {
 
-Camera look_at(Vec3d eye, Vec3d target, int w, int h, double fov = 40) {
-  LookAt la;
-  la.eye = eye;
-  la.target = target;
-  la.width = w;
-  la.height = h;
-  la.fov_y_deg = fov;
-  return make_look_at_camera(la);
-}
+using test::look_at;
 
 void expect_scratch_clean(VisibilityScratch& scratch) {
   const detail::ScratchBuffers& s = detail::buffers(scratch);
