@@ -68,7 +68,7 @@ struct ViewState {
   float f;
   bool ortho;
   SurfaceTolerance tolerance;
-  ProjectionMatrix P;  // for the splats' slopes
+  detail::ProjectionMatrix P;  // for the splats' slopes
   std::vector<std::uint64_t> keys;  // (depth bits << 32) | point index; kEmptyDepthKey where empty
   std::vector<float> front;         // surface: the splat after pass 1, the front surface after the pixel pass
   std::vector<std::uint8_t> hidden; // 1 where stage 3 hid the pixel's winner
@@ -92,7 +92,7 @@ struct ViewState {
         f(static_cast<float>(std::min(c.fx, c.fy))),
         ortho(c.projection == Projection::orthographic),
         tolerance(surface_tolerance_rule(c, s, spacing)),
-        P(projection_matrix(c)) {
+        P(detail::projection_matrix(c)) {
     const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
     assign_huge(keys, pixels, kEmptyDepthKey);
     assign_huge(hidden, pixels, std::uint8_t{0});

@@ -16,11 +16,6 @@
 
 namespace pointvis {
 
-// The streamed passes (src/stream/stream_visible_masks.cpp) name these unqualified, as they did when
-// camera.h declared them; until that file says detail:: itself, this internal header lends them.
-using detail::ProjectionMatrix;
-using detail::projection_matrix;
-
 /// A ProjectionMatrix's numbers as a plain local of the loop: the loops' stores (the mask's bytes)
 /// may alias anything, and a member read through a reference would be reloaded per point, which
 /// keeps the loop scalar.
