@@ -18,7 +18,7 @@ set(sources
   pipeline/render_views.cpp pipeline/visible_masks.cpp
   render/draw_points.cpp render/frame_view.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
   render/bitmap_font.cpp render/color_by.cpp render/color_map.cpp render/legend.cpp render/mask_preview.cpp
-  render/render_closed_views.cpp render/screen_scale.cpp render/shade.cpp
+  render/close_holes.cpp render/render_closed_views.cpp render/screen_scale.cpp render/shade.cpp
   report/eval_report.cpp report/figures_report.cpp report/html_escape.cpp report/names.cpp
   sample/mesh_sample.cpp sample/sample_to_ply.cpp sample/vertex_normals.cpp
   stream/stream_mask_files.cpp stream/stream_point_spacing.cpp stream/stream_visible_masks.cpp

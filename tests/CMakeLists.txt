@@ -27,7 +27,7 @@ set(sources
   normals/neighbour_grid_test.cpp normals/orient_by_views_test.cpp
   pipeline/visible_masks_test.cpp
   render/draw_points_test.cpp render/frame_view_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
-  render/color_by_test.cpp render/color_map_test.cpp render/legend_test.cpp render/mask_preview_test.cpp
+  render/close_holes_test.cpp render/color_by_test.cpp render/color_map_test.cpp render/legend_test.cpp render/mask_preview_test.cpp
   render/screen_scale_test.cpp render/shade_test.cpp
   report/eval_report_test.cpp
   sample/mesh_sample_test.cpp sample/sample_to_ply_test.cpp sample/vertex_normals_test.cpp

@@ -100,6 +100,12 @@ struct ScreenScale {
 /// A cloud with no point in front of the camera gets {0, 1, 1}.
 ScreenScale screen_scale_for(const Camera& camera, std::span<const Vec3f> positions, double world_spacing = 0);
 
+/// The close_holes radius (render.h) that goes with splats of `splat_size`: a splat and one pixel,
+/// so that a gap up to about two splats wide inside a surface closes (the gaps a random sample
+/// leaves between splats of 3 spacings: a pixel is uncovered with probability exp(-density x
+/// splat area), and such pixels cluster).
+int hole_radius_for_splat(int splat_size);
+
 /// The same view at 1/scale the resolution: width and height divided by `scale` and rounded (at
 /// least 1), fx, cx scaled by the new width over the old, fy, cy by the heights, pose and
 /// distortion unchanged, so each of its pixels covers about a scale x scale block of `camera`'s.

@@ -54,6 +54,8 @@ struct RenderSettings {
   Light light;
   Material material;
   Rgb8 mark_color{255, 64, 200};   ///< colour of marked points (the paper's pink, Figure 6)
+  /// render_visibility: after drawing, close_holes(frame, hole_radius); 0 = none.
+  int hole_radius = 0;
 };
 
 /// A colour image with its depth buffer, so several point sets can be drawn into one picture.
@@ -71,6 +73,18 @@ Framebuffer make_framebuffer(const Camera& camera, Rgb8 background);
 void draw_points(Framebuffer& target, const Camera& camera, const PointsView& points,
                  std::span<const std::uint8_t> mask, const RenderSettings& settings,
                  std::span<const std::uint8_t> marked = {});
+
+inline constexpr int kMaxHoleRadius = 64;
+
+/// Closes the holes of a splatted surface: every pixel nothing was drawn on that has drawn pixels
+/// within `radius` (Chebyshev distance) in each of its four quadrants takes the colour and depth of
+/// its nearest drawn pixel (the paper's test for an inserted point, section 2.6, on the picture),
+/// unless the nearest drawn pixels of its four sides lie at depths more than 5 % apart (two
+/// surfaces: the gap between them may be real). The gaps an uneven sample leaves between splats close; a silhouette
+/// does not grow, since beyond it one side is empty. Decided on the picture as drawn (a filled pixel encloses nothing). 0 does
+/// nothing. Throws Error(bad_argument) for a radius outside [0, kMaxHoleRadius] or a framebuffer
+/// whose depth and colour do not match.
+void close_holes(Framebuffer& frame, int radius);
 
 /// make_framebuffer + draw_points.
 Image render_points(const Camera& camera, const PointsView& points,

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <set>
 
+#include "pointvis/color_map.h"
 #include "pointvis/error.h"
 #include "pointvis/files.h"
 #include "pointvis/render.h"
@@ -65,10 +66,13 @@ std::string model_name(const std::string& path, std::set<std::string>& taken) {
 /// gap between points", section 2.5); a sparse model drawn one pixel per point at a large size
 /// would be dust, so the figures compute visibility at that resolution and draw each point over its
 /// block.
-int pixel_scale_for(const PointCloud& cloud, const Bounds& box, const Camera& camera) {
+double spacing_on_screen(const PointCloud& cloud, const Bounds& box, const Camera& camera) {
   const Vec3d centre = (to_double(box.min) + to_double(box.max)) * 0.5;
   const double distance = length(eye_position(camera) - centre);
-  const double spacing_px = estimate_point_spacing(cloud.positions) * camera.fy / distance;
+  return estimate_point_spacing(cloud.positions) * camera.fy / distance;
+}
+
+int pixel_scale_for(double spacing_px) {
   if (!(spacing_px > 1)) return 1;
   return static_cast<int>(std::min(std::round(spacing_px), static_cast<double>(kMaxPixelScale)));
 }
@@ -85,7 +89,8 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
   points.origin = {};
   const Vec3d from = default_view_from(box);
   const Camera full = frame_bounds(box.min, box.max, s.width, s.height, s.fov_y_deg, from);
-  model.pixel_scale = s.pixel_scale > 0 ? s.pixel_scale : pixel_scale_for(cloud, box, full);
+  const double spacing_px = spacing_on_screen(cloud, box, full);
+  model.pixel_scale = s.pixel_scale > 0 ? s.pixel_scale : pixel_scale_for(spacing_px);
   // The visibility camera: the same view at 1/scale the resolution. The image camera is it with
   // the intrinsics scaled up, so each visibility pixel maps exactly onto a scale x scale block.
   const int vw = std::max(1, static_cast<int>(std::lround(static_cast<double>(s.width) / model.pixel_scale)));
@@ -97,8 +102,12 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
                                            camera.cy * sy, camera.world_to_camera);
   // A splat is centred where its point projects, anywhere inside its visibility pixel's block,
   // so a block-sized splat would leave slivers between neighbours; one pixel more closes them.
+  // And the spacing is the median distance to the nearest neighbour, while the rows of a mesh's
+  // vertices lie up to about twice that apart: a splat of two spacings spans them (the gaps of an
+  // uneven sample beyond that close in the filled figure, close_holes).
   const int block = static_cast<int>(std::ceil(std::max(sx, sy)));
-  model.splat_size = block > 1 ? block + 1 : 1;
+  const int across_gaps = static_cast<int>(std::ceil(2 * std::min(spacing_px, 32.0)));
+  model.splat_size = std::max(block > 1 ? block + 1 : 1, across_gaps);
   for (const FigureSpec& spec : kFigures) {
     VisibilitySettings settings;
     settings.mode = VisibilityMode::pixel;
@@ -115,6 +124,9 @@ PaperFiguresModel draw_model(const std::string& input, const PointCloud& cloud, 
     render.shading = true;
     render.splat_size = model.splat_size;
     render.splat_shape = SplatShape::square;
+    // The filled figure is the finished picture: the gaps an uneven sample leaves between splats
+    // close too. The others keep theirs, which show what each stage leaves.
+    if (spec.gaps == GapMode::fill) render.hole_radius = hole_radius_for_splat(model.splat_size);
     PaperFigure figure{spec.number, spec.title, spec.caption, spec.stages, spec.gaps, render.depth_test,
                        model.name + "_fig" + std::to_string(spec.number) + ".png", result.stats};
     write_png((dir / figure.file).string(), render_visibility(model.image_camera, points, result, spec.gaps, render));

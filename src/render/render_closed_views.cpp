@@ -25,6 +25,9 @@ VisibleMasksResult render_closed_views(const PointsView& points, std::span<const
   return compute_visible_masks(points, visibility_cameras, s, [&](const VisibleView& v) {
     RenderSettings r = render;
     r.splat_size = chosen[v.index].splat_size;
+    // The splats close an evenly sampled surface; the gaps of an uneven one close in the picture.
+    // Not with --gaps hide, whose holes are what the user asked to see.
+    if (s.visibility.gaps != GapMode::hide) r.hole_radius = hole_radius_for_splat(r.splat_size);
     const Image image = render_visibility(cameras[v.index], v.points, *v.full, s.visibility.gaps, r);
     if (on_image) on_image(v.index, image, v.stats);
   });

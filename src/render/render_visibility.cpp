@@ -22,6 +22,7 @@ Image render_visibility(const Camera& world_camera, const PointsView& world_poin
   // test shows them exactly where the filter removed them (paper Figure 6).
   if (gaps == GapMode::mark && !result.window_hidden.empty())
     draw_points(frame, camera, points, result.window_hidden, settings, result.window_hidden);
+  close_holes(frame, settings.hole_radius);
   return std::move(frame.color);
 }
 

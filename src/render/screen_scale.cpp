@@ -66,4 +66,6 @@ Camera scaled_down_camera(const Camera& camera, int scale) {
   return c;
 }
 
+int hole_radius_for_splat(int splat_size) { return std::clamp(splat_size + 1, 2, kMaxHoleRadius); }
+
 }  // namespace pointvis
