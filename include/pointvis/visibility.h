@@ -149,21 +149,26 @@ struct VisibilitySettings {
   WindowFilterSettings window;
   FillSettings fill;
   GapMode gaps = GapMode::hide;
-  /// Surface mode: a point is visible when it is in view, not a back point, not window-hidden,
-  /// and its depth is within a tolerance behind the front surface of its pixel. The front surface
-  /// is the nearest of: the pixel's winner (or the inserted point where stage 3 hid the winner),
-  /// and the screen-aligned disks of radius 2 x the median nearest-neighbour spacing splatted by
-  /// every candidate point, which closes gaps of any width on screen (close-ups, sparse clouds).
-  /// Pixel winners face the same test. The tolerance, in world units, is this value when > 0,
-  /// else derived from the data: max(5 x spacing, 3.75 pixel footprints at the point's depth),
-  /// widened by 1 / cos of the angle between normal and ray (at most 4x) because a surface seen at
-  /// a grazing angle spans more depth within one pixel.
+  /// Surface mode: a point is visible when it is in view, not a back point, and its depth is
+  /// within a tolerance behind the front surface of its pixel. The front surface is the nearest
+  /// of: the pixel's winner (or the inserted point where stage 3 hid the winner), and the
+  /// screen-aligned disks of radius 2 x the median nearest-neighbour spacing splatted by every
+  /// candidate point (with point_thickness, every point in view: back points too, since estimated
+  /// normals' signs are a guess), which closes gaps of any width on screen (close-ups, sparse
+  /// clouds). Pixel winners face the same test, those stage 3 hid too. In a cloud with normals, a
+  /// point that fails it but is within the tolerance of its pixel's winner is visible where the
+  /// nearer splats end within a few splat radii on at least two sides (a silhouette's splat
+  /// reaching over the surface behind, not a gap). The tolerance, in world units, is this value
+  /// when > 0, else derived from the data: max(5 x spacing, 3.75 pixel footprints at the point's
+  /// depth), widened by 1 / cos of the angle between normal and ray (at most 4x) because a
+  /// surface seen at a grazing angle spans more depth within one pixel.
   double surface_tolerance = 0;
   /// Surface mode, with the derived tolerance: per point, the local thickness of the surface
   /// (world units, e.g. NormalEstimate::thickness: noise, registration layers), or empty. The
-  /// tolerance is then at least 4 x the point's thickness (before the angle widening), so a
-  /// thick, noisy surface keeps its whole layer while a thin, clean one stays tight. Must hold one
-  /// entry per point (finite, >= 0) when not empty; the caller keeps it alive during the call.
+  /// tolerance is then at least 4 x the point's thickness (not widened by the angle), so a thick,
+  /// noisy surface keeps its whole layer while a thin, clean one stays tight; and the back points
+  /// are splatted too (above). Must hold one entry per point (finite, >= 0) when not empty; the
+  /// caller keeps it alive during the call.
   std::span<const float> point_thickness;
   /// Surface mode: per point, the local point spacing (world units, e.g. NormalEstimate::spacing),
   /// or empty. Where given (> 0), a point's splat disk and the tolerance's spacing term scale
@@ -195,9 +200,9 @@ struct VisibilityStats {
   std::size_t outside_view = 0;    ///< behind the camera or off the image
   std::size_t back_points = 0;     ///< removed by stage 1 (among points in view)
   std::size_t depth_hidden = 0;    ///< removed by stage 2
-  std::size_t window_hidden = 0;   ///< removed by stage 3
+  std::size_t window_hidden = 0;   ///< removed by stage 3 (surface mode may add some back: surface_added)
   std::size_t filled = 0;          ///< inserted points (fill mode)
-  std::size_t surface_added = 0;   ///< surface mode: visible points that did not win their pixel
+  std::size_t surface_added = 0;   ///< surface mode: visible points that did not win their pixel (or that stage 3 hid)
   std::size_t surface_removed = 0; ///< surface mode: pixel winners found behind the splatted front surface
   std::size_t visible = 0;
   double ms_back_points = 0, ms_depth = 0, ms_window = 0, ms_fill = 0, ms_surface = 0, ms_total = 0;
@@ -205,7 +210,9 @@ struct VisibilityStats {
 
 struct VisibilityResult {
   std::vector<std::uint8_t> visible;        ///< per point
-  std::vector<std::uint8_t> window_hidden;  ///< per point: hidden by stage 3 (empty if it did not run)
+  /// Per point: hidden by stage 3 (empty if it did not run). In surface mode such a point is
+  /// visible all the same when it lies on the front surface inserted in its pixel.
+  std::vector<std::uint8_t> window_hidden;
   DepthBuffer depth;                        ///< stage 2's buffer (empty if it did not run)
   std::vector<std::uint8_t> hidden_pixels;  ///< stage 3's pixel mask (empty if it did not run)
   InsertedPoints inserted;                  ///< fill mode, and surface mode (which fills internally)

@@ -240,19 +240,21 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
     const auto index = static_cast<std::uint32_t>(chunk.first + i);
     const bool winner = view.keys[p] == make_depth_key(depth_here, index);
     depth_hidden += !winner;
-    if (winner && window && view.hidden[p]) {
-      ++window_hidden;
-      return 0;
-    }
+    const bool pixel_hidden = window && view.hidden[p];
+    // Shown by stages 2 and 3: what pixel mode returns, and what surface mode adds to or removes.
+    const bool shown = winner && !pixel_hidden;
+    window_hidden += winner && pixel_hidden;
     if (!surface) {
-      visible += winner;
-      return winner;
+      visible += shown;
+      return shown;
     }
-    const bool seen = on_front_surface(view.tolerance, depth_here, view.front[p], i, chunk.positions[i],
-                                       normals ? &chunk.normals[i] : nullptr);
+    // Every candidate, the winners stage 3 hid too (compute_visibility).
+    const float winner_depth = pixel_hidden ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(view.keys[p]);
+    const bool seen = on_visible_surface(view.tolerance, depth_here, view.front.data(), view.w, view.h, p, winner_depth, i,
+                                         chunk.positions[i], normals ? &chunk.normals[i] : nullptr);
     visible += seen;
-    added += seen && !winner;
-    removed += !seen && winner;
+    added += seen && !shown;
+    removed += !seen && shown;
     return seen;
   };
   std::uint8_t* decisions = view.decisions.data();

@@ -5,6 +5,7 @@
 
 #include "depth_key.h"
 #include "splat_depth.h"
+#include "mask_rules.h"
 #include "surface_rule.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
@@ -82,6 +83,10 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
     }
   }
 
+  // Surface mode splats the candidates, and with estimated normals the back points in view too
+  // (surface_rule.h, splats_back_points).
+  std::vector<std::uint8_t> in_view;
+  if (s.mode == VisibilityMode::surface && splats_back_points(s, points.has_normals())) in_view = r.visible;
   auto t = Clock::now();
   r.warnings = visibility_warnings(points, s);
   if (s.stages.back_points && points.has_normals()) {
@@ -141,20 +146,24 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
         for (std::size_t i = 0; i < n; ++i) radii[i] = splat_radius_for(spacing_of(s.point_spacings, spacing, i));
       }
       const std::vector<float> splat =
-          splat_depth_buffer(camera, points.positions, candidates, splat_radius_for(spacing), radii, points.normals);
+          splat_depth_buffer(camera, points.positions, in_view.empty() ? candidates : in_view, splat_radius_for(spacing), radii,
+                             points.normals);
       for (std::size_t p = 0; p < front.size(); ++p) front[p] = std::min(front[p], splat[p]);
     }
     const SurfaceTolerance tolerance = surface_tolerance_rule(camera, s, spacing);
     for (std::size_t i = 0; i < n; ++i) {
-      if (!candidates[i] || (!r.window_hidden.empty() && r.window_hidden[i])) continue;
+      if (!candidates[i]) continue;
+      // Winners of their pixel face the same test: a winner seen through a gap wider than the
+      // window lies far behind the splatted front surface. So does a winner stage 3 hid, against
+      // the point inserted in its pixel: on that front surface it is seen after all.
       const bool winner = r.visible[i] != 0;
       std::uint32_t pixel;
       float depth;
       if (!project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
-      const double tol = tolerance(depth, i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
-      // Winners of their pixel face the same test: a winner seen through a gap wider than the
-      // window lies far behind the splatted front surface.
-      const bool seen = depth <= front[pixel] + tol;
+      const float winner_depth = !r.hidden_pixels.empty() && r.hidden_pixels[pixel] ? std::numeric_limits<float>::quiet_NaN()
+                                                                                     : r.depth.depth[pixel];
+      const bool seen = on_visible_surface(tolerance, depth, front.data(), camera.width, camera.height, pixel, winner_depth,
+                                           i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
       r.visible[i] = seen;
       if (seen && !winner) ++r.stats.surface_added;
       if (!seen && winner) ++r.stats.surface_removed;

@@ -21,7 +21,10 @@ inline constexpr double kSurfaceTolerancePixels = 3.75;
 // point_thickness, the rms distance of a point's neighbourhood from its fitted plane): the front
 // surface of a pixel is the nearest of many noisy points, about 2 standard deviations in front
 // of the surface, and a point on it lies up to about 2 behind, so the band spans 4. Chosen with
-// `pointvis eval` on the training cases of bench/accuracy/manifest.json (docs/accuracy.md).
+// `pointvis eval` on the training cases of bench/accuracy/manifest.json (docs/accuracy.md). Not
+// widened at grazing angles (below): on a noisy cloud the estimated normals of a silhouette are
+// the least reliable, and there a widened band let the first points of the far side through
+// (bunny with 0.5 % noise, tests/eval/accuracy_regression_test.cpp: F1 0.875 -> 0.883).
 inline constexpr double kSurfaceToleranceThickness = 4.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
 inline constexpr double kSurfaceMinCos = 0.25;
@@ -41,6 +44,18 @@ inline double spacing_of(std::span<const float> spacings, double cloud_spacing, 
   return !spacings.empty() && spacings[i] > 0 ? static_cast<double>(spacings[i]) : cloud_spacing;
 }
 
+/// Whether surface mode splats the back points in view too, not only the candidates: where the
+/// normals' signs are a guess. That is the case the pipeline flags by giving point_thickness with
+/// normals it estimated (normals_for_visibility): a back point still marks where a surface is, so
+/// where a wrong sign removed front points, their disks keep what lies behind from showing
+/// through the hole; a true back point lies behind the front surface and changes nothing but just
+/// past a silhouette (mask_rules.h, past_a_splat_edge). Given normals are trusted: their back
+/// points are not splatted (it would cost about 70 % more time per view). Streamed runs
+/// (stream.h), which ignore point_thickness, never splat them.
+inline bool splats_back_points(const VisibilitySettings& s, bool has_normals) {
+  return has_normals && s.stages.back_points && !s.point_thickness.empty();
+}
+
 /// The world radius of a point's splat disk, in the float both paths use.
 inline float splat_radius_for(double spacing) { return static_cast<float>(kSurfaceSplatRadius * spacing); }
 
@@ -55,25 +70,33 @@ struct SurfaceTolerance {
   std::span<const float> thickness;  ///< settings.point_thickness: per point, or empty
   std::span<const float> spacings;   ///< settings.point_spacings: per point, or empty
 
-  /// The tolerance of point i before the angle widening: what it is without normals.
-  double base(float depth, std::size_t i) const {
+  /// The part of point i's tolerance that the angle widening scales: the fixed tolerance, or the
+  /// spacing and pixel footprint terms.
+  double widened_part(float depth, std::size_t i) const {
     if (fixed > 0) return fixed;
     // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
     const double footprint = orthographic ? 1.0 / f : depth / f;
-    const double tol = std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
+    return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
+  }
+  /// The thickness floor of point i (0 without thickness or with a fixed tolerance), which the
+  /// angle does not widen.
+  double thickness_floor(std::size_t i) const {
+    if (fixed > 0 || thickness.empty()) return 0;
+    return kSurfaceToleranceThickness * static_cast<double>(thickness[i]);
+  }
+
+  /// The tolerance of point i before the angle widening: what it is without normals.
+  double base(float depth, std::size_t i) const {
     // A NaN thickness loses the comparison and is ignored.
-    return thickness.empty() ? tol : std::max(tol, kSurfaceToleranceThickness * static_cast<double>(thickness[i]));
+    return std::max(widened_part(depth, i), thickness_floor(i));
   }
 
   double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal) const {
-    double tol = base(depth, i);
-    if (normal && is_usable_normal(*normal)) {  // a zero or NaN normal: "no normal" (PointCloud)
-      // A surface seen at a grazing angle spans more depth within one pixel.
-      const Vec3f v = normalize(towards(position));
-      const double c = std::abs(dot(v, normalize(*normal)));
-      tol /= std::max(c, kSurfaceMinCos);
-    }
-    return tol;
+    if (!normal || !is_usable_normal(*normal)) return base(depth, i);  // a zero or NaN normal: "no normal" (PointCloud)
+    // A surface seen at a grazing angle spans more depth within one pixel.
+    const Vec3f v = normalize(towards(position));
+    const double c = std::abs(dot(v, normalize(*normal)));
+    return std::max(widened_part(depth, i) / std::max(c, kSurfaceMinCos), thickness_floor(i));
   }
 };
 

@@ -4,18 +4,21 @@
 // Passes, each split over the threads, with a barrier between them:
 //   1. by point ranges: project + cull + back points in branch-free blocks, then the atomic min of
 //      the (depth | index) key of each candidate's pixel.
-//   1b. surface mode, by bands of rows: every candidate's disk into `front`, without atomics.
+//   1b. surface mode, by bands of rows: every candidate's disk (and with estimated normals every
+//       back point's in view too: surface_rule.h, splats_back_points) into `front`, without atomics.
 //   2. the window test of each pixel winner: by point ranges (each candidate checks whether it
 //      won its pixel), or as an image pass over the rows of the rectangle the points landed in,
 //      whichever the cloud's density on screen favours. Pixel mode's mask is final here.
 //   3. surface mode, by points: the inserted point's depth for each hidden winner pixel (the
 //      rule of fill_gaps).
-//   4. surface mode, by points: each candidate against the front surface of its pixel.
+//   4. surface mode, by points: each candidate against the front surface of its pixel, or past the
+//      edge of a nearer splat (mask_rules.h).
 // then the pixels written are reset, so the scratch is ready for the next view without clearing
 // whole images. The keys are 64-bit (depth bits << 32 | index): min over them is the nearest point
 // with ties to the lower index, whatever the order the threads run in, so the result is
 // deterministic. Every rule here is the one compute_visibility applies (the shared pieces live in
-// surface_rule.h, splat_depth.h and camera.h), and the tests compare the two masks entry by entry.
+// surface_rule.h, mask_rules.h, splat_depth.h and camera.h), and the tests compare the two masks
+// entry by entry.
 #include <algorithm>
 #include <atomic>
 #include <memory>
@@ -243,7 +246,9 @@ inline __attribute__((always_inline)) ProjectCounts project_block(const View& v,
     const bool candidate = in_view & !is_back;
     block_pixel[i - b0] = candidate ? pixel : kNoPoint;
     block_depth[i - b0] = z;
-    block_u[i - b0] = u;
+    // NaN off the view: the splat pass then tells a back point in view (which it splats) from a
+    // point out of view, both without a pixel.
+    block_u[i - b0] = in_view ? u : std::numeric_limits<float>::quiet_NaN();
     block_v[i - b0] = vv;
     outside += in_view | !usable ? 0u : 1u;
     invalid += usable ? 0u : 1u;
@@ -323,9 +328,12 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
 void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const std::size_t n = v.points.size();
   const int band0 = static_cast<int>(row_begin), band1 = static_cast<int>(row_end) - 1;
+  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
   for (std::size_t i = 0; i < n; ++i) {
-    if (v.s.pixel[i] == kNoPoint) continue;
+    // The candidates, and with splat_back the back points in view too (compute_visibility): u is
+    // NaN off the view.
+    if (v.s.pixel[i] == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
     // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
     // other bands are dismissed here, before the disk's radius is worked out.
     const float cv = v.s.v[i];
@@ -458,17 +466,17 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t pixel = v.s.pixel[i];
     if (pixel == kNoPoint) continue;
+    // Every candidate, the winners stage 3 hid too (compute_visibility).
     const bool winner = v.visible[i] != 0;
-    const bool window_hidden = v.window && v.s.hidden[pixel] && index_of_key(v.s.keys[pixel]) == i;
-    if (!window_hidden) {
-      const float depth = v.s.depth[i];
-      const bool seen = on_front_surface(tolerance, depth, v.s.front[pixel], i, v.points.positions[i],
-                                         normals ? &v.points.normals[i] : nullptr);
-      v.visible[i] = seen;
-      visible += seen;
-      added += seen && !winner;
-      removed += !seen && winner;
-    }
+    const float depth = v.s.depth[i];
+    const float winner_depth =
+        v.window && v.s.hidden[pixel] ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
+    const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_depth, i,
+                                         v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
+    v.visible[i] = seen;
+    visible += seen;
+    added += seen && !winner;
+    removed += !seen && winner;
   }
   v.counts.added += added;
   v.counts.removed += removed;

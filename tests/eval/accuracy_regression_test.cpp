@@ -148,7 +148,7 @@ std::vector<Camera> low_views() {
 
 TEST(EvalAccuracyRegression, SpotWithNormals) {
   auto m = evaluate(sampled("spot.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.975);              // measured 0.9808
+  EXPECT_GT(m["ours"].f1, 0.982);              // measured 0.9874 (2026-12-23; 0.9836 before issue 11's walk)
   EXPECT_GT(m["paper"].f1, 0.81);              // measured 0.8207 (recall 0.7131: one point per pixel)
   EXPECT_GT(m["paper"].pixel_precision, 0.97); // measured 0.9802
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8003
@@ -159,7 +159,7 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
 
 TEST(EvalAccuracyRegression, BunnyWithNormals) {
   auto m = evaluate(sampled("bunny.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.955);              // measured 0.9662
+  EXPECT_GT(m["ours"].f1, 0.962);              // measured 0.9693 (2026-12-23; 0.9675 before)
   EXPECT_GT(m["paper"].f1, 0.815);             // measured 0.8247
   EXPECT_GT(m["paper"].pixel_precision, 0.95); // measured 0.9600
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8025
@@ -167,7 +167,7 @@ TEST(EvalAccuracyRegression, BunnyWithNormals) {
 
 TEST(EvalAccuracyRegression, SpotWithoutNormals) {
   auto m = evaluate(sampled("spot.ply", false));
-  EXPECT_GT(m["ours"].f1, 0.955);              // measured 0.9640, on estimated normals
+  EXPECT_GT(m["ours"].f1, 0.962);              // measured 0.9684 (2026-12-23; 0.9648 before), on estimated normals
   EXPECT_GT(m["paper"].f1, 0.715);             // measured 0.7279
   EXPECT_GT(m["paper-cull-depth"].f1, 0.58);   // measured 0.5899: without back-point removal
 }
@@ -184,8 +184,8 @@ TEST(EvalAccuracyRegression, SpotOnAFloorWithoutNormals) {
   c.scene.emplace(mesh);
   c.views = low_views();
   auto m = evaluate(c);
-  EXPECT_GT(m["ours"].f1, 0.955);     // measured 0.9658 (min 0.9434); in-view 0.6801
-  EXPECT_GT(m["ours"].min_f1, 0.93);
+  EXPECT_GT(m["ours"].f1, 0.967);     // measured 0.9736 (min 0.9589) on 2026-12-23; 0.9658 (min 0.9434) before; in-view 0.6801
+  EXPECT_GT(m["ours"].min_f1, 0.95);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1 + 0.1);
 }
 
@@ -205,16 +205,18 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
   c.surface = std::move(scan.surface);
   c.views = low_views();
   auto m = evaluate(c);
-  EXPECT_GT(m["ours"].f1, 0.78);  // measured 0.7888 (min 0.4907): far from the issue's target; in-view 0.7224
+  // Measured 0.8068 (min 0.5177) on 2026-12-23, 0.7888 (min 0.4907) before: far from the issue's
+  // target; in-view 0.7224.
+  EXPECT_GT(m["ours"].f1, 0.80);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
 }
 
 TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
-  EXPECT_GT(noisy["ours"].f1, 0.86);  // measured 0.8727 (min 0.8313); in-view 0.5219
+  EXPECT_GT(noisy["ours"].f1, 0.883);  // measured 0.8904 (min 0.8716) on 2026-12-23, 0.8727 (min 0.8313) before; in-view 0.5219
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
-  EXPECT_GT(outliers["ours"].f1, 0.89);  // measured 0.8997 (min 0.8354); in-view 0.5254
+  EXPECT_GT(outliers["ours"].f1, 0.922);  // measured 0.9305 (min 0.9013) on 2026-12-23, 0.8997 (min 0.8354) before; in-view 0.5254
   EXPECT_GT(outliers["ours"].f1, outliers["in-view"].f1);
 }
 
@@ -233,10 +235,11 @@ TEST(EvalAccuracyRegression, RealRgbdFramesScoredAgainstTheirOwnDepth) {
   c.views = {poses[2]};
   c.labels = {depth_image_labels(poses[2], images[1], c.cloud.positions, DepthNoiseModel{})};
   auto m = evaluate(c);
-  // Measured: ours 0.9728 (precision 0.9903, recall 0.9558), in-view 0.9884. Ours does NOT yet
-  // beat the trivial baseline on real frames (issue 11 asks it to; docs/accuracy.md): this guards
-  // against getting worse until it does.
-  EXPECT_GT(m["ours"].f1, 0.965);
+  // Measured on 2026-12-23: ours 0.9893 (precision 0.9839, recall 0.9946), in-view 0.9884;
+  // before the splat-edge walk (mask_rules.h) ours was 0.9728 (recall 0.9558), below in-view.
+  // Ours beats the trivial baseline now, but only just (issue 11 asks for a clear margin).
+  EXPECT_GT(m["ours"].f1, 0.986);
+  EXPECT_GT(m["ours"].f1, m["in-view"].f1);
   EXPECT_GT(m["ours"].precision, m["in-view"].precision);
 }
 

@@ -189,5 +189,56 @@ TEST(ComputeVisibility, SurfaceModeClosesGapsWiderThanTheWindow) {
   EXPECT_EQ(front_seen, front);
 }
 
+TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
+  // A square at depth 4 over the left half of the image, sampled every 2nd pixel, before a wall at
+  // depth 8 sampled at every pixel: both have the same world spacing s, so the square's splats
+  // (radius 2 s, 4 pixels at its depth) reach 4 pixels past its last column, over the wall.
+  Camera c = test::frontal_camera(64);
+  PointCloud cloud;
+  constexpr int kEdge = 30;  // the square's last sampled column
+  test::add_pixel_layer(cloud, c, [](int x, int y) { return x <= kEdge && x % 2 == 0 && y % 2 == 0 ? 4.0 : 0.0; }, {255, 0, 0});
+  const std::size_t square = cloud.size();
+  test::add_pixel_layer(cloud, c, [](int, int) { return 8.0; }, {0, 0, 255});
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  const VisibilityResult r = compute_visibility(c, view(cloud), s);
+  std::size_t square_seen = 0, past = 0, past_seen = 0, behind_seen = 0;
+  const ProjectionMatrix P = projection_matrix(c);
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    std::uint32_t pixel;
+    float depth;
+    ASSERT_TRUE(project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
+    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    if (i < square) {
+      square_seen += r.visible[i];
+    } else if (x <= kEdge && y > 1 && y < 62) {
+      behind_seen += r.visible[i];  // behind the square
+    } else if (x >= kEdge + 2 && x <= kEdge + 4 && y > 4 && y < 59) {
+      // Under the square's splats, past the pixels stage 3 flags next to its silhouette: seen,
+      // since the square's splats end within reach on that side (mask_rules.h, past_a_splat_edge).
+      ++past;
+      past_seen += r.visible[i];
+    }
+  }
+  EXPECT_EQ(square_seen, square);
+  EXPECT_EQ(behind_seen, 0u);
+  EXPECT_GT(past, 100u);
+  EXPECT_EQ(past_seen, past);
+  // Without normals the walk does not run (no back-point removal to hide the far side of an
+  // object just inside its silhouette): the splats hide that band.
+  PointCloud bare = cloud;
+  bare.normals.clear();
+  const VisibilityResult b = compute_visibility(c, view(bare), s);
+  std::size_t past_seen_bare = 0;
+  for (std::size_t i = square; i < bare.size(); ++i) {
+    std::uint32_t pixel;
+    float depth;
+    ASSERT_TRUE(project_to_pixel(P, c.width, c.height, bare.positions[i], pixel, depth));
+    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    if (x >= kEdge + 2 && x <= kEdge + 3 && y > 4 && y < 59) past_seen_bare += b.visible[i];
+  }
+  EXPECT_EQ(past_seen_bare, 0u);
+}
+
 }  // namespace
 }  // namespace pointvis

@@ -7,10 +7,13 @@
 #include <limits>
 
 #include "pointvis/error.h"
+#include "pointvis/eval.h"
 #include "pointvis/io.h"
+#include "pointvis/normals.h"
 #include "pointvis/visibility.h"
 #include "scenes.h"
 #include "visibility/scratch.h"
+#include "visibility/surface_rule.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -132,6 +135,27 @@ TEST(VisibleMask, MatchesComputeVisibilityOnSpheresPlanesAndOddCameras) {
 
   // The camera inside the cloud: points behind it and beside the image are culled.
   expect_same_in_every_mode(look_at({0, 0, 0.2}, {0, 0, -4}, 128, 96, 90), view(scene), "camera inside");
+}
+
+TEST(VisibleMask, MatchesComputeVisibilityWithEstimatedNormalsThicknessAndSpacing) {
+  // Normals estimated but not yet turned for a view (each patch's sign a guess, so back points of
+  // every kind), with the cloud's thickness and spacing: the settings the pipeline gives estimated
+  // normals, under which surface mode also splats the back points (surface_rule.h,
+  // splats_back_points) and walks past splat edges (mask_rules.h).
+  PointCloud scene = test::concat(test::random_sphere({0, 0, 0}, 1, 20000, 3), test::random_sphere({0.8f, 0.3f, -2}, 1, 20000, 4));
+  scene = test::concat(scene, test::grid_plane(-4, 4, -4, 4, -4, 150, 150));
+  add_position_noise(scene.positions, 0.01, 5);
+  const CloudNormals normals = estimate_cloud_normals(scene.positions);
+  scene.normals = normals.normals;  // consistent within each patch, each patch's sign a guess
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  s.point_thickness = normals.thickness;
+  s.point_spacings = normals.spacing;
+  ASSERT_TRUE(splats_back_points(s, true));
+  for (const Camera& c : {look_at({0.3, 0.2, 5}, {0, 0, -1}, 256, 192), look_at({2.5, 1.0, 1.5}, {0, 0, -1}, 200, 160)})
+    expect_same_as_reference(c, view(scene), s, "estimated normals, thickness and spacing");
+  s.surface_tolerance = 0.02;
+  expect_same_as_reference(look_at({0.3, 0.2, 5}, {0, 0, -1}, 256, 192), view(scene), s, "estimated normals, fixed tolerance");
 }
 
 TEST(VisibleMask, SeesTheFrontOfASphereAndNothingBehindIt) {
