@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/projection.h"
 #include "pointvis/error.h"
 #include "scenes.h"
 #include "test_support.h"
@@ -196,11 +197,11 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   s.mode = VisibilityMode::surface;
   const VisibilityResult r = compute_visibility(c, view(cloud), s);
   std::size_t square_seen = 0, past = 0, past_seen = 0, behind_seen = 0;
-  const ProjectionMatrix P = projection_matrix(c);
+  const detail::ProjectionMatrix P = detail::projection_matrix(c);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     std::uint32_t pixel;
     float depth;
-    ASSERT_TRUE(project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
+    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
     const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
     if (i < square) {
       square_seen += r.visible[i];
@@ -226,7 +227,7 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   for (std::size_t i = square; i < bare.size(); ++i) {
     std::uint32_t pixel;
     float depth;
-    ASSERT_TRUE(project_to_pixel(P, c.width, c.height, bare.positions[i], pixel, depth));
+    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, bare.positions[i], pixel, depth));
     const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
     if (x >= kEdge + 2 && x <= kEdge + 3 && y > 4 && y < 59) past_seen_bare += b.visible[i];
   }

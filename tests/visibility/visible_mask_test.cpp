@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "pointvis/bench.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "pointvis/io.h"
