@@ -36,8 +36,12 @@ class UsageError : public std::runtime_error {
 };
 
 inline constexpr int kDefaultImageSide = 1024;
-/// Upper bound of every point-count option (sample -n, eval -n): 24 bytes a point, about 2.4 GB.
+/// Upper bound of the point counts held in memory (sample -n to a format other than PLY, eval -n):
+/// 24 bytes a point, about 2.4 GB.
 inline constexpr std::size_t kMaxSampleCount = 100'000'000;
+/// Upper bound of `sample -n` to a PLY file, which is written as the points are made: the most
+/// points a streamed `visible` takes (2^32 - 2, stream.h), 48 GB of xyz floats.
+inline constexpr std::size_t kMaxStreamedSampleCount = 4'294'967'294;
 inline constexpr double kDefaultFovDeg = 40;
 
 /// Camera options as typed; empty strings mean "not given".

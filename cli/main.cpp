@@ -235,7 +235,7 @@ int run(int argc, char** argv) {
       ->required();
   CLI::Option* vertices = sample_cmd->add_flag("--vertices", sample.vertices, "Take the mesh's vertices (as the paper did)");
   CLI::Option* count = sample_cmd->add_option("-n,--count", sample.count, "Sample N points uniformly over the surface area")
-                           ->check(CLI::Range(std::size_t{1}, kMaxSampleCount));
+                           ->check(CLI::Range(std::size_t{1}, kMaxStreamedSampleCount));
   CLI::Option* seed = sample_cmd->add_option("--seed", sample.seed, "Random seed for -n")->capture_default_str();
   CLI::Option* normals = add_choice(sample_cmd, "--normals", &sample.normals, kSampleNormals, "Normals of the samples");
   vertices->excludes(count);

@@ -12,8 +12,13 @@ int run_sample(const SampleOptions& o, std::ostream& out, std::ostream&) {
   prepare_command_outputs({{o.mesh, "MESH"}}, {{o.output, "-o"}});
 
   if (o.no_normals && o.vertices) throw UsageError("--no-normals goes with -n N (surface samples)");
+  const bool streamed = o.count_given && lower_extension(o.output) == ".ply";
+  if (o.count_given && !streamed && o.count > kMaxSampleCount)
+    throw UsageError("-n " + std::to_string(o.count) + " for " + o.output + ": a " + lower_extension(o.output) +
+                     " file is written from memory, which holds at most " + std::to_string(kMaxSampleCount) +
+                     " points; write a .ply (streamed as the points are made) for more");
   Mesh mesh = read_mesh(o.mesh);
-  if (o.count_given && lower_extension(o.output) == ".ply") {
+  if (streamed) {
     // Streamed to the file chunk by chunk, so any count fits in memory (issue 14's 10^9 points).
     SampleSettings settings;
     settings.count = o.count;

@@ -402,6 +402,13 @@ TEST(CliSample, NeedsExactlyOneOfVerticesAndCount) {
   EXPECT_EQ(pointvis_cli("sample " + spot + " --vertices --seed 2 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
   EXPECT_EQ(pointvis_cli("sample " + spot + " -n 0 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
   EXPECT_FALSE(fs::exists(dir.file("x.ply")));
+  // More points than memory holds go only to a PLY (streamed as they are made); past 2^32 - 2 (what
+  // a streamed `visible` takes) not even there. Refused before any work.
+  EXPECT_EQ(pointvis_cli("sample " + spot + " -n 100000001 -o " + shell_quote(dir.file("x.xyz")), &out), 2) << out;
+  EXPECT_NE(out.find("write a .ply"), std::string::npos) << out;
+  EXPECT_FALSE(fs::exists(dir.file("x.xyz")));
+  EXPECT_EQ(pointvis_cli("sample " + spot + " -n 4294967295 -o " + shell_quote(dir.file("x.ply")), &out), 2) << out;
+  EXPECT_FALSE(fs::exists(dir.file("x.ply")));
 }
 
 // ---- figures ----------------------------------------------------------------------------------
