@@ -95,6 +95,17 @@ if ldd "$pv" | grep libmpi >/dev/null; then
     same=$(cmp -s "$work/out_mpi$r/view_0000.bits" "$work/out_cached-1-pixel/view_0000.bits" && echo same || echo DIFFERENT)
     say "mpirun -n $r, 1 view, pixel: $(echo "$t1 - $t0" | bc) s, mask $same as the single process; $(python3 -c "import json,sys; j=json.load(open(sys.argv[1])); print(j['mpi'], {k: round(v) for k, v in j['stream'].items() if k.startswith('ms')})" "$work/out_mpi$r/views.json")"
   done
+  # The 16-view run under mpirun -n 2: every mask against the single process's.
+  rm -rf "$work/out_mpi16"
+  t0=$(date +%s.%N)
+  "${mpi[@]}" -n 2 "$pv" visible "$big" --cameras "$work/cams16.json" --out-dir "$work/out_mpi16" --stream --mode pixel -q \
+    --distribute points
+  t1=$(date +%s.%N)
+  differ=0
+  for k in $(seq -f %04g 0 15); do
+    cmp -s "$work/out_mpi16/view_$k.bits" "$work/out_cached-16-pixel/view_$k.bits" || differ=$((differ + 1))
+  done
+  say "mpirun -n 2, 16 views, pixel: $(echo "$t1 - $t0" | bc) s, $((16 - differ)) of 16 masks the same as the single process's"
   # The allreduce alone (bench/mpi/allreduce_bench.cpp), then inside runs: 16 views of 1024^2 on a
   # small cloud, its time as rank 0 saw it.
   for r in 2 3 4; do
