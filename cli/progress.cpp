@@ -49,7 +49,7 @@ void ProgressLine::advance(std::size_t n) {
   std::unique_lock lock(mutex_, std::try_to_lock);
   if (!lock.owns_lock() || finished_ || now - last_draw_ < every) return;
   // On a terminal the line shows the end too; a log gets its last line from finish().
-  if (mode_ == ProgressMode::log && done >= total_) return;
+  if (mode_ == ProgressMode::log && total_ > 0 && done >= total_) return;
   draw(done, now, false);
 }
 
@@ -102,6 +102,10 @@ void StepProgressLines::operator()(std::string_view step, std::size_t done, std:
     line_->advance(done - done_);
     done_ = done;
   }
+}
+
+StepProgress StepProgressLines::callback() {
+  return [this](std::string_view step, std::size_t done, std::size_t total) { (*this)(step, done, total); };
 }
 
 void StepProgressLines::finish() {

@@ -14,6 +14,8 @@
 #include <string>
 #include <string_view>
 
+#include "pointvis/pipeline.h"
+
 namespace CLI {
 class App;
 }
@@ -65,6 +67,8 @@ class StepProgressLines {
  public:
   StepProgressLines(std::ostream& err, ProgressMode mode) : err_(err), mode_(mode) {}
   void operator()(std::string_view step, std::size_t done, std::size_t total);
+  /// This object as a StepProgress (it must outlive the callback's use).
+  StepProgress callback();
   void finish();
 
  private:

@@ -101,7 +101,7 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   settings.estimate_missing_normals = !o.no_estimate_normals;
   settings.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
-  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
+  settings.progress = steps.callback();
   std::vector<ScreenScale> scales;
   const VisibleMasksResult result = render_closed_views(
       view(cloud), cameras.cameras, settings, render,

@@ -58,7 +58,7 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   std::vector<std::uint8_t> visible;
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   VisibleMasksSettings settings = settings_from(o, stages);
-  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
+  settings.progress = steps.callback();
   const VisibleMasksResult result = compute_visible_masks(
       view(cloud), {&camera, 1}, settings,
       [&](const VisibleView& v) {
@@ -141,7 +141,7 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   VisibleMasksSettings settings = settings_from(o, stages);
   settings.count_views = !o.view_count_path.empty();
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
-  settings.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
+  settings.progress = steps.callback();
   const bool write_masks = !o.out_dir.empty();
   const VisibleMasksResult result =
       compute_visible_masks(view(cloud), cameras.cameras, settings, [&](const VisibleView& v) {

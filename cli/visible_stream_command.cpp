@@ -164,7 +164,7 @@ int run_visible_streamed(const VisibleOptions& o, const Stages& stages, std::ost
   // Under mpirun each process reads its own share: their lines would overwrite one another, so a
   // distributed run reports its passes in views.json only.
   StepProgressLines steps(err, launched > 0 ? ProgressMode::off : progress_mode(o.quiet, o.progress, err));
-  stream.progress = [&steps](std::string_view step, std::size_t done, std::size_t total) { steps(step, done, total); };
+  stream.progress = steps.callback();
 
   StreamStats stats;
   int rank = 0;
