@@ -26,7 +26,7 @@ inline __attribute__((always_inline)) BlockCounts project_loop(const BlockProjec
     bool is_back = false;
     if constexpr (Back) is_back = faces_away<Ortho>(p, nrm[i], eye, constant);
     const std::uint32_t pixel = clamped_pixel(in_view, u, vv, iw, ih);
-    pixel_out[i] = in_view & !is_back ? pixel : kNoPoint;
+    pixel_out[i] = (in_view & !is_back) ? pixel : kNoPoint;
     depth_out[i] = z;
     u_out[i] = u;
     v_out[i] = vv;

@@ -229,7 +229,7 @@ inline __attribute__((always_inline)) ProjectCounts project_view_block(const Vie
     // point out of view, both without a pixel.
     block_u[i - b0] = in_view ? u : std::numeric_limits<float>::quiet_NaN();
     block_v[i - b0] = vv;
-    outside += in_view | !usable ? 0u : 1u;
+    outside += (in_view | !usable) ? 0u : 1u;
     invalid += usable ? 0u : 1u;
     back += in_view && is_back ? 1u : 0u;
     visible[i] = 0;
