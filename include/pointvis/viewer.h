@@ -62,6 +62,10 @@ struct ProgressiveOrder {
   std::vector<std::uint32_t> order;
   std::vector<std::size_t> level_begin;  ///< levels + 1 offsets; {0} for no points
 };
+/// Level 0's stride: it holds every s-th point of the input, s = ceil(N / first_level_points) (1
+/// for N = 0). Throws Error(bad_argument) for first_level_points == 0.
+std::size_t first_level_stride(std::size_t n, std::size_t first_level_points);
+
 /// Level 0 of progressive_order alone (ceil(N / ceil(N / first_level_points)) points), at the cost
 /// of a sort of those points only. Throws Error(bad_argument) for first_level_points == 0.
 std::vector<std::uint32_t> progressive_first_level(std::span<const Vec3f> positions,

@@ -9,11 +9,6 @@
 namespace pointvis {
 namespace {
 
-std::size_t first_level_stride(std::size_t n, std::size_t first_level_points) {
-  if (first_level_points == 0) throw_bad_argument("progressive_order: first_level_points must be at least 1");
-  return n == 0 ? 1 : (n + first_level_points - 1) / first_level_points;
-}
-
 // The Morton order of the points `subset` names, as indices into `positions`.
 std::vector<std::uint32_t> morton_order_of(std::span<const Vec3f> positions, std::span<const std::uint32_t> subset) {
   std::vector<Vec3f> gathered(subset.size());
@@ -24,6 +19,11 @@ std::vector<std::uint32_t> morton_order_of(std::span<const Vec3f> positions, std
 }
 
 }  // namespace
+
+std::size_t first_level_stride(std::size_t n, std::size_t first_level_points) {
+  if (first_level_points == 0) throw_bad_argument("progressive_order: first_level_points must be at least 1");
+  return n == 0 ? 1 : (n + first_level_points - 1) / first_level_points;
+}
 
 std::vector<std::uint32_t> progressive_first_level(std::span<const Vec3f> positions, std::size_t first_level_points) {
   const std::size_t n = positions.size();

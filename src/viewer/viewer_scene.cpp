@@ -182,6 +182,31 @@ ViewerInputs read_viewer_inputs(const ViewerSources& sources, std::vector<Viewer
   return in;
 }
 
+// What every stage of a scene starts from: its name, size, axes and frame, and the cameras, which
+// are in world coordinates (camera files), moved into the positions' frame (world = position +
+// origin): the scene, and the page with it, works in that frame.
+ViewerScene scene_base(const ViewerSources& sources, std::size_t points, Vec3d origin, std::vector<ViewerCamera> cameras) {
+  for (const ViewerCamera& c : cameras) validate_camera(c.camera);
+  PointsView frame;
+  frame.origin = origin;
+  for (ViewerCamera& c : cameras) c.camera = in_local_frame(c.camera, frame).camera;
+  ViewerScene scene;
+  scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
+  scene.input_points = points;
+  scene.up = parse_up(sources.up, sources.cloud_path);
+  scene.origin = origin;
+  scene.settings.mode = VisibilityMode::surface;
+  scene.settings.threads = sources.threads;
+  scene.cameras = std::move(cameras);
+  return scene;
+}
+
+// The coarse stage's spacing, for the splats only until the whole cloud's estimate: level 0's own,
+// scaled to the whole cloud's density on a surface (spacing ~ 1 / sqrt(points)).
+double coarse_spacing(std::span<const Vec3f> level, std::size_t points) {
+  return estimate_point_spacing(level) * std::sqrt(static_cast<double>(level.size()) / static_cast<double>(points));
+}
+
 }  // namespace
 
 ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera> cameras,
@@ -199,20 +224,8 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
   if (!view_count.empty() && view_count.size() != n)
     throw_bad_argument("make_viewer_scene: the view count has " + std::to_string(view_count.size()) + " entries for " +
                        std::to_string(n) + " points");
-  for (const ViewerCamera& c : cameras) validate_camera(c.camera);
-  // Camera files are in world coordinates, the positions relative to the cloud's origin: the
-  // scene, and the page with it, works in the positions' frame.
-  for (ViewerCamera& c : cameras) c.camera = in_local_frame(c.camera, view(cloud)).camera;
-
-  ViewerScene scene;
-  scene.name = sources.cloud_path.empty() ? "cloud" : fs::path(sources.cloud_path).filename().string();
-  scene.input_points = n;
-  scene.up = parse_up(sources.up, sources.cloud_path);
-  scene.origin = cloud.origin;
+  ViewerScene scene = scene_base(sources, n, cloud.origin, std::move(cameras));
   scene.bounds = bounding_box(cloud.positions);
-  scene.settings.mode = VisibilityMode::surface;
-  scene.settings.threads = sources.threads;
-  scene.cameras = std::move(cameras);
   const auto gather = [](const auto& from, std::span<const std::uint32_t> order) {
     std::vector<typename std::decay_t<decltype(from)>::value_type> out(order.size());
     for (std::size_t j = 0; j < order.size(); ++j) out[j] = from[order[j]];
@@ -226,10 +239,7 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     scene.chunk_begin = {0, scene.order.size()};
     scene.positions = gather(cloud.positions, scene.order);
     if (cloud.has_colors()) scene.colors = gather(cloud.colors, scene.order);
-    // For the splats only, until the estimate below (a pass over the whole cloud): the level's own
-    // spacing, scaled to the whole cloud's density on a surface (spacing ~ 1 / sqrt(points)).
-    scene.point_spacing = estimate_point_spacing(scene.positions) *
-                          std::sqrt(static_cast<double>(scene.positions.size()) / static_cast<double>(n));
+    scene.point_spacing = coarse_spacing(scene.positions, n);
     scene.ms_prepared = ms_since_start();
     on_stage(scene);
   }
@@ -287,14 +297,14 @@ std::optional<ViewerScene> coarse_viewer_scene_from_file(const ViewerSources& so
   const auto t0 = std::chrono::steady_clock::now();
   // Below this stride the sample touches most of the file's pages anyway: the whole read is as quick.
   constexpr std::uint64_t kMinStride = 16;
-  if (sources.first_level_points == 0) throw_bad_argument("coarse_viewer_scene_from_file: first_level_points must be at least 1");
+  first_level_stride(0, sources.first_level_points);  // throws for 0, before the file is opened
   try {
     PointChunkReader reader(sources.cloud_path);
     const PointFileInfo& info = reader.info();
     const std::uint64_t n = info.point_count;
     if (info.record_size == 0 || !info.count_known || n >= std::numeric_limits<std::uint32_t>::max()) return std::nullopt;
     // The points progressive_first_level picks: every stride-th of the file.
-    const std::uint64_t stride = (n + sources.first_level_points - 1) / sources.first_level_points;
+    const std::uint64_t stride = first_level_stride(static_cast<std::size_t>(n), sources.first_level_points);
     if (stride < kMinStride) return std::nullopt;
     const std::uint64_t m = (n + stride - 1) / stride;
     std::vector<Vec3f> sample;
@@ -315,20 +325,9 @@ std::optional<ViewerScene> coarse_viewer_scene_from_file(const ViewerSources& so
       }
     }
     if (sample.size() != m) return std::nullopt;
-    for (ViewerCamera& c : cameras) validate_camera(c.camera);
-    PointsView frame;
-    frame.origin = info.origin;
-    for (ViewerCamera& c : cameras) c.camera = in_local_frame(c.camera, frame).camera;
 
-    ViewerScene scene;
+    ViewerScene scene = scene_base(sources, static_cast<std::size_t>(n), info.origin, std::move(cameras));
     scene.stage = ViewerStage::coarse;
-    scene.name = fs::path(sources.cloud_path).filename().string();
-    scene.input_points = static_cast<std::size_t>(n);
-    scene.up = parse_up(sources.up, sources.cloud_path);
-    scene.origin = info.origin;
-    scene.settings.mode = VisibilityMode::surface;
-    scene.settings.threads = sources.threads;
-    scene.cameras = std::move(cameras);
     // progressive_first_level's order: the Morton order of the picked points among themselves.
     const std::vector<std::uint32_t> morton = spatial_order(sample);
     scene.order.resize(morton.size());
@@ -339,9 +338,7 @@ std::optional<ViewerScene> coarse_viewer_scene_from_file(const ViewerSources& so
     }
     scene.chunk_begin = {0, scene.order.size()};
     scene.bounds = bounding_box(scene.positions);
-    // As make_viewer_scene's coarse stage: the sample's spacing scaled to the whole cloud's density.
-    scene.point_spacing = estimate_point_spacing(scene.positions) *
-                          std::sqrt(static_cast<double>(scene.positions.size()) / static_cast<double>(n));
+    scene.point_spacing = coarse_spacing(scene.positions, static_cast<std::size_t>(n));
     scene.ms_prepared = scene.ms_read =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     return scene;
