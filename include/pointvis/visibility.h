@@ -253,10 +253,10 @@ ScratchBuffers& buffers(VisibilityScratch& scratch);
 
 /// Per-view working memory that compute_visible_mask reuses from call to call, so that a view
 /// allocates nothing and never clears a whole image: about 13 bytes per pixel of the largest image
-/// and 16 per point of the largest cloud it has seen. Opaque, with one invariant that
-/// compute_visible_mask keeps: between calls every per-pixel entry holds its empty value (each call
-/// restores exactly the entries it wrote; a call that failed half-way leaves it marked, and the
-/// next call clears it whole). One scratch per thread of the caller; a default-constructed one is
+/// and 8 per point of the largest cloud it has seen (16 in surface mode, 24 with normals). Opaque,
+/// with one invariant that compute_visible_mask keeps: between calls every per-pixel entry holds
+/// its empty value (each call restores exactly the entries it wrote; a call that failed half-way
+/// leaves it marked, and the next call clears it whole). One scratch per thread of the caller; a default-constructed one is
 /// valid for any camera. Movable, not copyable.
 class VisibilityScratch {
  public:
@@ -270,7 +270,8 @@ class VisibilityScratch {
   /// Bytes its buffers hold now.
   std::size_t bytes_held() const;
   /// Bytes compute_visible_mask makes a fresh scratch hold for one view of `width` x `height`
-  /// pixels over `points` points in `mode`.
+  /// pixels over `points` points in `mode`, at the most (surface mode holds 8 bytes per point
+  /// less for a cloud without normals).
   static std::size_t bytes_needed(int width, int height, std::size_t points, VisibilityMode mode);
 
  private:

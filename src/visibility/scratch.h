@@ -17,6 +17,7 @@ struct ScratchBuffers {
   std::vector<std::uint32_t> pixel;   ///< per point: its pixel, kNoPoint when culled
   std::vector<float> depth;           ///< per point: camera z
   std::vector<float> u, v;            ///< per point, surface mode: image coordinates
+  std::vector<float> gu, gv;          ///< per point, surface mode with normals: splat_slope's gradient
   /// Set while a call runs: a call that threw half-way leaves per-pixel entries written, and the
   /// next call then starts from fresh buffers instead of trusting them.
   bool in_use = false;

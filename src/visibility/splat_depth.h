@@ -31,9 +31,20 @@ struct Disk {
   int x0, x1, y0, y1;  ///< bounding square, clipped to the image
   int own_x, own_y;
 };
-inline bool disk_of(float u, float v, float z, float r_world, float f, bool orthographic, int w, int h, Disk& d) {
+/// disk_of's radius in pixels: r_world f / z (r_world f for orthographic), clamped to [0.5, 64].
+/// The projection is a template argument for the block loops: a division under a condition is a
+/// branch the vectoriser will not take.
+template <bool Orthographic>
+inline float disk_radius_pixels(float r_world, float f, float z) {
   constexpr float kMaxRadius = 64;
-  const float r = std::clamp(r_world * f / (orthographic ? 1.0f : z), 0.5f, kMaxRadius);
+  const float r = Orthographic ? r_world * f : r_world * f / z;
+  return std::min(std::max(r, 0.5f), kMaxRadius);
+}
+inline float disk_radius_pixels(float r_world, float f, bool orthographic, float z) {
+  return orthographic ? disk_radius_pixels<true>(r_world, f, z) : disk_radius_pixels<false>(r_world, f, z);
+}
+inline bool disk_of(float u, float v, float z, float r_world, float f, bool orthographic, int w, int h, Disk& d) {
+  const float r = disk_radius_pixels(r_world, f, orthographic, z);
   if (!(u > -r && v > -r && u < static_cast<float>(w) + r && v < static_cast<float>(h) + r)) return false;
   d.u = u;
   d.v = v;
@@ -87,6 +98,59 @@ inline SplatSlope splat_slope(const detail::ProjectionMatrix& P, Vec3f p, Vec3f 
   s.gu = gu;
   s.gv = gv;
   return s;
+}
+
+/// splat_slope with every test written as a select, for the loops that run it over a block of
+/// points so the compiler vectorises it (splat_slopes_block, in the fast path's first pass): the
+/// same float operations in the same order, so the same gradient bit for bit (test
+/// SplatSlope.BlockLanesMatchTheScalarSlopeBitForBit). `P` is any type with ProjectionMatrix's
+/// member names; Distorted must be P.distorted.
+template <bool Distorted, class Rows>
+inline __attribute__((always_inline)) void splat_slope_lane(const Rows& P, Vec3f p, Vec3f n, float u, float v, float z,
+                                                            float r_world, float r_pixels, float& gu_out, float& gv_out) {
+  // Every operation runs unconditionally and each of splat_slope's tests becomes a select of the
+  // result on one float comparison: a division under a condition, a cross product specialised
+  // per axis or a combination of boolean masks each keeps GCC from vectorising the loop.
+  const float nn = n.x * n.x + n.y * n.y + n.z * n.z;
+  const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+  const bool pick_x = (ax <= ay) & (ax <= az), pick_y = ay <= az;
+  const Vec3f cx = cross(n, Vec3f{1, 0, 0}), cy = cross(n, Vec3f{0, 1, 0}), cz = cross(n, Vec3f{0, 0, 1});
+  const Vec3f c{pick_x ? cx.x : pick_y ? cy.x : cz.x, pick_x ? cx.y : pick_y ? cy.y : cz.y,
+                pick_x ? cx.z : pick_y ? cy.z : cz.z};
+  const auto unit = [](Vec3f a) {
+    const float l = std::sqrt(dot(a, a));
+    const float qx = a.x / l, qy = a.y / l, qz = a.z / l;
+    return Vec3f{l > 0 ? qx : 0.0f, l > 0 ? qy : 0.0f, l > 0 ? qz : 0.0f};
+  };
+  const Vec3f t1 = unit(c);
+  const Vec3f t2 = unit(cross(n, t1));
+  const Vec3f q1 = p + t1 * r_world, q2 = p + t2 * r_world;
+  const float z1 = detail::camera_depth(P, q1), z2 = detail::camera_depth(P, q2);
+  float u1, v1, u2, v2;
+  detail::image_coordinates<Distorted>(P, q1, u1, v1);
+  detail::image_coordinates<Distorted>(P, q2, u2, v2);
+  const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
+  const float det = du1 * dv2 - du2 * dv1;
+  float gu = (dz1 * dv2 - dz2 * dv1) / det, gv = (du1 * dz2 - du2 * dz1) / det;
+  const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = kMaxSplatRise * r_world;
+  const float scale = limit / rise, gu_clamped = gu * scale, gv_clamped = gv * scale;
+  const bool finite_rise = (rise - rise) == 0;
+  // Past the limit: clamped when the rise is finite, none when it is not.
+  gu = rise <= limit ? gu : finite_rise ? gu_clamped : 0.0f;
+  gv = rise <= limit ? gv : finite_rise ? gv_clamped : 0.0f;
+  // No slope without a normal, a radius, both tangent points in front, or a plane not edge-on.
+  gu = nn > 0 ? gu : 0.0f;
+  gv = nn > 0 ? gv : 0.0f;
+  gu = r_world > 0 ? gu : 0.0f;
+  gv = r_world > 0 ? gv : 0.0f;
+  gu = r_pixels > 0 ? gu : 0.0f;
+  gv = r_pixels > 0 ? gv : 0.0f;
+  gu = z1 > 0 ? gu : 0.0f;
+  gv = z1 > 0 ? gv : 0.0f;
+  gu = z2 > 0 ? gu : 0.0f;
+  gv = z2 > 0 ? gv : 0.0f;
+  gu_out = std::abs(det) > 1e-12f ? gu : 0.0f;
+  gv_out = std::abs(det) > 1e-12f ? gv : 0.0f;
 }
 
 /// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a

@@ -136,7 +136,7 @@ std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> po
   return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
-void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface) {
+void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface, bool slopes) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
@@ -157,6 +157,10 @@ void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size
     fill_huge(s.u, points, 0.0f);
     fill_huge(s.v, points, 0.0f);
   }
+  if (slopes && s.gu.size() < points) {
+    fill_huge(s.gu, points, 0.0f);
+    fill_huge(s.gv, points, 0.0f);
+  }
 }
 
 struct View {
@@ -174,6 +178,7 @@ struct View {
   float f;
   bool ortho;
   bool store_points = true;  // keep each point's pixel and depth for the per-point passes
+  bool slopes = false;       // surface mode with normals and a splat: each point's splat_slope, in pass 1
   bool sweep = false;        // pass 2 by pixels (then the keys are reset by rectangle)
 };
 
@@ -254,6 +259,44 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
   return ortho ? project_view_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
 }
 
+// Pass 1's splat slopes (splat_slope_lane) for points [b0, b1), from the block's image
+// coordinates and depths, into s.gu / s.gv: in blocks, so the loop runs at SIMD width, where the
+// splat pass would work each one out alone (most of that pass's time with normals, measured with
+// bench/visible_mask_bench.cpp). A point off the view gets a meaningless slope that nothing reads.
+template <bool Distorted, bool Ortho>
+inline __attribute__((always_inline)) void block_slopes_of(const View& v, std::size_t b0, std::size_t b1,
+                                                          const float* __restrict bu, const float* __restrict bv,
+                                                          const float* __restrict bd, const float* __restrict radii) {
+  const ProjectionLocals l = projection_locals(v.P);
+  const Vec3f* __restrict pos = v.points.positions.data();
+  const Vec3f* __restrict nrm = v.points.normals.data();
+  float* __restrict gu = v.s.gu.data();
+  float* __restrict gv = v.s.gv.data();
+  const float f = v.f;
+  for (std::size_t i = b0; i < b1; ++i) {
+    const std::size_t k = i - b0;
+    const float r = disk_radius_pixels<Ortho>(radii[k], f, bd[k]);
+    splat_slope_lane<Distorted>(l, pos[i], nrm[i], bu[k], bv[k], bd[k], radii[k], std::sqrt(r * r), gu[i], gv[i]);
+  }
+}
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void block_slopes(const View& v, std::size_t b0, std::size_t b1, const float* bu, const float* bv, const float* bd) {
+  // Each point's splat radius in world units, as splat_band works it out.
+  float radii[kBlock];
+  if (v.settings.point_spacings.empty())
+    std::fill(radii, radii + (b1 - b0), v.splat_radius);
+  else
+    for (std::size_t i = b0; i < b1; ++i) radii[i - b0] = splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
+  if (v.P.distorted)  // perspective only (camera.h)
+    block_slopes_of<true, false>(v, b0, b1, bu, bv, bd, radii);
+  else if (v.ortho)
+    block_slopes_of<false, true>(v, b0, b1, bu, bv, bd, radii);
+  else
+    block_slopes_of<false, false>(v, b0, b1, bu, bv, bd, radii);
+}
+
 template <bool Shared>
 void project_points(const View& v, std::size_t begin, std::size_t end) {
   ProjectCounts counted;
@@ -282,6 +325,8 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       const float z = block_depth[i - b0];
       ++candidates;
       if (depth_stage) store_min<Shared>(keys[pixel], make_depth_key(z, static_cast<std::uint32_t>(i)));
+      // The pixel's column and row as clamped_pixel made them, from the block's image
+      // coordinates: a division of the index per candidate costs as much as the rest of the loop.
       const int px = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), py = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
       ry0 = std::min(ry0, py);
       ry1 = std::max(ry1, py);
@@ -292,6 +337,7 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       std::copy(block_u, block_u + (b1 - b0), v.s.u.data() + b0);
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
+    if (v.slopes) block_slopes(v, b0, b1, block_u, block_v, block_depth);
   }
   v.counts.outside += counted.outside;
   v.counts.back += counted.back;
@@ -304,6 +350,9 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
 // Pass 1b (surface mode): every candidate's disk into `front`. Split by bands of rows rather
 // than by points: each thread owns its rows and clips every disk to them, so the min needs no
 // atomics and each row run is a plain loop the compiler vectorises.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const std::size_t n = v.points.size();
   const int band0 = static_cast<int>(row_begin), band1 = static_cast<int>(row_end) - 1;
@@ -322,11 +371,10 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
     const float radius = v.settings.point_spacings.empty() ? v.splat_radius
                                                            : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
     if (!disk_of(v.s.u[i], v.s.v[i], z, radius, v.f, v.ortho, v.w, v.h, d)) continue;
-    const SplatSlope slope = v.points.has_normals() ? splat_slope(v.P, v.points.positions[i], v.points.normals[i], v.s.u[i],
-                                                                  v.s.v[i], z, radius, std::sqrt(d.r2))
-                                                    : SplatSlope{};
     const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
     if (y0 > y1) continue;
+    // Pass 1 worked the slope out (block_slopes).
+    const SplatSlope slope = v.slopes ? SplatSlope{v.s.gu[i], v.s.gv[i]} : SplatSlope{};
     ry0 = std::min(ry0, y0);
     ry1 = std::max(ry1, y1);
     rx0 = std::min(rx0, d.x0);
@@ -559,9 +607,10 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   // The invariant (every per-pixel entry empty between calls) holds unless a call threw half-way.
   if (buffers.in_use) buffers = detail::ScratchBuffers{};
   buffers.in_use = true;
-  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface);
   Counters counts;
   const double spacing = surface ? spacing_for(s, points.positions) : 0.0;
+  const bool slopes = surface && spacing > 0 && points.has_normals();
+  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface, slopes);
   View v{camera,
          points,
          s,
@@ -586,6 +635,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   // Pixel mode with the sweep needs nothing per point after pass 1: skipping those writes saves
   // 8 bytes of memory traffic per point.
   v.store_points = surface || !v.sweep;
+  v.slopes = slopes;
   const int threads = resolved_threads(s.threads);
   const VisibilityStats stats = threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
   buffers.in_use = false;
@@ -608,15 +658,16 @@ std::size_t VisibilityScratch::bytes_held() const {
   if (!buffers_) return 0;
   const detail::ScratchBuffers& s = *buffers_;
   const auto bytes = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
-  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + bytes(s.pixel) + bytes(s.depth) + bytes(s.u) + bytes(s.v);
+  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + bytes(s.pixel) + bytes(s.depth) + bytes(s.u) + bytes(s.v) +
+         bytes(s.gu) + bytes(s.gv);
 }
 
 std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
-  // What prepare_scratch allocates.
+  // What prepare_scratch allocates, in surface mode for a cloud with normals (the most).
   const bool surface = mode == VisibilityMode::surface;
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
   const std::size_t per_pixel = sizeof(std::uint64_t) + (surface ? sizeof(float) + sizeof(std::uint8_t) : 0);
-  const std::size_t per_point = sizeof(std::uint32_t) + sizeof(float) + (surface ? 2 * sizeof(float) : 0);
+  const std::size_t per_point = sizeof(std::uint32_t) + sizeof(float) + (surface ? 4 * sizeof(float) : 0);
   return pixels * per_pixel + points * per_point;
 }
 

@@ -2,8 +2,11 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
+#include <limits>
 #include <random>
 
+#include "test_support.h"
 #include "visibility/splat_depth.h"
 
 namespace pointvis {
@@ -34,6 +37,71 @@ TEST(SplatDisk, RowRunsAreExactlyThePixelsInsideTheDisk) {
   }
   EXPECT_GT(disks, 10000u);
   EXPECT_GT(pixels, disks);  // most disks cover more than their own pixel
+}
+
+std::uint32_t bits(float x) {
+  std::uint32_t b;
+  std::memcpy(&b, &x, sizeof b);
+  return b;
+}
+
+// The fast path works the slopes out for a block at once (splat_slope_lane, vectorised); the
+// reference splat and the streamed path call splat_slope per point. They must agree to the bit,
+// on ordinary normals and on the ones each early return of splat_slope is there for: zero, NaN,
+// infinite, edge-on to the camera, tangent points behind it, rises that get clamped.
+TEST(SplatSlope, BlockLanesMatchTheScalarSlopeBitForBit) {
+  std::vector<Camera> cameras = {test::look_at({0.3, 0.2, 3}, {0, 0, 0}, 640, 480),
+                                 test::look_at({2.5, 1.5, 0.2}, {0, 0, 0}, 320, 240, 70)};
+  Camera ortho = cameras[0];
+  ortho.projection = Projection::orthographic;
+  cameras.push_back(ortho);
+  Camera distorted = cameras[0];
+  distorted.distortion = {0.05, -0.01, 0.001, 0.002, -0.001};
+  cameras.push_back(distorted);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> coord(-1.5f, 1.5f), unit(-1, 1), radius(0.0005f, 0.6f);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  std::size_t sloped = 0, clamped = 0, zero = 0;
+  for (const Camera& camera : cameras) {
+    const detail::ProjectionMatrix P = detail::projection_matrix(camera);
+    const bool orthographic = camera.projection == Projection::orthographic;
+    const float f = static_cast<float>(std::min(camera.fx, camera.fy));
+    const TowardsCamera towards = towards_camera(camera);
+    for (int k = 0; k < 20000; ++k) {
+      const Vec3f p{coord(rng), coord(rng), coord(rng)};
+      Vec3f n{unit(rng), unit(rng), unit(rng)};
+      switch (k % 10) {
+        case 0: n = {}; break;
+        case 1: n.y = nan; break;
+        case 2: n.x = inf; break;
+        case 3: n = cross(towards(p), Vec3f{0, 1, 0}); break;  // edge-on: the ray lies in the plane
+        case 4: n = {0, 0, 1}; break;                      // axis-aligned: ties in the axis choice
+        case 5: n = {1, 1, 0}; break;
+        default: break;
+      }
+      float u, v, z;
+      if (!detail::project_image(P, p, u, v, z)) continue;
+      const float r_world = k % 13 == 0 ? 0.0f : radius(rng);
+      const float r = disk_radius_pixels(r_world, f, orthographic, z);
+      const float r_pixels = std::sqrt(r * r);
+      const SplatSlope scalar = splat_slope(P, p, n, u, v, z, r_world, r_pixels);
+      float gu, gv;
+      if (P.distorted)
+        splat_slope_lane<true>(P, p, n, u, v, z, r_world, r_pixels, gu, gv);
+      else
+        splat_slope_lane<false>(P, p, n, u, v, z, r_world, r_pixels, gu, gv);
+      ASSERT_EQ(bits(gu), bits(scalar.gu)) << "camera " << &camera - cameras.data() << " point " << k;
+      ASSERT_EQ(bits(gv), bits(scalar.gv)) << "camera " << &camera - cameras.data() << " point " << k;
+      const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels;
+      sloped += gu != 0 || gv != 0;
+      zero += gu == 0 && gv == 0;
+      clamped += rise > 0.999f * kMaxSplatRise * r_world && rise > 0;
+    }
+  }
+  // Each kind of answer occurs, so the comparison covers every branch of splat_slope.
+  EXPECT_GT(sloped, 10000u);
+  EXPECT_GT(zero, 5000u);
+  EXPECT_GT(clamped, 100u);
 }
 
 }  // namespace
