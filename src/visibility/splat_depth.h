@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -153,10 +154,8 @@ inline __attribute__((always_inline)) void splat_slope_lane(const Rows& P, Vec3f
   gv_out = std::abs(det) > 1e-12f ? gv : 0.0f;
 }
 
-/// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a
-/// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
-/// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
-inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
+/// splat_disk_rows for a disk of any width, less the own pixel.
+inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
   for (int y = y0; y <= y1; ++y) {
     // disk_row's test on every pixel of the bounding square's row, as selects: for the small
     // disks of dense clouds this beats finding the run's ends.
@@ -168,6 +167,48 @@ inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z,
       const float m = std::min(row[x], z + slope.gu * dx + slope.gv * dy);
       row[x] = dx * dx + dy2 <= d.r2 ? m : row[x];
     }
+  }
+}
+
+/// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a
+/// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
+/// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
+inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
+  // A disk up to 8 pixels wide that the row holds 8 pixels of from its left edge on (most disks
+  // of a dense cloud): each row as one 8-lane vector (GCC/Clang vector extensions: one AVX
+  // operation, or two SSE ones), the lanes past the disk's right edge given their own value back.
+  // They lie in the same row, which the caller owns whole (splat_band's bands of rows, the
+  // streamed path's private buffers), so that write races with nothing. The lanes run the scalar
+  // loop's float operations (std::min(a, b) is b < a ? b : a), so the depths are the same.
+  using Lanes = float __attribute__((vector_size(32)));
+  using Mask = std::int32_t __attribute__((vector_size(32)));
+  constexpr int kRun = 8;
+  if (d.x1 - d.x0 < kRun && static_cast<std::size_t>(d.x0) + kRun <= w) {
+    Lanes dx, plane_x;
+    Mask in_run;
+    for (int k = 0; k < kRun; ++k) {
+      dx[k] = static_cast<float>(d.x0 + k) + 0.5f - d.u;
+      plane_x[k] = slope.gu * dx[k];
+      in_run[k] = d.x0 + k <= d.x1 ? -1 : 0;
+    }
+    const Lanes dx2 = dx * dx;
+    for (int y = y0; y <= y1; ++y) {
+      const float dy = static_cast<float>(y) + 0.5f - d.v;
+      const float dy2 = dy * dy, plane_y = slope.gv * dy;
+      float* row = front + static_cast<std::size_t>(y) * w + static_cast<std::size_t>(d.x0);
+      Lanes old;
+      std::memcpy(&old, row, sizeof old);
+      const Lanes plane = (z + plane_x) + plane_y;
+      const Mask nearer = plane < old;
+      const Mask take = in_run & (dx2 + dy2 <= d.r2) & nearer;
+      Mask plane_bits, old_bits;  // memcpy, not std::bit_cast: a vector returned by value is an ABI warning
+      std::memcpy(&plane_bits, &plane, sizeof plane);
+      std::memcpy(&old_bits, &old, sizeof old);
+      const Mask kept = (plane_bits & take) | (old_bits & ~take);
+      std::memcpy(row, &kept, sizeof kept);
+    }
+  } else {
+    splat_disk_rows_wide(front, w, d, z, slope, y0, y1);
   }
   if (d.own_y >= y0 && d.own_y <= y1) {
     float& own = front[static_cast<std::size_t>(d.own_y) * w + static_cast<std::size_t>(d.own_x)];

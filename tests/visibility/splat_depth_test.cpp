@@ -5,6 +5,7 @@
 #include <cstring>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "test_support.h"
 #include "visibility/splat_depth.h"
@@ -37,6 +38,48 @@ TEST(SplatDisk, RowRunsAreExactlyThePixelsInsideTheDisk) {
   }
   EXPECT_GT(disks, 10000u);
   EXPECT_GT(pixels, disks);  // most disks cover more than their own pixel
+}
+
+// splat_disk_rows runs disks up to 8 pixels wide as one 8-lane vector per row; the buffer it
+// leaves must be the per-pixel rule's, to the bit: for narrow and wide disks, tilted and flat,
+// near the image's right edge (where the 8 lanes would leave the row), clipped to a band of rows.
+TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
+  std::mt19937 rng(5);
+  const int w = 37, h = 29;
+  std::uniform_real_distribution<float> pos(-3, 40), radius(0.001f, 0.12f), depth(0.5f, 5), slope(-0.3f, 0.3f);
+  std::vector<float> fast(static_cast<std::size_t>(w) * h), rule(fast.size());
+  std::size_t narrow = 0, wide = 0, changed = 0;
+  for (int k = 0; k < 5000; ++k) {
+    const float u = pos(rng), v = pos(rng), z = depth(rng);
+    Disk d;
+    if (!disk_of(u, v, z, radius(rng), 100.0f, false, w, h, d)) continue;
+    // Each disk on a buffer of its own, of depths around its own and some empty pixels, so that
+    // every pixel it should or should not take shows.
+    for (float& p : rule) p = k % 2 == 0 && rng() % 4 == 0 ? std::numeric_limits<float>::infinity() : depth(rng);
+    fast = rule;
+    const std::vector<float> before = rule;
+    const SplatSlope s = k % 3 == 0 ? SplatSlope{} : SplatSlope{slope(rng), slope(rng)};
+    const int y0 = k % 5 == 0 ? std::max(d.y0, 10) : d.y0, y1 = k % 7 == 0 ? std::min(d.y1, 20) : d.y1;
+    splat_disk_rows(fast.data(), static_cast<std::size_t>(w), d, z, s, y0, y1);
+    (d.x1 - d.x0 < 8 ? narrow : wide) += 1;
+    for (int y = y0; y <= y1; ++y)
+      for (int x = d.x0; x <= d.x1; ++x) {
+        const float dx = static_cast<float>(x) + 0.5f - d.u, dy = static_cast<float>(y) + 0.5f - d.v;
+        float& p = rule[static_cast<std::size_t>(y) * w + x];
+        if (dx * dx + dy * dy <= d.r2) p = std::min(p, z + s.gu * dx + s.gv * dy);
+      }
+    if (d.own_y >= y0 && d.own_y <= y1) {
+      float& own = rule[static_cast<std::size_t>(d.own_y) * w + d.own_x];
+      own = std::min(own, z);
+    }
+    for (std::size_t p = 0; p < fast.size(); ++p) {
+      ASSERT_EQ(std::memcmp(&fast[p], &rule[p], sizeof(float)), 0) << "disk " << k << " pixel " << p;
+      changed += rule[p] != before[p];
+    }
+  }
+  EXPECT_GT(narrow, 500u);
+  EXPECT_GT(wide, 500u);
+  EXPECT_GT(changed, 10000u);
 }
 
 std::uint32_t bits(float x) {
