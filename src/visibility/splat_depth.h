@@ -174,38 +174,37 @@ inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, flo
 /// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
 /// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
 inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
-  // A disk up to 8 pixels wide that the row holds 8 pixels of from its left edge on (most disks
-  // of a dense cloud): each row as one 8-lane vector (GCC/Clang vector extensions: one AVX
-  // operation, or two SSE ones), the lanes past the disk's right edge given their own value back.
-  // They lie in the same row, which the caller owns whole (splat_band's bands of rows, the
-  // streamed path's private buffers), so that write races with nothing. The lanes run the scalar
+  // Each row of the disk as runs of 8 lanes (GCC/Clang vector extensions: one AVX operation, or
+  // two SSE ones) from its left edge on, the lanes past its right edge given their own value back.
+  // Those lie in the same row, which the caller owns whole (splat_band's bands of rows, the
+  // streamed path's private buffers), so that write races with nothing; where the last run would
+  // leave the row (a disk at the image's right edge), the scalar loop. The lanes run the scalar
   // loop's float operations (std::min(a, b) is b < a ? b : a), so the depths are the same.
   using Lanes = float __attribute__((vector_size(32)));
-  using Mask = std::int32_t __attribute__((vector_size(32)));
+  using Ints = std::int32_t __attribute__((vector_size(32)));
   constexpr int kRun = 8;
-  if (d.x1 - d.x0 < kRun && static_cast<std::size_t>(d.x0) + kRun <= w) {
-    Lanes dx, plane_x;
-    Mask in_run;
-    for (int k = 0; k < kRun; ++k) {
-      dx[k] = static_cast<float>(d.x0 + k) + 0.5f - d.u;
-      plane_x[k] = slope.gu * dx[k];
-      in_run[k] = d.x0 + k <= d.x1 ? -1 : 0;
-    }
-    const Lanes dx2 = dx * dx;
-    for (int y = y0; y <= y1; ++y) {
-      const float dy = static_cast<float>(y) + 0.5f - d.v;
-      const float dy2 = dy * dy, plane_y = slope.gv * dy;
-      float* row = front + static_cast<std::size_t>(y) * w + static_cast<std::size_t>(d.x0);
-      Lanes old;
-      std::memcpy(&old, row, sizeof old);
-      const Lanes plane = (z + plane_x) + plane_y;
-      const Mask nearer = plane < old;
-      const Mask take = in_run & (dx2 + dy2 <= d.r2) & nearer;
-      Mask plane_bits, old_bits;  // memcpy, not std::bit_cast: a vector returned by value is an ABI warning
-      std::memcpy(&plane_bits, &plane, sizeof plane);
-      std::memcpy(&old_bits, &old, sizeof old);
-      const Mask kept = (plane_bits & take) | (old_bits & ~take);
-      std::memcpy(row, &kept, sizeof kept);
+  const int runs = (d.x1 - d.x0) / kRun + 1;
+  if (static_cast<std::size_t>(d.x0) + static_cast<std::size_t>(runs * kRun) <= w) {
+    const Ints lane = {0, 1, 2, 3, 4, 5, 6, 7};
+    for (int r = 0; r < runs; ++r) {
+      const Ints x = (d.x0 + r * kRun) + lane;
+      const Ints in_run = x <= d.x1;
+      const Lanes dx = (__builtin_convertvector(x, Lanes) + 0.5f) - d.u;
+      const Lanes dx2 = dx * dx, plane_x = slope.gu * dx;
+      for (int y = y0; y <= y1; ++y) {
+        const float dy = static_cast<float>(y) + 0.5f - d.v;
+        const float dy2 = dy * dy, plane_y = slope.gv * dy;
+        float* row = front + static_cast<std::size_t>(y) * w + static_cast<std::size_t>(d.x0 + r * kRun);
+        Lanes old;
+        std::memcpy(&old, row, sizeof old);
+        const Lanes plane = (z + plane_x) + plane_y;
+        const Ints take = in_run & (dx2 + dy2 <= d.r2) & (plane < old);
+        Ints plane_bits, old_bits;  // memcpy, not std::bit_cast: a vector returned by value is an ABI warning
+        std::memcpy(&plane_bits, &plane, sizeof plane);
+        std::memcpy(&old_bits, &old, sizeof old);
+        const Ints kept = (plane_bits & take) | (old_bits & ~take);
+        std::memcpy(row, &kept, sizeof kept);
+      }
     }
   } else {
     splat_disk_rows_wide(front, w, d, z, slope, y0, y1);
