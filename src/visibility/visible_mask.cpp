@@ -260,29 +260,43 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
 }
 
 // Pass 1's splat slopes (splat_slope_lane) for points [b0, b1), from the block's image
-// coordinates and depths, into s.gu / s.gv: in blocks, so the loop runs at SIMD width, where the
-// splat pass would work each one out alone (most of that pass's time with normals, measured with
-// bench/visible_mask_bench.cpp). A point off the view gets a meaningless slope that nothing reads.
+// coordinates and depths, into s.gu / s.gv: in groups of kSlopeGroup points, so the loop runs at
+// SIMD width, where the splat pass would work each one out alone (most of that pass's time with
+// normals, measured with bench/visible_mask_bench.cpp). A group none of whose points splats is
+// skipped: the points are in spatial order, so back points and points off the view come in runs.
+// The slope of a point that does not splat is never read.
+constexpr std::size_t kSlopeGroup = 16;
 template <bool Distorted, bool Ortho>
 inline __attribute__((always_inline)) void block_slopes_of(const View& v, std::size_t b0, std::size_t b1,
-                                                          const float* __restrict bu, const float* __restrict bv,
-                                                          const float* __restrict bd, const float* __restrict radii) {
+                                                          const std::uint32_t* __restrict bp, const float* __restrict bu,
+                                                          const float* __restrict bv, const float* __restrict bd,
+                                                          const float* __restrict radii) {
   const ProjectionLocals l = projection_locals(v.P);
   const Vec3f* __restrict pos = v.points.positions.data();
   const Vec3f* __restrict nrm = v.points.normals.data();
   float* __restrict gu = v.s.gu.data();
   float* __restrict gv = v.s.gv.data();
   const float f = v.f;
-  for (std::size_t i = b0; i < b1; ++i) {
-    const std::size_t k = i - b0;
-    const float r = disk_radius_pixels<Ortho>(radii[k], f, bd[k]);
-    splat_slope_lane<Distorted>(l, pos[i], nrm[i], bu[k], bv[k], bd[k], radii[k], std::sqrt(r * r), gu[i], gv[i]);
+  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
+  for (std::size_t g0 = b0; g0 < b1; g0 += kSlopeGroup) {
+    const std::size_t g1 = std::min(b1, g0 + kSlopeGroup);
+    // Which points splat_band splats: the candidates, and with splat_back the back points in view
+    // (u is NaN off the view).
+    bool splats = false;
+    for (std::size_t i = g0; i < g1; ++i) splats |= (bp[i - b0] != kNoPoint) | (splat_back & (bu[i - b0] == bu[i - b0]));
+    if (!splats) continue;
+    for (std::size_t i = g0; i < g1; ++i) {
+      const std::size_t k = i - b0;
+      const float r = disk_radius_pixels<Ortho>(radii[k], f, bd[k]);
+      splat_slope_lane<Distorted>(l, pos[i], nrm[i], bu[k], bv[k], bd[k], radii[k], std::sqrt(r * r), gu[i], gv[i]);
+    }
   }
 }
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
-void block_slopes(const View& v, std::size_t b0, std::size_t b1, const float* bu, const float* bv, const float* bd) {
+void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
+                  const float* bd) {
   // Each point's splat radius in world units, as splat_band works it out.
   float radii[kBlock];
   if (v.settings.point_spacings.empty())
@@ -290,11 +304,11 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const float* bu
   else
     for (std::size_t i = b0; i < b1; ++i) radii[i - b0] = splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
   if (v.P.distorted)  // perspective only (camera.h)
-    block_slopes_of<true, false>(v, b0, b1, bu, bv, bd, radii);
+    block_slopes_of<true, false>(v, b0, b1, bp, bu, bv, bd, radii);
   else if (v.ortho)
-    block_slopes_of<false, true>(v, b0, b1, bu, bv, bd, radii);
+    block_slopes_of<false, true>(v, b0, b1, bp, bu, bv, bd, radii);
   else
-    block_slopes_of<false, false>(v, b0, b1, bu, bv, bd, radii);
+    block_slopes_of<false, false>(v, b0, b1, bp, bu, bv, bd, radii);
 }
 
 template <bool Shared>
@@ -337,7 +351,7 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       std::copy(block_u, block_u + (b1 - b0), v.s.u.data() + b0);
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
-    if (v.slopes) block_slopes(v, b0, b1, block_u, block_v, block_depth);
+    if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth);
   }
   v.counts.outside += counted.outside;
   v.counts.back += counted.back;
