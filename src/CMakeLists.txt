@@ -49,11 +49,12 @@ function(pointvis_add_library name)
     liblzf::liblzf
     $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> $<BUILD_INTERFACE:nanoflann::nanoflann>
     $<BUILD_INTERFACE:Eigen3::Eigen>)
-  # The fast path's block loops (splat slopes: splat_depth.h, splat_slope_lane) vectorise only when
-  # the compiler may run a division or square root whose result a select then drops: no errno from
+  # The block loop of the splat slopes (splat_depth.cpp, splat_slopes) vectorises only when the
+  # compiler may run a division or square root whose result a select then drops: no errno from
   # math functions and no trapping floating point (clang's default already). Neither changes a
-  # value: the tests compare the fast path's masks with compute_visibility's entry by entry.
-  set_source_files_properties(${CMAKE_CURRENT_FUNCTION_LIST_DIR}/visibility/visible_mask.cpp
+  # value (test SplatSlope.BlockLanesMatchTheScalarSlopeBitForBit, and the fast path's masks are
+  # compared with compute_visibility's entry by entry).
+  set_source_files_properties(${CMAKE_CURRENT_FUNCTION_LIST_DIR}/visibility/splat_depth.cpp
     TARGET_DIRECTORY ${name}
     PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-fno-math-errno;-fno-trapping-math>")
 endfunction()

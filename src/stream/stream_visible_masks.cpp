@@ -123,15 +123,13 @@ struct ViewState {
   }
 };
 
-// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1]: tilted
-// along the point's normal where the cloud has normals (splat_slope), as there.
-inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, const Vec3f& position,
-                       const Vec3f* normal, int band0, int band1) {
+// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1]: tilted by
+// `slope` (splat_slopes) where the cloud has normals, as there.
+inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, SplatSlope slope, int band0,
+                       int band1) {
   if (v + 65.0f < static_cast<float>(band0) || v - 65.0f > static_cast<float>(band1 + 1)) return;
   Disk d;
   if (!disk_of(u, v, z, view.splat_radius, view.f, view.ortho, view.w, view.h, d)) return;
-  const SplatSlope slope =
-      normal ? splat_slope(view.P, position, *normal, u, v, z, view.splat_radius, std::sqrt(d.r2)) : SplatSlope{};
   const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
   if (y0 > y1) return;
   splat_disk_rows(front, static_cast<std::size_t>(view.w), d, z, slope, y0, y1);
@@ -149,12 +147,18 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
   std::uint64_t outside = 0, back = 0, candidates = 0;
   const bool depth = s.stages.depth;
   std::uint32_t pixel[kBlock];
-  float z[kBlock], u[kBlock], v[kBlock];
+  float z[kBlock], u[kBlock], v[kBlock], gu[kBlock], gv[kBlock], radii[kBlock];
   const Vec3f* normals = chunk.normals.empty() ? nullptr : chunk.normals.data();
+  const bool slopes = view.splat && normals;
+  if (slopes) std::fill(radii, radii + kBlock, view.splat_radius);
   for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
     const std::size_t n = std::min(kBlock, e - b0);
     const BlockCounts counts =
         project_block(view.projection, chunk.positions.data() + b0, normals ? normals + b0 : nullptr, n, pixel, z, u, v);
+    // Streamed runs never splat back points (surface_rule.h, splats_back_points).
+    if (slopes)
+      splat_slopes(view.P, view.ortho, view.f, chunk.positions.data() + b0, normals + b0, pixel, false, u, v, z, radii, n,
+                   gu, gv);
     outside += counts.outside;
     back += counts.back;
     for (std::size_t j = 0; j < n; ++j) {
@@ -178,9 +182,7 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
         std::uint64_t& slot = keys[pixel[j]];
         slot = key < slot ? key : slot;
       }
-      if (view.splat)
-        splat_disk(view, front, u[j], v[j], z[j], chunk.positions[b0 + j], normals ? normals + b0 + j : nullptr, 0,
-                   view.h - 1);
+      if (view.splat) splat_disk(view, front, u[j], v[j], z[j], slopes ? SplatSlope{gu[j], gv[j]} : SplatSlope{}, 0, view.h - 1);
     }
   }
   view.outside += outside;

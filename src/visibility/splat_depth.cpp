@@ -8,6 +8,8 @@
 
 #include "splat_depth.h"
 #include "core/projection.h"
+#include "depth_key.h"
+#include "project_block.h"
 
 namespace pointvis {
 
@@ -45,6 +47,49 @@ std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3
     own = std::min(own, z);
   }
   return depth;
+}
+
+namespace {
+
+// In groups of kSlopeGroup points, so the loop runs at SIMD width, where the splat would work each
+// slope out alone (most of a splat's time with normals, measured with
+// bench/visible_mask_bench.cpp). A group none of whose points splats is skipped: in spatial order
+// back points and points off the view come in runs.
+constexpr std::size_t kSlopeGroup = 16;
+template <bool Distorted, bool Ortho>
+inline __attribute__((always_inline)) void slopes_of(const detail::ProjectionMatrix& P, float f,
+                                                    const Vec3f* __restrict pos, const Vec3f* __restrict nrm,
+                                                    const std::uint32_t* __restrict pixel, bool back_in_view,
+                                                    const float* __restrict u, const float* __restrict v,
+                                                    const float* __restrict z, const float* __restrict radii,
+                                                    std::size_t n, float* __restrict gu, float* __restrict gv) {
+  const ProjectionLocals l = projection_locals(P);
+  for (std::size_t g0 = 0; g0 < n; g0 += kSlopeGroup) {
+    const std::size_t g1 = std::min(n, g0 + kSlopeGroup);
+    bool splats = false;
+    for (std::size_t k = g0; k < g1; ++k) splats |= (pixel[k] != kNoPoint) | (back_in_view & (u[k] == u[k]));
+    if (!splats) continue;
+    for (std::size_t k = g0; k < g1; ++k) {
+      const float r = disk_radius_pixels<Ortho>(radii[k], f, z[k]);
+      splat_slope_lane<Distorted>(l, pos[k], nrm[k], u[k], v[k], z[k], radii[k], std::sqrt(r * r), gu[k], gv[k]);
+    }
+  }
+}
+
+}  // namespace
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void splat_slopes(const detail::ProjectionMatrix& P, bool orthographic, float f, const Vec3f* positions,
+                  const Vec3f* normals, const std::uint32_t* pixel, bool back_points_in_view, const float* u,
+                  const float* v, const float* z, const float* radii, std::size_t n, float* gu, float* gv) {
+  if (P.distorted)  // perspective only (camera.h)
+    slopes_of<true, false>(P, f, positions, normals, pixel, back_points_in_view, u, v, z, radii, n, gu, gv);
+  else if (orthographic)
+    slopes_of<false, true>(P, f, positions, normals, pixel, back_points_in_view, u, v, z, radii, n, gu, gv);
+  else
+    slopes_of<false, false>(P, f, positions, normals, pixel, back_points_in_view, u, v, z, radii, n, gu, gv);
 }
 
 }  // namespace pointvis

@@ -154,6 +154,16 @@ inline __attribute__((always_inline)) void splat_slope_lane(const Rows& P, Vec3f
   gv_out = std::abs(det) > 1e-12f ? gv : 0.0f;
 }
 
+/// splat_slope of points [0, n) of a block, at SIMD width (splat_slope_lane, compiled for the
+/// x86-64 baseline and for AVX2): gu[k], gv[k] for the points that splat (pixel[k] != kNoPoint,
+/// and with `back_points_in_view` also those whose u[k] is not NaN), from their image coordinates,
+/// depths and world splat radii as disk_of takes them; the entries of the others are left as they
+/// were or set to a meaningless value. `positions` and `normals` point at the block's first point.
+/// The fast path (compute_visible_mask) and the streamed passes splat with these.
+void splat_slopes(const detail::ProjectionMatrix& P, bool orthographic, float f, const Vec3f* positions,
+                  const Vec3f* normals, const std::uint32_t* pixel, bool back_points_in_view, const float* u,
+                  const float* v, const float* z, const float* radii, std::size_t n, float* gu, float* gv);
+
 /// splat_disk_rows for a disk of any width, less the own pixel.
 inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
   for (int y = y0; y <= y1; ++y) {
@@ -174,18 +184,20 @@ inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, flo
 /// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
 /// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
 inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
-  // Each row of the disk as runs of 8 lanes (GCC/Clang vector extensions: one AVX operation, or
-  // two SSE ones) from its left edge on, the lanes past its right edge given their own value back.
+  // Each row of the disk as runs of 4 lanes (GCC/Clang vector extensions: one SSE operation) from
+  // its left edge on, the lanes past its right edge given their own value back. 8 lanes ran 4-10 %
+  // faster in the fast path's AVX2 clone, but the x86-64 baseline breaks them into scalar steps,
+  // which made the streamed pass 1 (not cloned) twice as slow (bench/stream_bench.cpp).
   // Those lie in the same row, which the caller owns whole (splat_band's bands of rows, the
   // streamed path's private buffers), so that write races with nothing; where the last run would
   // leave the row (a disk at the image's right edge), the scalar loop. The lanes run the scalar
   // loop's float operations (std::min(a, b) is b < a ? b : a), so the depths are the same.
-  using Lanes = float __attribute__((vector_size(32)));
-  using Ints = std::int32_t __attribute__((vector_size(32)));
-  constexpr int kRun = 8;
+  using Lanes = float __attribute__((vector_size(16)));
+  using Ints = std::int32_t __attribute__((vector_size(16)));
+  constexpr int kRun = 4;
   const int runs = (d.x1 - d.x0) / kRun + 1;
   if (static_cast<std::size_t>(d.x0) + static_cast<std::size_t>(runs * kRun) <= w) {
-    const Ints lane = {0, 1, 2, 3, 4, 5, 6, 7};
+    const Ints lane = {0, 1, 2, 3};
     for (int r = 0; r < runs; ++r) {
       const Ints x = (d.x0 + r * kRun) + lane;
       const Ints in_run = x <= d.x1;

@@ -259,42 +259,7 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
   return ortho ? project_view_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
 }
 
-// Pass 1's splat slopes (splat_slope_lane) for points [b0, b1), from the block's image
-// coordinates and depths, into s.gu / s.gv: in groups of kSlopeGroup points, so the loop runs at
-// SIMD width, where the splat pass would work each one out alone (most of that pass's time with
-// normals, measured with bench/visible_mask_bench.cpp). A group none of whose points splats is
-// skipped: the points are in spatial order, so back points and points off the view come in runs.
-// The slope of a point that does not splat is never read.
-constexpr std::size_t kSlopeGroup = 16;
-template <bool Distorted, bool Ortho>
-inline __attribute__((always_inline)) void block_slopes_of(const View& v, std::size_t b0, std::size_t b1,
-                                                          const std::uint32_t* __restrict bp, const float* __restrict bu,
-                                                          const float* __restrict bv, const float* __restrict bd,
-                                                          const float* __restrict radii) {
-  const ProjectionLocals l = projection_locals(v.P);
-  const Vec3f* __restrict pos = v.points.positions.data();
-  const Vec3f* __restrict nrm = v.points.normals.data();
-  float* __restrict gu = v.s.gu.data();
-  float* __restrict gv = v.s.gv.data();
-  const float f = v.f;
-  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
-  for (std::size_t g0 = b0; g0 < b1; g0 += kSlopeGroup) {
-    const std::size_t g1 = std::min(b1, g0 + kSlopeGroup);
-    // Which points splat_band splats: the candidates, and with splat_back the back points in view
-    // (u is NaN off the view).
-    bool splats = false;
-    for (std::size_t i = g0; i < g1; ++i) splats |= (bp[i - b0] != kNoPoint) | (splat_back & (bu[i - b0] == bu[i - b0]));
-    if (!splats) continue;
-    for (std::size_t i = g0; i < g1; ++i) {
-      const std::size_t k = i - b0;
-      const float r = disk_radius_pixels<Ortho>(radii[k], f, bd[k]);
-      splat_slope_lane<Distorted>(l, pos[i], nrm[i], bu[k], bv[k], bd[k], radii[k], std::sqrt(r * r), gu[i], gv[i]);
-    }
-  }
-}
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
-__attribute__((target_clones("avx2", "default")))
-#endif
+// Pass 1's splat slopes (splat_slopes) for points [b0, b1) of a block, into s.gu / s.gv.
 void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
                   const float* bd) {
   // Each point's splat radius in world units, as splat_band works it out.
@@ -303,12 +268,9 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint
     std::fill(radii, radii + (b1 - b0), v.splat_radius);
   else
     for (std::size_t i = b0; i < b1; ++i) radii[i - b0] = splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
-  if (v.P.distorted)  // perspective only (camera.h)
-    block_slopes_of<true, false>(v, b0, b1, bp, bu, bv, bd, radii);
-  else if (v.ortho)
-    block_slopes_of<false, true>(v, b0, b1, bp, bu, bv, bd, radii);
-  else
-    block_slopes_of<false, false>(v, b0, b1, bp, bu, bv, bd, radii);
+  splat_slopes(v.P, v.ortho, v.f, v.points.positions.data() + b0, v.points.normals.data() + b0, bp,
+               splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, v.s.gu.data() + b0,
+               v.s.gv.data() + b0);
 }
 
 template <bool Shared>
