@@ -149,17 +149,15 @@ void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size
     fill_huge(s.front, pixels, kInf);
     fill_huge(s.hidden, pixels, std::uint8_t{0});
   }
-  if (s.pixel.size() < points) {
-    fill_huge(s.pixel, points, std::uint32_t{0});
-    fill_huge(s.depth, points, 0.0f);
+  s.pixel.ensure(points);
+  s.depth.ensure(points);
+  if (surface) {
+    s.u.ensure(points);
+    s.v.ensure(points);
   }
-  if (surface && s.u.size() < points) {
-    fill_huge(s.u, points, 0.0f);
-    fill_huge(s.v, points, 0.0f);
-  }
-  if (slopes && s.gu.size() < points) {
-    fill_huge(s.gu, points, 0.0f);
-    fill_huge(s.gv, points, 0.0f);
+  if (slopes) {
+    s.gu.ensure(points);
+    s.gv.ensure(points);
   }
 }
 
@@ -634,8 +632,9 @@ std::size_t VisibilityScratch::bytes_held() const {
   if (!buffers_) return 0;
   const detail::ScratchBuffers& s = *buffers_;
   const auto bytes = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
-  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + bytes(s.pixel) + bytes(s.depth) + bytes(s.u) + bytes(s.v) +
-         bytes(s.gu) + bytes(s.gv);
+  const auto point_bytes = [](const auto& array) { return array.size() * sizeof(array[0]); };
+  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + point_bytes(s.pixel) + point_bytes(s.depth) + point_bytes(s.u) +
+         point_bytes(s.v) + point_bytes(s.gu) + point_bytes(s.gv);
 }
 
 std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
