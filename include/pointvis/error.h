@@ -50,6 +50,14 @@ inline ErrorLocation in_file(std::string file) {
   return w;
 }
 
+/// A location that names one element of a file (or source): "cloud.ply: point 17".
+inline ErrorLocation at_element(std::string file, std::string element_name, std::int64_t element) {
+  ErrorLocation w = in_file(std::move(file));
+  w.element = element;
+  w.element_name = std::move(element_name);
+  return w;
+}
+
 /// Shorthands used throughout the library.
 [[noreturn]] void throw_bad_input(ErrorLocation where, const std::string& message);
 [[noreturn]] void throw_bad_argument(const std::string& message);

@@ -40,9 +40,7 @@ ColmapColorizeResult colorize_colmap(const PointsView& cloud, const std::string&
   for (std::size_t k = 0; k < model.images.size(); ++k) {
     const ColmapImage& image = model.images[k];
     if (!photos.allow_outside_folder && !stays_inside(image.name)) {
-      ErrorLocation where = in_file(images_txt);
-      where.element = image.image_id;
-      where.element_name = "image";
+      const ErrorLocation where = at_element(images_txt, "image", image.image_id);
       throw_bad_input(where, "the name '" + image.name + "' leads outside the photo folder " + images_dir +
                                  "; expected a path inside it (allow_outside_folder, `pointvis colorize "
                                  "--allow-outside-images`, reads it anyway)");

@@ -34,9 +34,7 @@ std::vector<Rgb8> colors_from_numbers(std::span<const double> rgb, ColorRange ra
     for (std::size_t c = 0; c < 3; ++c) {
       const double v = rgb[3 * i + c];
       if (!(v >= 0 && v <= top)) {
-        ErrorLocation where = in_file(source);
-        where.element = static_cast<std::int64_t>(i);
-        where.element_name = "point";
+        const ErrorLocation where = at_element(source, "point", static_cast<std::int64_t>(i));
         char value[32];
         std::snprintf(value, sizeof value, "%g", v);
         throw_bad_input(where, std::string("colour ") + "rgb"[c] + " is " + value + "; expected " +
@@ -76,9 +74,7 @@ std::vector<Vec3f> positions_relative_to(std::span<const Vec3d> world, Vec3d ori
     const Vec3d local = world[i] - origin;
     for (double v : {local.x, local.y, local.z})
       if (std::isfinite(v) && std::fabs(v) > kFloatMax) {
-        ErrorLocation where = in_file(source);
-        where.element = static_cast<std::int64_t>(i);
-        where.element_name = "point";
+        const ErrorLocation where = at_element(source, "point", static_cast<std::int64_t>(i));
         char value[32];
         std::snprintf(value, sizeof value, "%g", v);
         throw_bad_input(where, std::string("coordinate ") + value + " does not fit a 32-bit float; expected a smaller value");
@@ -91,21 +87,13 @@ std::vector<Vec3f> positions_relative_to(std::span<const Vec3d> world, Vec3d ori
 void validate_mesh_vertices(std::span<const Vec3f> positions, const std::string& source) {
   for (std::size_t i = 0; i < positions.size(); ++i)
     if (!is_usable_position(positions[i])) {
-      ErrorLocation where = in_file(source);
-      where.element = static_cast<std::int64_t>(i);
-      where.element_name = "vertex";
+      const ErrorLocation where = at_element(source, "vertex", static_cast<std::int64_t>(i));
       throw_bad_input(where, "position is NaN or infinite; expected finite coordinates for a mesh's vertices");
     }
 }
 
 void validate_mesh(const Mesh& mesh, const std::string& source) {
   const std::size_t vertex_count = mesh.positions.size();
-  const auto at = [&](std::size_t element, const char* name) {
-    ErrorLocation where = in_file(source);
-    where.element = static_cast<std::int64_t>(element);
-    where.element_name = name;
-    return where;
-  };
   const auto per_vertex = [&](std::size_t count, const char* what) {
     if (count != 0 && count != vertex_count)
       throw_bad_input(in_file(source), std::to_string(count) + " " + what + " for " + std::to_string(vertex_count) +
@@ -117,8 +105,9 @@ void validate_mesh(const Mesh& mesh, const std::string& source) {
   for (std::size_t t = 0; t < mesh.triangles.size(); ++t)
     for (std::uint32_t corner : mesh.triangles[t])
       if (corner >= vertex_count)
-        throw_bad_input(at(t, "triangle"), "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
-                                               std::to_string(vertex_count) + " vertices");
+        throw_bad_input(at_element(source, "triangle", static_cast<std::int64_t>(t)),
+                        "vertex index " + std::to_string(corner) + " is out of range; the mesh has " +
+                            std::to_string(vertex_count) + " vertices");
 }
 
 Bounds bounding_box(std::span<const Vec3f> positions) {

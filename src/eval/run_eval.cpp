@@ -9,6 +9,7 @@
 #include <set>
 #include <sstream>
 
+#include "core/elapsed_ms.h"
 #include "pointvis/bench.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
@@ -27,8 +28,6 @@ using Clock = std::chrono::steady_clock;
 /// Fraction of the points kept on the sparse side with `nonuniform`: one half 10x denser (issue 3).
 constexpr double kNonuniformKeepFraction = 0.1;
 constexpr int kMaxImageSplat = 16;
-
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
 std::string two_digits(std::size_t i) {
   char buf[32];
@@ -106,9 +105,7 @@ std::vector<std::uint8_t> take_labels(PointCloud& cloud, const std::string& path
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const double v = it->values[i];
     if (v != 0 && v != 1) {
-      ErrorLocation where = in_file(path);
-      where.element = static_cast<std::int64_t>(i);
-      where.element_name = "vertex";
+      const ErrorLocation where = at_element(path, "vertex", static_cast<std::int64_t>(i));
       char text[32];
       std::snprintf(text, sizeof text, "%g", v);
       throw_bad_input(where, std::string("visible = ") + text + "; expected 0 or 1");

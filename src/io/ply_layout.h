@@ -16,6 +16,13 @@
 
 namespace pointvis {
 
+/// The original PLY name of a type ("uchar", "float", ...): every reader knows them, so the
+/// writers put them in their headers.
+inline const char* ply_type_name(ScalarType t) {
+  static constexpr const char* kNames[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double"};
+  return kNames[static_cast<std::size_t>(t)];
+}
+
 struct PlyVertexLayout {
   PlyFormat format = PlyFormat::binary_little_endian;
   std::uint64_t vertex_count = 0;

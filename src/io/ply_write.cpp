@@ -22,6 +22,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "binary_types.h"
+#include "ply_layout.h"
 #include "pointvis/point_cloud.h"
 #include "text_scan.h"
 #include "write_checks.h"
@@ -34,12 +35,6 @@ using std::size_t;
 using binary::size_of;
 using binary::store;
 using binary::with_type;
-
-// The original PLY names: every reader knows them.
-const char* ply_type_name(ScalarType t) {
-  static constexpr const char* kNames[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double"};
-  return kNames[static_cast<size_t>(t)];
-}
 
 // What the vertex element is made of; mesh and cloud writers share it.
 struct VertexArrays {

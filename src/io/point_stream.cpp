@@ -41,20 +41,6 @@ std::string lower_extension(const std::string& path) {
   return ext;
 }
 
-const char* ply_type_word(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8: return "char";
-    case ScalarType::uint8: return "uchar";
-    case ScalarType::int16: return "short";
-    case ScalarType::uint16: return "ushort";
-    case ScalarType::int32: return "int";
-    case ScalarType::uint32: return "uint";
-    case ScalarType::float32: return "float";
-    case ScalarType::float64: return "double";
-  }
-  return "double";
-}
-
 std::string_view as_text(std::span<const std::byte> bytes) {
   return {reinterpret_cast<const char*>(bytes.data()), bytes.size()};
 }
@@ -371,7 +357,7 @@ std::string synthetic_ply_header(const PlyVertexLayout& p, std::uint64_t count) 
   h += p.format == PlyFormat::ascii ? "ascii" : p.format == PlyFormat::binary_big_endian ? "binary_big_endian" : "binary_little_endian";
   h += " 1.0\nelement vertex " + std::to_string(count) + "\n";
   for (std::size_t k = 0; k < p.property_types.size(); ++k)
-    (((h += "property ") += ply_type_word(p.property_types[k])) += ' ') += p.property_names[k] + "\n";
+    (((h += "property ") += ply_type_name(p.property_types[k])) += ' ') += p.property_names[k] + "\n";
   h += "end_header\n";
   return h;
 }

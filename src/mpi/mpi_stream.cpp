@@ -14,14 +14,15 @@
 #include <string>
 #include <vector>
 
+#include "core/elapsed_ms.h"
 #include "io/temporary_files.h"
 #include "pointvis/error.h"
+#include "stream/stream_internal.h"
 
 namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string mpi_message(int code) {
   char text[MPI_MAX_ERROR_STRING];
@@ -278,30 +279,14 @@ MpiStreamResult mpi_stream_visible_mask_files(const MpiSession& session, const s
       local = stream_visible_masks(path, mine, settings, [&](const MaskBits& m) { write(global[m.view], m); }, stream, part);
     });
     // Every process learns every view's counts.
-    std::vector<std::uint64_t> counts(8 * cameras.size(), 0);
-    for (std::size_t j = 0; j < mine.size(); ++j) {
-      const VisibilityStats& v = local.views[j];
-      const std::uint64_t c[8] = {v.points_in, v.outside_view, v.back_points, v.depth_hidden,
-                                  v.window_hidden, v.surface_added, v.surface_removed, v.visible};
-      std::copy(c, c + 8, counts.begin() + static_cast<std::ptrdiff_t>(8 * global[j]));
-    }
+    std::vector<std::uint64_t> counts(kSummedViewCounts * cameras.size(), 0);
+    for (std::size_t j = 0; j < mine.size(); ++j) put_summed_counts(local.views[j], &counts[kSummedViewCounts * global[j]]);
     allreduce(std::span<std::uint64_t>(counts), MPI_UINT64_T, MPI_SUM);
     result.stats = local;
     result.stats.file = info;
     result.stats.points = info.count_known ? info.point_count : local.points;
     result.stats.views.assign(cameras.size(), VisibilityStats{});
-    for (std::size_t k = 0; k < cameras.size(); ++k) {
-      VisibilityStats& v = result.stats.views[k];
-      const std::uint64_t* c = counts.data() + 8 * k;
-      v.points_in = c[0];
-      v.outside_view = c[1];
-      v.back_points = c[2];
-      v.depth_hidden = c[3];
-      v.window_hidden = c[4];
-      v.surface_added = c[5];
-      v.surface_removed = c[6];
-      v.visible = c[7];
-    }
+    for (std::size_t k = 0; k < cameras.size(); ++k) take_summed_counts(&counts[kSummedViewCounts * k], result.stats.views[k]);
     result.stats.views_per_batch = cameras.size();  // over all processes
     // Rank 0 may have had no view to learn the spacing from (fewer views than processes).
     double spacing[1] = {-local.point_spacing};

@@ -13,6 +13,7 @@
 #include <unistd.h>
 #endif
 
+#include "core/elapsed_ms.h"
 #include "pointvis/error.h"
 #include "pointvis/pipeline.h"
 #include "visibility/parallel_for.h"
@@ -23,7 +24,6 @@ namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string mebibytes(std::uint64_t bytes) {
   char text[32];

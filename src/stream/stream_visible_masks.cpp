@@ -20,6 +20,7 @@
 #include <sys/mman.h>
 #endif
 
+#include "core/elapsed_ms.h"
 #include "pointvis/error.h"
 #include "pointvis/stream.h"
 #include "stream/chunk_pipeline.h"
@@ -36,7 +37,6 @@ namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 
@@ -112,6 +112,11 @@ struct ViewState {
   std::uint64_t* keys_of(std::size_t slice) { return slice == 0 ? keys.data() : slice_keys[slice - 1].data(); }
   float* front_of(std::size_t slice) {
     return front.empty() ? nullptr : slice == 0 ? front.data() : slice_front[slice - 1].data();
+  }
+  // The counts so far (points_in is the run's to set).
+  VisibilityStats stats() const {
+    return {.outside_view = outside, .back_points = back_points, .depth_hidden = depth_hidden,
+            .window_hidden = window_hidden, .surface_added = added, .surface_removed = removed, .visible = visible};
   }
   void clear() {
     std::fill(keys.begin(), keys.end(), kEmptyDepthKey);
@@ -558,23 +563,10 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
     agree(part, [&] { pass2(run, views, first_view); });
     st.ms_pass2 += ms_since(t);
 
-    std::vector<std::uint64_t> counts;
-    for (auto& v : views)
-      for (auto* c : {&v->outside, &v->back_points, &v->candidates, &v->depth_hidden, &v->window_hidden, &v->added,
-                      &v->removed, &v->visible})
-        counts.push_back(c->load());
+    std::vector<std::uint64_t> counts(kSummedViewCounts * views.size());
+    for (std::size_t k = 0; k < views.size(); ++k) put_summed_counts(views[k]->stats(), &counts[kSummedViewCounts * k]);
     if (part.sum_u64) part.sum_u64(counts);
-    for (std::size_t k = 0; k < views.size(); ++k) {
-      const std::uint64_t* c = counts.data() + 8 * k;
-      VisibilityStats& vs = st.views[first_view + k];
-      vs.outside_view = c[0];
-      vs.back_points = c[1];
-      vs.depth_hidden = c[3];
-      vs.window_hidden = c[4];
-      vs.surface_added = c[5];
-      vs.surface_removed = c[6];
-      vs.visible = c[7];
-    }
+    for (std::size_t k = 0; k < views.size(); ++k) take_summed_counts(&counts[kSummedViewCounts * k], st.views[first_view + k]);
   }
   if (!info.count_known) st.points = points_read;
   for (VisibilityStats& vs : st.views) vs.points_in = info.count_known ? info.point_count : points_read;

@@ -104,9 +104,7 @@ std::vector<ViewerCamera> read_masks_dir(const std::string& dir) {
   std::vector<ViewerCamera> cameras;
   for (std::size_t k = 0; k < j["views"].size(); ++k) {
     const nlohmann::json& v = j["views"][k];
-    ErrorLocation where = in_file(index);
-    where.element = static_cast<std::int64_t>(k);
-    where.element_name = "view";
+    const ErrorLocation where = at_element(index, "view", static_cast<std::int64_t>(k));
     if (!v.is_object() || !v.contains("file") || !v["file"].is_string() || !v.contains("camera"))
       throw_bad_input(where, "expected {\"file\": NAME, \"camera\": {...}}");
     const std::string file = v["file"].get<std::string>();

@@ -3,8 +3,9 @@
 #include <cmath>
 #include <limits>
 
-#include "depth_key.h"
+#include "core/elapsed_ms.h"
 #include "core/projection.h"
+#include "depth_key.h"
 #include "splat_depth.h"
 #include "mask_rules.h"
 #include "surface_rule.h"
@@ -15,10 +16,6 @@ namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
 
 }  // namespace
 
