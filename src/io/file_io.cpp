@@ -31,25 +31,6 @@ namespace {
   throw_bad_input(where, what + ": " + os_reason(error_number));
 }
 
-// Opened for reading and known not to be a folder; `info` describes it.
-int open_for_reading(const std::string& path, struct stat& info) {
-  int fd = -1;
-  do {
-    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  } while (fd < 0 && errno == EINTR);
-  if (fd < 0) fail_read(path, "cannot open for reading", errno);
-  if (::fstat(fd, &info) != 0) {
-    const int error_number = errno;
-    ::close(fd);
-    fail_read(path, "cannot query the file", error_number);
-  }
-  if (S_ISDIR(info.st_mode)) {
-    ::close(fd);
-    fail_read(path, "cannot read", EISDIR);
-  }
-  return fd;
-}
-
 // A read-only mapping of the whole of a regular, non-empty file, or nullptr where mapping is not
 // possible (the caller then reads). MAP_POPULATE maps every page now, in one system call, instead
 // of one page fault per 4 KiB as the parser walks the bytes.
@@ -107,14 +88,28 @@ std::vector<std::byte> read_all(int fd, const struct stat& info, const std::stri
 
 }  // namespace
 
+FileDescriptor open_for_reading(const std::string& path, struct stat& info) {
+  int fd = -1;
+  do {
+    fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  } while (fd < 0 && errno == EINTR);
+  if (fd < 0) fail_read(path, "cannot open for reading", errno);
+  FileDescriptor file(fd);  // closed if a check below throws
+  if (::fstat(fd, &info) != 0) fail_read(path, "cannot query the file", errno);
+  if (S_ISDIR(info.st_mode)) fail_read(path, "cannot read", EISDIR);
+  return file;
+}
+
+void FileView::Unmap::operator()(void* mapping) const { ::munmap(mapping, size); }
+
 FileView::FileView(const std::string& path) {
   struct stat info {};
-  FileDescriptor fd(open_for_reading(path, info));
+  const FileDescriptor fd = open_for_reading(path, info);
   // The mapping outlives the descriptor; closing it does not unmap.
-  mapping_ = map_whole_file(fd.get(), info);
-  if (mapping_ != nullptr) {
-    data_ = static_cast<const std::byte*>(mapping_);
+  if (void* mapping = map_whole_file(fd.get(), info)) {
     size_ = static_cast<std::size_t>(info.st_size);
+    mapping_ = std::unique_ptr<void, Unmap>(mapping, Unmap{size_});
+    data_ = static_cast<const std::byte*>(mapping);
     return;
   }
   copy_ = read_all(fd.get(), info, path, max_unsized_read_bytes());
@@ -122,15 +117,11 @@ FileView::FileView(const std::string& path) {
   size_ = copy_.size();
 }
 
-FileView::~FileView() {
-  if (mapping_ != nullptr) ::munmap(mapping_, size_);
-}
-
 std::vector<std::byte> read_file_bytes(const std::string& path) { return read_file_bytes(path, max_unsized_read_bytes()); }
 
 std::vector<std::byte> read_file_bytes(const std::string& path, std::uint64_t max_unsized_bytes) {
   struct stat info {};
-  FileDescriptor fd(open_for_reading(path, info));
+  const FileDescriptor fd = open_for_reading(path, info);
   return read_all(fd.get(), info, path, max_unsized_bytes);
 }
 

@@ -16,6 +16,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -24,18 +25,19 @@ namespace pointvis {
 
 class FileView {
  public:
-  /// Opens and maps (or reads) the whole of `path`.
+  /// Opens and maps (or reads) the whole of `path`. Movable, not copyable.
   explicit FileView(const std::string& path);
-  ~FileView();
-  FileView(const FileView&) = delete;
-  FileView& operator=(const FileView&) = delete;
 
   std::span<const std::byte> bytes() const { return {data_, size_}; }
 
  private:
+  struct Unmap {
+    std::size_t size;  // of the mapping
+    void operator()(void* mapping) const;
+  };
   const std::byte* data_ = nullptr;
   std::size_t size_ = 0;
-  void* mapping_ = nullptr;  ///< non-null when data_ is a mapping of size_ bytes
+  std::unique_ptr<void, Unmap> mapping_;  ///< set when data_ is this mapping of size_ bytes
   std::vector<std::byte> copy_;  ///< the fallback's bytes
 };
 

@@ -163,7 +163,7 @@ TemporaryBeside create_temporary_beside(const std::string& path) {
   // tells a later run that this temporary is in use.
   ::flock(fd, LOCK_EX | LOCK_NB);
   if (exists && S_ISREG(info.st_mode)) ::fchmod(fd, info.st_mode & 07777);  // a replaced file keeps its permissions
-  return {target, temp_path, fd};
+  return {target, temp_path, FileDescriptor(fd)};
 }
 
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
@@ -190,9 +190,9 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
     return;
   }
 
-  const TemporaryBeside temporary = create_temporary_beside(path);
+  TemporaryBeside temporary = create_temporary_beside(path);
   const std::string& temp_path = temporary.path;
-  FileDescriptor fd(temporary.fd);
+  FileDescriptor& fd = temporary.fd;
   const RegisteredTemporary registered(temp_path);
 
   // Every failure from here on removes the temporary file, so nothing partial is left behind.

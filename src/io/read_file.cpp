@@ -7,7 +7,6 @@
 
 #include <cerrno>
 #include <system_error>
-#include <utility>
 
 #include "pointvis/error.h"
 
@@ -21,50 +20,19 @@ namespace {
 }  // namespace
 
 ReadFile::ReadFile(const std::string& path) : path_(path) {
-  do {
-    fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-  } while (fd_ < 0 && errno == EINTR);
-  if (fd_ < 0) fail(path, "cannot open for reading", errno);
   struct stat info {};
-  if (::fstat(fd_, &info) != 0) {
-    const int error_number = errno;
-    ::close(fd_);
-    fd_ = -1;
-    fail(path, "cannot query the file", error_number);
-  }
-  if (S_ISDIR(info.st_mode)) {
-    ::close(fd_);
-    fd_ = -1;
-    fail(path, "cannot read", EISDIR);
-  }
+  fd_ = open_for_reading(path, info);
   size_ = S_ISREG(info.st_mode) ? static_cast<std::uint64_t>(info.st_size) : 0;
 #if defined(POSIX_FADV_SEQUENTIAL)
   // The chunked readers go front to back; a larger read-ahead window helps when the file is on disk.
-  ::posix_fadvise(fd_, 0, 0, POSIX_FADV_SEQUENTIAL);
+  ::posix_fadvise(fd_.get(), 0, 0, POSIX_FADV_SEQUENTIAL);
 #endif
-}
-
-ReadFile::~ReadFile() {
-  if (fd_ >= 0) ::close(fd_);
-}
-
-ReadFile::ReadFile(ReadFile&& other) noexcept
-    : path_(std::move(other.path_)), fd_(std::exchange(other.fd_, -1)), size_(other.size_) {}
-
-ReadFile& ReadFile::operator=(ReadFile&& other) noexcept {
-  if (this != &other) {
-    if (fd_ >= 0) ::close(fd_);
-    path_ = std::move(other.path_);
-    fd_ = std::exchange(other.fd_, -1);
-    size_ = other.size_;
-  }
-  return *this;
 }
 
 std::size_t ReadFile::read_at(std::uint64_t offset, std::span<std::byte> into) const {
   std::size_t done = 0;
   while (done < into.size()) {
-    const ssize_t got = ::pread(fd_, into.data() + done, into.size() - done, static_cast<off_t>(offset + done));
+    const ssize_t got = ::pread(fd_.get(), into.data() + done, into.size() - done, static_cast<off_t>(offset + done));
     if (got < 0) {
       if (errno == EINTR) continue;
       fail(path_, "read of " + std::to_string(into.size()) + " bytes at byte " + std::to_string(offset) + " failed",
@@ -78,7 +46,7 @@ std::size_t ReadFile::read_at(std::uint64_t offset, std::span<std::byte> into) c
 
 void ReadFile::will_need(std::uint64_t offset, std::uint64_t length) const {
 #if defined(POSIX_FADV_WILLNEED)
-  if (length > 0) ::posix_fadvise(fd_, static_cast<off_t>(offset), static_cast<off_t>(length), POSIX_FADV_WILLNEED);
+  if (length > 0) ::posix_fadvise(fd_.get(), static_cast<off_t>(offset), static_cast<off_t>(length), POSIX_FADV_WILLNEED);
 #else
   (void)offset;
   (void)length;

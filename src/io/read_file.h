@@ -7,17 +7,14 @@
 #include <span>
 #include <string>
 
+#include "posix_file.h"
+
 namespace pointvis {
 
 class ReadFile {
  public:
-  /// Opens `path` for reading; a folder or an unopenable file is an error.
+  /// Opens `path` for reading; a folder or an unopenable file is an error. Movable, not copyable.
   explicit ReadFile(const std::string& path);
-  ~ReadFile();
-  ReadFile(const ReadFile&) = delete;
-  ReadFile& operator=(const ReadFile&) = delete;
-  ReadFile(ReadFile&& other) noexcept;
-  ReadFile& operator=(ReadFile&& other) noexcept;
 
   const std::string& path() const { return path_; }
   /// The size when opened (0 for pipes and devices, which the chunked readers do not take).
@@ -34,7 +31,7 @@ class ReadFile {
 
  private:
   std::string path_;
-  int fd_ = -1;
+  FileDescriptor fd_;
   std::uint64_t size_ = 0;
 };
 

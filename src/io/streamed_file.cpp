@@ -31,49 +31,46 @@ StreamedFile::StreamedFile(const std::string& path) : path_(path) {
   TemporaryBeside temporary = create_temporary_beside(path);  // write_file_atomic's temporaries
   target_ = std::move(temporary.target);
   temp_path_ = std::move(temporary.path);
-  fd_ = temporary.fd;
+  fd_ = std::move(temporary.fd);
   registered_ = std::make_unique<RegisteredTemporary>(temp_path_);
 }
 
 StreamedFile::~StreamedFile() { discard(); }
 
+// A moved-from file has no temporary left to remove.
 StreamedFile::StreamedFile(StreamedFile&& other) noexcept
     : path_(std::move(other.path_)),
       target_(std::move(other.target_)),
-      temp_path_(std::move(other.temp_path_)),
+      temp_path_(std::exchange(other.temp_path_, {})),
       registered_(std::move(other.registered_)),
-      fd_(std::exchange(other.fd_, -1)),
-      appended_(other.appended_) {
-  other.temp_path_.clear();
-}
+      fd_(std::move(other.fd_)),
+      appended_(other.appended_) {}
 
 StreamedFile& StreamedFile::operator=(StreamedFile&& other) noexcept {
   if (this != &other) {
     discard();
     path_ = std::move(other.path_);
     target_ = std::move(other.target_);
-    temp_path_ = std::move(other.temp_path_);
+    temp_path_ = std::exchange(other.temp_path_, {});
     registered_ = std::move(other.registered_);
-    fd_ = std::exchange(other.fd_, -1);
+    fd_ = std::move(other.fd_);
     appended_ = other.appended_;
-    other.temp_path_.clear();
   }
   return *this;
 }
 
 void StreamedFile::discard() noexcept {
-  if (fd_ >= 0) ::close(fd_);
-  fd_ = -1;
+  fd_ = FileDescriptor();
   if (!temp_path_.empty()) ::unlink(temp_path_.c_str());
   temp_path_.clear();
   registered_.reset();
 }
 
 void StreamedFile::write_at(std::uint64_t offset, std::span<const std::byte> bytes) {
-  if (fd_ < 0) throw_write_failed(path_, "write after the file was committed or failed");
+  if (fd_.get() < 0) throw_write_failed(path_, "write after the file was committed or failed");
   std::size_t done = 0;
   while (done < bytes.size()) {
-    const ssize_t put = ::pwrite(fd_, bytes.data() + done, bytes.size() - done, static_cast<off_t>(offset + done));
+    const ssize_t put = ::pwrite(fd_.get(), bytes.data() + done, bytes.size() - done, static_cast<off_t>(offset + done));
     if (put < 0 && errno == EINTR) continue;
     if (put <= 0) {
       const int error_number = put < 0 ? errno : EIO;
@@ -92,18 +89,18 @@ void StreamedFile::append(std::span<const std::byte> bytes) {
 }
 
 void StreamedFile::commit() {
-  if (fd_ < 0) throw_write_failed(path_, "commit after the file was committed or failed");
+  if (fd_.get() < 0) throw_write_failed(path_, "commit after the file was committed or failed");
   const std::string temp = temp_path_;
   auto fail = [&](const std::string& step, int error_number) {
     discard();
     throw_write_failed(path_, step + " '" + temp + "' failed: " + reason(error_number));
   };
   // On disk before the rename makes it visible under the real name (as write_file_atomic).
-  if (::fsync(fd_) != 0 && errno != EINVAL && errno != EROFS) fail("flushing", errno);
+  if (::fsync(fd_.get()) != 0 && errno != EINVAL && errno != EROFS) fail("flushing", errno);
   // Renamed while still open and locked, so no other run takes it for stale in between (as
   // write_file_atomic); a close error after the rename can no longer lose the data.
   if (::rename(temp.c_str(), target_.c_str()) != 0) fail("renaming over the target", errno);
-  ::close(std::exchange(fd_, -1));
+  fd_.close_now();
   temp_path_.clear();
   registered_.reset();
 }

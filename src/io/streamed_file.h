@@ -11,6 +11,8 @@
 #include <span>
 #include <string>
 
+#include "posix_file.h"
+
 namespace pointvis {
 
 class RegisteredTemporary;
@@ -37,7 +39,7 @@ class StreamedFile {
   void discard() noexcept;
   std::string path_, target_, temp_path_;  // target_: path_ with symbolic links followed
   std::unique_ptr<RegisteredTemporary> registered_;  // removed by remove_temporary_files_now while open
-  int fd_ = -1;
+  FileDescriptor fd_;
   std::uint64_t appended_ = 0;
 };
 

@@ -6,6 +6,8 @@
 #include <cstddef>
 #include <string>
 
+#include "posix_file.h"
+
 namespace pointvis {
 
 inline constexpr std::size_t kTemporarySlots = 256;
@@ -36,7 +38,7 @@ class RegisteredTemporary {
 struct TemporaryBeside {
   std::string target;  ///< the final target of `path`, to rename the temporary over
   std::string path;    ///< the temporary
-  int fd = -1;         ///< open for writing and locked; the caller's to close
+  FileDescriptor fd;   ///< open for writing and locked (the lock goes when it closes)
 };
 TemporaryBeside create_temporary_beside(const std::string& path);
 

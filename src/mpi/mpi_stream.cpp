@@ -101,9 +101,8 @@ class SharedFiles {
     agreed([&] {
       if (rank != 0) return;
       for (const std::string& out : outputs_) {
-        const TemporaryBeside t = create_temporary_beside(out);
-        owned_.push_back(std::make_unique<Owned>(t));
-        names += t.path + '\n';
+        owned_.push_back(std::make_unique<Owned>(create_temporary_beside(out)));
+        names += owned_.back()->temporary.path + '\n';
       }
     });
     unsigned long long length = names.size();
@@ -162,10 +161,9 @@ class SharedFiles {
  private:
   // Rank 0's hold on a temporary: open, locked and registered until renamed or removed.
   struct Owned {
-    explicit Owned(const TemporaryBeside& t) : temporary(t), registered(t.path) {}
+    explicit Owned(TemporaryBeside t) : temporary(std::move(t)), registered(temporary.path) {}
     ~Owned() {
-      if (!renamed) ::unlink(temporary.path.c_str());
-      ::close(temporary.fd);
+      if (!renamed) ::unlink(temporary.path.c_str());  // then temporary.fd closes
     }
     Owned(const Owned&) = delete;
     Owned& operator=(const Owned&) = delete;
