@@ -74,26 +74,18 @@ class SyntheticPly {
 
 using Attributes = SyntheticPly::Attributes;
 
-const SyntheticPly& xyz_1m() {
-  static const SyntheticPly ply(1'000'000, Attributes::xyz, PlyFormat::binary_little_endian);
+// Each file is written on first use (so a filtered run writes only the ones it reads) and removed
+// at exit.
+template <std::size_t Points, Attributes What, PlyFormat Format>
+const SyntheticPly& synthetic_ply() {
+  static const SyntheticPly ply(Points, What, Format);
   return ply;
 }
-const SyntheticPly& normals_1m() {
-  static const SyntheticPly ply(1'000'000, Attributes::normals, PlyFormat::binary_little_endian);
-  return ply;
-}
-const SyntheticPly& full_1m() {
-  static const SyntheticPly ply(1'000'000, Attributes::normals_colors, PlyFormat::binary_little_endian);
-  return ply;
-}
-const SyntheticPly& full_1m_big_endian() {
-  static const SyntheticPly ply(1'000'000, Attributes::normals_colors, PlyFormat::binary_big_endian);
-  return ply;
-}
-const SyntheticPly& full_100k_ascii() {
-  static const SyntheticPly ply(100'000, Attributes::normals_colors, PlyFormat::ascii);
-  return ply;
-}
+constexpr auto* xyz_1m = &synthetic_ply<1'000'000, Attributes::xyz, PlyFormat::binary_little_endian>;
+constexpr auto* normals_1m = &synthetic_ply<1'000'000, Attributes::normals, PlyFormat::binary_little_endian>;
+constexpr auto* full_1m = &synthetic_ply<1'000'000, Attributes::normals_colors, PlyFormat::binary_little_endian>;
+constexpr auto* full_1m_big_endian = &synthetic_ply<1'000'000, Attributes::normals_colors, PlyFormat::binary_big_endian>;
+constexpr auto* full_100k_ascii = &synthetic_ply<100'000, Attributes::normals_colors, PlyFormat::ascii>;
 
 std::string dragon_1m_path() {
   const char* from_environment = std::getenv("POINTVIS_BENCH_DRAGON1M");

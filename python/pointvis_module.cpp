@@ -113,6 +113,26 @@ py::array rows3_to_numpy(std::vector<T>&& rows, py::dtype dtype, std::size_t ite
   return py::array(dtype, {n, py::ssize_t{3}}, {3 * item, item}, owned->data(), free_when_done);
 }
 
+py::array rows3_to_numpy(std::vector<Vec3f>&& rows) {
+  return rows3_to_numpy(std::move(rows), py::dtype::of<float>(), sizeof(float));
+}
+py::array rows3_to_numpy(std::vector<Rgb8>&& rows) { return rows3_to_numpy(std::move(rows), py::dtype::of<std::uint8_t>(), 1); }
+
+// A per-point attribute a cloud may lack (normals, colours): None when it has none.
+template <class T>
+py::object rows3_or_none(std::vector<T>&& rows) {
+  return rows.empty() ? py::object(py::none()) : py::object(rows3_to_numpy(std::move(rows)));
+}
+
+// Runs a library call with the GIL released, so that other Python threads run meanwhile, and
+// returns its result. The call must touch no Python object: its inputs are the C++ views taken
+// before.
+template <class Call>
+auto without_gil(Call&& call) {
+  py::gil_scoped_release unlocked;
+  return call();
+}
+
 // What a points argument may be: an N x 3 array (anything numpy.asarray turns into one), the dict
 // pointvis.read returns, or any object with a `points` attribute (an Open3D or trimesh PointCloud:
 // duck-typed, so pointvis never imports Open3D). From a dict or such an object, `normals` and
@@ -164,7 +184,7 @@ Rows3<std::uint8_t> color_rows(const py::object& obj, std::size_t expected) {
                                                         pointvis::ColorRange::automatic, "colors");
   Rows3<std::uint8_t> out;
   out.array = py::array_t<std::uint8_t, py::array::c_style>::ensure(
-      rows3_to_numpy(std::move(rgb), py::dtype::of<std::uint8_t>(), 1));
+      rows3_to_numpy(std::move(rgb)));
   out.rows = numbers.rows;
   return out;
 }
@@ -376,11 +396,7 @@ double estimate_point_spacing(const py::object& points, std::size_t samples, std
 py::array_t<std::uint32_t> spatial_order(const py::object& points) {
   const Rows3<float> p = as_rows3<float>(points, "points");
   if (p.rows > 0xFFFFFFFFull) throw py::value_error("points: more than 2^32 - 1 rows");
-  std::vector<std::uint32_t> order;
-  {
-    py::gil_scoped_release unlocked;
-    order = pointvis::spatial_order(as_vec3f(p));
-  }
+  std::vector<std::uint32_t> order = without_gil([&] { return pointvis::spatial_order(as_vec3f(p)); });
   if (order.empty()) return py::array_t<std::uint32_t>(0);
   auto* owned = new std::vector<std::uint32_t>(std::move(order));
   py::capsule free_when_done(owned, [](void* q) { delete static_cast<std::vector<std::uint32_t>*>(q); });
@@ -484,33 +500,20 @@ py::dict sample(const std::string& mesh_path, std::size_t n, std::uint64_t seed,
   if (normals == "face") settings.normals = pointvis::SampleNormals::face;
   else if (normals == "interpolated") settings.normals = pointvis::SampleNormals::interpolated;
   else throw py::value_error("normals: expected \"face\" or \"interpolated\", got \"" + normals + "\"");
-  pointvis::PointCloud cloud;
-  {
-    py::gil_scoped_release unlocked;
-    cloud = pointvis::sample_mesh(pointvis::read_mesh(mesh_path), settings);
-  }
+  pointvis::PointCloud cloud = without_gil([&] { return pointvis::sample_mesh(pointvis::read_mesh(mesh_path), settings); });
   py::dict out;
-  const bool has_colors = cloud.has_colors();
-  out["positions"] = rows3_to_numpy(std::move(cloud.positions), py::dtype::of<float>(), sizeof(float));
-  out["normals"] = rows3_to_numpy(std::move(cloud.normals), py::dtype::of<float>(), sizeof(float));
-  out["colors"] = has_colors ? py::object(rows3_to_numpy(std::move(cloud.colors), py::dtype::of<std::uint8_t>(), 1))
-                             : py::object(py::none());
+  out["positions"] = rows3_to_numpy(std::move(cloud.positions));
+  out["normals"] = rows3_to_numpy(std::move(cloud.normals));  // always (an array of 0 rows for 0 samples)
+  out["colors"] = rows3_or_none(std::move(cloud.colors));
   return out;
 }
 
 py::dict read_cloud(const std::string& path) {
-  pointvis::PointCloud cloud;
-  {
-    py::gil_scoped_release unlocked;
-    cloud = pointvis::read_point_cloud(path);
-  }
+  pointvis::PointCloud cloud = without_gil([&] { return pointvis::read_point_cloud(path); });
   py::dict out;
-  const bool has_normals = cloud.has_normals(), has_colors = cloud.has_colors();
-  out["positions"] = rows3_to_numpy(std::move(cloud.positions), py::dtype::of<float>(), sizeof(float));
-  out["normals"] = has_normals ? py::object(rows3_to_numpy(std::move(cloud.normals), py::dtype::of<float>(), sizeof(float)))
-                               : py::object(py::none());
-  out["colors"] = has_colors ? py::object(rows3_to_numpy(std::move(cloud.colors), py::dtype::of<std::uint8_t>(), 1))
-                             : py::object(py::none());
+  out["positions"] = rows3_to_numpy(std::move(cloud.positions));
+  out["normals"] = rows3_or_none(std::move(cloud.normals));
+  out["colors"] = rows3_or_none(std::move(cloud.colors));
   // Every other vertex property, by its name, in the type it was read as.
   py::dict properties;
   for (const pointvis::ScalarAttribute& a : cloud.extra) {
@@ -554,12 +557,8 @@ py::array estimate_normals(const py::object& points, int k, const py::object& se
     settings.orientation = pointvis::NormalOrientation::toward_viewpoint;
     settings.viewpoint = xyz;
   }
-  pointvis::NormalEstimate estimate;
-  {
-    py::gil_scoped_release unlocked;
-    estimate = pointvis::estimate_normals(as_vec3f(p), settings);
-  }
-  return rows3_to_numpy(std::move(estimate.normals), py::dtype::of<float>(), sizeof(float));
+  pointvis::NormalEstimate estimate = without_gil([&] { return pointvis::estimate_normals(as_vec3f(p), settings); });
+  return rows3_to_numpy(std::move(estimate.normals));
 }
 
 // ---- colouring from photos (colorize.h, colmap.h) ------------------------------------------------
@@ -575,11 +574,7 @@ py::dict camera_entry(const pointvis::ColmapImage& e) {
 }
 
 py::list read_colmap(const std::string& dir) {
-  pointvis::ColmapModel model;
-  {
-    py::gil_scoped_release unlocked;
-    model = pointvis::read_colmap_text(dir);
-  }
+  const pointvis::ColmapModel model = without_gil([&] { return pointvis::read_colmap_text(dir); });
   py::list out;
   for (const auto& e : model.images) out.append(camera_entry(e));
   return out;
@@ -642,7 +637,7 @@ py::dict view_stats(const pointvis::ColorizeViewStats& s) {
 py::dict colorize_result(pointvis::ColorizeResult&& r, py::list per_view) {
   py::dict out;
   const auto n = static_cast<py::ssize_t>(r.views.size());
-  out["colors"] = rows3_to_numpy(std::move(r.colors), py::dtype::of<std::uint8_t>(), 1);
+  out["colors"] = rows3_to_numpy(std::move(r.colors));
   py::array_t<std::uint16_t> views(n);
   if (n > 0) std::memcpy(views.mutable_data(), r.views.data(), r.views.size() * sizeof(std::uint16_t));
   py::array_t<bool> coloured(n);
@@ -686,11 +681,8 @@ py::dict colorize(const py::object& points, const py::list& cameras, const py::l
                             std::to_string(cam.width) + "x" + std::to_string(cam.height) + "), got " +
                             shape_text(py::array::ensure(images[i])));
   }
-  pointvis::ColorizeResult result;
-  {
-    py::gil_scoped_release unlocked;
-    result = pointvis::colorize({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, cams, imgs, settings);
-  }
+  pointvis::ColorizeResult result =
+      without_gil([&] { return pointvis::colorize({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, cams, imgs, settings); });
   py::list per_view;
   for (const auto& s : result.per_view) per_view.append(view_stats(s));
   return colorize_result(std::move(result), per_view);
@@ -709,11 +701,9 @@ py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir
   pointvis::ColmapPhotoSettings photos;
   photos.skip_missing = skip_missing;
   photos.allow_outside_folder = allow_outside_folder;
-  pointvis::ColmapColorizeResult result;
-  {
-    py::gil_scoped_release unlocked;
-    result = pointvis::colorize_colmap({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, colmap_dir, images_dir, settings, photos);
-  }
+  pointvis::ColmapColorizeResult result = without_gil([&] {
+    return pointvis::colorize_colmap({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, colmap_dir, images_dir, settings, photos);
+  });
   py::list per_view;
   for (std::size_t v = 0; v < result.images.size(); ++v) {
     py::dict d = view_stats(result.colors.per_view[v]);

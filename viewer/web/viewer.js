@@ -497,6 +497,16 @@ class Renderer {
     return this.target;
   }
   /// o: {view, proj, near, far, pxPerUnit, sizeWorld, colorMode, range, up, lighting, dim, frusta: [{start, count, color}]}
+  // Each [sampler uniform, texture] pair on texture unit 0, 1, ... in order, for the program in use.
+  bindTextures(pairs) {
+    const gl = this.gl;
+    pairs.forEach(([location, texture], unit) => {
+      gl.activeTexture(gl.TEXTURE0 + unit);
+      gl.bindTexture(gl.TEXTURE_2D, texture);
+      gl.uniform1i(location, unit);
+    });
+  }
+
   draw(o) {
     const gl = this.gl, w = this.canvas.width, h = this.canvas.height;
     const t = this.ensureTarget(w, h);
@@ -522,15 +532,7 @@ class Renderer {
     gl.uniform1i(u.u_dim, o.dim ? 1 : 0);
     gl.uniform1f(u.u_dim_factor, DIM_FACTOR);
     gl.uniform1i(u.u_normal_light, o.lighting === "normals" && this.hasNormals ? 1 : 0);
-    gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D, this.colormap);
-    gl.uniform1i(u.u_colormap, 0);
-    gl.activeTexture(gl.TEXTURE1);
-    gl.bindTexture(gl.TEXTURE_2D, this.dimMask);
-    gl.uniform1i(u.u_dim_mask, 1);
-    gl.activeTexture(gl.TEXTURE2);
-    gl.bindTexture(gl.TEXTURE_2D, this.givenMask);
-    gl.uniform1i(u.u_given_mask, 2);
+    this.bindTextures([[u.u_colormap, this.colormap], [u.u_dim_mask, this.dimMask], [u.u_given_mask, this.givenMask]]);
     // Attributes without a buffer in a chunk read a constant (locations of -1 were compiled out).
     if (P.attribute("a_color") >= 0) gl.vertexAttrib3f(P.attribute("a_color"), 1, 1, 1);
     if (P.attribute("a_normal") >= 0) gl.vertexAttrib3f(P.attribute("a_normal"), 0, 0, 0);
@@ -547,12 +549,7 @@ class Renderer {
     gl.disable(gl.DEPTH_TEST);
     const C = this.composite, c = C.uniforms;
     gl.useProgram(C.program);
-    gl.activeTexture(gl.TEXTURE0);
-    gl.bindTexture(gl.TEXTURE_2D, t.color);
-    gl.uniform1i(c.u_color, 0);
-    gl.activeTexture(gl.TEXTURE1);
-    gl.bindTexture(gl.TEXTURE_2D, t.depth);
-    gl.uniform1i(c.u_depth, 1);
+    this.bindTextures([[c.u_color, t.color], [c.u_depth, t.depth]]);
     gl.uniform2f(c.u_texel, 1 / w, 1 / h);
     gl.uniform1f(c.u_near, o.near);
     gl.uniform1f(c.u_far, o.far);
