@@ -48,6 +48,7 @@ BENCHMARK(BM_VisibilityDragonWindowFilter)->Arg(512)->Arg(1024)->Arg(2048)->Unit
 void BM_VisibilityDragonPipeline(benchmark::State& state) {
   const Camera c = dragon_camera(static_cast<int>(state.range(0)));
   VisibilitySettings s;
+  s.mode = VisibilityMode::pixel;
   s.gaps = state.range(1) ? GapMode::fill : GapMode::hide;
   for (auto _ : state) benchmark::DoNotOptimize(compute_visibility(c, view(dragon()), s));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(dragon().size()));

@@ -81,7 +81,7 @@ struct VisibleOptions {
   std::string mask_format = "bits";  ///< batch masks: "bits" (packed) or "text" (as --mask)
   int threads = 0;                   ///< 0 = all cores
   CameraOptions camera;
-  VisibilityMode mode = VisibilityMode::surface;
+  VisibilityMode mode = VisibilitySettings{}.mode;  ///< the library's default
   double k = WindowFilterSettings{}.k;
   std::string stages = "back_points,depth,window";
   double tolerance = 0;

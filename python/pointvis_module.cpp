@@ -26,6 +26,7 @@
 #include "pointvis/pipeline.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/render.h"
+#include "pointvis/report.h"
 #include "pointvis/sample.h"
 #include "pointvis/stream.h"
 #include "pointvis/visibility.h"
@@ -737,6 +738,8 @@ void write_cloud(const std::string& path, const py::object& points, const py::ob
 PYBIND11_MODULE(pointvis, m) {
   m.doc() = "Which points of a point cloud a camera sees, and pictures of what it sees (pointvis).";
   m.attr("__version__") = POINTVIS_VERSION;
+  // The library's default mode, by its Python name (mode_from_name's).
+  const std::string default_mode = pointvis::visibility_mode_name(pointvis::VisibilitySettings{}.mode);
 
   py::register_exception_translator([](std::exception_ptr thrown) {
     try {
@@ -800,7 +803,7 @@ PYBIND11_MODULE(pointvis, m) {
         "point i is at origin + positions[i] in world coordinates (large for georeferenced LAS; pass it "
         "as origin= to visible and write, whose cameras are in world coordinates).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
-        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
+        py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
         py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(),
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
@@ -812,11 +815,11 @@ PYBIND11_MODULE(pointvis, m) {
         "the library's fast path (compute_visible_mask), whose mask equals compute_visibility's entry by entry. C-contiguous float32 N x 3 arrays are used "
         "without a copy; other dtypes or layouts are converted. The GIL is released while it runs.");
   m.def("_visible_reference", &visible_reference, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
-        py::arg("mode") = "surface", py::arg("k") = 20.0, py::arg("estimate_normals") = true,
+        py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true,
         py::arg("point_spacing") = 0.0,
         "visible() through compute_visibility, single-threaded (the path visible() took before the fast "
         "path); for tests. Same arguments and result as visible().");
-  m.def("visible_file", &visible_file, py::arg("path"), py::arg("cameras"), py::arg("mode") = "surface",
+  m.def("visible_file", &visible_file, py::arg("path"), py::arg("cameras"), py::arg("mode") = default_mode,
         py::arg("k") = 20.0, py::arg("threads") = 0, py::arg("point_spacing") = 0.0,
         py::arg("chunk_points") = std::size_t{1} << 20, py::arg("packed") = false,
         "Per camera and point, whether the camera sees it, for a cloud file read in chunks and never held "

@@ -12,6 +12,7 @@
 #include "pointvis/camera.h"
 #include "pointvis/error.h"
 #include "pointvis/point_cloud.h"
+#include "pointvis/visibility.h"
 
 namespace pointvis::test {
 
@@ -75,6 +76,14 @@ struct CorpusCaseName {
     return file.substr(0, file.find('.'));
   }
 };
+
+/// The settings of the paper's rule, one point per pixel (VisibilityMode::pixel), the rest at
+/// their defaults: for the tests of that rule (the library's default is surface mode).
+inline VisibilitySettings pixel_mode() {
+  VisibilitySettings s;
+  s.mode = VisibilityMode::pixel;
+  return s;
+}
 
 /// make_look_at_camera of a perspective camera.
 Camera look_at(Vec3d eye, Vec3d target, int width, int height, double fov_y_deg = 40, Vec3d up = {0, 1, 0});

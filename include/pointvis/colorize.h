@@ -5,8 +5,8 @@
 // Per view:
 // 1. Which points the camera sees: the visible mask of compute_visibility (visibility.h; computed
 //    by the fast path, compute_visible_mask, which gives the same mask) with the settings'
-//    VisibilitySettings (by default the library defaults in VisibilityMode::surface, so every
-//    point of the seen surface counts, not one per pixel).
+//    VisibilitySettings (by default the library's, VisibilityMode::surface, so every point of the
+//    seen surface counts, not one per pixel).
 // 2. Occlusion edges: a visible point whose pixel has, within `occlusion_margin_px` pixels, a
 //    point of the depth buffer (stage 2's, over the points in view and not back points) nearer by more than 1/k of its depth (the window filter's jump
 //    rule, WindowFilterSettings::k) is not coloured from this view. Real photos and their
@@ -50,16 +50,9 @@
 
 namespace pointvis {
 
-/// The library's default visibility settings in surface mode, the default of ColorizeSettings.
-inline VisibilitySettings surface_visibility_settings() {
-  VisibilitySettings s;
-  s.mode = VisibilityMode::surface;
-  return s;
-}
-
 struct ColorizeSettings {
   /// Visibility per view; surface mode by default (see the top of this file).
-  VisibilitySettings visibility = surface_visibility_settings();
+  VisibilitySettings visibility;
   /// Step 2: pixels around a point's pixel searched for a nearer surface. 0 turns the test off.
   /// Must be in [0, 64].
   int occlusion_margin_px = 2;

@@ -144,7 +144,10 @@ struct Stages {
 };
 
 struct VisibilitySettings {
-  VisibilityMode mode = VisibilityMode::pixel;
+  /// Surface mode by default: "which points does this camera see" means every point of the seen
+  /// surface (what `pointvis visible` and pointvis.visible answer, from this default).
+  /// VisibilityMode::pixel is the paper's rule, one point per pixel.
+  VisibilityMode mode = VisibilityMode::surface;
   Stages stages;
   WindowFilterSettings window;
   FillSettings fill;

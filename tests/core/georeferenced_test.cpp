@@ -56,6 +56,7 @@ TEST(Georeferenced, BatchSeesWhatTheLocalCameraSees) {
   local_cloud.origin = {};
   for (const bool full : {false, true}) {
     VisibleMasksSettings s;
+    s.visibility = test::pixel_mode();
     s.full_results = full;
     std::vector<std::uint8_t> world_mask, local_mask;
     const Camera world = world_camera(), local = local_camera();
@@ -81,7 +82,9 @@ TEST(Georeferenced, ACameraThatSeesNoPointIsWarnedAbout) {
   PointCloud cloud = utm_ground();
   cloud.origin = {};
   const Camera cameras[] = {world_camera(), local_camera()};
-  const VisibleMasksResult r = compute_visible_masks(view(cloud), cameras, {}, {});
+  VisibleMasksSettings pixel;
+  pixel.visibility = test::pixel_mode();
+  const VisibleMasksResult r = compute_visible_masks(view(cloud), cameras, pixel, {});
   EXPECT_EQ(r.stats[0].visible, 0u);
   EXPECT_GT(r.stats[1].visible, cloud.size() * 8 / 10);
   bool warned = false;
@@ -92,11 +95,11 @@ TEST(Georeferenced, ACameraThatSeesNoPointIsWarnedAbout) {
 
 TEST(Georeferenced, SingleViewCallsApplyTheOriginToo) {
   const PointCloud cloud = utm_ground();
-  const VisibilityResult r = compute_visibility(world_camera(), view(cloud));
+  const VisibilityResult r = compute_visibility(world_camera(), view(cloud), test::pixel_mode());
   EXPECT_GT(r.stats.visible, cloud.size() * 8 / 10);
   std::vector<std::uint8_t> mask(cloud.size());
   VisibilityScratch scratch;
-  EXPECT_EQ(compute_visible_mask(world_camera(), view(cloud), {}, mask, scratch).visible, r.stats.visible);
+  EXPECT_EQ(compute_visible_mask(world_camera(), view(cloud), test::pixel_mode(), mask, scratch).visible, r.stats.visible);
   EXPECT_EQ(mask, r.visible);
   // The picture shows the patch: the centre pixel is not the background.
   RenderSettings render;
@@ -137,7 +140,9 @@ TEST(Georeferenced, WriteAndReadBackKeepWorldCoordinates) {
     // And a world camera still sees the cloud read back.
     std::vector<std::uint8_t> mask(back.size());
     VisibilityScratch scratch;
-    EXPECT_GT(compute_visible_mask(world_camera(), view(back), {}, mask, scratch).visible, back.size() * 8 / 10) << name;
+    EXPECT_GT(compute_visible_mask(world_camera(), view(back), test::pixel_mode(), mask, scratch).visible,
+              back.size() * 8 / 10)
+        << name;
   }
 }
 

@@ -137,6 +137,7 @@ TEST(ComputeVisibleMasks, FullResultsAreComputeVisibilitysAndTheScratchIsReused)
 TEST(ComputeVisibleMasks, AFailingViewIsRecordedWithTheViewsItCost) {
   const Scene s = make_scene();
   VisibleMasksSettings settings;
+  settings.visibility = test::pixel_mode();
   settings.max_concurrent_views = 1;  // views in order, so which ones did not run is known
   settings.count_views = true;
   std::vector<std::size_t> seen;
@@ -176,6 +177,7 @@ TEST(ComputeVisibleMasks, AFailingViewIsRecordedWithTheViewsItCost) {
 TEST(ComputeVisibleMasks, TheMemoryBudgetLimitsViewsAtOnceAndSaysSo) {
   const Scene s = make_scene();
   VisibleMasksSettings settings;
+  settings.visibility = test::pixel_mode();
   settings.visibility.threads = 4;
   const std::uint64_t per_view =
       visible_masks_bytes_per_view(96, 80, s.cloud.size(), settings.visibility.mode, settings.count_views);
@@ -252,21 +254,23 @@ TEST(ComputeVisibleMasks, BadCamerasAndSettingsThrowBeforeAnyView) {
   Scene s = make_scene();
   s.cameras[3].width = 0;
   int calls = 0;
+  VisibleMasksSettings pixel;
+  pixel.visibility = test::pixel_mode();
   const Error e = test::expect_error(ErrorKind::bad_argument, [&] {
-    compute_visible_masks(view(s.cloud), s.cameras, {}, [&](const VisibleView&) { ++calls; });
+    compute_visible_masks(view(s.cloud), s.cameras, pixel, [&](const VisibleView&) { ++calls; });
   });
   EXPECT_NE(std::string(e.what()).find("camera 3"), std::string::npos) << e.what();
   EXPECT_EQ(calls, 0);
   s.cameras[3] = s.cameras[0];
-  VisibleMasksSettings bad;
+  VisibleMasksSettings bad = pixel;
   bad.visibility.window.k = 0;
   test::expect_error(ErrorKind::bad_argument, [&] { compute_visible_masks(view(s.cloud), s.cameras, bad, {}); });
   PointCloud wrong = s.cloud;
   wrong.normals.pop_back();
-  test::expect_error(ErrorKind::bad_input, [&] { compute_visible_masks(view(wrong), s.cameras, {}, {}); });
+  test::expect_error(ErrorKind::bad_input, [&] { compute_visible_masks(view(wrong), s.cameras, pixel, {}); });
   // No cameras: nothing runs; an empty cloud: every view runs on no points.
-  EXPECT_TRUE(compute_visible_masks(view(s.cloud), {}, {}, {}).status.empty());
-  const VisibleMasksResult empty = compute_visible_masks(PointsView{}, s.cameras, {}, [&](const VisibleView& v) {
+  EXPECT_TRUE(compute_visible_masks(view(s.cloud), {}, pixel, {}).status.empty());
+  const VisibleMasksResult empty = compute_visible_masks(PointsView{}, s.cameras, pixel, [&](const VisibleView& v) {
     EXPECT_TRUE(v.visible.empty());
   });
   EXPECT_TRUE(empty.complete());

@@ -256,7 +256,7 @@ TEST(StreamVisibleMasks, GeoreferencedPlyAndTextFindTheirOriginAndAgree) {
     const PointCloud whole = read_point_cloud(path);
     ASSERT_NE(whole.origin, (Vec3d{0, 0, 0}));
     const std::vector<Camera> cams = cameras_around(whole, 96);
-    VisibilitySettings s;
+    VisibilitySettings s = test::pixel_mode();
     s.point_spacing = estimate_point_spacing(whole.positions);
     const Reference ref = in_memory(whole, cams, s);
     CollectedMasks got;
@@ -415,7 +415,7 @@ TEST(StreamVisibleMaskFiles, WritesBitsAndTextAtomically) {
   PointCloud cloud = test::random_sphere({0, 0, 0}, 1, 3001, 2);
   write_ply(dir.file("s.ply"), cloud);
   const std::vector<Camera> cams = cameras_around(cloud, 64);
-  VisibilitySettings s;
+  VisibilitySettings s = test::pixel_mode();
   s.point_spacing = estimate_point_spacing(cloud.positions);
   const Reference ref = in_memory(cloud, cams, s);
   std::vector<std::string> bits, text;
@@ -462,25 +462,26 @@ TEST(StreamVisibleMasks, RefusesWhatItCannotDo) {
   write_xyz(dir.file("s.xyz"), cloud);
   const std::vector<Camera> cams = cameras_around(cloud, 32);
   CollectedMasks got;
+  const VisibilitySettings pixel = test::pixel_mode();
   StreamPart odd;
   odd.first = 3;
-  EXPECT_THROW(stream_visible_masks(dir.file("s.ply"), cams, {}, got.sink(cams.size(), 100), {}, odd), Error);
+  EXPECT_THROW(stream_visible_masks(dir.file("s.ply"), cams, pixel, got.sink(cams.size(), 100), {}, odd), Error);
   StreamPart split;
   split.end = 50;
-  EXPECT_THROW(stream_visible_masks(dir.file("s.xyz"), cams, {}, got.sink(cams.size(), 100), {}, split), Error);
+  EXPECT_THROW(stream_visible_masks(dir.file("s.xyz"), cams, pixel, got.sink(cams.size(), 100), {}, split), Error);
   // A header claiming 2^32 - 1 points (a sparse file that holds them): refused before reading.
   const std::string big = dir.file("big.ply");
   test::write_text(big, "ply\nformat binary_little_endian 1.0\nelement vertex 4294967295\nproperty float x\n"
                         "property float y\nproperty float z\nend_header\n");
   std::filesystem::resize_file(big, std::filesystem::file_size(big) + 4294967295ull * 12);
   try {
-    stream_visible_masks(big, cams, {}, got.sink(cams.size(), 0));
+    stream_visible_masks(big, cams, pixel, got.sink(cams.size(), 0));
     ADD_FAILURE() << "2^32 - 1 points accepted";
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::bad_argument);
     EXPECT_NE(std::string(e.what()).find("2^32"), std::string::npos) << e.what();
   }
-  VisibilitySettings bad;
+  VisibilitySettings bad = pixel;
   bad.window.k = -1;
   EXPECT_THROW(stream_visible_masks(dir.file("s.ply"), cams, bad, got.sink(cams.size(), 100)), Error);
 }

@@ -22,7 +22,7 @@ TEST(ComputeVisibility, StageCountsAddUpToTheInput) {
   PointCloud s = test::random_sphere({0, 0, 0}, 1, 30000, 3);
   PointCloud far = test::random_sphere({3, 0, -2}, 1, 5000, 4);  // partly off screen
   PointCloud all = test::concat(s, far);
-  VisibilityResult r = compute_visibility(sphere_camera(), view(all));
+  VisibilityResult r = compute_visibility(sphere_camera(), view(all), test::pixel_mode());
   const auto& st = r.stats;
   EXPECT_EQ(st.points_in, all.size());
   EXPECT_GT(st.outside_view, 0u);
@@ -37,7 +37,7 @@ TEST(ComputeVisibility, StageCountsAddUpToTheInput) {
 TEST(ComputeVisibility, PixelModeKeepsAtMostOnePointPerPixel) {
   PointCloud s = test::random_sphere({0, 0, 0}, 1, 200000, 5);
   Camera c = sphere_camera();
-  VisibilityResult r = compute_visibility(c, view(s));
+  VisibilityResult r = compute_visibility(c, view(s), test::pixel_mode());
   std::vector<int> per_pixel(static_cast<std::size_t>(c.width * c.height), 0);
   for (std::size_t i = 0; i < s.size(); ++i)
     if (r.visible[i]) ++per_pixel[static_cast<std::size_t>(pixel_of(c, to_double(s.positions[i])))];
@@ -65,7 +65,7 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWholeFrontOfASphereAndNothingBehind) {
   }
   EXPECT_EQ(back_seen, 0u);
   EXPECT_GT(static_cast<double>(front_seen), 0.99 * static_cast<double>(front));
-  VisibilityResult pixel = compute_visibility(c, view(s));
+  VisibilityResult pixel = compute_visibility(c, view(s), test::pixel_mode());
   EXPECT_LT(pixel.stats.visible * 2, r.stats.visible);
 }
 
@@ -100,7 +100,7 @@ TEST(ComputeVisibility, GapModesAndStages) {
   test::add_pixel_layer(cloud, c, [](int, int) { return 6.0; }, {0, 0, 255});
   const std::size_t pixels = static_cast<std::size_t>(c.width * c.height);
   const std::size_t holes = pixels - front;
-  VisibilitySettings s;
+  VisibilitySettings s = test::pixel_mode();
   s.gaps = GapMode::fill;
   VisibilityResult r = compute_visibility(c, view(cloud), s);
   EXPECT_EQ(r.stats.visible, front);  // exactly the front plane
@@ -123,20 +123,20 @@ TEST(ComputeVisibility, GapModesAndStages) {
 TEST(ComputeVisibility, CloudWithoutNormalsSkipsStageOneWithAWarning) {
   PointCloud s = test::random_sphere({0, 0, 0}, 1, 5000, 8);
   s.normals.clear();
-  VisibilityResult r = compute_visibility(sphere_camera(), view(s));
+  VisibilityResult r = compute_visibility(sphere_camera(), view(s), test::pixel_mode());
   EXPECT_EQ(r.stats.back_points, 0u);
   ASSERT_EQ(r.warnings.size(), 1u);
   EXPECT_NE(r.warnings[0].find("no normals"), std::string::npos);
 }
 
 TEST(ComputeVisibility, EmptyCloudAndBadArrays) {
-  VisibilityResult r = compute_visibility(sphere_camera(), PointsView{});
+  VisibilityResult r = compute_visibility(sphere_camera(), PointsView{}, test::pixel_mode());
   EXPECT_EQ(r.stats.points_in, 0u);
   EXPECT_TRUE(r.visible.empty());
   std::vector<Vec3f> pos(3), nrm(2);
   PointsView bad{pos, nrm, {}};
   try {
-    compute_visibility(sphere_camera(), bad);
+    compute_visibility(sphere_camera(), bad, test::pixel_mode());
     FAIL();
   } catch (const Error& e) {
     EXPECT_EQ(e.kind(), ErrorKind::bad_input);
@@ -168,8 +168,7 @@ TEST(ComputeVisibility, SurfaceModeClosesGapsWiderThanTheWindow) {
   // has a front one in its 3x3 window; at twice the depth its world spacing is twice the front's.
   test::add_pixel_layer(cloud, c, [](int x, int y) { return (x + 2) % 4 == 0 && (y + 2) % 4 == 0 ? 8.0 : 0.0; },
                         {0, 0, 255});
-  VisibilitySettings pixel;
-  VisibilityResult p = compute_visibility(c, view(cloud), pixel);
+  VisibilityResult p = compute_visibility(c, view(cloud), test::pixel_mode());
   std::size_t back_seen_pixel = 0;
   for (std::size_t i = front; i < cloud.size(); ++i) back_seen_pixel += p.visible[i];
   EXPECT_GT(back_seen_pixel, 0u);  // the paper's 3x3 window misses them

@@ -72,7 +72,7 @@ void expect_same_in_every_mode(const Camera& c, const PointsView& points, const 
   expect_same_as_reference(c, points, s, what + ", surface, 5x5 window, k = 8");
   s.mode = VisibilityMode::pixel;
   expect_same_as_reference(c, points, s, what + ", pixel, 5x5 window, k = 8");
-  s = {};
+  s = test::pixel_mode();
   s.stages.window = false;
   expect_same_as_reference(c, points, s, what + ", pixel, cull + depth");
   s.stages.depth = false;
@@ -235,15 +235,15 @@ TEST(VisibleMask, BadArgumentsAreRefused) {
   const Camera c = look_at({0, 0, 4}, {0, 0, 0}, 32, 32);
   VisibilityScratch scratch;
   std::vector<std::uint8_t> mask(s.size() - 1);
-  EXPECT_THROW(compute_visible_mask(c, view(s), {}, mask, scratch), Error);
+  EXPECT_THROW(compute_visible_mask(c, view(s), test::pixel_mode(), mask, scratch), Error);
   mask.resize(s.size());
-  VisibilitySettings bad;
+  VisibilitySettings bad = test::pixel_mode();
   bad.threads = -1;
   EXPECT_THROW(compute_visible_mask(c, view(s), bad, mask, scratch), Error);
-  bad = {};
+  bad = test::pixel_mode();
   bad.point_spacing = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THROW(compute_visible_mask(c, view(s), bad, mask, scratch), Error);
-  bad = {};
+  bad = test::pixel_mode();
   bad.window.k = 0;
   EXPECT_THROW(compute_visible_mask(c, view(s), bad, mask, scratch), Error);
   std::vector<std::uint32_t> not_a_permutation = {0, 1, 500};
@@ -252,7 +252,7 @@ TEST(VisibleMask, BadArgumentsAreRefused) {
   EXPECT_THROW(reorder_points(three, not_a_permutation), Error);
   // An empty cloud is a valid, empty answer.
   std::vector<std::uint8_t> none;
-  const VisibilityStats st = compute_visible_mask(c, PointsView{}, {}, none, scratch);
+  const VisibilityStats st = compute_visible_mask(c, PointsView{}, test::pixel_mode(), none, scratch);
   EXPECT_EQ(st.visible, 0u);
 }
 
