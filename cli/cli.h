@@ -18,6 +18,7 @@
 namespace CLI {
 class App;
 class Validator;
+class Option;
 }
 
 namespace pointvis::cli {
@@ -163,6 +164,11 @@ struct ImageSize {
 /// CLI11 check for a number > 0 whose message shows what was typed (CLI::PositiveNumber's shows
 /// the smallest double in full).
 CLI::Validator positive_number();
+/// --k, the window filter's k, into *k (its default shown).
+CLI::Option* add_k(CLI::App* app, double* k);
+/// --no-estimate-normals into *skip: for a cloud without normals, skip back-point removal instead
+/// of estimating normals (normals_for_visibility).
+CLI::Option* add_no_estimate_normals(CLI::App* app, bool* skip);
 /// "WxH", e.g. "1024x768".
 ImageSize parse_size(const std::string& option, const std::string& text);
 /// --size: when `text` is not empty, parse_size into *width and *height; else they stay.

@@ -123,16 +123,13 @@ CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
                   "Pixels around an occluding edge from which a photo does not colour the surface behind")
       ->check(CLI::Range(0, 64))
       ->capture_default_str();
-  cmd->add_option("--k", o->k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
-      ->check(positive_number())
-      ->capture_default_str();
+  add_k(cmd, &o->k);
   cmd->add_flag("--skip-missing", o->skip_missing,
                 "Skip images of the model missing under --images (with a warning) instead of failing");
   cmd->add_flag("--allow-outside-images", o->allow_outside_images,
                 "Read photos whose names in images.txt lead outside --images (an absolute path or ../); refused "
                 "otherwise");
-  cmd->add_flag("--no-estimate-normals", o->no_estimate_normals,
-                "For a cloud without normals, skip back-point removal instead of estimating normals");
+  add_no_estimate_normals(cmd, &o->no_estimate_normals);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, summary or warnings");
   add_progress_flag(*cmd, o->progress);
   *run = [o](std::ostream& out, std::ostream& err) { return run_colorize(*o, out, err); };

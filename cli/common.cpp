@@ -126,6 +126,17 @@ CLI::Validator positive_number() {
       "POSITIVE");
 }
 
+CLI::Option* add_k(CLI::App* app, double* k) {
+  return app->add_option("--k", *k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
+      ->check(positive_number())
+      ->capture_default_str();
+}
+
+CLI::Option* add_no_estimate_normals(CLI::App* app, bool* skip) {
+  return app->add_flag("--no-estimate-normals", *skip,
+                       "For a cloud without normals, skip back-point removal instead of estimating normals");
+}
+
 Camera resolve_camera(const CameraOptions& o, const PointCloud& cloud, bool allow_framing) {
   if (!o.camera_path.empty()) {
     for (const auto& [name, value] : {std::pair{"--eye", &o.eye}, {"--target", &o.target}, {"--up", &o.up},

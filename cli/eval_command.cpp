@@ -170,91 +170,78 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
   CLI::App* cmd = app.add_subcommand(
       "eval", "Score the visibility operators against ray-cast ground truth on a mesh (or against labels)");
   cmd->add_option("MESH", o->mesh, "Triangle mesh (.ply, .obj) to sample points on and ray-cast against");
-  const char* points_group = "Points";
+  cmd->add_flag("--alternatives", o->alternatives,
+                "Also score the alternatives to ours that docs/accuracy.md measures (alternative_operators in eval.h)");
+  // The options below are shown in --help by group: each group's options, from where it is set.
+  cmd->option_defaults()->group("Points");
   given->points = cmd->add_option("-n,--points", o->points, "Sample N points uniformly over the surface area")
                       ->check(CLI::Range(std::size_t{1}, kMaxEvalPoints))
-                      ->capture_default_str()
-                      ->group(points_group);
-  given->vertices = cmd->add_flag("--vertices", o->vertices, "Take the mesh's vertices (as the paper did)")->group(points_group);
+                      ->capture_default_str();
+  given->vertices = cmd->add_flag("--vertices", o->vertices, "Take the mesh's vertices (as the paper did)");
   given->vertices->excludes(given->points);
-  given->seed = cmd->add_option("--seed", o->seed, "Random seed of sampling, noise and --nonuniform")
-                    ->capture_default_str()
-                    ->group(points_group);
+  given->seed =
+      cmd->add_option("--seed", o->seed, "Random seed of sampling, noise and --nonuniform")->capture_default_str();
   given->noise = cmd->add_option("--noise", o->noise,
                                  "Gaussian position noise, sigma per coordinate as a fraction of the diagonal "
                                  "(truth stays that of the exact surface points)")
-                     ->capture_default_str()
-                     ->group(points_group);
+                     ->capture_default_str();
   given->nonuniform = cmd->add_flag("--nonuniform", o->nonuniform,
-                                    "Keep every point with x below the centre and 1 in 10 of the others")
-                          ->group(points_group);
-  cmd->add_flag("--no-normals", o->no_normals, "Remove the normals before running the operators")->group(points_group);
+                                    "Keep every point with x below the centre and 1 in 10 of the others");
+  cmd->add_flag("--no-normals", o->no_normals, "Remove the normals before running the operators");
   cmd->add_option("--outliers", o->outliers, "Add this fraction of outliers, uniform in the bounding box")
-      ->capture_default_str()
-      ->group(points_group);
+      ->capture_default_str();
   cmd->add_option("--scan", o->scan,
                   "SPEC.json: a simulated LiDAR or fused RGB-D scan, or real RGB-D frames, with its views and truth "
-                  "(include/pointvis/scan_simulation.h); instead of MESH")
-      ->group(points_group);
-  cmd->add_flag("--alternatives", o->alternatives,
-                "Also score the alternatives to ours that docs/accuracy.md measures (alternative_operators in eval.h)");
+                  "(include/pointvis/scan_simulation.h); instead of MESH");
 
-  const char* views_group = "Views";
+  cmd->option_defaults()->group("Views");
   given->views = cmd->add_option("--views", o->views,
                                  "Cameras on a Fibonacci sphere, framing the model; given alone (without --close-ups), "
                                  "the only generated views (default 6, plus 2 close-ups, none with --camera)")
                      ->check(CLI::Range(0, kMaxEvalViews))
-                     ->capture_default_str()
-                     ->group(views_group);
+                     ->capture_default_str();
   given->close_ups = cmd->add_option("--close-ups", o->close_ups,
                                      "Close-up cameras, points sparse on screen; given alone, the only generated views "
                                      "(default 2 with the 6 sphere views, none with --camera)")
                          ->check(CLI::Range(0, kMaxEvalViews))
-                         ->capture_default_str()
-                         ->group(views_group);
-  cmd->add_option("--camera", o->cameras, "Camera JSON file(s), each one camera or a list; used before the generated views")
-      ->group(views_group);
-  given->size = cmd->add_option("--size", o->size, "Image size WxH of the generated views (default 1024x1024)")->group(views_group);
-  given->fov = cmd->add_option("--fov", o->fov, "Vertical field of view of the generated views, degrees")
-                   ->capture_default_str()
-                   ->group(views_group);
+                         ->capture_default_str();
+  cmd->add_option("--camera", o->cameras,
+                  "Camera JSON file(s), each one camera or a list; used before the generated views");
+  given->size = cmd->add_option("--size", o->size, "Image size WxH of the generated views (default 1024x1024)");
+  given->fov =
+      cmd->add_option("--fov", o->fov, "Vertical field of view of the generated views, degrees")->capture_default_str();
 
-  const char* truth_group = "Ground truth";
-  cmd->add_option("--labels", o->labels, "Score against this PLY's 'visible' vertex property instead of ray casting (no MESH)")
-      ->group(truth_group);
+  cmd->option_defaults()->group("Ground truth");
+  cmd->add_option("--labels", o->labels,
+                  "Score against this PLY's 'visible' vertex property instead of ray casting (no MESH)");
   given->tolerance = cmd->add_option("--tolerance", o->tolerance,
                                      "Ray-cast tolerance as a fraction of the mesh's bounding-box diagonal")
                          ->check(CLI::NonNegativeNumber)
-                         ->capture_default_str()
-                         ->group(truth_group);
-  given->threads = cmd->add_option("--threads", o->threads, "Worker threads of the ray casting and the operators (0 = all cores)")
-                       ->check(CLI::Range(0, 1024))
-                       ->capture_default_str()
-                       ->group(truth_group);
+                         ->capture_default_str();
+  given->threads =
+      cmd->add_option("--threads", o->threads, "Worker threads of the ray casting and the operators (0 = all cores)")
+          ->check(CLI::Range(0, 1024))
+          ->capture_default_str();
 
-  const char* ops_group = "Operators";
+  cmd->option_defaults()->group("Operators");
   cmd->add_option("--k", o->k, "Window filter k of the paper's operators")
       ->check(positive_number())
-      ->capture_default_str()
-      ->group(ops_group);
+      ->capture_default_str();
   cmd->add_option("--operator-mask", o->operator_masks,
                   "NAME=MASK.txt: an external operator's masks, one 0/1 line per point of points.ply; {view} in "
-                  "MASK is replaced by the view index")
-      ->group(ops_group);
+                  "MASK is replaced by the view index");
 
-  const char* output_group = "Output";
-  cmd->add_option("-o,--output", o->output_dir, "Output folder (created if missing); without it only the table is printed")
-      ->group(output_group);
-  cmd->add_flag("--no-images", o->no_images, "Skip the per-view error images")->group(output_group);
+  cmd->option_defaults()->group("Output");
+  cmd->add_option("-o,--output", o->output_dir,
+                  "Output folder (created if missing); without it only the table is printed");
+  cmd->add_flag("--no-images", o->no_images, "Skip the per-view error images");
   cmd->add_option("--image-splat", o->image_splat,
                   "Error-image point size in pixels (0: the point spacing seen from the camera, per view)")
       ->check(CLI::Range(0, 64))
-      ->capture_default_str()
-      ->group(output_group);
+      ->capture_default_str();
   given->write_labels = cmd->add_flag("--write-labels", o->write_labels,
-                                      "Also write labels_V.ply (points + 'visible' truth) and camera_V.json per view")
-                            ->group(output_group);
-  cmd->add_flag("-q,--quiet", o->quiet, "No progress, table or warnings")->group(output_group);
+                                      "Also write labels_V.ply (points + 'visible' truth) and camera_V.json per view");
+  cmd->add_flag("-q,--quiet", o->quiet, "No progress, table or warnings");
 
   *run = [o, given](std::ostream& out, std::ostream& err) { return run_eval_command(*o, *given, out, err); };
   return cmd;

@@ -61,12 +61,6 @@ CLI::Option* add_choice(CLI::App* app, const std::string& name, Enum* target, co
       ->default_str(shown_default);
 }
 
-CLI::Option* add_k(CLI::App* app, double* k) {
-  return app->add_option("--k", *k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
-      ->check(positive_number())
-      ->capture_default_str();
-}
-
 void add_threads(CLI::App* app, int* threads) {
   app->add_option("--threads", *threads, "Worker threads (0 = all cores)")->check(CLI::Range(0, 1024))->capture_default_str();
 }
@@ -162,8 +156,7 @@ int run(int argc, char** argv) {
   render_cmd->add_flag("--no-shading", render.no_shading, "Flat colours instead of lighting");
   render_cmd->add_option("--background", render.background, "Background colour r,g,b")->capture_default_str();
   render_cmd->add_option("--stats", render.stats_path, "Write counts, timings and the camera as JSON");
-  render_cmd->add_flag("--no-estimate-normals", render.no_estimate_normals,
-                       "For a cloud without normals, skip back-point removal instead of estimating normals");
+  add_no_estimate_normals(render_cmd, &render.no_estimate_normals);
   add_threads(render_cmd, &render.threads);
   add_memory_budget(render_cmd, &render.memory_budget);
   render_cmd->add_flag("-q,--quiet", render.quiet, "No summary line, no warnings and no progress lines");
@@ -188,8 +181,7 @@ int run(int argc, char** argv) {
       "--tolerance", visible.tolerance, "Surface mode: depth tolerance in world units (0 = from the point spacing)")
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  visible_cmd->add_flag("--no-estimate-normals", visible.no_estimate_normals,
-                        "For a cloud without normals, skip back-point removal instead of estimating normals");
+  add_no_estimate_normals(visible_cmd, &visible.no_estimate_normals);
   visible_cmd->add_option("--cameras", visible.cameras_path,
                           "Many views: a JSON list of cameras (the --camera format); with --out-dir, --view-count or --stats");
   visible_cmd->add_option("--colmap", visible.colmap_dir,

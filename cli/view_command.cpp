@@ -94,8 +94,7 @@ CLI::App* register_view_command(CLI::App& app, CommandRunner* run) {
                   "Write a static folder (index.html + data) that opens without a server, instead of serving");
   cmd->add_option("--threads", o->sources.threads, "Live-visibility threads (0: all cores)")->check(CLI::Range(0, 1024))
       ->capture_default_str();
-  cmd->add_flag("--no-estimate-normals", o->no_estimate_normals,
-                "For a cloud without normals, skip back-point removal instead of estimating normals");
+  add_no_estimate_normals(cmd, &o->no_estimate_normals);
   cmd->add_flag("-q,--quiet", o->quiet, "No notes");
   *run = [o](std::ostream& out, std::ostream& err) { return run_view(*o, out, err); };
   return cmd;
