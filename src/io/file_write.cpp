@@ -20,8 +20,10 @@
 #include <ctime>
 #include <filesystem>
 #include <random>
+#include <memory>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pointvis/error.h"
@@ -166,6 +168,40 @@ TemporaryBeside create_temporary_beside(const std::string& path) {
   return {target, temp_path, FileDescriptor(fd)};
 }
 
+HeldTemporary::HeldTemporary(const std::string& path)
+    : temporary_(create_temporary_beside(path)), registered_(std::make_unique<RegisteredTemporary>(temporary_.path)) {}
+
+HeldTemporary::HeldTemporary(HeldTemporary&& other) noexcept
+    : temporary_{std::exchange(other.temporary_.target, {}), std::exchange(other.temporary_.path, {}),
+                 std::move(other.temporary_.fd)},
+      registered_(std::move(other.registered_)) {}
+
+HeldTemporary& HeldTemporary::operator=(HeldTemporary&& other) noexcept {
+  if (this != &other) {
+    drop();
+    temporary_.target = std::exchange(other.temporary_.target, {});
+    temporary_.path = std::exchange(other.temporary_.path, {});
+    temporary_.fd = std::move(other.temporary_.fd);
+    registered_ = std::move(other.registered_);
+  }
+  return *this;
+}
+
+int HeldTemporary::rename_over_target() noexcept {
+  if (::rename(temporary_.path.c_str(), temporary_.target.c_str()) != 0) return errno;
+  temporary_.fd.close_now();
+  temporary_.path.clear();
+  registered_.reset();
+  return 0;
+}
+
+void HeldTemporary::drop() noexcept {
+  temporary_.fd = FileDescriptor();
+  if (!temporary_.path.empty()) ::unlink(temporary_.path.c_str());
+  temporary_.path.clear();
+  registered_.reset();
+}
+
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
   if (path.empty()) throw_write_failed(path, "no output path given");
   if (path == "-") {
@@ -190,28 +226,23 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
     return;
   }
 
-  TemporaryBeside temporary = create_temporary_beside(path);
-  const std::string& temp_path = temporary.path;
-  FileDescriptor& fd = temporary.fd;
-  const RegisteredTemporary registered(temp_path);
+  HeldTemporary temporary(path);
+  const std::string temp_path = temporary.path();
 
   // Every failure from here on removes the temporary file, so nothing partial is left behind.
   auto fail_and_remove = [&](const std::string& step, int error_number) {
-    fd.close_now();
-    ::unlink(temp_path.c_str());
+    temporary.drop();
     fail(path, step, error_number);
   };
   int error_number = 0;
-  if (!write_all(fd.get(), bytes, &error_number))
+  if (!write_all(temporary.fd(), bytes, &error_number))
     fail_and_remove("writing " + std::to_string(bytes.size()) + " bytes to '" + temp_path + "' failed", error_number);
   // The data must be on disk before the rename makes it visible under the real name; otherwise a
   // crash could leave an empty file where the old one was.
-  if (::fsync(fd.get()) != 0 && errno != EINVAL && errno != EROFS)
+  if (::fsync(temporary.fd()) != 0 && errno != EINVAL && errno != EROFS)
     fail_and_remove("flushing '" + temp_path + "' failed", errno);
-  // Renamed while still open and locked, so no other run can take it for stale in between.
-  if (::rename(temp_path.c_str(), target.c_str()) != 0)
-    fail_and_remove("cannot rename '" + temp_path + "' over the target", errno);
-  fd.close_now();  // the data are on disk and in place; a close error can no longer lose them
+  if (const int rename_error = temporary.rename_over_target(); rename_error != 0)
+    fail_and_remove("cannot rename '" + temp_path + "' over the target", rename_error);
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

@@ -7,27 +7,20 @@
 
 #include <cstddef>
 #include <cstdint>
-#include <memory>
 #include <span>
 #include <string>
 
-#include "posix_file.h"
+#include "temporary_files.h"
 
 namespace pointvis {
 
-class RegisteredTemporary;
-
 class StreamedFile {
  public:
+  /// Movable, not copyable.
   explicit StreamedFile(const std::string& path);
-  ~StreamedFile();
-  StreamedFile(const StreamedFile&) = delete;
-  StreamedFile& operator=(const StreamedFile&) = delete;
-  StreamedFile(StreamedFile&& other) noexcept;
-  StreamedFile& operator=(StreamedFile&& other) noexcept;
 
   const std::string& path() const { return path_; }
-  const std::string& temp_path() const { return temp_path_; }
+  const std::string& temp_path() const { return temporary_.path(); }
   /// Writes `bytes` at `offset` of the file (pieces may come in any order).
   void write_at(std::uint64_t offset, std::span<const std::byte> bytes);
   /// Writes `bytes` after the last byte written by append.
@@ -36,10 +29,8 @@ class StreamedFile {
   void commit();
 
  private:
-  void discard() noexcept;
-  std::string path_, target_, temp_path_;  // target_: path_ with symbolic links followed
-  std::unique_ptr<RegisteredTemporary> registered_;  // removed by remove_temporary_files_now while open
-  FileDescriptor fd_;
+  std::string path_;
+  HeldTemporary temporary_;  // dropped (removed) on failure and when destroyed uncommitted
   std::uint64_t appended_ = 0;
 };
 

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <cstddef>
+#include <memory>
 #include <string>
 
 #include "posix_file.h"
@@ -41,5 +42,31 @@ struct TemporaryBeside {
   FileDescriptor fd;   ///< open for writing and locked (the lock goes when it closes)
 };
 TemporaryBeside create_temporary_beside(const std::string& path);
+
+/// A temporary of create_temporary_beside held as every atomic output holds its own
+/// (write_file_atomic, StreamedFile, the MPI driver's shared files): open and locked, registered
+/// while it exists, and closed and removed when dropped or destroyed unless renamed over its
+/// target. Movable; a moved-from or default-constructed one holds nothing.
+class HeldTemporary {
+ public:
+  HeldTemporary() = default;
+  explicit HeldTemporary(const std::string& path);
+  ~HeldTemporary() { drop(); }
+  HeldTemporary(HeldTemporary&& other) noexcept;
+  HeldTemporary& operator=(HeldTemporary&& other) noexcept;
+
+  const std::string& path() const { return temporary_.path; }  ///< empty once dropped or renamed
+  int fd() const { return temporary_.fd.get(); }                ///< -1 once dropped or renamed
+  /// Renames the temporary over the target while it is still open and locked, so that no other
+  /// run takes it for stale in between, then closes it (the data are in place; a close error can
+  /// no longer lose them). Returns 0, or the errno of a failed rename (the temporary is still held).
+  int rename_over_target() noexcept;
+  /// Closes and removes the temporary now.
+  void drop() noexcept;
+
+ private:
+  TemporaryBeside temporary_;
+  std::unique_ptr<RegisteredTemporary> registered_;
+};
 
 }  // namespace pointvis

@@ -3,13 +3,11 @@
 #include "pointvis/mpi_stream.h"
 
 #include <mpi.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <memory>
 #include <utility>
 #include <string>
 #include <vector>
@@ -101,8 +99,8 @@ class SharedFiles {
     agreed([&] {
       if (rank != 0) return;
       for (const std::string& out : outputs_) {
-        owned_.push_back(std::make_unique<Owned>(create_temporary_beside(out)));
-        names += owned_.back()->temporary.path + '\n';
+        owned_.emplace_back(out);
+        names += owned_.back().path() + '\n';
       }
     });
     unsigned long long length = names.size();
@@ -149,35 +147,21 @@ class SharedFiles {
     close_all();
     agreed([&] {
       // Renamed while rank 0 still holds each temporary open and locked, as write_file_atomic does.
-      for (std::size_t k = 0; k < owned_.size(); ++k) {
-        if (std::rename(temps_[k].c_str(), owned_[k]->temporary.target.c_str()) != 0)
+      for (std::size_t k = 0; k < owned_.size(); ++k)
+        if (owned_[k].rename_over_target() != 0)
           throw_write_failed(outputs_[k], "cannot rename '" + temps_[k] + "' over the target");
-        owned_[k]->renamed = true;
-      }
     });
     owned_.clear();
   }
 
  private:
-  // Rank 0's hold on a temporary: open, locked and registered until renamed or removed.
-  struct Owned {
-    explicit Owned(TemporaryBeside t) : temporary(std::move(t)), registered(temporary.path) {}
-    ~Owned() {
-      if (!renamed) ::unlink(temporary.path.c_str());  // then temporary.fd closes
-    }
-    Owned(const Owned&) = delete;
-    Owned& operator=(const Owned&) = delete;
-    TemporaryBeside temporary;
-    RegisteredTemporary registered;
-    bool renamed = false;
-  };
   void close_all() {
     for (MPI_File& f : files_)
       if (f != MPI_FILE_NULL) MPI_File_close(&f);
   }
   std::vector<std::string> outputs_, temps_;
   std::vector<MPI_File> files_;
-  std::vector<std::unique_ptr<Owned>> owned_;
+  std::vector<HeldTemporary> owned_;  // rank 0's: open, locked and registered until renamed or removed
 };
 
 }  // namespace
