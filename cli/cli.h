@@ -18,6 +18,7 @@
 namespace CLI {
 class App;
 class Validator;
+class Option;
 }
 
 namespace pointvis::cli {
@@ -81,7 +82,7 @@ struct VisibleOptions {
   std::string mask_format = "bits";  ///< batch masks: "bits" (packed) or "text" (as --mask)
   int threads = 0;                   ///< 0 = all cores
   CameraOptions camera;
-  VisibilityMode mode = VisibilityMode::surface;
+  VisibilityMode mode = VisibilitySettings{}.mode;  ///< the library's default
   double k = WindowFilterSettings{}.k;
   std::string stages = "back_points,depth,window";
   double tolerance = 0;
@@ -163,6 +164,11 @@ struct ImageSize {
 /// CLI11 check for a number > 0 whose message shows what was typed (CLI::PositiveNumber's shows
 /// the smallest double in full).
 CLI::Validator positive_number();
+/// --k, the window filter's k, into *k (its default shown).
+CLI::Option* add_k(CLI::App* app, double* k);
+/// --no-estimate-normals into *skip: for a cloud without normals, skip back-point removal instead
+/// of estimating normals (normals_for_visibility).
+CLI::Option* add_no_estimate_normals(CLI::App* app, bool* skip);
 /// "WxH", e.g. "1024x768".
 ImageSize parse_size(const std::string& option, const std::string& text);
 /// --size: when `text` is not empty, parse_size into *width and *height; else they stay.

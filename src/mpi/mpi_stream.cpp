@@ -3,25 +3,24 @@
 #include "pointvis/mpi_stream.h"
 
 #include <mpi.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <exception>
-#include <memory>
 #include <utility>
 #include <string>
 #include <vector>
 
+#include "core/elapsed_ms.h"
 #include "io/temporary_files.h"
 #include "pointvis/error.h"
+#include "stream/stream_internal.h"
 
 namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 std::string mpi_message(int code) {
   char text[MPI_MAX_ERROR_STRING];
@@ -100,9 +99,8 @@ class SharedFiles {
     agreed([&] {
       if (rank != 0) return;
       for (const std::string& out : outputs_) {
-        const TemporaryBeside t = create_temporary_beside(out);
-        owned_.push_back(std::make_unique<Owned>(t));
-        names += t.path + '\n';
+        owned_.emplace_back(out);
+        names += owned_.back().path() + '\n';
       }
     });
     unsigned long long length = names.size();
@@ -149,36 +147,21 @@ class SharedFiles {
     close_all();
     agreed([&] {
       // Renamed while rank 0 still holds each temporary open and locked, as write_file_atomic does.
-      for (std::size_t k = 0; k < owned_.size(); ++k) {
-        if (std::rename(temps_[k].c_str(), owned_[k]->temporary.target.c_str()) != 0)
+      for (std::size_t k = 0; k < owned_.size(); ++k)
+        if (owned_[k].rename_over_target() != 0)
           throw_write_failed(outputs_[k], "cannot rename '" + temps_[k] + "' over the target");
-        owned_[k]->renamed = true;
-      }
     });
     owned_.clear();
   }
 
  private:
-  // Rank 0's hold on a temporary: open, locked and registered until renamed or removed.
-  struct Owned {
-    explicit Owned(const TemporaryBeside& t) : temporary(t), registered(t.path) {}
-    ~Owned() {
-      if (!renamed) ::unlink(temporary.path.c_str());
-      ::close(temporary.fd);
-    }
-    Owned(const Owned&) = delete;
-    Owned& operator=(const Owned&) = delete;
-    TemporaryBeside temporary;
-    RegisteredTemporary registered;
-    bool renamed = false;
-  };
   void close_all() {
     for (MPI_File& f : files_)
       if (f != MPI_FILE_NULL) MPI_File_close(&f);
   }
   std::vector<std::string> outputs_, temps_;
   std::vector<MPI_File> files_;
-  std::vector<std::unique_ptr<Owned>> owned_;
+  std::vector<HeldTemporary> owned_;  // rank 0's: open, locked and registered until renamed or removed
 };
 
 }  // namespace
@@ -278,30 +261,14 @@ MpiStreamResult mpi_stream_visible_mask_files(const MpiSession& session, const s
       local = stream_visible_masks(path, mine, settings, [&](const MaskBits& m) { write(global[m.view], m); }, stream, part);
     });
     // Every process learns every view's counts.
-    std::vector<std::uint64_t> counts(8 * cameras.size(), 0);
-    for (std::size_t j = 0; j < mine.size(); ++j) {
-      const VisibilityStats& v = local.views[j];
-      const std::uint64_t c[8] = {v.points_in, v.outside_view, v.back_points, v.depth_hidden,
-                                  v.window_hidden, v.surface_added, v.surface_removed, v.visible};
-      std::copy(c, c + 8, counts.begin() + static_cast<std::ptrdiff_t>(8 * global[j]));
-    }
+    std::vector<std::uint64_t> counts(kSummedViewCounts * cameras.size(), 0);
+    for (std::size_t j = 0; j < mine.size(); ++j) put_summed_counts(local.views[j], &counts[kSummedViewCounts * global[j]]);
     allreduce(std::span<std::uint64_t>(counts), MPI_UINT64_T, MPI_SUM);
     result.stats = local;
     result.stats.file = info;
     result.stats.points = info.count_known ? info.point_count : local.points;
     result.stats.views.assign(cameras.size(), VisibilityStats{});
-    for (std::size_t k = 0; k < cameras.size(); ++k) {
-      VisibilityStats& v = result.stats.views[k];
-      const std::uint64_t* c = counts.data() + 8 * k;
-      v.points_in = c[0];
-      v.outside_view = c[1];
-      v.back_points = c[2];
-      v.depth_hidden = c[3];
-      v.window_hidden = c[4];
-      v.surface_added = c[5];
-      v.surface_removed = c[6];
-      v.visible = c[7];
-    }
+    for (std::size_t k = 0; k < cameras.size(); ++k) take_summed_counts(&counts[kSummedViewCounts * k], result.stats.views[k]);
     result.stats.views_per_batch = cameras.size();  // over all processes
     // Rank 0 may have had no view to learn the spacing from (fewer views than processes).
     double spacing[1] = {-local.point_spacing};
