@@ -27,6 +27,7 @@
 #include <cmath>
 #include <limits>
 
+#include "core/elapsed_ms.h"
 #include "core/huge_pages.h"
 #include "core/projection.h"
 #include "depth_key.h"
@@ -44,7 +45,6 @@ namespace pointvis {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
 constexpr float kInf = std::numeric_limits<float>::infinity();
 // Points per range handed to a thread: enough that scheduling costs nothing next to the work,
