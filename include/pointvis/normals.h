@@ -208,6 +208,11 @@ struct CloudNormals {
   std::vector<float> thickness;
   /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
   std::vector<float> spacing;
+  /// patch_votes: per point, 1 where it is isolated, far from every neighbour compared with the
+  /// spacing of the surface around it (an outlier); orient_for_cameras turns such a point away from
+  /// its one camera, so that it neither occludes the surface nor is seen, and its spacing above is
+  /// the smallest positive float, so that its splat is the smallest. Empty otherwise.
+  std::vector<std::uint8_t> isolated;
   std::size_t degenerate = 0, without_position = 0;
 };
 

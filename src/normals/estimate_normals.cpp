@@ -403,13 +403,18 @@ NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSe
   return std::move(detail::estimate_normal_field(positions, settings, progress, false).estimate);
 }
 
-std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d viewpoint) {
+namespace {
+
+// Flips every normal with dot(n, direction(p)) < 0, in double; returns how many it flipped.
+template <class Direction>
+std::size_t flip_against(const char* name, std::span<const Vec3f> positions, std::span<Vec3f> normals,
+                         const Direction& direction) {
   if (positions.size() != normals.size())
-    throw_bad_argument("orient_normals_toward: " + std::to_string(positions.size()) + " positions and " +
+    throw_bad_argument(std::string(name) + ": " + std::to_string(positions.size()) + " positions and " +
                        std::to_string(normals.size()) + " normals; expected one normal per position");
   std::size_t flipped = 0;
   for (std::size_t i = 0; i < normals.size(); ++i) {
-    if (dot(to_double(normals[i]), viewpoint - to_double(positions[i])) < 0) {
+    if (dot(to_double(normals[i]), direction(to_double(positions[i]))) < 0) {
       normals[i] = -normals[i];
       ++flipped;
     }
@@ -417,18 +422,14 @@ std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Ve
   return flipped;
 }
 
+}  // namespace
+
+std::size_t orient_normals_toward(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d viewpoint) {
+  return flip_against("orient_normals_toward", positions, normals, [&](Vec3d p) { return viewpoint - p; });
+}
+
 std::size_t orient_normals_away_from(std::span<const Vec3f> positions, std::span<Vec3f> normals, Vec3d center) {
-  if (positions.size() != normals.size())
-    throw_bad_argument("orient_normals_away_from: " + std::to_string(positions.size()) + " positions and " +
-                       std::to_string(normals.size()) + " normals; expected one normal per position");
-  std::size_t flipped = 0;
-  for (std::size_t i = 0; i < normals.size(); ++i) {
-    if (dot(to_double(normals[i]), to_double(positions[i]) - center) < 0) {
-      normals[i] = -normals[i];
-      ++flipped;
-    }
-  }
-  return flipped;
+  return flip_against("orient_normals_away_from", positions, normals, [&](Vec3d p) { return p - center; });
 }
 
 }  // namespace pointvis

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "pointvis/normals.h"
+#include "pointvis/visibility.h"
 
 namespace pointvis::detail {
 
@@ -59,5 +60,13 @@ bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normal
 /// union-find with parity. Points with a zero normal join nothing.
 PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::uint32_t> graph,
                            const PropagationLimits& limits);
+
+/// One camera's votes on the signs of pieces: the points `camera` sees (compute_visible_mask of
+/// `points` under `settings`, into `seen`) add +1 to their piece's vote where their normal faces
+/// the camera, -1 where it faces away (0 edge-on). The voting pass of orient_pieces_toward_views
+/// and orient_for_cameras.
+void add_view_votes(const Camera& camera, const PointsView& points, const VisibilitySettings& settings,
+                    std::span<const Vec3f> normals, std::span<const std::uint32_t> piece, std::span<std::uint8_t> seen,
+                    VisibilityScratch& scratch, std::span<std::int64_t> votes);
 
 }  // namespace pointvis::detail

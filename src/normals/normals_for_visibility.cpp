@@ -2,6 +2,7 @@
 // cloud, turned per view so that each surface faces the camera that sees it.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include "normals/normal_field.h"
@@ -55,6 +56,38 @@ void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
   std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
   const float limit = kNoiseSpread * sorted[sorted.size() / 2];
   for (float& t : thickness) t = std::min(t, limit);
+}
+
+// Isolated points (outliers, as photogrammetry leaves scattered in the volume) are far from any
+// neighbour compared with the spacing of the surface around them: in front of it, their splats
+// (as wide as the span of their far neighbours) and their pixels would hide it. A point is
+// isolated when its nearest neighbour is more than kIsolatedSpacings times the median spacing of
+// its kGraphDegree nearest. For an even random sample of the surface, whose median
+// nearest-neighbour distance is the spacing, the chance of a nearest neighbour beyond c spacings
+// is 2^(-c^2): none at 6. Measured on the small cases (docs/accuracy.md, 2026-12-23): 3 flagged
+// 900 of the noisy bunny's points, 4 one of them (F1 -0.002), 6 none, and 150 of the 200
+// outliers.
+constexpr float kIsolatedSpacings = 6;
+
+std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std::span<const std::uint32_t> graph,
+                                          std::vector<float>& spacing) {
+  std::vector<std::uint8_t> isolated(positions.size(), 0);
+  float around[detail::kGraphDegree];
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    const std::uint32_t* row = &graph[i * detail::kGraphDegree];
+    std::size_t count = 0;
+    for (std::size_t m = 0; m < detail::kGraphDegree; ++m)
+      if (row[m] != detail::kNoNeighbour) around[count++] = spacing[row[m]];
+    if (count == 0) continue;
+    std::nth_element(around, around + count / 2, around + count);
+    const float local = around[count / 2];
+    if (local > 0 && length(positions[i] - positions[row[0]]) > kIsolatedSpacings * local) isolated[i] = 1;
+  }
+  // Their splats the smallest there is (half a pixel: splat_depth.h, disk_of): a spacing of 0
+  // would mean "the cloud's" (surface_rule.h, spacing_of).
+  for (std::size_t i = 0; i < positions.size(); ++i)
+    if (isolated[i]) spacing[i] = std::numeric_limits<float>::min();
+  return isolated;
 }
 
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
@@ -128,6 +161,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     out.links = patch_links(limits, out.normals, out.patch, field.graph);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
+    out.isolated = isolated_points(positions, field.graph, out.spacing);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
       const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(positions[i]);
@@ -181,14 +215,7 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       // cameras give enough votes per patch at a small part of the batch's time.
       const std::size_t stride = std::max<std::size_t>(1, cameras.size() / kMaxVotingViews);
       for (std::size_t c = 0; c < cameras.size(); c += stride) {
-        const Camera& camera = cameras[c];
-        compute_visible_mask(camera, points, s, seen, passes);
-        const TowardsCamera towards = towards_camera(camera);
-        for (std::size_t i = 0; i < positions.size(); ++i)
-          if (seen[i]) {
-            const float facing = dot(cloud.normals[i], towards(positions[i]));
-            votes[cloud.patch[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
-          }
+        detail::add_view_votes(cameras[c], points, s, cloud.normals, cloud.patch, seen, passes, votes);
       }
       // Each patch decides on its votes plus its neighbours', signed by how their normals relate,
       // each neighbour's share in proportion to the border they share and all of them together
@@ -228,6 +255,19 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       break;
     }
   }
+  // An isolated point is not a surface: turned away from the one camera, it is a back point,
+  // so it wins no pixel (occludes nothing and enters no window) and its splat is the smallest
+  // (its spacing, estimate_cloud_normals). It is called hidden.
+  if (!cloud.isolated.empty() && cameras.size() == 1) {
+    const TowardsCamera towards = towards_camera(cameras[0]);
+    for (std::size_t i = 0; i < normals.size(); ++i)
+      if (cloud.isolated[i]) {
+        const bool was_changed = normals[i] != cloud.normals[i];
+        normals[i] = -normalize(towards(positions[i]));
+        const bool is_changed = normals[i] != cloud.normals[i];
+        if (is_changed != was_changed) changed = is_changed ? changed + 1 : changed - 1;
+      }
+  }
   if (flipped) *flipped = changed;
   return normals;
 }
@@ -250,6 +290,7 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   take(cloud.patch, out.patch);
   take(cloud.thickness, out.thickness);
   take(cloud.spacing, out.spacing);
+  take(cloud.isolated, out.isolated);
   out.links = cloud.links;
   out.patch_sizes = cloud.patch_sizes;
   return out;

@@ -1,11 +1,28 @@
 // Orienting consistently oriented pieces by what cameras see (normals.h, orient_pieces_toward_views).
 #include <algorithm>
 
+#include "normals/normal_field.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/visibility.h"
 
 namespace pointvis {
+
+namespace detail {
+
+void add_view_votes(const Camera& camera, const PointsView& points, const VisibilitySettings& settings,
+                    std::span<const Vec3f> normals, std::span<const std::uint32_t> piece, std::span<std::uint8_t> seen,
+                    VisibilityScratch& scratch, std::span<std::int64_t> votes) {
+  compute_visible_mask(camera, points, settings, seen, scratch);
+  const TowardsCamera towards = towards_camera(camera);
+  for (std::size_t i = 0; i < points.positions.size(); ++i)
+    if (seen[i]) {
+      const float facing = dot(normals[i], towards(points.positions[i]));
+      votes[piece[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
+    }
+}
+
+}  // namespace detail
 
 std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::span<Vec3f> normals,
                                        std::span<const std::uint32_t> piece, std::span<const Camera> cameras,
@@ -30,14 +47,7 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
   const PointsView points{positions, {}, {}};
   const std::size_t stride = max_views == 0 ? 1 : std::max<std::size_t>(1, cameras.size() / max_views);
   for (std::size_t k = 0; k < cameras.size(); k += stride) {
-    const Camera& camera = cameras[k];
-    compute_visible_mask(camera, points, s, seen, scratch);
-    const TowardsCamera towards = towards_camera(camera);
-    for (std::size_t i = 0; i < positions.size(); ++i)
-      if (seen[i]) {
-        const float facing = dot(normals[i], towards(positions[i]));
-        votes[piece[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
-      }
+    detail::add_view_votes(cameras[k], points, s, normals, piece, seen, scratch, votes);
   }
   std::size_t flipped = 0;
   for (std::size_t i = 0; i < positions.size(); ++i)

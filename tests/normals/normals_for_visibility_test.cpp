@@ -48,5 +48,35 @@ TEST(NormalsForVisibility, NothingWhenDeclinedOrEmpty) {
   EXPECT_EQ(b.estimated.data(), data);
 }
 
+TEST(NormalsForVisibility, IsolatedPointsInFrontOfAWallNeitherHideItNorAreSeen) {
+  // A wall of 40 x 40 points and a few stray points between it and the camera, far from any
+  // neighbour (an outlier's nearest neighbour is 10 or more spacings away): they are flagged and
+  // turned away from the view, so the whole wall stays visible, and the wall's points are not.
+  PointCloud wall = test::grid_plane(-1, 1, -1, 1, 0, 40, 40);
+  wall.normals.clear();
+  const std::size_t n_wall = wall.size();
+  for (const Vec3f stray : {Vec3f{0.1f, 0.2f, 0.6f}, Vec3f{-0.4f, 0.3f, 1.1f}, Vec3f{0.5f, -0.5f, 0.8f}})
+    wall.positions.push_back(stray);
+  const CloudNormals cloud = estimate_cloud_normals(wall.positions);
+  ASSERT_EQ(cloud.isolated.size(), wall.size());
+  for (std::size_t i = 0; i < wall.size(); ++i) EXPECT_EQ(cloud.isolated[i], i >= n_wall ? 1 : 0) << i;
+  const Camera camera = test::look_at({0.05, 0.1, 3}, {0, 0, 0}, 128, 128);
+  const std::vector<Vec3f> turned = orient_for_cameras(cloud, wall.positions, {&camera, 1}, {});
+  for (std::size_t i = n_wall; i < wall.size(); ++i)
+    EXPECT_LT(dot(to_double(turned[i]), eye_position(camera) - to_double(wall.positions[i])), 0) << i;
+
+  VisibleMasksSettings settings;
+  settings.visibility.mode = VisibilityMode::surface;
+  std::vector<std::uint8_t> mask;
+  compute_visible_masks(view(wall), {&camera, 1}, settings, [&](const VisibleView& v) {
+    mask.assign(v.visible.begin(), v.visible.end());
+  }).rethrow_if_failed();
+  ASSERT_EQ(mask.size(), wall.size());
+  std::size_t wall_seen = 0;
+  for (std::size_t i = 0; i < n_wall; ++i) wall_seen += mask[i];
+  EXPECT_EQ(wall_seen, n_wall);
+  for (std::size_t i = n_wall; i < wall.size(); ++i) EXPECT_EQ(mask[i], 0) << i;
+}
+
 }  // namespace
 }  // namespace pointvis
