@@ -61,23 +61,25 @@ void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
 // Isolated points (outliers, as photogrammetry leaves scattered in the volume) are far from any
 // neighbour compared with the spacing of the surface around them: in front of it, their splats
 // (as wide as the span of their far neighbours) and their pixels would hide it. A point is
-// isolated when its nearest neighbour is more than kIsolatedSpacings times the median spacing of
-// its kGraphDegree nearest. For an even random sample of the surface, whose median
-// nearest-neighbour distance is the spacing, the chance of a nearest neighbour beyond c spacings
-// is 2^(-c^2): none at 6. Measured on the small cases (docs/accuracy.md, 2026-12-23): 3 flagged
-// 900 of the noisy bunny's points, 4 one of them (F1 -0.002), 6 none, and 150 of the 200
-// outliers.
+// isolated when its nearest neighbour is more than kIsolatedSpacings times the median, over its
+// kGraphDegree nearest, of the larger of their spacing and their thickness (a noisy layer is as
+// thick as its noise, and the tails of the noise lie that far out). For an even random sample of
+// the surface, whose median nearest-neighbour distance is the spacing, the chance of a nearest
+// neighbour beyond c spacings is 2^(-c^2): none at 6. Measured (docs/accuracy.md, 2026-12-23):
+// against the spacing alone, 3 flagged 900 of the noisy bunny's 20000 points and 4 one, 6 none
+// of the small cases' but 1 % noise on 100k points lost 0.0085 of F1 (its tails flagged); with
+// the thickness, no noisy case moved and 150 of the small bunny's 200 outliers are flagged.
 constexpr float kIsolatedSpacings = 6;
 
 std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std::span<const std::uint32_t> graph,
-                                          std::vector<float>& spacing) {
+                                          std::span<const float> thickness, std::vector<float>& spacing) {
   std::vector<std::uint8_t> isolated(positions.size(), 0);
   float around[detail::kGraphDegree];
   for (std::size_t i = 0; i < positions.size(); ++i) {
     const std::uint32_t* row = &graph[i * detail::kGraphDegree];
     std::size_t count = 0;
     for (std::size_t m = 0; m < detail::kGraphDegree; ++m)
-      if (row[m] != detail::kNoNeighbour) around[count++] = spacing[row[m]];
+      if (row[m] != detail::kNoNeighbour) around[count++] = std::max(spacing[row[m]], thickness[row[m]]);
     if (count == 0) continue;
     std::nth_element(around, around + count / 2, around + count);
     const float local = around[count / 2];
@@ -161,7 +163,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     out.links = patch_links(limits, out.normals, out.patch, field.graph);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
-    out.isolated = isolated_points(positions, field.graph, out.spacing);
+    out.isolated = isolated_points(positions, field.graph, out.thickness, out.spacing);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
       const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(positions[i]);
