@@ -209,9 +209,10 @@ struct CloudNormals {
   /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
   std::vector<float> spacing;
   /// patch_votes: per point, 1 where it is isolated, far from every neighbour compared with the
-  /// spacing of the surface around it (an outlier); orient_for_cameras turns such a point away from
-  /// its one camera, so that it neither occludes the surface nor is seen, and its spacing above is
-  /// the smallest positive float, so that its splat is the smallest. Empty otherwise.
+  /// spacing and thickness of the surface around it (an outlier); orient_for_cameras turns such a
+  /// point away from its one camera, so that it does not occlude the surface, and its spacing
+  /// above is the smallest positive float, so that its splat is the smallest; whether the camera
+  /// sees it is decided apart (orient_for_cameras, seen_isolated). Empty otherwise.
   std::vector<std::uint8_t> isolated;
   std::size_t degenerate = 0, without_position = 0;
 };
@@ -230,11 +231,16 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
 /// from a single camera; its point_spacing and point_thickness should be the cloud's);
 /// with several cameras their votes add up (of more than 16, every (size / 16)-th votes). `flipped` (may be null) gets how many normals differ
 /// from `cloud.normals`. `scratch` (may be null) is the caller's per-thread working memory for the
-/// passes (compute_visible_mask). Throws as compute_visible_mask, and Error(bad_argument) for a
-/// cloud of another size.
+/// passes (compute_visible_mask). `seen_isolated` (may be null) gets, with patch_votes and one
+/// camera, per point 1 where an isolated point (CloudNormals::isolated) is seen in that camera's
+/// voting pass (in front of the surface, or against the background): turned away, the point is
+/// hidden in the view's own pass, and the caller may call it visible after that pass (as
+/// compute_visible_masks does); all 0 otherwise. Throws as compute_visible_mask, and
+/// Error(bad_argument) for a cloud of another size.
 std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,
                                       std::span<const Camera> cameras, const VisibilitySettings& settings = {},
-                                      std::size_t* flipped = nullptr, VisibilityScratch* scratch = nullptr);
+                                      std::size_t* flipped = nullptr, VisibilityScratch* scratch = nullptr,
+                                      std::vector<std::uint8_t>* seen_isolated = nullptr);
 
 /// The same cloud in another order (reorder_points, spatial_order): out[j] = in[order[j]] for
 /// every per-point array. Throws Error(bad_argument) for an index out of range.

@@ -175,12 +175,14 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
 
 std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,
                                       std::span<const Camera> cameras, const VisibilitySettings& settings,
-                                      std::size_t* flipped, VisibilityScratch* scratch) {
+                                      std::size_t* flipped, VisibilityScratch* scratch,
+                                      std::vector<std::uint8_t>* seen_isolated) {
   if (cloud.normals.size() != positions.size())
     throw_bad_argument("orient_for_cameras: normals for " + std::to_string(cloud.normals.size()) + " points, " +
                        std::to_string(positions.size()) + " positions; expected the cloud the normals were estimated for");
   std::vector<Vec3f> normals = cloud.normals;
   std::size_t changed = 0;
+  if (seen_isolated) seen_isolated->assign(positions.size(), 0);
   switch (cloud.orientation) {
     case ViewOrientation::toward_sensors: break;
     case ViewOrientation::toward_camera:
@@ -245,6 +247,10 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       // turned to face away from that camera, so that back-point removal agrees with the pass (in
       // pixel mode it would otherwise show through the gaps of the near side).
       const bool one_view = cameras.size() == 1;
+      // An isolated point the pass sees (a candidate there, with the smallest splat) lies in front
+      // of the surface or against the background: seen, though turned away below.
+      if (one_view && seen_isolated && !cloud.isolated.empty())
+        for (std::size_t i = 0; i < positions.size(); ++i) (*seen_isolated)[i] = cloud.isolated[i] & seen[i];
       const TowardsCamera towards = towards_camera(cameras[0]);
       for (std::size_t i = 0; i < normals.size(); ++i) {
         const double d = decision[cloud.patch[i]];
@@ -259,7 +265,10 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
   }
   // An isolated point is not a surface: turned away from the one camera, it is a back point,
   // so it wins no pixel (occludes nothing and enters no window) and its splat is the smallest
-  // (its spacing, estimate_cloud_normals). It is called hidden.
+  // (its spacing, estimate_cloud_normals). The view's pass calls it hidden; seen_isolated above
+  // says whether it is seen. Measured (docs/accuracy.md, 2026-12-23): turned toward the camera
+  // where the voting pass sees it instead, 430 of the small bunny's 470 visible outliers were
+  // found but they hid 350 more surface points (F1 +0.0007 there, -0.0010 on the cow).
   if (!cloud.isolated.empty() && cameras.size() == 1) {
     const TowardsCamera towards = towards_camera(cameras[0]);
     for (std::size_t i = 0; i < normals.size(); ++i)

@@ -41,6 +41,7 @@ struct Worker {
   std::vector<std::uint32_t> count;        // in the order the views run in (count_views only)
   std::vector<Vec3f> normals;              // this view's turned estimate, input order (per-view turning)
   std::vector<Vec3f> run_normals;          // the same in the order the views run in (spatial order only)
+  std::vector<std::uint8_t> seen_isolated; // this view's isolated points seen by its votes, input order
   std::atomic<bool> busy{false};
 };
 
@@ -193,6 +194,20 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     report(settings, "order", n, n);
   }
 
+  // Isolated points (outliers: CloudNormals::isolated) are turned away from each view, so that
+  // they hide nothing; whether a view sees one its votes decide (orient_for_cameras), and the
+  // mask gets it after the pass. Their indices in input order and in the order the views run in.
+  std::vector<std::uint32_t> isolated_input, isolated_run;
+  if (turn_per_view)
+    for (std::size_t i = 0; i < cloud.isolated.size(); ++i)
+      if (cloud.isolated[i]) isolated_input.push_back(static_cast<std::uint32_t>(i));
+  isolated_run = isolated_input;
+  if (spatial && !isolated_input.empty()) {
+    std::vector<std::uint32_t> run_index(n);
+    for (std::size_t j = 0; j < n; ++j) run_index[order[j]] = static_cast<std::uint32_t>(j);
+    for (std::uint32_t& j : isolated_run) j = run_index[j];
+  }
+
   // 4. How many views at once: threads, the caller's limits, then the memory budget.
   const int threads = resolved_threads(vs.threads);
   std::size_t concurrent = std::min<std::size_t>(static_cast<std::size_t>(threads), views);
@@ -249,7 +264,8 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       double ms_turn = 0;
       if (turn_per_view) {
         const auto t_turn = Clock::now();
-        w.normals = orient_for_cameras(cloud, input.positions, {&camera, 1}, vote_settings, &turned, w.scratch);
+        w.normals = orient_for_cameras(cloud, input.positions, {&camera, 1}, vote_settings, &turned, w.scratch,
+                                       isolated_input.empty() ? nullptr : &w.seen_isolated);
         view_points.normals = w.normals;
         if (spatial) {
           w.run_normals.resize(n);
@@ -274,6 +290,25 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
         } else {
           mask_input = w.mask;
         }
+      }
+      // The isolated points this view's votes saw, hidden by the pass as back points.
+      if (!isolated_input.empty() && !w.seen_isolated.empty()) {
+        std::size_t added = 0;
+        for (std::size_t m = 0; m < isolated_input.size(); ++m) {
+          const std::uint32_t i = isolated_input[m];
+          if (!w.seen_isolated[i]) continue;
+          if (full) {
+            added += full->visible[i] == 0 ? 1 : 0;
+            full->visible[i] = 1;
+          } else {
+            added += w.mask[isolated_run[m]] == 0 ? 1 : 0;
+            w.mask[isolated_run[m]] = 1;
+            if (spatial) w.mask_input[i] = 1;
+          }
+        }
+        stats.visible += added;
+        stats.back_points -= std::min(stats.back_points, added);
+        if (full) full->stats = stats;
       }
       // The view's time includes the turning of its normals. What on_view gets: the input's frame,
       // with the camera as given.

@@ -215,9 +215,10 @@ TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   EXPECT_GT(noisy["ours"].f1, 0.883);  // measured 0.8904 (min 0.8716) on 2026-12-23, 0.8727 (min 0.8313) before; in-view 0.5219
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
-  // Measured 0.9371 (min 0.9261) with isolated points flagged (normals_for_visibility.cpp), 0.9305
-  // (min 0.9013) before, 0.8997 (min 0.8354) before that; in-view 0.5254.
-  EXPECT_GT(outliers["ours"].f1, 0.932);
+  // Measured on 2026-12-23: 0.9422 (min 0.9301) with isolated points flagged (normals_for_visibility.cpp)
+  // and seen where their view's votes see them; 0.9371 flagged and always hidden; 0.9305 (min 0.9013)
+  // before; 0.8997 (min 0.8354) before that; in-view 0.5254.
+  EXPECT_GT(outliers["ours"].f1, 0.937);
   EXPECT_GT(outliers["ours"].f1, outliers["in-view"].f1);
 }
 

@@ -48,34 +48,48 @@ TEST(NormalsForVisibility, NothingWhenDeclinedOrEmpty) {
   EXPECT_EQ(b.estimated.data(), data);
 }
 
-TEST(NormalsForVisibility, IsolatedPointsInFrontOfAWallNeitherHideItNorAreSeen) {
-  // A wall of 40 x 40 points and a few stray points between it and the camera, far from any
-  // neighbour (an outlier's nearest neighbour is 10 or more spacings away): they are flagged and
-  // turned away from the view, so the whole wall stays visible, and the wall's points are not.
+TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesThem) {
+  // A wall of 40 x 40 points, a few stray points between it and the camera and one behind it, each
+  // 10 or more spacings from its nearest neighbour: they are flagged and turned away from the view,
+  // so the whole wall stays visible; the strays in front are seen (the segment to them is free),
+  // the one behind is not. The full pipeline and the fast path agree.
   PointCloud wall = test::grid_plane(-1, 1, -1, 1, 0, 40, 40);
   wall.normals.clear();
   const std::size_t n_wall = wall.size();
-  for (const Vec3f stray : {Vec3f{0.1f, 0.2f, 0.6f}, Vec3f{-0.4f, 0.3f, 1.1f}, Vec3f{0.5f, -0.5f, 0.8f}})
+  for (const Vec3f stray : {Vec3f{0.1f, 0.2f, 0.6f}, Vec3f{-0.4f, 0.3f, 1.1f}, Vec3f{0.5f, -0.5f, 0.8f}, Vec3f{0.02f, 0.03f, -0.5f}})
     wall.positions.push_back(stray);
+  const std::size_t behind = wall.size() - 1;
   const CloudNormals cloud = estimate_cloud_normals(wall.positions);
   ASSERT_EQ(cloud.isolated.size(), wall.size());
   for (std::size_t i = 0; i < wall.size(); ++i) EXPECT_EQ(cloud.isolated[i], i >= n_wall ? 1 : 0) << i;
   const Camera camera = test::look_at({0.05, 0.1, 3}, {0, 0, 0}, 128, 128);
-  const std::vector<Vec3f> turned = orient_for_cameras(cloud, wall.positions, {&camera, 1}, {});
-  for (std::size_t i = n_wall; i < wall.size(); ++i)
+  std::vector<std::uint8_t> seen;
+  const std::vector<Vec3f> turned = orient_for_cameras(cloud, wall.positions, {&camera, 1}, {}, nullptr, nullptr, &seen);
+  ASSERT_EQ(seen.size(), wall.size());
+  for (std::size_t i = n_wall; i < wall.size(); ++i) {
     EXPECT_LT(dot(to_double(turned[i]), eye_position(camera) - to_double(wall.positions[i])), 0) << i;
+    EXPECT_EQ(seen[i], i == behind ? 0 : 1) << i;
+  }
+  for (std::size_t i = 0; i < n_wall; ++i) EXPECT_EQ(seen[i], 0) << i;
 
-  VisibleMasksSettings settings;
-  settings.visibility.mode = VisibilityMode::surface;
-  std::vector<std::uint8_t> mask;
-  compute_visible_masks(view(wall), {&camera, 1}, settings, [&](const VisibleView& v) {
-    mask.assign(v.visible.begin(), v.visible.end());
-  }).rethrow_if_failed();
-  ASSERT_EQ(mask.size(), wall.size());
-  std::size_t wall_seen = 0;
-  for (std::size_t i = 0; i < n_wall; ++i) wall_seen += mask[i];
-  EXPECT_EQ(wall_seen, n_wall);
-  for (std::size_t i = n_wall; i < wall.size(); ++i) EXPECT_EQ(mask[i], 0) << i;
+  for (const bool full : {false, true}) {
+    VisibleMasksSettings settings;
+    settings.visibility.mode = VisibilityMode::surface;
+    settings.full_results = full;
+    std::vector<std::uint8_t> mask;
+    VisibilityStats stats;
+    compute_visible_masks(view(wall), {&camera, 1}, settings, [&](const VisibleView& v) {
+      mask.assign(v.visible.begin(), v.visible.end());
+      stats = v.stats;
+    }).rethrow_if_failed();
+    ASSERT_EQ(mask.size(), wall.size());
+    std::size_t wall_seen = 0;
+    for (std::size_t i = 0; i < n_wall; ++i) wall_seen += mask[i];
+    EXPECT_EQ(wall_seen, n_wall) << "full " << full;
+    for (std::size_t i = n_wall; i < wall.size(); ++i) EXPECT_EQ(mask[i], i == behind ? 0 : 1) << i << " full " << full;
+    EXPECT_EQ(stats.visible, n_wall + 3) << "full " << full;
+    EXPECT_EQ(stats.back_points, 1u) << "full " << full;
+  }
 }
 
 }  // namespace
