@@ -2,7 +2,7 @@
 find_package(benchmark REQUIRED)
 set(sources
   bench_support.cpp normals_bench.cpp ply_read_bench.cpp render_bench.cpp spacing_masks_bench.cpp stream_bench.cpp
-  visibility_bench.cpp visible_mask_bench.cpp viewer_live_bench.cpp
+  visibility_bench.cpp visible_call_bench.cpp visible_mask_bench.cpp viewer_live_bench.cpp
 )
 add_executable(pointvis_bench ${sources})
 target_link_libraries(pointvis_bench PRIVATE pointvis::pointvis pointvis::viewer benchmark::benchmark_main)

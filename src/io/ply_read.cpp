@@ -575,7 +575,9 @@ bool any_unusable_normal(const Vec3f* normals, size_t count) {
     const std::uint32_t x = std::bit_cast<std::uint32_t>(normals[i].x);
     const std::uint32_t y = std::bit_cast<std::uint32_t>(normals[i].y);
     const std::uint32_t z = std::bit_cast<std::uint32_t>(normals[i].z);
-    suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
+    // Into locals first, then a bitwise or: no branch per value (clang warns on `|` between calls).
+    const bool bad_x = non_finite(x), bad_y = non_finite(y), bad_z = non_finite(z), zero = ((x | y | z) & kMagnitude) == 0;
+    suspect |= bad_x | bad_y | bad_z | zero;
   }
   return suspect;
 }

@@ -405,13 +405,18 @@ bool any_suspect(const std::vector<Vec3f>& positions, const std::vector<Vec3f>& 
   constexpr std::uint32_t kExponent = 0x7f800000u, kMagnitude = 0x7fffffffu;
   auto non_finite = [](std::uint32_t bits) { return (bits & kExponent) == kExponent; };
   bool suspect = false;
-  for (const Vec3f& p : positions)
-    suspect |= non_finite(std::bit_cast<std::uint32_t>(p.x)) | non_finite(std::bit_cast<std::uint32_t>(p.y)) |
-               non_finite(std::bit_cast<std::uint32_t>(p.z));
+  // The tests into locals first, then a bitwise or: no branch per value (clang warns on `|`
+  // between calls).
+  for (const Vec3f& p : positions) {
+    const bool bad_x = non_finite(std::bit_cast<std::uint32_t>(p.x)), bad_y = non_finite(std::bit_cast<std::uint32_t>(p.y)),
+               bad_z = non_finite(std::bit_cast<std::uint32_t>(p.z));
+    suspect |= bad_x | bad_y | bad_z;
+  }
   for (const Vec3f& n : normals) {
     const std::uint32_t x = std::bit_cast<std::uint32_t>(n.x), y = std::bit_cast<std::uint32_t>(n.y),
                         z = std::bit_cast<std::uint32_t>(n.z);
-    suspect |= non_finite(x) | non_finite(y) | non_finite(z) | (((x | y | z) & kMagnitude) == 0);
+    const bool bad_x = non_finite(x), bad_y = non_finite(y), bad_z = non_finite(z), zero = ((x | y | z) & kMagnitude) == 0;
+    suspect |= bad_x | bad_y | bad_z | zero;
   }
   return suspect;
 }

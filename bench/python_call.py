@@ -1,0 +1,89 @@
+#!/usr/bin/env python3
+"""pointvis.visible() against the C++ call on the same arrays, in one run (issue 13: Python within
+10 % of the C++ call). A measurement, not a test.
+
+Samples N points on the bundled dragon (pointvis.sample, face normals), writes them with a camera
+that frames them, runs bench/visible_call_bench.cpp on those files (compute_visible_mask with a
+reused scratch, and compute_visible_masks with one camera, which visible() calls), then times
+pointvis.visible() on the arrays read back from the same file (C-contiguous float32, so no copy)
+with the same mode, threads and point spacing. Runs alternate between the two so both see the same
+machine; medians.
+
+  /usr/bin/python3 bench/python_call.py --build build [--points 1000000] [--reps 21]
+"""
+import argparse
+import json
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--build", default="build", help="build folder with python/ and bench/pointvis_bench")
+    parser.add_argument("--points", type=int, default=1_000_000)
+    parser.add_argument("--reps", type=int, default=21, help="timed calls per configuration (median)")
+    parser.add_argument("--rounds", type=int, default=3, help="alternations between C++ and Python")
+    args = parser.parse_args()
+    build = (ROOT / args.build).resolve() if not os.path.isabs(args.build) else pathlib.Path(args.build)
+    sys.path.insert(0, str(build / "python"))
+    import numpy as np
+    import pointvis
+
+    work = pathlib.Path(tempfile.mkdtemp(prefix="pointvis-python-call-"))
+    sampled = pointvis.sample(str(ROOT / "data" / "dragon_res2.ply"), n=args.points, seed=1)
+    cloud = work / "cloud.ply"
+    pointvis.write(str(cloud), sampled["positions"], normals=sampled["normals"])
+    data = pointvis.read(str(cloud))
+    points, normals = data["positions"], data["normals"]
+    assert points.dtype == np.float32 and points.flags["C_CONTIGUOUS"]
+    camera = pointvis.Camera.framing(points)
+    (work / "cam.json").write_text(camera.to_json())
+    spacing = pointvis.estimate_point_spacing(points)
+    env = dict(os.environ, POINTVIS_BENCH_CLOUD=str(cloud), POINTVIS_BENCH_CAMERA=str(work / "cam.json"))
+
+    configs = [(mode, threads) for mode in ("pixel", "surface") for threads in (1, 2)]
+    cpp = {}
+    py_times = {}
+    for _ in range(args.rounds):
+        out = subprocess.run([str(build / "bench" / "pointvis_bench"), "--benchmark_filter=VisibleCall",
+                              f"--benchmark_repetitions={args.reps}", "--benchmark_report_aggregates_only=true",
+                              "--benchmark_format=json"], env=env, check=True, capture_output=True, text=True)
+        for b in json.loads(out.stdout)["benchmarks"]:
+            if b.get("aggregate_name") != "median":
+                continue
+            name = b["run_name"]  # BM_VisibleCallMask/surface:1/threads:2/real_time
+            call = "mask" if name.startswith("BM_VisibleCallMask/") else "masks"
+            mode = "surface" if "surface:1" in name else "pixel"
+            threads = int(name.split("threads:")[1].split("/")[0])
+            cpp.setdefault((call, mode, threads), []).append(b["real_time"])  # ms
+        for mode, threads in configs:
+            pointvis.visible(points, camera, normals=normals, mode=mode, threads=threads, point_spacing=spacing)  # warm
+            for _ in range(args.reps):
+                t0 = time.perf_counter()
+                pointvis.visible(points, camera, normals=normals, mode=mode, threads=threads, point_spacing=spacing)
+                py_times.setdefault((mode, threads), []).append((time.perf_counter() - t0) * 1000)
+
+    print(f"{args.points} points sampled on the dragon with face normals, camera {camera.width}x{camera.height} "
+          f"(Camera.framing); {args.rounds} rounds of {args.reps} calls, medians; load average "
+          f"{' '.join(f'{x:.1f}' for x in os.getloadavg())}")
+    print()
+    print("| mode | threads | compute_visible_mask ms | compute_visible_masks ms | pointvis.visible() ms | "
+          "visible() / compute_visible_masks | visible() / compute_visible_mask |")
+    print("|---|---:|---:|---:|---:|---:|---:|")
+    for mode, threads in configs:
+        mask = statistics.median(cpp[("mask", mode, threads)])
+        masks = statistics.median(cpp[("masks", mode, threads)])
+        py = statistics.median(py_times[(mode, threads)])
+        print(f"| {mode} | {threads} | {mask:.2f} | {masks:.2f} | {py:.2f} | {py / masks:.3f} | {py / mask:.3f} |")
+    print(f"\nwork folder: {work}")
+
+
+if __name__ == "__main__":
+    main()
