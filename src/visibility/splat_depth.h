@@ -102,8 +102,8 @@ inline SplatSlope splat_slope(const detail::ProjectionMatrix& P, Vec3f p, Vec3f 
 }
 
 /// splat_slope with every test written as a select, for the loops that run it over a block of
-/// points so the compiler vectorises it (splat_slopes_block, in the fast path's first pass): the
-/// same float operations in the same order, so the same gradient bit for bit (test
+/// points so the compiler vectorises it (splat_slopes, in the first pass of the fast and streamed
+/// paths): the same float operations in the same order, so the same gradient bit for bit (test
 /// SplatSlope.BlockLanesMatchTheScalarSlopeBitForBit). `P` is any type with ProjectionMatrix's
 /// member names; Distorted must be P.distorted.
 template <bool Distorted, class Rows>
@@ -185,13 +185,13 @@ inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, flo
 /// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
 inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
   // Each row of the disk as runs of 4 lanes (GCC/Clang vector extensions: one SSE operation) from
-  // its left edge on, the lanes past its right edge given their own value back. 8 lanes ran 4-10 %
-  // faster in the fast path's AVX2 clone, but the x86-64 baseline breaks them into scalar steps,
-  // which made the streamed pass 1 (not cloned) twice as slow (bench/stream_bench.cpp).
-  // Those lie in the same row, which the caller owns whole (splat_band's bands of rows, the
-  // streamed path's private buffers), so that write races with nothing; where the last run would
-  // leave the row (a disk at the image's right edge), the scalar loop. The lanes run the scalar
-  // loop's float operations (std::min(a, b) is b < a ? b : a), so the depths are the same.
+  // its left edge on, the lanes past its right edge given their own value back. Those lie in the
+  // same row, which the caller owns whole (splat_band's bands of rows, the streamed path's private
+  // buffers), so that write races with nothing; where the last run would leave the row (a disk at
+  // the image's right edge), the scalar loop. The lanes run the scalar loop's float operations
+  // (std::min(a, b) is b < a ? b : a), so the depths are the same. 8 lanes ran 4-10 % faster in
+  // the fast path's AVX2 clone, but the x86-64 baseline breaks them into scalar steps, which made
+  // the streamed pass 1 (not cloned) twice as slow (bench/stream_bench.cpp).
   using Lanes = float __attribute__((vector_size(16)));
   using Ints = std::int32_t __attribute__((vector_size(16)));
   constexpr int kRun = 4;

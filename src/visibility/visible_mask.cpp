@@ -3,7 +3,8 @@
 //
 // Passes, each split over the threads, with a barrier between them:
 //   1. by point ranges: project + cull + back points in branch-free blocks, then the atomic min of
-//      the (depth | index) key of each candidate's pixel.
+//      the (depth | index) key of each candidate's pixel; in surface mode with normals also the
+//      block's splat slopes (splat_slopes, at SIMD width).
 //   1b. surface mode, by bands of rows: every candidate's disk (and with estimated normals every
 //       back point's in view too: surface_rule.h, splats_back_points) into `front`, without atomics.
 //   2. the window test of each pixel winner: by point ranges (each candidate checks whether it
@@ -299,8 +300,6 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       const float z = block_depth[i - b0];
       ++candidates;
       if (depth_stage) store_min<Shared>(keys[pixel], make_depth_key(z, static_cast<std::uint32_t>(i)));
-      // The pixel's column and row as clamped_pixel made them, from the block's image
-      // coordinates: a division of the index per candidate costs as much as the rest of the loop.
       const int px = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), py = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
       ry0 = std::min(ry0, py);
       ry1 = std::max(ry1, py);
@@ -323,7 +322,7 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
 
 // Pass 1b (surface mode): every candidate's disk into `front`. Split by bands of rows rather
 // than by points: each thread owns its rows and clips every disk to them, so the min needs no
-// atomics and each row run is a plain loop the compiler vectorises.
+// atomics and each row runs as vectors (splat_disk_rows).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
