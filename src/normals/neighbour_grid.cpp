@@ -193,7 +193,13 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
   const std::uint64_t fx = compact_bits_by_3(code), fy = compact_bits_by_3(code >> 1), fz = compact_bits_by_3(code >> 2);
   const std::size_t want = std::min(k, positions_.size());
   const int top = static_cast<int>(levels_.size()) - 1;
-  for (int l = 0, ring = 1;;) {
+  // From the second level on (cells twice the finest across): the cell's list is gathered once
+  // for 8 times as many queries, and the cut by distance from the centre below keeps a query's
+  // scan about as short. Measured (bench/normals_bench.cpp, 10^6 points on the dragon, one
+  // thread): 4.2 s of CPU for unoriented normals from level 0, 1.8 s from level 1. The finest
+  // level still sets the order of the points (order()), so the answers, and everything visited
+  // in that order, are what they were.
+  for (int l = std::min(1, top), ring = 1;;) {
     const Level& level = levels_[static_cast<std::size_t>(l)];
     const int m = level.shift / 3;
     const std::uint64_t cx = fx >> m, cy = fy >> m, cz = fz >> m;
