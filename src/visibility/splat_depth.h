@@ -183,6 +183,8 @@ inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, flo
 /// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a
 /// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
 /// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
+/// The point is in view (its own pixel, d.own_x and d.own_y, lies in the image): the callers
+/// splat candidates and back points in view only.
 inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
   // Each row of the disk as runs of 4 lanes (GCC/Clang vector extensions: one SSE operation) from
   // its left edge on, the lanes past its right edge given their own value back. Those lie in the

@@ -46,11 +46,14 @@ TEST(SplatDisk, RowRunsAreExactlyThePixelsInsideTheDisk) {
 TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
   std::mt19937 rng(5);
   const int w = 37, h = 29;
-  std::uniform_real_distribution<float> pos(-3, 40), radius(0.001f, 0.12f), depth(0.5f, 5), slope(-0.3f, 0.3f);
+  // Centres inside the image, as the callers splat only points in view (their own pixel is
+  // written); the disks still reach past every edge.
+  std::uniform_real_distribution<float> pos_x(0, static_cast<float>(w)), pos_y(0, static_cast<float>(h)),
+      radius(0.001f, 0.12f), depth(0.5f, 5), slope(-0.3f, 0.3f);
   std::vector<float> fast(static_cast<std::size_t>(w) * h), rule(fast.size());
   std::size_t narrow = 0, wide = 0, at_edge = 0, changed = 0;  // one run of 4 lanes, several, the scalar loop
   for (int k = 0; k < 5000; ++k) {
-    const float u = pos(rng), v = pos(rng), z = depth(rng);
+    const float u = pos_x(rng), v = pos_y(rng), z = depth(rng);
     Disk d;
     if (!disk_of(u, v, z, radius(rng), 100.0f, false, w, h, d)) continue;
     // Each disk on a buffer of its own, of depths around its own and some empty pixels, so that
