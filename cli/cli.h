@@ -29,6 +29,15 @@ inline constexpr int kExitFailure = 1;      ///< anything unexpected
 inline constexpr int kExitUsage = 2;        ///< bad, missing or contradictory options; bad_argument
 inline constexpr int kExitInput = 3;        ///< Error(bad_input): unreadable or malformed input
 inline constexpr int kExitOutput = 4;       ///< Error(write_failed)
+/// The exit code of an Error of `kind`.
+constexpr int exit_code(ErrorKind kind) {
+  switch (kind) {
+    case ErrorKind::bad_argument: return kExitUsage;
+    case ErrorKind::bad_input: return kExitInput;
+    case ErrorKind::write_failed: return kExitOutput;
+  }
+  return kExitFailure;
+}
 
 /// A bad, missing or contradictory option found after CLI11 has parsed the line (exit 2).
 class UsageError : public std::runtime_error {

@@ -288,15 +288,6 @@ int run(int argc, char** argv) {
   return kExitUsage;  // require_subcommand(1) makes this unreachable
 }
 
-int exit_code(ErrorKind kind) {
-  switch (kind) {
-    case ErrorKind::bad_argument: return kExitUsage;
-    case ErrorKind::bad_input: return kExitInput;
-    case ErrorKind::write_failed: return kExitOutput;
-  }
-  return kExitFailure;
-}
-
 }  // namespace
 }  // namespace pointvis::cli
 

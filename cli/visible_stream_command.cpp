@@ -3,6 +3,7 @@
 // (mpi_stream.h, in builds with POINTVIS_MPI). One library call; this file turns options into its
 // arguments and its result into views.json and a summary line.
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -94,6 +95,12 @@ bool should_stream(const VisibleOptions& o, std::ostream& err) {
   if (o.stream) return true;
   if (launched_process_count() > 1) return true;  // many copies of one run share the work only streamed
   if (!streamable_extension(o.input)) return false;
+  // Only a regular file is looked into: opening a FIFO (or a device) to look would take data
+  // from it, or leave a writer that then sees no reader, before the read that follows opens it
+  // again (test UnusableInputCli.EndlessInputBehindAPlyNameIsAnInputError hung on that). Such
+  // inputs are read in memory, with the reader's own limits.
+  std::error_code regular_error;
+  if (!std::filesystem::is_regular_file(o.input, regular_error)) return false;
   const std::uint64_t budget = o.memory_budget.empty() ? default_memory_budget() : parse_byte_size("--memory-budget", o.memory_budget);
   PointFileInfo info;
   try {
@@ -177,7 +184,18 @@ int run_visible_streamed(const VisibleOptions& o, const Stages& stages, std::ost
     const MpiDistribution want = o.distribute == "points" ? MpiDistribution::points
                                  : o.distribute == "views" ? MpiDistribution::views
                                                            : MpiDistribution::automatic;
-    const MpiStreamResult r = mpi_stream_visible_mask_files(*session, o.input, cams.cameras, settings, outputs, format, stream, want);
+    MpiStreamResult r;
+    try {
+      r = mpi_stream_visible_mask_files(*session, o.input, cams.cameras, settings, outputs, format, stream, want);
+    } catch (const Error& e) {
+      // Every process fails here together (the library agrees on failures): each says why and
+      // waits for the others before it exits, since mpirun stops the rest as soon as one exits
+      // with an error, which cut off the message of the process that failed (test
+      // MpiStream.AFailureOnOneProcessLeavesNoOutput, now and then).
+      err << "pointvis: error: " << e.what() << "\n" << std::flush;
+      session->wait_for_all(std::chrono::seconds(10));
+      return exit_code(e.kind());
+    }
     stats = r.stats;
     mpi_json = {{"processes", r.size}, {"distribution", mpi_distribution_name(r.used)},
                 {"ms_allreduce", r.ms_allreduce}, {"bytes_allreduced", r.bytes_allreduced}};

@@ -17,6 +17,7 @@
 
 #include <span>
 #include <string>
+#include <chrono>
 #include <vector>
 
 #include "pointvis/stream.h"
@@ -34,6 +35,11 @@ class MpiSession {
   MpiSession& operator=(const MpiSession&) = delete;
   int rank() const { return rank_; }
   int size() const { return size_; }
+  /// Waits until every process has called this, or until `timeout` has passed (false then). For a
+  /// failure the processes report together (the library agrees on failures): each says why,
+  /// then waits here, then exits, since mpirun stops the others as soon as one exits with an
+  /// error and could cut off the message of the process that failed.
+  bool wait_for_all(std::chrono::milliseconds timeout) const;
 
  private:
   int rank_ = 0, size_ = 1;

@@ -10,6 +10,7 @@
 #include <exception>
 #include <utility>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "core/elapsed_ms.h"
@@ -176,6 +177,20 @@ MpiSession::MpiSession() {
   }
   MPI_Comm_rank(MPI_COMM_WORLD, &rank_);
   MPI_Comm_size(MPI_COMM_WORLD, &size_);
+}
+
+bool MpiSession::wait_for_all(std::chrono::milliseconds timeout) const {
+  // A barrier that gives up: were one process not to come (a failure not agreed), a plain
+  // MPI_Barrier would hang the others for ever.
+  MPI_Request request;
+  if (MPI_Ibarrier(MPI_COMM_WORLD, &request) != MPI_SUCCESS) return false;
+  const auto end = Clock::now() + timeout;
+  int done = 0;
+  while (MPI_Test(&request, &done, MPI_STATUS_IGNORE) == MPI_SUCCESS && !done) {
+    if (Clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return done != 0;
 }
 
 MpiSession::~MpiSession() {
