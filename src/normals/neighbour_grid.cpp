@@ -2,7 +2,8 @@
 //
 // The finite points are sorted by the Morton code of their finest cell, so every cell of every
 // level (cells 2^m finer cells across) is one contiguous run of the sorted array, found through
-// a hash table per level. A query scans the points of its cell's 3 x 3 x 3 block at the finest
+// a hash table per level. The finest cells set only that order: the levels searched start at
+// m = 1 (below, search). A query scans the points of its cell's 3 x 3 x 3 block at the first
 // level; the list is exact when its k-th distance is below the distance from the query to the
 // block's faces (nothing outside can be nearer). When it is not (sparse regions, the k-th
 // neighbour farther than a cell), the query moves to coarser levels, and at the coarsest grows
@@ -92,8 +93,9 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size)
     codes_[j] = keyed[j].code;
   }
 
-  // Level m: cells 2^m finest cells across; up to the level with a single cell per axis.
-  for (int m = 0;; ++m) {
+  // Level m: cells 2^m finest cells across; up to the level with a single cell per axis. No table
+  // for m = 0 unless it is that level: no query starts there (search).
+  for (int m = cells_per_axis_ > 1 ? 1 : 0;; ++m) {
     Level level;
     level.shift = 3 * m;
     std::size_t cells = 0;
@@ -193,13 +195,13 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
   const std::uint64_t fx = compact_bits_by_3(code), fy = compact_bits_by_3(code >> 1), fz = compact_bits_by_3(code >> 2);
   const std::size_t want = std::min(k, positions_.size());
   const int top = static_cast<int>(levels_.size()) - 1;
-  // From the second level on (cells twice the finest across): the cell's list is gathered once
-  // for 8 times as many queries, and the cut by distance from the centre below keeps a query's
-  // scan about as short. Measured (bench/normals_bench.cpp, 10^6 points on the dragon, one
-  // thread): 4.2 s of CPU for unoriented normals from level 0, 1.8 s from level 1. The finest
-  // level still sets the order of the points (order()), so the answers, and everything visited
-  // in that order, are what they were.
-  for (int l = std::min(1, top), ring = 1;;) {
+  // levels_[0] has cells twice the finest across (m = 1): the cell's list is gathered once for 8
+  // times as many queries as on the finest cells, and the cut by distance from the centre below
+  // keeps a query's scan about as short. Measured (bench/normals_bench.cpp, 10^6 points on the
+  // dragon, one thread): 4.2 s of CPU for unoriented normals from the finest cells, 1.8 s from
+  // m = 1. The finest cells still set the order of the points (order()), so the answers, and
+  // everything visited in that order, are what they were.
+  for (int l = 0, ring = 1;;) {
     const Level& level = levels_[static_cast<std::size_t>(l)];
     const int m = level.shift / 3;
     const std::uint64_t cx = fx >> m, cy = fy >> m, cz = fz >> m;
