@@ -29,6 +29,9 @@ inline constexpr int kExitFailure = 1;      ///< anything unexpected
 inline constexpr int kExitUsage = 2;        ///< bad, missing or contradictory options; bad_argument
 inline constexpr int kExitInput = 3;        ///< Error(bad_input): unreadable or malformed input
 inline constexpr int kExitOutput = 4;       ///< Error(write_failed)
+/// Writes `e` as the one error line every command ends with ("pointvis: error: ...") to `err` and
+/// returns its exit code.
+int report_error(const Error& e, std::ostream& err);
 /// The exit code of an Error of `kind`.
 constexpr int exit_code(ErrorKind kind) {
   switch (kind) {

@@ -26,6 +26,11 @@ std::vector<std::string> split(const std::string& text, char separator) {
   }
 }
 
+int report_error(const Error& e, std::ostream& err) {
+  err << "pointvis: error: " << e.what() << "\n" << std::flush;
+  return exit_code(e.kind());
+}
+
 std::string trim(const std::string& s) {
   auto first = s.find_first_not_of(" \t");
   if (first == std::string::npos) return {};

@@ -301,8 +301,7 @@ int main(int argc, char** argv) {
     std::cerr << "pointvis: error: " << e.what() << "\n";
     return kExitUsage;
   } catch (const pointvis::Error& e) {
-    std::cerr << "pointvis: error: " << e.what() << "\n";
-    return exit_code(e.kind());
+    return report_error(e, std::cerr);
   } catch (const std::bad_alloc&) {
     std::cerr << "pointvis: error: out of memory\n";
     return kExitFailure;

@@ -192,9 +192,9 @@ int run_visible_streamed(const VisibleOptions& o, const Stages& stages, std::ost
       // waits for the others before it exits, since mpirun stops the rest as soon as one exits
       // with an error, which cut off the message of the process that failed (test
       // MpiStream.AFailureOnOneProcessLeavesNoOutput, now and then).
-      err << "pointvis: error: " << e.what() << "\n" << std::flush;
+      const int code = report_error(e, err);
       session->wait_for_all(std::chrono::seconds(10));
-      return exit_code(e.kind());
+      return code;
     }
     stats = r.stats;
     mpi_json = {{"processes", r.size}, {"distribution", mpi_distribution_name(r.used)},
