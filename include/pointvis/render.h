@@ -80,10 +80,10 @@ inline constexpr int kMaxHoleRadius = 64;
 /// within `radius` (Chebyshev distance) in each of its four quadrants takes the colour and depth of
 /// its nearest drawn pixel (the paper's test for an inserted point, section 2.6, on the picture),
 /// unless the nearest drawn pixels of its four sides lie at depths more than 5 % apart (two
-/// surfaces: the gap between them may be real). The gaps an uneven sample leaves between splats close; a silhouette
-/// does not grow, since beyond it one side is empty. Decided on the picture as drawn (a filled pixel encloses nothing). 0 does
-/// nothing. Throws Error(bad_argument) for a radius outside [0, kMaxHoleRadius] or a framebuffer
-/// whose depth and colour do not match.
+/// surfaces: the gap between them may be real). The gaps an uneven sample leaves between splats
+/// close; a silhouette does not grow, since beyond it one side is empty. Decided on the picture as
+/// drawn (a filled pixel encloses nothing). 0 does nothing. Throws Error(bad_argument) for a
+/// radius outside [0, kMaxHoleRadius] or a framebuffer whose depth and colour do not match.
 void close_holes(Framebuffer& frame, int radius);
 
 /// make_framebuffer + draw_points.
