@@ -135,8 +135,9 @@ StreamStats stream_visible_masks(const std::string& path, std::span<const Camera
 /// cells); samples with no neighbour within R are left out. `points` as estimate_point_spacing:
 /// 0 for fewer than 2 points. `part`: each process searches its own points (positions as
 /// `read.origin` says).
-double stream_point_spacing(const std::string& path, std::size_t samples = 2048, std::uint64_t seed = 1,
-                            const StreamPart& part = {}, const PointReadOptions& read = {});
+double stream_point_spacing(const std::string& path, std::size_t samples = kSpacingSamples,
+                            std::uint64_t seed = kSpacingSeed, const StreamPart& part = {},
+                            const PointReadOptions& read = {});
 
 // ---- mask files -----------------------------------------------------------------------------------
 

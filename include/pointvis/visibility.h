@@ -313,8 +313,11 @@ PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t
 /// `samples` >= the cloud's size); deterministic. Points with non-finite coordinates are neither
 /// drawn nor neighbours. Costs one streaming pass over the points (a few ms per million; more
 /// only for clouds far from a surface, such as a volume) and memory for the sample only. 0 for
-/// fewer than 2 usable points, or when every usable point lies at one spot.
-double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples = 2048,
-                              std::uint64_t seed = 1);
+/// fewer than 2 usable points, or when every usable point lies at one spot. The pass runs on
+/// `threads` threads (0 = all cores, 1 = the calling thread); the answer does not depend on it.
+inline constexpr std::size_t kSpacingSamples = 2048;  ///< estimate_point_spacing's default sample
+inline constexpr std::uint64_t kSpacingSeed = 1;      ///< and its default seed
+double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples = kSpacingSamples,
+                              std::uint64_t seed = kSpacingSeed, int threads = 0);
 
 }  // namespace pointvis

@@ -3,9 +3,11 @@
 #include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
+#include "core/huge_array.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "pointvis/io.h"
@@ -55,11 +57,16 @@ std::vector<std::uint8_t> read_mask_file(const std::string& path) {
 }
 
 void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask) {
-  // Two bytes per point written by index (a loop the compiler vectorises), not appended.
-  std::string text(2 * mask.size(), '\n');
+  // Two bytes per point written by index (a loop the compiler vectorises), not appended, into a
+  // HugeArray: a fresh 2 MB string costs more in page faults than the loop (huge_array.h).
+  detail::HugeArray<char> text;
+  text.resize_for_overwrite(2 * mask.size());
   char* out = text.data();
-  for (std::size_t i = 0; i < mask.size(); ++i) out[2 * i] = static_cast<char>('0' + (mask[i] != 0));
-  write_file_atomic(path, text);
+  for (std::size_t i = 0; i < mask.size(); ++i) {
+    out[2 * i] = static_cast<char>('0' + (mask[i] != 0));
+    out[2 * i + 1] = '\n';
+  }
+  write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
 }
 
 std::string pack_mask_bits(std::span<const std::uint8_t> mask) {

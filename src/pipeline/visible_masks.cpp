@@ -13,6 +13,7 @@
 #include <unistd.h>
 #endif
 
+#include "core/huge_array.h"
 #include "core/elapsed_ms.h"
 #include "pointvis/error.h"
 #include "pointvis/pipeline.h"
@@ -36,8 +37,10 @@ std::string mebibytes(std::uint64_t bytes) {
 struct Worker {
   VisibilityScratch own_scratch;
   VisibilityScratch* scratch = &own_scratch;
-  std::vector<std::uint8_t> mask;          // in the order the views run in
-  std::vector<std::uint8_t> mask_input;    // in input order (spatial order only)
+  // Written whole by each view (the pass, the reordering), so never cleared; HugeArray for the
+  // page faults a fresh 1 MB vector costs per million points (huge_array.h).
+  detail::HugeArray<std::uint8_t> mask;        // in the order the views run in
+  detail::HugeArray<std::uint8_t> mask_input;  // in input order (spatial order only)
   std::vector<std::uint32_t> count;        // in the order the views run in (count_views only)
   std::vector<Vec3f> normals;              // this view's turned estimate, input order (per-view turning)
   std::vector<Vec3f> run_normals;          // the same in the order the views run in (spatial order only)
@@ -145,7 +148,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   if (vs.mode == VisibilityMode::surface || turn_per_view) {
     if (vs.point_spacing == 0) {
       report(settings, "spacing", 0, n);
-      vs.point_spacing = estimate_point_spacing(input.positions);
+      vs.point_spacing = estimate_point_spacing(input.positions, kSpacingSamples, kSpacingSeed, vs.threads);
       report(settings, "spacing", n, n);
     }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
@@ -281,10 +284,10 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
         stats = full->stats;
         mask_input = full->visible;
       } else {
-        w.mask.resize(n);
+        w.mask.resize_for_overwrite(n);
         stats = compute_visible_mask(camera, view_run_points, run_vs, w.mask, *w.scratch);
         if (spatial) {
-          w.mask_input.resize(n);
+          w.mask_input.resize_for_overwrite(n);
           for (std::size_t j = 0; j < n; ++j) w.mask_input[order[j]] = w.mask[j];
           mask_input = w.mask_input;
         } else {

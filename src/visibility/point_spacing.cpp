@@ -16,8 +16,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <vector>
 
+#include "parallel_for.h"
 #include "pointvis/visibility.h"
 #include "spacing_sample.h"
 
@@ -33,6 +35,8 @@ constexpr double kSampleRangeCells = double(std::int64_t{1} << 19);
 constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
 // A found distance counts as exact when it is below r by more than the rounding of the cell index.
 constexpr double kExactMargin = 1 + 1e-6;
+// Points per range of the parallel pass: each range clears and merges one distance per sample.
+constexpr std::size_t kGrain = std::size_t{1} << 18;
 
 std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
@@ -126,6 +130,12 @@ struct Box {
       hi[a] = std::max(hi[a], c[a]);
     }
   }
+  void add(const Box& b) {
+    for (int a = 0; a < 3; ++a) {
+      lo[a] = std::min(lo[a], b.lo[a]);
+      hi[a] = std::max(hi[a], b.hi[a]);
+    }
+  }
   double side(int a) const { return hi[a] >= lo[a] ? hi[a] - lo[a] : 0; }
   double longest_side() const { return std::max({side(0), side(1), side(2)}); }
   double diagonal() const { return std::sqrt(side(0) * side(0) + side(1) * side(1) + side(2) * side(2)); }
@@ -167,7 +177,7 @@ double initial_radius(std::span<const Vec3f> positions, std::span<const std::uin
 
 }  // namespace
 
-double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples, std::uint64_t seed) {
+double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samples, std::uint64_t seed, int threads) {
   const std::size_t n = positions.size();
   if (n < 2 || samples == 0) return 0;
   // The sample: `samples` draws with replacement (every point when that is all of them); unusable
@@ -201,15 +211,25 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
     const MarkedCells cells(positions[sample[0]], r, positions, sample);
     const bool measure_extent = cloud_extent < 0;
     Box box;
-    for (std::size_t j = 0; j < n; ++j) {
-      const Vec3f p = positions[j];
-      if (!is_usable_position(p)) continue;
-      if (measure_extent) box.add(p);
-      cells.for_samples_near(p, [&](std::uint32_t q) {
-        const double d = distance(p, positions[sample[q]]);
-        if (d > 0 && d < best[q]) best[q] = d;
-      });
-    }
+    // Ranges of the points in parallel, each with its own nearest distances and box, merged
+    // after: minima and bounds do not depend on the order, so neither does the answer.
+    std::mutex merge;
+    parallel_ranges(n, threads, kGrain, [&](std::size_t begin, std::size_t end) {
+      std::vector<double> found(sample.size(), kInfinity);
+      Box seen;
+      for (std::size_t j = begin; j < end; ++j) {
+        const Vec3f p = positions[j];
+        if (!is_usable_position(p)) continue;
+        if (measure_extent) seen.add(p);
+        cells.for_samples_near(p, [&](std::uint32_t q) {
+          const double d = distance(p, positions[sample[q]]);
+          if (d > 0 && d < found[q]) found[q] = d;
+        });
+      }
+      const std::lock_guard<std::mutex> lock(merge);
+      for (std::size_t q = 0; q < found.size(); ++q) best[q] = std::min(best[q], found[q]);
+      box.add(seen);
+    });
     if (measure_extent) cloud_extent = box.diagonal();
 
     const auto exact = static_cast<std::size_t>(

@@ -35,7 +35,7 @@ void check_visibility_inputs(const Camera& camera, const PointsView& points, con
 
 /// settings.point_spacing, or the estimate over `positions` when it is 0.
 inline double spacing_for(const VisibilitySettings& s, std::span<const Vec3f> positions) {
-  return s.point_spacing > 0 ? s.point_spacing : estimate_point_spacing(positions);
+  return s.point_spacing > 0 ? s.point_spacing : estimate_point_spacing(positions, kSpacingSamples, kSpacingSeed, s.threads);
 }
 
 /// The spacing point i's splat and tolerance scale with: its own (settings.point_spacings) where

@@ -29,7 +29,6 @@
 #include <limits>
 
 #include "core/elapsed_ms.h"
-#include "core/huge_pages.h"
 #include "core/projection.h"
 #include "depth_key.h"
 #include "parallel_for.h"
@@ -101,18 +100,6 @@ struct Counters {
   }
 };
 
-// The per-pixel buffers are read at random (a window spans three rows, each a page or more apart),
-// so with 4 KiB pages most reads of a large image miss the TLB. Asking for transparent huge pages
-// before the first touch removes most of those misses. Linux only; elsewhere, and where the
-// kernel says no, this does nothing and the buffers work the same.
-template <class T>
-void fill_huge(std::vector<T>& v, std::size_t n, T value) {
-  v.clear();
-  v.shrink_to_fit();
-  detail::reserve_huge(v, n);
-  v.assign(n, value);
-}
-
 // Roughly how many pixels the points cover: the screen rectangle of an evenly strided sample of
 // them (the whole image when a sample point is behind the camera). It only picks the faster of
 // two passes that give the same answer, so an estimate is enough, and a bounding box of every
@@ -142,23 +129,23 @@ void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
     s.height = height;
-    fill_huge(s.keys, pixels, kEmptyDepthKey);
+    s.keys.assign(pixels, kEmptyDepthKey);
     s.front.clear();
     s.hidden.clear();
   }
   if (surface && s.front.size() != pixels) {
-    fill_huge(s.front, pixels, kInf);
-    fill_huge(s.hidden, pixels, std::uint8_t{0});
+    s.front.assign(pixels, kInf);
+    s.hidden.assign(pixels, std::uint8_t{0});
   }
-  s.pixel.ensure(points);
-  s.depth.ensure(points);
+  s.pixel.resize_for_overwrite(points);
+  s.depth.resize_for_overwrite(points);
   if (surface) {
-    s.u.ensure(points);
-    s.v.ensure(points);
+    s.u.resize_for_overwrite(points);
+    s.v.resize_for_overwrite(points);
   }
   if (slopes) {
-    s.gu.ensure(points);
-    s.gv.ensure(points);
+    s.gu.resize_for_overwrite(points);
+    s.gv.resize_for_overwrite(points);
   }
 }
 
@@ -630,10 +617,8 @@ VisibilityScratch& VisibilityScratch::operator=(VisibilityScratch&&) noexcept = 
 std::size_t VisibilityScratch::bytes_held() const {
   if (!buffers_) return 0;
   const detail::ScratchBuffers& s = *buffers_;
-  const auto bytes = [](const auto& vec) { return vec.capacity() * sizeof(vec[0]); };
-  const auto point_bytes = [](const auto& array) { return array.size() * sizeof(array[0]); };
-  return bytes(s.keys) + bytes(s.front) + bytes(s.hidden) + point_bytes(s.pixel) + point_bytes(s.depth) + point_bytes(s.u) +
-         point_bytes(s.v) + point_bytes(s.gu) + point_bytes(s.gv);
+  return s.keys.bytes_held() + s.front.bytes_held() + s.hidden.bytes_held() + s.pixel.bytes_held() +
+         s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held();
 }
 
 std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {

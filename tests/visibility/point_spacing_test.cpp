@@ -108,6 +108,19 @@ TEST(PointSpacing, SampleOfAJitteredGridIsWithinThreePercentOfTheWholeCloud) {
   EXPECT_EQ(estimate_point_spacing(p), estimate_point_spacing(p)) << "deterministic";
 }
 
+// The pass over the points runs in ranges on several threads (above 2^18 points): the answer is
+// the one thread's, bit for bit, whatever the number of threads and the sample.
+TEST(PointSpacing, SameAnswerOnEveryNumberOfThreads) {
+  std::vector<Vec3f> p = test::random_sphere({1, -2, 0.5f}, 3, 600000, 12).positions;
+  for (Vec3f q : uniform_cube(100000, 6, 13)) p.push_back(q);
+  for (const std::size_t samples : {std::size_t{2048}, std::size_t{20000}}) {
+    SCOPED_TRACE(std::to_string(samples) + " samples");
+    const double one = estimate_point_spacing(p, samples, 3, 1);
+    EXPECT_GT(one, 0);
+    for (const int threads : {2, 3, 0}) EXPECT_EQ(estimate_point_spacing(p, samples, 3, threads), one) << threads;
+  }
+}
+
 TEST(PointSpacing, DegenerateClouds) {
   EXPECT_EQ(estimate_point_spacing(std::vector<Vec3f>{{1, 2, 3}}), 0.0);
   EXPECT_EQ(estimate_point_spacing(std::vector<Vec3f>(100, Vec3f{1, 2, 3})), 0.0);
