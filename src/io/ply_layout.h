@@ -9,8 +9,11 @@
 #include <cstdint>
 #include <span>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
+#include "core/name_table.h"
 #include "pointvis/io.h"
 #include "pointvis/point_cloud.h"
 
@@ -21,6 +24,18 @@ namespace pointvis {
 inline const char* ply_type_name(ScalarType t) {
   static constexpr const char* kNames[] = {"char", "uchar", "short", "ushort", "int", "uint", "float", "double"};
   return kNames[static_cast<std::size_t>(t)];
+}
+
+/// The encodings of a PLY 'format' line, as the header spells them (read_ply reads them, every
+/// PLY writer writes them).
+inline constexpr std::pair<std::string_view, PlyFormat> kPlyFormats[] = {
+    {"ascii", PlyFormat::ascii},
+    {"binary_little_endian", PlyFormat::binary_little_endian},
+    {"binary_big_endian", PlyFormat::binary_big_endian}};
+
+/// The first two lines of a PLY header: "ply\nformat <encoding> 1.0\n".
+inline std::string ply_header_start(PlyFormat format) {
+  return "ply\nformat " + std::string(name_of(format, kPlyFormats)) + " 1.0\n";
 }
 
 struct PlyVertexLayout {

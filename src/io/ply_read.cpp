@@ -71,7 +71,7 @@ std::optional<ScalarType> parse_type_name(std::string_view name) {
       {"int32", ScalarType::int32},    {"uint", ScalarType::uint32},     {"uint32", ScalarType::uint32},
       {"float", ScalarType::float32},  {"float32", ScalarType::float32}, {"double", ScalarType::float64},
       {"float64", ScalarType::float64}};
-  return text::lookup(name, kNames);
+  return lookup(name, kNames);
 }
 
 template <bool kSwap>
@@ -192,11 +192,7 @@ PlyHeader parse_header(std::span<const std::byte> bytes, const std::string& file
     if (keyword == "format") {
       if (have_format) throw_bad_input(location(file, n), "a second 'format' line; expected exactly one");
       if (t.size() != 3) throw_bad_input(location(file, n), "malformed format line; expected 'format <encoding> 1.0'");
-      static constexpr std::pair<std::string_view, PlyFormat> kFormats[] = {
-          {"ascii", PlyFormat::ascii},
-          {"binary_little_endian", PlyFormat::binary_little_endian},
-          {"binary_big_endian", PlyFormat::binary_big_endian}};
-      header.format = text::keyword(t[1], kFormats, location(file, n), "format");
+      header.format = text::keyword(t[1], kPlyFormats, location(file, n), "format");
       if (t[2] != "1.0" && t[2] != "1")
         throw_bad_input(location(file, n), "unsupported PLY version " + text::quoted(t[2]) + "; expected 1.0");
       have_format = true;

@@ -67,11 +67,7 @@ void check_vertex_arrays(const VertexArrays& v) {
 }
 
 std::string header_text(const PlyWriteOptions& options, const VertexArrays& v, size_t face_count, bool with_faces) {
-  std::string h = "ply\nformat ";
-  h += options.format == PlyFormat::ascii                  ? "ascii"
-       : options.format == PlyFormat::binary_little_endian ? "binary_little_endian"
-                                                           : "binary_big_endian";
-  h += " 1.0\n";
+  std::string h = ply_header_start(options.format);
   // One comment line per line of the comment: a newline inside it would end the header line.
   std::string_view comment = options.comment;
   while (!comment.empty()) {

@@ -20,6 +20,7 @@
 #include <utility>
 
 #include "chunk_frame.h"
+#include "core/name_table.h"
 #include "las_layout.h"
 #include "ply_layout.h"
 #include "pointvis/error.h"
@@ -80,13 +81,11 @@ bool is_xyz_data_line(std::string_view line) {
 }  // namespace
 
 const char* point_file_format_name(PointFileFormat format) {
-  switch (format) {
-    case PointFileFormat::ply_binary: return "binary PLY";
-    case PointFileFormat::ply_ascii: return "ascii PLY";
-    case PointFileFormat::las: return "LAS";
-    case PointFileFormat::xyz: return "XYZ text";
-  }
-  return "?";
+  static constexpr std::pair<const char*, PointFileFormat> kNames[] = {{"binary PLY", PointFileFormat::ply_binary},
+                                                                       {"ascii PLY", PointFileFormat::ply_ascii},
+                                                                       {"LAS", PointFileFormat::las},
+                                                                       {"XYZ text", PointFileFormat::xyz}};
+  return name_of(format, kNames);
 }
 
 void CoordinateBounds::widen(const Vec3d& w) {
@@ -353,9 +352,7 @@ void open_xyz(State& s) {
 // ---- chunks -----------------------------------------------------------------------------------------
 
 std::string synthetic_ply_header(const PlyVertexLayout& p, std::uint64_t count) {
-  std::string h = "ply\nformat ";
-  h += p.format == PlyFormat::ascii ? "ascii" : p.format == PlyFormat::binary_big_endian ? "binary_big_endian" : "binary_little_endian";
-  h += " 1.0\nelement vertex " + std::to_string(count) + "\n";
+  std::string h = ply_header_start(p.format) + "element vertex " + std::to_string(count) + "\n";
   for (std::size_t k = 0; k < p.property_types.size(); ++k)
     (((h += "property ") += ply_type_name(p.property_types[k])) += ' ') += p.property_names[k] + "\n";
   h += "end_header\n";

@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "binary_types.h"
+#include "core/name_table.h"
 #include "pointvis/error.h"
 
 namespace pointvis::text {
@@ -174,26 +175,10 @@ void append_number(std::string& out, T value) {
   out.append(buffer, ec == std::errc() ? end : buffer);
 }
 
-/// The value `name` stands for in `table`, or nullopt (keywords of a header: format names, types).
-template <class T, std::size_t N>
-std::optional<T> lookup(std::string_view name, const std::pair<std::string_view, T> (&table)[N]) {
-  for (const auto& [key, value] : table)
-    if (key == name) return value;
-  return std::nullopt;
-}
-
-/// "a, b or c": the names of `table`, for "expected ..." in a message.
-template <class T, std::size_t N>
-std::string names_of(const std::pair<std::string_view, T> (&table)[N]) {
-  std::string out;
-  for (std::size_t k = 0; k < N; ++k) out.append(k == 0 ? "" : k + 1 == N ? " or " : ", ").append(table[k].first);
-  return out;
-}
-
-/// lookup, or Error(bad_input) at `where`: "unknown <what> 'name'; expected <names_of(table)>".
-template <class T, std::size_t N>
-T keyword(std::string_view name, const std::pair<std::string_view, T> (&table)[N], const ErrorLocation& where,
-          const char* what) {
+/// lookup (core/name_table.h: keywords of a header, such as format names and types), or
+/// Error(bad_input) at `where`: "unknown <what> 'name'; expected <names_of(table)>".
+template <class Name, class T, std::size_t N>
+T keyword(std::string_view name, const std::pair<Name, T> (&table)[N], const ErrorLocation& where, const char* what) {
   if (const std::optional<T> value = lookup(name, table)) return *value;
   throw_bad_input(where, std::string("unknown ") + what + " " + quoted(name) + "; expected " + names_of(table));
 }

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "core/elapsed_ms.h"
+#include "core/name_table.h"
 #include "io/temporary_files.h"
 #include "pointvis/error.h"
 #include "stream/stream_internal.h"
@@ -200,12 +201,9 @@ MpiSession::~MpiSession() {
 }
 
 const char* mpi_distribution_name(MpiDistribution d) {
-  switch (d) {
-    case MpiDistribution::automatic: return "automatic";
-    case MpiDistribution::points: return "points";
-    case MpiDistribution::views: return "views";
-  }
-  return "?";
+  static constexpr std::pair<const char*, MpiDistribution> kNames[] = {
+      {"automatic", MpiDistribution::automatic}, {"points", MpiDistribution::points}, {"views", MpiDistribution::views}};
+  return name_of(d, kNames);
 }
 
 MpiDistribution choose_mpi_distribution(const PointFileInfo& info, std::span<const Camera> cameras,

@@ -1,7 +1,10 @@
 // The names of the library's settings, and its counts as JSON, in every front end and report
 // (report.h).
+#include <utility>
+
 #include <nlohmann/json.hpp>
 
+#include "core/name_table.h"
 #include "pointvis/report.h"
 
 namespace pointvis {
@@ -9,12 +12,9 @@ namespace pointvis {
 std::string visibility_mode_name(VisibilityMode mode) { return mode == VisibilityMode::pixel ? "pixel" : "surface"; }
 
 std::string gap_mode_name(GapMode mode) {
-  switch (mode) {
-    case GapMode::hide: return "hide";
-    case GapMode::fill: return "fill";
-    case GapMode::mark: return "mark";
-  }
-  return "?";
+  static constexpr std::pair<const char*, GapMode> kNames[] = {
+      {"hide", GapMode::hide}, {"fill", GapMode::fill}, {"mark", GapMode::mark}};
+  return name_of(mode, kNames);
 }
 
 std::vector<std::string> stage_names(const Stages& stages) {

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "io/ply_layout.h"
 #include "io/streamed_file.h"
 #include "pointvis/error.h"
 #include "pointvis/sample.h"
@@ -15,10 +16,10 @@ void sample_mesh_to_ply(const Mesh& mesh, const SampleSettings& settings, const 
                         const SampleFileOptions& options) {
   const bool colors = !mesh.colors.empty();
   // The records are the floats' bytes as they are in memory, so the file says this machine's order.
-  std::string header = std::string("ply\nformat ") +
-                       (std::endian::native == std::endian::big ? "binary_big_endian" : "binary_little_endian") +
-                       " 1.0\ncomment written by pointvis sample\nelement vertex " +
-                       std::to_string(settings.count) + "\nproperty float x\nproperty float y\nproperty float z\n";
+  std::string header = ply_header_start(std::endian::native == std::endian::big ? PlyFormat::binary_big_endian
+                                                                                : PlyFormat::binary_little_endian) +
+                       "comment written by pointvis sample\nelement vertex " + std::to_string(settings.count) +
+                       "\nproperty float x\nproperty float y\nproperty float z\n";
   if (options.normals) header += "property float nx\nproperty float ny\nproperty float nz\n";
   if (colors) header += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
   header += "end_header\n";

@@ -19,6 +19,8 @@ add_custom_command(OUTPUT ${assets_cpp}
 
 add_library(pointvis_viewer STATIC ${sources} ${assets_cpp})
 add_library(pointvis::viewer ALIAS pointvis_viewer)
+# The library's internal headers (src/core: name tables), as the MPI driver's.
+target_include_directories(pointvis_viewer PRIVATE ${PROJECT_SOURCE_DIR}/src)
 target_link_libraries(pointvis_viewer
   PUBLIC pointvis::pointvis
   PRIVATE nlohmann_json::nlohmann_json PkgConfig::CPP_HTTPLIB)

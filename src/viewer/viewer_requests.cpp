@@ -5,9 +5,11 @@
 #include <cmath>
 #include <cstring>
 #include <string_view>
+#include <utility>
 
 #include <nlohmann/json.hpp>
 
+#include "core/name_table.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "pointvis/files.h"
@@ -109,13 +111,11 @@ ViewerResponse not_ready(const ViewerScene& scene) {
   return r;
 }
 
+// The words of /api/scene's "stage" (viewer.js reads them).
 const char* stage_name(ViewerStage stage) {
-  switch (stage) {
-    case ViewerStage::coarse: return "coarse";
-    case ViewerStage::points: return "points";
-    case ViewerStage::complete: return "complete";
-  }
-  return "complete";
+  static constexpr std::pair<const char*, ViewerStage> kNames[] = {
+      {"coarse", ViewerStage::coarse}, {"points", ViewerStage::points}, {"complete", ViewerStage::complete}};
+  return name_of(stage, kNames, "complete");
 }
 
 ViewerResponse camera_mask(const ViewerScene& scene, ViewerWorkspace& ws, std::size_t k) {

@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "io/ply_layout.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "test_support.h"
@@ -44,14 +45,9 @@ Value f64(double v) { return {ScalarType::float64, v}; }
 
 using Record = std::vector<Value>;
 
-const char* format_name(PlyFormat f) {
-  switch (f) {
-    case PlyFormat::ascii: return "ascii";
-    case PlyFormat::binary_little_endian: return "binary_little_endian";
-    case PlyFormat::binary_big_endian: return "binary_big_endian";
-  }
-  return "?";
-}
+// The header's words (format and type names) are the library's own (ply_layout.h); the files in
+// data/ and the corpus, written by other tools, check those words against the reader.
+std::string format_name(PlyFormat f) { return std::string(name_of(f, kPlyFormats)); }
 
 template <class T>
 void put(std::vector<std::uint8_t>& out, T v, bool big_endian) {
@@ -73,8 +69,7 @@ std::string shortest(T v) {
 /// values in the binary encodings.
 std::vector<std::uint8_t> encode_ply(PlyFormat format, const std::string& header_body,
                                      const std::vector<Record>& records) {
-  const std::string header =
-      std::string("ply\nformat ") + format_name(format) + " 1.0\n" + header_body + "end_header\n";
+  const std::string header = ply_header_start(format) + header_body + "end_header\n";
   std::vector<std::uint8_t> out(header.begin(), header.end());
   const bool big = format == PlyFormat::binary_big_endian;
   for (const Record& record : records) {
@@ -363,25 +358,11 @@ struct FaceCase {
 
 class PlyFaces : public ::testing::TestWithParam<FaceCase> {};
 
-const char* ply_name(ScalarType t) {
-  switch (t) {
-    case ScalarType::int8: return "char";
-    case ScalarType::uint8: return "uchar";
-    case ScalarType::int16: return "short";
-    case ScalarType::uint16: return "ushort";
-    case ScalarType::int32: return "int";
-    case ScalarType::uint32: return "uint";
-    case ScalarType::float32: return "float";
-    case ScalarType::float64: return "double";
-  }
-  return "?";
-}
-
 TEST_P(PlyFaces, PolygonsAreFanTriangulatedForEveryIndexType) {
   const FaceCase c = GetParam();
   const std::string header = std::string("element vertex 5\nproperty float x\nproperty float y\nproperty float z\n") +
-                             "element face 3\nproperty uchar flags\nproperty list " + ply_name(c.count_type) + " " +
-                             ply_name(c.index_type) + " vertex_indices\nproperty list uchar float uv\n";
+                             "element face 3\nproperty uchar flags\nproperty list " + ply_type_name(c.count_type) + " " +
+                             ply_type_name(c.index_type) + " vertex_indices\nproperty list uchar float uv\n";
   auto n = [&](double v) { return Value{c.count_type, v}; };
   auto i = [&](double v) { return Value{c.index_type, v}; };
   std::vector<Record> records;
@@ -409,8 +390,8 @@ std::vector<FaceCase> face_cases() {
 INSTANTIATE_TEST_SUITE_P(PlyAllTypes, PlyFaces, ::testing::ValuesIn(face_cases()),
                          [](const ::testing::TestParamInfo<FaceCase>& face_case) {
                            const FaceCase& c = face_case.param;
-                           return std::string(format_name(c.format)) + "_" + ply_name(c.count_type) + "_" +
-                                  ply_name(c.index_type);
+                           return format_name(c.format) + "_" + ply_type_name(c.count_type) + "_" +
+                                  ply_type_name(c.index_type);
                          });
 
 INSTANTIATE_TEST_SUITE_P(PlyAllEncodings, PlyEncodings,
