@@ -236,8 +236,11 @@ int run_bench(const BenchOptions& o, const std::string& exe_path, std::ostream& 
 }  // namespace
 
 CLI::App* register_bench_command(CLI::App& app, CommandRunner* run, const std::string& exe_path) {
-  auto o = std::make_shared<BenchOptions>();
-  CLI::App* cmd = app.add_subcommand("bench", "Points per second of each visibility stage, and memory bandwidth");
+  const auto [cmd, o] = add_command<BenchOptions>(
+      app, run, "bench", "Points per second of each visibility stage, and memory bandwidth",
+      [exe_path](const BenchOptions& options, std::ostream& out, std::ostream& err) {
+        return run_bench(options, exe_path, out, err);
+      });
   cmd->add_option("--mesh", o->mesh, "Mesh to sample the points on (default: the bundled dragon)");
   cmd->add_option("--points", o->points, "Cloud sizes, comma-separated")->capture_default_str();
   cmd->add_option("--sizes", o->sizes, "Square image sides, comma-separated")->capture_default_str();
@@ -248,7 +251,6 @@ CLI::App* register_bench_command(CLI::App& app, CommandRunner* run, const std::s
       ->capture_default_str();
   cmd->add_flag("--quick", o->quick, "1e4..1e6 points at 1024x1024 only, 5 runs each");
   cmd->add_option("--json", o->json_path, "Also write the table as JSON");
-  *run = [o, exe_path](std::ostream& out, std::ostream& err) { return run_bench(*o, exe_path, out, err); };
   return cmd;
 }
 

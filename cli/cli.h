@@ -5,8 +5,10 @@
 
 #include <functional>
 #include <iosfwd>
+#include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json.hpp>
@@ -29,6 +31,11 @@ inline constexpr int kExitFailure = 1;      ///< anything unexpected
 inline constexpr int kExitUsage = 2;        ///< bad, missing or contradictory options; bad_argument
 inline constexpr int kExitInput = 3;        ///< Error(bad_input): unreadable or malformed input
 inline constexpr int kExitOutput = 4;       ///< Error(write_failed)
+/// The exit codes as the footer of `pointvis --help` and of every subcommand's --help.
+inline constexpr const char* kExitCodesFooter =
+    "Exit codes: 0 success; 2 usage error (bad, missing or contradictory options or values);\n"
+    "3 input error (unreadable or malformed file, bad camera JSON); 4 output error (cannot write);\n"
+    "1 anything else. Errors print one line: \"pointvis: error: ...\".\n";
 /// Writes `e` as the one error line every command ends with ("pointvis: error: ...") to `err` and
 /// returns its exit code.
 int report_error(const Error& e, std::ostream& err);
@@ -149,12 +156,28 @@ int run_figures(const FiguresOptions& options, const std::string& exe_path, std:
 /// binary (../share/pointvis/data). Throws Error(bad_input) naming where it looked.
 std::vector<std::string> bundled_models(const std::string& exe_path);
 
+/// A subcommand of `app`, with the exit codes as its --help footer (kExitCodesFooter): every
+/// subcommand is added through this.
+CLI::App* add_subcommand(CLI::App& app, const std::string& name, const std::string& description);
+
 /// Subcommands that declare their own options (normals_, eval_, colorize_command.cpp).
 /// `normals` runs from its CLI11 callback during parsing and stores its exit code in `*exit_code`.
 CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code);
-/// `eval`, `colorize`: when the returned subcommand was parsed, `*run` runs it and returns the
-/// exit code.
+/// `eval`, `colorize`, `bench`, `view`: when the returned subcommand was parsed, `*run` runs it
+/// and returns the exit code.
 using CommandRunner = std::function<int(std::ostream&, std::ostream&)>;
+
+/// A subcommand whose options parse into one `Options` that `run_command(options, out, err)` reads
+/// afterwards: adds it (add_subcommand) and sets `*run` to that call. Returns the subcommand, to
+/// declare the options on, and the `Options` they fill.
+template <class Options, class RunCommand>
+std::pair<CLI::App*, std::shared_ptr<Options>> add_command(CLI::App& app, CommandRunner* run, const std::string& name,
+                                                           const std::string& description, RunCommand run_command) {
+  auto options = std::make_shared<Options>();
+  *run = [options, run_command](std::ostream& out, std::ostream& err) { return run_command(*options, out, err); };
+  return {add_subcommand(app, name, description), options};
+}
+
 CLI::App* register_eval_command(CLI::App& app, CommandRunner* run);
 CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run);
 /// `bench`: `exe_path` locates the bundled dragon.

@@ -104,9 +104,10 @@ int run_colorize(const ColorizeOptions& o, std::ostream& out, std::ostream& err)
 /// parsed, `*run` runs it (summary to `out`, warnings and per-view progress to `err`) and returns
 /// the exit code. Failures are thrown (UsageError, pointvis::Error) for main's handlers.
 CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
-  auto o = std::make_shared<ColorizeOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "colorize", "Colour a point cloud from the photos of a COLMAP reconstruction, each point only from photos that see it");
+  const auto [cmd, o] = add_command<ColorizeOptions>(
+      app, run, "colorize",
+      "Colour a point cloud from the photos of a COLMAP reconstruction, each point only from photos that see it",
+      run_colorize);
   cmd->add_option("CLOUD", o->input, std::string("Point cloud (") + kCloudFormats + ")")->required();
   cmd->add_option("--colmap", o->colmap_dir,
                   "COLMAP text model folder (cameras.txt, images.txt), or a project folder with sparse/0")
@@ -132,7 +133,6 @@ CLI::App* register_colorize_command(CLI::App& app, CommandRunner* run) {
   add_no_estimate_normals(cmd, &o->no_estimate_normals);
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, summary or warnings");
   add_progress_flag(*cmd, o->progress);
-  *run = [o](std::ostream& out, std::ostream& err) { return run_colorize(*o, out, err); };
   return cmd;
 }
 

@@ -131,6 +131,12 @@ CLI::Validator positive_number() {
       "POSITIVE");
 }
 
+CLI::App* add_subcommand(CLI::App& app, const std::string& name, const std::string& description) {
+  CLI::App* sub = app.add_subcommand(name, description);
+  sub->footer(kExitCodesFooter);
+  return sub;
+}
+
 CLI::Option* add_k(CLI::App* app, double* k) {
   return app->add_option("--k", *k, "Window filter k: hide points behind depth jumps of more than 1/k of their depth")
       ->check(positive_number())

@@ -165,10 +165,12 @@ int run_eval_command(const EvalOptions& o, const GivenOptions& given, std::ostre
 }  // namespace
 
 CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
-  auto o = std::make_shared<EvalOptions>();
   auto given = std::make_shared<GivenOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "eval", "Score the visibility operators against ray-cast ground truth on a mesh (or against labels)");
+  const auto [cmd, o] = add_command<EvalOptions>(
+      app, run, "eval", "Score the visibility operators against ray-cast ground truth on a mesh (or against labels)",
+      [given](const EvalOptions& options, std::ostream& out, std::ostream& err) {
+        return run_eval_command(options, *given, out, err);
+      });
   cmd->add_option("MESH", o->mesh, "Triangle mesh (.ply, .obj) to sample points on and ray-cast against");
   cmd->add_flag("--alternatives", o->alternatives,
                 "Also score the alternatives to ours that docs/accuracy.md measures (alternative_operators in eval.h)");
@@ -243,7 +245,6 @@ CLI::App* register_eval_command(CLI::App& app, CommandRunner* run) {
                                       "Also write labels_V.ply (points + 'visible' truth) and camera_V.json per view");
   cmd->add_flag("-q,--quiet", o->quiet, "No progress, table or warnings");
 
-  *run = [o, given](std::ostream& out, std::ostream& err) { return run_eval_command(*o, *given, out, err); };
   return cmd;
 }
 

@@ -20,11 +20,6 @@
 namespace pointvis::cli {
 namespace {
 
-const char* const kExitCodesFooter =
-    "Exit codes: 0 success; 2 usage error (bad, missing or contradictory options or values);\n"
-    "3 input error (unreadable or malformed file, bad camera JSON); 4 output error (cannot write);\n"
-    "1 anything else. Errors print one line: \"pointvis: error: ...\".\n";
-
 const std::map<std::string, GapMode> kGapModes{{"hide", GapMode::hide}, {"fill", GapMode::fill}, {"mark", GapMode::mark}};
 const std::map<std::string, VisibilityMode> kVisibilityModes{{"pixel", VisibilityMode::pixel},
                                                              {"surface", VisibilityMode::surface}};
@@ -107,12 +102,6 @@ bool unknown_subcommand(const CLI::App& app, int argc, char** argv) {
             << (near.empty() ? "" : "; did you mean '" + near + "'?") << " (commands: " << CLI::detail::join(names, ", ")
             << "; see pointvis --help)\n";
   return true;
-}
-
-CLI::App* add_subcommand(CLI::App& app, const std::string& name, const std::string& description) {
-  CLI::App* sub = app.add_subcommand(name, description);
-  sub->footer(kExitCodesFooter);
-  return sub;
 }
 
 int run(int argc, char** argv) {
@@ -261,8 +250,6 @@ int run(int argc, char** argv) {
   registered[1].command = register_colorize_command(app, &registered[1].run);
   registered[2].command = register_bench_command(app, &registered[2].run, argc > 0 ? argv[0] : "");
   registered[3].command = register_view_command(app, &registered[3].run);
-  normals_cmd->footer(kExitCodesFooter);
-  for (auto& r : registered) r.command->footer(kExitCodesFooter);
 
   if (unknown_subcommand(app, argc, argv)) return kExitUsage;
   try {

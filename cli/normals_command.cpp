@@ -112,8 +112,8 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
 /// (after every option has been checked) and stores its exit code in `*exit_code`; errors are thrown.
 CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostream& err, int* exit_code) {
   auto options = std::make_shared<NormalsOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "normals", "Estimate normals for a cloud that has none (PCA over the k nearest neighbours) and write it out");
+  CLI::App* cmd = add_subcommand(
+      app, "normals", "Estimate normals for a cloud that has none (PCA over the k nearest neighbours) and write it out");
   cmd->add_option("INPUT", options->input, "Point cloud (.ply, .obj, .xyz, ...)")->required();
   cmd->add_option("-o,--output", options->output, "Output point cloud with normals (.ply, .xyz)")->required();
   cmd->add_option("--k", options->k, "Neighbours per point, the point itself included")

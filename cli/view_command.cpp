@@ -73,9 +73,9 @@ int run_view(ViewOptions o, std::ostream& out, std::ostream& err) {
 }  // namespace
 
 CLI::App* register_view_command(CLI::App& app, CommandRunner* run) {
-  auto o = std::make_shared<ViewOptions>();
-  CLI::App* cmd = app.add_subcommand(
-      "view", "Open a cloud in the browser: orbit it, see its cameras and masks, and its visibility live as you move");
+  const auto [cmd, o] = add_command<ViewOptions>(
+      app, run, "view",
+      "Open a cloud in the browser: orbit it, see its cameras and masks, and its visibility live as you move", run_view);
   cmd->add_option("CLOUD", o->sources.cloud_path, "Point cloud or mesh (.ply, .las, .pcd, .xyz, ...)")->required();
   cmd->add_option("--mask", o->sources.mask_path, "A mask to colour by: text (one 0/1 per point) or .bits");
   cmd->add_option("--masks", o->sources.masks_dir,
@@ -96,7 +96,6 @@ CLI::App* register_view_command(CLI::App& app, CommandRunner* run) {
       ->capture_default_str();
   add_no_estimate_normals(cmd, &o->no_estimate_normals);
   cmd->add_flag("-q,--quiet", o->quiet, "No notes");
-  *run = [o](std::ostream& out, std::ostream& err) { return run_view(*o, out, err); };
   return cmd;
 }
 

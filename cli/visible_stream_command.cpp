@@ -52,23 +52,17 @@ NamedCameras stream_cameras(const VisibleOptions& o) {
   return c;
 }
 
+// StreamStats under its own names, grouped by kind: the cloud's file, the spacing, the batches and
+// passes, the stage timings (milliseconds), the bytes reduced.
 nlohmann::json stream_to_json(const StreamStats& s) {
-  return {{"points", s.points},
-          {"format", point_file_format_name(s.file.format)},
-          {"has_normals", s.file.has_normals},
-          {"origin", {s.file.origin.x, s.file.origin.y, s.file.origin.z}},
-          {"point_spacing", s.point_spacing},
-          {"spacing_estimated", s.spacing_estimated},
-          {"views_per_batch", s.views_per_batch},
-          {"batches", s.batches},
-          {"file_passes", s.file_passes},
+  const PointFileInfo& f = s.file;
+  return {{"points", s.points}, {"format", point_file_format_name(f.format)}, {"has_normals", f.has_normals},
+          {"origin", {f.origin.x, f.origin.y, f.origin.z}},
+          {"point_spacing", s.point_spacing}, {"spacing_estimated", s.spacing_estimated},
+          {"views_per_batch", s.views_per_batch}, {"batches", s.batches}, {"file_passes", s.file_passes},
           {"origin_repeated", s.origin_repeated},
-          {"ms_spacing", s.ms_spacing},
-          {"ms_pass1", s.ms_pass1},
-          {"ms_reduce", s.ms_reduce},
-          {"ms_pixels", s.ms_pixels},
-          {"ms_pass2", s.ms_pass2},
-          {"ms_total", s.ms_total},
+          {"ms_spacing", s.ms_spacing}, {"ms_pass1", s.ms_pass1}, {"ms_reduce", s.ms_reduce},
+          {"ms_pixels", s.ms_pixels}, {"ms_pass2", s.ms_pass2}, {"ms_total", s.ms_total},
           {"bytes_reduced", s.bytes_reduced}};
 }
 
