@@ -8,11 +8,13 @@
 #include <pybind11/stl.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
 #include <span>
 #include <string>
+#include <tuple>
 #include <utility>
 #include <vector>
 
@@ -102,6 +104,26 @@ Rows3<T> optional_rows3(const py::object& obj, const char* name, std::size_t exp
     throw py::value_error(std::string(name) + ": expected " + std::to_string(expected) +
                           " rows (one per point), got shape " + shape_text(r.array));
   return r;
+}
+
+// A cloud given as arrays: N x 3 points, with normals and colours that are None (empty here) or
+// one row per point.
+struct CloudArrays {
+  Rows3<float> positions, normals;
+  Rows3<std::uint8_t> colors;
+};
+
+CloudArrays cloud_arrays(const py::object& points, const py::object& normals, const py::object& colors) {
+  CloudArrays a;
+  a.positions = as_rows3<float>(points, "points");
+  a.normals = optional_rows3<float>(normals, "normals", a.positions.rows);
+  a.colors = optional_rows3<std::uint8_t>(colors, "colors", a.positions.rows);
+  return a;
+}
+
+// The library's view of the arrays (positions relative to `origin`); valid while `a` lives.
+pointvis::PointsView points_view(const CloudArrays& a, Vec3d origin = {}) {
+  return {as_vec3f(a.positions), as_vec3f(a.normals), as_rgb8(a.colors), origin};
 }
 
 // A vector handed to numpy without a copy: the capsule owns it.
@@ -565,13 +587,8 @@ py::array estimate_normals(const py::object& points, int k, const py::object& se
 // ---- colouring from photos (colorize.h, colmap.h) ------------------------------------------------
 
 py::dict camera_entry(const pointvis::ColmapImage& e) {
-  py::dict d;
-  d["name"] = e.name;
-  d["image_id"] = e.image_id;
-  d["camera_id"] = e.camera_id;
-  d["model"] = e.model;
-  d["camera"] = py::cast(e.camera);
-  return d;
+  return py::dict(py::arg("name") = e.name, py::arg("image_id") = e.image_id, py::arg("camera_id") = e.camera_id,
+                  py::arg("model") = e.model, py::arg("camera") = e.camera);
 }
 
 py::list read_colmap(const std::string& dir) {
@@ -613,7 +630,7 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
   if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
   for (int v : unseen_color)
     if (v < 0 || v > 255) throw py::value_error("unseen_color: expected three integers in [0, 255], got " + std::to_string(v));
-  pointvis::ColorizeSettings s;  // the CLI's defaults: margin 2, window k 20, border 1 px, magenta
+  pointvis::ColorizeSettings s;
   s.occlusion_margin_px = margin;
   s.visibility.window.k = k;
   s.visibility.threads = threads;
@@ -625,14 +642,23 @@ pointvis::ColorizeSettings colorize_settings(int margin, double k, double border
   return s;
 }
 
+// The keywords of colorize and colorize_colmap that colorize_settings reads, after the cloud's
+// normals and colours, with ColorizeSettings' defaults (the CLI's).
+auto colorize_keywords() {
+  const pointvis::ColorizeSettings defaults;
+  const Rgb8 unseen = defaults.unseen_color;
+  return std::make_tuple(py::arg("normals") = py::none(), py::arg("colors") = py::none(),
+                         py::arg("estimate_normals") = defaults.estimate_missing_normals,
+                         py::arg("margin") = defaults.occlusion_margin_px, py::arg("k") = defaults.visibility.window.k,
+                         py::arg("border") = defaults.border_px,
+                         py::arg("unseen_color") = std::array<int, 3>{unseen.r, unseen.g, unseen.b},
+                         py::arg("flag_unseen") = defaults.flag_unseen);
+}
+
 py::dict view_stats(const pointvis::ColorizeViewStats& s) {
-  py::dict d;
-  d["visible"] = s.visible;
-  d["coloured"] = s.coloured;
-  d["near_border"] = s.near_border;
-  d["occlusion_edge"] = s.occlusion_edge;
-  d["ms"] = s.ms;
-  return d;
+  return py::dict(py::arg("visible") = s.visible, py::arg("coloured") = s.coloured,
+                  py::arg("near_border") = s.near_border, py::arg("occlusion_edge") = s.occlusion_edge,
+                  py::arg("ms") = s.ms);
 }
 
 py::dict colorize_result(pointvis::ColorizeResult&& r, py::list per_view) {
@@ -655,9 +681,7 @@ py::dict colorize_result(pointvis::ColorizeResult&& r, py::list per_view) {
 py::dict colorize(const py::object& points, const py::list& cameras, const py::list& images, const py::object& normals,
                   const py::object& colors, bool estimate_normals, int margin, double k, double border,
                   std::array<int, 3> unseen_color, bool flag_unseen, int threads) {
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+  const CloudArrays cloud = cloud_arrays(points, normals, colors);
   const pointvis::ColorizeSettings settings =
       colorize_settings(margin, k, border, unseen_color, flag_unseen, threads, estimate_normals);
   if (cameras.size() != images.size())
@@ -683,7 +707,7 @@ py::dict colorize(const py::object& points, const py::list& cameras, const py::l
                             shape_text(py::array::ensure(images[i])));
   }
   pointvis::ColorizeResult result =
-      without_gil([&] { return pointvis::colorize({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, cams, imgs, settings); });
+      without_gil([&] { return pointvis::colorize(points_view(cloud), cams, imgs, settings); });
   py::list per_view;
   for (const auto& s : result.per_view) per_view.append(view_stats(s));
   return colorize_result(std::move(result), per_view);
@@ -694,16 +718,14 @@ py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir
                          const py::object& normals, const py::object& colors, bool estimate_normals, int margin,
                          double k, double border, std::array<int, 3> unseen_color, bool flag_unseen, bool skip_missing,
                          int threads, bool allow_outside_folder) {
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
+  const CloudArrays cloud = cloud_arrays(points, normals, colors);
   const pointvis::ColorizeSettings settings =
       colorize_settings(margin, k, border, unseen_color, flag_unseen, threads, estimate_normals);
   pointvis::ColmapPhotoSettings photos;
   photos.skip_missing = skip_missing;
   photos.allow_outside_folder = allow_outside_folder;
   pointvis::ColmapColorizeResult result = without_gil([&] {
-    return pointvis::colorize_colmap({as_vec3f(p), as_vec3f(n), as_rgb8(c)}, colmap_dir, images_dir, settings, photos);
+    return pointvis::colorize_colmap(points_view(cloud), colmap_dir, images_dir, settings, photos);
   });
   py::list per_view;
   for (std::size_t v = 0; v < result.images.size(); ++v) {
@@ -719,17 +741,14 @@ py::dict colorize_colmap(const py::object& points, const std::string& colmap_dir
 void write_cloud(const std::string& path, const py::object& points, const py::object& normals, const py::object& colors,
                  const py::object& origin) {
   const Vec3d where = origin_of(origin);
-  const Rows3<float> p = as_rows3<float>(points, "points");
-  const Rows3<float> n = optional_rows3<float>(normals, "normals", p.rows);
-  const Rows3<std::uint8_t> c = optional_rows3<std::uint8_t>(colors, "colors", p.rows);
-  const std::span<const Vec3f> positions = as_vec3f(p), given = as_vec3f(n);
-  const std::span<const Rgb8> rgb = as_rgb8(c);
+  const CloudArrays arrays = cloud_arrays(points, normals, colors);
+  const pointvis::PointsView given = points_view(arrays, where);
   py::gil_scoped_release unlocked;
   pointvis::PointCloud cloud;
-  cloud.positions.assign(positions.begin(), positions.end());
-  cloud.normals.assign(given.begin(), given.end());
-  cloud.colors.assign(rgb.begin(), rgb.end());
-  cloud.origin = where;
+  cloud.positions.assign(given.positions.begin(), given.positions.end());
+  cloud.normals.assign(given.normals.begin(), given.normals.end());
+  cloud.colors.assign(given.colors.begin(), given.colors.end());
+  cloud.origin = given.origin;
   pointvis::write_point_cloud(path, cloud);
 }
 
@@ -874,26 +893,27 @@ PYBIND11_MODULE(pointvis, m) {
         "Cameras of a COLMAP text model (read_colmap_text: DIR/cameras.txt and DIR/images.txt, or DIR/sparse/0, "
         "DIR/0, DIR/sparse). Returns a list, in images.txt order, of dicts: name, image_id, camera_id, model, "
         "camera (pointvis.Camera).");
-  m.def("colorize", &colorize, py::arg("points"), py::arg("cameras"), py::arg("images"),
-        py::arg("normals") = py::none(), py::arg("colors") = py::none(), py::arg("estimate_normals") = true,
-        py::arg("margin") = 2, py::arg("k") = 20.0, py::arg("border") = 1.0,
-        py::arg("unseen_color") = std::array<int, 3>{255, 0, 255}, py::arg("flag_unseen") = false,
-        py::arg("threads") = 0,
-        "Colours the points from photos: cameras[i] (pointvis.Camera) took images[i] (H x W x 3 uint8, the "
-        "camera's size). Each point takes the weighted mean (linear light) of the photos whose camera sees it "
-        "(surface-mode visibility), skipping occlusion edges (margin pixels) and the image border (border "
-        "pixels). normals: used as given (back points removed); None with estimate_normals: estimated for "
-        "the weight only. colors: the cloud's own, kept by unseen points unless flag_unseen. Returns a dict: "
-        "colors (N x 3 uint8), views (N uint16), coloured (N bool), coloured_count, per_view, warnings.");
-  m.def("colorize_colmap", &colorize_colmap, py::arg("points"), py::arg("colmap_dir"), py::arg("images_dir"),
-        py::arg("normals") = py::none(), py::arg("colors") = py::none(), py::arg("estimate_normals") = true,
-        py::arg("margin") = 2, py::arg("k") = 20.0, py::arg("border") = 1.0,
-        py::arg("unseen_color") = std::array<int, 3>{255, 0, 255}, py::arg("flag_unseen") = false,
-        py::arg("skip_missing") = false, py::arg("threads") = 0, py::arg("allow_outside_folder") = false,
-        "colorize() with the cameras of a COLMAP text model and the photos images_dir/NAME, read one at a "
-        "time, as `pointvis colorize` does (a missing photo is an error unless skip_missing; a photo of "
-        "another size than its camera is an error; an image name leading outside images_dir is refused unless "
-        "allow_outside_folder). Same dict; per_view also has name, image_id, skipped.");
+  // colorize and colorize_colmap take the same cloud and colouring keywords, between their sources
+  // and their own keywords.
+  std::apply(
+      [&](const auto&... cloud_and_colouring) {
+        m.def("colorize", &colorize, py::arg("points"), py::arg("cameras"), py::arg("images"), cloud_and_colouring...,
+              py::arg("threads") = 0,
+              "Colours the points from photos: cameras[i] (pointvis.Camera) took images[i] (H x W x 3 uint8, the "
+              "camera's size). Each point takes the weighted mean (linear light) of the photos whose camera sees it "
+              "(surface-mode visibility), skipping occlusion edges (margin pixels) and the image border (border "
+              "pixels). normals: used as given (back points removed); None with estimate_normals: estimated for "
+              "the weight only. colors: the cloud's own, kept by unseen points unless flag_unseen. Returns a dict: "
+              "colors (N x 3 uint8), views (N uint16), coloured (N bool), coloured_count, per_view, warnings.");
+        m.def("colorize_colmap", &colorize_colmap, py::arg("points"), py::arg("colmap_dir"), py::arg("images_dir"),
+              cloud_and_colouring..., py::arg("skip_missing") = false, py::arg("threads") = 0,
+              py::arg("allow_outside_folder") = false,
+              "colorize() with the cameras of a COLMAP text model and the photos images_dir/NAME, read one at a "
+              "time, as `pointvis colorize` does (a missing photo is an error unless skip_missing; a photo of "
+              "another size than its camera is an error; an image name leading outside images_dir is refused "
+              "unless allow_outside_folder). Same dict; per_view also has name, image_id, skipped.");
+      },
+      colorize_keywords());
   m.def("write", &write_cloud, py::arg("path"), py::arg("points"), py::arg("normals") = py::none(),
         py::arg("colors") = py::none(), py::arg("origin") = py::none(),
         "Writes a point cloud by extension (write_point_cloud: .ply binary, .xyz/.txt text), atomically "
