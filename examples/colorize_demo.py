@@ -7,8 +7,9 @@
 1. A coloured scene: Spot (data/spot.ply, sampled with `pointvis sample`, coloured by height bands
    since the file has no vertex colours) standing in front of a wall of points with vertical
    stripes, so that part of the wall is hidden behind Spot from every camera.
-2. Photos of it from known cameras (pointvis.render, flat colours), written as PNG, with a COLMAP
-   text model (cameras.txt PINHOLE, images.txt world-to-camera poses) beside them.
+2. Photos of it from known cameras (pointvis.render, flat colours), written as PNG
+   (pointvis.write_image), with a COLMAP text model (colmap_text.py: cameras.txt PINHOLE,
+   images.txt world-to-camera poses) beside them.
 3. The grey scan: the same points without colours and without normals, as LAS 1.2 point format 0
    (the Python module writes only PLY/XYZ, so the script encodes the LAS itself).
 4. The scan coloured back by the CLI and by the Python call, each scored against the true colours,
@@ -16,20 +17,20 @@
    checked for Spot's colours.
 5. The commands, ready to paste. Exit status 1 when an error exceeds the thresholds below.
 
-Needs only numpy, the built module (build/python) and CLI (build/cli/pointvis), and data/.
+Needs only numpy, the built module (build/python) and CLI (build/cli/pointvis), data/ and
+colmap_text.py beside this script.
 """
 import argparse
 import os
 import shlex
-import struct
 import subprocess
 import sys
 import time
-import zlib
 
 import numpy as np
 
 import pointvis
+from colmap_text import write_colmap_model  # beside this script
 
 REPO = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -56,19 +57,7 @@ MAX_SPOT_HIDDEN_COLOURED = 0.02   # Spot points no camera sees (z-buffer), as a 
 MAX_SPOT_ON_HIDDEN_WALL = 0   # wall points hidden from every camera that got Spot's colours
 
 
-# ---- small file formats ----------------------------------------------------------------------------
-def png_bytes(image):
-    """Minimal PNG encoder: 8-bit RGB, filter 0 on every row, one zlib IDAT chunk."""
-    h, w, _ = image.shape
-    raw = b"".join(b"\x00" + image[y].tobytes() for y in range(h))
-
-    def chunk(tag, data):
-        return struct.pack(">I", len(data)) + tag + data + struct.pack(">I", zlib.crc32(tag + data) & 0xFFFFFFFF)
-
-    return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
-            chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
-
-
+# ---- a small file format ----------------------------------------------------------------------------
 PLY_TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
              "ushort": "u2", "uint16": "u2", "int": "i4", "int32": "i4", "uint": "u4", "uint32": "u4",
              "float": "f4", "float32": "f4", "double": "f8", "float64": "f8"}
@@ -106,40 +95,6 @@ def read_ply_binary(path):
         out[name] = arr
         pos += dt.itemsize * count
     return out
-
-
-def quaternion_from_rotation(r):
-    """Hamilton quaternion (qw, qx, qy, qz) of a rotation matrix (Shepperd's method)."""
-    tr = np.trace(r)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-        q = [(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s]
-    elif r[1, 1] > r[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
-        q = [(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
-        q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
-    q = np.array(q)
-    return q if q[0] >= 0 else -q
-
-
-def write_colmap_model(folder, cams, names):
-    """cameras.txt (one PINHOLE camera, shared) and images.txt: p_cam = R(q) p_world + t."""
-    c0 = cams[0]
-    with open(os.path.join(folder, "cameras.txt"), "w") as f:
-        f.write("# Camera list with one line of data per camera:\n#   CAMERA_ID, MODEL, WIDTH, HEIGHT, PARAMS[]\n")
-        f.write(f"1 PINHOLE {c0.width} {c0.height} {c0.fx!r} {c0.fy!r} {c0.cx!r} {c0.cy!r}\n")
-    with open(os.path.join(folder, "images.txt"), "w") as f:
-        f.write("# Image list with two lines of data per image:\n"
-                "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n#   POINTS2D[] as (X, Y, POINT3D_ID)\n")
-        for i, (c, name) in enumerate(zip(cams, names)):
-            m = c.world_to_camera
-            q, t = quaternion_from_rotation(m[:3, :3]), m[:3, 3]
-            f.write(f"{i + 1} {' '.join(repr(float(v)) for v in q)} {' '.join(repr(float(v)) for v in t)} 1 {name}\n\n")
 
 
 # ---- the scene ---------------------------------------------------------------------------------------
@@ -353,8 +308,7 @@ def main():
                                 background=(255, 255, 255))
         white = np.all(photo == 255, axis=2).mean()
         assert white < 0.001, f"{name}: {white:.1%} background pixels; the wall should fill the frame"
-        with open(os.path.join(images, name), "wb") as f:
-            f.write(png_bytes(photo))
+        pointvis.write_image(os.path.join(images, name), photo)
     write_colmap_model(model, cams, names)
     back = pointvis.read_colmap(project)
     pose_err = max(float(np.abs(b["camera"].world_to_camera - c.world_to_camera).max()) for b, c in zip(back, cams))

@@ -6,12 +6,18 @@
 # Run by ctest (python_tests), which puts the built module on PYTHONPATH.
 import os
 import struct
+import sys
 import zlib
 
 import numpy as np
 import pytest
 
 import pointvis
+
+# The COLMAP text writer of examples/, which colorize_demo.py uses too (so the demo's model is the
+# one these tests read back).
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), os.pardir, os.pardir, "examples"))
+from colmap_text import write_colmap_model  # noqa: E402
 
 WALL_RGB = np.array([70, 110, 160], dtype=np.uint8)   # grey-blue
 BOX_RGB = np.array([200, 30, 30], dtype=np.uint8)     # red
@@ -71,7 +77,8 @@ def segment_hits_box(p, eye, lo, hi):
 
 
 def png_bytes(image):
-    """A minimal PNG encoder (8-bit RGB, filter 0 on every row), so the test needs no imaging library."""
+    """A minimal PNG encoder (8-bit RGB, filter 0 on every row): the photos the library reads are
+    not the library's own writing (pointvis.write_image), and the test needs no imaging library."""
     h, w, _ = image.shape
     raw = b"".join(b"\x00" + image[y].tobytes() for y in range(h))
 
@@ -80,40 +87,6 @@ def png_bytes(image):
 
     return (b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", struct.pack(">IIBBBBB", w, h, 8, 2, 0, 0, 0)) +
             chunk(b"IDAT", zlib.compress(raw, 6)) + chunk(b"IEND", b""))
-
-
-def quaternion_from_rotation(r):
-    """Hamilton quaternion (qw, qx, qy, qz) of a rotation matrix (Shepperd's method)."""
-    tr = np.trace(r)
-    if tr > 0:
-        s = 2.0 * np.sqrt(tr + 1.0)
-        q = [0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s, (r[1, 0] - r[0, 1]) / s]
-    elif r[0, 0] > r[1, 1] and r[0, 0] > r[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + r[0, 0] - r[1, 1] - r[2, 2])
-        q = [(r[2, 1] - r[1, 2]) / s, 0.25 * s, (r[0, 1] + r[1, 0]) / s, (r[0, 2] + r[2, 0]) / s]
-    elif r[1, 1] > r[2, 2]:
-        s = 2.0 * np.sqrt(1.0 + r[1, 1] - r[0, 0] - r[2, 2])
-        q = [(r[0, 2] - r[2, 0]) / s, (r[0, 1] + r[1, 0]) / s, 0.25 * s, (r[1, 2] + r[2, 1]) / s]
-    else:
-        s = 2.0 * np.sqrt(1.0 + r[2, 2] - r[0, 0] - r[1, 1])
-        q = [(r[1, 0] - r[0, 1]) / s, (r[0, 2] + r[2, 0]) / s, (r[1, 2] + r[2, 1]) / s, 0.25 * s]
-    return np.array(q)
-
-
-def write_colmap_model(folder, cams, names):
-    """cameras.txt (PINHOLE, one camera per image) and images.txt with world-to-camera poses."""
-    with open(os.path.join(folder, "cameras.txt"), "w") as f:
-        f.write("# CAMERA_ID MODEL WIDTH HEIGHT PARAMS[]\n")
-        for i, c in enumerate(cams):
-            f.write(f"{i + 1} PINHOLE {c.width} {c.height} {c.fx!r} {c.fy!r} {c.cx!r} {c.cy!r}\n")
-    with open(os.path.join(folder, "images.txt"), "w") as f:
-        f.write("# IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME\n# POINTS2D[] as (X, Y, POINT3D_ID)\n")
-        for i, (c, name) in enumerate(zip(cams, names)):
-            m = c.world_to_camera
-            q = quaternion_from_rotation(m[:3, :3])
-            t = m[:3, 3]
-            f.write(f"{i + 1} {' '.join(repr(float(v)) for v in q)} {' '.join(repr(float(v)) for v in t)} "
-                    f"{i + 1} {name}\n\n")
 
 
 @pytest.fixture(scope="module")
