@@ -127,14 +127,8 @@ Camera camera_relative_to(const Camera& camera, Vec3d origin) {
 
 Camera make_pinhole_camera(int width, int height, double fx, double fy, double cx, double cy,
                            const std::array<double, 16>& world_to_camera) {
-  Camera c;
-  c.width = width;
-  c.height = height;
-  c.fx = fx;
-  c.fy = fy;
-  c.cx = cx;
-  c.cy = cy;
-  c.world_to_camera = world_to_camera;
+  const Camera c{.width = width, .height = height, .fx = fx, .fy = fy, .cx = cx, .cy = cy,
+                 .world_to_camera = world_to_camera, .projection = Projection::perspective, .distortion = {}};
   validate_camera(c);
   return c;
 }

@@ -16,7 +16,6 @@ class ReadFile {
   /// Opens `path` for reading; a folder or an unopenable file is an error. Movable, not copyable.
   explicit ReadFile(const std::string& path);
 
-  const std::string& path() const { return path_; }
   /// The size when opened (0 for pipes and devices, which the chunked readers do not take).
   std::uint64_t size() const { return size_; }
   /// Reads up to into.size() bytes at `offset`; returns how many (fewer only at the end of the file).
@@ -30,7 +29,7 @@ class ReadFile {
   void will_need(std::uint64_t offset, std::uint64_t length) const;
 
  private:
-  std::string path_;
+  std::string path_;  // named by every error
   FileDescriptor fd_;
   std::uint64_t size_ = 0;
 };

@@ -19,8 +19,6 @@ class StreamedFile {
   /// Movable, not copyable.
   explicit StreamedFile(const std::string& path);
 
-  const std::string& path() const { return path_; }
-  const std::string& temp_path() const { return temporary_.path(); }
   /// Writes `bytes` at `offset` of the file (pieces may come in any order).
   void write_at(std::uint64_t offset, std::span<const std::byte> bytes);
   /// Writes `bytes` after the last byte written by append.
@@ -29,7 +27,7 @@ class StreamedFile {
   void commit();
 
  private:
-  std::string path_;
+  std::string path_;  // named by every error
   HeldTemporary temporary_;  // dropped (removed) on failure and when destroyed uncommitted
   std::uint64_t appended_ = 0;
 };

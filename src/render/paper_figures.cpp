@@ -22,31 +22,32 @@ constexpr int kMaxPixelScale = 16;
 struct FigureSpec {
   int number;
   const char* title;
-  const char* caption;
   Stages stages;
   GapMode gaps;
+  const char* caption;
 };
 
-// The paper's sequence: what each of its figures shows and which stages produce it.
+// Stages' fields are the paper's stages 1 (back points), 2 (depth) and 3 (window).
+constexpr Stages kStage1{.back_points = true, .depth = false, .window = false};
+constexpr Stages kStages1And2{.back_points = true, .depth = true, .window = false};
+constexpr Stages kAllStages{.back_points = true, .depth = true, .window = true};
+
+// The paper's sequence: what each of its figures shows and which stages produce it (one row a
+// figure, its caption below the settings).
 const FigureSpec kFigures[] = {
-    {1, "after back-point removal",
+    {1, "after back-point removal", kStage1, GapMode::hide,
      "After back-point removal only (section 2.4), drawn in input order without a depth test: points of "
-     "hidden surfaces show through the gaps between the front points.",
-     {true, false, false}, GapMode::hide},
-    {4, "after view-point visibility",
+     "hidden surfaces show through the gaps between the front points."},
+    {4, "after view-point visibility", kStages1And2, GapMode::hide,
      "After back-point removal and view-point visibility (section 2.5): the nearest point of every pixel. "
-     "Points behind the surface still win pixels that the front points leave empty.",
-     {true, true, false}, GapMode::hide},
-    {6, "window-hidden points marked",
-     "Window-dependent depth (section 2.6): the points the window filter finds hidden, painted pink.",
-     {true, true, true}, GapMode::mark},
-    {7, "after the window filter",
-     "After the window filter (section 2.6): the hidden points removed; their pixels show the background.",
-     {true, true, true}, GapMode::hide},
-    {8, "final, gaps filled",
+     "Points behind the surface still win pixels that the front points leave empty."},
+    {6, "window-hidden points marked", kAllStages, GapMode::mark,
+     "Window-dependent depth (section 2.6): the points the window filter finds hidden, painted pink."},
+    {7, "after the window filter", kAllStages, GapMode::hide,
+     "After the window filter (section 2.6): the hidden points removed; their pixels show the background."},
+    {8, "final, gaps filled", kAllStages, GapMode::fill,
      "Final image: hidden points replaced by inserted points on the front surface, with "
-     "normals from four neighbours (Figure 5), shaded.",
-     {true, true, true}, GapMode::fill},
+     "normals from four neighbours (Figure 5), shaded."},
 };
 
 /// A name safe for file names and HTML: letters, digits, '-', '_' and '.'.
