@@ -10,7 +10,7 @@ include(GoogleTest)
 # listed here (scripts/check-sources-listed.sh fails CI on a tracked test file left out, which
 # would otherwise never run).
 set(sources
-  test_support.cpp
+  test_support.cpp test_support_test.cpp
   cli/cli_test.cpp cli/georeferenced_cli_test.cpp cli/output_safety_cli_test.cpp cli/progress_cli_test.cpp
   cli/render_color_cli_test.cpp cli/unusable_input_cli_test.cpp cli/visible_batch_cli_test.cpp
   cli/visible_cli_test.cpp cli/visible_stream_cli_test.cpp

@@ -9,6 +9,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace pointvis::test {
 
@@ -24,7 +25,10 @@ TempDir::TempDir() {
   throw std::runtime_error("could not create a temporary folder");
 }
 
+TempDir::TempDir(TempDir&& other) noexcept : path_(std::exchange(other.path_, {})) {}
+
 TempDir::~TempDir() {
+  if (path_.empty()) return;  // moved from
   std::error_code ec;
   std::filesystem::remove_all(path_, ec);
 }
@@ -83,14 +87,8 @@ int pointvis_cli(const std::string& args, std::string* output) {
 }
 
 Camera look_at(Vec3d eye, Vec3d target, int width, int height, double fov_y_deg, Vec3d up) {
-  LookAt la;
-  la.eye = eye;
-  la.target = target;
-  la.up = up;
-  la.width = width;
-  la.height = height;
-  la.fov_y_deg = fov_y_deg;
-  return make_look_at_camera(la);
+  return make_look_at_camera(
+      {.eye = eye, .target = target, .up = up, .fov_y_deg = fov_y_deg, .width = width, .height = height, .ortho_height = 0});
 }
 
 std::string camera_list_json(const std::vector<Camera>& cameras) {

@@ -16,13 +16,14 @@
 
 namespace pointvis::test {
 
-/// A fresh empty folder under the system temp dir, removed when the object dies.
+/// A fresh empty folder under the system temp dir, removed when the object dies. Moving it hands
+/// the folder on (a helper can return the inputs it wrote with their folder); the moved-from one
+/// holds none. Not copyable: declaring the move deletes the copies.
 class TempDir {
  public:
   TempDir();
+  TempDir(TempDir&& other) noexcept;
   ~TempDir();
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
   const std::filesystem::path& path() const { return path_; }
   std::string file(const std::string& name) const { return (path_ / name).string(); }
 

@@ -15,15 +15,16 @@ namespace {
 using test::pointvis_cli;
 using test::shell_quote;
 
+// The inputs in a folder of their own.
 struct Inputs {
-  const test::TempDir& dir;
+  test::TempDir dir;
   std::string cloud, cameras;
   std::size_t points = 0;
 };
 
 // Spot without its normals (a scan's usual state: every step runs), and two cameras around it.
-Inputs make_inputs(const test::TempDir& dir) {
-  Inputs in{dir, {}, {}, 0};
+Inputs make_inputs() {
+  Inputs in;
   PointCloud spot = read_point_cloud(test::data_path("spot.ply"));
   spot.normals.clear();
   in.points = spot.size();
@@ -40,8 +41,7 @@ Inputs make_inputs(const test::TempDir& dir) {
 bool has(const std::string& output, const std::string& text) { return output.find(text) != std::string::npos; }
 
 TEST(ProgressCli, EachLongStepOfVisibleEndsInALineWithProgress) {
-  const test::TempDir dir;
-  const Inputs in = make_inputs(dir);
+  const Inputs in = make_inputs();
   const std::string n = std::to_string(in.points);
   const std::string args = "visible " + shell_quote(in.cloud) + " --cameras " + shell_quote(in.cameras) +
                            " --view-count " + shell_quote(in.dir.file("count.txt"));
@@ -72,8 +72,7 @@ TEST(ProgressCli, EachLongStepOfVisibleEndsInALineWithProgress) {
 }
 
 TEST(ProgressCli, RenderNormalsAndTheStreamedRunReportTheirSteps) {
-  const test::TempDir dir;
-  const Inputs in = make_inputs(dir);
+  const Inputs in = make_inputs();
   const std::string n = std::to_string(in.points);
   std::string output;
   ASSERT_EQ(pointvis_cli("render " + shell_quote(in.cloud) + " --cameras " + shell_quote(in.cameras) + " --out-dir " +
