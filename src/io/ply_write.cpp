@@ -19,6 +19,7 @@
 #include <type_traits>
 #include <vector>
 
+#include "core/huge_array.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "binary_types.h"
@@ -223,13 +224,16 @@ void write_vertices_and_faces(const std::string& path, const VertexArrays& v,
     return;
   }
   const size_t face_record = 1 + 3 * sizeof(std::int32_t);
-  std::vector<std::byte> bytes(header.size() + v.positions.size() * vertex_record_size(v) +
-                               triangles.size() * face_record);
+  // fill_binary writes every byte after the header, so the buffer is not cleared first; and a
+  // HugeArray, as a fresh 25 MB vector (a million points with normals) cost more in page faults
+  // than filling it (core/huge_array.h).
+  detail::HugeArray<std::byte> bytes;
+  bytes.resize_for_overwrite(header.size() + v.positions.size() * vertex_record_size(v) + triangles.size() * face_record);
   std::memcpy(bytes.data(), header.data(), header.size());
   const bool swap = (options.format == PlyFormat::binary_big_endian) != (std::endian::native == std::endian::big);
   if (swap) fill_binary<true>(bytes.data() + header.size(), v, triangles);
   else fill_binary<false>(bytes.data() + header.size(), v, triangles);
-  write_file_atomic(path, bytes);
+  write_file_atomic(path, std::span<const std::byte>(bytes.data(), bytes.size()));
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/huge_pages.h"
 #include "normals/normal_field.h"
 #include "normals/neighbour_grid.h"
 #include "pointvis/error.h"
@@ -246,9 +247,9 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   NormalEstimate& estimate = field.estimate;
   const std::size_t n = positions.size();
   if (n == 0) return field;
-  estimate.normals.assign(n, Vec3f{});
-  estimate.thickness.assign(n, 0.0f);
-  estimate.spacing.assign(n, 0.0f);
+  detail::assign_huge(estimate.normals, n, Vec3f{});
+  detail::assign_huge(estimate.thickness, n, 0.0f);
+  detail::assign_huge(estimate.spacing, n, 0.0f);
 
   // The grid's cells about the distance of the k-th neighbour: from the median nearest-neighbour
   // spacing of a sample, k points of a surface lie within about sqrt(k / pi) spacings of a
@@ -287,7 +288,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
 
   const Orienter orienter = make_orienter(positions, settings);
   const double squared_radius = settings.radius * settings.radius;
-  if (want_graph) field.graph.assign(n * kGraphDegree, kNoNeighbour);
+  if (want_graph) detail::assign_huge(field.graph, n * kGraphDegree, kNoNeighbour);
 
   const int threads = resolved_threads(settings.threads);
   struct Scratch {
@@ -375,7 +376,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     if (!want_graph) {
       // The orientation needs the neighbour lists, which the estimate did not keep: the same
       // grid answers them again (a small part of the estimate's time).
-      own_graph.assign(n * kGraphDegree, kNoNeighbour);
+      detail::assign_huge(own_graph, n * kGraphDegree, kNoNeighbour);
       parallel_ranges(grid.size(), threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
         detail::NeighbourGrid::Scratch gs;
         std::vector<std::uint32_t> idx(kGraphDegree + 1);

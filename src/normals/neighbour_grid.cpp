@@ -8,6 +8,7 @@
 // block's faces (nothing outside can be nearer). When it is not (sparse regions, the k-th
 // neighbour farther than a cell), the query moves to coarser levels, and at the coarsest grows
 // the block ring by ring, so every answer is the brute-force one.
+#include "core/huge_pages.h"
 #include "normals/neighbour_grid.h"
 
 #include <algorithm>
@@ -52,7 +53,7 @@ std::uint64_t hash_key(std::uint64_t key) { return (key + 1) * 0x9E3779B97F4A7C1
 
 NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size) {
   std::vector<std::uint32_t> finite;
-  finite.reserve(positions.size());
+  reserve_huge(finite, positions.size());
   Vec3d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
            std::numeric_limits<double>::infinity()};
   Vec3d hi = -lo;
@@ -74,7 +75,8 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size)
     std::uint64_t code;
     std::uint32_t index;
   };
-  std::vector<Keyed> keyed(finite.size());
+  std::vector<Keyed> keyed;
+  assign_huge(keyed, finite.size());
   auto coord = [&](double v, double origin) {
     return std::min<std::uint64_t>(cells_per_axis_ - 1, static_cast<std::uint64_t>(std::max(0.0, (v - origin) / cell_)));
   };
@@ -84,9 +86,9 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size)
   }
   std::sort(keyed.begin(), keyed.end(),
             [](const Keyed& a, const Keyed& b) { return a.code != b.code ? a.code < b.code : a.index < b.index; });
-  positions_.resize(keyed.size());
-  original_.resize(keyed.size());
-  codes_.resize(keyed.size());
+  assign_huge(positions_, keyed.size());
+  assign_huge(original_, keyed.size());
+  assign_huge(codes_, keyed.size());
   for (std::size_t j = 0; j < keyed.size(); ++j) {
     positions_[j] = positions[keyed[j].index];
     original_[j] = keyed[j].index;
@@ -104,9 +106,9 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size)
     std::size_t slots = 2;
     while (slots < 2 * cells) slots <<= 1;
     level.mask = slots - 1;
-    level.keys.assign(slots, 0);
-    level.begin.assign(slots, 0);
-    level.end.assign(slots, 0);
+    assign_huge(level.keys, slots);
+    assign_huge(level.begin, slots);
+    assign_huge(level.end, slots);
     for (std::size_t j = 0; j < codes_.size();) {
       const std::uint64_t key = codes_[j] >> level.shift;
       std::size_t e = j + 1;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include "core/huge_pages.h"
 #include "normals/normal_field.h"
 
 namespace pointvis::detail {
@@ -17,7 +18,8 @@ struct Edge {
 
 // LSD radix sort on the 32-bit key, 8 bits a pass; stable, so ties keep the edge order.
 void sort_edges(std::vector<Edge>& edges) {
-  std::vector<Edge> buffer(edges.size());
+  std::vector<Edge> buffer;
+  assign_huge(buffer, edges.size());
   for (int shift = 0; shift < 32; shift += 8) {
     std::size_t count[257] = {};
     for (const Edge& e : edges) ++count[((e.key >> shift) & 0xFF) + 1];
@@ -31,7 +33,10 @@ struct UnionFind {
   std::vector<std::uint32_t> parent, size;
   std::vector<std::uint8_t> parity;  // relative to the parent
 
-  explicit UnionFind(std::size_t n) : parent(n), size(n, 1), parity(n, 0) {
+  explicit UnionFind(std::size_t n) {
+    assign_huge(parent, n);
+    assign_huge(size, n, 1u);
+    assign_huge(parity, n, std::uint8_t{0});
     std::iota(parent.begin(), parent.end(), 0u);
   }
   // Root of x and x's parity relative to it; compresses the path.
@@ -77,7 +82,7 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
                            const PropagationLimits& limits) {
   const std::size_t n = normals.size();
   std::vector<Edge> edges;
-  edges.reserve(graph.size());
+  reserve_huge(edges, graph.size());
   for (std::size_t i = 0; i < n; ++i) {
     const Vec3f ni = normals[i];
     if (ni == Vec3f{}) continue;
@@ -110,9 +115,10 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
     }
   }
   PieceSigns out;
-  out.piece.resize(n);
-  out.flip.resize(n);
-  std::vector<std::uint32_t> id(n, kNoNeighbour);
+  assign_huge(out.piece, n);
+  assign_huge(out.flip, n);
+  std::vector<std::uint32_t> id;
+  assign_huge(id, n, kNoNeighbour);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint8_t p;
     const std::uint32_t root = sets.find(static_cast<std::uint32_t>(i), p);
