@@ -124,7 +124,10 @@ std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> po
   return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
-void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface, bool slopes) {
+// `splat_pass`: pass 1b runs (View::splat_in_pass1 is false), reading each point's image
+// coordinates, and with `slopes` its splat slope, from per-point arrays.
+void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface, bool splat_pass,
+                     bool slopes) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
@@ -139,11 +142,11 @@ void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size
   }
   s.pixel.resize_for_overwrite(points);
   s.depth.resize_for_overwrite(points);
-  if (surface) {
+  if (splat_pass) {
     s.u.resize_for_overwrite(points);
     s.v.resize_for_overwrite(points);
   }
-  if (slopes) {
+  if (splat_pass && slopes) {
     s.gu.resize_for_overwrite(points);
     s.gv.resize_for_overwrite(points);
   }
@@ -166,6 +169,11 @@ struct View {
   bool store_points = true;  // keep each point's pixel and depth for the per-point passes
   bool slopes = false;       // surface mode with normals and a splat: each point's splat_slope, in pass 1
   bool sweep = false;        // pass 2 by pixels (then the keys are reset by rectangle)
+  // Surface mode on one thread: each block of pass 1 splats its points while their image
+  // coordinates and slopes are in cache, instead of pass 1b reading them back from per-point
+  // arrays (which are then not kept). With several threads pass 1b's bands stay: they let each
+  // thread own its rows of `front`.
+  bool splat_in_pass1 = false;
 };
 
 // Pass 1, in blocks: project a block of points without branches (a loop the compiler
@@ -245,9 +253,9 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
   return ortho ? project_view_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
 }
 
-// Pass 1's splat slopes (splat_slopes) for points [b0, b1) of a block, into s.gu / s.gv.
+// Pass 1's splat slopes (splat_slopes) for points [b0, b1) of a block, into gu / gv (entry i - b0).
 void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
-                  const float* bd) {
+                  const float* bd, float* gu, float* gv) {
   // Each point's splat radius in world units, as splat_band works it out.
   float radii[kBlock];
   if (v.settings.point_spacings.empty())
@@ -255,8 +263,48 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint
   else
     for (std::size_t i = b0; i < b1; ++i) radii[i - b0] = splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
   splat_slopes(v.P, v.ortho, v.f, v.points.positions.data() + b0, v.points.normals.data() + b0, bp,
-               splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, v.s.gu.data() + b0,
-               v.s.gv.data() + b0);
+               splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, gu, gv);
+}
+
+// Splat rows [band0, band1] cover of one point's disk into `front` (pass 1b, or pass 1 on one
+// thread): the candidates, and with splat_back the back points in view (compute_visibility),
+// whose u is NaN off the view. Grows `rect` (y0, y1, x0, x1) by the rows and columns written.
+struct SplatRect {
+  int y0 = std::numeric_limits<int>::max(), y1 = -1, x0 = std::numeric_limits<int>::max(), x1 = -1;
+};
+inline __attribute__((always_inline)) void splat_point(const View& v, std::size_t i, std::uint32_t pixel, float u,
+                                                       float cv, float z, float gu, float gv, bool splat_back,
+                                                       int band0, int band1, SplatRect& rect) {
+  if (pixel == kNoPoint && !(splat_back && u == u)) return;
+  // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
+  // other bands are dismissed here, before the disk's radius is worked out.
+  if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) return;
+  Disk d;
+  const float radius = v.settings.point_spacings.empty() ? v.splat_radius
+                                                         : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
+  if (!disk_of(u, cv, z, radius, v.f, v.ortho, v.w, v.h, d)) return;
+  const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
+  if (y0 > y1) return;
+  const SplatSlope slope = v.slopes ? SplatSlope{gu, gv} : SplatSlope{};
+  rect.y0 = std::min(rect.y0, y0);
+  rect.y1 = std::max(rect.y1, y1);
+  rect.x0 = std::min(rect.x0, d.x0);
+  rect.x1 = std::max(rect.x1, d.x1);
+  splat_disk_rows(v.s.front.data(), static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+}
+
+// Pass 1's splat of one block on one thread (View::splat_in_pass1): every row is this thread's.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
+                 const float* bd, const float* gu, const float* gv, SplatRect& rect) {
+  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
+  for (std::size_t i = b0; i < b1; ++i) {
+    const std::size_t k = i - b0;
+    splat_point(v, i, bp[k], bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, splat_back, 0,
+                v.h - 1, rect);
+  }
 }
 
 template <bool Shared>
@@ -269,7 +317,8 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   float* depths = v.s.depth.data();
   const bool depth_stage = v.settings.stages.depth;
   std::uint32_t block_pixel[kBlock];
-  float block_depth[kBlock], block_u[kBlock], block_v[kBlock];
+  float block_depth[kBlock], block_u[kBlock], block_v[kBlock], block_gu[kBlock], block_gv[kBlock];
+  SplatRect splat_rect;
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t b1 = std::min(end, b0 + kBlock);
     const ProjectCounts block = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
@@ -293,12 +342,18 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       rx0 = std::min(rx0, px);
       rx1 = std::max(rx1, px);
     }
+    if (v.splat_in_pass1) {
+      if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv);
+      splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv, splat_rect);
+      continue;
+    }
     if (v.surface) {
       std::copy(block_u, block_u + (b1 - b0), v.s.u.data() + b0);
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
-    if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth);
+    if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, v.s.gu.data() + b0, v.s.gv.data() + b0);
   }
+  if (splat_rect.y1 >= 0) v.counts.grow_rect(splat_rect.y0, splat_rect.y1, splat_rect.x0, splat_rect.x1);
   v.counts.outside += counted.outside;
   v.counts.back += counted.back;
   v.counts.invalid += counted.invalid;
@@ -317,31 +372,16 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const std::size_t n = v.points.size();
   const int band0 = static_cast<int>(row_begin), band1 = static_cast<int>(row_end) - 1;
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
-  int ry0 = std::numeric_limits<int>::max(), ry1 = -1, rx0 = std::numeric_limits<int>::max(), rx1 = -1;
+  SplatRect rect;
   for (std::size_t i = 0; i < n; ++i) {
-    // The candidates, and with splat_back the back points in view too (compute_visibility): u is
-    // NaN off the view.
-    if (v.s.pixel[i] == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
-    // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
-    // other bands are dismissed here, before the disk's radius is worked out.
-    const float cv = v.s.v[i];
-    if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
-    const float z = v.s.depth[i];
-    Disk d;
-    const float radius = v.settings.point_spacings.empty() ? v.splat_radius
-                                                           : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
-    if (!disk_of(v.s.u[i], v.s.v[i], z, radius, v.f, v.ortho, v.w, v.h, d)) continue;
-    const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
-    if (y0 > y1) continue;
+    // Most points that splat nothing are dismissed on their pixel alone (splat_point's first test).
+    const std::uint32_t pixel = v.s.pixel[i];
+    if (pixel == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
     // Pass 1 worked the slope out (block_slopes).
-    const SplatSlope slope = v.slopes ? SplatSlope{v.s.gu[i], v.s.gv[i]} : SplatSlope{};
-    ry0 = std::min(ry0, y0);
-    ry1 = std::max(ry1, y1);
-    rx0 = std::min(rx0, d.x0);
-    rx1 = std::max(rx1, d.x1);
-    splat_disk_rows(v.s.front.data(), static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+    splat_point(v, i, pixel, v.s.u[i], v.s.v[i], v.s.depth[i], v.slopes ? v.s.gu[i] : 0.0f, v.slopes ? v.s.gv[i] : 0.0f,
+                splat_back, band0, band1, rect);
   }
-  if (ry1 >= 0) v.counts.grow_rect(ry0, ry1, rx0, rx1);
+  if (rect.y1 >= 0) v.counts.grow_rect(rect.y0, rect.y1, rect.x0, rect.x1);
 }
 
 // Pass 2: winners and the window test. In pixel mode this writes the final mask.
@@ -488,7 +528,7 @@ VisibilityStats run(View& v, int threads) {
   const auto t_start = Clock::now();
   parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { project_points<Shared>(v, b, e); });
   st.ms_depth = ms_since(t_start);
-  if (v.surface && v.spacing > 0) {
+  if (v.surface && v.spacing > 0 && !v.splat_in_pass1) {
     // One band per thread: each band scans every candidate, so more bands would cost more scans.
     const auto t_splat = Clock::now();
     const auto rows = static_cast<std::size_t>(v.h);
@@ -570,7 +610,11 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   Counters counts;
   const double spacing = surface ? spacing_for(s, points.positions) : 0.0;
   const bool slopes = surface && spacing > 0 && points.has_normals();
-  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface, slopes);
+  const int threads = resolved_threads(s.threads);
+  const bool one_thread = threads == 1 || points.size() <= kGrain;
+  const bool splat_in_pass1 = surface && spacing > 0 && one_thread;
+  prepare_scratch(buffers, camera.width, camera.height, points.size(), surface, surface && spacing > 0 && !splat_in_pass1,
+                  slopes);
   View v{camera,
          points,
          s,
@@ -596,8 +640,8 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   // 8 bytes of memory traffic per point.
   v.store_points = surface || !v.sweep;
   v.slopes = slopes;
-  const int threads = resolved_threads(s.threads);
-  const VisibilityStats stats = threads == 1 || points.size() <= kGrain ? run<false>(v, 1) : run<true>(v, s.threads);
+  v.splat_in_pass1 = splat_in_pass1;
+  const VisibilityStats stats = one_thread ? run<false>(v, 1) : run<true>(v, s.threads);
   buffers.in_use = false;
   return stats;
 }
