@@ -12,6 +12,7 @@
 #include "normals/neighbour_grid.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -163,13 +164,15 @@ void NeighbourGrid::gather(const Level& level, int level_index, std::uint64_t cx
                                    (static_cast<double>(cz) + 0.5) * size};
   auto& ranked = scratch.ranked;
   ranked.clear();
-  for (std::uint32_t s : scratch.candidates) ranked.push_back({static_cast<float>(length(to_double(positions_[s]) - center)), s});
-  std::sort(ranked.begin(), ranked.end(),
-            [](const Ranked& a, const Ranked& b) { return a.distance != b.distance ? a.distance < b.distance : a.slot < b.slot; });
+  for (std::uint32_t s : scratch.candidates) {
+    const float distance = static_cast<float>(length(to_double(positions_[s]) - center));
+    ranked.push_back(std::uint64_t{std::bit_cast<std::uint32_t>(distance)} << 32 | s);
+  }
+  std::sort(ranked.begin(), ranked.end());
   scratch.from_center.resize(ranked.size());
   for (std::size_t m = 0; m < ranked.size(); ++m) {
-    scratch.candidates[m] = ranked[m].slot;
-    scratch.from_center[m] = ranked[m].distance;
+    scratch.candidates[m] = static_cast<std::uint32_t>(ranked[m]);
+    scratch.from_center[m] = std::bit_cast<float>(static_cast<std::uint32_t>(ranked[m] >> 32));
   }
   scratch.center = to_float(center);
 }

@@ -35,13 +35,11 @@ class NeighbourGrid {
     float d2;
     std::uint32_t index;
   };
-  struct Ranked {
-    float distance;
-    std::uint32_t slot;
-  };
   /// Scratch for nearest(): one per thread.
   struct Scratch {
-    std::vector<Ranked> ranked;
+    /// Candidates by (distance, slot), packed as (distance bits << 32) | slot: a distance is a
+    /// float >= 0, whose bits order as the floats do, so one integer sort orders both.
+    std::vector<std::uint64_t> ranked;
     std::vector<Measured> measured;
     /// The points of the cell block gathered last, by distance from the block's centre.
     std::vector<std::uint32_t> candidates;
