@@ -23,6 +23,13 @@ std::vector<std::uint8_t> read_mask_file(const std::string& path) {
   std::int64_t blank_run_start = -1;  // first line of the current run of blank lines
   while (pos < bytes.size()) {
     ++line;
+    // The common line, "0\n" or "1\n" after no blank line, without the general path's trimming.
+    if (pos + 1 < bytes.size() && bytes[pos + 1] == std::byte{'\n'} && blank_run_start < 0 &&
+        (bytes[pos] == std::byte{'0'} || bytes[pos] == std::byte{'1'})) {
+      mask.push_back(bytes[pos] == std::byte{'1'} ? 1 : 0);
+      pos += 2;
+      continue;
+    }
     const std::size_t begin = pos;
     while (pos < bytes.size() && bytes[pos] != std::byte{'\n'}) ++pos;
     std::size_t end = pos;
@@ -36,20 +43,25 @@ std::vector<std::uint8_t> read_mask_file(const std::string& path) {
       if (blank_run_start < 0) blank_run_start = line;
       continue;
     }
-    ErrorLocation where = in_file(path);
-    where.line = line;
-    where.byte_offset = static_cast<std::int64_t>(first);
+    // The error's location is built only for an error: it copies the path.
+    auto where = [&] {
+      ErrorLocation at = in_file(path);
+      at.line = line;
+      at.byte_offset = static_cast<std::int64_t>(first);
+      return at;
+    };
     if (blank_run_start >= 0) {
-      where.line = blank_run_start;
-      where.byte_offset = -1;
-      throw_bad_input(where, "blank line before the mask ends; expected one 0 or 1 per point on every line");
+      ErrorLocation at = where();
+      at.line = blank_run_start;
+      at.byte_offset = -1;
+      throw_bad_input(at, "blank line before the mask ends; expected one 0 or 1 per point on every line");
     }
     const auto c = static_cast<char>(bytes[first]);
     if (end - first != 1 || (c != '0' && c != '1')) {
       std::string message = "'";
       for (std::size_t k = first; k < std::min(end, first + 20); ++k) message += static_cast<char>(bytes[k]);
       message += "' is not a mask value; expected 0 or 1";
-      throw_bad_input(where, message);
+      throw_bad_input(where(), message);
     }
     mask.push_back(c == '1' ? 1 : 0);
   }
