@@ -83,7 +83,18 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
   const std::size_t n = normals.size();
   std::vector<Edge> edges;
   reserve_huge(edges, graph.size());
+  // The neighbours' normals and positions lie anywhere in memory (the graph is in input order):
+  // fetched some points ahead, their cache misses overlap instead of stalling each edge.
+  constexpr std::size_t kAhead = 8;
+  const bool with_positions = limits.max_off_plane < 1 && limits.positions.size() == n;
   for (std::size_t i = 0; i < n; ++i) {
+    if (i + kAhead < n)
+      for (std::size_t slot = 0; slot < kGraphDegree; ++slot) {
+        const std::uint32_t j = graph[(i + kAhead) * kGraphDegree + slot];
+        if (j == kNoNeighbour) continue;
+        __builtin_prefetch(&normals[j]);
+        if (with_positions) __builtin_prefetch(&limits.positions[j]);
+      }
     const Vec3f ni = normals[i];
     if (ni == Vec3f{}) continue;
     for (std::size_t slot = 0; slot < kGraphDegree; ++slot) {
