@@ -154,7 +154,9 @@ struct VisibilitySettings {
   GapMode gaps = GapMode::hide;
   /// Surface mode: a point is visible when it is in view, not a back point, and its depth is
   /// within a tolerance behind the front surface of its pixel. The front surface is the nearest
-  /// of: the pixel's winner (or the inserted point where stage 3 hid the winner), and the
+  /// of: the pixel's winner (or, where stage 3 hid the winner, the inserted point when the nearer
+  /// pixels of its window lie on two opposite sides of it, a gap; the winner itself when they lie
+  /// on one side only and the winner's surface goes on beyond it, a silhouette), and the
   /// screen-aligned disks of radius 2 x the median nearest-neighbour spacing splatted by every
   /// candidate point (with point_thickness, every point in view: back points too, since estimated
   /// normals' signs are a guess), which closes gaps of any width on screen (close-ups, sparse
@@ -215,8 +217,8 @@ struct VisibilityStats {
 
 struct VisibilityResult {
   std::vector<std::uint8_t> visible;        ///< per point
-  /// Per point: hidden by stage 3 (empty if it did not run). In surface mode such a point is
-  /// visible all the same when it lies on the front surface inserted in its pixel.
+  /// Per point: hidden by stage 3 (empty if it did not run), the paper's rule. In surface mode such
+  /// a point is visible all the same when it lies on its pixel's front surface (surface_tolerance).
   std::vector<std::uint8_t> window_hidden;
   DepthBuffer depth;                        ///< stage 2's buffer (empty if it did not run)
   std::vector<std::uint8_t> hidden_pixels;  ///< stage 3's pixel mask (empty if it did not run)

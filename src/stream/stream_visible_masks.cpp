@@ -211,7 +211,12 @@ void hide_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) {
       const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(view.w) + static_cast<std::size_t>(x);
       const std::uint64_t key = view.keys[p];
       if (key == kEmptyDepthKey) continue;
-      view.hidden[p] = window_hides(view.keys.data(), view.w, view.h, x, y, depth_of_key(key), s.window);
+      const bool hidden = window_hides(view.keys.data(), view.w, view.h, x, y, depth_of_key(key), s.window);
+      // Surface mode: a pixel beside a silhouette keeps its winner as its front (mask_rules.h).
+      view.hidden[p] = !hidden ? kWindowShown
+                       : s.mode == VisibilityMode::surface && window_beside_a_silhouette(view.keys.data(), view.w, view.h, x, y, depth_of_key(key), s.window)
+                           ? kWindowBesideSilhouette
+                           : kWindowGap;
     }
 }
 
@@ -222,7 +227,7 @@ void front_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) 
       const std::size_t p = static_cast<std::size_t>(y) * static_cast<std::size_t>(view.w) + static_cast<std::size_t>(x);
       const std::uint64_t key = view.keys[p];
       if (key == kEmptyDepthKey) continue;
-      const float depth = view.hidden[p] ? inserted_front_depth(view.camera, view.keys.data(), view.hidden.data(), view.w,
+      const float depth = view.hidden[p] == kWindowGap ? inserted_front_depth(view.camera, view.keys.data(), view.hidden.data(), view.w,
                                                                 view.h, x, y, s.window.radius)
                                          : depth_of_key(key);
       view.front[p] = std::min(view.front[p], depth);
@@ -256,7 +261,8 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
       return shown;
     }
     // Every candidate, the winners stage 3 hid too (compute_visibility).
-    const float winner_depth = pixel_hidden ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(view.keys[p]);
+    const float winner_depth = pixel_hidden && view.hidden[p] == kWindowGap ? std::numeric_limits<float>::quiet_NaN()
+                                                                            : depth_of_key(view.keys[p]);
     const bool seen = on_visible_surface(view.tolerance, depth_here, view.front.data(), view.w, view.h, p, winner_depth, i,
                                          chunk.positions[i], normals ? &chunk.normals[i] : nullptr);
     visible += seen;

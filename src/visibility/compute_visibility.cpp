@@ -131,11 +131,24 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
     // The front surface per pixel: the winner's depth, or the inserted point's where stage 3
     // found the winner to be seen through a gap (and +inf for a hidden pixel nobody filled,
     // which keeps the whole pixel hidden).
+    // A hidden pixel beside a silhouette rather than in a gap keeps its winner as its front
+    // (mask_rules.h, window_beside_a_silhouette), and is tested as a pixel stage 3 left alone.
     std::vector<float> front = r.depth.depth;
-    for (std::size_t p = 0; p < r.hidden_pixels.size(); ++p)
-      if (r.hidden_pixels[p]) front[p] = -std::numeric_limits<float>::infinity();
+    std::vector<std::uint8_t> gap_pixels = r.hidden_pixels;
+    const auto depth_at = [&](int x, int y) {
+      return r.depth.depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(camera.width) + static_cast<std::size_t>(x)];
+    };
+    for (std::size_t p = 0; p < gap_pixels.size(); ++p) {
+      if (!gap_pixels[p]) continue;
+      const int x = static_cast<int>(p % static_cast<std::size_t>(camera.width)), y = static_cast<int>(p / static_cast<std::size_t>(camera.width));
+      if (window_beside_a_silhouette_at(depth_at, camera.width, camera.height, x, y, r.depth.depth[p], s.window))
+        gap_pixels[p] = 0;
+      else
+        front[p] = -std::numeric_limits<float>::infinity();
+    }
     for (std::size_t j = 0; j < r.inserted.pixel.size(); ++j)
-      front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
+      if (gap_pixels[r.inserted.pixel[j]])
+        front[r.inserted.pixel[j]] = static_cast<float>(to_camera(camera, to_double(r.inserted.positions[j])).z);
     const double spacing = spacing_for(s, points.positions);
     if (spacing > 0) {
       std::vector<float> radii;
@@ -158,7 +171,7 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
       std::uint32_t pixel;
       float depth;
       if (!detail::project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
-      const float winner_depth = !r.hidden_pixels.empty() && r.hidden_pixels[pixel] ? std::numeric_limits<float>::quiet_NaN()
+      const float winner_depth = !gap_pixels.empty() && gap_pixels[pixel] ? std::numeric_limits<float>::quiet_NaN()
                                                                                      : r.depth.depth[pixel];
       const bool seen = on_visible_surface(tolerance, depth, front.data(), camera.width, camera.height, pixel, winner_depth,
                                            i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);

@@ -97,6 +97,79 @@ inline float inserted_front_depth(const Camera& camera, const std::uint64_t* key
   return static_cast<float>(to_camera(camera, to_double(pos)).z);
 }
 
+// Surface mode: whether a winner stage 3 hid stands beside the nearer surface rather than inside a
+// gap of it. The paper's window flags every pixel on the far side of a depth jump, which is what a
+// far point seen through a hole looks like, and also what the first pixel past a silhouette looks
+// like: the wall beside a chair, the floor beside a leg. The two differ in where the nearer pixels
+// of the window lie: around a gap they lie on two opposite sides of the pixel (along one of the 4
+// lines through it: the row, the column, the two diagonals), past a silhouette on one side only.
+// "Nearer": occupied and in front of the window's meandep, fill_gaps's front points. A pixel with
+// nearer pixels on one side only keeps its own winner as its front surface in surface mode (no
+// inserted point there); a gap keeps the paper's rule. `depth_at(xx, yy)` is the depth of the
+// pixel's winner, +inf where it is empty. Measured on the cases of docs/accuracy.md (2026-12-23,
+// third pass).
+template <class DepthAt>
+inline bool window_beside_a_silhouette_at(const DepthAt& depth_at, int w, int h, int x, int y, float d,
+                                          const WindowFilterSettings& ws) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  const int r = ws.radius;
+  const int ylo = std::max(0, y - r), yhi = std::min(h - 1, y + r), xlo = std::max(0, x - r), xhi = std::min(w - 1, x + r);
+  float mn = kInf, mx = -kInf;
+  for (int yy = ylo; yy <= yhi; ++yy)
+    for (int xx = xlo; xx <= xhi; ++xx) {
+      const float e = depth_at(xx, yy);
+      if (e == kInf) continue;
+      mn = std::min(mn, e);
+      mx = std::max(mx, e);
+    }
+  const float meandep = 0.5f * (mx + mn);
+  const double jump = static_cast<double>(d) / ws.k;
+  // Along (dx, dy) within r steps: whether a nearer pixel lies there, and whether a pixel of the
+  // winner's own surface does (no jump from it by the window's measure, d / k).
+  auto nearer_along = [&](int dx, int dy) {
+    for (int k = 1; k <= r; ++k) {
+      const int xx = x + k * dx, yy = y + k * dy;
+      if (xx < 0 || yy < 0 || xx >= w || yy >= h) return false;
+      const float e = depth_at(xx, yy);
+      if (e != kInf && e < meandep) return true;
+    }
+    return false;
+  };
+  auto same_surface_along = [&](int dx, int dy) {
+    for (int k = 1; k <= r; ++k) {
+      const int xx = x + k * dx, yy = y + k * dy;
+      if (xx < 0 || yy < 0 || xx >= w || yy >= h) return false;
+      const float e = depth_at(xx, yy);
+      if (e != kInf && std::abs(static_cast<double>(e) - static_cast<double>(d)) <= jump) return true;
+    }
+    return false;
+  };
+  constexpr int kLines[4][2] = {{1, 0}, {0, 1}, {1, 1}, {1, -1}};
+  bool continues = false;
+  for (const auto& line : kLines) {
+    const bool ahead = nearer_along(line[0], line[1]), behind = nearer_along(-line[0], -line[1]);
+    if (ahead && behind) return false;  // a gap
+    if (ahead && same_surface_along(-line[0], -line[1])) continues = true;
+    if (behind && same_surface_along(line[0], line[1])) continues = true;
+  }
+  return continues;
+}
+
+// The same over a buffer of depth keys (depth_key.h).
+inline bool window_beside_a_silhouette(const std::uint64_t* keys, int w, int h, int x, int y, float d,
+                                       const WindowFilterSettings& ws) {
+  const auto depth_at = [&](int xx, int yy) {
+    const std::uint64_t key = keys[static_cast<std::size_t>(yy) * static_cast<std::size_t>(w) + static_cast<std::size_t>(xx)];
+    return key == kEmptyDepthKey ? std::numeric_limits<float>::infinity() : depth_of_key(key);
+  };
+  return window_beside_a_silhouette_at(depth_at, w, h, x, y, d, ws);
+}
+
+// What the fast and streamed paths keep per pixel about stage 3 in surface mode: not hidden, hidden
+// in a gap (the paper's inserted point is its front), or hidden beside a silhouette (its winner is
+// its front).
+inline constexpr std::uint8_t kWindowShown = 0, kWindowGap = 1, kWindowBesideSilhouette = 2;
+
 // Surface mode's test of one point at `depth` against the front surface `front` of its pixel:
 // depth <= front + tolerance(depth, i, position, normal) for point i, with `normal` null for a
 // cloud without normals. With normals the tolerance is base / max(|cos|, kSurfaceMinCos), so it

@@ -400,11 +400,15 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
     v.visible[i] = !hidden;
     visible += !hidden;
     if (v.surface) {
-      // Only the winner writes its pixel here, so plain stores are race-free.
-      if (hidden)
-        v.s.hidden[pixel] = 1;
+      // Only the winner writes its pixel here, so plain stores are race-free. A pixel beside a
+      // silhouette keeps its winner as its front (mask_rules.h).
+      const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
+      const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, v.s.depth[i], v.settings.window);
+      if (gap)
+        v.s.hidden[pixel] = kWindowGap;
       else
         v.s.front[pixel] = std::min(v.s.front[pixel], v.s.depth[i]);
+      if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
     }
   }
   v.counts.depth_hidden += depth_hidden;
@@ -432,10 +436,12 @@ void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::si
       v.visible[index_of_key(key)] = !hidden;
       visible += !hidden;
       if (v.surface) {
-        if (hidden)
-          v.s.hidden[pixel] = 1;
+        const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, d, v.settings.window);
+        if (gap)
+          v.s.hidden[pixel] = kWindowGap;
         else
           v.s.front[pixel] = std::min(v.s.front[pixel], d);
+        if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
       }
     }
   }
@@ -451,7 +457,7 @@ void insert_front_depths(const View& v, std::size_t begin, std::size_t end) {
   const int r = v.settings.window.radius;
   for (std::size_t i = begin; i < end; ++i) {
     const std::uint32_t pixel = v.s.pixel[i];
-    if (pixel == kNoPoint || !v.s.hidden[pixel] || index_of_key(keys[pixel]) != i) continue;
+    if (pixel == kNoPoint || v.s.hidden[pixel] != kWindowGap || index_of_key(keys[pixel]) != i) continue;
     const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
     const float inserted = inserted_front_depth(v.camera, keys, v.s.hidden.data(), v.w, v.h, x, y, r);
     v.s.front[pixel] = std::min(inserted, v.s.front[pixel]);
@@ -470,7 +476,7 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     const bool winner = v.visible[i] != 0;
     const float depth = v.s.depth[i];
     const float winner_depth =
-        v.window && v.s.hidden[pixel] ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
+        v.window && v.s.hidden[pixel] == kWindowGap ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
     const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_depth, i,
                                          v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
     v.visible[i] = seen;

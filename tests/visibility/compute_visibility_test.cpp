@@ -233,5 +233,73 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   EXPECT_EQ(past_seen_bare, 0u);
 }
 
+
+TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHole) {
+  // A square at depth 4 over the left half of the image before a wall at depth 8, both sampled at
+  // every pixel, with a one-pixel hole in the square. The splats are held within each point's own
+  // pixel (a spacing of a tenth of a pixel), so only stage 3 decides: the paper's window flags the
+  // wall's first column past the square's edge and the wall point seen through the hole alike
+  // (both lie on the far side of a jump in their 3x3 window). Past the edge the square lies on one
+  // side only and the wall goes on beyond: seen in surface mode. In the hole the square lies on
+  // every side: hidden (mask_rules.h, window_beside_a_silhouette).
+  Camera c = test::frontal_camera(64);
+  PointCloud cloud;
+  constexpr int kEdge = 30, kHoleX = 12, kHoleY = 20;
+  test::add_pixel_layer(cloud, c, [](int x, int y) { return x <= kEdge && !(x == kHoleX && y == kHoleY) ? 4.0 : 0.0; },
+                        {255, 0, 0});
+  const std::size_t square = cloud.size();
+  test::add_pixel_layer(cloud, c, [](int, int) { return 8.0; }, {0, 0, 255});
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  s.point_spacing = 0.1 * 4.0 / c.fy;  // a tenth of a pixel at the square's depth
+  const VisibilityResult r = compute_visibility(c, view(cloud), s);
+  const detail::ProjectionMatrix P = detail::projection_matrix(c);
+  std::size_t square_seen = 0, beside = 0, beside_flagged = 0, beside_seen = 0, behind_seen = 0, far_seen = 0, far = 0;
+  std::size_t hole = 0, hole_flagged = 0, hole_seen = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    std::uint32_t pixel;
+    float depth;
+    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
+    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    if (i < square) {
+      square_seen += r.visible[i];
+    } else if (x == kHoleX && y == kHoleY) {
+      ++hole;
+      hole_flagged += r.window_hidden[i];
+      hole_seen += r.visible[i];
+    } else if (x <= kEdge) {
+      behind_seen += r.visible[i];
+    } else if (x == kEdge + 1) {
+      ++beside;
+      beside_flagged += r.window_hidden[i];
+      beside_seen += r.visible[i];
+    } else {
+      ++far;
+      far_seen += r.visible[i];
+    }
+  }
+  EXPECT_EQ(square_seen, square);
+  EXPECT_EQ(behind_seen, 0u);
+  EXPECT_EQ(far_seen, far);
+  ASSERT_EQ(beside, 64u);
+  EXPECT_EQ(beside_flagged, beside);  // stage 3 flags the column, as the paper does
+  EXPECT_EQ(beside_seen, beside);
+  ASSERT_EQ(hole, 1u);
+  EXPECT_EQ(hole_flagged, 1u);
+  EXPECT_EQ(hole_seen, 0u);
+  // The paper's rule, pixel mode, is unchanged: the column past the edge stays hidden.
+  VisibilitySettings pixel = s;
+  pixel.mode = VisibilityMode::pixel;
+  const VisibilityResult p = compute_visibility(c, view(cloud), pixel);
+  std::size_t flagged_seen_pixel = 0;
+  for (std::size_t i = square; i < cloud.size(); ++i) flagged_seen_pixel += r.window_hidden[i] && p.visible[i];
+  EXPECT_EQ(flagged_seen_pixel, 0u);
+  // The fast path agrees point for point.
+  std::vector<std::uint8_t> fast(cloud.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(c, view(cloud), s, fast, scratch);
+  EXPECT_EQ(fast, r.visible);
+}
+
 }  // namespace
 }  // namespace pointvis
