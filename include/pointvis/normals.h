@@ -202,9 +202,14 @@ struct CloudNormals {
   };
   std::vector<PatchLink> links;
   std::vector<std::uint32_t> patch_sizes;  ///< patch_votes: points per patch
-  /// Per point: NormalEstimate::thickness, each held to 3 x the cloud's median (so that creases
-  /// and thin parts, whose spread is geometry rather than noise, keep a tight tolerance), for
-  /// VisibilitySettings::point_thickness.
+  /// Per point, for VisibilitySettings::point_thickness: the larger of NormalEstimate::thickness
+  /// and the spread across the surface at up to 4 coarser scales (every 4th, 16th, ... point,
+  /// each doubling the radius; curvature fitted away by a quadratic height field, robust to
+  /// outliers, counted only where the neighbourhood is still flat there), which takes in layers of
+  /// one surface farther apart than the finest neighbourhood reaches (a fused scan's frames out of
+  /// register); each held to 3 x the cloud's median (so that creases and thin parts, whose spread
+  /// is geometry rather than noise, keep a tight tolerance). The patches and `isolated` use the
+  /// finest thickness alone.
   std::vector<float> thickness;
   /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
   std::vector<float> spacing;

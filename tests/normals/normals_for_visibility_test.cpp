@@ -4,10 +4,72 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <random>
+
 #include "test_support.h"
 
 namespace pointvis {
 namespace {
+
+
+// Two random samples of one plane, 0.04 apart along its normal: a fused scan whose frames are out
+// of register by 8 times a layer's spacing. The 16 nearest of a point lie in its own layer, flat, so
+// the finest thickness is 0; at coarser scales the neighbourhoods take in both layers
+// (normals_for_visibility.cpp, widen_by_layers), and the surface tolerance, 4 x the thickness,
+// spans the two. A camera above sees both layers as one surface and a plane 1 below them not at
+// all. A clean sphere, curved at every scale, keeps a thickness near 0 (its curvature is fitted
+// away).
+PointCloud random_layers(const std::vector<float>& heights, std::size_t per_layer, std::uint64_t seed) {
+  std::mt19937_64 random(seed);
+  std::uniform_real_distribution<float> along(-1, 1);
+  PointCloud cloud;
+  for (float z : heights)
+    for (std::size_t i = 0; i < per_layer; ++i) cloud.positions.push_back({along(random), along(random), z});
+  return cloud;
+}
+
+float median_of(std::vector<float> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+TEST(NormalsForVisibility, LayersFartherApartThanTheNeighbourhoodAreOneSurface) {
+  constexpr float kApart = 0.04f;
+  const PointCloud layers = random_layers({0, -kApart}, 40000, 3);
+  const CloudNormals two = estimate_cloud_normals(layers.positions);
+  EXPECT_GT(median_of(two.thickness), 0.25f * kApart);
+  EXPECT_LT(median_of(two.thickness), 1.5f * kApart);
+  const PointCloud sphere = test::random_sphere({0, 0, 0}, 1, 40000, 3);
+  const CloudNormals round = estimate_cloud_normals(sphere.positions);
+  EXPECT_LT(median_of(round.thickness), 0.005f);  // 0.5 % of its radius
+
+  PointCloud scene = random_layers({0, -kApart, -1}, 40000, 4);
+  const Camera above = test::look_at({0.1, 0.2, 3}, {0, 0, 0}, 1024, 1024);
+  VisibleMasksSettings settings;
+  settings.visibility.threads = 1;
+  std::vector<std::uint8_t> mask;
+  compute_visible_masks(view(scene), {&above, 1}, settings, [&](const VisibleView& v) {
+    mask.assign(v.visible.begin(), v.visible.end());
+  }).rethrow_if_failed();
+  ASSERT_EQ(mask.size(), scene.size());
+  // Per layer, [hidden, seen], away from the planes' edges (where the far plane shows beside the
+  // near ones), all in the image (it spans about 2.2 x 2.2 around its target at the layers' depth). At 1024
+  // pixels neither the spacing nor the pixel footprint terms of the tolerance reach 0.04.
+  std::size_t upper[2] = {0, 0}, lower[2] = {0, 0}, far[2] = {0, 0};
+  for (std::size_t i = 0; i < scene.size(); ++i) {
+    const Vec3d p = to_double(scene.positions[i]);
+    if (std::abs(p.x) > 0.8 || std::abs(p.y) > 0.8) continue;
+    (i < 40000 ? upper : i < 80000 ? lower : far)[mask[i] ? 1 : 0] += 1;
+  }
+  auto seen_fraction = [](const std::size_t* c) { return static_cast<double>(c[1]) / static_cast<double>(c[0] + c[1]); };
+  EXPECT_GE(seen_fraction(upper), 0.995);
+  EXPECT_GE(seen_fraction(lower), 0.99);
+  // The far plane: hidden but where the random samples of the near ones leave a hole wider than
+  // their splats (0.17 % of it, with the layers' thickness and without).
+  EXPECT_GT(far[0], 10000u);
+  EXPECT_LE(seen_fraction(far), 0.005);
+}
 
 TEST(NormalsForVisibility, OwnNormalsAreUsedAsTheyAre) {
   const PointCloud plane = test::grid_plane(-1, 1, -1, 1, 0, 20, 20, /*normal_up=*/false);
