@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "core/huge_pages.h"
+#include "normals/layer_thickness.h"
 #include "normals/normal_field.h"
 #include "normals/neighbour_grid.h"
 #include "pointvis/error.h"
@@ -238,7 +239,7 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
 namespace detail {
 
 NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
-                                  const NormalProgress& progress, bool want_graph) {
+                                  const NormalProgress& progress, bool want_graph, bool want_layers) {
   check_settings(settings);
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
@@ -370,6 +371,9 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     degenerate += local_degenerate;
   });
   estimate.degenerate = degenerate;
+  if (want_layers)
+    field.layer_thickness = detail::widen_by_layers(positions, estimate.thickness, grid, spacing, scale_points, scale_grids,
+                                                    threads);
 
   if (settings.orientation == NormalOrientation::consistent_outward) {
     std::vector<std::uint32_t> own_graph;

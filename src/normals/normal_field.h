@@ -22,11 +22,14 @@ struct NormalField {
   NormalEstimate estimate;
   /// With want_graph: per point, its kGraphDegree nearest other points (kNoNeighbour where fewer).
   std::vector<std::uint32_t> graph;
+  /// With want_layers: estimate.thickness widened by layers (widen_by_layers, on the estimate's
+  /// own grids).
+  std::vector<float> layer_thickness;
 };
 
-/// estimate_normals, keeping the neighbour graph when asked.
+/// estimate_normals, keeping the neighbour graph and measuring the layer thickness when asked.
 NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
-                                  const NormalProgress& progress, bool want_graph);
+                                  const NormalProgress& progress, bool want_graph, bool want_layers = false);
 
 /// Which graph edges may carry a sign, and how large a piece may grow.
 struct PropagationLimits {

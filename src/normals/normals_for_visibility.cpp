@@ -3,17 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <string>
 
-#include <Eigen/Dense>
-
-#include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
-#include "visibility/parallel_for.h"
 
 namespace pointvis {
 namespace {
@@ -98,95 +93,6 @@ std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std:
 }
 
 
-// Layers of one surface farther apart than the finest neighbourhood reaches (a fused scan's frames
-// out of register by a centimetre or two, a depth sensor's quantisation steps at range) leave each
-// layer flat on its own, so the thickness of the k nearest is that of one layer, and the surface
-// tolerance, 4 x that, falls short of the spread of the points a camera sees as one surface. At
-// coarser scales the neighbourhoods take in the other layers: the subsamples of every 4th, 16th,
-// ... point in the grid's Morton order, as the estimate's own scales (estimate_normals.cpp), each
-// doubling the radius, up to kLayerScales. At each, the spread across the surface is measured with
-// its curvature fitted away (a quadratic height field over the neighbourhood's plane), robustly
-// (from the median squared residual, as a normal spread; outliers do not count), and only where
-// the neighbourhood is still flat at that scale (kLayerFlatness, the estimate's kFlatEnough: across
-// the plane at most 0.3 of its spread along it), so that neither creases nor thin parts nor
-// detail reaching across the object count as layers. A point's thickness is the largest of its
-// own and those of the nearest subsample points (the one its Morton order falls to: the noise of a
-// scan varies slowly), then held to 3 x the cloud's median as before. Measured (docs/accuracy.md,
-// 2026-12-23, third pass): real-rgbd 0.9698 -> 0.9828, bunny with 0.5 % noise 0.8584 -> 0.8671,
-// the clean and the floor cases within 0.0003; 3 scales gave real-rgbd 0.9749, 5 let the floor's
-// neighbourhoods take in the objects standing on it; without the flatness test the dragon fell
-// from 0.953 to 0.756.
-constexpr int kLayerScales = 4;
-constexpr double kLayerFlatness = 0.3;
-constexpr std::size_t kLayerNeighbours = 16;
-
-// The spread across the surface of points `idx` (f of them), curvature fitted away; 0 where the
-// neighbourhood is not flat enough or too small to fit.
-double layer_spread(std::span<const Vec3f> pts, const std::uint32_t* idx, std::size_t f) {
-  if (f < 10) return 0;
-  auto at = [&](std::size_t j) { return Eigen::Vector3d(pts[idx[j]].x, pts[idx[j]].y, pts[idx[j]].z); };
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (std::size_t j = 0; j < f; ++j) mean += at(j);
-  mean /= static_cast<double>(f);
-  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
-  for (std::size_t j = 0; j < f; ++j) c += (at(j) - mean) * (at(j) - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
-  const double l0 = std::max(0.0, eigen.eigenvalues()(0)), l1 = eigen.eigenvalues()(1);
-  if (!(l1 > 0) || std::sqrt(l0 / l1) > kLayerFlatness) return 0;
-  const Eigen::Vector3d normal = eigen.eigenvectors().col(0), u = eigen.eigenvectors().col(2), v = eigen.eigenvectors().col(1);
-  // Height h over the plane as a x^2 + b xy + c y^2 + d x + e y + g, least squares.
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-  Eigen::Matrix<double, 6, 1> rows[kLayerNeighbours];
-  double heights[kLayerNeighbours];
-  for (std::size_t j = 0; j < f; ++j) {
-    const Eigen::Vector3d d = at(j) - mean;
-    const double x = d.dot(u), y = d.dot(v);
-    rows[j] << x * x, x * y, y * y, x, y, 1;
-    heights[j] = d.dot(normal);
-    a += rows[j] * rows[j].transpose();
-    b += rows[j] * heights[j];
-  }
-  const Eigen::Matrix<double, 6, 1> fit = a.ldlt().solve(b);
-  double squared[kLayerNeighbours];
-  for (std::size_t j = 0; j < f; ++j) {
-    const double r = heights[j] - rows[j].dot(fit);
-    squared[j] = r * r;
-  }
-  std::nth_element(squared, squared + f / 2, squared + f);
-  // The median of r^2 is 0.455 sigma^2 for a normal spread; f / (f - 6) for the 6 fitted terms.
-  const double spread = std::sqrt(squared[f / 2] / 0.455 * static_cast<double>(f) / static_cast<double>(f - 6));
-  return std::isfinite(spread) ? spread : 0;
-}
-
-void widen_by_layers(std::span<const Vec3f> positions, std::vector<float>& thickness, int threads) {
-  const std::size_t k = kLayerNeighbours;
-  const double spacing = estimate_point_spacing(positions);
-  if (!(spacing > 0)) return;
-  auto cell_for = [&](double s) { return 1.5 * s * std::sqrt(static_cast<double>(k) / std::numbers::pi); };
-  const detail::NeighbourGrid grid(positions, cell_for(spacing));
-  const std::span<const std::uint32_t> order = grid.order();
-  for (int level = 1; level <= kLayerScales; ++level) {
-    const std::size_t step = std::size_t{1} << (2 * level);
-    if (grid.size() / step < 4 * k) break;
-    std::vector<Vec3f> sub;
-    sub.reserve(grid.size() / step + 1);
-    for (std::size_t j = 0; j < grid.size(); j += step) sub.push_back(positions[order[j]]);
-    const detail::NeighbourGrid coarse(sub, cell_for(spacing * std::pow(2.0, level)));
-    std::vector<float> spread(sub.size(), 0.0f);
-    parallel_ranges(sub.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
-      detail::NeighbourGrid::Scratch scratch;
-      std::uint32_t idx[kLayerNeighbours];
-      float d2[kLayerNeighbours];
-      for (std::size_t m = begin; m < end; ++m) {
-        const std::size_t f = coarse.nearest_to(sub[m], k, idx, d2, scratch);
-        spread[m] = static_cast<float>(layer_spread(sub, idx, f));
-      }
-    });
-    for (std::size_t j = 0; j < grid.size(); ++j) thickness[order[j]] = std::max(thickness[order[j]], spread[j / step]);
-  }
-}
-
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
 // part), summed per pair of patches: +1 where the two normals agree, -1 where they disagree.
 std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits& limits, std::span<const Vec3f> normals,
@@ -231,12 +137,11 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   const bool patches = settings.orientation == ViewOrientation::patch_votes;
   estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward
                                                                               : NormalOrientation::none;
-  detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches);
+  detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches, /*want_layers=*/true);
   CloudNormals out;
   out.orientation = settings.orientation;
   out.degenerate = field.estimate.degenerate;
   out.without_position = field.estimate.without_position;
-  std::vector<float> raw_thickness = field.estimate.thickness;
   out.thickness = std::move(field.estimate.thickness);
   clamp_to_the_clouds_noise(out.thickness);
   out.spacing = std::move(field.estimate.spacing);
@@ -266,11 +171,10 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
       if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
     }
   }
-  // The tolerance's thickness takes in the layers (widen_by_layers); the patches' limits and the
-  // isolated points above keep the finest neighbourhood's, whose spread is the local noise.
-  widen_by_layers(positions, raw_thickness, resolved_threads(estimate.threads));
-  clamp_to_the_clouds_noise(raw_thickness);
-  out.thickness = std::move(raw_thickness);
+  // The tolerance's thickness takes in the layers (layer_thickness.cpp); the patches' limits and
+  // the isolated points above keep the finest neighbourhood's, whose spread is the local noise.
+  clamp_to_the_clouds_noise(field.layer_thickness);
+  out.thickness = std::move(field.layer_thickness);
   return out;
 }
 
