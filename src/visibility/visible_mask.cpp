@@ -269,16 +269,12 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint
 // Splat rows [band0, band1] cover of one point's disk into `front` (pass 1b, or pass 1 on one
 // thread): the candidates, and with splat_back the back points in view (compute_visibility),
 // whose u is NaN off the view. Grows `rect` (y0, y1, x0, x1) by the rows and columns written.
+// The caller has dismissed the points that splat nothing and those too far from the band.
 struct SplatRect {
   int y0 = std::numeric_limits<int>::max(), y1 = -1, x0 = std::numeric_limits<int>::max(), x1 = -1;
 };
-inline __attribute__((always_inline)) void splat_point(const View& v, std::size_t i, std::uint32_t pixel, float u,
-                                                       float cv, float z, float gu, float gv, bool splat_back,
-                                                       int band0, int band1, SplatRect& rect) {
-  if (pixel == kNoPoint && !(splat_back && u == u)) return;
-  // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
-  // other bands are dismissed here, before the disk's radius is worked out.
-  if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) return;
+inline __attribute__((always_inline)) void splat_point(const View& v, std::size_t i, float u, float cv, float z,
+                                                       float gu, float gv, int band0, int band1, SplatRect& rect) {
   Disk d;
   const float radius = v.settings.point_spacings.empty() ? v.splat_radius
                                                          : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
@@ -302,8 +298,8 @@ void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint3
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   for (std::size_t i = b0; i < b1; ++i) {
     const std::size_t k = i - b0;
-    splat_point(v, i, bp[k], bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, splat_back, 0,
-                v.h - 1, rect);
+    if (bp[k] == kNoPoint && !(splat_back && bu[k] == bu[k])) continue;
+    splat_point(v, i, bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, 0, v.h - 1, rect);
   }
 }
 
@@ -374,12 +370,14 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   SplatRect rect;
   for (std::size_t i = 0; i < n; ++i) {
-    // Most points that splat nothing are dismissed on their pixel alone (splat_point's first test).
-    const std::uint32_t pixel = v.s.pixel[i];
-    if (pixel == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
+    if (v.s.pixel[i] == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
+    // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
+    // other bands are dismissed here, before anything else of theirs is read.
+    const float cv = v.s.v[i];
+    if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
     // Pass 1 worked the slope out (block_slopes).
-    splat_point(v, i, pixel, v.s.u[i], v.s.v[i], v.s.depth[i], v.slopes ? v.s.gu[i] : 0.0f, v.slopes ? v.s.gv[i] : 0.0f,
-                splat_back, band0, band1, rect);
+    splat_point(v, i, v.s.u[i], cv, v.s.depth[i], v.slopes ? v.s.gu[i] : 0.0f, v.slopes ? v.s.gv[i] : 0.0f, band0, band1,
+                rect);
   }
   if (rect.y1 >= 0) v.counts.grow_rect(rect.y0, rect.y1, rect.x0, rect.x1);
 }
