@@ -266,13 +266,15 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint
                splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, gu, gv);
 }
 
-// Splat rows [band0, band1] cover of one point's disk into `front` (pass 1b, or pass 1 on one
-// thread): the candidates, and with splat_back the back points in view (compute_visibility),
-// whose u is NaN off the view. Grows `rect` (y0, y1, x0, x1) by the rows and columns written.
-// The caller has dismissed the points that splat nothing and those too far from the band.
+// The rows and columns a pass's splats wrote (empty while y1 < 0).
 struct SplatRect {
   int y0 = std::numeric_limits<int>::max(), y1 = -1, x0 = std::numeric_limits<int>::max(), x1 = -1;
 };
+
+// Splats the rows [band0, band1] of point i's disk into `front` (pass 1b, or pass 1 on one thread)
+// and grows `rect` by what it wrote. The callers pass the candidates, and with splat_back the back
+// points in view (compute_visibility), whose u is NaN off the view; pass 1b also drops the points
+// too far from its band.
 inline __attribute__((always_inline)) void splat_point(const View& v, std::size_t i, float u, float cv, float z,
                                                        float gu, float gv, int band0, int band1, SplatRect& rect) {
   Disk d;
