@@ -252,9 +252,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   detail::assign_huge(estimate.thickness, n, 0.0f);
   detail::assign_huge(estimate.spacing, n, 0.0f);
 
-  // The grid's cells about the distance of the k-th neighbour: from the median nearest-neighbour
-  // spacing of a sample, k points of a surface lie within about sqrt(k / pi) spacings of a
-  // point where the sampling is even and up to twice that where it is random.
+  // The grid's cells from the median nearest-neighbour spacing of a sample (cell_for_neighbours).
   std::vector<Vec3f> finite_copy;
   std::span<const Vec3f> finite_positions = positions;
   for (const Vec3f& p : positions)
@@ -267,7 +265,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   }
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), n - estimate.without_position);
   const double spacing = estimate_point_spacing(finite_positions);
-  const auto cell_for = [&](double s) { return s > 0 ? 1.5 * s * std::sqrt(static_cast<double>(k) / std::numbers::pi) : 0.0; };
+  const auto cell_for = [&](double s) { return detail::cell_for_neighbours(s, k); };
   const detail::NeighbourGrid grid(positions, cell_for(spacing));
   finite_copy = {};
 

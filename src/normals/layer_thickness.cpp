@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -84,7 +83,6 @@ std::vector<float> widen_by_layers(std::span<const Vec3f> positions, std::span<c
   std::vector<float> widened(thickness.begin(), thickness.end());
   const std::size_t k = kLayerNeighbours;
   if (!(spacing > 0)) return widened;
-  auto cell_for = [&](double s) { return 1.5 * s * std::sqrt(static_cast<double>(k) / std::numbers::pi); };
   const std::span<const std::uint32_t> order = grid.order();
   for (int level = 1; level <= kLayerScales; ++level) {
     const std::size_t step = std::size_t{1} << (2 * level);
@@ -97,7 +95,7 @@ std::vector<float> widen_by_layers(std::span<const Vec3f> positions, std::span<c
     if (!given) {
       own_sub.reserve(grid.size() / step + 1);
       for (std::size_t j = 0; j < grid.size(); j += step) own_sub.push_back(positions[order[j]]);
-      own_coarse.emplace(own_sub, cell_for(spacing * std::pow(2.0, level)));
+      own_coarse.emplace(own_sub, cell_for_neighbours(spacing * std::pow(2.0, level), k));
     }
     const std::span<const Vec3f> sub = given ? std::span<const Vec3f>(scale_points[s]) : std::span<const Vec3f>(own_sub);
     const NeighbourGrid& coarse = given ? scale_grids[s] : *own_coarse;

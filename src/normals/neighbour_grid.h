@@ -5,14 +5,24 @@
 // gathered once per cell and every query of the cell scans that short list.
 #pragma once
 
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <numbers>
 #include <span>
 #include <vector>
 
 #include "pointvis/vec.h"
 
 namespace pointvis::detail {
+
+/// A cell edge for queries of k neighbours on a surface whose median nearest-neighbour spacing is
+/// `spacing`, about the distance of the k-th neighbour: k points of a surface lie within about
+/// sqrt(k / pi) spacings of a point where the sampling is even and up to twice that where it is
+/// random. 0 for a spacing of 0 (the grid then picks its own).
+inline double cell_for_neighbours(double spacing, std::size_t k) {
+  return spacing > 0 ? 1.5 * spacing * std::sqrt(static_cast<double>(k) / std::numbers::pi) : 0.0;
+}
 
 /// Per query: its k nearest points, the point itself included, ascending by (squared distance,
 /// index): the same list a brute-force search returns. Squared distances are float, computed

@@ -2,7 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include "core/projection.h"
 #include "pointvis/error.h"
 #include "scenes.h"
 #include "test_support.h"
@@ -196,12 +195,10 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   s.mode = VisibilityMode::surface;
   const VisibilityResult r = compute_visibility(c, view(cloud), s);
   std::size_t square_seen = 0, past = 0, past_seen = 0, behind_seen = 0;
-  const detail::ProjectionMatrix P = detail::projection_matrix(c);
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    std::uint32_t pixel;
-    float depth;
-    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
-    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    const auto xy = test::pixel_of(c, cloud.positions[i]);
+    ASSERT_TRUE(xy);
+    const auto [x, y] = *xy;
     if (i < square) {
       square_seen += r.visible[i];
     } else if (x <= kEdge && y > 1 && y < 62) {
@@ -224,10 +221,9 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   const VisibilityResult b = compute_visibility(c, view(bare), s);
   std::size_t past_seen_bare = 0;
   for (std::size_t i = square; i < bare.size(); ++i) {
-    std::uint32_t pixel;
-    float depth;
-    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, bare.positions[i], pixel, depth));
-    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    const auto xy = test::pixel_of(c, bare.positions[i]);
+    ASSERT_TRUE(xy);
+    const auto [x, y] = *xy;
     if (x >= kEdge + 2 && x <= kEdge + 3 && y > 4 && y < 59) past_seen_bare += b.visible[i];
   }
   EXPECT_EQ(past_seen_bare, 0u);
@@ -253,14 +249,12 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHol
   s.mode = VisibilityMode::surface;
   s.point_spacing = 0.1 * 4.0 / c.fy;  // a tenth of a pixel at the square's depth
   const VisibilityResult r = compute_visibility(c, view(cloud), s);
-  const detail::ProjectionMatrix P = detail::projection_matrix(c);
   std::size_t square_seen = 0, beside = 0, beside_flagged = 0, beside_seen = 0, behind_seen = 0, far_seen = 0, far = 0;
   std::size_t hole = 0, hole_flagged = 0, hole_seen = 0;
   for (std::size_t i = 0; i < cloud.size(); ++i) {
-    std::uint32_t pixel;
-    float depth;
-    ASSERT_TRUE(detail::project_to_pixel(P, c.width, c.height, cloud.positions[i], pixel, depth));
-    const int x = static_cast<int>(pixel % 64u), y = static_cast<int>(pixel / 64u);
+    const auto xy = test::pixel_of(c, cloud.positions[i]);
+    ASSERT_TRUE(xy);
+    const auto [x, y] = *xy;
     if (i < square) {
       square_seen += r.visible[i];
     } else if (x == kHoleX && y == kHoleY) {

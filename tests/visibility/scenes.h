@@ -2,8 +2,12 @@
 // depth, so which pixel holds which surface is known exactly.
 #pragma once
 
+#include <array>
+#include <cstdint>
 #include <functional>
+#include <optional>
 
+#include "core/projection.h"
 #include "pointvis/camera.h"
 #include "pointvis/point_cloud.h"
 
@@ -33,6 +37,16 @@ inline void add_pixel_layer(PointCloud& cloud, const Camera& c, const std::funct
       cloud.normals.push_back(to_float(normalize(eye - p)));
       cloud.colors.push_back(color);
     }
+}
+
+/// The pixel (x, y) that `p` lands on in `c` (the library's projection), nullopt off the image:
+/// for telling the points of a pixel-space scene apart by where they fall.
+inline std::optional<std::array<int, 2>> pixel_of(const Camera& c, Vec3f p) {
+  std::uint32_t pixel;
+  float depth;
+  if (!detail::project_to_pixel(detail::projection_matrix(c), c.width, c.height, p, pixel, depth)) return std::nullopt;
+  const auto w = static_cast<std::uint32_t>(c.width);
+  return std::array<int, 2>{static_cast<int>(pixel % w), static_cast<int>(pixel / w)};
 }
 
 }  // namespace pointvis::test
