@@ -264,7 +264,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     finite_positions = finite_copy;
   }
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), n - estimate.without_position);
-  const double spacing = estimate_point_spacing(finite_positions);
+  const double spacing = estimate_point_spacing(finite_positions, kSpacingSamples, kSpacingSeed, settings.threads);
   const auto cell_for = [&](double s) { return detail::cell_for_neighbours(s, k); };
   const detail::NeighbourGrid grid(positions, cell_for(spacing));
   finite_copy = {};

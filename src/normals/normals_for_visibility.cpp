@@ -9,6 +9,7 @@
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
+#include "visibility/surface_rule.h"
 
 namespace pointvis {
 namespace {
@@ -210,7 +211,7 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       VisibilitySettings s = settings;
       s.mode = VisibilityMode::surface;
       s.stages.back_points = false;
-      if (s.point_spacing == 0) s.point_spacing = estimate_point_spacing(positions);
+      s.point_spacing = spacing_for(s, positions);
       VisibilityScratch own_scratch;
       VisibilityScratch& passes = scratch ? *scratch : own_scratch;
       std::vector<std::uint8_t> seen(positions.size());

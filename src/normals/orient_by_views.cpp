@@ -5,6 +5,7 @@
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/visibility.h"
+#include "visibility/surface_rule.h"
 
 namespace pointvis {
 
@@ -41,7 +42,7 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
   VisibilitySettings s;
   s.mode = VisibilityMode::surface;
   s.stages.back_points = false;
-  s.point_spacing = estimate_point_spacing(positions);
+  s.point_spacing = spacing_for(s, positions);
   VisibilityScratch scratch;
   std::vector<std::uint8_t> seen(positions.size());
   const PointsView points{positions, {}, {}};
