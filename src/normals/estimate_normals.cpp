@@ -169,8 +169,7 @@ struct Fit {
 // in the differences, and float sums of squares would.
 // `squared_radius`: the squared distance to the farthest of the `found`; `represented`: how many
 // points of the cloud each of them stands for (1, or the subsample's step).
-Fit fit_plane(std::span<const Vec3f> positions, const std::uint32_t* indices, std::size_t found, double squared_radius,
-              double represented) {
+Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, double represented) {
   Fit f;
   // found points (about found - 1/2 of them inside the radius) on pi r^2 of surface: a random
   // sample that dense has a median nearest-neighbour distance of 0.47 / sqrt(density).
@@ -178,11 +177,11 @@ Fit fit_plane(std::span<const Vec3f> positions, const std::uint32_t* indices, st
     f.spacing = 0.47 * std::sqrt(std::numbers::pi * squared_radius / ((static_cast<double>(found) - 0.5) * represented));
   if (found < 3) return f;
   Vec3d mean;
-  for (std::size_t j = 0; j < found; ++j) mean = mean + to_double(positions[indices[j]]);
+  for (std::size_t j = 0; j < found; ++j) mean = mean + to_double(points[j]);
   mean = mean * (1.0 / static_cast<double>(found));
   double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
   for (std::size_t j = 0; j < found; ++j) {
-    const Vec3d d = to_double(positions[indices[j]]) - mean;
+    const Vec3d d = to_double(points[j]) - mean;
     c[0][0] += d.x * d.x;
     c[0][1] += d.x * d.y;
     c[0][2] += d.x * d.z;
@@ -217,9 +216,10 @@ Fit fit_plane(std::span<const Vec3f> positions, const std::uint32_t* indices, st
 // piece as a whole so that most of its normals face away from the box centre, a vote that one
 // stray top point cannot lose.
 void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> normals,
-                         std::span<const std::uint32_t> graph, Vec3d center, std::vector<std::uint32_t>& piece_of) {
+                         std::span<const std::uint32_t> graph, Vec3d center, std::vector<std::uint32_t>& piece_of,
+                         int threads) {
   const std::size_t n = positions.size();
-  const detail::PieceSigns pieces = detail::propagate_signs(normals, graph, {});
+  const detail::PieceSigns pieces = detail::propagate_signs(normals, graph, {}, threads);
   std::vector<std::int64_t> votes(pieces.count, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_finite(positions[i])) continue;
@@ -266,7 +266,8 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), n - estimate.without_position);
   const double spacing = estimate_point_spacing(finite_positions, kSpacingSamples, kSpacingSeed, settings.threads);
   const auto cell_for = [&](double s) { return detail::cell_for_neighbours(s, k); };
-  const detail::NeighbourGrid grid(positions, cell_for(spacing));
+  const int threads = resolved_threads(settings.threads);
+  const detail::NeighbourGrid grid(positions, cell_for(spacing), threads);
   finite_copy = {};
 
   // Coarser scales: every kScaleStep^s-th point of the grid's order, for neighbourhoods where the
@@ -283,18 +284,20 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     scale_points.push_back(std::move(sub));
   }
   for (std::size_t s = 0; s < scale_points.size(); ++s)
-    scale_grids.emplace_back(scale_points[s], cell_for(spacing * std::pow(2.0, static_cast<double>(s + 1))));
+    scale_grids.emplace_back(scale_points[s], cell_for(spacing * std::pow(2.0, static_cast<double>(s + 1))), threads);
 
   const Orienter orienter = make_orienter(positions, settings);
   const double squared_radius = settings.radius * settings.radius;
-  if (want_graph) detail::assign_huge(field.graph, n * kGraphDegree, kNoNeighbour);
+  // The orientation walks the neighbour graph: kept from the estimate's own queries.
+  const bool keep_graph = want_graph || settings.orientation == NormalOrientation::consistent_outward;
+  if (keep_graph) detail::assign_huge(field.graph, n * kGraphDegree, kNoNeighbour);
 
-  const int threads = resolved_threads(settings.threads);
   struct Scratch {
     detail::NeighbourGrid::Scratch grid;
     std::vector<detail::NeighbourGrid::Scratch> scales;
     std::vector<std::uint32_t> indices;
     std::vector<float> squared_distances;
+    std::vector<Vec3f> points;  // the neighbours' positions, from the grid (no gather from the cloud)
   };
   std::atomic<std::size_t> degenerate{0};
   std::atomic<std::size_t> done{0};
@@ -308,31 +311,31 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     s.scales.resize(scale_grids.size());
     s.indices.resize(k);
     s.squared_distances.resize(k);
+    s.points.resize(k);
     std::size_t local_degenerate = 0;
     for (std::size_t chunk = begin; chunk < end; chunk += kPointsPerChunk) {
       const std::size_t chunk_end = std::min(end, chunk + kPointsPerChunk);
       for (std::size_t j = chunk; j < chunk_end; ++j) {
         const std::uint32_t i = grid.order()[j];
-        std::size_t found = grid.nearest(j, k, s.indices.data(), s.squared_distances.data(), s.grid);
+        std::size_t found = grid.nearest(j, k, s.indices.data(), s.squared_distances.data(), s.grid, s.points.data());
         if (squared_radius > 0) {
-          std::size_t kept = 0;
-          for (std::size_t m = 0; m < found; ++m)
-            if (static_cast<double>(s.squared_distances[m]) <= squared_radius) s.indices[kept++] = s.indices[m];
-          found = kept;
+          // Ascending by distance: those within the radius come first.
+          while (found > 0 && static_cast<double>(s.squared_distances[found - 1]) > squared_radius) --found;
         }
-        if (want_graph) {
+        if (keep_graph) {
           // The nearest ones come first, so the graph row holds the kGraphDegree nearest.
           std::size_t stored = 0;
           for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
             if (s.indices[m] != i) field.graph[i * kGraphDegree + stored++] = s.indices[m];
         }
-        Fit fit = fit_plane(positions, s.indices.data(), found,
+        Fit fit = fit_plane(s.points.data(), found,
                             found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
         if (fit.plane && !fit.line && fit.flatness > kFlatEnough) {
           for (std::size_t level = 0; level < scale_grids.size(); ++level) {
             const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
-                                                                s.squared_distances.data(), s.scales[level]);
-            const Fit coarse = fit_plane(scale_points[level], s.indices.data(), f,
+                                                                s.squared_distances.data(), s.scales[level],
+                                                                s.points.data());
+            const Fit coarse = fit_plane(s.points.data(), f,
                                          f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
                                          std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
             if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
@@ -373,29 +376,9 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     field.layer_thickness = detail::widen_by_layers(positions, estimate.thickness, grid, spacing, scale_points, scale_grids,
                                                     threads);
 
-  if (settings.orientation == NormalOrientation::consistent_outward) {
-    std::vector<std::uint32_t> own_graph;
-    if (!want_graph) {
-      // The orientation needs the neighbour lists, which the estimate did not keep: the same
-      // grid answers them again (a small part of the estimate's time).
-      detail::assign_huge(own_graph, n * kGraphDegree, kNoNeighbour);
-      parallel_ranges(grid.size(), threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
-        detail::NeighbourGrid::Scratch gs;
-        std::vector<std::uint32_t> idx(kGraphDegree + 1);
-        std::vector<float> d2(kGraphDegree + 1);
-        for (std::size_t j = begin; j < end; ++j) {
-          const std::uint32_t i = grid.order()[j];
-          std::size_t found = grid.nearest(j, std::min(k, kGraphDegree + 1), idx.data(), d2.data(), gs);
-          std::size_t stored = 0;
-          for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
-            if (idx[m] != i && (squared_radius == 0 || static_cast<double>(d2[m]) <= squared_radius))
-              own_graph[i * kGraphDegree + stored++] = idx[m];
-        }
-      });
-    }
-    orient_consistently(positions, estimate.normals, want_graph ? field.graph : own_graph, orienter.reference,
-                        estimate.piece);
-  }
+  if (settings.orientation == NormalOrientation::consistent_outward)
+    orient_consistently(positions, estimate.normals, field.graph, orienter.reference, estimate.piece, threads);
+  if (!want_graph) field.graph = {};
   return field;
 }
 

@@ -3,8 +3,8 @@
 // The finite points are sorted by the Morton code of their finest cell, so every cell of every
 // level (cells 2^m finer cells across) is one contiguous run of the sorted array, found through
 // a hash table per level. The finest cells set only that order: the levels searched start at
-// m = 1 (below, search). A query scans the points of its cell's 3 x 3 x 3 block at the first
-// level; the list is exact when its k-th distance is below the distance from the query to the
+// m = 1 (below, search). A query measures the points of its cell's 3 x 3 x 3 block at the first
+// level and keeps the k nearest; the list is exact when its k-th distance is below the distance from the query to the
 // block's faces (nothing outside can be nearer). When it is not (sparse regions, the k-th
 // neighbour farther than a cell), the query moves to coarser levels, and at the coarsest grows
 // the block ring by ring, so every answer is the brute-force one.
@@ -17,6 +17,7 @@
 #include <limits>
 
 #include "pointvis/point_cloud.h"
+#include "visibility/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {
@@ -52,77 +53,124 @@ std::uint64_t hash_key(std::uint64_t key) { return (key + 1) * 0x9E3779B97F4A7C1
 
 }  // namespace
 
-NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size) {
-  std::vector<std::uint32_t> finite;
-  reserve_huge(finite, positions.size());
-  Vec3d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
-           std::numeric_limits<double>::infinity()};
-  Vec3d hi = -lo;
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    if (!is_finite(positions[i])) continue;
-    finite.push_back(static_cast<std::uint32_t>(i));
-    const Vec3d p = to_double(positions[i]);
-    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
-    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size, int threads) {
+  // The finite points' box, per chunk on the threads, then over the chunks.
+  struct Box {
+    Vec3d lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+             std::numeric_limits<double>::infinity()};
+    Vec3d hi = -lo;
+    std::size_t finite = 0;
+  };
+  constexpr std::size_t kChunk = 1 << 16;
+  std::vector<Box> boxes((positions.size() + kChunk - 1) / kChunk);
+  parallel_ranges(boxes.size(), threads, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      Box& box = boxes[c];
+      for (std::size_t i = c * kChunk; i < std::min(positions.size(), (c + 1) * kChunk); ++i) {
+        if (!is_finite(positions[i])) continue;
+        const Vec3d p = to_double(positions[i]);
+        box.lo = {std::min(box.lo.x, p.x), std::min(box.lo.y, p.y), std::min(box.lo.z, p.z)};
+        box.hi = {std::max(box.hi.x, p.x), std::max(box.hi.y, p.y), std::max(box.hi.z, p.z)};
+        ++box.finite;
+      }
+    }
+  });
+  Box all;
+  for (const Box& box : boxes) {
+    all.lo = {std::min(all.lo.x, box.lo.x), std::min(all.lo.y, box.lo.y), std::min(all.lo.z, box.lo.z)};
+    all.hi = {std::max(all.hi.x, box.hi.x), std::max(all.hi.y, box.hi.y), std::max(all.hi.z, box.hi.z)};
+    all.finite += box.finite;
   }
-  if (finite.empty()) return;
+  if (all.finite == 0) return;
+  const Vec3d lo = all.lo, hi = all.hi;
   lo_ = lo;
   const double extent = std::max({hi.x - lo.x, hi.y - lo.y, hi.z - lo.z});
   cell_ = std::max({cell_size, extent / static_cast<double>(kMaxCells - 1), 1e-30});
   if (!std::isfinite(cell_) || !(cell_ > 0)) cell_ = 1;
   cells_per_axis_ = std::min<std::uint64_t>(kMaxCells, static_cast<std::uint64_t>(extent / cell_) + 1);
 
+  // Each finite point keyed by its finest cell's Morton code, then sorted by (code, index).
   struct Keyed {
     std::uint64_t code;
     std::uint32_t index;
   };
+  std::vector<std::size_t> first_of_chunk(boxes.size() + 1, 0);
+  for (std::size_t c = 0; c < boxes.size(); ++c) first_of_chunk[c + 1] = first_of_chunk[c] + boxes[c].finite;
   std::vector<Keyed> keyed;
-  assign_huge(keyed, finite.size());
+  assign_huge(keyed, all.finite);
   auto coord = [&](double v, double origin) {
     return std::min<std::uint64_t>(cells_per_axis_ - 1, static_cast<std::uint64_t>(std::max(0.0, (v - origin) / cell_)));
   };
-  for (std::size_t j = 0; j < finite.size(); ++j) {
-    const Vec3d p = to_double(positions[finite[j]]);
-    keyed[j] = {morton(coord(p.x, lo.x), coord(p.y, lo.y), coord(p.z, lo.z)), finite[j]};
-  }
-  std::sort(keyed.begin(), keyed.end(),
-            [](const Keyed& a, const Keyed& b) { return a.code != b.code ? a.code < b.code : a.index < b.index; });
+  parallel_ranges(boxes.size(), threads, 1, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t c = begin; c < end; ++c) {
+      std::size_t j = first_of_chunk[c];
+      for (std::size_t i = c * kChunk; i < std::min(positions.size(), (c + 1) * kChunk); ++i) {
+        if (!is_finite(positions[i])) continue;
+        const Vec3d p = to_double(positions[i]);
+        keyed[j++] = {morton(coord(p.x, lo.x), coord(p.y, lo.y), coord(p.z, lo.z)), static_cast<std::uint32_t>(i)};
+      }
+    }
+  });
+  parallel_sort(
+      keyed.begin(), keyed.end(),
+      [](const Keyed& a, const Keyed& b) { return a.code != b.code ? a.code < b.code : a.index < b.index; }, threads);
   assign_huge(positions_, keyed.size());
   assign_huge(original_, keyed.size());
   assign_huge(codes_, keyed.size());
-  for (std::size_t j = 0; j < keyed.size(); ++j) {
-    positions_[j] = positions[keyed[j].index];
-    original_[j] = keyed[j].index;
-    codes_[j] = keyed[j].code;
-  }
+  parallel_ranges(keyed.size(), threads, kChunk, [&](std::size_t begin, std::size_t end) {
+    for (std::size_t j = begin; j < end; ++j) {
+      positions_[j] = positions[keyed[j].index];
+      original_[j] = keyed[j].index;
+      codes_[j] = keyed[j].code;
+    }
+  });
 
   // Level m: cells 2^m finest cells across; up to the level with a single cell per axis. No table
-  // for m = 0 unless it is that level: no query starts there (search).
-  for (int m = cells_per_axis_ > 1 ? 1 : 0;; ++m) {
+  // for m = 0 unless it is that level: no query starts there (search). Each level's cells are
+  // runs of the sorted points, found from the runs of the level below (a cell of level m is 8
+  // consecutive cells of level m - 1 at most), so only the first pass reads every point.
+  struct Run {
+    std::uint64_t key;
+    std::uint32_t begin, end;
+  };
+  std::vector<Run> runs;
+  const int first_level = cells_per_axis_ > 1 ? 1 : 0;
+  for (std::size_t j = 0; j < codes_.size();) {
+    const std::uint64_t key = codes_[j] >> (3 * first_level);
+    std::size_t e = j + 1;
+    while (e < codes_.size() && (codes_[e] >> (3 * first_level)) == key) ++e;
+    runs.push_back({key, static_cast<std::uint32_t>(j), static_cast<std::uint32_t>(e)});
+    j = e;
+  }
+  for (int m = first_level;; ++m) {
     Level level;
     level.shift = 3 * m;
-    std::size_t cells = 0;
-    for (std::size_t j = 0; j < codes_.size(); ++j)
-      if (j == 0 || (codes_[j] >> level.shift) != (codes_[j - 1] >> level.shift)) ++cells;
     std::size_t slots = 2;
-    while (slots < 2 * cells) slots <<= 1;
+    while (slots < 2 * runs.size()) slots <<= 1;
     level.mask = slots - 1;
     assign_huge(level.keys, slots);
     assign_huge(level.begin, slots);
     assign_huge(level.end, slots);
-    for (std::size_t j = 0; j < codes_.size();) {
-      const std::uint64_t key = codes_[j] >> level.shift;
-      std::size_t e = j + 1;
-      while (e < codes_.size() && (codes_[e] >> level.shift) == key) ++e;
-      std::uint64_t slot = hash_key(key) & level.mask;
+    for (const Run& run : runs) {
+      std::uint64_t slot = hash_key(run.key) & level.mask;
       while (level.keys[slot] != 0) slot = (slot + 1) & level.mask;
-      level.keys[slot] = key + 1;
-      level.begin[slot] = static_cast<std::uint32_t>(j);
-      level.end[slot] = static_cast<std::uint32_t>(e);
-      j = e;
+      level.keys[slot] = run.key + 1;
+      level.begin[slot] = run.begin;
+      level.end[slot] = run.end;
     }
     levels_.push_back(std::move(level));
     if ((cells_per_axis_ >> m) <= 1 || m >= kBits) break;
+    // The next level's runs: consecutive runs whose keys agree above their last 3 bits.
+    std::size_t merged = 0;
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      const std::uint64_t key = runs[r].key >> 3;
+      if (merged > 0 && runs[merged - 1].key == key) {
+        runs[merged - 1].end = runs[r].end;
+      } else {
+        runs[merged++] = {key, runs[r].begin, runs[r].end};
+      }
+    }
+    runs.resize(merged);
   }
 }
 
@@ -140,9 +188,12 @@ bool NeighbourGrid::cell_range(const Level& level, std::uint64_t x, std::uint64_
   }
 }
 
-void NeighbourGrid::gather(const Level& level, int level_index, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz,
-                           int ring, Scratch& scratch) const {
-  scratch.candidates.clear();
+void NeighbourGrid::gather(const Level& level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
+                           Scratch& scratch) const {
+  scratch.xs.clear();
+  scratch.ys.clear();
+  scratch.zs.clear();
+  scratch.ids.clear();
   const auto cells = static_cast<long long>((cells_per_axis_ - 1) >> (level.shift / 3)) + 1;
   const auto r = static_cast<long long>(ring);
   const auto x0 = std::max(0LL, static_cast<long long>(cx) - r), x1 = std::min(cells - 1, static_cast<long long>(cx) + r);
@@ -154,37 +205,26 @@ void NeighbourGrid::gather(const Level& level, int level_index, std::uint64_t cx
         std::uint32_t b = 0, e = 0;
         if (!cell_range(level, static_cast<std::uint64_t>(x), static_cast<std::uint64_t>(y), static_cast<std::uint64_t>(z), b, e))
           continue;
-        for (std::uint32_t s = b; s < e; ++s) scratch.candidates.push_back(s);
+        for (std::uint32_t s = b; s < e; ++s) {
+          scratch.xs.push_back(positions_[s].x);
+          scratch.ys.push_back(positions_[s].y);
+          scratch.zs.push_back(positions_[s].z);
+          scratch.ids.push_back(original_[s]);
+        }
       }
-  (void)level_index;
-  // By distance from the centre of the query's cell: a query at distance delta from it can stop
-  // once a candidate lies farther than delta + its k-th distance (triangle inequality).
-  const double size = cell_ * static_cast<double>(std::uint64_t{1} << (level.shift / 3));
-  const Vec3d center = lo_ + Vec3d{(static_cast<double>(cx) + 0.5) * size, (static_cast<double>(cy) + 0.5) * size,
-                                   (static_cast<double>(cz) + 0.5) * size};
-  auto& ranked = scratch.ranked;
-  ranked.clear();
-  for (std::uint32_t s : scratch.candidates) {
-    const float distance = static_cast<float>(length(to_double(positions_[s]) - center));
-    ranked.push_back(std::uint64_t{std::bit_cast<std::uint32_t>(distance)} << 32 | s);
-  }
-  std::sort(ranked.begin(), ranked.end());
-  scratch.from_center.resize(ranked.size());
-  for (std::size_t m = 0; m < ranked.size(); ++m) {
-    scratch.candidates[m] = static_cast<std::uint32_t>(ranked[m]);
-    scratch.from_center[m] = std::bit_cast<float>(static_cast<std::uint32_t>(ranked[m] >> 32));
-  }
-  scratch.center = to_float(center);
+  scratch.keys.resize(scratch.ids.size());
+  scratch.d2.resize(scratch.ids.size());
+  scratch.last_k = 0;
 }
 
 std::size_t NeighbourGrid::nearest(std::size_t j, std::size_t k, std::uint32_t* indices, float* squared_distances,
-                                   Scratch& scratch) const {
+                                   Scratch& scratch, Vec3f* points) const {
   if (k == 0 || positions_.empty()) return 0;
-  return search(positions_[j], codes_[j], k, indices, squared_distances, scratch);
+  return search(positions_[j], codes_[j], k, indices, squared_distances, scratch, points);
 }
 
 std::size_t NeighbourGrid::nearest_to(Vec3f q, std::size_t k, std::uint32_t* indices, float* squared_distances,
-                                      Scratch& scratch) const {
+                                      Scratch& scratch, Vec3f* points) const {
   if (k == 0 || positions_.empty() || !is_finite(q)) return 0;
   auto coord = [&](double v, double origin) {
     const double c = std::clamp((v - origin) / cell_, 0.0, static_cast<double>(cells_per_axis_ - 1));
@@ -192,61 +232,116 @@ std::size_t NeighbourGrid::nearest_to(Vec3f q, std::size_t k, std::uint32_t* ind
   };
   const Vec3d p = to_double(q);
   return search(q, morton(coord(p.x, lo_.x), coord(p.y, lo_.y), coord(p.z, lo_.z)), k, indices, squared_distances,
-                scratch);
+                scratch, points);
 }
 
 std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, std::uint32_t* indices,
-                                  float* squared_distances, Scratch& scratch) const {
+                                  float* squared_distances, Scratch& scratch, Vec3f* points) const {
   const std::uint64_t fx = compact_bits_by_3(code), fy = compact_bits_by_3(code >> 1), fz = compact_bits_by_3(code >> 2);
   const std::size_t want = std::min(k, positions_.size());
+  if (scratch.last_slots.size() < want) {
+    scratch.last_slots.resize(want);
+    scratch.saved.resize(want);
+  }
   const int top = static_cast<int>(levels_.size()) - 1;
   // levels_[0] has cells twice the finest across (m = 1): the cell's list is gathered once for 8
-  // times as many queries as on the finest cells, and the cut by distance from the centre below
-  // keeps a query's scan about as short. Measured (bench/normals_bench.cpp, 10^6 points on the
-  // dragon, one thread): 4.2 s of CPU for unoriented normals from the finest cells, 1.8 s from
-  // m = 1. The finest cells still set the order of the points (order()), so the answers, and
-  // everything visited in that order, are what they were.
+  // times as many queries as on the finest cells, and starting each query from the previous
+  // one's neighbours (below) keeps its selection short however long the list. Measured (bench/normals_bench.cpp, 10^6 points on the dragon, one thread):
+  // 4.2 s of CPU for unoriented normals from the finest cells, 1.8 s from m = 1. The finest cells
+  // still set the order of the points (order()), so the answers, and everything visited in that
+  // order, are what they were.
   for (int l = 0, ring = 1;;) {
     const Level& level = levels_[static_cast<std::size_t>(l)];
     const int m = level.shift / 3;
     const std::uint64_t cx = fx >> m, cy = fy >> m, cz = fz >> m;
     const std::uint64_t block = (code >> level.shift) * 64 + static_cast<std::uint64_t>(ring);
     if (scratch.block_level != l || scratch.block_key != block) {
-      gather(level, l, cx, cy, cz, ring, scratch);
+      gather(level, cx, cy, cz, ring, scratch);
       scratch.block_level = l;
       scratch.block_key = block;
     }
-    // The k best so far, ascending by (squared distance, original index), by insertion.
-    std::size_t found = 0;
-    // Candidates come by distance from the centre of the query's cell: once one lies farther
-    // from it than delta (the query's own distance from it) + the k-th distance so far, none of
-    // the rest can be nearer (triangle inequality). Distances from the centre are rounded to
-    // float; the margins keep the cut exact.
-    const float delta = static_cast<float>(length(to_double(q) - to_double(scratch.center))) * 1.0001f + 1e-30f;
-    float reach = std::numeric_limits<float>::infinity();
-    const std::size_t count = scratch.candidates.size();
+    // The squared distance to every candidate, in a loop that vectorises.
+    const std::size_t count = scratch.ids.size();
+    const float* xs = scratch.xs.data();
+    const float* ys = scratch.ys.data();
+    const float* zs = scratch.zs.data();
+    float* d2s = scratch.d2.data();
     for (std::size_t c = 0; c < count; ++c) {
-      if (scratch.from_center[c] > reach) break;
-      const std::uint32_t s = scratch.candidates[c];
-      const Vec3f p = positions_[s];
-      const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
-      const float d2 = (dx * dx + dy * dy) + dz * dz;
-      const std::uint32_t id = original_[s];
-      if (found == want) {
-        const float last = squared_distances[want - 1];
-        if (d2 > last || (d2 == last && id > indices[want - 1])) continue;
-      } else {
-        ++found;
+      const float dx = xs[c] - q.x, dy = ys[c] - q.y, dz = zs[c] - q.z;
+      d2s[c] = (dx * dx + dy * dy) + dz * dz;
+    }
+    // Keys (distance bits << 32) | slot: a distance is a float >= 0, whose bits order as the
+    // floats do, so one integer comparison orders by distance, then slot.
+    const auto key_of = [&](std::size_t c) { return std::uint64_t{std::bit_cast<std::uint32_t>(d2s[c])} << 32 | c; };
+    const auto distance_of = [](std::uint64_t key) { return std::bit_cast<float>(static_cast<std::uint32_t>(key >> 32)); };
+    std::uint64_t* keys = scratch.keys.data();
+    const std::size_t found = std::min(want, count);
+    if (scratch.last_k == found && found > 0) {
+      // The previous query's neighbours are candidates of this block and mostly this query's
+      // too: start from them, sorted, and insert the few candidates nearer than the farthest of
+      // them. The same list as selecting among all, without the data-dependent partitions that
+      // made that the most of a query's time.
+      float* saved = scratch.saved.data();
+      for (std::size_t n = 0; n < found; ++n) {
+        const std::uint32_t slot = scratch.last_slots[n];
+        keys[n] = key_of(slot);
+        saved[n] = d2s[slot];
+        d2s[slot] = std::numeric_limits<float>::infinity();  // in the list: not inserted again
       }
-      std::size_t at = found - 1;
-      while (at > 0 && (squared_distances[at - 1] > d2 || (squared_distances[at - 1] == d2 && indices[at - 1] > id))) {
-        squared_distances[at] = squared_distances[at - 1];
-        indices[at] = indices[at - 1];
-        --at;
+      std::sort(keys, keys + found);
+      std::uint64_t worst = keys[found - 1];
+      for (std::size_t c = 0; c < count; ++c) {
+        if (!(d2s[c] <= distance_of(worst))) continue;
+        const std::uint64_t key = key_of(c);
+        if (key >= worst) continue;
+        std::size_t at = found - 1;
+        while (at > 0 && keys[at - 1] > key) {
+          keys[at] = keys[at - 1];
+          --at;
+        }
+        keys[at] = key;
+        worst = keys[found - 1];
       }
-      squared_distances[at] = d2;
-      indices[at] = id;
-      if (found == want) reach = delta + std::sqrt(squared_distances[want - 1]) * 1.0001f;
+      for (std::size_t n = 0; n < found; ++n) d2s[scratch.last_slots[n]] = saved[n];
+    } else {
+      for (std::size_t c = 0; c < count; ++c) keys[c] = key_of(c);
+      if (found < count) std::nth_element(keys, keys + found - 1, keys + count);
+      std::sort(keys, keys + found);
+    }
+    // Equal distances go by original index, as brute force orders them; slots do not follow it.
+    // Where two of the chosen, or the last chosen and one left out, are at one distance (rare
+    // but for duplicates and quantised coordinates), select again by (distance, original index).
+    bool tie = false;
+    for (std::size_t n = 1; n < found; ++n) tie = tie || keys[n] >> 32 == keys[n - 1] >> 32;
+    if (!tie && found > 0 && found < count) {
+      const float last = distance_of(keys[found - 1]);
+      std::size_t at_last = 0;
+      for (std::size_t c = 0; c < count; ++c) at_last += d2s[c] == last ? 1 : 0;
+      tie = at_last > 1;  // the list holds one at that distance (no tie inside it)
+    }
+    if (tie) {
+      for (std::size_t c = 0; c < count; ++c) keys[c] = (key_of(c) & ~0xFFFFFFFFull) | scratch.ids[c];
+      if (found < count) std::nth_element(keys, keys + found - 1, keys + count);
+      std::sort(keys, keys + found);
+      for (std::size_t n = 0; n < found; ++n) {
+        indices[n] = static_cast<std::uint32_t>(keys[n]);
+        squared_distances[n] = distance_of(keys[n]);
+        if (points) {
+          const auto slot = static_cast<std::size_t>(
+              std::find(scratch.ids.begin(), scratch.ids.end(), indices[n]) - scratch.ids.begin());
+          points[n] = {xs[slot], ys[slot], zs[slot]};
+        }
+      }
+      scratch.last_k = 0;  // the keys hold indices, not slots: no start for the next query
+    } else {
+      for (std::size_t n = 0; n < found; ++n) {
+        const auto slot = static_cast<std::uint32_t>(keys[n]);
+        indices[n] = scratch.ids[slot];
+        squared_distances[n] = distance_of(keys[n]);
+        if (points) points[n] = {xs[slot], ys[slot], zs[slot]};
+        scratch.last_slots[n] = slot;
+      }
+      scratch.last_k = found;
     }
     // Nothing outside the block is nearer than its nearest face (sides at the grid's edge have
     // nothing beyond them).

@@ -2,7 +2,10 @@
 // sharing one Morton order. Hand-written because the packaged KD-tree (nanoflann, which this
 // replaced) spent about 5 microseconds per 16-nearest query on a million scan points on this
 // machine, ten times the arithmetic; here the points of a cell and its 26 neighbours are
-// gathered once per cell and every query of the cell scans that short list.
+// gathered once per cell, every query of the cell measures that short list, and its k nearest
+// start from the previous query's. Measured (a scratch loop over the million points of
+// bench/normals_bench.cpp's sphere, one thread, this machine): 0.78 us a query when each one
+// selected from the whole list (std::nth_element), 0.66 us from the previous query's.
 #pragma once
 
 #include <cmath>
@@ -31,8 +34,9 @@ class NeighbourGrid {
  public:
   /// `cell_size` is the edge of the finest cells, world units (> 0; about the distance of the
   /// k-th neighbour gives the shortest lists). Points with a NaN or infinite coordinate are left
-  /// out: they are nobody's neighbour and have none.
-  NeighbourGrid(std::span<const Vec3f> positions, double cell_size);
+  /// out: they are nobody's neighbour and have none. Built on `threads` threads (0 = all cores);
+  /// the grid is the same whatever their number.
+  NeighbourGrid(std::span<const Vec3f> positions, double cell_size, int threads = 1);
 
   std::size_t size() const { return positions_.size(); }
 
@@ -41,32 +45,33 @@ class NeighbourGrid {
   /// order keeps the work in cache.
   std::span<const std::uint32_t> order() const { return original_; }
 
-  struct Measured {
-    float d2;
-    std::uint32_t index;
-  };
   /// Scratch for nearest(): one per thread.
   struct Scratch {
-    /// Candidates by (distance, slot), packed as (distance bits << 32) | slot: a distance is a
-    /// float >= 0, whose bits order as the floats do, so one integer sort orders both.
-    std::vector<std::uint64_t> ranked;
-    std::vector<Measured> measured;
-    /// The points of the cell block gathered last, by distance from the block's centre.
-    std::vector<std::uint32_t> candidates;
-    std::vector<float> from_center;
-    Vec3f center;
+    /// The points of the cell block gathered last (structure of arrays, so the distances of a
+    /// query to all of them vectorise) and their original indices.
+    std::vector<float> xs, ys, zs;
+    std::vector<std::uint32_t> ids;
+    /// Per candidate, for the query at hand: its squared distance, and (distance bits << 32) |
+    /// its slot, to select by.
+    std::vector<float> d2;
+    std::vector<std::uint64_t> keys;
     std::uint64_t block_key = ~0ull;
     int block_level = -1;
+    /// The slots of the last query's neighbours, when it was answered from this block (search
+    /// starts the next query from them), and how many (0: none); room to set their distances aside.
+    std::vector<std::uint32_t> last_slots;
+    std::vector<float> saved;
+    std::size_t last_k = 0;
   };
 
   /// The k nearest of the j-th point of order() (j, not its original index). Writes up to k
-  /// original indices and squared distances; returns how many (fewer than k only when the cloud
-  /// has fewer finite points).
+  /// original indices and squared distances, and where `points` is given their positions;
+  /// returns how many (fewer than k only when the cloud has fewer finite points).
   std::size_t nearest(std::size_t j, std::size_t k, std::uint32_t* indices, float* squared_distances,
-                      Scratch& scratch) const;
+                      Scratch& scratch, Vec3f* points = nullptr) const;
   /// The same for any finite position (0 for a non-finite one).
   std::size_t nearest_to(Vec3f q, std::size_t k, std::uint32_t* indices, float* squared_distances,
-                         Scratch& scratch) const;
+                         Scratch& scratch, Vec3f* points = nullptr) const;
 
  private:
   struct Level {
@@ -80,8 +85,8 @@ class NeighbourGrid {
   bool cell_range(const Level& level, std::uint64_t x, std::uint64_t y, std::uint64_t z, std::uint32_t& b,
                   std::uint32_t& e) const;
   std::size_t search(Vec3f q, std::uint64_t code, std::size_t k, std::uint32_t* indices, float* squared_distances,
-                     Scratch& scratch) const;
-  void gather(const Level& level, int level_index, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
+                     Scratch& scratch, Vec3f* points) const;
+  void gather(const Level& level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
               Scratch& scratch) const;
 
   std::vector<Vec3f> positions_;        // finite points, in Morton order

@@ -60,9 +60,10 @@ bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normal
 
 /// Kruskal's maximum spanning forest of the graph under weight |n_i . n_j| (edges by falling
 /// weight, ties by edge index), each point's sign kept relative to its piece's root by a
-/// union-find with parity. Points with a zero normal join nothing.
+/// union-find with parity. Points with a zero normal join nothing. The edges are weighed on
+/// `threads` threads (0 = all cores); the forest is grown on one, so the answer is the same.
 PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::uint32_t> graph,
-                           const PropagationLimits& limits);
+                           const PropagationLimits& limits, int threads = 1);
 
 /// One camera's votes on the signs of pieces: the points `camera` sees (compute_visible_mask of
 /// `points` under `settings`, into `seen`) add +1 to their piece's vote where their normal faces

@@ -7,6 +7,7 @@
 
 #include "core/huge_pages.h"
 #include "normals/normal_field.h"
+#include "visibility/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {
@@ -16,15 +17,23 @@ struct Edge {
   std::uint32_t a, b;
 };
 
-// LSD radix sort on the 32-bit key, 8 bits a pass; stable, so ties keep the edge order.
+// LSD radix sort on the 32-bit key, in 3 passes of 11, 11 and 10 bits (2048 counters: they stay
+// in the first-level cache), the three histograms counted in one read; stable, so ties keep the
+// edge order.
 void sort_edges(std::vector<Edge>& edges) {
+  constexpr int kPasses = 3, kBits = 11;
+  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
+  std::vector<std::size_t> counts(kPasses * (kBuckets + 1), 0);
+  const auto digit = [](std::uint32_t key, int pass) { return (key >> (pass * kBits)) & (kBuckets - 1); };
+  for (const Edge& e : edges)
+    for (int pass = 0; pass < kPasses; ++pass) ++counts[pass * (kBuckets + 1) + digit(e.key, pass) + 1];
   std::vector<Edge> buffer;
   assign_huge(buffer, edges.size());
-  for (int shift = 0; shift < 32; shift += 8) {
-    std::size_t count[257] = {};
-    for (const Edge& e : edges) ++count[((e.key >> shift) & 0xFF) + 1];
-    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
-    for (const Edge& e : edges) buffer[count[(e.key >> shift) & 0xFF]++] = e;
+  for (int pass = 0; pass < kPasses; ++pass) {
+    std::size_t* count = &counts[pass * (kBuckets + 1)];
+    if (count[digit(edges.empty() ? 0 : edges[0].key, pass) + 1] == edges.size()) continue;  // one digit: in order
+    for (std::size_t d = 0; d < kBuckets; ++d) count[d + 1] += count[d];
+    for (const Edge& e : edges) buffer[count[digit(e.key, pass)]++] = e;
     edges.swap(buffer);
   }
 }
@@ -79,30 +88,56 @@ bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normal
 }
 
 PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::uint32_t> graph,
-                           const PropagationLimits& limits) {
+                           const PropagationLimits& limits, int threads) {
   const std::size_t n = normals.size();
-  std::vector<Edge> edges;
-  reserve_huge(edges, graph.size());
-  // The neighbours' normals and positions lie anywhere in memory (the graph is in input order):
-  // fetched some points ahead, their cache misses overlap instead of stalling each edge.
+  // The neighbours' normals, positions and rows lie anywhere in memory (the graph is in input
+  // order): fetched some points ahead, their cache misses overlap instead of stalling each edge.
   constexpr std::size_t kAhead = 8;
   const bool with_positions = limits.max_off_plane < 1 && limits.positions.size() == n;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (i + kAhead < n)
-      for (std::size_t slot = 0; slot < kGraphDegree; ++slot) {
-        const std::uint32_t j = graph[(i + kAhead) * kGraphDegree + slot];
-        if (j == kNoNeighbour) continue;
-        __builtin_prefetch(&normals[j]);
-        if (with_positions) __builtin_prefetch(&limits.positions[j]);
+  const auto row = [&](std::size_t i) { return graph.subspan(i * kGraphDegree, kGraphDegree); };
+  // The edges of each block of points on the threads, then joined in block order: the order the
+  // points give them, whatever the threads.
+  constexpr std::size_t kBlock = 1 << 16;
+  std::vector<std::vector<Edge>> blocks((n + kBlock - 1) / kBlock);
+  parallel_ranges(blocks.size(), threads, 1, [&](std::size_t first, std::size_t last) {
+    for (std::size_t block = first; block < last; ++block) {
+      std::vector<Edge>& out = blocks[block];
+      const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock);
+      out.reserve((end - begin) * kGraphDegree);
+      for (std::size_t i = begin; i < end; ++i) {
+        if (i + kAhead < end)
+          for (const std::uint32_t j : row(i + kAhead)) {
+            if (j == kNoNeighbour) continue;
+            __builtin_prefetch(&normals[j]);
+            __builtin_prefetch(&graph[j * kGraphDegree]);
+            if (with_positions) __builtin_prefetch(&limits.positions[j]);
+          }
+        const Vec3f ni = normals[i];
+        if (ni == Vec3f{}) continue;
+        for (const std::uint32_t j : row(i)) {
+          if (j == kNoNeighbour) continue;
+          // Where j < i lists i too, its row made this edge already, earlier in the edge order;
+          // the second copy, of the same weight and later among equals, could only find a and b
+          // joined or still too large to join (pieces only grow), so leaving it out changes nothing.
+          if (j < i) {
+            const auto back = row(j);
+            if (std::find(back.begin(), back.end(), static_cast<std::uint32_t>(i)) != back.end()) continue;
+          }
+          if (!edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
+          const float w = std::abs(dot(ni, normals[j]));
+          out.push_back({~std::bit_cast<std::uint32_t>(std::min(w, 1.0f)), static_cast<std::uint32_t>(i), j});
+        }
       }
-    const Vec3f ni = normals[i];
-    if (ni == Vec3f{}) continue;
-    for (std::size_t slot = 0; slot < kGraphDegree; ++slot) {
-      const std::uint32_t j = graph[i * kGraphDegree + slot];
-      if (j == kNoNeighbour || !edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
-      const float w = std::abs(dot(ni, normals[j]));
-      edges.push_back({~std::bit_cast<std::uint32_t>(std::min(w, 1.0f)), static_cast<std::uint32_t>(i), j});
     }
+  });
+  std::size_t total = 0;
+  for (const std::vector<Edge>& block : blocks) total += block.size();
+  std::vector<Edge> edges;
+  assign_huge(edges, total);
+  for (std::size_t block = 0, at = 0; block < blocks.size(); ++block) {
+    std::copy(blocks[block].begin(), blocks[block].end(), edges.begin() + static_cast<std::ptrdiff_t>(at));
+    at += blocks[block].size();
+    blocks[block] = {};
   }
   sort_edges(edges);
   UnionFind sets(n);

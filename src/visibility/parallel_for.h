@@ -6,9 +6,23 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 namespace pointvis {
+
+/// Runs `work` (which hands its parts to TBB) on `threads` threads (0 = all cores). An arena of
+/// our own only when asked for fewer (or more) threads than the current one has: making one costs
+/// about as much as a small view's whole pass.
+template <class Work>
+void on_threads(int threads, const Work& work) {
+  if (threads <= 0 || threads == tbb::this_task_arena::max_concurrency()) {
+    work();
+  } else {
+    tbb::task_arena arena(threads);
+    arena.execute(work);
+  }
+}
 
 /// Calls body(begin, end) on disjoint ranges covering [0, n), on `threads` threads (0 = all
 /// cores; 1 = on the calling thread, without TBB). Ranges are at least `grain` long. The body
@@ -20,18 +34,22 @@ void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& 
     body(std::size_t{0}, n);
     return;
   }
-  auto run = [&] {
+  on_threads(threads, [&] {
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
-  };
-  // An arena of our own only when asked for fewer (or more) threads than the current one has:
-  // making one costs about as much as a small view's whole pass.
-  if (threads <= 0 || threads == tbb::this_task_arena::max_concurrency()) {
-    run();
-  } else {
-    tbb::task_arena arena(threads);
-    arena.execute(run);
+  });
+}
+
+/// Sorts [first, last) by `less` on `threads` threads (0 = all cores; 1 = std::sort on the calling
+/// thread). `less` must be a strict total order on the elements, so the result is one
+/// arrangement whatever the threads.
+template <class Iterator, class Less>
+void parallel_sort(Iterator first, Iterator last, const Less& less, int threads) {
+  if (threads == 1) {
+    std::sort(first, last, less);
+    return;
   }
+  on_threads(threads, [&] { tbb::parallel_sort(first, last, less); });
 }
 
 /// The thread count `threads` resolves to (0 = all cores TBB may use).

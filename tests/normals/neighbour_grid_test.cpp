@@ -44,21 +44,24 @@ Neighbours brute_force(const std::vector<Vec3f>& points, Vec3f q, std::size_t k)
   return n;
 }
 
-void expect_exact(const std::vector<Vec3f>& points, double cell, std::size_t k) {
+// Queries every `stride`-th point of the grid's order: with 1, each query starts from the one
+// before it (the search's shortcut); with 3, the grid's order mixes regions more.
+void expect_exact(const std::vector<Vec3f>& points, double cell, std::size_t k, std::size_t stride = 3) {
   const detail::NeighbourGrid grid(points, cell);
   detail::NeighbourGrid::Scratch scratch;
   std::vector<std::uint32_t> indices(k);
   std::vector<float> d2(k);
+  std::vector<Vec3f> at(k);
   std::size_t checked = 0;
-  // Every third query: each one is exact or not on its own, and the grid's order mixes regions.
-  for (std::size_t j = 0; j < grid.size(); j += 3) {
+  for (std::size_t j = 0; j < grid.size(); j += stride) {
     const std::uint32_t i = grid.order()[j];
-    const std::size_t found = grid.nearest(j, k, indices.data(), d2.data(), scratch);
+    const std::size_t found = grid.nearest(j, k, indices.data(), d2.data(), scratch, at.data());
     const Neighbours expected = brute_force(points, points[i], k);
     ASSERT_EQ(found, expected.indices.size()) << "point " << i;
     for (std::size_t m = 0; m < found; ++m) {
       ASSERT_EQ(indices[m], expected.indices[m]) << "point " << i << ", neighbour " << m;
       ASSERT_EQ(d2[m], expected.d2[m]);
+      ASSERT_EQ(at[m], points[indices[m]]);
     }
     ++checked;
   }
@@ -88,6 +91,38 @@ TEST(NeighbourGrid, MatchesBruteForceWithADenseClusterFarPointsAndDuplicates) {
   for (double cell : {0.002, 0.03, 0.5}) expect_exact(points, cell, 12);
   const detail::NeighbourGrid grid(points, 0.03);
   EXPECT_EQ(grid.size(), points.size() - 2);  // the non-finite ones are left out
+}
+
+// Quantised coordinates (a LAS file's integer grid) put many neighbours at equal distances, in
+// different cells: the order among them, and which of them make the k-th place, go by index.
+TEST(NeighbourGrid, MatchesBruteForceOnALatticeWhereDistancesTieEverywhere) {
+  std::vector<Vec3f> points;
+  for (int z = 0; z < 2; ++z)
+    for (int y = 0; y < 40; ++y)
+      for (int x = 0; x < 40; ++x) points.push_back({0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0.01f * static_cast<float>(z)});
+  std::uint64_t state = 5;
+  for (std::size_t i = points.size() - 1; i > 0; --i) std::swap(points[i], points[next(state) % (i + 1)]);  // input order unrelated to space
+  for (double cell : {0.01, 0.025, 0.1}) {
+    expect_exact(points, cell, 16, 1);
+    expect_exact(points, cell, 7, 1);
+  }
+}
+
+TEST(NeighbourGrid, IsTheSameGridOnAnyNumberOfThreads) {
+  std::uint64_t state = 11;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 300000; ++i) points.push_back(to_float(Vec3d{uniform(state), uniform(state), 0.05 * uniform(state)}));
+  for (int i = 0; i < 1000; ++i) points.push_back(points[static_cast<std::size_t>(i) * 13]);  // duplicates: ties in the sort
+  const detail::NeighbourGrid one(points, 0.004, 1), two(points, 0.004, 2);
+  ASSERT_EQ(one.size(), two.size());
+  EXPECT_TRUE(std::equal(one.order().begin(), one.order().end(), two.order().begin()));
+  detail::NeighbourGrid::Scratch s1, s2;
+  std::uint32_t i1[16], i2[16];
+  float d1[16], d2[16];
+  for (std::size_t j = 0; j < one.size(); j += 997) {
+    ASSERT_EQ(one.nearest(j, 16, i1, d1, s1), two.nearest(j, 16, i2, d2, s2));
+    EXPECT_TRUE(std::equal(i1, i1 + 16, i2));
+  }
 }
 
 TEST(NeighbourGrid, KAboveTheCloudSizeGivesEveryPointAndQueriesAnywhereAreExact) {
