@@ -4,6 +4,7 @@
 #include <bit>
 #include <cmath>
 #include <numeric>
+#include <span>
 
 #include "core/huge_pages.h"
 #include "normals/normal_field.h"
@@ -13,29 +14,66 @@ namespace pointvis::detail {
 namespace {
 
 struct Edge {
-  std::uint32_t key;  // ~bits of the weight: ascending key = descending weight
+  // Bits 0-30: ~bits of the weight (a float in [0, 1], whose sign bit is 0, so its complement's
+  // top bit is always 1 and the other 31 order as the weights, descending); bit 31: whether the
+  // two normals point apart (their sign relation, so the forest need not fetch them again).
+  std::uint32_t key;
   std::uint32_t a, b;
 };
+constexpr std::uint32_t kApart = 0x80000000u;
 
-// LSD radix sort on the 32-bit key, in 3 passes of 11, 11 and 10 bits (2048 counters: they stay
-// in the first-level cache), the three histograms counted in one read; stable, so ties keep the
-// edge order.
-void sort_edges(std::vector<Edge>& edges) {
-  constexpr int kPasses = 3, kBits = 11;
-  constexpr std::size_t kBuckets = std::size_t{1} << kBits;
-  std::vector<std::size_t> counts(kPasses * (kBuckets + 1), 0);
-  const auto digit = [](std::uint32_t key, int pass) { return (key >> (pass * kBits)) & (kBuckets - 1); };
-  for (const Edge& e : edges)
-    for (int pass = 0; pass < kPasses; ++pass) ++counts[pass * (kBuckets + 1) + digit(e.key, pass) + 1];
-  std::vector<Edge> buffer;
-  assign_huge(buffer, edges.size());
-  for (int pass = 0; pass < kPasses; ++pass) {
-    std::size_t* count = &counts[pass * (kBuckets + 1)];
-    if (count[digit(edges.empty() ? 0 : edges[0].key, pass) + 1] == edges.size()) continue;  // one digit: in order
-    for (std::size_t d = 0; d < kBuckets; ++d) count[d + 1] += count[d];
-    for (const Edge& e : edges) buffer[count[digit(e.key, pass)]++] = e;
-    edges.swap(buffer);
+// LSD radix sort on bits 0-30 of the key, in passes of 11, 11 and 9 bits (2048 counters: they
+// stay in the first-level cache); stable, so ties keep the edge order. Each pass runs on the
+// threads over runs of the input in order: every run counts its digits, the counts give each run
+// its place in every bucket, and each run moves its edges there, so the result is the serial
+// one. The first pass reads the weighing's blocks as they are.
+std::vector<Edge> sort_edges(std::vector<std::vector<Edge>>& blocks, int threads) {
+  constexpr int kBits[3] = {11, 11, 9};
+  constexpr std::size_t kBuckets = 2048;
+  constexpr std::size_t kRun = 1 << 16;
+  std::size_t total = 0;
+  for (const std::vector<Edge>& block : blocks) total += block.size();
+  std::vector<Edge> sorted, buffer;
+  assign_huge(sorted, total);
+  std::vector<std::span<const Edge>> runs;
+  for (const std::vector<Edge>& block : blocks)
+    for (std::size_t at = 0; at < block.size(); at += kRun)
+      runs.push_back(std::span<const Edge>(block).subspan(at, std::min(kRun, block.size() - at)));
+  std::vector<std::size_t> counts;
+  for (int pass = 0, shift = 0; pass < 3; shift += kBits[pass++]) {
+    const std::uint32_t mask = (1u << kBits[pass]) - 1;
+    const auto digit = [&](const Edge& e) { return (e.key >> shift) & mask; };
+    counts.assign(runs.size() * kBuckets, 0);
+    parallel_ranges(runs.size(), threads, 1, [&](std::size_t first, std::size_t last) {
+      for (std::size_t r = first; r < last; ++r)
+        for (const Edge& e : runs[r]) ++counts[r * kBuckets + digit(e)];
+    });
+    // Bucket by bucket, run by run: where each run's first edge of each digit goes.
+    std::size_t at = 0;
+    for (std::size_t d = 0; d <= mask; ++d)
+      for (std::size_t r = 0; r < runs.size(); ++r) {
+        const std::size_t here = counts[r * kBuckets + d];
+        counts[r * kBuckets + d] = at;
+        at += here;
+      }
+    Edge* out = pass == 0 ? sorted.data() : buffer.data();
+    parallel_ranges(runs.size(), threads, 1, [&](std::size_t first, std::size_t last) {
+      for (std::size_t r = first; r < last; ++r) {
+        std::size_t* place = &counts[r * kBuckets];
+        for (const Edge& e : runs[r]) out[place[digit(e)]++] = e;
+      }
+    });
+    if (pass == 0) {
+      blocks = {};
+      assign_huge(buffer, total);
+    } else {
+      sorted.swap(buffer);
+    }
+    runs.clear();
+    for (std::size_t r = 0; r < total; r += kRun)
+      runs.push_back(std::span<const Edge>(sorted).subspan(r, std::min(kRun, total - r)));
   }
+  return sorted;
 }
 
 struct UnionFind {
@@ -124,22 +162,14 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
             if (std::find(back.begin(), back.end(), static_cast<std::uint32_t>(i)) != back.end()) continue;
           }
           if (!edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
-          const float w = std::abs(dot(ni, normals[j]));
-          out.push_back({~std::bit_cast<std::uint32_t>(std::min(w, 1.0f)), static_cast<std::uint32_t>(i), j});
+          const float cosine = dot(ni, normals[j]);
+          const std::uint32_t weight = ~std::bit_cast<std::uint32_t>(std::min(std::abs(cosine), 1.0f)) & ~kApart;
+          out.push_back({weight | (cosine < 0 ? kApart : 0u), static_cast<std::uint32_t>(i), j});
         }
       }
     }
   });
-  std::size_t total = 0;
-  for (const std::vector<Edge>& block : blocks) total += block.size();
-  std::vector<Edge> edges;
-  assign_huge(edges, total);
-  for (std::size_t block = 0, at = 0; block < blocks.size(); ++block) {
-    std::copy(blocks[block].begin(), blocks[block].end(), edges.begin() + static_cast<std::ptrdiff_t>(at));
-    at += blocks[block].size();
-    blocks[block] = {};
-  }
-  sort_edges(edges);
+  const std::vector<Edge> edges = sort_edges(blocks, threads);
   UnionFind sets(n);
   for (const Edge& e : edges) {
     std::uint8_t pa, pb;
@@ -147,8 +177,8 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
     if (ra == rb) continue;
     if (limits.max_piece > 0 && sets.size[ra] + sets.size[rb] > limits.max_piece) continue;
     // b must end up with the sign that makes n_a . n_b >= 0.
-    const std::uint8_t relation = dot(normals[e.a], normals[e.b]) < 0 ? 1 : 0;
-    const std::uint8_t link = pa ^ pb ^ relation;
+    const auto relation = static_cast<std::uint8_t>(e.key >> 31);
+    const auto link = static_cast<std::uint8_t>(pa ^ pb ^ relation);
     // Union by size: the smaller set hangs under the larger root.
     if (sets.size[ra] >= sets.size[rb]) {
       sets.parent[rb] = ra;
