@@ -9,6 +9,7 @@
 // neighbour farther than a cell), the query moves to coarser levels, and at the coarsest grows
 // the block ring by ring, so every answer is the brute-force one.
 #include "core/huge_pages.h"
+#include "core/radix_sort.h"
 #include "normals/neighbour_grid.h"
 
 #include <algorithm>
@@ -111,17 +112,21 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size,
       }
     }
   });
-  parallel_sort(
-      keyed.begin(), keyed.end(),
-      [](const Keyed& a, const Keyed& b) { return a.code != b.code ? a.code < b.code : a.index < b.index; }, threads);
-  assign_huge(positions_, keyed.size());
-  assign_huge(original_, keyed.size());
-  assign_huge(codes_, keyed.size());
-  parallel_ranges(keyed.size(), threads, kChunk, [&](std::size_t begin, std::size_t end) {
+  // The points come in index order, so a stable sort by code orders them by (code, index); the
+  // codes have 3 bits per doubling of the cells across.
+  const int code_bits = 3 * static_cast<int>(std::bit_width(cells_per_axis_ - 1));
+  const std::span<const Keyed> unsorted(keyed);
+  const std::vector<Keyed> sorted =
+      stable_radix_sort<Keyed>({&unsorted, 1}, [](const Keyed& k) { return k.code; }, code_bits, threads);
+  keyed = {};
+  assign_huge(positions_, sorted.size());
+  assign_huge(original_, sorted.size());
+  assign_huge(codes_, sorted.size());
+  parallel_ranges(sorted.size(), threads, kChunk, [&](std::size_t begin, std::size_t end) {
     for (std::size_t j = begin; j < end; ++j) {
-      positions_[j] = positions[keyed[j].index];
-      original_[j] = keyed[j].index;
-      codes_[j] = keyed[j].code;
+      positions_[j] = positions[sorted[j].index];
+      original_[j] = sorted[j].index;
+      codes_[j] = sorted[j].code;
     }
   });
 

@@ -7,6 +7,7 @@
 #include <span>
 
 #include "core/huge_pages.h"
+#include "core/radix_sort.h"
 #include "normals/normal_field.h"
 #include "visibility/parallel_for.h"
 
@@ -21,60 +22,6 @@ struct Edge {
   std::uint32_t a, b;
 };
 constexpr std::uint32_t kApart = 0x80000000u;
-
-// LSD radix sort on bits 0-30 of the key, in passes of 11, 11 and 9 bits (2048 counters: they
-// stay in the first-level cache); stable, so ties keep the edge order. Each pass runs on the
-// threads over runs of the input in order: every run counts its digits, the counts give each run
-// its place in every bucket, and each run moves its edges there, so the result is the serial
-// one. The first pass reads the weighing's blocks as they are.
-std::vector<Edge> sort_edges(std::vector<std::vector<Edge>>& blocks, int threads) {
-  constexpr int kBits[3] = {11, 11, 9};
-  constexpr std::size_t kBuckets = 2048;
-  constexpr std::size_t kRun = 1 << 16;
-  std::size_t total = 0;
-  for (const std::vector<Edge>& block : blocks) total += block.size();
-  std::vector<Edge> sorted, buffer;
-  assign_huge(sorted, total);
-  std::vector<std::span<const Edge>> runs;
-  for (const std::vector<Edge>& block : blocks)
-    for (std::size_t at = 0; at < block.size(); at += kRun)
-      runs.push_back(std::span<const Edge>(block).subspan(at, std::min(kRun, block.size() - at)));
-  std::vector<std::size_t> counts;
-  for (int pass = 0, shift = 0; pass < 3; shift += kBits[pass++]) {
-    const std::uint32_t mask = (1u << kBits[pass]) - 1;
-    const auto digit = [&](const Edge& e) { return (e.key >> shift) & mask; };
-    counts.assign(runs.size() * kBuckets, 0);
-    parallel_ranges(runs.size(), threads, 1, [&](std::size_t first, std::size_t last) {
-      for (std::size_t r = first; r < last; ++r)
-        for (const Edge& e : runs[r]) ++counts[r * kBuckets + digit(e)];
-    });
-    // Bucket by bucket, run by run: where each run's first edge of each digit goes.
-    std::size_t at = 0;
-    for (std::size_t d = 0; d <= mask; ++d)
-      for (std::size_t r = 0; r < runs.size(); ++r) {
-        const std::size_t here = counts[r * kBuckets + d];
-        counts[r * kBuckets + d] = at;
-        at += here;
-      }
-    Edge* out = pass == 0 ? sorted.data() : buffer.data();
-    parallel_ranges(runs.size(), threads, 1, [&](std::size_t first, std::size_t last) {
-      for (std::size_t r = first; r < last; ++r) {
-        std::size_t* place = &counts[r * kBuckets];
-        for (const Edge& e : runs[r]) out[place[digit(e)]++] = e;
-      }
-    });
-    if (pass == 0) {
-      blocks = {};
-      assign_huge(buffer, total);
-    } else {
-      sorted.swap(buffer);
-    }
-    runs.clear();
-    for (std::size_t r = 0; r < total; r += kRun)
-      runs.push_back(std::span<const Edge>(sorted).subspan(r, std::min(kRun, total - r)));
-  }
-  return sorted;
-}
 
 struct UnionFind {
   std::vector<std::uint32_t> parent, size;
@@ -169,7 +116,11 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
       }
     }
   });
-  const std::vector<Edge> edges = sort_edges(blocks, threads);
+  // By weight, descending (bits 0-30 of the key), ties in the order the points gave them.
+  std::vector<std::span<const Edge>> segments(blocks.begin(), blocks.end());
+  const std::vector<Edge> edges = stable_radix_sort<Edge>(
+      segments, [](const Edge& e) { return std::uint64_t{e.key & ~kApart}; }, 31, threads);
+  blocks = {};
   UnionFind sets(n);
   for (const Edge& e : edges) {
     std::uint8_t pa, pb;

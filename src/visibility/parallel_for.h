@@ -6,7 +6,6 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_sort.h>
 #include <tbb/task_arena.h>
 
 namespace pointvis {
@@ -38,18 +37,6 @@ void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& 
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, grain),
                       [&](const tbb::blocked_range<std::size_t>& r) { body(r.begin(), r.end()); });
   });
-}
-
-/// Sorts [first, last) by `less` on `threads` threads (0 = all cores; 1 = std::sort on the calling
-/// thread). `less` must be a strict total order on the elements, so the result is one
-/// arrangement whatever the threads.
-template <class Iterator, class Less>
-void parallel_sort(Iterator first, Iterator last, const Less& less, int threads) {
-  if (threads == 1) {
-    std::sort(first, last, less);
-    return;
-  }
-  on_threads(threads, [&] { tbb::parallel_sort(first, last, less); });
 }
 
 /// The thread count `threads` resolves to (0 = all cores TBB may use).
