@@ -6,6 +6,7 @@
 #include <numeric>
 #include <span>
 
+#include "core/huge_array.h"
 #include "core/huge_pages.h"
 #include "core/radix_sort.h"
 #include "normals/normal_field.h"
@@ -80,15 +81,18 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
   constexpr std::size_t kAhead = 8;
   const bool with_positions = limits.max_off_plane < 1 && limits.positions.size() == n;
   const auto row = [&](std::size_t i) { return graph.subspan(i * kGraphDegree, kGraphDegree); };
-  // The edges of each block of points on the threads, then joined in block order: the order the
-  // points give them, whatever the threads.
+  // The edges of each block of points on the threads, each block into its own part of one
+  // array (room for a whole row per point; the pages past what a block writes are never touched),
+  // then sorted from the blocks in block order: the order the points give them, whatever the threads.
   constexpr std::size_t kBlock = 1 << 16;
-  std::vector<std::vector<Edge>> blocks((n + kBlock - 1) / kBlock);
-  parallel_ranges(blocks.size(), threads, 1, [&](std::size_t first, std::size_t last) {
+  HugeArray<Edge> slots;
+  slots.resize_for_overwrite(n * kGraphDegree);
+  std::vector<std::size_t> written((n + kBlock - 1) / kBlock, 0);
+  parallel_ranges(written.size(), threads, 1, [&](std::size_t first, std::size_t last) {
     for (std::size_t block = first; block < last; ++block) {
-      std::vector<Edge>& out = blocks[block];
       const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock);
-      out.reserve((end - begin) * kGraphDegree);
+      Edge* const out = slots.data() + begin * kGraphDegree;
+      std::size_t count = 0;
       for (std::size_t i = begin; i < end; ++i) {
         if (i + kAhead < end)
           for (const std::uint32_t j : row(i + kAhead)) {
@@ -111,16 +115,19 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
           if (!edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
           const float cosine = dot(ni, normals[j]);
           const std::uint32_t weight = ~std::bit_cast<std::uint32_t>(std::min(std::abs(cosine), 1.0f)) & ~kApart;
-          out.push_back({weight | (cosine < 0 ? kApart : 0u), static_cast<std::uint32_t>(i), j});
+          out[count++] = {weight | (cosine < 0 ? kApart : 0u), static_cast<std::uint32_t>(i), j};
         }
       }
+      written[block] = count;
     }
   });
   // By weight, descending (bits 0-30 of the key), ties in the order the points gave them.
-  std::vector<std::span<const Edge>> segments(blocks.begin(), blocks.end());
+  std::vector<std::span<const Edge>> segments;
+  for (std::size_t block = 0; block < written.size(); ++block)
+    segments.emplace_back(slots.data() + block * kBlock * kGraphDegree, written[block]);
   const std::vector<Edge> edges = stable_radix_sort<Edge>(
       segments, [](const Edge& e) { return std::uint64_t{e.key & ~kApart}; }, 31, threads);
-  blocks = {};
+  slots.clear();
   UnionFind sets(n);
   for (const Edge& e : edges) {
     std::uint8_t pa, pb;
