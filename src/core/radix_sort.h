@@ -32,7 +32,8 @@ std::vector<Record> stable_radix_sort(std::span<const std::span<const Record>> s
   assign_huge(sorted, total);
   std::vector<std::span<const Record>> runs;
   for (const std::span<const Record> segment : segments)
-    for (std::size_t at = 0; at < segment.size(); at += kRun) runs.push_back(segment.subspan(at, std::min(kRun, segment.size() - at)));
+    for (std::size_t at = 0; at < segment.size(); at += kRun)
+      runs.push_back(segment.subspan(at, std::min(kRun, segment.size() - at)));
   const int passes = std::max(1, (key_bits + kMaxDigitBits - 1) / kMaxDigitBits);
   std::vector<std::size_t> counts;
   for (int pass = 0, shift = 0; pass < passes; ++pass) {
@@ -65,7 +66,8 @@ std::vector<Record> stable_radix_sort(std::span<const std::span<const Record>> s
     if (pass > 0) sorted.swap(buffer);
     shift += bits;
     runs.clear();
-    for (std::size_t r = 0; r < total; r += kRun) runs.push_back(std::span<const Record>(sorted).subspan(r, std::min(kRun, total - r)));
+    for (std::size_t r = 0; r < total; r += kRun)
+      runs.push_back(std::span<const Record>(sorted).subspan(r, std::min(kRun, total - r)));
   }
   return sorted;
 }

@@ -4,10 +4,10 @@
 // level (cells 2^m finer cells across) is one contiguous run of the sorted array, found through
 // a hash table per level. The finest cells set only that order: the levels searched start at
 // m = 1 (below, search). A query measures the points of its cell's 3 x 3 x 3 block at the first
-// level and keeps the k nearest; the list is exact when its k-th distance is below the distance from the query to the
-// block's faces (nothing outside can be nearer). When it is not (sparse regions, the k-th
-// neighbour farther than a cell), the query moves to coarser levels, and at the coarsest grows
-// the block ring by ring, so every answer is the brute-force one.
+// level and keeps the k nearest; the list is exact when its k-th distance is below the distance
+// from the query to the block's faces (nothing outside can be nearer). When it is not (sparse
+// regions, the k-th neighbour farther than a cell), the query moves to coarser levels, and at the
+// coarsest grows the block ring by ring, so every answer is the brute-force one.
 #include "core/huge_pages.h"
 #include "core/radix_sort.h"
 #include "normals/neighbour_grid.h"
@@ -251,10 +251,11 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
   const int top = static_cast<int>(levels_.size()) - 1;
   // levels_[0] has cells twice the finest across (m = 1): the cell's list is gathered once for 8
   // times as many queries as on the finest cells, and starting each query from the previous
-  // one's neighbours (below) keeps its selection short however long the list. Measured (bench/normals_bench.cpp, 10^6 points on the dragon, one thread):
-  // 4.2 s of CPU for unoriented normals from the finest cells, 1.8 s from m = 1. The finest cells
-  // still set the order of the points (order()), so the answers, and everything visited in that
-  // order, are what they were.
+  // one's neighbours (below) keeps its selection short however long the list. Measured
+  // (bench/normals_bench.cpp, 10^6 points on the dragon, one thread, before that start): 4.2 s of
+  // CPU for unoriented normals from the finest cells, 1.8 s from m = 1. The finest cells still set
+  // the order of the points (order()), so the answers, and everything visited in that order, are
+  // what they were.
   for (int l = 0, ring = 1;;) {
     const Level& level = levels_[static_cast<std::size_t>(l)];
     const int m = level.shift / 3;

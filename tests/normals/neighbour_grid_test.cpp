@@ -99,9 +99,11 @@ TEST(NeighbourGrid, MatchesBruteForceOnALatticeWhereDistancesTieEverywhere) {
   std::vector<Vec3f> points;
   for (int z = 0; z < 2; ++z)
     for (int y = 0; y < 40; ++y)
-      for (int x = 0; x < 40; ++x) points.push_back({0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0.01f * static_cast<float>(z)});
+      for (int x = 0; x < 40; ++x)
+        points.push_back({0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0.01f * static_cast<float>(z)});
   std::uint64_t state = 5;
-  for (std::size_t i = points.size() - 1; i > 0; --i) std::swap(points[i], points[next(state) % (i + 1)]);  // input order unrelated to space
+  // The input order unrelated to space.
+  for (std::size_t i = points.size() - 1; i > 0; --i) std::swap(points[i], points[next(state) % (i + 1)]);
   for (double cell : {0.01, 0.025, 0.1}) {
     expect_exact(points, cell, 16, 1);
     expect_exact(points, cell, 7, 1);
