@@ -90,6 +90,7 @@ echo "$runtime_files"
 echo "$dev_files"
 grep -q ' ./usr/bin/pointvis$' <<<"$runtime_files"
 grep -q ' ./usr/share/pointvis/data/dragon_res2.ply$' <<<"$runtime_files"
+grep -q ' ./usr/lib/pointvis/libpointvis_http.so$' <<<"$runtime_files"
 grep -q ' ./usr/lib/cmake/pointvis/pointvis-config.cmake$' <<<"$dev_files"
 grep -q ' ./usr/include/pointvis/pointvis.h$' <<<"$dev_files"
 depends=$(dpkg-deb -f "$runtime_deb" Depends)
@@ -99,6 +100,10 @@ grep -q libembree3 <<<"$depends"
 apt-get install --simulate "./$runtime_deb" "./$dev_deb" >/dev/null
 dpkg-deb -x "$runtime_deb" "$scratch/deb"
 (cd "$scratch" && "$scratch/deb/usr/bin/pointvis" figures -o "$scratch/deb-figures")
+# The packaged `view` finds its web server module (lib/pointvis, loaded when it starts): it
+# prints its address, then serves until the timeout stops it.
+served=$(timeout 5 "$scratch/deb/usr/bin/pointvis" view "$root/data/spot.ply" --port 0 2>&1 || true)
+grep -q 'open http://127.0.0.1:' <<<"$served" || { echo "$served"; exit 1; }
 
 if [[ "${POINTVIS_SKIP_SANITIZERS:-0}" != 1 ]]; then
   step "clang build: ASan + UBSan suite, fuzzers over their corpora"

@@ -1,8 +1,6 @@
-// The socket loop of `pointvis view` (viewer.h): cpp-httplib (Debian's libcpp-httplib-dev) passing
-// every request to handle_viewer_request. Nothing here decides what a request means.
-#include <httplib.h>
-#include <sys/socket.h>
-
+// The server of `pointvis view` (viewer.h): every request that passes the Host check goes to
+// handle_viewer_request; the socket loop is the HTTP module's (http_backend.h), loaded when a
+// server starts. Nothing here decides what a request means.
 #include <algorithm>
 #include <atomic>
 #include <cctype>
@@ -12,6 +10,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/viewer.h"
+#include "viewer/http_backend.h"
 
 namespace pointvis {
 
@@ -31,11 +30,11 @@ struct ViewerServer::Impl {
   ViewerSceneSlot owned_slot;  // for a scene given whole
   const ViewerSceneSlot& slot;
   ViewerWorkspace workspace;
-  httplib::Server server;
+  std::unique_ptr<detail::HttpBackend> server = detail::load_http_backend();
   std::string host;
   int port = 0;
-  // cpp-httplib's stop() does nothing when it comes before listen_after_bind() has started, and
-  // the loop then runs for ever: run() and stop() agree through these who goes first.
+  // cpp-httplib's stop() does nothing when it comes before its loop has started, and the loop
+  // then runs for ever: run() and stop() agree through these who goes first.
   std::mutex lifecycle;
   bool stop_requested = false;
   bool started = false;
@@ -61,19 +60,20 @@ struct ViewerServer::Impl {
     return true;
   }
 
-  void handle(const httplib::Request& req, httplib::Response& res) {
-    if (!host_allowed(req.get_header_value("Host"))) {
-      res.status = 403;
-      res.set_content("this server answers to " + host + ":" + std::to_string(port) + " only\n", "text/plain");
+  void handle(detail::HttpExchange& exchange) {
+    if (!host_allowed(exchange.host)) {
+      exchange.status = 403;
+      exchange.response_body = "this server answers to " + host + ":" + std::to_string(port) + " only\n";
       return;
     }
-    ViewerRequest request{req.method, req.path, req.body};
+    ViewerRequest request{exchange.method, exchange.path, exchange.body};
     ViewerResponse response = handle_viewer_request(slot, workspace, request);
-    res.status = response.status;
-    for (const auto& [name, value] : response.headers) res.set_header(name, value);
-    res.set_header("X-Content-Type-Options", "nosniff");
-    res.set_header("Cache-Control", "no-store");
-    res.set_content(std::move(response.body), response.content_type);
+    exchange.status = response.status;
+    exchange.headers.assign(response.headers.begin(), response.headers.end());
+    exchange.headers.emplace_back("X-Content-Type-Options", "nosniff");
+    exchange.headers.emplace_back("Cache-Control", "no-store");
+    exchange.content_type = std::move(response.content_type);
+    exchange.response_body = std::move(response.body);
   }
 };
 
@@ -94,43 +94,10 @@ void ViewerServer::start(const ViewerServerSettings& settings) {
     throw_bad_argument("port " + std::to_string(settings.port) + ": expected 0 (any free port) .. 65535");
   Impl& s = *impl_;
   s.host = settings.host;
-  s.server.set_payload_max_length(kMaxViewerRequestBytes);
-  // cpp-httplib's default sets SO_REUSEPORT, which lets a second server (a second `pointvis view
-  // --port N`, or another user's program) bind the same port and take half the connections.
-  // SO_REUSEADDR alone still allows a restart on a port in TIME_WAIT.
-  s.server.set_socket_options([](int sock) {
-    int yes = 1;
-    ::setsockopt(sock, SOL_SOCKET, SO_REUSEADDR, &yes, sizeof yes);
-  });
-  const auto read_timeout_us = static_cast<long long>(settings.read_timeout_s * 1e6);
-  s.server.set_read_timeout(static_cast<time_t>(read_timeout_us / 1000000), static_cast<time_t>(read_timeout_us % 1000000));
-  s.server.set_write_timeout(30, 0);
-  s.server.set_keep_alive_max_count(1000);
-  auto handler = [&s](const httplib::Request& req, httplib::Response& res) { s.handle(req, res); };
-  s.server.Get(".*", handler);
-  s.server.Post(".*", handler);
-  s.server.Put(".*", handler);
-  s.server.Delete(".*", handler);
-  s.server.Patch(".*", handler);
-  s.server.Options(".*", handler);
-  s.server.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
-    res.status = 500;
-    res.set_content("internal error\n", "text/plain");
-  });
-  // cpp-httplib answers what it cannot parse (bad request lines, oversized headers or bodies)
-  // itself, with 400 / 413 / 414; give those a body too.
-  s.server.set_error_handler([](const httplib::Request&, httplib::Response& res) {
-    if (res.body.empty()) res.set_content("bad request (status " + std::to_string(res.status) + ")\n", "text/plain");
-  });
-  if (settings.port == 0) {
-    s.port = s.server.bind_to_any_port(settings.host);
-    if (s.port <= 0) throw_bad_argument("cannot listen on " + settings.host + " (no free port, or not an address of this machine)");
-  } else {
-    if (!s.server.bind_to_port(settings.host, settings.port))
-      throw_bad_argument("cannot listen on " + settings.host + ":" + std::to_string(settings.port) +
-                         " (in use, or not an address of this machine)");
-    s.port = settings.port;
-  }
+  std::string error;
+  s.port = s.server->bind({settings.host, settings.port, settings.read_timeout_s, kMaxViewerRequestBytes},
+                          [&s](detail::HttpExchange& exchange) { s.handle(exchange); }, error);
+  if (s.port <= 0) throw_bad_argument(error);
 }
 
 ViewerServer::~ViewerServer() { stop(); }
@@ -150,7 +117,7 @@ void ViewerServer::run() {
     if (s.stop_requested) return;
     s.started = true;
   }
-  s.server.listen_after_bind();
+  s.server->listen();
   s.finished = true;
 }
 
@@ -162,8 +129,8 @@ void ViewerServer::stop() {
     if (!s.started) return;  // run() will see the request and return at once
   }
   // run() has started: wait until its loop is up (or it gave up), so that stop() reaches it.
-  while (!s.server.is_running() && !s.finished) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  s.server.stop();
+  while (!s.server->is_running() && !s.finished) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  s.server->stop();
 }
 
 }  // namespace pointvis

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <random>
 #include <set>
 #include <thread>
@@ -234,6 +235,24 @@ TEST(ViewerServer, RefusesAPortInUseAndKnowsLoopbackNames) {
   for (const char* h : {"127.0.0.1", "127.1.2.3", "localhost", "::1"}) EXPECT_TRUE(is_loopback_host(h)) << h;
   for (const char* h : {"0.0.0.0", "192.168.1.2", "127.0.0.1.example.com", "::", "example.com"})
     EXPECT_FALSE(is_loopback_host(h)) << h;
+}
+
+// The socket loop is a module loaded from beside the program (src/viewer/http_backend.h); a
+// program copied away from it must say which file it looked for, not crash or hang.
+TEST(ViewerServer, AProgramWithoutItsHttpModuleSaysWhichFileItMisses) {
+  const test::TempDir dir;
+  std::filesystem::create_directories(dir.path() / "bin");
+  const std::string program = (dir.path() / "bin" / "pointvis").string();
+  std::filesystem::copy_file(test::cli_path(), program);
+  const std::string cloud = dir.file("cloud.xyz");
+  test::write_text(cloud, "0 0 0\n1 0 0\n0 1 0\n");
+  std::string output;
+  const int status = test::run_command(test::shell_quote(program) + " view " + test::shell_quote(cloud) + " --port 0", &output);
+  EXPECT_EQ(status, 1) << output;
+  EXPECT_NE(output.find("cannot load the viewer's HTTP module"), std::string::npos) << output;
+  EXPECT_NE(output.find((dir.path() / "bin" / "../lib").string()), std::string::npos) << output;
+  // The commands that serve nothing run as before.
+  EXPECT_EQ(test::run_command(test::shell_quote(program) + " --version", &output), 0) << output;
 }
 
 }  // namespace
