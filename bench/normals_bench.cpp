@@ -1,6 +1,6 @@
 // Normal estimation on a million points, k = 16, by thread count and orientation (away_from_center
-// costs nothing beyond the estimate; consistent_outward, the default, adds its single-threaded
-// propagation); and the bundled dragon.
+// costs nothing beyond the estimate; consistent_outward, the default, adds the sign propagation,
+// whose spanning forest grows on one thread); and the bundled dragon.
 // Run: build/bench/pointvis_bench --benchmark_filter=Normals
 #include <benchmark/benchmark.h>
 
@@ -18,7 +18,7 @@ namespace {
 using namespace pointvis;
 
 // A scan-like cloud: a million points spread over a sphere (a curved surface everywhere), in a
-// spatially incoherent order, as after shuffling, so the KD-tree queries are not helped by cache
+// spatially incoherent order, as after shuffling, so the neighbour queries are not helped by cache
 // locality the way they are for a scanner's line order. Own generator: the same points everywhere.
 const std::vector<Vec3f>& million_sphere_points() {
   static const std::vector<Vec3f> points = [] {
