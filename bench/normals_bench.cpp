@@ -40,6 +40,30 @@ const std::vector<Vec3f>& million_sphere_points() {
   return points;
 }
 
+// The same sphere with noise as scans carry it: Gaussian, sigma 0.5 % of the bounding box's
+// diagonal (about 9 spacings), so the points fill a shell and most neighbourhoods need the coarser
+// scales.
+const std::vector<Vec3f>& noisy_million_sphere_points() {
+  static const std::vector<Vec3f> points = [] {
+    std::vector<Vec3f> p = million_sphere_points();
+    std::uint64_t state = 7;
+    auto uniform = [&state] {
+      std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
+      z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+      z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+      return (static_cast<double>((z ^ (z >> 31)) >> 11) + 0.5) * 0x1.0p-53;
+    };
+    const double sigma = 0.005 * 2 * std::sqrt(3.0);
+    for (Vec3f& q : p) {
+      // Box-Muller, one normal deviate per axis.
+      const auto deviate = [&] { return std::sqrt(-2 * std::log(uniform())) * std::cos(2 * std::numbers::pi * uniform()); };
+      q = to_float(to_double(q) + sigma * Vec3d{deviate(), deviate(), deviate()});
+    }
+    return p;
+  }();
+  return points;
+}
+
 void BM_NormalsMillionPoints(benchmark::State& state) {
   const std::vector<Vec3f>& points = million_sphere_points();
   NormalSettings settings;
@@ -57,6 +81,17 @@ BENCHMARK(BM_NormalsMillionPoints)
     ->Args({2, 1})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+void BM_NormalsNoisyMillionPoints(benchmark::State& state) {
+  const std::vector<Vec3f>& points = noisy_million_sphere_points();
+  NormalSettings settings;
+  settings.k = 16;
+  settings.threads = static_cast<int>(state.range(0));
+  settings.orientation = NormalOrientation::away_from_center;
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_normals(points, settings));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(points.size()));
+}
+BENCHMARK(BM_NormalsNoisyMillionPoints)->ArgName("threads")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // What visibility from a known camera pays for a cloud without normals (issue 11's target: 1M
 // points oriented in at most 1 s on 2 cores): estimate_cloud_normals (the estimate, its patches

@@ -252,7 +252,13 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   detail::assign_huge(estimate.thickness, n, 0.0f);
   detail::assign_huge(estimate.spacing, n, 0.0f);
 
-  // The grid's cells from the median nearest-neighbour spacing of a sample (cell_for_neighbours).
+  // The grid's cells from the median nearest-neighbour spacing of a sample (cell_for_neighbours):
+  // its order (the Morton order of those cells) sets the coarser scales' subsamples below, so it
+  // stays the same whatever the cloud. The coarser scales' own grids only answer queries, so their
+  // cells follow their points (grid_for_neighbours). Measured on 10^6 points with noise of 0.5 % of
+  // the diagonal (one thread, unoriented): 15.0 s of CPU with the surface rule's cells for every
+  // grid, 7.5 s with the coarser scales' cells following their points; the same for the finest
+  // grid too (a second grid for its queries, its order kept) saved nothing more.
   std::vector<Vec3f> finite_copy;
   std::span<const Vec3f> finite_positions = positions;
   for (const Vec3f& p : positions)
@@ -265,9 +271,8 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   }
   const std::size_t k = std::min<std::size_t>(static_cast<std::size_t>(settings.k), n - estimate.without_position);
   const double spacing = estimate_point_spacing(finite_positions, kSpacingSamples, kSpacingSeed, settings.threads);
-  const auto cell_for = [&](double s) { return detail::cell_for_neighbours(s, k); };
   const int threads = resolved_threads(settings.threads);
-  const detail::NeighbourGrid grid(positions, cell_for(spacing), threads);
+  const detail::NeighbourGrid grid(positions, detail::cell_for_neighbours(spacing, k), threads);
   finite_copy = {};
 
   // Coarser scales: every kScaleStep^s-th point of the grid's order, for neighbourhoods where the
@@ -284,7 +289,8 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     scale_points.push_back(std::move(sub));
   }
   for (std::size_t s = 0; s < scale_points.size(); ++s)
-    scale_grids.emplace_back(scale_points[s], cell_for(spacing * std::pow(2.0, static_cast<double>(s + 1))), threads);
+    scale_grids.push_back(
+        detail::grid_for_neighbours(scale_points[s], spacing * std::pow(2.0, static_cast<double>(s + 1)), k, threads));
 
   const Orienter orienter = make_orienter(positions, settings);
   const double squared_radius = settings.radius * settings.radius;

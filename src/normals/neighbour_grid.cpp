@@ -310,8 +310,27 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
       }
       for (std::size_t n = 0; n < found; ++n) d2s[scratch.last_slots[n]] = saved[n];
     } else {
-      for (std::size_t c = 0; c < count; ++c) keys[c] = key_of(c);
-      if (found < count) std::nth_element(keys, keys + found - 1, keys + count);
+      // The first query of a block: the previous query's neighbours, from the block before, still
+      // bound this one's k-th distance where at least `found` candidates lie within the farthest
+      // of them (any such bound holds the k nearest), which leaves a few times k to select from.
+      float bound = std::numeric_limits<float>::infinity();
+      if (scratch.last_points.size() == found) {
+        bound = 0;
+        for (const Vec3f& p : scratch.last_points) {
+          const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+          bound = std::max(bound, (dx * dx + dy * dy) + dz * dz);
+        }
+      }
+      std::size_t kept = 0;
+      for (std::size_t c = 0; c < count; ++c) {
+        keys[kept] = key_of(c);
+        kept += d2s[c] <= bound ? 1 : 0;
+      }
+      if (kept < found) {
+        for (std::size_t c = 0; c < count; ++c) keys[c] = key_of(c);
+        kept = count;
+      }
+      if (found < kept) std::nth_element(keys, keys + found - 1, keys + kept);
       std::sort(keys, keys + found);
     }
     // Equal distances go by original index, as brute force orders them; slots do not follow it.
@@ -339,6 +358,7 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
         }
       }
       scratch.last_k = 0;  // the keys hold indices, not slots: no start for the next query
+      scratch.last_points.clear();
     } else {
       for (std::size_t n = 0; n < found; ++n) {
         const auto slot = static_cast<std::uint32_t>(keys[n]);
@@ -348,6 +368,11 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
         scratch.last_slots[n] = slot;
       }
       scratch.last_k = found;
+      scratch.last_points.resize(found);
+      for (std::size_t n = 0; n < found; ++n) {
+        const std::uint32_t slot = scratch.last_slots[n];
+        scratch.last_points[n] = {xs[slot], ys[slot], zs[slot]};
+      }
     }
     // Nothing outside the block is nearer than its nearest face (sides at the grid's edge have
     // nothing beyond them).
@@ -370,6 +395,39 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
       ++ring;
     }
   }
+}
+
+namespace {
+
+// The finest cell over the median k-th neighbour distance that cell_for_neighbours gives on an
+// even random sample of a surface (k-th distance about 4.5 spacings for k = 16, cell 3.4), where
+// the first level's blocks are 2 cells, 1.5 k-th distances, from their centre cell's edge.
+// Measured on 10^6 dragon points with noise of 0.5 % of the diagonal (a scratch loop of 10^6
+// queries, one thread): cells of 0.5, 0.6, 0.7, 0.85 and 1 times the surface rule's took 1.56,
+// 1.33, 1.27, 1.40 and 1.61 s; the rule's own cell there is 1.18 k-th distances.
+constexpr double kCellPerKthDistance = 0.75;
+// The sample, and how far the measured cell may stray from the assumed one before a rebuild pays.
+constexpr std::size_t kCellSample = 512;
+constexpr double kCellTolerance = 1.3;
+
+}  // namespace
+
+NeighbourGrid grid_for_neighbours(std::span<const Vec3f> positions, double spacing, std::size_t k, int threads) {
+  const double assumed = cell_for_neighbours(spacing, k);
+  NeighbourGrid grid(positions, assumed, threads);
+  if (!(assumed > 0) || k == 0 || grid.size() <= k) return grid;
+  std::vector<float> kth;
+  NeighbourGrid::Scratch scratch;
+  std::vector<std::uint32_t> indices(k);
+  std::vector<float> squared(k);
+  const std::size_t stride = std::max<std::size_t>(1, grid.size() / kCellSample);
+  for (std::size_t j = stride / 2; j < grid.size(); j += stride)
+    if (grid.nearest(j, k, indices.data(), squared.data(), scratch) == k) kth.push_back(std::sqrt(squared[k - 1]));
+  if (kth.empty()) return grid;
+  std::nth_element(kth.begin(), kth.begin() + static_cast<std::ptrdiff_t>(kth.size() / 2), kth.end());
+  const double measured = kCellPerKthDistance * static_cast<double>(kth[kth.size() / 2]);
+  if (!(measured > 0) || (measured * kCellTolerance > assumed && measured < assumed * kCellTolerance)) return grid;
+  return NeighbourGrid(positions, measured, threads);
 }
 
 }  // namespace pointvis::detail

@@ -27,6 +27,18 @@ inline double cell_for_neighbours(double spacing, std::size_t k) {
   return spacing > 0 ? 1.5 * spacing * std::sqrt(static_cast<double>(k) / std::numbers::pi) : 0.0;
 }
 
+class NeighbourGrid;
+
+/// A grid for queries of k neighbours (NeighbourGrid below) whose cells suit the cloud: first
+/// cell_for_neighbours(spacing, k), which assumes a surface; then, where the k-th neighbours of an
+/// even sample of the points lie much nearer than that assumes (a noisy cloud, whose points fill a
+/// shell as thick as the noise: its first level's blocks held ten times more candidates than a
+/// query needs, and each coarser scale's more again), built again with cells of
+/// kCellPerKthDistance times the sample's median k-th distance. The answers do not depend on the
+/// cells, only the time does; the order of the points (order()) does, so a caller that subsamples
+/// in that order builds its grid with the surface rule's cells.
+NeighbourGrid grid_for_neighbours(std::span<const Vec3f> positions, double spacing, std::size_t k, int threads);
+
 /// Per query: its k nearest points, the point itself included, ascending by (squared distance,
 /// index): the same list a brute-force search returns. Squared distances are float, computed
 /// from the float coordinates as (dx*dx + dy*dy) + dz*dz.
@@ -62,6 +74,9 @@ class NeighbourGrid {
     std::vector<std::uint32_t> last_slots;
     std::vector<float> saved;
     std::size_t last_k = 0;
+    /// The same neighbours' positions, which outlive the block: they bound the first query of the
+    /// next one.
+    std::vector<Vec3f> last_points;
   };
 
   /// The k nearest of the j-th point of order() (j, not its original index). Writes up to k

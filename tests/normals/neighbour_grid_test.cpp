@@ -2,6 +2,7 @@
 // ties to the lower index) on clouds that stress it: a surface, a cluster 1000x denser than the
 // rest, isolated far points, duplicates, non-finite entries, k above the cloud's size.
 #include "normals/neighbour_grid.h"
+#include "pointvis/visibility.h"
 
 #include <gtest/gtest.h>
 
@@ -107,6 +108,33 @@ TEST(NeighbourGrid, MatchesBruteForceOnALatticeWhereDistancesTieEverywhere) {
   for (double cell : {0.01, 0.025, 0.1}) {
     expect_exact(points, cell, 16, 1);
     expect_exact(points, cell, 7, 1);
+  }
+}
+
+// A noisy shell fills a volume: grid_for_neighbours builds its grid again with cells from the
+// measured k-th distances, and the answers stay the brute-force ones.
+TEST(NeighbourGrid, ForANoisyCloudItsCellsFollowThePointsAndTheAnswersStayExact) {
+  std::uint64_t state = 9;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 6000; ++i) {
+    const double z = 2 * uniform(state) - 1, phi = 6.283185307179586 * uniform(state), r = std::sqrt(1 - z * z);
+    const double noise = 1 + 0.05 * (uniform(state) + uniform(state) + uniform(state) - 1.5);
+    points.push_back(to_float(Vec3d{noise * r * std::cos(phi), noise * r * std::sin(phi), noise * z}));
+  }
+  // The spacing as the normal estimate measures it (the median nearest-neighbour distance).
+  const double spacing = estimate_point_spacing(points);
+  const detail::NeighbourGrid surface(points, detail::cell_for_neighbours(spacing, 16));
+  const detail::NeighbourGrid suited = detail::grid_for_neighbours(points, spacing, 16, 1);
+  // Rebuilt: another cell size gives another order.
+  EXPECT_FALSE(std::equal(surface.order().begin(), surface.order().end(), suited.order().begin()));
+  detail::NeighbourGrid::Scratch scratch;
+  std::uint32_t indices[16];
+  float d2[16];
+  for (std::size_t j = 0; j < suited.size(); j += 5) {
+    const std::uint32_t i = suited.order()[j];
+    ASSERT_EQ(suited.nearest(j, 16, indices, d2, scratch), 16u);
+    const Neighbours expected = brute_force(points, points[i], 16);
+    ASSERT_TRUE(std::equal(indices, indices + 16, expected.indices.begin())) << "point " << i;
   }
 }
 
