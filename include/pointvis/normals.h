@@ -219,6 +219,13 @@ struct CloudNormals {
   /// above is the smallest positive float, so that its splat is the smallest; whether the camera
   /// sees it is decided apart (orient_for_cameras, seen_isolated). Empty otherwise.
   std::vector<std::uint8_t> isolated;
+  /// Where the cloud's noise spans more than the estimate's neighbourhood averages out (its median
+  /// thickness against its median spacing): per point, its position moved across the surface onto
+  /// a quadratic fit to its neighbours within a few noise deviations (along the surface it stays
+  /// where it was); the normals, patches, thickness and spacing above are estimated on these
+  /// positions, and the visibility passes should run on them (compute_visible_masks does). Empty
+  /// otherwise (a clean cloud): use the cloud's own positions.
+  std::vector<Vec3f> positions;
   std::size_t degenerate = 0, without_position = 0;
 };
 

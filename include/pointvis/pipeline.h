@@ -147,7 +147,9 @@ struct VisibleView {
   /// like the input points.
   const VisibilityResult* full;
   /// The input points with the normals the views used (the estimate, when one was made), and the
-  /// input's origin: pass them with `camera` to any function taking both (in_local_frame).
+  /// input's origin: pass them with `camera` to any function taking both (in_local_frame). Where
+  /// the estimate moved a noisy cloud's points onto its surface (CloudNormals::positions), these
+  /// are the moved positions the views used, in the same order.
   const PointsView& points;
 };
 

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "normals/normal_field.h"
+#include "normals/surface_positions.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
@@ -47,6 +48,17 @@ void check(const VisibilityNormalsSettings& s, std::size_t points) {
 // and the noise on noisy ones. Chosen on the training cases (docs/accuracy.md): without the clamp
 // clean clouds lost up to 0.01 of F1; 2 and 3 scored alike, 3 kept more of the fused scans' layers.
 constexpr float kNoiseSpread = 3;
+
+// The median of the positive values (0 when there is none): degenerate points carry no measurement.
+double median_of_positive(std::span<const float> values) {
+  std::vector<float> sorted;
+  sorted.reserve(values.size());
+  for (float t : values)
+    if (t > 0) sorted.push_back(t);
+  if (sorted.empty()) return 0;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  return sorted[sorted.size() / 2];
+}
 
 void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
   std::vector<float> sorted;
@@ -140,6 +152,15 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
                                                                               : NormalOrientation::none;
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches, /*want_layers=*/true);
   CloudNormals out;
+  // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
+  // (surface_positions.cpp): the points moved across it, and the normals, patches and thickness
+  // estimated again there, where the thickness left is what the fit did not take out.
+  out.positions = detail::surface_positions(positions, median_of_positive(field.estimate.thickness),
+                                            median_of_positive(field.estimate.spacing),
+                                            static_cast<std::size_t>(estimate.k), estimate.threads);
+  if (!out.positions.empty())
+    field = detail::estimate_normal_field(out.positions, estimate, progress, patches, /*want_layers=*/true);
+  const std::span<const Vec3f> at = out.positions.empty() ? positions : std::span<const Vec3f>(out.positions);
   out.orientation = settings.orientation;
   out.degenerate = field.estimate.degenerate;
   out.without_position = field.estimate.without_position;
@@ -154,7 +175,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     detail::PropagationLimits limits;
     limits.min_abs_cos = kCreaseCos;
     limits.max_off_plane = kMaxOffPlane;
-    limits.positions = positions;
+    limits.positions = at;
     limits.thickness = out.thickness;
     limits.max_piece = settings.patch_points;
     const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits);
@@ -165,10 +186,10 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     out.links = patch_links(limits, out.normals, out.patch, field.graph);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
-    out.isolated = isolated_points(positions, field.graph, out.thickness, out.spacing);
+    out.isolated = isolated_points(at, field.graph, out.thickness, out.spacing);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
-      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(positions[i]);
+      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(at[i]);
       if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
     }
   }
@@ -308,6 +329,7 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   take(cloud.thickness, out.thickness);
   take(cloud.spacing, out.spacing);
   take(cloud.isolated, out.isolated);
+  take(cloud.positions, out.positions);
   out.links = cloud.links;
   out.patch_sizes = cloud.patch_sizes;
   return out;
@@ -326,7 +348,8 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
   vote.threads = settings.estimate.threads;
   vote.point_thickness = cloud.thickness;
   vote.point_spacings = cloud.spacing;
-  out.estimated = orient_for_cameras(cloud, positions, cameras, vote, &out.turned);
+  out.estimated = orient_for_cameras(cloud, cloud.positions.empty() ? positions : std::span<const Vec3f>(cloud.positions),
+                                     cameras, vote, &out.turned);
   out.normals = out.estimated;
   out.degenerate = cloud.degenerate;
   out.thickness = std::move(cloud.thickness);

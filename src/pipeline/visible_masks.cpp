@@ -143,12 +143,15 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       vs.point_spacings = cloud.spacing;
     }
   }
+  // The positions the visibility passes see: a noisy cloud's moved onto its surface by the
+  // estimate (CloudNormals::positions), else the input's. The masks are the input points'.
+  const std::span<const Vec3f> positions = cloud.positions.empty() ? input.positions : std::span<const Vec3f>(cloud.positions);
   // The spacing is the cloud's, estimated once in input order (what one view estimates too). The
   // votes of patch_votes run in surface mode, so they need it whatever the mode.
   if (vs.mode == VisibilityMode::surface || turn_per_view) {
     if (vs.point_spacing == 0) {
       report(settings, "spacing", 0, n);
-      vs.point_spacing = estimate_point_spacing(input.positions, kSpacingSamples, kSpacingSeed, vs.threads);
+      vs.point_spacing = estimate_point_spacing(positions, kSpacingSamples, kSpacingSeed, vs.threads);
       report(settings, "spacing", n, n);
     }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
@@ -157,7 +160,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     VisibilitySettings vote = vs;
     vote.point_thickness = cloud.thickness;
     vote.point_spacings = cloud.spacing;
-    shared_normals = orient_for_cameras(cloud, input.positions, local_cameras, vote, &r.normals_turned);
+    shared_normals = orient_for_cameras(cloud, positions, local_cameras, vote, &r.normals_turned);
   }
   // The settings the votes of each view get (input order, the cloud's thickness whatever the
   // operator's tolerance does: the votes must see the noisy front layer whole).
@@ -166,7 +169,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   vote_settings.point_spacings = cloud.spacing;
   const std::span<const Vec3f> shared =
       estimate ? (turn_per_view ? std::span<const Vec3f>(cloud.normals) : std::span<const Vec3f>(shared_normals)) : input.normals;
-  const PointsView points{input.positions, shared, input.colors};
+  const PointsView points{positions, shared, input.colors};
   // Declining the estimate means skipping back-point removal: asked for, so not warned about.
   if (!points.has_normals() && !settings.estimate_missing_normals) vs.stages.back_points = false;
   r.warnings = visibility_warnings(points, vs);
@@ -267,7 +270,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       double ms_turn = 0;
       if (turn_per_view) {
         const auto t_turn = Clock::now();
-        w.normals = orient_for_cameras(cloud, input.positions, {&camera, 1}, vote_settings, &turned, w.scratch,
+        w.normals = orient_for_cameras(cloud, positions, {&camera, 1}, vote_settings, &turned, w.scratch,
                                        isolated_input.empty() ? nullptr : &w.seen_isolated);
         view_points.normals = w.normals;
         if (spatial) {

@@ -154,5 +154,58 @@ TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesT
   }
 }
 
+// A sphere of radius 1 sampled at random (40000 points, spacing about 0.01), its points moved by
+// Gaussian noise of 0.03 (three spacings) in every direction. A camera 4 away sees the cap that
+// faces it: by construction, point i is visible when its clean position faces the eye. On the noisy
+// positions the front layer is as thick as the noise, so the front surface of a pixel is its
+// nearest noisy point and much of the layer lies beyond the tolerance behind it; the estimate moves
+// the points onto the surface their neighbours describe (surface_positions.cpp), where the views
+// then see them. A clean sphere is left where it is.
+TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
+  const PointCloud clean = test::random_sphere({0, 0, 0}, 1, 40000, 5);
+  EXPECT_TRUE(estimate_cloud_normals(clean.positions).positions.empty());
+  PointCloud noisy = clean;
+  noisy.normals.clear();
+  std::mt19937_64 random(6);
+  std::normal_distribution<float> noise(0, 0.03f);
+  for (Vec3f& p : noisy.positions) p = p + Vec3f{noise(random), noise(random), noise(random)};
+  const CloudNormals cloud = estimate_cloud_normals(noisy.positions);
+  ASSERT_EQ(cloud.positions.size(), noisy.size());
+  std::vector<float> off_before, off_after;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    off_before.push_back(std::abs(static_cast<float>(length(to_double(noisy.positions[i]))) - 1));
+    off_after.push_back(std::abs(static_cast<float>(length(to_double(cloud.positions[i]))) - 1));
+  }
+  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); the fit to the 27 or so
+  // points within 2 deviations leaves 0.0087.
+  EXPECT_GT(median_of(off_before), 0.018f);
+  EXPECT_LT(median_of(off_after), 0.5f * median_of(off_before));
+
+  const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 512, 512);
+  const Vec3d eye = eye_position(camera);
+  std::vector<std::vector<std::uint8_t>> masks;
+  for (const bool full : {false, true}) {
+    VisibleMasksSettings settings;
+    settings.visibility.mode = VisibilityMode::surface;
+    settings.full_results = full;
+    compute_visible_masks(view(noisy), {&camera, 1}, settings, [&](const VisibleView& v) {
+      masks.emplace_back(v.visible.begin(), v.visible.end());
+    }).rethrow_if_failed();
+  }
+  ASSERT_EQ(masks.size(), 2u);
+  EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
+  std::size_t tp = 0, fp = 0, fn = 0;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    const Vec3d c = to_double(clean.positions[i]);
+    const bool truth = dot(c, eye - c) > 0, seen = masks[0][i] != 0;
+    tp += truth && seen;
+    fp += !truth && seen;
+    fn += truth && !seen;
+  }
+  const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
+  // Measured 0.9459 (precision 0.968, recall 0.924); 0.9050 on the noisy positions (recall 0.848).
+  EXPECT_GT(f1, 0.93) << "tp " << tp << ", fp " << fp << ", fn " << fn;
+}
+
 }  // namespace
 }  // namespace pointvis

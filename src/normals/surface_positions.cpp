@@ -1,0 +1,111 @@
+// A cloud whose noise spans several point spacings has a front layer as thick as the noise: the
+// nearest of the points over a pixel lies about two deviations in front of the surface, the points
+// of the surface up to two behind it, and at a silhouette the noisy points of the far side lie in
+// front of the near side's. Visibility decided on such positions hides much of the front layer and
+// shows the first points of the far side whatever the tolerance. Moving each point across the
+// surface onto the surface its neighbours describe (a quadratic height field over their plane, so
+// that curvature is kept) takes most of the noise out of the depth while keeping the point where
+// it is along the surface, which is all a view's mask needs of it (the truth of a noisy scan is
+// that of the surface it samples). The neighbourhood reaches about kSurfaceFitRadius deviations:
+// the fit's error at the point falls with the points it takes (about noise x sqrt(6 / m) for m
+// points and 6 terms), its bias grows with the detail it flattens. Where the radius holds more
+// than kSurfaceFitPoints points, the fit runs on an even subsample (every s-th point in the grid's
+// Morton order), so that the cost per point is bounded whatever the density. Where it holds no
+// more points than the normal estimate's own neighbourhood, the noise is within what that
+// neighbourhood and the tolerance's thickness term take in: the cloud is left as it is (every clean
+// case of bench/accuracy, the fused and real scans among them). Measured in docs/accuracy.md
+// (2026-12-23, fourth pass).
+#include "normals/surface_positions.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include <Eigen/Dense>
+
+#include "normals/neighbour_grid.h"
+#include "visibility/parallel_for.h"
+
+namespace pointvis::detail {
+namespace {
+
+// Chosen on the training cases of bench/accuracy/manifest.json (docs/accuracy.md): 1.5, 2, 2.5 and 3
+// deviations gave dragon-noise-0.01 0.8104, 0.8172, 0.8123, 0.8083 and dragon-noise-0.005-1m
+// 0.8707, 0.8892, 0.8901, 0.8873.
+constexpr double kSurfaceFitRadius = 2.0;
+// A point farther off the fitted surface than this many deviations is not that surface's noise (an
+// outlier over it, the far side of a thin part): it stays where it is. (No limit scored the same on
+// dragon-noise-0.01: 0.8174 against 0.8172.)
+constexpr double kMaxOffsetDeviations = 4;
+
+}  // namespace
+
+std::vector<Vec3f> surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
+                                     int threads) {
+  if (!(noise > 0) || !(spacing > 0) || positions.empty()) return {};
+  // Points within the fit's radius at the local density: NormalEstimate::spacing is the median
+  // nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
+  const double within = std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
+  if (!(within > static_cast<double>(k))) return {};
+  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(within / static_cast<double>(kSurfaceFitPoints))));
+  const std::size_t fit_points = std::min(kSurfaceFitPoints, static_cast<std::size_t>(std::llround(within)));
+  const NeighbourGrid grid(positions, cell_for_neighbours(spacing, fit_points));
+  const std::span<const std::uint32_t> order = grid.order();
+  std::vector<Vec3f> sample;
+  std::optional<NeighbourGrid> sample_grid;
+  if (step > 1) {
+    sample.reserve(order.size() / step + 1);
+    for (std::size_t j = 0; j < order.size(); j += step) sample.push_back(positions[order[j]]);
+    if (sample.size() < 2 * fit_points) return {};
+    sample_grid.emplace(sample, cell_for_neighbours(spacing * std::sqrt(static_cast<double>(step)), fit_points));
+  }
+  const std::span<const Vec3f> pts = step > 1 ? std::span<const Vec3f>(sample) : positions;
+  const NeighbourGrid& fit_grid = step > 1 ? *sample_grid : grid;
+  std::vector<Vec3f> out(positions.begin(), positions.end());
+  parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    NeighbourGrid::Scratch scratch;
+    std::uint32_t idx[kSurfaceFitPoints];
+    float d2[kSurfaceFitPoints];
+    Eigen::Matrix<double, 6, 1> rows[kSurfaceFitPoints];
+    double heights[kSurfaceFitPoints];
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t i = order[j];
+      const std::size_t f = step > 1 ? fit_grid.nearest_to(positions[i], fit_points, idx, d2, scratch)
+                                     : fit_grid.nearest(j, fit_points, idx, d2, scratch);
+      if (f < 10) continue;
+      auto at = [&](std::size_t m) { return Eigen::Vector3d(pts[idx[m]].x, pts[idx[m]].y, pts[idx[m]].z); };
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (std::size_t m = 0; m < f; ++m) mean += at(m);
+      mean /= static_cast<double>(f);
+      Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+      for (std::size_t m = 0; m < f; ++m) c += (at(m) - mean) * (at(m) - mean).transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
+      const Eigen::Vector3d normal = eigen.eigenvectors().col(0), u = eigen.eigenvectors().col(2), v = eigen.eigenvectors().col(1);
+      // Height over the plane as a x^2 + b xy + c y^2 + d x + e y + g, least squares.
+      Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+      for (std::size_t m = 0; m < f; ++m) {
+        const Eigen::Vector3d d = at(m) - mean;
+        const double x = d.dot(u), y = d.dot(v);
+        rows[m] << x * x, x * y, y * y, x, y, 1;
+        heights[m] = d.dot(normal);
+        a += rows[m] * rows[m].transpose();
+        b += rows[m] * heights[m];
+      }
+      const Eigen::Matrix<double, 6, 1> fit = a.ldlt().solve(b);
+      const Eigen::Vector3d p(positions[i].x, positions[i].y, positions[i].z);
+      const Eigen::Vector3d dp = p - mean;
+      const double x = dp.dot(u), y = dp.dot(v);
+      Eigen::Matrix<double, 6, 1> row;
+      row << x * x, x * y, y * y, x, y, 1;
+      const double offset = dp.dot(normal) - row.dot(fit);
+      if (!(std::abs(offset) <= kMaxOffsetDeviations * noise)) continue;
+      const Eigen::Vector3d q = p - offset * normal;
+      out[i] = Vec3f{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+    }
+  });
+  return out;
+}
+
+}  // namespace pointvis::detail
