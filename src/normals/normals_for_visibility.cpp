@@ -153,13 +153,20 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches, /*want_layers=*/true);
   CloudNormals out;
   // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
-  // (surface_positions.cpp): the points moved across it, and the normals, patches and thickness
-  // estimated again there, where the thickness left is what the fit did not take out.
-  out.positions = detail::surface_positions(positions, median_of_positive(field.estimate.thickness),
-                                            median_of_positive(field.estimate.spacing),
-                                            static_cast<std::size_t>(estimate.k), estimate.threads);
-  if (!out.positions.empty())
+  // (surface_positions.cpp): the points moved across it, the thickness, spacing and neighbour graph
+  // estimated again there (the thickness left is what the fit did not take out), and each fitted
+  // point's normal that of its fit's plane, whose neighbourhood spans the noise rather than the 16
+  // nearest (docs/accuracy.md, 2026-12-23, fourth pass: dragon-noise-0.01 0.8173 -> 0.8220,
+  // dragon-noise-0.005-1m 0.8993 -> 0.9016 against the estimate's normals on the moved points).
+  detail::SurfaceFit fit = detail::surface_positions(positions, median_of_positive(field.estimate.thickness),
+                                                     median_of_positive(field.estimate.spacing),
+                                                     static_cast<std::size_t>(estimate.k), estimate.threads);
+  out.positions = std::move(fit.positions);
+  if (!out.positions.empty()) {
     field = detail::estimate_normal_field(out.positions, estimate, progress, patches, /*want_layers=*/true);
+    for (std::size_t i = 0; i < fit.normals.size(); ++i)
+      if (fit.normals[i] != Vec3f{}) field.estimate.normals[i] = fit.normals[i];
+  }
   const std::span<const Vec3f> at = out.positions.empty() ? positions : std::span<const Vec3f>(out.positions);
   out.orientation = settings.orientation;
   out.degenerate = field.estimate.degenerate;

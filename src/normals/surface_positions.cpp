@@ -10,7 +10,8 @@
 // the fit's error at the point falls with the points it takes (about noise x sqrt(6 / m) for m
 // points and 6 terms), its bias grows with the detail it flattens. Where the radius holds more
 // than kSurfaceFitPoints points, the fit runs on an even subsample (every s-th point in the grid's
-// Morton order), so that the cost per point is bounded whatever the density. Where it holds no
+// Morton order), so that the cost per point is bounded whatever the density. The fit runs twice, the
+// second time on the moved points, and hands back the normal of the second fit's plane. Where it holds no
 // more points than the normal estimate's own neighbourhood, the noise is within what that
 // neighbourhood and the tolerance's thickness term take in: the cloud is left as it is (every clean
 // case of bench/accuracy, the fused and real scans among them). Measured in docs/accuracy.md
@@ -38,18 +39,14 @@ constexpr double kSurfaceFitRadius = 2.0;
 // outlier over it, the far side of a thin part): it stays where it is. (No limit scored the same on
 // dragon-noise-0.01: 0.8174 against 0.8172.)
 constexpr double kMaxOffsetDeviations = 4;
+// Fitted twice, the second time to the moved points: dragon-noise-0.005-1m 0.8892 -> 0.8993,
+// dragon-noise-0.01 0.8172 -> 0.8173; three times dragon-noise-0.01 0.8104.
+constexpr int kSurfacePasses = 2;
 
-}  // namespace
-
-std::vector<Vec3f> surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
-                                     int threads) {
-  if (!(noise > 0) || !(spacing > 0) || positions.empty()) return {};
-  // Points within the fit's radius at the local density: NormalEstimate::spacing is the median
-  // nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
-  const double within = std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
-  if (!(within > static_cast<double>(k))) return {};
-  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(within / static_cast<double>(kSurfaceFitPoints))));
-  const std::size_t fit_points = std::min(kSurfaceFitPoints, static_cast<std::size_t>(std::llround(within)));
+// One pass: every point moved onto the fit to the `fit_points` nearest of the subsample of every
+// `step`-th point (all of them for 1).
+SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spacing, std::size_t step,
+                            std::size_t fit_points, int threads) {
   const NeighbourGrid grid(positions, cell_for_neighbours(spacing, fit_points));
   const std::span<const std::uint32_t> order = grid.order();
   std::vector<Vec3f> sample;
@@ -62,7 +59,9 @@ std::vector<Vec3f> surface_positions(std::span<const Vec3f> positions, double no
   }
   const std::span<const Vec3f> pts = step > 1 ? std::span<const Vec3f>(sample) : positions;
   const NeighbourGrid& fit_grid = step > 1 ? *sample_grid : grid;
-  std::vector<Vec3f> out(positions.begin(), positions.end());
+  SurfaceFit out;
+  out.positions.assign(positions.begin(), positions.end());
+  out.normals.assign(positions.size(), Vec3f{});
   parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
     NeighbourGrid::Scratch scratch;
     std::uint32_t idx[kSurfaceFitPoints];
@@ -102,10 +101,31 @@ std::vector<Vec3f> surface_positions(std::span<const Vec3f> positions, double no
       const double offset = dp.dot(normal) - row.dot(fit);
       if (!(std::abs(offset) <= kMaxOffsetDeviations * noise)) continue;
       const Eigen::Vector3d q = p - offset * normal;
-      out[i] = Vec3f{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+      out.positions[i] = Vec3f{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+      out.normals[i] = Vec3f{static_cast<float>(normal.x()), static_cast<float>(normal.y()), static_cast<float>(normal.z())};
     }
   });
   return out;
+}
+
+}  // namespace
+
+SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
+                             int threads) {
+  if (!(noise > 0) || !(spacing > 0) || positions.empty()) return {};
+  // Points within the fit's radius at the local density: NormalEstimate::spacing is the median
+  // nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
+  const double within = std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
+  if (!(within > static_cast<double>(k))) return {};
+  const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(within / static_cast<double>(kSurfaceFitPoints))));
+  const std::size_t fit_points = std::min(kSurfaceFitPoints, static_cast<std::size_t>(std::llround(within)));
+  SurfaceFit moved;
+  for (int pass = 0; pass < kSurfacePasses; ++pass) {
+    SurfaceFit next = fit_pass(pass == 0 ? positions : std::span<const Vec3f>(moved.positions), noise, spacing, step, fit_points, threads);
+    if (next.positions.empty()) return {};
+    moved = std::move(next);
+  }
+  return moved;
 }
 
 }  // namespace pointvis::detail

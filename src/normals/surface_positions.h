@@ -15,11 +15,18 @@ inline constexpr std::size_t kSurfaceFitPoints = 64;
 /// `positions` moved onto the surface of noise `noise` (a standard deviation across the surface,
 /// world units) sampled at the local spacing `spacing` (NormalEstimate::spacing's measure): each
 /// point along its neighbourhood's normal onto a quadratic height field fitted to the points within
-/// about kSurfaceFitRadius x `noise` of it, its position along the surface kept. Empty when the
-/// noise is within what the normal estimate's own neighbourhood (`k` points) averages out, or
-/// either measure is not positive: the cloud is then used as it is. Points with a NaN or infinite
-/// coordinate, or too few neighbours to fit, stay where they are.
-std::vector<Vec3f> surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
-                                     int threads);
+/// about 2 x `noise` of it, its position along the surface kept; twice, the second time on the
+/// moved points. Empty (both vectors) when the noise is within what the normal estimate's own
+/// neighbourhood (`k` points) averages out, or either measure is not positive: the cloud is then
+/// used as it is. Points with a NaN or infinite coordinate, too few neighbours to fit, or farther
+/// than 4 x `noise` off the fit stay where they are (normal zero).
+struct SurfaceFit {
+  std::vector<Vec3f> positions;
+  /// Per point: the unit normal of the plane of its fit's neighbourhood (arbitrary sign), zero
+  /// where the point was not fitted.
+  std::vector<Vec3f> normals;
+};
+SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
+                             int threads);
 
 }  // namespace pointvis::detail

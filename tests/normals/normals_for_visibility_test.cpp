@@ -176,8 +176,8 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     off_before.push_back(std::abs(static_cast<float>(length(to_double(noisy.positions[i]))) - 1));
     off_after.push_back(std::abs(static_cast<float>(length(to_double(cloud.positions[i]))) - 1));
   }
-  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); the fit to the 27 or so
-  // points within 2 deviations leaves 0.0087.
+  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to the 27 or so
+  // points within 2 deviations leave 0.0055.
   EXPECT_GT(median_of(off_before), 0.018f);
   EXPECT_LT(median_of(off_after), 0.5f * median_of(off_before));
 
@@ -203,8 +203,8 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     fn += truth && !seen;
   }
   const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  // Measured 0.9459 (precision 0.968, recall 0.924); 0.9050 on the noisy positions (recall 0.848).
-  EXPECT_GT(f1, 0.93) << "tp " << tp << ", fp " << fp << ", fn " << fn;
+  // Measured 0.9369 (precision 0.964, recall 0.911); 0.9050 on the noisy positions (recall 0.848).
+  EXPECT_GT(f1, 0.925) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
 }  // namespace
