@@ -227,6 +227,12 @@ struct CloudNormals {
   /// them (compute_visible_masks does). Empty otherwise (a clean cloud): use the cloud's own
   /// positions.
   std::vector<Vec3f> positions;
+  /// With `positions`: per point, its `neighbours_per_point` nearest among them (itself included),
+  /// point i's at [i * neighbours_per_point, (i + 1) * neighbours_per_point). Along the surface a
+  /// noisy point is off its true place by about the noise, so whether a view sees it is decided
+  /// with these neighbours (compute_visible_masks: the majority of their answers). Empty otherwise.
+  std::vector<std::uint32_t> neighbours;
+  std::uint32_t neighbours_per_point = 0;
   std::size_t degenerate = 0, without_position = 0;
 };
 

@@ -4,7 +4,9 @@
 //
 // compute_visible_masks(points, cameras, settings, on_view) does, in this order:
 // 1. normals (normals_for_visibility below): the cloud's own; else, unless the caller opts out,
-//    estimated once and turned to face what the cameras see;
+//    estimated once and turned to face what the cameras see; where the estimate finds the cloud
+//    noisier than its neighbourhood averages out, it moves the points across the surface onto a
+//    fit (CloudNormals::positions), and every pass below runs on the moved positions;
 // 2. the point spacing (surface mode), estimated once over the points in input order, which is
 //    what a single compute_visibility call estimates too, so a batch and one-view runs agree;
 // 3. the order: for two or more views the points are reordered once (spatial_order), so that every
@@ -13,7 +15,10 @@
 // 4. the views, several at once when there are threads and memory for them (one scratch per
 //    worker, reused from view to view), each through compute_visible_mask (or compute_visibility
 //    when the caller wants the whole result);
-// 5. per view, `on_view` with the mask in input order; per point, the number of views that see it.
+// 5. per view, on a cloud the estimate moved, each point's answer replaced by the majority of its
+//    neighbours' (CloudNormals::neighbours; points in the image only), in the full and the fast
+//    path alike; then `on_view` with the mask in input order; per point, the number of views that
+//    see it.
 #pragma once
 
 #include <cstddef>

@@ -5,11 +5,13 @@
 #include <limits>
 #include <string>
 
+#include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
 #include "normals/surface_positions.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
+#include "visibility/parallel_for.h"
 #include "visibility/surface_rule.h"
 
 namespace pointvis {
@@ -106,6 +108,27 @@ std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std:
 }
 
 
+// The neighbours whose answers decide a noisy point's (CloudNormals::neighbours): those of its
+// fit, at most kVoteNeighbours (measured in docs/accuracy.md, 2026-12-23, fourth pass).
+constexpr std::size_t kVoteNeighbours = 32;
+
+std::vector<std::uint32_t> nearest_neighbours(std::span<const Vec3f> positions, std::size_t k, double spacing, int threads) {
+  std::vector<std::uint32_t> out(positions.size() * k);
+  const detail::NeighbourGrid grid(positions, detail::cell_for_neighbours(spacing, k));
+  parallel_ranges(grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    detail::NeighbourGrid::Scratch scratch;
+    std::vector<float> d2(k);
+    std::vector<std::uint32_t> idx(k);
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t i = grid.order()[j];
+      const std::size_t f = grid.nearest(j, k, idx.data(), d2.data(), scratch);
+      // Fewer than k only in a cloud of fewer points: the point itself fills the rest.
+      for (std::size_t m = 0; m < k; ++m) out[i * k + m] = m < f ? idx[m] : i;
+    }
+  });
+  return out;
+}
+
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
 // part), summed per pair of patches: +1 where the two normals agree, -1 where they disagree.
 std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits& limits, std::span<const Vec3f> normals,
@@ -166,6 +189,9 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     field = detail::estimate_normal_field(out.positions, estimate, progress, patches, /*want_layers=*/true);
     for (std::size_t i = 0; i < fit.normals.size(); ++i)
       if (fit.normals[i] != Vec3f{}) field.estimate.normals[i] = fit.normals[i];
+    out.neighbours_per_point = static_cast<std::uint32_t>(std::min<std::size_t>(kVoteNeighbours, fit.fit_points));
+    out.neighbours = nearest_neighbours(out.positions, out.neighbours_per_point, median_of_positive(field.estimate.spacing),
+                                        estimate.threads);
   }
   const std::span<const Vec3f> at = out.positions.empty() ? positions : std::span<const Vec3f>(out.positions);
   out.orientation = settings.orientation;
@@ -337,6 +363,23 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   take(cloud.spacing, out.spacing);
   take(cloud.isolated, out.isolated);
   take(cloud.positions, out.positions);
+  // The neighbours name points: renumbered, where `order` is a permutation.
+  if (!cloud.neighbours.empty() && order.size() == cloud.normals.size()) {
+    constexpr std::uint32_t kUnset = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> position_of(order.size(), kUnset);
+    for (std::size_t j = 0; j < order.size(); ++j) position_of[order[j]] = static_cast<std::uint32_t>(j);
+    const std::size_t k = cloud.neighbours_per_point;
+    out.neighbours.resize(order.size() * k);
+    bool whole = true;
+    for (std::size_t j = 0; j < order.size() && whole; ++j)
+      for (std::size_t m = 0; m < k; ++m) {
+        const std::uint32_t to = position_of[cloud.neighbours[order[j] * k + m]];
+        whole = whole && to != kUnset;
+        out.neighbours[j * k + m] = to;
+      }
+    if (whole) out.neighbours_per_point = cloud.neighbours_per_point;
+    else out.neighbours.clear();
+  }
   out.links = cloud.links;
   out.patch_sizes = cloud.patch_sizes;
   return out;

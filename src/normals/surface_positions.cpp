@@ -125,6 +125,7 @@ SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, dou
     if (next.positions.empty()) return {};
     moved = std::move(next);
   }
+  moved.fit_points = fit_points;
   return moved;
 }
 

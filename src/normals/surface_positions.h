@@ -25,6 +25,9 @@ struct SurfaceFit {
   /// Per point: the unit normal of the plane of its fit's neighbourhood (arbitrary sign), zero
   /// where the point was not fitted.
   std::vector<Vec3f> normals;
+  /// The points each fit took: about the points within 2 x `noise` of a point (at most
+  /// kSurfaceFitPoints).
+  std::size_t fit_points = 0;
 };
 SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
                              int threads);

@@ -16,6 +16,7 @@
 #include "core/huge_array.h"
 #include "core/elapsed_ms.h"
 #include "pointvis/error.h"
+#include "pipeline/neighbour_majority.h"
 #include "pointvis/pipeline.h"
 #include "visibility/parallel_for.h"
 #include "visibility/surface_rule.h"
@@ -45,6 +46,7 @@ struct Worker {
   std::vector<Vec3f> normals;              // this view's turned estimate, input order (per-view turning)
   std::vector<Vec3f> run_normals;          // the same in the order the views run in (spatial order only)
   std::vector<std::uint8_t> seen_isolated; // this view's isolated points seen by its votes, input order
+  std::vector<std::uint8_t> in_view;       // this view's points in its image, input order (neighbour majority)
   std::atomic<bool> busy{false};
 };
 
@@ -296,6 +298,26 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
         } else {
           mask_input = w.mask;
         }
+      }
+      // A noisy cloud moved onto its surface: each point's answer is its neighbours' majority
+      // (neighbour_majority.cpp), in the view's image only; before the isolated points below,
+      // which have no neighbours near them.
+      if (!cloud.neighbours.empty()) {
+        w.in_view.resize(n);
+        for (std::size_t i = 0; i < n; ++i) w.in_view[i] = pixel_of(camera, to_double(positions[i])) >= 0 ? 1 : 0;
+        const std::vector<std::uint8_t> decided =
+            detail::neighbour_majority(mask_input, w.in_view, cloud.neighbours, cloud.neighbours_per_point);
+        std::size_t visible = 0;
+        for (std::uint8_t v : decided) visible += v;
+        if (full) {
+          std::copy(decided.begin(), decided.end(), full->visible.begin());
+        } else if (spatial) {
+          for (std::size_t j = 0; j < n; ++j) w.mask[j] = decided[order[j]];
+          std::copy(decided.begin(), decided.end(), w.mask_input.begin());
+        } else {
+          std::copy(decided.begin(), decided.end(), w.mask.begin());
+        }
+        stats.visible = visible;
       }
       // The isolated points this view's votes saw, hidden by the pass as back points.
       if (!isolated_input.empty() && !w.seen_isolated.empty()) {

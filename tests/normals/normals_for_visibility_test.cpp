@@ -160,7 +160,8 @@ TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesT
 // positions the front layer is as thick as the noise, so the front surface of a pixel is its
 // nearest noisy point and much of the layer lies beyond the tolerance behind it; the estimate moves
 // the points onto the surface their neighbours describe (surface_positions.cpp), where the views
-// then see them. A clean sphere is left where it is.
+// then see them, and each point takes the majority answer of its neighbours along the surface
+// (neighbour_majority.cpp), as off its true place as the noise. A clean sphere is left where it is.
 TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   const PointCloud clean = test::random_sphere({0, 0, 0}, 1, 40000, 5);
   EXPECT_TRUE(estimate_cloud_normals(clean.positions).positions.empty());
@@ -176,6 +177,22 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     off_before.push_back(std::abs(static_cast<float>(length(to_double(noisy.positions[i]))) - 1));
     off_after.push_back(std::abs(static_cast<float>(length(to_double(cloud.positions[i]))) - 1));
   }
+  // Each point's answer is its neighbours' majority: those of its fit (about 27 here), itself
+  // among them; reordered with the cloud, they name the same points.
+  ASSERT_GE(cloud.neighbours_per_point, 16u);
+  ASSERT_LE(cloud.neighbours_per_point, 32u);
+  ASSERT_EQ(cloud.neighbours.size(), noisy.size() * cloud.neighbours_per_point);
+  const std::size_t k = cloud.neighbours_per_point;
+  for (std::size_t i = 0; i < noisy.size(); i += 997)
+    EXPECT_NE(std::find(cloud.neighbours.begin() + static_cast<std::ptrdiff_t>(i * k),
+                        cloud.neighbours.begin() + static_cast<std::ptrdiff_t>((i + 1) * k), i),
+              cloud.neighbours.begin() + static_cast<std::ptrdiff_t>((i + 1) * k)) << i;
+  std::vector<std::uint32_t> reversed(noisy.size());
+  for (std::size_t j = 0; j < reversed.size(); ++j) reversed[j] = static_cast<std::uint32_t>(reversed.size() - 1 - j);
+  const CloudNormals backwards = reorder_cloud_normals(cloud, reversed);
+  ASSERT_EQ(backwards.neighbours.size(), cloud.neighbours.size());
+  for (std::size_t m = 0; m < k; ++m)
+    EXPECT_EQ(backwards.neighbours[m], reversed.size() - 1 - cloud.neighbours[(reversed.size() - 1) * k + m]);
   // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to the 27 or so
   // points within 2 deviations leave 0.0055.
   EXPECT_GT(median_of(off_before), 0.018f);
@@ -203,8 +220,9 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     fn += truth && !seen;
   }
   const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  // Measured 0.9369 (precision 0.964, recall 0.911); 0.9050 on the noisy positions (recall 0.848).
-  EXPECT_GT(f1, 0.925) << "tp " << tp << ", fp " << fp << ", fn " << fn;
+  // Measured 0.9595 (precision 0.989, recall 0.932); 0.9369 with each point's own answer instead of
+  // its neighbours' majority (recall 0.911), 0.9050 on the noisy positions (recall 0.848).
+  EXPECT_GT(f1, 0.95) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
 }  // namespace
