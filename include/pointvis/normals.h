@@ -221,7 +221,7 @@ struct CloudNormals {
   std::vector<std::uint8_t> isolated;
   /// Where the cloud's noise spans more than the estimate's neighbourhood averages out (its median
   /// thickness against its median spacing): per point, its position moved across the surface onto
-  /// a quadratic fit to its neighbours within 2 noise deviations, twice (along the surface it stays
+  /// a quadratic fit to its neighbours within 2 noise deviations (48 at least), twice (along the surface it stays
   /// where it was); the normals (each fitted point's that of its fit's plane), patches, thickness
   /// and spacing above are estimated on these positions, and the visibility passes should run on
   /// them (compute_visible_masks does). Empty otherwise (a clean cloud): use the cloud's own

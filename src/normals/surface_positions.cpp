@@ -42,6 +42,14 @@ constexpr double kMaxOffsetDeviations = 4;
 // Fitted twice, the second time to the moved points: dragon-noise-0.005-1m 0.8892 -> 0.8993,
 // dragon-noise-0.01 0.8172 -> 0.8173; three times dragon-noise-0.01 0.8104.
 constexpr int kSurfacePasses = 2;
+// A fit of 6 terms to m points leaves about noise x sqrt(6 / m) at the point: just above the gate
+// (m near 16) barely less than the noise itself. So the fit takes at least kMinFitPoints points,
+// reaching beyond 2 deviations where the noise is that low. Measured (docs/accuracy.md, 2026-12-23,
+// fourth pass): fused-a (27 points within 2 deviations) 0.9692 -> 0.9723 (32: 0.9713); with the
+// gate lowered to 8 points, fused-b 0.9635 -> 0.9814, real-rgbd 0.9297 -> 0.9820; the noisy sphere
+// of the tests 0.9595 -> 0.9700; bunny-noise-0.005 (45) 0.9419 -> 0.9412; the other noise cases
+// hold more.
+constexpr std::size_t kMinFitPoints = 48;
 
 // One pass: every point moved onto the fit to the `fit_points` nearest of the subsample of every
 // `step`-th point (all of them for 1).
@@ -118,7 +126,7 @@ SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, dou
   const double within = std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
   if (!(within > static_cast<double>(k))) return {};
   const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(within / static_cast<double>(kSurfaceFitPoints))));
-  const std::size_t fit_points = std::min(kSurfaceFitPoints, static_cast<std::size_t>(std::llround(within)));
+  const std::size_t fit_points = std::min(kSurfaceFitPoints, std::max(kMinFitPoints, static_cast<std::size_t>(std::llround(within))));
   SurfaceFit moved;
   for (int pass = 0; pass < kSurfacePasses; ++pass) {
     SurfaceFit next = fit_pass(pass == 0 ? positions : std::span<const Vec3f>(moved.positions), noise, spacing, step, fit_points, threads);

@@ -15,7 +15,7 @@ inline constexpr std::size_t kSurfaceFitPoints = 64;
 /// `positions` moved onto the surface of noise `noise` (a standard deviation across the surface,
 /// world units) sampled at the local spacing `spacing` (NormalEstimate::spacing's measure): each
 /// point along its neighbourhood's normal onto a quadratic height field fitted to the points within
-/// about 2 x `noise` of it, its position along the surface kept; twice, the second time on the
+/// about 2 x `noise` of it (48 at least, 64 at most), its position along the surface kept; twice, the second time on the
 /// moved points. Empty (both vectors) when the noise is within what the normal estimate's own
 /// neighbourhood (`k` points) averages out, or either measure is not positive: the cloud is then
 /// used as it is. Points with a NaN or infinite coordinate, too few neighbours to fit, or farther
@@ -25,8 +25,8 @@ struct SurfaceFit {
   /// Per point: the unit normal of the plane of its fit's neighbourhood (arbitrary sign), zero
   /// where the point was not fitted.
   std::vector<Vec3f> normals;
-  /// The points each fit took: about the points within 2 x `noise` of a point (at most
-  /// kSurfaceFitPoints).
+  /// The points each fit took: about the points within 2 x `noise` of a point, at least 48 and at
+  /// most kSurfaceFitPoints.
   std::size_t fit_points = 0;
 };
 SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,

@@ -177,8 +177,8 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     off_before.push_back(std::abs(static_cast<float>(length(to_double(noisy.positions[i]))) - 1));
     off_after.push_back(std::abs(static_cast<float>(length(to_double(cloud.positions[i]))) - 1));
   }
-  // Each point's answer is its neighbours' majority: those of its fit (about 27 here), itself
-  // among them; reordered with the cloud, they name the same points.
+  // Each point's answer is its neighbours' majority: those of its fit (32 here), itself among
+  // them; reordered with the cloud, they name the same points.
   ASSERT_GE(cloud.neighbours_per_point, 16u);
   ASSERT_LE(cloud.neighbours_per_point, 32u);
   ASSERT_EQ(cloud.neighbours.size(), noisy.size() * cloud.neighbours_per_point);
@@ -193,10 +193,10 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   ASSERT_EQ(backwards.neighbours.size(), cloud.neighbours.size());
   for (std::size_t m = 0; m < k; ++m)
     EXPECT_EQ(backwards.neighbours[m], reversed.size() - 1 - cloud.neighbours[(reversed.size() - 1) * k + m]);
-  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to the 27 or so
-  // points within 2 deviations leave 0.0055.
+  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to 48 points
+  // (27 or so lie within 2 deviations) leave 0.0041.
   EXPECT_GT(median_of(off_before), 0.018f);
-  EXPECT_LT(median_of(off_after), 0.5f * median_of(off_before));
+  EXPECT_LT(median_of(off_after), 0.4f * median_of(off_before));
 
   const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 512, 512);
   const Vec3d eye = eye_position(camera);
@@ -220,9 +220,10 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
     fn += truth && !seen;
   }
   const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  // Measured 0.9595 (precision 0.989, recall 0.932); 0.9369 with each point's own answer instead of
-  // its neighbours' majority (recall 0.911), 0.9050 on the noisy positions (recall 0.848).
-  EXPECT_GT(f1, 0.95) << "tp " << tp << ", fp " << fp << ", fn " << fn;
+  // Measured 0.9700 (precision 0.984, recall 0.956); 0.9595 with fits to the 27 points within 2
+  // deviations only, 0.9369 with each point's own answer instead of its neighbours' majority,
+  // 0.9050 on the noisy positions (recall 0.848).
+  EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
 }  // namespace
