@@ -211,6 +211,17 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   }
   ASSERT_EQ(masks.size(), 2u);
   EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
+  // In a batch of two views (the points reordered in space for them), each view's mask is its own.
+  const Camera other = test::look_at({-3, 1, -2}, {0, 0, 0}, 384, 384);
+  const Camera batch[] = {other, camera};
+  std::vector<std::vector<std::uint8_t>> batched(2);
+  VisibleMasksSettings two;
+  two.visibility.mode = VisibilityMode::surface;
+  const VisibleMasksResult both = compute_visible_masks(view(noisy), batch, two, [&](const VisibleView& v) {
+    batched[v.index].assign(v.visible.begin(), v.visible.end());
+  });
+  both.rethrow_if_failed();
+  EXPECT_EQ(batched[1], masks[0]);
   std::size_t tp = 0, fp = 0, fn = 0;
   for (std::size_t i = 0; i < noisy.size(); ++i) {
     const Vec3d c = to_double(clean.positions[i]);
