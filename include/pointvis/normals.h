@@ -219,6 +219,20 @@ struct CloudNormals {
   /// above is the smallest positive float, so that its splat is the smallest; whether the camera
   /// sees it is decided apart (orient_for_cameras, seen_isolated). Empty otherwise.
   std::vector<std::uint8_t> isolated;
+  /// Where the cloud's noise spans more than the estimate's neighbourhood averages out (its median
+  /// thickness against its median spacing): per point, its position moved across the surface onto
+  /// a quadratic fit to its neighbours within 2 noise deviations (48 at least), twice (along the surface it stays
+  /// where it was); the normals (each fitted point's that of its fit's plane), patches, thickness
+  /// and spacing above are estimated on these positions, and the visibility passes should run on
+  /// them (compute_visible_masks does). Empty otherwise (a clean cloud): use the cloud's own
+  /// positions.
+  std::vector<Vec3f> positions;
+  /// With `positions`: per point, its `neighbours_per_point` nearest among them (itself included),
+  /// point i's at [i * neighbours_per_point, (i + 1) * neighbours_per_point). Along the surface a
+  /// noisy point is off its true place by about the noise, so whether a view sees it is decided
+  /// with these neighbours (compute_visible_masks: the majority of their answers). Empty otherwise.
+  std::vector<std::uint32_t> neighbours;
+  std::uint32_t neighbours_per_point = 0;
   std::size_t degenerate = 0, without_position = 0;
 };
 

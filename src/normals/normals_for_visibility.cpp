@@ -5,10 +5,13 @@
 #include <limits>
 #include <string>
 
+#include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
+#include "normals/surface_positions.h"
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
+#include "visibility/parallel_for.h"
 #include "visibility/surface_rule.h"
 
 namespace pointvis {
@@ -47,6 +50,17 @@ void check(const VisibilityNormalsSettings& s, std::size_t points) {
 // and the noise on noisy ones. Chosen on the training cases (docs/accuracy.md): without the clamp
 // clean clouds lost up to 0.01 of F1; 2 and 3 scored alike, 3 kept more of the fused scans' layers.
 constexpr float kNoiseSpread = 3;
+
+// The median of the positive values (0 when there is none): degenerate points carry no measurement.
+double median_of_positive(std::span<const float> values) {
+  std::vector<float> sorted;
+  sorted.reserve(values.size());
+  for (float t : values)
+    if (t > 0) sorted.push_back(t);
+  if (sorted.empty()) return 0;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  return sorted[sorted.size() / 2];
+}
 
 void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
   std::vector<float> sorted;
@@ -94,6 +108,27 @@ std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std:
 }
 
 
+// The neighbours whose answers decide a noisy point's (CloudNormals::neighbours): those of its
+// fit, at most kVoteNeighbours (measured in docs/accuracy.md, 2026-12-23, fourth pass).
+constexpr std::size_t kVoteNeighbours = 32;
+
+std::vector<std::uint32_t> nearest_neighbours(std::span<const Vec3f> positions, std::size_t k, double spacing, int threads) {
+  std::vector<std::uint32_t> out(positions.size() * k);
+  const detail::NeighbourGrid grid(positions, detail::cell_for_neighbours(spacing, k));
+  parallel_ranges(grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    detail::NeighbourGrid::Scratch scratch;
+    std::vector<float> d2(k);
+    std::vector<std::uint32_t> idx(k);
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t i = grid.order()[j];
+      const std::size_t f = grid.nearest(j, k, idx.data(), d2.data(), scratch);
+      // Fewer than k only in a cloud of fewer points: the point itself fills the rest.
+      for (std::size_t m = 0; m < k; ++m) out[i * k + m] = m < f ? idx[m] : i;
+    }
+  });
+  return out;
+}
+
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
 // part), summed per pair of patches: +1 where the two normals agree, -1 where they disagree.
 std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits& limits, std::span<const Vec3f> normals,
@@ -140,6 +175,25 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
                                                                               : NormalOrientation::none;
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches, /*want_layers=*/true);
   CloudNormals out;
+  // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
+  // (surface_positions.cpp): the points moved across it, the thickness, spacing and neighbour graph
+  // estimated again there (the thickness left is what the fit did not take out), and each fitted
+  // point's normal that of its fit's plane, whose neighbourhood spans the noise rather than the 16
+  // nearest (docs/accuracy.md, 2026-12-23, fourth pass: dragon-noise-0.01 0.8173 -> 0.8220,
+  // dragon-noise-0.005-1m 0.8993 -> 0.9016 against the estimate's normals on the moved points).
+  detail::SurfaceFit fit = detail::surface_positions(positions, median_of_positive(field.estimate.thickness),
+                                                     median_of_positive(field.estimate.spacing),
+                                                     static_cast<std::size_t>(estimate.k), estimate.threads);
+  out.positions = std::move(fit.positions);
+  if (!out.positions.empty()) {
+    field = detail::estimate_normal_field(out.positions, estimate, progress, patches, /*want_layers=*/true);
+    for (std::size_t i = 0; i < fit.normals.size(); ++i)
+      if (fit.normals[i] != Vec3f{}) field.estimate.normals[i] = fit.normals[i];
+    out.neighbours_per_point = static_cast<std::uint32_t>(std::min<std::size_t>(kVoteNeighbours, fit.fit_points));
+    out.neighbours = nearest_neighbours(out.positions, out.neighbours_per_point, median_of_positive(field.estimate.spacing),
+                                        estimate.threads);
+  }
+  const std::span<const Vec3f> at = out.positions.empty() ? positions : std::span<const Vec3f>(out.positions);
   out.orientation = settings.orientation;
   out.degenerate = field.estimate.degenerate;
   out.without_position = field.estimate.without_position;
@@ -154,7 +208,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     detail::PropagationLimits limits;
     limits.min_abs_cos = kCreaseCos;
     limits.max_off_plane = kMaxOffPlane;
-    limits.positions = positions;
+    limits.positions = at;
     limits.thickness = out.thickness;
     limits.max_piece = settings.patch_points;
     const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits);
@@ -165,10 +219,10 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     out.links = patch_links(limits, out.normals, out.patch, field.graph);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
-    out.isolated = isolated_points(positions, field.graph, out.thickness, out.spacing);
+    out.isolated = isolated_points(at, field.graph, out.thickness, out.spacing);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
-      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(positions[i]);
+      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(at[i]);
       if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
     }
   }
@@ -308,6 +362,24 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   take(cloud.thickness, out.thickness);
   take(cloud.spacing, out.spacing);
   take(cloud.isolated, out.isolated);
+  take(cloud.positions, out.positions);
+  // The neighbours name points: renumbered, where `order` is a permutation.
+  if (!cloud.neighbours.empty() && order.size() == cloud.normals.size()) {
+    constexpr std::uint32_t kUnset = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> position_of(order.size(), kUnset);
+    for (std::size_t j = 0; j < order.size(); ++j) position_of[order[j]] = static_cast<std::uint32_t>(j);
+    const std::size_t k = cloud.neighbours_per_point;
+    out.neighbours.resize(order.size() * k);
+    bool whole = true;
+    for (std::size_t j = 0; j < order.size() && whole; ++j)
+      for (std::size_t m = 0; m < k; ++m) {
+        const std::uint32_t to = position_of[cloud.neighbours[order[j] * k + m]];
+        whole = whole && to != kUnset;
+        out.neighbours[j * k + m] = to;
+      }
+    if (whole) out.neighbours_per_point = cloud.neighbours_per_point;
+    else out.neighbours.clear();
+  }
   out.links = cloud.links;
   out.patch_sizes = cloud.patch_sizes;
   return out;
@@ -326,7 +398,8 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
   vote.threads = settings.estimate.threads;
   vote.point_thickness = cloud.thickness;
   vote.point_spacings = cloud.spacing;
-  out.estimated = orient_for_cameras(cloud, positions, cameras, vote, &out.turned);
+  out.estimated = orient_for_cameras(cloud, cloud.positions.empty() ? positions : std::span<const Vec3f>(cloud.positions),
+                                     cameras, vote, &out.turned);
   out.normals = out.estimated;
   out.degenerate = cloud.degenerate;
   out.thickness = std::move(cloud.thickness);

@@ -16,6 +16,7 @@
 #include "core/huge_array.h"
 #include "core/elapsed_ms.h"
 #include "pointvis/error.h"
+#include "pipeline/neighbour_majority.h"
 #include "pointvis/pipeline.h"
 #include "visibility/parallel_for.h"
 #include "visibility/surface_rule.h"
@@ -45,6 +46,7 @@ struct Worker {
   std::vector<Vec3f> normals;              // this view's turned estimate, input order (per-view turning)
   std::vector<Vec3f> run_normals;          // the same in the order the views run in (spatial order only)
   std::vector<std::uint8_t> seen_isolated; // this view's isolated points seen by its votes, input order
+  std::vector<std::uint8_t> in_view;       // this view's points in its image, input order (neighbour majority)
   std::atomic<bool> busy{false};
 };
 
@@ -143,12 +145,15 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       vs.point_spacings = cloud.spacing;
     }
   }
+  // The positions the visibility passes see: a noisy cloud's moved onto its surface by the
+  // estimate (CloudNormals::positions), else the input's. The masks are the input points'.
+  const std::span<const Vec3f> positions = cloud.positions.empty() ? input.positions : std::span<const Vec3f>(cloud.positions);
   // The spacing is the cloud's, estimated once in input order (what one view estimates too). The
   // votes of patch_votes run in surface mode, so they need it whatever the mode.
   if (vs.mode == VisibilityMode::surface || turn_per_view) {
     if (vs.point_spacing == 0) {
       report(settings, "spacing", 0, n);
-      vs.point_spacing = estimate_point_spacing(input.positions, kSpacingSamples, kSpacingSeed, vs.threads);
+      vs.point_spacing = estimate_point_spacing(positions, kSpacingSamples, kSpacingSeed, vs.threads);
       report(settings, "spacing", n, n);
     }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
@@ -157,7 +162,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     VisibilitySettings vote = vs;
     vote.point_thickness = cloud.thickness;
     vote.point_spacings = cloud.spacing;
-    shared_normals = orient_for_cameras(cloud, input.positions, local_cameras, vote, &r.normals_turned);
+    shared_normals = orient_for_cameras(cloud, positions, local_cameras, vote, &r.normals_turned);
   }
   // The settings the votes of each view get (input order, the cloud's thickness whatever the
   // operator's tolerance does: the votes must see the noisy front layer whole).
@@ -166,7 +171,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   vote_settings.point_spacings = cloud.spacing;
   const std::span<const Vec3f> shared =
       estimate ? (turn_per_view ? std::span<const Vec3f>(cloud.normals) : std::span<const Vec3f>(shared_normals)) : input.normals;
-  const PointsView points{input.positions, shared, input.colors};
+  const PointsView points{positions, shared, input.colors};
   // Declining the estimate means skipping back-point removal: asked for, so not warned about.
   if (!points.has_normals() && !settings.estimate_missing_normals) vs.stages.back_points = false;
   r.warnings = visibility_warnings(points, vs);
@@ -267,7 +272,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       double ms_turn = 0;
       if (turn_per_view) {
         const auto t_turn = Clock::now();
-        w.normals = orient_for_cameras(cloud, input.positions, {&camera, 1}, vote_settings, &turned, w.scratch,
+        w.normals = orient_for_cameras(cloud, positions, {&camera, 1}, vote_settings, &turned, w.scratch,
                                        isolated_input.empty() ? nullptr : &w.seen_isolated);
         view_points.normals = w.normals;
         if (spatial) {
@@ -293,6 +298,26 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
         } else {
           mask_input = w.mask;
         }
+      }
+      // A noisy cloud moved onto its surface: each point's answer is its neighbours' majority
+      // (neighbour_majority.cpp), in the view's image only; before the isolated points below,
+      // which have no neighbours near them.
+      if (!cloud.neighbours.empty()) {
+        w.in_view.resize(n);
+        for (std::size_t i = 0; i < n; ++i) w.in_view[i] = pixel_of(camera, to_double(positions[i])) >= 0 ? 1 : 0;
+        const std::vector<std::uint8_t> decided =
+            detail::neighbour_majority(mask_input, w.in_view, cloud.neighbours, cloud.neighbours_per_point);
+        std::size_t visible = 0;
+        for (std::uint8_t v : decided) visible += v;
+        if (full) {
+          std::copy(decided.begin(), decided.end(), full->visible.begin());
+        } else if (spatial) {
+          for (std::size_t j = 0; j < n; ++j) w.mask[j] = decided[order[j]];
+          std::copy(decided.begin(), decided.end(), w.mask_input.begin());
+        } else {
+          std::copy(decided.begin(), decided.end(), w.mask.begin());
+        }
+        stats.visible = visible;
       }
       // The isolated points this view's votes saw, hidden by the pass as back points.
       if (!isolated_input.empty() && !w.seen_isolated.empty()) {

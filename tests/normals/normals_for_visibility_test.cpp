@@ -154,5 +154,88 @@ TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesT
   }
 }
 
+// A sphere of radius 1 sampled at random (40000 points, spacing about 0.01), its points moved by
+// Gaussian noise of 0.03 (three spacings) in every direction. A camera 4 away sees the cap that
+// faces it: by construction, point i is visible when its clean position faces the eye. On the noisy
+// positions the front layer is as thick as the noise, so the front surface of a pixel is its
+// nearest noisy point and much of the layer lies beyond the tolerance behind it; the estimate moves
+// the points onto the surface their neighbours describe (surface_positions.cpp), where the views
+// then see them, and each point takes the majority answer of its neighbours along the surface
+// (neighbour_majority.cpp), as off its true place as the noise. A clean sphere is left where it is.
+TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
+  const PointCloud clean = test::random_sphere({0, 0, 0}, 1, 40000, 5);
+  EXPECT_TRUE(estimate_cloud_normals(clean.positions).positions.empty());
+  PointCloud noisy = clean;
+  noisy.normals.clear();
+  std::mt19937_64 random(6);
+  std::normal_distribution<float> noise(0, 0.03f);
+  for (Vec3f& p : noisy.positions) p = p + Vec3f{noise(random), noise(random), noise(random)};
+  const CloudNormals cloud = estimate_cloud_normals(noisy.positions);
+  ASSERT_EQ(cloud.positions.size(), noisy.size());
+  std::vector<float> off_before, off_after;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    off_before.push_back(std::abs(static_cast<float>(length(to_double(noisy.positions[i]))) - 1));
+    off_after.push_back(std::abs(static_cast<float>(length(to_double(cloud.positions[i]))) - 1));
+  }
+  // Each point's answer is its neighbours' majority: those of its fit (32 here), itself among
+  // them; reordered with the cloud, they name the same points.
+  ASSERT_GE(cloud.neighbours_per_point, 16u);
+  ASSERT_LE(cloud.neighbours_per_point, 32u);
+  ASSERT_EQ(cloud.neighbours.size(), noisy.size() * cloud.neighbours_per_point);
+  const std::size_t k = cloud.neighbours_per_point;
+  for (std::size_t i = 0; i < noisy.size(); i += 997)
+    EXPECT_NE(std::find(cloud.neighbours.begin() + static_cast<std::ptrdiff_t>(i * k),
+                        cloud.neighbours.begin() + static_cast<std::ptrdiff_t>((i + 1) * k), i),
+              cloud.neighbours.begin() + static_cast<std::ptrdiff_t>((i + 1) * k)) << i;
+  std::vector<std::uint32_t> reversed(noisy.size());
+  for (std::size_t j = 0; j < reversed.size(); ++j) reversed[j] = static_cast<std::uint32_t>(reversed.size() - 1 - j);
+  const CloudNormals backwards = reorder_cloud_normals(cloud, reversed);
+  ASSERT_EQ(backwards.neighbours.size(), cloud.neighbours.size());
+  for (std::size_t m = 0; m < k; ++m)
+    EXPECT_EQ(backwards.neighbours[m], reversed.size() - 1 - cloud.neighbours[(reversed.size() - 1) * k + m]);
+  // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to 48 points
+  // (27 or so lie within 2 deviations) leave 0.0041.
+  EXPECT_GT(median_of(off_before), 0.018f);
+  EXPECT_LT(median_of(off_after), 0.4f * median_of(off_before));
+
+  const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 512, 512);
+  const Vec3d eye = eye_position(camera);
+  std::vector<std::vector<std::uint8_t>> masks;
+  for (const bool full : {false, true}) {
+    VisibleMasksSettings settings;
+    settings.visibility.mode = VisibilityMode::surface;
+    settings.full_results = full;
+    compute_visible_masks(view(noisy), {&camera, 1}, settings, [&](const VisibleView& v) {
+      masks.emplace_back(v.visible.begin(), v.visible.end());
+    }).rethrow_if_failed();
+  }
+  ASSERT_EQ(masks.size(), 2u);
+  EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
+  // In a batch of two views (the points reordered in space for them), each view's mask is its own.
+  const Camera other = test::look_at({-3, 1, -2}, {0, 0, 0}, 384, 384);
+  const Camera batch[] = {other, camera};
+  std::vector<std::vector<std::uint8_t>> batched(2);
+  VisibleMasksSettings two;
+  two.visibility.mode = VisibilityMode::surface;
+  const VisibleMasksResult both = compute_visible_masks(view(noisy), batch, two, [&](const VisibleView& v) {
+    batched[v.index].assign(v.visible.begin(), v.visible.end());
+  });
+  both.rethrow_if_failed();
+  EXPECT_EQ(batched[1], masks[0]);
+  std::size_t tp = 0, fp = 0, fn = 0;
+  for (std::size_t i = 0; i < noisy.size(); ++i) {
+    const Vec3d c = to_double(clean.positions[i]);
+    const bool truth = dot(c, eye - c) > 0, seen = masks[0][i] != 0;
+    tp += truth && seen;
+    fp += !truth && seen;
+    fn += truth && !seen;
+  }
+  const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
+  // Measured 0.9700 (precision 0.984, recall 0.956); 0.9595 with fits to the 27 points within 2
+  // deviations only, 0.9369 with each point's own answer instead of its neighbours' majority,
+  // 0.9050 on the noisy positions (recall 0.848).
+  EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
+}
+
 }  // namespace
 }  // namespace pointvis
