@@ -114,7 +114,8 @@ constexpr std::size_t kVoteNeighbours = 32;
 
 std::vector<std::uint32_t> nearest_neighbours(std::span<const Vec3f> positions, std::size_t k, double spacing, int threads) {
   std::vector<std::uint32_t> out(positions.size() * k);
-  const detail::NeighbourGrid grid(positions, detail::cell_for_neighbours(spacing, k));
+  // Each point's list is its own whatever the order: the grid's cells may follow the points.
+  const detail::NeighbourGrid grid = detail::grid_for_neighbours(positions, spacing, k, threads);
   parallel_ranges(grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
     detail::NeighbourGrid::Scratch scratch;
     std::vector<float> d2(k);
@@ -211,7 +212,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     limits.positions = at;
     limits.thickness = out.thickness;
     limits.max_piece = settings.patch_points;
-    const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits);
+    const detail::PieceSigns signs = detail::propagate_signs(out.normals, field.graph, limits, estimate.threads);
     for (std::size_t i = 0; i < out.normals.size(); ++i)
       if (signs.flip[i]) out.normals[i] = -out.normals[i];
     out.patch = signs.piece;

@@ -55,7 +55,9 @@ constexpr std::size_t kMinFitPoints = 48;
 // `step`-th point (all of them for 1).
 SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spacing, std::size_t step,
                             std::size_t fit_points, int threads) {
-  const NeighbourGrid grid(positions, cell_for_neighbours(spacing, fit_points));
+  // This grid's order sets the subsample; the subsample's own grid only answers queries, so its
+  // cells follow its points (grid_for_neighbours: the points of a noisy cloud fill a shell).
+  const NeighbourGrid grid(positions, cell_for_neighbours(spacing, fit_points), threads);
   const std::span<const std::uint32_t> order = grid.order();
   std::vector<Vec3f> sample;
   std::optional<NeighbourGrid> sample_grid;
@@ -63,7 +65,7 @@ SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spaci
     sample.reserve(order.size() / step + 1);
     for (std::size_t j = 0; j < order.size(); j += step) sample.push_back(positions[order[j]]);
     if (sample.size() < 2 * fit_points) return {};
-    sample_grid.emplace(sample, cell_for_neighbours(spacing * std::sqrt(static_cast<double>(step)), fit_points));
+    sample_grid.emplace(grid_for_neighbours(sample, spacing * std::sqrt(static_cast<double>(step)), fit_points, threads));
   }
   const std::span<const Vec3f> pts = step > 1 ? std::span<const Vec3f>(sample) : positions;
   const NeighbourGrid& fit_grid = step > 1 ? *sample_grid : grid;
