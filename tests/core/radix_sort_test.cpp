@@ -59,5 +59,19 @@ TEST(StableRadixSort, SegmentsAreOneInputInOrderOnAnyNumberOfThreads) {
   expect_stable_order(0, 31, 1, 2);
 }
 
+// Keys whose high digits every record shares (edge weights near 1): those passes are skipped,
+// and the order is still the stable one.
+TEST(StableRadixSort, DigitsEveryRecordSharesChangeNothing) {
+  std::vector<Record> input = random_records(40000, 5);
+  for (Record& r : input) r.key = (r.key & 0x3FF) | (std::uint64_t{0x5A5} << 20);  // bits 20-30 fixed
+  const auto key_of = [](const Record& r) { return r.key; };
+  const std::span<const Record> all(input);
+  const std::vector<Record> sorted = detail::stable_radix_sort<Record>({&all, 1}, key_of, 31, 2);
+  std::vector<Record> expected = input;
+  std::stable_sort(expected.begin(), expected.end(), [](const Record& a, const Record& b) { return a.key < b.key; });
+  ASSERT_EQ(sorted.size(), expected.size());
+  for (std::size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i].order, expected[i].order) << i;
+}
+
 }  // namespace
 }  // namespace pointvis
