@@ -5,8 +5,7 @@
 #include <optional>
 #include <vector>
 
-#include <Eigen/Dense>
-
+#include "normals/height_field.h"
 #include "visibility/parallel_for.h"
 
 namespace pointvis::detail {
@@ -39,33 +38,13 @@ constexpr std::size_t kLayerNeighbours = 16;
 // neighbourhood is not flat enough or too small to fit.
 double layer_spread(std::span<const Vec3f> pts, const std::uint32_t* idx, std::size_t f) {
   if (f < 10) return 0;
-  auto at = [&](std::size_t j) { return Eigen::Vector3d(pts[idx[j]].x, pts[idx[j]].y, pts[idx[j]].z); };
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (std::size_t j = 0; j < f; ++j) mean += at(j);
-  mean /= static_cast<double>(f);
-  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
-  for (std::size_t j = 0; j < f; ++j) c += (at(j) - mean) * (at(j) - mean).transpose();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
-  const double l0 = std::max(0.0, eigen.eigenvalues()(0)), l1 = eigen.eigenvalues()(1);
+  HeightField field = neighbourhood_plane(pts, idx, f);
+  const double l0 = std::max(0.0, field.smallest), l1 = field.middle;
   if (!(l1 > 0) || std::sqrt(l0 / l1) > kLayerFlatness) return 0;
-  const Eigen::Vector3d normal = eigen.eigenvectors().col(0), u = eigen.eigenvectors().col(2), v = eigen.eigenvectors().col(1);
-  // Height h over the plane as a x^2 + b xy + c y^2 + d x + e y + g, least squares.
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-  Eigen::Matrix<double, 6, 1> rows[kLayerNeighbours];
-  double heights[kLayerNeighbours];
-  for (std::size_t j = 0; j < f; ++j) {
-    const Eigen::Vector3d d = at(j) - mean;
-    const double x = d.dot(u), y = d.dot(v);
-    rows[j] << x * x, x * y, y * y, x, y, 1;
-    heights[j] = d.dot(normal);
-    a += rows[j] * rows[j].transpose();
-    b += rows[j] * heights[j];
-  }
-  const Eigen::Matrix<double, 6, 1> fit = a.ldlt().solve(b);
+  fit_heights(field, pts, idx, f);
   double squared[kLayerNeighbours];
   for (std::size_t j = 0; j < f; ++j) {
-    const double r = heights[j] - rows[j].dot(fit);
+    const double r = field.offset(to_eigen(pts[idx[j]]));
     squared[j] = r * r;
   }
   std::nth_element(squared, squared + f / 2, squared + f);

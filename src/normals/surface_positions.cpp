@@ -23,8 +23,7 @@
 #include <optional>
 #include <vector>
 
-#include <Eigen/Dense>
-
+#include "normals/height_field.h"
 #include "normals/neighbour_grid.h"
 #include "visibility/parallel_for.h"
 
@@ -76,39 +75,16 @@ SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spaci
     NeighbourGrid::Scratch scratch;
     std::uint32_t idx[kSurfaceFitPoints];
     float d2[kSurfaceFitPoints];
-    Eigen::Matrix<double, 6, 1> rows[kSurfaceFitPoints];
-    double heights[kSurfaceFitPoints];
     for (std::size_t j = begin; j < end; ++j) {
       const std::uint32_t i = order[j];
       const std::size_t f = step > 1 ? fit_grid.nearest_to(positions[i], fit_points, idx, d2, scratch)
                                      : fit_grid.nearest(j, fit_points, idx, d2, scratch);
       if (f < 10) continue;
-      auto at = [&](std::size_t m) { return Eigen::Vector3d(pts[idx[m]].x, pts[idx[m]].y, pts[idx[m]].z); };
-      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-      for (std::size_t m = 0; m < f; ++m) mean += at(m);
-      mean /= static_cast<double>(f);
-      Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
-      for (std::size_t m = 0; m < f; ++m) c += (at(m) - mean) * (at(m) - mean).transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
-      const Eigen::Vector3d normal = eigen.eigenvectors().col(0), u = eigen.eigenvectors().col(2), v = eigen.eigenvectors().col(1);
-      // Height over the plane as a x^2 + b xy + c y^2 + d x + e y + g, least squares.
-      Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
-      Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
-      for (std::size_t m = 0; m < f; ++m) {
-        const Eigen::Vector3d d = at(m) - mean;
-        const double x = d.dot(u), y = d.dot(v);
-        rows[m] << x * x, x * y, y * y, x, y, 1;
-        heights[m] = d.dot(normal);
-        a += rows[m] * rows[m].transpose();
-        b += rows[m] * heights[m];
-      }
-      const Eigen::Matrix<double, 6, 1> fit = a.ldlt().solve(b);
-      const Eigen::Vector3d p(positions[i].x, positions[i].y, positions[i].z);
-      const Eigen::Vector3d dp = p - mean;
-      const double x = dp.dot(u), y = dp.dot(v);
-      Eigen::Matrix<double, 6, 1> row;
-      row << x * x, x * y, y * y, x, y, 1;
-      const double offset = dp.dot(normal) - row.dot(fit);
+      HeightField field = neighbourhood_plane(pts, idx, f);
+      fit_heights(field, pts, idx, f);
+      const Eigen::Vector3d p = to_eigen(positions[i]);
+      const double offset = field.offset(p);
+      const Eigen::Vector3d& normal = field.normal;
       if (!(std::abs(offset) <= kMaxOffsetDeviations * noise)) continue;
       const Eigen::Vector3d q = p - offset * normal;
       out.positions[i] = Vec3f{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
