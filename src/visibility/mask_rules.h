@@ -18,15 +18,22 @@
 
 namespace pointvis {
 
-// The window rule of window_hidden_pixels (visibility.h) at pixel (x, y) holding depth d.
-inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, const WindowFilterSettings& ws) {
+// The window rule of window_hidden_pixels (visibility.h) at pixel (x, y) holding depth d, with
+// `inv_k` = 1.0 / k: the loops over pixels work it out once (a division per pixel was an eighth of
+// the image pass's time).
+inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, double inv_k, bool empty_as_zero) {
   const double mx = std::bit_cast<float>(hi);
-  const double mn = ws.empty_pixels_as_zero && any_empty ? 0.0 : static_cast<double>(std::bit_cast<float>(lo));
+  const double mn = empty_as_zero && any_empty ? 0.0 : static_cast<double>(std::bit_cast<float>(lo));
   const double meandep = 0.5 * (mx + mn);
-  return d > meandep && (mx - mn) > d * (1.0 / ws.k);
+  return d > meandep && (mx - mn) > d * inv_k;
+}
+inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, const WindowFilterSettings& ws) {
+  return window_rule(lo, hi, any_empty, d, 1.0 / ws.k, ws.empty_pixels_as_zero);
 }
 
-inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, float d, const WindowFilterSettings& ws) {
+// `inv_k` = 1.0 / ws.k, worked out once by the loops over many pixels.
+inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, float d, const WindowFilterSettings& ws,
+                         double inv_k) {
   const int r = ws.radius;
   std::uint32_t lo = ~0u, hi = 0;
   bool any_empty = false;
@@ -44,7 +51,7 @@ inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, 
         lo = std::min(lo, bits);
         hi = std::max(hi, bits & ~is_empty);
       }
-    return window_rule(lo, hi, empty != 0, d, ws);
+    return window_rule(lo, hi, empty != 0, d, inv_k, ws.empty_pixels_as_zero);
   }
   for (int yy = std::max(0, y - r); yy <= std::min(h - 1, y + r); ++yy) {
     const std::uint64_t* row = keys + static_cast<std::size_t>(yy) * static_cast<std::size_t>(w);
@@ -60,7 +67,10 @@ inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, 
       }
     }
   }
-  return window_rule(lo, hi, any_empty, d, ws);
+  return window_rule(lo, hi, any_empty, d, inv_k, ws.empty_pixels_as_zero);
+}
+inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, float d, const WindowFilterSettings& ws) {
+  return window_hides(keys, w, h, x, y, d, ws, 1.0 / ws.k);
 }
 
 // The front-surface depth of a pixel whose winner stage 3 hid: the inserted point that fill_gaps

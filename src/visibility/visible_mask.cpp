@@ -22,11 +22,14 @@
 // masks entry by entry.
 #include <algorithm>
 #include <atomic>
+#include <bit>
 #include <memory>
 #include <utility>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <vector>
 
 #include "core/elapsed_ms.h"
 #include "core/projection.h"
@@ -187,6 +190,9 @@ constexpr std::size_t kBlock = 256;
 // view cannot use (VisibilityStats::invalid_points, points_without_normal).
 struct ProjectCounts {
   std::size_t outside = 0, back = 0, invalid = 0, without_normal = 0;
+  // The rectangle of the candidates' pixels (x0 > x1 when there is none), from their image
+  // coordinates per block: it took an integer division of each candidate's pixel index before.
+  int x0 = std::numeric_limits<int>::max(), x1 = -1, y0 = std::numeric_limits<int>::max(), y1 = -1;
 };
 template <bool Distorted, bool Back, bool Ortho>
 inline __attribute__((always_inline)) ProjectCounts project_view_block(const View& v, std::size_t b0, std::size_t b1,
@@ -233,7 +239,31 @@ inline __attribute__((always_inline)) ProjectCounts project_view_block(const Vie
     back += in_view && is_back ? 1u : 0u;
     visible[i] = 0;
   }
-  return {outside, back, invalid, without_normal};
+  ProjectCounts counts{outside, back, invalid, without_normal};
+  // The candidates' rectangle, in a loop of its own (in the loop above it kept the compiler from
+  // vectorising), over the bit patterns of u and v: a candidate's are not negative (-0 at most,
+  // whose pattern is below every other), and such floats order like their patterns as integers.
+  // The clamped conversion to a column or row is monotone, so it is applied to the extremes only.
+  constexpr std::int32_t kAbove = std::numeric_limits<std::int32_t>::max(), kBelow = std::numeric_limits<std::int32_t>::min();
+  std::int32_t u0 = kAbove, u1 = kBelow, v0 = kAbove, v1 = kBelow;
+  for (std::size_t k = 0; k < b1 - b0; ++k) {
+    // As masks and memcpy: GCC 12 vectorises neither the selects nor std::bit_cast here.
+    const std::int32_t candidate = block_pixel[k] != kNoPoint ? -1 : 0;
+    std::int32_t ub, vb;
+    std::memcpy(&ub, block_u + k, sizeof ub);
+    std::memcpy(&vb, block_v + k, sizeof vb);
+    const std::int32_t lo_u = (ub & candidate) | (kAbove & ~candidate), hi_u = (ub & candidate) | (kBelow & ~candidate);
+    const std::int32_t lo_v = (vb & candidate) | (kAbove & ~candidate), hi_v = (vb & candidate) | (kBelow & ~candidate);
+    u0 = lo_u < u0 ? lo_u : u0;
+    u1 = hi_u > u1 ? hi_u : u1;
+    v0 = lo_v < v0 ? lo_v : v0;
+    v1 = hi_v > v1 ? hi_v : v1;
+  }
+  if (u0 != kAbove) {  // a candidate's pattern is a finite float's, below kAbove (a NaN's)
+    clamped_column_row(true, std::bit_cast<float>(u0), std::bit_cast<float>(v0), iw, ih, counts.x0, counts.y0);
+    clamped_column_row(true, std::bit_cast<float>(u1), std::bit_cast<float>(v1), iw, ih, counts.x1, counts.y1);
+  }
+  return counts;
 }
 
 // Compiled twice, for the x86-64 baseline and for AVX2 (chosen at load time by the CPU it runs
@@ -324,21 +354,34 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
     counted.back += block.back;
     counted.invalid += block.invalid;
     counted.without_normal += block.without_normal;
+    rx0 = std::min(rx0, block.x0);
+    rx1 = std::max(rx1, block.x1);
+    ry0 = std::min(ry0, block.y0);
+    ry1 = std::max(ry1, block.y1);
     if (v.store_points) {
       std::copy(block_pixel, block_pixel + (b1 - b0), pixels + b0);
       std::copy(block_depth, block_depth + (b1 - b0), depths + b0);
     }
-    for (std::size_t i = b0; i < b1; ++i) {
-      const std::uint32_t pixel = block_pixel[i - b0];
-      if (pixel == kNoPoint) continue;
-      const float z = block_depth[i - b0];
-      ++candidates;
-      if (depth_stage) store_min<Shared>(keys[pixel], make_depth_key(z, static_cast<std::uint32_t>(i)));
-      const int px = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), py = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
-      ry0 = std::min(ry0, py);
-      ry1 = std::max(ry1, py);
-      rx0 = std::min(rx0, px);
-      rx1 = std::max(rx1, px);
+    if (!Shared && depth_stage) {
+      // One thread: without branches. A point that is no candidate updates a slot of its own
+      // (whether a point is a candidate, and whether its key is the smaller, are coin flips for
+      // the branch predictor: 10^6 dragon points at 1024^2, pixel mode, 4.9-5.2 -> 4.4-4.7 ms).
+      std::uint64_t elsewhere = kEmptyDepthKey;
+      for (std::size_t i = b0; i < b1; ++i) {
+        const std::uint32_t pixel = block_pixel[i - b0];
+        const bool candidate = pixel != kNoPoint;
+        candidates += candidate ? 1 : 0;
+        std::uint64_t& slot = candidate ? keys[pixel] : elsewhere;
+        const std::uint64_t key = make_depth_key(block_depth[i - b0], static_cast<std::uint32_t>(i)), held = slot;
+        slot = key < held ? key : held;
+      }
+    } else {
+      for (std::size_t i = b0; i < b1; ++i) {
+        const std::uint32_t pixel = block_pixel[i - b0];
+        if (pixel == kNoPoint) continue;
+        ++candidates;
+        if (depth_stage) store_min<Shared>(keys[pixel], make_depth_key(block_depth[i - b0], static_cast<std::uint32_t>(i)));
+      }
     }
     if (v.splat_in_pass1) {
       if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv);
@@ -392,6 +435,7 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
   const bool depth = v.settings.stages.depth;
   const std::size_t row = static_cast<std::size_t>(v.w), pixels = v.s.keys.size();
   const std::size_t ahead = kPrefetchAhead;
+  const double inv_k = 1.0 / v.settings.window.k;
   for (std::size_t i = begin; i < end; ++i) {
     // The rows above and below a pixel some points ahead: a winner's window reads them, and
     // they lie a row's stride (8 KiB at 1024 wide) away, out of cache.
@@ -421,7 +465,7 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
     bool hidden = false;
     if (v.window) {
       const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
-      hidden = window_hides(keys, v.w, v.h, x, y, v.s.depth[i], v.settings.window);
+      hidden = window_hides(keys, v.w, v.h, x, y, v.s.depth[i], v.settings.window, inv_k);
     }
     window_hidden += hidden;
     v.visible[i] = !hidden;
@@ -446,30 +490,172 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
 // Pass 2 as an image pass: the same test, visiting the pixels of the written rectangle row by
 // row instead of the points. Its reads stream through memory, so it wins when the points are
 // dense on screen; the per-point pass wins when they are few (compute_visible_mask picks).
+//
+// With the paper's 3 x 3 window, the pixels away from the image's border take their window's
+// extrema from three rows of horizontal extrema (each row's computed once, in loops the compiler
+// vectorises) instead of reading nine keys each: the same minimum, masked maximum and empty flag
+// as window_hides's branch-free path, so the same answer. On the 10^6-point dragon at 1024^2 this
+// pass was about half of a pixel-mode view on one thread (docs/performance.md).
+struct RowExtrema {
+  std::vector<std::uint32_t> bits;           // the row's depth bits, columns xa - 1 .. xb + 1
+  std::vector<std::uint32_t> lo, hi, empty;  // per column xa .. xb, over x - 1 .. x + 1
+};
+
+// The horizontal extrema of image row y over columns [xa, xb] (1 <= xa, xb <= w - 2) into `out`
+// (entry x - xa).
+inline void row_extrema(const std::uint64_t* keys, int w, int y, int xa, int xb, RowExtrema& out) {
+  const std::uint64_t* row = keys + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + (xa - 1);
+  const int m = xb - xa + 1;
+  std::uint32_t* __restrict bits = out.bits.data();
+  for (int j = 0; j < m + 2; ++j) bits[j] = static_cast<std::uint32_t>(row[j] >> 32);
+  std::uint32_t* __restrict lo = out.lo.data();
+  std::uint32_t* __restrict hi = out.hi.data();
+  std::uint32_t* __restrict empty = out.empty.data();
+  for (int j = 0; j < m; ++j) {
+    // An empty key's high word is all ones: above every depth, so it never wins the min, and
+    // masked out of the max.
+    const std::uint32_t a = bits[j], b = bits[j + 1], c = bits[j + 2];
+    const std::uint32_t ea = a == ~0u ? ~0u : 0u, eb = b == ~0u ? ~0u : 0u, ec = c == ~0u ? ~0u : 0u;
+    lo[j] = std::min(std::min(a, b), c);
+    hi[j] = std::max(std::max(a & ~ea, b & ~eb), c & ~ec);
+    empty[j] = ea | eb | ec;
+  }
+}
+
+// Per column of a row, from the extrema of the rows above, at and below it: 0 where the pixel is
+// empty, else 1 + whether window_rule hides its winner. A loop of selects the compiler vectorises
+// (window_rule's double arithmetic, lane by lane, so the same answers).
+template <bool EmptyAsZero>
+inline void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
+                             double inv_k, std::uint8_t* __restrict code) {
+  const std::uint32_t* __restrict a_lo = above.lo.data();
+  const std::uint32_t* __restrict h_lo = here.lo.data();
+  const std::uint32_t* __restrict b_lo = below.lo.data();
+  const std::uint32_t* __restrict a_hi = above.hi.data();
+  const std::uint32_t* __restrict h_hi = here.hi.data();
+  const std::uint32_t* __restrict b_hi = below.hi.data();
+  const std::uint32_t* __restrict a_e = above.empty.data();
+  const std::uint32_t* __restrict h_e = here.empty.data();
+  const std::uint32_t* __restrict b_e = below.empty.data();
+  const std::uint32_t* __restrict own = here.bits.data() + 1;
+  for (int j = 0; j < m; ++j) {
+    const std::uint32_t lo = std::min(std::min(a_lo[j], h_lo[j]), b_lo[j]);
+    const std::uint32_t hi = std::max(std::max(a_hi[j], h_hi[j]), b_hi[j]);
+    const double mx = std::bit_cast<float>(hi);
+    double mn = std::bit_cast<float>(lo);
+    if constexpr (EmptyAsZero) mn = (a_e[j] | h_e[j] | b_e[j]) != 0 ? 0.0 : mn;
+    const double d = std::bit_cast<float>(own[j]);
+    const double meandep = 0.5 * (mx + mn);
+    const int hidden = (d > meandep ? 1 : 0) & ((mx - mn) > d * inv_k ? 1 : 0);
+    const int occupied = own[j] != ~0u ? 1 : 0;
+    code[j] = static_cast<std::uint8_t>(occupied + (occupied & hidden));
+  }
+}
+inline void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
+                             double inv_k, bool empty_as_zero, std::uint8_t* code) {
+  if (empty_as_zero)
+    row_window_codes<true>(above, here, below, m, inv_k, code);
+  else
+    row_window_codes<false>(above, here, below, m, inv_k, code);
+}
+
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::size_t row_end, int y0) {
   std::size_t winners = 0, window_hidden = 0, visible = 0;
   const std::uint64_t* keys = v.s.keys.data();
-  for (std::size_t r = row_begin; r < row_end; ++r) {
-    const int y = y0 + static_cast<int>(r);
+  // What a winner's test decides, for the mask and in surface mode for its pixel's front.
+  auto decide = [&](int x, int y, std::size_t pixel, std::uint64_t key, bool hidden) {
+    ++winners;
+    window_hidden += hidden;
+    v.visible[index_of_key(key)] = !hidden;
+    visible += !hidden;
+    if (v.surface) {
+      const float d = depth_of_key(key);
+      const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, d, v.settings.window);
+      if (gap)
+        v.s.hidden[pixel] = kWindowGap;
+      else
+        v.s.front[pixel] = std::min(v.s.front[pixel], d);
+      if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
+    }
+  };
+  // Pixels [xa, xb] of row y by window_hides (any radius, the image's border).
+  auto each_pixel = [&](int y, int xa, int xb) {
     const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(v.w);
-    for (int x = x0; x <= x1; ++x) {
+    for (int x = xa; x <= xb; ++x) {
       const std::size_t pixel = row + static_cast<std::size_t>(x);
       const std::uint64_t key = keys[pixel];
       if (key == kEmptyDepthKey) continue;
-      ++winners;
-      const float d = depth_of_key(key);
-      const bool hidden = v.window && window_hides(keys, v.w, v.h, x, y, d, v.settings.window);
-      window_hidden += hidden;
-      v.visible[index_of_key(key)] = !hidden;
-      visible += !hidden;
-      if (v.surface) {
-        const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, d, v.settings.window);
-        if (gap)
-          v.s.hidden[pixel] = kWindowGap;
-        else
-          v.s.front[pixel] = std::min(v.s.front[pixel], d);
-        if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
+      decide(x, y, pixel, key, v.window && window_hides(keys, v.w, v.h, x, y, depth_of_key(key), v.settings.window));
+    }
+  };
+  const int ya = y0 + static_cast<int>(row_begin), yb = y0 + static_cast<int>(row_end) - 1;
+  const int xa = std::max(x0, 1), xb = std::min(x1, v.w - 2);
+  if (!v.window || v.settings.window.radius != 1 || xa > xb) {
+    for (int y = ya; y <= yb; ++y) each_pixel(y, x0, x1);
+  } else {
+    const double inv_k = 1.0 / v.settings.window.k;
+    const bool empty_as_zero = v.settings.window.empty_pixels_as_zero;
+    const int m = xb - xa + 1;
+    RowExtrema ring[3];
+    for (RowExtrema& r : ring) {
+      r.bits.resize(static_cast<std::size_t>(m) + 2);
+      r.lo.resize(static_cast<std::size_t>(m));
+      r.hi.resize(static_cast<std::size_t>(m));
+      r.empty.resize(static_cast<std::size_t>(m));
+    }
+    std::vector<std::uint8_t> codes(static_cast<std::size_t>(m));
+    // ring[y % 3] holds row y's extrema once computed; `ready` is the last row computed.
+    int ready = std::numeric_limits<int>::min();
+    auto extrema_of = [&](int y) -> const RowExtrema& {
+      RowExtrema& r = ring[y % 3];
+      if (y > ready) {
+        row_extrema(keys, v.w, y, xa, xb, r);
+        ready = y;
       }
+      return r;
+    };
+    for (int y = ya; y <= yb; ++y) {
+      if (y == 0 || y == v.h - 1) {
+        each_pixel(y, x0, x1);
+        continue;
+      }
+      if (ready < y - 2) ready = y - 2;  // a fresh start: rows y - 1 and y are computed below
+      const RowExtrema& above = extrema_of(y - 1);
+      const RowExtrema& here = extrema_of(y);
+      const RowExtrema& below = extrema_of(y + 1);
+      row_window_codes(above, here, below, m, inv_k, empty_as_zero, codes.data());
+      if (x0 < xa) each_pixel(y, x0, xa - 1);
+      const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(v.w);
+      if (!v.surface) {
+        // Pixel mode: without branches (whether a pixel is occupied is a coin flip the branch
+        // predictor lost); an empty pixel writes a byte of its own.
+        const std::uint64_t* row_keys = keys + row + xa;
+        std::uint8_t* mask = v.visible.data();
+        std::uint8_t elsewhere = 0;
+        std::size_t row_winners = 0, row_hidden = 0;
+        for (int j = 0; j < m; ++j) {
+          const std::uint8_t c = codes[static_cast<std::size_t>(j)];
+          std::uint8_t& entry = c != 0 ? mask[index_of_key(row_keys[j])] : elsewhere;
+          entry = c == 1 ? 1 : 0;
+          row_winners += c != 0 ? 1 : 0;
+          row_hidden += c == 2 ? 1 : 0;
+        }
+        winners += row_winners;
+        window_hidden += row_hidden;
+        visible += row_winners - row_hidden;
+      } else {
+        for (int j = 0; j < m; ++j) {
+          const std::uint8_t c = codes[static_cast<std::size_t>(j)];
+          if (c == 0) continue;
+          const int x = xa + j;
+          const std::size_t pixel = row + static_cast<std::size_t>(x);
+          decide(x, y, pixel, keys[pixel], c == 2);
+        }
+      }
+      if (xb < x1) each_pixel(y, xb + 1, x1);
     }
   }
   v.counts.winners += winners;

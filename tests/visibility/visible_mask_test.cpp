@@ -62,6 +62,9 @@ void expect_same_in_every_mode(const Camera& c, const PointsView& points, const 
   VisibilitySettings s;
   s.mode = VisibilityMode::pixel;
   expect_same_as_reference(c, points, s, what + ", pixel");
+  s.window.empty_pixels_as_zero = true;
+  expect_same_as_reference(c, points, s, what + ", pixel, zero-initialised window");
+  s.window.empty_pixels_as_zero = false;
   s.mode = VisibilityMode::surface;
   expect_same_as_reference(c, points, s, what + ", surface");
   s.window.empty_pixels_as_zero = true;
