@@ -1,8 +1,10 @@
 // Mask files: one "0" or "1" per line, the exchange format with external operators (Open3D's HPR
 // driver in bench/accuracy) and the output of `pointvis visible --mask`.
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
+#include <cstring>
 #include <span>
 #include <string>
 #include <vector>
@@ -85,12 +87,22 @@ std::string pack_mask_bits(std::span<const std::uint8_t> mask) {
   const std::size_t n = mask.size();
   std::string bytes((n + 7) / 8, '\0');
   // Eight points per byte, branch-free: the mask of a view is about half ones, in no pattern.
+  // The eight entries are read as one 64-bit word; each nonzero byte sets its top bit (adding 0x7f
+  // to its low seven bits carries into it), and one multiplication gathers the eight top bits:
+  // bit k of the product's top byte is byte k's (the partial products below it reach bit 55 at
+  // most, with no carries).
   const std::size_t whole = n / 8;
+  constexpr std::uint64_t kLow7 = 0x7F7F7F7F7F7F7F7FULL, kTop = 0x8080808080808080ULL, kGather = 0x0102040810204080ULL;
   for (std::size_t b = 0; b < whole; ++b) {
     const std::uint8_t* m = mask.data() + 8 * b;
-    unsigned byte = 0;
-    for (unsigned k = 0; k < 8; ++k) byte |= unsigned(m[k] != 0) << k;
-    bytes[b] = static_cast<char>(byte);
+    std::uint64_t word = 0;
+    if constexpr (std::endian::native == std::endian::little) {
+      std::memcpy(&word, m, sizeof word);
+    } else {
+      for (unsigned k = 0; k < 8; ++k) word |= std::uint64_t{m[k]} << (8 * k);
+    }
+    const std::uint64_t tops = (((word & kLow7) + kLow7) | word) & kTop;
+    bytes[b] = static_cast<char>(((tops >> 7) * kGather) >> 56);
   }
   for (std::size_t i = 8 * whole; i < n; ++i)
     if (mask[i]) bytes[i / 8] = static_cast<char>(static_cast<unsigned char>(bytes[i / 8]) | (1u << (i % 8)));

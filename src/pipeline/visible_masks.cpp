@@ -210,8 +210,12 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     for (std::size_t i = 0; i < cloud.isolated.size(); ++i)
       if (cloud.isolated[i]) isolated_input.push_back(static_cast<std::uint32_t>(i));
   isolated_run = isolated_input;
-  if (spatial && !isolated_input.empty()) {
-    std::vector<std::uint32_t> run_index(n);
+  // Where each input point runs (the inverse of `order`): each view's mask comes back to input
+  // order by gathering through it, which is faster than scattering through `order` (1.3 ms of a
+  // 10^6-point pixel-mode view went to that scatter).
+  std::vector<std::uint32_t> run_index;
+  if (spatial) {
+    run_index.resize(n);
     for (std::size_t j = 0; j < n; ++j) run_index[order[j]] = static_cast<std::uint32_t>(j);
     for (std::uint32_t& j : isolated_run) j = run_index[j];
   }
@@ -293,7 +297,12 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
         stats = compute_visible_mask(camera, view_run_points, run_vs, w.mask, *w.scratch);
         if (spatial) {
           w.mask_input.resize_for_overwrite(n);
-          for (std::size_t j = 0; j < n; ++j) w.mask_input[order[j]] = w.mask[j];
+          // Through plain locals: the byte stores may alias the vectors' members, which were
+          // otherwise read again for every point.
+          std::uint8_t* __restrict to = w.mask_input.data();
+          const std::uint8_t* __restrict from = w.mask.data();
+          const std::uint32_t* __restrict where = run_index.data();
+          for (std::size_t i = 0; i < n; ++i) to[i] = from[where[i]];
           mask_input = w.mask_input;
         } else {
           mask_input = w.mask;

@@ -47,6 +47,24 @@ TEST(PackMaskBits, LeastSignificantBitFirst) {
   EXPECT_EQ(pack_mask_bits(mask), std::string("\x81\x02", 2));
 }
 
+// Each of the 256 byte values in each of the 8 places of a block: nonzero is 1 whatever its bits
+// (the packing tests a whole block's bytes at once).
+TEST(PackMaskBits, EveryByteValueInEveryPlaceOfABlock) {
+  for (unsigned value = 0; value < 256; ++value)
+    for (unsigned place = 0; place < 8; ++place) {
+      std::vector<std::uint8_t> mask(16, 0);
+      mask[place] = static_cast<std::uint8_t>(value);
+      mask[8 + (place + 3) % 8] = static_cast<std::uint8_t>(value);
+      for (unsigned k = 0; k < 8; ++k)
+        if (k != place) mask[k] = static_cast<std::uint8_t>(k == (place + 5) % 8 ? 0xFF : 0);
+      const std::string bits = pack_mask_bits(mask);
+      ASSERT_EQ(bits.size(), 2u);
+      for (std::size_t i = 0; i < 16; ++i)
+        EXPECT_EQ((static_cast<unsigned char>(bits[i / 8]) >> (i % 8)) & 1u, mask[i] != 0 ? 1u : 0u)
+            << "value " << value << " place " << place << " entry " << i;
+    }
+}
+
 // Every length around the 8-point blocks, and nonzero values other than 1 (a mask of counts): the
 // text and the bits say 1 for each, and read back as 1.
 TEST(PackMaskBits, RoundTripsEveryLengthAndNonzeroValue) {
