@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "core/huge_array.h"
 #include "pointvis/visibility.h"
@@ -23,6 +24,9 @@ struct ScratchBuffers {
   HugeArray<float> depth;           ///< per point: camera z
   HugeArray<float> u, v;            ///< per point, surface mode: image coordinates
   HugeArray<float> gu, gv;          ///< per point, surface mode with normals: splat_slope's gradient
+  /// Surface mode: the pixels whose winner stage 3 hid inside a gap (kWindowGap), which pass 3
+  /// gives their inserted front depth; emptied by each call, its capacity kept.
+  std::vector<std::uint32_t> gaps;
   /// Set while a call runs: a call that threw half-way leaves per-pixel entries written, and the
   /// next call then starts from fresh buffers instead of trusting them.
   bool in_use = false;

@@ -24,6 +24,7 @@
 #include <atomic>
 #include <bit>
 #include <memory>
+#include <mutex>
 #include <utility>
 #include <chrono>
 #include <cmath>
@@ -177,6 +178,7 @@ struct View {
   // arrays (which are then not kept). With several threads pass 1b's bands stay: they let each
   // thread own its rows of `front`.
   bool splat_in_pass1 = false;
+  std::mutex* gaps_mutex = nullptr;  // surface mode: guards s.gaps, which pass 2's ranges append to
 };
 
 // Pass 1, in blocks: project a block of points without branches (a loop the compiler
@@ -428,9 +430,17 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
 }
 
 // Pass 2: winners and the window test. In pixel mode this writes the final mask.
+// Appends a range's gap pixels to the view's list (pass 3 reads them).
+void add_gaps(const View& v, const std::vector<std::uint32_t>& gaps) {
+  if (gaps.empty()) return;
+  std::lock_guard lock(*v.gaps_mutex);
+  v.s.gaps.insert(v.s.gaps.end(), gaps.begin(), gaps.end());
+}
+
 template <bool Shared>
 void test_winners(const View& v, std::size_t begin, std::size_t end) {
   std::size_t depth_hidden = 0, window_hidden = 0, visible = 0;
+  std::vector<std::uint32_t> gaps;
   const std::uint64_t* keys = v.s.keys.data();
   const bool depth = v.settings.stages.depth;
   const std::size_t row = static_cast<std::size_t>(v.w), pixels = v.s.keys.size();
@@ -475,13 +485,16 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
       // silhouette keeps its winner as its front (mask_rules.h).
       const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
       const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, v.s.depth[i], v.settings.window);
-      if (gap)
+      if (gap) {
         v.s.hidden[pixel] = kWindowGap;
-      else
+        gaps.push_back(pixel);
+      } else {
         v.s.front[pixel] = std::min(v.s.front[pixel], v.s.depth[i]);
+      }
       if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
     }
   }
+  add_gaps(v, gaps);
   v.counts.depth_hidden += depth_hidden;
   v.counts.window_hidden += window_hidden;
   v.counts.visible += visible;
@@ -564,6 +577,7 @@ __attribute__((target_clones("avx2", "default")))
 #endif
 void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::size_t row_end, int y0) {
   std::size_t winners = 0, window_hidden = 0, visible = 0;
+  std::vector<std::uint32_t> gaps;
   const std::uint64_t* keys = v.s.keys.data();
   // What a winner's test decides, for the mask and in surface mode for its pixel's front.
   auto decide = [&](int x, int y, std::size_t pixel, std::uint64_t key, bool hidden) {
@@ -574,10 +588,12 @@ void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::si
     if (v.surface) {
       const float d = depth_of_key(key);
       const bool gap = hidden && !window_beside_a_silhouette(keys, v.w, v.h, x, y, d, v.settings.window);
-      if (gap)
+      if (gap) {
         v.s.hidden[pixel] = kWindowGap;
-      else
+        gaps.push_back(static_cast<std::uint32_t>(pixel));
+      } else {
         v.s.front[pixel] = std::min(v.s.front[pixel], d);
+      }
       if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
     }
   };
@@ -658,19 +674,21 @@ void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::si
       if (xb < x1) each_pixel(y, xb + 1, x1);
     }
   }
+  add_gaps(v, gaps);
   v.counts.winners += winners;
   v.counts.window_hidden += window_hidden;
   v.counts.visible += visible;
 }
 
-// Pass 3 (surface mode): the front surface of each hidden winner pixel is the inserted point that
-// fill_gaps would put there (or -inf, hiding the pixel, when its window has no front point).
+// Pass 3 (surface mode): the front surface of each pixel whose winner stage 3 hid in a gap (pass 2
+// listed them) is the inserted point that fill_gaps would put there (or -inf, hiding the pixel,
+// when its window has no front point). Each pixel is listed once, and the depth reads only keys
+// and flags, so the list's order does not matter.
 void insert_front_depths(const View& v, std::size_t begin, std::size_t end) {
   const std::uint64_t* keys = v.s.keys.data();
   const int r = v.settings.window.radius;
-  for (std::size_t i = begin; i < end; ++i) {
-    const std::uint32_t pixel = v.s.pixel[i];
-    if (pixel == kNoPoint || v.s.hidden[pixel] != kWindowGap || index_of_key(keys[pixel]) != i) continue;
+  for (std::size_t k = begin; k < end; ++k) {
+    const std::uint32_t pixel = v.s.gaps[k];
     const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(v.w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(v.w));
     const float inserted = inserted_front_depth(v.camera, keys, v.s.hidden.data(), v.w, v.h, x, y, r);
     v.s.front[pixel] = std::min(inserted, v.s.front[pixel]);
@@ -717,6 +735,9 @@ VisibilityStats run(View& v, int threads) {
   VisibilityStats st;
   const std::size_t n = v.points.size();
   st.points_in = n;
+  std::mutex gaps_mutex;
+  v.gaps_mutex = &gaps_mutex;
+  v.s.gaps.clear();
   const auto t_start = Clock::now();
   parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { project_points<Shared>(v, b, e); });
   st.ms_depth = ms_since(t_start);
@@ -745,7 +766,8 @@ VisibilityStats run(View& v, int threads) {
   if (v.surface) {
     t = Clock::now();
     const SurfaceTolerance tolerance = surface_tolerance_rule(v.camera, v.settings, v.spacing);
-    if (v.window) parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { insert_front_depths(v, b, e); });
+    if (v.window)
+      parallel_ranges(v.s.gaps.size(), threads, 256, [&](std::size_t b, std::size_t e) { insert_front_depths(v, b, e); });
     v.counts.visible = 0;
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { test_surface<Shared>(v, tolerance, b, e); });
     st.ms_surface += ms_since(t);
@@ -854,7 +876,8 @@ std::size_t VisibilityScratch::bytes_held() const {
   if (!buffers_) return 0;
   const detail::ScratchBuffers& s = *buffers_;
   return s.keys.bytes_held() + s.front.bytes_held() + s.hidden.bytes_held() + s.pixel.bytes_held() +
-         s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held();
+         s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held() +
+         s.gaps.capacity() * sizeof(std::uint32_t);
 }
 
 std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
