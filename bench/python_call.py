@@ -30,6 +30,7 @@ def main():
     parser.add_argument("--points", type=int, default=1_000_000)
     parser.add_argument("--reps", type=int, default=21, help="timed calls per configuration (median)")
     parser.add_argument("--rounds", type=int, default=3, help="alternations between C++ and Python")
+    parser.add_argument("--json", help="also write the table's rows to this file (bench/targets.py reads it)")
     args = parser.parse_args()
     build = (ROOT / args.build).resolve() if not os.path.isabs(args.build) else pathlib.Path(args.build)
     sys.path.insert(0, str(build / "python"))
@@ -77,11 +78,17 @@ def main():
     print("| mode | threads | compute_visible_mask ms | compute_visible_masks ms | pointvis.visible() ms | "
           "visible() / compute_visible_masks | visible() / compute_visible_mask |")
     print("|---|---:|---:|---:|---:|---:|---:|")
+    rows = []
     for mode, threads in configs:
         mask = statistics.median(cpp[("mask", mode, threads)])
         masks = statistics.median(cpp[("masks", mode, threads)])
         py = statistics.median(py_times[(mode, threads)])
         print(f"| {mode} | {threads} | {mask:.2f} | {masks:.2f} | {py:.2f} | {py / masks:.3f} | {py / mask:.3f} |")
+        rows.append(dict(mode=mode, threads=threads, compute_visible_mask_ms=mask, compute_visible_masks_ms=masks,
+                         python_ms=py))
+    if args.json:
+        pathlib.Path(args.json).write_text(json.dumps(dict(points=args.points, reps=args.reps, rounds=args.rounds,
+                                                           rows=rows), indent=1))
     print(f"\nwork folder: {work}")
 
 

@@ -10,7 +10,16 @@ camera, and a ring of look-at cameras around the cloud, then times whole process
 for the build's CLI and, with --base, another pointvis binary (the one before a change), runs
 interleaved so both see the same machine state. Medians of --reps runs.
 
+With --build (targets.sh passes it) also the library rows and the rest of issue 13's targets:
+  Open3D estimate_normals (16 nearest) + hidden_point_removal on the copy without normals
+  build/bench/pointvis_bench: compute_visible_mask on the 100,250-point dragon at 1024^2, 2 threads
+  pointvis bench: the depth pass on 10^7 points against the memory-bandwidth bound it measures
+  bench/python_call.py: pointvis.visible() against the C++ calls on the same arrays
+and prints the targets table, each target marked met or not from these figures. --write FILE
+writes both tables with the machine and the commands as a Markdown page (docs/performance-targets.md).
+
   bench/targets.sh build --base /path/to/old/pointvis --reps 5
+  bench/targets.sh build --write docs/performance-targets.md
 """
 import argparse
 import json
@@ -82,6 +91,23 @@ def cameras(lo, hi, views):
     return one, ring
 
 
+# Open3D without normals: the estimate (16 nearest, as pointvis normals) and then the removal, so the
+# row compares with `pointvis visible` on the same file without normals.
+OPEN3D_NORMALS_SCRIPT = r"""
+import sys, json, numpy as np, open3d as o3d
+cloud, camera, exponent, out = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
+pcd = o3d.io.read_point_cloud(cloud)
+pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
+cam = json.load(open(camera))
+pts = np.asarray(pcd.points)
+diameter = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+_, index = pcd.hidden_point_removal(np.asarray(cam["eye"], dtype=np.float64), diameter * 10.0 ** exponent)
+mask = np.zeros(len(pts), dtype=np.uint8)
+mask[np.asarray(index, dtype=np.int64)] = 1
+with open(out, "w") as f:
+    f.write("".join("1\n" if v else "0\n" for v in mask))
+"""
+
 OPEN3D_SCRIPT = r"""
 import sys, json, numpy as np, open3d as o3d
 cloud, camera, exponent, out = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
@@ -111,7 +137,11 @@ def main():
     parser.add_argument("--o3d-reps", type=int, default=3, help="runs of the Open3D script (median)")
     parser.add_argument("--o3d-exponent", type=float, default=3.5)
     parser.add_argument("--tmp", help="work folder (default: a new temporary one)")
+    parser.add_argument("--build", help="build folder: also the library, bandwidth and Python rows, and the targets table")
+    parser.add_argument("--lib-reps", type=int, default=9, help="repetitions of the library benchmarks (median)")
+    parser.add_argument("--write", help="write the tables as a Markdown page to this file")
     args = parser.parse_args()
+    started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
 
     work = pathlib.Path(args.tmp or tempfile.mkdtemp(prefix="pointvis-targets-"))
     work.mkdir(parents=True, exist_ok=True)
@@ -123,18 +153,19 @@ def main():
     (work / "cams.json").write_text(json.dumps(ring))
 
     binaries = [("after", args.pointvis)] + ([("before", args.base)] if args.base else [])
+    size = "1M" if args.points == 1_000_000 else f"{args.points:,}"
     rows = []  # (label, command template, reps)
     for mode in ("surface", "pixel"):
-        rows.append((f"one view, 1M points with normals, {mode}, --mask",
+        rows.append((f"one view, {size} points with normals, {mode}, --mask",
                      ["visible", str(cloud), "--camera", str(work / "cam.json"), "--mask", str(work / "m.txt"), "--mode", mode, "-q"],
                      args.reps))
-    rows.append(("one view, 1M points with normals, surface, -o OUT.ply",
+    rows.append((f"one view, {size} points with normals, surface, -o OUT.ply",
                  ["visible", str(cloud), "--camera", str(work / "cam.json"), "-o", str(work / "out.ply"), "-q"], args.reps))
     if not args.no_normals_rows and bare.exists():
-        rows.append(("one view, 1M points without normals, surface, --mask",
+        rows.append((f"one view, {size} points without normals, surface, --mask",
                      ["visible", str(bare), "--camera", str(work / "cam.json"), "--mask", str(work / "m.txt"), "-q"], 1))
     for mode in ("surface", "pixel"):
-        rows.append((f"{args.views} views, 1M points with normals, {mode}, bits masks",
+        rows.append((f"{args.views} views, {size} points with normals, {mode}, bits masks",
                      ["visible", str(cloud), "--cameras", str(work / "cams.json"), "--out-dir", str(work / f"views-{mode}"),
                       "--mode", mode, "-q"], args.batch_reps))
 
@@ -146,6 +177,7 @@ def main():
                 results.setdefault((label, name), []).append(timed([binary] + cmd))
                 print(f"  wall {results[(label, name)][-1][0]:.3f} s, cpu {results[(label, name)][-1][1]:.3f} s",
                       file=sys.stderr, flush=True)
+    o3d_normals_label = "Open3D estimate_normals"
     if not args.no_open3d:
         script = work / "hpr.py"
         script.write_text(OPEN3D_SCRIPT)
@@ -154,27 +186,157 @@ def main():
             results.setdefault(("Open3D HPR", "o3d"), []).append(
                 timed(["/usr/bin/python3", str(script), str(cloud), str(work / "cam.json"), str(args.o3d_exponent),
                        str(work / "hpr.txt")]))
+        if not args.no_normals_rows and bare.exists():
+            script = work / "hpr_normals.py"
+            script.write_text(OPEN3D_NORMALS_SCRIPT)
+            print("Open3D estimate_normals + HPR", file=sys.stderr, flush=True)
+            results[(o3d_normals_label, "o3d")] = [
+                timed(["/usr/bin/python3", str(script), str(bare), str(work / "cam.json"), str(args.o3d_exponent),
+                       str(work / "hpr_normals.txt")])]
+
+    library = measure_library(args, work) if args.build else None
 
     def med(key, k):
         return statistics.median(t[k] for t in results[key])
 
-    print("| command | " + " | ".join(f"{n} wall s | {n} cpu s" for n, _ in binaries) +
-          (" | before / after (wall) |" if args.base else " |") + (" x Open3D HPR (wall) |" if not args.no_open3d else ""))
-    print("|---|" + "---:|" * (2 * len(binaries)) + ("---:|" if args.base else "") + ("---:|" if not args.no_open3d else ""))
+    out = []
+    out.append("| command | " + " | ".join(f"{n} wall s | {n} cpu s" for n, _ in binaries) +
+               (" | before / after (wall) |" if args.base else " |") + (" x Open3D (wall) |" if not args.no_open3d else ""))
+    out.append("|---|" + "---:|" * (2 * len(binaries)) + ("---:|" if args.base else "") + ("---:|" if not args.no_open3d else ""))
     o3d = med(("Open3D HPR", "o3d"), 0) if not args.no_open3d else None
+    o3d_normals = med((o3d_normals_label, "o3d"), 0) if (o3d_normals_label, "o3d") in results else None
     for label, _, reps in rows:
         cells = [f"{med((label, n), 0):.3f} | {med((label, n), 1):.3f}" for n, _ in binaries]
         line = f"| {label} ({reps} runs) | " + " | ".join(cells)
         if args.base:
             line += f" | {med((label, 'before'), 0) / med((label, 'after'), 0):.2f}"
         if o3d is not None:
-            line += f" | {o3d / med((label, 'after'), 0):.1f}" if "one view" in label else " | -"
-        print(line + " |")
+            against = o3d_normals if "without normals" in label else o3d
+            line += f" | {against / med((label, 'after'), 0):.1f}" if "one view" in label and against else " | -"
+        out.append(line + " |")
+    filler = " - | - |" * (len(binaries) - 1) + (" - |" if args.base else "")
     if o3d is not None:
-        print(f"| Open3D 0.16 read_point_cloud + hidden_point_removal (d x 10^{args.o3d_exponent:g}) + mask, same file "
-              f"({len(results[('Open3D HPR', 'o3d')])} runs) | {o3d:.3f} | {med(('Open3D HPR', 'o3d'), 1):.3f} |" +
-              " - | - |" * (len(binaries) - 1) + (" - |" if args.base else "") + " 1 |")
+        out.append(f"| Open3D 0.16 read_point_cloud + hidden_point_removal (d x 10^{args.o3d_exponent:g}) + mask, same file "
+                   f"({len(results[('Open3D HPR', 'o3d')])} runs) | {o3d:.3f} | {med(('Open3D HPR', 'o3d'), 1):.3f} |" +
+                   filler + " 1 |")
+    if o3d_normals is not None:
+        out.append(f"| Open3D 0.16 read_point_cloud + estimate_normals (KNN 16) + hidden_point_removal + mask, the file "
+                   f"without normals (1 run) | {o3d_normals:.3f} | {med((o3d_normals_label, 'o3d'), 1):.3f} |" + filler + " 1 |")
+    measured = "\n".join(out)
+    print(measured)
+
+    targets = None
+    if library is not None:
+        targets = targets_table(args, results, library, o3d, o3d_normals, med)
+        print()
+        print(targets)
+    if args.write:
+        write_page(args, started, measured, targets, library)
     print(f"\nwork folder: {work}", file=sys.stderr)
+
+
+def measure_library(args, work):
+    """The library rows: pointvis_bench on the dragon, pointvis bench's depth pass, the Python call."""
+    build = pathlib.Path(args.build).resolve()
+    lib = {}
+    bench = build / "bench" / "pointvis_bench"
+    if bench.exists():
+        print("pointvis_bench: the dragon at 1024^2, 2 threads", file=sys.stderr, flush=True)
+        out = subprocess.run([str(bench), "--benchmark_filter=BM_VisibleMaskDragon/size:1024/threads:2/surface:./spatial:1",
+                              f"--benchmark_repetitions={args.lib_reps}", "--benchmark_format=json"],
+                             check=True, capture_output=True, text=True)
+        times = {}
+        for b in json.loads(out.stdout)["benchmarks"]:
+            if b.get("run_type", "iteration") == "iteration":
+                mode = "surface" if "surface:1" in b["run_name"] else "pixel"
+                scale = {"us": 1e-3, "ms": 1.0, "ns": 1e-6}[b["time_unit"]]
+                times.setdefault(mode, []).append(b["real_time"] * scale)
+        for mode, t in times.items():
+            lib[f"dragon {mode} ms"] = statistics.median(t)
+    print("pointvis bench: the depth pass on 10^7 points", file=sys.stderr, flush=True)
+    table = work / "bench.json"
+    subprocess.run([args.pointvis, "bench", "--points", "1e7", "--sizes", "1024", "--threads", "2", "--modes", "pixel",
+                    "--repeat", "5", "--json", str(table)], check=True, stdout=subprocess.DEVNULL)
+    report = json.loads(table.read_text())
+    bound = report["machine"]["read_gb_per_s_all_threads"] * 1e9 / 24  # points/s: 24 bytes read per point
+    rows = [r for r in report["rows"] if r["cloud"] == "dragon-sampled"]
+    if rows:
+        depth_rate = rows[0]["points"] / (rows[0]["ms_depth_median"] / 1e3)
+        lib["depth pass M points/s"] = depth_rate / 1e6
+        lib["bandwidth bound M points/s"] = bound / 1e6
+        lib["bandwidth GB/s"] = report["machine"]["read_gb_per_s_all_threads"]
+    python_module = build / "python"
+    if python_module.exists() and bench.exists():
+        print("bench/python_call.py", file=sys.stderr, flush=True)
+        result = work / "python_call.json"
+        subprocess.run(["/usr/bin/python3", str(ROOT / "bench" / "python_call.py"), "--build", str(build), "--reps", "9",
+                        "--rounds", "2", "--json", str(result)], check=True, stdout=subprocess.DEVNULL)
+        calls = json.loads(result.read_text())["rows"]
+        lib["python ratios"] = [(r["mode"], r["threads"], r["python_ms"] / r["compute_visible_mask_ms"]) for r in calls]
+    return lib
+
+
+def targets_table(args, results, lib, o3d, o3d_normals, med):
+    """Issue 13's targets against this run's figures, each marked met or not."""
+    def after(label):
+        key = (label, "after")
+        return med(key, 0) if key in results else None
+
+    # The targets are for 10^6 points and 1000 views; a smaller run says so instead of a verdict.
+    size = "1M" if args.points == 1_000_000 else f"{args.points:,}"
+    full = args.points == 1_000_000 and args.views >= 1000
+
+    def yes(ok):
+        return ("yes" if ok else "no") if full else f"- ({size} points, {args.views} views)"
+
+    def lib_yes(ok):  # the library rows do not depend on --points and --views
+        return "yes" if ok else "no"
+
+    rows = ["| target | measured | met |", "|---|---|---|"]
+    surface, pixel = after(f"one view, {size} points with normals, surface, --mask"), after(f"one view, {size} points with normals, pixel, --mask")
+    if o3d is not None and surface and pixel:
+        rows.append(f"| one view, 1M points with normals: >= 100 x Open3D HPR end to end | surface {surface:.3f} s = "
+                    f"{o3d / surface:.0f} x, pixel {pixel:.3f} s = {o3d / pixel:.0f} x (Open3D {o3d:.2f} s) | "
+                    f"surface {yes(o3d / surface >= 100)}, pixel {yes(o3d / pixel >= 100)} |")
+    bare = after(f"one view, {size} points without normals, surface, --mask")
+    if o3d_normals is not None and bare:
+        rows.append(f"| the same without normals: >= 20 x Open3D estimate_normals + HPR | {bare:.3f} s against "
+                    f"{o3d_normals:.2f} s = {o3d_normals / bare:.1f} x | {yes(o3d_normals / bare >= 20)} |")
+    for mode, limit in (("surface", 10.0), ("pixel", 4.0)):
+        batch = after(f"{args.views} views, {size} points with normals, {mode}, bits masks")
+        if batch is not None:
+            rows.append(f"| {args.views} views x 1M points at 1024^2, {mode}, load included: <= {limit:g} s | {batch:.2f} s | "
+                        f"{yes(batch <= limit)} |")
+    for mode, limit in (("pixel", 1.0), ("surface", 2.0)):
+        ms = lib.get(f"dragon {mode} ms")
+        if ms is not None:
+            rows.append(f"| the 100,250-point dragon at 1024^2, 2 threads, {mode}: <= {limit:g} ms | {ms:.3f} ms | {lib_yes(ms <= limit)} |")
+    ratios = lib.get("python ratios")
+    if ratios:
+        worst = max(r for _, _, r in ratios)
+        spread = ", ".join(f"{m} {t}t {r:.2f}" for m, t, r in ratios)
+        rows.append(f"| Python `visible` within 10 % of the C++ call (compute_visible_mask) | {spread} x | {lib_yes(worst <= 1.10)} |")
+    if "depth pass M points/s" in lib:
+        share = lib["depth pass M points/s"] / lib["bandwidth bound M points/s"]
+        rows.append(f"| the depth pass >= 50 % of `pointvis bench`'s bandwidth bound (10^7 points, pixel, 2 threads) | "
+                    f"{lib['depth pass M points/s']:.0f} M points/s of {lib['bandwidth bound M points/s']:.0f} "
+                    f"({lib['bandwidth GB/s']:.1f} GB/s / 24 B) = {share:.2f} | {lib_yes(share >= 0.5)} |")
+    return "\n".join(rows)
+
+
+def write_page(args, started, measured, targets, lib):
+    import platform
+    load = " ".join(f"{x:.1f}" for x in os.getloadavg())
+    command = "bench/targets.py " + " ".join(sys.argv[1:])
+    lines = ["# Issue 13's targets, measured", "",
+             f"Written by `{command}` (bench/targets.py) on {started}; load average at the end {load}; "
+             f"{os.cpu_count()} cores, {platform.machine()}. Whole processes are timed by wall clock and CPU "
+             "(user + system) with `os.wait4`; the library rows are Google Benchmark medians; every row comes from this "
+             "one run, so compare within it. docs/performance.md explains the passes and the history.", "",
+             "## Whole commands", "", measured, ""]
+    if targets:
+        lines += ["## Targets", "", targets, ""]
+    pathlib.Path(args.write).write_text("\n".join(lines))
 
 
 if __name__ == "__main__":
