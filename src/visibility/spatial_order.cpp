@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/radix_sort.h"
 #include "parallel_for.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
@@ -35,8 +36,9 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
     const double c = (double(v) - lo) * scale;
     return static_cast<std::uint64_t>(std::clamp(c, 0.0, double((1u << 21) - 1)));
   };
-  // (code, index) pairs sorted directly: comparing contiguous pairs is several times faster than
-  // sorting indices through a lookup, and the index breaks ties, so the order is deterministic.
+  // (code, index) pairs in index order, sorted by code with a stable radix sort (core/radix_sort.h):
+  // equal codes keep their index order, so the order is deterministic and the one a sort of the
+  // pairs gives. std::sort of the pairs took about 80 ms of a 10^6-point batch's start.
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
@@ -48,9 +50,12 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
                   static_cast<std::uint32_t>(i)};
     }
   });
-  std::sort(keyed.begin(), keyed.end());
+  using Keyed = std::pair<std::uint64_t, std::uint32_t>;
+  const std::span<const Keyed> all = keyed;
+  const std::vector<Keyed> sorted =
+      detail::stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.first; }, 64, 0);
   std::vector<std::uint32_t> order(n);
-  for (std::size_t j = 0; j < n; ++j) order[j] = keyed[j].second;
+  for (std::size_t j = 0; j < n; ++j) order[j] = sorted[j].second;
   return order;
 }
 
