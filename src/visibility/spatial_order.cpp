@@ -38,7 +38,7 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
   };
   // (code, index) pairs in index order, sorted by code with a stable radix sort (core/radix_sort.h):
   // equal codes keep their index order, so the order is deterministic and the one a sort of the
-  // pairs gives. std::sort of the pairs took about 80 ms of a 10^6-point batch's start.
+  // pairs gives. For 10^6 points: 82-91 ms with std::sort of the pairs, 44-47 ms (2 threads).
   std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
   parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
