@@ -34,6 +34,17 @@ constexpr double kLineEigenvalueRatio = 1e-8;  // (1e-4)^2
 // of k = 16 points drawn from a ball (noise of many spacings) gives about 0.8, and below 0.3
 // rarely. Clean samples are far flatter (a sphere of radius 10 spacings at k = 16: ~0.02).
 constexpr double kFlatEnough = 0.3;
+// A neighbourhood is a strip rather than a patch of surface when its spread along the plane's
+// second axis is below this fraction of its spread along the first: sqrt(lambda1 / lambda2). On a
+// LiDAR scan's floor the k nearest lie on one scan line (the lines are 10 times farther apart
+// than the points along them), and the range noise, along the sensor's rays, spreads them across
+// the line in the plane of the line and the rays: that plane is then fitted, flat enough by
+// kFlatEnough's measure, with a normal edge-on to the sensor, tilted from the floor's by up to 90
+// degrees. Such a neighbourhood tries the coarser scales too, and keeps the first one that is
+// flat and not a strip. The k = 16 nearest of an even random sample of a plane fall below 0.36
+// once in 1000, below 0.47 once in 100 (measured over 3000 neighbourhoods): 0.35 leaves clean
+// samples alone but along thin parts, whose coarser scales are not flat.
+constexpr double kStripElongation = 0.35;
 // Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
 // grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
 constexpr std::size_t kScaleStep = 4;
@@ -163,6 +174,7 @@ struct Fit {
   double spacing = 0;  // local spacing: median nearest-neighbour distance of an even sample this dense
   bool plane = false;  // a plane is defined (at least 3 neighbours, not on one spot)
   bool line = false;
+  double elongation = 1;  // sqrt(lambda1 / lambda2): 0 for a line, about 0.77 for an even disk
 };
 
 // Covariance about the neighbourhood mean, in double: positions far from the origin lose nothing
@@ -201,6 +213,7 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
   f.flatness = l1 > 0 ? std::sqrt(l0 / l1) : 1;
   f.thickness = std::sqrt(l0 / static_cast<double>(found));
   f.line = e.values[1] <= kLineEigenvalueRatio * e.values[2];
+  f.elongation = std::sqrt(l1 / e.values[2]);
   return f;
 }
 
@@ -336,7 +349,10 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
         }
         Fit fit = fit_plane(s.points.data(), found,
                             found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
-        if (fit.plane && !fit.line && fit.flatness > kFlatEnough) {
+        // A flat strip (a scan line) keeps its fit unless a coarser scale is flat and no strip; a
+        // neighbourhood that is not flat keeps the flattest scale, as before.
+        const bool flat_strip = fit.flatness <= kFlatEnough && fit.elongation < kStripElongation;
+        if (fit.plane && !fit.line && (fit.flatness > kFlatEnough || flat_strip)) {
           for (std::size_t level = 0; level < scale_grids.size(); ++level) {
             const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
                                                                 s.squared_distances.data(), s.scales[level],
@@ -344,6 +360,14 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
             const Fit coarse = fit_plane(s.points.data(), f,
                                          f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
                                          std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
+            if (flat_strip) {
+              if (coarse.plane && !coarse.line && coarse.flatness <= kFlatEnough &&
+                  coarse.elongation >= kStripElongation) {
+                fit = coarse;
+                break;
+              }
+              continue;
+            }
             if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
             if (fit.flatness <= kFlatEnough) break;
           }

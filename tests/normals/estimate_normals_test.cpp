@@ -350,6 +350,31 @@ TEST(EstimateNormals, CoarserScalesFitANoisyPlaneAndMeasureItsNoise) {
   EXPECT_LT(median, 1.15 * sigma);
 }
 
+// A LiDAR scan of a floor: scan lines 0.05 apart, points 0.005 apart along each, and range noise
+// (sigma 0.004) along rays that meet the floor 14 degrees from it. The 16 nearest of a point lie
+// on its own line, spread across it only by the noise, in the plane of the line and the rays:
+// flat enough by the flatness test, but that plane's normal is 76 degrees off the floor's. Such
+// a strip (its second axis under 0.35 of its first) tries the coarser scales, whose
+// neighbourhoods span several lines (estimate_normals.cpp, kStripElongation).
+TEST(EstimateNormals, ScanLinesOfAFloorFitTheFloorNotTheLine) {
+  SplitMix64 rng{31};
+  const Vec3d ray = normalize(Vec3d{0, -0.25, 1});
+  Samples s;
+  for (int line = 0; line <= 40; ++line)
+    for (int j = 0; j <= 400; ++j) {
+      const double range_error = 0.004 * rng.gaussian();
+      s.positions.push_back(to_float(Vec3d{-1 + 0.005 * j, 0, -1 + 0.05 * line} + range_error * ray));
+      s.normals.push_back({0, 1, 0});
+    }
+  const NormalEstimate e = estimate_normals(s.positions, unoriented());
+  std::size_t within_10 = 0;
+  for (std::size_t i = 0; i < e.normals.size(); ++i)
+    within_10 += line_angle_deg(to_double(e.normals[i]), s.normals[i]) <= 10 ? 1 : 0;
+  const double share = static_cast<double>(within_10) / static_cast<double>(e.normals.size());
+  // Measured: every normal within 10 degrees; 0.238 of them before the strip test.
+  EXPECT_GT(share, 0.95) << share;
+}
+
 TEST(EstimateNormals, ThicknessOfACleanPlaneIsRoundingAndProgressCountsEveryPoint) {
   const Samples s = tilted_plane(20000, 23);
   std::size_t calls = 0, last_done = 0, total_seen = 0;
