@@ -156,8 +156,11 @@ enum class ViewOrientation {
   /// forest of consistent_outward, with edges cut at creases of more than 60 degrees, edges that
   /// leave the tangent plane by more than 30 degrees (crossing a thin part), and pieces capped at
   /// `patch_points`); for each view, the points it sees without back-point removal vote per
-  /// patch, and a patch with more votes facing away is turned. A view's normals depend on that
-  /// view alone.
+  /// patch, and a patch with more votes facing away is turned; a patch with no evidence, neither
+  /// its own votes nor its neighbours', is looked at again by a pass whose splats follow the
+  /// normals' tangent planes (a floor seen at a grazing angle, which the first pass's
+  /// camera-facing disks hide behind its own nearer points). A view's normals depend on that view
+  /// alone.
   patch_votes,
   /// Every normal turned toward the camera: back-point removal removes nothing, and only the
   /// normals' angles (the tolerance's widening) are used.

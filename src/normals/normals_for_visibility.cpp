@@ -25,6 +25,46 @@ namespace {
 constexpr float kCreaseCos = 0.5f;
 constexpr float kMaxOffPlane = 0.5f;
 constexpr std::size_t kMaxVotingViews = 16;
+// A patch the tangent-plane pass (vote_on_tangent_planes) sees fewer points of than one
+// neighbourhood of the estimate (NormalSettings::k's default) keeps no evidence: a sliver of the
+// far side behind a silhouette, which the tolerance's widening lets through, is that small.
+// Measured on the training cases (docs/accuracy.md, 2026-12-23 fifth pass): with no minimum the
+// clean dragon without normals lost 0.0002 of F1 (back patches turned to face the camera), with
+// 16 nothing.
+constexpr std::int64_t kMinTangentPlaneVotes = 16;
+
+// A surface seen at a grazing angle (a floor from a camera a few degrees above it) is hidden from
+// the voting pass, which runs on the positions alone: each point's splat is a disk facing the
+// camera at the point's depth, and at 3 degrees the floor one splat radius beyond a point lies 20
+// radii behind it, far past the tolerance. Whole patches of such a floor then get no vote, and a
+// patch without evidence is turned away from its one camera, so the view's own pass (whose splats
+// follow the tangent planes: splat_slope) hides, as back points, a floor it would see (ground-a,
+// 3 degrees up: 5,075 of the view's 5,512 misses). So the patches without evidence, neither their
+// own votes nor their neighbours' (`decision` 0), get a second look: a pass with the estimated
+// normals, whose splats lie in the tangent planes and whose tolerance widens with the angle,
+// back-point removal off as in the first (neither the slopes nor the widening depend on the
+// signs in question). Where that pass sees at least kMinTangentPlaneVotes of a patch's points,
+// their votes decide for it. Only for patches without evidence: the widening lets the far side's
+// first points behind a silhouette through, which is why the first pass runs without normals;
+// measured (docs/accuracy.md), this pass's votes for every patch the first pass saw less than a
+// tenth as much of took the clean dragon from 0.9531 to 0.9466, for every patch with a decision
+// below one vote to 0.9531 but the cow from 0.9575 to 0.9574.
+void vote_on_tangent_planes(const CloudNormals& cloud, std::span<const Vec3f> positions, const Camera& camera,
+                            const VisibilitySettings& pass, VisibilityScratch& scratch, std::vector<double>& decision) {
+  if (std::find(decision.begin(), decision.end(), 0.0) == decision.end()) return;
+  std::vector<std::uint8_t> seen(positions.size());
+  compute_visible_mask(camera, PointsView{positions, cloud.normals, {}}, pass, seen, scratch);
+  std::vector<std::int64_t> votes(cloud.patches, 0), count(cloud.patches, 0);
+  const TowardsCamera towards = towards_camera(camera);
+  for (std::size_t i = 0; i < positions.size(); ++i) {
+    if (!seen[i] || decision[cloud.patch[i]] != 0) continue;
+    const float facing = dot(cloud.normals[i], towards(positions[i]));
+    votes[cloud.patch[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
+    ++count[cloud.patch[i]];
+  }
+  for (std::uint32_t p = 0; p < cloud.patches; ++p)
+    if (decision[p] == 0 && count[p] >= kMinTangentPlaneVotes) decision[p] = static_cast<double>(votes[p]);
+}
 
 void check(const VisibilityNormalsSettings& s, std::size_t points) {
   if (s.orientation == ViewOrientation::patch_votes && s.patch_points == 0)
@@ -308,6 +348,7 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       // turned to face away from that camera, so that back-point removal agrees with the pass (in
       // pixel mode it would otherwise show through the gaps of the near side).
       const bool one_view = cameras.size() == 1;
+      if (one_view) vote_on_tangent_planes(cloud, positions, cameras[0], s, passes, decision);
       // An isolated point the pass sees (a candidate there, with the smallest splat) lies in front
       // of the surface or against the background: seen, though turned away below.
       if (one_view && seen_isolated && !cloud.isolated.empty())
