@@ -42,9 +42,11 @@ constexpr double kFlatEnough = 0.3;
 // kFlatEnough's measure, with a normal edge-on to the sensor, tilted from the floor's by up to 90
 // degrees. Such a neighbourhood tries the coarser scales too, and keeps the first one that is
 // flat and not a strip. The k = 16 nearest of an even random sample of a plane fall below 0.36
-// once in 1000, below 0.47 once in 100 (measured over 3000 neighbourhoods): 0.35 leaves clean
-// samples alone but along thin parts, whose coarser scales are not flat.
-constexpr double kStripElongation = 0.35;
+// once in 1000, below 0.47 once in 100 (measured over 3000 neighbourhoods), so 0.3 leaves clean
+// samples alone but along thin parts, whose coarser scales are seldom flat. Measured on the
+// training cases (docs/accuracy.md, 2026-12-23 fifth pass): lidar-a 0.9292 -> 0.9340; 0.35 gave
+// 0.9359 but cost cow-outliers-0.01 0.0002, 0.5 gave 0.9446 but cost the clean dragon 0.003.
+constexpr double kStripElongation = 0.3;
 // Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
 // grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
 constexpr std::size_t kScaleStep = 4;

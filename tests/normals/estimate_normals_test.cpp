@@ -354,7 +354,7 @@ TEST(EstimateNormals, CoarserScalesFitANoisyPlaneAndMeasureItsNoise) {
 // (sigma 0.004) along rays that meet the floor 14 degrees from it. The 16 nearest of a point lie
 // on its own line, spread across it only by the noise, in the plane of the line and the rays:
 // flat enough by the flatness test, but that plane's normal is 76 degrees off the floor's. Such
-// a strip (its second axis under 0.35 of its first) tries the coarser scales, whose
+// a strip (its second axis under 0.3 of its first) tries the coarser scales, whose
 // neighbourhoods span several lines (estimate_normals.cpp, kStripElongation).
 TEST(EstimateNormals, ScanLinesOfAFloorFitTheFloorNotTheLine) {
   SplitMix64 rng{31};
