@@ -32,6 +32,11 @@ constexpr std::size_t kMaxVotingViews = 16;
 // clean dragon without normals lost 0.0002 of F1 (back patches turned to face the camera), with
 // 16 nothing.
 constexpr std::int64_t kMinTangentPlaneVotes = 16;
+// A camera-facing disk of radius kSurfaceSplatRadius spacings puts the surface around its point up
+// to that radius x tan(angle of incidence) behind the disk, and the first pass's tolerance is at
+// least kSurfaceToleranceSpacings spacings: a surface can only hide behind its own disks where
+// tan > 5 / 2, |cos| below 1 / sqrt(1 + 2.5^2) = 0.371.
+constexpr double kSelfHidingCos = 0.371;
 
 // A surface seen at a grazing angle (a floor from a camera a few degrees above it) is hidden from
 // the voting pass, which runs on the positions alone: each point's splat is a disk facing the
@@ -40,24 +45,70 @@ constexpr std::int64_t kMinTangentPlaneVotes = 16;
 // patch without evidence is turned away from its one camera, so the view's own pass (whose splats
 // follow the tangent planes: splat_slope) hides, as back points, a floor it would see (ground-a,
 // 3 degrees up: 5,075 of the view's 5,512 misses). So the patches without evidence, neither their
-// own votes nor their neighbours' (`decision` 0), get a second look: a pass with the estimated
-// normals, whose splats lie in the tangent planes and whose tolerance widens with the angle,
-// back-point removal off as in the first (neither the slopes nor the widening depend on the
-// signs in question). Where that pass sees at least kMinTangentPlaneVotes of a patch's points,
-// their votes decide for it. Only for patches without evidence: the widening lets the far side's
+// own votes nor their neighbours' (`decision` 0), get a second look where they are seen at a
+// grazing angle (|cos| < kSelfHidingCos: only there can the first pass's disks have hidden them):
+// a pass with the estimated normals, whose splats lie in the tangent planes and whose tolerance
+// widens with the angle, back-point removal off as in the first (neither the slopes nor the
+// widening depend on the signs in question). Where it sees at least kMinTangentPlaneVotes of a
+// patch's grazing points, their votes decide for it. It runs on those points and on the ones the
+// first pass saw, which are what can hide them (the others lie behind the seen surface): on a
+// sphere of 10^6 points a view's turning took 106 -> 150 ms, 260 ms with the pass over every
+// point (BM_OrientForOneViewMillionPoints, one thread, this shared machine), the training cases'
+// F1 the same to within 1e-5. Only for patches without evidence: the widening lets the far side's
 // first points behind a silhouette through, which is why the first pass runs without normals;
 // measured (docs/accuracy.md), this pass's votes for every patch the first pass saw less than a
 // tenth as much of took the clean dragon from 0.9531 to 0.9466, for every patch with a decision
 // below one vote to 0.9531 but the cow from 0.9575 to 0.9574.
 void vote_on_tangent_planes(const CloudNormals& cloud, std::span<const Vec3f> positions, const Camera& camera,
-                            const VisibilitySettings& pass, VisibilityScratch& scratch, std::vector<double>& decision) {
-  if (std::find(decision.begin(), decision.end(), 0.0) == decision.end()) return;
-  std::vector<std::uint8_t> seen(positions.size());
-  compute_visible_mask(camera, PointsView{positions, cloud.normals, {}}, pass, seen, scratch);
-  std::vector<std::int64_t> votes(cloud.patches, 0), count(cloud.patches, 0);
+                            const VisibilitySettings& pass, std::span<const std::uint8_t> first_seen,
+                            VisibilityScratch& scratch, std::vector<double>& decision) {
   const TowardsCamera towards = towards_camera(camera);
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    if (!seen[i] || decision[cloud.patch[i]] != 0) continue;
+  const std::size_t n = positions.size();
+  std::vector<std::uint8_t> asked(n, 0);
+  std::vector<std::int64_t> asked_in(cloud.patches, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (decision[cloud.patch[i]] != 0) continue;
+    const Vec3f v = towards(positions[i]), normal = cloud.normals[i];
+    const double vv = dot(v, v), nn = dot(normal, normal), vn = dot(v, normal);
+    // |cos| < kSelfHidingCos, without the square roots.
+    if (nn > 0 && vv > 0 && vn * vn < kSelfHidingCos * kSelfHidingCos * vv * nn) {
+      asked[i] = 1;
+      ++asked_in[cloud.patch[i]];
+    }
+  }
+  // A patch with fewer such points than the pass must see of it cannot be decided by it.
+  bool any = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (asked[i] && asked_in[cloud.patch[i]] < kMinTangentPlaneVotes) asked[i] = 0;
+    any = any || asked[i];
+  }
+  if (!any) return;
+  std::vector<std::uint32_t> subset;
+  for (std::size_t i = 0; i < n; ++i)
+    if (asked[i] || first_seen[i]) subset.push_back(static_cast<std::uint32_t>(i));
+  auto gather = [&](const auto& from, auto& to) {
+    to.resize(subset.size());
+    for (std::size_t j = 0; j < subset.size(); ++j) to[j] = from[subset[j]];
+  };
+  std::vector<Vec3f> sub_positions, sub_normals;
+  std::vector<float> sub_thickness, sub_spacing;
+  gather(positions, sub_positions);
+  gather(cloud.normals, sub_normals);
+  VisibilitySettings sub = pass;
+  if (!pass.point_thickness.empty()) {
+    gather(pass.point_thickness, sub_thickness);
+    sub.point_thickness = sub_thickness;
+  }
+  if (!pass.point_spacings.empty()) {
+    gather(pass.point_spacings, sub_spacing);
+    sub.point_spacings = sub_spacing;
+  }
+  std::vector<std::uint8_t> seen(subset.size());
+  compute_visible_mask(camera, PointsView{sub_positions, sub_normals, {}}, sub, seen, scratch);
+  std::vector<std::int64_t> votes(cloud.patches, 0), count(cloud.patches, 0);
+  for (std::size_t j = 0; j < subset.size(); ++j) {
+    const std::uint32_t i = subset[j];
+    if (!seen[j] || !asked[i]) continue;
     const float facing = dot(cloud.normals[i], towards(positions[i]));
     votes[cloud.patch[i]] += facing > 0 ? 1 : (facing < 0 ? -1 : 0);
     ++count[cloud.patch[i]];
@@ -348,7 +399,7 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       // turned to face away from that camera, so that back-point removal agrees with the pass (in
       // pixel mode it would otherwise show through the gaps of the near side).
       const bool one_view = cameras.size() == 1;
-      if (one_view) vote_on_tangent_planes(cloud, positions, cameras[0], s, passes, decision);
+      if (one_view) vote_on_tangent_planes(cloud, positions, cameras[0], s, seen, passes, decision);
       // An isolated point the pass sees (a candidate there, with the smallest splat) lies in front
       // of the surface or against the background: seen, though turned away below.
       if (one_view && seen_isolated && !cloud.isolated.empty())
