@@ -1,5 +1,6 @@
 // The fast path (compute_visible_mask) on the bundled dragon and on a million points sampled on
-// it: image size, thread count, mode, and spatial order against file order.
+// it: image size, thread count, mode, and spatial order against file order; and the million off the
+// image's centre.
 // Run: build/bench/pointvis_bench --benchmark_filter=VisibleMask
 #include <benchmark/benchmark.h>
 
@@ -38,10 +39,21 @@ Camera camera_for(const PointCloud& c, int size) {
   return frame_bounds(b.min, b.max, size, size, 40, {0.2, 0.25, 1});
 }
 
+// The same view of a box twice the cloud's height, the cloud in its upper half: the points land in
+// the upper half of the image (a scene whose objects are not centred), where bands of image rows
+// split the work unevenly.
+Camera off_centre_camera_for(const PointCloud& c, int size) {
+  const Bounds b = bounding_box(c.positions);
+  Vec3f low = b.min;
+  low.y -= b.max.y - b.min.y;
+  return frame_bounds(low, b.max, size, size, 40, {0.2, 0.25, 1});
+}
+
 // Args: image side, threads, surface mode (0/1), spatial order (0/1).
-void run(benchmark::State& state, const Cloud& cloud) {
+void run(benchmark::State& state, const Cloud& cloud, bool off_centre = false) {
   const PointCloud& pts = state.range(3) ? cloud.spatial : cloud.file_order;
-  const Camera c = camera_for(pts, static_cast<int>(state.range(0)));
+  const int side = static_cast<int>(state.range(0));
+  const Camera c = off_centre ? off_centre_camera_for(pts, side) : camera_for(pts, side);
   VisibilitySettings s;
   s.threads = static_cast<int>(state.range(1));
   s.mode = state.range(2) ? VisibilityMode::surface : VisibilityMode::pixel;
@@ -55,6 +67,7 @@ void run(benchmark::State& state, const Cloud& cloud) {
 
 void BM_VisibleMaskDragon(benchmark::State& state) { run(state, dragon()); }
 void BM_VisibleMaskDragon1M(benchmark::State& state) { run(state, dragon_1m()); }
+void BM_VisibleMaskDragon1MOffCentre(benchmark::State& state) { run(state, dragon_1m(), true); }
 
 BENCHMARK(BM_VisibleMaskDragon)
     ->ArgNames({"size", "threads", "surface", "spatial"})
@@ -65,6 +78,10 @@ BENCHMARK(BM_VisibleMaskDragon)
 BENCHMARK(BM_VisibleMaskDragon1M)
     ->ArgNames({"size", "threads", "surface", "spatial"})
     ->ArgsProduct({{1024}, {1, 2}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_VisibleMaskDragon1MOffCentre)
+    ->ArgNames({"size", "threads", "surface", "spatial"})
+    ->ArgsProduct({{1024}, {2}, {1}, {1}})
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -743,10 +743,20 @@ VisibilityStats run(View& v, int threads) {
   st.ms_depth = ms_since(t_start);
   if (v.surface && v.spacing > 0 && !v.splat_in_pass1) {
     // One band per thread: each band scans every candidate, so more bands would cost more scans.
+    // The bands split the rows the candidates landed on (pass 1's rectangle) evenly, rather than
+    // the image's: an object in one half of the image would give one thread all the disks. The
+    // first and last bands reach to the image's edges, for the disks beyond the rectangle.
     const auto t_splat = Clock::now();
-    const auto rows = static_cast<std::size_t>(v.h);
     const auto bands = static_cast<std::size_t>(resolved_threads(threads));
-    parallel_ranges(rows, threads, (rows + bands - 1) / bands, [&](std::size_t b, std::size_t e) { splat_band(v, b, e); });
+    const bool any = v.counts.y1.load() >= 0;
+    const std::size_t y0 = any ? static_cast<std::size_t>(v.counts.y0.load()) : 0;
+    const std::size_t span = any ? static_cast<std::size_t>(v.counts.y1.load()) + 1 - y0 : static_cast<std::size_t>(v.h);
+    auto band_start = [&](std::size_t b) {
+      return b == 0 ? std::size_t{0} : b == bands ? static_cast<std::size_t>(v.h) : y0 + span * b / bands;
+    };
+    parallel_ranges(bands, threads, 1, [&](std::size_t first, std::size_t last) {
+      for (std::size_t b = first; b < last; ++b) splat_band(v, band_start(b), band_start(b + 1));
+    });
     st.ms_surface += ms_since(t_splat);
   }
 
