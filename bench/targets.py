@@ -140,6 +140,7 @@ def main():
     parser.add_argument("--build", help="build folder: also the library, bandwidth and Python rows, and the targets table")
     parser.add_argument("--lib-reps", type=int, default=9, help="repetitions of the library benchmarks (median)")
     parser.add_argument("--write", help="write the tables as a Markdown page to this file")
+    parser.add_argument("--base-label", help="what --base is, for the page (e.g. the commit it was built from)")
     args = parser.parse_args()
     started = time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime())
 
@@ -207,7 +208,7 @@ def main():
     o3d_normals = med((o3d_normals_label, "o3d"), 0) if (o3d_normals_label, "o3d") in results else None
     for label, _, reps in rows:
         cells = [f"{med((label, n), 0):.3f} | {med((label, n), 1):.3f}" for n, _ in binaries]
-        line = f"| {label} ({reps} runs) | " + " | ".join(cells)
+        line = f"| {label} ({reps} run{'' if reps == 1 else 's'}) | " + " | ".join(cells)
         if args.base:
             line += f" | {med((label, 'before'), 0) / med((label, 'after'), 0):.2f}"
         if o3d is not None:
@@ -217,7 +218,7 @@ def main():
     filler = " - | - |" * (len(binaries) - 1) + (" - |" if args.base else "")
     if o3d is not None:
         out.append(f"| Open3D 0.16 read_point_cloud + hidden_point_removal (d x 10^{args.o3d_exponent:g}) + mask, same file "
-                   f"({len(results[('Open3D HPR', 'o3d')])} runs) | {o3d:.3f} | {med(('Open3D HPR', 'o3d'), 1):.3f} |" +
+                   f"({len(results[('Open3D HPR', 'o3d')])} run{'' if len(results[('Open3D HPR', 'o3d')]) == 1 else 's'}) | {o3d:.3f} | {med(('Open3D HPR', 'o3d'), 1):.3f} |" +
                    filler + " 1 |")
     if o3d_normals is not None:
         out.append(f"| Open3D 0.16 read_point_cloud + estimate_normals (KNN 16) + hidden_point_removal + mask, the file "
@@ -327,9 +328,18 @@ def targets_table(args, results, lib, o3d, o3d_normals, med):
 def write_page(args, started, measured, targets, lib):
     import platform
     load = " ".join(f"{x:.1f}" for x in os.getloadavg())
-    command = "bench/targets.py " + " ".join(sys.argv[1:])
+    # The command as run from the repository, with the base named rather than its local path.
+    words = []
+    for word in sys.argv[1:]:
+        if args.base and word == args.base:
+            word = "BASE"
+        elif word.startswith(str(ROOT) + os.sep):
+            word = os.path.relpath(word, ROOT)
+        words.append(word)
+    command = "bench/targets.py " + " ".join(words)
+    base_note = f" (BASE: {args.base_label or args.base}, the \"before\" columns)" if args.base else ""
     lines = ["# Issue 13's targets, measured", "",
-             f"Written by `{command}` (bench/targets.py) on {started}; load average at the end {load}; "
+             f"Written by `{command}`{base_note} on {started}; load average at the end {load}; "
              f"{os.cpu_count()} cores, {platform.machine()}. Whole processes are timed by wall clock and CPU "
              "(user + system) with `os.wait4`; the library rows are Google Benchmark medians; every row comes from this "
              "one run, so compare within it. docs/performance.md explains the passes and the history.", "",

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <vector>
 
 #include "depth_key.h"
 #include "pointvis/camera.h"
@@ -72,6 +73,130 @@ inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, 
 inline bool window_hides(const std::uint64_t* keys, int w, int h, int x, int y, float d, const WindowFilterSettings& ws) {
   return window_hides(keys, w, h, x, y, d, ws, 1.0 / ws.k);
 }
+
+// The paper's 3 x 3 window for a pass over the pixels of an image, a row at a time: each pixel
+// away from the image's border takes its window's extrema from three rows of horizontal extrema
+// (each row's worked out once, in loops the compiler vectorises) instead of reading nine keys,
+// and a row's pixels are decided in one loop of selects. The same minimum, masked maximum and
+// empty flag as window_hides's branch-free path, and window_rule's double arithmetic lane by lane,
+// so the same answers. The fast path's image pass (visible_mask.cpp) and the streamed pixel pass
+// (src/stream/) decide their pixels with it.
+namespace window_rows {
+
+struct RowExtrema {
+  std::vector<std::uint32_t> bits;           // the row's depth bits, columns xa - 1 .. xb + 1
+  std::vector<std::uint32_t> lo, hi, empty;  // per column xa .. xb, over x - 1 .. x + 1
+};
+
+// The horizontal extrema of image row y over columns [xa, xb] (1 <= xa, xb <= w - 2) into `out`
+// (entry x - xa).
+inline __attribute__((always_inline)) void row_extrema(const std::uint64_t* keys, int w, int y, int xa, int xb,
+                                                      RowExtrema& out) {
+  const std::uint64_t* row = keys + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + (xa - 1);
+  const int m = xb - xa + 1;
+  std::uint32_t* __restrict bits = out.bits.data();
+  for (int j = 0; j < m + 2; ++j) bits[j] = static_cast<std::uint32_t>(row[j] >> 32);
+  std::uint32_t* __restrict lo = out.lo.data();
+  std::uint32_t* __restrict hi = out.hi.data();
+  std::uint32_t* __restrict empty = out.empty.data();
+  for (int j = 0; j < m; ++j) {
+    // An empty key's high word is all ones: above every depth, so it never wins the min, and
+    // masked out of the max.
+    const std::uint32_t a = bits[j], b = bits[j + 1], c = bits[j + 2];
+    const std::uint32_t ea = a == ~0u ? ~0u : 0u, eb = b == ~0u ? ~0u : 0u, ec = c == ~0u ? ~0u : 0u;
+    lo[j] = std::min(std::min(a, b), c);
+    hi[j] = std::max(std::max(a & ~ea, b & ~eb), c & ~ec);
+    empty[j] = ea | eb | ec;
+  }
+}
+
+// Per column of a row, from the extrema of the rows above, at and below it: 0 where the pixel is
+// empty, else 1 + whether window_rule hides its winner. A loop of selects the compiler vectorises
+// (window_rule's double arithmetic, lane by lane, so the same answers).
+template <bool EmptyAsZero>
+inline __attribute__((always_inline)) void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
+                             double inv_k, std::uint8_t* __restrict code) {
+  const std::uint32_t* __restrict a_lo = above.lo.data();
+  const std::uint32_t* __restrict h_lo = here.lo.data();
+  const std::uint32_t* __restrict b_lo = below.lo.data();
+  const std::uint32_t* __restrict a_hi = above.hi.data();
+  const std::uint32_t* __restrict h_hi = here.hi.data();
+  const std::uint32_t* __restrict b_hi = below.hi.data();
+  const std::uint32_t* __restrict a_e = above.empty.data();
+  const std::uint32_t* __restrict h_e = here.empty.data();
+  const std::uint32_t* __restrict b_e = below.empty.data();
+  const std::uint32_t* __restrict own = here.bits.data() + 1;
+  for (int j = 0; j < m; ++j) {
+    const std::uint32_t lo = std::min(std::min(a_lo[j], h_lo[j]), b_lo[j]);
+    const std::uint32_t hi = std::max(std::max(a_hi[j], h_hi[j]), b_hi[j]);
+    const double mx = std::bit_cast<float>(hi);
+    double mn = std::bit_cast<float>(lo);
+    if constexpr (EmptyAsZero) mn = (a_e[j] | h_e[j] | b_e[j]) != 0 ? 0.0 : mn;
+    const double d = std::bit_cast<float>(own[j]);
+    const double meandep = 0.5 * (mx + mn);
+    const int hidden = (d > meandep ? 1 : 0) & ((mx - mn) > d * inv_k ? 1 : 0);
+    const int occupied = own[j] != ~0u ? 1 : 0;
+    code[j] = static_cast<std::uint8_t>(occupied + (occupied & hidden));
+  }
+}
+inline __attribute__((always_inline)) void row_window_codes(const RowExtrema& above, const RowExtrema& here,
+                                                           const RowExtrema& below, int m, double inv_k, bool empty_as_zero,
+                                                           std::uint8_t* code) {
+  if (empty_as_zero)
+    row_window_codes<true>(above, here, below, m, inv_k, code);
+  else
+    row_window_codes<false>(above, here, below, m, inv_k, code);
+}
+
+}  // namespace window_rows
+
+class WindowRowCodes {
+ public:
+  /// Rows of `keys` (w wide), columns [xa, xb] with 1 <= xa <= xb <= w - 2, for settings with
+  /// radius 1.
+  WindowRowCodes(const std::uint64_t* keys, int w, int xa, int xb, const WindowFilterSettings& ws)
+      : keys_(keys), w_(w), xa_(xa), xb_(xb), inv_k_(1.0 / ws.k), empty_as_zero_(ws.empty_pixels_as_zero) {
+    const auto m = static_cast<std::size_t>(xb - xa + 1);
+    for (window_rows::RowExtrema& r : ring_) {
+      r.bits.resize(m + 2);
+      r.lo.resize(m);
+      r.hi.resize(m);
+      r.empty.resize(m);
+    }
+    codes_.resize(m);
+  }
+  /// Per column xa .. xb of row y (1 <= y <= h - 2): 0 where the pixel is empty, 1 where its
+  /// winner is shown, 2 where window_rule hides it. Valid until the next call; rows asked for in
+  /// rising order reuse the extrema of the two before.
+  // Always inlined: the callers are compiled for AVX2 as well as the baseline (target_clones),
+  // and these loops only run at AVX2's width inside them.
+  __attribute__((always_inline)) const std::uint8_t* codes(int y) {
+    if (ready_ < y - 2) ready_ = y - 2;  // a fresh start: rows y - 1 and y are worked out below
+    const window_rows::RowExtrema& above = extrema_of(y - 1);
+    const window_rows::RowExtrema& here = extrema_of(y);
+    const window_rows::RowExtrema& below = extrema_of(y + 1);
+    window_rows::row_window_codes(above, here, below, xb_ - xa_ + 1, inv_k_, empty_as_zero_, codes_.data());
+    return codes_.data();
+  }
+
+ private:
+  // ring_[y % 3] holds row y's extrema once worked out; ready_ is the last row worked out.
+  __attribute__((always_inline)) const window_rows::RowExtrema& extrema_of(int y) {
+    window_rows::RowExtrema& r = ring_[y % 3];
+    if (y > ready_) {
+      window_rows::row_extrema(keys_, w_, y, xa_, xb_, r);
+      ready_ = y;
+    }
+    return r;
+  }
+  const std::uint64_t* keys_;
+  int w_, xa_, xb_;
+  double inv_k_;
+  bool empty_as_zero_;
+  window_rows::RowExtrema ring_[3];
+  std::vector<std::uint8_t> codes_;
+  int ready_ = std::numeric_limits<int>::min();
+};
 
 // The front-surface depth of a pixel whose winner stage 3 hid: the inserted point that fill_gaps
 // would put there (the mean depth of the window's front points, through the same float round trip

@@ -504,74 +504,9 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
 // row instead of the points. Its reads stream through memory, so it wins when the points are
 // dense on screen; the per-point pass wins when they are few (compute_visible_mask picks).
 //
-// With the paper's 3 x 3 window, the pixels away from the image's border take their window's
-// extrema from three rows of horizontal extrema (each row's computed once, in loops the compiler
-// vectorises) instead of reading nine keys each: the same minimum, masked maximum and empty flag
-// as window_hides's branch-free path, so the same answer. On the 10^6-point dragon at 1024^2 this
-// pass was about half of a pixel-mode view on one thread (docs/performance.md).
-struct RowExtrema {
-  std::vector<std::uint32_t> bits;           // the row's depth bits, columns xa - 1 .. xb + 1
-  std::vector<std::uint32_t> lo, hi, empty;  // per column xa .. xb, over x - 1 .. x + 1
-};
-
-// The horizontal extrema of image row y over columns [xa, xb] (1 <= xa, xb <= w - 2) into `out`
-// (entry x - xa).
-inline void row_extrema(const std::uint64_t* keys, int w, int y, int xa, int xb, RowExtrema& out) {
-  const std::uint64_t* row = keys + static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + (xa - 1);
-  const int m = xb - xa + 1;
-  std::uint32_t* __restrict bits = out.bits.data();
-  for (int j = 0; j < m + 2; ++j) bits[j] = static_cast<std::uint32_t>(row[j] >> 32);
-  std::uint32_t* __restrict lo = out.lo.data();
-  std::uint32_t* __restrict hi = out.hi.data();
-  std::uint32_t* __restrict empty = out.empty.data();
-  for (int j = 0; j < m; ++j) {
-    // An empty key's high word is all ones: above every depth, so it never wins the min, and
-    // masked out of the max.
-    const std::uint32_t a = bits[j], b = bits[j + 1], c = bits[j + 2];
-    const std::uint32_t ea = a == ~0u ? ~0u : 0u, eb = b == ~0u ? ~0u : 0u, ec = c == ~0u ? ~0u : 0u;
-    lo[j] = std::min(std::min(a, b), c);
-    hi[j] = std::max(std::max(a & ~ea, b & ~eb), c & ~ec);
-    empty[j] = ea | eb | ec;
-  }
-}
-
-// Per column of a row, from the extrema of the rows above, at and below it: 0 where the pixel is
-// empty, else 1 + whether window_rule hides its winner. A loop of selects the compiler vectorises
-// (window_rule's double arithmetic, lane by lane, so the same answers).
-template <bool EmptyAsZero>
-inline void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
-                             double inv_k, std::uint8_t* __restrict code) {
-  const std::uint32_t* __restrict a_lo = above.lo.data();
-  const std::uint32_t* __restrict h_lo = here.lo.data();
-  const std::uint32_t* __restrict b_lo = below.lo.data();
-  const std::uint32_t* __restrict a_hi = above.hi.data();
-  const std::uint32_t* __restrict h_hi = here.hi.data();
-  const std::uint32_t* __restrict b_hi = below.hi.data();
-  const std::uint32_t* __restrict a_e = above.empty.data();
-  const std::uint32_t* __restrict h_e = here.empty.data();
-  const std::uint32_t* __restrict b_e = below.empty.data();
-  const std::uint32_t* __restrict own = here.bits.data() + 1;
-  for (int j = 0; j < m; ++j) {
-    const std::uint32_t lo = std::min(std::min(a_lo[j], h_lo[j]), b_lo[j]);
-    const std::uint32_t hi = std::max(std::max(a_hi[j], h_hi[j]), b_hi[j]);
-    const double mx = std::bit_cast<float>(hi);
-    double mn = std::bit_cast<float>(lo);
-    if constexpr (EmptyAsZero) mn = (a_e[j] | h_e[j] | b_e[j]) != 0 ? 0.0 : mn;
-    const double d = std::bit_cast<float>(own[j]);
-    const double meandep = 0.5 * (mx + mn);
-    const int hidden = (d > meandep ? 1 : 0) & ((mx - mn) > d * inv_k ? 1 : 0);
-    const int occupied = own[j] != ~0u ? 1 : 0;
-    code[j] = static_cast<std::uint8_t>(occupied + (occupied & hidden));
-  }
-}
-inline void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
-                             double inv_k, bool empty_as_zero, std::uint8_t* code) {
-  if (empty_as_zero)
-    row_window_codes<true>(above, here, below, m, inv_k, code);
-  else
-    row_window_codes<false>(above, here, below, m, inv_k, code);
-}
-
+// With the paper's 3 x 3 window, the pixels away from the image's border are decided a row at a
+// time (WindowRowCodes, mask_rules.h): on the 10^6-point dragon at 1024^2 this pass was about half
+// of a pixel-mode view on one thread before (docs/performance.md).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -612,37 +547,14 @@ void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::si
   if (!v.window || v.settings.window.radius != 1 || xa > xb) {
     for (int y = ya; y <= yb; ++y) each_pixel(y, x0, x1);
   } else {
-    const double inv_k = 1.0 / v.settings.window.k;
-    const bool empty_as_zero = v.settings.window.empty_pixels_as_zero;
     const int m = xb - xa + 1;
-    RowExtrema ring[3];
-    for (RowExtrema& r : ring) {
-      r.bits.resize(static_cast<std::size_t>(m) + 2);
-      r.lo.resize(static_cast<std::size_t>(m));
-      r.hi.resize(static_cast<std::size_t>(m));
-      r.empty.resize(static_cast<std::size_t>(m));
-    }
-    std::vector<std::uint8_t> codes(static_cast<std::size_t>(m));
-    // ring[y % 3] holds row y's extrema once computed; `ready` is the last row computed.
-    int ready = std::numeric_limits<int>::min();
-    auto extrema_of = [&](int y) -> const RowExtrema& {
-      RowExtrema& r = ring[y % 3];
-      if (y > ready) {
-        row_extrema(keys, v.w, y, xa, xb, r);
-        ready = y;
-      }
-      return r;
-    };
+    WindowRowCodes rows(keys, v.w, xa, xb, v.settings.window);
     for (int y = ya; y <= yb; ++y) {
       if (y == 0 || y == v.h - 1) {
         each_pixel(y, x0, x1);
         continue;
       }
-      if (ready < y - 2) ready = y - 2;  // a fresh start: rows y - 1 and y are computed below
-      const RowExtrema& above = extrema_of(y - 1);
-      const RowExtrema& here = extrema_of(y);
-      const RowExtrema& below = extrema_of(y + 1);
-      row_window_codes(above, here, below, m, inv_k, empty_as_zero, codes.data());
+      const std::uint8_t* codes = rows.codes(y);
       if (x0 < xa) each_pixel(y, x0, xa - 1);
       const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(v.w);
       if (!v.surface) {

@@ -160,6 +160,10 @@ void run_every_setting(const std::string& path, const PointCloud& cloud, std::sp
   s.mode = VisibilityMode::surface;
   expect_stream_equals(path, cloud, cams, s, what + ", surface");
   VisibilitySettings v = s;
+  v.mode = VisibilityMode::pixel;
+  v.window.empty_pixels_as_zero = true;
+  expect_stream_equals(path, cloud, std::span(cams).first(2), v, what + ", pixel, 3x3 zero-initialised");
+  v = s;
   v.window.radius = 2;
   v.window.k = 8;
   v.window.empty_pixels_as_zero = true;
