@@ -25,9 +25,19 @@ Camera page_camera(const ViewerScene& scene, int width, int height) {
   return frame_bounds(scene.bounds.min, scene.bounds.max, width, height, 40, {0.4, 0.3, 1});
 }
 
+// The same million without normals: the scene estimates them once, and each request runs the
+// pipeline's per-view rules on that estimate (compute_visible_masks with normals_estimate).
+const ViewerScene& dragon_1m_scene_without_normals() {
+  static const ViewerScene scene = [] {
+    PointCloud cloud = bench::dragon_1m();
+    cloud.normals.clear();
+    return make_viewer_scene(cloud, {}, {}, {}, ViewerSources{});
+  }();
+  return scene;
+}
+
 // Args: image width, height. The whole request, as the server answers it (no socket).
-void BM_ViewerLiveRequest(benchmark::State& state) {
-  const ViewerScene& scene = dragon_1m_scene();
+void run_live_request(benchmark::State& state, const ViewerScene& scene) {
   ViewerWorkspace ws;
   const Camera camera = page_camera(scene, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
   const ViewerRequest request{"POST", "/api/visibility", camera_to_json(camera)};
@@ -35,7 +45,12 @@ void BM_ViewerLiveRequest(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(handle_viewer_request(scene, ws, request));
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(scene.positions.size()));
 }
+void BM_ViewerLiveRequest(benchmark::State& state) { run_live_request(state, dragon_1m_scene()); }
+void BM_ViewerLiveRequestWithoutNormals(benchmark::State& state) {
+  run_live_request(state, dragon_1m_scene_without_normals());
+}
 BENCHMARK(BM_ViewerLiveRequest)->Args({1280, 720})->Args({1920, 1080})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_ViewerLiveRequestWithoutNormals)->Args({1280, 720})->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // Args: image width, height, Morton order (0: the server's progressive order, 1: one Morton order).
 void BM_ViewerLiveCompute(benchmark::State& state) {

@@ -25,6 +25,7 @@
 #include <cstdint>
 #include <exception>
 #include <functional>
+#include <memory>
 #include <span>
 #include <string>
 #include <string_view>
@@ -56,6 +57,10 @@ struct VisibilityNormals {
   /// (CloudNormals), for VisibilitySettings::point_thickness and point_spacings, so that the
   /// surface tolerance follows the cloud's noise.
   std::vector<float> thickness, spacing;
+  /// Of the estimate (else null): the whole estimate before any view turned it, for
+  /// VisibleMasksSettings::normals_estimate, so that later views of the same cloud (the viewer's
+  /// live requests) run the pipeline's per-view rules without estimating again.
+  std::shared_ptr<const CloudNormals> cloud;
   bool was_estimated() const { return !estimated.empty(); }
 
   VisibilityNormals() = default;
@@ -131,6 +136,12 @@ struct VisibleMasksSettings {
   /// and one call at a time (from whichever thread did the work); it must not throw. Empty: nothing
   /// is reported.
   StepProgress progress;
+  /// For a cloud without normals: this cloud's estimate made before (estimate_cloud_normals with
+  /// `normals` on these positions, e.g. VisibilityNormals::cloud), used instead of estimating
+  /// again; every per-view rule runs on it as on a fresh one, so the masks are the same. Null:
+  /// estimated here. Must outlive the call; an estimate for another number of points is refused
+  /// (Error(bad_argument)).
+  const CloudNormals* normals_estimate = nullptr;
 };
 
 /// Half the machine's physical memory (Linux: sysconf), or 4 GiB where that is unknown.

@@ -39,6 +39,7 @@
 #include "pointvis/camera.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
+#include "pointvis/normals.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/visibility.h"
 
@@ -125,6 +126,14 @@ struct ViewerScene {
   Bounds bounds{};
   /// The live-visibility operator: `pointvis visible`'s default (surface mode, spacing set).
   VisibilitySettings settings;
+  /// Where the normals were estimated (normals_estimated): the estimate as the pipeline made it,
+  /// and the positions in file order it was made on, so that live visibility and computed camera
+  /// masks run `pointvis visible`'s per-view rules on it (compute_visible_masks with
+  /// normals_estimate: each view turns the patches by its own votes, the tolerance follows the
+  /// cloud's thickness and spacing, noisy clouds run on their moved positions) and give its masks.
+  /// Else null and empty: the masks come from `normals` and `positions` directly.
+  std::shared_ptr<const CloudNormals> normals_estimate;
+  std::vector<Vec3f> input_positions;
   std::vector<std::string> notes;        ///< what was estimated or skipped, for the log
 };
 

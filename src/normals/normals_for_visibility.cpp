@@ -1,6 +1,7 @@
 // Normals for visibility from known cameras (normals.h, normals_for_visibility): estimated once per
 // cloud, turned per view so that each surface faces the camera that sees it.
 #include <algorithm>
+#include <memory>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -486,7 +487,8 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
     out.normals = given;
     return out;
   }
-  CloudNormals cloud = estimate_cloud_normals(positions, settings, progress);
+  auto estimate_made = std::make_shared<CloudNormals>(estimate_cloud_normals(positions, settings, progress));
+  const CloudNormals& cloud = *estimate_made;
   VisibilitySettings vote;
   vote.threads = settings.estimate.threads;
   vote.point_thickness = cloud.thickness;
@@ -495,8 +497,9 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
                                      cameras, vote, &out.turned);
   out.normals = out.estimated;
   out.degenerate = cloud.degenerate;
-  out.thickness = std::move(cloud.thickness);
-  out.spacing = std::move(cloud.spacing);
+  out.thickness = cloud.thickness;
+  out.spacing = cloud.spacing;
+  out.cloud = std::move(estimate_made);
   return out;
 }
 

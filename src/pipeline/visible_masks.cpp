@@ -130,14 +130,27 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   const bool estimate = input.normals.empty() && settings.estimate_missing_normals && n > 0;
   const ViewOrientation rule = settings.normals.orientation;
   const bool turn_per_view = estimate && (rule == ViewOrientation::patch_votes || rule == ViewOrientation::toward_camera);
-  CloudNormals cloud;
+  CloudNormals estimated_here;
+  const CloudNormals* estimate_used = &estimated_here;
   std::vector<Vec3f> shared_normals;  // estimated and turned once (not turn_per_view)
   VisibilitySettings vs = settings.visibility;
   if (estimate) {
-    NormalProgress normals_progress;
-    if (settings.progress)
-      normals_progress = [&](std::size_t done, std::size_t total) { settings.progress("normals", done, total); };
-    cloud = estimate_cloud_normals(input.positions, settings.normals, normals_progress);
+    if (settings.normals_estimate != nullptr) {
+      // Made before for this cloud (the viewer's live views): the same estimate, not made again.
+      if (settings.normals_estimate->normals.size() != n)
+        throw_bad_argument("compute_visible_masks: normals_estimate holds " +
+                           std::to_string(settings.normals_estimate->normals.size()) + " normals for " +
+                           std::to_string(n) + " points");
+      estimate_used = settings.normals_estimate;
+    } else {
+      NormalProgress normals_progress;
+      if (settings.progress)
+        normals_progress = [&](std::size_t done, std::size_t total) { settings.progress("normals", done, total); };
+      estimated_here = estimate_cloud_normals(input.positions, settings.normals, normals_progress);
+    }
+  }
+  const CloudNormals& cloud = *estimate_used;
+  if (estimate) {
     r.normals_estimated = true;
     r.normals_degenerate = cloud.degenerate;
     if (settings.normals_follow_cloud) {

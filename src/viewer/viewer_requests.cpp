@@ -14,6 +14,7 @@
 #include "pointvis/eval.h"
 #include "pointvis/files.h"
 #include "pointvis/io.h"
+#include "pointvis/pipeline.h"
 #include "pointvis/viewer.h"
 
 namespace pointvis {
@@ -118,6 +119,35 @@ const char* stage_name(ViewerStage stage) {
   return name_of(stage, kNames, "complete");
 }
 
+// The scene's mask for `camera`, in progressive order, into `mask` (one entry per point):
+// `pointvis visible`'s. With estimated normals through the pipeline on the estimate the scene
+// kept (the per-view rules run there), in file order, then permuted; with the cloud's own
+// normals (or none) the fast path on the scene's arrays directly, the pass the pipeline runs for
+// one view of them (in progressive order, so two points at exactly one depth in one pixel may
+// fall to the other one in pixel mode).
+VisibilityStats scene_mask(const ViewerScene& scene, const Camera& camera, std::span<std::uint8_t> mask,
+                           VisibilityScratch& scratch) {
+  if (!scene.normals_estimate) {
+    const PointsView points{scene.positions, scene.normals, {}};
+    return compute_visible_mask(camera, points, scene.settings, mask, scratch);
+  }
+  VisibleMasksSettings s;
+  s.visibility = scene.settings;
+  s.normals_estimate = scene.normals_estimate.get();
+  s.max_concurrent_views = 1;
+  VisibilityStats stats;
+  const PointsView points{scene.input_positions, {}, {}};
+  const VisibleMasksResult r = compute_visible_masks(
+      points, std::span(&camera, 1), s,
+      [&](const VisibleView& v) {
+        for (std::size_t j = 0; j < mask.size(); ++j) mask[j] = v.visible[scene.order[j]];
+        stats = v.stats;
+      },
+      std::span(&scratch, 1));
+  r.rethrow_if_failed();
+  return stats;
+}
+
 ViewerResponse camera_mask(const ViewerScene& scene, ViewerWorkspace& ws, std::size_t k) {
   const auto t0 = std::chrono::steady_clock::now();
   const ViewerCamera& c = scene.cameras[k];
@@ -137,8 +167,7 @@ ViewerResponse camera_mask(const ViewerScene& scene, ViewerWorkspace& ws, std::s
     for (std::size_t j = 0; j < ws.mask.size(); ++j) ws.mask[j] = in_file_order[scene.order[j]];
     return mask_response(ws.mask, nullptr, t0);
   }
-  const PointsView points{scene.positions, scene.normals, {}};
-  const VisibilityStats stats = compute_visible_mask(c.camera, points, scene.settings, ws.mask, ws.camera_scratch);
+  const VisibilityStats stats = scene_mask(scene, c.camera, ws.mask, ws.camera_scratch);
   return mask_response(ws.mask, &stats, t0);
 }
 
@@ -153,8 +182,7 @@ ViewerResponse live_visibility(const ViewerScene& scene, ViewerWorkspace& ws, co
   const auto t0 = std::chrono::steady_clock::now();
   std::lock_guard lock(ws.mutex);
   ws.mask.resize(scene.positions.size());
-  const PointsView points{scene.positions, scene.normals, {}};
-  const VisibilityStats stats = compute_visible_mask(camera, points, scene.settings, ws.mask, ws.live_scratch);
+  const VisibilityStats stats = scene_mask(scene, camera, ws.mask, ws.live_scratch);
   return mask_response(ws.mask, &stats, t0);
 }
 

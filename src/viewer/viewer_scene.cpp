@@ -285,6 +285,10 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
   }
   if (!normals.normals.empty()) scene.normals = gather(normals.normals, order);
+  if (normals.cloud) {
+    scene.normals_estimate = normals.cloud;
+    scene.input_positions.assign(cloud.positions.begin(), cloud.positions.end());
+  }
   scene.stage = ViewerStage::complete;
   scene.ms_prepared = ms_since_start();
   return scene;

@@ -250,6 +250,39 @@ TEST(ComputeVisibleMasks, WithEstimatedNormalsEachViewsMaskIsItsOwnWhateverTheBa
   }
 }
 
+// An estimate made before (the viewer keeps one for its live views) gives every view the mask a
+// fresh estimate gives, with the points reordered and in input order; one for another cloud size
+// is refused.
+TEST(ComputeVisibleMasks, AnEstimateMadeBeforeGivesTheMasksOfAFreshOne) {
+  Scene s = make_scene();
+  s.cloud.normals.clear();
+  VisibleMasksSettings settings;
+  const CloudNormals estimate = estimate_cloud_normals(s.cloud.positions, settings.normals);
+  auto masks_of = [&](std::span<const Camera> cameras, const CloudNormals* before) {
+    VisibleMasksSettings with = settings;
+    with.normals_estimate = before;
+    std::vector<std::vector<std::uint8_t>> out(cameras.size());
+    const VisibleMasksResult r = compute_visible_masks(view(s.cloud), cameras, with, [&](const VisibleView& v) {
+      out[v.index].assign(v.visible.begin(), v.visible.end());
+    });
+    r.rethrow_if_failed();
+    EXPECT_TRUE(r.normals_estimated);
+    return out;
+  };
+  EXPECT_EQ(masks_of(s.cameras, &estimate), masks_of(s.cameras, nullptr));
+  EXPECT_EQ(masks_of({&s.cameras[1], 1}, &estimate), masks_of({&s.cameras[1], 1}, nullptr));
+  std::size_t visible = 0;
+  const std::vector<std::vector<std::uint8_t>> one = masks_of({&s.cameras[1], 1}, &estimate);
+  for (std::uint8_t v : one[0]) visible += v;
+  EXPECT_GT(visible, 0u);
+
+  PointCloud fewer = s.cloud;
+  fewer.positions.pop_back();
+  VisibleMasksSettings wrong = settings;
+  wrong.normals_estimate = &estimate;
+  EXPECT_THROW(compute_visible_masks(view(fewer), s.cameras, wrong, {}), Error);
+}
+
 TEST(ComputeVisibleMasks, BadCamerasAndSettingsThrowBeforeAnyView) {
   Scene s = make_scene();
   s.cameras[3].width = 0;

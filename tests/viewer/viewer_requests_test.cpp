@@ -75,6 +75,36 @@ TEST(ViewerRequests, LiveVisibilityHidesTheWallBehindTheSphereAndOnlyThat) {
   EXPECT_EQ(differ, 0u);
 }
 
+// A cloud without normals: the live mask is `pointvis visible`'s (compute_visible_masks for that
+// camera alone: the estimate turned by the view's own votes, the tolerance following the cloud's
+// thickness and spacing), point for point, and so is a computed camera mask; before, the page
+// ran the fast path on normals turned once for the scene's cameras.
+TEST(ViewerRequests, WithoutNormalsTheLiveMaskIsThePipelinesForThatView) {
+  test::SphereWall s = test::sphere_in_front_of_wall();
+  s.cloud.normals.clear();
+  const ViewerScene scene = scene_of(s.cloud, {{"camera 0", s.camera, {}}});
+  ASSERT_TRUE(scene.normals_estimated);
+  ViewerWorkspace ws;
+  const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)});
+  ASSERT_EQ(live.status, 200) << live.body;
+  const std::vector<std::uint8_t> mask = bits_of(live, s.cloud.size());
+
+  std::vector<std::uint8_t> expected;
+  compute_visible_masks(view(s.cloud), {&s.camera, 1}, VisibleMasksSettings{}, [&](const VisibleView& v) {
+    expected.assign(v.visible.begin(), v.visible.end());
+  }).rethrow_if_failed();
+  ASSERT_EQ(expected.size(), mask.size());
+  std::size_t differ = 0, visible = 0;
+  for (std::size_t j = 0; j < mask.size(); ++j) {
+    differ += mask[j] != expected[scene.order[j]];
+    visible += mask[j];
+  }
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(visible, 1000u);
+  EXPECT_EQ(live.headers.at("X-Pointvis-Visible"), std::to_string(visible));
+  EXPECT_EQ(get(scene, ws, "/api/cameras/0/mask").body, live.body);
+}
+
 TEST(ViewerRequests, ChunksCarryTheCloudInProgressiveOrder) {
   const test::SphereWall s = test::sphere_in_front_of_wall();
   const ViewerScene scene = scene_of(s.cloud);
