@@ -365,15 +365,16 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       std::copy(block_depth, block_depth + (b1 - b0), depths + b0);
     }
     if (!Shared && depth_stage) {
-      // One thread: without branches. A point that is no candidate updates a slot of its own
-      // (whether a point is a candidate, and whether its key is the smaller, are coin flips for
-      // the branch predictor: 10^6 dragon points at 1024^2, pixel mode, 4.9-5.2 -> 4.4-4.7 ms).
-      std::uint64_t elsewhere = kEmptyDepthKey;
+      // One thread: the min without a branch (whether a point's key is the smaller is a coin flip
+      // for the branch predictor); candidates and back points come in runs in spatial order, so
+      // that test stays a branch. 10^6 dragon points at 1024^2, pixel mode: 4.9-5.2 ms with both
+      // branches, 4.29 ms with neither (a slot of its own for a point that is no candidate; 1.50
+      // ms on the 10^5-point dragon), 4.23-4.25 ms like this (1.47 ms).
       for (std::size_t i = b0; i < b1; ++i) {
         const std::uint32_t pixel = block_pixel[i - b0];
-        const bool candidate = pixel != kNoPoint;
-        candidates += candidate ? 1 : 0;
-        std::uint64_t& slot = candidate ? keys[pixel] : elsewhere;
+        if (pixel == kNoPoint) continue;
+        ++candidates;
+        std::uint64_t& slot = keys[pixel];
         const std::uint64_t key = make_depth_key(block_depth[i - b0], static_cast<std::uint32_t>(i)), held = slot;
         slot = key < held ? key : held;
       }
