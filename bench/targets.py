@@ -26,6 +26,7 @@ import json
 import math
 import os
 import pathlib
+import shlex
 import statistics
 import subprocess
 import sys
@@ -336,7 +337,7 @@ def write_page(args, started, measured, targets, lib):
         elif word.startswith(str(ROOT) + os.sep):
             word = os.path.relpath(word, ROOT)
         words.append(word)
-    command = "bench/targets.py " + " ".join(words)
+    command = "bench/targets.py " + shlex.join(words)
     base_note = f" (BASE: {args.base_label or args.base}, the \"before\" columns)" if args.base else ""
     lines = ["# Issue 13's targets, measured", "",
              f"Written by `{command}`{base_note} on {started}; load average at the end {load}; "
