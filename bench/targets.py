@@ -92,27 +92,15 @@ def cameras(lo, hi, views):
     return one, ring
 
 
-# Open3D without normals: the estimate (16 nearest, as pointvis normals) and then the removal, so the
-# row compares with `pointvis visible` on the same file without normals.
-OPEN3D_NORMALS_SCRIPT = r"""
-import sys, json, numpy as np, open3d as o3d
-cloud, camera, exponent, out = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
-pcd = o3d.io.read_point_cloud(cloud)
-pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
-cam = json.load(open(camera))
-pts = np.asarray(pcd.points)
-diameter = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
-_, index = pcd.hidden_point_removal(np.asarray(cam["eye"], dtype=np.float64), diameter * 10.0 ** exponent)
-mask = np.zeros(len(pts), dtype=np.uint8)
-mask[np.asarray(index, dtype=np.int64)] = 1
-with open(out, "w") as f:
-    f.write("".join("1\n" if v else "0\n" for v in mask))
-"""
-
+# Open3D's side: read, (with a 5th argument "estimate") estimate_normals from the 16 nearest as
+# pointvis normals does, hidden_point_removal, write the mask. Without normals the row compares
+# with `pointvis visible` on the same file without normals.
 OPEN3D_SCRIPT = r"""
 import sys, json, numpy as np, open3d as o3d
 cloud, camera, exponent, out = sys.argv[1], sys.argv[2], float(sys.argv[3]), sys.argv[4]
 pcd = o3d.io.read_point_cloud(cloud)
+if len(sys.argv) > 5 and sys.argv[5] == "estimate":
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamKNN(16))
 cam = json.load(open(camera))
 pts = np.asarray(pcd.points)
 diameter = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
@@ -189,12 +177,10 @@ def main():
                 timed(["/usr/bin/python3", str(script), str(cloud), str(work / "cam.json"), str(args.o3d_exponent),
                        str(work / "hpr.txt")]))
         if not args.no_normals_rows and bare.exists():
-            script = work / "hpr_normals.py"
-            script.write_text(OPEN3D_NORMALS_SCRIPT)
             print("Open3D estimate_normals + HPR", file=sys.stderr, flush=True)
             results[(o3d_normals_label, "o3d")] = [
                 timed(["/usr/bin/python3", str(script), str(bare), str(work / "cam.json"), str(args.o3d_exponent),
-                       str(work / "hpr_normals.txt")])]
+                       str(work / "hpr_normals.txt"), "estimate"])]
 
     library = measure_library(args, work) if args.build else None
 

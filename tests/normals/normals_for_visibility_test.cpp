@@ -36,6 +36,25 @@ float median_of(std::vector<float> v) {
   return v[v.size() / 2];
 }
 
+// One view of `cloud` in surface mode, through the fast path and through the full pipeline
+// (compute_visibility): both masks, which must be equal.
+std::vector<std::vector<std::uint8_t>> fast_and_full_masks(const PointCloud& cloud, const Camera& camera) {
+  std::vector<std::vector<std::uint8_t>> masks;
+  for (const bool full : {false, true}) {
+    VisibleMasksSettings settings;
+    settings.visibility.mode = VisibilityMode::surface;
+    settings.full_results = full;
+    compute_visible_masks(view(cloud), {&camera, 1}, settings, [&](const VisibleView& v) {
+      masks.emplace_back(v.visible.begin(), v.visible.end());
+    }).rethrow_if_failed();
+  }
+  EXPECT_EQ(masks.size(), 2u);
+  if (masks.size() == 2) {
+    EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
+  }
+  return masks;
+}
+
 TEST(NormalsForVisibility, LayersFartherApartThanTheNeighbourhoodAreOneSurface) {
   constexpr float kApart = 0.04f;
   const PointCloud layers = random_layers({0, -kApart}, 40000, 3);
@@ -202,17 +221,8 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
 
   const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 512, 512);
   const Vec3d eye = eye_position(camera);
-  std::vector<std::vector<std::uint8_t>> masks;
-  for (const bool full : {false, true}) {
-    VisibleMasksSettings settings;
-    settings.visibility.mode = VisibilityMode::surface;
-    settings.full_results = full;
-    compute_visible_masks(view(noisy), {&camera, 1}, settings, [&](const VisibleView& v) {
-      masks.emplace_back(v.visible.begin(), v.visible.end());
-    }).rethrow_if_failed();
-  }
+  const std::vector<std::vector<std::uint8_t>> masks = fast_and_full_masks(noisy, camera);
   ASSERT_EQ(masks.size(), 2u);
-  EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
   // In a batch of two views (the points reordered in space for them), each view's mask is its own.
   const Camera other = test::look_at({-3, 1, -2}, {0, 0, 0}, 384, 384);
   const Camera batch[] = {other, camera};
@@ -268,17 +278,8 @@ TEST(NormalsForVisibility, AFloorSeenAtAGrazingAngleIsSeen) {
     const double t = (-b - std::sqrt(disc)) / a;
     return t > 0 && t < 1 - 1e-3;
   };
-  std::vector<std::vector<std::uint8_t>> masks;
-  for (const bool full : {false, true}) {
-    VisibleMasksSettings settings;
-    settings.visibility.mode = VisibilityMode::surface;
-    settings.full_results = full;
-    compute_visible_masks(view(scene), {&camera, 1}, settings, [&](const VisibleView& v) {
-      masks.emplace_back(v.visible.begin(), v.visible.end());
-    }).rethrow_if_failed();
-  }
+  const std::vector<std::vector<std::uint8_t>> masks = fast_and_full_masks(scene, camera);
   ASSERT_EQ(masks.size(), 2u);
-  EXPECT_EQ(masks[0], masks[1]);  // the fast path and the full pipeline
   std::size_t tp = 0, fp = 0, fn = 0, floor_seen = 0, floor_visible = 0;
   for (std::size_t i = 0; i < scene.size(); ++i) {
     const Vec3d p = to_double(scene.positions[i]);
