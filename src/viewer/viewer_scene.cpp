@@ -288,6 +288,9 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
   if (normals.cloud) {
     scene.normals_estimate = normals.cloud;
     scene.input_positions.assign(cloud.positions.begin(), cloud.positions.end());
+    // A noisy cloud's views run on its moved positions, and `pointvis visible` estimates the
+    // spacing over those: so do the scene's masks.
+    if (!normals.cloud->positions.empty()) scene.settings.point_spacing = estimate_point_spacing(normals.cloud->positions);
   }
   scene.stage = ViewerStage::complete;
   scene.ms_prepared = ms_since_start();

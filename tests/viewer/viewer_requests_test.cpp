@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <cstring>
+#include <random>
+#include <utility>
 #include <nlohmann/json.hpp>
 
 #include "pointvis/eval.h"
@@ -75,6 +77,46 @@ TEST(ViewerRequests, LiveVisibilityHidesTheWallBehindTheSphereAndOnlyThat) {
   EXPECT_EQ(differ, 0u);
 }
 
+// The live mask of `camera` on `cloud` (no normals) against compute_visible_masks's for that camera
+// alone, in the scene's progressive order: how many entries differ, and how many are visible.
+std::pair<std::size_t, std::size_t> live_against_pipeline(const ViewerScene& scene, const PointCloud& cloud,
+                                                          const Camera& camera) {
+  ViewerWorkspace ws;
+  const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(camera)});
+  EXPECT_EQ(live.status, 200) << live.body;
+  const std::vector<std::uint8_t> mask = bits_of(live, cloud.size());
+  std::vector<std::uint8_t> expected;
+  compute_visible_masks(view(cloud), {&camera, 1}, VisibleMasksSettings{}, [&](const VisibleView& v) {
+    expected.assign(v.visible.begin(), v.visible.end());
+  }).rethrow_if_failed();
+  EXPECT_EQ(expected.size(), mask.size());
+  std::size_t differ = 0, visible = 0;
+  for (std::size_t j = 0; j < mask.size() && j < expected.size(); ++j) {
+    differ += mask[j] != expected[scene.order[j]];
+    visible += mask[j];
+  }
+  EXPECT_EQ(live.headers.at("X-Pointvis-Visible"), std::to_string(visible));
+  return {differ, visible};
+}
+
+// A noisy cloud without normals, which the estimate moves onto its surface (CloudNormals::
+// positions): the live mask runs on the moved positions with the neighbours' majority, as
+// `pointvis visible` does.
+TEST(ViewerRequests, ANoisyCloudsLiveMaskIsThePipelinesToo) {
+  PointCloud noisy = test::random_sphere({0, 0, 0}, 1, 40000, 5);
+  noisy.normals.clear();
+  std::mt19937_64 random(6);
+  std::normal_distribution<float> noise(0, 0.03f);
+  for (Vec3f& p : noisy.positions) p = p + Vec3f{noise(random), noise(random), noise(random)};
+  const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 256, 256);
+  const ViewerScene scene = scene_of(noisy, {{"camera 0", camera, {}}});
+  ASSERT_TRUE(scene.normals_estimate);
+  ASSERT_EQ(scene.normals_estimate->positions.size(), noisy.size());  // the noise rule moved them
+  const auto [differ, visible] = live_against_pipeline(scene, noisy, camera);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(visible, 10000u);
+}
+
 // A cloud without normals: the live mask is `pointvis visible`'s (compute_visible_masks for that
 // camera alone: the estimate turned by the view's own votes, the tolerance following the cloud's
 // thickness and spacing), point for point, and so is a computed camera mask; before, the page
@@ -84,25 +126,12 @@ TEST(ViewerRequests, WithoutNormalsTheLiveMaskIsThePipelinesForThatView) {
   s.cloud.normals.clear();
   const ViewerScene scene = scene_of(s.cloud, {{"camera 0", s.camera, {}}});
   ASSERT_TRUE(scene.normals_estimated);
-  ViewerWorkspace ws;
-  const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)});
-  ASSERT_EQ(live.status, 200) << live.body;
-  const std::vector<std::uint8_t> mask = bits_of(live, s.cloud.size());
-
-  std::vector<std::uint8_t> expected;
-  compute_visible_masks(view(s.cloud), {&s.camera, 1}, VisibleMasksSettings{}, [&](const VisibleView& v) {
-    expected.assign(v.visible.begin(), v.visible.end());
-  }).rethrow_if_failed();
-  ASSERT_EQ(expected.size(), mask.size());
-  std::size_t differ = 0, visible = 0;
-  for (std::size_t j = 0; j < mask.size(); ++j) {
-    differ += mask[j] != expected[scene.order[j]];
-    visible += mask[j];
-  }
+  const auto [differ, visible] = live_against_pipeline(scene, s.cloud, s.camera);
   EXPECT_EQ(differ, 0u);
   EXPECT_GT(visible, 1000u);
-  EXPECT_EQ(live.headers.at("X-Pointvis-Visible"), std::to_string(visible));
-  EXPECT_EQ(get(scene, ws, "/api/cameras/0/mask").body, live.body);
+  ViewerWorkspace ws;
+  EXPECT_EQ(get(scene, ws, "/api/cameras/0/mask").body,
+            handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(s.camera)}).body);
 }
 
 TEST(ViewerRequests, ChunksCarryTheCloudInProgressiveOrder) {
