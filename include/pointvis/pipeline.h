@@ -53,18 +53,19 @@ struct VisibilityNormals {
   std::size_t degenerate = 0;
   /// Of the estimate: points turned to face the cameras (orient_for_cameras).
   std::size_t turned = 0;
-  /// Of the estimate (else empty): per point, the surface's local thickness and spacing
-  /// (CloudNormals), for VisibilitySettings::point_thickness and point_spacings, so that the
-  /// surface tolerance follows the cloud's noise.
-  std::vector<float> thickness, spacing;
   /// Of the estimate (else null): the whole estimate before any view turned it, for
   /// VisibleMasksSettings::normals_estimate, so that later views of the same cloud (the viewer's
   /// live requests) run the pipeline's per-view rules without estimating again.
   std::shared_ptr<const CloudNormals> cloud;
+  /// Of the estimate (else empty): per point, the surface's local thickness and spacing
+  /// (CloudNormals; these point into `cloud`), for VisibilitySettings::point_thickness and
+  /// point_spacings, so that the surface tolerance follows the cloud's noise.
+  std::span<const float> thickness, spacing;
   bool was_estimated() const { return !estimated.empty(); }
 
   VisibilityNormals() = default;
-  // `normals` may point into `estimated`: a move keeps the vector's buffer, a copy would not.
+  // `normals` may point into `estimated`, `thickness` and `spacing` into `cloud`: a move keeps their
+  // buffers, a copy would not.
   VisibilityNormals(VisibilityNormals&&) noexcept = default;
   VisibilityNormals& operator=(VisibilityNormals&&) noexcept = default;
   VisibilityNormals(const VisibilityNormals&) = delete;

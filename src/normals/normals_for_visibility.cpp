@@ -497,9 +497,9 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
                                      cameras, vote, &out.turned);
   out.normals = out.estimated;
   out.degenerate = cloud.degenerate;
-  out.thickness = cloud.thickness;
-  out.spacing = cloud.spacing;
   out.cloud = std::move(estimate_made);
+  out.thickness = out.cloud->thickness;
+  out.spacing = out.cloud->spacing;
   return out;
 }
 

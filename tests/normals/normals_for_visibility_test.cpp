@@ -129,6 +129,12 @@ TEST(NormalsForVisibility, NothingWhenDeclinedOrEmpty) {
   VisibilityNormals b = std::move(a);
   EXPECT_EQ(b.normals.data(), data);
   EXPECT_EQ(b.estimated.data(), data);
+  // The thickness and spacing point into the estimate the result keeps.
+  ASSERT_TRUE(b.cloud);
+  EXPECT_EQ(b.thickness.data(), b.cloud->thickness.data());
+  EXPECT_EQ(b.spacing.data(), b.cloud->spacing.data());
+  EXPECT_EQ(b.thickness.size(), wall.size());
+  EXPECT_EQ(b.spacing.size(), wall.size());
 }
 
 TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesThem) {
