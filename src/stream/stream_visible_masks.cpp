@@ -203,52 +203,24 @@ void merge_slices(ViewState& view, std::size_t p0, std::size_t p1) {
     for (std::size_t p = p0; p < p1; ++p) view.front[p] = std::min(view.front[p], f[p]);
 }
 
-// The pixel pass, rows [y0, y1): stage 3 for each pixel's winner; with the paper's 3 x 3 window a
-// row at a time away from the image's border (WindowRowCodes, mask_rules.h).
+// The pixel pass, rows [y0, y1): stage 3 for each pixel's winner (for_each_winner_in_window,
+// mask_rules.h).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void hide_pixels(ViewState& view, const VisibilitySettings& s, int y0, int y1) {
   if (!s.stages.window) return;
   const std::uint64_t* keys = view.keys.data();
-  const std::size_t w = static_cast<std::size_t>(view.w);
   // Surface mode: a pixel beside a silhouette keeps its winner as its front (mask_rules.h).
-  auto decide = [&](int x, int y, std::size_t p, std::uint64_t key, bool hidden) {
-    view.hidden[p] = !hidden ? kWindowShown
-                     : s.mode == VisibilityMode::surface &&
-                               window_beside_a_silhouette(keys, view.w, view.h, x, y, depth_of_key(key), s.window)
-                         ? kWindowBesideSilhouette
-                         : kWindowGap;
-  };
-  auto each_pixel = [&](int y, int xa, int xb) {
-    for (int x = xa; x <= xb; ++x) {
-      const std::size_t p = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      const std::uint64_t key = keys[p];
-      if (key == kEmptyDepthKey) continue;
-      decide(x, y, p, key, window_hides(keys, view.w, view.h, x, y, depth_of_key(key), s.window));
-    }
-  };
-  const int xa = 1, xb = view.w - 2;
-  if (s.window.radius != 1 || xa > xb) {
-    for (int y = y0; y < y1; ++y) each_pixel(y, 0, view.w - 1);
-    return;
-  }
-  WindowRowCodes rows(keys, view.w, xa, xb, s.window);
-  for (int y = y0; y < y1; ++y) {
-    if (y == 0 || y == view.h - 1) {
-      each_pixel(y, 0, view.w - 1);
-      continue;
-    }
-    const std::uint8_t* codes = rows.codes(y);
-    each_pixel(y, 0, 0);
-    for (int x = xa; x <= xb; ++x) {
-      const std::uint8_t c = codes[x - xa];
-      if (c == 0) continue;
-      const std::size_t p = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
-      decide(x, y, p, keys[p], c == 2);
-    }
-    each_pixel(y, view.w - 1, view.w - 1);
-  }
+  for_each_winner_in_window(keys, view.w, view.h, 0, view.w - 1, y0, y1 - 1, true, s.window,
+                            [&](int x, int y, std::size_t p, std::uint64_t key, bool hidden) {
+                              view.hidden[p] = !hidden ? kWindowShown
+                                               : s.mode == VisibilityMode::surface &&
+                                                         window_beside_a_silhouette(keys, view.w, view.h, x, y,
+                                                                                    depth_of_key(key), s.window)
+                                                   ? kWindowBesideSilhouette
+                                                   : kWindowGap;
+                            });
 }
 
 // Surface mode, after hide_pixels on every row: the front surface of each pixel.

@@ -198,6 +198,51 @@ class WindowRowCodes {
   int ready_ = std::numeric_limits<int>::min();
 };
 
+// Stage 3 over the columns [x0, x1] of rows [y0, y1] of an image of keys (w x h): for each pixel
+// that holds a winner, decide(x, y, pixel, key, hidden). With the paper's 3 x 3 window the pixels
+// away from the image's border a row at a time (WindowRowCodes), the others (and other radii)
+// through window_hides; `window` false: every winner shown. The one image pass of the fast path
+// (visible_mask.cpp, sweep_winners) and of the streamed path (src/stream/, hide_pixels). Always
+// inlined, so that it runs at the width of the callers' AVX2 clones.
+template <class Decide>
+inline __attribute__((always_inline)) void for_each_winner_in_window(const std::uint64_t* keys, int w, int h, int x0,
+                                                                     int x1, int y0, int y1, bool window,
+                                                                     const WindowFilterSettings& ws,
+                                                                     const Decide& decide) {
+  const double inv_k = 1.0 / ws.k;
+  auto each_pixel = [&](int y, int xa, int xb) {
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    for (int x = xa; x <= xb; ++x) {
+      const std::size_t pixel = row + static_cast<std::size_t>(x);
+      const std::uint64_t key = keys[pixel];
+      if (key == kEmptyDepthKey) continue;
+      decide(x, y, pixel, key, window && window_hides(keys, w, h, x, y, depth_of_key(key), ws, inv_k));
+    }
+  };
+  const int xa = std::max(x0, 1), xb = std::min(x1, w - 2);
+  if (!window || ws.radius != 1 || xa > xb) {
+    for (int y = y0; y <= y1; ++y) each_pixel(y, x0, x1);
+    return;
+  }
+  WindowRowCodes rows(keys, w, xa, xb, ws);
+  for (int y = y0; y <= y1; ++y) {
+    if (y == 0 || y == h - 1) {
+      each_pixel(y, x0, x1);
+      continue;
+    }
+    const std::uint8_t* codes = rows.codes(y);
+    if (x0 < xa) each_pixel(y, x0, xa - 1);
+    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(w);
+    for (int x = xa; x <= xb; ++x) {
+      const std::uint8_t c = codes[x - xa];
+      if (c == 0) continue;
+      const std::size_t pixel = row + static_cast<std::size_t>(x);
+      decide(x, y, pixel, keys[pixel], c == 2);
+    }
+    if (xb < x1) each_pixel(y, xb + 1, x1);
+  }
+}
+
 // The front-surface depth of a pixel whose winner stage 3 hid: the inserted point that fill_gaps
 // would put there (the mean depth of the window's front points, through the same float round trip
 // as its position), or -inf, hiding the pixel, when the window has no front point. `hidden` is

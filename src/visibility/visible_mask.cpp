@@ -505,9 +505,9 @@ void test_winners(const View& v, std::size_t begin, std::size_t end) {
 // row instead of the points. Its reads stream through memory, so it wins when the points are
 // dense on screen; the per-point pass wins when they are few (compute_visible_mask picks).
 //
-// With the paper's 3 x 3 window, the pixels away from the image's border are decided a row at a
-// time (WindowRowCodes, mask_rules.h): on the 10^6-point dragon at 1024^2 this pass was about half
-// of a pixel-mode view on one thread before (docs/performance.md).
+// The pixels are visited by for_each_winner_in_window (mask_rules.h), which decides the paper's
+// 3 x 3 window a row at a time: on the 10^6-point dragon at 1024^2 this pass was about half of a
+// pixel-mode view on one thread before (docs/performance.md).
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -533,60 +533,8 @@ void sweep_winners(const View& v, int x0, int x1, std::size_t row_begin, std::si
       if (hidden && !gap) v.s.hidden[pixel] = kWindowBesideSilhouette;
     }
   };
-  // Pixels [xa, xb] of row y by window_hides (any radius, the image's border).
-  auto each_pixel = [&](int y, int xa, int xb) {
-    const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(v.w);
-    for (int x = xa; x <= xb; ++x) {
-      const std::size_t pixel = row + static_cast<std::size_t>(x);
-      const std::uint64_t key = keys[pixel];
-      if (key == kEmptyDepthKey) continue;
-      decide(x, y, pixel, key, v.window && window_hides(keys, v.w, v.h, x, y, depth_of_key(key), v.settings.window));
-    }
-  };
-  const int ya = y0 + static_cast<int>(row_begin), yb = y0 + static_cast<int>(row_end) - 1;
-  const int xa = std::max(x0, 1), xb = std::min(x1, v.w - 2);
-  if (!v.window || v.settings.window.radius != 1 || xa > xb) {
-    for (int y = ya; y <= yb; ++y) each_pixel(y, x0, x1);
-  } else {
-    const int m = xb - xa + 1;
-    WindowRowCodes rows(keys, v.w, xa, xb, v.settings.window);
-    for (int y = ya; y <= yb; ++y) {
-      if (y == 0 || y == v.h - 1) {
-        each_pixel(y, x0, x1);
-        continue;
-      }
-      const std::uint8_t* codes = rows.codes(y);
-      if (x0 < xa) each_pixel(y, x0, xa - 1);
-      const std::size_t row = static_cast<std::size_t>(y) * static_cast<std::size_t>(v.w);
-      if (!v.surface) {
-        // Pixel mode: without branches (whether a pixel is occupied is a coin flip the branch
-        // predictor lost); an empty pixel writes a byte of its own.
-        const std::uint64_t* row_keys = keys + row + xa;
-        std::uint8_t* mask = v.visible.data();
-        std::uint8_t elsewhere = 0;
-        std::size_t row_winners = 0, row_hidden = 0;
-        for (int j = 0; j < m; ++j) {
-          const std::uint8_t c = codes[static_cast<std::size_t>(j)];
-          std::uint8_t& entry = c != 0 ? mask[index_of_key(row_keys[j])] : elsewhere;
-          entry = c == 1 ? 1 : 0;
-          row_winners += c != 0 ? 1 : 0;
-          row_hidden += c == 2 ? 1 : 0;
-        }
-        winners += row_winners;
-        window_hidden += row_hidden;
-        visible += row_winners - row_hidden;
-      } else {
-        for (int j = 0; j < m; ++j) {
-          const std::uint8_t c = codes[static_cast<std::size_t>(j)];
-          if (c == 0) continue;
-          const int x = xa + j;
-          const std::size_t pixel = row + static_cast<std::size_t>(x);
-          decide(x, y, pixel, keys[pixel], c == 2);
-        }
-      }
-      if (xb < x1) each_pixel(y, xb + 1, x1);
-    }
-  }
+  for_each_winner_in_window(keys, v.w, v.h, x0, x1, y0 + static_cast<int>(row_begin), y0 + static_cast<int>(row_end) - 1,
+                            v.window, v.settings.window, decide);
   add_gaps(v, gaps);
   v.counts.winners += winners;
   v.counts.window_hidden += window_hidden;
