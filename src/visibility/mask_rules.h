@@ -22,11 +22,12 @@ namespace pointvis {
 // The window rule of window_hidden_pixels (visibility.h) at pixel (x, y) holding depth d, with
 // `inv_k` = 1.0 / k: the loops over pixels work it out once (a division per pixel was an eighth of
 // the image pass's time).
+// Written without short-circuits, so that the row loops (WindowRowCodes) run it at SIMD width.
 inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, double inv_k, bool empty_as_zero) {
-  const double mx = std::bit_cast<float>(hi);
-  const double mn = empty_as_zero && any_empty ? 0.0 : static_cast<double>(std::bit_cast<float>(lo));
+  const double mx = std::bit_cast<float>(hi), lo_depth = std::bit_cast<float>(lo);
+  const double mn = empty_as_zero & any_empty ? 0.0 : lo_depth;
   const double meandep = 0.5 * (mx + mn);
-  return d > meandep && (mx - mn) > d * inv_k;
+  return (d > meandep) & ((mx - mn) > d * inv_k);
 }
 inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, const WindowFilterSettings& ws) {
   return window_rule(lo, hi, any_empty, d, 1.0 / ws.k, ws.empty_pixels_as_zero);
@@ -111,8 +112,7 @@ inline __attribute__((always_inline)) void row_extrema(const std::uint64_t* keys
 }
 
 // Per column of a row, from the extrema of the rows above, at and below it: 0 where the pixel is
-// empty, else 1 + whether window_rule hides its winner. A loop of selects the compiler vectorises
-// (window_rule's double arithmetic, lane by lane, so the same answers).
+// empty, else 1 + whether window_rule hides its winner. A loop the compiler vectorises.
 template <bool EmptyAsZero>
 inline __attribute__((always_inline)) void row_window_codes(const RowExtrema& above, const RowExtrema& here, const RowExtrema& below, int m,
                              double inv_k, std::uint8_t* __restrict code) {
@@ -129,12 +129,8 @@ inline __attribute__((always_inline)) void row_window_codes(const RowExtrema& ab
   for (int j = 0; j < m; ++j) {
     const std::uint32_t lo = std::min(std::min(a_lo[j], h_lo[j]), b_lo[j]);
     const std::uint32_t hi = std::max(std::max(a_hi[j], h_hi[j]), b_hi[j]);
-    const double mx = std::bit_cast<float>(hi);
-    double mn = std::bit_cast<float>(lo);
-    if constexpr (EmptyAsZero) mn = (a_e[j] | h_e[j] | b_e[j]) != 0 ? 0.0 : mn;
-    const double d = std::bit_cast<float>(own[j]);
-    const double meandep = 0.5 * (mx + mn);
-    const int hidden = (d > meandep ? 1 : 0) & ((mx - mn) > d * inv_k ? 1 : 0);
+    const bool any_empty = (a_e[j] | h_e[j] | b_e[j]) != 0;
+    const int hidden = window_rule(lo, hi, any_empty, std::bit_cast<float>(own[j]), inv_k, EmptyAsZero) ? 1 : 0;
     const int occupied = own[j] != ~0u ? 1 : 0;
     code[j] = static_cast<std::uint8_t>(occupied + (occupied & hidden));
   }
