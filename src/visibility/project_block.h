@@ -50,16 +50,16 @@ inline __attribute__((always_inline)) bool faces_away(Vec3f p, Vec3f n, Vec3f ey
   return t.x * n.x + t.y * n.y + t.z * n.z < 0;
 }
 
-/// detail::image_to_pixel as selects: the pixel index (y * width + x) of (u, v), clamped as there.
-/// u and v are converted only when in_view (a float outside int's range has no defined
-/// conversion); the index is meaningless otherwise.
-/// Its column and row (x, y), for the loops that also track the rectangle the points land in.
+/// The column and row (x, y) of clamped_pixel (below): u and v converted only when in_view (a float
+/// outside int's range has no defined conversion), meaningless otherwise.
 inline __attribute__((always_inline)) void clamped_column_row(bool in_view, float u, float v, int width, int height,
                                                               int& xc, int& yc) {
   const int x = static_cast<int>(in_view ? u : 0.0f), y = static_cast<int>(in_view ? v : 0.0f);
   xc = x < width ? x : width - 1;
   yc = y < height ? y : height - 1;
 }
+/// detail::image_to_pixel as selects: the pixel index (y * width + x) of (u, v), clamped as there;
+/// meaningless where not in_view.
 inline __attribute__((always_inline)) std::uint32_t clamped_pixel(bool in_view, float u, float v, int width,
                                                                   int height) {
   int xc, yc;
