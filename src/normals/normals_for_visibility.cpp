@@ -6,6 +6,7 @@
 #include <limits>
 #include <string>
 
+#include "core/gather.h"
 #include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
 #include "normals/surface_positions.h"
@@ -87,21 +88,16 @@ void vote_on_tangent_planes(const CloudNormals& cloud, std::span<const Vec3f> po
   std::vector<std::uint32_t> subset;
   for (std::size_t i = 0; i < n; ++i)
     if (asked[i] || first_seen[i]) subset.push_back(static_cast<std::uint32_t>(i));
-  auto gather = [&](const auto& from, auto& to) {
-    to.resize(subset.size());
-    for (std::size_t j = 0; j < subset.size(); ++j) to[j] = from[subset[j]];
-  };
-  std::vector<Vec3f> sub_positions, sub_normals;
+  const std::vector<Vec3f> sub_positions = detail::gathered(positions, subset);
+  const std::vector<Vec3f> sub_normals = detail::gathered(cloud.normals, subset);
   std::vector<float> sub_thickness, sub_spacing;
-  gather(positions, sub_positions);
-  gather(cloud.normals, sub_normals);
   VisibilitySettings sub = pass;
   if (!pass.point_thickness.empty()) {
-    gather(pass.point_thickness, sub_thickness);
+    sub_thickness = detail::gathered(pass.point_thickness, subset);
     sub.point_thickness = sub_thickness;
   }
   if (!pass.point_spacings.empty()) {
-    gather(pass.point_spacings, sub_spacing);
+    sub_spacing = detail::gathered(pass.point_spacings, subset);
     sub.point_spacings = sub_spacing;
   }
   std::vector<std::uint8_t> seen(subset.size());

@@ -13,6 +13,7 @@
 #include <unistd.h>
 #endif
 
+#include "core/gather.h"
 #include "core/huge_array.h"
 #include "core/elapsed_ms.h"
 #include "pointvis/error.h"
@@ -201,14 +202,10 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   if (spatial) {
     report(settings, "order", 0, n);
     order = spatial_order(points.positions);
-    auto sort = [&](const auto& from, auto& to) {
-      to.resize(n);
-      for (std::size_t j = 0; j < n; ++j) to[j] = from[order[j]];
-    };
-    sort(points.positions, sorted_positions);
-    if (points.has_normals() && !turn_per_view) sort(points.normals, sorted_normals);
-    if (!vs.point_thickness.empty()) sort(vs.point_thickness, sorted_thickness);
-    if (!vs.point_spacings.empty()) sort(vs.point_spacings, sorted_spacing);
+    sorted_positions = detail::gathered(points.positions, order);
+    if (points.has_normals() && !turn_per_view) sorted_normals = detail::gathered(points.normals, order);
+    if (!vs.point_thickness.empty()) sorted_thickness = detail::gathered(vs.point_thickness, order);
+    if (!vs.point_spacings.empty()) sorted_spacing = detail::gathered(vs.point_spacings, order);
     run_points = {sorted_positions, sorted_normals, {}};
     run_vs.point_thickness = sorted_thickness;
     run_vs.point_spacings = sorted_spacing;

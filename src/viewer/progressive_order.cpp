@@ -3,6 +3,7 @@
 #include <bit>
 #include <cstdint>
 
+#include "core/gather.h"
 #include "pointvis/error.h"
 #include "pointvis/viewer.h"
 
@@ -11,9 +12,7 @@ namespace {
 
 // The Morton order of the points `subset` names, as indices into `positions`.
 std::vector<std::uint32_t> morton_order_of(std::span<const Vec3f> positions, std::span<const std::uint32_t> subset) {
-  std::vector<Vec3f> gathered(subset.size());
-  for (std::size_t j = 0; j < subset.size(); ++j) gathered[j] = positions[subset[j]];
-  std::vector<std::uint32_t> order = spatial_order(gathered);
+  std::vector<std::uint32_t> order = spatial_order(detail::gathered(positions, subset));
   for (std::uint32_t& i : order) i = subset[i];
   return order;
 }

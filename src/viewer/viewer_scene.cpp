@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/gather.h"
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
@@ -224,19 +225,14 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
                        std::to_string(n) + " points");
   ViewerScene scene = scene_base(sources, n, cloud.origin, std::move(cameras));
   scene.bounds = bounding_box(cloud.positions);
-  const auto gather = [](const auto& from, std::span<const std::uint32_t> order) {
-    std::vector<typename std::decay_t<decltype(from)>::value_type> out(order.size());
-    for (std::size_t j = 0; j < order.size(); ++j) out[j] = from[order[j]];
-    return out;
-  };
 
   if (on_stage) {
     // Level 0 alone, which costs a sort of its own points only: what the page draws first.
     scene.stage = ViewerStage::coarse;
     scene.order = progressive_first_level(cloud.positions, sources.first_level_points);
     scene.chunk_begin = {0, scene.order.size()};
-    scene.positions = gather(cloud.positions, scene.order);
-    if (cloud.has_colors()) scene.colors = gather(cloud.colors, scene.order);
+    scene.positions = detail::gathered(cloud.positions, scene.order);
+    if (cloud.has_colors()) scene.colors = detail::gathered(cloud.colors, scene.order);
     scene.point_spacing = coarse_spacing(scene.positions, n);
     scene.ms_prepared = ms_since_start();
     on_stage(scene);
@@ -253,8 +249,8 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
       scene.chunk_begin.push_back(b);
   scene.chunk_begin.push_back(n);
   const std::span<const std::uint32_t> order = scene.order;
-  scene.positions = gather(cloud.positions, order);
-  if (cloud.has_colors()) scene.colors = gather(cloud.colors, order);
+  scene.positions = detail::gathered(cloud.positions, order);
+  if (cloud.has_colors()) scene.colors = detail::gathered(cloud.colors, order);
   for (const ScalarAttribute& a : cloud.extra) scene.scalars.push_back(make_scalar(a.name, a.values, order));
   if (!view_count.empty()) {
     std::vector<double> v(view_count.begin(), view_count.end());
@@ -284,7 +280,7 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
   } else if (normals.normals.empty()) {
     scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
   }
-  if (!normals.normals.empty()) scene.normals = gather(normals.normals, order);
+  if (!normals.normals.empty()) scene.normals = detail::gathered(normals.normals, order);
   if (normals.cloud) {
     scene.normals_estimate = normals.cloud;
     scene.input_positions.assign(cloud.positions.begin(), cloud.positions.end());

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "core/gather.h"
 #include "core/radix_sort.h"
 #include "parallel_for.h"
 #include "pointvis/error.h"
@@ -68,9 +69,7 @@ PointCloud reorder_points(const PointCloud& cloud, std::span<const std::uint32_t
       throw_bad_argument("reorder_points: order[" + std::to_string(j) + "] = " + std::to_string(order[j]) +
                          " is not a point index (the cloud has " + std::to_string(cloud.size()) + " points)");
   auto gather = [&](const auto& in, auto& out) {
-    if (in.empty()) return;
-    out.resize(order.size());
-    for (std::size_t j = 0; j < order.size(); ++j) out[j] = in[order[j]];
+    if (!in.empty()) out = detail::gathered(in, order);
   };
   PointCloud out;
   out.origin = cloud.origin;
