@@ -50,6 +50,8 @@ constexpr double kStripElongation = 0.3;
 // Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
 // grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
 constexpr std::size_t kScaleStep = 4;
+// The runs of consecutive points (in the grid's order) of estimate_normal_field's sample.
+constexpr std::size_t kSampleRun = 32;
 // Points per unit of work handed to a thread, and per progress report.
 constexpr std::size_t kPointsPerChunk = 4096;
 
@@ -254,7 +256,7 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
 namespace detail {
 
 NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
-                                  const NormalProgress& progress, bool want_graph, bool want_layers) {
+                                  const NormalProgress& progress, const FieldRequest& want) {
   check_settings(settings);
   if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
     throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
@@ -310,8 +312,16 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   const Orienter orienter = make_orienter(positions, settings);
   const double squared_radius = settings.radius * settings.radius;
   // The orientation walks the neighbour graph: kept from the estimate's own queries.
-  const bool keep_graph = want_graph || settings.orientation == NormalOrientation::consistent_outward;
+  const bool keep_graph = want.graph || settings.orientation == NormalOrientation::consistent_outward;
   if (keep_graph) detail::assign_huge(field.graph, n * kGraphDegree, kNoNeighbour);
+  // The neighbour lists asked for come from the fit's own query, made that long: the k nearest
+  // are the first k of them (both lists are the brute-force order). Measured on the 10^6 noisy
+  // dragon points moved onto their surface (estimate_cloud_normals, 2 threads): the 32 nearest from
+  // a search of their own took 2.2 s; from the fit's query, the estimate took about 0.7 s more
+  // (1.8 s against 1.15 s).
+  const std::size_t keep = want.neighbours;
+  const std::size_t query = std::max(k, keep);
+  if (keep > 0) detail::assign_huge(field.neighbours, n * keep);
 
   struct Scratch {
     detail::NeighbourGrid::Scratch grid;
@@ -326,91 +336,119 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   const std::size_t total = grid.size();
 
   // Each point's normal depends only on the grids and the point, and is written to its own slot,
-  // so how chunks fall to threads changes nothing in the result.
-  parallel_ranges(grid.size(), threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
-    Scratch s;
-    s.scales.resize(scale_grids.size());
-    s.indices.resize(k);
-    s.squared_distances.resize(k);
-    s.points.resize(k);
-    std::size_t local_degenerate = 0;
-    for (std::size_t chunk = begin; chunk < end; chunk += kPointsPerChunk) {
-      const std::size_t chunk_end = std::min(end, chunk + kPointsPerChunk);
-      for (std::size_t j = chunk; j < chunk_end; ++j) {
-        const std::uint32_t i = grid.order()[j];
-        std::size_t found = grid.nearest(j, k, s.indices.data(), s.squared_distances.data(), s.grid, s.points.data());
-        if (squared_radius > 0) {
-          // Ascending by distance: those within the radius come first.
-          while (found > 0 && static_cast<double>(s.squared_distances[found - 1]) > squared_radius) --found;
-        }
-        if (keep_graph) {
-          // The nearest ones come first, so the graph row holds the kGraphDegree nearest.
-          std::size_t stored = 0;
-          for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
-            if (s.indices[m] != i) field.graph[i * kGraphDegree + stored++] = s.indices[m];
-        }
-        Fit fit = fit_plane(s.points.data(), found,
-                            found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
-        // A flat strip (a scan line) keeps its fit unless a coarser scale is flat and no strip; a
-        // neighbourhood that is not flat keeps the flattest scale, as before.
-        const bool flat_strip = fit.flatness <= kFlatEnough && fit.elongation < kStripElongation;
-        if (fit.plane && !fit.line && (fit.flatness > kFlatEnough || flat_strip)) {
-          for (std::size_t level = 0; level < scale_grids.size(); ++level) {
-            const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
-                                                                s.squared_distances.data(), s.scales[level],
-                                                                s.points.data());
-            const Fit coarse = fit_plane(s.points.data(), f,
-                                         f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
-                                         std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
-            if (flat_strip) {
-              if (coarse.plane && !coarse.line && coarse.flatness <= kFlatEnough &&
-                  coarse.elongation >= kStripElongation) {
-                fit = coarse;
-                break;
-              }
-              continue;
-            }
-            if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
-            if (fit.flatness <= kFlatEnough) break;
+  // so how chunks fall to threads, and which points are fitted first, changes nothing in the result.
+  // Fits the j-th point of the grid's order; returns whether it is degenerate.
+  const auto fit_point = [&](std::size_t j, Scratch& s) {
+    const std::uint32_t i = grid.order()[j];
+    const std::size_t got = grid.nearest(j, query, s.indices.data(), s.squared_distances.data(), s.grid, s.points.data());
+    for (std::size_t m = 0; m < keep; ++m) field.neighbours[i * keep + m] = m < got ? s.indices[m] : i;
+    std::size_t found = std::min(got, k);
+    if (squared_radius > 0) {
+      // Ascending by distance: those within the radius come first.
+      while (found > 0 && static_cast<double>(s.squared_distances[found - 1]) > squared_radius) --found;
+    }
+    if (keep_graph) {
+      // The nearest ones come first, so the graph row holds the kGraphDegree nearest.
+      std::size_t stored = 0;
+      for (std::size_t m = 0; m < found && stored < kGraphDegree; ++m)
+        if (s.indices[m] != i) field.graph[i * kGraphDegree + stored++] = s.indices[m];
+    }
+    Fit fit = fit_plane(s.points.data(), found,
+                        found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
+    // A flat strip (a scan line) keeps its fit unless a coarser scale is flat and no strip; a
+    // neighbourhood that is not flat keeps the flattest scale, as before.
+    const bool flat_strip = fit.flatness <= kFlatEnough && fit.elongation < kStripElongation;
+    if (fit.plane && !fit.line && (fit.flatness > kFlatEnough || flat_strip)) {
+      for (std::size_t level = 0; level < scale_grids.size(); ++level) {
+        const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
+                                                            s.squared_distances.data(), s.scales[level],
+                                                            s.points.data());
+        const Fit coarse = fit_plane(s.points.data(), f,
+                                     f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
+                                     std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
+        if (flat_strip) {
+          if (coarse.plane && !coarse.line && coarse.flatness <= kFlatEnough &&
+              coarse.elongation >= kStripElongation) {
+            fit = coarse;
+            break;
           }
+          continue;
         }
-        const Vec3d position = to_double(positions[i]);
-        Vec3d preferred = normalize(orienter.preferred_direction(position));
-        if (preferred == Vec3d{}) preferred = {0, 0, 1};
-        Vec3d normal = preferred;
-        bool is_degenerate = !fit.plane || fit.line;
-        if (fit.plane) {
-          normal = fit.normal;
-          if (fit.line) {
-            // Any direction across the line fits; take the preferred one, made perpendicular to it.
-            const Vec3d across = preferred - dot(preferred, fit.along) * fit.along;
-            if (length(across) > 1e-6) normal = across;
-          }
-          if (orienter.mode != NormalOrientation::none && dot(normal, preferred) < 0) normal = -normal;
-        }
-        estimate.normals[i] = to_float(normalize(normal));
-        estimate.thickness[i] = static_cast<float>(fit.thickness);
-        estimate.spacing[i] = static_cast<float>(fit.spacing);
-        local_degenerate += is_degenerate ? 1 : 0;
-      }
-      if (progress) {
-        // Counted under the lock, so the reports arrive in increasing order whichever thread
-        // finishes first.
-        const std::lock_guard lock(progress_mutex);
-        const std::size_t now = done += chunk_end - chunk;
-        progress(now, total);
+        if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
+        if (fit.flatness <= kFlatEnough) break;
       }
     }
-    degenerate += local_degenerate;
-  });
+    const Vec3d position = to_double(positions[i]);
+    Vec3d preferred = normalize(orienter.preferred_direction(position));
+    if (preferred == Vec3d{}) preferred = {0, 0, 1};
+    Vec3d normal = preferred;
+    bool is_degenerate = !fit.plane || fit.line;
+    if (fit.plane) {
+      normal = fit.normal;
+      if (fit.line) {
+        // Any direction across the line fits; take the preferred one, made perpendicular to it.
+        const Vec3d across = preferred - dot(preferred, fit.along) * fit.along;
+        if (length(across) > 1e-6) normal = across;
+      }
+      if (orienter.mode != NormalOrientation::none && dot(normal, preferred) < 0) normal = -normal;
+    }
+    estimate.normals[i] = to_float(normalize(normal));
+    estimate.thickness[i] = static_cast<float>(fit.thickness);
+    estimate.spacing[i] = static_cast<float>(fit.spacing);
+    return is_degenerate;
+  };
+  // Fits the points index_of(0), ..., index_of(count - 1) of the grid's order on the threads.
+  const auto fit_points = [&](std::size_t count, const auto& index_of) {
+    parallel_ranges(count, threads, kPointsPerChunk, [&](std::size_t begin, std::size_t end) {
+      Scratch s;
+      s.scales.resize(scale_grids.size());
+      s.indices.resize(query);
+      s.squared_distances.resize(query);
+      s.points.resize(query);
+      std::size_t local_degenerate = 0;
+      for (std::size_t chunk = begin; chunk < end; chunk += kPointsPerChunk) {
+        const std::size_t chunk_end = std::min(end, chunk + kPointsPerChunk);
+        for (std::size_t t = chunk; t < chunk_end; ++t) local_degenerate += fit_point(index_of(t), s) ? 1 : 0;
+        if (progress) {
+          // Counted under the lock, so the reports arrive in increasing order whichever thread
+          // finishes first.
+          const std::lock_guard lock(progress_mutex);
+          const std::size_t now = done += chunk_end - chunk;
+          progress(now, total);
+        }
+      }
+      degenerate += local_degenerate;
+    });
+  };
+  // The sample first where it is asked for, then the others: runs of kSampleRun consecutive points
+  // of the grid's order, one run in every `step` (so that each query but a run's first starts
+  // from the previous one's neighbours, as in the one pass without a sample).
+  const std::size_t step = want.go_on_after_sample ? sample_step(total) : 1;
+  const std::size_t period = kSampleRun * step;
+  const std::size_t sampled = total / period * kSampleRun + std::min(total % period, kSampleRun);
+  fit_points(sampled, [&](std::size_t t) { return t / kSampleRun * period + t % kSampleRun; });
   estimate.degenerate = degenerate;
-  if (want_layers)
+  if (want.go_on_after_sample && !want.go_on_after_sample(estimate)) {
+    field.graph = {};
+    field.neighbours = {};
+    return field;
+  }
+  if (step > 1) {
+    const std::size_t rest = period - kSampleRun;
+    fit_points(total - sampled, [&](std::size_t t) { return t / rest * period + kSampleRun + t % rest; });
+  }
+  estimate.degenerate = degenerate;
+  if (keep > 0 && estimate.without_position > 0)
+    for (std::size_t i = 0; i < n; ++i)
+      if (!is_finite(positions[i]))
+        for (std::size_t m = 0; m < keep; ++m) field.neighbours[i * keep + m] = static_cast<std::uint32_t>(i);
+  if (want.layers)
     field.layer_thickness = detail::widen_by_layers(positions, estimate.thickness, grid, spacing, scale_points, scale_grids,
                                                     threads);
 
   if (settings.orientation == NormalOrientation::consistent_outward)
     orient_consistently(positions, estimate.normals, field.graph, orienter.reference, estimate.piece, threads);
-  if (!want_graph) field.graph = {};
+  if (!want.graph) field.graph = {};
   return field;
 }
 
@@ -418,7 +456,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
 
 NormalEstimate estimate_normals(std::span<const Vec3f> positions, const NormalSettings& settings,
                                 const NormalProgress& progress) {
-  return std::move(detail::estimate_normal_field(positions, settings, progress, false).estimate);
+  return std::move(detail::estimate_normal_field(positions, settings, progress, {}).estimate);
 }
 
 namespace {

@@ -2,8 +2,10 @@
 // need it (normals_for_visibility), and the sign propagation they share.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <span>
 #include <vector>
@@ -18,18 +20,43 @@ namespace pointvis::detail {
 inline constexpr std::size_t kGraphDegree = 6;
 inline constexpr std::uint32_t kNoNeighbour = std::numeric_limits<std::uint32_t>::max();
 
-struct NormalField {
-  NormalEstimate estimate;
-  /// With want_graph: per point, its kGraphDegree nearest other points (kNoNeighbour where fewer).
-  std::vector<std::uint32_t> graph;
-  /// With want_layers: estimate.thickness widened by layers (widen_by_layers, on the estimate's
-  /// own grids).
-  std::vector<float> layer_thickness;
+/// What estimate_normal_field keeps or measures beyond the estimate.
+struct FieldRequest {
+  /// The orientation graph (NormalField::graph).
+  bool graph = false;
+  /// The layer thickness (NormalField::layer_thickness).
+  bool layers = false;
+  /// Per point, its `neighbours` nearest (NormalField::neighbours); 0 = none.
+  std::size_t neighbours = 0;
+  /// Where given, the points of an even sample (every sample_step(n)-th point of the grid's
+  /// order) are fitted first and handed over, the others' entries still zero: where it answers
+  /// false, the field is that sample alone (no graph, no layers, no neighbours), else the other
+  /// points are fitted too, to the same field as without it.
+  std::function<bool(const NormalEstimate& sample)> go_on_after_sample;
 };
 
-/// estimate_normals, keeping the neighbour graph and measuring the layer thickness when asked.
+/// The sample of FieldRequest::go_on_after_sample: every sample_step(n)-th of n points, at most
+/// every 16th and at least 8192 points where the cloud has them.
+inline std::size_t sample_step(std::size_t n) { return std::clamp<std::size_t>(n / 8192, 1, 16); }
+
+struct NormalField {
+  NormalEstimate estimate;
+  /// With FieldRequest::graph: per point, its kGraphDegree nearest other points (kNoNeighbour
+  /// where fewer).
+  std::vector<std::uint32_t> graph;
+  /// With FieldRequest::layers: estimate.thickness widened by layers (widen_by_layers, on the
+  /// estimate's own grids).
+  std::vector<float> layer_thickness;
+  /// With FieldRequest::neighbours = m: point i's m nearest, itself included, ascending by
+  /// (distance, index), at [i * m, (i + 1) * m), from the estimate's own queries; the point itself
+  /// fills the rest of a list where the cloud has fewer finite points, and the list of a point with
+  /// a NaN or infinite coordinate.
+  std::vector<std::uint32_t> neighbours;
+};
+
+/// estimate_normals, keeping or measuring what `want` asks for.
 NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
-                                  const NormalProgress& progress, bool want_graph, bool want_layers = false);
+                                  const NormalProgress& progress, const FieldRequest& want);
 
 /// Which graph edges may carry a sign, and how large a piece may grow.
 struct PropagationLimits {

@@ -200,22 +200,14 @@ std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std:
 // fit, at most kVoteNeighbours (measured in docs/accuracy.md, 2026-12-23, fourth pass).
 constexpr std::size_t kVoteNeighbours = 32;
 
-std::vector<std::uint32_t> nearest_neighbours(std::span<const Vec3f> positions, std::size_t k, double spacing, int threads) {
-  std::vector<std::uint32_t> out(positions.size() * k);
-  // Each point's list is its own whatever the order: the grid's cells may follow the points.
-  const detail::NeighbourGrid grid = detail::grid_for_neighbours(positions, spacing, k, threads);
-  parallel_ranges(grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
-    detail::NeighbourGrid::Scratch scratch;
-    std::vector<float> d2(k);
-    std::vector<std::uint32_t> idx(k);
-    for (std::size_t j = begin; j < end; ++j) {
-      const std::uint32_t i = grid.order()[j];
-      const std::size_t f = grid.nearest(j, k, idx.data(), d2.data(), scratch);
-      // Fewer than k only in a cloud of fewer points: the point itself fills the rest.
-      for (std::size_t m = 0; m < k; ++m) out[i * k + m] = m < f ? idx[m] : i;
-    }
-  });
-  return out;
+// What estimate_cloud_normals asks of each estimate: the layers, the graph where there are
+// patches, `neighbours` nearest per point.
+detail::FieldRequest with_layers(bool graph, std::size_t neighbours) {
+  detail::FieldRequest request;
+  request.graph = graph;
+  request.layers = true;
+  request.neighbours = neighbours;
+  return request;
 }
 
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
@@ -262,7 +254,23 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   const bool patches = settings.orientation == ViewOrientation::patch_votes;
   estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward
                                                                               : NormalOrientation::none;
-  detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, patches, /*want_layers=*/true);
+  // Whether the cloud is noisier than the estimate's neighbourhood averages out (surface_positions
+  // below) is decided on an even sample of the estimate, its median thickness and spacing: for a
+  // noisy cloud the rest of an estimate on the points as they are would be thrown away. Measured
+  // on 10^6 dragon points with noise of 0.5 % of the diagonal (2 threads): the whole estimate there
+  // took 3.9 s, the sample 0.47 s. The sample's medians are not the whole cloud's (the noise 0.4 %
+  // apart there), which moves the fit's subsample and so a few percent of the masks
+  // (docs/accuracy.md, 2026-12-24: the noisy cases' F1 within -0.0005 and +0.0033); a clean
+  // cloud's estimate is the same as in one pass (the test NormalField.*).
+  const auto k = static_cast<std::size_t>(estimate.k);
+  double noise = 0, sample_spacing = 0;
+  detail::FieldRequest first = with_layers(patches, 0);
+  first.go_on_after_sample = [&](const NormalEstimate& sample) {
+    noise = median_of_positive(sample.thickness);
+    sample_spacing = median_of_positive(sample.spacing);
+    return !detail::surface_fit_applies(noise, sample_spacing, k);
+  };
+  detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, first);
   CloudNormals out;
   // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
   // (surface_positions.cpp): the points moved across it, the thickness, spacing and neighbour graph
@@ -270,17 +278,20 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   // point's normal that of its fit's plane, whose neighbourhood spans the noise rather than the 16
   // nearest (docs/accuracy.md, 2026-12-23, fourth pass: dragon-noise-0.01 0.8173 -> 0.8220,
   // dragon-noise-0.005-1m 0.8993 -> 0.9016 against the estimate's normals on the moved points).
-  detail::SurfaceFit fit = detail::surface_positions(positions, median_of_positive(field.estimate.thickness),
-                                                     median_of_positive(field.estimate.spacing),
-                                                     static_cast<std::size_t>(estimate.k), estimate.threads);
+  detail::SurfaceFit fit;
+  if (detail::surface_fit_applies(noise, sample_spacing, k)) {
+    fit = detail::surface_positions(positions, noise, sample_spacing, k, estimate.threads);
+    // Too few points to fit: the cloud as it is, as a clean one.
+    if (fit.positions.empty())
+      field = detail::estimate_normal_field(positions, estimate, progress, with_layers(patches, 0));
+  }
   out.positions = std::move(fit.positions);
   if (!out.positions.empty()) {
-    field = detail::estimate_normal_field(out.positions, estimate, progress, patches, /*want_layers=*/true);
+    out.neighbours_per_point = static_cast<std::uint32_t>(std::min<std::size_t>(kVoteNeighbours, fit.fit_points));
+    field = detail::estimate_normal_field(out.positions, estimate, progress, with_layers(patches, out.neighbours_per_point));
     for (std::size_t i = 0; i < fit.normals.size(); ++i)
       if (fit.normals[i] != Vec3f{}) field.estimate.normals[i] = fit.normals[i];
-    out.neighbours_per_point = static_cast<std::uint32_t>(std::min<std::size_t>(kVoteNeighbours, fit.fit_points));
-    out.neighbours = nearest_neighbours(out.positions, out.neighbours_per_point, median_of_positive(field.estimate.spacing),
-                                        estimate.threads);
+    out.neighbours = std::move(field.neighbours);
   }
   const std::span<const Vec3f> at = out.positions.empty() ? positions : std::span<const Vec3f>(out.positions);
   out.orientation = settings.orientation;

@@ -96,13 +96,24 @@ SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spaci
 
 }  // namespace
 
+namespace {
+
+// Points within the fit's radius at the local density: NormalEstimate::spacing is the median
+// nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
+double points_within_fit(double noise, double spacing) {
+  return std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
+}
+
+}  // namespace
+
+bool surface_fit_applies(double noise, double spacing, std::size_t k) {
+  return noise > 0 && spacing > 0 && points_within_fit(noise, spacing) > static_cast<double>(k);
+}
+
 SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
                              int threads) {
-  if (!(noise > 0) || !(spacing > 0) || positions.empty()) return {};
-  // Points within the fit's radius at the local density: NormalEstimate::spacing is the median
-  // nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
-  const double within = std::log(2.0) * std::pow(kSurfaceFitRadius * noise / spacing, 2);
-  if (!(within > static_cast<double>(k))) return {};
+  if (!surface_fit_applies(noise, spacing, k) || positions.empty()) return {};
+  const double within = points_within_fit(noise, spacing);
   const std::size_t step = std::max<std::size_t>(1, static_cast<std::size_t>(std::llround(within / static_cast<double>(kSurfaceFitPoints))));
   const std::size_t fit_points = std::min(kSurfaceFitPoints, std::max(kMinFitPoints, static_cast<std::size_t>(std::llround(within))));
   SurfaceFit moved;

@@ -32,4 +32,9 @@ struct SurfaceFit {
 SurfaceFit surface_positions(std::span<const Vec3f> positions, double noise, double spacing, std::size_t k,
                              int threads);
 
+/// Whether surface_positions moves a cloud of that noise and spacing, fitted with `k` points at
+/// the finest scale: false where the noise is within what they average out (or either measure is
+/// not positive), and surface_positions answers empty.
+bool surface_fit_applies(double noise, double spacing, std::size_t k);
+
 }  // namespace pointvis::detail
