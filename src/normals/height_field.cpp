@@ -7,11 +7,20 @@ HeightField neighbourhood_plane(std::span<const Vec3f> points, const std::uint32
   HeightField field;
   for (std::size_t j = 0; j < f; ++j) field.mean += to_eigen(points[idx[j]]);
   field.mean /= static_cast<double>(f);
-  Eigen::Matrix3d c = Eigen::Matrix3d::Zero();
+  // The covariance's 6 distinct entries, each summed as the full outer product sums it (the same
+  // products in the same order, so the same bits): half the work of c += d d^T.
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
   for (std::size_t j = 0; j < f; ++j) {
     const Eigen::Vector3d d = to_eigen(points[idx[j]]) - field.mean;
-    c += d * d.transpose();
+    xx += d.x() * d.x();
+    xy += d.y() * d.x();
+    xz += d.z() * d.x();
+    yy += d.y() * d.y();
+    yz += d.z() * d.y();
+    zz += d.z() * d.z();
   }
+  Eigen::Matrix3d c;
+  c << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
   field.normal = eigen.eigenvectors().col(0);
   field.v = eigen.eigenvectors().col(1);
@@ -22,16 +31,22 @@ HeightField neighbourhood_plane(std::span<const Vec3f> points, const std::uint32
 }
 
 void fit_heights(HeightField& field, std::span<const Vec3f> points, const std::uint32_t* idx, std::size_t f) {
-  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  // The normal equations' upper triangle, each entry summed as a += row row^T sums it (the same
+  // products in the same order, so the same bits), then mirrored: 21 products a point, not 36.
+  double upper[21] = {};
   Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
   for (std::size_t j = 0; j < f; ++j) {
     const Eigen::Vector3d d = to_eigen(points[idx[j]]) - field.mean;
     const double x = d.dot(field.u), y = d.dot(field.v);
-    Eigen::Matrix<double, 6, 1> row;
-    row << x * x, x * y, y * y, x, y, 1;
-    a += row * row.transpose();
-    b += row * d.dot(field.normal);
+    const double row[6] = {x * x, x * y, y * y, x, y, 1};
+    for (int c = 0, e = 0; c < 6; ++c)
+      for (int r = 0; r <= c; ++r, ++e) upper[e] += row[r] * row[c];
+    const double h = d.dot(field.normal);
+    for (int r = 0; r < 6; ++r) b(r) += row[r] * h;
   }
+  Eigen::Matrix<double, 6, 6> a;
+  for (int c = 0, e = 0; c < 6; ++c)
+    for (int r = 0; r <= c; ++r, ++e) a(r, c) = a(c, r) = upper[e];
   field.terms = a.ldlt().solve(b);
 }
 
