@@ -10,7 +10,8 @@
 // the fit's error at the point falls with the points it takes (about noise x sqrt(6 / m) for m
 // points and 6 terms), its bias grows with the detail it flattens. Where the radius holds more
 // than kSurfaceFitPoints points, the fit runs on an even subsample (every s-th point in the grid's
-// Morton order), so that the cost per point is bounded whatever the density. The fit runs twice, the
+// Morton order), one fit per subsample point, each point moved onto its nearest subsample point's,
+// so that the cost per point is bounded whatever the density. The fit runs twice, the
 // second time on the moved points, and hands back the normal of the second fit's plane. Where it holds no
 // more points than the normal estimate's own neighbourhood, the noise is within what that
 // neighbourhood and the tolerance's thickness term take in: the cloud is left as it is (every clean
@@ -50,53 +51,91 @@ constexpr int kSurfacePasses = 2;
 // hold more.
 constexpr std::size_t kMinFitPoints = 48;
 
+// Where the fit runs on a subsample, a point takes the height field of its nearest subsample
+// point rather than one fitted to its own nearest: the neighbourhoods of points closer than a
+// subsample spacing are nearly the same, so one fit serves about `step` points and the pass needs
+// one search of fit_points neighbours per subsample point, one of a single neighbour per point.
+// Measured (docs/accuracy.md, 2026-12-24; 2 passes of 10^6 noisy dragon points, 2 threads): 3.98 ->
+// 1.50 s, the noise cases' F1 within -0.0007 and +0.0016 of their own fits; each point the field
+// of the subsample point its Morton order falls to instead (no search) lost up to 0.044
+// (bunny-noise-0.01-1m), the Morton order's jumps putting points at the edge of a far fit.
+// The single neighbour's grid has cells for kNearestCellNeighbours, whose lists are short
+// (1, 2, 4, 8, 16: the two passes in 1.80-1.86, 1.56-1.62, 1.55, 1.46-1.49, 1.48-1.50 s).
+constexpr std::size_t kNearestCellNeighbours = 8;
+
+Vec3f to_vec3f(const Eigen::Vector3d& v) {
+  return Vec3f{static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+}
+
+// Point i of `out` moved onto `field` where it lies within kMaxOffsetDeviations of it.
+void move_onto(const HeightField& field, double noise, std::size_t i, SurfaceFit& out) {
+  const Eigen::Vector3d p = to_eigen(out.positions[i]);
+  const double offset = field.offset(p);
+  if (!(std::abs(offset) <= kMaxOffsetDeviations * noise)) return;
+  out.positions[i] = to_vec3f(p - offset * field.normal);
+  out.normals[i] = to_vec3f(field.normal);
+}
+
 // One pass: every point moved onto the fit to the `fit_points` nearest of the subsample of every
-// `step`-th point (all of them for 1).
+// `step`-th point (all of them for 1): its own where step is 1, its nearest subsample point's else.
 SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spacing, std::size_t step,
-                            std::size_t fit_points, int threads) {
-  // This grid's order sets the subsample; the subsample's own grid only answers queries, so its
-  // cells follow its points (grid_for_neighbours: the points of a noisy cloud fill a shell).
+                    std::size_t fit_points, int threads) {
+  // This grid's order sets the subsample; the subsample's own grids only answer queries, so their
+  // cells follow their points (grid_for_neighbours: the points of a noisy cloud fill a shell).
   const NeighbourGrid grid(positions, cell_for_neighbours(spacing, fit_points), threads);
   const std::span<const std::uint32_t> order = grid.order();
-  std::vector<Vec3f> sample;
-  std::optional<NeighbourGrid> sample_grid;
-  if (step > 1) {
-    sample.reserve(order.size() / step + 1);
-    for (std::size_t j = 0; j < order.size(); j += step) sample.push_back(positions[order[j]]);
-    if (sample.size() < 2 * fit_points) return {};
-    sample_grid.emplace(grid_for_neighbours(sample, spacing * std::sqrt(static_cast<double>(step)), fit_points, threads));
-  }
-  const std::span<const Vec3f> pts = step > 1 ? std::span<const Vec3f>(sample) : positions;
-  const NeighbourGrid& fit_grid = step > 1 ? *sample_grid : grid;
   SurfaceFit out;
   out.positions.assign(positions.begin(), positions.end());
   out.normals.assign(positions.size(), Vec3f{});
-  parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+  if (step == 1) {
+    parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+      NeighbourGrid::Scratch scratch;
+      std::uint32_t idx[kSurfaceFitPoints];
+      float d2[kSurfaceFitPoints];
+      for (std::size_t j = begin; j < end; ++j) {
+        const std::size_t f = grid.nearest(j, fit_points, idx, d2, scratch);
+        if (f < 10) continue;
+        HeightField field = neighbourhood_plane(positions, idx, f);
+        fit_heights(field, positions, idx, f);
+        move_onto(field, noise, order[j], out);
+      }
+    });
+    return out;
+  }
+  std::vector<Vec3f> sample;
+  sample.reserve(order.size() / step + 1);
+  for (std::size_t j = 0; j < order.size(); j += step) sample.push_back(positions[order[j]]);
+  if (sample.size() < 2 * fit_points) return {};
+  const double sample_spacing = spacing * std::sqrt(static_cast<double>(step));
+  const NeighbourGrid sample_grid = grid_for_neighbours(sample, sample_spacing, fit_points, threads);
+  // The subsample's fields (none where too few neighbours to fit: the points taking it stay).
+  std::vector<HeightField> fields(sample.size());
+  std::vector<std::uint8_t> fitted(sample.size(), 0);
+  parallel_ranges(sample_grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
     NeighbourGrid::Scratch scratch;
     std::uint32_t idx[kSurfaceFitPoints];
     float d2[kSurfaceFitPoints];
     for (std::size_t j = begin; j < end; ++j) {
-      const std::uint32_t i = order[j];
-      const std::size_t f = step > 1 ? fit_grid.nearest_to(positions[i], fit_points, idx, d2, scratch)
-                                     : fit_grid.nearest(j, fit_points, idx, d2, scratch);
+      const std::size_t f = sample_grid.nearest(j, fit_points, idx, d2, scratch);
       if (f < 10) continue;
-      HeightField field = neighbourhood_plane(pts, idx, f);
-      fit_heights(field, pts, idx, f);
-      const Eigen::Vector3d p = to_eigen(positions[i]);
-      const double offset = field.offset(p);
-      const Eigen::Vector3d& normal = field.normal;
-      if (!(std::abs(offset) <= kMaxOffsetDeviations * noise)) continue;
-      const Eigen::Vector3d q = p - offset * normal;
-      out.positions[i] = Vec3f{static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
-      out.normals[i] = Vec3f{static_cast<float>(normal.x()), static_cast<float>(normal.y()), static_cast<float>(normal.z())};
+      const std::uint32_t m = sample_grid.order()[j];
+      fields[m] = neighbourhood_plane(sample, idx, f);
+      fit_heights(fields[m], sample, idx, f);
+      fitted[m] = 1;
+    }
+  });
+  const NeighbourGrid nearest_grid = grid_for_neighbours(sample, sample_spacing, kNearestCellNeighbours, threads);
+  parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    NeighbourGrid::Scratch scratch;
+    std::uint32_t m = 0;
+    float d2 = 0;
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::uint32_t i = order[j];
+      if (nearest_grid.nearest_to(positions[i], 1, &m, &d2, scratch) == 1 && fitted[m]) move_onto(fields[m], noise, i, out);
     }
   });
   return out;
 }
-
-}  // namespace
-
-namespace {
 
 // Points within the fit's radius at the local density: NormalEstimate::spacing is the median
 // nearest-neighbour distance of a random sample of density rho, sqrt(ln 2 / (pi rho)).
