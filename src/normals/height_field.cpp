@@ -21,7 +21,11 @@ HeightField neighbourhood_plane(std::span<const Vec3f> points, const std::uint32
   }
   Eigen::Matrix3d c;
   c << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(c);
+  // Eigen's closed form rather than its QR iterations: measured, `pointvis visible` on 10^6 noisy
+  // dragon points 12.4 -> 11.9 s of CPU (before the shared fits of surface_positions.cpp), the same
+  // masks there and on the clean dragon, the accuracy cases the same (docs/accuracy.md, 2026-12-24).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  eigen.computeDirect(c);
   field.normal = eigen.eigenvectors().col(0);
   field.v = eigen.eigenvectors().col(1);
   field.u = eigen.eigenvectors().col(2);
