@@ -175,19 +175,22 @@ void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
 constexpr float kIsolatedSpacings = 6;
 
 std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std::span<const std::uint32_t> graph,
-                                          std::span<const float> thickness, std::vector<float>& spacing) {
+                                          std::span<const float> thickness, std::vector<float>& spacing, int threads) {
   std::vector<std::uint8_t> isolated(positions.size(), 0);
-  float around[detail::kGraphDegree];
-  for (std::size_t i = 0; i < positions.size(); ++i) {
-    const std::uint32_t* row = &graph[i * detail::kGraphDegree];
-    std::size_t count = 0;
-    for (std::size_t m = 0; m < detail::kGraphDegree; ++m)
-      if (row[m] != detail::kNoNeighbour) around[count++] = std::max(spacing[row[m]], thickness[row[m]]);
-    if (count == 0) continue;
-    std::nth_element(around, around + count / 2, around + count);
-    const float local = around[count / 2];
-    if (local > 0 && length(positions[i] - positions[row[0]]) > kIsolatedSpacings * local) isolated[i] = 1;
-  }
+  // Each point's answer is its own (the spacings change only below): on the threads.
+  parallel_ranges(positions.size(), threads, 1 << 14, [&](std::size_t begin, std::size_t end) {
+    float around[detail::kGraphDegree];
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::uint32_t* row = &graph[i * detail::kGraphDegree];
+      std::size_t count = 0;
+      for (std::size_t m = 0; m < detail::kGraphDegree; ++m)
+        if (row[m] != detail::kNoNeighbour) around[count++] = std::max(spacing[row[m]], thickness[row[m]]);
+      if (count == 0) continue;
+      std::nth_element(around, around + count / 2, around + count);
+      const float local = around[count / 2];
+      if (local > 0 && length(positions[i] - positions[row[0]]) > kIsolatedSpacings * local) isolated[i] = 1;
+    }
+  });
   // Their splats the smallest there is (half a pixel: splat_depth.h, disk_of): a spacing of 0
   // would mean "the cloud's" (surface_rule.h, spacing_of).
   for (std::size_t i = 0; i < positions.size(); ++i)
@@ -213,25 +216,36 @@ detail::FieldRequest with_layers(bool graph, std::size_t neighbours) {
 // The edges between patches that the patches' limits allow (not at a crease, not across a thin
 // part), summed per pair of patches: +1 where the two normals agree, -1 where they disagree.
 std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits& limits, std::span<const Vec3f> normals,
-                                                 std::span<const std::uint32_t> patch, std::span<const std::uint32_t> graph) {
+                                                 std::span<const std::uint32_t> patch, std::span<const std::uint32_t> graph,
+                                                 int threads) {
   struct Pair {
     std::uint64_t key;
     std::int32_t relation;
   };
-  std::vector<Pair> pairs;
-  for (std::size_t i = 0; i < normals.size(); ++i) {
-    const Vec3f ni = normals[i];
-    if (ni == Vec3f{}) continue;
-    for (std::size_t slot = 0; slot < detail::kGraphDegree; ++slot) {
-      const std::uint32_t j = graph[i * detail::kGraphDegree + slot];
-      if (j == detail::kNoNeighbour || patch[j] == patch[i] ||
-          !detail::edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j))
-        continue;
-      const float c = dot(ni, normals[j]);
-      const std::uint32_t a = std::min(patch[i], patch[j]), b = std::max(patch[i], patch[j]);
-      pairs.push_back({(std::uint64_t{a} << 32) | b, c > 0 ? 1 : -1});
+  // The edges of each block of points on the threads, then all of them by pair (the sums below do
+  // not depend on the order within a pair).
+  constexpr std::size_t kBlock = 1 << 16;
+  std::vector<std::vector<Pair>> per_block((normals.size() + kBlock - 1) / kBlock);
+  parallel_ranges(per_block.size(), threads, 1, [&](std::size_t first, std::size_t last) {
+    for (std::size_t block = first; block < last; ++block) {
+      std::vector<Pair>& out = per_block[block];
+      for (std::size_t i = block * kBlock; i < std::min(normals.size(), (block + 1) * kBlock); ++i) {
+        const Vec3f ni = normals[i];
+        if (ni == Vec3f{}) continue;
+        for (std::size_t slot = 0; slot < detail::kGraphDegree; ++slot) {
+          const std::uint32_t j = graph[i * detail::kGraphDegree + slot];
+          if (j == detail::kNoNeighbour || patch[j] == patch[i] ||
+              !detail::edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j))
+            continue;
+          const float c = dot(ni, normals[j]);
+          const std::uint32_t a = std::min(patch[i], patch[j]), b = std::max(patch[i], patch[j]);
+          out.push_back({(std::uint64_t{a} << 32) | b, c > 0 ? 1 : -1});
+        }
+      }
     }
-  }
+  });
+  std::vector<Pair> pairs;
+  for (const std::vector<Pair>& block : per_block) pairs.insert(pairs.end(), block.begin(), block.end());
   std::sort(pairs.begin(), pairs.end(), [](const Pair& x, const Pair& y) { return x.key < y.key; });
   std::vector<CloudNormals::PatchLink> links;
   for (std::size_t k = 0; k < pairs.size();) {
@@ -316,10 +330,10 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
       if (signs.flip[i]) out.normals[i] = -out.normals[i];
     out.patch = signs.piece;
     out.patches = signs.count;
-    out.links = patch_links(limits, out.normals, out.patch, field.graph);
+    out.links = patch_links(limits, out.normals, out.patch, field.graph, estimate.threads);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
-    out.isolated = isolated_points(at, field.graph, out.thickness, out.spacing);
+    out.isolated = isolated_points(at, field.graph, out.thickness, out.spacing, estimate.threads);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
       const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(at[i]);
