@@ -59,6 +59,7 @@ class HugeArray {
   }
 
   std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
   std::size_t bytes_held() const { return capacity_ * sizeof(T); }
   T* data() { return data_; }
   const T* data() const { return data_; }

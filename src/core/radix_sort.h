@@ -10,7 +10,7 @@
 #include <span>
 #include <vector>
 
-#include "core/huge_pages.h"
+#include "core/huge_array.h"
 #include "visibility/parallel_for.h"
 
 namespace pointvis::detail {
@@ -22,14 +22,16 @@ namespace pointvis::detail {
 /// every bucket, and each run moves its records there, so the result is the serial one whatever
 /// the threads.
 template <class Record, class KeyOf>
-std::vector<Record> stable_radix_sort(std::span<const std::span<const Record>> segments, const KeyOf& key_of,
+HugeArray<Record> stable_radix_sort(std::span<const std::span<const Record>> segments, const KeyOf& key_of,
                                       int key_bits, int threads) {
   constexpr int kMaxDigitBits = 11;
   constexpr std::size_t kRun = std::size_t{1} << 16;
   std::size_t total = 0;
   for (const std::span<const Record> segment : segments) total += segment.size();
-  std::vector<Record> sorted, buffer;
-  assign_huge(sorted, total);
+  // Uninitialised: every pass writes each record once, and the first touch of a fresh page, which
+  // on a VM is a trap to the hypervisor, falls to the threads that write it.
+  HugeArray<Record> sorted, buffer;
+  sorted.resize_for_overwrite(total);
   std::vector<std::span<const Record>> runs;
   for (const std::span<const Record> segment : segments)
     for (std::size_t at = 0; at < segment.size(); at += kRun)
@@ -68,7 +70,7 @@ std::vector<Record> stable_radix_sort(std::span<const std::span<const Record>> s
         counts[r * buckets + d] = at;
         at += here;
       }
-    if (pass > 0 && buffer.empty()) assign_huge(buffer, total);
+    if (pass > 0 && buffer.empty()) buffer.resize_for_overwrite(total);
     Record* out = pass == 0 ? sorted.data() : buffer.data();
     parallel_ranges(runs.size(), threads, 1, [&](std::size_t first, std::size_t last) {
       for (std::size_t r = first; r < last; ++r) {
@@ -76,11 +78,11 @@ std::vector<Record> stable_radix_sort(std::span<const std::span<const Record>> s
         for (const Record& record : runs[r]) out[place[digit(record)]++] = record;
       }
     });
-    if (pass > 0) sorted.swap(buffer);
+    if (pass > 0) std::swap(sorted, buffer);
     shift += bits;
     runs.clear();
     for (std::size_t r = 0; r < total; r += kRun)
-      runs.push_back(std::span<const Record>(sorted).subspan(r, std::min(kRun, total - r)));
+      runs.push_back(std::span<const Record>(sorted.data() + r, std::min(kRun, total - r)));
   }
   return sorted;
 }

@@ -116,8 +116,8 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size,
   };
   std::vector<std::size_t> first_of_chunk(boxes.size() + 1, 0);
   for (std::size_t c = 0; c < boxes.size(); ++c) first_of_chunk[c + 1] = first_of_chunk[c] + boxes[c].finite;
-  std::vector<Keyed> keyed;
-  assign_huge(keyed, all.finite);
+  HugeArray<Keyed> keyed;
+  keyed.resize_for_overwrite(all.finite);
   auto coord = [&](double v, double origin) {
     return std::min<std::uint64_t>(cells_per_axis_ - 1, static_cast<std::uint64_t>(std::max(0.0, (v - origin) / cell_)));
   };
@@ -134,13 +134,13 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size,
   // The points come in index order, so a stable sort by code orders them by (code, index); the
   // codes have 3 bits per doubling of the cells across.
   const int code_bits = 3 * static_cast<int>(std::bit_width(cells_per_axis_ - 1));
-  const std::span<const Keyed> unsorted(keyed);
-  const std::vector<Keyed> sorted =
+  const std::span<const Keyed> unsorted(keyed.data(), keyed.size());
+  const HugeArray<Keyed> sorted =
       stable_radix_sort<Keyed>({&unsorted, 1}, [](const Keyed& k) { return k.code; }, code_bits, threads);
-  keyed = {};
-  assign_huge(positions_, sorted.size());
-  assign_huge(original_, sorted.size());
-  assign_huge(codes_, sorted.size());
+  keyed.clear();
+  positions_.resize_for_overwrite(sorted.size());
+  original_.resize_for_overwrite(sorted.size());
+  codes_.resize_for_overwrite(sorted.size());
   parallel_ranges(sorted.size(), threads, kChunk, [&](std::size_t begin, std::size_t end) {
     for (std::size_t j = begin; j < end; ++j) {
       positions_[j] = positions[sorted[j].index];

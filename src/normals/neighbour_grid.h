@@ -15,6 +15,7 @@
 #include <span>
 #include <vector>
 
+#include "core/huge_array.h"
 #include "pointvis/vec.h"
 
 namespace pointvis::detail {
@@ -55,7 +56,7 @@ class NeighbourGrid {
   /// Points in the grid's order (the Morton order of their finest cells): order()[j] is the
   /// original index of the j-th. Queries of consecutive j share cells, so visiting points in this
   /// order keeps the work in cache.
-  std::span<const std::uint32_t> order() const { return original_; }
+  std::span<const std::uint32_t> order() const { return {original_.data(), original_.size()}; }
 
   /// Scratch for nearest(): one per thread.
   struct Scratch {
@@ -104,9 +105,11 @@ class NeighbourGrid {
   void gather(const Level& level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
               Scratch& scratch) const;
 
-  std::vector<Vec3f> positions_;        // finite points, in Morton order
-  std::vector<std::uint32_t> original_; // their original indices
-  std::vector<std::uint64_t> codes_;    // their Morton codes (finest cells)
+  // Uninitialised until the constructor's threads write them (the first touch of their pages falls
+  // to those threads).
+  HugeArray<Vec3f> positions_;          // finite points, in Morton order
+  HugeArray<std::uint32_t> original_;   // their original indices
+  HugeArray<std::uint64_t> codes_;      // their Morton codes (finest cells)
   std::vector<Level> levels_;
   Vec3d lo_;
   double cell_ = 1;

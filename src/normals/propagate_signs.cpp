@@ -125,7 +125,7 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
   std::vector<std::span<const Edge>> segments;
   for (std::size_t block = 0; block < written.size(); ++block)
     segments.emplace_back(slots.data() + block * kBlock * kGraphDegree, written[block]);
-  const std::vector<Edge> edges = stable_radix_sort<Edge>(
+  const HugeArray<Edge> edges = stable_radix_sort<Edge>(
       segments, [](const Edge& e) { return std::uint64_t{e.key & ~kApart}; }, 31, threads);
   slots.clear();
   UnionFind sets(n);

@@ -40,7 +40,12 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
   // (code, index) pairs in index order, sorted by code with a stable radix sort (core/radix_sort.h):
   // equal codes keep their index order, so the order is deterministic and the one a sort of the
   // pairs gives. For 10^6 points: 82-91 ms with std::sort of the pairs, 44-47 ms (2 threads).
-  std::vector<std::pair<std::uint64_t, std::uint32_t>> keyed(n);
+  struct Keyed {
+    std::uint64_t code;
+    std::uint32_t index;
+  };
+  detail::HugeArray<Keyed> keyed;
+  keyed.resize_for_overwrite(n);
   parallel_ranges(n, 0, 1 << 15, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       const Vec3f p = positions[i];
@@ -51,12 +56,11 @@ std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
                   static_cast<std::uint32_t>(i)};
     }
   });
-  using Keyed = std::pair<std::uint64_t, std::uint32_t>;
-  const std::span<const Keyed> all = keyed;
-  const std::vector<Keyed> sorted =
-      detail::stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.first; }, 64, 0);
+  const std::span<const Keyed> all(keyed.data(), keyed.size());
+  const detail::HugeArray<Keyed> sorted =
+      detail::stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.code; }, 64, 0);
   std::vector<std::uint32_t> order(n);
-  for (std::size_t j = 0; j < n; ++j) order[j] = sorted[j].second;
+  for (std::size_t j = 0; j < n; ++j) order[j] = sorted[j].index;
   return order;
 }
 

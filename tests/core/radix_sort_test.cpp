@@ -38,7 +38,7 @@ void expect_stable_order(std::size_t n, int key_bits, std::size_t segment_size, 
   std::vector<std::span<const Record>> segments;
   for (std::size_t at = 0; at < n; at += segment_size)
     segments.push_back(std::span<const Record>(input).subspan(at, std::min(segment_size, n - at)));
-  const std::vector<Record> sorted = detail::stable_radix_sort<Record>(segments, key_of, key_bits, threads);
+  const detail::HugeArray<Record> sorted = detail::stable_radix_sort<Record>(segments, key_of, key_bits, threads);
   std::vector<Record> expected = input;
   std::stable_sort(expected.begin(), expected.end(), [&](const Record& a, const Record& b) { return key_of(a) < key_of(b); });
   ASSERT_EQ(sorted.size(), expected.size());
@@ -66,7 +66,7 @@ TEST(StableRadixSort, DigitsEveryRecordSharesChangeNothing) {
   for (Record& r : input) r.key = (r.key & 0x3FF) | (std::uint64_t{0x5A5} << 20);  // bits 20-30 fixed
   const auto key_of = [](const Record& r) { return r.key; };
   const std::span<const Record> all(input);
-  const std::vector<Record> sorted = detail::stable_radix_sort<Record>({&all, 1}, key_of, 31, 2);
+  const detail::HugeArray<Record> sorted = detail::stable_radix_sort<Record>({&all, 1}, key_of, 31, 2);
   std::vector<Record> expected = input;
   std::stable_sort(expected.begin(), expected.end(), [](const Record& a, const Record& b) { return a.key < b.key; });
   ASSERT_EQ(sorted.size(), expected.size());
