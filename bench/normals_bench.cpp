@@ -106,6 +106,18 @@ void BM_VisibilityNormalsMillionPoints(benchmark::State& state) {
 }
 BENCHMARK(BM_VisibilityNormalsMillionPoints)->ArgName("threads")->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The same for the noisy sphere, as scans come: the noise decided on a sample of the estimate,
+// the points moved onto their surface (two passes of height fields), the estimate and the
+// neighbour lists on the moved points.
+void BM_VisibilityNormalsNoisyMillionPoints(benchmark::State& state) {
+  const std::vector<Vec3f>& points = noisy_million_sphere_points();
+  VisibilityNormalsSettings settings;
+  settings.estimate.threads = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(estimate_cloud_normals(points, settings));
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(points.size()));
+}
+BENCHMARK(BM_VisibilityNormalsNoisyMillionPoints)->ArgName("threads")->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_OrientForOneViewMillionPoints(benchmark::State& state) {
   const std::vector<Vec3f>& points = million_sphere_points();
   static const CloudNormals cloud = estimate_cloud_normals(points);
