@@ -23,6 +23,7 @@
 #include "pointvis/color_map.h"
 #include "pointvis/colorize.h"
 #include "pointvis/error.h"
+#include "pointvis/eval.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
@@ -349,6 +350,57 @@ py::array_t<bool> visible_reference(const py::object& points, const pointvis::Ca
   return out;
 }
 
+// A Python list of pointvis.Camera, each checked (TypeError naming the entry otherwise).
+std::vector<pointvis::Camera> camera_list(const py::list& cameras) {
+  std::vector<pointvis::Camera> cams;
+  for (std::size_t i = 0; i < cameras.size(); ++i) {
+    if (!py::isinstance<pointvis::Camera>(cameras[i]))
+      throw py::type_error("cameras[" + std::to_string(i) + "]: expected a pointvis.Camera, got " +
+                           std::string(py::str(py::type::of(cameras[i]).attr("__name__"))));
+    cams.push_back(cameras[i].cast<pointvis::Camera>());
+  }
+  return cams;
+}
+
+// Many views of one cloud in one library call (compute_visible_masks, as `pointvis visible
+// --cameras`): the normals estimated once for all of them (each view still turns them by its own
+// votes, so a view's mask is the one visible() gives it alone), the point spacing and the spatial
+// order once, several views at once on the threads. Rows are written from the worker threads, each
+// view its own row. Returns a (views, N) bool array, or with packed=True the (views, ceil(N / 8))
+// uint8 bits (as visible_file).
+py::array visible_views(const py::object& points, const py::list& cameras, const py::object& normals,
+                        const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
+                        const py::object& origin, bool packed) {
+  const Vec3d where = origin_of(origin);
+  const CloudArgs args = cloud_args(points, normals, py::none());
+  const Rows3<float> p = as_rows3<float>(args.points, "points");
+  const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
+  const pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, threads, point_spacing);
+  const std::vector<pointvis::Camera> cams = camera_list(cameras);
+  const auto views = static_cast<py::ssize_t>(cams.size());
+  const std::size_t row = packed ? (p.rows + 7) / 8 : p.rows;
+  py::array out = packed ? py::array(py::array_t<std::uint8_t>({views, static_cast<py::ssize_t>(row)}))
+                         : py::array(py::array_t<bool>({views, static_cast<py::ssize_t>(row)}));
+  static_assert(sizeof(bool) == sizeof(std::uint8_t));
+  auto* dst = static_cast<std::uint8_t*>(out.mutable_data());
+  {
+    py::gil_scoped_release unlocked;
+    pointvis::compute_visible_masks(
+        {as_vec3f(p), as_vec3f(n), {}, where}, cams, settings,
+        [&](const pointvis::VisibleView& v) {
+          std::uint8_t* to = dst + v.index * row;
+          if (!packed) {
+            std::copy(v.visible.begin(), v.visible.end(), to);
+            return;
+          }
+          const std::string bits = pointvis::pack_mask_bits(v.visible);
+          std::copy(bits.begin(), bits.end(), to);
+        })
+        .rethrow_if_failed();
+  }
+  return out;
+}
+
 // The masks of a cloud read from its file in chunks (stream_visible_masks, stream.h): the points
 // are never held, only the masks, as packed bits while the run goes. Returns a (views, N) bool
 // array, or with packed=True the (views, ceil(N / 8)) uint8 bits themselves (point i is bit i % 8
@@ -359,13 +411,7 @@ py::array visible_file(const std::string& path, const py::list& cameras, const s
   if (!(point_spacing >= 0) || !std::isfinite(point_spacing))
     throw py::value_error("point_spacing: expected 0 (estimate) or a positive number, got " + std::to_string(point_spacing));
   if (chunk_points == 0) throw py::value_error("chunk_points: expected a positive count");
-  std::vector<pointvis::Camera> cams;
-  for (std::size_t i = 0; i < cameras.size(); ++i) {
-    if (!py::isinstance<pointvis::Camera>(cameras[i]))
-      throw py::type_error("cameras[" + std::to_string(i) + "]: expected a pointvis.Camera, got " +
-                           std::string(py::str(py::type::of(cameras[i]).attr("__name__"))));
-    cams.push_back(cameras[i].cast<pointvis::Camera>());
-  }
+  const std::vector<pointvis::Camera> cams = camera_list(cameras);
   pointvis::VisibilitySettings settings;
   settings.mode = mode_from_name(mode);
   settings.window.k = k;
@@ -827,12 +873,24 @@ PYBIND11_MODULE(pointvis, m) {
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
         "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
-        "estimated as estimate_normals(points) does, so back points are removed; estimate_normals=False: "
+        "estimated and turned to face what the camera sees, as `pointvis visible` does (on a noisy cloud "
+        "the points are also fitted to their surface), so back points are removed; estimated again on "
+        "every call: for many views of one cloud, visible_views estimates once. estimate_normals=False: "
         "back-point removal is skipped. threads: worker threads (0 = all cores, 1 = the calling thread); "
         "the mask is the same for any count. point_spacing: surface mode's median nearest-neighbour spacing "
         "(0 = estimate_point_spacing(points) on every call; pass it for many views of one cloud). Runs "
         "the library's fast path (compute_visible_mask), whose mask equals compute_visibility's entry by entry. C-contiguous float32 N x 3 arrays are used "
         "without a copy; other dtypes or layouts are converted. The GIL is released while it runs.");
+  m.def("visible_views", &visible_views, py::arg("points"), py::arg("cameras"), py::arg("normals") = py::none(),
+        py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
+        py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(), py::arg("packed") = false,
+        "Per camera and point, whether the camera sees it: a (len(cameras), N) bool array, or with packed=True "
+        "the (len(cameras), ceil(N / 8)) uint8 bits (point i is bit i % 8 of byte i // 8: "
+        "numpy.unpackbits(bits, axis=1, bitorder=\"little\")[:, :N]), 8 times smaller. cameras: a list of "
+        "pointvis.Camera. One library call for all the views, as `pointvis visible --cameras`: normals (when "
+        "estimated), the point spacing and the point order are worked out once, and several views run at once; "
+        "each row is the mask visible(points, camera, ...) gives that camera alone. Other arguments as in "
+        "visible(). The GIL is released while it runs.");
   m.def("_visible_reference", &visible_reference, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true,
         py::arg("point_spacing") = 0.0,

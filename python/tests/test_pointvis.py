@@ -179,7 +179,8 @@ def test_estimated_normals_agree_with_analytic_ones_on_a_dense_sphere():
 
 def test_normals_none_is_the_same_as_estimate_normals_of_the_points():
     points, _, cam = sparse_view()
-    # The contract: the defaults of estimate_normals (16 neighbours, consistently outward), as the CLI.
+    # On a clean sphere the estimate turned for the view is estimate_normals' defaults (16 neighbours,
+    # consistently outward): the same masks.
     given = pointvis.estimate_normals(points)
     for mode in ("pixel", "surface"):
         np.testing.assert_array_equal(pointvis.visible(points, cam, mode=mode),
@@ -335,6 +336,35 @@ def test_point_spacing_given_is_the_estimate_and_makes_order_irrelevant():
         np.testing.assert_array_equal(reordered, seen[order])
     with pytest.raises(ValueError, match="point_spacing"):
         pointvis.visible(points, front_camera(), normals=normals, point_spacing=-1.0)
+
+
+def test_visible_views_rows_are_each_cameras_own_visible_mask():
+    # Without normals (estimated once for the batch, turned per view), with them, and on a noisy
+    # sphere whose estimate moves the points onto their surface: each row is what visible() gives
+    # that camera alone, in both modes; packed rows are the same bits.
+    clean, normals = sphere(20000)
+    rng = np.random.default_rng(7)
+    noisy = clean + rng.normal(0, 0.04, clean.shape).astype(np.float32)
+    cams = [pointvis.Camera(**keys) for keys in SPHERE_CAMERAS]
+    for points, given in ((clean, None), (clean, normals), (noisy, None)):
+        for mode in ("surface", "pixel"):
+            rows = pointvis.visible_views(points, cams, normals=given, mode=mode)
+            assert rows.shape == (len(cams), len(points)) and rows.dtype == np.bool_
+            for c, cam in enumerate(cams):
+                np.testing.assert_array_equal(rows[c], pointvis.visible(points, cam, normals=given, mode=mode))
+            assert 0 < rows.sum() < rows.size
+            bits = pointvis.visible_views(points, cams, normals=given, mode=mode, packed=True)
+            assert bits.shape == (len(cams), (len(points) + 7) // 8) and bits.dtype == np.uint8
+            np.testing.assert_array_equal(bits, np.packbits(rows, axis=1, bitorder="little"))
+
+
+def test_visible_views_checks_its_cameras_and_takes_none():
+    points, normals = sphere(500)
+    assert pointvis.visible_views(points, [], normals=normals).shape == (0, 500)
+    with pytest.raises(TypeError, match=r"cameras\[1\]: expected a pointvis.Camera"):
+        pointvis.visible_views(points, [front_camera(), "front"], normals=normals)
+    with pytest.raises(ValueError, match="threads"):
+        pointvis.visible_views(points, [front_camera()], normals=normals, threads=-1)
 
 
 def test_spatial_order_is_a_locality_preserving_permutation():
