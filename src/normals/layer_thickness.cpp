@@ -79,13 +79,15 @@ std::vector<float> widen_by_layers(std::span<const Vec3f> positions, std::span<c
     const std::span<const Vec3f> sub = given ? std::span<const Vec3f>(scale_points[s]) : std::span<const Vec3f>(own_sub);
     const NeighbourGrid& coarse = given ? scale_grids[s] : *own_coarse;
     std::vector<float> spread(sub.size(), 0.0f);
-    parallel_ranges(sub.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    // In the coarse grid's own order: consecutive queries share its blocks (the answers are each
+    // point's own whatever the order).
+    parallel_ranges(coarse.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
       NeighbourGrid::Scratch scratch;
       std::uint32_t idx[kLayerNeighbours];
       float d2[kLayerNeighbours];
-      for (std::size_t m = begin; m < end; ++m) {
-        const std::size_t f = coarse.nearest_to(sub[m], k, idx, d2, scratch);
-        spread[m] = static_cast<float>(layer_spread(sub, idx, f));
+      for (std::size_t j = begin; j < end; ++j) {
+        const std::size_t f = coarse.nearest(j, k, idx, d2, scratch);
+        spread[coarse.order()[j]] = static_cast<float>(layer_spread(sub, idx, f));
       }
     });
     for (std::size_t j = 0; j < grid.size(); ++j) widened[order[j]] = std::max(widened[order[j]], spread[j / step]);
