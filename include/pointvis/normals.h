@@ -222,9 +222,11 @@ struct CloudNormals {
   /// above is the smallest positive float, so that its splat is the smallest; whether the camera
   /// sees it is decided apart (orient_for_cameras, seen_isolated). Empty otherwise.
   std::vector<std::uint8_t> isolated;
-  /// Where the cloud's noise spans more than the estimate's neighbourhood averages out (its median
-  /// thickness against its median spacing): per point, its position moved across the surface onto
-  /// a quadratic fit to its neighbours within 2 noise deviations (48 at least), twice (along the surface it stays
+  /// Where the cloud's noise spans more than the estimate's neighbourhood averages out (the median
+  /// thickness against the median spacing of the estimate on an even sample of the points, 1 in 16
+  /// at most): per point, its position moved across the surface onto a quadratic fit to the
+  /// neighbours within 2 noise deviations (48 at least; where that holds more than 64, the fit of
+  /// its nearest point in an even subsample of that many), twice (along the surface it stays
   /// where it was); the normals (each fitted point's that of its fit's plane), patches, thickness
   /// and spacing above are estimated on these positions, and the visibility passes should run on
   /// them (compute_visible_masks does). Empty otherwise (a clean cloud): use the cloud's own
