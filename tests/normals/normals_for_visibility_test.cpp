@@ -255,6 +255,33 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
+// A cloud smaller than the noise decision's sample (200 points: every point is in it, sample_step
+// 1) and too small for coarse neighbourhoods to tell its noise from its spacing (a slab as thick
+// as half its width: thickness 0.15 against a spacing of 0.12 measured, so no surface fit): the
+// estimate goes on from the decision, the points stay where they are, and every point has its
+// normal, thickness, spacing and patch.
+TEST(NormalsForVisibility, ASmallThickSlabIsEstimatedWhereItIs) {
+  std::mt19937_64 random(12);
+  std::uniform_real_distribution<float> along(-1, 1);
+  std::normal_distribution<float> noise(0, 0.5f);
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 200; ++i) points.push_back({along(random), along(random), noise(random)});
+  const CloudNormals cloud = estimate_cloud_normals(points);
+  EXPECT_TRUE(cloud.positions.empty());
+  EXPECT_TRUE(cloud.neighbours.empty());
+  ASSERT_EQ(cloud.normals.size(), points.size());
+  ASSERT_EQ(cloud.patch.size(), points.size());
+  ASSERT_EQ(cloud.thickness.size(), points.size());
+  ASSERT_EQ(cloud.spacing.size(), points.size());
+  std::size_t measured = 0;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    EXPECT_NEAR(length(cloud.normals[i]), 1.0f, 1e-5f) << i;
+    EXPECT_LT(cloud.patch[i], cloud.patches) << i;
+    measured += cloud.thickness[i] > 0 && cloud.spacing[i] > 0 ? 1 : 0;
+  }
+  EXPECT_EQ(measured, points.size());
+}
+
 // A floor seen from 3 degrees above it, with a ball standing on it, without normals. The voting
 // pass, on the positions alone, splats disks facing the camera, and at that angle the floor one
 // splat radius beyond a point lies about 20 radii behind it, past the tolerance: whole patches of
