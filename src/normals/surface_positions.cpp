@@ -76,6 +76,26 @@ void move_onto(const HeightField& field, double noise, std::size_t i, SurfaceFit
   out.normals[i] = to_vec3f(field.normal);
 }
 
+// A height field fitted to the `fit_points` nearest of every point of `grid` (which holds
+// `points`), on the threads, each handed to use(index of the point in `points`, field); none for a
+// point with fewer than 10 neighbours.
+template <class Use>
+void fit_each(const NeighbourGrid& grid, std::span<const Vec3f> points, std::size_t fit_points, int threads,
+              const Use& use) {
+  parallel_ranges(grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
+    NeighbourGrid::Scratch scratch;
+    std::uint32_t idx[kSurfaceFitPoints];
+    float d2[kSurfaceFitPoints];
+    for (std::size_t j = begin; j < end; ++j) {
+      const std::size_t f = grid.nearest(j, fit_points, idx, d2, scratch);
+      if (f < 10) continue;
+      HeightField field = neighbourhood_plane(points, idx, f);
+      fit_heights(field, points, idx, f);
+      use(grid.order()[j], field);
+    }
+  });
+}
+
 // One pass: every point moved onto the fit to the `fit_points` nearest of the subsample of every
 // `step`-th point (all of them for 1): its own where step is 1, its nearest subsample point's else.
 SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spacing, std::size_t step,
@@ -88,18 +108,8 @@ SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spaci
   out.positions.assign(positions.begin(), positions.end());
   out.normals.assign(positions.size(), Vec3f{});
   if (step == 1) {
-    parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
-      NeighbourGrid::Scratch scratch;
-      std::uint32_t idx[kSurfaceFitPoints];
-      float d2[kSurfaceFitPoints];
-      for (std::size_t j = begin; j < end; ++j) {
-        const std::size_t f = grid.nearest(j, fit_points, idx, d2, scratch);
-        if (f < 10) continue;
-        HeightField field = neighbourhood_plane(positions, idx, f);
-        fit_heights(field, positions, idx, f);
-        move_onto(field, noise, order[j], out);
-      }
-    });
+    fit_each(grid, positions, fit_points, threads,
+             [&](std::uint32_t i, const HeightField& field) { move_onto(field, noise, i, out); });
     return out;
   }
   std::vector<Vec3f> sample;
@@ -111,18 +121,9 @@ SurfaceFit fit_pass(std::span<const Vec3f> positions, double noise, double spaci
   // The subsample's fields (none where too few neighbours to fit: the points taking it stay).
   std::vector<HeightField> fields(sample.size());
   std::vector<std::uint8_t> fitted(sample.size(), 0);
-  parallel_ranges(sample_grid.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {
-    NeighbourGrid::Scratch scratch;
-    std::uint32_t idx[kSurfaceFitPoints];
-    float d2[kSurfaceFitPoints];
-    for (std::size_t j = begin; j < end; ++j) {
-      const std::size_t f = sample_grid.nearest(j, fit_points, idx, d2, scratch);
-      if (f < 10) continue;
-      const std::uint32_t m = sample_grid.order()[j];
-      fields[m] = neighbourhood_plane(sample, idx, f);
-      fit_heights(fields[m], sample, idx, f);
-      fitted[m] = 1;
-    }
+  fit_each(sample_grid, sample, fit_points, threads, [&](std::uint32_t m, const HeightField& field) {
+    fields[m] = field;
+    fitted[m] = 1;
   });
   const NeighbourGrid nearest_grid = grid_for_neighbours(sample, sample_spacing, kNearestCellNeighbours, threads);
   parallel_ranges(order.size(), threads, 1024, [&](std::size_t begin, std::size_t end) {

@@ -2,6 +2,7 @@
 // the field where the estimate goes on, and holds just the sample where it stops; the neighbour
 // lists from the fit's own queries are the brute-force nearest, however many are asked for.
 #include "normals/normal_field.h"
+#include "test_support.h"
 
 #include <gtest/gtest.h>
 
@@ -9,31 +10,20 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <numbers>
+#include <random>
 #include <utility>
 #include <vector>
 
 namespace pointvis {
 namespace {
 
-std::uint64_t next(std::uint64_t& state) {
-  std::uint64_t z = (state += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-double uniform(std::uint64_t& state) { return static_cast<double>(next(state) >> 11) * 0x1.0p-53; }
-
-// A unit sphere, noise `sigma` along each axis (uniform in [-sigma, sigma]: enough to make the
-// finest neighbourhoods blobs where sigma spans several spacings).
-std::vector<Vec3f> noisy_sphere(std::size_t n, double sigma, std::uint64_t seed) {
-  std::vector<Vec3f> points;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double z = 2 * uniform(seed) - 1, phi = 2 * std::numbers::pi * uniform(seed);
-    const double rho = std::sqrt(1 - z * z);
-    const Vec3d noise{uniform(seed) - 0.5, uniform(seed) - 0.5, uniform(seed) - 0.5};
-    points.push_back(to_float(Vec3d{rho * std::cos(phi), rho * std::sin(phi), z} + 2 * sigma * noise));
-  }
+// The test support's random sphere, noise `sigma` along each axis (uniform in [-sigma, sigma]:
+// enough to make the finest neighbourhoods blobs where sigma spans several spacings).
+std::vector<Vec3f> noisy_sphere(std::size_t n, float sigma, std::uint64_t seed) {
+  std::vector<Vec3f> points = test::random_sphere({0, 0, 0}, 1, n, seed).positions;
+  std::mt19937_64 random(seed + 1);
+  std::uniform_real_distribution<float> noise(-sigma, sigma);
+  for (Vec3f& p : points) p = p + Vec3f{noise(random), noise(random), noise(random)};
   return points;
 }
 
@@ -49,7 +39,7 @@ std::size_t positive(const std::vector<float>& values) {
 }
 
 TEST(NormalField, ASampleFittedFirstLeavesTheFieldAsOnePassMakesIt) {
-  const std::vector<Vec3f> points = noisy_sphere(60000, 0.01, 3);
+  const std::vector<Vec3f> points = noisy_sphere(60000, 0.01f, 3);
   ASSERT_EQ(detail::sample_step(points.size()), 7u);
   detail::FieldRequest plain;
   plain.graph = true;
@@ -76,7 +66,7 @@ TEST(NormalField, ASampleFittedFirstLeavesTheFieldAsOnePassMakesIt) {
 }
 
 TEST(NormalField, ASampleThatStopsTheEstimateIsAllTheFieldHolds) {
-  const std::vector<Vec3f> points = noisy_sphere(60000, 0.01, 5);
+  const std::vector<Vec3f> points = noisy_sphere(60000, 0.01f, 5);
   detail::FieldRequest request;
   request.graph = true;
   request.layers = true;
@@ -113,7 +103,7 @@ std::vector<std::uint32_t> brute_force(const std::vector<Vec3f>& points, std::si
 }
 
 TEST(NormalField, NeighbourListsAreTheBruteForceNearestAndLeaveTheFitAlone) {
-  std::vector<Vec3f> points = noisy_sphere(3000, 0.002, 9);
+  std::vector<Vec3f> points = noisy_sphere(3000, 0.002f, 9);
   points[100] = points[7];  // a duplicate: ties go to the lower index
   points[200] = {std::numeric_limits<float>::quiet_NaN(), 0, 0};
   const detail::NormalField fit_only = detail::estimate_normal_field(points, unoriented(), {}, {});
@@ -135,7 +125,7 @@ TEST(NormalField, NeighbourListsAreTheBruteForceNearestAndLeaveTheFitAlone) {
 }
 
 TEST(NormalField, ACloudSmallerThanTheListsFillsThemWithThePointItself) {
-  const std::vector<Vec3f> points = noisy_sphere(10, 0.0, 11);
+  const std::vector<Vec3f> points = noisy_sphere(10, 0.0f, 11);
   detail::FieldRequest request;
   request.neighbours = 16;
   const detail::NormalField field = detail::estimate_normal_field(points, unoriented(), {}, request);
