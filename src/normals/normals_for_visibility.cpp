@@ -274,7 +274,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   // on 10^6 dragon points with noise of 0.5 % of the diagonal (2 threads): the whole estimate there
   // took 3.9 s, the sample 0.47 s. The sample's medians are not the whole cloud's (the noise 0.4 %
   // apart there), which moves the fit's subsample and so a few percent of the masks
-  // (docs/accuracy.md, 2026-12-24: the noisy cases' F1 within -0.0005 and +0.0033); a clean
+  // (docs/accuracy.md, 2026-12-24: the noisy cases' F1 within -0.0015 and +0.0033); a clean
   // cloud's estimate is the same as in one pass (the test NormalField.*).
   const auto k = static_cast<std::size_t>(estimate.k);
   double noise = 0, sample_spacing = 0;
