@@ -371,25 +371,49 @@ inline bool on_front_surface(const SurfaceTolerance& tolerance, float depth, dou
 // test against its pixel's front surface, but would pass it against the pixel's own winner (NaN
 // when stage 3 hid the winner), is seen after all where the nearer surface ends close by: walking
 // from the pixel in the 8 axis and diagonal directions, at least kOverhangExits of them leave it
-// within kOverhangWalk splat radii, onto a farther surface that goes on for one more radius (a
-// hole in the nearer surface's splats ends sooner). "Farther": a finite front surface behind the
-// midpoint of the pixel's front and winner. The radius is that of a splat of the point's spacing,
-// at most the cloud's, at the front's depth. Only for clouds with normals: without back-point
-// removal, the far side of an object just inside its silhouette passes the same walk. Measured on
-// the small cases of tests/eval/accuracy_regression_test.cpp (docs/accuracy.md, issue 11): real
-// RGB-D recall 0.956 -> 0.994; the other walks (1 to 4 radii), exit counts (1 to 5), sustains (none,
-// 0.5 or 2 radii) and midpoints (0.25, 0.8) tried scored lower on one case or another.
-inline constexpr double kOverhangWalk = 2.0;
+// within the walk, onto a farther surface that goes on for one more radius (a hole in the nearer
+// surface's splats ends sooner). "Farther": a finite front surface behind the midpoint of the
+// pixel's front and winner. The radius is that of a splat of the point's spacing or the cloud's,
+// whichever is larger, at the front's depth. Only for clouds with normals: without back-point
+// removal, the far side of an object just inside its silhouette passes the same walk.
+//
+// The walk is kOverhangWalk radii where the surface is thin. The nearer surface's splats end a
+// radius past its last points and the surface itself about half a spacing past them, so a pixel
+// whose walk leaves the splats within r - s/2 (3/4 of a radius) lies beyond that surface, and one
+// that needs longer lies behind its rim: a walk of two radii (the rule before) called most of the
+// farther surface seen up to a spacing and more inside the rim (test
+// ComputeVisibility.SurfaceModeHidesTheWallJustInsideARandomlySampledSilhouette: 0.75 of that band
+// seen with two radii, 0.10 with one), and in the error images of the clean cases the false
+// positives lay along the inner silhouettes. Where the point's thickness (VisibilitySettings::
+// point_thickness) is known and exceeds kOverhangThinSpacings spacings, the walk grows by a radius
+// per spacing of the excess, up to one radius more: a thick surface (noise, the layers of a
+// drifting fused scan) has a silhouette as uncertain as it is thick. Measured with
+// bench/accuracy/run.py on all 36 cases (docs/accuracy.md, "Silhouettes on 2026-12-24"): one radius
+// everywhere lifted the clean cases (dragon 100k 0.9653 -> 0.9739) but cost the LiDAR, fused and
+// real scans 0.0002-0.002 and the noisy bunny at 10^6 points 0.001; growing it with the thickness
+// gave those back (real-rgbd 0.9828 -> 0.9830) and kept the clean cases' gains. Given normals carry
+// no thickness: the noisy dragon with its mesh's normals lost most (0.9170 -> 0.8847), its noise
+// putting its front surface in front of the spacing-derived tolerance. The point's spacing where
+// it is smaller than the cloud's (the rule before) made the walk too short on the LiDAR scans,
+// whose near objects' splats follow their own larger spacing.
+inline constexpr double kOverhangWalk = 1.0;
+inline constexpr double kOverhangThinSpacings = 0.5;
 inline constexpr int kOverhangExits = 2;
 
 inline bool past_a_splat_edge(const SurfaceTolerance& tolerance, const float* front, int w, int h, std::uint32_t pixel,
                               float winner, std::size_t i) {
   constexpr float kInf = std::numeric_limits<float>::infinity();
   const float near = front[pixel];
-  const double spacing = std::min(spacing_of(tolerance.spacings, tolerance.spacing, i), tolerance.spacing);
+  const double spacing = std::max(spacing_of(tolerance.spacings, tolerance.spacing, i), tolerance.spacing);
   const double at_depth = tolerance.orthographic ? 1.0 : static_cast<double>(near);
   const double radius = std::clamp(kSurfaceSplatRadius * spacing * tolerance.f / at_depth, 0.5, 64.0);  // pixels
-  const int walk = static_cast<int>(std::ceil(kOverhangWalk * radius)), sustain = static_cast<int>(std::ceil(radius));
+  // Radii beyond kOverhangWalk on a thick surface (above); a NaN thickness adds none.
+  double thick = 0;
+  if (!tolerance.thickness.empty() && spacing > 0) {
+    const double excess = static_cast<double>(tolerance.thickness[i]) / spacing - kOverhangThinSpacings;
+    thick = excess > 0 ? std::min(excess, 1.0) : 0.0;
+  }
+  const int walk = static_cast<int>(std::ceil((kOverhangWalk + thick) * radius)), sustain = static_cast<int>(std::ceil(radius));
   const float mid = 0.5f * (near + winner);
   const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(w));
   // Whether the pixel k steps along (dx, dy) shows a farther surface; false off the image.

@@ -147,7 +147,9 @@ std::vector<Camera> low_views() {
 
 TEST(EvalAccuracyRegression, SpotWithNormals) {
   auto m = evaluate(sampled("spot.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.982);              // measured 0.9874 (2026-12-23; 0.9836 before issue 11's walk)
+  // Measured 0.9895 (min 0.9883) on 2026-12-24 with the overhang walk of one radius (mask_rules.h),
+  // 0.9886 with two, 0.9836 before the walk.
+  EXPECT_GT(m["ours"].f1, 0.987);
   EXPECT_GT(m["paper"].f1, 0.81);              // measured 0.8207 (recall 0.7131: one point per pixel)
   EXPECT_GT(m["paper"].pixel_precision, 0.97); // measured 0.9802
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8003
@@ -158,7 +160,7 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
 
 TEST(EvalAccuracyRegression, BunnyWithNormals) {
   auto m = evaluate(sampled("bunny.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.962);              // measured 0.9693 (2026-12-23; 0.9675 before)
+  EXPECT_GT(m["ours"].f1, 0.968);              // measured 0.9720 (2026-12-24; 0.9704 with the two-radius walk)
   EXPECT_GT(m["paper"].f1, 0.815);             // measured 0.8247
   EXPECT_GT(m["paper"].pixel_precision, 0.95); // measured 0.9600
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8025
@@ -166,7 +168,7 @@ TEST(EvalAccuracyRegression, BunnyWithNormals) {
 
 TEST(EvalAccuracyRegression, SpotWithoutNormals) {
   auto m = evaluate(sampled("spot.ply", false));
-  EXPECT_GT(m["ours"].f1, 0.962);              // measured 0.9684 (2026-12-23; 0.9648 before), on estimated normals
+  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9709 (2026-12-24; 0.9701, 0.9648 before), on estimated normals
   EXPECT_GT(m["paper"].f1, 0.715);             // measured 0.7279
   EXPECT_GT(m["paper-cull-depth"].f1, 0.58);   // measured 0.5899: without back-point removal
 }
@@ -183,7 +185,9 @@ TEST(EvalAccuracyRegression, SpotOnAFloorWithoutNormals) {
   c.scene.emplace(mesh);
   c.views = low_views();
   auto m = evaluate(c);
-  EXPECT_GT(m["ours"].f1, 0.967);     // measured 0.9736 (min 0.9589) on 2026-12-23; 0.9658 (min 0.9434) before; in-view 0.6801
+  // Measured 0.9772 (min 0.9633) on 2026-12-24, 0.9730 (min 0.9568) with the two-radius walk,
+  // 0.9658 (min 0.9434) before it; in-view 0.6801.
+  EXPECT_GT(m["ours"].f1, 0.972);
   EXPECT_GT(m["ours"].min_f1, 0.95);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1 + 0.1);
 }
@@ -204,18 +208,21 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
   c.surface = std::move(scan.surface);
   c.views = low_views();
   auto m = evaluate(c);
-  // Measured 0.8068 (min 0.5177) on 2026-12-23, 0.7888 (min 0.4907) before: far from the issue's
-  // target; in-view 0.7224.
+  // Measured 0.8241 (min 0.5237) on 2026-12-24, 0.8258 (min 0.5207) with the two-radius walk,
+  // 0.7888 (min 0.4907) before it: far from the issue's target; in-view 0.7224.
   EXPECT_GT(m["ours"].f1, 0.80);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
 }
 
 TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
-  EXPECT_GT(noisy["ours"].f1, 0.883);  // measured 0.8904 (min 0.8716) on 2026-12-23, 0.8727 (min 0.8313) before; in-view 0.5219
+  // Measured 0.8893 (min 0.8637) on 2026-12-24, 0.8918 (min 0.8721) with the two-radius walk,
+  // 0.8727 (min 0.8313) before it; in-view 0.5219.
+  EXPECT_GT(noisy["ours"].f1, 0.883);
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
-  // Measured on 2026-12-23: 0.9422 (min 0.9301) with isolated points flagged (normals_for_visibility.cpp)
+  // Measured on 2026-12-24: 0.9449 (min 0.9332); 0.9432 with the two-radius walk. On 2026-12-23:
+  // 0.9422 (min 0.9301) with isolated points flagged (normals_for_visibility.cpp)
   // and seen where their view's votes see them; 0.9371 flagged and always hidden; 0.9305 (min 0.9013)
   // before; 0.8997 (min 0.8354) before that; in-view 0.5254.
   EXPECT_GT(outliers["ours"].f1, 0.937);
@@ -237,9 +244,11 @@ TEST(EvalAccuracyRegression, RealRgbdFramesScoredAgainstTheirOwnDepth) {
   c.views = {poses[2]};
   c.labels = {depth_image_labels(poses[2], images[1], c.cloud.positions, DepthNoiseModel{})};
   auto m = evaluate(c);
-  // Measured on 2026-12-23: ours 0.9893 (precision 0.9839, recall 0.9946), in-view 0.9884;
-  // before the splat-edge walk (mask_rules.h) ours was 0.9728 (recall 0.9558), below in-view.
-  // Ours beats the trivial baseline now, but only just (issue 11 asks for a clear margin).
+  // Measured on 2026-12-24: ours 0.989274 (precision 0.9837, recall 0.9949), in-view 0.988351;
+  // 0.9894 with the two-radius walk, 0.988362 with one radius whatever the thickness (mask_rules.h,
+  // kOverhangThinSpacings); before the splat-edge walk ours was 0.9728 (recall 0.9558), below
+  // in-view. Ours beats the trivial baseline, but only just (issue 11 asks for a clear margin).
+  std::printf("real-rgbd F1 to six places: ours %.6f, in-view %.6f\n", m["ours"].f1, m["in-view"].f1);
   EXPECT_GT(m["ours"].f1, 0.986);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
   EXPECT_GT(m["ours"].precision, m["in-view"].precision);

@@ -2,7 +2,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "pointvis/error.h"
+#include "eval/random.h"
 #include "scenes.h"
 #include "test_support.h"
 
@@ -229,6 +233,69 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
   EXPECT_EQ(past_seen_bare, 0u);
 }
 
+
+TEST(ComputeVisibility, SurfaceModeHidesTheWallJustInsideARandomlySampledSilhouette) {
+  // A square at depth 4 over the image's columns x < kEdge, sampled at random (as points sampled on
+  // a mesh are: its last points lie up to a spacing or so short of its edge), before a wall at
+  // depth 8 with a point at every pixel centre. Truth by construction: a wall point is hidden when
+  // its pixel centre lies left of the edge. The square's splats reach up to their radius past its
+  // last points, over the wall on both sides of the edge; past_a_splat_edge (mask_rules.h) must
+  // give back the wall beyond the edge but not the wall behind the square's rim: a walk that
+  // reaches twice the splat radius (before) called most of a two-spacing band inside the rim seen.
+  Camera c = test::frontal_camera(256);
+  PointCloud cloud;
+  constexpr double kEdge = 128;
+  constexpr std::size_t kSquarePoints = 128 * 256 / 6;  // about one point per 6 pixels
+  const Vec3d eye = eye_position(c);
+  for (std::size_t k = 0; k < kSquarePoints; ++k) {
+    const double u = kEdge * detail::uniform_open_zero(detail::hash64(7, 2 * k));
+    const double v = 256.0 * detail::uniform_open_zero(detail::hash64(7, 2 * k + 1));
+    const Vec3d p = unproject(c, u, v, 4.0);
+    cloud.positions.push_back(to_float(p));
+    cloud.normals.push_back(to_float(normalize(eye - p)));
+    cloud.colors.push_back({255, 0, 0});
+  }
+  const std::size_t square = cloud.size();
+  test::add_pixel_layer(cloud, c, [](int, int) { return 8.0; }, {0, 0, 255});
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  // The square's own spacing (the wall's points outnumber it): its mean gap, sqrt(6) pixels at its
+  // depth, in world units.
+  const double gap = std::sqrt(6.0);
+  s.point_spacing = gap * 4.0 / c.fy;
+  const VisibilityResult r = compute_visibility(c, view(cloud), s);
+  std::size_t inside = 0, inside_seen = 0, beyond = 0, beyond_seen = 0, deep_seen = 0, square_seen = 0;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (i < square) {
+      square_seen += r.visible[i];
+      continue;
+    }
+    const auto xy = test::pixel_of(c, cloud.positions[i]);
+    ASSERT_TRUE(xy);
+    const auto [x, y] = *xy;
+    if (y < 8 || y > 247) continue;
+    const double centre = x + 0.5;
+    if (centre < kEdge - 3 * gap) {
+      deep_seen += r.visible[i];
+    } else if (centre > kEdge - 2 * gap && centre < kEdge - 0.5 * gap) {
+      ++inside;
+      inside_seen += r.visible[i];
+    } else if (centre > kEdge + 0.5 * gap && centre < kEdge + 1.5 * gap) {
+      ++beyond;
+      beyond_seen += r.visible[i];
+    }
+  }
+  const double inside_fraction = static_cast<double>(inside_seen) / static_cast<double>(inside);
+  const double beyond_fraction = static_cast<double>(beyond_seen) / static_cast<double>(beyond);
+  std::printf("square seen %zu of %zu; wall behind the rim seen %zu of %zu (%.3f), beyond the edge %zu of %zu (%.3f), deep %zu\n",
+              square_seen, square, inside_seen, inside, inside_fraction, beyond_seen, beyond, beyond_fraction, deep_seen);
+  EXPECT_GT(square_seen, square * 99 / 100);
+  EXPECT_EQ(deep_seen, 0u);
+  EXPECT_GT(inside, 500u);
+  EXPECT_GT(beyond, 500u);
+  EXPECT_LT(inside_fraction, 0.2);
+  EXPECT_GT(beyond_fraction, 0.8);
+}
 
 TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHole) {
   // A square at depth 4 over the left half of the image before a wall at depth 8, both sampled at
