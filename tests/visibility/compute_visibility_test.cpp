@@ -285,16 +285,21 @@ TEST(ComputeVisibility, SurfaceModeHidesTheWallJustInsideARandomlySampledSilhoue
       beyond_seen += r.visible[i];
     }
   }
+  ASSERT_GT(inside, 500u);
+  ASSERT_GT(beyond, 500u);
   const double inside_fraction = static_cast<double>(inside_seen) / static_cast<double>(inside);
   const double beyond_fraction = static_cast<double>(beyond_seen) / static_cast<double>(beyond);
   std::printf("square seen %zu of %zu; wall behind the rim seen %zu of %zu (%.3f), beyond the edge %zu of %zu (%.3f), deep %zu\n",
               square_seen, square, inside_seen, inside, inside_fraction, beyond_seen, beyond, beyond_fraction, deep_seen);
   EXPECT_GT(square_seen, square * 99 / 100);
   EXPECT_EQ(deep_seen, 0u);
-  EXPECT_GT(inside, 500u);
-  EXPECT_GT(beyond, 500u);
-  EXPECT_LT(inside_fraction, 0.2);
-  EXPECT_GT(beyond_fraction, 0.8);
+  EXPECT_LT(inside_fraction, 0.2);  // 0.103 measured; 0.748 with the two-radius walk
+  EXPECT_GT(beyond_fraction, 0.8);  // 1.000 measured, with either walk
+  // The fast path agrees point for point.
+  std::vector<std::uint8_t> fast(cloud.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(c, view(cloud), s, fast, scratch);
+  EXPECT_EQ(fast, r.visible);
 }
 
 TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHole) {
