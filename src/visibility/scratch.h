@@ -27,6 +27,9 @@ struct ScratchBuffers {
   /// Surface mode: the pixels whose winner stage 3 hid inside a gap (kWindowGap), which pass 3
   /// gives their inserted front depth; emptied by each call, its capacity kept.
   std::vector<std::uint32_t> gaps;
+  /// Surface mode on several threads: the sampled rows pass 1b's bands split at; capacity kept.
+  std::vector<float> band_rows;
+  std::vector<std::size_t> band_starts;  ///< and the first row of each band, the image's height last
   /// Set while a call runs: a call that threw half-way leaves per-pixel entries written, and the
   /// next call then starts from fresh buffers instead of trusting them.
   bool in_use = false;

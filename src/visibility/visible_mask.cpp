@@ -60,6 +60,10 @@ constexpr std::size_t kPrefetchAhead = 48;
 // bench/visible_mask_bench.cpp: at 1024^2 the per-point pass wins on the 100k-point dragon (~8
 // pixels per candidate), the sweep on a million points (~1); docs/performance.md.
 constexpr double kSweepPixelsPerPoint = 3;
+// Pass 1b's bands: about this many points sampled for the rows to split at, and at least this
+// many splatting ones per band to trust the sample.
+constexpr std::size_t kBandSample = 2048;
+constexpr std::size_t kBandSampleMin = 64;
 
 // With one thread the plain loads and stores; with several, relaxed atomics (a CAS loop for min,
 // taken only when the value would shrink, which after the first few points of a pixel is rare).
@@ -604,17 +608,38 @@ VisibilityStats run(View& v, int threads) {
   st.ms_depth = ms_since(t_start);
   if (v.surface && v.spacing > 0 && !v.splat_in_pass1) {
     // One band per thread: each band scans every candidate, so more bands would cost more scans.
-    // The bands split the rows the candidates landed on (pass 1's rectangle) evenly, rather than
-    // the image's: an object in one half of the image would give one thread all the disks. The
-    // first and last bands reach to the image's edges, for the disks beyond the rectangle.
+    // The bands split the rows at the quantiles of the splatting points' rows, from an even sample
+    // of the points, so that each thread gets about as many disks: an even split of pass 1's
+    // rectangle gave the 10^5-point dragon's two bands 1.35 and 1.82 ms, these 1.53-1.61 ms each
+    // (the view 3.66-3.68 -> 3.48-3.52 ms, bench/visible_mask_bench.cpp). With too small a sample,
+    // the rectangle's rows evenly. The first and last bands reach to the image's edges, for the
+    // disks beyond the rectangle. Which band splats a disk's rows does not change the minimum.
     const auto t_splat = Clock::now();
     const auto bands = static_cast<std::size_t>(resolved_threads(threads));
     const bool any = v.counts.y1.load() >= 0;
     const std::size_t y0 = any ? static_cast<std::size_t>(v.counts.y0.load()) : 0;
     const std::size_t span = any ? static_cast<std::size_t>(v.counts.y1.load()) + 1 - y0 : static_cast<std::size_t>(v.h);
-    auto band_start = [&](std::size_t b) {
-      return b == 0 ? std::size_t{0} : b == bands ? static_cast<std::size_t>(v.h) : y0 + span * b / bands;
-    };
+    std::vector<float>& rows = v.s.band_rows;
+    rows.clear();
+    const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
+    const std::size_t step = std::max<std::size_t>(1, n / kBandSample);
+    for (std::size_t i = step / 2; i < n; i += step)
+      if (v.s.pixel[i] != kNoPoint || (splat_back && v.s.u[i] == v.s.u[i])) rows.push_back(v.s.v[i]);
+    const bool sampled = rows.size() >= kBandSampleMin * bands;
+    // The inner boundaries, in order: each quantile selected within what lies above the last.
+    std::vector<std::size_t>& starts = v.s.band_starts;
+    starts.assign(bands + 1, 0);
+    starts[bands] = static_cast<std::size_t>(v.h);
+    for (std::size_t b = 1; b < bands; ++b) {
+      if (!sampled) {
+        starts[b] = y0 + span * b / bands;
+        continue;
+      }
+      const auto at = rows.begin() + static_cast<std::ptrdiff_t>(rows.size() * b / bands);
+      std::nth_element(rows.begin() + static_cast<std::ptrdiff_t>(rows.size() * (b - 1) / bands), at, rows.end());
+      starts[b] = static_cast<std::size_t>(std::clamp(static_cast<int>(*at), 0, v.h));
+    }
+    auto band_start = [&](std::size_t b) { return starts[b]; };
     parallel_ranges(bands, threads, 1, [&](std::size_t first, std::size_t last) {
       for (std::size_t b = first; b < last; ++b) splat_band(v, band_start(b), band_start(b + 1));
     });
@@ -748,7 +773,8 @@ std::size_t VisibilityScratch::bytes_held() const {
   const detail::ScratchBuffers& s = *buffers_;
   return s.keys.bytes_held() + s.front.bytes_held() + s.hidden.bytes_held() + s.pixel.bytes_held() +
          s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held() +
-         s.gaps.capacity() * sizeof(std::uint32_t);
+         s.gaps.capacity() * sizeof(std::uint32_t) + s.band_rows.capacity() * sizeof(float) +
+         s.band_starts.capacity() * sizeof(std::size_t);
 }
 
 std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
