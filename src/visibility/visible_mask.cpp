@@ -302,6 +302,10 @@ void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint
                splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, gu, gv);
 }
 
+// Whether a point splats: a candidate (it has a pixel), or with `splat_back` a back point in view
+// (u is NaN off the view). Pass 1's block splat, pass 1b's bands and the bands' row sample.
+inline bool splats(std::uint32_t pixel, float u, bool splat_back) { return pixel != kNoPoint || (splat_back && u == u); }
+
 // The rows and columns a pass's splats wrote (empty while y1 < 0).
 struct SplatRect {
   int y0 = std::numeric_limits<int>::max(), y1 = -1, x0 = std::numeric_limits<int>::max(), x1 = -1;
@@ -336,7 +340,7 @@ void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint3
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   for (std::size_t i = b0; i < b1; ++i) {
     const std::size_t k = i - b0;
-    if (bp[k] == kNoPoint && !(splat_back && bu[k] == bu[k])) continue;
+    if (!splats(bp[k], bu[k], splat_back)) continue;
     splat_point(v, i, bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, 0, v.h - 1, rect);
   }
 }
@@ -422,7 +426,7 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   SplatRect rect;
   for (std::size_t i = 0; i < n; ++i) {
-    if (v.s.pixel[i] == kNoPoint && !(splat_back && v.s.u[i] == v.s.u[i])) continue;
+    if (!splats(v.s.pixel[i], v.s.u[i], splat_back)) continue;
     // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
     // other bands are dismissed here, before anything else of theirs is read.
     const float cv = v.s.v[i];
@@ -624,7 +628,7 @@ VisibilityStats run(View& v, int threads) {
     const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
     const std::size_t step = std::max<std::size_t>(1, n / kBandSample);
     for (std::size_t i = step / 2; i < n; i += step)
-      if (v.s.pixel[i] != kNoPoint || (splat_back && v.s.u[i] == v.s.u[i])) rows.push_back(v.s.v[i]);
+      if (splats(v.s.pixel[i], v.s.u[i], splat_back)) rows.push_back(v.s.v[i]);
     const bool sampled = rows.size() >= kBandSampleMin * bands;
     // The inner boundaries, in order: each quantile selected within what lies above the last.
     std::vector<std::size_t>& starts = v.s.band_starts;
@@ -639,9 +643,8 @@ VisibilityStats run(View& v, int threads) {
       std::nth_element(rows.begin() + static_cast<std::ptrdiff_t>(rows.size() * (b - 1) / bands), at, rows.end());
       starts[b] = static_cast<std::size_t>(std::clamp(static_cast<int>(*at), 0, v.h));
     }
-    auto band_start = [&](std::size_t b) { return starts[b]; };
     parallel_ranges(bands, threads, 1, [&](std::size_t first, std::size_t last) {
-      for (std::size_t b = first; b < last; ++b) splat_band(v, band_start(b), band_start(b + 1));
+      for (std::size_t b = first; b < last; ++b) splat_band(v, starts[b], starts[b + 1]);
     });
     st.ms_surface += ms_since(t_splat);
   }
