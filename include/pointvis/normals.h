@@ -214,6 +214,8 @@ struct CloudNormals {
   /// is geometry rather than noise, keep a tight tolerance). The patches and `isolated` use the
   /// finest thickness alone.
   std::vector<float> thickness;
+  /// The median of `thickness`'s positive entries, for VisibilitySettings::thickness_median.
+  double thickness_median = 0;
   /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
   std::vector<float> spacing;
   /// patch_votes: per point, 1 where it is isolated, far from every neighbour compared with the

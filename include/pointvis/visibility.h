@@ -175,6 +175,12 @@ struct VisibilitySettings {
   /// are splatted too (above). Must hold one entry per point (finite, >= 0) when not empty; the
   /// caller keeps it alive during the call.
   std::span<const float> point_thickness;
+  /// With point_thickness: the median of its positive entries (CloudNormals::thickness_median),
+  /// which caps the thickness a silhouette's reach grows with (a point's own thickness spikes at
+  /// silhouettes and thin parts, where the surface is no thicker than elsewhere); 0 = worked out
+  /// on each call, exactly, so that the masks do not depend on the points' order. Give it when
+  /// running many views of one cloud.
+  double thickness_median = 0;
   /// Surface mode: per point, the local point spacing (world units, e.g. NormalEstimate::spacing),
   /// or empty. Where given (> 0), a point's splat disk and the tolerance's spacing term scale
   /// with it instead of with point_spacing: the disks then close the gaps of sparse regions (far

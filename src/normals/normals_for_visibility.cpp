@@ -7,6 +7,7 @@
 #include <string>
 
 #include "core/gather.h"
+#include "core/median.h"
 #include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
 #include "normals/surface_positions.h"
@@ -139,26 +140,14 @@ void check(const VisibilityNormalsSettings& s, std::size_t points) {
 // clean clouds lost up to 0.01 of F1; 2 and 3 scored alike, 3 kept more of the fused scans' layers.
 constexpr float kNoiseSpread = 3;
 
-// The median of the positive values (0 when there is none): degenerate points carry no measurement.
-double median_of_positive(std::span<const float> values) {
-  std::vector<float> sorted;
-  sorted.reserve(values.size());
-  for (float t : values)
-    if (t > 0) sorted.push_back(t);
-  if (sorted.empty()) return 0;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  return sorted[sorted.size() / 2];
-}
-
-void clamp_to_the_clouds_noise(std::vector<float>& thickness) {
-  std::vector<float> sorted;
-  sorted.reserve(thickness.size());
-  for (float t : thickness)
-    if (t > 0) sorted.push_back(t);  // degenerate points (0) carry no measurement
-  if (sorted.empty()) return;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  const float limit = kNoiseSpread * sorted[sorted.size() / 2];
+// Holds each thickness to kNoiseSpread times the cloud's median and returns that median (which the
+// clamp leaves as it was: it lowers only values above it).
+double clamp_to_the_clouds_noise(std::vector<float>& thickness) {
+  const double median = detail::median_of_positive(thickness);
+  if (median == 0) return 0;
+  const float limit = kNoiseSpread * static_cast<float>(median);
   for (float& t : thickness) t = std::min(t, limit);
+  return median;
 }
 
 // Isolated points (outliers, as photogrammetry leaves scattered in the volume) are far from any
@@ -280,8 +269,8 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   double noise = 0, sample_spacing = 0;
   detail::FieldRequest first = with_layers(patches, 0);
   first.go_on_after_sample = [&](const NormalEstimate& sample) {
-    noise = median_of_positive(sample.thickness);
-    sample_spacing = median_of_positive(sample.spacing);
+    noise = detail::median_of_positive(sample.thickness);
+    sample_spacing = detail::median_of_positive(sample.spacing);
     return !detail::surface_fit_applies(noise, sample_spacing, k);
   };
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, first);
@@ -342,7 +331,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   }
   // The tolerance's thickness takes in the layers (layer_thickness.cpp); the patches' limits and
   // the isolated points above keep the finest neighbourhood's, whose spread is the local noise.
-  clamp_to_the_clouds_noise(field.layer_thickness);
+  out.thickness_median = clamp_to_the_clouds_noise(field.layer_thickness);
   out.thickness = std::move(field.layer_thickness);
   return out;
 }
@@ -513,6 +502,7 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
   VisibilitySettings vote;
   vote.threads = settings.estimate.threads;
   vote.point_thickness = cloud.thickness;
+  vote.thickness_median = cloud.thickness_median;
   vote.point_spacings = cloud.spacing;
   out.estimated = orient_for_cameras(cloud, cloud.positions.empty() ? positions : std::span<const Vec3f>(cloud.positions),
                                      cameras, vote, &out.turned);

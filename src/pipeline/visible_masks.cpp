@@ -156,6 +156,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     r.normals_degenerate = cloud.degenerate;
     if (settings.normals_follow_cloud) {
       vs.point_thickness = cloud.thickness;
+      vs.thickness_median = cloud.thickness_median;
       vs.point_spacings = cloud.spacing;
     }
   }
@@ -175,6 +176,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   if (estimate && !turn_per_view) {
     VisibilitySettings vote = vs;
     vote.point_thickness = cloud.thickness;
+    vote.thickness_median = cloud.thickness_median;
     vote.point_spacings = cloud.spacing;
     shared_normals = orient_for_cameras(cloud, positions, local_cameras, vote, &r.normals_turned);
   }
@@ -182,6 +184,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   // operator's tolerance does: the votes must see the noisy front layer whole).
   VisibilitySettings vote_settings = vs;
   vote_settings.point_thickness = cloud.thickness;
+  vote_settings.thickness_median = cloud.thickness_median;
   vote_settings.point_spacings = cloud.spacing;
   const std::span<const Vec3f> shared =
       estimate ? (turn_per_view ? std::span<const Vec3f>(cloud.normals) : std::span<const Vec3f>(shared_normals)) : input.normals;

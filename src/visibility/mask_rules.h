@@ -387,7 +387,10 @@ inline bool on_front_surface(const SurfaceTolerance& tolerance, float depth, dou
 // positives lay along the inner silhouettes. Where the point's thickness (VisibilitySettings::
 // point_thickness) is known and exceeds kOverhangThinSpacings spacings, the walk grows by a radius
 // per spacing of the excess, up to one radius more: a thick surface (noise, the layers of a
-// drifting fused scan) has a silhouette as uncertain as it is thick. Measured with
+// drifting fused scan) has a silhouette as uncertain as it is thick. The thickness is held to the
+// cloud's median (VisibilitySettings::thickness_median): a point's own spikes at silhouettes and
+// thin parts, where its neighbourhood spans two surfaces, not noise (+0.0048 on the 36 cases, none
+// down by more than 0.0001; docs/accuracy.md, "Silhouettes on 2026-12-24 (second pass)"). Measured with
 // bench/accuracy/run.py on all 36 cases (docs/accuracy.md, "Silhouettes on 2026-12-24"): one radius
 // everywhere lifted the clean cases (dragon 100k 0.9653 -> 0.9739) but cost the LiDAR, fused and
 // real scans 0.0002-0.002 and the noisy bunny at 10^6 points 0.001; growing it with the thickness
@@ -410,7 +413,8 @@ inline bool past_a_splat_edge(const SurfaceTolerance& tolerance, const float* fr
   // Radii beyond kOverhangWalk on a thick surface (above); a NaN thickness adds none.
   double thick = 0;
   if (!tolerance.thickness.empty() && spacing > 0) {
-    const double excess = static_cast<double>(tolerance.thickness[i]) / spacing - kOverhangThinSpacings;
+    const double thickness = std::min(static_cast<double>(tolerance.thickness[i]), tolerance.thickness_median);
+    const double excess = thickness / spacing - kOverhangThinSpacings;
     thick = excess > 0 ? std::min(excess, 1.0) : 0.0;
   }
   const int walk = static_cast<int>(std::ceil((kOverhangWalk + thick) * radius)), sustain = static_cast<int>(std::ceil(radius));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdlib>
 
+#include "core/median.h"
 #include "pointvis/visibility.h"
 
 namespace pointvis {
@@ -69,6 +70,9 @@ struct SurfaceTolerance {
   TowardsCamera towards;
   std::span<const float> thickness;  ///< settings.point_thickness: per point, or empty
   std::span<const float> spacings;   ///< settings.point_spacings: per point, or empty
+  /// settings.thickness_median, worked out where it was 0 (with `thickness` only): the most
+  /// thickness a silhouette's reach grows with (mask_rules.h, past_a_splat_edge).
+  double thickness_median = 0;
 
   /// The part of point i's tolerance that the angle widening scales: the fixed tolerance, or the
   /// spacing and pixel footprint terms.
@@ -101,8 +105,10 @@ struct SurfaceTolerance {
 };
 
 inline SurfaceTolerance surface_tolerance_rule(const Camera& camera, const VisibilitySettings& s, double spacing) {
+  const double median = s.point_thickness.empty() || s.thickness_median > 0 ? s.thickness_median
+                                                                           : detail::median_of_positive(s.point_thickness);
   return {s.surface_tolerance, spacing, std::min(camera.fx, camera.fy), camera.projection == Projection::orthographic,
-          towards_camera(camera), s.point_thickness, s.point_spacings};
+          towards_camera(camera), s.point_thickness, s.point_spacings, median};
 }
 
 }  // namespace pointvis

@@ -234,72 +234,142 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallJustPastASilhouette) {
 }
 
 
-TEST(ComputeVisibility, SurfaceModeHidesTheWallJustInsideARandomlySampledSilhouette) {
-  // A square at depth 4 over the image's columns x < kEdge, sampled at random (as points sampled on
-  // a mesh are: its last points lie up to a spacing or so short of its edge), before a wall at
-  // depth 8 with a point at every pixel centre. Truth by construction: a wall point is hidden when
-  // its pixel centre lies left of the edge. The square's splats reach up to their radius past its
-  // last points, over the wall on both sides of the edge; past_a_splat_edge (mask_rules.h) must
-  // give back the wall beyond the edge but not the wall behind the square's rim: a walk that
-  // reaches twice the splat radius (before) called most of a two-spacing band inside the rim seen.
-  Camera c = test::frontal_camera(256);
+// A square at depth 4 over the image's columns x < kEdge, sampled at random (as points sampled on a
+// mesh are: its last points lie up to a spacing or so short of its edge), before a wall at depth 8
+// with a point at every pixel centre. Truth by construction: a wall point is hidden when its pixel
+// centre lies left of the edge. The square's splats reach up to their radius past its last points,
+// over the wall on both sides of the edge; past_a_splat_edge (mask_rules.h) must give back the wall
+// beyond the edge but not the wall behind the square's rim.
+struct SquareBeforeAWall {
+  static constexpr double kEdge = 128;
+  Camera camera = test::frontal_camera(256);
   PointCloud cloud;
-  constexpr double kEdge = 128;
-  constexpr std::size_t kSquarePoints = 128 * 256 / 6;  // about one point per 6 pixels
-  const Vec3d eye = eye_position(c);
-  for (std::size_t k = 0; k < kSquarePoints; ++k) {
-    const double u = kEdge * detail::uniform_open_zero(detail::hash64(7, 2 * k));
-    const double v = 256.0 * detail::uniform_open_zero(detail::hash64(7, 2 * k + 1));
-    const Vec3d p = unproject(c, u, v, 4.0);
-    cloud.positions.push_back(to_float(p));
-    cloud.normals.push_back(to_float(normalize(eye - p)));
-    cloud.colors.push_back({255, 0, 0});
-  }
-  const std::size_t square = cloud.size();
-  test::add_pixel_layer(cloud, c, [](int, int) { return 8.0; }, {0, 0, 255});
-  VisibilitySettings s;
-  s.mode = VisibilityMode::surface;
+  std::size_t square = 0;  // the square's points come first
   // The square's own spacing (the wall's points outnumber it): its mean gap, sqrt(6) pixels at its
-  // depth, in world units.
-  const double gap = std::sqrt(6.0);
-  s.point_spacing = gap * 4.0 / c.fy;
-  const VisibilityResult r = compute_visibility(c, view(cloud), s);
-  std::size_t inside = 0, inside_seen = 0, beyond = 0, beyond_seen = 0, deep_seen = 0, square_seen = 0;
-  for (std::size_t i = 0; i < cloud.size(); ++i) {
-    if (i < square) {
-      square_seen += r.visible[i];
-      continue;
+  // depth.
+  double gap = std::sqrt(6.0);
+  VisibilitySettings settings;
+
+  SquareBeforeAWall() {
+    constexpr std::size_t kSquarePoints = 128 * 256 / 6;  // about one point per 6 pixels
+    const Vec3d eye = eye_position(camera);
+    for (std::size_t k = 0; k < kSquarePoints; ++k) {
+      const double u = kEdge * detail::uniform_open_zero(detail::hash64(7, 2 * k));
+      const double v = 256.0 * detail::uniform_open_zero(detail::hash64(7, 2 * k + 1));
+      const Vec3d p = unproject(camera, u, v, 4.0);
+      cloud.positions.push_back(to_float(p));
+      cloud.normals.push_back(to_float(normalize(eye - p)));
+      cloud.colors.push_back({255, 0, 0});
     }
-    const auto xy = test::pixel_of(c, cloud.positions[i]);
-    ASSERT_TRUE(xy);
-    const auto [x, y] = *xy;
-    if (y < 8 || y > 247) continue;
-    const double centre = x + 0.5;
-    if (centre < kEdge - 3 * gap) {
-      deep_seen += r.visible[i];
-    } else if (centre > kEdge - 2 * gap && centre < kEdge - 0.5 * gap) {
-      ++inside;
-      inside_seen += r.visible[i];
-    } else if (centre > kEdge + 0.5 * gap && centre < kEdge + 1.5 * gap) {
-      ++beyond;
-      beyond_seen += r.visible[i];
-    }
+    square = cloud.size();
+    test::add_pixel_layer(cloud, camera, [](int, int) { return 8.0; }, {0, 0, 255});
+    settings.mode = VisibilityMode::surface;
+    settings.point_spacing = gap * 4.0 / camera.fy;  // in world units
   }
-  ASSERT_GT(inside, 500u);
-  ASSERT_GT(beyond, 500u);
-  const double inside_fraction = static_cast<double>(inside_seen) / static_cast<double>(inside);
-  const double beyond_fraction = static_cast<double>(beyond_seen) / static_cast<double>(beyond);
+  // Where a wall point's pixel centre lies: -1 deep behind the square (more than 3 gaps inside its
+  // rim), 1 in the band 0.5 to 2 gaps inside the rim, 2 from 0.5 to 1.5 gaps beyond the edge, 0
+  // elsewhere (and near the image's top and bottom rows).
+  int band(std::size_t i) const {
+    const auto xy = test::pixel_of(camera, cloud.positions[i]);
+    if (!xy) return 0;
+    const auto [x, y] = *xy;
+    if (y < 8 || y > 247) return 0;
+    const double centre = x + 0.5;
+    if (centre < kEdge - 3 * gap) return -1;
+    if (centre > kEdge - 2 * gap && centre < kEdge - 0.5 * gap) return 1;
+    if (centre > kEdge + 0.5 * gap && centre < kEdge + 1.5 * gap) return 2;
+    return 0;
+  }
+  struct Seen {
+    std::size_t square = 0, inside = 0, inside_seen = 0, beyond = 0, beyond_seen = 0, deep_seen = 0;
+    double inside_fraction() const { return static_cast<double>(inside_seen) / static_cast<double>(inside); }
+    double beyond_fraction() const { return static_cast<double>(beyond_seen) / static_cast<double>(beyond); }
+  };
+  Seen seen(const std::vector<std::uint8_t>& visible) const {
+    Seen out;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      if (i < square) {
+        out.square += visible[i];
+        continue;
+      }
+      switch (band(i)) {
+        case -1: out.deep_seen += visible[i]; break;
+        case 1: ++out.inside; out.inside_seen += visible[i]; break;
+        case 2: ++out.beyond; out.beyond_seen += visible[i]; break;
+        default: break;
+      }
+    }
+    return out;
+  }
+};
+
+TEST(ComputeVisibility, SurfaceModeHidesTheWallJustInsideARandomlySampledSilhouette) {
+  // A walk that reaches twice the splat radius (before) called most of a two-spacing band inside
+  // the square's rim seen.
+  const SquareBeforeAWall scene;
+  const VisibilityResult r = compute_visibility(scene.camera, view(scene.cloud), scene.settings);
+  const SquareBeforeAWall::Seen seen = scene.seen(r.visible);
+  ASSERT_GT(seen.inside, 500u);
+  ASSERT_GT(seen.beyond, 500u);
   std::printf("square seen %zu of %zu; wall behind the rim seen %zu of %zu (%.3f), beyond the edge %zu of %zu (%.3f), deep %zu\n",
-              square_seen, square, inside_seen, inside, inside_fraction, beyond_seen, beyond, beyond_fraction, deep_seen);
-  EXPECT_GT(square_seen, square * 99 / 100);
-  EXPECT_EQ(deep_seen, 0u);
-  EXPECT_LT(inside_fraction, 0.2);  // 0.103 measured; 0.748 with the two-radius walk
-  EXPECT_GT(beyond_fraction, 0.8);  // 1.000 measured, with either walk
+              seen.square, scene.square, seen.inside_seen, seen.inside, seen.inside_fraction(), seen.beyond_seen,
+              seen.beyond, seen.beyond_fraction(), seen.deep_seen);
+  EXPECT_GT(seen.square, scene.square * 99 / 100);
+  EXPECT_EQ(seen.deep_seen, 0u);
+  EXPECT_LT(seen.inside_fraction(), 0.2);  // 0.103 measured; 0.748 with the two-radius walk
+  EXPECT_GT(seen.beyond_fraction(), 0.8);  // 1.000 measured, with either walk
   // The fast path agrees point for point.
-  std::vector<std::uint8_t> fast(cloud.size());
+  std::vector<std::uint8_t> fast(scene.cloud.size());
   VisibilityScratch scratch;
-  compute_visible_mask(c, view(cloud), s, fast, scratch);
+  compute_visible_mask(scene.camera, view(scene.cloud), scene.settings, fast, scratch);
   EXPECT_EQ(fast, r.visible);
+}
+
+TEST(ComputeVisibility, SurfaceModeGrowsASilhouettesReachWithTheCloudsThicknessNotAPointsSpike) {
+  // The same scene with a thickness per point: a thin cloud (a tenth of the square's spacing)
+  // whose wall points behind and beyond the square's rim carry a spike of 1.5 spacings (as a
+  // point's thickness has at silhouettes and thin parts). The reach grows with the smaller of the
+  // point's thickness and the cloud's median (VisibilitySettings::thickness_median): here one
+  // radius, so the band inside the rim stays hidden; with the median taken as large as the spike
+  // the walk reaches two radii and sees it.
+  SquareBeforeAWall scene;
+  const double spacing = scene.settings.point_spacing;
+  std::vector<float> thickness(scene.cloud.size(), static_cast<float>(0.1 * spacing));
+  for (std::size_t i = scene.square; i < scene.cloud.size(); ++i)
+    if (scene.band(i) > 0) thickness[i] = static_cast<float>(1.5 * spacing);
+  scene.settings.point_thickness = thickness;
+  const VisibilityResult worked_out = compute_visibility(scene.camera, view(scene.cloud), scene.settings);
+  const SquareBeforeAWall::Seen thin = scene.seen(worked_out.visible);
+  EXPECT_EQ(thin.deep_seen, 0u);
+  EXPECT_GT(thin.beyond_fraction(), 0.8);
+  EXPECT_LT(thin.inside_fraction(), 0.2);
+  // Given, the median the call works out (0.1 spacing) gives the same mask, on both paths.
+  VisibilitySettings given = scene.settings;
+  given.thickness_median = 0.1 * spacing;
+  std::vector<std::uint8_t> fast(scene.cloud.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(scene.camera, view(scene.cloud), given, fast, scratch);
+  EXPECT_EQ(fast, worked_out.visible);
+  // The points in reverse order: the worked-out median is the same, and so is each point's answer.
+  PointCloud reversed;
+  std::vector<float> reversed_thickness;
+  for (std::size_t i = scene.cloud.size(); i-- > 0;) {
+    reversed.positions.push_back(scene.cloud.positions[i]);
+    reversed.normals.push_back(scene.cloud.normals[i]);
+    reversed_thickness.push_back(thickness[i]);
+  }
+  VisibilitySettings reversed_settings = scene.settings;
+  reversed_settings.point_thickness = reversed_thickness;
+  const VisibilityResult back = compute_visibility(scene.camera, view(reversed), reversed_settings);
+  for (std::size_t i = 0; i < scene.cloud.size(); ++i)
+    ASSERT_EQ(back.visible[scene.cloud.size() - 1 - i], worked_out.visible[i]) << "point " << i;
+  // A median as thick as the spike: the wall behind the rim is reached by the longer walk.
+  VisibilitySettings thick = scene.settings;
+  thick.thickness_median = 1.5 * spacing;
+  const SquareBeforeAWall::Seen spiked = scene.seen(compute_visibility(scene.camera, view(scene.cloud), thick).visible);
+  std::printf("wall behind the rim seen: with the worked-out median (0.1 spacing) %.3f, with a median as thick as the spike %.3f\n",
+              thin.inside_fraction(), spiked.inside_fraction());
+  EXPECT_GT(spiked.inside_fraction(), thin.inside_fraction() + 0.3);
 }
 
 TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHole) {
