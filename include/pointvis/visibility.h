@@ -170,17 +170,27 @@ struct VisibilitySettings {
   double surface_tolerance = 0;
   /// Surface mode, with the derived tolerance: per point, the local thickness of the surface
   /// (world units, e.g. NormalEstimate::thickness: noise, registration layers), or empty. The
-  /// tolerance is then at least 4 x the point's thickness (not widened by the angle), so a thick,
-  /// noisy surface keeps its whole layer while a thin, clean one stays tight; and the back points
+  /// tolerance is then at least 4 x the point's thickness (not widened by the angle; more where
+  /// the thickness is the cloud's typical: typical_thickness_band), so a thick, noisy surface
+  /// keeps its whole layer while a thin, clean one stays tight; and the back points
   /// are splatted too (above). Must hold one entry per point (finite, >= 0) when not empty; the
   /// caller keeps it alive during the call.
   std::span<const float> point_thickness;
   /// With point_thickness: the median of its positive entries (CloudNormals::thickness_median),
-  /// which caps the thickness a silhouette's reach grows with (a point's own thickness spikes at
-  /// silhouettes and thin parts, where the surface is no thicker than elsewhere); 0 = worked out
-  /// on each call, exactly, so that the masks do not depend on the points' order. Give it when
-  /// running many views of one cloud.
+  /// which caps the thickness a silhouette's reach grows with and that typical_thickness_band
+  /// scales (a point's own thickness spikes at silhouettes and thin parts, where the surface is
+  /// no thicker than elsewhere); 0 = worked out on each call, exactly, so that the masks do not
+  /// depend on the points' order. Give it when running many views of one cloud.
   double thickness_median = 0;
+  /// Surface mode, with the derived tolerance and point_thickness: the tolerance is also at least
+  /// this many times the smaller of the point's thickness and thickness_median. Where a point's
+  /// noise is the cloud's typical noise the band then spans the whole noisy layer (the front of a
+  /// pixel is the nearest of the many noisy points splatted over it, several deviations in front
+  /// of the surface); where its thickness spikes (silhouettes, thin parts, creases: geometry,
+  /// not noise) the band stays at the typical noise's. 0 = the thickness floor alone
+  /// (4 x point_thickness). orient_for_cameras votes with 0: there a wider band lets the far
+  /// side's first points behind a silhouette vote their patch the wrong way.
+  double typical_thickness_band = 8;
   /// Surface mode: per point, the local point spacing (world units, e.g. NormalEstimate::spacing),
   /// or empty. Where given (> 0), a point's splat disk and the tolerance's spacing term scale
   /// with it instead of with point_spacing: the disks then close the gaps of sparse regions (far

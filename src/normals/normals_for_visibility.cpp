@@ -368,6 +368,10 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       VisibilitySettings s = settings;
       s.mode = VisibilityMode::surface;
       s.stages.back_points = false;
+      // The thickness floor alone: a band as wide as the typical noise's lets the first points of
+      // the far side behind a silhouette vote (VisibilitySettings::typical_thickness_band; the small
+      // real RGB-D case of tests/eval/accuracy_regression_test.cpp fell from F1 0.989 to 0.966).
+      s.typical_thickness_band = 0;
       s.point_spacing = spacing_for(s, positions);
       VisibilityScratch own_scratch;
       VisibilityScratch& passes = scratch ? *scratch : own_scratch;

@@ -38,6 +38,8 @@ void check_visibility_inputs(const Camera& camera, const PointsView& points, con
     throw_bad_argument("point spacing must be a finite number >= 0");
   if (!(std::isfinite(s.thickness_median) && s.thickness_median >= 0))
     throw_bad_argument("thickness median must be a finite number >= 0");
+  if (!(std::isfinite(s.typical_thickness_band) && s.typical_thickness_band >= 0))
+    throw_bad_argument("typical thickness band must be a finite number >= 0");
   if (!s.point_thickness.empty() && s.point_thickness.size() != points.size())
     throw_bad_argument(std::to_string(s.point_thickness.size()) + " point thicknesses for " + std::to_string(points.size()) +
                        " points; expected one per point or none");

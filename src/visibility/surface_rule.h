@@ -26,6 +26,8 @@ inline constexpr double kSurfaceTolerancePixels = 3.75;
 // widened at grazing angles (below): on a noisy cloud the estimated normals of a silhouette are
 // the least reliable, and there a widened band let the first points of the far side through
 // (bunny with 0.5 % noise, tests/eval/accuracy_regression_test.cpp: F1 0.875 -> 0.883).
+// VisibilitySettings::typical_thickness_band widens the floor where the point's thickness is the
+// cloud's typical (see there; docs/accuracy.md, "Noisy layers on 2026-12-24").
 inline constexpr double kSurfaceToleranceThickness = 4.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
 inline constexpr double kSurfaceMinCos = 0.25;
@@ -73,6 +75,7 @@ struct SurfaceTolerance {
   /// settings.thickness_median, worked out where it was 0 (with `thickness` only): the most
   /// thickness a silhouette's reach grows with (mask_rules.h, past_a_splat_edge).
   double thickness_median = 0;
+  double typical_band = 0;  ///< settings.typical_thickness_band
 
   /// The part of point i's tolerance that the angle widening scales: the fixed tolerance, or the
   /// spacing and pixel footprint terms.
@@ -83,10 +86,12 @@ struct SurfaceTolerance {
     return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
   }
   /// The thickness floor of point i (0 without thickness or with a fixed tolerance), which the
-  /// angle does not widen.
+  /// angle does not widen: kSurfaceToleranceThickness of its thickness, and typical_band of the
+  /// smaller of its thickness and the cloud's median.
   double thickness_floor(std::size_t i) const {
     if (fixed > 0 || thickness.empty()) return 0;
-    return kSurfaceToleranceThickness * static_cast<double>(thickness[i]);
+    const double t = thickness[i];
+    return std::max(kSurfaceToleranceThickness * t, typical_band * std::min(t, thickness_median));
   }
 
   /// The tolerance of point i before the angle widening: what it is without normals.
@@ -108,7 +113,7 @@ inline SurfaceTolerance surface_tolerance_rule(const Camera& camera, const Visib
   const double median = s.point_thickness.empty() || s.thickness_median > 0 ? s.thickness_median
                                                                            : detail::median_of_positive(s.point_thickness);
   return {s.surface_tolerance, spacing, std::min(camera.fx, camera.fy), camera.projection == Projection::orthographic,
-          towards_camera(camera), s.point_thickness, s.point_spacings, median};
+          towards_camera(camera), s.point_thickness, s.point_spacings, median, s.typical_thickness_band};
 }
 
 }  // namespace pointvis

@@ -217,7 +217,8 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
 TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
   // Measured 0.8893 (min 0.8637) on 2026-12-24, 0.8918 (min 0.8721) with the two-radius walk,
-  // 0.8727 (min 0.8313) before it; in-view 0.5219.
+  // 0.8727 (min 0.8313) before it; in-view 0.5219. With the typical thickness band of 8
+  // (VisibilitySettings::typical_thickness_band) 0.8885 (min 0.8622); a band of 12 gave 0.8821.
   EXPECT_GT(noisy["ours"].f1, 0.883);
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
@@ -248,6 +249,9 @@ TEST(EvalAccuracyRegression, RealRgbdFramesScoredAgainstTheirOwnDepth) {
   // 0.9894 with the two-radius walk, 0.988362 with one radius whatever the thickness (mask_rules.h,
   // kOverhangThinSpacings); before the splat-edge walk ours was 0.9728 (recall 0.9558), below
   // in-view. Ours beats the trivial baseline, but only just (issue 11 asks for a clear margin).
+  // Later the same day: 0.989176 with the walk held to the cloud's median thickness, 0.989241
+  // with the typical thickness band (VisibilitySettings::typical_thickness_band), which fell to
+  // 0.9656 (recall 0.948) while the orientation votes used the band too.
   std::printf("real-rgbd F1 to six places: ours %.6f, in-view %.6f\n", m["ours"].f1, m["in-view"].f1);
   EXPECT_GT(m["ours"].f1, 0.986);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);

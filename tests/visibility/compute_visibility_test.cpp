@@ -372,6 +372,67 @@ TEST(ComputeVisibility, SurfaceModeGrowsASilhouettesReachWithTheCloudsThicknessN
   EXPECT_GT(spiked.inside_fraction(), thin.inside_fraction() + 0.3);
 }
 
+TEST(ComputeVisibility, SurfaceModeKeepsADenseNoisyLayerWholeWithTheTypicalThicknessBand) {
+  // A plane at depth 4, 4 points per pixel, each moved along its ray by Gaussian noise of 4 pixel
+  // footprints (as a dense scan's range noise is, many times its spacing), and a wall 30 noise
+  // deviations behind it. Every point knows its thickness, the noise. Truth by construction: the
+  // whole plane is seen, the wall is not. With a spacing of one footprint the splat disks are 4
+  // pixels wide, so a pixel's front surface is the nearest of some 50 noisy points, about 2.3
+  // deviations in front of the plane, and a plane point lies up to 3 behind it: the thickness
+  // floor alone (4 deviations) hides the far part of the layer (0.9515 of it seen, measured); the
+  // band of 8 typical thicknesses (VisibilitySettings::typical_thickness_band) keeps it (1.0000).
+  const Camera c = test::frontal_camera(128);
+  const double footprint = 4.0 / c.fy, sigma = 4 * footprint;
+  PointCloud cloud;
+  const Vec3d eye = eye_position(c);
+  constexpr std::size_t kPlanePoints = 4 * 128 * 128;
+  for (std::size_t k = 0; k < kPlanePoints; ++k) {
+    const double u = 128.0 * detail::uniform_open_zero(detail::hash64(11, 3 * k));
+    const double v = 128.0 * detail::uniform_open_zero(detail::hash64(11, 3 * k + 1));
+    const Vec3d p = unproject(c, u, v, 4.0 + sigma * detail::standard_normal(11, 3 * k + 2));
+    cloud.positions.push_back(to_float(p));
+    cloud.normals.push_back(to_float(normalize(eye - p)));
+    cloud.colors.push_back({255, 0, 0});
+  }
+  test::add_pixel_layer(cloud, c, [&](int, int) { return 4.0 + 30 * sigma; }, {0, 0, 255});
+  const std::vector<float> thickness(cloud.size(), static_cast<float>(sigma));
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  s.point_spacing = footprint;  // the splats' scale (the true spacing is half that)
+  s.point_thickness = thickness;
+  // The plane's share seen away from the image's border, and the wall points seen.
+  auto seen = [&](const VisibilitySettings& settings) {
+    const VisibilityResult r = compute_visibility(c, view(cloud), settings);
+    std::size_t plane = 0, plane_seen = 0, wall_seen = 0;
+    for (std::size_t i = 0; i < cloud.size(); ++i) {
+      const auto xy = test::pixel_of(c, cloud.positions[i]);
+      if (!xy || (*xy)[0] < 8 || (*xy)[0] > 119 || (*xy)[1] < 8 || (*xy)[1] > 119) continue;
+      if (i < kPlanePoints) {
+        ++plane;
+        plane_seen += r.visible[i];
+      } else {
+        wall_seen += r.visible[i];
+      }
+    }
+    return std::pair{static_cast<double>(plane_seen) / static_cast<double>(plane), wall_seen};
+  };
+  const auto [with_band, wall_with_band] = seen(s);
+  VisibilitySettings floor_alone = s;
+  floor_alone.typical_thickness_band = 0;
+  const auto [without_band, wall_without_band] = seen(floor_alone);
+  std::printf("noisy plane seen: %.4f with the band, %.4f with the thickness floor alone; wall seen %zu, %zu\n", with_band,
+              without_band, wall_with_band, wall_without_band);
+  EXPECT_GT(with_band, 0.99);
+  EXPECT_LT(without_band, with_band - 0.02);
+  EXPECT_EQ(wall_with_band, 0u);
+  EXPECT_EQ(wall_without_band, 0u);
+  // The fast path agrees point for point.
+  std::vector<std::uint8_t> fast(cloud.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(c, view(cloud), s, fast, scratch);
+  EXPECT_EQ(fast, compute_visibility(c, view(cloud), s).visible);
+}
+
 TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHole) {
   // A square at depth 4 over the left half of the image before a wall at depth 8, both sampled at
   // every pixel, with a one-pixel hole in the square. The splats are held within each point's own
