@@ -187,7 +187,9 @@ struct VisibilitySettings {
   /// noise is the cloud's typical noise the band then spans the whole noisy layer (the front of a
   /// pixel is the nearest of the many noisy points splatted over it, several deviations in front
   /// of the surface); where its thickness spikes (silhouettes, thin parts, creases: geometry,
-  /// not noise) the band stays at the typical noise's. 0 = the thickness floor alone
+  /// not noise) the band stays at the typical noise's. Where the points are denser on screen than
+  /// the pixels, the band grows by the pixel footprint over the point's spacing, up to 2x: more
+  /// noisy points compete for each pixel's front. 0 = the thickness floor alone
   /// (4 x point_thickness). orient_for_cameras votes with 0: there a wider band lets the far
   /// side's first points behind a silhouette vote their patch the wrong way.
   double typical_thickness_band = 8;

@@ -29,6 +29,11 @@ inline constexpr double kSurfaceTolerancePixels = 3.75;
 // VisibilitySettings::typical_thickness_band widens the floor where the point's thickness is the
 // cloud's typical (see there; docs/accuracy.md, "Noisy layers on 2026-12-24").
 inline constexpr double kSurfaceToleranceThickness = 4.0;
+// The typical thickness band grows with the pixel footprint over the point's spacing, up to this
+// factor (VisibilitySettings::typical_thickness_band). Measured on the 20 accuracy cases with
+// estimated normals (docs/accuracy.md, "Noisy layers on 2026-12-24"): the square root of the ratio
+// gained 0.0073, the ratio itself 0.0131 with a limit of 2 and 0.0125 with 3 (fused-b -0.0007).
+inline constexpr double kTypicalBandCrowding = 2.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
 inline constexpr double kSurfaceMinCos = 0.25;
 
@@ -86,18 +91,25 @@ struct SurfaceTolerance {
     return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
   }
   /// The thickness floor of point i (0 without thickness or with a fixed tolerance), which the
-  /// angle does not widen: kSurfaceToleranceThickness of its thickness, and typical_band of the
-  /// smaller of its thickness and the cloud's median.
-  double thickness_floor(std::size_t i) const {
+  /// angle does not widen: kSurfaceToleranceThickness of its thickness, and typical_band (more
+  /// where the points are denser than the pixels) of the smaller of its thickness and the cloud's
+  /// median.
+  double thickness_floor(float depth, std::size_t i) const {
     if (fixed > 0 || thickness.empty()) return 0;
     const double t = thickness[i];
-    return std::max(kSurfaceToleranceThickness * t, typical_band * std::min(t, thickness_median));
+    // Denser on screen than a point per pixel footprint, more noisy points compete for each
+    // pixel's front, which then lies farther in front of the surface.
+    const double footprint = orthographic ? 1.0 / f : depth / f;
+    const double point_spacing = spacing_of(spacings, spacing, i);
+    const double crowding = point_spacing > 0 ? std::clamp(footprint / point_spacing, 1.0, kTypicalBandCrowding) : 1.0;
+    const double band = typical_band * crowding;
+    return std::max(kSurfaceToleranceThickness * t, band * std::min(t, thickness_median));
   }
 
   /// The tolerance of point i before the angle widening: what it is without normals.
   double base(float depth, std::size_t i) const {
     // A NaN thickness loses the comparison and is ignored.
-    return std::max(widened_part(depth, i), thickness_floor(i));
+    return std::max(widened_part(depth, i), thickness_floor(depth, i));
   }
 
   double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal) const {
@@ -105,7 +117,7 @@ struct SurfaceTolerance {
     // A surface seen at a grazing angle spans more depth within one pixel.
     const Vec3f v = normalize(towards(position));
     const double c = std::abs(dot(v, normalize(*normal)));
-    return std::max(widened_part(depth, i) / std::max(c, kSurfaceMinCos), thickness_floor(i));
+    return std::max(widened_part(depth, i) / std::max(c, kSurfaceMinCos), thickness_floor(depth, i));
   }
 };
 

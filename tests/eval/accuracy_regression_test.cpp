@@ -218,7 +218,8 @@ TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
   // Measured 0.8893 (min 0.8637) on 2026-12-24, 0.8918 (min 0.8721) with the two-radius walk,
   // 0.8727 (min 0.8313) before it; in-view 0.5219. With the typical thickness band of 8
-  // (VisibilitySettings::typical_thickness_band) 0.8885 (min 0.8622); a band of 12 gave 0.8821.
+  // (VisibilitySettings::typical_thickness_band) 0.8885 (min 0.8622); a band of 12 gave 0.8821;
+  // the band grown where the points are denser than the pixels (kTypicalBandCrowding) 0.8860.
   EXPECT_GT(noisy["ours"].f1, 0.883);
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
