@@ -34,7 +34,7 @@ set(sources
   stream/point_stream_test.cpp stream/stream_visible_masks_test.cpp
   visibility/back_points_test.cpp visibility/compute_visibility_test.cpp
   visibility/depth_buffer_test.cpp visibility/fill_gaps_test.cpp visibility/point_spacing_test.cpp
-  visibility/splat_depth_test.cpp
+  visibility/splat_depth_test.cpp visibility/surface_rule_test.cpp
   visibility/visible_mask_test.cpp visibility/window_filter_test.cpp
   viewer/progressive_order_test.cpp viewer/viewer_export_test.cpp viewer/viewer_requests_test.cpp
   viewer/viewer_server_test.cpp
