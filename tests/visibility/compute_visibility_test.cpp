@@ -268,10 +268,10 @@ struct SquareBeforeAWall {
   }
   // Where a wall point's pixel centre lies: -1 deep behind the square (more than 3 gaps inside its
   // rim), 1 in the band 0.5 to 2 gaps inside the rim, 2 from 0.5 to 1.5 gaps beyond the edge, 0
-  // elsewhere (and near the image's top and bottom rows).
+  // elsewhere (and near the image's top and bottom rows); -2 off the image (none should be).
   int band(std::size_t i) const {
     const auto xy = test::pixel_of(camera, cloud.positions[i]);
-    if (!xy) return 0;
+    if (!xy) return -2;
     const auto [x, y] = *xy;
     if (y < 8 || y > 247) return 0;
     const double centre = x + 0.5;
@@ -281,7 +281,7 @@ struct SquareBeforeAWall {
     return 0;
   }
   struct Seen {
-    std::size_t square = 0, inside = 0, inside_seen = 0, beyond = 0, beyond_seen = 0, deep_seen = 0;
+    std::size_t square = 0, inside = 0, inside_seen = 0, beyond = 0, beyond_seen = 0, deep_seen = 0, off_image = 0;
     double inside_fraction() const { return static_cast<double>(inside_seen) / static_cast<double>(inside); }
     double beyond_fraction() const { return static_cast<double>(beyond_seen) / static_cast<double>(beyond); }
   };
@@ -293,6 +293,7 @@ struct SquareBeforeAWall {
         continue;
       }
       switch (band(i)) {
+        case -2: ++out.off_image; break;
         case -1: out.deep_seen += visible[i]; break;
         case 1: ++out.inside; out.inside_seen += visible[i]; break;
         case 2: ++out.beyond; out.beyond_seen += visible[i]; break;
@@ -309,6 +310,7 @@ TEST(ComputeVisibility, SurfaceModeHidesTheWallJustInsideARandomlySampledSilhoue
   const SquareBeforeAWall scene;
   const VisibilityResult r = compute_visibility(scene.camera, view(scene.cloud), scene.settings);
   const SquareBeforeAWall::Seen seen = scene.seen(r.visible);
+  ASSERT_EQ(seen.off_image, 0u);
   ASSERT_GT(seen.inside, 500u);
   ASSERT_GT(seen.beyond, 500u);
   std::printf("square seen %zu of %zu; wall behind the rim seen %zu of %zu (%.3f), beyond the edge %zu of %zu (%.3f), deep %zu\n",
