@@ -413,8 +413,7 @@ inline bool past_a_splat_edge(const SurfaceTolerance& tolerance, const float* fr
   // Radii beyond kOverhangWalk on a thick surface (above); a NaN thickness adds none.
   double thick = 0;
   if (!tolerance.thickness.empty() && spacing > 0) {
-    const double thickness = std::min(static_cast<double>(tolerance.thickness[i]), tolerance.thickness_median);
-    const double excess = thickness / spacing - kOverhangThinSpacings;
+    const double excess = tolerance.typical_thickness(i) / spacing - kOverhangThinSpacings;
     thick = excess > 0 ? std::min(excess, 1.0) : 0.0;
   }
   const int walk = static_cast<int>(std::ceil((kOverhangWalk + thick) * radius)), sustain = static_cast<int>(std::ceil(radius));

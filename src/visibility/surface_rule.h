@@ -82,13 +82,20 @@ struct SurfaceTolerance {
   double thickness_median = 0;
   double typical_band = 0;  ///< settings.typical_thickness_band
 
+  /// One pixel's footprint on the surface at `depth`: depth / f world units (1 / f for
+  /// orthographic).
+  double footprint(float depth) const { return orthographic ? 1.0 / f : depth / f; }
+  /// Point i's thickness held to the cloud's median (a NaN thickness stays NaN): its noise, without
+  /// the spikes of silhouettes and thin parts. The silhouette walk and the typical band use it.
+  double typical_thickness(std::size_t i) const {
+    return std::min(static_cast<double>(thickness[i]), thickness_median);
+  }
+
   /// The part of point i's tolerance that the angle widening scales: the fixed tolerance, or the
   /// spacing and pixel footprint terms.
   double widened_part(float depth, std::size_t i) const {
     if (fixed > 0) return fixed;
-    // One pixel's footprint on the surface: depth / f world units (1 / f for orthographic).
-    const double footprint = orthographic ? 1.0 / f : depth / f;
-    return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint);
+    return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint(depth));
   }
   /// The thickness floor of point i (0 without thickness or with a fixed tolerance), which the
   /// angle does not widen: kSurfaceToleranceThickness of its thickness, and typical_band (more
@@ -96,14 +103,13 @@ struct SurfaceTolerance {
   /// median.
   double thickness_floor(float depth, std::size_t i) const {
     if (fixed > 0 || thickness.empty()) return 0;
-    const double t = thickness[i];
     // Denser on screen than a point per pixel footprint, more noisy points compete for each
     // pixel's front, which then lies farther in front of the surface.
-    const double footprint = orthographic ? 1.0 / f : depth / f;
     const double point_spacing = spacing_of(spacings, spacing, i);
-    const double crowding = point_spacing > 0 ? std::clamp(footprint / point_spacing, 1.0, kTypicalBandCrowding) : 1.0;
-    const double band = typical_band * crowding;
-    return std::max(kSurfaceToleranceThickness * t, band * std::min(t, thickness_median));
+    const double crowding =
+        point_spacing > 0 ? std::clamp(footprint(depth) / point_spacing, 1.0, kTypicalBandCrowding) : 1.0;
+    return std::max(kSurfaceToleranceThickness * static_cast<double>(thickness[i]),
+                    typical_band * crowding * typical_thickness(i));
   }
 
   /// The tolerance of point i before the angle widening: what it is without normals.
