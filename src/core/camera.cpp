@@ -240,6 +240,11 @@ ProjectionMatrix projection_matrix(const Camera& c) {
     }
     p.m[8 + col] = static_cast<float>(w);
     p.m[12 + col] = static_cast<float>(r2);
+    if (col < 3) {
+      p.r[col] = static_cast<float>(r0);
+      p.r[3 + col] = static_cast<float>(r1);
+      p.r[6 + col] = static_cast<float>(r2);
+    }
   }
   p.fx = static_cast<float>(c.fx);
   p.fy = static_cast<float>(c.fy);

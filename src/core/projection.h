@@ -17,6 +17,8 @@ namespace pointvis::detail {
 /// [R t] (the camera frame) and the lens model of camera.h's top comment follows.
 struct ProjectionMatrix {
   float m[16];
+  /// The world-to-camera rotation, row by row: a normal's camera-frame direction (splat_slope).
+  float r[9];
   bool distorted = false;
   float fx = 0, fy = 0, cx = 0, cy = 0;
   float k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;

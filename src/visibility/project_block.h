@@ -21,12 +21,14 @@ namespace pointvis {
 /// keeps the loop scalar.
 struct ProjectionLocals {
   float m[16];
+  float r[9];
   float k1, k2, k3, p1, p2;
   float fx, fy, cx, cy;
 };
 inline ProjectionLocals projection_locals(const detail::ProjectionMatrix& P) {
   ProjectionLocals l;
   for (int k = 0; k < 16; ++k) l.m[k] = P.m[k];
+  for (int k = 0; k < 9; ++k) l.r[k] = P.r[k];
   l.k1 = P.k1, l.k2 = P.k2, l.k3 = P.k3, l.p1 = P.p1, l.p2 = P.p2;
   l.fx = P.fx, l.fy = P.fy, l.cx = P.cx, l.cy = P.cy;
   return l;

@@ -30,7 +30,7 @@ std::vector<float> splat_depth_buffer(const Camera& camera, std::span<const Vec3
     Disk d;
     const float r_world = point_radii.empty() ? world_radius : point_radii[i];
     if (!disk_of(u, v, z, r_world, f, ortho, w, h, d)) continue;
-    const SplatSlope slope = normals.empty() ? SplatSlope{} : splat_slope(P, positions[i], normals[i], u, v, z, r_world, std::sqrt(d.r2));
+    const SplatSlope slope = normals.empty() ? SplatSlope{} : splat_slope(P, ortho, positions[i], normals[i], u, v, z, r_world, std::sqrt(d.r2));
     for (int y = d.y0; y <= d.y1; ++y) {
       int xa, xb;
       disk_row(d, y, xa, xb);
@@ -71,7 +71,7 @@ inline __attribute__((always_inline)) void slopes_of(const detail::ProjectionMat
     if (!splats) continue;
     for (std::size_t k = g0; k < g1; ++k) {
       const float r = disk_radius_pixels<Ortho>(radii[k], f, z[k]);
-      splat_slope_lane<Distorted>(l, pos[k], nrm[k], u[k], v[k], z[k], radii[k], std::sqrt(r * r), gu[k], gv[k]);
+      splat_slope_lane<Distorted, Ortho>(l, pos[k], nrm[k], u[k], v[k], z[k], radii[k], std::sqrt(r * r), gu[k], gv[k]);
     }
   }
 }

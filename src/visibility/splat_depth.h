@@ -64,82 +64,92 @@ inline bool disk_of(float u, float v, float z, float r_world, float f, bool orth
 /// (a floor from a low camera) is covered at its own depth rather than at each splat's centre
 /// depth, which a screen-aligned disk of constant depth puts in front of the surface's farther
 /// points: the visibility pass of surface splatting with oriented splats (Zwicker et al. 2001),
-/// linearised over the disk. The gradient is that of the tangent plane, from the images of two
-/// points of it one disk radius from p; it is held to a depth change of kMaxSplatRise disk radii
-/// across the disk (a normal within 76 degrees of the ray, as the tolerance's widening), so that
-/// points at a silhouette, whose normals are edge-on, do not throw their splats far in front.
-/// Zero (a flat disk) without a normal, when a tangent point is behind the camera, or where the
-/// plane is edge-on.
+/// linearised over the disk. The gradient is that of the tangent plane at the point (splat_slope_lane
+/// has the closed form); it is held to a depth change of kMaxSplatRise disk radii across the disk
+/// (a normal within 76 degrees of the ray, as the tolerance's widening), so that points at a
+/// silhouette, whose normals are edge-on, do not throw their splats far in front. Zero (a flat
+/// disk) without a normal or a radius, or where the plane is edge-on.
 struct SplatSlope {
   float gu = 0, gv = 0;
 };
 inline constexpr float kMaxSplatRise = 4.0f;
-inline SplatSlope splat_slope(const detail::ProjectionMatrix& P, Vec3f p, Vec3f n, float u, float v, float z, float r_world,
-                              float r_pixels) {
-  SplatSlope s;
-  const float nn = n.x * n.x + n.y * n.y + n.z * n.z;
-  if (!(nn > 0) || !(r_world > 0) || !(r_pixels > 0)) return s;
-  // Two tangent directions: n x (the axis least aligned with n), and n x that.
-  const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
-  const Vec3f axis = ax <= ay && ax <= az ? Vec3f{1, 0, 0} : (ay <= az ? Vec3f{0, 1, 0} : Vec3f{0, 0, 1});
-  const Vec3f t1 = normalize(cross(n, axis));
-  const Vec3f t2 = normalize(cross(n, t1));
-  float u1, v1, z1, u2, v2, z2;
-  if (!detail::project_image(P, p + t1 * r_world, u1, v1, z1) || !detail::project_image(P, p + t2 * r_world, u2, v2, z2)) return s;
-  const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
-  const float det = du1 * dv2 - du2 * dv1;
-  if (!(std::abs(det) > 1e-12f)) return s;
-  float gu = (dz1 * dv2 - dz2 * dv1) / det, gv = (du1 * dz2 - du2 * dz1) / det;
-  const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = kMaxSplatRise * r_world;
-  if (!(rise <= limit)) {
-    if (!std::isfinite(rise)) return s;
-    gu *= limit / rise;
-    gv *= limit / rise;
-  }
-  s.gu = gu;
-  s.gv = gv;
-  return s;
-}
 
-/// splat_slope with every test written as a select, for the loops that run it over a block of
-/// points so the compiler vectorises it (splat_slopes, in the first pass of the fast and streamed
-/// paths): the same float operations in the same order, so the same gradient bit for bit (test
-/// SplatSlope.BlockLanesMatchTheScalarSlopeBitForBit). `P` is any type with ProjectionMatrix's
-/// member names; Distorted must be P.distorted.
-template <bool Distorted, class Rows>
+/// The splat slope of one point, with every test written as a select so that the loops running it
+/// over a block of points (splat_slopes, in the first pass of the fast and streamed paths) vectorise;
+/// splat_slope below is this same function, so every path gets the same gradient bit for bit. `P`
+/// is any type with ProjectionMatrix's member names; Distorted must be P.distorted, Orthographic
+/// the camera's projection (distortion is for perspective cameras only, camera.h).
+///
+/// Without distortion the tangent plane's gradient in closed form: with the normal in the camera
+/// frame, n = R n_world, and the point's normalised image coordinates x = (u - cx) / fx,
+/// y = (v - cy) / fy, the plane through the point is n . q = depth * (n.x x + n.y y + n.z), so
+/// along the plane depth = c / (n.x x + n.y y + n.z) and at the point d depth / du = -z n.x /
+/// (fx s), d depth / dv = -z n.y / (fy s) with s = n.x x + n.y y + n.z; orthographic: -n.x /
+/// (fx n.z), -n.y / (fy n.z). It replaced the slope through the images of two points of the plane
+/// one disk radius away (two more projections, two cross products and normalisations per point):
+/// the 10^6-point dragon at 1024^2, surface mode, one thread, 23.6 -> 20.8 ms a view
+/// (bench/visible_mask_bench.cpp; docs/performance.md), the accuracy cases' F1 the same to 1e-4.
+/// With distortion that construction stays (the lens's Jacobian is not folded in): the images of
+/// two tangent points one disk radius from p, and the gradient that maps their offsets to their
+/// depth changes.
+template <bool Distorted, bool Orthographic, class Rows>
 inline __attribute__((always_inline)) void splat_slope_lane(const Rows& P, Vec3f p, Vec3f n, float u, float v, float z,
                                                             float r_world, float r_pixels, float& gu_out, float& gv_out) {
-  // Every operation runs unconditionally and each of splat_slope's tests becomes a select of the
-  // result on one float comparison: a division under a condition, a cross product specialised
-  // per axis or a combination of boolean masks each keeps GCC from vectorising the loop.
+  // Every operation runs unconditionally and each test becomes a select of the result on one
+  // float comparison: a division under a condition, a cross product specialised per axis or a
+  // combination of boolean masks each keeps GCC from vectorising the loop.
   const float nn = n.x * n.x + n.y * n.y + n.z * n.z;
-  const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
-  const bool pick_x = (ax <= ay) & (ax <= az), pick_y = ay <= az;
-  const Vec3f cx = cross(n, Vec3f{1, 0, 0}), cy = cross(n, Vec3f{0, 1, 0}), cz = cross(n, Vec3f{0, 0, 1});
-  const Vec3f c{pick_x ? cx.x : pick_y ? cy.x : cz.x, pick_x ? cx.y : pick_y ? cy.y : cz.y,
-                pick_x ? cx.z : pick_y ? cy.z : cz.z};
-  const auto unit = [](Vec3f a) {
-    const float l = std::sqrt(dot(a, a));
-    const float qx = a.x / l, qy = a.y / l, qz = a.z / l;
-    return Vec3f{l > 0 ? qx : 0.0f, l > 0 ? qy : 0.0f, l > 0 ? qz : 0.0f};
-  };
-  const Vec3f t1 = unit(c);
-  const Vec3f t2 = unit(cross(n, t1));
-  const Vec3f q1 = p + t1 * r_world, q2 = p + t2 * r_world;
-  const float z1 = detail::camera_depth(P, q1), z2 = detail::camera_depth(P, q2);
-  float u1, v1, u2, v2;
-  detail::image_coordinates<Distorted>(P, q1, u1, v1);
-  detail::image_coordinates<Distorted>(P, q2, u2, v2);
-  const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
-  const float det = du1 * dv2 - du2 * dv1;
-  float gu = (dz1 * dv2 - dz2 * dv1) / det, gv = (du1 * dz2 - du2 * dz1) / det;
+  float gu, gv;
+  // With distortion: the tangent points' depths (both must be in front of the camera) and the
+  // determinant of their image offsets (not on one line through p's image).
+  float z1 = 1, z2 = 1, det = 1;
+  if constexpr (!Distorted) {
+    const float nx = P.r[0] * n.x + P.r[1] * n.y + P.r[2] * n.z;
+    const float ny = P.r[3] * n.x + P.r[4] * n.y + P.r[5] * n.z;
+    const float nz = P.r[6] * n.x + P.r[7] * n.y + P.r[8] * n.z;
+    float s, depth_factor;
+    if constexpr (Orthographic) {
+      s = nz;
+      depth_factor = 1;
+    } else {
+      s = (nx * ((u - P.cx) / P.fx) + ny * ((v - P.cy) / P.fy)) + nz;
+      depth_factor = z;
+    }
+    gu = -(depth_factor * nx) / (P.fx * s);
+    gv = -(depth_factor * ny) / (P.fy * s);
+  } else {
+    const float ax = std::abs(n.x), ay = std::abs(n.y), az = std::abs(n.z);
+    const bool pick_x = (ax <= ay) & (ax <= az), pick_y = ay <= az;
+    const Vec3f cx = cross(n, Vec3f{1, 0, 0}), cy = cross(n, Vec3f{0, 1, 0}), cz = cross(n, Vec3f{0, 0, 1});
+    const Vec3f c{pick_x ? cx.x : pick_y ? cy.x : cz.x, pick_x ? cx.y : pick_y ? cy.y : cz.y,
+                  pick_x ? cx.z : pick_y ? cy.z : cz.z};
+    const auto unit = [](Vec3f a) {
+      const float l = std::sqrt(dot(a, a));
+      const float qx = a.x / l, qy = a.y / l, qz = a.z / l;
+      return Vec3f{l > 0 ? qx : 0.0f, l > 0 ? qy : 0.0f, l > 0 ? qz : 0.0f};
+    };
+    const Vec3f t1 = unit(c);
+    const Vec3f t2 = unit(cross(n, t1));
+    const Vec3f q1 = p + t1 * r_world, q2 = p + t2 * r_world;
+    z1 = detail::camera_depth(P, q1);
+    z2 = detail::camera_depth(P, q2);
+    float u1, v1, u2, v2;
+    detail::image_coordinates<true>(P, q1, u1, v1);
+    detail::image_coordinates<true>(P, q2, u2, v2);
+    const float du1 = u1 - u, dv1 = v1 - v, dz1 = z1 - z, du2 = u2 - u, dv2 = v2 - v, dz2 = z2 - z;
+    det = du1 * dv2 - du2 * dv1;
+    gu = (dz1 * dv2 - dz2 * dv1) / det;
+    gv = (du1 * dz2 - du2 * dz1) / det;
+  }
+  (void)p;
   const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels, limit = kMaxSplatRise * r_world;
   const float scale = limit / rise, gu_clamped = gu * scale, gv_clamped = gv * scale;
   const bool finite_rise = (rise - rise) == 0;
-  // Past the limit: clamped when the rise is finite, none when it is not.
+  // Past the limit: clamped when the rise is finite (an edge-on plane's is not: none).
   gu = rise <= limit ? gu : finite_rise ? gu_clamped : 0.0f;
   gv = rise <= limit ? gv : finite_rise ? gv_clamped : 0.0f;
-  // No slope without a normal, a radius, both tangent points in front, or a plane not edge-on.
+  // No slope without a normal or a radius (nor, with distortion, without both tangent points in
+  // front and apart on screen).
   gu = nn > 0 ? gu : 0.0f;
   gv = nn > 0 ? gv : 0.0f;
   gu = r_world > 0 ? gu : 0.0f;
@@ -152,6 +162,20 @@ inline __attribute__((always_inline)) void splat_slope_lane(const Rows& P, Vec3f
   gv = z2 > 0 ? gv : 0.0f;
   gu_out = std::abs(det) > 1e-12f ? gu : 0.0f;
   gv_out = std::abs(det) > 1e-12f ? gv : 0.0f;
+}
+
+/// One point's splat slope (splat_slope_lane), for the loops that splat point by point (the
+/// reference splat_depth_buffer).
+inline SplatSlope splat_slope(const detail::ProjectionMatrix& P, bool orthographic, Vec3f p, Vec3f n, float u, float v,
+                              float z, float r_world, float r_pixels) {
+  SplatSlope s;
+  if (P.distorted)
+    splat_slope_lane<true, false>(P, p, n, u, v, z, r_world, r_pixels, s.gu, s.gv);
+  else if (orthographic)
+    splat_slope_lane<false, true>(P, p, n, u, v, z, r_world, r_pixels, s.gu, s.gv);
+  else
+    splat_slope_lane<false, false>(P, p, n, u, v, z, r_world, r_pixels, s.gu, s.gv);
+  return s;
 }
 
 /// splat_slope of points [0, n) of a block, at SIMD width (splat_slope_lane, compiled for the

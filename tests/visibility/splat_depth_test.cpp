@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "test_support.h"
+#include "pointvis/visibility.h"
 #include "visibility/splat_depth.h"
 
 namespace pointvis {
@@ -93,63 +94,127 @@ std::uint32_t bits(float x) {
   return b;
 }
 
-// The fast path works the slopes out for a block at once (splat_slope_lane, vectorised); the
-// reference splat and the streamed path call splat_slope per point. They must agree to the bit,
-// on ordinary normals and on the ones each early return of splat_slope is there for: zero, NaN,
-// infinite, edge-on to the camera, tangent points behind it, rises that get clamped.
-TEST(SplatSlope, BlockLanesMatchTheScalarSlopeBitForBit) {
+// The splat's slope is the depth gradient of the point's tangent plane on screen: a pixel's
+// offset from the point, times the gradient, is how much deeper the plane lies along that pixel's
+// ray, to first order (the plane's depth along the rays is c / (a u + b v + d), whose second-order
+// term is about change^2 / depth). The depth there is the plane's, found by intersecting the ray
+// (unproject, in double) with it. With
+// lens distortion the slope is a secant over one disk radius, so it is compared over the same
+// small offsets with a looser bound. Grazing planes are clamped to kMaxSplatRise disk radii of
+// rise; no normal (zero or NaN) and no radius give no slope.
+TEST(SplatSlope, IsTheTangentPlanesDepthGradientOnScreen) {
   std::vector<Camera> cameras = {test::look_at({0.3, 0.2, 3}, {0, 0, 0}, 640, 480),
                                  test::look_at({2.5, 1.5, 0.2}, {0, 0, 0}, 320, 240, 70)};
   Camera ortho = cameras[0];
   ortho.projection = Projection::orthographic;
+  ortho.fx = ortho.fy = 200;
   cameras.push_back(ortho);
   Camera distorted = cameras[0];
   distorted.distortion = {0.05, -0.01, 0.001, 0.002, -0.001};
   cameras.push_back(distorted);
   std::mt19937 rng(11);
-  std::uniform_real_distribution<float> coord(-1.5f, 1.5f), unit(-1, 1), radius(0.0005f, 0.6f);
-  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
-  std::size_t sloped = 0, clamped = 0, zero = 0;
+  std::uniform_real_distribution<float> coord(-1, 1), unit(-1, 1), offset(-1.5f, 1.5f);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::size_t compared = 0, clamped = 0, none = 0;
   for (const Camera& camera : cameras) {
     const detail::ProjectionMatrix P = detail::projection_matrix(camera);
     const bool orthographic = camera.projection == Projection::orthographic;
     const float f = static_cast<float>(std::min(camera.fx, camera.fy));
     const TowardsCamera towards = towards_camera(camera);
-    for (int k = 0; k < 20000; ++k) {
+    for (int k = 0; k < 4000; ++k) {
       const Vec3f p{coord(rng), coord(rng), coord(rng)};
-      Vec3f n{unit(rng), unit(rng), unit(rng)};
-      switch (k % 10) {
-        case 0: n = {}; break;
-        case 1: n.y = nan; break;
-        case 2: n.x = inf; break;
-        case 3: n = cross(towards(p), Vec3f{0, 1, 0}); break;  // edge-on: the ray lies in the plane
-        case 4: n = {0, 0, 1}; break;                      // axis-aligned: ties in the axis choice
-        case 5: n = {1, 1, 0}; break;
-        default: break;
-      }
       float u, v, z;
       if (!detail::project_image(P, p, u, v, z)) continue;
-      const float r_world = k % 13 == 0 ? 0.0f : radius(rng);
+      Vec3f n{unit(rng), unit(rng), unit(rng)};
+      if (!(length(n) > 0.1f)) continue;
+      n = normalize(n);
+      // Small disks (a pixel or two across), as the dense clouds' where the secant and the
+      // tangent meet.
+      const float r_world = static_cast<float>(orthographic ? 1.5 / f : 1.5 * z / f);
       const float r = disk_radius_pixels(r_world, f, orthographic, z);
       const float r_pixels = std::sqrt(r * r);
-      const SplatSlope scalar = splat_slope(P, p, n, u, v, z, r_world, r_pixels);
-      float gu, gv;
-      if (P.distorted)
-        splat_slope_lane<true>(P, p, n, u, v, z, r_world, r_pixels, gu, gv);
-      else
-        splat_slope_lane<false>(P, p, n, u, v, z, r_world, r_pixels, gu, gv);
-      ASSERT_EQ(bits(gu), bits(scalar.gu)) << "camera " << &camera - cameras.data() << " point " << k;
-      ASSERT_EQ(bits(gv), bits(scalar.gv)) << "camera " << &camera - cameras.data() << " point " << k;
-      const float rise = std::sqrt(gu * gu + gv * gv) * r_pixels;
-      sloped += gu != 0 || gv != 0;
-      zero += gu == 0 && gv == 0;
-      clamped += rise > 0.999f * kMaxSplatRise * r_world && rise > 0;
+      const Vec3f to_eye = normalize(towards(p));
+      const double c = std::abs(dot(to_eye, n));
+      const SplatSlope slope = splat_slope(P, orthographic, p, n, u, v, z, r_world, r_pixels);
+      const float rise = std::sqrt(slope.gu * slope.gu + slope.gv * slope.gv) * r_pixels;
+      if (c < 0.15) {
+        // Steeper than the clamp allows (tan > 6.6 against a limit of 4 radii): held to it.
+        ASSERT_NEAR(rise, kMaxSplatRise * r_world, 1e-4 * kMaxSplatRise * r_world) << "camera " << &camera - cameras.data();
+        ++clamped;
+        continue;
+      }
+      if (c < 0.4) continue;  // near the clamp: either side of it
+      const Vec3d pd = to_double(p), nd = to_double(n);
+      for (int t = 0; t < 4; ++t) {
+        const double du = offset(rng), dv = offset(rng);
+        // The plane's depth along the ray of (u + du, v + dv): unproject is affine in the depth.
+        const auto off_plane = [&](double depth) { return dot(nd, unproject(camera, u + du, v + dv, depth) - pd); };
+        const double a = off_plane(0), b = off_plane(1);
+        const double plane_depth = -a / (b - a);
+        const double linear = z + slope.gu * du + slope.gv * dv;
+        const double change = std::abs(plane_depth - z);
+        // The plane's depth is c / (a u + b v + d) along the rays: its second-order term is
+        // about change^2 / depth. The secant with distortion also has the lens's curvature, and
+        // the float rounding of its depth differences.
+        const double bound = 2 * change * change / z + (P.distorted ? 0.05 * change + 4e-6 * z : 0.0) + 2e-6 * z;
+        ASSERT_NEAR(linear, plane_depth, bound) << "camera " << &camera - cameras.data() << " point " << k;
+        ++compared;
+      }
+    }
+    // No normal, or no radius: a flat disk.
+    const Vec3f p{0.1f, 0.2f, 0.1f};
+    float u, v, z;
+    ASSERT_TRUE(detail::project_image(P, p, u, v, z));
+    for (const Vec3f n : {Vec3f{}, Vec3f{nan, 0, 1}}) {
+      const SplatSlope s = splat_slope(P, orthographic, p, n, u, v, z, 0.01f, 2.0f);
+      EXPECT_EQ(s.gu, 0.0f);
+      EXPECT_EQ(s.gv, 0.0f);
+      ++none;
+    }
+    const SplatSlope s = splat_slope(P, orthographic, p, Vec3f{1, 1, 0}, u, v, z, 0.0f, 2.0f);
+    EXPECT_EQ(s.gu, 0.0f);
+    EXPECT_EQ(s.gv, 0.0f);
+  }
+  EXPECT_GT(compared, 5000u);
+  EXPECT_GT(clamped, 100u);
+  EXPECT_EQ(none, 8u);
+}
+
+// The block loop (splat_slopes, vectorised) gives each point the slope splat_slope gives it alone,
+// bit for bit, for the points that splat.
+TEST(SplatSlope, BlockLoopMatchesThePointByPointSlope) {
+  const Camera camera = test::look_at({0.3, 0.2, 3}, {0, 0, 0}, 640, 480);
+  for (const bool orthographic : {false, true}) {
+    Camera c = camera;
+    if (orthographic) {
+      c.projection = Projection::orthographic;
+      c.fx = c.fy = 200;
+    }
+    const detail::ProjectionMatrix P = detail::projection_matrix(c);
+    const float f = static_cast<float>(std::min(c.fx, c.fy));
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> coord(-1, 1);
+    constexpr std::size_t n = 1000;
+    std::vector<Vec3f> positions(n), normals(n);
+    std::vector<std::uint32_t> pixel(n);
+    std::vector<float> u(n), v(n), z(n), radii(n), gu(n), gv(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      positions[i] = {coord(rng), coord(rng), coord(rng)};
+      normals[i] = i % 17 == 0 ? Vec3f{} : Vec3f{coord(rng), coord(rng), coord(rng)};
+      ASSERT_TRUE(detail::project_image(P, positions[i], u[i], v[i], z[i]));
+      pixel[i] = i % 5 == 0 ? kNoPoint : 0;
+      radii[i] = 0.002f * static_cast<float>(1 + i % 7);
+    }
+    splat_slopes(P, orthographic, f, positions.data(), normals.data(), pixel.data(), false, u.data(), v.data(), z.data(),
+                 radii.data(), n, gu.data(), gv.data());
+    for (std::size_t i = 0; i < n; ++i) {
+      if (pixel[i] == kNoPoint) continue;
+      const float r = disk_radius_pixels(radii[i], f, orthographic, z[i]);
+      const SplatSlope s = splat_slope(P, orthographic, positions[i], normals[i], u[i], v[i], z[i], radii[i], std::sqrt(r * r));
+      ASSERT_EQ(bits(gu[i]), bits(s.gu)) << "point " << i;
+      ASSERT_EQ(bits(gv[i]), bits(s.gv)) << "point " << i;
     }
   }
-  // Each kind of answer occurs, so the comparison covers every branch of splat_slope.
-  EXPECT_GT(sloped, 10000u);
-  EXPECT_GT(zero, 5000u);
-  EXPECT_GT(clamped, 100u);
 }
 
 }  // namespace
