@@ -16,6 +16,7 @@ using Clock = std::chrono::steady_clock;
 std::string step_label(std::string_view step) {
   if (step == "normals") return "normals";
   if (step == "spacing") return "point spacing";
+  if (step == "spacings") return "spacing per point";
   if (step == "order") return "spatial order";
   return std::string(step);
 }

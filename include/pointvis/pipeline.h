@@ -117,6 +117,12 @@ struct VisibleMasksSettings {
   /// and spacing (VisibilitySettings::point_thickness, point_spacings). false: the cloud's median
   /// spacing and the pixel footprint alone (what docs/accuracy.md compares against).
   bool normals_follow_cloud = true;
+  /// With normals given, in surface mode, and no spacing given (VisibilitySettings::point_spacing,
+  /// point_spacings): where a sample finds the cloud's density uneven (part of it several times
+  /// sparser than the rest), each point's splat and tolerance follow its own spacing, from its k
+  /// nearest (normals.estimate.k), held to [the cloud's spacing, 4 x it]; an evenly sampled cloud
+  /// keeps the cloud's spacing and pays only the sample. false: the cloud's spacing everywhere.
+  bool spacing_follows_density = true;
   /// At most this many views at once; 0 = as many as threads and the memory budget allow. 1 runs
   /// the views one after the other, in order, with every callback on the calling thread.
   int max_concurrent_views = 0;

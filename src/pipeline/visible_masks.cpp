@@ -18,6 +18,7 @@
 #include "core/elapsed_ms.h"
 #include "pointvis/error.h"
 #include "pipeline/neighbour_majority.h"
+#include "pipeline/uneven_spacing.h"
 #include "pointvis/pipeline.h"
 #include "visibility/parallel_for.h"
 #include "visibility/surface_rule.h"
@@ -172,6 +173,16 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       report(settings, "spacing", n, n);
     }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
+  }
+  // A cloud with normals sampled unevenly: a spacing per point (uneven_spacing.cpp says why).
+  std::vector<float> uneven_spacings;
+  if (vs.mode == VisibilityMode::surface && !estimate && !input.normals.empty() && settings.spacing_follows_density &&
+      settings.visibility.point_spacing == 0 && vs.point_spacings.empty() && vs.point_spacing > 0) {
+    report(settings, "spacings", 0, n);
+    uneven_spacings = detail::spacings_for_uneven_density(positions, vs.point_spacing, settings.normals.estimate.k,
+                                                          vs.threads);
+    if (!uneven_spacings.empty()) vs.point_spacings = uneven_spacings;
+    report(settings, "spacings", n, n);
   }
   if (estimate && !turn_per_view) {
     VisibilitySettings vote = vs;

@@ -22,6 +22,7 @@
 #include "parallel_for.h"
 #include "pointvis/visibility.h"
 #include "spacing_sample.h"
+#include "visibility/density_spread.h"
 
 namespace pointvis {
 namespace {
@@ -37,6 +38,21 @@ constexpr std::uint64_t kEmptyKey = ~std::uint64_t{0};
 constexpr double kExactMargin = 1 + 1e-6;
 // Points per range of the parallel pass: each range clears and merges one distance per sample.
 constexpr std::size_t kGrain = std::size_t{1} << 18;
+// sampled_sparse_area: the neighbourhood each sample point counts its neighbours in, in spacings
+// (on an even random sample of a surface, whose median nearest-neighbour distance is 0.47 /
+// sqrt(density), about 0.22 pi 12^2 = 100 points: a count's Poisson noise is a tenth of it); how
+// many times sparser than the median count a count must be to be sparse (spacings 2x apart); and
+// the fewest points a neighbourhood of a surface holds (fewer: outliers, not a surface).
+constexpr double kDensityRadiusSpacings = 12;
+constexpr double kSparseDensityRatio = 4;
+constexpr std::uint32_t kSurfaceMinCount = 3;
+// Its sample: the first quarter of estimate_point_spacing's draws. The area fraction it estimates
+// needs no more; the pass measures a quarter as many neighbourhoods. Past kSparseAreaPointsPerPass
+// points, it counts every stride-th (at most every kSparseAreaMaxStride-th). Measured on 10^6
+// points (2 threads): every point 7.5 ms, every 4th 3.6 ms.
+constexpr std::size_t kSparseAreaSamples = kSpacingSamples / 4;
+constexpr std::size_t kSparseAreaPointsPerPass = 250000;
+constexpr std::size_t kSparseAreaMaxStride = 8;
 
 std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
@@ -247,4 +263,49 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
   }
 }
 
+namespace detail {
+
+double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int threads) {
+  const std::size_t n = positions.size();
+  if (n < 2 || !(spacing > 0) || !std::isfinite(spacing)) return 0;
+  std::vector<std::uint32_t> sample;
+  detail::draw_spacing_samples(n, kSparseAreaSamples, kSpacingSeed, [&](std::uint64_t i) {
+    if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
+  });
+  if (sample.size() < 20) return 0;
+  Box sample_box;
+  for (std::uint32_t i : sample) sample_box.add(positions[i]);
+  // Large clouds count every stride-th point in a neighbourhood sqrt(stride) times as wide: the
+  // same counts, a pass a stride-th as long.
+  const std::size_t stride = std::clamp<std::size_t>(n / kSparseAreaPointsPerPass, 1, kSparseAreaMaxStride);
+  const double r = std::max(kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) * spacing,
+                            sample_box.longest_side() / kSampleRangeCells);
+  const MarkedCells cells(positions[sample[0]], r, positions, sample);
+  std::vector<std::uint32_t> count(sample.size(), 0);
+  std::mutex merge;
+  const std::size_t counted = (n + stride - 1) / stride;
+  parallel_ranges(counted, threads, kGrain / stride, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::uint32_t> found(sample.size(), 0);
+    for (std::size_t t = begin; t < end; ++t) {
+      const Vec3f p = positions[t * stride];
+      if (!is_usable_position(p)) continue;
+      cells.for_samples_near(p, [&](std::uint32_t q) { found[q] += distance(p, positions[sample[q]]) <= r ? 1 : 0; });
+    }
+    const std::lock_guard<std::mutex> lock(merge);
+    for (std::size_t q = 0; q < found.size(); ++q) count[q] += found[q];
+  });
+  // Each sample point stands for the area its neighbourhood's points share, 1 / count of it.
+  std::vector<std::uint32_t> sorted = count;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double typical = sorted[sorted.size() / 2];
+  double area = 0, sparse = 0;
+  for (const std::uint32_t c : count) {
+    if (c < kSurfaceMinCount) continue;
+    area += 1.0 / c;
+    if (c * kSparseDensityRatio <= typical) sparse += 1.0 / c;
+  }
+  return area > 0 ? sparse / area : 0;
+}
+
+}  // namespace detail
 }  // namespace pointvis
