@@ -303,6 +303,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   out.thickness = std::move(field.estimate.thickness);
   clamp_to_the_clouds_noise(out.thickness);
   out.spacing = std::move(field.estimate.spacing);
+  const double spacing_median = detail::median_of_positive(out.spacing);
   out.normals = std::move(field.estimate.normals);
   if (settings.orientation == ViewOrientation::batch_votes) {
     out.patch = std::move(field.estimate.piece);
@@ -329,6 +330,11 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
       if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
     }
   }
+  // Each spacing held to kMaxSpacingOverCloud times the cloud's median (surface_rule.h says why);
+  // the isolated points' (isolated_points) stay the smallest there is.
+  const auto most = static_cast<float>(kMaxSpacingOverCloud * spacing_median);
+  if (most > 0)
+    for (float& s : out.spacing) s = std::min(s, most);
   // The tolerance's thickness takes in the layers (layer_thickness.cpp); the patches' limits and
   // the isolated points above keep the finest neighbourhood's, whose spread is the local noise.
   out.thickness_median = clamp_to_the_clouds_noise(field.layer_thickness);

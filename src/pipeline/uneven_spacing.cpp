@@ -18,6 +18,7 @@
 
 #include "pointvis/normals.h"
 #include "visibility/density_spread.h"
+#include "visibility/surface_rule.h"
 
 namespace pointvis::detail {
 namespace {
@@ -27,7 +28,6 @@ namespace {
 // 10^4 to 10^6 points), 0.039 on teapot-outliers-0.01 (outliers near the surface, whose counts are
 // partial), 0.41 on bunny-nonuniform.
 constexpr double kUnevenSparseArea = 0.1;
-constexpr double kMaxSpacingOverCloud = 4;
 
 }  // namespace
 

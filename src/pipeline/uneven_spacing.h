@@ -11,7 +11,7 @@ namespace pointvis::detail {
 
 /// Where a part of the surface is sampled much more sparsely than the typical point
 /// (sampled_sparse_area at least kUnevenSparseArea), each point's spacing from its k nearest
-/// (NormalEstimate::spacing, one scale), held to [cloud_spacing, kMaxSpacingOverCloud x
+/// (NormalEstimate::spacing, one scale), held to [cloud_spacing, kMaxSpacingOverCloud (surface_rule.h) x
 /// cloud_spacing]; else empty (the cloud's spacing serves every point). `sparse_area`, where
 /// given, gets the sampled fraction.
 std::vector<float> spacings_for_uneven_density(std::span<const Vec3f> positions, double cloud_spacing, int k,

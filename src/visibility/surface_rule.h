@@ -34,6 +34,16 @@ inline constexpr double kSurfaceToleranceThickness = 4.0;
 // estimated normals (docs/accuracy.md, "Noisy layers on 2026-12-24"): the square root of the ratio
 // gained 0.0073, the ratio itself 0.0131 with a limit of 2 and 0.0125 with 3 (fused-b -0.0007).
 inline constexpr double kTypicalBandCrowding = 2.0;
+// A point's own spacing (VisibilitySettings::point_spacings, from its k nearest: normals estimated
+// by the library, or given normals on an unevenly sampled cloud) is held to this many times the
+// cloud's: an outlier that is not isolated, or a point at the rim of a sparse part, has its nearest
+// far away, and its splat, as wide, would cover the surface in front of it. Measured on the 20
+// accuracy cases with estimated normals (docs/accuracy.md, "Spacing per point on 2026-12-24"):
+// +0.0242 (cow-outliers-0.01 0.9355 -> 0.9524, dragon-outliers-0.01 0.9403 -> 0.9478), none down
+// by more than 0.0005 (lidar-a, lidar-b); held from below to the cloud's too, +0.0331 but lidar-b
+// -0.0062 and real-rgbd -0.0008 (dense near ranges lose their own, smaller splats). With given
+// normals it is held from below as well (uneven_spacing.cpp).
+inline constexpr double kMaxSpacingOverCloud = 4.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
 inline constexpr double kSurfaceMinCos = 0.25;
 

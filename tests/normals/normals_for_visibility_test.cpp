@@ -137,6 +137,29 @@ TEST(NormalsForVisibility, NothingWhenDeclinedOrEmpty) {
   EXPECT_EQ(b.spacing.size(), wall.size());
 }
 
+// A point's own spacing is held to kMaxSpacingOverCloud (4) times the cloud's median: a patch 36
+// times sparser than the plane beside it (its spacing 6 times the plane's) gets 4 times, the plane
+// its own; the isolated points keep the smallest spacing there is.
+TEST(NormalsForVisibility, OwnSpacingsAreHeldToFourTimesTheClouds) {
+  std::mt19937_64 random(21);
+  std::uniform_real_distribution<float> unit(0, 1);
+  PointCloud cloud;
+  for (int i = 0; i < 36000; ++i) cloud.positions.push_back({unit(random), unit(random), 0});
+  const std::size_t dense = cloud.size();
+  for (int i = 0; i < 1000; ++i) cloud.positions.push_back({1.5f + unit(random), unit(random), 0});
+  const CloudNormals n = estimate_cloud_normals(cloud.positions);
+  std::vector<float> plane(n.spacing.begin(), n.spacing.begin() + static_cast<std::ptrdiff_t>(dense));
+  std::vector<float> patch(n.spacing.begin() + static_cast<std::ptrdiff_t>(dense), n.spacing.end());
+  const float typical = median_of(plane);
+  // The plane's median is the cloud's (36 of its 37 thousand points).
+  EXPECT_NEAR(median_of(n.spacing), typical, 0.02 * typical);
+  EXPECT_LE(*std::max_element(n.spacing.begin(), n.spacing.end()), 4 * median_of(n.spacing) * 1.0001f);
+  EXPECT_NEAR(median_of(patch), 4 * median_of(n.spacing), 0.01 * typical);
+  // The plane keeps its own (its rim's, whose neighbourhoods are one-sided, up to about 2x).
+  const auto capped = std::count_if(plane.begin(), plane.end(), [&](float x) { return x > 3 * typical; });
+  EXPECT_EQ(capped, 0);
+}
+
 TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesThem) {
   // A wall of 40 x 40 points, a few stray points between it and the camera and one behind it, each
   // 10 or more spacings from its nearest neighbour: they are flagged and turned away from the view,
