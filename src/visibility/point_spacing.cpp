@@ -49,9 +49,9 @@ constexpr std::uint32_t kSurfaceMinCount = 3;
 // Its sample: the first quarter of estimate_point_spacing's draws. The area fraction it estimates
 // needs no more; the pass measures a quarter as many neighbourhoods. Past kSparseAreaPointsPerPass
 // points, it counts every stride-th (at most every kSparseAreaMaxStride-th). Measured on 10^6
-// points (2 threads): every point 7.5 ms, every 4th 3.6 ms.
+// points (2 threads): every point 7.5 ms, every 4th 3.6 ms, every 8th 2.2 ms.
 constexpr std::size_t kSparseAreaSamples = kSpacingSamples / 4;
-constexpr std::size_t kSparseAreaPointsPerPass = 250000;
+constexpr std::size_t kSparseAreaPointsPerPass = 125000;
 constexpr std::size_t kSparseAreaMaxStride = 8;
 
 std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }

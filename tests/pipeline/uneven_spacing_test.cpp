@@ -62,7 +62,7 @@ TEST(SpacingsForUnevenDensity, TheSparseHalfOfACloudGetsItsOwnSpacing) {
   EXPECT_LT(median(of_sparse), 3.8 * spacing);
 }
 
-// Past 250,000 points the sample counts every stride-th point in a wider neighbourhood: the same
+// Past 125,000 points the sample counts every stride-th point in a wider neighbourhood: the same
 // answers on the same two surfaces at 10^6 points.
 TEST(SpacingsForUnevenDensity, TheSparseAreaOfLargeCloudsFromEveryStrideThPoint) {
   const PointCloud even = random_square(0, 2, 0, 1, 0, 1000000, 8);
