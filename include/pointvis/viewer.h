@@ -134,6 +134,10 @@ struct ViewerScene {
   /// Else null and empty: the masks come from `normals` and `positions` directly.
   std::shared_ptr<const CloudNormals> normals_estimate;
   std::vector<Vec3f> input_positions;
+  /// With the cloud's own normals, sampled unevenly: each point's spacing (in `positions`' order),
+  /// as `pointvis visible` works it out (VisibleMasksSettings::spacing_follows_density), which
+  /// live visibility gives `settings` as point_spacings. Else null.
+  std::shared_ptr<const std::vector<float>> point_spacings;
   std::vector<std::string> notes;        ///< what was estimated or skipped, for the log
 };
 

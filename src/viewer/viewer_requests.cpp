@@ -129,7 +129,10 @@ VisibilityStats scene_mask(const ViewerScene& scene, const Camera& camera, std::
                            VisibilityScratch& scratch) {
   if (!scene.normals_estimate) {
     const PointsView points{scene.positions, scene.normals, {}};
-    return compute_visible_mask(camera, points, scene.settings, mask, scratch);
+    if (!scene.point_spacings) return compute_visible_mask(camera, points, scene.settings, mask, scratch);
+    VisibilitySettings s = scene.settings;
+    s.point_spacings = *scene.point_spacings;
+    return compute_visible_mask(camera, points, s, mask, scratch);
   }
   VisibleMasksSettings s;
   s.visibility = scene.settings;

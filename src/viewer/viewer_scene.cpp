@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/gather.h"
+#include "pipeline/uneven_spacing.h"
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
@@ -281,6 +282,12 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
   }
   if (!normals.normals.empty()) scene.normals = detail::gathered(normals.normals, order);
+  if (!normals.was_estimated() && !cloud.normals.empty()) {
+    // Unevenly sampled: a spacing per point, as `pointvis visible` works it out on the file's order.
+    const std::vector<float> own =
+        detail::spacings_for_uneven_density(cloud.positions, scene.settings.point_spacing, NormalSettings{}.k, sources.threads);
+    if (!own.empty()) scene.point_spacings = std::make_shared<const std::vector<float>>(detail::gathered(own, order));
+  }
   if (normals.cloud) {
     scene.normals_estimate = normals.cloud;
     scene.input_positions.assign(cloud.positions.begin(), cloud.positions.end());

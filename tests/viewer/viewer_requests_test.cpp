@@ -77,7 +77,7 @@ TEST(ViewerRequests, LiveVisibilityHidesTheWallBehindTheSphereAndOnlyThat) {
   EXPECT_EQ(differ, 0u);
 }
 
-// The live mask of `camera` on `cloud` (no normals) against compute_visible_masks's for that camera
+// The live mask of `camera` on `cloud` against compute_visible_masks's for that camera
 // alone, in the scene's progressive order: how many entries differ, and how many are visible.
 std::pair<std::size_t, std::size_t> live_against_pipeline(const ViewerScene& scene, const PointCloud& cloud,
                                                           const Camera& camera) {
@@ -113,6 +113,25 @@ TEST(ViewerRequests, ANoisyCloudsLiveMaskIsThePipelinesToo) {
   ASSERT_TRUE(scene.normals_estimate);
   ASSERT_EQ(scene.normals_estimate->positions.size(), noisy.size());  // the noise rule moved them
   const auto [differ, visible] = live_against_pipeline(scene, noisy, camera);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(visible, 10000u);
+}
+
+// A cloud with its own normals, sampled unevenly (a sheet 10x sparser than the wall behind it):
+// the live mask follows each point's spacing as `pointvis visible` does
+// (VisibleMasksSettings::spacing_follows_density), point for point.
+TEST(ViewerRequests, AnUnevenlySampledCloudsLiveMaskIsThePipelinesToo) {
+  std::mt19937 random(8);
+  std::uniform_real_distribution<float> wide(-1, 1), narrow(-0.6f, 0.6f);
+  PointCloud cloud;
+  for (int i = 0; i < 40000; ++i) cloud.positions.push_back({wide(random), wide(random), 0});
+  for (int i = 0; i < 1800; ++i) cloud.positions.push_back({narrow(random), narrow(random), 0.5f});
+  cloud.normals.assign(cloud.size(), Vec3f{0, 0, 1});
+  const Camera camera = test::look_at({0, 0, 3}, {0, 0, 0}, 256, 256);
+  const ViewerScene scene = scene_of(cloud, {{"camera 0", camera, {}}});
+  ASSERT_TRUE(scene.point_spacings);
+  EXPECT_EQ(scene.point_spacings->size(), cloud.size());
+  const auto [differ, visible] = live_against_pipeline(scene, cloud, camera);
   EXPECT_EQ(differ, 0u);
   EXPECT_GT(visible, 10000u);
 }
