@@ -118,10 +118,11 @@ struct VisibleMasksSettings {
   /// spacing and the pixel footprint alone (what docs/accuracy.md compares against).
   bool normals_follow_cloud = true;
   /// With normals given, in surface mode, and no spacing given (VisibilitySettings::point_spacing,
-  /// point_spacings): where a sample finds the cloud's density uneven (part of it several times
-  /// sparser than the rest), each point's splat and tolerance follow its own spacing, from its k
-  /// nearest (normals.estimate.k), held to [the cloud's spacing, 4 x it]; an evenly sampled cloud
-  /// keeps the cloud's spacing and pays only the sample. false: the cloud's spacing everywhere.
+  /// point_spacings): where a sample of 512 points finds a tenth or more of the surface's area
+  /// sampled at a quarter of the typical point's density or less, each point's splat and tolerance
+  /// follow its own spacing, from its k nearest (normals.estimate.k), held to [the cloud's spacing,
+  /// 4 x it]; an evenly sampled cloud keeps the cloud's spacing and pays only the sample (2 ms for
+  /// 10^6 points). The viewer's live masks do the same. false: the cloud's spacing everywhere.
   bool spacing_follows_density = true;
   /// At most this many views at once; 0 = as many as threads and the memory budget allow. 1 runs
   /// the views one after the other, in order, with every callback on the calling thread.
