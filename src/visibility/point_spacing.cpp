@@ -46,8 +46,9 @@ constexpr std::size_t kGrain = std::size_t{1} << 18;
 constexpr double kDensityRadiusSpacings = 12;
 constexpr double kSparseDensityRatio = 4;
 constexpr std::uint32_t kSurfaceMinCount = 3;
-// Its sample: the first quarter of estimate_point_spacing's draws. The area fraction it estimates
-// needs no more; the pass measures a quarter as many neighbourhoods. Past kSparseAreaPointsPerPass
+// Its sample: 512 draws of estimate_point_spacing's sequence (the first quarter of its draws where
+// the cloud has more than 2048 points). The area fraction it estimates needs no more; the pass
+// measures a quarter as many neighbourhoods. Past kSparseAreaPointsPerPass
 // points, it counts every stride-th (at most every kSparseAreaMaxStride-th). Measured on 10^6
 // points (2 threads): every point 7.5 ms, every 4th 3.6 ms, every 8th 2.2 ms.
 constexpr std::size_t kSparseAreaSamples = kSpacingSamples / 4;
