@@ -216,7 +216,8 @@ struct CloudNormals {
   std::vector<float> thickness;
   /// The median of `thickness`'s positive entries, for VisibilitySettings::thickness_median.
   double thickness_median = 0;
-  /// Per point: NormalEstimate::spacing, for VisibilitySettings::point_spacings.
+  /// Per point: NormalEstimate::spacing held to 4 times its median (an outlier's nearest lie far
+  /// away: surface_rule.h, kMaxSpacingOverCloud), for VisibilitySettings::point_spacings.
   std::vector<float> spacing;
   /// patch_votes: per point, 1 where it is isolated, far from every neighbour compared with the
   /// spacing and thickness of the surface around it (an outlier); orient_for_cameras turns such a

@@ -54,6 +54,15 @@ struct NormalField {
   std::vector<std::uint32_t> neighbours;
 };
 
+/// The cloud's own measures for the surface tolerance and splats, into `s`: its thickness, their
+/// median and its spacings (VisibleMasksSettings::normals_follow_cloud, and the orientation votes,
+/// which always take them). `cloud` must outlive `s`'s use.
+inline void take_cloud_measures(VisibilitySettings& s, const CloudNormals& cloud) {
+  s.point_thickness = cloud.thickness;
+  s.thickness_median = cloud.thickness_median;
+  s.point_spacings = cloud.spacing;
+}
+
 /// estimate_normals, keeping or measuring what `want` asks for.
 NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
                                   const NormalProgress& progress, const FieldRequest& want);

@@ -511,9 +511,7 @@ VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::
   const CloudNormals& cloud = *estimate_made;
   VisibilitySettings vote;
   vote.threads = settings.estimate.threads;
-  vote.point_thickness = cloud.thickness;
-  vote.thickness_median = cloud.thickness_median;
-  vote.point_spacings = cloud.spacing;
+  detail::take_cloud_measures(vote, cloud);
   out.estimated = orient_for_cameras(cloud, cloud.positions.empty() ? positions : std::span<const Vec3f>(cloud.positions),
                                      cameras, vote, &out.turned);
   out.normals = out.estimated;

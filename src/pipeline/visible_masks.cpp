@@ -16,6 +16,7 @@
 #include "core/gather.h"
 #include "core/huge_array.h"
 #include "core/elapsed_ms.h"
+#include "normals/normal_field.h"
 #include "pointvis/error.h"
 #include "pipeline/neighbour_majority.h"
 #include "pipeline/uneven_spacing.h"
@@ -155,11 +156,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   if (estimate) {
     r.normals_estimated = true;
     r.normals_degenerate = cloud.degenerate;
-    if (settings.normals_follow_cloud) {
-      vs.point_thickness = cloud.thickness;
-      vs.thickness_median = cloud.thickness_median;
-      vs.point_spacings = cloud.spacing;
-    }
+    if (settings.normals_follow_cloud) detail::take_cloud_measures(vs, cloud);
   }
   // The positions the visibility passes see: a noisy cloud's moved onto its surface by the
   // estimate (CloudNormals::positions), else the input's. The masks are the input points'.
@@ -184,19 +181,12 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
     if (!uneven_spacings.empty()) vs.point_spacings = uneven_spacings;
     report(settings, "spacings", n, n);
   }
-  if (estimate && !turn_per_view) {
-    VisibilitySettings vote = vs;
-    vote.point_thickness = cloud.thickness;
-    vote.thickness_median = cloud.thickness_median;
-    vote.point_spacings = cloud.spacing;
-    shared_normals = orient_for_cameras(cloud, positions, local_cameras, vote, &r.normals_turned);
-  }
-  // The settings the votes of each view get (input order, the cloud's thickness whatever the
-  // operator's tolerance does: the votes must see the noisy front layer whole).
+  // The settings the votes get, once for the batch or for each view (input order, the cloud's
+  // thickness whatever the operator's tolerance does: the votes must see the noisy front layer whole).
   VisibilitySettings vote_settings = vs;
-  vote_settings.point_thickness = cloud.thickness;
-  vote_settings.thickness_median = cloud.thickness_median;
-  vote_settings.point_spacings = cloud.spacing;
+  detail::take_cloud_measures(vote_settings, cloud);
+  if (estimate && !turn_per_view)
+    shared_normals = orient_for_cameras(cloud, positions, local_cameras, vote_settings, &r.normals_turned);
   const std::span<const Vec3f> shared =
       estimate ? (turn_per_view ? std::span<const Vec3f>(cloud.normals) : std::span<const Vec3f>(shared_normals)) : input.normals;
   const PointsView points{positions, shared, input.colors};
