@@ -50,7 +50,8 @@ Camera off_centre_camera_for(const PointCloud& c, int size) {
 }
 
 // Args: image side, threads, surface mode (0/1), spatial order (0/1).
-void run(benchmark::State& state, const Cloud& cloud, bool off_centre = false) {
+void run(benchmark::State& state, const Cloud& cloud, bool off_centre = false,
+         VisibilitySettings::SplatPass splat = VisibilitySettings::SplatPass::automatic) {
   const PointCloud& pts = state.range(3) ? cloud.spatial : cloud.file_order;
   const int side = static_cast<int>(state.range(0));
   const Camera c = off_centre ? off_centre_camera_for(pts, side) : camera_for(pts, side);
@@ -58,6 +59,7 @@ void run(benchmark::State& state, const Cloud& cloud, bool off_centre = false) {
   s.threads = static_cast<int>(state.range(1));
   s.mode = state.range(2) ? VisibilityMode::surface : VisibilityMode::pixel;
   s.point_spacing = cloud.spacing;
+  s.splat_pass = splat;
   VisibilityScratch scratch;
   std::vector<std::uint8_t> mask(pts.size());
   compute_visible_mask(c, view(pts), s, mask, scratch);  // sizes the scratch
@@ -66,6 +68,9 @@ void run(benchmark::State& state, const Cloud& cloud, bool off_centre = false) {
 }
 
 void BM_VisibleMaskDragon(benchmark::State& state) { run(state, dragon()); }
+// Surface mode on 2 threads with pass 1b's bands of rows instead of each thread's own front image
+// (VisibilitySettings::splat_pass): the automatic choice at these sizes is the thread images.
+void BM_VisibleMaskDragon1MBands(benchmark::State& state) { run(state, dragon_1m(), false, VisibilitySettings::SplatPass::bands); }
 void BM_VisibleMaskDragon1M(benchmark::State& state) { run(state, dragon_1m()); }
 void BM_VisibleMaskDragon1MOffCentre(benchmark::State& state) { run(state, dragon_1m(), true); }
 
@@ -78,6 +83,10 @@ BENCHMARK(BM_VisibleMaskDragon)
 BENCHMARK(BM_VisibleMaskDragon1M)
     ->ArgNames({"size", "threads", "surface", "spatial"})
     ->ArgsProduct({{1024}, {1, 2}, {0, 1}, {0, 1}})
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_VisibleMaskDragon1MBands)
+    ->ArgNames({"size", "threads", "surface", "spatial"})
+    ->Args({1024, 2, 1, 1})
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_VisibleMaskDragon1MOffCentre)
     ->ArgNames({"size", "threads", "surface", "spatial"})

@@ -156,10 +156,12 @@ struct VisibleMasksSettings {
 std::uint64_t default_memory_budget();
 
 /// Working memory of one view on `width` x `height` pixels over `points` points, as
-/// compute_visible_masks counts it against the budget: the fast path's scratch
-/// (VisibilityScratch::bytes_needed), two masks, and a view count when `count_views`.
+/// compute_visible_masks counts it against the budget: the fast path's scratch on `threads`
+/// threads (VisibilityScratch::bytes_needed), two masks, and a view count when `count_views`.
+/// compute_visible_masks counts each view at the batch's thread count, what a view running alone
+/// holds, which is at least what one holds on one thread of several views at once.
 std::uint64_t visible_masks_bytes_per_view(int width, int height, std::size_t points, VisibilityMode mode,
-                                           bool count_views);
+                                           bool count_views, int threads = 1);
 
 /// What on_view receives for a view that ran. Everything is valid only during the call.
 struct VisibleView {

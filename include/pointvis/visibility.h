@@ -212,6 +212,12 @@ struct VisibilitySettings {
   /// pixels-per-point ratio. The benchmarks and the tests force the other two to time and check
   /// each.
   enum class WinnerPass { automatic, points, pixels } winner_pass = WinnerPass::automatic;
+  /// The same kind of knob for surface mode on several threads: whether compute_visible_mask's
+  /// first pass splats each thread's points into a front image of the thread's own, merged by min
+  /// when the pass ends, or a second pass splats by bands of rows, each thread reading every
+  /// point's image coordinates back. The mask is the same; `automatic` takes the thread images
+  /// unless they would need more memory than the bands' per-point arrays and 32 MiB.
+  enum class SplatPass { automatic, thread_fronts, bands } splat_pass = SplatPass::automatic;
 };
 
 struct VisibilityStats {
@@ -293,9 +299,10 @@ class VisibilityScratch {
   /// Bytes its buffers hold now.
   std::size_t bytes_held() const;
   /// Bytes compute_visible_mask makes a fresh scratch hold for one view of `width` x `height`
-  /// pixels over `points` points in `mode`, at the most (surface mode holds 8 bytes per point
-  /// less for a cloud without normals).
-  static std::size_t bytes_needed(int width, int height, std::size_t points, VisibilityMode mode);
+  /// pixels over `points` points in `mode` on `threads` threads (VisibilitySettings::threads: 0 =
+  /// all cores), at the most (surface mode on several threads may hold less for a cloud without
+  /// normals).
+  static std::size_t bytes_needed(int width, int height, std::size_t points, VisibilityMode mode, int threads = 1);
 
  private:
   friend detail::ScratchBuffers& detail::buffers(VisibilityScratch& scratch);

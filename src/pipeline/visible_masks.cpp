@@ -100,8 +100,8 @@ std::uint64_t default_memory_budget() {
 }
 
 std::uint64_t visible_masks_bytes_per_view(int width, int height, std::size_t points, VisibilityMode mode,
-                                           bool count_views) {
-  return VisibilityScratch::bytes_needed(width, height, points, mode) + 2 * static_cast<std::uint64_t>(points) +
+                                           bool count_views, int threads) {
+  return VisibilityScratch::bytes_needed(width, height, points, mode, threads) + 2 * static_cast<std::uint64_t>(points) +
          (count_views ? sizeof(std::uint32_t) * static_cast<std::uint64_t>(points) : 0);
 }
 
@@ -243,7 +243,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   std::uint64_t per_view = 0;
   const Camera* largest = &cameras[0];
   for (const Camera& c : cameras) {
-    std::uint64_t bytes = visible_masks_bytes_per_view(c.width, c.height, n, vs.mode, settings.count_views);
+    std::uint64_t bytes = visible_masks_bytes_per_view(c.width, c.height, n, vs.mode, settings.count_views, threads);
     if (settings.full_results) bytes += full_result_bytes(c.width, c.height, n);
     if (bytes > per_view) {
       per_view = bytes;

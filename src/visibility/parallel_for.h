@@ -39,6 +39,11 @@ void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& 
   });
 }
 
+/// The calling thread's slot in the arena it runs in: inside parallel_ranges(n, threads, ...)'s
+/// body, in [0, resolved_threads(threads)) (on_threads runs the work in an arena of exactly that
+/// many slots), and one slot runs one range at a time, so per-slot buffers need no atomics.
+inline int thread_slot() { return std::max(0, tbb::this_task_arena::current_thread_index()); }
+
 /// The thread count `threads` resolves to (0 = all cores TBB may use).
 inline int resolved_threads(int threads) {
   return threads > 0 ? threads : std::max(1, tbb::this_task_arena::max_concurrency());

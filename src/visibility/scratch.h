@@ -27,6 +27,11 @@ struct ScratchBuffers {
   /// Surface mode: the pixels whose winner stage 3 hid inside a gap (kWindowGap), which pass 3
   /// gives their inserted front depth; emptied by each call, its capacity kept.
   std::vector<std::uint32_t> gaps;
+  /// Surface mode on several threads when pass 1 splats (splats_into_thread_fronts): the front
+  /// images of the threads past the first (which splats into `front`), +inf between calls like
+  /// `front`, and the pointers to all of them, `front` first.
+  std::vector<HugeArray<float>> thread_fronts;
+  std::vector<float*> front_slots;
   /// Surface mode on several threads: the sampled rows pass 1b's bands split at; capacity kept.
   std::vector<float> band_rows;
   std::vector<std::size_t> band_starts;  ///< and the first row of each band, the image's height last

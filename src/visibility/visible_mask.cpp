@@ -4,9 +4,12 @@
 // Passes, each split over the threads, with a barrier between them:
 //   1. by point ranges: project + cull + back points in branch-free blocks, then the atomic min of
 //      the (depth | index) key of each candidate's pixel; in surface mode with normals also the
-//      block's splat slopes (splat_slopes, at SIMD width).
-//   1b. surface mode, by bands of rows: every candidate's disk (and with estimated normals every
-//       back point's in view too: surface_rule.h, splats_back_points) into `front`, without atomics.
+//      block's splat slopes (splat_slopes, at SIMD width), and the block's disks (every
+//      candidate's, and with estimated normals every back point's in view too: surface_rule.h,
+//      splats_back_points) into a front image of the thread's own, merged into `front` by min
+//      when the pass ends (on one thread that image is `front`).
+//   1b. surface mode, where a front image per thread would cost too much memory
+//       (splats_into_thread_fronts): the disks by bands of rows instead, into `front`, without atomics.
 //   2. the window test of each pixel winner: by point ranges (each candidate checks whether it
 //      won its pixel), or as an image pass over the rows of the rectangle the points landed in,
 //      whichever the cloud's density on screen favours. Pixel mode's mask is final here.
@@ -132,10 +135,28 @@ std::size_t screen_area_estimate(const Camera& camera, std::span<const Vec3f> po
   return static_cast<std::size_t>((clamp_w(u1) - clamp_w(u0) + 1) * (clamp_h(v1) - clamp_h(v0) + 1));
 }
 
+// Surface mode on `threads` > 1 threads: whether pass 1 splats, each thread into a front image of
+// its own (View::thread_fronts), rather than pass 1b by bands of rows. Pass 1 splats each block
+// while it is in cache and pass 1b's scans of every point go, but each thread past the first
+// holds a whole image: taken where those images hold no more than the per-point arrays that
+// pass 1b reads (image coordinates, and slopes with normals) or at most kThreadFrontsBytes.
+// 10^6 dragon points at 1024^2 on 2 threads, surface mode: 12.6 ms, against 15.0 ms by bands
+// (bench/visible_mask_bench.cpp, BM_VisibleMaskDragon1M and ...1MBands, one run); the 10^5-point
+// dragon, whose larger disks make the splat itself the cost, 4.2 ms either way.
+constexpr std::size_t kThreadFrontsBytes = std::size_t{32} << 20;
+bool splats_into_thread_fronts(int width, int height, std::size_t points, int threads, bool slopes) {
+  if (threads <= 1) return false;
+  const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
+  const std::size_t fronts = static_cast<std::size_t>(threads - 1) * pixels * sizeof(float);
+  const std::size_t band_arrays = points * (slopes ? 4 : 2) * sizeof(float);
+  return fronts <= std::max(band_arrays, kThreadFrontsBytes);
+}
+
 // `splat_pass`: pass 1b runs (View::splat_in_pass1 is false), reading each point's image
-// coordinates, and with `slopes` its splat slope, from per-point arrays.
+// coordinates, and with `slopes` its splat slope, from per-point arrays. `fronts`: the front
+// images pass 1 splats into (1 on one thread, View::thread_fronts), or 0 when it does not splat.
 void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface, bool splat_pass,
-                     bool slopes) {
+                     bool slopes, std::size_t fronts) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
@@ -143,11 +164,20 @@ void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size
     s.keys.assign(pixels, kEmptyDepthKey);
     s.front.clear();
     s.hidden.clear();
+    s.thread_fronts.clear();
   }
   if (surface && s.front.size() != pixels) {
     s.front.assign(pixels, kInf);
     s.hidden.assign(pixels, std::uint8_t{0});
   }
+  if (fronts > 1 && s.thread_fronts.size() < fronts - 1) {
+    s.thread_fronts.resize(fronts - 1);
+    for (detail::HugeArray<float>& f : s.thread_fronts)
+      if (f.size() != pixels) f.assign(pixels, kInf);
+  }
+  s.front_slots.clear();
+  if (fronts > 0) s.front_slots.push_back(s.front.data());
+  for (std::size_t t = 1; t < fronts; ++t) s.front_slots.push_back(s.thread_fronts[t - 1].data());
   s.pixel.resize_for_overwrite(points);
   s.depth.resize_for_overwrite(points);
   if (splat_pass) {
@@ -177,11 +207,14 @@ struct View {
   bool store_points = true;  // keep each point's pixel and depth for the per-point passes
   bool slopes = false;       // surface mode with normals and a splat: each point's splat_slope, in pass 1
   bool sweep = false;        // pass 2 by pixels (then the keys are reset by rectangle)
-  // Surface mode on one thread: each block of pass 1 splats its points while their image
-  // coordinates and slopes are in cache, instead of pass 1b reading them back from per-point
-  // arrays (which are then not kept). With several threads pass 1b's bands stay: they let each
-  // thread own its rows of `front`.
+  // Surface mode: each block of pass 1 splats its points while their image coordinates and slopes
+  // are in cache, instead of pass 1b reading them back from per-point arrays (which are then not
+  // kept). With several threads each thread splats into a front image of its own
+  // (`thread_fronts`, indexed by its slot in the arena; the first is s.front), merged by min when
+  // pass 1 ends; where those images would cost more memory than splats_into_thread_fronts allows,
+  // pass 1b's bands instead.
   bool splat_in_pass1 = false;
+  std::span<float* const> thread_fronts = {};
   std::mutex* gaps_mutex = nullptr;  // surface mode: guards s.gaps, which pass 2's ranges append to
 };
 
@@ -315,8 +348,8 @@ struct SplatRect {
 // and grows `rect` by what it wrote. The callers pass the candidates, and with splat_back the back
 // points in view (compute_visibility), whose u is NaN off the view; pass 1b also drops the points
 // too far from its band.
-inline __attribute__((always_inline)) void splat_point(const View& v, std::size_t i, float u, float cv, float z,
-                                                       float gu, float gv, int band0, int band1, SplatRect& rect) {
+inline __attribute__((always_inline)) void splat_point(const View& v, float* front, std::size_t i, float u, float cv,
+                                                       float z, float gu, float gv, int band0, int band1, SplatRect& rect) {
   Disk d;
   const float radius = v.settings.point_spacings.empty() ? v.splat_radius
                                                          : splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
@@ -328,20 +361,20 @@ inline __attribute__((always_inline)) void splat_point(const View& v, std::size_
   rect.y1 = std::max(rect.y1, y1);
   rect.x0 = std::min(rect.x0, d.x0);
   rect.x1 = std::max(rect.x1, d.x1);
-  splat_disk_rows(v.s.front.data(), static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+  splat_disk_rows(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
 }
 
-// Pass 1's splat of one block on one thread (View::splat_in_pass1): every row is this thread's.
+// Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
-                 const float* bd, const float* gu, const float* gv, SplatRect& rect) {
+                 const float* bd, const float* gu, const float* gv, float* front, SplatRect& rect) {
   const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   for (std::size_t i = b0; i < b1; ++i) {
     const std::size_t k = i - b0;
     if (!splats(bp[k], bu[k], splat_back)) continue;
-    splat_point(v, i, bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, 0, v.h - 1, rect);
+    splat_point(v, front, i, bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, 0, v.h - 1, rect);
   }
 }
 
@@ -357,6 +390,8 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   std::uint32_t block_pixel[kBlock];
   float block_depth[kBlock], block_u[kBlock], block_v[kBlock], block_gu[kBlock], block_gv[kBlock];
   SplatRect splat_rect;
+  // This thread's front image: its slot in the arena is below resolved_threads (thread_slot).
+  float* const front = v.splat_in_pass1 ? v.thread_fronts[Shared ? thread_slot() : 0] : nullptr;
   for (std::size_t b0 = begin; b0 < end; b0 += kBlock) {
     const std::size_t b1 = std::min(end, b0 + kBlock);
     const ProjectCounts block = project(v, b0, b1, block_pixel, block_depth, block_u, block_v);
@@ -396,7 +431,7 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
     }
     if (v.splat_in_pass1) {
       if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv);
-      splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv, splat_rect);
+      splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv, front, splat_rect);
       continue;
     }
     if (v.surface) {
@@ -432,7 +467,7 @@ void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
     const float cv = v.s.v[i];
     if (cv + 65.0f < static_cast<float>(band0) || cv - 65.0f > static_cast<float>(band1 + 1)) continue;
     // Pass 1 worked the slope out (block_slopes).
-    splat_point(v, i, v.s.u[i], cv, v.s.depth[i], v.slopes ? v.s.gu[i] : 0.0f, v.slopes ? v.s.gv[i] : 0.0f, band0, band1,
+    splat_point(v, v.s.front.data(), i, v.s.u[i], cv, v.s.depth[i], v.slopes ? v.s.gu[i] : 0.0f, v.slopes ? v.s.gv[i] : 0.0f, band0, band1,
                 rect);
   }
   if (rect.y1 >= 0) v.counts.grow_rect(rect.y0, rect.y1, rect.x0, rect.x1);
@@ -609,6 +644,25 @@ VisibilityStats run(View& v, int threads) {
   v.s.gaps.clear();
   const auto t_start = Clock::now();
   parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { project_points<Shared>(v, b, e); });
+  if (v.thread_fronts.size() > 1 && v.counts.y1.load() >= 0) {
+    // The threads' fronts into the first, by min (which does not depend on which thread splatted
+    // which disk), each left +inf again; every disk lies in the rectangle pass 1 grew.
+    const int x0 = v.counts.x0.load(), x1 = v.counts.x1.load(), y0 = v.counts.y0.load();
+    const auto rows = static_cast<std::size_t>(v.counts.y1.load() - y0 + 1);
+    parallel_ranges(rows, threads, 16, [&](std::size_t b, std::size_t e) {
+      for (std::size_t r = b; r < e; ++r) {
+        const std::size_t row = (static_cast<std::size_t>(y0) + r) * static_cast<std::size_t>(v.w);
+        float* into = v.thread_fronts[0] + row;
+        for (std::size_t t = 1; t < v.thread_fronts.size(); ++t) {
+          float* from = v.thread_fronts[t] + row;
+          for (int x = x0; x <= x1; ++x) {
+            into[x] = std::min(into[x], from[x]);
+            from[x] = kInf;
+          }
+        }
+      }
+    });
+  }
   st.ms_depth = ms_since(t_start);
   if (v.surface && v.spacing > 0 && !v.splat_in_pass1) {
     // One band per thread: each band scans every candidate, so more bands would cost more scans.
@@ -725,9 +779,14 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   const bool slopes = surface && spacing > 0 && points.has_normals();
   const int threads = resolved_threads(s.threads);
   const bool one_thread = threads == 1 || points.size() <= kGrain;
-  const bool splat_in_pass1 = surface && spacing > 0 && one_thread;
+  using SplatPass = VisibilitySettings::SplatPass;
+  const bool thread_fronts =
+      !one_thread && (s.splat_pass == SplatPass::thread_fronts ||
+                      (s.splat_pass == SplatPass::automatic &&
+                       splats_into_thread_fronts(camera.width, camera.height, points.size(), threads, slopes)));
+  const bool splat_in_pass1 = surface && spacing > 0 && (one_thread || thread_fronts);
   prepare_scratch(buffers, camera.width, camera.height, points.size(), surface, surface && spacing > 0 && !splat_in_pass1,
-                  slopes);
+                  slopes, splat_in_pass1 ? (one_thread ? 1 : static_cast<std::size_t>(threads)) : 0);
   View v{camera,
          points,
          s,
@@ -754,6 +813,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   v.store_points = surface || !v.sweep;
   v.slopes = slopes;
   v.splat_in_pass1 = splat_in_pass1;
+  v.thread_fronts = buffers.front_slots;
   const VisibilityStats stats = one_thread ? run<false>(v, 1) : run<true>(v, s.threads);
   buffers.in_use = false;
   return stats;
@@ -774,19 +834,30 @@ VisibilityScratch& VisibilityScratch::operator=(VisibilityScratch&&) noexcept = 
 std::size_t VisibilityScratch::bytes_held() const {
   if (!buffers_) return 0;
   const detail::ScratchBuffers& s = *buffers_;
+  std::size_t fronts = 0;
+  for (const detail::HugeArray<float>& f : s.thread_fronts) fronts += f.bytes_held();
   return s.keys.bytes_held() + s.front.bytes_held() + s.hidden.bytes_held() + s.pixel.bytes_held() +
-         s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held() +
+         s.depth.bytes_held() + s.u.bytes_held() + s.v.bytes_held() + s.gu.bytes_held() + s.gv.bytes_held() + fronts +
          s.gaps.capacity() * sizeof(std::uint32_t) + s.band_rows.capacity() * sizeof(float) +
-         s.band_starts.capacity() * sizeof(std::size_t);
+         s.band_starts.capacity() * sizeof(std::size_t) + s.front_slots.capacity() * sizeof(float*);
 }
 
-std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode) {
-  // What prepare_scratch allocates, in surface mode for a cloud with normals (the most).
+std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t points, VisibilityMode mode, int threads) {
+  // What prepare_scratch allocates, in surface mode for a cloud with normals (the most): on one
+  // thread pass 1 splats into `front`; on several, into a front per thread or, past
+  // splats_into_thread_fronts's limit, pass 1b reads image coordinates and slopes per point.
   const bool surface = mode == VisibilityMode::surface;
+  const int resolved = resolved_threads(threads);
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
   const std::size_t per_pixel = sizeof(std::uint64_t) + (surface ? sizeof(float) + sizeof(std::uint8_t) : 0);
-  const std::size_t per_point = sizeof(std::uint32_t) + sizeof(float) + (surface ? 4 * sizeof(float) : 0);
-  return pixels * per_pixel + points * per_point;
+  std::size_t bytes = pixels * per_pixel + points * (sizeof(std::uint32_t) + sizeof(float));
+  if (surface && resolved > 1 && points > kGrain) {
+    if (splats_into_thread_fronts(width, height, points, resolved, true))
+      bytes += static_cast<std::size_t>(resolved - 1) * pixels * sizeof(float);
+    else
+      bytes += points * 4 * sizeof(float);
+  }
+  return bytes;
 }
 
 }  // namespace pointvis

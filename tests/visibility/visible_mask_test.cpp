@@ -27,19 +27,30 @@ void expect_scratch_clean(VisibilityScratch& scratch) {
   EXPECT_TRUE(std::all_of(s.keys.begin(), s.keys.end(), [](std::uint64_t k) { return k == ~std::uint64_t{0}; }));
   EXPECT_TRUE(std::all_of(s.front.begin(), s.front.end(), [](float d) { return d == std::numeric_limits<float>::infinity(); }));
   EXPECT_TRUE(std::all_of(s.hidden.begin(), s.hidden.end(), [](std::uint8_t h) { return h == 0; }));
+  for (const detail::HugeArray<float>& f : s.thread_fronts)
+    EXPECT_TRUE(std::all_of(f.begin(), f.end(), [](float d) { return d == std::numeric_limits<float>::infinity(); }));
 }
 
-// Runs both paths with 1 and 2 threads, compares masks entry by entry and every count.
+// Runs both paths with 1 and 2 threads, each way of the window and splat passes, compares masks
+// entry by entry and every count.
 void expect_same_as_reference(const Camera& c, const PointsView& points, VisibilitySettings s, const std::string& what) {
   SCOPED_TRACE(what);
   const VisibilityResult ref = compute_visibility(c, points, s);
   using WinnerPass = VisibilitySettings::WinnerPass;
-  for (auto [threads, pass] : {std::pair{1, WinnerPass::points}, std::pair{2, WinnerPass::points},
-                               std::pair{1, WinnerPass::pixels}, std::pair{2, WinnerPass::pixels},
-                               std::pair{2, WinnerPass::automatic}}) {
-    SCOPED_TRACE("threads = " + std::to_string(threads) + ", winner pass " + std::to_string(static_cast<int>(pass)));
-    s.threads = threads;
-    s.winner_pass = pass;
+  using SplatPass = VisibilitySettings::SplatPass;
+  struct Run {
+    int threads;
+    WinnerPass pass;
+    SplatPass splat;
+  };
+  for (const Run run : {Run{1, WinnerPass::points, SplatPass::automatic}, Run{2, WinnerPass::points, SplatPass::thread_fronts},
+                        Run{1, WinnerPass::pixels, SplatPass::automatic}, Run{2, WinnerPass::pixels, SplatPass::bands},
+                        Run{2, WinnerPass::automatic, SplatPass::automatic}, Run{3, WinnerPass::automatic, SplatPass::thread_fronts}}) {
+    SCOPED_TRACE("threads = " + std::to_string(run.threads) + ", winner pass " + std::to_string(static_cast<int>(run.pass)) +
+                 ", splat pass " + std::to_string(static_cast<int>(run.splat)));
+    s.threads = run.threads;
+    s.winner_pass = run.pass;
+    s.splat_pass = run.splat;
     VisibilityScratch scratch;
     std::vector<std::uint8_t> mask(points.size(), 7);
     const VisibilityStats st = compute_visible_mask(c, points, s, mask, scratch);
@@ -173,6 +184,31 @@ TEST(VisibleMask, SeesTheFrontOfASphereAndNothingBehindIt) {
   }
   EXPECT_EQ(back_seen, 0u);
   EXPECT_GT(static_cast<double>(front_seen), 0.99 * static_cast<double>(front));
+}
+
+TEST(VisibleMask, ScratchHoldsWhatBytesNeededSays) {
+  // Surface mode with normals: on one thread pass 1 splats into the one front image; on several,
+  // into a front image per thread while those take no more than 32 MiB here (8 of 4 MiB at
+  // 1024^2), past that by bands, which hold image coordinates and slopes per point instead.
+  const PointCloud sphere = test::random_sphere({0, 0, 0}, 1, 20000, 6);
+  const Camera c = look_at({0, 0, 4}, {0, 0, 0}, 1024, 1024);
+  VisibilitySettings s;
+  s.mode = VisibilityMode::surface;
+  for (const int threads : {1, 2, 9, 10}) {
+    SCOPED_TRACE("threads = " + std::to_string(threads));
+    s.threads = threads;
+    VisibilityScratch scratch;
+    std::vector<std::uint8_t> mask(sphere.size());
+    compute_visible_mask(c, view(sphere), s, mask, scratch);
+    const detail::ScratchBuffers& b = detail::buffers(scratch);
+    std::size_t held = b.keys.bytes_held() + b.front.bytes_held() + b.hidden.bytes_held() + b.pixel.bytes_held() +
+                       b.depth.bytes_held() + b.u.bytes_held() + b.v.bytes_held() + b.gu.bytes_held() + b.gv.bytes_held();
+    for (const detail::HugeArray<float>& f : b.thread_fronts) held += f.bytes_held();
+    EXPECT_EQ(held, VisibilityScratch::bytes_needed(1024, 1024, sphere.size(), s.mode, threads));
+    EXPECT_EQ(b.thread_fronts.size(), threads == 10 ? 0u : static_cast<std::size_t>(threads - 1));
+    EXPECT_EQ(b.gu.size(), threads == 10 ? sphere.size() : 0u);
+    expect_scratch_clean(scratch);
+  }
 }
 
 TEST(VisibleMask, OneScratchServesManyViewsAndImageSizes) {
