@@ -3,7 +3,7 @@
 # no CMakeLists.txt names).
 set(sources
   colorize/colorize.cpp colorize/colorize_colmap.cpp colorize/colorize_views.cpp
-  core/camera.cpp core/error.cpp core/huge_array.cpp core/point_cloud.cpp
+  core/camera.cpp core/error.cpp core/huge_array.cpp core/point_cloud.cpp core/prefault.cpp
   eval/bench_clouds.cpp eval/error_image.cpp eval/mask_file.cpp eval/ray_cast.cpp eval/scores.cpp
   eval/views.cpp eval/run_eval.cpp eval/depth_images.cpp eval/fused_scan.cpp eval/lidar_scan.cpp
   eval/scan_case.cpp

@@ -21,6 +21,7 @@
 #include <string_view>
 #include <vector>
 
+#include "core/prefault.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
@@ -275,8 +276,8 @@ LasData read_las_bytes(std::span<const std::byte> bytes, const std::string& sour
 
   // Pass 2: the arrays.
   PointCloud& cloud = data.points;
-  cloud.positions.resize(n);
-  if (rgb_offset >= 0) cloud.colors.resize(n);
+  detail::resize_huge_prefaulted(cloud.positions, n);
+  if (rgb_offset >= 0) detail::resize_huge_prefaulted(cloud.colors, n);
   const bool sixteen_bit = brightest > 255;
   const auto channel = [sixteen_bit](std::uint16_t v) {
     return static_cast<std::uint8_t>(sixteen_bit ? (static_cast<std::uint32_t>(v) + 128u) / 257u : v);

@@ -29,6 +29,7 @@
 #include <vector>
 
 #include "binary_types.h"
+#include "core/prefault.h"
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/scan_io.h"
@@ -541,9 +542,9 @@ PcdData read_pcd_bytes(std::span<const std::byte> bytes, const std::string& sour
                        : static_cast<size_t>(std::min<std::uint64_t>(
                              h.points, (bytes.size() - h.payload_offset + 1) / (2 * h.values_per_line)));
   Columns c;
-  c.positions.resize(n);
-  if (has_normals) c.normals.resize(n);
-  if (has_rgb) c.colors.resize(n);
+  detail::resize_huge_prefaulted(c.positions, n);
+  if (has_normals) detail::resize_huge_prefaulted(c.normals, n);
+  if (has_rgb) detail::resize_huge_prefaulted(c.colors, n);
   if (has_channels) c.channels.resize(3 * n);
   for (ScalarAttribute& a : cloud.extra) a.values.resize(n);
 

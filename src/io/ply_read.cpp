@@ -42,6 +42,7 @@
 #include "pointvis/io.h"
 #include "binary_types.h"
 #include "core/huge_pages.h"
+#include "core/prefault.h"
 #include "file_view.h"
 #include "pointvis/point_cloud.h"
 #include "text_scan.h"
@@ -421,9 +422,9 @@ void allocate_extras(const PlyElement& vertex, const VertexRoles& roles, size_t 
 void allocate_vertices(const Context& c, const PlyElement& vertex, size_t n, PointCloud& cloud) {
   const VertexRoles& roles = c.plan.roles;
   if (c.world != nullptr) c.world->resize(n);
-  cloud.positions.resize(n);
-  if (roles.normal[0] >= 0) cloud.normals.resize(n);
-  if (roles.color[0] >= 0) cloud.colors.resize(n);
+  detail::resize_huge_prefaulted(cloud.positions, n);
+  if (roles.normal[0] >= 0) detail::resize_huge_prefaulted(cloud.normals, n);
+  if (roles.color[0] >= 0) detail::resize_huge_prefaulted(cloud.colors, n);
   allocate_extras(vertex, roles, n, cloud);
 }
 
@@ -637,6 +638,10 @@ size_t read_fixed_vertices(const Context& c, const PlyElement& vertex, size_t of
     detail::reserve_huge(cloud.positions, n);
     if (with_normals) detail::reserve_huge(cloud.normals, n);
     if (with_colors) detail::reserve_huge(cloud.colors, n);
+    // The append below is one thread's copy: its page faults, in parallel first (prefault.h).
+    detail::prefault_for_writing({{cloud.positions.data(), n * sizeof(Vec3f)},
+                                  {with_normals ? cloud.normals.data() : nullptr, n * sizeof(Vec3f)},
+                                  {with_colors ? cloud.colors.data() : nullptr, n * sizeof(cloud.colors[0])}});
   } else {
     allocate_vertices(c, vertex, n, cloud);
   }

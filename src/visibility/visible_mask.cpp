@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "core/elapsed_ms.h"
+#include "core/prefault.h"
 #include "core/projection.h"
 #include "depth_key.h"
 #include "parallel_for.h"
@@ -152,41 +153,56 @@ bool splats_into_thread_fronts(int width, int height, std::size_t points, int th
   return fronts <= std::max(band_arrays, kThreadFrontsBytes);
 }
 
+// a.resize_for_overwrite(n), and where that took fresh storage its pages faulted in on `threads`
+// threads first (core/prefault.h): a fresh array's first touch is otherwise a one-thread fill, or
+// pass 1's ranges, which interleave within each huge page.
+template <class T>
+void resize_prefaulted(detail::HugeArray<T>& a, std::size_t n, int threads) {
+  const bool fresh = a.bytes_held() < n * sizeof(T);
+  a.resize_for_overwrite(n);
+  if (fresh) detail::prefault_for_writing({{a.data(), n * sizeof(T)}}, threads);
+}
+template <class T>
+void assign_prefaulted(detail::HugeArray<T>& a, std::size_t n, T value, int threads) {
+  resize_prefaulted(a, n, threads);
+  std::fill(a.begin(), a.end(), value);
+}
+
 // `splat_pass`: pass 1b runs (View::splat_in_pass1 is false), reading each point's image
 // coordinates, and with `slopes` its splat slope, from per-point arrays. `fronts`: the front
 // images pass 1 splats into (1 on one thread, View::thread_fronts), or 0 when it does not splat.
 void prepare_scratch(detail::ScratchBuffers& s, int width, int height, std::size_t points, bool surface, bool splat_pass,
-                     bool slopes, std::size_t fronts) {
+                     bool slopes, std::size_t fronts, int threads) {
   const auto pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
   if (s.width != width || s.height != height || s.keys.size() != pixels) {
     s.width = width;
     s.height = height;
-    s.keys.assign(pixels, kEmptyDepthKey);
+    assign_prefaulted(s.keys, pixels, kEmptyDepthKey, threads);
     s.front.clear();
     s.hidden.clear();
     s.thread_fronts.clear();
   }
   if (surface && s.front.size() != pixels) {
-    s.front.assign(pixels, kInf);
-    s.hidden.assign(pixels, std::uint8_t{0});
+    assign_prefaulted(s.front, pixels, kInf, threads);
+    assign_prefaulted(s.hidden, pixels, std::uint8_t{0}, threads);
   }
   if (fronts > 1 && s.thread_fronts.size() < fronts - 1) {
     s.thread_fronts.resize(fronts - 1);
     for (detail::HugeArray<float>& f : s.thread_fronts)
-      if (f.size() != pixels) f.assign(pixels, kInf);
+      if (f.size() != pixels) assign_prefaulted(f, pixels, kInf, threads);
   }
   s.front_slots.clear();
   if (fronts > 0) s.front_slots.push_back(s.front.data());
   for (std::size_t t = 1; t < fronts; ++t) s.front_slots.push_back(s.thread_fronts[t - 1].data());
-  s.pixel.resize_for_overwrite(points);
-  s.depth.resize_for_overwrite(points);
+  resize_prefaulted(s.pixel, points, threads);
+  resize_prefaulted(s.depth, points, threads);
   if (splat_pass) {
-    s.u.resize_for_overwrite(points);
-    s.v.resize_for_overwrite(points);
+    resize_prefaulted(s.u, points, threads);
+    resize_prefaulted(s.v, points, threads);
   }
   if (splat_pass && slopes) {
-    s.gu.resize_for_overwrite(points);
-    s.gv.resize_for_overwrite(points);
+    resize_prefaulted(s.gu, points, threads);
+    resize_prefaulted(s.gv, points, threads);
   }
 }
 
@@ -786,7 +802,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
                        splats_into_thread_fronts(camera.width, camera.height, points.size(), threads, slopes)));
   const bool splat_in_pass1 = surface && spacing > 0 && (one_thread || thread_fronts);
   prepare_scratch(buffers, camera.width, camera.height, points.size(), surface, surface && spacing > 0 && !splat_in_pass1,
-                  slopes, splat_in_pass1 ? (one_thread ? 1 : static_cast<std::size_t>(threads)) : 0);
+                  slopes, splat_in_pass1 ? (one_thread ? 1 : static_cast<std::size_t>(threads)) : 0, s.threads);
   View v{camera,
          points,
          s,
