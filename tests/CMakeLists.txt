@@ -15,7 +15,7 @@ set(sources
   cli/render_color_cli_test.cpp cli/unusable_input_cli_test.cpp cli/visible_batch_cli_test.cpp
   cli/visible_cli_test.cpp cli/visible_stream_cli_test.cpp
   colorize/colorize_test.cpp
-  core/camera_test.cpp core/georeferenced_test.cpp core/huge_array_test.cpp core/huge_pages_test.cpp core/median_test.cpp core/prefault_test.cpp core/radix_sort_test.cpp core/unusable_points_test.cpp
+  core/camera_test.cpp core/gather_test.cpp core/georeferenced_test.cpp core/huge_array_test.cpp core/huge_pages_test.cpp core/median_test.cpp core/prefault_test.cpp core/radix_sort_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
   eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/run_eval_test.cpp
   eval/scan_simulation_test.cpp eval/scores_test.cpp eval/views_test.cpp

@@ -4,8 +4,7 @@
 #include <cstdint>
 #include <vector>
 
-#include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
+#include "core/parallel_for.h"
 
 #if defined(__linux__)
 #include <sys/mman.h>
@@ -15,8 +14,7 @@ namespace pointvis::detail {
 
 void prefault_for_writing(std::initializer_list<ByteRange> ranges, int threads) {
 #if defined(__linux__) && defined(MADV_POPULATE_WRITE)
-  const int available = tbb::this_task_arena::max_concurrency();
-  if ((threads > 0 ? threads : available) < 2) return;
+  if (resolved_threads(threads) < 2) return;
   constexpr std::uintptr_t kPage = 4096, kPiece = std::uintptr_t{2} << 20;
   struct Piece {
     std::uintptr_t begin, end;
@@ -33,18 +31,12 @@ void prefault_for_writing(std::initializer_list<ByteRange> ranges, int threads) 
     }
   }
   if (pieces.empty()) return;
-  auto fault_in = [&] {
+  on_threads(threads, [&] {
     tbb::parallel_for(std::size_t{0}, pieces.size(), [&](std::size_t k) {
       // Advice: where it fails (an older kernel's EINVAL), the first write faults the pages in.
       ::madvise(reinterpret_cast<void*>(pieces[k].begin), pieces[k].end - pieces[k].begin, MADV_POPULATE_WRITE);
     });
-  };
-  if (threads <= 0 || threads == available) {
-    fault_in();
-  } else {
-    tbb::task_arena arena(threads);
-    arena.execute(fault_in);
-  }
+  });
 #else
   (void)ranges;
   (void)threads;

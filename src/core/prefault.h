@@ -36,13 +36,13 @@ void prefault_for_writing(std::initializer_list<ByteRange> ranges, int threads =
 /// Below this many bytes a range is left to its first write.
 inline constexpr std::size_t kPrefaultFrom = std::size_t{4} << 20;
 
-/// v.resize(n) for an empty `v` (the readers' arrays), into storage reserved as reserve_huge does
-/// whose pages are faulted in on every core first, so the resize's zero-fill and the decoding
-/// after it touch memory already there.
+/// v.resize(n) for an empty `v` (the readers' arrays, a gather's), into storage reserved as
+/// reserve_huge does whose pages are faulted in on `threads` threads (0 = all cores) first, so the
+/// resize's zero-fill and the writes after it touch memory already there.
 template <class T>
-void resize_huge_prefaulted(std::vector<T>& v, std::size_t n) {
+void resize_huge_prefaulted(std::vector<T>& v, std::size_t n, int threads = 0) {
   reserve_huge(v, n);
-  prefault_for_writing({{v.data(), n * sizeof(T)}});
+  prefault_for_writing({{v.data(), n * sizeof(T)}}, threads);
   v.resize(n);
 }
 

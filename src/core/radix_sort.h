@@ -11,7 +11,7 @@
 #include <vector>
 
 #include "core/huge_array.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis::detail {
 

@@ -16,7 +16,7 @@
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
 #include "core/projection.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis {
 namespace {

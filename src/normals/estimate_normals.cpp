@@ -19,7 +19,7 @@
 #include "pointvis/error.h"
 #include "pointvis/point_cloud.h"
 #include "pointvis/visibility.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis {
 namespace {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "normals/height_field.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {

@@ -18,7 +18,7 @@
 #include <limits>
 
 #include "pointvis/point_cloud.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {

@@ -14,7 +14,7 @@
 #include "pointvis/error.h"
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 #include "visibility/surface_rule.h"
 
 namespace pointvis {
@@ -89,16 +89,16 @@ void vote_on_tangent_planes(const CloudNormals& cloud, std::span<const Vec3f> po
   std::vector<std::uint32_t> subset;
   for (std::size_t i = 0; i < n; ++i)
     if (asked[i] || first_seen[i]) subset.push_back(static_cast<std::uint32_t>(i));
-  const std::vector<Vec3f> sub_positions = detail::gathered(positions, subset);
-  const std::vector<Vec3f> sub_normals = detail::gathered(cloud.normals, subset);
+  const std::vector<Vec3f> sub_positions = detail::gathered(positions, subset, pass.threads);
+  const std::vector<Vec3f> sub_normals = detail::gathered(cloud.normals, subset, pass.threads);
   std::vector<float> sub_thickness, sub_spacing;
   VisibilitySettings sub = pass;
   if (!pass.point_thickness.empty()) {
-    sub_thickness = detail::gathered(pass.point_thickness, subset);
+    sub_thickness = detail::gathered(pass.point_thickness, subset, pass.threads);
     sub.point_thickness = sub_thickness;
   }
   if (!pass.point_spacings.empty()) {
-    sub_spacing = detail::gathered(pass.point_spacings, subset);
+    sub_spacing = detail::gathered(pass.point_spacings, subset, pass.threads);
     sub.point_spacings = sub_spacing;
   }
   std::vector<std::uint8_t> seen(subset.size());

@@ -10,7 +10,7 @@
 #include "core/huge_pages.h"
 #include "core/radix_sort.h"
 #include "normals/normal_field.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {

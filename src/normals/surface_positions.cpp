@@ -26,7 +26,7 @@
 
 #include "normals/height_field.h"
 #include "normals/neighbour_grid.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis::detail {
 namespace {

@@ -21,7 +21,7 @@
 #include "pipeline/neighbour_majority.h"
 #include "pipeline/uneven_spacing.h"
 #include "pointvis/pipeline.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 #include "visibility/surface_rule.h"
 #include "visibility/window_extrema.h"
 
@@ -206,10 +206,10 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   if (spatial) {
     report(settings, "order", 0, n);
     order = spatial_order(points.positions);
-    sorted_positions = detail::gathered(points.positions, order);
-    if (points.has_normals() && !turn_per_view) sorted_normals = detail::gathered(points.normals, order);
-    if (!vs.point_thickness.empty()) sorted_thickness = detail::gathered(vs.point_thickness, order);
-    if (!vs.point_spacings.empty()) sorted_spacing = detail::gathered(vs.point_spacings, order);
+    sorted_positions = detail::gathered(points.positions, order, vs.threads);
+    if (points.has_normals() && !turn_per_view) sorted_normals = detail::gathered(points.normals, order, vs.threads);
+    if (!vs.point_thickness.empty()) sorted_thickness = detail::gathered(vs.point_thickness, order, vs.threads);
+    if (!vs.point_spacings.empty()) sorted_spacing = detail::gathered(vs.point_spacings, order, vs.threads);
     run_points = {sorted_positions, sorted_normals, {}};
     run_vs.point_thickness = sorted_thickness;
     run_vs.point_spacings = sorted_spacing;

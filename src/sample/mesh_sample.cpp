@@ -13,7 +13,7 @@
 
 #include "pointvis/error.h"
 #include "pointvis/sample.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 
 namespace pointvis {
 namespace {

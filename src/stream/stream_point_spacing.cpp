@@ -15,7 +15,7 @@
 #include "pointvis/stream.h"
 #include "stream/chunk_pipeline.h"
 #include "stream/stream_internal.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 #include "visibility/spacing_sample.h"
 
 namespace pointvis {

@@ -27,7 +27,7 @@
 #include "stream/stream_internal.h"
 #include "visibility/depth_key.h"
 #include "visibility/mask_rules.h"
-#include "visibility/parallel_for.h"
+#include "core/parallel_for.h"
 #include "visibility/project_block.h"
 #include "visibility/splat_depth.h"
 #include "visibility/surface_rule.h"

@@ -19,7 +19,7 @@
 #include <mutex>
 #include <vector>
 
-#include "parallel_for.h"
+#include "core/parallel_for.h"
 #include "pointvis/visibility.h"
 #include "spacing_sample.h"
 #include "visibility/density_spread.h"

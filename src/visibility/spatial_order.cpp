@@ -6,7 +6,7 @@
 
 #include "core/gather.h"
 #include "core/radix_sort.h"
-#include "parallel_for.h"
+#include "core/parallel_for.h"
 #include "pointvis/error.h"
 #include "pointvis/visibility.h"
 

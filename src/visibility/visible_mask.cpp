@@ -39,7 +39,7 @@
 #include "core/prefault.h"
 #include "core/projection.h"
 #include "depth_key.h"
-#include "parallel_for.h"
+#include "core/parallel_for.h"
 #include "project_block.h"
 #include "scratch.h"
 #include "splat_depth.h"
