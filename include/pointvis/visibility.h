@@ -313,12 +313,14 @@ class VisibilityScratch {
 /// tests compare them on every kind of scene), without the depth buffer, pixel masks or inserted
 /// points that compute_visibility also returns. Fused passes over the points, split over
 /// `settings.threads` threads: project + cull + back points + depth (a lock-free atomic min per
-/// pixel), [the splat by bands of rows,] the window test for each pixel winner, [the surface
-/// test]. The passes touch only the pixels the points land on (or, when the window pass runs as an
-/// image pass, the rectangle they cover), so a view costs O(points) rather than O(image); only the
-/// first call for an image size allocates the per-pixel buffers. Faster when the points are in
-/// spatial order (spatial_order). `visible` must hold one entry per point. Stage 1 runs inside the
-/// projection pass and its time is counted in ms_depth; the splat's in ms_surface.
+/// pixel) [+ the splat, each thread into a front image of its own, merged by min; or, where those
+/// images would need too much memory, a pass of its own by bands of rows (splat_pass)], the
+/// window test for each pixel winner, [the surface test]. The passes touch only the pixels the
+/// points land on (or, when the window pass runs as an image pass, the rectangle they cover), so
+/// a view costs O(points) rather than O(image); only the first call for an image size allocates
+/// the per-pixel buffers. Faster when the points are in spatial order (spatial_order). `visible`
+/// must hold one entry per point. Stage 1 runs inside the projection pass and its time is counted
+/// in ms_depth, as is the splat's where that pass splats; the bands' in ms_surface.
 /// Throws as compute_visibility does.
 VisibilityStats compute_visible_mask(const Camera& camera, const PointsView& points,
                                      const VisibilitySettings& settings, std::span<std::uint8_t> visible,
