@@ -24,7 +24,7 @@ inline constexpr std::size_t kGatherAhead = 16;
 template <class From>
 auto gathered(const From& from, std::span<const std::uint32_t> order, int threads = 0) {
   std::vector<std::remove_cvref_t<decltype(from[0])>> to;
-  resize_huge_prefaulted(to, order.size());
+  resize_huge_prefaulted(to, order.size(), threads);
   parallel_ranges(order.size(), threads, std::size_t{1} << 14, [&](std::size_t begin, std::size_t end) {
     for (std::size_t j = begin; j < end; ++j) {
       if (j + kGatherAhead < end) __builtin_prefetch(&from[order[j + kGatherAhead]]);
