@@ -58,6 +58,9 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 // Points per range handed to a thread: enough that scheduling costs nothing next to the work,
 // few enough that two threads share a 100k-point view evenly.
 constexpr std::size_t kGrain = 8192;
+// Whether a view runs on the calling thread alone (plain stores, no TBB, pass 1 splatting into
+// `front` itself): one thread asked for (resolved), or too few points for a second range.
+bool on_one_thread(int resolved_threads, std::size_t points) { return resolved_threads == 1 || points <= kGrain; }
 constexpr std::size_t kPrefetchAhead = 48;
 // Pass 2 visits pixels instead of points when the cloud covers at most this many pixels per
 // candidate point (taken as half the points, the other half being back points). Measured with
@@ -794,7 +797,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   const double spacing = surface ? spacing_for(s, points.positions) : 0.0;
   const bool slopes = surface && spacing > 0 && points.has_normals();
   const int threads = resolved_threads(s.threads);
-  const bool one_thread = threads == 1 || points.size() <= kGrain;
+  const bool one_thread = on_one_thread(threads, points.size());
   using SplatPass = VisibilitySettings::SplatPass;
   const bool thread_fronts =
       !one_thread && (s.splat_pass == SplatPass::thread_fronts ||
@@ -867,7 +870,7 @@ std::size_t VisibilityScratch::bytes_needed(int width, int height, std::size_t p
   const std::size_t pixels = static_cast<std::size_t>(std::max(width, 0)) * static_cast<std::size_t>(std::max(height, 0));
   const std::size_t per_pixel = sizeof(std::uint64_t) + (surface ? sizeof(float) + sizeof(std::uint8_t) : 0);
   std::size_t bytes = pixels * per_pixel + points * (sizeof(std::uint32_t) + sizeof(float));
-  if (surface && resolved > 1 && points > kGrain) {
+  if (surface && !on_one_thread(resolved, points)) {
     if (splats_into_thread_fronts(width, height, points, resolved, true))
       bytes += static_cast<std::size_t>(resolved - 1) * pixels * sizeof(float);
     else
