@@ -217,7 +217,11 @@ struct CloudNormals {
   /// The median of `thickness`'s positive entries, for VisibilitySettings::thickness_median.
   double thickness_median = 0;
   /// Per point: NormalEstimate::spacing held to 4 times its median (an outlier's nearest lie far
-  /// away: surface_rule.h, kMaxSpacingOverCloud), for VisibilitySettings::point_spacings.
+  /// away: surface_rule.h, kMaxSpacingOverCloud), for VisibilitySettings::point_spacings. With
+  /// patch_votes, the smallest positive float (the smallest splat) for the isolated points below
+  /// and for the points lying off their neighbours' surface (the median distance from the tangent
+  /// planes of their 6 nearest above 3 times the spacing and thickness around them: an outlier a
+  /// few spacings in front of the surface), so that their disks do not hide what lies behind.
   std::vector<float> spacing;
   /// patch_votes: per point, 1 where it is isolated, far from every neighbour compared with the
   /// spacing and thickness of the surface around it (an outlier); orient_for_cameras turns such a

@@ -163,27 +163,53 @@ double clamp_to_the_clouds_noise(std::vector<float>& thickness) {
 // the thickness, no noisy case moved and 150 of the small bunny's 200 outliers are flagged.
 constexpr float kIsolatedSpacings = 6;
 
-std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std::span<const std::uint32_t> graph,
-                                          std::span<const float> thickness, std::vector<float>& spacing, int threads) {
-  std::vector<std::uint8_t> isolated(positions.size(), 0);
+// An outlier a few spacings from the surface has neighbours close enough not to be isolated, but
+// it lies off their surface: its splat, a disk of the surface's size floating in front of it, hid
+// the points behind (dragon-outliers-0.01: a third of its 1,000 outliers, and 4,000 truly visible
+// surface points over its 8 views). A point whose median distance from its kGraphDegree nearest's
+// tangent planes exceeds kOffSurfaceSpacings times the same local scale keeps its own pixel but
+// splats the smallest disk. Measured on the 36 accuracy cases (docs/accuracy.md, "Outliers off the
+// surface on 2026-12-24"): 2 scored +0.0119 and +0.0049 on the two outlier cases without normals
+// but lidar-a -0.0015; 3 scored +0.0096 and +0.0031, no case down by more than 0.0002. Shrinking
+// the splat alone beat treating such a point as isolated (turned away from the camera): with 2,
+// fused-b lost 0.0049 that way, its layers a few spacings apart, and 0 this way.
+constexpr float kOffSurfaceSpacings = 3;
+
+// The isolated points (returned), with their splats and those of the points off their neighbours'
+// surface the smallest there is (in `spacing`).
+std::vector<std::uint8_t> isolated_points(std::span<const Vec3f> positions, std::span<const Vec3f> normals,
+                                          std::span<const std::uint32_t> graph, std::span<const float> thickness,
+                                          std::vector<float>& spacing, int threads) {
+  std::vector<std::uint8_t> isolated(positions.size(), 0), off_surface(positions.size(), 0);
   // Each point's answer is its own (the spacings change only below): on the threads.
   parallel_ranges(positions.size(), threads, 1 << 14, [&](std::size_t begin, std::size_t end) {
-    float around[detail::kGraphDegree];
+    float around[detail::kGraphDegree], off_plane[detail::kGraphDegree];
     for (std::size_t i = begin; i < end; ++i) {
       const std::uint32_t* row = &graph[i * detail::kGraphDegree];
       std::size_t count = 0;
-      for (std::size_t m = 0; m < detail::kGraphDegree; ++m)
-        if (row[m] != detail::kNoNeighbour) around[count++] = std::max(spacing[row[m]], thickness[row[m]]);
+      for (std::size_t m = 0; m < detail::kGraphDegree; ++m) {
+        const std::uint32_t j = row[m];
+        if (j == detail::kNoNeighbour) continue;
+        around[count] = std::max(spacing[j], thickness[j]);
+        off_plane[count] = std::abs(dot(positions[i] - positions[j], normals[j]));  // the sign does not matter
+        ++count;
+      }
       if (count == 0) continue;
       std::nth_element(around, around + count / 2, around + count);
       const float local = around[count / 2];
-      if (local > 0 && length(positions[i] - positions[row[0]]) > kIsolatedSpacings * local) isolated[i] = 1;
+      if (!(local > 0)) continue;
+      if (length(positions[i] - positions[row[0]]) > kIsolatedSpacings * local) {
+        isolated[i] = 1;
+        continue;
+      }
+      std::nth_element(off_plane, off_plane + count / 2, off_plane + count);
+      if (off_plane[count / 2] > kOffSurfaceSpacings * local) off_surface[i] = 1;
     }
   });
   // Their splats the smallest there is (half a pixel: splat_depth.h, disk_of): a spacing of 0
   // would mean "the cloud's" (surface_rule.h, spacing_of).
   for (std::size_t i = 0; i < positions.size(); ++i)
-    if (isolated[i]) spacing[i] = std::numeric_limits<float>::min();
+    if (isolated[i] || off_surface[i]) spacing[i] = std::numeric_limits<float>::min();
   return isolated;
 }
 
@@ -323,7 +349,7 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     out.links = patch_links(limits, out.normals, out.patch, field.graph, estimate.threads);
     out.patch_sizes.assign(out.patches, 0);
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
-    out.isolated = isolated_points(at, field.graph, out.thickness, out.spacing, estimate.threads);
+    out.isolated = isolated_points(at, out.normals, field.graph, out.thickness, out.spacing, estimate.threads);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
     for (std::size_t i = 0; i < out.normals.size(); ++i) {
       const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(at[i]);

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 
@@ -202,6 +203,37 @@ TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesT
     EXPECT_EQ(stats.visible, n_wall + 3) << "full " << full;
     EXPECT_EQ(stats.back_points, 1u) << "full " << full;
   }
+}
+
+// Clumps of three stray points floating 0.05 (about ten spacings) above a random plane of 40,000
+// points, as photogrammetry leaves: each stray's nearest is its clump mate, so none is isolated,
+// but each lies off the tangent planes of its neighbours, so its splat is the smallest there is
+// (normals_for_visibility.cpp, kOffSurfaceSpacings). Their disks, as wide as their far neighbours'
+// span, hid the plane under them; now the whole plane is seen from above, and so are the strays
+// (nothing lies in front of them). The plane's own spacings are its own.
+TEST(NormalsForVisibility, StraysOffTheSurfaceButNotIsolatedHideNothing) {
+  PointCloud scene = random_layers({0}, 40000, 5);
+  const std::size_t n_plane = scene.size();
+  for (const Vec3f centre : {Vec3f{0.1f, 0.2f, 0.05f}, Vec3f{-0.4f, 0.3f, 0.05f}, Vec3f{0.5f, -0.5f, 0.06f}})
+    for (const Vec3f offset : {Vec3f{0, 0, 0}, Vec3f{0.003f, 0, 0}, Vec3f{0, 0.003f, 0.001f}})
+      scene.positions.push_back(centre + offset);
+  const CloudNormals cloud = estimate_cloud_normals(scene.positions);
+  ASSERT_EQ(cloud.isolated.size(), scene.size());
+  ASSERT_EQ(cloud.spacing.size(), scene.size());
+  for (std::size_t i = 0; i < scene.size(); ++i) EXPECT_EQ(cloud.isolated[i], 0) << i;
+  for (std::size_t i = n_plane; i < scene.size(); ++i) EXPECT_EQ(cloud.spacing[i], std::numeric_limits<float>::min()) << i;
+  const auto smallest = std::count_if(cloud.spacing.begin(), cloud.spacing.begin() + static_cast<std::ptrdiff_t>(n_plane),
+                                      [](float s) { return s == std::numeric_limits<float>::min(); });
+  EXPECT_EQ(smallest, 0);
+
+  const Camera above = test::look_at({0.05, 0.1, 3}, {0, 0, 0}, 1024, 1024);
+  const auto masks = fast_and_full_masks(scene, above);
+  ASSERT_EQ(masks.size(), 2u);
+  const std::vector<std::uint8_t>& mask = masks[0];
+  ASSERT_EQ(mask.size(), scene.size());
+  const auto plane_seen = std::count(mask.begin(), mask.begin() + static_cast<std::ptrdiff_t>(n_plane), 1);
+  EXPECT_EQ(static_cast<std::size_t>(plane_seen), n_plane);
+  for (std::size_t i = n_plane; i < scene.size(); ++i) EXPECT_EQ(mask[i], 1) << i;
 }
 
 // A sphere of radius 1 sampled at random (40000 points, spacing about 0.01), its points moved by
