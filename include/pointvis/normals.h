@@ -74,6 +74,9 @@ struct NormalSettings {
   /// fitted plane above 0.3 of their spread along it, as when noise spans several point spacings) is fitted
   /// again to the k nearest of every 4th, 16th, ... point (each scale doubles the radius), up to
   /// s scales, and keeps the flattest fit. Clean samples stay at the first scale (but for creases).
+  /// Flat neighbourhoods that look like a scan line (a strip, or a sheet spread along the sensor's
+  /// rays by range noise: less even than a disk) try the coarser scales too, and take the first
+  /// flat one whose normal disagrees with theirs (estimate_normals.cpp says by how much).
   /// Ignored (1) when `radius` > 0. Must be in [1, kMaxNormalScales].
   int scales = 6;
 };

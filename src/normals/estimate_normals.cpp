@@ -47,6 +47,26 @@ constexpr double kFlatEnough = 0.3;
 // training cases (docs/accuracy.md, 2026-12-23 fifth pass): lidar-a 0.9292 -> 0.9340; 0.35 gave
 // 0.9359 but cost cow-outliers-0.01 0.0002, 0.5 gave 0.9446 but cost the clean dragon 0.003.
 constexpr double kStripElongation = 0.3;
+// A flat neighbourhood that is no strip but less even than a disk (elongation below
+// kScanLineSuspect) may still be one scan line: near a LiDAR sensor the points along a line lie
+// closer than the range noise, which spreads them along the sensor's rays, so the k nearest form a
+// flat sheet in the plane of the line and the rays, wide enough not to count as a strip (on
+// lidar-b's floor: flatness 0.01, elongation 0.54, normal 69 degrees from the floor's; a quarter of
+// its 247,000 floor points had normals more than 25 degrees off). Such a point tries up to
+// kScanLineLevels coarser scales, and takes the first flat one that is no strip where its normal
+// is more than 30 degrees (kScanLineCos) from the fine one's: a coarser neighbourhood spans
+// several lines and fits the surface. On a clean surface the coarse normal agrees and the fine
+// fit stays, so the coarse search is the cost: 0.54 -> 0.68 s for the normals of 10^6 points of
+// the dragon (`pointvis normals --orient none`, 2 threads, medians of 5 alternating runs; in an
+// earlier run against 0.61 s, every flat point tried took 0.94 s and below 0.6 only 0.67 s), the
+// whole one-view `pointvis visible` without normals 1.38 -> 1.46 s. Measured on the 36 accuracy
+// cases (docs/accuracy.md, "Scan lines on
+// 2026-12-24"): floor normals off by more than 25 degrees 61,291 -> 4,777 of 247,299; lidar-a
+// 0.9370 -> 0.9530, lidar-b 0.9342 -> 0.9556 (worst view 0.8182 -> 0.8512), every other case
+// within 0.0001 (0.6: 0.9513 and 0.9525; every flat point: 0.9535 and 0.9567).
+constexpr double kScanLineSuspect = 0.7;
+constexpr double kScanLineCos = 0.866;
+constexpr std::size_t kScanLineLevels = 2;
 // Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
 // grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
 constexpr std::size_t kScaleStep = 4;
@@ -376,6 +396,17 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
         }
         if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
         if (fit.flatness <= kFlatEnough) break;
+      }
+    }
+    if (fit.plane && !fit.line && fit.flatness <= kFlatEnough && !flat_strip && fit.elongation < kScanLineSuspect) {
+      for (std::size_t level = 0; level < std::min(kScanLineLevels, scale_grids.size()); ++level) {
+        const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(), s.squared_distances.data(),
+                                                            s.scales[level], s.points.data());
+        const Fit coarse = fit_plane(s.points.data(), f, f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
+                                     std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
+        if (!coarse.plane || coarse.line || coarse.flatness > kFlatEnough || coarse.elongation < kStripElongation) continue;
+        if (std::abs(dot(coarse.normal, fit.normal)) < kScanLineCos) fit = coarse;
+        break;
       }
     }
     const Vec3d position = to_double(positions[i]);

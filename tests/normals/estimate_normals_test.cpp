@@ -375,6 +375,30 @@ TEST(EstimateNormals, ScanLinesOfAFloorFitTheFloorNotTheLine) {
   EXPECT_GT(share, 0.95) << share;
 }
 
+// The same floor near the sensor: scan lines 0.02 apart, points 0.002 apart along each, closer
+// than the range noise (sigma 0.004, along rays 37 degrees from the floor), which spreads the 16
+// nearest along the rays into a sheet too wide to count as a strip, its normal far off the
+// floor's. Less even than a disk, such a neighbourhood tries the coarser scales, and takes the
+// first flat one, which spans several lines, where it disagrees (estimate_normals.cpp,
+// kScanLineSuspect). Measured: 0.990 of the normals within 10 degrees, 0.861 before.
+TEST(EstimateNormals, ScanLinesDenserThanTheirRangeNoiseFitTheFloor) {
+  SplitMix64 rng{37};
+  const Vec3d ray = normalize(Vec3d{0, -0.75, 1});
+  Samples s;
+  for (int line = 0; line <= 40; ++line)
+    for (int j = 0; j <= 500; ++j) {
+      const double range_error = 0.004 * rng.gaussian();
+      s.positions.push_back(to_float(Vec3d{-0.5 + 0.002 * j, 0, -0.4 + 0.02 * line} + range_error * ray));
+      s.normals.push_back({0, 1, 0});
+    }
+  const NormalEstimate e = estimate_normals(s.positions, unoriented());
+  std::size_t within_10 = 0;
+  for (std::size_t i = 0; i < e.normals.size(); ++i)
+    within_10 += line_angle_deg(to_double(e.normals[i]), s.normals[i]) <= 10 ? 1 : 0;
+  const double share = static_cast<double>(within_10) / static_cast<double>(e.normals.size());
+  EXPECT_GT(share, 0.97) << share;
+}
+
 TEST(EstimateNormals, ThicknessOfACleanPlaneIsRoundingAndProgressCountsEveryPoint) {
   const Samples s = tilted_plane(20000, 23);
   std::size_t calls = 0, last_done = 0, total_seen = 0;
