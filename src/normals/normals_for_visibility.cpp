@@ -2,6 +2,7 @@
 // cloud, turned per view so that each surface faces the camera that sees it.
 #include <algorithm>
 #include <memory>
+#include <mutex>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -40,6 +41,72 @@ constexpr std::int64_t kMinTangentPlaneVotes = 16;
 // least kSurfaceToleranceSpacings spacings: a surface can only hide behind its own disks where
 // tan > 5 / 2, |cos| below 1 / sqrt(1 + 2.5^2) = 0.371.
 constexpr double kSelfHidingCos = 0.371;
+
+// The voting pass's disks, of radius 2 spacings, leave holes in the surface they cover: for an
+// even random sample of density rho, whose spacing (the median nearest-neighbour distance) is
+// 0.47 / sqrt(rho), a share exp(-pi rho (0.94 / sqrt(rho))^2) = exp(-2.78) = 6 % of the area
+// behind is covered by no disk, and the far side of an object shows through there. Its points
+// seen so vote their patch to face the camera (on the cow without normals, a far-flank patch of
+// 2,000 points all in view, 71 of them seen, every vote the wrong way), and the view's pass, its
+// signs turned, then sees those points through the same holes (on the cow, 1,500-2,200 false
+// positives per view, scattered over the flank). A patch the pass sees less than kMinSeenShare
+// of is not seen, only seen through: its votes are dropped, and its neighbours' pull or the
+// no-evidence rule below decides it. Its points at a grazing angle (|cos| < kSelfHidingCos,
+// where the pass's disks may hide their own surface) count as seen where the pass sees them and
+// are left out of the share's base, so that a floor seen at a grazing angle keeps its votes. A
+// patch with fewer than kSeenSharePoints face-on points in view is judged with the patches it is
+// linked to (CloudNormals::links), whose points it lies among: alone, one seen point of a few
+// is a large share (a plane seen through a nearer one kept 1,237 of its 40,000 points seen
+// through, its small patches' votes pulling the large ones; test
+// NormalsForVisibility.ASheetSeenThroughTheGapsOfANearerOneDoesNotVote). Measured on the 36
+// accuracy cases (docs/accuracy.md, "Votes seen through gaps on 2026-12-24"): +0.0355 in all
+// (cow-no-normals 0.9582 -> 0.9642, bunny-noise-0.001 0.9535 -> 0.9622), none down. With every
+// patch judged alone: +0.0232 (0.05: +0.0168; 0.2: +0.0273, the LiDAR scans down by 0.0002);
+// every patch with its links: +0.0199 (the cow's far flank borders the near one at the
+// silhouette). Without leaving out the grazing points the floors lost up to 0.0164
+// (ground-a-no-normals); larger disks in the voting pass instead hid the floors at grazing angles
+// (ground-a-no-normals -0.007 with 1.5 x the radius).
+constexpr double kMinSeenShare = 0.1;
+constexpr std::int64_t kSeenSharePoints = 256;
+
+// Drops the votes of the patches that `camera`'s voting pass (`seen`) saw less than kMinSeenShare
+// of their face-on points in view of (above).
+void drop_votes_seen_through_gaps(const CloudNormals& cloud, std::span<const Vec3f> positions, const Camera& camera,
+                                  std::span<const std::uint8_t> seen, std::span<std::int64_t> votes, int threads) {
+  const TowardsCamera towards = towards_camera(camera);
+  const std::size_t patches = votes.size();
+  // Per patch: seen points, face-on points in view; counted by ranges on the threads, summed after.
+  std::mutex merge;
+  std::vector<std::int64_t> seen_in(patches, 0), face_on(patches, 0);
+  parallel_ranges(positions.size(), threads, 1 << 15, [&](std::size_t begin, std::size_t end) {
+    std::vector<std::int64_t> my_seen(patches, 0), my_face_on(patches, 0);
+    for (std::size_t i = begin; i < end; ++i) {
+      const std::uint32_t p = cloud.patch[i];
+      my_seen[p] += seen[i];
+      const Vec3f v = towards(positions[i]), normal = cloud.normals[i];
+      const double vv = dot(v, v), nn = dot(normal, normal), vn = dot(v, normal);
+      const bool grazing = !(nn > 0 && vv > 0 && vn * vn >= kSelfHidingCos * kSelfHidingCos * vv * nn);
+      if (!grazing && pixel_of(camera, to_double(positions[i])) >= 0) ++my_face_on[p];
+    }
+    std::lock_guard lock(merge);
+    for (std::size_t p = 0; p < patches; ++p) {
+      seen_in[p] += my_seen[p];
+      face_on[p] += my_face_on[p];
+    }
+  });
+  std::vector<std::int64_t> seen_around = seen_in, face_on_around = face_on;
+  for (const CloudNormals::PatchLink& link : cloud.links) {
+    seen_around[link.a] += seen_in[link.b];
+    face_on_around[link.a] += face_on[link.b];
+    seen_around[link.b] += seen_in[link.a];
+    face_on_around[link.b] += face_on[link.a];
+  }
+  for (std::size_t p = 0; p < patches; ++p) {
+    const bool alone = face_on[p] >= kSeenSharePoints;
+    const double seen_share_base = static_cast<double>(alone ? face_on[p] : face_on_around[p]);
+    if (static_cast<double>(alone ? seen_in[p] : seen_around[p]) < kMinSeenShare * seen_share_base) votes[p] = 0;
+  }
+}
 
 // A surface seen at a grazing angle (a floor from a camera a few degrees above it) is hidden from
 // the voting pass, which runs on the positions alone: each point's splat is a disk facing the
@@ -417,8 +484,12 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
       // A long camera list (colorize's photos) votes in part: about kMaxVotingViews evenly strided
       // cameras give enough votes per patch at a small part of the batch's time.
       const std::size_t stride = std::max<std::size_t>(1, cameras.size() / kMaxVotingViews);
+      std::vector<std::int64_t> camera_votes(cloud.patches);
       for (std::size_t c = 0; c < cameras.size(); c += stride) {
-        detail::add_view_votes(cameras[c], points, s, cloud.normals, cloud.patch, seen, passes, votes);
+        std::fill(camera_votes.begin(), camera_votes.end(), 0);
+        detail::add_view_votes(cameras[c], points, s, cloud.normals, cloud.patch, seen, passes, camera_votes);
+        drop_votes_seen_through_gaps(cloud, positions, cameras[c], seen, camera_votes, s.threads);
+        for (std::uint32_t p = 0; p < cloud.patches; ++p) votes[p] += camera_votes[p];
       }
       // Each patch decides on its votes plus its neighbours', signed by how their normals relate,
       // each neighbour's share in proportion to the border they share and all of them together

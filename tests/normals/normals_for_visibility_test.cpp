@@ -205,6 +205,26 @@ TEST(NormalsForVisibility, IsolatedPointsHideNothingAndAreSeenWhereNothingHidesT
   }
 }
 
+// Two random sheets of 40,000 points, 0.5 apart, seen from above: on screen the near one's points
+// lie about 5 pixels apart, and its disks leave about 6 % of the far sheet uncovered, where the
+// voting pass sees it. Those points voted their patches to face the camera, and the view's pass
+// then saw them through the same holes; a patch seen that little is seen through, not seen
+// (normals_for_visibility.cpp, kMinSeenShare), so the far sheet's patches have no evidence and
+// are turned away. The near sheet is seen whole, the far one hardly at all; the fast path and the
+// full pipeline agree.
+TEST(NormalsForVisibility, ASheetSeenThroughTheGapsOfANearerOneDoesNotVote) {
+  const PointCloud sheets = random_layers({0, -0.5f}, 40000, 6);
+  const Camera above = test::look_at({0.05, 0.1, 3}, {0, 0, 0}, 1024, 1024);
+  const auto masks = fast_and_full_masks(sheets, above);
+  ASSERT_EQ(masks.size(), 2u);
+  const std::vector<std::uint8_t>& mask = masks[0];
+  ASSERT_EQ(mask.size(), sheets.size());
+  const auto near_seen = std::count(mask.begin(), mask.begin() + 40000, 1);
+  const auto far_seen = std::count(mask.begin() + 40000, mask.end(), 1);
+  EXPECT_EQ(near_seen, 40000);
+  EXPECT_LT(far_seen, 40) << far_seen;  // measured: 0; 1,915 before, 1,237 with every patch judged alone
+}
+
 // Clumps of three stray points floating 0.05 (about ten spacings) above a random plane of 40,000
 // points, as photogrammetry leaves: each stray's nearest is its clump mate, so none is isolated,
 // but each lies off the tangent planes of its neighbours, so its splat is the smallest there is
