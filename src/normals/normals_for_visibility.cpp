@@ -63,9 +63,9 @@ constexpr double kSelfHidingCos = 0.371;
 // (cow-no-normals 0.9582 -> 0.9642, bunny-noise-0.001 0.9535 -> 0.9622), none down. With every
 // patch judged alone: +0.0232 (0.05: +0.0168; 0.2: +0.0273, the LiDAR scans down by 0.0002);
 // every patch with its links: +0.0199 (the cow's far flank borders the near one at the
-// silhouette). Without leaving out the grazing points the floors lost up to 0.0164
-// (ground-a-no-normals); larger disks in the voting pass instead hid the floors at grazing angles
-// (ground-a-no-normals -0.007 with 1.5 x the radius).
+// silhouette). Without leaving out the grazing points the floors lost (ground-a-no-normals
+// -0.0077 at 0.05); larger disks in the voting pass instead hid the floors at grazing angles
+// (ground-a-no-normals -0.0069 with 1.5 x the radius).
 constexpr double kMinSeenShare = 0.1;
 constexpr std::int64_t kSeenSharePoints = 256;
 
