@@ -350,52 +350,45 @@ TEST(EstimateNormals, CoarserScalesFitANoisyPlaneAndMeasureItsNoise) {
   EXPECT_LT(median, 1.15 * sigma);
 }
 
-// A LiDAR scan of a floor: scan lines 0.05 apart, points 0.005 apart along each, and range noise
-// (sigma 0.004) along rays that meet the floor 14 degrees from it. The 16 nearest of a point lie
-// on its own line, spread across it only by the noise, in the plane of the line and the rays:
-// flat enough by the flatness test, but that plane's normal is 76 degrees off the floor's. Such
-// a strip (its second axis under 0.3 of its first) tries the coarser scales, whose
-// neighbourhoods span several lines (estimate_normals.cpp, kStripElongation).
-TEST(EstimateNormals, ScanLinesOfAFloorFitTheFloorNotTheLine) {
-  SplitMix64 rng{31};
-  const Vec3d ray = normalize(Vec3d{0, -0.25, 1});
+// A LiDAR scan of the floor y = 0: 41 scan lines along x from `corner`, `line_gap` apart, each of
+// `points` points `point_gap` apart, moved by range noise (sigma 0.004) along `ray`. Returns the
+// share of the estimated normals within 10 degrees of the floor's.
+double scan_line_floor_share(std::uint64_t seed, Vec3d ray, Vec3d corner, int points, double point_gap, double line_gap) {
+  SplitMix64 rng{seed};
   Samples s;
   for (int line = 0; line <= 40; ++line)
-    for (int j = 0; j <= 400; ++j) {
+    for (int j = 0; j < points; ++j) {
       const double range_error = 0.004 * rng.gaussian();
-      s.positions.push_back(to_float(Vec3d{-1 + 0.005 * j, 0, -1 + 0.05 * line} + range_error * ray));
+      s.positions.push_back(to_float(corner + Vec3d{point_gap * j, 0, line_gap * line} + range_error * ray));
       s.normals.push_back({0, 1, 0});
     }
   const NormalEstimate e = estimate_normals(s.positions, unoriented());
   std::size_t within_10 = 0;
   for (std::size_t i = 0; i < e.normals.size(); ++i)
     within_10 += line_angle_deg(to_double(e.normals[i]), s.normals[i]) <= 10 ? 1 : 0;
-  const double share = static_cast<double>(within_10) / static_cast<double>(e.normals.size());
+  return static_cast<double>(within_10) / static_cast<double>(e.normals.size());
+}
+
+// Scan lines 0.05 apart, points 0.005 apart along each, and range noise along rays that meet the
+// floor 14 degrees from it. The 16 nearest of a point lie on its own line, spread across it only
+// by the noise, in the plane of the line and the rays: flat enough by the flatness test, but that
+// plane's normal is 76 degrees off the floor's. Such a strip (its second axis under 0.3 of its
+// first) tries the coarser scales, whose neighbourhoods span several lines (estimate_normals.cpp,
+// kStripElongation).
+TEST(EstimateNormals, ScanLinesOfAFloorFitTheFloorNotTheLine) {
+  const double share = scan_line_floor_share(31, normalize(Vec3d{0, -0.25, 1}), {-1, 0, -1}, 401, 0.005, 0.05);
   // Measured: every normal within 10 degrees; 0.238 of them before the strip test.
   EXPECT_GT(share, 0.95) << share;
 }
 
 // The same floor near the sensor: scan lines 0.02 apart, points 0.002 apart along each, closer
-// than the range noise (sigma 0.004, along rays 37 degrees from the floor), which spreads the 16
-// nearest along the rays into a sheet too wide to count as a strip, its normal far off the
-// floor's. Less even than a disk, such a neighbourhood tries the coarser scales, and takes the
-// first flat one, which spans several lines, where it disagrees (estimate_normals.cpp,
-// kScanLineSuspect). Measured: 0.990 of the normals within 10 degrees, 0.861 before.
+// than the range noise (along rays 37 degrees from the floor), which spreads the 16 nearest along
+// the rays into a sheet too wide to count as a strip, its normal far off the floor's. Less even
+// than a disk, such a neighbourhood tries the coarser scales, and takes the first flat one, which
+// spans several lines, where it disagrees (estimate_normals.cpp, kScanLineSuspect). Measured:
+// 0.990 of the normals within 10 degrees, 0.861 before.
 TEST(EstimateNormals, ScanLinesDenserThanTheirRangeNoiseFitTheFloor) {
-  SplitMix64 rng{37};
-  const Vec3d ray = normalize(Vec3d{0, -0.75, 1});
-  Samples s;
-  for (int line = 0; line <= 40; ++line)
-    for (int j = 0; j <= 500; ++j) {
-      const double range_error = 0.004 * rng.gaussian();
-      s.positions.push_back(to_float(Vec3d{-0.5 + 0.002 * j, 0, -0.4 + 0.02 * line} + range_error * ray));
-      s.normals.push_back({0, 1, 0});
-    }
-  const NormalEstimate e = estimate_normals(s.positions, unoriented());
-  std::size_t within_10 = 0;
-  for (std::size_t i = 0; i < e.normals.size(); ++i)
-    within_10 += line_angle_deg(to_double(e.normals[i]), s.normals[i]) <= 10 ? 1 : 0;
-  const double share = static_cast<double>(within_10) / static_cast<double>(e.normals.size());
+  const double share = scan_line_floor_share(37, normalize(Vec3d{0, -0.75, 1}), {-0.5, 0, -0.4}, 501, 0.002, 0.02);
   EXPECT_GT(share, 0.97) << share;
 }
 
