@@ -60,8 +60,8 @@ constexpr double kStripElongation = 0.3;
 // the dragon (`pointvis normals --orient none`, 2 threads, medians of 5 alternating runs; in an
 // earlier run against 0.61 s, every flat point tried took 0.94 s and below 0.6 only 0.67 s), the
 // whole one-view `pointvis visible` without normals 1.38 -> 1.46 s. Measured on the 36 accuracy
-// cases (docs/accuracy.md, "Scan lines on
-// 2026-12-24"): floor normals off by more than 25 degrees 61,291 -> 4,777 of 247,299; lidar-a
+// cases (docs/accuracy.md, "Scan lines on 2026-12-24"): floor normals off by more than 25 degrees
+// 61,291 -> 4,777 of lidar-b's 247,299; lidar-a
 // 0.9370 -> 0.9530, lidar-b 0.9342 -> 0.9556 (worst view 0.8182 -> 0.8512), every other case
 // within 0.0001 (0.6: 0.9513 and 0.9525; every flat point: 0.9535 and 0.9567).
 constexpr double kScanLineSuspect = 0.7;

@@ -2,7 +2,6 @@
 // cloud, turned per view so that each surface faces the camera that sees it.
 #include <algorithm>
 #include <memory>
-#include <mutex>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -74,12 +73,17 @@ constexpr std::int64_t kSeenSharePoints = 256;
 void drop_votes_seen_through_gaps(const CloudNormals& cloud, std::span<const Vec3f> positions, const Camera& camera,
                                   std::span<const std::uint8_t> seen, std::span<std::int64_t> votes, int threads) {
   const TowardsCamera towards = towards_camera(camera);
-  const std::size_t patches = votes.size();
-  // Per patch: seen points, face-on points in view; counted by ranges on the threads, summed after.
-  std::mutex merge;
-  std::vector<std::int64_t> seen_in(patches, 0), face_on(patches, 0);
-  parallel_ranges(positions.size(), threads, 1 << 15, [&](std::size_t begin, std::size_t end) {
-    std::vector<std::int64_t> my_seen(patches, 0), my_face_on(patches, 0);
+  const std::size_t patches = votes.size(), n = positions.size();
+  // Per patch: seen points, face-on points in view; counted per thread slot (parallel_for.h), one
+  // array each (allocated once, not per range: a cloud of 10^8 points has 50,000 patches), summed
+  // after. Where parallel_ranges makes a single call on the calling thread, that is slot 0.
+  constexpr std::size_t kGrain = 1 << 15;
+  const bool one_call = threads == 1 || n <= kGrain;
+  const auto slots = static_cast<std::size_t>(one_call ? 1 : resolved_threads(threads));
+  std::vector<std::int64_t> counts(2 * patches * slots, 0);
+  parallel_ranges(n, threads, kGrain, [&](std::size_t begin, std::size_t end) {
+    std::int64_t* my_seen = &counts[2 * patches * (one_call ? 0 : static_cast<std::size_t>(thread_slot()))];
+    std::int64_t* my_face_on = my_seen + patches;
     for (std::size_t i = begin; i < end; ++i) {
       const std::uint32_t p = cloud.patch[i];
       my_seen[p] += seen[i];
@@ -88,12 +92,13 @@ void drop_votes_seen_through_gaps(const CloudNormals& cloud, std::span<const Vec
       const bool grazing = !(nn > 0 && vv > 0 && vn * vn >= kSelfHidingCos * kSelfHidingCos * vv * nn);
       if (!grazing && pixel_of(camera, to_double(positions[i])) >= 0) ++my_face_on[p];
     }
-    std::lock_guard lock(merge);
-    for (std::size_t p = 0; p < patches; ++p) {
-      seen_in[p] += my_seen[p];
-      face_on[p] += my_face_on[p];
-    }
   });
+  std::vector<std::int64_t> seen_in(patches, 0), face_on(patches, 0);
+  for (std::size_t slot = 0; slot < slots; ++slot)
+    for (std::size_t p = 0; p < patches; ++p) {
+      seen_in[p] += counts[2 * patches * slot + p];
+      face_on[p] += counts[2 * patches * slot + patches + p];
+    }
   std::vector<std::int64_t> seen_around = seen_in, face_on_around = face_on;
   for (const CloudNormals::PatchLink& link : cloud.links) {
     seen_around[link.a] += seen_in[link.b];
