@@ -237,7 +237,7 @@ constexpr float kIsolatedSpacings = 6;
 
 // An outlier a few spacings from the surface has neighbours close enough not to be isolated, but
 // it lies off their surface: its splat, a disk of the surface's size floating in front of it, hid
-// the points behind (dragon-outliers-0.01: a third of its 1,000 outliers, and 4,000 truly visible
+// the points behind (dragon-outliers-0.01: a third of its 1,000 outliers, and 5,566 truly visible
 // surface points over its 8 views). A point whose median distance from its kGraphDegree nearest's
 // tangent planes exceeds kOffSurfaceSpacings times the same local scale keeps its own pixel but
 // splats the smallest disk. Measured on the 36 accuracy cases (docs/accuracy.md, "Outliers off the
