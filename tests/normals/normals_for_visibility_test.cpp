@@ -228,9 +228,9 @@ TEST(NormalsForVisibility, ASheetSeenThroughTheGapsOfANearerOneDoesNotVote) {
 // Clumps of three stray points floating 0.05 (about ten spacings) above a random plane of 40,000
 // points, as photogrammetry leaves: each stray's nearest is its clump mate, so none is isolated,
 // but each lies off the tangent planes of its neighbours, so its splat is the smallest there is
-// (normals_for_visibility.cpp, kOffSurfaceSpacings). Their disks, as wide as their far neighbours'
-// span, hid the plane under them; now the whole plane is seen from above, and so are the strays
-// (nothing lies in front of them). The plane's own spacings are its own.
+// (normals_for_visibility.cpp, kOffSurfaceSpacings). Their disks, of the plane's spacing, hid 3
+// of its points before; now the whole plane is seen from above, and so are the strays (nothing
+// lies in front of them). The plane's own spacings are its own.
 TEST(NormalsForVisibility, StraysOffTheSurfaceButNotIsolatedHideNothing) {
   PointCloud scene = random_layers({0}, 40000, 5);
   const std::size_t n_plane = scene.size();
