@@ -23,13 +23,17 @@ void on_threads(int threads, const Work& work) {
   }
 }
 
+/// Whether parallel_ranges(n, threads, grain, ...) makes its one call body(0, n) on the calling
+/// thread, without TBB (thread_slot() there is the caller's, not a slot of its own).
+inline bool runs_on_calling_thread(std::size_t n, int threads, std::size_t grain) { return threads == 1 || n <= grain; }
+
 /// Calls body(begin, end) on disjoint ranges covering [0, n), on `threads` threads (0 = all
 /// cores; 1 = on the calling thread, without TBB). Ranges are at least `grain` long. The body
 /// must not throw. Which range runs on which thread varies; callers make results independent of it.
 template <class Body>
 void parallel_ranges(std::size_t n, int threads, std::size_t grain, const Body& body) {
   if (n == 0) return;
-  if (threads == 1 || n <= grain) {
+  if (runs_on_calling_thread(n, threads, grain)) {
     body(std::size_t{0}, n);
     return;
   }

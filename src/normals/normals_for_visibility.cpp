@@ -78,7 +78,7 @@ void drop_votes_seen_through_gaps(const CloudNormals& cloud, std::span<const Vec
   // array each (allocated once, not per range: a cloud of 10^8 points has 50,000 patches), summed
   // after. Where parallel_ranges makes a single call on the calling thread, that is slot 0.
   constexpr std::size_t kGrain = 1 << 15;
-  const bool one_call = threads == 1 || n <= kGrain;
+  const bool one_call = runs_on_calling_thread(n, threads, kGrain);
   const auto slots = static_cast<std::size_t>(one_call ? 1 : resolved_threads(threads));
   std::vector<std::int64_t> counts(2 * patches * slots, 0);
   parallel_ranges(n, threads, kGrain, [&](std::size_t begin, std::size_t end) {

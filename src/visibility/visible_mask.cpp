@@ -60,7 +60,7 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr std::size_t kGrain = 8192;
 // Whether a view runs on the calling thread alone (plain stores, no TBB, pass 1 splatting into
 // `front` itself): one thread asked for (resolved), or too few points for a second range.
-bool on_one_thread(int resolved_threads, std::size_t points) { return resolved_threads == 1 || points <= kGrain; }
+bool on_one_thread(int resolved_threads, std::size_t points) { return runs_on_calling_thread(points, resolved_threads, kGrain); }
 constexpr std::size_t kPrefetchAhead = 48;
 // Pass 2 visits pixels instead of points when the cloud covers at most this many pixels per
 // candidate point (taken as half the points, the other half being back points). Measured with
