@@ -448,6 +448,44 @@ inline bool past_a_splat_edge(const SurfaceTolerance& tolerance, const float* fr
   return false;
 }
 
+// How much the front surface's depth changes from one pixel to the next at `pixel`: per axis the
+// smaller of the two one-sided differences when both have the same sign (the minmod limiter of
+// finite-volume schemes), else 0, and the length of the two. So a smooth surface gives its slope on
+// screen, while a step (a silhouette, the edge of a nearer splat) or a spike (noise) gives 0 on its
+// axis: one side of a step is flat, and a spike's two sides differ in sign. 0 at the image's border
+// and next to a pixel without a finite front.
+inline double front_depth_step(const float* front, int w, int h, std::uint32_t pixel) {
+  const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(w));
+  if (x < 1 || y < 1 || x + 1 >= w || y + 1 >= h) return 0;
+  const double here = front[pixel];
+  const auto limited = [here](double before, double after) {
+    const double a = here - before, b = after - here;
+    if (!std::isfinite(a) || !std::isfinite(b) || (a > 0) != (b > 0)) return 0.0;
+    return std::min(std::abs(a), std::abs(b));
+  };
+  const auto row = static_cast<std::size_t>(w);
+  const double gx = limited(front[pixel - 1], front[pixel + 1]);
+  const double gy = limited(front[pixel - row], front[pixel + row]);
+  return std::sqrt(gx * gx + gy * gy);
+}
+
+// A point may lie anywhere in its pixel, and the pixel's front is its surface's depth at the pixel's
+// centre (the tilted splats, splat_depth.h): on a surface seen edge-on, the point then lies up to
+// about one pixel's depth change (front_depth_step) behind its front while on that surface. The
+// tolerance's own widening by the angle, held to 1 / kSurfaceMinCos (surface_rule.h), does not span
+// that on a floor seen within a few degrees of its plane, and the normals estimated there are off by
+// as much as the angle itself (lidar-b's lowest view: median 3.4 degrees, the floor seen at 5). So the
+// test also takes the front kFrontStepReach such steps farther back. At a silhouette the step is 0
+// on the axis across it, so the far side does not get through. Measured with bench/accuracy/run.py
+// (docs/accuracy.md, "The front's own slope on 2026-12-24"): lidar-b 0.9556 -> 0.9614 (its worst
+// view 0.851 -> 0.881), ground-b-no-normals +0.0028, none of the 36 cases down by more than 0.0004;
+// 1.5 steps gave lidar-b 0.9641 but cost the clean dragon 0.0007, a floor widened by the step's angle
+// as well cost the noisy bunny 0.005.
+inline constexpr double kFrontStepReach = 1.0;
+// The most step taken, in pixel footprints (SurfaceTolerance::footprint at the front's depth): a
+// surface within about 2 degrees of edge-on (tan 88 degrees = 29).
+inline constexpr double kMaxFrontStepFootprints = 32;
+
 // Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
 // on its pixel's winner's surface past the edge of a nearer splat (above). `front` is the image of
 // front surfaces (w x h), `winner` the depth of the pixel's winner (NaN when stage 3 hid it);
@@ -456,6 +494,14 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
                                std::uint32_t pixel, float winner, std::size_t i, const Vec3f& position, const Vec3f* normal) {
   const float near = front[pixel];
   if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
+  // Else the front a step farther back (above), the step held to kMaxFrontStepFootprints: a point
+  // farther behind than that allows (the far side of an object, most of the points that fail the
+  // test above) is dismissed before the neighbours' fronts are read.
+  const double step_limit = kMaxFrontStepFootprints * tolerance.footprint(near);
+  if (depth <= near + kFrontStepReach * step_limit + tolerance.base(depth, i) / kSurfaceMinCos) {
+    const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
+    if (step > 0 && on_front_surface(tolerance, depth, near + kFrontStepReach * step, i, position, normal)) return true;
+  }
   if (normal == nullptr || !(winner > near) || !on_front_surface(tolerance, depth, winner, i, position, normal)) return false;
   return past_a_splat_edge(tolerance, front, w, h, pixel, winner, i);
 }

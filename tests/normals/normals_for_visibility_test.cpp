@@ -404,9 +404,12 @@ TEST(NormalsForVisibility, AFloorSeenAtAGrazingAngleIsSeen) {
     }
   }
   const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  // Measured 0.7936 (precision 0.999, recall 0.658); 0.4276 before the tangent-plane pass (recall
-  // 0.272). With the scene's own normals 0.8833: at 3 degrees the tolerance's widening, held to 4x,
-  // does not span the depth a pixel covers on the far floor. At 6 degrees 0.8962 (0.6848 before).
+  // Measured 0.8254; 0.7936 (precision 0.999, recall 0.658) before the surface test took the front's
+  // step from pixel to pixel (mask_rules.h, front_depth_step), 0.4276 before the tangent-plane pass
+  // (recall 0.272). With the scene's own normals 0.8833 before that step: at 3 degrees the
+  // tolerance's widening, held to 4x, does not span the depth a pixel covers on the far floor
+  // (ComputeVisibility.SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt). At 6 degrees
+  // 0.8962 (0.6848 before the tangent-plane pass).
   EXPECT_GT(f1, 0.7) << "tp " << tp << ", fp " << fp << ", fn " << fn << ", floor seen " << floor_seen << " of "
                       << floor_visible;
 }
