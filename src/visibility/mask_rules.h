@@ -353,7 +353,7 @@ inline constexpr std::uint8_t kWindowShown = 0, kWindowGap = 1, kWindowBesideSil
 // ulps at most), unless a normal too large for its length to be finite makes it NaN. Points clearly
 // inside or outside that band are decided without the two square roots and the division; the rest,
 // exactly.
-inline bool on_front_surface(const SurfaceTolerance& tolerance, float depth, double front, std::size_t i,
+inline __attribute__((always_inline)) bool on_front_surface(const SurfaceTolerance& tolerance, float depth, double front, std::size_t i,
                              const Vec3f& position, const Vec3f* normal) {
   const double base = tolerance.base(depth, i);
   if (normal == nullptr) return depth <= front + base;
@@ -478,25 +478,26 @@ inline double front_depth_step(const float* front, int w, int h, std::uint32_t p
 // test also takes the front kFrontStepReach such steps farther back. At a silhouette the step is 0
 // on the axis across it, so the far side does not get through. Measured with bench/accuracy/run.py
 // (docs/accuracy.md, "The front's own slope on 2026-12-24"): lidar-b 0.9556 -> 0.9614 (its worst
-// view 0.851 -> 0.881), ground-b-no-normals +0.0028, none of the 36 cases down by more than 0.0004;
+// view 0.851 -> 0.881), ground-b-no-normals +0.0028, none of the 36 cases down by more than 0.0006;
 // 1.5 steps gave lidar-b 0.9641 but cost the clean dragon 0.0007, a floor widened by the step's angle
 // as well cost the noisy bunny 0.005.
 inline constexpr double kFrontStepReach = 1.0;
-// The most step taken, in pixel footprints (SurfaceTolerance::footprint at the front's depth): a
-// surface within about 2 degrees of edge-on (tan 88 degrees = 29).
+// The most step taken, in pixel footprints (SurfaceTolerance::footprint at the front's depth): that
+// of a surface 1.8 degrees from edge-on (tan 88.2 degrees = 32). It bounds how far behind its front
+// a point can pass, so that most of the points that fail are dismissed before the neighbours' fronts
+// are read (on_visible_surface). Without the bound a surface-mode view of the 10^6-point dragon took
+// 4-8 % longer (`pointvis_bench`); with it about 3 %, the 36 cases the same to 4 decimals. 16 kept
+// the 36 cases within 0.0003 but cost half of the gain on a floor seen from 3 degrees (test
+// ComputeVisibility.SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt: floor recall 0.899
+// -> 0.856).
 inline constexpr double kMaxFrontStepFootprints = 32;
 
-// Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
-// on its pixel's winner's surface past the edge of a nearer splat (above). `front` is the image of
-// front surfaces (w x h), `winner` the depth of the pixel's winner (NaN when stage 3 hid it);
-// `normal` null for a cloud without normals.
-inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
-                               std::uint32_t pixel, float winner, std::size_t i, const Vec3f& position, const Vec3f* normal) {
-  const float near = front[pixel];
-  if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
-  // Else the front a step farther back (above), the step held to kMaxFrontStepFootprints: a point
-  // farther behind than that allows (the far side of an object, most of the points that fail the
-  // test above) is dismissed before the neighbours' fronts are read.
+// The rest of on_visible_surface (below), for a point that failed the test against its pixel's
+// front `near`: out of line, so that the common test stays small where it is inlined.
+[[gnu::noinline]] inline bool seen_past_its_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w,
+                                                  int h, std::uint32_t pixel, float near, float winner, std::size_t i,
+                                                  const Vec3f& position, const Vec3f* normal) {
+  // The front a step farther back (above), the step held to kMaxFrontStepFootprints.
   const double step_limit = kMaxFrontStepFootprints * tolerance.footprint(near);
   if (depth <= near + kFrontStepReach * step_limit + tolerance.base(depth, i) / kSurfaceMinCos) {
     const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
@@ -504,6 +505,23 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
   }
   if (normal == nullptr || !(winner > near) || !on_front_surface(tolerance, depth, winner, i, position, normal)) return false;
   return past_a_splat_edge(tolerance, front, w, h, pixel, winner, i);
+}
+
+// Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
+// that front a step of its own slope farther back, or on its pixel's winner's surface past the edge
+// of a nearer splat (above). `front` is the image of front surfaces (w x h), `winner` the depth of
+// the pixel's winner (NaN when stage 3 hid it); `normal` null for a cloud without normals.
+inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
+                               std::uint32_t pixel, float winner, std::size_t i, const Vec3f& position, const Vec3f* normal) {
+  const float near = front[pixel];
+  if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
+  // Every other way needs the point within the widest tolerance (on_front_surface) of its front the
+  // longest step farther back or of its pixel's winner: most points that fail the test above, the
+  // far side of an object, lie farther behind both and are dismissed here, without a call.
+  const double stepped = near + kFrontStepReach * kMaxFrontStepFootprints * tolerance.footprint(near);
+  const double farthest = normal != nullptr && winner > near ? std::max(stepped, static_cast<double>(winner)) : stepped;
+  if (depth > farthest + tolerance.base(depth, i) / kSurfaceMinCos) return false;
+  return seen_past_its_front(tolerance, depth, front, w, h, pixel, near, winner, i, position, normal);
 }
 
 }  // namespace pointvis
