@@ -251,7 +251,10 @@ struct CloudNormals {
   std::size_t degenerate = 0, without_position = 0;
 };
 
-/// Estimates the normals and prepares their orientation. Throws as estimate_normals, and
+/// Estimates the normals and prepares their orientation. The answer depends on where the points
+/// are, not on their order: it is worked out in an order of the points' own (by position) and comes
+/// back in the order given, so a shuffled copy of a cloud gets the same estimate, point for point
+/// (up to points at exactly the same position). Throws as estimate_normals, and
 /// Error(bad_argument) for patch_points 0 or, with toward_sensors, sensor arrays that do not fit
 /// the cloud (an index out of range, a non-finite position).
 CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings = {},

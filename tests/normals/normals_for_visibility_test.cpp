@@ -330,6 +330,44 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
+// The estimate depends on where the points are, not on the order they come in: a shuffled copy of
+// a cloud (a noisy floor with a noisy ball on it and outliers above, so that the surface fit, the
+// patches and the isolated points all come in) gets the same estimate point for point. Before, it ran in the order
+// given: shuffling a sampled cow's file moved its mean F1 over 8 views between 0.9637 and 0.9655,
+// a dragon's with 1 % noise between 0.8258 and 0.8352 (docs/accuracy.md).
+TEST(NormalsForVisibility, AShuffledCloudGetsTheSameEstimate) {
+  std::mt19937_64 random(21);
+  std::uniform_real_distribution<float> along(-1, 1);
+  std::normal_distribution<float> noise(0, 0.03f);
+  PointCloud scene;
+  for (int i = 0; i < 20000; ++i) scene.positions.push_back({along(random), noise(random), along(random)});
+  for (const Vec3f& p : test::random_sphere({0, 0.5f, 0}, 0.5f, 10000, 22).positions)
+    if (p.y > 0.05f) scene.positions.push_back(p + Vec3f{noise(random), noise(random), noise(random)});
+  for (int i = 0; i < 30; ++i) scene.positions.push_back({along(random), 1 + along(random), along(random)});  // outliers
+  std::vector<std::uint32_t> shuffle(scene.size());
+  for (std::size_t i = 0; i < shuffle.size(); ++i) shuffle[i] = static_cast<std::uint32_t>(i);
+  std::shuffle(shuffle.begin(), shuffle.end(), random);
+  std::vector<Vec3f> shuffled(scene.size());
+  for (std::size_t j = 0; j < shuffle.size(); ++j) shuffled[j] = scene.positions[shuffle[j]];
+  const CloudNormals as_given = estimate_cloud_normals(scene.positions);
+  const CloudNormals reordered = reorder_cloud_normals(as_given, shuffle);
+  const CloudNormals of_shuffled = estimate_cloud_normals(shuffled);
+  ASSERT_EQ(of_shuffled.normals.size(), shuffled.size());
+  // Every part of the estimate ran: the surface fit moved the points (29,510 of them) and listed
+  // their neighbours, and 24 of the 30 outliers are isolated.
+  ASSERT_EQ(as_given.positions.size(), scene.size());
+  ASSERT_FALSE(as_given.neighbours.empty());
+  ASSERT_GT(std::count(as_given.isolated.begin(), as_given.isolated.end(), std::uint8_t{1}), 10);
+  EXPECT_EQ(of_shuffled.normals, reordered.normals);
+  EXPECT_EQ(of_shuffled.patch, reordered.patch);
+  EXPECT_EQ(of_shuffled.patches, as_given.patches);
+  EXPECT_EQ(of_shuffled.thickness, reordered.thickness);
+  EXPECT_EQ(of_shuffled.spacing, reordered.spacing);
+  EXPECT_EQ(of_shuffled.isolated, reordered.isolated);
+  EXPECT_EQ(of_shuffled.positions, reordered.positions);
+  EXPECT_EQ(of_shuffled.neighbours, reordered.neighbours);
+}
+
 // A cloud smaller than the noise decision's sample (200 points: every point is in it, sample_step
 // 1) and too small for coarse neighbourhoods to tell its noise from its spacing (a slab as thick
 // as half its width: thickness 0.15 against a spacing of 0.12 measured, so no surface fit): the
