@@ -482,6 +482,16 @@ inline double front_depth_step(const float* front, int w, int h, std::uint32_t p
 // 1.5 steps gave lidar-b 0.9641 but cost the clean dragon 0.0007, a floor widened by the step's angle
 // as well cost the noisy bunny 0.005.
 inline constexpr double kFrontStepReach = 1.0;
+// Where the surface is thick (VisibilitySettings::point_thickness: noise), its front, the nearest of
+// its noisy points, lies about a thickness t in front of it along the normal, which on a surface
+// seen edge-on is t / |cos| in depth, t / footprint of the front's steps (their depth change is the
+// footprint times tan, about 1 / |cos| there). So the reach grows by t / footprint steps, up to
+// kMaxThickStepReach more. Measured on the 36 accuracy cases
+// (docs/accuracy.md, "The front's own slope on 2026-12-24"): lidar-b 0.9596 -> 0.9638 (its worst view
+// 0.8780 -> 0.9037), lidar-a +0.0024, none down by more than 0.0005; up to 2 more steps lidar-b
+// 0.9640, twice t / footprint up to 2 more 0.9662 but dragon-no-normals -0.0008. Given normals carry
+// no thickness: their reach stays 1.
+inline constexpr double kMaxThickStepReach = 1.0;
 // The most step taken, in pixel footprints (SurfaceTolerance::footprint at the front's depth): that
 // of a surface 1.8 degrees from edge-on (tan 88.2 degrees = 32). It bounds how far behind its front
 // a point can pass, so that most of the points that fail are dismissed before the neighbours' fronts
@@ -499,9 +509,15 @@ inline constexpr double kMaxFrontStepFootprints = 32;
                                                   const Vec3f& position, const Vec3f* normal) {
   // The front a step farther back (above), the step held to kMaxFrontStepFootprints.
   const double step_limit = kMaxFrontStepFootprints * tolerance.footprint(near);
-  if (depth <= near + kFrontStepReach * step_limit + tolerance.base(depth, i) / kSurfaceMinCos) {
+  double reach = kFrontStepReach;
+  if (!tolerance.thickness.empty()) {
+    // A NaN thickness adds nothing.
+    const double thick = tolerance.typical_thickness(i) / tolerance.footprint(near);
+    if (thick > 0) reach += std::min(thick, kMaxThickStepReach);
+  }
+  if (depth <= near + reach * step_limit + tolerance.base(depth, i) / kSurfaceMinCos) {
     const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
-    if (step > 0 && on_front_surface(tolerance, depth, near + kFrontStepReach * step, i, position, normal)) return true;
+    if (step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal)) return true;
   }
   if (normal == nullptr || !(winner > near) || !on_front_surface(tolerance, depth, winner, i, position, normal)) return false;
   return past_a_splat_edge(tolerance, front, w, h, pixel, winner, i);
@@ -518,7 +534,7 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
   // Every other way needs the point within the widest tolerance (on_front_surface) of its front the
   // longest step farther back or of its pixel's winner: most points that fail the test above, the
   // far side of an object, lie farther behind both and are dismissed here, without a call.
-  const double stepped = near + kFrontStepReach * kMaxFrontStepFootprints * tolerance.footprint(near);
+  const double stepped = near + (kFrontStepReach + kMaxThickStepReach) * kMaxFrontStepFootprints * tolerance.footprint(near);
   const double farthest = normal != nullptr && winner > near ? std::max(stepped, static_cast<double>(winner)) : stepped;
   if (depth > farthest + tolerance.base(depth, i) / kSurfaceMinCos) return false;
   return seen_past_its_front(tolerance, depth, front, w, h, pixel, near, winner, i, position, normal);
