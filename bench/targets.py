@@ -121,6 +121,8 @@ def main():
     parser.add_argument("--views", type=int, default=1000)
     parser.add_argument("--reps", type=int, default=5, help="runs of each one-view command (median)")
     parser.add_argument("--batch-reps", type=int, default=1, help="runs of each many-view command")
+    parser.add_argument("--no-normals-reps", type=int, default=3,
+                        help="runs of the one-view command on the cloud without normals (median)")
     parser.add_argument("--no-open3d", action="store_true")
     parser.add_argument("--no-normals-rows", action="store_true", help="skip the clouds without normals")
     parser.add_argument("--o3d-reps", type=int, default=3, help="runs of the Open3D script (median)")
@@ -153,7 +155,8 @@ def main():
                  ["visible", str(cloud), "--camera", str(work / "cam.json"), "-o", str(work / "out.ply"), "-q"], args.reps))
     if not args.no_normals_rows and bare.exists():
         rows.append((f"one view, {size} points without normals, surface, --mask",
-                     ["visible", str(bare), "--camera", str(work / "cam.json"), "--mask", str(work / "m.txt"), "-q"], 1))
+                     ["visible", str(bare), "--camera", str(work / "cam.json"), "--mask", str(work / "m.txt"), "-q"],
+                     args.no_normals_reps))
     for mode in ("surface", "pixel"):
         rows.append((f"{args.views} views, {size} points with normals, {mode}, bits masks",
                      ["visible", str(cloud), "--cameras", str(work / "cams.json"), "--out-dir", str(work / f"views-{mode}"),
