@@ -266,8 +266,9 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
     // Every candidate, the winners stage 3 hid too (compute_visibility).
     const float winner_depth = pixel_hidden && view.hidden[p] == kWindowGap ? std::numeric_limits<float>::quiet_NaN()
                                                                             : depth_of_key(view.keys[p]);
-    const bool seen = on_visible_surface(view.tolerance, depth_here, view.front.data(), view.w, view.h, p, winner_depth, i,
-                                         chunk.positions[i], normals ? &chunk.normals[i] : nullptr);
+    const bool seen = on_visible_surface(view.tolerance, depth_here, view.front.data(), view.w, view.h, p,
+                                         [winner_depth] { return winner_depth; }, i, chunk.positions[i],
+                                         normals ? &chunk.normals[i] : nullptr);
     visible += seen;
     added += seen && !shown;
     removed += !seen && shown;

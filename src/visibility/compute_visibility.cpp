@@ -177,8 +177,9 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
       if (!detail::project_to_pixel(P, camera.width, camera.height, points.positions[i], pixel, depth)) continue;
       const float winner_depth = !gap_pixels.empty() && gap_pixels[pixel] ? std::numeric_limits<float>::quiet_NaN()
                                                                                      : r.depth.depth[pixel];
-      const bool seen = on_visible_surface(tolerance, depth, front.data(), camera.width, camera.height, pixel, winner_depth,
-                                           i, points.positions[i], points.has_normals() ? &points.normals[i] : nullptr);
+      const bool seen = on_visible_surface(tolerance, depth, front.data(), camera.width, camera.height, pixel,
+                                           [winner_depth] { return winner_depth; }, i, points.positions[i],
+                                           points.has_normals() ? &points.normals[i] : nullptr);
       r.visible[i] = seen;
       if (seen && !winner) ++r.stats.surface_added;
       if (!seen && winner) ++r.stats.surface_removed;

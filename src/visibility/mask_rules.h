@@ -525,12 +525,17 @@ inline constexpr double kMaxFrontStepFootprints = 32;
 
 // Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
 // that front a step of its own slope farther back, or on its pixel's winner's surface past the edge
-// of a nearer splat (above). `front` is the image of front surfaces (w x h), `winner` the depth of
-// the pixel's winner (NaN when stage 3 hid it); `normal` null for a cloud without normals.
+// of a nearer splat (above). `front` is the image of front surfaces (w x h), `winner_depth()` the
+// depth of the pixel's winner (NaN when stage 3 hid it), asked for only when the point fails
+// against its front (the fast path then reads the pixel's key and stage-3 flag only for those);
+// `normal` null for a cloud without normals.
+template <class WinnerDepth>
 inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
-                               std::uint32_t pixel, float winner, std::size_t i, const Vec3f& position, const Vec3f* normal) {
+                               std::uint32_t pixel, const WinnerDepth& winner_depth, std::size_t i, const Vec3f& position,
+                               const Vec3f* normal) {
   const float near = front[pixel];
   if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
+  const float winner = winner_depth();
   // Every other way needs the point within the widest tolerance (on_front_surface) of its front the
   // longest step farther back or of its pixel's winner: most points that fail the test above, the
   // far side of an object, lie farther behind both and are dismissed here, without a call.

@@ -629,8 +629,9 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     // Every candidate, the winners stage 3 hid too (compute_visibility).
     const bool winner = v.visible[i] != 0;
     const float depth = v.s.depth[i];
-    const float winner_depth =
-        v.window && v.s.hidden[pixel] == kWindowGap ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
+    const auto winner_depth = [&] {
+      return v.window && v.s.hidden[pixel] == kWindowGap ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
+    };
     const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_depth, i,
                                          v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
     v.visible[i] = seen;
