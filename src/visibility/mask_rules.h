@@ -496,10 +496,12 @@ inline constexpr double kMaxThickStepReach = 1.0;
 // of a surface 1.8 degrees from edge-on (tan 88.2 degrees = 32). It bounds how far behind its front
 // a point can pass, so that most of the points that fail are dismissed before the neighbours' fronts
 // are read (on_visible_surface). Without the bound a surface-mode view of the 10^6-point dragon took
-// 4-8 % longer (`pointvis_bench`); with it about 3 %, the 36 cases the same to 4 decimals. 16 kept
-// the 36 cases within 0.0003 but cost half of the gain on a floor seen from 3 degrees (test
-// ComputeVisibility.SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt: floor recall 0.899
-// -> 0.856).
+// 4-8 % longer (`pointvis_bench`); with it about 3 %, about 1 % once pass 4 read the pixel's
+// winner only for the points that fail against their front (by a profile, pass 4's samples per
+// splat sample: 0.554 before the step, 0.632 with it, 0.578 then); the 36 cases the same to 4
+// decimals. 16 kept the 36 cases within 0.0003 but cost half of the gain on a floor seen from 3
+// degrees (test ComputeVisibility.SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt:
+// floor recall 0.899 -> 0.856).
 inline constexpr double kMaxFrontStepFootprints = 32;
 
 // The rest of on_visible_surface (below), for a point that failed the test against its pixel's
