@@ -130,6 +130,54 @@ PointCloud random_sphere(Vec3f center, float radius, std::size_t n, std::uint64_
   return c;
 }
 
+BallOnAFloor ball_on_a_floor(std::size_t floor_points, std::uint64_t floor_seed, std::size_t ball_points,
+                             std::uint64_t ball_seed) {
+  BallOnAFloor s;
+  std::mt19937_64 random(floor_seed);
+  std::uniform_real_distribution<float> along(-2, 2);
+  for (std::size_t i = 0; i < floor_points; ++i) {
+    const float x = along(random), z = along(random);
+    s.cloud.positions.push_back({x, 0, z});
+    s.cloud.normals.push_back({0, 1, 0});
+  }
+  const PointCloud ball = random_sphere(s.centre, s.radius, ball_points, ball_seed);
+  for (std::size_t i = 0; i < ball.size(); ++i)
+    if (ball.positions[i].y > 0.002f) {
+      s.cloud.positions.push_back(ball.positions[i]);
+      s.cloud.normals.push_back(ball.normals[i]);
+    }
+  return s;
+}
+
+bool BallOnAFloor::visible_from(Vec3d eye, std::size_t i) const {
+  const Vec3d p = to_double(cloud.positions[i]), c = to_double(centre);
+  if (!on_floor(i)) return dot(p - c, eye - p) > 0;
+  // The segment eye -> p against the ball (p itself on the ball counts as not crossing it).
+  const Vec3d d = p - eye, m = eye - c;
+  const double a = dot(d, d), b = dot(m, d), k = dot(m, m) - static_cast<double>(radius) * radius;
+  const double disc = b * b - a * k;
+  if (disc <= 0) return true;
+  const double t = (-b - std::sqrt(disc)) / a;
+  return !(t > 0 && t < 1 - 1e-3);
+}
+
+BallOnAFloor::Score BallOnAFloor::score(const Camera& camera, std::span<const std::uint8_t> mask) const {
+  const Vec3d eye = eye_position(camera);
+  Score s;
+  for (std::size_t i = 0; i < cloud.size(); ++i) {
+    if (pixel_of(camera, to_double(cloud.positions[i])) < 0) continue;
+    const bool truth = visible_from(eye, i), seen = mask[i] != 0;
+    s.tp += truth && seen;
+    s.fp += !truth && seen;
+    s.fn += truth && !seen;
+    if (on_floor(i)) {
+      (truth ? s.floor_visible : s.behind_ball) += 1;
+      (truth ? s.floor_seen : s.behind_ball_seen) += seen;
+    }
+  }
+  return s;
+}
+
 PointCloud concat(const PointCloud& a, const PointCloud& b) {
   PointCloud c;
   c.positions = a.positions;

@@ -99,4 +99,29 @@ PointCloud random_sphere(Vec3f center, float radius, std::size_t n, std::uint64_
 /// Appends b to a (attributes kept consistent; if either lacks an attribute the result lacks it).
 PointCloud concat(const PointCloud& a, const PointCloud& b);
 
+/// The grazing-floor tests' scene: `floor_points` uniform on the floor y = 0 over [-2, 2]^2 (drawn
+/// from `floor_seed`, normal +y), then a ball of radius 0.3 standing on it at the origin
+/// (random_sphere's `ball_points` from `ball_seed`, those above y = 0.002, outward normals).
+struct BallOnAFloor {
+  PointCloud cloud;  ///< with normals
+  Vec3f centre{0, 0.3f, 0};
+  float radius = 0.3f;
+  /// Whether point i lies on the floor (its points are exactly at y = 0).
+  bool on_floor(std::size_t i) const { return cloud.positions[i].y == 0; }
+  /// Truth by construction from `eye`: a floor point is visible unless the segment to the eye
+  /// crosses the ball, a ball point when it faces the eye.
+  bool visible_from(Vec3d eye, std::size_t i) const;
+  /// A mask's counts against that truth, over the points in the camera's image.
+  struct Score {
+    std::size_t tp = 0, fp = 0, fn = 0;
+    std::size_t floor_visible = 0, floor_seen = 0;  ///< the truly visible floor points, and those of them seen
+    std::size_t behind_ball = 0, behind_ball_seen = 0;  ///< the floor points the ball hides, and those seen
+    double f1() const { return 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn); }
+    double floor_recall() const { return static_cast<double>(floor_seen) / static_cast<double>(floor_visible); }
+  };
+  Score score(const Camera& camera, std::span<const std::uint8_t> mask) const;
+};
+BallOnAFloor ball_on_a_floor(std::size_t floor_points, std::uint64_t floor_seed, std::size_t ball_points,
+                             std::uint64_t ball_seed);
+
 }  // namespace pointvis::test

@@ -147,8 +147,9 @@ std::vector<Camera> low_views() {
 
 TEST(EvalAccuracyRegression, SpotWithNormals) {
   auto m = evaluate(sampled("spot.ply", true));
-  // Measured 0.9895 (min 0.9883) on 2026-12-24 with the overhang walk of one radius (mask_rules.h),
-  // 0.9886 with two, 0.9836 before the walk.
+  // Measured 0.9898 (min 0.9880) on the evening of 2026-12-24 with the front's step (mask_rules.h,
+  // front_depth_step); 0.9895 (min 0.9883) with the overhang walk of one radius, 0.9886 with two,
+  // 0.9836 before the walk.
   EXPECT_GT(m["ours"].f1, 0.987);
   EXPECT_GT(m["paper"].f1, 0.81);              // measured 0.8207 (recall 0.7131: one point per pixel)
   EXPECT_GT(m["paper"].pixel_precision, 0.97); // measured 0.9802
@@ -160,7 +161,7 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
 
 TEST(EvalAccuracyRegression, BunnyWithNormals) {
   auto m = evaluate(sampled("bunny.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.968);              // measured 0.9720 (2026-12-24; 0.9704 with the two-radius walk)
+  EXPECT_GT(m["ours"].f1, 0.968);              // measured 0.9712 with the front's step (0.9720 before; 0.9704 with the two-radius walk)
   EXPECT_GT(m["paper"].f1, 0.815);             // measured 0.8247
   EXPECT_GT(m["paper"].pixel_precision, 0.95); // measured 0.9600
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8025
@@ -168,7 +169,7 @@ TEST(EvalAccuracyRegression, BunnyWithNormals) {
 
 TEST(EvalAccuracyRegression, SpotWithoutNormals) {
   auto m = evaluate(sampled("spot.ply", false));
-  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9709 (2026-12-24; 0.9701, 0.9648 before), on estimated normals
+  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9717 (evening of 2026-12-24; 0.9709, 0.9701, 0.9648 before), on estimated normals
   EXPECT_GT(m["paper"].f1, 0.715);             // measured 0.7279
   EXPECT_GT(m["paper-cull-depth"].f1, 0.58);   // measured 0.5899: without back-point removal
 }
@@ -185,7 +186,8 @@ TEST(EvalAccuracyRegression, SpotOnAFloorWithoutNormals) {
   c.scene.emplace(mesh);
   c.views = low_views();
   auto m = evaluate(c);
-  // Measured 0.9772 (min 0.9633) on 2026-12-24, 0.9730 (min 0.9568) with the two-radius walk,
+  // Measured 0.9777 (min 0.9595) on the evening of 2026-12-24 (the front's step, the estimate's own
+  // order); 0.9772 (min 0.9633) before, 0.9730 (min 0.9568) with the two-radius walk,
   // 0.9658 (min 0.9434) before it; in-view 0.6801.
   EXPECT_GT(m["ours"].f1, 0.972);
   EXPECT_GT(m["ours"].min_f1, 0.95);
@@ -208,7 +210,8 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
   c.surface = std::move(scan.surface);
   c.views = low_views();
   auto m = evaluate(c);
-  // Measured 0.8241 (min 0.5237) on 2026-12-24, 0.8258 (min 0.5207) with the two-radius walk,
+  // Measured 0.8229 (min 0.5170) on the evening of 2026-12-24 (the front's step, the estimate's own
+  // order); 0.8241 (min 0.5237) before, 0.8258 (min 0.5207) with the two-radius walk,
   // 0.7888 (min 0.4907) before it: far from the issue's target; in-view 0.7224.
   EXPECT_GT(m["ours"].f1, 0.80);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
@@ -216,14 +219,16 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
 
 TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   auto noisy = evaluate(sampled("bunny.ply", false, 0.005));
-  // Measured 0.8893 (min 0.8637) on 2026-12-24, 0.8918 (min 0.8721) with the two-radius walk,
+  // Measured 0.8956 (min 0.8675) on the evening of 2026-12-24 (the front's step, the estimate's own
+  // order); 0.8893 (min 0.8637) before, 0.8918 (min 0.8721) with the two-radius walk,
   // 0.8727 (min 0.8313) before it; in-view 0.5219. With the typical thickness band of 8
   // (VisibilitySettings::typical_thickness_band) 0.8885 (min 0.8622); a band of 12 gave 0.8821;
   // the band grown where the points are denser than the pixels (kTypicalBandCrowding) 0.8860.
   EXPECT_GT(noisy["ours"].f1, 0.883);
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
-  // Measured on 2026-12-24: 0.9449 (min 0.9332); 0.9432 with the two-radius walk. On 2026-12-23:
+  // Measured on the evening of 2026-12-24: 0.9517 (min 0.9334). Before that day's front step and
+  // the estimate's own order: 0.9449 (min 0.9332); 0.9432 with the two-radius walk. On 2026-12-23:
   // 0.9422 (min 0.9301) with isolated points flagged (normals_for_visibility.cpp)
   // and seen where their view's votes see them; 0.9371 flagged and always hidden; 0.9305 (min 0.9013)
   // before; 0.8997 (min 0.8354) before that; in-view 0.5254.
@@ -252,7 +257,8 @@ TEST(EvalAccuracyRegression, RealRgbdFramesScoredAgainstTheirOwnDepth) {
   // in-view. Ours beats the trivial baseline, but only just (issue 11 asks for a clear margin).
   // Later the same day: 0.989176 with the walk held to the cloud's median thickness, 0.989241
   // with the typical thickness band (VisibilitySettings::typical_thickness_band), which fell to
-  // 0.9656 (recall 0.948) while the orientation votes used the band too.
+  // 0.9656 (recall 0.948) while the orientation votes used the band too. In the evening, with the
+  // front's step and the estimate's own order: 0.989361 (precision 0.9832, recall 0.9956).
   std::printf("real-rgbd F1 to six places: ours %.6f, in-view %.6f\n", m["ours"].f1, m["in-view"].f1);
   EXPECT_GT(m["ours"].f1, 0.986);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);

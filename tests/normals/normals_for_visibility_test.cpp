@@ -403,53 +403,24 @@ TEST(NormalsForVisibility, ASmallThickSlabIsEstimatedWhereItIs) {
 // vote_on_tangent_planes). Truth by construction: a floor point in the image is visible unless the
 // segment to the eye crosses the ball, a ball point when it faces the eye.
 TEST(NormalsForVisibility, AFloorSeenAtAGrazingAngleIsSeen) {
-  std::mt19937_64 random(7);
-  std::uniform_real_distribution<float> along(-2, 2);
+  const test::BallOnAFloor ball = test::ball_on_a_floor(60000, 7, 8000, 8);
   PointCloud scene;
-  for (int i = 0; i < 60000; ++i) scene.positions.push_back({along(random), 0, along(random)});
-  const Vec3f centre{0, 0.3f, 0};
-  constexpr float kRadius = 0.3f;
-  const PointCloud ball = test::random_sphere(centre, kRadius, 8000, 8);
-  for (const Vec3f& p : ball.positions)
-    if (p.y > 0.002f) scene.positions.push_back(p);
+  scene.positions = ball.cloud.positions;  // without normals
   const double elevation = 3 * std::numbers::pi / 180;
   const Camera camera = test::look_at({0.4, 4 * std::sin(elevation), 4 * std::cos(elevation)}, {0, 0.1, 0}, 512, 512);
-  const Vec3d eye = eye_position(camera);
-  auto hidden_by_ball = [&](Vec3d p) {
-    // The segment eye -> p against the ball (p itself on the ball counts as not crossing it).
-    const Vec3d d = p - eye, m = eye - to_double(centre);
-    const double a = dot(d, d), b = dot(m, d), c = dot(m, m) - static_cast<double>(kRadius) * kRadius;
-    const double disc = b * b - a * c;
-    if (disc <= 0) return false;
-    const double t = (-b - std::sqrt(disc)) / a;
-    return t > 0 && t < 1 - 1e-3;
-  };
   const std::vector<std::vector<std::uint8_t>> masks = fast_and_full_masks(scene, camera);
   ASSERT_EQ(masks.size(), 2u);
-  std::size_t tp = 0, fp = 0, fn = 0, floor_seen = 0, floor_visible = 0;
-  for (std::size_t i = 0; i < scene.size(); ++i) {
-    const Vec3d p = to_double(scene.positions[i]);
-    if (pixel_of(camera, p) < 0) continue;
-    const bool on_floor = scene.positions[i].y == 0;
-    const bool truth = on_floor ? !hidden_by_ball(p) : dot(p - to_double(centre), eye - p) > 0;
-    const bool seen = masks[0][i] != 0;
-    tp += truth && seen;
-    fp += !truth && seen;
-    fn += truth && !seen;
-    if (on_floor && truth) {
-      ++floor_visible;
-      floor_seen += seen;
-    }
-  }
-  const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  // Measured 0.8254; 0.7936 (precision 0.999, recall 0.658) before the surface test took the front's
-  // step from pixel to pixel (mask_rules.h, front_depth_step), 0.4276 before the tangent-plane pass
+  const test::BallOnAFloor::Score score = ball.score(camera, masks[0]);
+  const double f1 = score.f1();
+  // Measured 0.8494: 0.8254 with the front's step from pixel to pixel (mask_rules.h,
+  // front_depth_step), before its reach grew with the thickness and the estimate ran in an order of
+  // its own; 0.7936 (precision 0.999, recall 0.658) before that step, 0.4276 before the tangent-plane pass
   // (recall 0.272). With the scene's own normals 0.8833 before that step: at 3 degrees the
   // tolerance's widening, held to 4x, does not span the depth a pixel covers on the far floor
   // (ComputeVisibility.SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt). At 6 degrees
   // 0.8962 (0.6848 before the tangent-plane pass).
-  EXPECT_GT(f1, 0.7) << "tp " << tp << ", fp " << fp << ", fn " << fn << ", floor seen " << floor_seen << " of "
-                      << floor_visible;
+  EXPECT_GT(f1, 0.7) << "tp " << score.tp << ", fp " << score.fp << ", fn " << score.fn << ", floor seen "
+                      << score.floor_seen << " of " << score.floor_visible;
 }
 
 }  // namespace

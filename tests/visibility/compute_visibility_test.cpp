@@ -510,58 +510,18 @@ TEST(ComputeVisibility, SurfaceModeSeesTheWallBesideASilhouetteButNotThroughAHol
 // Truth by construction: a floor point in the image is visible unless the segment to the eye
 // crosses the ball, a ball point when it faces the eye.
 TEST(ComputeVisibility, SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallOnIt) {
-  std::mt19937_64 random(11);
-  std::uniform_real_distribution<float> along(-2, 2);
-  PointCloud scene;
-  for (int i = 0; i < 60000; ++i) {
-    scene.positions.push_back({along(random), 0, along(random)});
-    scene.normals.push_back({0, 1, 0});
-  }
-  const Vec3f centre{0, 0.3f, 0};
-  constexpr float kRadius = 0.3f;
-  const PointCloud ball = test::random_sphere(centre, kRadius, 8000, 12);
-  for (std::size_t i = 0; i < ball.size(); ++i)
-    if (ball.positions[i].y > 0.002f) {
-      scene.positions.push_back(ball.positions[i]);
-      scene.normals.push_back(ball.normals[i]);
-    }
+  const test::BallOnAFloor ball = test::ball_on_a_floor(60000, 11, 8000, 12);
+  const PointCloud& scene = ball.cloud;
   const double elevation = 3 * std::numbers::pi / 180;
   const Camera camera = test::look_at({0.4, 4 * std::sin(elevation), 4 * std::cos(elevation)}, {0, 0.1, 0}, 512, 512);
-  const Vec3d eye = eye_position(camera);
-  auto hidden_by_ball = [&](Vec3d p) {
-    const Vec3d d = p - eye, m = eye - to_double(centre);
-    const double a = dot(d, d), b = dot(m, d), c = dot(m, m) - static_cast<double>(kRadius) * kRadius;
-    const double disc = b * b - a * c;
-    if (disc <= 0) return false;
-    const double t = (-b - std::sqrt(disc)) / a;
-    return t > 0 && t < 1 - 1e-3;
-  };
   VisibilitySettings settings;
   settings.mode = VisibilityMode::surface;
   const VisibilityResult r = compute_visibility(camera, view(scene), settings);
-  std::size_t floor_visible = 0, floor_seen = 0, behind_ball = 0, behind_ball_seen = 0, tp = 0, fp = 0, fn = 0;
-  for (std::size_t i = 0; i < scene.size(); ++i) {
-    const Vec3d p = to_double(scene.positions[i]);
-    if (pixel_of(camera, p) < 0) continue;
-    const bool on_floor = scene.positions[i].y == 0;
-    const bool truth = on_floor ? !hidden_by_ball(p) : dot(p - to_double(centre), eye - p) > 0;
-    const bool seen = r.visible[i] != 0;
-    tp += truth && seen;
-    fp += !truth && seen;
-    fn += truth && !seen;
-    if (on_floor && truth) {
-      ++floor_visible;
-      floor_seen += seen;
-    }
-    if (on_floor && !truth) {
-      ++behind_ball;
-      behind_ball_seen += seen;
-    }
-  }
-  const double f1 = 2.0 * static_cast<double>(tp) / static_cast<double>(2 * tp + fp + fn);
-  const double floor_recall = static_cast<double>(floor_seen) / static_cast<double>(floor_visible);
-  std::printf("floor recall %.4f (%zu of %zu), floor behind the ball seen %zu of %zu, F1 %.4f\n", floor_recall, floor_seen,
-              floor_visible, behind_ball_seen, behind_ball, f1);
+  const test::BallOnAFloor::Score score = ball.score(camera, r.visible);
+  const double f1 = score.f1(), floor_recall = score.floor_recall();
+  const std::size_t behind_ball = score.behind_ball, behind_ball_seen = score.behind_ball_seen;
+  std::printf("floor recall %.4f (%zu of %zu), floor behind the ball seen %zu of %zu, F1 %.4f\n", floor_recall,
+              score.floor_seen, score.floor_visible, behind_ball_seen, behind_ball, f1);
   // Measured: floor recall 0.899, F1 0.951, 10 of the 2840 floor points behind the ball seen; without
   // the step 0.798 and 0.898 (4 seen). 1.5 steps gave 0.969 and 0.985 here, but cost the clean
   // cases of bench/accuracy (mask_rules.h).
