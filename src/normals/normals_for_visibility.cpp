@@ -6,6 +6,7 @@
 #include <cstring>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include "core/gather.h"
 #include "core/median.h"
@@ -502,6 +503,11 @@ std::vector<std::uint32_t> estimate_order(std::span<const Vec3f> positions, int 
 
 }  // namespace
 
+namespace {
+template <class Cloud>
+CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order);
+}  // namespace
+
 CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
                                     const NormalProgress& progress) {
   check(settings, positions.size());
@@ -523,10 +529,10 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     sorted_sensors = detail::gathered(settings.sensor_of_point, order, threads);
     sorted_settings.sensor_of_point = sorted_sensors;
   }
-  const CloudNormals in_order = estimate_in_given_order(sorted, sorted_settings, progress);
+  CloudNormals in_order = estimate_in_given_order(sorted, sorted_settings, progress);
   std::vector<std::uint32_t> place(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) place[order[j]] = static_cast<std::uint32_t>(j);
-  return reorder_cloud_normals(in_order, place);
+  return reordered(in_order, place);
 }
 
 std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,
@@ -648,19 +654,29 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
   return normals;
 }
 
-CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order) {
+namespace {
+
+// reorder_cloud_normals's work on `cloud`, a const CloudNormals or one to consume: then each of its
+// arrays is released as soon as its reordered copy is made, so that the whole cloud is not held
+// twice (estimate_cloud_normals hands its estimate back in the order given this way).
+template <class Cloud>
+CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order) {
+  constexpr bool kConsume = !std::is_const_v<Cloud>;
+  const std::size_t points = cloud.normals.size();
   CloudNormals out;
   out.orientation = cloud.orientation;
   out.patches = cloud.patches;
+  out.thickness_median = cloud.thickness_median;
   out.degenerate = cloud.degenerate;
   out.without_position = cloud.without_position;
-  auto take = [&](const auto& from, auto& to) {
+  auto take = [&](auto& from, auto& to) {
     if (from.empty()) return;
     to.resize(order.size());
     for (std::size_t j = 0; j < order.size(); ++j) {
       if (order[j] >= from.size()) throw_bad_argument("reorder_cloud_normals: index " + std::to_string(order[j]) + " out of range");
       to[j] = from[order[j]];
     }
+    if constexpr (kConsume) std::remove_cvref_t<decltype(from)>().swap(from);
   };
   take(cloud.normals, out.normals);
   take(cloud.patch, out.patch);
@@ -669,7 +685,7 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   take(cloud.isolated, out.isolated);
   take(cloud.positions, out.positions);
   // The neighbours name points: renumbered, where `order` is a permutation.
-  if (!cloud.neighbours.empty() && order.size() == cloud.normals.size()) {
+  if (!cloud.neighbours.empty() && order.size() == points) {
     constexpr std::uint32_t kUnset = std::numeric_limits<std::uint32_t>::max();
     std::vector<std::uint32_t> position_of(order.size(), kUnset);
     for (std::size_t j = 0; j < order.size(); ++j) position_of[order[j]] = static_cast<std::uint32_t>(j);
@@ -688,6 +704,12 @@ CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const st
   out.links = cloud.links;
   out.patch_sizes = cloud.patch_sizes;
   return out;
+}
+
+}  // namespace
+
+CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order) {
+  return reordered(cloud, order);
 }
 
 VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,

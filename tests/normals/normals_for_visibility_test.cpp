@@ -366,6 +366,10 @@ TEST(NormalsForVisibility, AShuffledCloudGetsTheSameEstimate) {
   EXPECT_EQ(of_shuffled.isolated, reordered.isolated);
   EXPECT_EQ(of_shuffled.positions, reordered.positions);
   EXPECT_EQ(of_shuffled.neighbours, reordered.neighbours);
+  // The cloud's measures come along (their loss made every view work the median out again).
+  EXPECT_GT(as_given.thickness_median, 0);
+  EXPECT_EQ(of_shuffled.thickness_median, as_given.thickness_median);
+  EXPECT_EQ(reordered.thickness_median, as_given.thickness_median);
 }
 
 // A cloud smaller than the noise decision's sample (200 points: every point is in it, sample_step
