@@ -3,14 +3,12 @@
 #include <algorithm>
 #include <memory>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <string>
 #include <type_traits>
 
 #include "core/gather.h"
 #include "core/median.h"
-#include "core/radix_sort.h"
 #include "normals/neighbour_grid.h"
 #include "normals/normal_field.h"
 #include "normals/surface_positions.h"
@@ -18,6 +16,7 @@
 #include "pointvis/normals.h"
 #include "pointvis/pipeline.h"
 #include "core/parallel_for.h"
+#include "visibility/cell_order.h"
 #include "visibility/surface_rule.h"
 
 namespace pointvis {
@@ -445,62 +444,6 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
   return out;
 }
 
-// The order estimate_cloud_normals runs in: by cells of 1/1024 of the box's longest side in Morton
-// order (neighbours in space near in memory), and within a cell by a hash of the point's
-// coordinates, so that it depends on where the points are, not on the order given. Ordered within
-// the cells by position as well (spatial_order), the same 36 cases scored 0.0079 lower in sum
-// (dragon-noise-0.01 0.8242, against 0.8258-0.8352 for the shuffles before; why was not measured),
-// with the hash within the range of the shuffles on each of the 5 cases measured (0.8273 there).
-std::vector<std::uint32_t> estimate_order(std::span<const Vec3f> positions, int threads) {
-  const std::size_t n = positions.size();
-  const Bounds bb = bounding_box(positions);
-  const double extent = std::max({double(bb.max.x) - bb.min.x, double(bb.max.y) - bb.min.y, double(bb.max.z) - bb.min.z});
-  constexpr int kCellBits = 10;
-  constexpr double kTop = double((1u << kCellBits) - 1);
-  const double scale = extent > 0 && std::isfinite(extent) ? kTop / extent : 0.0;
-  const auto cell = [&](float v, float lo) {
-    return static_cast<std::uint64_t>(std::clamp((double(v) - lo) * scale, 0.0, kTop));
-  };
-  const auto spread = [](std::uint64_t v) {  // bit k to bit 3k, for the 10 low bits
-    v &= 0x3FF;
-    v = (v | v << 16) & 0x30000FFull;
-    v = (v | v << 8) & 0x300F00Full;
-    v = (v | v << 4) & 0x30C30C3ull;
-    v = (v | v << 2) & 0x9249249ull;
-    return v;
-  };
-  struct Keyed {
-    std::uint64_t key;
-    std::uint32_t index;
-  };
-  detail::HugeArray<Keyed> keyed;
-  keyed.resize_for_overwrite(n);
-  parallel_ranges(n, threads, 1 << 15, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const Vec3f p = positions[i];
-      std::uint64_t key = ~std::uint64_t{0};  // unusable points last
-      if (is_usable_position(p)) {
-        std::uint32_t x, y, z;
-        std::memcpy(&x, &p.x, 4);
-        std::memcpy(&y, &p.y, 4);
-        std::memcpy(&z, &p.z, 4);
-        std::uint64_t h = (std::uint64_t{x} * 0x9E3779B97F4A7C15ull) ^ (std::uint64_t{y} * 0xC2B2AE3D27D4EB4Full) ^
-                          (std::uint64_t{z} * 0x165667B19E3779F9ull);
-        h ^= h >> 29;
-        const std::uint64_t code = spread(cell(p.x, bb.min.x)) | spread(cell(p.y, bb.min.y)) << 1 | spread(cell(p.z, bb.min.z)) << 2;
-        key = code << 32 | (h >> 32);
-      }
-      keyed[i] = {key, static_cast<std::uint32_t>(i)};
-    }
-  });
-  const std::span<const Keyed> all(keyed.data(), keyed.size());
-  const detail::HugeArray<Keyed> sorted =
-      detail::stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.key; }, 64, threads);
-  std::vector<std::uint32_t> order(n);
-  for (std::size_t j = 0; j < n; ++j) order[j] = sorted[j].index;
-  return order;
-}
-
 }  // namespace
 
 namespace {
@@ -511,7 +454,7 @@ CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order);
 CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
                                     const NormalProgress& progress) {
   check(settings, positions.size());
-  // The estimate runs on the points in an order of their own (estimate_order), whatever the order
+  // The estimate runs on the points in an order of their own (below), whatever the order
   // given, and the result comes back in the given order. Two reasons. Its answer depended on the
   // order: the coarser scales subsample every 4th, 16th, ... point of the neighbour grid's order,
   // whose ties go by index, and the patches grow in index order; shuffling a file moved a sampled
@@ -520,8 +463,14 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
   // neighbour search reads each point's neighbours in turn, which in a shuffled order (a sampled
   // mesh, merged scans) missed the cache: `pointvis visible` on 10^6 dragon points in random order
   // without normals, one view, 1.36-1.55 s before, 1.19-1.23 s after.
+  // The order: by cells of 1/1024 of the box's longest side in Morton order (neighbours in space
+  // near in memory), and within a cell by a hash of the coordinates (detail::cell_order). Ordered
+  // within the cells by position as well (spatial_order), the same 36 cases scored 0.0079 lower in
+  // sum (dragon-noise-0.01 0.8242, against 0.8258-0.8352 for the shuffles before; why was not
+  // measured), with the hash within the range of the shuffles on each of the 5 cases measured
+  // (0.8273 there).
   const int threads = settings.estimate.threads;
-  const std::vector<std::uint32_t> order = estimate_order(positions, threads);
+  const std::vector<std::uint32_t> order = detail::cell_order(positions, 10, true, threads);
   const std::vector<Vec3f> sorted = detail::gathered(positions, order, threads);
   VisibilityNormalsSettings sorted_settings = settings;
   std::vector<std::uint32_t> sorted_sensors;
