@@ -505,10 +505,11 @@ inline constexpr double kMaxThickStepReach = 1.0;
 inline constexpr double kMaxFrontStepFootprints = 32;
 
 // The rest of on_visible_surface (below), for a point that failed the test against its pixel's
-// front `near`: out of line, so that the common test stays small where it is inlined.
+// front `near`; `widest` is the most its tolerance can be (on_front_surface: base / kSurfaceMinCos).
+// Out of line, so that the common test stays small where it is inlined.
 [[gnu::noinline]] inline bool seen_past_its_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w,
                                                   int h, std::uint32_t pixel, float near, float winner, std::size_t i,
-                                                  const Vec3f& position, const Vec3f* normal) {
+                                                  const Vec3f& position, const Vec3f* normal, double widest) {
   // The front a step farther back (above), the step held to kMaxFrontStepFootprints.
   const double step_limit = kMaxFrontStepFootprints * tolerance.footprint(near);
   double reach = kFrontStepReach;
@@ -517,7 +518,7 @@ inline constexpr double kMaxFrontStepFootprints = 32;
     const double thick = tolerance.typical_thickness(i) / tolerance.footprint(near);
     if (thick > 0) reach += std::min(thick, kMaxThickStepReach);
   }
-  if (depth <= near + reach * step_limit + tolerance.base(depth, i) / kSurfaceMinCos) {
+  if (depth <= near + reach * step_limit + widest) {
     const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
     if (step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal)) return true;
   }
@@ -543,8 +544,9 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
   // far side of an object, lie farther behind both and are dismissed here, without a call.
   const double stepped = near + (kFrontStepReach + kMaxThickStepReach) * kMaxFrontStepFootprints * tolerance.footprint(near);
   const double farthest = normal != nullptr && winner > near ? std::max(stepped, static_cast<double>(winner)) : stepped;
-  if (depth > farthest + tolerance.base(depth, i) / kSurfaceMinCos) return false;
-  return seen_past_its_front(tolerance, depth, front, w, h, pixel, near, winner, i, position, normal);
+  const double widest = tolerance.base(depth, i) / kSurfaceMinCos;
+  if (depth > farthest + widest) return false;
+  return seen_past_its_front(tolerance, depth, front, w, h, pixel, near, winner, i, position, normal, widest);
 }
 
 }  // namespace pointvis
