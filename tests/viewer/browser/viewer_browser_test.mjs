@@ -312,9 +312,22 @@ try {
   await client.send("Browser.setDownloadBehavior", { behavior: "allow", downloadPath: downloads });
   await page.click("#save-camera");
   const saved = path.join(downloads, "camera.json");
-  for (let i = 0; i < 100 && !fs.existsSync(saved); ++i) await new Promise((r) => setTimeout(r, 100));
-  check(fs.existsSync(saved), "save camera downloads camera.json");
-  const savedCamera = JSON.parse(fs.readFileSync(saved, "utf8"));
+  // Chrome may create the file before it has written it (CI once read it empty), so wait until
+  // what is there parses, not only until it exists.
+  const readSaved = () => {
+    try {
+      return JSON.parse(fs.readFileSync(saved, "utf8"));
+    } catch {
+      return undefined;
+    }
+  };
+  let savedCamera = readSaved();
+  for (let i = 0; i < 200 && savedCamera === undefined; ++i) {
+    await new Promise((r) => setTimeout(r, 100));
+    savedCamera = readSaved();
+  }
+  check(savedCamera !== undefined, "save camera downloads camera.json",
+        fs.existsSync(saved) ? `it holds ${JSON.stringify(fs.readFileSync(saved, "utf8").slice(0, 80))} after 20 s` : "no file after 20 s");
   const shown = await page.evaluate(() => window.pointvisViewer.state().live.camera);
   check(JSON.stringify(savedCamera) === JSON.stringify(shown), "the saved camera is the one the shown mask was computed for");
   execFileSync(POINTVIS, ["visible", cloud, "--camera", saved, "--mask", path.join(tmp, "saved.mask"), "--quiet"]);
