@@ -260,10 +260,10 @@ def measure_library(args, work):
     if python_module.exists() and bench.exists():
         print("bench/python_call.py", file=sys.stderr, flush=True)
         result = work / "python_call.json"
-        subprocess.run(["/usr/bin/python3", str(ROOT / "bench" / "python_call.py"), "--build", str(build), "--reps", "9",
-                        "--rounds", "2", "--json", str(result)], check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(["/usr/bin/python3", str(ROOT / "bench" / "python_call.py"), "--build", str(build), "--reps", "5",
+                        "--rounds", "7", "--json", str(result)], check=True, stdout=subprocess.DEVNULL)
         calls = json.loads(result.read_text())["rows"]
-        lib["python ratios"] = [(r["mode"], r["threads"], r["python_ms"] / r["compute_visible_mask_ms"]) for r in calls]
+        lib["python ratios"] = [(r["mode"], r["threads"], r["python_over_mask"]) for r in calls]
     return lib
 
 
