@@ -234,6 +234,13 @@ NamedCameras read_camera_list(const std::string& cameras_path, const std::string
 }
 
 void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
+  if (r.noise_measured) {
+    char offset[32];
+    std::snprintf(offset, sizeof offset, "%.2f", r.tangent_offset);
+    err << "pointvis: note: the cloud is noisy (its points lie a median " << offset
+        << " point spacings off their neighbours' tangent planes); measured its thickness and surface from the 16 "
+           "nearest neighbours, as for a cloud without normals, and kept its normals for back-point removal\n";
+  }
   if (!r.normals_estimated) return;
   err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"
       << (r.normals_degenerate ? " (" + std::to_string(r.normals_degenerate) + " points without a plane around them)" : "")

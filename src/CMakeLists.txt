@@ -15,7 +15,7 @@ set(sources
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
   normals/estimate_normals.cpp normals/layer_thickness.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
   normals/height_field.cpp normals/neighbour_grid.cpp normals/propagate_signs.cpp normals/surface_positions.cpp
-  pipeline/neighbour_majority.cpp pipeline/render_views.cpp pipeline/uneven_spacing.cpp pipeline/visible_masks.cpp
+  pipeline/given_cloud.cpp pipeline/neighbour_majority.cpp pipeline/render_views.cpp pipeline/uneven_spacing.cpp pipeline/visible_masks.cpp
   render/draw_points.cpp render/frame_view.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp
   render/bitmap_font.cpp render/color_by.cpp render/color_map.cpp render/legend.cpp render/mask_preview.cpp
   render/close_holes.cpp render/render_closed_views.cpp render/screen_scale.cpp render/shade.cpp

@@ -124,6 +124,17 @@ struct VisibleMasksSettings {
   /// 4 x it]; an evenly sampled cloud keeps the cloud's spacing and pays only the sample (2 ms for
   /// 10^6 points). The viewer's live masks do the same. false: the cloud's spacing everywhere.
   bool spacing_follows_density = true;
+  /// With normals given, in surface mode, with the derived tolerance and no point_thickness given:
+  /// where the same sample finds the points lying more than 0.3 spacings (median) off the tangent
+  /// planes of their neighbours' given normals, the cloud's normal estimate runs (estimate_cloud_normals
+  /// with `normals`), and where it finds the noise wider than its neighbourhoods average out (it
+  /// moves the points onto their surface, CloudNormals::positions) the cloud is measured as one
+  /// without normals is: the tolerance follows its thickness and spacing per point, the passes see
+  /// its moved points, and each point's answer is its neighbours' majority; back-point removal keeps
+  /// the given normals (VisibleMasksResult::noise_measured). A clean cloud pays only the sample; a
+  /// slightly noisy one the estimate too (about 0.7 s per 10^6 points), then is taken as given. The
+  /// viewer's live masks do the same. false: the given cloud as it is.
+  bool noise_follows_cloud = true;
   /// At most this many views at once; 0 = as many as threads and the memory budget allow. 1 runs
   /// the views one after the other, in order, with every callback on the calling thread.
   int max_concurrent_views = 0;
@@ -144,10 +155,11 @@ struct VisibleMasksSettings {
   /// and one call at a time (from whichever thread did the work); it must not throw. Empty: nothing
   /// is reported.
   StepProgress progress;
-  /// For a cloud without normals: this cloud's estimate made before (estimate_cloud_normals with
-  /// `normals` on these positions, e.g. VisibilityNormals::cloud), used instead of estimating
-  /// again; every per-view rule runs on it as on a fresh one, so the masks are the same. Null:
-  /// estimated here. Must outlive the call; an estimate for another number of points is refused
+  /// For a cloud without normals, or one with normals that noise_follows_cloud finds noisy: this
+  /// cloud's estimate made before (estimate_cloud_normals with `normals` on these positions, e.g.
+  /// VisibilityNormals::cloud), used instead of estimating again; every per-view rule runs on it
+  /// as on a fresh one, so the masks are the same. With normals given it is taken as the noisy
+  /// cloud's measures without sampling again. Null: estimated here where needed. Must outlive the call; an estimate for another number of points is refused
   /// (Error(bad_argument)).
   const CloudNormals* normals_estimate = nullptr;
 };
@@ -211,6 +223,11 @@ struct VisibleMasksResult {
   /// The estimate's figures, when normals were estimated (else all 0 / false).
   bool normals_estimated = false;
   std::size_t normals_degenerate = 0, normals_turned = 0;
+  /// Normals given and the cloud found noisy (VisibleMasksSettings::noise_follows_cloud): measured
+  /// as one without normals; `tangent_offset` is the sample's median offset, in spacings (0 when
+  /// not measured).
+  bool noise_measured = false;
+  double tangent_offset = 0;
   double point_spacing = 0;     ///< what surface mode used (0 in pixel mode)
   int concurrent_views = 1;     ///< views that ran at once
   int threads_per_view = 1;     ///< threads each view's passes used

@@ -132,8 +132,11 @@ struct ViewerScene {
   /// normals_estimate: each view turns the patches by its own votes, the tolerance follows the
   /// cloud's thickness and spacing, noisy clouds run on their moved positions) and give its masks.
   /// Else null and empty: the masks come from `normals` and `positions` directly.
+  /// A cloud with normals that is noisy (VisibleMasksSettings::noise_follows_cloud) keeps the
+  /// estimate's measures here too, with its own normals in file order in `input_normals`.
   std::shared_ptr<const CloudNormals> normals_estimate;
   std::vector<Vec3f> input_positions;
+  std::vector<Vec3f> input_normals;  ///< the cloud's own, in file order, where normals_estimate measures a noisy cloud
   /// With the cloud's own normals, sampled unevenly: each point's spacing (in `positions`' order),
   /// as `pointvis visible` works it out (VisibleMasksSettings::spacing_follows_density), which
   /// live visibility gives `settings` as point_spacings. Else null.

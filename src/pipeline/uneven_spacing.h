@@ -17,4 +17,9 @@ namespace pointvis::detail {
 std::vector<float> spacings_for_uneven_density(std::span<const Vec3f> positions, double cloud_spacing, int k,
                                                int threads, double* sparse_area = nullptr);
 
+/// Whether a sampled sparse area (sampled_sparse_area) calls for a spacing per point.
+bool density_is_uneven(double sparse_area);
+/// The spacing per point spacings_for_uneven_density hands back where the density is uneven.
+std::vector<float> own_spacings(std::span<const Vec3f> positions, double cloud_spacing, int k, int threads);
+
 }  // namespace pointvis::detail

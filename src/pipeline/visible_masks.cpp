@@ -18,8 +18,8 @@
 #include "core/elapsed_ms.h"
 #include "normals/normal_field.h"
 #include "pointvis/error.h"
+#include "pipeline/given_cloud.h"
 #include "pipeline/neighbour_majority.h"
-#include "pipeline/uneven_spacing.h"
 #include "pointvis/pipeline.h"
 #include "core/parallel_for.h"
 #include "visibility/surface_rule.h"
@@ -134,6 +134,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   const ViewOrientation rule = settings.normals.orientation;
   const bool turn_per_view = estimate && (rule == ViewOrientation::patch_votes || rule == ViewOrientation::toward_camera);
   CloudNormals estimated_here;
+  std::shared_ptr<const CloudNormals> given_noisy;  // normals given, the cloud noisy (step 1b)
   const CloudNormals* estimate_used = &estimated_here;
   std::vector<Vec3f> shared_normals;  // estimated and turned once (not turn_per_view)
   VisibilitySettings vs = settings.visibility;
@@ -152,7 +153,48 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       estimated_here = estimate_cloud_normals(input.positions, settings.normals, normals_progress);
     }
   }
+  // 1b. Normals given, in surface mode: what the cloud's sample calls for (given_cloud.cpp): a
+  // noisy cloud measured as one without normals, or a spacing per point where unevenly sampled.
+  // Both need the spacing on the points as given; a noisy cloud's is estimated again below, on
+  // its moved points, as for a cloud without normals.
+  std::vector<float> uneven_spacings;
+  const bool given = !input.normals.empty() && n > 0 && vs.mode == VisibilityMode::surface;
+  if (given && settings.normals_estimate != nullptr && settings.noise_follows_cloud) {
+    if (settings.normals_estimate->normals.size() != n)
+      throw_bad_argument("compute_visible_masks: normals_estimate holds " +
+                         std::to_string(settings.normals_estimate->normals.size()) + " normals for " +
+                         std::to_string(n) + " points");
+    estimate_used = settings.normals_estimate;
+    r.noise_measured = true;
+  } else if (given) {
+    const bool follow_density = settings.spacing_follows_density && settings.visibility.point_spacing == 0 &&
+                                vs.point_spacings.empty();
+    const bool follow_noise =
+        settings.noise_follows_cloud && vs.point_thickness.empty() && vs.surface_tolerance == 0;
+    if (follow_density || follow_noise) {
+      const double given_spacing = vs.point_spacing > 0 ? vs.point_spacing
+                                                        : estimate_point_spacing(input.positions, kSpacingSamples,
+                                                                                 kSpacingSeed, vs.threads);
+      NormalProgress noise_progress;
+      if (settings.progress)
+        noise_progress = [&](std::size_t done, std::size_t total) { settings.progress("noise", done, total); };
+      detail::GivenCloudMeasures measured =
+          detail::measure_given_cloud(input.positions, input.normals, given_spacing, settings.normals,
+                                      follow_density && given_spacing > 0, follow_noise, vs.threads, noise_progress);
+      r.tangent_offset = measured.tangent_offset;
+      if (measured.noisy) {
+        given_noisy = std::move(measured.noisy);
+        estimate_used = given_noisy.get();
+        r.noise_measured = true;
+      } else {
+        if (vs.point_spacing == 0) vs.point_spacing = given_spacing;
+        uneven_spacings = std::move(measured.spacings);
+        if (!uneven_spacings.empty()) vs.point_spacings = uneven_spacings;
+      }
+    }
+  }
   const CloudNormals& cloud = *estimate_used;
+  if (r.noise_measured) detail::take_cloud_measures(vs, cloud);
   if (estimate) {
     r.normals_estimated = true;
     r.normals_degenerate = cloud.degenerate;
@@ -170,16 +212,6 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       report(settings, "spacing", n, n);
     }
     if (vs.mode == VisibilityMode::surface) r.point_spacing = vs.point_spacing;
-  }
-  // A cloud with normals sampled unevenly: a spacing per point (uneven_spacing.cpp says why).
-  std::vector<float> uneven_spacings;
-  if (vs.mode == VisibilityMode::surface && !estimate && !input.normals.empty() && settings.spacing_follows_density &&
-      settings.visibility.point_spacing == 0 && vs.point_spacings.empty() && vs.point_spacing > 0) {
-    report(settings, "spacings", 0, n);
-    uneven_spacings = detail::spacings_for_uneven_density(positions, vs.point_spacing, settings.normals.estimate.k,
-                                                          vs.threads);
-    if (!uneven_spacings.empty()) vs.point_spacings = uneven_spacings;
-    report(settings, "spacings", n, n);
   }
   // The settings the votes get, once for the batch or for each view (input order, the cloud's
   // thickness whatever the operator's tolerance does: the votes must see the noisy front layer whole).

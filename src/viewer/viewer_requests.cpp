@@ -139,7 +139,7 @@ VisibilityStats scene_mask(const ViewerScene& scene, const Camera& camera, std::
   s.normals_estimate = scene.normals_estimate.get();
   s.max_concurrent_views = 1;
   VisibilityStats stats;
-  const PointsView points{scene.input_positions, {}, {}};
+  const PointsView points{scene.input_positions, scene.input_normals, {}};
   const VisibleMasksResult r = compute_visible_masks(
       points, std::span(&camera, 1), s,
       [&](const VisibleView& v) {

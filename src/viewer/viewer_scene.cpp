@@ -11,7 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/gather.h"
-#include "pipeline/uneven_spacing.h"
+#include "pipeline/given_cloud.h"
 #include "pointvis/colmap.h"
 #include "pointvis/error.h"
 #include "pointvis/eval.h"
@@ -282,18 +282,28 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     scene.notes.push_back("the cloud has no normals: live visibility skips back-point removal, shading is EDL only");
   }
   if (!normals.normals.empty()) scene.normals = detail::gathered(normals.normals, order);
+  std::shared_ptr<const CloudNormals> measures = normals.cloud;
   if (!normals.was_estimated() && !cloud.normals.empty()) {
-    // Unevenly sampled: a spacing per point, as `pointvis visible` works it out on the file's order.
-    const std::vector<float> own =
-        detail::spacings_for_uneven_density(cloud.positions, scene.settings.point_spacing, NormalSettings{}.k, sources.threads);
-    if (!own.empty()) scene.point_spacings = std::make_shared<const std::vector<float>>(detail::gathered(own, order));
+    // What `pointvis visible` measures of a cloud with normals, on the file's order: a noisy
+    // cloud as one without normals, else, where unevenly sampled, a spacing per point.
+    detail::GivenCloudMeasures given =
+        detail::measure_given_cloud(cloud.positions, cloud.normals, scene.settings.point_spacing, VisibilityNormalsSettings{},
+                                    true, true, sources.threads);
+    if (given.noisy) {
+      measures = std::move(given.noisy);
+      scene.input_normals.assign(cloud.normals.begin(), cloud.normals.end());
+      scene.notes.push_back("the cloud is noisy: live visibility measures its thickness and surface as for a cloud "
+                            "without normals, and keeps its normals for back-point removal");
+    } else if (!given.spacings.empty()) {
+      scene.point_spacings = std::make_shared<const std::vector<float>>(detail::gathered(given.spacings, order));
+    }
   }
-  if (normals.cloud) {
-    scene.normals_estimate = normals.cloud;
+  if (measures) {
+    scene.normals_estimate = measures;
     scene.input_positions.assign(cloud.positions.begin(), cloud.positions.end());
     // A noisy cloud's views run on its moved positions, and `pointvis visible` estimates the
     // spacing over those: so do the scene's masks.
-    if (!normals.cloud->positions.empty()) scene.settings.point_spacing = estimate_point_spacing(normals.cloud->positions);
+    if (!measures->positions.empty()) scene.settings.point_spacing = estimate_point_spacing(measures->positions);
   }
   scene.stage = ViewerStage::complete;
   scene.ms_prepared = ms_since_start();

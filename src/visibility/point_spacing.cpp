@@ -55,6 +55,15 @@ constexpr std::size_t kSparseAreaSamples = kSpacingSamples / 4;
 constexpr std::size_t kSparseAreaPointsPerPass = 125000;
 constexpr std::size_t kSparseAreaMaxStride = 8;
 
+// sample_surface's tangent offsets: each sample point measures the offsets of the points within
+// this many spacings (on an even random sample of a surface about 0.22 pi 1.5^2 = 1.6 points), so
+// that a curved surface's bend stays small: 1.5 spacings from a point of a sphere of radius 10
+// spacings it is 0.11 spacings, and it grows with the square of the distance while noise does not.
+// At 3 spacings the vertices of the 2,903-vertex cow read 0.50, as much as noise of 0.1 % of the
+// dragon's diagonal; at 1.5, 0.20 against that noise's 0.38. At least kMinOffsets give a median.
+constexpr double kOffsetRadiusSpacings = 1.5;
+constexpr std::size_t kMinOffsets = 20;
+
 std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
 // The grid of one round: cells of side 2r from `origin`; the 8 cells around each sample, each with
@@ -266,34 +275,54 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
 
 namespace detail {
 
-double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int threads) {
+SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const Vec3f> normals, double spacing,
+                              int threads) {
+  SampledSurface out;
   const std::size_t n = positions.size();
-  if (n < 2 || !(spacing > 0) || !std::isfinite(spacing)) return 0;
+  if (n < 2 || !(spacing > 0) || !std::isfinite(spacing)) return out;
+  const bool offsets_wanted = normals.size() == n;
   std::vector<std::uint32_t> sample;
   detail::draw_spacing_samples(n, kSparseAreaSamples, kSpacingSeed, [&](std::uint64_t i) {
     if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
   });
-  if (sample.size() < 20) return 0;
+  if (sample.size() < 20) return out;
   Box sample_box;
   for (std::uint32_t i : sample) sample_box.add(positions[i]);
+  // The sample's unit normals, zero where a point has none (it measures no offsets).
+  std::vector<Vec3f> unit(offsets_wanted ? sample.size() : 0);
+  for (std::size_t q = 0; q < unit.size(); ++q)
+    unit[q] = is_usable_normal(normals[sample[q]]) ? normalize(normals[sample[q]]) : Vec3f{};
   // Large clouds count every stride-th point in a neighbourhood sqrt(stride) times as wide: the
-  // same counts, a pass a stride-th as long.
+  // same counts, a pass a stride-th as long. The offsets keep their radius (a wider one would
+  // take in the surface's bend): fewer of them, still hundreds.
   const std::size_t stride = std::clamp<std::size_t>(n / kSparseAreaPointsPerPass, 1, kSparseAreaMaxStride);
   const double r = std::max(kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) * spacing,
                             sample_box.longest_side() / kSampleRangeCells);
+  const double offset_r = kOffsetRadiusSpacings * spacing;
   const MarkedCells cells(positions[sample[0]], r, positions, sample);
   std::vector<std::uint32_t> count(sample.size(), 0);
+  // The offsets, in spacings, pooled over every sample: their median does not depend on which
+  // range found which, so neither on the threads.
+  std::vector<float> offsets;
   std::mutex merge;
   const std::size_t counted = (n + stride - 1) / stride;
   parallel_ranges(counted, threads, kGrain / stride, [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint32_t> found(sample.size(), 0);
+    std::vector<float> off;
     for (std::size_t t = begin; t < end; ++t) {
       const Vec3f p = positions[t * stride];
       if (!is_usable_position(p)) continue;
-      cells.for_samples_near(p, [&](std::uint32_t q) { found[q] += distance(p, positions[sample[q]]) <= r ? 1 : 0; });
+      cells.for_samples_near(p, [&](std::uint32_t q) {
+        const Vec3f d = p - positions[sample[q]];
+        const double apart = length(d);
+        found[q] += apart <= r ? 1 : 0;
+        if (offsets_wanted && apart > 0 && apart <= offset_r && unit[q] != Vec3f{})
+          off.push_back(static_cast<float>(std::abs(static_cast<double>(dot(d, unit[q]))) / spacing));
+      });
     }
     const std::lock_guard<std::mutex> lock(merge);
     for (std::size_t q = 0; q < found.size(); ++q) count[q] += found[q];
+    offsets.insert(offsets.end(), off.begin(), off.end());
   });
   // Each sample point stands for the area its neighbourhood's points share, 1 / count of it.
   std::vector<std::uint32_t> sorted = count;
@@ -305,7 +334,17 @@ double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int
     area += 1.0 / c;
     if (c * kSparseDensityRatio <= typical) sparse += 1.0 / c;
   }
-  return area > 0 ? sparse / area : 0;
+  out.sparse_area = area > 0 ? sparse / area : 0;
+  if (offsets.size() >= kMinOffsets) {
+    const auto middle = offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2);
+    std::nth_element(offsets.begin(), middle, offsets.end());
+    out.tangent_offset = *middle;
+  }
+  return out;
+}
+
+double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int threads) {
+  return sample_surface(positions, {}, spacing, threads).sparse_area;
 }
 
 }  // namespace detail

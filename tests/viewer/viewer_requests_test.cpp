@@ -117,6 +117,25 @@ TEST(ViewerRequests, ANoisyCloudsLiveMaskIsThePipelinesToo) {
   EXPECT_GT(visible, 10000u);
 }
 
+// The same noisy sphere with its exact normals: `pointvis visible` measures it as a cloud without
+// normals (VisibleMasksSettings::noise_follows_cloud) and keeps the normals; so does the live mask.
+TEST(ViewerRequests, ANoisyCloudWithNormalsLiveMaskIsThePipelinesToo) {
+  PointCloud noisy = test::random_sphere({0, 0, 0}, 1, 40000, 5);
+  std::mt19937_64 random(6);
+  std::normal_distribution<float> noise(0, 0.03f);
+  for (Vec3f& p : noisy.positions) p = p + Vec3f{noise(random), noise(random), noise(random)};
+  ASSERT_TRUE(noisy.has_normals());
+  const Camera camera = test::look_at({0.3, 0.2, 4}, {0, 0, 0}, 256, 256);
+  const ViewerScene scene = scene_of(noisy, {{"camera 0", camera, {}}});
+  EXPECT_FALSE(scene.normals_estimated);
+  ASSERT_TRUE(scene.normals_estimate);
+  ASSERT_EQ(scene.normals_estimate->positions.size(), noisy.size());
+  ASSERT_EQ(scene.input_normals.size(), noisy.size());
+  const auto [differ, visible] = live_against_pipeline(scene, noisy, camera);
+  EXPECT_EQ(differ, 0u);
+  EXPECT_GT(visible, 10000u);
+}
+
 // A cloud with its own normals, sampled unevenly (a sheet 10x sparser than the wall behind it):
 // the live mask follows each point's spacing as `pointvis visible` does
 // (VisibleMasksSettings::spacing_follows_density), point for point.
