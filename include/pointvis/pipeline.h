@@ -124,7 +124,8 @@ struct VisibleMasksSettings {
   /// 4 x it]; an evenly sampled cloud keeps the cloud's spacing and pays only the sample (2 ms for
   /// 10^6 points). The viewer's live masks do the same. false: the cloud's spacing everywhere.
   bool spacing_follows_density = true;
-  /// With normals given, in surface mode, with the derived tolerance and no point_thickness given:
+  /// With normals given, in surface mode, with the derived tolerance and neither point_thickness
+  /// nor point_spacings given:
   /// where the same sample finds the points lying more than 0.3 spacings (median) off the tangent
   /// planes of their neighbours' given normals, the cloud's normal estimate runs (estimate_cloud_normals
   /// with `normals`), and where it finds the noise wider than its neighbourhoods average out (it

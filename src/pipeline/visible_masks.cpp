@@ -169,8 +169,8 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   } else if (given) {
     const bool follow_density = settings.spacing_follows_density && settings.visibility.point_spacing == 0 &&
                                 vs.point_spacings.empty();
-    const bool follow_noise =
-        settings.noise_follows_cloud && vs.point_thickness.empty() && vs.surface_tolerance == 0;
+    const bool follow_noise = settings.noise_follows_cloud && vs.point_thickness.empty() &&
+                              vs.point_spacings.empty() && vs.surface_tolerance == 0;
     if (follow_density || follow_noise) {
       const double given_spacing = vs.point_spacing > 0 ? vs.point_spacing
                                                         : estimate_point_spacing(input.positions, kSpacingSamples,
@@ -178,9 +178,11 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       NormalProgress noise_progress;
       if (settings.progress)
         noise_progress = [&](std::size_t done, std::size_t total) { settings.progress("noise", done, total); };
+      report(settings, "spacings", 0, n);
       detail::GivenCloudMeasures measured =
           detail::measure_given_cloud(input.positions, input.normals, given_spacing, settings.normals,
                                       follow_density && given_spacing > 0, follow_noise, vs.threads, noise_progress);
+      report(settings, "spacings", n, n);
       r.tangent_offset = measured.tangent_offset;
       if (measured.noisy) {
         given_noisy = std::move(measured.noisy);
