@@ -313,11 +313,14 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
       const Vec3f p = positions[t * stride];
       if (!is_usable_position(p)) continue;
       cells.for_samples_near(p, [&](std::uint32_t q) {
-        const Vec3f d = p - positions[sample[q]];
-        const double apart = length(d);
+        const Vec3f s = positions[sample[q]];
+        const double apart = distance(p, s);
         found[q] += apart <= r ? 1 : 0;
-        if (offsets_wanted && apart > 0 && apart <= offset_r && unit[q] != Vec3f{})
-          off.push_back(static_cast<float>(std::abs(static_cast<double>(dot(d, unit[q]))) / spacing));
+        if (offsets_wanted && apart > 0 && apart <= offset_r && unit[q] != Vec3f{}) {
+          const double along = (double(p.x) - s.x) * unit[q].x + (double(p.y) - s.y) * unit[q].y +
+                               (double(p.z) - s.z) * unit[q].z;
+          off.push_back(static_cast<float>(std::abs(along) / spacing));
+        }
       });
     }
     const std::lock_guard<std::mutex> lock(merge);
