@@ -138,14 +138,18 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   const CloudNormals* estimate_used = &estimated_here;
   std::vector<Vec3f> shared_normals;  // estimated and turned once (not turn_per_view)
   VisibilitySettings vs = settings.visibility;
+  // An estimate made before for this cloud (the viewer's live views), checked where it is used.
+  const auto estimate_made_before = [&] {
+    if (settings.normals_estimate->normals.size() != n)
+      throw_bad_argument("compute_visible_masks: normals_estimate holds " +
+                         std::to_string(settings.normals_estimate->normals.size()) + " normals for " +
+                         std::to_string(n) + " points");
+    return settings.normals_estimate;
+  };
   if (estimate) {
     if (settings.normals_estimate != nullptr) {
-      // Made before for this cloud (the viewer's live views): the same estimate, not made again.
-      if (settings.normals_estimate->normals.size() != n)
-        throw_bad_argument("compute_visible_masks: normals_estimate holds " +
-                           std::to_string(settings.normals_estimate->normals.size()) + " normals for " +
-                           std::to_string(n) + " points");
-      estimate_used = settings.normals_estimate;
+      // The same estimate, not made again.
+      estimate_used = estimate_made_before();
     } else {
       NormalProgress normals_progress;
       if (settings.progress)
@@ -160,11 +164,7 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
   std::vector<float> uneven_spacings;
   const bool given = !input.normals.empty() && n > 0 && vs.mode == VisibilityMode::surface;
   if (given && settings.normals_estimate != nullptr && settings.noise_follows_cloud) {
-    if (settings.normals_estimate->normals.size() != n)
-      throw_bad_argument("compute_visible_masks: normals_estimate holds " +
-                         std::to_string(settings.normals_estimate->normals.size()) + " normals for " +
-                         std::to_string(n) + " points");
-    estimate_used = settings.normals_estimate;
+    estimate_used = estimate_made_before();
     r.noise_measured = true;
   } else if (given) {
     const bool follow_density = settings.spacing_follows_density && settings.visibility.point_spacing == 0 &&

@@ -15,7 +15,8 @@ namespace pointvis::detail {
 /// last. Within a cell, with `hash_ties`, by a hash of the coordinates (so that the order depends
 /// only on where the points are, and a cell's points stay as mixed as a shuffled file's; cell_bits
 /// at most 10), then, and otherwise, by index. On `threads` threads (0 = all cores); the order is
-/// the same whatever their number.
+/// the same whatever their number. Throws Error(bad_argument) for 2^32 - 1 points or more (the
+/// indices are 32-bit).
 std::vector<std::uint32_t> cell_order(std::span<const Vec3f> positions, int cell_bits, bool hash_ties, int threads);
 
 }  // namespace pointvis::detail

@@ -32,6 +32,8 @@ namespace detail {
 
 std::vector<std::uint32_t> cell_order(std::span<const Vec3f> positions, int cell_bits, bool hash_ties, int threads) {
   const std::size_t n = positions.size();
+  // The order holds 32-bit indices, for spatial_order and the normals estimate's own order alike.
+  if (n >= kNoPoint) throw_bad_argument("spatial_order: more than 2^32 - 1 points");
   const Bounds bb = bounding_box(positions);
   const double extent = std::max({double(bb.max.x) - bb.min.x, double(bb.max.y) - bb.min.y, double(bb.max.z) - bb.min.z});
   // One cube over the box keeps the cells cubic, so the curve treats the axes alike.
@@ -83,7 +85,6 @@ std::vector<std::uint32_t> cell_order(std::span<const Vec3f> positions, int cell
 }  // namespace detail
 
 std::vector<std::uint32_t> spatial_order(std::span<const Vec3f> positions) {
-  if (positions.size() >= kNoPoint) throw_bad_argument("spatial_order: more than 2^32 - 1 points");
   return detail::cell_order(positions, 21, false, 0);
 }
 
