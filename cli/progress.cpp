@@ -17,7 +17,7 @@ std::string step_label(std::string_view step) {
   if (step == "normals") return "normals";
   if (step == "spacing") return "point spacing";
   if (step == "spacings") return "spacing per point";
-  if (step == "noise") return "measuring the noisy cloud";
+  if (step == "noise") return "measuring the noise";
   if (step == "order") return "spatial order";
   return std::string(step);
 }

@@ -352,9 +352,10 @@ std::vector<CloudNormals::PatchLink> patch_links(const detail::PropagationLimits
 
 namespace {
 
-// estimate_cloud_normals on the points in the order given.
+// estimate_cloud_normals on the points in the order given; with `only_noisy`, an empty CloudNormals
+// once the sample shows that the surface fit does not apply (estimate_noisy_cloud_normals).
 CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
-                                     const NormalProgress& progress) {
+                                     const NormalProgress& progress, bool only_noisy) {
   NormalSettings estimate = settings.estimate;
   const bool patches = settings.orientation == ViewOrientation::patch_votes;
   estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward
@@ -373,9 +374,10 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
   first.go_on_after_sample = [&](const NormalEstimate& sample) {
     noise = detail::median_of_positive(sample.thickness);
     sample_spacing = detail::median_of_positive(sample.spacing);
-    return !detail::surface_fit_applies(noise, sample_spacing, k);
+    return !only_noisy && !detail::surface_fit_applies(noise, sample_spacing, k);
   };
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, first);
+  if (only_noisy && !detail::surface_fit_applies(noise, sample_spacing, k)) return {};
   CloudNormals out;
   // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
   // (surface_positions.cpp): the points moved across it, the thickness, spacing and neighbour graph
@@ -387,8 +389,10 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
   if (detail::surface_fit_applies(noise, sample_spacing, k)) {
     fit = detail::surface_positions(positions, noise, sample_spacing, k, estimate.threads);
     // Too few points to fit: the cloud as it is, as a clean one.
-    if (fit.positions.empty())
+    if (fit.positions.empty()) {
+      if (only_noisy) return {};
       field = detail::estimate_normal_field(positions, estimate, progress, with_layers(patches, 0));
+    }
   }
   out.positions = std::move(fit.positions);
   if (!out.positions.empty()) {
@@ -449,10 +453,10 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
 namespace {
 template <class Cloud>
 CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order);
-}  // namespace
 
-CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
-                                    const NormalProgress& progress) {
+// estimate_cloud_normals, or with `only_noisy` estimate_noisy_cloud_normals.
+CloudNormals estimate_in_own_order(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
+                                   const NormalProgress& progress, bool only_noisy) {
   check(settings, positions.size());
   // The estimate runs on the points in an order of their own (below), whatever the order
   // given, and the result comes back in the given order. Two reasons. Its answer depended on the
@@ -478,10 +482,24 @@ CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const Visi
     sorted_sensors = detail::gathered(settings.sensor_of_point, order, threads);
     sorted_settings.sensor_of_point = sorted_sensors;
   }
-  CloudNormals in_order = estimate_in_given_order(sorted, sorted_settings, progress);
+  CloudNormals in_order = estimate_in_given_order(sorted, sorted_settings, progress, only_noisy);
+  if (in_order.normals.empty()) return {};
   std::vector<std::uint32_t> place(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) place[order[j]] = static_cast<std::uint32_t>(j);
   return reordered(in_order, place);
+}
+
+}  // namespace
+
+CloudNormals estimate_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
+                                    const NormalProgress& progress) {
+  return estimate_in_own_order(positions, settings, progress, false);
+}
+
+CloudNormals detail::estimate_noisy_cloud_normals(std::span<const Vec3f> positions,
+                                                  const VisibilityNormalsSettings& settings,
+                                                  const NormalProgress& progress) {
+  return estimate_in_own_order(positions, settings, progress, true);
 }
 
 std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const Vec3f> positions,

@@ -11,14 +11,20 @@
 // out: CloudNormals::positions) the cloud is measured as one without normals is, while back-point
 // removal keeps the given normals: dragon-noise-0.005 0.8894 -> 0.9160 (worst view 0.8277 ->
 // 0.8917; docs/accuracy.md, "Noisy clouds with normals on 2026-12-24"). Below the fit's reach the
-// estimate is dropped: on a ball on a floor seen 10 degrees above it, with noise of 1.5 and 2
+// estimate is not kept: on a ball on a floor seen 10 degrees above it, with noise of 1.5 and 2
 // spacings, its measures cost 0.015 and 0.019 of F1, with 3 and 4 they gained 0.17 and 0.28
-// (given_cloud_test.cpp). The clean cases gained a little when measured so (+0.0009 to +0.0067,
-// cow-100k -0.0019), but the estimate costs about 0.7 s per 10^6 points against 0.05 s for a whole
-// view, so a clean cloud pays only the sample, which the uneven density's test makes anyway (one
-// pass, sample_surface).
+// (given_cloud_test.cpp). So there only the estimate's sample is made, which is what finds the fit
+// out of reach (detail::estimate_noisy_cloud_normals): the whole estimate, made and dropped, had
+// `pointvis visible` on 10^6 dragon points with normals and noise of 0.1 % of the diagonal take
+// 3.25 s, the sample alone 0.45 s (0.09 s for the clean cloud; medians of 3, the masks the same).
+// The clean cases gained a little when measured so (+0.0009 to +0.0067, cow-100k -0.0019), but
+// the estimate costs 1.3-1.8 s per 10^6 points of a clean cloud (the normals step of `pointvis
+// visible` without normals; 4.8 s with the fit, with 0.5 % noise) against 0.05 s for a whole
+// view, so a clean cloud pays only the sample, which
+// the uneven density's test makes anyway (one pass, sample_surface).
 #include "pipeline/given_cloud.h"
 
+#include "normals/normal_field.h"
 #include "pipeline/uneven_spacing.h"
 #include "visibility/density_spread.h"
 
@@ -44,11 +50,13 @@ GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::sp
   m.sparse_area = sampled.sparse_area;
   m.tangent_offset = sampled.tangent_offset;
   if (follow_noise && sampled.tangent_offset > kNoisyTangentOffset) {
-    CloudNormals measured = estimate_cloud_normals(positions, estimate, progress);
+    CloudNormals measured = estimate_noisy_cloud_normals(positions, estimate, progress);
     if (!measured.positions.empty()) {
       m.noisy = std::make_shared<const CloudNormals>(std::move(measured));
       return m;
     }
+    // The estimate's sample settled it (the cloud is not that noisy): the step is done.
+    if (progress) progress(positions.size(), positions.size());
   }
   if (follow_density && density_is_uneven(sampled.sparse_area))
     m.spacings = own_spacings(positions, spacing, estimate.estimate.k, threads);

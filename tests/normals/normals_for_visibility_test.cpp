@@ -10,6 +10,7 @@
 #include <numbers>
 #include <random>
 
+#include "normals/normal_field.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -335,6 +336,45 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
 // patches and the isolated points all come in) gets the same estimate point for point. Before, it ran in the order
 // given: shuffling a sampled cow's file moved its mean F1 over 8 views between 0.9637 and 0.9655,
 // a dragon's with 1 % noise between 0.8258 and 0.8352 (docs/accuracy.md).
+// estimate_noisy_cloud_normals (normal_field.h), for clouds whose normals are given: the whole
+// estimate where its surface fit applies, and nothing elsewhere, where only the estimate's sample is
+// fitted (a quarter of these 40,000 points): a cloud with noise of about a spacing paid the whole
+// estimate for nothing before (`pointvis visible` on 10^6 dragon points with normals and noise of
+// 0.1 % of the diagonal, 3.7 s against 0.6 s). Noise of 0.03 is several spacings of this sphere,
+// 0.004 about half of one.
+TEST(NormalsForVisibility, ANoisyEstimateIsMadeOnlyWhereItsSurfaceFitApplies) {
+  const PointCloud clean = test::random_sphere({0, 0, 0}, 1, 40000, 5);
+  const auto with_noise = [&](float sigma) {
+    std::vector<Vec3f> p = clean.positions;
+    std::mt19937_64 random(6);
+    std::normal_distribution<float> noise(0, sigma);
+    for (Vec3f& q : p) q = q + Vec3f{noise(random), noise(random), noise(random)};
+    return p;
+  };
+  std::size_t most = 0;
+  const NormalProgress heard = [&](std::size_t done, std::size_t) { most = std::max(most, done); };
+  for (const std::vector<Vec3f>& points : {clean.positions, with_noise(0.004f)}) {
+    ASSERT_TRUE(estimate_cloud_normals(points).positions.empty());  // the fit does not apply
+    most = 0;
+    const CloudNormals none = detail::estimate_noisy_cloud_normals(points, {}, heard);
+    EXPECT_TRUE(none.normals.empty());
+    EXPECT_TRUE(none.positions.empty());
+    EXPECT_TRUE(none.thickness.empty());
+    EXPECT_GT(most, 0u);
+    EXPECT_LE(most, points.size() / 4 + 4096);
+  }
+  const std::vector<Vec3f> noisy = with_noise(0.03f);
+  const CloudNormals whole = estimate_cloud_normals(noisy);
+  ASSERT_EQ(whole.positions.size(), noisy.size());
+  const CloudNormals asked = detail::estimate_noisy_cloud_normals(noisy);
+  EXPECT_EQ(asked.positions, whole.positions);
+  EXPECT_EQ(asked.normals, whole.normals);
+  EXPECT_EQ(asked.thickness, whole.thickness);
+  EXPECT_EQ(asked.spacing, whole.spacing);
+  EXPECT_EQ(asked.neighbours, whole.neighbours);
+  EXPECT_EQ(asked.patch, whole.patch);
+}
+
 TEST(NormalsForVisibility, AShuffledCloudGetsTheSameEstimate) {
   std::mt19937_64 random(21);
   std::uniform_real_distribution<float> along(-1, 1);
