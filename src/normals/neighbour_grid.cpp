@@ -52,24 +52,9 @@ std::uint64_t compact_bits_by_3(std::uint64_t v) {
 
 std::uint64_t hash_key(std::uint64_t key) { return (key + 1) * 0x9E3779B97F4A7C15ull; }
 
-// Sorts keys[0, n) that are nearly in order: the previous query's neighbours, in its order, keyed
-// by their distances to this query, a spacing or so away. An insertion sort then moves each key a
-// few places, where std::sort partitions as for any order; past kInsertionLimit keys, std::sort,
-// whose cost does not grow with the square of a bad case. Measured: `pointvis visible` on 10^6
-// noisy dragon points (queries of 64 and 32), 14.5 -> 14.0 s of CPU; the clean dragon the same.
-constexpr std::size_t kInsertionLimit = 128;
-void sort_nearly_sorted(std::uint64_t* keys, std::size_t n) {
-  if (n > kInsertionLimit) {
-    std::sort(keys, keys + n);
-    return;
-  }
-  for (std::size_t a = 1; a < n; ++a) {
-    const std::uint64_t key = keys[a];
-    std::size_t at = a;
-    for (; at > 0 && keys[at - 1] > key; --at) keys[at] = keys[at - 1];
-    keys[at] = key;
-  }
-}
+// Lists of up to this many neighbours are selected by insertion into the sorted list (search),
+// longer ones by partitions.
+constexpr std::size_t kInsertionList = 64;
 
 }  // namespace
 
@@ -265,7 +250,6 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
   const std::size_t want = std::min(k, positions_.size());
   if (scratch.last_slots.size() < want) {
     scratch.last_slots.resize(want);
-    scratch.saved.resize(want);
   }
   const int top = static_cast<int>(levels_.size()) - 1;
   // levels_[0] has cells twice the finest across (m = 1): the cell's list is gathered once for 8
@@ -301,54 +285,58 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
     const auto distance_of = [](std::uint64_t key) { return std::bit_cast<float>(static_cast<std::uint32_t>(key >> 32)); };
     std::uint64_t* keys = scratch.keys.data();
     const std::size_t found = std::min(want, count);
-    if (scratch.last_k == found && found > 0) {
-      // The previous query's neighbours are candidates of this block and mostly this query's
-      // too: start from them, sorted, and insert the few candidates nearer than the farthest of
-      // them. The same list as selecting among all, without the data-dependent partitions that
-      // made that the most of a query's time.
-      float* saved = scratch.saved.data();
-      for (std::size_t n = 0; n < found; ++n) {
-        const std::uint32_t slot = scratch.last_slots[n];
-        keys[n] = key_of(slot);
-        saved[n] = d2s[slot];
-        d2s[slot] = std::numeric_limits<float>::infinity();  // in the list: not inserted again
+    // A bound on this query's k-th distance: the farthest of `found` points known to be
+    // candidates within it. The previous query's neighbours are that where they came from this
+    // block (their slots, their distances to this query just computed); from the block before,
+    // their positions bound it where at least `found` candidates lie within the farthest of them.
+    // Only the candidates within the bound are kept (a pass without branches), a few times k or
+    // fewer, and selected among: the same list as selecting among all.
+    float bound = std::numeric_limits<float>::infinity();
+    if (found > 0 && scratch.last_k == found) {
+      bound = 0;
+      for (std::size_t n = 0; n < found; ++n) bound = std::max(bound, d2s[scratch.last_slots[n]]);
+    } else if (found > 0 && scratch.last_points.size() == found) {
+      bound = 0;
+      for (const Vec3f& p : scratch.last_points) {
+        const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
+        bound = std::max(bound, (dx * dx + dy * dy) + dz * dz);
       }
-      sort_nearly_sorted(keys, found);
-      std::uint64_t worst = keys[found - 1];
-      for (std::size_t c = 0; c < count; ++c) {
-        if (!(d2s[c] <= distance_of(worst))) continue;
-        const std::uint64_t key = key_of(c);
-        if (key >= worst) continue;
-        std::size_t at = found - 1;
-        while (at > 0 && keys[at - 1] > key) {
-          keys[at] = keys[at - 1];
-          --at;
-        }
+    }
+    std::size_t kept = 0;
+    for (std::size_t c = 0; c < count; ++c) {
+      keys[kept] = key_of(c);
+      kept += d2s[c] <= bound ? 1 : 0;
+    }
+    if (kept < found) {
+      for (std::size_t c = 0; c < count; ++c) keys[c] = key_of(c);
+      kept = count;
+    }
+    // Then the `found` smallest lead, sorted, and any candidate at the last one's distance is among
+    // the others kept (its distance is within the bound). A short list: the first `found` kept
+    // sorted, then each other one inserted where it is nearer than the last of them (the list stays
+    // `found` long; the one it pushes out goes behind it). Measured against the list started from
+    // the previous query's neighbours and every candidate tried against it (a probe of 10^6
+    // queries on one thread, 10^6 dragon points, the least of 12 runs each): 16 nearest 0.779 ->
+    // 0.688 s, 32 nearest 1.470 -> 1.329 s, on the same points with noise of 0.5 % of the diagonal
+    // 1.817 -> 1.701 and 2.492 -> 2.404 s; the same answers bit for bit. Sorting the kept
+    // candidates whole, or partitioning them, was no faster than before. Whole commands
+    // (`pointvis normals` and `visible` on 10^6 points without normals) moved within the noise.
+    if (found > 0 && found <= kInsertionList) {
+      for (std::size_t a = 1; a < found; ++a) {
+        const std::uint64_t key = keys[a];
+        std::size_t at = a;
+        for (; at > 0 && keys[at - 1] > key; --at) keys[at] = keys[at - 1];
         keys[at] = key;
-        worst = keys[found - 1];
       }
-      for (std::size_t n = 0; n < found; ++n) d2s[scratch.last_slots[n]] = saved[n];
+      for (std::size_t a = found; a < kept; ++a) {
+        const std::uint64_t key = keys[a];
+        if (key >= keys[found - 1]) continue;
+        keys[a] = keys[found - 1];
+        std::size_t at = found - 1;
+        for (; at > 0 && keys[at - 1] > key; --at) keys[at] = keys[at - 1];
+        keys[at] = key;
+      }
     } else {
-      // The first query of a block: the previous query's neighbours, from the block before, still
-      // bound this one's k-th distance where at least `found` candidates lie within the farthest
-      // of them (any such bound holds the k nearest), which leaves a few times k to select from.
-      float bound = std::numeric_limits<float>::infinity();
-      if (scratch.last_points.size() == found) {
-        bound = 0;
-        for (const Vec3f& p : scratch.last_points) {
-          const float dx = p.x - q.x, dy = p.y - q.y, dz = p.z - q.z;
-          bound = std::max(bound, (dx * dx + dy * dy) + dz * dz);
-        }
-      }
-      std::size_t kept = 0;
-      for (std::size_t c = 0; c < count; ++c) {
-        keys[kept] = key_of(c);
-        kept += d2s[c] <= bound ? 1 : 0;
-      }
-      if (kept < found) {
-        for (std::size_t c = 0; c < count; ++c) keys[c] = key_of(c);
-        kept = count;
-      }
       if (found < kept) std::nth_element(keys, keys + found - 1, keys + kept);
       std::sort(keys, keys + found);
     }
@@ -357,12 +345,8 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
     // but for duplicates and quantised coordinates), select again by (distance, original index).
     bool tie = false;
     for (std::size_t n = 1; n < found; ++n) tie = tie || keys[n] >> 32 == keys[n - 1] >> 32;
-    if (!tie && found > 0 && found < count) {
-      const float last = distance_of(keys[found - 1]);
-      std::size_t at_last = 0;
-      for (std::size_t c = 0; c < count; ++c) at_last += d2s[c] == last ? 1 : 0;
-      tie = at_last > 1;  // the list holds one at that distance (no tie inside it)
-    }
+    if (!tie && found > 0)
+      for (std::size_t n = found; n < kept && !tie; ++n) tie = keys[n] >> 32 == keys[found - 1] >> 32;
     if (tie) {
       for (std::size_t c = 0; c < count; ++c) keys[c] = (key_of(c) & ~0xFFFFFFFFull) | scratch.ids[c];
       if (found < count) std::nth_element(keys, keys + found - 1, keys + count);

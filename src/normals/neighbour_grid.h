@@ -71,9 +71,8 @@ class NeighbourGrid {
     std::uint64_t block_key = ~0ull;
     int block_level = -1;
     /// The slots of the last query's neighbours, when it was answered from this block (search
-    /// starts the next query from them), and how many (0: none); room to set their distances aside.
+    /// bounds the next query's list by them), and how many (0: none).
     std::vector<std::uint32_t> last_slots;
-    std::vector<float> saved;
     std::size_t last_k = 0;
     /// The same neighbours' positions, which outlive the block: they bound the first query of the
     /// next one.
