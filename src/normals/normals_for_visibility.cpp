@@ -1,6 +1,7 @@
 // Normals for visibility from known cameras (normals.h, normals_for_visibility): estimated once per
 // cloud, turned per view so that each surface faces the camera that sees it.
 #include <algorithm>
+#include <atomic>
 #include <memory>
 #include <cmath>
 #include <limits>
@@ -452,7 +453,7 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
 
 namespace {
 template <class Cloud>
-CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order);
+CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order, int threads);
 
 // estimate_cloud_normals, or with `only_noisy` estimate_noisy_cloud_normals.
 CloudNormals estimate_in_own_order(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
@@ -486,7 +487,7 @@ CloudNormals estimate_in_own_order(std::span<const Vec3f> positions, const Visib
   if (in_order.normals.empty()) return {};
   std::vector<std::uint32_t> place(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) place[order[j]] = static_cast<std::uint32_t>(j);
-  return reordered(in_order, place);
+  return reordered(in_order, place, threads);
 }
 
 }  // namespace
@@ -625,9 +626,11 @@ namespace {
 
 // reorder_cloud_normals's work on `cloud`, a const CloudNormals or one to consume: then each of its
 // arrays is released as soon as its reordered copy is made, so that the whole cloud is not held
-// twice (estimate_cloud_normals hands its estimate back in the order given this way).
+// twice (estimate_cloud_normals hands its estimate back in the order given this way). On
+// `threads` (0 = all cores): a noisy cloud's estimate holds 32 neighbours a point, which took
+// 0.5 s of one thread to renumber for 10^6 points.
 template <class Cloud>
-CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order) {
+CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order, int threads) {
   constexpr bool kConsume = !std::is_const_v<Cloud>;
   const std::size_t points = cloud.normals.size();
   CloudNormals out;
@@ -636,13 +639,11 @@ CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order) {
   out.thickness_median = cloud.thickness_median;
   out.degenerate = cloud.degenerate;
   out.without_position = cloud.without_position;
+  const std::uint32_t largest = order.empty() ? 0 : *std::max_element(order.begin(), order.end());
   auto take = [&](auto& from, auto& to) {
     if (from.empty()) return;
-    to.resize(order.size());
-    for (std::size_t j = 0; j < order.size(); ++j) {
-      if (order[j] >= from.size()) throw_bad_argument("reorder_cloud_normals: index " + std::to_string(order[j]) + " out of range");
-      to[j] = from[order[j]];
-    }
+    if (largest >= from.size()) throw_bad_argument("reorder_cloud_normals: index " + std::to_string(largest) + " out of range");
+    to = detail::gathered(from, order, threads);
     if constexpr (kConsume) std::remove_cvref_t<decltype(from)>().swap(from);
   };
   take(cloud.normals, out.normals);
@@ -658,13 +659,17 @@ CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order) {
     for (std::size_t j = 0; j < order.size(); ++j) position_of[order[j]] = static_cast<std::uint32_t>(j);
     const std::size_t k = cloud.neighbours_per_point;
     out.neighbours.resize(order.size() * k);
-    bool whole = true;
-    for (std::size_t j = 0; j < order.size() && whole; ++j)
-      for (std::size_t m = 0; m < k; ++m) {
-        const std::uint32_t to = position_of[cloud.neighbours[order[j] * k + m]];
-        whole = whole && to != kUnset;
-        out.neighbours[j * k + m] = to;
-      }
+    std::atomic<bool> whole{true};
+    parallel_ranges(order.size(), threads, std::size_t{1} << 12, [&](std::size_t begin, std::size_t end) {
+      bool all = true;
+      for (std::size_t j = begin; j < end; ++j)
+        for (std::size_t m = 0; m < k; ++m) {
+          const std::uint32_t to = position_of[cloud.neighbours[order[j] * k + m]];
+          all = all && to != kUnset;
+          out.neighbours[j * k + m] = to;
+        }
+      if (!all) whole = false;
+    });
     if (whole) out.neighbours_per_point = cloud.neighbours_per_point;
     else out.neighbours.clear();
   }
@@ -676,7 +681,7 @@ CloudNormals reordered(Cloud& cloud, std::span<const std::uint32_t> order) {
 }  // namespace
 
 CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order) {
-  return reordered(cloud, order);
+  return reordered(cloud, order, 0);
 }
 
 VisibilityNormals normals_for_visibility(std::span<const Vec3f> positions, std::span<const Vec3f> given,

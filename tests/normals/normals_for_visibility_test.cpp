@@ -296,6 +296,23 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   ASSERT_EQ(backwards.neighbours.size(), cloud.neighbours.size());
   for (std::size_t m = 0; m < k; ++m)
     EXPECT_EQ(backwards.neighbours[m], reversed.size() - 1 - cloud.neighbours[(reversed.size() - 1) * k + m]);
+  // Every list renumbered (on the threads), not only the first.
+  for (std::size_t j = 0; j < reversed.size(); j += 1009)
+    for (std::size_t m = 0; m < k; ++m)
+      ASSERT_EQ(backwards.neighbours[j * k + m], reversed.size() - 1 - cloud.neighbours[reversed[j] * k + m]) << j;
+  EXPECT_EQ(backwards.positions[0], cloud.positions.back());
+  EXPECT_EQ(backwards.thickness[1], cloud.thickness[cloud.thickness.size() - 2]);
+  // An order that is no permutation (a point twice, one left out) names points the lists cannot:
+  // they are dropped; an index past the cloud is refused, by its value.
+  std::vector<std::uint32_t> twice = reversed;
+  twice[0] = twice[1];
+  const CloudNormals doubled = reorder_cloud_normals(cloud, twice);
+  EXPECT_TRUE(doubled.neighbours.empty());
+  EXPECT_EQ(doubled.neighbours_per_point, 0u);
+  EXPECT_EQ(doubled.normals[0], cloud.normals[twice[1]]);
+  twice[5] = static_cast<std::uint32_t>(noisy.size() + 7);
+  const Error bad = test::expect_error(ErrorKind::bad_argument, [&] { reorder_cloud_normals(cloud, twice); });
+  EXPECT_NE(std::string(bad.what()).find(std::to_string(noisy.size() + 7)), std::string::npos) << bad.what();
   // Off the sphere by 0.675 sigma at the median before (0.0203 measured); two fits to 48 points
   // (27 or so lie within 2 deviations) leave 0.0041.
   EXPECT_GT(median_of(off_before), 0.018f);
