@@ -107,6 +107,7 @@ struct VisibleOptions {
   double tolerance = 0;
   bool tolerance_given = false;
   bool no_estimate_normals = false;
+  bool no_measure_noise = false;     ///< --no-measure-noise: a noisy cloud's normals and points as given
   bool quiet = false;
   bool progress = false;             ///< --progress: progress lines even where stderr is no terminal
   // Streaming (cli/visible_stream_command.cpp, include/pointvis/stream.h).
@@ -204,6 +205,7 @@ CLI::Option* add_k(CLI::App* app, double* k);
 /// --no-estimate-normals into *skip: for a cloud without normals, skip back-point removal instead
 /// of estimating normals (normals_for_visibility).
 CLI::Option* add_no_estimate_normals(CLI::App* app, bool* skip);
+CLI::Option* add_no_measure_noise(CLI::App* app, bool* skip);
 /// "WxH", e.g. "1024x768".
 ImageSize parse_size(const std::string& option, const std::string& text);
 /// --size: when `text` is not empty, parse_size into *width and *height; else they stay.

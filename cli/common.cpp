@@ -143,6 +143,12 @@ CLI::Option* add_k(CLI::App* app, double* k) {
       ->capture_default_str();
 }
 
+CLI::Option* add_no_measure_noise(CLI::App* app, bool* skip) {
+  return app->add_flag("--no-measure-noise", *skip,
+                       "Surface mode, a cloud with normals: take its points as given even where they are noisy "
+                       "(faster there, less accurate; docs/cli.md)");
+}
+
 CLI::Option* add_no_estimate_normals(CLI::App* app, bool* skip) {
   return app->add_flag("--no-estimate-normals", *skip,
                        "For a cloud without normals, skip back-point removal instead of estimating normals");
@@ -239,7 +245,8 @@ void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
     std::snprintf(offset, sizeof offset, "%.2f", r.tangent_offset);
     err << "pointvis: note: the cloud is noisy (its points lie a median " << offset
         << " point spacings off their neighbours' tangent planes); measured its thickness and surface from the 16 "
-           "nearest neighbours, as for a cloud without normals, and kept its normals for back-point removal\n";
+           "nearest neighbours, as for a cloud without normals, and kept its normals for back-point removal "
+           "(--no-measure-noise to take its points as given)\n";
   }
   if (!r.normals_estimated) return;
   err << "pointvis: note: the cloud has no normals; estimated them from the 16 nearest neighbours"

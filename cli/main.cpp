@@ -171,6 +171,7 @@ int run(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   add_no_estimate_normals(visible_cmd, &visible.no_estimate_normals);
+  add_no_measure_noise(visible_cmd, &visible.no_measure_noise);
   visible_cmd->add_option("--cameras", visible.cameras_path,
                           "Many views: a JSON list of cameras (the --camera format); with --out-dir, --view-count or --stats");
   visible_cmd->add_option("--colmap", visible.colmap_dir,

@@ -18,11 +18,13 @@ struct ViewOptions {
   ViewerServerSettings server;
   std::string export_dir;
   bool no_estimate_normals = false;
+  bool no_measure_noise = false;
   bool quiet = false;
 };
 
 int run_view(ViewOptions o, std::ostream& out, std::ostream& err) {
   o.sources.estimate_normals = !o.no_estimate_normals;
+  o.sources.measure_noise = !o.no_measure_noise;
   if (!o.export_dir.empty()) {
     prepare_command_outputs({{o.sources.cloud_path, "CLOUD"}, {o.sources.mask_path, "--mask"},
                              {o.sources.view_count_path, "--view-count"}},
@@ -95,6 +97,7 @@ CLI::App* register_view_command(CLI::App& app, CommandRunner* run) {
   cmd->add_option("--threads", o->sources.threads, "Live-visibility threads (0: all cores)")->check(CLI::Range(0, 1024))
       ->capture_default_str();
   add_no_estimate_normals(cmd, &o->no_estimate_normals);
+  add_no_measure_noise(cmd, &o->no_measure_noise);
   cmd->add_flag("-q,--quiet", o->quiet, "No notes");
   return cmd;
 }

@@ -24,13 +24,14 @@ VisibleMasksSettings settings_from(const VisibleOptions& o, const Stages& stages
   s.visibility.point_spacing = o.point_spacing;
   s.visibility.threads = o.threads;
   s.estimate_missing_normals = !o.no_estimate_normals;
+  s.noise_follows_cloud = !o.no_measure_noise;
   s.memory_budget = o.memory_budget.empty() ? 0 : parse_byte_size("--memory-budget", o.memory_budget);
   return s;
 }
 
 nlohmann::json settings_json(const VisibleOptions& o, const Stages& stages) {
   return {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
-          {"tolerance", o.tolerance}, {"threads", o.threads}};
+          {"tolerance", o.tolerance}, {"threads", o.threads}, {"measure_noise", !o.no_measure_noise}};
 }
 
 // The --preview picture: the splat from the point spacing, so the surface looks closed.

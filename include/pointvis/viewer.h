@@ -158,6 +158,9 @@ struct ViewerSources {
   /// convention), +y otherwise (the bundled models, photogrammetry exports).
   std::string up = "auto";
   bool estimate_normals = true;  ///< for a cloud without normals (as `pointvis visible`)
+  /// For a cloud with normals: measured as one without where noisy (VisibleMasksSettings::
+  /// noise_follows_cloud, as `pointvis visible`); false takes it as given.
+  bool measure_noise = true;
   int threads = 0;               ///< live visibility worker threads, 0 = all cores
   std::size_t first_level_points = 65536;
 };

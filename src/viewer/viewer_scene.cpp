@@ -288,7 +288,7 @@ ViewerScene make_viewer_scene(const PointCloud& cloud, std::vector<ViewerCamera>
     // cloud as one without normals, else, where unevenly sampled, a spacing per point.
     detail::GivenCloudMeasures given =
         detail::measure_given_cloud(cloud.positions, cloud.normals, scene.settings.point_spacing, VisibilityNormalsSettings{},
-                                    true, true, sources.threads);
+                                    true, sources.measure_noise, sources.threads);
     if (given.noisy) {
       measures = std::move(given.noisy);
       scene.input_normals.assign(cloud.normals.begin(), cloud.normals.end());

@@ -4,6 +4,7 @@
 // normals the command estimates.
 #include <gtest/gtest.h>
 
+#include <random>
 #include <string>
 #include <vector>
 
@@ -82,6 +83,51 @@ TEST(CliVisible, OneViewEqualsTheStagedReferenceInEveryMode) {
       EXPECT_EQ(count_differences(property, reference.visible), 0u);
     }
   }
+}
+
+// A cloud with normals whose points lie 4 spacings off their surface (a sphere, the noise along its
+// normals) is measured as one without normals, and the command says so; --no-measure-noise takes it
+// as given: no note, and the library's mask with VisibleMasksSettings::noise_follows_cloud off.
+TEST(CliVisible, ANoisyCloudWithNormalsIsMeasuredUnlessAskedNotTo) {
+  test::TempDir dir;
+  PointCloud cloud = test::random_sphere({0, 0, 0}, 1, 20000, 3);
+  ASSERT_TRUE(cloud.has_normals());
+  const double spacing = estimate_point_spacing(cloud.positions);
+  std::mt19937_64 random(4);
+  std::normal_distribution<double> noise(0, 4 * spacing);
+  for (std::size_t i = 0; i < cloud.size(); ++i)
+    cloud.positions[i] = to_float(to_double(cloud.positions[i]) + noise(random) * to_double(cloud.normals[i]));
+  write_ply(dir.file("noisy.ply"), cloud);
+  const Camera camera = test::look_at({0.5, 0.8, 3.2}, {0, 0, 0}, 256, 256);
+  test::write_text(dir.file("cam.json"), camera_to_json(camera));
+  const std::string run = "visible " + shell_quote(dir.file("noisy.ply")) + " --camera " + shell_quote(dir.file("cam.json"));
+
+  std::string log;
+  ASSERT_EQ(pointvis_cli(run + " --mask " + shell_quote(dir.file("measured.txt")), &log), 0) << log;
+  EXPECT_NE(log.find("the cloud is noisy"), std::string::npos) << log;
+  EXPECT_NE(log.find("--no-measure-noise"), std::string::npos) << log;
+  ASSERT_EQ(pointvis_cli(run + " --no-measure-noise --mask " + shell_quote(dir.file("given.txt")) + " --stats " +
+                             shell_quote(dir.file("stats.json")),
+                         &log),
+            0)
+      << log;
+  EXPECT_EQ(log.find("the cloud is noisy"), std::string::npos) << log;
+  EXPECT_NE(test::read_text(dir.file("stats.json")).find("\"measure_noise\": false"), std::string::npos);
+
+  const PointCloud read = read_point_cloud(dir.file("noisy.ply"));
+  for (const bool measure : {true, false}) {
+    VisibleMasksSettings settings;
+    settings.noise_follows_cloud = measure;
+    std::vector<std::uint8_t> mask;
+    const VisibleMasksResult r = compute_visible_masks(view(read), {&camera, 1}, settings, [&](const VisibleView& v) {
+      mask.assign(v.visible.begin(), v.visible.end());
+    });
+    EXPECT_EQ(r.noise_measured, measure);
+    const std::vector<std::uint8_t> cli = text_mask(dir.file(measure ? "measured.txt" : "given.txt"));
+    ASSERT_EQ(cli.size(), read.size());
+    EXPECT_EQ(count_differences(cli, mask), 0u) << (measure ? "measured" : "given");
+  }
+  EXPECT_GT(count_differences(text_mask(dir.file("measured.txt")), text_mask(dir.file("given.txt"))), 100u);
 }
 
 }  // namespace
