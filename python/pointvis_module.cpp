@@ -268,7 +268,7 @@ pointvis::GapMode gaps_from_name(const std::string& gaps) {
 }
 
 pointvis::VisibleMasksSettings visible_settings(const std::string& mode, double k, bool estimate_normals, int threads,
-                                                double point_spacing) {
+                                                double point_spacing, bool measure_noise = true) {
   if (threads < 0) throw py::value_error("threads: expected 0 (all cores) or a positive count, got " + std::to_string(threads));
   if (!(point_spacing >= 0) || !std::isfinite(point_spacing))
     throw py::value_error("point_spacing: expected 0 (estimate) or a positive number, got " + std::to_string(point_spacing));
@@ -278,6 +278,7 @@ pointvis::VisibleMasksSettings visible_settings(const std::string& mode, double 
   settings.visibility.window.k = k;
   settings.visibility.threads = threads;
   settings.estimate_missing_normals = estimate_normals;
+  settings.noise_follows_cloud = measure_noise;
   return settings;
 }
 
@@ -312,13 +313,14 @@ Vec3d origin_of(const py::object& origin) { return origin.is_none() ? Vec3d{} : 
 // chooses them, the fast path), its mask copied into the numpy array.
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                           const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
-                          const py::object& origin) {
+                          const py::object& origin, bool measure_noise) {
   const Vec3d where = origin_of(origin);
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
   const CloudArgs args = cloud_args(points, normals, py::none());
   const Rows3<float> p = as_rows3<float>(args.points, "points");
   const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
-  const pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, threads, point_spacing);
+  const pointvis::VisibleMasksSettings settings =
+      visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
   auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
@@ -370,12 +372,13 @@ std::vector<pointvis::Camera> camera_list(const py::list& cameras) {
 // uint8 bits (as visible_file).
 py::array visible_views(const py::object& points, const py::list& cameras, const py::object& normals,
                         const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
-                        const py::object& origin, bool packed) {
+                        const py::object& origin, bool packed, bool measure_noise) {
   const Vec3d where = origin_of(origin);
   const CloudArgs args = cloud_args(points, normals, py::none());
   const Rows3<float> p = as_rows3<float>(args.points, "points");
   const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
-  const pointvis::VisibleMasksSettings settings = visible_settings(mode, k, estimate_normals, threads, point_spacing);
+  const pointvis::VisibleMasksSettings settings =
+      visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
   const std::vector<pointvis::Camera> cams = camera_list(cameras);
   const auto views = static_cast<py::ssize_t>(cams.size());
   const std::size_t row = packed ? (p.rows + 7) / 8 : p.rows;
@@ -869,7 +872,7 @@ PYBIND11_MODULE(pointvis, m) {
         "as origin= to visible and write, whose cameras are in world coordinates).");
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
-        py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(),
+        py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(), py::arg("measure_noise") = true,
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
         "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
@@ -878,12 +881,16 @@ PYBIND11_MODULE(pointvis, m) {
         "every call: for many views of one cloud, visible_views estimates once. estimate_normals=False: "
         "back-point removal is skipped. threads: worker threads (0 = all cores, 1 = the calling thread); "
         "the mask is the same for any count. point_spacing: surface mode's median nearest-neighbour spacing "
-        "(0 = estimate_point_spacing(points) on every call; pass it for many views of one cloud). Runs "
+        "(0 = estimate_point_spacing(points) on every call; pass it for many views of one cloud). "
+        "measure_noise: in surface mode, a cloud with normals that is noisy is measured as one without "
+        "normals (its thickness, surface and neighbours; its normals kept for back-point removal), as "
+        "`pointvis visible` does; False takes it as given (`--no-measure-noise`). Runs "
         "the library's fast path (compute_visible_mask), whose mask equals compute_visibility's entry by entry. C-contiguous float32 N x 3 arrays are used "
         "without a copy; other dtypes or layouts are converted. The GIL is released while it runs.");
   m.def("visible_views", &visible_views, py::arg("points"), py::arg("cameras"), py::arg("normals") = py::none(),
         py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
         py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(), py::arg("packed") = false,
+        py::arg("measure_noise") = true,
         "Per camera and point, whether the camera sees it: a (len(cameras), N) bool array, or with packed=True "
         "the (len(cameras), ceil(N / 8)) uint8 bits (point i is bit i % 8 of byte i // 8: "
         "numpy.unpackbits(bits, axis=1, bitorder=\"little\")[:, :N]), 8 times smaller. cameras: a list of "

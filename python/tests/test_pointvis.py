@@ -358,6 +358,27 @@ def test_visible_views_rows_are_each_cameras_own_visible_mask():
             np.testing.assert_array_equal(bits, np.packbits(rows, axis=1, bitorder="little"))
 
 
+def test_a_noisy_cloud_with_normals_is_measured_unless_measure_noise_is_false():
+    # Noise of 0.04 along the exact normals of a sphere of 20,000 points: several spacings, so
+    # surface mode measures the cloud as one without normals; measure_noise=False takes it as given.
+    # A clean cloud is taken as given either way.
+    clean, normals = sphere(20000)
+    rng = np.random.default_rng(7)
+    noisy = clean + (rng.normal(0, 0.04, len(clean))[:, None] * normals).astype(np.float32)
+    cam = front_camera(128)
+    measured = pointvis.visible(noisy, cam, normals=normals)
+    given = pointvis.visible(noisy, cam, normals=normals, measure_noise=False)
+    assert (measured != given).sum() > 100
+    # The noisy front layer: taken as given, more of it is hidden behind itself (0.947 against 0.954
+    # measured at this size).
+    front = clean[:, 2] > 0.3
+    assert measured[front].mean() > given[front].mean()
+    np.testing.assert_array_equal(
+        pointvis.visible_views(noisy, [cam], normals=normals, measure_noise=False)[0], given)
+    np.testing.assert_array_equal(pointvis.visible(clean, cam, normals=normals),
+                                  pointvis.visible(clean, cam, normals=normals, measure_noise=False))
+
+
 def test_visible_views_checks_its_cameras_and_takes_none():
     points, normals = sphere(500)
     assert pointvis.visible_views(points, [], normals=normals).shape == (0, 500)
