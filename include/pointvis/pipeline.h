@@ -150,8 +150,10 @@ struct VisibleMasksSettings {
   /// warning says so. At least one view always runs. 0 = default_memory_budget().
   std::uint64_t memory_budget = 0;
   /// The steps, which take seconds each on a large cloud, for a front end's progress line:
-  /// "normals" (the estimate, in points), "spacing" and "order" (0 of n points as the step starts,
-  /// n of n as it ends), then "views" (0 of the cameras as the views start, then one more as each
+  /// "normals" (the estimate, in points), or for a cloud with normals in surface mode "noise" (the
+  /// estimate of a noisy one, in points; n of n where its sample finds it not noisy enough) and
+  /// "spacings" (a spacing per point where it is sampled unevenly), then "spacing" and "order" (0
+  /// of n points as the step starts, n of n as it ends), then "views" (0 of the cameras as the views start, then one more as each
   /// ends, done or failed, after its on_view). Only the steps that run are reported, in that order
   /// and one call at a time (from whichever thread did the work); it must not throw. Empty: nothing
   /// is reported.

@@ -42,7 +42,8 @@ constexpr double kNoisyTangentOffset = 0.3;
 
 GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::span<const Vec3f> normals, double spacing,
                                        const VisibilityNormalsSettings& estimate, bool follow_density,
-                                       bool follow_noise, int threads, const NormalProgress& progress) {
+                                       bool follow_noise, int threads, const NormalProgress& progress,
+                                       const NormalProgress& spacings_progress) {
   GivenCloudMeasures m;
   if (!follow_density && !follow_noise) return m;
   const SampledSurface sampled =
@@ -58,8 +59,11 @@ GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::sp
     // The estimate's sample settled it (the cloud is not that noisy): the step is done.
     if (progress) progress(positions.size(), positions.size());
   }
-  if (follow_density && density_is_uneven(sampled.sparse_area))
+  if (follow_density && density_is_uneven(sampled.sparse_area)) {
+    if (spacings_progress) spacings_progress(0, positions.size());
     m.spacings = own_spacings(positions, spacing, estimate.estimate.k, threads);
+    if (spacings_progress) spacings_progress(positions.size(), positions.size());
+  }
   return m;
 }
 

@@ -27,9 +27,11 @@ struct GivenCloudMeasures {
 /// for: where `follow_noise` and the tangent offset is above 0.3 spacings (given_cloud.cpp), the
 /// estimate, kept where its surface fit moved the points onto the surface (noise wider than its
 /// neighbourhoods average out); else the spacings per point where `follow_density` and the density
-/// is uneven. `progress` hears the estimate's.
+/// is uneven. `progress` hears the estimate's, `spacings_progress` the spacings' (0 of n points as
+/// they start, n of n as they end; nothing where they are not worked out).
 GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::span<const Vec3f> normals, double spacing,
                                        const VisibilityNormalsSettings& estimate, bool follow_density,
-                                       bool follow_noise, int threads, const NormalProgress& progress = {});
+                                       bool follow_noise, int threads, const NormalProgress& progress = {},
+                                       const NormalProgress& spacings_progress = {});
 
 }  // namespace pointvis::detail

@@ -175,14 +175,15 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       const double given_spacing = vs.point_spacing > 0 ? vs.point_spacing
                                                         : estimate_point_spacing(input.positions, kSpacingSamples,
                                                                                  kSpacingSeed, vs.threads);
-      NormalProgress noise_progress;
-      if (settings.progress)
+      NormalProgress noise_progress, spacings_progress;
+      if (settings.progress) {
         noise_progress = [&](std::size_t done, std::size_t total) { settings.progress("noise", done, total); };
-      report(settings, "spacings", 0, n);
+        spacings_progress = [&](std::size_t done, std::size_t total) { settings.progress("spacings", done, total); };
+      }
       detail::GivenCloudMeasures measured =
           detail::measure_given_cloud(input.positions, input.normals, given_spacing, settings.normals,
-                                      follow_density && given_spacing > 0, follow_noise, vs.threads, noise_progress);
-      report(settings, "spacings", n, n);
+                                      follow_density && given_spacing > 0, follow_noise, vs.threads, noise_progress,
+                                      spacings_progress);
       r.tangent_offset = measured.tangent_offset;
       if (measured.noisy) {
         given_noisy = std::move(measured.noisy);
