@@ -356,7 +356,17 @@ namespace {
 // estimate_cloud_normals on the points in the order given; with `only_noisy`, an empty CloudNormals
 // once the sample shows that the surface fit does not apply (estimate_noisy_cloud_normals).
 CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings,
-                                     const NormalProgress& progress, bool only_noisy) {
+                                     const NormalProgress& given_progress, bool only_noisy) {
+  // A noisy cloud is estimated more than once (the sample, then the moved points): each estimate
+  // counts its points from 0, and the caller hears only the counts that rise.
+  std::size_t reported = 0;
+  NormalProgress progress;
+  if (given_progress)
+    progress = [&](std::size_t done, std::size_t total) {
+      if (done < reported) return;
+      reported = done;
+      given_progress(done, total);
+    };
   NormalSettings estimate = settings.estimate;
   const bool patches = settings.orientation == ViewOrientation::patch_votes;
   estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward

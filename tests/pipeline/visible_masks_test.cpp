@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <mutex>
+#include <random>
 #include <set>
 #include <stdexcept>
 
@@ -380,6 +381,33 @@ TEST(ComputeVisibleMasks, ProgressReportsEachStepThatRunsInOrderUpToItsTotal) {
   settings.visibility.mode = VisibilityMode::pixel;
   steps = record_steps(view(s.cloud), {&s.cameras[0], 1}, settings);
   EXPECT_EQ(step_names(steps), (std::vector<std::string>{"views"}));
+
+  // A cloud with normals in surface mode, noisy along them (a sphere): by about a spacing, the
+  // estimate's sample finds the noise within what its neighbourhoods average out, and the "noise"
+  // step ends there, at its total; by 4 spacings the estimate runs whole, and the spacing is
+  // estimated again on the moved points. Evenly sampled: no spacing per point ("spacings").
+  settings.visibility.mode = VisibilityMode::surface;
+  settings.max_concurrent_views = 0;
+  const PointCloud ball = test::random_sphere({0, 0, 0}, 1, 20000, 3);
+  const double spacing = estimate_point_spacing(ball.positions);
+  for (const double noise : {1.0, 4.0}) {
+    SCOPED_TRACE(noise);
+    PointCloud noisy = ball;
+    std::mt19937_64 random(4);
+    std::normal_distribution<double> offset(0, noise * spacing);
+    for (std::size_t i = 0; i < noisy.size(); ++i)
+      noisy.positions[i] = to_float(to_double(noisy.positions[i]) + offset(random) * to_double(noisy.normals[i]));
+    const Camera camera = test::look_at({0.5, 0.8, 3.2}, {0, 0, 0}, 128, 128);
+    steps = record_steps(view(noisy), {&camera, 1}, settings);
+    const std::vector<std::string> slight{"noise", "views"}, measured{"noise", "spacing", "views"};
+    EXPECT_EQ(step_names(steps), noise < 2 ? slight : measured);
+    // Without its normals the estimate rises to its total too (step_names checks), the noisy
+    // cloud's made twice (its sample, then its moved points).
+    PointCloud unoriented = noisy;
+    unoriented.normals.clear();
+    steps = record_steps(view(unoriented), {&camera, 1}, settings);
+    EXPECT_EQ(step_names(steps), (std::vector<std::string>{"normals", "spacing", "views"}));
+  }
 
   // A failing view counts as ended; views never started are not counted.
   settings.max_concurrent_views = 1;
