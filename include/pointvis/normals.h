@@ -280,7 +280,7 @@ std::vector<Vec3f> orient_for_cameras(const CloudNormals& cloud, std::span<const
                                       std::vector<std::uint8_t>* seen_isolated = nullptr);
 
 /// The same cloud in another order (reorder_points, spatial_order): out[j] = in[order[j]] for
-/// every per-point array. Throws Error(bad_argument) for an index out of range.
+/// every per-point array, on all cores. Throws Error(bad_argument) for an index out of range.
 CloudNormals reorder_cloud_normals(const CloudNormals& cloud, std::span<const std::uint32_t> order);
 
 /// Flips every normal with dot(n, viewpoint - p) < 0; returns how many it flipped. Zero normals and

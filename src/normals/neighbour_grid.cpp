@@ -253,8 +253,8 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
   }
   const int top = static_cast<int>(levels_.size()) - 1;
   // levels_[0] has cells twice the finest across (m = 1): the cell's list is gathered once for 8
-  // times as many queries as on the finest cells, and starting each query from the previous
-  // one's neighbours (below) keeps its selection short however long the list. Measured
+  // times as many queries as on the finest cells, and bounding each query by the previous one's
+  // neighbours (below) keeps its selection short however long the list. Measured
   // (bench/normals_bench.cpp, 10^6 points on the dragon, one thread, before that start): 4.2 s of
   // CPU for unoriented normals from the finest cells, 1.8 s from m = 1. The finest cells still set
   // the order of the points (order()), so the answers, and everything visited in that order, are

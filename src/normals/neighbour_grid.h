@@ -2,10 +2,12 @@
 // sharing one Morton order. Hand-written because the packaged KD-tree (nanoflann, which this
 // replaced) spent about 5 microseconds per 16-nearest query on a million scan points on this
 // machine, ten times the arithmetic; here the points of a cell and its 26 neighbours are
-// gathered once per cell, every query of the cell measures that short list, and its k nearest
-// start from the previous query's. Measured (a scratch loop over the million points of
-// bench/normals_bench.cpp's sphere, one thread, this machine): 0.78 us a query when each one
-// selected from the whole list (std::nth_element), 0.66 us from the previous query's.
+// gathered once per cell, every query of the cell measures that short list, and selects among
+// the candidates no farther than the previous query's neighbours (neighbour_grid.cpp, search).
+// Measured (a scratch loop over the million points of bench/normals_bench.cpp's sphere, one
+// thread, this machine): 0.78 us a query when each one selected from the whole list
+// (std::nth_element), 0.66 us from the previous query's; since 2026-12-24 (a probe over 10^6
+// dragon points) 0.69 us against 0.78 us for that.
 #pragma once
 
 #include <cmath>

@@ -66,7 +66,8 @@ inline void take_cloud_measures(VisibilitySettings& s, const CloudNormals& cloud
 /// estimate_cloud_normals where its surface fit applies (noise wider than the estimate's
 /// neighbourhoods average out: CloudNormals::positions holds the points moved onto the surface);
 /// elsewhere an empty CloudNormals, after fitting no more than the estimate's sample
-/// (FieldRequest::go_on_after_sample), which is what decides. For clouds whose normals are given
+/// (FieldRequest::go_on_after_sample), which is what decides; `progress` then hears the estimate's
+/// total as its last report. For clouds whose normals are given
 /// (pipeline/given_cloud.cpp), where only a fitted estimate is kept.
 CloudNormals estimate_noisy_cloud_normals(std::span<const Vec3f> positions, const VisibilityNormalsSettings& settings = {},
                                           const NormalProgress& progress = {});

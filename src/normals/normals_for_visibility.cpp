@@ -359,14 +359,20 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
                                      const NormalProgress& given_progress, bool only_noisy) {
   // A noisy cloud is estimated more than once (the sample, then the moved points): each estimate
   // counts its points from 0, and the caller hears only the counts that rise.
-  std::size_t reported = 0;
+  // Where it stops at the sample (only_noisy), the step is done: its total is reported.
+  std::size_t reported = 0, reported_total = 0;
   NormalProgress progress;
   if (given_progress)
     progress = [&](std::size_t done, std::size_t total) {
       if (done < reported) return;
       reported = done;
+      reported_total = total;
       given_progress(done, total);
     };
+  const auto stop_here = [&] {
+    if (given_progress && reported_total > 0 && reported < reported_total) given_progress(reported_total, reported_total);
+    return CloudNormals{};
+  };
   NormalSettings estimate = settings.estimate;
   const bool patches = settings.orientation == ViewOrientation::patch_votes;
   estimate.orientation = settings.orientation == ViewOrientation::batch_votes ? NormalOrientation::consistent_outward
@@ -388,7 +394,7 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
     return !only_noisy && !detail::surface_fit_applies(noise, sample_spacing, k);
   };
   detail::NormalField field = detail::estimate_normal_field(positions, estimate, progress, first);
-  if (only_noisy && !detail::surface_fit_applies(noise, sample_spacing, k)) return {};
+  if (only_noisy && !detail::surface_fit_applies(noise, sample_spacing, k)) return stop_here();
   CloudNormals out;
   // A cloud noisier than the estimate's neighbourhood averages out is seen on its surface
   // (surface_positions.cpp): the points moved across it, the thickness, spacing and neighbour graph
@@ -401,7 +407,7 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
     fit = detail::surface_positions(positions, noise, sample_spacing, k, estimate.threads);
     // Too few points to fit: the cloud as it is, as a clean one.
     if (fit.positions.empty()) {
-      if (only_noisy) return {};
+      if (only_noisy) return stop_here();
       field = detail::estimate_normal_field(positions, estimate, progress, with_layers(patches, 0));
     }
   }
@@ -494,7 +500,7 @@ CloudNormals estimate_in_own_order(std::span<const Vec3f> positions, const Visib
     sorted_settings.sensor_of_point = sorted_sensors;
   }
   CloudNormals in_order = estimate_in_given_order(sorted, sorted_settings, progress, only_noisy);
-  if (in_order.normals.empty()) return {};
+  if (only_noisy && in_order.normals.empty()) return {};
   std::vector<std::uint32_t> place(order.size());
   for (std::size_t j = 0; j < order.size(); ++j) place[order[j]] = static_cast<std::uint32_t>(j);
   return reordered(in_order, place, threads);

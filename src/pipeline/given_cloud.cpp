@@ -19,7 +19,7 @@
 // 3.25 s, the sample alone 0.45 s (0.09 s for the clean cloud; medians of 3, the masks the same).
 // The clean cases gained a little when measured so (+0.0009 to +0.0067, cow-100k -0.0019), but
 // the estimate costs 1.3-1.8 s per 10^6 points of a clean cloud (the normals step of `pointvis
-// visible` without normals; 4.8 s with the fit, with 0.5 % noise) against 0.05 s for a whole
+// visible` without normals; the whole command 4.7-5.6 s with the fit, with 0.5 % noise) against 0.05 s for a whole
 // view, so a clean cloud pays only the sample, which
 // the uneven density's test makes anyway (one pass, sample_surface).
 #include "pipeline/given_cloud.h"
@@ -56,8 +56,6 @@ GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::sp
       m.noisy = std::make_shared<const CloudNormals>(std::move(measured));
       return m;
     }
-    // The estimate's sample settled it (the cloud is not that noisy): the step is done.
-    if (progress) progress(positions.size(), positions.size());
   }
   if (follow_density && density_is_uneven(sampled.sparse_area)) {
     if (spacings_progress) spacings_progress(0, positions.size());

@@ -111,6 +111,28 @@ TEST(NeighbourGrid, MatchesBruteForceOnALatticeWhereDistancesTieEverywhere) {
   }
 }
 
+// Lists longer than search's insertion (64) are selected by partitions: 100 and 1000 nearest, on
+// every query in order and on a sample that mixes regions, with duplicates and on a lattice whose
+// distances tie everywhere.
+TEST(NeighbourGrid, MatchesBruteForceForLongLists) {
+  std::uint64_t state = 11;
+  std::vector<Vec3f> points;
+  for (int i = 0; i < 2500; ++i) {
+    const double z = 2 * uniform(state) - 1, phi = 6.283185307179586 * uniform(state), r = std::sqrt(1 - z * z);
+    points.push_back(to_float(Vec3d{r * std::cos(phi), r * std::sin(phi), z}));
+  }
+  for (int i = 0; i < 40; ++i) points.push_back(points[static_cast<std::size_t>(i) * 13]);  // exact duplicates
+  for (const std::size_t k : {65, 100, 1000}) {
+    expect_exact(points, 0.05, k, 1);
+    expect_exact(points, 0.2, k, 7);
+  }
+  std::vector<Vec3f> lattice;
+  for (int y = 0; y < 30; ++y)
+    for (int x = 0; x < 30; ++x) lattice.push_back({0.01f * static_cast<float>(x), 0.01f * static_cast<float>(y), 0});
+  for (std::size_t i = lattice.size() - 1; i > 0; --i) std::swap(lattice[i], lattice[next(state) % (i + 1)]);
+  expect_exact(lattice, 0.02, 100, 1);
+}
+
 // A noisy shell fills a volume: grid_for_neighbours builds its grid again with cells from the
 // measured k-th distances, and the answers stay the brute-force ones.
 TEST(NeighbourGrid, ForANoisyCloudItsCellsFollowThePointsAndTheAnswersStayExact) {

@@ -348,16 +348,11 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
-// The estimate depends on where the points are, not on the order they come in: a shuffled copy of
-// a cloud (a noisy floor with a noisy ball on it and outliers above, so that the surface fit, the
-// patches and the isolated points all come in) gets the same estimate point for point. Before, it ran in the order
-// given: shuffling a sampled cow's file moved its mean F1 over 8 views between 0.9637 and 0.9655,
-// a dragon's with 1 % noise between 0.8258 and 0.8352 (docs/accuracy.md).
 // estimate_noisy_cloud_normals (normal_field.h), for clouds whose normals are given: the whole
 // estimate where its surface fit applies, and nothing elsewhere, where only the estimate's sample is
 // fitted (a quarter of these 40,000 points): a cloud with noise of about a spacing paid the whole
 // estimate for nothing before (`pointvis visible` on 10^6 dragon points with normals and noise of
-// 0.1 % of the diagonal, 3.7 s against 0.6 s). Noise of 0.03 is several spacings of this sphere,
+// 0.1 % of the diagonal, 3.25 s against 0.45 s). Noise of 0.03 is several spacings of this sphere,
 // 0.004 about half of one.
 TEST(NormalsForVisibility, ANoisyEstimateIsMadeOnlyWhereItsSurfaceFitApplies) {
   const PointCloud clean = test::random_sphere({0, 0, 0}, 1, 40000, 5);
@@ -368,17 +363,23 @@ TEST(NormalsForVisibility, ANoisyEstimateIsMadeOnlyWhereItsSurfaceFitApplies) {
     for (Vec3f& q : p) q = q + Vec3f{noise(random), noise(random), noise(random)};
     return p;
   };
-  std::size_t most = 0;
-  const NormalProgress heard = [&](std::size_t done, std::size_t) { most = std::max(most, done); };
+  std::vector<std::size_t> heard_counts;
+  const NormalProgress heard = [&](std::size_t done, std::size_t total) {
+    EXPECT_EQ(total, clean.size());
+    heard_counts.push_back(done);
+  };
   for (const std::vector<Vec3f>& points : {clean.positions, with_noise(0.004f)}) {
     ASSERT_TRUE(estimate_cloud_normals(points).positions.empty());  // the fit does not apply
-    most = 0;
+    heard_counts.clear();
     const CloudNormals none = detail::estimate_noisy_cloud_normals(points, {}, heard);
     EXPECT_TRUE(none.normals.empty());
     EXPECT_TRUE(none.positions.empty());
     EXPECT_TRUE(none.thickness.empty());
-    EXPECT_GT(most, 0u);
-    EXPECT_LE(most, points.size() / 4 + 4096);
+    // The sample's counts, then the step's end.
+    ASSERT_GE(heard_counts.size(), 2u);
+    EXPECT_EQ(heard_counts.back(), points.size());
+    EXPECT_GT(heard_counts[heard_counts.size() - 2], 0u);
+    EXPECT_LE(heard_counts[heard_counts.size() - 2], points.size() / 4 + 4096);
   }
   const std::vector<Vec3f> noisy = with_noise(0.03f);
   const CloudNormals whole = estimate_cloud_normals(noisy);
@@ -392,6 +393,11 @@ TEST(NormalsForVisibility, ANoisyEstimateIsMadeOnlyWhereItsSurfaceFitApplies) {
   EXPECT_EQ(asked.patch, whole.patch);
 }
 
+// The estimate depends on where the points are, not on the order they come in: a shuffled copy of
+// a cloud (a noisy floor with a noisy ball on it and outliers above, so that the surface fit, the
+// patches and the isolated points all come in) gets the same estimate point for point. Before, it ran in the order
+// given: shuffling a sampled cow's file moved its mean F1 over 8 views between 0.9637 and 0.9655,
+// a dragon's with 1 % noise between 0.8258 and 0.8352 (docs/accuracy.md).
 TEST(NormalsForVisibility, AShuffledCloudGetsTheSameEstimate) {
   std::mt19937_64 random(21);
   std::uniform_real_distribution<float> along(-1, 1);

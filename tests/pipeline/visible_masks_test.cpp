@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <limits>
 #include <mutex>
 #include <random>
 #include <set>
@@ -397,6 +398,9 @@ TEST(ComputeVisibleMasks, ProgressReportsEachStepThatRunsInOrderUpToItsTotal) {
     std::normal_distribution<double> offset(0, noise * spacing);
     for (std::size_t i = 0; i < noisy.size(); ++i)
       noisy.positions[i] = to_float(to_double(noisy.positions[i]) + offset(random) * to_double(noisy.normals[i]));
+    // A point without a position: the estimate counts the others, to the end of its step.
+    noisy.positions.push_back({std::numeric_limits<float>::quiet_NaN(), 0, 0});
+    noisy.normals.push_back({0, 0, 1});
     const Camera camera = test::look_at({0.5, 0.8, 3.2}, {0, 0, 0}, 128, 128);
     steps = record_steps(view(noisy), {&camera, 1}, settings);
     const std::vector<std::string> slight{"noise", "views"}, measured{"noise", "spacing", "views"};
