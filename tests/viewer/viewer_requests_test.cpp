@@ -19,8 +19,10 @@ namespace pointvis {
 namespace {
 
 ViewerScene scene_of(const PointCloud& cloud, std::vector<ViewerCamera> cameras = {},
-                     std::span<const std::uint8_t> mask = {}, std::span<const std::uint32_t> counts = {}) {
+                     std::span<const std::uint8_t> mask = {}, std::span<const std::uint32_t> counts = {},
+                     bool measure_noise = true) {
   ViewerSources sources;
+  sources.measure_noise = measure_noise;
   sources.cloud_path = "scene.ply";
   sources.first_level_points = 4096;
   return make_viewer_scene(cloud, std::move(cameras), mask, counts, sources);
@@ -80,13 +82,13 @@ TEST(ViewerRequests, LiveVisibilityHidesTheWallBehindTheSphereAndOnlyThat) {
 // The live mask of `camera` on `cloud` against compute_visible_masks's for that camera
 // alone, in the scene's progressive order: how many entries differ, and how many are visible.
 std::pair<std::size_t, std::size_t> live_against_pipeline(const ViewerScene& scene, const PointCloud& cloud,
-                                                          const Camera& camera) {
+                                                          const Camera& camera, VisibleMasksSettings settings = {}) {
   ViewerWorkspace ws;
   const ViewerResponse live = handle_viewer_request(scene, ws, {"POST", "/api/visibility", camera_to_json(camera)});
   EXPECT_EQ(live.status, 200) << live.body;
   const std::vector<std::uint8_t> mask = bits_of(live, cloud.size());
   std::vector<std::uint8_t> expected;
-  compute_visible_masks(view(cloud), {&camera, 1}, VisibleMasksSettings{}, [&](const VisibleView& v) {
+  compute_visible_masks(view(cloud), {&camera, 1}, settings, [&](const VisibleView& v) {
     expected.assign(v.visible.begin(), v.visible.end());
   }).rethrow_if_failed();
   EXPECT_EQ(expected.size(), mask.size());
@@ -134,6 +136,16 @@ TEST(ViewerRequests, ANoisyCloudWithNormalsLiveMaskIsThePipelinesToo) {
   const auto [differ, visible] = live_against_pipeline(scene, noisy, camera);
   EXPECT_EQ(differ, 0u);
   EXPECT_GT(visible, 10000u);
+  // `pointvis view --no-measure-noise`: taken as given, as `pointvis visible --no-measure-noise`.
+  const ViewerScene given = scene_of(noisy, {{"camera 0", camera, {}}}, {}, {}, false);
+  EXPECT_FALSE(given.normals_estimate);
+  EXPECT_TRUE(given.input_normals.empty());
+  VisibleMasksSettings as_given;
+  as_given.noise_follows_cloud = false;
+  const auto [given_differ, given_visible] = live_against_pipeline(given, noisy, camera, as_given);
+  EXPECT_EQ(given_differ, 0u);
+  EXPECT_GT(given_visible, 10000u);
+  EXPECT_GT(live_against_pipeline(given, noisy, camera).first, 100u) << "measuring the noise changes the mask";
 }
 
 // A cloud with its own normals, sampled unevenly (a sheet 10x sparser than the wall behind it):
