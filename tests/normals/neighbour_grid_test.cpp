@@ -69,13 +69,18 @@ void expect_exact(const std::vector<Vec3f>& points, double cell, std::size_t k, 
   EXPECT_GT(checked, 0u);
 }
 
-TEST(NeighbourGrid, MatchesBruteForceOnASphereAtEveryCellSize) {
-  std::uint64_t state = 1;
+// n points evenly at random on the unit sphere, from the generator's `state`.
+std::vector<Vec3f> unit_sphere(std::size_t n, std::uint64_t state) {
   std::vector<Vec3f> points;
-  for (int i = 0; i < 3000; ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     const double z = 2 * uniform(state) - 1, phi = 6.283185307179586 * uniform(state), r = std::sqrt(1 - z * z);
     points.push_back(to_float(Vec3d{r * std::cos(phi), r * std::sin(phi), z}));
   }
+  return points;
+}
+
+TEST(NeighbourGrid, MatchesBruteForceOnASphereAtEveryCellSize) {
+  const std::vector<Vec3f> points = unit_sphere(3000, 1);
   for (double cell : {0.01, 0.05, 0.2, 1.0, 5.0}) expect_exact(points, cell, 16);
 }
 
@@ -115,12 +120,8 @@ TEST(NeighbourGrid, MatchesBruteForceOnALatticeWhereDistancesTieEverywhere) {
 // every query in order and on a sample that mixes regions, with duplicates and on a lattice whose
 // distances tie everywhere.
 TEST(NeighbourGrid, MatchesBruteForceForLongLists) {
-  std::uint64_t state = 11;
-  std::vector<Vec3f> points;
-  for (int i = 0; i < 2500; ++i) {
-    const double z = 2 * uniform(state) - 1, phi = 6.283185307179586 * uniform(state), r = std::sqrt(1 - z * z);
-    points.push_back(to_float(Vec3d{r * std::cos(phi), r * std::sin(phi), z}));
-  }
+  std::uint64_t state = 12;
+  std::vector<Vec3f> points = unit_sphere(2500, 11);
   for (int i = 0; i < 40; ++i) points.push_back(points[static_cast<std::size_t>(i) * 13]);  // exact duplicates
   for (const std::size_t k : {65, 100, 1000}) {
     expect_exact(points, 0.05, k, 1);

@@ -348,6 +348,18 @@ TEST(NormalsForVisibility, NoiseWiderThanTheSpacingIsSeenOnTheSurface) {
   EXPECT_GT(f1, 0.96) << "tp " << tp << ", fp " << fp << ", fn " << fn;
 }
 
+// Two estimates the same point for point: every per-point array, and the patch count.
+void expect_same_estimate(const CloudNormals& a, const CloudNormals& b) {
+  EXPECT_EQ(a.positions, b.positions);
+  EXPECT_EQ(a.normals, b.normals);
+  EXPECT_EQ(a.thickness, b.thickness);
+  EXPECT_EQ(a.spacing, b.spacing);
+  EXPECT_EQ(a.neighbours, b.neighbours);
+  EXPECT_EQ(a.patch, b.patch);
+  EXPECT_EQ(a.patches, b.patches);
+  EXPECT_EQ(a.isolated, b.isolated);
+}
+
 // estimate_noisy_cloud_normals (normal_field.h), for clouds whose normals are given: the whole
 // estimate where its surface fit applies, and nothing elsewhere, where only the estimate's sample is
 // fitted (a quarter of these 40,000 points): a cloud with noise of about a spacing paid the whole
@@ -384,13 +396,7 @@ TEST(NormalsForVisibility, ANoisyEstimateIsMadeOnlyWhereItsSurfaceFitApplies) {
   const std::vector<Vec3f> noisy = with_noise(0.03f);
   const CloudNormals whole = estimate_cloud_normals(noisy);
   ASSERT_EQ(whole.positions.size(), noisy.size());
-  const CloudNormals asked = detail::estimate_noisy_cloud_normals(noisy);
-  EXPECT_EQ(asked.positions, whole.positions);
-  EXPECT_EQ(asked.normals, whole.normals);
-  EXPECT_EQ(asked.thickness, whole.thickness);
-  EXPECT_EQ(asked.spacing, whole.spacing);
-  EXPECT_EQ(asked.neighbours, whole.neighbours);
-  EXPECT_EQ(asked.patch, whole.patch);
+  expect_same_estimate(detail::estimate_noisy_cloud_normals(noisy), whole);
 }
 
 // The estimate depends on where the points are, not on the order they come in: a shuffled copy of
@@ -421,14 +427,8 @@ TEST(NormalsForVisibility, AShuffledCloudGetsTheSameEstimate) {
   ASSERT_EQ(as_given.positions.size(), scene.size());
   ASSERT_FALSE(as_given.neighbours.empty());
   ASSERT_GT(std::count(as_given.isolated.begin(), as_given.isolated.end(), std::uint8_t{1}), 10);
-  EXPECT_EQ(of_shuffled.normals, reordered.normals);
-  EXPECT_EQ(of_shuffled.patch, reordered.patch);
+  expect_same_estimate(of_shuffled, reordered);
   EXPECT_EQ(of_shuffled.patches, as_given.patches);
-  EXPECT_EQ(of_shuffled.thickness, reordered.thickness);
-  EXPECT_EQ(of_shuffled.spacing, reordered.spacing);
-  EXPECT_EQ(of_shuffled.isolated, reordered.isolated);
-  EXPECT_EQ(of_shuffled.positions, reordered.positions);
-  EXPECT_EQ(of_shuffled.neighbours, reordered.neighbours);
   // The cloud's measures come along (their loss made every view work the median out again).
   EXPECT_GT(as_given.thickness_median, 0);
   EXPECT_EQ(of_shuffled.thickness_median, as_given.thickness_median);
