@@ -19,9 +19,9 @@
 // 3.25 s, the sample alone 0.45 s (0.09 s for the clean cloud; medians of 3, the masks the same).
 // The clean cases gained a little when measured so (+0.0009 to +0.0067, cow-100k -0.0019), but
 // the estimate costs 1.3-1.8 s per 10^6 points of a clean cloud (the normals step of `pointvis
-// visible` without normals; the whole command 4.7-5.6 s with the fit, with 0.5 % noise) against 0.05 s for a whole
-// view, so a clean cloud pays only the sample, which
-// the uneven density's test makes anyway (one pass, sample_surface).
+// visible` without normals; with the fit and 0.5 % noise the whole command took 4.7-5.6 s)
+// against 0.05 s for a whole view, so a clean cloud pays only the sample, which the uneven
+// density's test makes anyway (one pass, sample_surface).
 #include "pipeline/given_cloud.h"
 
 #include "normals/normal_field.h"
