@@ -33,14 +33,6 @@ constexpr double kUnevenSparseArea = 0.1;
 
 bool density_is_uneven(double sparse_area) { return sparse_area >= kUnevenSparseArea; }
 
-std::vector<float> spacings_for_uneven_density(std::span<const Vec3f> positions, double cloud_spacing, int k,
-                                               int threads, double* sparse_area) {
-  const double measured = sampled_sparse_area(positions, cloud_spacing, threads);
-  if (sparse_area) *sparse_area = measured;
-  if (!density_is_uneven(measured)) return {};
-  return own_spacings(positions, cloud_spacing, k, threads);
-}
-
 std::vector<float> own_spacings(std::span<const Vec3f> positions, double cloud_spacing, int k, int threads) {
   NormalSettings s;
   s.k = k;

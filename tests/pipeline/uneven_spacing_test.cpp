@@ -1,4 +1,5 @@
-// A spacing per point for unevenly sampled clouds with normals (uneven_spacing.h), on scenes whose
+// A spacing per point for unevenly sampled clouds with normals (uneven_spacing.h, through
+// measure_given_cloud as surface mode asks for it), on scenes whose
 // densities are known by construction: random samples of squares, one part several times sparser.
 #include "pipeline/uneven_spacing.h"
 
@@ -7,6 +8,7 @@
 #include <algorithm>
 #include <random>
 
+#include "pipeline/given_cloud.h"
 #include "pointvis/pipeline.h"
 #include "test_support.h"
 #include "visibility/density_spread.h"
@@ -26,6 +28,12 @@ PointCloud random_square(float x0, float x1, float y0, float y1, float z, std::s
   return c;
 }
 
+// What surface mode measures of the cloud for its density alone (the noise not followed): the
+// sampled sparse area and, where uneven, a spacing per point from the 16 nearest.
+detail::GivenCloudMeasures uneven_measures(const PointCloud& c, double spacing) {
+  return detail::measure_given_cloud(c.positions, c.normals, spacing, {}, true, false, 2);
+}
+
 float median(std::vector<float> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
   return v[v.size() / 2];
@@ -35,9 +43,9 @@ TEST(SpacingsForUnevenDensity, AnEvenlySampledCloudKeepsTheCloudsSpacing) {
   const PointCloud c = random_square(0, 1, 0, 1, 0, 20000, 3);
   const double spacing = estimate_point_spacing(c.positions);
   EXPECT_LT(detail::sampled_sparse_area(c.positions, spacing, 2), 0.01);
-  double sparse = 1;
-  EXPECT_TRUE(detail::spacings_for_uneven_density(c.positions, spacing, 16, 2, &sparse).empty());
-  EXPECT_LT(sparse, 0.01);
+  const detail::GivenCloudMeasures m = uneven_measures(c, spacing);
+  EXPECT_TRUE(m.spacings.empty());
+  EXPECT_LT(m.sparse_area, 0.01);
 }
 
 // One half 10x denser than the other (bench/accuracy's bunny-nonuniform): the sparse half's points
@@ -47,10 +55,10 @@ TEST(SpacingsForUnevenDensity, TheSparseHalfOfACloudGetsItsOwnSpacing) {
   const PointCloud dense = random_square(0, 1, 0, 1, 0, 20000, 4), sparser = random_square(1, 2, 0, 1, 0, 2000, 5);
   const PointCloud c = test::concat(dense, sparser);
   const double spacing = estimate_point_spacing(c.positions);
-  double sparse = 0;
-  const std::vector<float> own = detail::spacings_for_uneven_density(c.positions, spacing, 16, 2, &sparse);
-  EXPECT_GT(sparse, 0.4);
-  EXPECT_LT(sparse, 0.6);
+  const detail::GivenCloudMeasures m = uneven_measures(c, spacing);
+  const std::vector<float>& own = m.spacings;
+  EXPECT_GT(m.sparse_area, 0.4);
+  EXPECT_LT(m.sparse_area, 0.6);
   ASSERT_EQ(own.size(), c.size());
   const std::vector<float> of_dense(own.begin(), own.begin() + 20000), of_sparse(own.begin() + 20000, own.end());
   // Held to [spacing, 4 spacing]; the sparse half's about sqrt(10) = 3.2 spacings (its edge
