@@ -25,6 +25,7 @@ set(sources
   io/read_cameras_test.cpp io/text_columns_test.cpp io/xyz_test.cpp
   normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp
   normals/neighbour_grid_test.cpp normals/normal_field_test.cpp normals/orient_by_views_test.cpp
+  normals/propagate_signs_test.cpp
   pipeline/given_cloud_test.cpp pipeline/uneven_spacing_test.cpp pipeline/visible_masks_test.cpp
   render/draw_points_test.cpp render/frame_view_test.cpp render/image_io_test.cpp render/paper_figures_test.cpp
   render/close_holes_test.cpp render/color_by_test.cpp render/color_map_test.cpp render/legend_test.cpp render/mask_preview_test.cpp

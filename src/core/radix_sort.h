@@ -20,10 +20,13 @@ namespace pointvis::detail {
 /// bits (2048 counters a run: they stay in the first-level cache), each on `threads` threads over
 /// runs of the input in order: every run counts its digits, the counts give each run its place in
 /// every bucket, and each run moves its records there, so the result is the serial one whatever
-/// the threads.
+/// the threads. Where `input` is given, it holds the segments' storage and is cleared once the
+/// first pass has moved them, before the second buffer is taken: the freed pages are then the
+/// ones the kernel hands back, not fresh ones (on a VM, each fresh page is a trap to the
+/// hypervisor, about 3.8 ms per MB on this project's 2-core machine; docs/performance.md).
 template <class Record, class KeyOf>
 HugeArray<Record> stable_radix_sort(std::span<const std::span<const Record>> segments, const KeyOf& key_of,
-                                      int key_bits, int threads) {
+                                      int key_bits, int threads, HugeArray<Record>* input = nullptr) {
   constexpr int kMaxDigitBits = 11;
   constexpr std::size_t kRun = std::size_t{1} << 16;
   std::size_t total = 0;
@@ -79,6 +82,7 @@ HugeArray<Record> stable_radix_sort(std::span<const std::span<const Record>> seg
       }
     });
     if (pass > 0) std::swap(sorted, buffer);
+    if (input != nullptr) input->clear();
     shift += bits;
     runs.clear();
     for (std::size_t r = 0; r < total; r += kRun)

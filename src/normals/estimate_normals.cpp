@@ -10,6 +10,7 @@
 #include <mutex>
 #include <numbers>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/huge_pages.h"
@@ -256,7 +257,7 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
                          std::span<const std::uint32_t> graph, Vec3d center, std::vector<std::uint32_t>& piece_of,
                          int threads) {
   const std::size_t n = positions.size();
-  const detail::PieceSigns pieces = detail::propagate_signs(normals, graph, {}, threads);
+  detail::PieceSigns pieces = detail::propagate_signs(normals, graph, {}, threads);
   std::vector<std::int64_t> votes(pieces.count, 0);
   for (std::size_t i = 0; i < n; ++i) {
     if (!is_finite(positions[i])) continue;
@@ -268,7 +269,7 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
     const bool flip = pieces.flip[i] != (votes[pieces.piece[i]] < 0);
     if (flip) normals[i] = -normals[i];
   }
-  piece_of = pieces.piece;
+  piece_of = std::move(pieces.piece);
 }
 
 }  // namespace

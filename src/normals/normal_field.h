@@ -3,6 +3,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -102,6 +103,30 @@ struct PieceSigns {
 /// Whether the edge i - j may carry a sign under `limits` (crease and thin-part cuts; the size
 /// cap aside).
 bool edge_allowed(const PropagationLimits& limits, std::span<const Vec3f> normals, std::uint32_t i, std::uint32_t j);
+
+/// An edge of propagate_signs in 8 bytes, so that the edges of 10^6 points (about 3.5 million)
+/// take 28 MB in each of the sort's arrays rather than 42 (a 32-bit key and both ends). From the
+/// top: the complement of the weight's bits 0-29 (a weight |n_i . n_j| is a float in [0, 1], whose
+/// bits 30 and 31 are 0, so the complement orders the edges by falling weight), one bit for
+/// whether the two normals point apart (their sign relation, so the forest need not fetch them
+/// again), then the edge's slot in the graph, i * kGraphDegree + k for the k-th neighbour of point
+/// i, which names both ends. 33 bits of slot cover 1.4 x 10^9 points; a larger cloud takes the
+/// bits it needs from the weight's lowest, so that only its nearly equal weights tie (and keep
+/// their edge order).
+struct EdgeLayout {
+  int slot_bits = 33, weight_bits = 30;
+  /// For a graph of `slots` entries (n * kGraphDegree; no memory holds 2^62).
+  explicit EdgeLayout(std::size_t slots)
+      : slot_bits(std::clamp(static_cast<int>(std::bit_width(slots)), 33, 62)), weight_bits(63 - slot_bits) {}
+  std::uint64_t edge(float weight, bool apart, std::size_t slot) const {
+    const std::uint32_t falling = ~std::bit_cast<std::uint32_t>(weight) & 0x3FFFFFFFu;
+    return (std::uint64_t{falling >> (30 - weight_bits)} << (slot_bits + 1)) | (std::uint64_t{apart} << slot_bits) | slot;
+  }
+  /// The sort key: weight_bits bits, smaller for a heavier edge.
+  std::uint64_t key(std::uint64_t e) const { return e >> (slot_bits + 1); }
+  std::size_t slot(std::uint64_t e) const { return static_cast<std::size_t>(e & ((std::uint64_t{1} << slot_bits) - 1)); }
+  std::uint8_t apart(std::uint64_t e) const { return static_cast<std::uint8_t>((e >> slot_bits) & 1); }
+};
 
 /// Kruskal's maximum spanning forest of the graph under weight |n_i . n_j| (edges by falling
 /// weight, ties by edge index), each point's sign kept relative to its piece's root by a

@@ -15,15 +15,6 @@
 namespace pointvis::detail {
 namespace {
 
-struct Edge {
-  // Bits 0-30: ~bits of the weight (a float in [0, 1], whose sign bit is 0, so its complement's
-  // top bit is always 1 and the other 31 order as the weights, descending); bit 31: whether the
-  // two normals point apart (their sign relation, so the forest need not fetch them again).
-  std::uint32_t key;
-  std::uint32_t a, b;
-};
-constexpr std::uint32_t kApart = 0x80000000u;
-
 struct UnionFind {
   std::vector<std::uint32_t> parent, size;
   std::vector<std::uint8_t> parity;  // relative to the parent
@@ -85,13 +76,14 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
   // array (room for a whole row per point; the pages past what a block writes are never touched),
   // then sorted from the blocks in block order: the order the points give them, whatever the threads.
   constexpr std::size_t kBlock = 1 << 16;
-  HugeArray<Edge> slots;
-  slots.resize_for_overwrite(n * kGraphDegree);
+  const EdgeLayout layout(n * kGraphDegree);
+  HugeArray<std::uint64_t> unsorted;
+  unsorted.resize_for_overwrite(n * kGraphDegree);
   std::vector<std::size_t> written((n + kBlock - 1) / kBlock, 0);
   parallel_ranges(written.size(), threads, 1, [&](std::size_t first, std::size_t last) {
     for (std::size_t block = first; block < last; ++block) {
       const std::size_t begin = block * kBlock, end = std::min(n, begin + kBlock);
-      Edge* const out = slots.data() + begin * kGraphDegree;
+      std::uint64_t* const out = unsorted.data() + begin * kGraphDegree;
       std::size_t count = 0;
       for (std::size_t i = begin; i < end; ++i) {
         if (i + kAhead < end)
@@ -103,7 +95,8 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
           }
         const Vec3f ni = normals[i];
         if (ni == Vec3f{}) continue;
-        for (const std::uint32_t j : row(i)) {
+        for (std::size_t k = 0; k < kGraphDegree; ++k) {
+          const std::uint32_t j = graph[i * kGraphDegree + k];
           if (j == kNoNeighbour) continue;
           // Where j < i lists i too, its row made this edge already, earlier in the edge order;
           // the second copy, of the same weight and later among equals, could only find a and b
@@ -114,28 +107,40 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
           }
           if (!edge_allowed(limits, normals, static_cast<std::uint32_t>(i), j)) continue;
           const float cosine = dot(ni, normals[j]);
-          const std::uint32_t weight = ~std::bit_cast<std::uint32_t>(std::min(std::abs(cosine), 1.0f)) & ~kApart;
-          out[count++] = {weight | (cosine < 0 ? kApart : 0u), static_cast<std::uint32_t>(i), j};
+          out[count++] = layout.edge(std::min(std::abs(cosine), 1.0f), cosine < 0, i * kGraphDegree + k);
         }
       }
       written[block] = count;
     }
   });
-  // By weight, descending (bits 0-30 of the key), ties in the order the points gave them.
-  std::vector<std::span<const Edge>> segments;
+  // By weight, descending, ties in the order the points gave them. The unsorted edges are freed
+  // after the sort's first pass, so that its second array takes their pages.
+  std::vector<std::span<const std::uint64_t>> segments;
   for (std::size_t block = 0; block < written.size(); ++block)
-    segments.emplace_back(slots.data() + block * kBlock * kGraphDegree, written[block]);
-  const HugeArray<Edge> edges = stable_radix_sort<Edge>(
-      segments, [](const Edge& e) { return std::uint64_t{e.key & ~kApart}; }, 31, threads);
-  slots.clear();
+    segments.emplace_back(unsorted.data() + block * kBlock * kGraphDegree, written[block]);
+  const HugeArray<std::uint64_t> edges = stable_radix_sort<std::uint64_t>(
+      segments, [&layout](std::uint64_t e) { return layout.key(e); }, layout.weight_bits, threads, &unsorted);
   UnionFind sets(n);
-  for (const Edge& e : edges) {
+  // The ends of an edge lie anywhere: its far end's entry in the graph is fetched 16 edges ahead,
+  // both ends' entries in the forest 8 ahead. Without, propagate_signs on the 10^6-point dragon
+  // took 0.70-0.80 s once the far end came from the graph, against 0.30-0.41 s (warm runs of a
+  // probe, alternating; 0.29-0.50 s before the 8-byte edges).
+  constexpr std::size_t kAheadSlot = 16, kAheadSets = 8;
+  for (std::size_t at = 0; at < edges.size(); ++at) {
+    if (at + kAheadSlot < edges.size()) __builtin_prefetch(&graph[layout.slot(edges[at + kAheadSlot])]);
+    if (at + kAheadSets < edges.size()) {
+      const std::size_t ahead = layout.slot(edges[at + kAheadSets]);
+      __builtin_prefetch(&sets.parent[ahead / kGraphDegree]);
+      __builtin_prefetch(&sets.parent[graph[ahead]]);
+    }
+    const std::uint64_t e = edges[at];
+    const std::size_t slot = layout.slot(e);
     std::uint8_t pa, pb;
-    const std::uint32_t ra = sets.find(e.a, pa), rb = sets.find(e.b, pb);
+    const std::uint32_t ra = sets.find(static_cast<std::uint32_t>(slot / kGraphDegree), pa), rb = sets.find(graph[slot], pb);
     if (ra == rb) continue;
     if (limits.max_piece > 0 && sets.size[ra] + sets.size[rb] > limits.max_piece) continue;
     // b must end up with the sign that makes n_a . n_b >= 0.
-    const auto relation = static_cast<std::uint8_t>(e.key >> 31);
+    const std::uint8_t relation = layout.apart(e);
     const auto link = static_cast<std::uint8_t>(pa ^ pb ^ relation);
     // Union by size: the smaller set hangs under the larger root.
     if (sets.size[ra] >= sets.size[rb]) {

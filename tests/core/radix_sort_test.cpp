@@ -73,5 +73,30 @@ TEST(StableRadixSort, DigitsEveryRecordSharesChangeNothing) {
   for (std::size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i].order, expected[i].order) << i;
 }
 
+// The storage the segments lie in, handed over, is freed once the first pass has moved them
+// (so that the second buffer can take its pages), whether one pass runs or several; the order is
+// the stable one.
+TEST(StableRadixSort, TheInputsStorageIsFreedAndTheOrderKept) {
+  for (const int bits : {5, 31}) {
+    const std::vector<Record> input = random_records(100000, 11);
+    detail::HugeArray<Record> storage;
+    storage.resize_for_overwrite(input.size() + 100);
+    std::copy(input.begin(), input.end(), storage.begin());
+    // Two segments with a gap between them, as propagate_signs leaves them.
+    const std::vector<std::span<const Record>> segments = {{storage.data(), 60000},
+                                                           {storage.data() + 60100, input.size() - 60000}};
+    std::copy(input.begin() + 60000, input.end(), storage.begin() + 60100);
+    const std::uint64_t mask = (std::uint64_t{1} << bits) - 1;
+    const auto key_of = [mask](const Record& r) { return r.key & mask; };
+    const detail::HugeArray<Record> sorted = detail::stable_radix_sort<Record>(segments, key_of, bits, 2, &storage);
+    EXPECT_TRUE(storage.empty());
+    EXPECT_EQ(storage.bytes_held(), 0u);
+    std::vector<Record> expected = input;
+    std::stable_sort(expected.begin(), expected.end(), [&](const Record& a, const Record& b) { return key_of(a) < key_of(b); });
+    ASSERT_EQ(sorted.size(), expected.size());
+    for (std::size_t i = 0; i < sorted.size(); ++i) ASSERT_EQ(sorted[i].order, expected[i].order) << bits << " bits, " << i;
+  }
+}
+
 }  // namespace
 }  // namespace pointvis
