@@ -272,20 +272,17 @@ void orient_consistently(std::span<const Vec3f> positions, std::span<Vec3f> norm
   piece_of = std::move(pieces.piece);
 }
 
-}  // namespace
-
-namespace detail {
-
-NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
-                                  const NormalProgress& progress, const FieldRequest& want) {
-  check_settings(settings);
-  if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
-    throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
-                       " points; at most 4294967294 are supported (32-bit indices)");
-  NormalField field;
+// estimate_normal_field's fits, its graph and neighbour lists and its layers, before the
+// orientation: on grids freed when it returns, so that the orientation's arrays can take their
+// pages (about 35 MB for 10^6 points). `stopped` tells whether want.go_on_after_sample stopped it
+// at its sample. n > 0.
+detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalSettings& settings,
+                                 const NormalProgress& progress, const detail::FieldRequest& want, const Orienter& orienter,
+                                 bool& stopped) {
+  using detail::kGraphDegree, detail::kNoNeighbour, detail::sample_step;
+  detail::NormalField field;
   NormalEstimate& estimate = field.estimate;
   const std::size_t n = positions.size();
-  if (n == 0) return field;
   detail::assign_huge(estimate.normals, n, Vec3f{});
   detail::assign_huge(estimate.thickness, n, 0.0f);
   detail::assign_huge(estimate.spacing, n, 0.0f);
@@ -330,7 +327,6 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
     scale_grids.push_back(
         detail::grid_for_neighbours(scale_points[s], spacing * std::pow(2.0, static_cast<double>(s + 1)), k, threads));
 
-  const Orienter orienter = make_orienter(positions, settings);
   const double squared_radius = settings.radius * settings.radius;
   // The orientation walks the neighbour graph: kept from the estimate's own queries.
   const bool keep_graph = want.graph || settings.orientation == NormalOrientation::consistent_outward;
@@ -463,6 +459,7 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   if (want.go_on_after_sample && !want.go_on_after_sample(estimate)) {
     field.graph = {};
     field.neighbours = {};
+    stopped = true;
     return field;
   }
   if (step > 1) {
@@ -477,9 +474,27 @@ NormalField estimate_normal_field(std::span<const Vec3f> positions, const Normal
   if (want.layers)
     field.layer_thickness = detail::widen_by_layers(positions, estimate.thickness, grid, spacing, scale_points, scale_grids,
                                                     threads);
+  return field;
+}
 
+}  // namespace
+
+namespace detail {
+
+NormalField estimate_normal_field(std::span<const Vec3f> positions, const NormalSettings& settings,
+                                  const NormalProgress& progress, const FieldRequest& want) {
+  check_settings(settings);
+  if (positions.size() >= std::numeric_limits<std::uint32_t>::max())
+    throw_bad_argument("normal estimation: " + std::to_string(positions.size()) +
+                       " points; at most 4294967294 are supported (32-bit indices)");
+  if (positions.empty()) return {};
+  const Orienter orienter = make_orienter(positions, settings);
+  bool stopped = false;
+  NormalField field = fitted_field(positions, settings, progress, want, orienter, stopped);
+  if (stopped) return field;
   if (settings.orientation == NormalOrientation::consistent_outward)
-    orient_consistently(positions, estimate.normals, field.graph, orienter.reference, estimate.piece, threads);
+    orient_consistently(positions, field.estimate.normals, field.graph, orienter.reference, field.estimate.piece,
+                        resolved_threads(settings.threads));
   if (!want.graph) field.graph = {};
   return field;
 }

@@ -121,8 +121,7 @@ NeighbourGrid::NeighbourGrid(std::span<const Vec3f> positions, double cell_size,
   const int code_bits = 3 * static_cast<int>(std::bit_width(cells_per_axis_ - 1));
   const std::span<const Keyed> unsorted(keyed.data(), keyed.size());
   const HugeArray<Keyed> sorted =
-      stable_radix_sort<Keyed>({&unsorted, 1}, [](const Keyed& k) { return k.code; }, code_bits, threads);
-  keyed.clear();
+      stable_radix_sort<Keyed>({&unsorted, 1}, [](const Keyed& k) { return k.code; }, code_bits, threads, &keyed);
   positions_.resize_for_overwrite(sorted.size());
   original_.resize_for_overwrite(sorted.size());
   codes_.resize_for_overwrite(sorted.size());

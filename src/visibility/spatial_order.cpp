@@ -76,7 +76,8 @@ std::vector<std::uint32_t> cell_order(std::span<const Vec3f> positions, int cell
     }
   });
   const std::span<const Keyed> all(keyed.data(), keyed.size());
-  const HugeArray<Keyed> sorted = stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.code; }, 64, threads);
+  const HugeArray<Keyed> sorted =
+      stable_radix_sort<Keyed>(std::span(&all, 1), [](const Keyed& k) { return k.code; }, 64, threads, &keyed);
   std::vector<std::uint32_t> order(n);
   for (std::size_t j = 0; j < n; ++j) order[j] = sorted[j].index;
   return order;
