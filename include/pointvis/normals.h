@@ -35,8 +35,8 @@ enum class NormalOrientation {
   /// consistent, on the side the vote picks; a room scanned from inside comes out facing away
   /// from the scanner (give toward_viewpoint instead). The tree is built by Kruskal's algorithm
   /// (a sort of the 6n edges and a union-find): about a third of the estimate's time, and about
-  /// 100 bytes per point while it runs (`pointvis normals` on 10^6 points peaks at 194 MB, 97 MB
-  /// with `--orient none`). For visibility from known cameras, normals_for_visibility
+  /// 50 bytes per point while it runs, on memory the fits have freed (`pointvis normals` on 10^6
+  /// points peaks at 148 MB, 96 MB with `--orient none`). For visibility from known cameras, normals_for_visibility
   /// below does better than any one global sign.
   consistent_outward,
   /// dot(n, p - c) >= 0 with c the centre of the bounding box, point by point: outward for a
