@@ -267,7 +267,7 @@ void decide_range(ViewState& view, const VisibilitySettings& s, const PointChunk
     const float winner_depth = pixel_hidden && view.hidden[p] == kWindowGap ? std::numeric_limits<float>::quiet_NaN()
                                                                             : depth_of_key(view.keys[p]);
     const bool seen = on_visible_surface(view.tolerance, depth_here, view.front.data(), view.w, view.h, p,
-                                         [winner_depth] { return winner_depth; }, i, chunk.positions[i],
+                                         [winner_depth] { return PixelWinner{winner_depth}; }, i, chunk.positions[i],
                                          normals ? &chunk.normals[i] : nullptr);
     visible += seen;
     added += seen && !shown;

@@ -504,13 +504,24 @@ inline constexpr double kMaxThickStepReach = 1.0;
 // floor recall 0.899 -> 0.856).
 inline constexpr double kMaxFrontStepFootprints = 32;
 
+// The winner of a point's pixel, as on_visible_surface asks for it: its depth (NaN when stage 3
+// hid it in a gap), and where the caller has them its position and normal (null otherwise: the
+// streamed passes, whose winner may lie in another chunk).
+struct PixelWinner {
+  float depth = std::numeric_limits<float>::quiet_NaN();
+  std::uint32_t index = kNoPoint;
+  const Vec3f* position = nullptr;
+  const Vec3f* normal = nullptr;
+};
+
 // The rest of on_visible_surface (below), for a point that failed the test against its pixel's
 // front `near`; `widest` is the most its tolerance can be (on_front_surface: base / kSurfaceMinCos).
 // Out of line, so that the common test stays small where it is inlined.
-[[gnu::noinline]] inline bool seen_past_its_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w,
-                                                  int h, std::uint32_t pixel, float near, float winner, std::size_t i,
-                                                  const Vec3f& position, const Vec3f* normal, double widest) {
-  // The front a step farther back (above), the step held to kMaxFrontStepFootprints.
+// Whether point i passes against its pixel's front `near` a step of the front's own slope farther
+// back (above), the step held to kMaxFrontStepFootprints.
+inline bool on_stepped_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
+                             std::uint32_t pixel, float near, std::size_t i, const Vec3f& position, const Vec3f* normal,
+                             double widest) {
   const double step_limit = kMaxFrontStepFootprints * tolerance.footprint(near);
   double reach = kFrontStepReach;
   if (!tolerance.thickness.empty()) {
@@ -518,27 +529,88 @@ inline constexpr double kMaxFrontStepFootprints = 32;
     const double thick = tolerance.typical_thickness(i) / tolerance.footprint(near);
     if (thick > 0) reach += std::min(thick, kMaxThickStepReach);
   }
-  if (depth <= near + reach * step_limit + widest) {
-    const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
-    if (step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal)) return true;
-  }
+  if (!(depth <= near + reach * step_limit + widest)) return false;
+  const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
+  return step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal);
+}
+
+[[gnu::noinline]] inline bool seen_past_its_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w,
+                                                  int h, std::uint32_t pixel, float near, float winner, std::size_t i,
+                                                  const Vec3f& position, const Vec3f* normal, double widest) {
+  if (on_stepped_front(tolerance, depth, front, w, h, pixel, near, i, position, normal, widest)) return true;
   if (normal == nullptr || !(winner > near) || !on_front_surface(tolerance, depth, winner, i, position, normal)) return false;
   return past_a_splat_edge(tolerance, front, w, h, pixel, winner, i);
 }
 
+// A floor seen within a few degrees of its plane (a LiDAR scan's ground from a low camera): its
+// range noise, seen that obliquely, spreads the points of one pixel over many times their
+// thickness in depth, so that the nearest of them (the pixel's winner, and the splats that make its
+// front) lies far in front of the others, which the thickness band then hides. Where the pixel's
+// winner lies on the point's own tangent plane, within kOwnPlaneThickness of the point's thickness,
+// and faces the same way (normals within 8 degrees), the two are one surface, and a surface does
+// not hide itself within a pixel: the point is seen where it lies behind the winner by no more than
+// that surface spans in depth across a pixel, its noise included, (sqrt 2 footprints +
+// kOwnPlaneThickness thicknesses) / max(|cos|, kOwnPlaneMinCos), and where the winner is seen
+// itself, on its front or on that front a step farther back (on_stepped_front: the floor points
+// behind a sparser ball win some of the ball's pixels, and lie behind its splats). Only where the
+// thickness is known (VisibilitySettings::point_thickness: estimated normals, or a cloud measured
+// as noisy) and the winner's position and normal are at hand (not in the streamed passes, which
+// take no thickness). Measured with bench/accuracy/run.py on the 36 cases (docs/accuracy.md, "A
+// noisy floor's own plane on 2026-12-24"): lidar-b 0.9638 -> 0.9686, its lowest view 0.9037 ->
+// 0.9361 (above the 0.9230 of calling every point in view visible), lidar-a +0.0029, 11 noisy or
+// estimated cases down by 0.0001-0.0004 (points just inside a noisy silhouette), the sum +0.0055.
+// Normals within 14 degrees: lidar-b 0.9681, the sum +0.0020; the winner held to its front only:
+// lidar-b 0.9675; the winner's whole test, its walk past a splat's edge too: 0.9689 and +0.0059,
+// but 20 views of 10^6 points without normals 10-15 % slower (one thread, a probe), against about
+// 3 % like this.
+inline constexpr double kOwnPlaneThickness = 4.0;
+inline constexpr double kOwnPlaneNormalCos = 0.99;
+inline constexpr double kOwnPlaneMinCos = 0.05;
+inline bool on_its_winners_plane(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
+                                 std::uint32_t pixel, float near, const PixelWinner& winner, std::size_t i,
+                                 const Vec3f& position, const Vec3f* normal) {
+  if (normal == nullptr || tolerance.thickness.empty() || winner.position == nullptr || winner.normal == nullptr ||
+      !(winner.depth > 0) || winner.index == i)
+    return false;
+  const double t = tolerance.typical_thickness(i);  // NaN fails every test below
+  if (!(t > 0)) return false;
+  // The farthest the span can reach first (most points that get here, the far side of an object,
+  // lie farther back), then the span at the point's own angle, both without a square root (for
+  // behind = depth - winner depth >= 0: behind * max(c, min) <= across), and only then the
+  // winner's own normal and position.
+  const double across = std::sqrt(2.0) * tolerance.footprint(winner.depth) + kOwnPlaneThickness * t;
+  const double behind = static_cast<double>(depth) - static_cast<double>(winner.depth);
+  if (!(behind * kOwnPlaneMinCos <= across)) return false;
+  const Vec3d n = to_double(*normal), v = to_double(tolerance.towards(position));
+  const double nn = dot(n, n), vn = dot(v, n), vv = dot(v, v);
+  if (!(nn > 0)) return false;  // a zero normal: "no normal"
+  const double c2 = std::max(vn * vn / (vv * nn), kOwnPlaneMinCos * kOwnPlaneMinCos);
+  if (behind > 0 && !(behind * behind * c2 <= across * across)) return false;
+  const Vec3d nw = to_double(*winner.normal);
+  const double normal_dot = dot(n, nw), ww = dot(nw, nw);
+  if (!(ww > 0) || !(normal_dot * normal_dot >= kOwnPlaneNormalCos * kOwnPlaneNormalCos * nn * ww)) return false;
+  const double off = dot(to_double(*winner.position) - to_double(position), n);
+  if (!(off * off <= kOwnPlaneThickness * kOwnPlaneThickness * t * t * nn)) return false;
+  if (on_front_surface(tolerance, winner.depth, near, winner.index, *winner.position, winner.normal)) return true;
+  return on_stepped_front(tolerance, winner.depth, front, w, h, pixel, near, winner.index, *winner.position, winner.normal,
+                          tolerance.base(winner.depth, winner.index) / kSurfaceMinCos);
+}
+
 // Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
-// that front a step of its own slope farther back, or on its pixel's winner's surface past the edge
-// of a nearer splat (above). `front` is the image of front surfaces (w x h), `winner_depth()` the
-// depth of the pixel's winner (NaN when stage 3 hid it), asked for only when the point fails
-// against its front (the fast path then reads the pixel's key and stage-3 flag only for those);
-// `normal` null for a cloud without normals.
-template <class WinnerDepth>
+// on its pixel's winner's own plane (on_its_winners_plane), or that front a step of its own slope
+// farther back, or on its pixel's winner's surface past the edge of a nearer splat (above). `front`
+// is the image of front surfaces (w x h), `winner_of()` the pixel's winner (PixelWinner), asked for
+// only when the point fails against its front (the fast path then reads the pixel's key and
+// stage-3 flag only for those); `normal` null for a cloud without normals.
+template <class WinnerOf>
 inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
-                               std::uint32_t pixel, const WinnerDepth& winner_depth, std::size_t i, const Vec3f& position,
+                               std::uint32_t pixel, const WinnerOf& winner_of, std::size_t i, const Vec3f& position,
                                const Vec3f* normal) {
   const float near = front[pixel];
   if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
-  const float winner = winner_depth();
+  const PixelWinner pixel_winner = winner_of();
+  if (on_its_winners_plane(tolerance, depth, front, w, h, pixel, near, pixel_winner, i, position, normal)) return true;
+  const float winner = pixel_winner.depth;
   // Every other way needs the point within the widest tolerance (on_front_surface) of its front the
   // longest step farther back or of its pixel's winner: most points that fail the test above, the
   // far side of an object, lie farther behind both and are dismissed here, without a call.

@@ -629,10 +629,13 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     // Every candidate, the winners stage 3 hid too (compute_visibility).
     const bool winner = v.visible[i] != 0;
     const float depth = v.s.depth[i];
-    const auto winner_depth = [&] {
-      return v.window && v.s.hidden[pixel] == kWindowGap ? std::numeric_limits<float>::quiet_NaN() : depth_of_key(v.s.keys[pixel]);
+    const auto winner_of = [&] {
+      if (v.window && v.s.hidden[pixel] == kWindowGap) return PixelWinner{};
+      const std::uint64_t key = v.s.keys[pixel];
+      const std::uint32_t w = index_of_key(key);
+      return PixelWinner{depth_of_key(key), w, &v.points.positions[w], normals ? &v.points.normals[w] : nullptr};
     };
-    const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_depth, i,
+    const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_of, i,
                                          v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
     v.visible[i] = seen;
     visible += seen;

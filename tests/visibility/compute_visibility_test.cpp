@@ -382,8 +382,10 @@ TEST(ComputeVisibility, SurfaceModeKeepsADenseNoisyLayerWholeWithTheTypicalThick
   // whole plane is seen, the wall is not. With a spacing of one footprint the splat disks are 4
   // pixels wide, so a pixel's front surface is the nearest of some 50 noisy points, about 2.3
   // deviations in front of the plane, and a plane point lies up to 3 behind it: the thickness
-  // floor alone (4 deviations) hides the far part of the layer (0.9515 of it seen, measured); the
-  // band of 8 typical thicknesses (VisibilitySettings::typical_thickness_band) keeps it (1.0000).
+  // floor alone (4 deviations) hides the far part of the layer (0.9816 of it seen, measured; 0.9515
+  // before the pixel's winner's plane, mask_rules.h on_its_winners_plane, kept most of the rest);
+  // the band of 8 typical thicknesses (VisibilitySettings::typical_thickness_band) keeps it all
+  // (1.0000).
   const Camera c = test::frontal_camera(128);
   const double footprint = 4.0 / c.fy, sigma = 4 * footprint;
   PointCloud cloud;
@@ -426,7 +428,7 @@ TEST(ComputeVisibility, SurfaceModeKeepsADenseNoisyLayerWholeWithTheTypicalThick
   std::printf("noisy plane seen: %.4f with the band, %.4f with the thickness floor alone; wall seen %zu, %zu\n", with_band,
               without_band, wall_with_band, wall_without_band);
   EXPECT_GT(with_band, 0.99);
-  EXPECT_LT(without_band, with_band - 0.02);
+  EXPECT_LT(without_band, with_band - 0.01);
   EXPECT_EQ(wall_with_band, 0u);
   EXPECT_EQ(wall_without_band, 0u);
   // The fast path agrees point for point.
@@ -529,6 +531,46 @@ TEST(ComputeVisibility, SurfaceModeSeesAFloorAtAGrazingAngleButNotBehindTheBallO
   ASSERT_GT(behind_ball, 100u);
   EXPECT_LT(static_cast<double>(behind_ball_seen), 0.05 * static_cast<double>(behind_ball));
   // The fast path agrees point for point.
+  std::vector<std::uint8_t> fast(scene.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(camera, view(scene), settings, fast, scratch);
+  EXPECT_EQ(fast, r.visible);
+}
+
+// The same floor seen from 3 degrees, with noise of 2 point spacings across it (uniform, as a
+// scan's range noise leaves a floor seen obliquely) and its thickness known per point (as the
+// estimate gives it): within one pixel the nearest noisy floor point lies far in front of the
+// others, farther than the thickness band and the front's step reach. Where the pixel's winner
+// lies on the point's own tangent plane within its noise, the two are one surface (mask_rules.h,
+// on_its_winners_plane); the floor behind the ball, whose winners lie on the ball, stays hidden.
+// Truth by construction on the points before the noise.
+TEST(ComputeVisibility, SurfaceModeSeesANoisyFloorAtAGrazingAngleButNotBehindTheBallOnIt) {
+  const test::BallOnAFloor ball = test::ball_on_a_floor(60000, 11, 8000, 12);
+  PointCloud scene = ball.cloud;
+  const double spacing = estimate_point_spacing(scene.positions);
+  const float amplitude = static_cast<float>(2 * spacing);
+  std::vector<float> thickness(scene.size(), 0.0f);
+  for (std::size_t i = 0; i < scene.size(); ++i) {
+    if (!ball.on_floor(i)) continue;
+    scene.positions[i].y += amplitude * static_cast<float>(2 * detail::uniform_open_zero(detail::hash64(5, i)) - 1);
+    thickness[i] = amplitude / std::sqrt(3.0f);  // the rms of that noise
+  }
+  const double elevation = 3 * std::numbers::pi / 180;
+  const Camera camera = test::look_at({0.4, 4 * std::sin(elevation), 4 * std::cos(elevation)}, {0, 0.1, 0}, 512, 512);
+  VisibilitySettings settings;
+  settings.mode = VisibilityMode::surface;
+  settings.point_thickness = thickness;
+  const VisibilityResult r = compute_visibility(camera, view(scene), settings);
+  const test::BallOnAFloor::Score score = ball.score(camera, r.visible);
+  std::printf("floor recall %.4f (%zu of %zu), floor behind the ball seen %zu of %zu, F1 %.4f\n", score.floor_recall(),
+              score.floor_seen, score.floor_visible, score.behind_ball_seen, score.behind_ball, score.f1());
+  // Measured: floor recall 0.674, F1 0.824, 71 of the 2840 floor points behind the ball seen;
+  // without the winner's plane 0.497, 0.700 and 30; with the winner held to its front only 0.514,
+  // with the winner's whole test (its walk too) 0.769.
+  EXPECT_GT(score.floor_recall(), 0.62);
+  EXPECT_GT(score.f1(), 0.78);
+  ASSERT_GT(score.behind_ball, 100u);
+  EXPECT_LT(static_cast<double>(score.behind_ball_seen), 0.05 * static_cast<double>(score.behind_ball));
   std::vector<std::uint8_t> fast(scene.size());
   VisibilityScratch scratch;
   compute_visible_mask(camera, view(scene), settings, fast, scratch);
