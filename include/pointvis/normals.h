@@ -36,8 +36,8 @@ enum class NormalOrientation {
   /// from the scanner (give toward_viewpoint instead). The tree is built by Kruskal's algorithm
   /// (a sort of the 6n edges and a union-find): about a third of the estimate's time, and about
   /// 50 bytes per point while it runs, on memory the fits have freed (`pointvis normals` on 10^6
-  /// points peaks at 148 MB, 96 MB with `--orient none`). For visibility from known cameras, normals_for_visibility
-  /// below does better than any one global sign.
+  /// points peaks at 148 MB, 96 MB with `--orient none`). For visibility from known cameras,
+  /// normals_for_visibility below does better than any one global sign.
   consistent_outward,
   /// dot(n, p - c) >= 0 with c the centre of the bounding box, point by point: outward for a
   /// convex object, wrong in every concavity; cheap. The box centre rather than the mean: scans

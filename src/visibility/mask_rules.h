@@ -514,11 +514,9 @@ struct PixelWinner {
   const Vec3f* normal = nullptr;
 };
 
-// The rest of on_visible_surface (below), for a point that failed the test against its pixel's
-// front `near`; `widest` is the most its tolerance can be (on_front_surface: base / kSurfaceMinCos).
-// Out of line, so that the common test stays small where it is inlined.
 // Whether point i passes against its pixel's front `near` a step of the front's own slope farther
-// back (above), the step held to kMaxFrontStepFootprints.
+// back (above), the step held to kMaxFrontStepFootprints; `widest` is the most its tolerance can be
+// (on_front_surface: base / kSurfaceMinCos).
 inline bool on_stepped_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
                              std::uint32_t pixel, float near, std::size_t i, const Vec3f& position, const Vec3f* normal,
                              double widest) {
@@ -534,6 +532,9 @@ inline bool on_stepped_front(const SurfaceTolerance& tolerance, float depth, con
   return step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal);
 }
 
+// The rest of on_visible_surface (below), for a point that failed the test against its pixel's
+// front `near`: on that front a step farther back, or past a splat's edge. Out of line, so that
+// the common test stays small where it is inlined.
 [[gnu::noinline]] inline bool seen_past_its_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w,
                                                   int h, std::uint32_t pixel, float near, float winner, std::size_t i,
                                                   const Vec3f& position, const Vec3f* normal, double widest) {
