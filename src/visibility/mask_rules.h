@@ -25,7 +25,7 @@ namespace pointvis {
 // Written without short-circuits, so that the row loops (WindowRowCodes) run it at SIMD width.
 inline bool window_rule(std::uint32_t lo, std::uint32_t hi, bool any_empty, float d, double inv_k, bool empty_as_zero) {
   const double mx = std::bit_cast<float>(hi), lo_depth = std::bit_cast<float>(lo);
-  const double mn = empty_as_zero & any_empty ? 0.0 : lo_depth;
+  const double mn = (empty_as_zero & any_empty) ? 0.0 : lo_depth;
   const double meandep = 0.5 * (mx + mn);
   return (d > meandep) & ((mx - mn) > d * inv_k);
 }
