@@ -178,12 +178,8 @@ VisibilityResult compute_visibility(const Camera& world_camera, const PointsView
       const float winner_depth = !gap_pixels.empty() && gap_pixels[pixel] ? std::numeric_limits<float>::quiet_NaN()
                                                                                      : r.depth.depth[pixel];
       const bool seen = on_visible_surface(tolerance, depth, front.data(), camera.width, camera.height, pixel,
-                                           [&] {
-                                             const std::uint32_t w = r.depth.point[pixel];
-                                             if (std::isnan(winner_depth) || w == kNoPoint) return PixelWinner{winner_depth};
-                                             return PixelWinner{winner_depth, w, &points.positions[w],
-                                                                points.has_normals() ? &points.normals[w] : nullptr};
-                                           }, i, points.positions[i],
+                                           [&] { return pixel_winner(points, winner_depth, r.depth.point[pixel]); }, i,
+                                           points.positions[i],
                                            points.has_normals() ? &points.normals[i] : nullptr);
       r.visible[i] = seen;
       if (seen && !winner) ++r.stats.surface_added;

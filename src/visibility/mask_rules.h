@@ -513,6 +513,12 @@ struct PixelWinner {
   const Vec3f* position = nullptr;
   const Vec3f* normal = nullptr;
 };
+/// The winner `index` of `points` at `depth`, as both in-memory paths hand it over: its depth
+/// alone where stage 3 hid it in a gap (a NaN depth) or there is none (kNoPoint).
+inline PixelWinner pixel_winner(const PointsView& points, float depth, std::uint32_t index) {
+  if (std::isnan(depth) || index == kNoPoint) return PixelWinner{depth};
+  return PixelWinner{depth, index, &points.positions[index], points.has_normals() ? &points.normals[index] : nullptr};
+}
 
 // Whether point i passes against its pixel's front `near` a step of the front's own slope farther
 // back (above), the step held to kMaxFrontStepFootprints; `widest` is the most its tolerance can be

@@ -632,8 +632,7 @@ void test_surface(const View& v, const SurfaceTolerance& tolerance, std::size_t 
     const auto winner_of = [&] {
       if (v.window && v.s.hidden[pixel] == kWindowGap) return PixelWinner{};
       const std::uint64_t key = v.s.keys[pixel];
-      const std::uint32_t w = index_of_key(key);
-      return PixelWinner{depth_of_key(key), w, &v.points.positions[w], normals ? &v.points.normals[w] : nullptr};
+      return pixel_winner(v.points, depth_of_key(key), index_of_key(key));
     };
     const bool seen = on_visible_surface(tolerance, depth, v.s.front.data(), v.w, v.h, pixel, winner_of, i,
                                          v.points.positions[i], normals ? &v.points.normals[i] : nullptr);
