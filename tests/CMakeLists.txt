@@ -75,3 +75,12 @@ else()
   message(WARNING "node not found: the viewer's browser test (tests/viewer/browser) is not registered; "
                   "scripts/install-deps.sh installs nodejs")
 endif()
+
+# bench/accuracy/run.py (tests/bench/accuracy_run_test.py): it runs Open3D's HPR through Debian's
+# /usr/bin/python3, which scripts/install-deps.sh gives python3-open3d and python3-pytest.
+if(TARGET pointvis_cli)
+  add_test(NAME accuracy_script
+    COMMAND /usr/bin/python3 -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/bench/accuracy_run_test.py)
+  set_tests_properties(accuracy_script PROPERTIES
+    ENVIRONMENT "POINTVIS_CLI=$<TARGET_FILE:pointvis_cli>;PYTHONDONTWRITEBYTECODE=1" TIMEOUT 600)
+endif()

@@ -10,7 +10,9 @@ Builds nothing: give it a built pointvis. Per case it writes OUT/<case>/ (eval.j
 index.html with the error images, the HPR masks) and OUT/index.html linking them.
 """
 import argparse
+import concurrent.futures
 import datetime
+import hashlib
 import json
 import os
 import pathlib
@@ -194,7 +196,11 @@ def eval_args(pointvis, case, model, folder, scan_spec=None, cameras=None):
     return args
 
 
-def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, cameras=None, hpr=True):
+def points_digest(folder):
+    return hashlib.sha256((folder / "points.ply").read_bytes()).hexdigest()
+
+
+def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, cameras=None, hpr=True, reuse_hpr=False):
     start = time.time()
     base = eval_args(pointvis, case, model, folder, scan_spec, cameras)
     if not hpr:  # our operators and the in-view baseline only
@@ -202,28 +208,49 @@ def run_case(pointvis, case, model, folder, images, quiet, scan_spec=None, camer
         result = json.loads((folder / "eval.json").read_text())
         result["wall_s"] = time.time() - start
         return result
-    # 1. points.ply and cameras.json, for HPR to run on exactly the same points and cameras.
-    run(base + ["--no-images", "--quiet"], quiet)
-    # 2. HPR at every radius of the sweep.
-    run([PYTHON, HERE / "hpr_open3d.py", folder, "--exponents", case["hpr_exponents"], "--quiet"], quiet)
-    hpr = json.loads((folder / "hpr.json").read_text())
     masks = lambda tags: sum((["--operator-mask", f"hpr-{r['tag']}={folder / r['masks']}"]
-                              for r in hpr["radii"] if r["tag"] in tags), [])
-    # 3. Every radius scored, to pick the best one by mean F1.
-    run(base + masks({r["tag"] for r in hpr["radii"]}) + ["--no-images", "--quiet"], quiet)
-    sweep = json.loads((folder / "eval.json").read_text())
-    best = max((r["tag"] for r in hpr["radii"]), key=lambda t: sweep["summary"][f"hpr-{t}"]["f1"])
-    # 4. The report of the case: our operators, HPR at its documented and at its best radius.
-    keep = {hpr["documented_tag"], best}
-    run(base + masks(keep) + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
-    for r in hpr["radii"]:  # the other radii's masks are in the sweep's numbers; they are large
-        if r["tag"] not in keep:
-            for view in range(len(sweep["views"])):
-                (folder / r["masks"].format(view=view)).unlink(missing_ok=True)
+                              for r in swept["radii"] if r["tag"] in tags), [])
+    sweep_path = folder / "hpr_sweep.json"
+    if reuse_hpr:
+        # HPR's masks depend only on the points and cameras, which `pointvis eval` makes the same
+        # from the case's seed: the sweep of an earlier run stands where they are byte for byte equal.
+        if not sweep_path.exists() or not (folder / "hpr.json").exists():
+            sys.exit(f"--reuse-hpr: {folder} holds no HPR sweep ({sweep_path.name}, hpr.json); run once without it")
+        sweep = json.loads(sweep_path.read_text())
+        if sweep["exponents"] != case["hpr_exponents"]:
+            sys.exit(f"--reuse-hpr: {sweep_path} swept exponents {sweep['exponents']}, the manifest asks for "
+                     f"{case['hpr_exponents']}; run the case without --reuse-hpr")
+        swept = json.loads((folder / "hpr.json").read_text())
+        best = sweep["best"]
+        keep = {swept["documented_tag"], best}
+        run(base + masks(keep) + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
+        if points_digest(folder) != sweep["points_sha256"]:
+            sys.exit(f"--reuse-hpr: {folder / 'points.ply'} is not the cloud HPR was swept on (its SHA-256 "
+                     "differs); run the case without --reuse-hpr")
+    else:
+        # 1. points.ply and cameras.json, for HPR to run on exactly the same points and cameras.
+        run(base + ["--no-images", "--quiet"], quiet)
+        # 2. HPR at every radius of the sweep.
+        run([PYTHON, HERE / "hpr_open3d.py", folder, "--exponents", case["hpr_exponents"], "--quiet"], quiet)
+        swept = json.loads((folder / "hpr.json").read_text())
+        # 3. Every radius scored, to pick the best one by mean F1.
+        run(base + masks({r["tag"] for r in swept["radii"]}) + ["--no-images", "--quiet"], quiet)
+        scored = json.loads((folder / "eval.json").read_text())
+        best = max((r["tag"] for r in swept["radii"]), key=lambda t: scored["summary"][f"hpr-{t}"]["f1"])
+        sweep = {"exponents": case["hpr_exponents"], "points_sha256": points_digest(folder), "best": best,
+                 "f1": {r["tag"]: scored["summary"][f"hpr-{r['tag']}"]["f1"] for r in swept["radii"]}}
+        sweep_path.write_text(json.dumps(sweep, indent=1) + "\n")
+        # 4. The report of the case: our operators, HPR at its documented and at its best radius.
+        keep = {swept["documented_tag"], best}
+        run(base + masks(keep) + ["--quiet"] + ([] if images else ["--no-images"]), quiet)
+        for r in swept["radii"]:  # the other radii's masks are in the sweep's numbers; they are large
+            if r["tag"] not in keep:
+                for view in range(len(scored["views"])):
+                    (folder / r["masks"].format(view=view)).unlink(missing_ok=True)
     result = json.loads((folder / "eval.json").read_text())
-    result["hpr"] = hpr
+    result["hpr"] = swept
     result["hpr_best_tag"] = best
-    result["hpr_sweep_f1"] = {r["tag"]: sweep["summary"][f"hpr-{r['tag']}"]["f1"] for r in hpr["radii"]}
+    result["hpr_sweep_f1"] = sweep["f1"]
     result["wall_s"] = time.time() - start
     return result
 
@@ -330,12 +357,13 @@ def targets_issue_11(w, rows):
     w("")
 
 
-def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command, notes):
+def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command, notes, jobs=1, reused_hpr=False):
     out = []
     w = out.append
     w("# Accuracy against ground truth\n")
     w(f"Regenerate with `{command}` from the repository root (builds nothing; this run took "
-      f"{total_s:.0f} s, {cpu_s:.0f} s of CPU, on {os.cpu_count()} cores shared with other work). Generated "
+      f"{total_s:.0f} s, {cpu_s:.0f} s of CPU, {jobs} case{'s' if jobs > 1 else ''} at a time on {os.cpu_count()} cores shared with other work"
+      f"{'; the HPR sweeps were those of an earlier run on the same points and cameras, --reuse-hpr' if reused_hpr else ''}). Generated "
       f"{datetime.date.today().isoformat()} by {pointvis_version}, "
       f"Open3D {rows[0]['open3d'] if rows and 'open3d' in rows[0] else '?'}; cases from "
       "[bench/accuracy/manifest.json](../bench/accuracy/manifest.json).\n")
@@ -447,6 +475,29 @@ def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command, notes):
     return "\n".join(out)
 
 
+def report_case(case, result, args):
+    """The row of one case, printed as it comes."""
+    if args.no_hpr:
+        views = result["views"]
+        row = {"name": case["name"], "split": case["split"], "points": result["points"], "views": len(views),
+               "wall_s": result["wall_s"], "operators": {}}
+        for op, s in result["summary"].items():
+            f1s = [v["operators"][op]["f1"] for v in views]
+            row["operators"][op] = {"f1": s["f1"], "min_f1": min(f1s), "precision": s["precision"],
+                                    "recall": s["recall"]}
+        print(f"  {case['name']} ({result['points']} points, {len(views)} views, {row['wall_s']:.0f} s): " +
+              ", ".join(f"{op} {o['f1']:.4f} (min {o['min_f1']:.4f})" for op, o in row["operators"].items()),
+              flush=True)
+        return row
+    row = summarize(case, result)
+    row["open3d"] = result["hpr"]["open3d"]
+    if not args.quiet:
+        print(f"  paper F1 {row['paper']['f1']:.4f}, ours {row['ours']['f1']:.4f}, "
+              f"HPR r=100d {row['hpr_documented']['f1']:.4f}, HPR best {row['hpr_best']['f1']:.4f} "
+              f"({row['best_tag']}), {row['wall_s']:.0f} s", flush=True)
+    return row
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--pointvis", required=True, help="the built pointvis binary")
@@ -457,6 +508,13 @@ def main():
     parser.add_argument("--no-images", action="store_true", help="skip the error images (faster)")
     parser.add_argument("--note", action="append", default=[], help="a Markdown file whose text goes under the introduction")
     parser.add_argument("--quiet", action="store_true")
+    parser.add_argument("--reuse-hpr", action="store_true",
+                        help="take Open3D's HPR sweep of each case from an earlier run into the same --out (its "
+                             "hpr.json, hpr_sweep.json and kept masks), checked against the case's points: only our "
+                             "operators are run again")
+    parser.add_argument("--jobs", type=int, default=1,
+                        help="cases run at once (each is a chain of processes: pointvis eval, Open3D's HPR); the "
+                             "report is the same whatever the count, only its times are not comparable")
     parser.add_argument("--no-hpr", action="store_true",
                         help="skip Open3D's HPR: print each case's operators (mean and min F1, the in-view baseline "
                              "beside them) and write OUT/summary-no-hpr.json instead of the doc")
@@ -476,11 +534,16 @@ def main():
     out.mkdir(parents=True, exist_ok=True)
     version = run([pointvis, "--version"], True).strip()
 
+    if args.jobs < 1:
+        sys.exit(f"--jobs {args.jobs}: expected at least 1")
+    if args.reuse_hpr and args.no_hpr:
+        sys.exit("--reuse-hpr and --no-hpr: give one")
     start = time.time()
-    rows = []
+    # Every case's inputs first, in case order on this thread (cases share the scenes they build),
+    # then the cases on `jobs` threads, each waiting on its own processes; their rows come back in
+    # case order.
+    prepared = []
     for case in cases:
-        if not args.quiet:
-            print(f"{case['name']}:", flush=True)
         folder = out / case["name"]
         folder.mkdir(exist_ok=True)
         model, scan_spec, cameras = None, None, None
@@ -493,28 +556,24 @@ def main():
                 cameras.write_text(json.dumps(ground_cameras(box, case["cameras"], case["size"]), indent=1))
         else:
             model = ROOT / case["model"]
-        result = run_case(pointvis, case, model, folder, not args.no_images, args.quiet, scan_spec, cameras,
-                          hpr=not args.no_hpr)
-        if args.no_hpr:
-            views = result["views"]
-            row = {"name": case["name"], "split": case["split"], "points": result["points"], "views": len(views),
-                   "wall_s": result["wall_s"], "operators": {}}
-            for op, s in result["summary"].items():
-                f1s = [v["operators"][op]["f1"] for v in views]
-                row["operators"][op] = {"f1": s["f1"], "min_f1": min(f1s), "precision": s["precision"],
-                                        "recall": s["recall"]}
-            rows.append(row)
-            print(f"  {case['name']} ({result['points']} points, {len(views)} views, {row['wall_s']:.0f} s): " +
-                  ", ".join(f"{op} {o['f1']:.4f} (min {o['min_f1']:.4f})" for op, o in row["operators"].items()),
-                  flush=True)
-            continue
-        row = summarize(case, result)
-        row["open3d"] = result["hpr"]["open3d"]
-        rows.append(row)
+        prepared.append((case, model, folder, scan_spec, cameras))
+
+    def run_prepared(item):
+        case, model, folder, scan_spec, cameras = item
         if not args.quiet:
-            print(f"  paper F1 {row['paper']['f1']:.4f}, ours {row['ours']['f1']:.4f}, "
-                  f"HPR r=100d {row['hpr_documented']['f1']:.4f}, HPR best {row['hpr_best']['f1']:.4f} "
-                  f"({row['best_tag']}), {row['wall_s']:.0f} s", flush=True)
+            print(f"{case['name']}:", flush=True)
+        return run_case(pointvis, case, model, folder, not args.no_images, args.quiet, scan_spec, cameras,
+                        hpr=not args.no_hpr, reuse_hpr=args.reuse_hpr)
+
+    rows = []
+    with concurrent.futures.ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        results = pool.map(run_prepared, prepared)
+        try:
+            for (case, *_), result in zip(prepared, results):
+                rows.append(report_case(case, result, args))
+        except BaseException:  # a case failed (run exits with its message): start no other
+            pool.shutdown(wait=True, cancel_futures=True)
+            raise
     total = time.time() - start
     children = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = children.ru_utime + children.ru_stime
@@ -524,7 +583,7 @@ def main():
         return
     command = REGENERATE + (f" --cases {args.cases}" if args.cases else "")
     notes = [pathlib.Path(n).read_text().strip() for n in args.note]
-    doc = markdown(rows, manifest, total, cpu, version, command, notes)
+    doc = markdown(rows, manifest, total, cpu, version, command, notes, args.jobs, args.reuse_hpr)
     doc_path = pathlib.Path(args.doc)
     doc_path.parent.mkdir(parents=True, exist_ok=True)
     tmp = doc_path.with_suffix(".md.tmp")
