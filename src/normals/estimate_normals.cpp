@@ -68,6 +68,35 @@ constexpr double kStripElongation = 0.3;
 constexpr double kScanLineSuspect = 0.7;
 constexpr double kScanLineCos = 0.866;
 constexpr std::size_t kScanLineLevels = 2;
+// A fine neighbourhood flatter than this (kFlatEnough's measure) lies on a surface whose noise is
+// far below its radius: there the plane's error comes from the surface's own bend across the k
+// nearest (a curved part, the facets of a mesh), not from noise, and the normal is refitted with
+// the neighbours weighted by (1 - d^2 / r^2)^2, r the k-th distance (a biweight: no exp per
+// neighbour), so that the nearest set it. Noisier neighbourhoods keep the even weights, which
+// average the noise out. Measured against the face normals of 10^5 points of the cow: median error
+// 2.43 -> 1.70 degrees (test CleanMeshSamplesFollowTheirOwnFacesWhereTheSurfaceBends). A probe
+// over the 8 views of the accuracy cases counted in-view points whose normal, oriented at best,
+// puts them on the wrong side of the camera: cow 20,031 -> 18,236, dragon 23,920 -> 22,142, the
+// bunny with noise of 0.1 % of the diagonal 26,474 -> 26,483 (none of its points is this flat).
+// Sharper weights gained more there (exp(-8 d^2 / r^2): 17,055 on the cow) but tilted a normal of
+// a plane with noise of 1/30 of its spacing past 8 degrees (NoiseOfOneThousandthTiltsFewNormals-
+// PastFiveDegrees); so did (1 - d^2 / r^2)^3; refitting every neighbourhood flatter than 0.3 cost
+// the noisy bunny 2,500.
+// On a LiDAR scan's floor the nearest few lie along one scan line: weighted, they are a strip whose
+// plane turns about the line. A refit less even than kNearestElongation (kStripElongation's
+// measure) keeps the even fit: without that limit (exp(-8 d^2 / r^2)), lidar-b lost 0.0018 of mean
+// F1, its lowest view 0.0071; with it, 0.0002. On the 36 accuracy cases (docs/accuracy.md, "The
+// nearest neighbours' plane on 2026-12-25"): cow-no-normals 0.9648 -> 0.9668, dragon-no-normals
+// 0.9622 -> 0.9634, cow-outliers-0.01 0.9602 -> 0.9620, lidar-a and lidar-b -0.0002, the clouds
+// with normals unchanged.
+constexpr double kNearestFlatness = 0.15;
+constexpr double kNearestElongation = 0.5;
+// A bend tilts the even plane by a few degrees; a refit that turns the normal by more than 10
+// degrees has found another plane among the nearest: on real depth frames, a step of the sensor's
+// depth quantisation, which the nearest few share. The real RGB-D test case
+// (EvalAccuracyRegression.RealRgbdFramesScoredAgainstTheirOwnDepth) fell from 0.9894 to 0.9662
+// without this limit, and with 14 degrees; with 5 or 10 it keeps 0.9894.
+constexpr double kNearestTurnCos = 0.985;  // cos 10 degrees
 // Each coarser scale keeps one point in kScaleStep of the one below (every kScaleStep-th in the
 // grid's Morton order, so the subsample is spread evenly), which doubles the neighbourhood's radius.
 constexpr std::size_t kScaleStep = 4;
@@ -242,6 +271,43 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
   return f;
 }
 
+// The normal of the plane through `points` (ascending by their squared distances from the query,
+// the last the farthest, at squared distance r^2) with each weighted by (1 - d^2 / r^2)^2; zero
+// where it is undefined or a strip. See kNearestFlatness.
+Vec3d nearest_weighted_normal(const Vec3f* points, const float* squared_distances, std::size_t found) {
+  if (found < 3 || !(squared_distances[found - 1] > 0)) return {};
+  const double inverse = 1 / static_cast<double>(squared_distances[found - 1]);
+  double weights[kMaxNormalNeighbours];
+  double total = 0;
+  Vec3d mean;
+  for (std::size_t j = 0; j < found; ++j) {
+    const double u = 1 - static_cast<double>(squared_distances[j]) * inverse;
+    weights[j] = u * u;
+    total += weights[j];
+    mean = mean + weights[j] * to_double(points[j]);
+  }
+  mean = mean * (1.0 / total);
+  double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+  for (std::size_t j = 0; j < found; ++j) {
+    const Vec3d d = to_double(points[j]) - mean;
+    const double w = weights[j];
+    c[0][0] += w * d.x * d.x;
+    c[0][1] += w * d.x * d.y;
+    c[0][2] += w * d.x * d.z;
+    c[1][1] += w * d.y * d.y;
+    c[1][2] += w * d.y * d.z;
+    c[2][2] += w * d.z * d.z;
+  }
+  c[1][0] = c[0][1];
+  c[2][0] = c[0][2];
+  c[2][1] = c[1][2];
+  const Eigen3 e = solve_symmetric(c);
+  // A weighted neighbourhood on a line or a spot (the nearest few in a row) gives no plane.
+  if (!e.ok || !(e.values[1] > kLineEigenvalueRatio * e.values[2])) return {};
+  if (std::sqrt(std::max(0.0, e.values[1]) / e.values[2]) < kNearestElongation) return {};
+  return e.smallest;
+}
+
 // ---- consistent_outward -----------------------------------------------------------------------------
 
 // Hoppe, DeRose, Duchamp, McDonald, Stuetzle, "Surface reconstruction from unorganized points"
@@ -372,6 +438,11 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
     }
     Fit fit = fit_plane(s.points.data(), found,
                         found > 0 ? static_cast<double>(s.squared_distances[found - 1]) : 0.0, 1.0);
+    // Before the coarser scales' queries take the scratch: the refit of a fine fit that stays.
+    const Vec3d nearest = fit.plane && !fit.line && fit.flatness <= kNearestFlatness
+                              ? nearest_weighted_normal(s.points.data(), s.squared_distances.data(), found)
+                              : Vec3d{};
+    bool fine = true;
     // A flat strip (a scan line) keeps its fit unless a coarser scale is flat and no strip; a
     // neighbourhood that is not flat keeps the flattest scale, as before.
     const bool flat_strip = fit.flatness <= kFlatEnough && fit.elongation < kStripElongation;
@@ -387,11 +458,15 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
           if (coarse.plane && !coarse.line && coarse.flatness <= kFlatEnough &&
               coarse.elongation >= kStripElongation) {
             fit = coarse;
+            fine = false;
             break;
           }
           continue;
         }
-        if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) fit = coarse;
+        if (coarse.plane && !coarse.line && coarse.flatness < fit.flatness) {
+          fit = coarse;
+          fine = false;
+        }
         if (fit.flatness <= kFlatEnough) break;
       }
     }
@@ -402,10 +477,14 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
         const Fit coarse = fit_plane(s.points.data(), f, f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
                                      std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
         if (!coarse.plane || coarse.line || coarse.flatness > kFlatEnough || coarse.elongation < kStripElongation) continue;
-        if (std::abs(dot(coarse.normal, fit.normal)) < kScanLineCos) fit = coarse;
+        if (std::abs(dot(coarse.normal, fit.normal)) < kScanLineCos) {
+          fit = coarse;
+          fine = false;
+        }
         break;
       }
     }
+    if (fine && nearest != Vec3d{} && std::abs(dot(nearest, fit.normal)) >= kNearestTurnCos) fit.normal = nearest;
     const Vec3d position = to_double(positions[i]);
     Vec3d preferred = normalize(orienter.preferred_direction(position));
     if (preferred == Vec3d{}) preferred = {0, 0, 1};

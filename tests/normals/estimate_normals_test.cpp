@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <cstdio>
 #include <numbers>
 #include <string>
 #include <vector>
@@ -14,6 +15,7 @@
 #include "pointvis/error.h"
 #include "pointvis/io.h"
 #include "pointvis/normals.h"
+#include "pointvis/sample.h"
 #include "test_support.h"
 
 namespace pointvis {
@@ -320,6 +322,29 @@ TEST(EstimateNormals, NoiseOfOneThousandthTiltsFewNormalsPastFiveDegrees) {
     }
     EXPECT_GE(within_5, e.normals.size() * 99 / 100) << c.name;
   }
+}
+
+// A clean sample of a mesh has the normals of its faces, which bend across the 16 nearest of a
+// point on a curved part: the even plane of those 16 averages the faces around it, the plane of
+// the nearest few (the refit of flat neighbourhoods, kNearestFlatness in estimate_normals.cpp)
+// keeps the point's own. On 10^5 points of the cow the median error was 2.43 degrees with even
+// weights, 1.70 with the refit; 15,526 and 14,640 points were more than 10 degrees off (creases
+// and thin parts, most of them not flat, so not refitted). Deterministic: seeded sample, and an
+// estimate that does not depend on the threads.
+TEST(EstimateNormals, CleanMeshSamplesFollowTheirOwnFacesWhereTheSurfaceBends) {
+  SampleSettings sampling;
+  sampling.count = 100000;
+  const PointCloud cow = sample_mesh(read_mesh(test::data_path("cow.ply")), sampling);
+  const NormalEstimate e = estimate_normals(cow.positions, unoriented());
+  std::vector<double> errors;
+  for (std::size_t i = 0; i < cow.size(); ++i)
+    errors.push_back(line_angle_deg(to_double(e.normals[i]), to_double(cow.normals[i])));
+  std::sort(errors.begin(), errors.end());
+  const double median = errors[errors.size() / 2];
+  const auto past_10 = static_cast<std::size_t>(errors.end() - std::upper_bound(errors.begin(), errors.end(), 10.0));
+  std::printf("cow, 100000 points: median normal error %.2f degrees, %zu past 10 degrees\n", median, past_10);
+  EXPECT_LE(median, 2.0);
+  EXPECT_LE(past_10, 15000u);
 }
 
 // Noise of 5 spacings: 20000 points on a 2 x 2 square (spacing ~0.014 by area), sigma 0.07. The
