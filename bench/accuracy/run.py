@@ -307,9 +307,13 @@ def f1_table(w, rows):
     w("| case | what | points | views | in-view | paper | ours | HPR r=100d | HPR best | best r | ours min F1 | ours >= HPR best | ours > in-view |")
     w("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
+        # The row's best operator in bold.
+        scores = {op: r[op]["f1"] for op in ("in_view", "paper", "ours", "hpr_documented", "hpr_best")}
+        best = max(scores.values())
+        cell = {op: f"**{f4(v)}**" if v == best else f4(v) for op, v in scores.items()}
         w(f"| {r['name']} | {r['kind']}{'' if r['with_normals'] else ', no normals'} | {r['points']} | {r['views']} | "
-          f"{f4(r['in_view']['f1'])} | {f4(r['paper']['f1'])} | **{f4(r['ours']['f1'])}** | "
-          f"{f4(r['hpr_documented']['f1'])} | {f4(r['hpr_best']['f1'])} | d x 10^{r['hpr_best_exponent']:g} | "
+          f"{cell['in_view']} | {cell['paper']} | {cell['ours']} | "
+          f"{cell['hpr_documented']} | {cell['hpr_best']} | d x 10^{r['hpr_best_exponent']:g} | "
           f"{f4(r['ours']['min_f1'])} | {r['ours_at_least_hpr_views']}/{r['views']} | {r['ours_above_in_view_views']}/{r['views']} |")
     w("")
 

@@ -122,7 +122,10 @@ struct NormalEstimate {
 /// For every point p: the k nearest neighbours (exact; limited by `radius`) from a hierarchy of
 /// uniform grids over the points (about 16 bytes per point); their covariance about their mean,
 /// in double; the normal is the eigenvector of its smallest eigenvalue (closed form), at the
-/// flattest of `settings.scales` scales, oriented as `settings.orientation` says. Multi-threaded
+/// flattest of `settings.scales` scales, oriented as `settings.orientation` says. Where the k
+/// nearest are very flat (noise far below their radius, as on a clean sample of a mesh), the normal
+/// is refitted with the nearer neighbours weighted more, so that it follows the point's own part of
+/// a bending surface rather than the average over the k (estimate_normals.cpp). Multi-threaded
 /// over points through the library's thread pool (all of it, the orientation's union-find
 /// aside); deterministic whatever the thread count. No global state: concurrent calls are safe.
 /// Empty input: empty result. `progress` (may be empty) hears about the estimate's progress.
