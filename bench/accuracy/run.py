@@ -479,6 +479,21 @@ def markdown(rows, manifest, total_s, cpu_s, pointvis_version, command, notes, j
     return "\n".join(out)
 
 
+def kept_sections(doc_path):
+    """The hand-written sections of an earlier report: what lies between the generated introduction
+    and the first generated table (## Point F1), so that regenerating the tables keeps the history
+    of what each change measured. Empty for a missing file or one without them."""
+    if not doc_path.exists():
+        return []
+    lines = doc_path.read_text().splitlines()
+    start = next((i for i, line in enumerate(lines) if line.startswith("## ")), None)
+    end = next((i for i, line in enumerate(lines) if line == "## Point F1"), None)
+    if start is None or end is None or start >= end:
+        return []
+    text = "\n".join(lines[start:end]).strip()
+    return [text] if text else []
+
+
 def report_case(case, result, args):
     """The row of one case, printed as it comes."""
     if args.no_hpr:
@@ -510,7 +525,9 @@ def main():
     parser.add_argument("--doc", default=str(ROOT / "docs" / "accuracy.md"), help="the Markdown report to write")
     parser.add_argument("--cases", help="comma-separated case names (default: all); the doc then lists only them")
     parser.add_argument("--no-images", action="store_true", help="skip the error images (faster)")
-    parser.add_argument("--note", action="append", default=[], help="a Markdown file whose text goes under the introduction")
+    parser.add_argument("--note", action="append", default=[],
+                        help="a Markdown file whose text goes under the introduction; without any, the hand-written "
+                             "sections of the --doc being replaced (from its first '## ' heading to '## Point F1') are kept")
     parser.add_argument("--quiet", action="store_true")
     parser.add_argument("--reuse-hpr", action="store_true",
                         help="take Open3D's HPR sweep of each case from an earlier run into the same --out (its "
@@ -587,6 +604,8 @@ def main():
         return
     command = REGENERATE + (f" --cases {args.cases}" if args.cases else "")
     notes = [pathlib.Path(n).read_text().strip() for n in args.note]
+    if not args.note:
+        notes = kept_sections(pathlib.Path(args.doc))
     doc = markdown(rows, manifest, total, cpu, version, command, notes, args.jobs, args.reuse_hpr)
     doc_path = pathlib.Path(args.doc)
     doc_path.parent.mkdir(parents=True, exist_ok=True)

@@ -78,3 +78,24 @@ def test_reuse_refuses_a_folder_without_a_sweep(tmp_path):
     result = run(tmp_path, "none.md", "--reuse-hpr")
     assert result.returncode != 0
     assert "holds no HPR sweep" in result.stderr
+
+
+def test_regenerating_keeps_the_hand_written_sections(first_run):
+    doc = first_run / "kept.md"
+    first = (first_run / "first.md").read_text().splitlines()
+    at = first.index("## Point F1")
+    hand = ["## A change on some day", "", "What it measured, by hand.", ""]
+    doc.write_text("\n".join(first[:at] + hand + first[at:]) + "\n")
+    result = run(first_run, "kept.md", "--reuse-hpr")
+    assert result.returncode == 0, result.stderr
+    regenerated = doc.read_text()
+    assert regenerated.count("## A change on some day") == 1
+    assert "What it measured, by hand." in regenerated
+    assert regenerated.index("## A change on some day") < regenerated.index("## Point F1")
+    # A --note replaces them.
+    note = first_run / "note.md"
+    note.write_text("## Another note\n\nIts text.\n")
+    result = run(first_run, "kept.md", "--reuse-hpr", "--note", str(note))
+    assert result.returncode == 0, result.stderr
+    replaced = doc.read_text()
+    assert "## Another note" in replaced and "## A change on some day" not in replaced
