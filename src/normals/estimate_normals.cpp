@@ -85,8 +85,9 @@ constexpr std::size_t kScanLineLevels = 2;
 // On a LiDAR scan's floor the nearest few lie along one scan line: weighted, they are a strip whose
 // plane turns about the line. A refit less even than kNearestElongation (kStripElongation's
 // measure) keeps the even fit: without that limit (exp(-8 d^2 / r^2)), lidar-b lost 0.0018 of mean
-// F1, its lowest view 0.0071; with it, 0.0002. On the 36 accuracy cases (docs/accuracy.md, "The
-// nearest neighbours' plane on 2026-12-25"): cow-no-normals 0.9648 -> 0.9668, dragon-no-normals
+// F1, its lowest view 0.0071; with it, 0.0002. On the 36 accuracy cases (docs/accuracy.md,
+// "2026-12-25: every case beside Open3D's HPR, and the nearest neighbours' plane"):
+// cow-no-normals 0.9648 -> 0.9668, dragon-no-normals
 // 0.9622 -> 0.9634, cow-outliers-0.01 0.9602 -> 0.9620, lidar-a and lidar-b -0.0002, the clouds
 // with normals unchanged.
 constexpr double kNearestFlatness = 0.15;
