@@ -232,10 +232,39 @@ struct Fit {
   double elongation = 1;  // sqrt(lambda1 / lambda2): 0 for a line, about 0.77 for an even disk
 };
 
-// Covariance about the neighbourhood mean, in double: positions far from the origin lose nothing
-// in the differences, and float sums of squares would.
-// `squared_radius`: the squared distance to the farthest of the `found`; `represented`: how many
-// points of the cloud each of them stands for (1, or the subsample's step).
+// The covariance of points[0..found) about their mean, each weighted by weight_of(j) >= 0 (not
+// all 0; they need not sum to 1), in double: positions far from the origin lose nothing in the
+// differences, and float sums of squares would. With weights of 1 it is the plain sums, bit for bit.
+template <class WeightOf>
+void weighted_covariance(const Vec3f* points, std::size_t found, const WeightOf& weight_of, double c[3][3]) {
+  double total = 0;
+  Vec3d mean;
+  for (std::size_t j = 0; j < found; ++j) {
+    const double w = weight_of(j);
+    total += w;
+    mean = mean + w * to_double(points[j]);
+  }
+  mean = mean * (1.0 / total);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) c[a][b] = 0;
+  for (std::size_t j = 0; j < found; ++j) {
+    const Vec3d d = to_double(points[j]) - mean;
+    const double w = weight_of(j);
+    c[0][0] += w * d.x * d.x;
+    c[0][1] += w * d.x * d.y;
+    c[0][2] += w * d.x * d.z;
+    c[1][1] += w * d.y * d.y;
+    c[1][2] += w * d.y * d.z;
+    c[2][2] += w * d.z * d.z;
+  }
+  c[1][0] = c[0][1];
+  c[2][0] = c[0][2];
+  c[2][1] = c[1][2];
+}
+
+// The plane of the `found` points, evenly weighted. `squared_radius`: the squared distance to the
+// farthest of them; `represented`: how many points of the cloud each stands for (1, or the
+// subsample's step).
 Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, double represented) {
   Fit f;
   // found points (about found - 1/2 of them inside the radius) on pi r^2 of surface: a random
@@ -243,22 +272,8 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
   if (found >= 2 && squared_radius > 0)
     f.spacing = 0.47 * std::sqrt(std::numbers::pi * squared_radius / ((static_cast<double>(found) - 0.5) * represented));
   if (found < 3) return f;
-  Vec3d mean;
-  for (std::size_t j = 0; j < found; ++j) mean = mean + to_double(points[j]);
-  mean = mean * (1.0 / static_cast<double>(found));
-  double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-  for (std::size_t j = 0; j < found; ++j) {
-    const Vec3d d = to_double(points[j]) - mean;
-    c[0][0] += d.x * d.x;
-    c[0][1] += d.x * d.y;
-    c[0][2] += d.x * d.z;
-    c[1][1] += d.y * d.y;
-    c[1][2] += d.y * d.z;
-    c[2][2] += d.z * d.z;
-  }
-  c[1][0] = c[0][1];
-  c[2][0] = c[0][2];
-  c[2][1] = c[1][2];
+  double c[3][3];
+  weighted_covariance(points, found, [](std::size_t) { return 1.0; }, c);
   const Eigen3 e = solve_symmetric(c);
   if (!e.ok || !(e.values[2] > 0)) return f;  // all on one spot
   f.plane = true;
@@ -278,30 +293,12 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
 Vec3d nearest_weighted_normal(const Vec3f* points, const float* squared_distances, std::size_t found) {
   if (found < 3 || !(squared_distances[found - 1] > 0)) return {};
   const double inverse = 1 / static_cast<double>(squared_distances[found - 1]);
-  double weights[kMaxNormalNeighbours];
-  double total = 0;
-  Vec3d mean;
-  for (std::size_t j = 0; j < found; ++j) {
+  double c[3][3];
+  // The query itself is the first, at distance 0, so the weights never all vanish.
+  weighted_covariance(points, found, [&](std::size_t j) {
     const double u = 1 - static_cast<double>(squared_distances[j]) * inverse;
-    weights[j] = u * u;
-    total += weights[j];
-    mean = mean + weights[j] * to_double(points[j]);
-  }
-  mean = mean * (1.0 / total);
-  double c[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
-  for (std::size_t j = 0; j < found; ++j) {
-    const Vec3d d = to_double(points[j]) - mean;
-    const double w = weights[j];
-    c[0][0] += w * d.x * d.x;
-    c[0][1] += w * d.x * d.y;
-    c[0][2] += w * d.x * d.z;
-    c[1][1] += w * d.y * d.y;
-    c[1][2] += w * d.y * d.z;
-    c[2][2] += w * d.z * d.z;
-  }
-  c[1][0] = c[0][1];
-  c[2][0] = c[0][2];
-  c[2][1] = c[1][2];
+    return u * u;
+  }, c);
   const Eigen3 e = solve_symmetric(c);
   // A weighted neighbourhood on a line or a spot (the nearest few in a row) gives no plane.
   if (!e.ok || !(e.values[1] > kLineEigenvalueRatio * e.values[2])) return {};
