@@ -108,6 +108,8 @@ struct VisibleOptions {
   bool tolerance_given = false;
   bool no_estimate_normals = false;
   bool no_measure_noise = false;     ///< --no-measure-noise: a noisy cloud's normals and points as given
+  std::string sensors_path;          ///< --sensors: where the scan was taken from (read_sensor_positions)
+  std::string sensor_property;       ///< --sensor-property: each point's sensor id; empty: the default rule
   bool quiet = false;
   bool progress = false;             ///< --progress: progress lines even where stderr is no terminal
   // Streaming (cli/visible_stream_command.cpp, include/pointvis/stream.h).

@@ -172,6 +172,13 @@ int run(int argc, char** argv) {
       ->capture_default_str();
   add_no_estimate_normals(visible_cmd, &visible.no_estimate_normals);
   add_no_measure_noise(visible_cmd, &visible.no_measure_noise);
+  visible_cmd->add_option("--sensors", visible.sensors_path,
+                          "A scan without normals: a JSON list of where it was taken from, [[x, y, z], ...] or "
+                          "[{\"id\": N, \"position\": [x, y, z]}, ...] (world coordinates); the estimated normals face "
+                          "the sensor that measured each point instead of being voted per view (docs/cli.md)");
+  visible_cmd->add_option("--sensor-property", visible.sensor_property,
+                          "With --sensors: the per-point property holding each point's sensor id (default: 'sensor', "
+                          "else 'point_source_id'; none needed for one sensor)");
   visible_cmd->add_option("--cameras", visible.cameras_path,
                           "Many views: a JSON list of cameras (the --camera format); with --out-dir, --view-count or --stats");
   visible_cmd->add_option("--colmap", visible.colmap_dir,

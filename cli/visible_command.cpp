@@ -1,12 +1,14 @@
 // `pointvis visible`: which input points a camera sees, as a PLY property, a mask file and stats;
 // or, with --cameras / --colmap, which points each of many cameras sees: one mask per view, how
 // many views see each point, and views.json. Both are one compute_visible_masks call (pipeline.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
 
 #include "cli.h"
+#include "pointvis/camera_io.h"
 #include "pointvis/pipeline.h"
 #include "progress.h"
 
@@ -30,8 +32,53 @@ VisibleMasksSettings settings_from(const VisibleOptions& o, const Stages& stages
 }
 
 nlohmann::json settings_json(const VisibleOptions& o, const Stages& stages) {
-  return {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
-          {"tolerance", o.tolerance}, {"threads", o.threads}, {"measure_noise", !o.no_measure_noise}};
+  nlohmann::json j = {{"mode", visibility_mode_name(o.mode)}, {"stages", stages_to_json(stages)}, {"k", o.k},
+                      {"tolerance", o.tolerance}, {"threads", o.threads}, {"measure_noise", !o.no_measure_noise}};
+  if (!o.sensors_path.empty()) j["sensors"] = o.sensors_path;
+  return j;
+}
+
+// --sensors: the estimated normals face the sensor that measured each point
+// (ViewOrientation::toward_sensors) instead of being voted per view. The list is read before the
+// cloud (its errors come before a long read); `held` keeps what the settings' spans point at.
+struct ScanSensors {
+  SensorPositions list;
+  std::vector<std::uint32_t> of_point;
+};
+ScanSensors read_scan_sensors(const VisibleOptions& o) {
+  ScanSensors held;
+  if (!o.sensors_path.empty()) held.list = read_sensor_positions(o.sensors_path);
+  return held;
+}
+void use_sensors(const VisibleOptions& o, const PointCloud& cloud, ScanSensors& held, VisibleMasksSettings& s,
+                 std::ostream& err) {
+  if (o.sensors_path.empty()) return;
+  if (cloud.has_normals()) {
+    if (!o.quiet)
+      err << "pointvis: warning: " << o.input << " has normals of its own; --sensors turns estimated normals only, "
+          << "so it is not used\n";
+    return;
+  }
+  std::string property = o.sensor_property;
+  const auto has = [&](const char* name) {
+    return std::any_of(cloud.extra.begin(), cloud.extra.end(), [&](const ScalarAttribute& a) { return a.name == name; });
+  };
+  if (property.empty()) property = has("sensor") ? "sensor" : has("point_source_id") ? "point_source_id" : "";
+  if (property.empty() && held.list.positions.size() > 1)
+    throw UsageError("--sensors lists " + std::to_string(held.list.positions.size()) + " sensors and " + o.input +
+                     " has no 'sensor' or 'point_source_id' property: name the per-point property that holds each "
+                     "point's sensor id with --sensor-property");
+  if (property.empty())
+    held.of_point.assign(cloud.size(), 0);  // one sensor took every point
+  else
+    held.of_point = sensor_of_each_point(cloud, property, held.list, o.input, o.sensors_path);
+  s.normals.orientation = ViewOrientation::toward_sensors;
+  s.normals.sensor_positions = held.list.positions;
+  s.normals.sensor_of_point = held.of_point;
+  if (!o.quiet)
+    err << "pointvis: note: the estimated normals face the sensor that measured each point: "
+        << held.list.positions.size() << (held.list.positions.size() == 1 ? " sensor" : " sensors") << " of "
+        << o.sensors_path << (property.empty() ? "" : ", by each point's '" + property + "'") << "\n";
 }
 
 // The --preview picture: the splat from the point spacing, so the surface looks closed.
@@ -49,17 +96,19 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
   if (!o.output.empty() && lower_extension(o.output) != ".ply")
     throw UsageError("-o must name a .ply file (the visibility is written as the PLY vertex property 'visible'); got '" +
                      o.output + "'");
-  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}},
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera.camera_path, "--camera"}, {o.sensors_path, "--sensors"}},
                           {{o.output, "-o"}, {o.mask_path, "--mask"}, {o.stats_path, "--stats"},
                            {o.preview_path, "--preview"}});
   if (!o.preview_path.empty()) image_format_for_path(o.preview_path);  // before any work
 
+  ScanSensors sensors = read_scan_sensors(o);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   std::vector<std::uint8_t> visible;
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   VisibleMasksSettings settings = settings_from(o, stages);
   settings.progress = steps.callback();
+  use_sensors(o, cloud, sensors, settings, err);
   const VisibleMasksResult result = compute_visible_masks(
       view(cloud), {&camera, 1}, settings,
       [&](const VisibleView& v) {
@@ -132,14 +181,16 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
     throw UsageError("-o and --mask are for one camera; with --cameras / --colmap the masks go to --out-dir");
   if (!o.camera.camera_path.empty() || !o.camera.eye.empty())
     throw UsageError("--camera / --eye give one camera; --cameras and --colmap give the list, use one or the other");
-  prepare_command_outputs({{o.input, "INPUT"}, {o.cameras_path, "--cameras"}},
+  prepare_command_outputs({{o.input, "INPUT"}, {o.cameras_path, "--cameras"}, {o.sensors_path, "--sensors"}},
                           {{o.view_count_path, "--view-count"}, {o.stats_path, "--stats"}},
                           {{o.out_dir, "--out-dir"}});
 
   const NamedCameras cameras = read_camera_list(o.cameras_path, o.colmap_dir);
+  ScanSensors sensors = read_scan_sensors(o);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
 
   VisibleMasksSettings settings = settings_from(o, stages);
+  use_sensors(o, cloud, sensors, settings, err);
   settings.count_views = !o.view_count_path.empty();
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   settings.progress = steps.callback();
@@ -242,7 +293,16 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
     throw UsageError("--preview draws one view: give --camera or --eye (for many views, `pointvis render --cameras`)");
   if (!many && (!o.out_dir.empty() || !o.view_count_path.empty()))
     throw UsageError("--out-dir and --view-count go with a camera list: give --cameras CAMS.json or --colmap DIR");
-  if (should_stream(o, err)) return run_visible_streamed(o, stages, out, err);  // visible_stream_command.cpp
+  if (!o.sensor_property.empty() && o.sensors_path.empty())
+    throw UsageError("--sensor-property names each point's sensor of --sensors: give --sensors SENSORS.json too");
+  if (!o.sensors_path.empty() && o.no_estimate_normals)
+    throw UsageError("--sensors turns the normals that are estimated, and --no-estimate-normals estimates none: use one or the other");
+  if (should_stream(o, err)) {
+    if (!o.sensors_path.empty())
+      throw UsageError("--sensors turns estimated normals, and a streamed run (--stream, or a cloud over the memory "
+                       "budget, --memory-budget) estimates none");
+    return run_visible_streamed(o, stages, out, err);  // visible_stream_command.cpp
+  }
   return many ? run_many_views(o, stages, out, err) : run_one_view(o, stages, out, err);
 }
 

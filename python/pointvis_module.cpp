@@ -309,18 +309,69 @@ Vec3d three_numbers(const py::object& value, const char* name) {
 
 Vec3d origin_of(const py::object& origin) { return origin.is_none() ? Vec3d{} : three_numbers(origin, "origin"); }
 
+// sensors= (S x 3, world coordinates) and sensor_of_point= (N indices into them; may be left out
+// for one sensor): where a scan without normals was measured from, so that its estimated normals
+// face each point's sensor (ViewOrientation::toward_sensors, as `pointvis visible --sensors`).
+// `held` keeps what the settings' spans point at.
+struct SensorArgs {
+  std::vector<Vec3d> positions;
+  std::vector<std::uint32_t> of_point;
+};
+void take_sensors(const py::object& sensors, const py::object& sensor_of_point, std::size_t points, SensorArgs& held,
+                  pointvis::VisibleMasksSettings& settings) {
+  if (sensors.is_none()) {
+    if (!sensor_of_point.is_none()) throw py::value_error("sensor_of_point: give sensors=(S x 3 positions) too");
+    return;
+  }
+  const Rows3<double> xyz = as_rows3<double>(sensors, "sensors");
+  if (xyz.rows == 0) throw py::value_error("sensors: expected at least one sensor position");
+  const double* v = xyz.array.data();
+  for (std::size_t k = 0; k < xyz.rows; ++k) {
+    held.positions.push_back({v[3 * k], v[3 * k + 1], v[3 * k + 2]});
+    if (!pointvis::is_finite(held.positions.back()))
+      throw py::value_error("sensors[" + std::to_string(k) + "]: expected three finite numbers");
+  }
+  if (sensor_of_point.is_none()) {
+    if (xyz.rows > 1)
+      throw py::value_error("sensor_of_point: " + std::to_string(xyz.rows) +
+                            " sensors given; expected each point's index into them (N integers)");
+    held.of_point.assign(points, 0);
+  } else {
+    const py::array a = py::array::ensure(sensor_of_point);
+    if (!a || (a.dtype().kind() != 'i' && a.dtype().kind() != 'u'))
+      throw py::type_error("sensor_of_point: expected an array of N integers (indices into sensors)");
+    const auto idx = py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>::ensure(a);
+    if (idx.ndim() != 1 || static_cast<std::size_t>(idx.shape(0)) != points)
+      throw py::value_error("sensor_of_point: expected shape (" + std::to_string(points) + ",), got " + shape_text(idx));
+    held.of_point.resize(points);
+    for (std::size_t i = 0; i < points; ++i) {
+      const std::int64_t k = idx.data()[i];
+      if (k < 0 || static_cast<std::size_t>(k) >= xyz.rows)
+        throw py::value_error("sensor_of_point[" + std::to_string(i) + "] = " + std::to_string(k) + ": expected 0 to " +
+                              std::to_string(xyz.rows - 1) + " (an index into sensors)");
+      held.of_point[i] = static_cast<std::uint32_t>(k);
+    }
+  }
+  settings.normals.orientation = pointvis::ViewOrientation::toward_sensors;
+  settings.normals.sensor_positions = held.positions;
+  settings.normals.sensor_of_point = held.of_point;
+}
+
 // One view through the library's batch call (compute_visible_masks: normals chosen as the CLI
 // chooses them, the fast path), its mask copied into the numpy array.
 py::array_t<bool> visible(const py::object& points, const pointvis::Camera& camera, const py::object& normals,
                           const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
-                          const py::object& origin, bool measure_noise) {
+                          const py::object& origin, bool measure_noise, const py::object& sensors,
+                          const py::object& sensor_of_point) {
   const Vec3d where = origin_of(origin);
   static_assert(sizeof(bool) == sizeof(std::uint8_t));
   const CloudArgs args = cloud_args(points, normals, py::none());
   const Rows3<float> p = as_rows3<float>(args.points, "points");
   const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
-  const pointvis::VisibleMasksSettings settings =
+  pointvis::VisibleMasksSettings settings =
       visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
+  SensorArgs held;
+  take_sensors(sensors, sensor_of_point, p.rows, held, settings);
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
   auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
@@ -372,13 +423,16 @@ std::vector<pointvis::Camera> camera_list(const py::list& cameras) {
 // uint8 bits (as visible_file).
 py::array visible_views(const py::object& points, const py::list& cameras, const py::object& normals,
                         const std::string& mode, double k, bool estimate_normals, int threads, double point_spacing,
-                        const py::object& origin, bool packed, bool measure_noise) {
+                        const py::object& origin, bool packed, bool measure_noise, const py::object& sensors,
+                        const py::object& sensor_of_point) {
   const Vec3d where = origin_of(origin);
   const CloudArgs args = cloud_args(points, normals, py::none());
   const Rows3<float> p = as_rows3<float>(args.points, "points");
   const Rows3<float> n = optional_rows3<float>(args.normals, "normals", p.rows);
-  const pointvis::VisibleMasksSettings settings =
+  pointvis::VisibleMasksSettings settings =
       visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
+  SensorArgs held;
+  take_sensors(sensors, sensor_of_point, p.rows, held, settings);
   const std::vector<pointvis::Camera> cams = camera_list(cameras);
   const auto views = static_cast<py::ssize_t>(cams.size());
   const std::size_t row = packed ? (p.rows + 7) / 8 : p.rows;
@@ -873,6 +927,7 @@ PYBIND11_MODULE(pointvis, m) {
   m.def("visible", &visible, py::arg("points"), py::arg("camera"), py::arg("normals") = py::none(),
         py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
         py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(), py::arg("measure_noise") = true,
+        py::arg("sensors") = py::none(), py::arg("sensor_of_point") = py::none(),
         "Per point, whether the camera sees it (bool array of length N). mode: \"surface\" (every point "
         "on the visible surface) or \"pixel\" (the paper's rule, at most one point per pixel). k: the "
         "window filter's depth-jump factor. normals=None with estimate_normals=True: normals are "
@@ -884,13 +939,17 @@ PYBIND11_MODULE(pointvis, m) {
         "(0 = estimate_point_spacing(points) on every call; pass it for many views of one cloud). "
         "measure_noise: in surface mode, a cloud with normals that is noisy is measured as one without "
         "normals (its thickness, surface and neighbours; its normals kept for back-point removal), as "
-        "`pointvis visible` does; False takes it as given (`--no-measure-noise`). Runs "
+        "`pointvis visible` does; False takes it as given (`--no-measure-noise`). sensors: for a scan "
+        "without normals, where it was measured from (S x 3, world coordinates), with sensor_of_point "
+        "(N integers, each point's index into sensors; not needed for one sensor): the estimated "
+        "normals then face the sensor that measured each point instead of being voted by the view "
+        "(`pointvis visible --sensors`). Runs "
         "the library's fast path (compute_visible_mask), whose mask equals compute_visibility's entry by entry. C-contiguous float32 N x 3 arrays are used "
         "without a copy; other dtypes or layouts are converted. The GIL is released while it runs.");
   m.def("visible_views", &visible_views, py::arg("points"), py::arg("cameras"), py::arg("normals") = py::none(),
         py::arg("mode") = default_mode, py::arg("k") = 20.0, py::arg("estimate_normals") = true, py::arg("threads") = 0,
         py::arg("point_spacing") = 0.0, py::arg("origin") = py::none(), py::arg("packed") = false,
-        py::arg("measure_noise") = true,
+        py::arg("measure_noise") = true, py::arg("sensors") = py::none(), py::arg("sensor_of_point") = py::none(),
         "Per camera and point, whether the camera sees it: a (len(cameras), N) bool array, or with packed=True "
         "the (len(cameras), ceil(N / 8)) uint8 bits (point i is bit i % 8 of byte i // 8: "
         "numpy.unpackbits(bits, axis=1, bitorder=\"little\")[:, :N]), 8 times smaller. cameras: a list of "

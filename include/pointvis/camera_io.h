@@ -12,10 +12,12 @@
 // more than kRotationNoteThreshold the reader says so in CameraSet::notes. Further off is an error.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/point_cloud.h"
 
 namespace pointvis {
 
@@ -77,5 +79,28 @@ CameraSet read_nerf_transforms(const std::string& path, bool skip_frames_without
 /// Open3D puts pixel centres at integer coordinates (its PrimeSense default has cx = 319.5 for
 /// 640 pixels), so 0.5 is added to cx and cy. Cameras are named "0", "1", ... in file order.
 CameraSet read_open3d_camera(const std::string& path);
+
+// ---- Where a scan was taken from -----------------------------------------------------------------
+
+/// The positions a scan was measured from (scanner stations, depth-camera poses), in world
+/// coordinates, each with the id the cloud's points name it by.
+struct SensorPositions {
+  std::vector<Vec3d> positions;
+  std::vector<std::int64_t> ids;  ///< one per position, all different
+};
+
+/// A JSON list of sensor positions: either [[x, y, z], ...], whose ids are 0, 1, ... in file
+/// order, or [{"id": N, "position": [x, y, z]}, ...] for ids that are not list indices (a LAS
+/// file's point_source_id, say). At least one entry; finite coordinates; whole, distinct ids.
+/// Throws Error(bad_input) naming the file and the entry.
+SensorPositions read_sensor_positions(const std::string& path);
+
+/// Per point of `cloud`, the index into `sensors.positions` of the sensor whose id the point's
+/// `property` (a PointCloud::extra attribute) holds. Throws Error(bad_input) naming `cloud_source`,
+/// the point and its value when a value is not a whole number or names no sensor, and naming the
+/// cloud's properties when it has no `property`.
+std::vector<std::uint32_t> sensor_of_each_point(const PointCloud& cloud, const std::string& property,
+                                                const SensorPositions& sensors, const std::string& cloud_source,
+                                                const std::string& sensors_source);
 
 }  // namespace pointvis

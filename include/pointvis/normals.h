@@ -187,7 +187,10 @@ struct VisibilityNormalsSettings {
   /// patch_votes: the largest patch, in points; > 0. Small enough that one patch seldom spans a
   /// surface and the floor it stands on; large enough to gather votes.
   std::size_t patch_points = 2000;
-  /// toward_sensors: the sensor positions, and per point the index of its sensor.
+  /// toward_sensors: the sensor positions, and per point the index of its sensor. The positions are
+  /// in the frame of the points given to estimate_cloud_normals; compute_visible_masks takes them
+  /// in world coordinates, as its cameras (PointsView::origin added to the points). From files:
+  /// read_sensor_positions and sensor_of_each_point (camera_io.h).
   std::span<const Vec3d> sensor_positions;
   std::span<const std::uint32_t> sensor_of_point;
 };

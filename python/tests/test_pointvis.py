@@ -379,6 +379,54 @@ def test_a_noisy_cloud_with_normals_is_measured_unless_measure_noise_is_false():
                                   pointvis.visible(clean, cam, normals=normals, measure_noise=False))
 
 
+def two_scanned_sheets():
+    # Two sheets in the plane z = 0, no normals: the first (x in [0, 1]) measured from above, the
+    # second (x in [1.5, 2.5]) from below. A scan holds only the side its sensor saw.
+    rng = np.random.default_rng(7)
+    g = (np.arange(60) + 0.5) / 60
+    x, y = np.meshgrid(g, g, indexing="ij")
+    sheet = np.stack([x.ravel(), y.ravel(), np.zeros(x.size)], 1)
+    points = np.concatenate([sheet, sheet + [1.5, 0, 0]]).astype(np.float32)
+    points[:, :2] += rng.uniform(-0.004, 0.004, (len(points), 2)).astype(np.float32)
+    sensors = np.array([[0.5, 0.5, 2.0], [2.0, 0.5, -2.0]])
+    of_point = np.repeat([0, 1], len(sheet))
+    return points, sensors, of_point
+
+
+def test_visible_with_sensors_hides_the_sheet_seen_from_behind():
+    points, sensors, of_point = two_scanned_sheets()
+    above = pointvis.Camera(width=256, height=256, eye=[1.25, 0.5, 4], target=[1.25, 0.5, 0])
+    below = pointvis.Camera(width=256, height=256, eye=[1.25, 0.5, -4], target=[1.25, 0.5, 0])
+    a, b = slice(0, 3600), slice(3600, 7200)
+    seen = pointvis.visible(points, above, sensors=sensors, sensor_of_point=of_point)
+    assert seen[a].mean() >= 0.99 and not seen[b].any()
+    # The votes of one view turn both sheets toward it: they cannot know which side was measured.
+    voted = pointvis.visible(points, above)
+    assert voted[a].mean() >= 0.99 and voted[b].mean() >= 0.99
+    rows = pointvis.visible_views(points, [above, below], sensors=sensors, sensor_of_point=of_point)
+    np.testing.assert_array_equal(rows[0], seen)
+    assert not rows[1][a].any() and rows[1][b].mean() >= 0.99
+    # One sensor needs no sensor_of_point: both sheets measured from below, seen from above.
+    assert not pointvis.visible(points, above, sensors=[[1.25, 0.5, -3]]).any()
+
+
+def test_visible_checks_its_sensors():
+    points, sensors, of_point = two_scanned_sheets()
+    cam = pointvis.Camera(width=64, height=64, eye=[1.25, 0.5, 4], target=[1.25, 0.5, 0])
+    with pytest.raises(ValueError, match="sensor_of_point: 2 sensors given"):
+        pointvis.visible(points, cam, sensors=sensors)
+    with pytest.raises(ValueError, match=r"sensor_of_point\[3600\] = 2: expected 0 to 1"):
+        pointvis.visible(points, cam, sensors=sensors, sensor_of_point=np.where(of_point == 1, 2, 0))
+    with pytest.raises(TypeError, match="integers"):
+        pointvis.visible(points, cam, sensors=sensors, sensor_of_point=of_point.astype(float))
+    with pytest.raises(ValueError, match=r"expected shape \(7200,\)"):
+        pointvis.visible(points, cam, sensors=sensors, sensor_of_point=of_point[:10])
+    with pytest.raises(ValueError, match="give sensors"):
+        pointvis.visible(points, cam, sensor_of_point=of_point)
+    with pytest.raises(ValueError, match=r"sensors\[1\]: expected three finite numbers"):
+        pointvis.visible(points, cam, sensors=[[0, 0, 1], [np.nan, 0, 0]], sensor_of_point=of_point)
+
+
 def test_visible_views_checks_its_cameras_and_takes_none():
     points, normals = sphere(500)
     assert pointvis.visible_views(points, [], normals=normals).shape == (0, 500)

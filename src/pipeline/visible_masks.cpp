@@ -154,7 +154,15 @@ VisibleMasksResult compute_visible_masks(const PointsView& input, std::span<cons
       NormalProgress normals_progress;
       if (settings.progress)
         normals_progress = [&](std::size_t done, std::size_t total) { settings.progress("normals", done, total); };
-      estimated_here = estimate_cloud_normals(input.positions, settings.normals, normals_progress);
+      // The sensors are in world coordinates, as the cameras are; the estimate works relative to
+      // the cloud's origin.
+      VisibilityNormalsSettings normals_settings = settings.normals;
+      std::vector<Vec3d> local_sensors;
+      if (rule == ViewOrientation::toward_sensors && !(input.origin == Vec3d{})) {
+        for (const Vec3d& p : settings.normals.sensor_positions) local_sensors.push_back(p - input.origin);
+        normals_settings.sensor_positions = local_sensors;
+      }
+      estimated_here = estimate_cloud_normals(input.positions, normals_settings, normals_progress);
     }
   }
   // 1b. Normals given, in surface mode: what the cloud's sample calls for (given_cloud.cpp): a
