@@ -88,8 +88,10 @@ std::vector<std::uint32_t> sensor_of_each_point(const PointCloud& cloud, const s
   std::vector<std::uint32_t> out(cloud.size());
   for (std::size_t i = 0; i < cloud.size(); ++i) {
     const double value = attribute->values[i];
-    const auto id = static_cast<std::int64_t>(value);
-    const bool whole = std::isfinite(value) && std::abs(value) <= static_cast<double>(kMaxId) && static_cast<double>(id) == value;
+    // Converted only when in range (a NaN or huge double has no integer value).
+    const bool in_range = std::isfinite(value) && std::abs(value) <= static_cast<double>(kMaxId);
+    const std::int64_t id = in_range ? static_cast<std::int64_t>(value) : 0;
+    const bool whole = in_range && static_cast<double>(id) == value;
     const auto found = whole ? std::lower_bound(by_id.begin(), by_id.end(), std::pair<std::int64_t, std::uint32_t>{id, 0})
                              : by_id.end();
     if (found == by_id.end() || found->first != id) {

@@ -2,6 +2,7 @@
 // point's sensor, with errors that name the file, the entry or point, and what was expected.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <string>
 
 #include "pointvis/camera_io.h"
@@ -71,6 +72,9 @@ TEST(SensorPositions, EachPointsSensorByItsId) {
   EXPECT_NE(unknown.find("point 2"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("'point_source_id' is 4"), std::string::npos) << unknown;
   EXPECT_NE(unknown.find("ids 3 to 250"), std::string::npos) << unknown;
+  cloud.extra[1].values[2] = std::nan("");
+  EXPECT_NE(error_of([&] { sensor_of_each_point(cloud, "point_source_id", sensors, "scan.las", "s.json"); }).find("is nan"),
+            std::string::npos);
   cloud.extra[1].values[2] = 16.5;
   EXPECT_NE(error_of([&] { sensor_of_each_point(cloud, "point_source_id", sensors, "scan.las", "s.json"); }).find("is 16.5"),
             std::string::npos);
