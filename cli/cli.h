@@ -265,4 +265,23 @@ PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostr
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);
 
+/// --sensors SENSORS.json and --sensor-property NAME (visible, normals): where a scan was taken
+/// from, and each point's sensor.
+struct ScanSensors {
+  SensorPositions list;
+  std::vector<std::uint32_t> of_point;  ///< per point, an index into list.positions
+  std::string property;                 ///< the property they came from; empty for a single sensor
+};
+/// The list of `sensors_path` (read_sensor_positions), read before the cloud so that its errors
+/// come before a long read; nothing for an empty path.
+ScanSensors read_scan_sensors(const std::string& sensors_path);
+/// Fills held.of_point for `cloud` (read from `input`): by `property` when given, else by the
+/// cloud's 'sensor' property, else by its 'point_source_id' (LAS), else, for a list of one sensor,
+/// that sensor for every point. UsageError for a list of several with no property to go by;
+/// sensor_of_each_point's errors for ids that name no sensor.
+void assign_scan_sensors(ScanSensors& held, const PointCloud& cloud, const std::string& property, const std::string& input,
+                         const std::string& sensors_path);
+/// "N sensors of FILE, by each point's 'NAME'": what a note says the normals face.
+std::string describe_scan_sensors(const ScanSensors& held, const std::string& sensors_path);
+
 }  // namespace pointvis::cli

@@ -255,6 +255,34 @@ void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
       << " (--no-estimate-normals to skip back-point removal instead)\n";
 }
 
+ScanSensors read_scan_sensors(const std::string& sensors_path) {
+  ScanSensors held;
+  if (!sensors_path.empty()) held.list = read_sensor_positions(sensors_path);
+  return held;
+}
+
+void assign_scan_sensors(ScanSensors& held, const PointCloud& cloud, const std::string& property, const std::string& input,
+                         const std::string& sensors_path) {
+  const auto has = [&](const char* name) {
+    return std::any_of(cloud.extra.begin(), cloud.extra.end(), [&](const ScalarAttribute& a) { return a.name == name; });
+  };
+  held.property = !property.empty() ? property : has("sensor") ? "sensor" : has("point_source_id") ? "point_source_id" : "";
+  if (held.property.empty() && held.list.positions.size() > 1)
+    throw UsageError("--sensors lists " + std::to_string(held.list.positions.size()) + " sensors and " + input +
+                     " has no 'sensor' or 'point_source_id' property: name the per-point property that holds each "
+                     "point's sensor id with --sensor-property");
+  if (held.property.empty())
+    held.of_point.assign(cloud.size(), 0);  // one sensor took every point
+  else
+    held.of_point = sensor_of_each_point(cloud, held.property, held.list, input, sensors_path);
+}
+
+std::string describe_scan_sensors(const ScanSensors& held, const std::string& sensors_path) {
+  const std::size_t n = held.list.positions.size();
+  return std::to_string(n) + (n == 1 ? " sensor" : " sensors") + " of " + sensors_path +
+         (held.property.empty() ? "" : ", by each point's '" + held.property + "'");
+}
+
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err) {
   for (const auto& w : warnings) err << "pointvis: warning: " << w << "\n";
 }

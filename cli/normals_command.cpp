@@ -31,6 +31,8 @@ struct NormalsOptions {
   double radius = NormalSettings{}.radius;
   std::string sensor;       ///< "x,y,z"; empty: not given
   std::string camera_path;  ///< orient toward this camera's eye
+  std::string sensors_path;     ///< --sensors: each point's normal faces its own sensor (read_sensor_positions)
+  std::string sensor_property;  ///< --sensor-property: each point's sensor id; empty: the default rule
   std::string orient = "outward";  ///< --orient, used without --sensor / --camera: a kOrientations name
   int threads = NormalSettings{}.threads;
   bool quiet = false;
@@ -68,13 +70,20 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = parse_vec3("--sensor", o.sensor);
   }
-  prepare_command_outputs({{o.input, "INPUT"}, {o.camera_path, "--camera"}}, {{o.output, "-o"}});
+  if (!o.sensor_property.empty() && o.sensors_path.empty())
+    throw UsageError("--sensor-property names each point's sensor of --sensors: give --sensors SENSORS.json too");
+  prepare_command_outputs({{o.input, "INPUT"}, {o.camera_path, "--camera"}, {o.sensors_path, "--sensors"}},
+                          {{o.output, "-o"}});
   if (!o.camera_path.empty()) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = eye_position(read_camera_json(o.camera_path));
   }
+  // --sensors: estimated unoriented, then each normal turned toward its point's sensor.
+  ScanSensors sensors = read_scan_sensors(o.sensors_path);
+  if (!o.sensors_path.empty()) settings.orientation = NormalOrientation::none;
 
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
+  if (!o.sensors_path.empty()) assign_scan_sensors(sensors, cloud, o.sensor_property, o.input, o.sensors_path);
   const bool replaced = cloud.has_normals();
   const auto start = std::chrono::steady_clock::now();
   // --sensor and --camera are in world coordinates; the positions are relative to the origin.
@@ -83,6 +92,12 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   NormalEstimate estimate = estimate_normals(cloud.positions, local,
                                              [&steps](std::size_t done, std::size_t total) { steps("normals", done, total); });
+  if (!o.sensors_path.empty()) {
+    // The sensors are in world coordinates; the positions are relative to the origin.
+    std::vector<Vec3d> local_sensors;
+    for (const Vec3d& p : sensors.list.positions) local_sensors.push_back(p - cloud.origin);
+    orient_toward_sensors(cloud.positions, estimate.normals, local_sensors, sensors.of_point);
+  }
   steps.finish();
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   cloud.normals = std::move(estimate.normals);
@@ -101,7 +116,9 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
                      err);
     out << o.input << ": " << cloud.size() << " points, normals from " << settings.k << " nearest neighbours"
         << (settings.radius > 0 ? " within " + format_number(settings.radius) : std::string()) << ", "
-        << orientation_description(settings, o) << ", in " << format_ms(ms) << " ms -> " << o.output << "\n";
+        << (o.sensors_path.empty() ? orientation_description(settings, o)
+                                   : "each facing its point's sensor (" + describe_scan_sensors(sensors, o.sensors_path) + ")")
+        << ", in " << format_ms(ms) << " ms -> " << o.output << "\n";
   }
   return kExitSuccess;
 }
@@ -128,6 +145,15 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
       cmd->add_option("--sensor", options->sensor, "Scanner position x,y,z: normals face it")->group(group);
   CLI::Option* camera = cmd->add_option("--camera", options->camera_path, "Camera JSON: normals face its eye")
                             ->group(group);
+  CLI::Option* sensors =
+      cmd->add_option("--sensors", options->sensors_path,
+                      "A scan from several places: a JSON list of the sensor positions, [[x, y, z], ...] or "
+                      "[{\"id\": N, \"position\": [x, y, z]}, ...]; each normal faces its point's sensor")
+          ->group(group);
+  cmd->add_option("--sensor-property", options->sensor_property,
+                  "With --sensors: the per-point property holding each point's sensor id (default: 'sensor', else "
+                  "'point_source_id'; none needed for one sensor)")
+      ->group(group);
   std::vector<std::string> orientation_names;
   for (const auto& [name, value] : kOrientations) orientation_names.push_back(name);
   CLI::Option* orient =
@@ -141,6 +167,9 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
   sensor->excludes(camera);
   orient->excludes(sensor);
   orient->excludes(camera);
+  sensors->excludes(sensor);
+  sensors->excludes(camera);
+  sensors->excludes(orient);
   cmd->add_option("--threads", options->threads, "Worker threads (0 = all cores)")
       ->check(CLI::Range(0, kMaxNormalThreads))
       ->capture_default_str();

@@ -1,14 +1,12 @@
 // `pointvis visible`: which input points a camera sees, as a PLY property, a mask file and stats;
 // or, with --cameras / --colmap, which points each of many cameras sees: one mask per view, how
 // many views see each point, and views.json. Both are one compute_visible_masks call (pipeline.h).
-#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
 
 #include "cli.h"
-#include "pointvis/camera_io.h"
 #include "pointvis/pipeline.h"
 #include "progress.h"
 
@@ -39,17 +37,8 @@ nlohmann::json settings_json(const VisibleOptions& o, const Stages& stages) {
 }
 
 // --sensors: the estimated normals face the sensor that measured each point
-// (ViewOrientation::toward_sensors) instead of being voted per view. The list is read before the
-// cloud (its errors come before a long read); `held` keeps what the settings' spans point at.
-struct ScanSensors {
-  SensorPositions list;
-  std::vector<std::uint32_t> of_point;
-};
-ScanSensors read_scan_sensors(const VisibleOptions& o) {
-  ScanSensors held;
-  if (!o.sensors_path.empty()) held.list = read_sensor_positions(o.sensors_path);
-  return held;
-}
+// (ViewOrientation::toward_sensors) instead of being voted per view. `held` (read_scan_sensors,
+// before the cloud) keeps what the settings' spans point at.
 void use_sensors(const VisibleOptions& o, const PointCloud& cloud, ScanSensors& held, VisibleMasksSettings& s,
                  std::ostream& err) {
   if (o.sensors_path.empty()) return;
@@ -59,26 +48,13 @@ void use_sensors(const VisibleOptions& o, const PointCloud& cloud, ScanSensors& 
           << "so it is not used\n";
     return;
   }
-  std::string property = o.sensor_property;
-  const auto has = [&](const char* name) {
-    return std::any_of(cloud.extra.begin(), cloud.extra.end(), [&](const ScalarAttribute& a) { return a.name == name; });
-  };
-  if (property.empty()) property = has("sensor") ? "sensor" : has("point_source_id") ? "point_source_id" : "";
-  if (property.empty() && held.list.positions.size() > 1)
-    throw UsageError("--sensors lists " + std::to_string(held.list.positions.size()) + " sensors and " + o.input +
-                     " has no 'sensor' or 'point_source_id' property: name the per-point property that holds each "
-                     "point's sensor id with --sensor-property");
-  if (property.empty())
-    held.of_point.assign(cloud.size(), 0);  // one sensor took every point
-  else
-    held.of_point = sensor_of_each_point(cloud, property, held.list, o.input, o.sensors_path);
+  assign_scan_sensors(held, cloud, o.sensor_property, o.input, o.sensors_path);
   s.normals.orientation = ViewOrientation::toward_sensors;
   s.normals.sensor_positions = held.list.positions;
   s.normals.sensor_of_point = held.of_point;
   if (!o.quiet)
     err << "pointvis: note: the estimated normals face the sensor that measured each point: "
-        << held.list.positions.size() << (held.list.positions.size() == 1 ? " sensor" : " sensors") << " of "
-        << o.sensors_path << (property.empty() ? "" : ", by each point's '" + property + "'") << "\n";
+        << describe_scan_sensors(held, o.sensors_path) << "\n";
 }
 
 // The --preview picture: the splat from the point spacing, so the surface looks closed.
@@ -101,7 +77,7 @@ int run_one_view(const VisibleOptions& o, const Stages& stages, std::ostream& ou
                            {o.preview_path, "--preview"}});
   if (!o.preview_path.empty()) image_format_for_path(o.preview_path);  // before any work
 
-  ScanSensors sensors = read_scan_sensors(o);
+  ScanSensors sensors = read_scan_sensors(o.sensors_path);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
   const Camera camera = resolve_camera(o.camera, cloud, /*allow_framing=*/false);
   std::vector<std::uint8_t> visible;
@@ -186,7 +162,7 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
                           {{o.out_dir, "--out-dir"}});
 
   const NamedCameras cameras = read_camera_list(o.cameras_path, o.colmap_dir);
-  ScanSensors sensors = read_scan_sensors(o);
+  ScanSensors sensors = read_scan_sensors(o.sensors_path);
   PointCloud cloud = read_cloud_with_status(o.input, o.quiet, err);
 
   VisibleMasksSettings settings = settings_from(o, stages);

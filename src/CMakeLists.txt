@@ -13,7 +13,7 @@ set(sources
   io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/point_stream.cpp io/read_cameras.cpp
   io/read_file.cpp io/streamed_file.cpp io/text_columns.cpp
   io/text_scan.cpp io/write_checks.cpp io/xyz.cpp
-  normals/estimate_normals.cpp normals/layer_thickness.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp
+  normals/estimate_normals.cpp normals/layer_thickness.cpp normals/normals_for_visibility.cpp normals/orient_by_views.cpp normals/orient_toward_sensors.cpp
   normals/height_field.cpp normals/neighbour_grid.cpp normals/propagate_signs.cpp normals/surface_positions.cpp
   pipeline/given_cloud.cpp pipeline/neighbour_majority.cpp pipeline/render_views.cpp pipeline/uneven_spacing.cpp pipeline/visible_masks.cpp
   render/draw_points.cpp render/frame_view.cpp render/image_io.cpp render/paper_figures.cpp render/render_visibility.cpp

@@ -13,7 +13,7 @@ set(sources
   test_support.cpp test_support_test.cpp
   cli/cli_test.cpp cli/georeferenced_cli_test.cpp cli/output_safety_cli_test.cpp cli/progress_cli_test.cpp
   cli/render_color_cli_test.cpp cli/unusable_input_cli_test.cpp cli/visible_batch_cli_test.cpp
-  cli/visible_cli_test.cpp cli/visible_sensors_cli_test.cpp cli/visible_stream_cli_test.cpp
+  cli/visible_cli_test.cpp cli/sensors_cli_test.cpp cli/visible_stream_cli_test.cpp
   colorize/colorize_test.cpp
   core/camera_test.cpp core/gather_test.cpp core/georeferenced_test.cpp core/huge_array_test.cpp core/huge_pages_test.cpp core/median_test.cpp core/prefault_test.cpp core/radix_sort_test.cpp core/unusable_points_test.cpp
   eval/accuracy_regression_test.cpp eval/bench_clouds_test.cpp eval/error_image_test.cpp
@@ -23,7 +23,7 @@ set(sources
   io/file_write_test.cpp io/las_test.cpp io/obj_test.cpp io/output_paths_test.cpp io/pcd_test.cpp
   io/nerf_transforms_test.cpp io/open3d_camera_test.cpp io/ply_layout_test.cpp io/ply_test.cpp
   io/read_cameras_test.cpp io/sensor_positions_test.cpp io/text_columns_test.cpp io/xyz_test.cpp
-  normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp
+  normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp normals/orient_toward_sensors_test.cpp
   normals/neighbour_grid_test.cpp normals/normal_field_test.cpp normals/orient_by_views_test.cpp
   normals/propagate_signs_test.cpp
   pipeline/given_cloud_test.cpp pipeline/uneven_spacing_test.cpp pipeline/visible_masks_test.cpp

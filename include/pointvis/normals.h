@@ -152,6 +152,13 @@ std::size_t orient_pieces_toward_views(std::span<const Vec3f> positions, std::sp
                                        std::span<const std::uint32_t> piece, std::span<const Camera> cameras,
                                        std::size_t max_views = 16);
 
+/// Turns each normal to face the sensor that measured its point: normal i is negated where it
+/// points away from sensors[sensor_of_point[i]] (positions and sensors in one frame). A zero or
+/// non-finite normal is left as it is. Returns the number turned. Throws Error(bad_argument) for
+/// spans of unequal length, a sensor index out of range or a sensor position not finite.
+std::size_t orient_toward_sensors(std::span<const Vec3f> positions, std::span<Vec3f> normals,
+                                  std::span<const Vec3d> sensors, std::span<const std::uint32_t> sensor_of_point);
+
 // ---- Normals for visibility from known cameras ------------------------------------------------------
 
 /// How normals_for_visibility turns estimated normals for the cameras that will look at the cloud.

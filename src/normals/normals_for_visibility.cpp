@@ -448,10 +448,7 @@ CloudNormals estimate_in_given_order(std::span<const Vec3f> positions, const Vis
     for (std::uint32_t p : out.patch) ++out.patch_sizes[p];
     out.isolated = isolated_points(at, out.normals, field.graph, out.thickness, out.spacing, estimate.threads);
   } else if (settings.orientation == ViewOrientation::toward_sensors) {
-    for (std::size_t i = 0; i < out.normals.size(); ++i) {
-      const Vec3d to_sensor = settings.sensor_positions[settings.sensor_of_point[i]] - to_double(at[i]);
-      if (dot(to_double(out.normals[i]), to_sensor) < 0) out.normals[i] = -out.normals[i];
-    }
+    orient_toward_sensors(at, out.normals, settings.sensor_positions, settings.sensor_of_point);
   }
   // Each spacing held to kMaxSpacingOverCloud times the cloud's median (surface_rule.h says why);
   // the isolated points' (isolated_points) stay the smallest there is.

@@ -1,5 +1,6 @@
-// `pointvis visible --sensors`: a scan without normals, its estimated normals turned toward the
-// sensor that measured each point (ViewOrientation::toward_sensors) instead of voted per view.
+// `pointvis visible --sensors` and `pointvis normals --sensors`: a scan without normals, its
+// estimated normals turned toward the sensor that measured each point (ViewOrientation::
+// toward_sensors, orient_toward_sensors) instead of voted per view or by one rule.
 // The scene is known by construction: two sheets in the plane z = 0, one scanned from above and
 // one from below. A scan holds only the side its sensor saw, so a camera above sees the first
 // sheet's points and not the second's, whose measured side is its underside.
@@ -190,6 +191,35 @@ TEST(CliVisibleSensors, BadSensorsAreClearErrors) {
   ASSERT_EQ(pointvis_cli("visible " + shell_quote(dir.file("normals.ply")) + cam + " --sensors " + shell_quote(dir.file("two.json")), &log), 0)
       << log;
   EXPECT_NE(log.find("has normals of its own"), std::string::npos) << log;
+}
+
+TEST(CliNormalsSensors, EachNormalFacesItsPointsSensor) {
+  test::TempDir dir;
+  PointCloud scan = two_sheets(true, 17, 3);
+  scan.extra[0].name = "point_source_id";
+  scan.origin = {500000.0, 4000000.0, 100.0};  // a georeferenced LAS: the sensors are in world coordinates
+  write_point_cloud(dir.file("scan.las"), scan);
+  test::write_text(dir.file("sensors.json"), R"([{"id": 17, "position": [500000.5, 4000000.5, 102]},
+                                                  {"id": 3, "position": [500002, 4000000.5, 98]}])");
+  std::string log;
+  ASSERT_EQ(pointvis_cli("normals " + shell_quote(dir.file("scan.las")) + " -o " + shell_quote(dir.file("n.ply")) +
+                             " --sensors " + shell_quote(dir.file("sensors.json")),
+                         &log),
+            0)
+      << log;
+  EXPECT_NE(log.find("each facing its point's sensor (2 sensors of"), std::string::npos) << log;
+  const PointCloud out = read_point_cloud(dir.file("n.ply"));
+  ASSERT_EQ(out.size(), scan.size());
+  ASSERT_TRUE(out.has_normals());
+  std::size_t up = 0, down = 0;
+  for (std::size_t i = 0; i < out.size(); ++i) (i < 3600 ? up : down) += (i < 3600 ? out.normals[i].z > 0.99f : out.normals[i].z < -0.99f);
+  EXPECT_EQ(up, 3600u);
+  EXPECT_EQ(down, 3600u);
+  // --sensors orients on its own: not with --sensor, --camera or --orient; --sensor-property needs it.
+  const std::string base = "normals " + shell_quote(dir.file("scan.las")) + " -o " + shell_quote(dir.file("m.ply"));
+  EXPECT_EQ(pointvis_cli(base + " --sensors " + shell_quote(dir.file("sensors.json")) + " --orient none", &log), 2) << log;
+  EXPECT_EQ(pointvis_cli(base + " --sensors " + shell_quote(dir.file("sensors.json")) + " --sensor 0,0,1", &log), 2) << log;
+  EXPECT_EQ(pointvis_cli(base + " --sensor-property point_source_id", &log), 2) << log;
 }
 
 // The sensors are in world coordinates, as the cameras: a georeferenced cloud (its points relative
