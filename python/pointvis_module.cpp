@@ -317,12 +317,15 @@ struct SensorArgs {
   std::vector<Vec3d> positions;
   std::vector<std::uint32_t> of_point;
 };
-void take_sensors(const py::object& sensors, const py::object& sensor_of_point, std::size_t points, SensorArgs& held,
-                  pointvis::VisibleMasksSettings& settings) {
+void take_sensors(const py::object& sensors, const py::object& sensor_of_point, std::size_t points, bool has_normals,
+                  SensorArgs& held, pointvis::VisibleMasksSettings& settings) {
   if (sensors.is_none()) {
     if (!sensor_of_point.is_none()) throw py::value_error("sensor_of_point: give sensors=(S x 3 positions) too");
     return;
   }
+  if (has_normals) throw py::value_error("sensors: they turn estimated normals, and normals= were given");
+  if (!settings.estimate_missing_normals)
+    throw py::value_error("sensors: they turn estimated normals, and estimate_normals=False estimates none");
   const Rows3<double> xyz = as_rows3<double>(sensors, "sensors");
   if (xyz.rows == 0) throw py::value_error("sensors: expected at least one sensor position");
   const double* v = xyz.array.data();
@@ -371,7 +374,7 @@ py::array_t<bool> visible(const py::object& points, const pointvis::Camera& came
   pointvis::VisibleMasksSettings settings =
       visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
   SensorArgs held;
-  take_sensors(sensors, sensor_of_point, p.rows, held, settings);
+  take_sensors(sensors, sensor_of_point, p.rows, !args.normals.is_none(), held, settings);
   py::array_t<bool> out(static_cast<py::ssize_t>(p.rows));
   auto* dst = reinterpret_cast<std::uint8_t*>(out.mutable_data());
   {
@@ -432,7 +435,7 @@ py::array visible_views(const py::object& points, const py::list& cameras, const
   pointvis::VisibleMasksSettings settings =
       visible_settings(mode, k, estimate_normals, threads, point_spacing, measure_noise);
   SensorArgs held;
-  take_sensors(sensors, sensor_of_point, p.rows, held, settings);
+  take_sensors(sensors, sensor_of_point, p.rows, !args.normals.is_none(), held, settings);
   const std::vector<pointvis::Camera> cams = camera_list(cameras);
   const auto views = static_cast<py::ssize_t>(cams.size());
   const std::size_t row = packed ? (p.rows + 7) / 8 : p.rows;

@@ -423,6 +423,10 @@ def test_visible_checks_its_sensors():
         pointvis.visible(points, cam, sensors=sensors, sensor_of_point=of_point[:10])
     with pytest.raises(ValueError, match="give sensors"):
         pointvis.visible(points, cam, sensor_of_point=of_point)
+    with pytest.raises(ValueError, match="normals= were given"):
+        pointvis.visible(points, cam, normals=np.tile([0, 0, 1], (len(points), 1)), sensors=sensors, sensor_of_point=of_point)
+    with pytest.raises(ValueError, match="estimate_normals=False"):
+        pointvis.visible(points, cam, estimate_normals=False, sensors=sensors, sensor_of_point=of_point)
     with pytest.raises(ValueError, match=r"sensors\[1\]: expected three finite numbers"):
         pointvis.visible(points, cam, sensors=[[0, 0, 1], [np.nan, 0, 0]], sensor_of_point=of_point)
 
