@@ -33,7 +33,7 @@ struct NormalsOptions {
   std::string camera_path;  ///< orient toward this camera's eye
   std::string sensors_path;     ///< --sensors: each point's normal faces its own sensor (read_sensor_positions)
   std::string sensor_property;  ///< --sensor-property: each point's sensor id; empty: the default rule
-  std::string orient = "outward";  ///< --orient, used without --sensor / --camera: a kOrientations name
+  std::string orient = "outward";  ///< --orient, used without --sensor / --sensors / --camera: a kOrientations name
   int threads = NormalSettings{}.threads;
   bool quiet = false;
   bool progress = false;  ///< --progress
@@ -158,7 +158,7 @@ CLI::App* register_normals_command(CLI::App& app, std::ostream& out, std::ostrea
   for (const auto& [name, value] : kOrientations) orientation_names.push_back(name);
   CLI::Option* orient =
       cmd->add_option("--orient", options->orient,
-                      "Without --sensor or --camera: outward (neighbours agree, the whole faces away from the "
+                      "Without --sensor, --sensors or --camera: outward (neighbours agree, the whole faces away from the "
                       "bounding-box centre; right for objects), away-from-center (point by point), none")
           ->check(CLI::IsMember(orientation_names).description(""))
           ->type_name(CLI::detail::join(orientation_names, "|"))
