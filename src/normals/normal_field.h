@@ -143,4 +143,11 @@ void add_view_votes(const Camera& camera, const PointsView& points, const Visibi
                     std::span<const Vec3f> normals, std::span<const std::uint32_t> piece, std::span<std::uint8_t> seen,
                     VisibilityScratch& scratch, std::span<std::int64_t> votes);
 
+/// The checks of orient_toward_sensors's sensor arguments, for `points` points: one sensor index
+/// per point, each naming a sensor, every sensor position finite. Error(bad_argument) starting
+/// with `who` otherwise. normals_for_visibility runs them before its estimate, so that a bad
+/// argument fails before the long part.
+void check_sensor_arguments(const char* who, std::size_t points, std::span<const Vec3d> sensors,
+                            std::span<const std::uint32_t> sensor_of_point);
+
 }  // namespace pointvis::detail

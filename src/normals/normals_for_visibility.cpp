@@ -193,17 +193,8 @@ void vote_on_tangent_planes(const CloudNormals& cloud, std::span<const Vec3f> po
 void check(const VisibilityNormalsSettings& s, std::size_t points) {
   if (s.orientation == ViewOrientation::patch_votes && s.patch_points == 0)
     throw_bad_argument("normals for visibility: patch_points = 0; expected a patch size of at least 1 point");
-  if (s.orientation == ViewOrientation::toward_sensors) {
-    if (s.sensor_of_point.size() != points)
-      throw_bad_argument("normals for visibility: " + std::to_string(s.sensor_of_point.size()) + " sensor indices for " +
-                         std::to_string(points) + " points; toward_sensors needs one per point");
-    for (const Vec3d& p : s.sensor_positions)
-      if (!is_finite(p)) throw_bad_argument("normals for visibility: a sensor position is not finite");
-    for (std::size_t i = 0; i < points; ++i)
-      if (s.sensor_of_point[i] >= s.sensor_positions.size())
-        throw_bad_argument("normals for visibility: point " + std::to_string(i) + " names sensor " +
-                           std::to_string(s.sensor_of_point[i]) + " of " + std::to_string(s.sensor_positions.size()));
-  }
+  if (s.orientation == ViewOrientation::toward_sensors)
+    detail::check_sensor_arguments("normals for visibility (toward_sensors)", points, s.sensor_positions, s.sensor_of_point);
 }
 
 // A point's thickness is its neighbourhood's spread across the fitted plane: the noise where the
