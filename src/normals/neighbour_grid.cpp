@@ -55,6 +55,11 @@ std::uint64_t hash_key(std::uint64_t key) { return (key + 1) * 0x9E3779B97F4A7C1
 // Lists of up to this many neighbours are selected by insertion into the sorted list (search),
 // longer ones by partitions.
 constexpr std::size_t kInsertionList = 64;
+// Lists of up to this many kept candidates are ordered by rank instead (search).
+constexpr std::size_t kRankList = 32;
+// The fractions of a query's first bound on its k-th squared distance tried for a tighter one.
+constexpr int kBoundSteps = 8;
+constexpr float kBoundFractions[kBoundSteps] = {0.3f, 0.4f, 0.5f, 0.6f, 0.7f, 0.8f, 0.9f, 1.0f};
 
 }  // namespace
 
@@ -301,6 +306,22 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
         bound = std::max(bound, (dx * dx + dy * dy) + dz * dz);
       }
     }
+    // Then a tighter bound where one is known: the least of kBoundSteps fractions of it that
+    // still has `found` candidates within (counted in a loop without branches that vectorises).
+    // On 10^6 dragon points, one thread, this took the candidates kept per query from 38.6 to
+    // 20.6 of 111, and the ones inserted below from 11.5 to 2.6 (a scratch probe of every query).
+    if (found > 0 && std::isfinite(bound) && count > 2 * found) {
+      float fraction[kBoundSteps];
+      unsigned within[kBoundSteps] = {};
+      for (int i = 0; i < kBoundSteps; ++i) fraction[i] = bound * kBoundFractions[i];
+      for (std::size_t c = 0; c < count; ++c)
+        for (int i = 0; i < kBoundSteps; ++i) within[i] += d2s[c] <= fraction[i] ? 1u : 0u;
+      for (int i = 0; i < kBoundSteps; ++i)
+        if (within[i] >= found) {
+          bound = fraction[i];
+          break;
+        }
+    }
     std::size_t kept = 0;
     for (std::size_t c = 0; c < count; ++c) {
       keys[kept] = key_of(c);
@@ -320,7 +341,27 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
     // 1.817 -> 1.701 and 2.492 -> 2.404 s; the same answers bit for bit. Sorting the kept
     // candidates whole, or partitioning them, was no faster than before. Whole commands
     // (`pointvis normals` and `visible` on 10^6 points without normals) moved within the noise.
-    if (found > 0 && found <= kInsertionList) {
+    // Up to kRankList kept, each goes straight to its rank among them: the count of those
+    // before it by (distance, slot), in 32-bit compares without branches that vectorise. With the
+    // bound above, on the same probe the queries took 0.51-0.52 s against 0.69-0.71 s
+    // (medians of 11 alternating runs; 0.65-0.66 s with the bound and insertion alone), the same
+    // answers bit for bit.
+    if (found > 0 && kept <= kRankList) {
+      std::int32_t distance_bits[kRankList];
+      std::uint64_t unsorted[kRankList];
+      const auto n = static_cast<std::int32_t>(kept);
+      for (std::int32_t a = 0; a < n; ++a) {
+        unsorted[a] = keys[a];
+        distance_bits[a] = static_cast<std::int32_t>(keys[a] >> 32);  // >= 0: a float >= 0
+      }
+      for (std::int32_t a = 0; a < n; ++a) {
+        const std::int32_t d = distance_bits[a];
+        std::int32_t rank = 0;
+        // Kept in slot order, so an equal distance before `a` has a lower slot.
+        for (std::int32_t b = 0; b < n; ++b) rank += (distance_bits[b] < d) | ((distance_bits[b] == d) & (b < a));
+        keys[rank] = unsorted[a];
+      }
+    } else if (found > 0 && found <= kInsertionList) {
       for (std::size_t a = 1; a < found; ++a) {
         const std::uint64_t key = keys[a];
         std::size_t at = a;
