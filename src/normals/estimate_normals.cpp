@@ -167,7 +167,7 @@ Orienter make_orienter(std::span<const Vec3f> positions, const NormalSettings& s
 struct Eigen3 {
   double values[3];  // ascending
   Vec3d smallest;    // unit eigenvector of values[0]
-  Vec3d largest;     // unit eigenvector of values[2]
+  Vec3d largest;     // unit eigenvector of values[2], where asked for (solve_symmetric)
   bool ok = false;
 };
 
@@ -187,7 +187,8 @@ Vec3d eigenvector(const double a[3][3], double lambda) {
 // a symmetric 3x3 matrix", CACM 1961), in double on a matrix scaled to unit size, so the small
 // eigenvalue of a flat neighbourhood keeps an absolute error of ~1e-16 of the largest: its
 // eigenvector (the normal) is then accurate to about that, far below any noise.
-Eigen3 solve_symmetric(const double m[3][3]) {
+// `with_largest`: also the eigenvector of the largest eigenvalue (only a line's fit needs it).
+Eigen3 solve_symmetric(const double m[3][3], bool with_largest) {
   Eigen3 e;
   double scale = 0;
   for (int i = 0; i < 3; ++i)
@@ -207,14 +208,17 @@ Eigen3 solve_symmetric(const double m[3][3]) {
   const double det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0]) +
                      b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
   const double phi = std::acos(std::clamp(det / 2, -1.0, 1.0)) / 3;
-  const double largest = q + 2 * p * std::cos(phi);
-  const double smallest = q + 2 * p * std::cos(phi + 2 * std::numbers::pi / 3);
+  // cos(phi + 2 pi / 3) = -cos(phi) / 2 - sin(phi) sqrt(3) / 2, with sin(phi) >= 0 for phi in
+  // [0, pi / 3]: one cos instead of two (a tenth of the fit's time went to acos and cos).
+  const double cos_phi = std::cos(phi), sin_phi = std::sqrt(std::max(0.0, 1 - cos_phi * cos_phi));
+  const double largest = q + 2 * p * cos_phi;
+  const double smallest = q + p * (-cos_phi - std::numbers::sqrt3 * sin_phi);
   const double middle = 3 * q - largest - smallest;
   e.values[0] = smallest * scale;
   e.values[1] = middle * scale;
   e.values[2] = largest * scale;
   e.smallest = eigenvector(a, smallest);
-  e.largest = eigenvector(a, largest);
+  if (with_largest) e.largest = eigenvector(a, largest);
   e.ok = e.smallest != Vec3d{};
   return e;
 }
@@ -274,15 +278,15 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
   if (found < 3) return f;
   double c[3][3];
   weighted_covariance(points, found, [](std::size_t) { return 1.0; }, c);
-  const Eigen3 e = solve_symmetric(c);
+  Eigen3 e = solve_symmetric(c, false);
   if (!e.ok || !(e.values[2] > 0)) return f;  // all on one spot
   f.plane = true;
   f.normal = e.smallest;
-  f.along = e.largest;
   const double l0 = std::max(0.0, e.values[0]), l1 = std::max(0.0, e.values[1]);
   f.flatness = l1 > 0 ? std::sqrt(l0 / l1) : 1;
   f.thickness = std::sqrt(l0 / static_cast<double>(found));
   f.line = e.values[1] <= kLineEigenvalueRatio * e.values[2];
+  if (f.line) f.along = solve_symmetric(c, true).largest;
   f.elongation = std::sqrt(l1 / e.values[2]);
   return f;
 }
@@ -299,7 +303,7 @@ Vec3d nearest_weighted_normal(const Vec3f* points, const float* squared_distance
     const double u = 1 - static_cast<double>(squared_distances[j]) * inverse;
     return u * u;
   }, c);
-  const Eigen3 e = solve_symmetric(c);
+  const Eigen3 e = solve_symmetric(c, false);
   // A weighted neighbourhood on a line or a spot (the nearest few in a row) gives no plane.
   if (!e.ok || !(e.values[1] > kLineEigenvalueRatio * e.values[2])) return {};
   if (std::sqrt(std::max(0.0, e.values[1]) / e.values[2]) < kNearestElongation) return {};

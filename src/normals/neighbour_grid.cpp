@@ -201,8 +201,79 @@ bool NeighbourGrid::cell_range(const Level& level, std::uint64_t x, std::uint64_
   }
 }
 
-void NeighbourGrid::gather(const Level& level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
+// A block 3 cells across spans 2 cells of the level above on each axis (1 at the grid's edge),
+// whose runs of the sorted points hold its 27 cells and 37 others, in Morton order: 8 hash lookups
+// and one pass over those runs, keeping the points whose cell is in the block, instead of 27
+// lookups, most of them cache misses (a third of the gather's time was the load of the slot's
+// key). On 10^6 dragon points, one thread, a scratch probe of every query: 0.51 -> 0.44 s
+// (medians of 7 alternating runs); on the same points with noise of 0.5 % of the diagonal, whose
+// blocks are full volumes, 0.89 s either way (9 runs). The same answers bit for bit.
+void NeighbourGrid::gather_from_parents(std::size_t l, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz,
+                                        Scratch& scratch) const {
+  const Level& level = levels_[l];
+  const Level& parent = levels_[l + 1];
+  const std::uint64_t cells = ((cells_per_axis_ - 1) >> (level.shift / 3)) + 1;
+  const std::uint64_t centre[3] = {cx, cy, cz};
+  std::uint64_t lo[3], hi[3];
+  for (int a = 0; a < 3; ++a) {
+    lo[a] = centre[a] > 0 ? centre[a] - 1 : 0;
+    hi[a] = std::min(cells - 1, centre[a] + 1);
+  }
+  // Per parent cell: its run, and which of its 8 children (Morton bits x | y << 1 | z << 2) are
+  // in the block.
+  std::uint32_t begins[8], ends[8];
+  std::uint8_t wanted[8];
+  std::size_t runs = 0, total = 0;
+  for (std::uint64_t pz = lo[2] >> 1; pz <= hi[2] >> 1; ++pz)
+    for (std::uint64_t py = lo[1] >> 1; py <= hi[1] >> 1; ++py)
+      for (std::uint64_t px = lo[0] >> 1; px <= hi[0] >> 1; ++px) {
+        std::uint32_t b = 0, e = 0;
+        if (!cell_range(parent, px, py, pz, b, e)) continue;
+        unsigned children = 0;
+        for (unsigned child = 0; child < 8; ++child) {
+          const std::uint64_t x = 2 * px + (child & 1), y = 2 * py + ((child >> 1) & 1), z = 2 * pz + (child >> 2);
+          const bool inside = x >= lo[0] && x <= hi[0] && y >= lo[1] && y <= hi[1] && z >= lo[2] && z <= hi[2];
+          children |= (inside ? 1u : 0u) << child;
+        }
+        begins[runs] = b;
+        ends[runs] = e;
+        wanted[runs] = static_cast<std::uint8_t>(children);
+        ++runs;
+        total += e - b;
+      }
+  scratch.xs.resize(total);
+  scratch.ys.resize(total);
+  scratch.zs.resize(total);
+  scratch.ids.resize(total);
+  float* xs = scratch.xs.data();
+  float* ys = scratch.ys.data();
+  float* zs = scratch.zs.data();
+  std::uint32_t* ids = scratch.ids.data();
+  std::size_t count = 0;
+  for (std::size_t r = 0; r < runs; ++r) {
+    const unsigned children = wanted[r];
+    // Every point is written; only those of a wanted child advance the count (no branch).
+    for (std::uint32_t s = begins[r]; s < ends[r]; ++s) {
+      xs[count] = positions_[s].x;
+      ys[count] = positions_[s].y;
+      zs[count] = positions_[s].z;
+      ids[count] = original_[s];
+      count += (children >> ((codes_[s] >> level.shift) & 7)) & 1;
+    }
+  }
+  scratch.xs.resize(count);
+  scratch.ys.resize(count);
+  scratch.zs.resize(count);
+  scratch.ids.resize(count);
+  scratch.keys.resize(count);
+  scratch.d2.resize(count);
+  scratch.last_k = 0;
+}
+
+void NeighbourGrid::gather(std::size_t l, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
                            Scratch& scratch) const {
+  if (ring == 1 && l + 1 < levels_.size()) return gather_from_parents(l, cx, cy, cz, scratch);
+  const Level& level = levels_[l];
   scratch.xs.clear();
   scratch.ys.clear();
   scratch.zs.clear();
@@ -269,7 +340,7 @@ std::size_t NeighbourGrid::search(Vec3f q, std::uint64_t code, std::size_t k, st
     const std::uint64_t cx = fx >> m, cy = fy >> m, cz = fz >> m;
     const std::uint64_t block = (code >> level.shift) * 64 + static_cast<std::uint64_t>(ring);
     if (scratch.block_level != l || scratch.block_key != block) {
-      gather(level, cx, cy, cz, ring, scratch);
+      gather(static_cast<std::size_t>(l), cx, cy, cz, ring, scratch);
       scratch.block_level = l;
       scratch.block_key = block;
     }

@@ -103,8 +103,12 @@ class NeighbourGrid {
                   std::uint32_t& e) const;
   std::size_t search(Vec3f q, std::uint64_t code, std::size_t k, std::uint32_t* indices, float* squared_distances,
                      Scratch& scratch, Vec3f* points) const;
-  void gather(const Level& level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
+  // The points of the block of `ring` cells around (cx, cy, cz) of levels_[level], into scratch.
+  void gather(std::size_t level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz, int ring,
               Scratch& scratch) const;
+  // The same for ring 1 below the top level, from the 8 cells of the level above that hold it.
+  void gather_from_parents(std::size_t level, std::uint64_t cx, std::uint64_t cy, std::uint64_t cz,
+                           Scratch& scratch) const;
 
   // Uninitialised until the constructor's threads write them (the first touch of their pages falls
   // to those threads).
