@@ -425,6 +425,9 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
   // Fits the j-th point of the grid's order; returns whether it is degenerate.
   const auto fit_point = [&](std::size_t j, Scratch& s) {
     const std::uint32_t i = grid.order()[j];
+    // positions[i] from the grid's copy in its order: the cloud's array is in file order, where
+    // each point's load was a cache miss (a sixth of the fit's time in a profile).
+    const Vec3f here = grid.position(j);
     const std::size_t got = grid.nearest(j, query, s.indices.data(), s.squared_distances.data(), s.grid, s.points.data());
     for (std::size_t m = 0; m < keep; ++m) field.neighbours[i * keep + m] = m < got ? s.indices[m] : i;
     std::size_t found = std::min(got, k);
@@ -450,7 +453,7 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
     const bool flat_strip = fit.flatness <= kFlatEnough && fit.elongation < kStripElongation;
     if (fit.plane && !fit.line && (fit.flatness > kFlatEnough || flat_strip)) {
       for (std::size_t level = 0; level < scale_grids.size(); ++level) {
-        const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(),
+        const std::size_t f = scale_grids[level].nearest_to(here, k, s.indices.data(),
                                                             s.squared_distances.data(), s.scales[level],
                                                             s.points.data());
         const Fit coarse = fit_plane(s.points.data(), f,
@@ -474,7 +477,7 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
     }
     if (fit.plane && !fit.line && fit.flatness <= kFlatEnough && !flat_strip && fit.elongation < kScanLineSuspect) {
       for (std::size_t level = 0; level < std::min(kScanLineLevels, scale_grids.size()); ++level) {
-        const std::size_t f = scale_grids[level].nearest_to(positions[i], k, s.indices.data(), s.squared_distances.data(),
+        const std::size_t f = scale_grids[level].nearest_to(here, k, s.indices.data(), s.squared_distances.data(),
                                                             s.scales[level], s.points.data());
         const Fit coarse = fit_plane(s.points.data(), f, f > 0 ? static_cast<double>(s.squared_distances[f - 1]) : 0.0,
                                      std::pow(static_cast<double>(kScaleStep), static_cast<double>(level + 1)));
@@ -487,7 +490,7 @@ detail::NormalField fitted_field(std::span<const Vec3f> positions, const NormalS
       }
     }
     if (fine && nearest != Vec3d{} && std::abs(dot(nearest, fit.normal)) >= kNearestTurnCos) fit.normal = nearest;
-    const Vec3d position = to_double(positions[i]);
+    const Vec3d position = to_double(here);
     Vec3d preferred = normalize(orienter.preferred_direction(position));
     if (preferred == Vec3d{}) preferred = {0, 0, 1};
     Vec3d normal = preferred;

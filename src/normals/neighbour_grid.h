@@ -60,6 +60,10 @@ class NeighbourGrid {
   /// order keeps the work in cache.
   std::span<const std::uint32_t> order() const { return {original_.data(), original_.size()}; }
 
+  /// The j-th point of order()'s position: positions[order()[j]], from the grid's own copy in
+  /// that order (in cache where the queries go in that order; the cloud's own array is not).
+  Vec3f position(std::size_t j) const { return positions_[j]; }
+
   /// Scratch for nearest(): one per thread.
   struct Scratch {
     /// The points of the cell block gathered last (structure of arrays, so the distances of a
