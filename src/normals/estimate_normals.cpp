@@ -208,11 +208,11 @@ Eigen3 solve_symmetric(const double m[3][3], bool with_largest) {
   const double det = b[0][0] * (b[1][1] * b[2][2] - b[1][2] * b[2][1]) - b[0][1] * (b[1][0] * b[2][2] - b[1][2] * b[2][0]) +
                      b[0][2] * (b[1][0] * b[2][1] - b[1][1] * b[2][0]);
   const double phi = std::acos(std::clamp(det / 2, -1.0, 1.0)) / 3;
-  // cos(phi + 2 pi / 3) = -cos(phi) / 2 - sin(phi) sqrt(3) / 2, with sin(phi) >= 0 for phi in
-  // [0, pi / 3]: one cos instead of two (a tenth of the fit's time went to acos and cos).
-  const double cos_phi = std::cos(phi), sin_phi = std::sqrt(std::max(0.0, 1 - cos_phi * cos_phi));
-  const double largest = q + 2 * p * cos_phi;
-  const double smallest = q + p * (-cos_phi - std::numbers::sqrt3 * sin_phi);
+  // Both from cos, not the second by the angle-sum identity from the first: that rounds the
+  // smallest eigenvalue of a flat floor differently, and moved two floor cases' mean F1 by
+  // -0.0003 and -0.0002 (a probe, 2026-12-25) for no time measurable.
+  const double largest = q + 2 * p * std::cos(phi);
+  const double smallest = q + 2 * p * std::cos(phi + 2 * std::numbers::pi / 3);
   const double middle = 3 * q - largest - smallest;
   e.values[0] = smallest * scale;
   e.values[1] = middle * scale;
