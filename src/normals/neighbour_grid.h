@@ -7,7 +7,8 @@
 // Measured (a scratch loop over the million points of bench/normals_bench.cpp's sphere, one
 // thread, this machine): 0.78 us a query when each one selected from the whole list
 // (std::nth_element), 0.66 us from the previous query's; since 2026-12-24 (a probe over 10^6
-// dragon points) 0.69 us against 0.78 us for that.
+// dragon points) 0.69 us against 0.78 us for that; since 2026-12-25 0.44 us (a tighter bound,
+// ranks, and blocks gathered from the level above: neighbour_grid.cpp).
 #pragma once
 
 #include <cmath>
