@@ -278,7 +278,7 @@ Fit fit_plane(const Vec3f* points, std::size_t found, double squared_radius, dou
   if (found < 3) return f;
   double c[3][3];
   weighted_covariance(points, found, [](std::size_t) { return 1.0; }, c);
-  Eigen3 e = solve_symmetric(c, false);
+  const Eigen3 e = solve_symmetric(c, false);
   if (!e.ok || !(e.values[2] > 0)) return f;  // all on one spot
   f.plane = true;
   f.normal = e.smallest;
