@@ -15,35 +15,46 @@
 namespace pointvis::detail {
 namespace {
 
+// One entry per point: its parent, and in the same 8 bytes what only one kind of point needs, the
+// size of a root's set or another point's parity relative to its parent, so that each step of a
+// find is one load. Measured (the forest over the 3.5 M edges of `pointvis normals` on 10^6
+// dragon points, temporary timers, 7 alternating runs): with parent, size and parity in three
+// arrays 0.137-0.203 s, median 0.180; like this 0.082-0.124 s, median 0.113; the same file.
 struct UnionFind {
-  std::vector<std::uint32_t> parent, size;
-  std::vector<std::uint8_t> parity;  // relative to the parent
+  struct Node {
+    std::uint32_t parent;
+    std::uint32_t extra;  // a root: its set's size; another point: its parity to the parent
+  };
+  std::vector<Node> nodes;
 
   explicit UnionFind(std::size_t n) {
-    assign_huge(parent, n);
-    assign_huge(size, n, 1u);
-    assign_huge(parity, n, std::uint8_t{0});
-    std::iota(parent.begin(), parent.end(), 0u);
+    assign_huge(nodes, n);
+    for (std::size_t i = 0; i < n; ++i) nodes[i] = {static_cast<std::uint32_t>(i), 1u};
   }
+  std::uint32_t size(std::uint32_t root) const { return nodes[root].extra; }
   // Root of x and x's parity relative to it; compresses the path.
   std::uint32_t find(std::uint32_t x, std::uint8_t& p) {
     std::uint32_t root = x;
-    p = 0;
-    while (parent[root] != root) {
-      p ^= parity[root];
-      root = parent[root];
+    std::uint32_t parity = 0;
+    while (nodes[root].parent != root) {
+      parity ^= nodes[root].extra;
+      root = nodes[root].parent;
     }
+    p = static_cast<std::uint8_t>(parity);
     // Second walk: point every node on the path at the root with its parity to the root.
-    std::uint8_t to_root = p;
-    while (parent[x] != x) {
-      const std::uint32_t next = parent[x];
-      const std::uint8_t step = parity[x];
-      parent[x] = root;
-      parity[x] = to_root;
-      to_root ^= step;
-      x = next;
+    std::uint32_t to_root = parity;
+    while (nodes[x].parent != x) {
+      const Node step = nodes[x];
+      nodes[x] = {root, to_root};
+      to_root ^= step.extra;
+      x = step.parent;
     }
     return root;
+  }
+  // Hangs root `child` under root `parent` with parity `link` to it.
+  void attach(std::uint32_t child, std::uint32_t parent, std::uint8_t link) {
+    nodes[parent].extra += nodes[child].extra;
+    nodes[child] = {parent, link};
   }
 };
 
@@ -130,27 +141,23 @@ PieceSigns propagate_signs(std::span<const Vec3f> normals, std::span<const std::
     if (at + kAheadSlot < edges.size()) __builtin_prefetch(&graph[layout.slot(edges[at + kAheadSlot])]);
     if (at + kAheadSets < edges.size()) {
       const std::size_t ahead = layout.slot(edges[at + kAheadSets]);
-      __builtin_prefetch(&sets.parent[ahead / kGraphDegree]);
-      __builtin_prefetch(&sets.parent[graph[ahead]]);
+      __builtin_prefetch(&sets.nodes[ahead / kGraphDegree]);
+      __builtin_prefetch(&sets.nodes[graph[ahead]]);
     }
     const std::uint64_t e = edges[at];
     const std::size_t slot = layout.slot(e);
     std::uint8_t pa, pb;
     const std::uint32_t ra = sets.find(static_cast<std::uint32_t>(slot / kGraphDegree), pa), rb = sets.find(graph[slot], pb);
     if (ra == rb) continue;
-    if (limits.max_piece > 0 && sets.size[ra] + sets.size[rb] > limits.max_piece) continue;
+    if (limits.max_piece > 0 && sets.size(ra) + sets.size(rb) > limits.max_piece) continue;
     // b must end up with the sign that makes n_a . n_b >= 0.
     const std::uint8_t relation = layout.apart(e);
     const auto link = static_cast<std::uint8_t>(pa ^ pb ^ relation);
     // Union by size: the smaller set hangs under the larger root.
-    if (sets.size[ra] >= sets.size[rb]) {
-      sets.parent[rb] = ra;
-      sets.parity[rb] = link;
-      sets.size[ra] += sets.size[rb];
+    if (sets.size(ra) >= sets.size(rb)) {
+      sets.attach(rb, ra, link);
     } else {
-      sets.parent[ra] = rb;
-      sets.parity[ra] = link;
-      sets.size[rb] += sets.size[ra];
+      sets.attach(ra, rb, link);
     }
   }
   PieceSigns out;
