@@ -55,8 +55,11 @@ std::uint64_t hash_key(std::uint64_t key) { return (key + 1) * 0x9E3779B97F4A7C1
 // Lists of up to this many neighbours are selected by insertion into the sorted list (search),
 // longer ones by partitions.
 constexpr std::size_t kInsertionList = 64;
-// Lists of up to this many kept candidates are ordered by rank instead (search).
-constexpr std::size_t kRankList = 32;
+// Lists of up to this many kept candidates are ordered by rank instead (search). 64 rather than
+// 32: the 32 nearest (what a noisy cloud's estimate asks for) on 10^6 dragon points took 0.75 s
+// against 0.97 s, with noise of 0.5 % of the diagonal 1.32 against 1.56 s; the 16 nearest the
+// same (a scratch probe, one thread, medians of 5). 128 was no better for 32 (1.43 against 1.37 s).
+constexpr std::size_t kRankList = 64;
 // The fractions of a query's first bound on its k-th squared distance tried for a tighter one.
 constexpr int kBoundSteps = 8;
 constexpr float kBoundFractions[kBoundSteps] = {0.3f, 0.4f, 0.5f, 0.6f, 0.7f, 0.8f, 0.9f, 1.0f};
