@@ -272,6 +272,8 @@ struct ScanSensors {
   std::vector<std::uint32_t> of_point;  ///< per point, an index into list.positions
   std::string property;                 ///< the property they came from; empty for a single sensor
 };
+/// UsageError for a --sensor-property without --sensors (it names each point's sensor of that list).
+void check_sensor_options(const std::string& sensors_path, const std::string& sensor_property);
 /// The list of `sensors_path` (read_sensor_positions), read before the cloud so that its errors
 /// come before a long read; nothing for an empty path.
 ScanSensors read_scan_sensors(const std::string& sensors_path);

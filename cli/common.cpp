@@ -255,6 +255,11 @@ void print_normals_note(const VisibleMasksResult& r, std::ostream& err) {
       << " (--no-estimate-normals to skip back-point removal instead)\n";
 }
 
+void check_sensor_options(const std::string& sensors_path, const std::string& sensor_property) {
+  if (!sensor_property.empty() && sensors_path.empty())
+    throw UsageError("--sensor-property names each point's sensor of --sensors: give --sensors SENSORS.json too");
+}
+
 ScanSensors read_scan_sensors(const std::string& sensors_path) {
   ScanSensors held;
   if (!sensors_path.empty()) held.list = read_sensor_positions(sensors_path);

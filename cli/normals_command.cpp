@@ -70,8 +70,7 @@ int run_normals(const NormalsOptions& o, std::ostream& out, std::ostream& err) {
     settings.orientation = NormalOrientation::toward_viewpoint;
     settings.viewpoint = parse_vec3("--sensor", o.sensor);
   }
-  if (!o.sensor_property.empty() && o.sensors_path.empty())
-    throw UsageError("--sensor-property names each point's sensor of --sensors: give --sensors SENSORS.json too");
+  check_sensor_options(o.sensors_path, o.sensor_property);
   prepare_command_outputs({{o.input, "INPUT"}, {o.camera_path, "--camera"}, {o.sensors_path, "--sensors"}},
                           {{o.output, "-o"}});
   if (!o.camera_path.empty()) {

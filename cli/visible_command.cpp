@@ -269,8 +269,7 @@ int run_visible(const VisibleOptions& o, std::ostream& out, std::ostream& err) {
     throw UsageError("--preview draws one view: give --camera or --eye (for many views, `pointvis render --cameras`)");
   if (!many && (!o.out_dir.empty() || !o.view_count_path.empty()))
     throw UsageError("--out-dir and --view-count go with a camera list: give --cameras CAMS.json or --colmap DIR");
-  if (!o.sensor_property.empty() && o.sensors_path.empty())
-    throw UsageError("--sensor-property names each point's sensor of --sensors: give --sensors SENSORS.json too");
+  check_sensor_options(o.sensors_path, o.sensor_property);
   if (!o.sensors_path.empty() && o.no_estimate_normals)
     throw UsageError("--sensors turns the normals that are estimated, and --no-estimate-normals estimates none: use one or the other");
   if (should_stream(o, err)) {
