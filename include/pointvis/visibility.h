@@ -165,15 +165,19 @@ struct VisibilitySettings {
   /// nearer splats end within a few splat radii on at least two sides (a silhouette's splat
   /// reaching over the surface behind, not a gap). The tolerance, in world units, is this value
   /// when > 0, else derived from the data: max(5 x spacing, 3.75 pixel footprints at the point's
-  /// depth), widened by 1 / cos of the angle between normal and ray (at most 4x) because a
-  /// surface seen at a grazing angle spans more depth within one pixel.
+  /// depth) (3 x spacing with point_thickness), widened by 1 / cos of the angle between normal and
+  /// ray (at most 4x; 6.7x with point_thickness) because a surface seen at a grazing angle spans
+  /// more depth within one pixel, and no more than the front surface's own slope on screen
+  /// allows: a grazing surface just behind a front seen face-on (a floor behind the object
+  /// standing on it) is another surface, and gets no widening there.
   double surface_tolerance = 0;
   /// Surface mode, with the derived tolerance: per point, the local thickness of the surface
   /// (world units, e.g. NormalEstimate::thickness: noise, registration layers), or empty. The
   /// tolerance is then at least 4 x the point's thickness (not widened by the angle; more where
   /// the thickness is the cloud's typical: typical_thickness_band), so a thick, noisy surface
-  /// keeps its whole layer while a thin, clean one stays tight; and the back points
-  /// are splatted too (above). Must hold one entry per point (finite, >= 0) when not empty; the
+  /// keeps its whole layer while a thin, clean one stays tight, and its spacing term is 3 x
+  /// spacing instead of 5 (the thickness holds the noise); and the back points are splatted too
+  /// (above). Must hold one entry per point (finite, >= 0) when not empty; the
   /// caller keeps it alive during the call.
   std::span<const float> point_thickness;
   /// With point_thickness: the median of its positive entries (CloudNormals::thickness_median),

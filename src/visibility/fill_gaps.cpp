@@ -5,6 +5,7 @@
 #include <limits>
 
 #include "pointvis/error.h"
+#include "mask_rules.h"
 #include "window_extrema.h"
 
 namespace pointvis {
@@ -30,6 +31,10 @@ int quadrant(int dx, int dy) {
 }
 
 }  // namespace
+
+Vec3f inserted_point_position(const Camera& camera, int x, int y, double depth) {
+  return to_float(unproject(camera, x + 0.5, y + 0.5, depth));
+}
 
 void check_fill_settings(const FillSettings& fill) {
   if (fill.search_radius < 1 || fill.search_radius > 64)
@@ -68,7 +73,7 @@ InsertedPoints fill_gaps(const Camera& camera, const DepthBuffer& b, std::span<c
         }
       if (front == 0) continue;  // only possible when the window's front pixels are hidden too
       const double depth = depth_sum / front;
-      const Vec3f pos = to_float(unproject(camera, x + 0.5, y + 0.5, depth));
+      const Vec3f pos = inserted_point_position(camera, x, y, depth);
       // The four quadrant neighbours: nearest front point (in 3D, as the paper asks) per quadrant
       // within the search radius; "front" = nearer than this pixel's meandep and not hidden.
       std::array<std::uint32_t, 4> nearest;

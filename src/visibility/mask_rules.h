@@ -239,6 +239,14 @@ inline __attribute__((always_inline)) void for_each_winner_in_window(const std::
   }
 }
 
+// The position fill_gaps gives the point it inserts in pixel (x, y) at `depth` along the pixel
+// centre's ray, in float (fill_gaps.cpp). Out of line so that every path rounds it to float: GCC 12
+// inlined into inserted_front_depth below kept the x and y of `to_float(unproject(...))` in double
+// when they went straight back to double for the depth, and the fast path's front then differed
+// from compute_visibility's by an ulp at a gap pixel (VisibleMask.MatchesComputeVisibilityOnTheDragon,
+// zero-initialised window).
+Vec3f inserted_point_position(const Camera& camera, int x, int y, double depth);
+
 // The front-surface depth of a pixel whose winner stage 3 hid: the inserted point that fill_gaps
 // would put there (the mean depth of the window's front points, through the same float round trip
 // as its position), or -inf, hiding the pixel, when the window has no front point. `hidden` is
@@ -269,7 +277,7 @@ inline float inserted_front_depth(const Camera& camera, const std::uint64_t* key
     }
   if (front == 0) return -kInf;
   // The same float round trip as the inserted point's position in fill_gaps.
-  const Vec3f pos = to_float(unproject(camera, x + 0.5, y + 0.5, depth_sum / front));
+  const Vec3f pos = inserted_point_position(camera, x, y, depth_sum / front);
   return static_cast<float>(to_camera(camera, to_double(pos)).z);
 }
 
@@ -346,22 +354,33 @@ inline bool window_beside_a_silhouette(const std::uint64_t* keys, int w, int h, 
 // its front).
 inline constexpr std::uint8_t kWindowShown = 0, kWindowGap = 1, kWindowBesideSilhouette = 2;
 
+// No measure of the front surface's slope (on_front_surface's default): the point's own angle alone.
+struct NoFrontCos {
+  double operator()() const { return 0; }
+};
+
 // Surface mode's test of one point at `depth` against the front surface `front` of its pixel:
-// depth <= front + tolerance(depth, i, position, normal) for point i, with `normal` null for a
-// cloud without normals. With normals the tolerance is base / max(|cos|, kSurfaceMinCos), so it
-// lies in [base / (1 + 1e-5), base / kSurfaceMinCos] (|cos| of two unit floats exceeds 1 by a few
-// ulps at most), unless a normal too large for its length to be finite makes it NaN. Points clearly
-// inside or outside that band are decided without the two square roots and the division; the rest,
-// exactly.
+// depth <= front + tolerance(depth, i, position, normal, front_cos()) for point i, with `normal`
+// null for a cloud without normals. With normals the tolerance is base / max(|cos|, min_cos()),
+// so it lies in [base / (1 + 1e-5), base / min_cos()] (|cos| of two unit floats, or front_cos(),
+// exceeds 1 by a few ulps at most), unless a normal too large for its length to be finite makes it
+// NaN. Points clearly inside or outside that band are decided without the two
+// square roots, the division and front_cos(); the rest, exactly.
+template <class FrontCos = NoFrontCos>
 inline __attribute__((always_inline)) bool on_front_surface(const SurfaceTolerance& tolerance, float depth, double front, std::size_t i,
-                             const Vec3f& position, const Vec3f* normal) {
+                             const Vec3f& position, const Vec3f* normal, const FrontCos& front_cos = {}) {
   const double base = tolerance.base(depth, i);
   if (normal == nullptr) return depth <= front + base;
   const Vec3f n = *normal;
   const bool tame = std::abs(n.x) < 1e18f && std::abs(n.y) < 1e18f && std::abs(n.z) < 1e18f;
   if (tame && depth <= front + base / (1 + 1e-5)) return true;
-  if (depth > front + base / kSurfaceMinCos) return false;
-  return depth <= front + tolerance(depth, i, position, normal);
+  if (depth > front + base / tolerance.min_cos()) return false;
+  if (!is_usable_normal(n)) return depth <= front + base;  // "no normal" (SurfaceTolerance::operator())
+  // Holding the widening to the front's can only narrow the band: a point outside it at its own
+  // angle is out without front_cos().
+  const double c = tolerance.cos_to_ray(position, n);
+  if (!(depth <= front + tolerance.widened(depth, i, c))) return false;
+  return depth <= front + tolerance.widened(depth, i, std::max(c, front_cos()));
 }
 
 // Past a silhouette a splat disk reaches up to its radius beyond the last point of its surface and
@@ -453,15 +472,16 @@ inline bool past_a_splat_edge(const SurfaceTolerance& tolerance, const float* fr
 // finite-volume schemes), else 0, and the length of the two. So a smooth surface gives its slope on
 // screen, while a step (a silhouette, the edge of a nearer splat) or a spike (noise) gives 0 on its
 // axis: one side of a step is flat, and a spike's two sides differ in sign. 0 at the image's border
-// and next to a pixel without a finite front.
-inline double front_depth_step(const float* front, int w, int h, std::uint32_t pixel) {
+// and next to a pixel without a finite front. With `steepest`, the larger of the two differences
+// of the same sign instead (front_surface_cos).
+inline double front_depth_step(const float* front, int w, int h, std::uint32_t pixel, bool steepest = false) {
   const int x = static_cast<int>(pixel % static_cast<std::uint32_t>(w)), y = static_cast<int>(pixel / static_cast<std::uint32_t>(w));
   if (x < 1 || y < 1 || x + 1 >= w || y + 1 >= h) return 0;
   const double here = front[pixel];
-  const auto limited = [here](double before, double after) {
+  const auto limited = [here, steepest](double before, double after) {
     const double a = here - before, b = after - here;
     if (!std::isfinite(a) || !std::isfinite(b) || (a > 0) != (b > 0)) return 0.0;
-    return std::min(std::abs(a), std::abs(b));
+    return steepest ? std::max(std::abs(a), std::abs(b)) : std::min(std::abs(a), std::abs(b));
   };
   const auto row = static_cast<std::size_t>(w);
   const double gx = limited(front[pixel - 1], front[pixel + 1]);
@@ -469,10 +489,33 @@ inline double front_depth_step(const float* front, int w, int h, std::uint32_t p
   return std::sqrt(gx * gx + gy * gy);
 }
 
+// The |cos| of the angle between the ray and the front surface at `pixel` (whose depth is `near`),
+// from the front's own steepest step (front_depth_step with `steepest`): its depth changes by
+// step per pixel, whose footprint there is tolerance.footprint(near), so tan = step / footprint;
+// 1 where the step is 0 (a surface seen face-on, a silhouette, a spike, the image's border). The
+// test against the front and against that front a step farther back (on_visible_surface,
+// on_stepped_front) hold a point's angle widening to it (SurfaceTolerance::operator()): the
+// widening is for a point on a surface seen at a grazing angle, which spans more depth within one
+// pixel, and that surface is the front's where the point lies on it; a point of a grazing surface
+// just behind a front seen face-on (a floor just behind the object standing on it, the far side of
+// a fold) got the widening of its own angle, up to 4 x, and passed. Measured with
+// bench/accuracy/run.py on the 36 cases (docs/accuracy.md, "The angle widening held to the front's
+// own on 2026-12-25"), with the spacing term and least cos of surface_rule.h: +0.0475 in all, the
+// clean dragon-10k-sparse +0.0112, dragon-vertices +0.0035, ground-a-100k +0.0022, no clean case
+// down; five noisy ones 0.0001-0.0005 down (dragon-noise-0.005-1m, bunny-noise-0.005-1m,
+// dragon-noise-0.005, fused-b, bunny-noise-0.01-1m). The smaller difference (minmod, as the step
+// itself) gave +0.0563 but cost the clean spot-100k 0.0003; holding the first test alone, not the
+// stepped one, +0.0119 (+0.0216 with the least cos of 0.25).
+inline double front_surface_cos(const SurfaceTolerance& tolerance, const float* front, int w, int h, std::uint32_t pixel,
+                                float near) {
+  const double tan = front_depth_step(front, w, h, pixel, true) / tolerance.footprint(near);
+  return 1 / std::sqrt(1 + tan * tan);
+}
+
 // A point may lie anywhere in its pixel, and the pixel's front is its surface's depth at the pixel's
 // centre (the tilted splats, splat_depth.h): on a surface seen edge-on, the point then lies up to
 // about one pixel's depth change (front_depth_step) behind its front while on that surface. The
-// tolerance's own widening by the angle, held to 1 / kSurfaceMinCos (surface_rule.h), does not span
+// tolerance's own widening by the angle, held to 1 / min_cos() (surface_rule.h), does not span
 // that on a floor seen within a few degrees of its plane, and the normals estimated there are off by
 // as much as the angle itself (lidar-b's lowest view: median 3.4 degrees, the floor seen at 5). So the
 // test also takes the front kFrontStepReach such steps farther back. At a silhouette the step is 0
@@ -522,7 +565,7 @@ inline PixelWinner pixel_winner(const PointsView& points, float depth, std::uint
 
 // Whether point i passes against its pixel's front `near` a step of the front's own slope farther
 // back (above), the step held to kMaxFrontStepFootprints; `widest` is the most its tolerance can be
-// (on_front_surface: base / kSurfaceMinCos).
+// (on_front_surface: base / min_cos()).
 inline bool on_stepped_front(const SurfaceTolerance& tolerance, float depth, const float* front, int w, int h,
                              std::uint32_t pixel, float near, std::size_t i, const Vec3f& position, const Vec3f* normal,
                              double widest) {
@@ -535,7 +578,8 @@ inline bool on_stepped_front(const SurfaceTolerance& tolerance, float depth, con
   }
   if (!(depth <= near + reach * step_limit + widest)) return false;
   const double step = std::min(front_depth_step(front, w, h, pixel), step_limit);
-  return step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal);
+  return step > 0 && on_front_surface(tolerance, depth, near + reach * step, i, position, normal,
+                                      [&] { return front_surface_cos(tolerance, front, w, h, pixel, near); });
 }
 
 // The rest of on_visible_surface (below), for a point that failed the test against its pixel's
@@ -600,10 +644,11 @@ inline bool on_its_winners_plane(const SurfaceTolerance& tolerance, float depth,
   if (!(off * off <= kOwnPlaneThickness * kOwnPlaneThickness * t * t * nn)) return false;
   if (on_front_surface(tolerance, winner.depth, near, winner.index, *winner.position, winner.normal)) return true;
   return on_stepped_front(tolerance, winner.depth, front, w, h, pixel, near, winner.index, *winner.position, winner.normal,
-                          tolerance.base(winner.depth, winner.index) / kSurfaceMinCos);
+                          tolerance.base(winner.depth, winner.index) / tolerance.min_cos());
 }
 
-// Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel, or
+// Surface mode's whole test of point i at `depth` in `pixel`: on the front surface of its pixel (the
+// angle widening held to that surface's own, front_surface_cos), or
 // on its pixel's winner's own plane (on_its_winners_plane), or that front a step of its own slope
 // farther back, or on its pixel's winner's surface past the edge of a nearer splat (above). `front`
 // is the image of front surfaces (w x h), `winner_of()` the pixel's winner (PixelWinner), asked for
@@ -614,7 +659,8 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
                                std::uint32_t pixel, const WinnerOf& winner_of, std::size_t i, const Vec3f& position,
                                const Vec3f* normal) {
   const float near = front[pixel];
-  if (on_front_surface(tolerance, depth, near, i, position, normal)) return true;
+  const auto front_cos = [&] { return front_surface_cos(tolerance, front, w, h, pixel, near); };
+  if (on_front_surface(tolerance, depth, near, i, position, normal, front_cos)) return true;
   const PixelWinner pixel_winner = winner_of();
   if (on_its_winners_plane(tolerance, depth, front, w, h, pixel, near, pixel_winner, i, position, normal)) return true;
   const float winner = pixel_winner.depth;
@@ -623,7 +669,7 @@ inline bool on_visible_surface(const SurfaceTolerance& tolerance, float depth, c
   // far side of an object, lie farther behind both and are dismissed here, without a call.
   const double stepped = near + (kFrontStepReach + kMaxThickStepReach) * kMaxFrontStepFootprints * tolerance.footprint(near);
   const double farthest = normal != nullptr && winner > near ? std::max(stepped, static_cast<double>(winner)) : stepped;
-  const double widest = tolerance.base(depth, i) / kSurfaceMinCos;
+  const double widest = tolerance.base(depth, i) / tolerance.min_cos();
   if (depth > farthest + widest) return false;
   return seen_past_its_front(tolerance, depth, front, w, h, pixel, near, winner, i, position, normal, widest);
 }

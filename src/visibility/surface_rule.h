@@ -18,6 +18,19 @@ namespace pointvis {
 inline constexpr double kSurfaceSplatRadius = 2.0;
 inline constexpr double kSurfaceToleranceSpacings = 5.0;
 inline constexpr double kSurfaceTolerancePixels = 3.75;
+// The spacing term where the cloud's thickness is known (VisibilitySettings::point_thickness:
+// normals the library estimated, or a cloud with normals measured as noisy): there the thickness
+// floor below holds the noise, and 5 spacings let surfaces lying just behind a nearer one pass,
+// the far side of a fold, a floor just behind an object standing on it. Measured with
+// bench/accuracy/run.py on the 36 cases (docs/accuracy.md, "The angle widening held to the
+// front's own on 2026-12-25"), chosen on the training cases, with the widening held to the front's
+// in the first test (mask_rules.h, front_surface_cos): 3 spacings gained +0.0092 on them
+// (ground-a-no-normals +0.0032, dragon-outliers-0.01 +0.0032, dragon-noise-0.01 +0.0019), 3.5
+// +0.0078, 2.5 +0.0071; alone, on all 36, +0.0178 (dragon-no-normals +0.0032, ground-b-no-normals
+// +0.0026), none down by more than 0.0002. With given normals and no thickness, 3 spacings cost the
+// clean spot, teapot and cow 0.0006-0.0033 while the dragon gained, 4 still cost the teapot
+// 0.0013: their term stays at 5.
+inline constexpr double kSurfaceToleranceSpacingsWithThickness = 3.0;
 // The tolerance's floor where the cloud's local thickness is known (VisibilitySettings::
 // point_thickness, the rms distance of a point's neighbourhood from its fitted plane): the front
 // surface of a pixel is the nearest of many noisy points, about 2 standard deviations in front
@@ -46,6 +59,14 @@ inline constexpr double kTypicalBandCrowding = 2.0;
 inline constexpr double kMaxSpacingOverCloud = 4.0;
 // The angle widening's limit: 1 / |cos| up to 1 / kSurfaceMinCos.
 inline constexpr double kSurfaceMinCos = 0.25;
+// The same where the thickness is known (kSurfaceToleranceSpacingsWithThickness): 3 spacings / 0.15
+// is the 5 / 0.25 of the rule before, so a surface seen within 9 degrees of edge-on keeps its band.
+// With 0.25, a noisy floor seen from 3 degrees lost its far points (test ComputeVisibility.
+// SurfaceModeSeesANoisyFloorAtAGrazingAngleButNotBehindTheBallOnIt: floor recall 0.674 -> 0.511);
+// with 0.15, 0.671, and lidar-b 0.9684 -> 0.9703 (its lowest view 0.9352 -> 0.9449) where 0.25
+// gave 0.9685 (0.9336), the 36 cases +0.0475 against +0.0497 (docs/accuracy.md, "The angle
+// widening held to the front's own on 2026-12-25").
+inline constexpr double kSurfaceMinCosWithThickness = 0.15;
 
 /// Throws for a bad camera or settings (bad_argument) and attribute arrays of the wrong length
 /// (bad_input); compute_visibility's documented checks.
@@ -101,11 +122,17 @@ struct SurfaceTolerance {
     return std::min(static_cast<double>(thickness[i]), thickness_median);
   }
 
+  /// The least |cos| the angle widening takes (1 / min_cos() is the most it widens): less where
+  /// the thickness is known, whose spacing term is smaller.
+  double min_cos() const {
+    return fixed > 0 || thickness.empty() ? kSurfaceMinCos : kSurfaceMinCosWithThickness;
+  }
   /// The part of point i's tolerance that the angle widening scales: the fixed tolerance, or the
   /// spacing and pixel footprint terms.
   double widened_part(float depth, std::size_t i) const {
     if (fixed > 0) return fixed;
-    return std::max(kSurfaceToleranceSpacings * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint(depth));
+    const double spacings_term = thickness.empty() ? kSurfaceToleranceSpacings : kSurfaceToleranceSpacingsWithThickness;
+    return std::max(spacings_term * spacing_of(spacings, spacing, i), kSurfaceTolerancePixels * footprint(depth));
   }
   /// The thickness floor of point i (0 without thickness or with a fixed tolerance), which the
   /// angle does not widen: kSurfaceToleranceThickness of its thickness, and typical_band (more
@@ -128,12 +155,23 @@ struct SurfaceTolerance {
     return std::max(widened_part(depth, i), thickness_floor(depth, i));
   }
 
-  double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal) const {
+  /// Point i's tolerance. `front_cos`: where the caller measured the slope of the front surface the
+  /// point is tested against, the |cos| of that surface's angle to the ray (front_surface_cos in
+  /// mask_rules.h), else 0: the widening is held to that surface's own.
+  double operator()(float depth, std::size_t i, Vec3f position, const Vec3f* normal, double front_cos = 0) const {
     if (!normal || !is_usable_normal(*normal)) return base(depth, i);  // a zero or NaN normal: "no normal" (PointCloud)
-    // A surface seen at a grazing angle spans more depth within one pixel.
-    const Vec3f v = normalize(towards(position));
-    const double c = std::abs(dot(v, normalize(*normal)));
-    return std::max(widened_part(depth, i) / std::max(c, kSurfaceMinCos), thickness_floor(depth, i));
+    return widened(depth, i, std::max(cos_to_ray(position, *normal), front_cos));
+  }
+  /// |cos| of the angle between a (usable) normal and the ray from `position` to the eye.
+  double cos_to_ray(Vec3f position, Vec3f normal) const {
+    return static_cast<double>(std::abs(dot(normalize(towards(position)), normalize(normal))));
+  }
+  /// Point i's tolerance with normals, for a surface at |cos| `c` to the ray. A surface seen at a
+  /// grazing angle spans more depth within one pixel. That is the front's surface where the point
+  /// lies on it; a point of a grazing surface behind a front seen face-on (a floor just behind the
+  /// object standing on it) lies on another, and gets no more (operator()'s front_cos).
+  double widened(float depth, std::size_t i, double c) const {
+    return std::max(widened_part(depth, i) / std::max(c, min_cos()), thickness_floor(depth, i));
   }
 };
 

@@ -149,7 +149,8 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
   auto m = evaluate(sampled("spot.ply", true));
   // Measured 0.9898 (min 0.9880) on the evening of 2026-12-24 with the front's step (mask_rules.h,
   // front_depth_step); 0.9895 (min 0.9883) with the overhang walk of one radius, 0.9886 with two,
-  // 0.9836 before the walk.
+  // 0.9836 before the walk. 0.9900 (min 0.9884) with the angle widening held to the front's own
+  // (2026-12-25, mask_rules.h, front_surface_cos).
   EXPECT_GT(m["ours"].f1, 0.987);
   EXPECT_GT(m["paper"].f1, 0.81);              // measured 0.8207 (recall 0.7131: one point per pixel)
   EXPECT_GT(m["paper"].pixel_precision, 0.97); // measured 0.9802
@@ -161,7 +162,7 @@ TEST(EvalAccuracyRegression, SpotWithNormals) {
 
 TEST(EvalAccuracyRegression, BunnyWithNormals) {
   auto m = evaluate(sampled("bunny.ply", true));
-  EXPECT_GT(m["ours"].f1, 0.968);              // measured 0.9712 with the front's step (0.9720 before; 0.9704 with the two-radius walk)
+  EXPECT_GT(m["ours"].f1, 0.968);              // measured 0.9725 with the widening held to the front's own; 0.9712 with the front's step (0.9720 before; 0.9704 with the two-radius walk)
   EXPECT_GT(m["paper"].f1, 0.815);             // measured 0.8247
   EXPECT_GT(m["paper"].pixel_precision, 0.95); // measured 0.9600
   EXPECT_GT(m["paper-cull-depth"].f1, 0.79);   // measured 0.8025
@@ -169,7 +170,7 @@ TEST(EvalAccuracyRegression, BunnyWithNormals) {
 
 TEST(EvalAccuracyRegression, SpotWithoutNormals) {
   auto m = evaluate(sampled("spot.ply", false));
-  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9717 (evening of 2026-12-24; 0.9709, 0.9701, 0.9648 before), on estimated normals
+  EXPECT_GT(m["ours"].f1, 0.965);              // measured 0.9740 (2026-12-25, surface_rule.h's spacing term where the thickness is known; 0.9717, 0.9709, 0.9701, 0.9648 before), on estimated normals
   EXPECT_GT(m["paper"].f1, 0.715);             // measured 0.7279
   EXPECT_GT(m["paper-cull-depth"].f1, 0.58);   // measured 0.5899: without back-point removal
 }
@@ -188,7 +189,8 @@ TEST(EvalAccuracyRegression, SpotOnAFloorWithoutNormals) {
   auto m = evaluate(c);
   // Measured 0.9777 (min 0.9595) on the evening of 2026-12-24 (the front's step, the estimate's own
   // order); 0.9772 (min 0.9633) before, 0.9730 (min 0.9568) with the two-radius walk,
-  // 0.9658 (min 0.9434) before it; in-view 0.6801.
+  // 0.9658 (min 0.9434) before it; in-view 0.6801. 0.9790 (min 0.9624) on 2026-12-25 (surface_rule.h's
+  // spacing term where the thickness is known, the widening held to the front's own).
   EXPECT_GT(m["ours"].f1, 0.972);
   EXPECT_GT(m["ours"].min_f1, 0.95);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1 + 0.1);
@@ -212,7 +214,8 @@ TEST(EvalAccuracyRegression, SimulatedLidarScanOfSpotOnAFloor) {
   auto m = evaluate(c);
   // Measured 0.8229 (min 0.5170) on the evening of 2026-12-24 (the front's step, the estimate's own
   // order); 0.8241 (min 0.5237) before, 0.8258 (min 0.5207) with the two-radius walk,
-  // 0.7888 (min 0.4907) before it: far from the target; in-view 0.7224.
+  // 0.7888 (min 0.4907) before it: far from the target; in-view 0.7224. 0.8280 (min 0.5338)
+  // on 2026-12-25 (the spacing term where the thickness is known, the widening held to the front's).
   EXPECT_GT(m["ours"].f1, 0.80);
   EXPECT_GT(m["ours"].f1, m["in-view"].f1);
 }
@@ -223,7 +226,9 @@ TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   // order); 0.8893 (min 0.8637) before, 0.8918 (min 0.8721) with the two-radius walk,
   // 0.8727 (min 0.8313) before it; in-view 0.5219. With the typical thickness band of 8
   // (VisibilitySettings::typical_thickness_band) 0.8885 (min 0.8622); a band of 12 gave 0.8821;
-  // the band grown where the points are denser than the pixels (kTypicalBandCrowding) 0.8860.
+  // the band grown where the points are denser than the pixels (kTypicalBandCrowding) 0.8860. On
+  // 2026-12-25, with the spacing term where the thickness is known and the widening held to the
+  // front's own (surface_rule.h, mask_rules.h): 0.8941 (min 0.8662).
   EXPECT_GT(noisy["ours"].f1, 0.883);
   EXPECT_GT(noisy["ours"].f1, noisy["in-view"].f1);
   auto outliers = evaluate(sampled("bunny.ply", false, 0, 0.01));
@@ -231,7 +236,8 @@ TEST(EvalAccuracyRegression, BunnyWithHalfAPercentNoiseAndWithOutliers) {
   // the estimate's own order: 0.9449 (min 0.9332); 0.9432 with the two-radius walk. On 2026-12-23:
   // 0.9422 (min 0.9301) with isolated points flagged (normals_for_visibility.cpp)
   // and seen where their view's votes see them; 0.9371 flagged and always hidden; 0.9305 (min 0.9013)
-  // before; 0.8997 (min 0.8354) before that; in-view 0.5254.
+  // before; 0.8997 (min 0.8354) before that; in-view 0.5254. On 2026-12-25 (the spacing term where
+  // the thickness is known, the widening held to the front's own): 0.9515 (min 0.9325).
   EXPECT_GT(outliers["ours"].f1, 0.937);
   EXPECT_GT(outliers["ours"].f1, outliers["in-view"].f1);
 }

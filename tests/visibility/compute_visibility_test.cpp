@@ -566,11 +566,78 @@ TEST(ComputeVisibility, SurfaceModeSeesANoisyFloorAtAGrazingAngleButNotBehindThe
               score.floor_seen, score.floor_visible, score.behind_ball_seen, score.behind_ball, score.f1());
   // Measured: floor recall 0.674, F1 0.824, 71 of the 2840 floor points behind the ball seen;
   // without the winner's plane 0.497, 0.700 and 30; with the winner held to its front only 0.514,
-  // with the winner's whole test (its walk too) 0.769.
+  // with the winner's whole test (its walk too) 0.769. Since the tolerance's spacing term where the
+  // thickness is known is 3, widened up to 1 / 0.15 (surface_rule.h), and the widening is held to
+  // the front's own (mask_rules.h, front_surface_cos): 0.671, 0.821 and 69; with 3 widened up to
+  // 1 / 0.25 as before, 0.511.
   EXPECT_GT(score.floor_recall(), 0.62);
   EXPECT_GT(score.f1(), 0.78);
   ASSERT_GT(score.behind_ball, 100u);
   EXPECT_LT(static_cast<double>(score.behind_ball_seen), 0.05 * static_cast<double>(score.behind_ball));
+  std::vector<std::uint8_t> fast(scene.size());
+  VisibilityScratch scratch;
+  compute_visible_mask(camera, view(scene), settings, fast, scratch);
+  EXPECT_EQ(fast, r.visible);
+}
+
+// A wall seen face-on standing on a floor seen from 7 degrees above it, both sampled on grids with
+// their exact normals. The floor points just behind the wall lie within a few tolerances of the
+// wall's front, and the floor's own angle widened their tolerance up to 4 x: seen. The widening
+// is for a point on the front's own surface; the wall's front is flat, so it gets none there
+// (mask_rules.h, front_surface_cos), while the floor in front of the wall and beside it, whose
+// front is the floor itself, keeps it. Truth by construction: a floor point is hidden when the
+// segment to the eye crosses the wall; every wall point faces the eye.
+TEST(ComputeVisibility, SurfaceModeHidesAFloorJustBehindAWallSeenFaceOn) {
+  PointCloud scene;
+  constexpr float kWallHalfWidth = 0.5f, kWallHeight = 0.6f;
+  for (int i = 0; i <= 300; ++i)
+    for (int j = 0; j <= 400; ++j) {
+      scene.positions.push_back({-1.5f + 0.01f * static_cast<float>(i), 0.0f, -3.0f + 0.01f * static_cast<float>(j)});
+      scene.normals.push_back({0, 1, 0});
+    }
+  const std::size_t floor_points = scene.size();
+  for (int i = 0; i <= 100; ++i)
+    for (int j = 1; j <= 60; ++j) {
+      scene.positions.push_back({-kWallHalfWidth + 0.01f * static_cast<float>(i), 0.01f * static_cast<float>(j), 0.0f});
+      scene.normals.push_back({0, 0, 1});
+    }
+  const Vec3d eye{0, 0.5, 4};
+  const Camera camera = test::look_at(eye, {0, 0, -0.5}, 256, 256);
+  VisibilitySettings settings;
+  settings.mode = VisibilityMode::surface;
+  const VisibilityResult r = compute_visibility(camera, view(scene), settings);
+  // Truth: the segment from a floor point p to the eye meets the wall's plane z = 0 at height
+  // 0.5 (-p.z) / (4 - p.z) and x = p.x (4 / (4 - p.z)).
+  std::size_t behind = 0, behind_seen = 0, floor_visible = 0, floor_seen = 0, wall_seen = 0;
+  for (std::size_t i = 0; i < scene.size(); ++i) {
+    if (!test::pixel_of(camera, scene.positions[i])) continue;
+    if (i >= floor_points) {
+      wall_seen += r.visible[i];
+      continue;
+    }
+    const Vec3f p = scene.positions[i];
+    const double t = -static_cast<double>(p.z) / (4 - static_cast<double>(p.z));
+    const double x_at_wall = static_cast<double>(p.x) * (1 - t), y_at_wall = 0.5 * t;
+    const bool hidden = p.z < 0 && std::abs(x_at_wall) <= kWallHalfWidth && y_at_wall <= kWallHeight;
+    if (hidden) {
+      ++behind;
+      behind_seen += r.visible[i];
+    } else {
+      ++floor_visible;
+      floor_seen += r.visible[i];
+    }
+  }
+  const std::size_t wall = scene.size() - floor_points;
+  std::printf("floor behind the wall seen %zu of %zu, floor recall %.4f (%zu of %zu), wall seen %zu of %zu\n", behind_seen,
+              behind, static_cast<double>(floor_seen) / static_cast<double>(floor_visible), floor_seen, floor_visible, wall_seen,
+              wall);
+  // Measured: 707 of the 41,299 floor points behind the wall seen (those within the unwidened
+  // tolerance, next to the wall's foot), floor recall 0.9945; with the floor's own widening 1,949
+  // and 0.9970.
+  ASSERT_GT(behind, 10000u);
+  EXPECT_LT(static_cast<double>(behind_seen), 0.025 * static_cast<double>(behind));
+  EXPECT_GT(static_cast<double>(floor_seen), 0.98 * static_cast<double>(floor_visible));
+  EXPECT_EQ(wall_seen, wall);
   std::vector<std::uint8_t> fast(scene.size());
   VisibilityScratch scratch;
   compute_visible_mask(camera, view(scene), settings, fast, scratch);
