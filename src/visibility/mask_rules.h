@@ -417,8 +417,13 @@ inline __attribute__((always_inline)) bool on_front_surface(const SurfaceToleran
 // no thickness: the noisy dragon with its mesh's normals lost most (0.9170 -> 0.8847), its noise
 // putting its front surface in front of the spacing-derived tolerance. The point's spacing where
 // it is smaller than the cloud's (the rule before) made the walk too short on the LiDAR scans,
-// whose near objects' splats follow their own larger spacing.
-inline constexpr double kOverhangWalk = 1.0;
+// whose near objects' splats follow their own larger spacing. Since the angle widening is held to
+// the front's own (front_surface_cos, below), 7/8 of a radius (docs/accuracy.md, "The angle
+// widening held to the front's own on 2026-12-25"): +0.0092 on the 36 cases (ground-b-no-normals
+// +0.0010, ground-b-100k +0.0009, its lowest view 0.9673 -> 0.9694), none down by more than
+// 0.0002; 3/4 gave +0.0112 but cost the clean dragon-vertices 0.0006 and lidar-a 0.0007; 5/4
+// -0.0336.
+inline constexpr double kOverhangWalk = 0.875;
 inline constexpr double kOverhangThinSpacings = 0.5;
 inline constexpr int kOverhangExits = 2;
 
