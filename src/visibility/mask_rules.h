@@ -513,8 +513,8 @@ inline double front_depth_step(const float* front, int w, int h, std::uint32_t p
 // stepped one, +0.0119 (+0.0216 with the least cos of 0.25).
 inline double front_surface_cos(const SurfaceTolerance& tolerance, const float* front, int w, int h, std::uint32_t pixel,
                                 float near) {
-  const double tan = front_depth_step(front, w, h, pixel, true) / tolerance.footprint(near);
-  return 1 / std::sqrt(1 + tan * tan);
+  const double slope = front_depth_step(front, w, h, pixel, true) / tolerance.footprint(near);  // tan
+  return 1 / std::sqrt(1 + slope * slope);
 }
 
 // A point may lie anywhere in its pixel, and the pixel's front is its surface's depth at the pixel's
