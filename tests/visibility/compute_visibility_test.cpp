@@ -568,7 +568,7 @@ TEST(ComputeVisibility, SurfaceModeSeesANoisyFloorAtAGrazingAngleButNotBehindThe
   // without the winner's plane 0.497, 0.700 and 30; with the winner held to its front only 0.514,
   // with the winner's whole test (its walk too) 0.769. Since the tolerance's spacing term where the
   // thickness is known is 3, widened up to 1 / 0.15 (surface_rule.h), and the widening is held to
-  // the front's own (mask_rules.h, front_surface_cos): 0.671, 0.821 and 69; with 3 widened up to
+  // the front's own (mask_rules.h, front_surface_cos): 0.671, 0.821 and 68; with 3 widened up to
   // 1 / 0.25 as before, 0.511.
   EXPECT_GT(score.floor_recall(), 0.62);
   EXPECT_GT(score.f1(), 0.78);
