@@ -47,7 +47,7 @@ GivenCloudMeasures measure_given_cloud(std::span<const Vec3f> positions, std::sp
   GivenCloudMeasures m;
   if (!follow_density && !follow_noise) return m;
   const SampledSurface sampled =
-      sample_surface(positions, follow_noise ? normals : std::span<const Vec3f>{}, spacing, threads);
+      sample_surface(positions, follow_noise ? normals : std::span<const Vec3f>{}, spacing, threads, follow_density);
   m.sparse_area = sampled.sparse_area;
   m.tangent_offset = sampled.tangent_offset;
   if (follow_noise && sampled.tangent_offset > kNoisyTangentOffset) {

@@ -32,7 +32,9 @@ struct SampledSurface {
   double tangent_offset = 0;
 };
 /// sampled_sparse_area and the tangent offset in one pass (the offset only with normals given).
+/// Without `density` only the offset (sparse_area stays 0): the pass then looks only within the
+/// offsets' radius of each sample, several times faster on a large cloud, the offset the same.
 SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const Vec3f> normals, double spacing,
-                              int threads);
+                              int threads, bool density = true);
 
 }  // namespace pointvis::detail

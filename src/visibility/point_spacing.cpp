@@ -66,6 +66,21 @@ constexpr std::size_t kMinOffsets = 20;
 
 std::uint64_t hash_key(std::uint64_t key) { return key * 0x9E3779B97F4A7C15ull; }
 
+// The sparse fraction of the area from the sample points' neighbour counts: each sample point
+// stands for the area its neighbourhood's points share, 1 / count of it.
+double sparse_area_of(std::span<const std::uint32_t> count) {
+  std::vector<std::uint32_t> sorted(count.begin(), count.end());
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
+  const double typical = sorted[sorted.size() / 2];
+  double area = 0, sparse = 0;
+  for (const std::uint32_t c : count) {
+    if (c < kSurfaceMinCount) continue;
+    area += 1.0 / c;
+    if (c * kSparseDensityRatio <= typical) sparse += 1.0 / c;
+  }
+  return area > 0 ? sparse / area : 0;
+}
+
 // The grid of one round: cells of side 2r from `origin`; the 8 cells around each sample, each with
 // the list of samples it is near.
 class MarkedCells {
@@ -276,11 +291,12 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
 namespace detail {
 
 SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const Vec3f> normals, double spacing,
-                              int threads) {
+                              int threads, bool density) {
   SampledSurface out;
   const std::size_t n = positions.size();
   if (n < 2 || !(spacing > 0) || !std::isfinite(spacing)) return out;
   const bool offsets_wanted = normals.size() == n;
+  if (!density && !offsets_wanted) return out;
   std::vector<std::uint32_t> sample;
   detail::draw_spacing_samples(n, kSparseAreaSamples, kSpacingSeed, [&](std::uint64_t i) {
     if (is_usable_position(positions[i])) sample.push_back(static_cast<std::uint32_t>(i));
@@ -296,9 +312,14 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
   // same counts, a pass a stride-th as long. The offsets keep their radius (a wider one would
   // take in the surface's bend): fewer of them, still hundreds.
   const std::size_t stride = std::clamp<std::size_t>(n / kSparseAreaPointsPerPass, 1, kSparseAreaMaxStride);
-  const double r = std::max(kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) * spacing,
-                            sample_box.longest_side() / kSampleRangeCells);
   const double offset_r = kOffsetRadiusSpacings * spacing;
+  // Without the density, the cells need only reach the offsets' radius: a cell of the density's
+  // radius (12 sqrt(stride) spacings) holds thousands of the points each sample's 8 cells mark,
+  // one of the offsets' a few, so most points are dismissed by the cells' filter and the pass on
+  // 10^6 points takes a fraction of the time (docs/performance.md). The same points lie within
+  // offset_r of the same samples, so the offsets' median is the same.
+  const double r = std::max((density ? kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) : kOffsetRadiusSpacings) * spacing,
+                            sample_box.longest_side() / kSampleRangeCells);
   const MarkedCells cells(positions[sample[0]], r, positions, sample);
   std::vector<std::uint32_t> count(sample.size(), 0);
   // The offsets, in spacings, pooled over every sample: their median does not depend on which
@@ -315,7 +336,7 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
       cells.for_samples_near(p, [&](std::uint32_t q) {
         const Vec3f s = positions[sample[q]];
         const double apart = distance(p, s);
-        found[q] += apart <= r ? 1 : 0;
+        if (density) found[q] += apart <= r ? 1 : 0;
         if (offsets_wanted && apart > 0 && apart <= offset_r && unit[q] != Vec3f{}) {
           const double along = (double(p.x) - s.x) * unit[q].x + (double(p.y) - s.y) * unit[q].y +
                                (double(p.z) - s.z) * unit[q].z;
@@ -327,17 +348,7 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
     for (std::size_t q = 0; q < found.size(); ++q) count[q] += found[q];
     offsets.insert(offsets.end(), off.begin(), off.end());
   });
-  // Each sample point stands for the area its neighbourhood's points share, 1 / count of it.
-  std::vector<std::uint32_t> sorted = count;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2), sorted.end());
-  const double typical = sorted[sorted.size() / 2];
-  double area = 0, sparse = 0;
-  for (const std::uint32_t c : count) {
-    if (c < kSurfaceMinCount) continue;
-    area += 1.0 / c;
-    if (c * kSparseDensityRatio <= typical) sparse += 1.0 / c;
-  }
-  out.sparse_area = area > 0 ? sparse / area : 0;
+  if (density) out.sparse_area = sparse_area_of(count);
   if (offsets.size() >= kMinOffsets) {
     const auto middle = offsets.begin() + static_cast<std::ptrdiff_t>(offsets.size() / 2);
     std::nth_element(offsets.begin(), middle, offsets.end());
@@ -345,9 +356,8 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
   }
   return out;
 }
-
 double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int threads) {
-  return sample_surface(positions, {}, spacing, threads).sparse_area;
+  return sample_surface(positions, {}, spacing, threads, true).sparse_area;
 }
 
 }  // namespace detail

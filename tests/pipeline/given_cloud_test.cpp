@@ -60,6 +60,28 @@ TEST(SampleSurface, TheTangentOffsetTellsNoiseFromTheSurfacesBend) {
   EXPECT_EQ(detail::sample_surface(noisy.positions, noisy.normals, noisy_spacing, 1).tangent_offset, noisy_offset);
 }
 
+TEST(SampleSurface, WithoutTheDensityTheOffsetIsTheSame) {
+  // The offsets alone look only within their own radius of each sample; the points they find
+  // there, so their median, are the same. 20,000 points are counted one by one, 600,000 every
+  // 4th (the stride of a large cloud).
+  for (const std::size_t n : {std::size_t{20000}, std::size_t{600000}}) {
+    const PointCloud clean = sphere(n, 1, 0, 5);
+    const double spacing = estimate_point_spacing(clean.positions);
+    const PointCloud noisy = sphere(n, 1, 2 * spacing, 5);
+    const double noisy_spacing = estimate_point_spacing(noisy.positions);
+    const detail::SampledSurface both = detail::sample_surface(noisy.positions, noisy.normals, noisy_spacing, 2);
+    const detail::SampledSurface offsets = detail::sample_surface(noisy.positions, noisy.normals, noisy_spacing, 2, false);
+    SCOPED_TRACE(n);
+    EXPECT_GT(both.tangent_offset, 0.4);
+    EXPECT_EQ(offsets.tangent_offset, both.tangent_offset);
+    EXPECT_EQ(offsets.sparse_area, 0.0);
+    // Neither asked for: nothing measured.
+    const detail::SampledSurface none = detail::sample_surface(noisy.positions, {}, noisy_spacing, 2, false);
+    EXPECT_EQ(none.tangent_offset, 0.0);
+    EXPECT_EQ(none.sparse_area, 0.0);
+  }
+}
+
 TEST(MeasureGivenCloud, OnlyANoisyCloudIsEstimated) {
   const PointCloud clean = sphere(20000, 1, 0, 3);
   const double spacing = estimate_point_spacing(clean.positions);
