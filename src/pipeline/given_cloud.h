@@ -13,7 +13,7 @@
 namespace pointvis::detail {
 
 struct GivenCloudMeasures {
-  double sparse_area = 0;     ///< SampledSurface::sparse_area (0 when not measured)
+  double sparse_area = 0;     ///< SampledSurface::sparse_area (0 when the density is not followed)
   double tangent_offset = 0;  ///< SampledSurface::tangent_offset, in spacings (0 when not measured)
   /// Unevenly sampled (and not noisy): each point's spacing (own_spacings); else empty.
   std::vector<float> spacings;

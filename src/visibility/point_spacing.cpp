@@ -81,6 +81,44 @@ double sparse_area_of(std::span<const std::uint32_t> count) {
   return area > 0 ? sparse / area : 0;
 }
 
+// Points per block of MarkedCells::for_samples_near_block.
+constexpr std::size_t kFilterBlock = 64;
+
+// MarkedCells's cell key of each point of a block (keys[k]) and whether the cell passes its filter
+// (pass[k]; 0 for an unusable point), in MarkedCells::coord's and pack's arithmetic: a point's
+// clamped coordinates lie in [0, 2 kHalfRange), so the 32-bit conversion truncates as the 64-bit one
+// does and pack's second clamp changes nothing; a NaN fails the lower clamp's comparison and becomes
+// 0, so none reaches a conversion. Every step of the keys' loop is a select, so it vectorises in the
+// AVX2 clone (compiled for the x86-64 baseline too, chosen at load time); the answers are the same
+// as for_samples_near's, point by point.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void filter_block(const Vec3f* p, std::size_t count, double ox, double oy, double oz, double inv, int filter_shift,
+                  const std::uint64_t* filter, std::uint64_t* keys, std::uint8_t* pass) {
+  constexpr double kTop = double(2 * kHalfRange - 1);
+  std::uint8_t usable[kFilterBlock];
+  // The keys, in a loop of their own: the filter's loads below would keep it from vectorising.
+  for (std::size_t k = 0; k < count; ++k) {
+    const float x = p[k].x, y = p[k].y, z = p[k].z;
+    // 0 for a finite point, NaN otherwise: one comparison (a combination of boolean masks, or a
+    // select on this one feeding the arithmetic, keeps GCC 12 from vectorising). An unusable
+    // point's NaN or infinite coordinate needs no select: the clamps take it into the range.
+    const float finite = (x - x) + (y - y) + (z - z);
+    usable[k] = finite == 0 ? 1 : 0;
+    auto cell = [&](float v, double o) {
+      const double c = (double(v) - o) * inv + double(kHalfRange);
+      const double above = c > 0.0 ? c : 0.0;
+      return std::uint64_t(std::uint32_t(std::int32_t(above < kTop ? above : kTop)));
+    };
+    keys[k] = cell(x, ox) << 42 | cell(y, oy) << 21 | cell(z, oz);
+  }
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint64_t h = hash_key(keys[k]) >> filter_shift;
+    pass[k] = static_cast<std::uint8_t>((filter[h >> 6] >> (h & 63) & 1) & usable[k]);
+  }
+}
+
 // The grid of one round: cells of side 2r from `origin`; the 8 cells around each sample, each with
 // the list of samples it is near.
 class MarkedCells {
@@ -117,19 +155,29 @@ class MarkedCells {
     }
   }
 
-  // Calls near(sample) for every sample whose 8 cells hold p.
+  // Calls near(k, sample) for every usable point k of [0, count) of `p` (at most kFilterBlock) and
+  // every sample whose 8 cells hold it: each point's cell key and the filter's test first, for the
+  // whole block (filter_block, without a branch), then the table only for the points that pass.
+  // Tested point by point, the filter was a branch that went either way at random for the few
+  // percent of points in marked cells: estimate_point_spacing on the 10^6-point dragon took 5.2 ms,
+  // now 4.2 ms (docs/performance.md).
   template <class Near>
-  void for_samples_near(Vec3f p, const Near& near) const {
-    const std::uint64_t key = pack(coord(p.x, ox_), coord(p.y, oy_), coord(p.z, oz_));
-    const std::uint64_t h = hash_key(key) >> filter_shift_;
-    if (!(filter_[h >> 6] >> (h & 63) & 1)) return;
-    const std::size_t slot = find_slot(key);
-    if (keys_[slot] != key) return;
-    for (std::uint32_t link = heads_[slot]; link != kNone; link = links_[link].next) near(links_[link].sample);
+  void for_samples_near_block(const Vec3f* p, std::size_t count, const Near& near) const {
+    std::uint64_t keys[kFilterBlock];
+    std::uint8_t pass[kFilterBlock];
+    filter_block(p, count, ox_, oy_, oz_, inv_, filter_shift_, filter_.data(), keys, pass);
+    for (std::size_t k = 0; k < count; ++k)
+      if (pass[k]) for_samples_in_cell(keys[k], [&](std::uint32_t q) { near(k, q); });
   }
 
  private:
   static constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  template <class Near>
+  void for_samples_in_cell(std::uint64_t key, const Near& near) const {
+    const std::size_t slot = find_slot(key);
+    if (keys_[slot] != key) return;
+    for (std::uint32_t link = heads_[slot]; link != kNone; link = links_[link].next) near(links_[link].sample);
+  }
   struct Link {
     std::uint32_t sample, next;
   };
@@ -181,6 +229,32 @@ struct Box {
   double longest_side() const { return std::max({side(0), side(1), side(2)}); }
   double diagonal() const { return std::sqrt(side(0) * side(0) + side(1) * side(1) + side(2) * side(2)); }
 };
+
+// The box of the usable points of [p, p + count), in float without a select (the loop vectorises)
+// and then widened: float to double is exact and keeps the order, so it is the box that adding them
+// one by one in double gives (x + 0 turns a -0 into +0, which changes no side of the box). Empty
+// (lo > hi) without a usable point.
+Box usable_bounds(const Vec3f* p, std::size_t count) {
+  constexpr float kInf = std::numeric_limits<float>::infinity();
+  float lo_x = kInf, lo_y = kInf, lo_z = kInf, hi_x = -kInf, hi_y = -kInf, hi_z = -kInf;
+  for (std::size_t k = 0; k < count; ++k) {
+    // An unusable point's coordinates made NaN (finite is 0 for a usable point, NaN otherwise),
+    // which std::min and std::max then pass over: their comparison with a NaN is false.
+    const float x = p[k].x, y = p[k].y, z = p[k].z;
+    const float finite = (x - x) + (y - y) + (z - z);
+    const float ux = x + finite, uy = y + finite, uz = z + finite;
+    lo_x = std::min(lo_x, ux);
+    lo_y = std::min(lo_y, uy);
+    lo_z = std::min(lo_z, uz);
+    hi_x = std::max(hi_x, ux);
+    hi_y = std::max(hi_y, uy);
+    hi_z = std::max(hi_z, uz);
+  }
+  Box b;
+  b.lo[0] = lo_x, b.lo[1] = lo_y, b.lo[2] = lo_z;
+  b.hi[0] = hi_x, b.hi[1] = hi_y, b.hi[2] = hi_z;
+  return b;
+}
 
 double distance(Vec3f a, Vec3f b) {
   const double dx = double(a.x) - b.x, dy = double(a.y) - b.y, dz = double(a.z) - b.z;
@@ -258,12 +332,11 @@ double estimate_point_spacing(std::span<const Vec3f> positions, std::size_t samp
     parallel_ranges(n, threads, kGrain, [&](std::size_t begin, std::size_t end) {
       std::vector<double> found(sample.size(), kInfinity);
       Box seen;
-      for (std::size_t j = begin; j < end; ++j) {
-        const Vec3f p = positions[j];
-        if (!is_usable_position(p)) continue;
-        if (measure_extent) seen.add(p);
-        cells.for_samples_near(p, [&](std::uint32_t q) {
-          const double d = distance(p, positions[sample[q]]);
+      for (std::size_t j0 = begin; j0 < end; j0 += kFilterBlock) {
+        const std::size_t count = std::min(kFilterBlock, end - j0);
+        if (measure_extent) seen.add(usable_bounds(positions.data() + j0, count));
+        cells.for_samples_near_block(positions.data() + j0, count, [&](std::size_t k, std::uint32_t q) {
+          const double d = distance(positions[j0 + k], positions[sample[q]]);
           if (d > 0 && d < found[q]) found[q] = d;
         });
       }
@@ -330,10 +403,12 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
   parallel_ranges(counted, threads, kGrain / stride, [&](std::size_t begin, std::size_t end) {
     std::vector<std::uint32_t> found(sample.size(), 0);
     std::vector<float> off;
-    for (std::size_t t = begin; t < end; ++t) {
-      const Vec3f p = positions[t * stride];
-      if (!is_usable_position(p)) continue;
-      cells.for_samples_near(p, [&](std::uint32_t q) {
+    Vec3f block[kFilterBlock];
+    for (std::size_t t0 = begin; t0 < end; t0 += kFilterBlock) {
+      const std::size_t in_block = std::min(kFilterBlock, end - t0);
+      for (std::size_t k = 0; k < in_block; ++k) block[k] = positions[(t0 + k) * stride];
+      cells.for_samples_near_block(block, in_block, [&](std::size_t k, std::uint32_t q) {
+        const Vec3f p = block[k];
         const Vec3f s = positions[sample[q]];
         const double apart = distance(p, s);
         if (density) found[q] += apart <= r ? 1 : 0;
