@@ -204,26 +204,45 @@ inline void splat_disk_rows_wide(float* front, std::size_t w, const Disk& d, flo
   }
 }
 
+namespace detail {
+// splat_disk_rows's lanes (a vector_size attribute does not take a template's argument).
+template <int kRun>
+struct SplatLanes;
+template <>
+struct SplatLanes<4> {
+  using Floats = float __attribute__((vector_size(16)));
+  using Ints = std::int32_t __attribute__((vector_size(16)));
+};
+template <>
+struct SplatLanes<8> {
+  using Floats = float __attribute__((vector_size(32)));
+  using Ints = std::int32_t __attribute__((vector_size(32)));
+};
+}  // namespace detail
+
 /// Splats disk `d` of a point at depth `z` (tilted by `slope`) into rows [y0, y1] of `front`, a
 /// w-wide image of front depths: each pixel inside the disk keeps the smaller depth, and the
 /// point's own pixel always takes z. The one splat loop of the fast path and the streamed path.
 /// The point is in view (its own pixel, d.own_x and d.own_y, lies in the image): the callers
-/// splat candidates and back points in view only.
+/// splat candidates and back points in view only. kRun: the lanes per run of a row, 4 or 8.
+template <int kRun = 4>
 inline void splat_disk_rows(float* front, std::size_t w, const Disk& d, float z, SplatSlope slope, int y0, int y1) {
-  // Each row of the disk as runs of 4 lanes (GCC/Clang vector extensions: one SSE operation) from
-  // its left edge on, the lanes past its right edge given their own value back. Those lie in the
-  // same row, which the caller owns whole (splat_band's bands of rows, the streamed path's private
-  // buffers), so that write races with nothing; where the last run would leave the row (a disk at
-  // the image's right edge), the scalar loop. The lanes run the scalar loop's float operations
-  // (std::min(a, b) is b < a ? b : a), so the depths are the same. 8 lanes ran 4-10 % faster in
-  // the fast path's AVX2 clone, but the x86-64 baseline breaks them into scalar steps, which made
-  // the streamed pass 1 (not cloned) twice as slow (bench/stream_bench.cpp).
-  using Lanes = float __attribute__((vector_size(16)));
-  using Ints = std::int32_t __attribute__((vector_size(16)));
-  constexpr int kRun = 4;
+  // Each row of the disk as runs of kRun lanes (GCC/Clang vector extensions: 4 lanes are one SSE
+  // operation, 8 one AVX2 operation) from its left edge on, the lanes past its right edge given
+  // their own value back. Those lie in the same row, which the caller owns whole (splat_band's
+  // bands of rows, the streamed path's private buffers), so that write races with nothing; where
+  // the last run would leave the row (a disk at the image's right edge), the scalar loop. The
+  // lanes run the scalar loop's float operations (std::min(a, b) is b < a ? b : a), so the depths
+  // are the same for either kRun. 8 lanes are for the fast path's AVX2 clone only, for disks more
+  // than 4 pixels wide (visible_mask.cpp, splats_in_runs_of_8): the x86-64 baseline breaks them
+  // into scalar steps, which made the streamed pass 1 (not cloned) twice as slow
+  // (bench/stream_bench.cpp).
+  using Lanes = typename detail::SplatLanes<kRun>::Floats;
+  using Ints = typename detail::SplatLanes<kRun>::Ints;
   const int runs = (d.x1 - d.x0) / kRun + 1;
   if (static_cast<std::size_t>(d.x0) + static_cast<std::size_t>(runs * kRun) <= w) {
-    const Ints lane = {0, 1, 2, 3};
+    Ints lane;
+    for (int k = 0; k < kRun; ++k) lane[k] = k;
     for (int r = 0; r < runs; ++r) {
       const Ints x = (d.x0 + r * kRun) + lane;
       const Ints in_run = x <= d.x1;

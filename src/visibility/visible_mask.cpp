@@ -233,6 +233,9 @@ struct View {
   // pass 1 ends; where those images would cost more memory than splats_into_thread_fronts allows,
   // pass 1b's bands instead.
   bool splat_in_pass1 = false;
+  // Disks more than 4 pixels wide run 8 lanes per row (splat_disk_rows<8>): only where the splat
+  // loops run their AVX2 clone (splats_in_runs_of_8).
+  bool wide_runs = false;
   std::span<float* const> thread_fronts = {};
   std::mutex* gaps_mutex = nullptr;  // surface mode: guards s.gaps, which pass 2's ranges append to
 };
@@ -363,6 +366,20 @@ struct SplatRect {
   int y0 = std::numeric_limits<int>::max(), y1 = -1, x0 = std::numeric_limits<int>::max(), x1 = -1;
 };
 
+// Whether the splat loops (splat_block, splat_band) run their AVX2 clone, whose disks more than 4
+// pixels wide then take 8 lanes per row instead of 4: the 100,250-point dragon at 1024^2 in surface
+// mode, one thread, 6.18 -> 5.52 ms, at 2048^2 34.8 -> 24.9 ms (`pointvis_bench`, alternating;
+// docs/performance.md); the 10^6-point dragon, whose disks are 3 pixels wide, the same. The x86-64
+// baseline would break 8 lanes into scalar steps, so its clone keeps 4 (as the streamed pass, which
+// is not cloned, does). The same depths either way (SplatDisk.RowsOf8LanesLeaveThePerPixelRulesDepths).
+bool splats_in_runs_of_8() {
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
 // Splats the rows [band0, band1] of point i's disk into `front` (pass 1b, or pass 1 on one thread)
 // and grows `rect` by what it wrote. The callers pass the candidates, and with splat_back the back
 // points in view (compute_visibility), whose u is NaN off the view; pass 1b also drops the points
@@ -380,7 +397,10 @@ inline __attribute__((always_inline)) void splat_point(const View& v, float* fro
   rect.y1 = std::max(rect.y1, y1);
   rect.x0 = std::min(rect.x0, d.x0);
   rect.x1 = std::max(rect.x1, d.x1);
-  splat_disk_rows(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+  if (v.wide_runs && d.x1 - d.x0 >= 4)
+    splat_disk_rows<8>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+  else
+    splat_disk_rows<4>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
 }
 
 // Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes.
@@ -836,6 +856,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   v.slopes = slopes;
   v.splat_in_pass1 = splat_in_pass1;
   v.thread_fronts = buffers.front_slots;
+  v.wide_runs = splats_in_runs_of_8();
   const VisibilityStats stats = one_thread ? run<false>(v, 1) : run<true>(v, s.threads);
   buffers.in_use = false;
   return stats;

@@ -41,10 +41,12 @@ TEST(SplatDisk, RowRunsAreExactlyThePixelsInsideTheDisk) {
   EXPECT_GT(pixels, disks);  // most disks cover more than their own pixel
 }
 
-// splat_disk_rows runs each row of a disk as 4-lane vectors; the buffer it leaves must be the
-// per-pixel rule's, to the bit: for narrow and wide disks, tilted and flat, near the image's right
-// edge (where the lanes would leave the row), clipped to a band of rows.
-TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
+// splat_disk_rows runs each row of a disk as 4-lane (or, in the fast path's AVX2 clone, 8-lane)
+// vectors; the buffer it leaves must be the per-pixel rule's, to the bit: for narrow and wide disks,
+// tilted and flat, near the image's right edge (where the lanes would leave the row), clipped to a
+// band of rows.
+template <int kRun>
+void expect_rows_leave_the_per_pixel_rules_depths() {
   std::mt19937 rng(5);
   const int w = 37, h = 29;
   // Centres inside the image, as the callers splat only points in view (their own pixel is
@@ -52,7 +54,7 @@ TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
   std::uniform_real_distribution<float> pos_x(0, static_cast<float>(w)), pos_y(0, static_cast<float>(h)),
       radius(0.001f, 0.12f), depth(0.5f, 5), slope(-0.3f, 0.3f);
   std::vector<float> fast(static_cast<std::size_t>(w) * h), rule(fast.size());
-  std::size_t narrow = 0, wide = 0, at_edge = 0, changed = 0;  // one run of 4 lanes, several, the scalar loop
+  std::size_t narrow = 0, wide = 0, at_edge = 0, changed = 0;  // one run of lanes, several, the scalar loop
   for (int k = 0; k < 5000; ++k) {
     const float u = pos_x(rng), v = pos_y(rng), z = depth(rng);
     Disk d;
@@ -64,9 +66,10 @@ TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
     const std::vector<float> before = rule;
     const SplatSlope s = k % 3 == 0 ? SplatSlope{} : SplatSlope{slope(rng), slope(rng)};
     const int y0 = k % 5 == 0 ? std::max(d.y0, 10) : d.y0, y1 = k % 7 == 0 ? std::min(d.y1, 20) : d.y1;
-    splat_disk_rows(fast.data(), static_cast<std::size_t>(w), d, z, s, y0, y1);
-    const bool fits = static_cast<std::size_t>(d.x0) + static_cast<std::size_t>(((d.x1 - d.x0) / 4 + 1) * 4) <= static_cast<std::size_t>(w);
-    (!fits ? at_edge : d.x1 - d.x0 < 4 ? narrow : wide) += 1;
+    splat_disk_rows<kRun>(fast.data(), static_cast<std::size_t>(w), d, z, s, y0, y1);
+    const bool fits =
+        static_cast<std::size_t>(d.x0) + static_cast<std::size_t>(((d.x1 - d.x0) / kRun + 1) * kRun) <= static_cast<std::size_t>(w);
+    (!fits ? at_edge : d.x1 - d.x0 < kRun ? narrow : wide) += 1;
     for (int y = y0; y <= y1; ++y)
       for (int x = d.x0; x <= d.x1; ++x) {
         const float dx = static_cast<float>(x) + 0.5f - d.u, dy = static_cast<float>(y) + 0.5f - d.v;
@@ -87,6 +90,9 @@ TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) {
   EXPECT_GT(at_edge, 500u);
   EXPECT_GT(changed, 10000u);
 }
+
+TEST(SplatDisk, RowsLeaveThePerPixelRulesDepths) { expect_rows_leave_the_per_pixel_rules_depths<4>(); }
+TEST(SplatDisk, RowsOf8LanesLeaveThePerPixelRulesDepths) { expect_rows_leave_the_per_pixel_rules_depths<8>(); }
 
 std::uint32_t bits(float x) {
   std::uint32_t b;
