@@ -391,8 +391,8 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
   // one of the offsets' a few, so most points are dismissed by the cells' filter and the pass on
   // 10^6 points takes a fraction of the time (docs/performance.md). The same points lie within
   // offset_r of the same samples, so the offsets' median is the same.
-  const double r = std::max((density ? kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) : kOffsetRadiusSpacings) * spacing,
-                            sample_box.longest_side() / kSampleRangeCells);
+  const double reach = density ? kDensityRadiusSpacings * std::sqrt(static_cast<double>(stride)) : kOffsetRadiusSpacings;
+  const double r = std::max(reach * spacing, sample_box.longest_side() / kSampleRangeCells);
   const MarkedCells cells(positions[sample[0]], r, positions, sample);
   std::vector<std::uint32_t> count(sample.size(), 0);
   // The offsets, in spacings, pooled over every sample: their median does not depend on which
@@ -431,6 +431,7 @@ SampledSurface sample_surface(std::span<const Vec3f> positions, std::span<const 
   }
   return out;
 }
+
 double sampled_sparse_area(std::span<const Vec3f> positions, double spacing, int threads) {
   return sample_surface(positions, {}, spacing, threads, true).sparse_area;
 }

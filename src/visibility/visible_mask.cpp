@@ -368,7 +368,7 @@ struct SplatRect {
 
 // Whether the splat loops (splat_block, splat_band) run their AVX2 clone, whose disks more than 4
 // pixels wide then take 8 lanes per row instead of 4: the 100,250-point dragon at 1024^2 in surface
-// mode, one thread, 6.18 -> 5.52 ms, at 2048^2 34.8 -> 24.9 ms (`pointvis_bench`, alternating;
+// mode, one thread, 6.2 -> 5.5 ms, at 2048^2 34.4 -> 25.0 ms (`pointvis_bench`, alternating;
 // docs/performance.md); the 10^6-point dragon, whose disks are 3 pixels wide, the same. The x86-64
 // baseline would break 8 lanes into scalar steps, so its clone keeps 4 (as the streamed pass, which
 // is not cloned, does). The same depths either way (SplatDisk.RowsOf8LanesLeaveThePerPixelRulesDepths).
