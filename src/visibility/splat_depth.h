@@ -35,11 +35,11 @@ struct Disk {
 /// disk_of's radius in pixels: r_world f / z (r_world f for orthographic), clamped to [0.5, 64].
 /// The projection is a template argument for the block loops: a division under a condition is a
 /// branch the vectoriser will not take.
+inline constexpr float kMinSplatPixels = 0.5f, kMaxSplatPixels = 64.0f;
 template <bool Orthographic>
 inline float disk_radius_pixels(float r_world, float f, float z) {
-  constexpr float kMaxRadius = 64;
   const float r = Orthographic ? r_world * f : r_world * f / z;
-  return std::min(std::max(r, 0.5f), kMaxRadius);
+  return std::min(std::max(r, kMinSplatPixels), kMaxSplatPixels);
 }
 inline float disk_radius_pixels(float r_world, float f, bool orthographic, float z) {
   return orthographic ? disk_radius_pixels<true>(r_world, f, z) : disk_radius_pixels<false>(r_world, f, z);

@@ -344,15 +344,19 @@ ProjectCounts project(const View& v, std::size_t b0, std::size_t b1, std::uint32
   return ortho ? project_view_block<false, true, true>(v, b0, b1, bp, bd, bu, bv) : project_view_block<false, true, false>(v, b0, b1, bp, bd, bu, bv);
 }
 
-// Pass 1's splat slopes (splat_slopes) for points [b0, b1) of a block, into gu / gv (entry i - b0).
-void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
-                  const float* bd, float* gu, float* gv) {
-  // Each point's splat radius in world units, as splat_band works it out.
-  float radii[kBlock];
+// Each point's splat radius in world units for points [b0, b1) of a block, into radii (entry
+// i - b0), as splat_point works it out.
+void block_radii(const View& v, std::size_t b0, std::size_t b1, float* radii) {
   if (v.settings.point_spacings.empty())
     std::fill(radii, radii + (b1 - b0), v.splat_radius);
   else
     for (std::size_t i = b0; i < b1; ++i) radii[i - b0] = splat_radius_for(spacing_of(v.settings.point_spacings, v.spacing, i));
+}
+
+// Pass 1's splat slopes (splat_slopes) for points [b0, b1) of a block, into gu / gv (entry i - b0),
+// from their radii (block_radii).
+void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
+                  const float* bd, const float* radii, float* gu, float* gv) {
   splat_slopes(v.P, v.ortho, v.f, v.points.positions.data() + b0, v.points.normals.data() + b0, bp,
                splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, gu, gv);
 }
@@ -403,17 +407,94 @@ inline __attribute__((always_inline)) void splat_point(const View& v, float* fro
     splat_disk_rows<4>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
 }
 
-// Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes.
+// The disks (disk_of) of a block's points for pass 1's splat (splat_block), one array per field.
+struct BlockDisks {
+  float r2[kBlock];
+  std::int32_t x0[kBlock], x1[kBlock], y0[kBlock], y1[kBlock], own_x[kBlock], own_y[kBlock];
+  std::int32_t splats[kBlock];  // -1 where the point splats and its disk reaches the image, else 0
+};
+
+// disk_of for points [0, n) of a block, as one loop that the compiler vectorises, the same disks
+// point by point. It ran point by point inside the splat loop, where a dense cloud's disks are a
+// few pixels (their rows a few vector operations each). GCC 12 (with its default -ftrapping-math)
+// keeps a loop scalar that selects floats on a float comparison or converts floor()s to int, so:
+// - the radius's clamp to [0.5, 64] (disk_radius_pixels) is an integer min and max of its bit
+//   pattern, which orders like the float for the non-negative radii of the points that splat
+//   (their depth is positive);
+// - floor becomes the conversion's truncation: max(0, floor(x)) is max(0, trunc(x)) for every
+//   finite x (the two differ only below 0, where both clamp to 0), and u + r, v + r are positive
+//   for a point in view (u, v >= 0), where truncation is floor;
+// - the selects are masks on the bit patterns: the others' u, v, r become +0 before their
+//   conversions to int (undefined for a NaN).
+template <bool Ortho>
+inline __attribute__((always_inline)) void block_disks_of(const View& v, std::size_t n, const std::uint32_t* __restrict bp,
+                                                          const float* __restrict bu, const float* __restrict bv,
+                                                          const float* __restrict bd, const float* __restrict radii,
+                                                          BlockDisks& __restrict out) {
+  const std::int32_t back = splats_back_points(v.settings, v.points.has_normals()) ? -1 : 0;
+  const float f = v.f, W = static_cast<float>(v.w), H = static_cast<float>(v.h);
+  const std::int32_t last_x = v.w - 1, last_y = v.h - 1;
+  const std::int32_t least = std::bit_cast<std::int32_t>(kMinSplatPixels), most = std::bit_cast<std::int32_t>(kMaxSplatPixels);
+  for (std::size_t k = 0; k < n; ++k) {
+    const float u = bu[k], cv = bv[k];
+    const float unclamped = Ortho ? radii[k] * f : radii[k] * f / bd[k];
+    std::int32_t rb;
+    std::memcpy(&rb, &unclamped, sizeof rb);
+    rb = std::min(std::max(rb, least), most);
+    float r;
+    std::memcpy(&r, &rb, sizeof r);
+    // A candidate has a pixel; with splat_back a back point in view has a u that is not NaN.
+    const std::int32_t candidate = bp[k] != kNoPoint ? -1 : 0;
+    const std::int32_t in_view = u == u ? -1 : 0;
+    const std::int32_t reaches = (u > -r ? -1 : 0) & (cv > -r ? -1 : 0) & (u < W + r ? -1 : 0) & (cv < H + r ? -1 : 0);
+    const std::int32_t ok = (candidate | (back & in_view)) & reaches;
+    std::int32_t ub, vb;
+    std::memcpy(&ub, &u, sizeof ub);
+    std::memcpy(&vb, &cv, sizeof vb);
+    ub &= ok;
+    vb &= ok;
+    rb &= ok;
+    float us, vs, rs;
+    std::memcpy(&us, &ub, sizeof us);
+    std::memcpy(&vs, &vb, sizeof vs);
+    std::memcpy(&rs, &rb, sizeof rs);
+    out.r2[k] = r * r;
+    out.x0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(us - rs));
+    out.x1[k] = std::min(last_x, static_cast<std::int32_t>(us + rs));
+    out.y0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(vs - rs));
+    out.y1[k] = std::min(last_y, static_cast<std::int32_t>(vs + rs));
+    out.own_x[k] = static_cast<std::int32_t>(us);
+    out.own_y[k] = static_cast<std::int32_t>(vs);
+    out.splats[k] = ok;
+  }
+}
+
+// Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes:
+// splat_point's disks over the whole image's rows, from block_disks_of.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
 void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
-                 const float* bd, const float* gu, const float* gv, float* front, SplatRect& rect) {
-  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
-  for (std::size_t i = b0; i < b1; ++i) {
-    const std::size_t k = i - b0;
-    if (!splats(bp[k], bu[k], splat_back)) continue;
-    splat_point(v, front, i, bu[k], bv[k], bd[k], v.slopes ? gu[k] : 0.0f, v.slopes ? gv[k] : 0.0f, 0, v.h - 1, rect);
+                 const float* bd, const float* radii, const float* gu, const float* gv, float* front, SplatRect& rect) {
+  BlockDisks disks;
+  const std::size_t n = b1 - b0;
+  if (v.ortho)
+    block_disks_of<true>(v, n, bp, bu, bv, bd, radii, disks);
+  else
+    block_disks_of<false>(v, n, bp, bu, bv, bd, radii, disks);
+  const auto w = static_cast<std::size_t>(v.w);
+  for (std::size_t k = 0; k < n; ++k) {
+    if (disks.splats[k] == 0) continue;
+    const Disk d{bu[k], bv[k], disks.r2[k], disks.x0[k], disks.x1[k], disks.y0[k], disks.y1[k], disks.own_x[k], disks.own_y[k]};
+    rect.y0 = std::min(rect.y0, d.y0);
+    rect.y1 = std::max(rect.y1, d.y1);
+    rect.x0 = std::min(rect.x0, d.x0);
+    rect.x1 = std::max(rect.x1, d.x1);
+    const SplatSlope slope = v.slopes ? SplatSlope{gu[k], gv[k]} : SplatSlope{};
+    if (v.wide_runs && d.x1 - d.x0 >= 4)
+      splat_disk_rows<8>(front, w, d, bd[k], slope, d.y0, d.y1);
+    else
+      splat_disk_rows<4>(front, w, d, bd[k], slope, d.y0, d.y1);
   }
 }
 
@@ -427,7 +508,7 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
   float* depths = v.s.depth.data();
   const bool depth_stage = v.settings.stages.depth;
   std::uint32_t block_pixel[kBlock];
-  float block_depth[kBlock], block_u[kBlock], block_v[kBlock], block_gu[kBlock], block_gv[kBlock];
+  float block_depth[kBlock], block_u[kBlock], block_v[kBlock], block_gu[kBlock], block_gv[kBlock], block_radius[kBlock];
   SplatRect splat_rect;
   // This thread's front image: its slot in the arena is below resolved_threads (thread_slot).
   float* const front = v.splat_in_pass1 ? v.thread_fronts[Shared ? thread_slot() : 0] : nullptr;
@@ -469,15 +550,19 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       }
     }
     if (v.splat_in_pass1) {
-      if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv);
-      splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_gu, block_gv, front, splat_rect);
+      block_radii(v, b0, b1, block_radius);
+      if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_radius, block_gu, block_gv);
+      splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_radius, block_gu, block_gv, front, splat_rect);
       continue;
     }
     if (v.surface) {
       std::copy(block_u, block_u + (b1 - b0), v.s.u.data() + b0);
       std::copy(block_v, block_v + (b1 - b0), v.s.v.data() + b0);
     }
-    if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, v.s.gu.data() + b0, v.s.gv.data() + b0);
+    if (v.slopes) {
+      block_radii(v, b0, b1, block_radius);
+      block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_radius, v.s.gu.data() + b0, v.s.gv.data() + b0);
+    }
   }
   if (splat_rect.y1 >= 0) v.counts.grow_rect(splat_rect.y0, splat_rect.y1, splat_rect.x0, splat_rect.x1);
   v.counts.outside += counted.outside;
