@@ -852,16 +852,24 @@ VisibilityStats run(View& v, int threads) {
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { test_surface<Shared>(v, tolerance, b, e); });
     st.ms_surface += ms_since(t);
   }
-  if (v.store_points)
+  // The keys (and in surface mode the stage-3 flags) are reset at each candidate's pixel, or, where
+  // the rectangle holds fewer than twice as many pixels as there are candidates, row by row over
+  // it: a fill of a row costs less than the scattered stores of as many points.
+  const std::size_t rect_pixels = rect ? rect_rows * static_cast<std::size_t>(v.counts.x1.load() - v.counts.x0.load() + 1) : 0;
+  const bool keys_by_rect = rect && (!v.store_points || rect_pixels < 2 * v.counts.candidates.load());
+  if (v.store_points && !keys_by_rect)
     parallel_ranges(n, threads, kGrain, [&](std::size_t b, std::size_t e) { reset_pixels<Shared>(v, b, e); });
-  if (rect && (v.surface || !v.store_points)) {
+  if (rect && (v.surface || keys_by_rect)) {
     // Every pixel written lies in the rectangle; reset it row by row.
     const int x0 = v.counts.x0.load(), x1 = v.counts.x1.load(), y0 = v.counts.y0.load();
     parallel_ranges(rect_rows, threads, 64, [&](std::size_t b, std::size_t e) {
       for (std::size_t r = b; r < e; ++r) {
         const std::size_t row = (static_cast<std::size_t>(y0) + r) * static_cast<std::size_t>(v.w);
         if (v.surface) std::fill(v.s.front.data() + row + x0, v.s.front.data() + row + x1 + 1, kInf);
-        if (!v.store_points) std::fill(v.s.keys.data() + row + x0, v.s.keys.data() + row + x1 + 1, kEmptyDepthKey);
+        if (keys_by_rect) {
+          std::fill(v.s.keys.data() + row + x0, v.s.keys.data() + row + x1 + 1, kEmptyDepthKey);
+          if (v.surface) std::fill(v.s.hidden.data() + row + x0, v.s.hidden.data() + row + x1 + 1, std::uint8_t{0});
+        }
       }
     });
   }
