@@ -498,6 +498,9 @@ void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint3
   }
 }
 
+// How many rows a block's candidates span before pass 1 prefetches their keys (project_points).
+constexpr int kScatteredBlockRows = 32;
+
 template <bool Shared>
 void project_points(const View& v, std::size_t begin, std::size_t end) {
   ProjectCounts counted;
@@ -542,6 +545,13 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
         slot = key < held ? key : held;
       }
     } else {
+      // Several threads, and a block whose candidates lie far apart on screen (a cloud in file
+      // order; in spatial order a block's points fall within a few rows): the block's key lines
+      // are asked for first. A compare-and-swap is a locked instruction, which waits for the loads
+      // and stores before it, so its cache misses came one after another.
+      if (Shared && depth_stage && block.y1 - block.y0 > kScatteredBlockRows)
+        for (std::size_t k = 0; k < b1 - b0; ++k)
+          if (block_pixel[k] != kNoPoint) __builtin_prefetch(keys + block_pixel[k], 1);
       for (std::size_t i = b0; i < b1; ++i) {
         const std::uint32_t pixel = block_pixel[i - b0];
         if (pixel == kNoPoint) continue;
