@@ -236,6 +236,7 @@ struct View {
   // Disks more than 4 pixels wide run 8 lanes per row (splat_disk_rows<8>): only where the splat
   // loops run their AVX2 clone (splats_in_runs_of_8).
   bool wide_runs = false;
+  bool splats_back = false;  // splats_back_points: back points in view splat too
   std::span<float* const> thread_fronts = {};
   std::mutex* gaps_mutex = nullptr;  // surface mode: guards s.gaps, which pass 2's ranges append to
 };
@@ -560,6 +561,9 @@ void project_points(const View& v, std::size_t begin, std::size_t end) {
       }
     }
     if (v.splat_in_pass1) {
+      // A block without candidates splats nothing, unless back points in view splat too: in
+      // spatial order whole blocks face away or lie off the view.
+      if (block.y1 < 0 && !v.splats_back) continue;
       block_radii(v, b0, b1, block_radius);
       if (v.slopes) block_slopes(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_radius, block_gu, block_gv);
       splat_block(v, b0, b1, block_pixel, block_u, block_v, block_depth, block_radius, block_gu, block_gv, front, splat_rect);
@@ -960,6 +964,7 @@ VisibilityStats compute_visible_mask(const Camera& world_camera, const PointsVie
   v.splat_in_pass1 = splat_in_pass1;
   v.thread_fronts = buffers.front_slots;
   v.wide_runs = splats_in_runs_of_8();
+  v.splats_back = splats_back_points(s, points.has_normals());
   const VisibilityStats stats = one_thread ? run<false>(v, 1) : run<true>(v, s.threads);
   buffers.in_use = false;
   return stats;
