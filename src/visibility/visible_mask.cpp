@@ -385,10 +385,10 @@ bool splats_in_runs_of_8() {
 #endif
 }
 
-// Splats the rows [band0, band1] of point i's disk into `front` (pass 1b, or pass 1 on one thread)
-// and grows `rect` by what it wrote. The callers pass the candidates, and with splat_back the back
-// points in view (compute_visibility), whose u is NaN off the view; pass 1b also drops the points
-// too far from its band.
+// Splats the rows [band0, band1] of point i's disk into `front` (pass 1b; pass 1's splat_block
+// works out a block's disks at once, block_disks_of) and grows `rect` by what it wrote. The caller
+// passes the candidates, and with splat_back the back points in view (compute_visibility), whose u
+// is NaN off the view, and drops the points too far from its band.
 inline __attribute__((always_inline)) void splat_point(const View& v, float* front, std::size_t i, float u, float cv,
                                                        float z, float gu, float gv, int band0, int band1, SplatRect& rect) {
   Disk d;
@@ -420,8 +420,8 @@ struct BlockDisks {
 // few pixels (their rows a few vector operations each). GCC 12 (with its default -ftrapping-math)
 // keeps a loop scalar that selects floats on a float comparison or converts floor()s to int, so:
 // - the radius's clamp to [0.5, 64] (disk_radius_pixels) is an integer min and max of its bit
-//   pattern, which orders like the float for the non-negative radii of the points that splat
-//   (their depth is positive);
+//   pattern, which orders like the float for the radii of the points that splat: never negative
+//   nor NaN (their depth is positive, the splat radii in world units finite and not negative);
 // - floor becomes the conversion's truncation: max(0, floor(x)) is max(0, trunc(x)) for every
 //   finite x (the two differ only below 0, where both clamp to 0), and u + r, v + r are positive
 //   for a point in view (u, v >= 0), where truncation is floor;
@@ -432,7 +432,7 @@ inline __attribute__((always_inline)) void block_disks_of(const View& v, std::si
                                                           const float* __restrict bu, const float* __restrict bv,
                                                           const float* __restrict bd, const float* __restrict radii,
                                                           BlockDisks& __restrict out) {
-  const std::int32_t back = splats_back_points(v.settings, v.points.has_normals()) ? -1 : 0;
+  const std::int32_t back = v.splats_back ? -1 : 0;
   const float f = v.f, W = static_cast<float>(v.w), H = static_cast<float>(v.h);
   const std::int32_t last_x = v.w - 1, last_y = v.h - 1;
   const std::int32_t least = std::bit_cast<std::int32_t>(kMinSplatPixels), most = std::bit_cast<std::int32_t>(kMaxSplatPixels);
