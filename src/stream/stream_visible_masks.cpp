@@ -128,22 +128,11 @@ struct ViewState {
   }
 };
 
-// compute_visible_mask's splat of one disk into `front`, clipped to rows [band0, band1]: tilted by
-// `slope` (splat_slopes) where the cloud has normals, as there.
-inline void splat_disk(const ViewState& view, float* front, float u, float v, float z, SplatSlope slope, int band0,
-                       int band1) {
-  if (v + 65.0f < static_cast<float>(band0) || v - 65.0f > static_cast<float>(band1 + 1)) return;
-  Disk d;
-  if (!disk_of(u, v, z, view.splat_radius, view.f, view.ortho, view.w, view.h, d)) return;
-  const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
-  if (y0 > y1) return;
-  splat_disk_rows(front, static_cast<std::size_t>(view.w), d, z, slope, y0, y1);
-}
-
 // Points are taken in blocks: the block is projected first, the pixels it lands on are prefetched,
 // then its keys are updated, so that the cache misses of a block (points in file order land
 // anywhere in the image) overlap instead of following one another.
 constexpr std::size_t kBlock = 128;
+static_assert(kBlock <= BlockDisks::kCapacity);
 
 // Pass 1 over points [b, e) of a chunk for one view, into the per-pixel buffers `keys` and
 // `front` (the view's own, or a slice's).
@@ -152,10 +141,13 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
   std::uint64_t outside = 0, back = 0, candidates = 0;
   const bool depth = s.stages.depth;
   std::uint32_t pixel[kBlock];
-  float z[kBlock], u[kBlock], v[kBlock], gu[kBlock], gv[kBlock], radii[kBlock];
+  // Zeroed once: project_block leaves the entries of points out of view as they were, and
+  // block_disks reads every entry (the points that do not splat are masked out).
+  float z[kBlock]{}, u[kBlock]{}, v[kBlock]{}, gu[kBlock], gv[kBlock], radii[kBlock];
   const Vec3f* normals = chunk.normals.empty() ? nullptr : chunk.normals.data();
   const bool slopes = view.splat && normals;
-  if (slopes) std::fill(radii, radii + kBlock, view.splat_radius);
+  if (view.splat) std::fill(radii, radii + kBlock, view.splat_radius);
+  BlockDisks disks;
   for (std::size_t b0 = b; b0 < e; b0 += kBlock) {
     const std::size_t n = std::min(kBlock, e - b0);
     const BlockCounts counts =
@@ -164,6 +156,7 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
     if (slopes)
       splat_slopes(view.P, view.ortho, view.f, chunk.positions.data() + b0, normals + b0, pixel, false, u, v, z, radii, n,
                    gu, gv);
+    if (view.splat) block_disks(n, pixel, false, u, v, z, radii, view.f, view.ortho, view.w, view.h, disks);
     outside += counts.outside;
     back += counts.back;
     for (std::size_t j = 0; j < n; ++j) {
@@ -187,7 +180,9 @@ void project_range(ViewState& view, const VisibilitySettings& s, const PointChun
         std::uint64_t& slot = keys[pixel[j]];
         slot = key < slot ? key : slot;
       }
-      if (view.splat) splat_disk(view, front, u[j], v[j], z[j], slopes ? SplatSlope{gu[j], gv[j]} : SplatSlope{}, 0, view.h - 1);
+      if (view.splat && disks.splats[j] != 0)
+        splat_disk_rows(front, static_cast<std::size_t>(view.w), block_disk(disks, j, u[j], v[j]), z[j],
+                        slopes ? SplatSlope{gu[j], gv[j]} : SplatSlope{}, disks.y0[j], disks.y1[j]);
     }
   }
   view.outside += outside;

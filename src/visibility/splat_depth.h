@@ -2,6 +2,7 @@
 #pragma once
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -10,6 +11,7 @@
 #include <vector>
 
 #include "pointvis/camera.h"
+#include "pointvis/visibility.h"
 #include "core/projection.h"
 
 namespace pointvis {
@@ -57,6 +59,86 @@ inline bool disk_of(float u, float v, float z, float r_world, float f, bool orth
   d.own_x = static_cast<int>(u);
   d.own_y = static_cast<int>(v);
   return true;
+}
+
+/// The disks (disk_of) of a block of at most kCapacity points, one array per field (block_disks).
+struct BlockDisks {
+  static constexpr std::size_t kCapacity = 256;
+  float r2[kCapacity];
+  std::int32_t x0[kCapacity], x1[kCapacity], y0[kCapacity], y1[kCapacity], own_x[kCapacity], own_y[kCapacity];
+  std::int32_t splats[kCapacity];  ///< -1 where the point splats and its disk reaches the image, else 0
+};
+
+/// disk_of for points [0, n) of a block, n <= BlockDisks::kCapacity, as one loop that the compiler
+/// vectorises: the same disks point by point, for the points that splat (pixel[k] != kNoPoint,
+/// and with `back_points_in_view` also those whose u[k] is not NaN) at image coordinates u, v,
+/// depth z and world radius radii[k]. The fast path's and the streamed pass's splat loops run it
+/// before they take the disks one by one: worked out point by point inside those loops, where a
+/// dense cloud's disks are a few pixels (their rows a few vector operations each), the disks took
+/// about a third of the splat's time. GCC 12 (with its default -ftrapping-math) keeps a loop
+/// scalar that selects floats on a float comparison or converts floor()s to int, so:
+/// - the radius's clamp to [0.5, 64] (disk_radius_pixels) is an integer min and max of its bit
+///   pattern, which orders like the float for the radii of the points that splat: never negative
+///   nor NaN (their depth is positive, the splat radii in world units finite and not negative);
+/// - floor becomes the conversion's truncation: max(0, floor(x)) is max(0, trunc(x)) for every
+///   finite x (the two differ only below 0, where both clamp to 0), and u + r, v + r are positive
+///   for a point in view (u, v >= 0), where truncation is floor;
+/// - the selects are masks on the bit patterns: the others' u, v, r become +0 before their
+///   conversions to int (undefined for a NaN).
+template <bool Orthographic>
+inline __attribute__((always_inline)) void block_disks_of(std::size_t n, const std::uint32_t* __restrict pixel,
+                                                          bool back_points_in_view, const float* __restrict u_in,
+                                                          const float* __restrict v_in, const float* __restrict z,
+                                                          const float* __restrict radii, float f, int w, int h,
+                                                          BlockDisks& __restrict out) {
+  const std::int32_t back = back_points_in_view ? -1 : 0;
+  const float W = static_cast<float>(w), H = static_cast<float>(h);
+  const std::int32_t last_x = w - 1, last_y = h - 1;
+  const std::int32_t least = std::bit_cast<std::int32_t>(kMinSplatPixels), most = std::bit_cast<std::int32_t>(kMaxSplatPixels);
+  for (std::size_t k = 0; k < n; ++k) {
+    const float u = u_in[k], cv = v_in[k];
+    const float unclamped = Orthographic ? radii[k] * f : radii[k] * f / z[k];
+    std::int32_t rb;
+    std::memcpy(&rb, &unclamped, sizeof rb);
+    rb = std::min(std::max(rb, least), most);
+    float r;
+    std::memcpy(&r, &rb, sizeof r);
+    const std::int32_t candidate = pixel[k] != kNoPoint ? -1 : 0;
+    const std::int32_t in_view = u == u ? -1 : 0;
+    const std::int32_t reaches = (u > -r ? -1 : 0) & (cv > -r ? -1 : 0) & (u < W + r ? -1 : 0) & (cv < H + r ? -1 : 0);
+    const std::int32_t ok = (candidate | (back & in_view)) & reaches;
+    std::int32_t ub, vb;
+    std::memcpy(&ub, &u, sizeof ub);
+    std::memcpy(&vb, &cv, sizeof vb);
+    ub &= ok;
+    vb &= ok;
+    rb &= ok;
+    float us, vs, rs;
+    std::memcpy(&us, &ub, sizeof us);
+    std::memcpy(&vs, &vb, sizeof vs);
+    std::memcpy(&rs, &rb, sizeof rs);
+    out.r2[k] = r * r;
+    out.x0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(us - rs));
+    out.x1[k] = std::min(last_x, static_cast<std::int32_t>(us + rs));
+    out.y0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(vs - rs));
+    out.y1[k] = std::min(last_y, static_cast<std::int32_t>(vs + rs));
+    out.own_x[k] = static_cast<std::int32_t>(us);
+    out.own_y[k] = static_cast<std::int32_t>(vs);
+    out.splats[k] = ok;
+  }
+}
+/// block_disks_of for either projection.
+inline __attribute__((always_inline)) void block_disks(std::size_t n, const std::uint32_t* pixel, bool back_points_in_view,
+                                                       const float* u, const float* v, const float* z, const float* radii,
+                                                       float f, bool orthographic, int w, int h, BlockDisks& out) {
+  if (orthographic)
+    block_disks_of<true>(n, pixel, back_points_in_view, u, v, z, radii, f, w, h, out);
+  else
+    block_disks_of<false>(n, pixel, back_points_in_view, u, v, z, radii, f, w, h, out);
+}
+/// Disk k of a block (block_disks), at image coordinates (u, v).
+inline Disk block_disk(const BlockDisks& disks, std::size_t k, float u, float v) {
+  return Disk{u, v, disks.r2[k], disks.x0[k], disks.x1[k], disks.y0[k], disks.y1[k], disks.own_x[k], disks.own_y[k]};
 }
 
 /// How a splat's depth changes across its disk: depth(x, y) = z + gu * dx + gv * dy with

@@ -245,6 +245,7 @@ struct View {
 // vectorises), then update the keys of the block's pixels, so the projection runs at SIMD width
 // and the cache misses of the scattered updates overlap.
 constexpr std::size_t kBlock = 256;
+static_assert(kBlock <= BlockDisks::kCapacity);
 
 // project_image + image_to_pixel + the back-point test for points [b0, b1), in their arithmetic
 // (the same float operations in the same order, so the same pixels and depths), written as
@@ -386,7 +387,7 @@ bool splats_in_runs_of_8() {
 }
 
 // Splats the rows [band0, band1] of point i's disk into `front` (pass 1b; pass 1's splat_block
-// works out a block's disks at once, block_disks_of) and grows `rect` by what it wrote. The caller
+// works out a block's disks at once, block_disks) and grows `rect` by what it wrote. The caller
 // passes the candidates, and with splat_back the back points in view (compute_visibility), whose u
 // is NaN off the view, and drops the points too far from its band.
 inline __attribute__((always_inline)) void splat_point(const View& v, float* front, std::size_t i, float u, float cv,
@@ -408,70 +409,8 @@ inline __attribute__((always_inline)) void splat_point(const View& v, float* fro
     splat_disk_rows<4>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
 }
 
-// The disks (disk_of) of a block's points for pass 1's splat (splat_block), one array per field.
-struct BlockDisks {
-  float r2[kBlock];
-  std::int32_t x0[kBlock], x1[kBlock], y0[kBlock], y1[kBlock], own_x[kBlock], own_y[kBlock];
-  std::int32_t splats[kBlock];  // -1 where the point splats and its disk reaches the image, else 0
-};
-
-// disk_of for points [0, n) of a block, as one loop that the compiler vectorises, the same disks
-// point by point. It ran point by point inside the splat loop, where a dense cloud's disks are a
-// few pixels (their rows a few vector operations each). GCC 12 (with its default -ftrapping-math)
-// keeps a loop scalar that selects floats on a float comparison or converts floor()s to int, so:
-// - the radius's clamp to [0.5, 64] (disk_radius_pixels) is an integer min and max of its bit
-//   pattern, which orders like the float for the radii of the points that splat: never negative
-//   nor NaN (their depth is positive, the splat radii in world units finite and not negative);
-// - floor becomes the conversion's truncation: max(0, floor(x)) is max(0, trunc(x)) for every
-//   finite x (the two differ only below 0, where both clamp to 0), and u + r, v + r are positive
-//   for a point in view (u, v >= 0), where truncation is floor;
-// - the selects are masks on the bit patterns: the others' u, v, r become +0 before their
-//   conversions to int (undefined for a NaN).
-template <bool Ortho>
-inline __attribute__((always_inline)) void block_disks_of(const View& v, std::size_t n, const std::uint32_t* __restrict bp,
-                                                          const float* __restrict bu, const float* __restrict bv,
-                                                          const float* __restrict bd, const float* __restrict radii,
-                                                          BlockDisks& __restrict out) {
-  const std::int32_t back = v.splats_back ? -1 : 0;
-  const float f = v.f, W = static_cast<float>(v.w), H = static_cast<float>(v.h);
-  const std::int32_t last_x = v.w - 1, last_y = v.h - 1;
-  const std::int32_t least = std::bit_cast<std::int32_t>(kMinSplatPixels), most = std::bit_cast<std::int32_t>(kMaxSplatPixels);
-  for (std::size_t k = 0; k < n; ++k) {
-    const float u = bu[k], cv = bv[k];
-    const float unclamped = Ortho ? radii[k] * f : radii[k] * f / bd[k];
-    std::int32_t rb;
-    std::memcpy(&rb, &unclamped, sizeof rb);
-    rb = std::min(std::max(rb, least), most);
-    float r;
-    std::memcpy(&r, &rb, sizeof r);
-    // A candidate has a pixel; with splat_back a back point in view has a u that is not NaN.
-    const std::int32_t candidate = bp[k] != kNoPoint ? -1 : 0;
-    const std::int32_t in_view = u == u ? -1 : 0;
-    const std::int32_t reaches = (u > -r ? -1 : 0) & (cv > -r ? -1 : 0) & (u < W + r ? -1 : 0) & (cv < H + r ? -1 : 0);
-    const std::int32_t ok = (candidate | (back & in_view)) & reaches;
-    std::int32_t ub, vb;
-    std::memcpy(&ub, &u, sizeof ub);
-    std::memcpy(&vb, &cv, sizeof vb);
-    ub &= ok;
-    vb &= ok;
-    rb &= ok;
-    float us, vs, rs;
-    std::memcpy(&us, &ub, sizeof us);
-    std::memcpy(&vs, &vb, sizeof vs);
-    std::memcpy(&rs, &rb, sizeof rs);
-    out.r2[k] = r * r;
-    out.x0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(us - rs));
-    out.x1[k] = std::min(last_x, static_cast<std::int32_t>(us + rs));
-    out.y0[k] = std::max(std::int32_t{0}, static_cast<std::int32_t>(vs - rs));
-    out.y1[k] = std::min(last_y, static_cast<std::int32_t>(vs + rs));
-    out.own_x[k] = static_cast<std::int32_t>(us);
-    out.own_y[k] = static_cast<std::int32_t>(vs);
-    out.splats[k] = ok;
-  }
-}
-
 // Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes:
-// splat_point's disks over the whole image's rows, from block_disks_of.
+// splat_point's disks over the whole image's rows, from block_disks.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__SANITIZE_ADDRESS__)
 __attribute__((target_clones("avx2", "default")))
 #endif
@@ -479,14 +418,11 @@ void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint3
                  const float* bd, const float* radii, const float* gu, const float* gv, float* front, SplatRect& rect) {
   BlockDisks disks;
   const std::size_t n = b1 - b0;
-  if (v.ortho)
-    block_disks_of<true>(v, n, bp, bu, bv, bd, radii, disks);
-  else
-    block_disks_of<false>(v, n, bp, bu, bv, bd, radii, disks);
+  block_disks(n, bp, v.splats_back, bu, bv, bd, radii, v.f, v.ortho, v.w, v.h, disks);
   const auto w = static_cast<std::size_t>(v.w);
   for (std::size_t k = 0; k < n; ++k) {
     if (disks.splats[k] == 0) continue;
-    const Disk d{bu[k], bv[k], disks.r2[k], disks.x0[k], disks.x1[k], disks.y0[k], disks.y1[k], disks.own_x[k], disks.own_y[k]};
+    const Disk d = block_disk(disks, k, bu[k], bv[k]);
     rect.y0 = std::min(rect.y0, d.y0);
     rect.y1 = std::max(rect.y1, d.y1);
     rect.x0 = std::min(rect.x0, d.x0);
