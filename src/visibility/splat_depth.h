@@ -34,10 +34,11 @@ struct Disk {
   int x0, x1, y0, y1;  ///< bounding square, clipped to the image
   int own_x, own_y;
 };
+/// The least and most radius of a disk in pixels (disk_radius_pixels).
+inline constexpr float kMinSplatPixels = 0.5f, kMaxSplatPixels = 64.0f;
 /// disk_of's radius in pixels: r_world f / z (r_world f for orthographic), clamped to [0.5, 64].
 /// The projection is a template argument for the block loops: a division under a condition is a
 /// branch the vectoriser will not take.
-inline constexpr float kMinSplatPixels = 0.5f, kMaxSplatPixels = 64.0f;
 template <bool Orthographic>
 inline float disk_radius_pixels(float r_world, float f, float z) {
   const float r = Orthographic ? r_world * f : r_world * f / z;
