@@ -360,7 +360,7 @@ void block_radii(const View& v, std::size_t b0, std::size_t b1, float* radii) {
 void block_slopes(const View& v, std::size_t b0, std::size_t b1, const std::uint32_t* bp, const float* bu, const float* bv,
                   const float* bd, const float* radii, float* gu, float* gv) {
   splat_slopes(v.P, v.ortho, v.f, v.points.positions.data() + b0, v.points.normals.data() + b0, bp,
-               splats_back_points(v.settings, v.points.has_normals()), bu, bv, bd, radii, b1 - b0, gu, gv);
+               v.splats_back, bu, bv, bd, radii, b1 - b0, gu, gv);
 }
 
 // Whether a point splats: a candidate (it has a pixel), or with `splat_back` a back point in view
@@ -386,6 +386,21 @@ bool splats_in_runs_of_8() {
 #endif
 }
 
+// Splats rows [y0, y1] of disk `d` at depth z into `front`, 8 lanes a row where the disk is more
+// than 4 pixels wide and View::wide_runs allows, and grows `rect` by what it wrote: the tail of
+// splat_point and splat_block.
+inline __attribute__((always_inline)) void splat_rows(const View& v, float* front, const Disk& d, float z,
+                                                      SplatSlope slope, int y0, int y1, SplatRect& rect) {
+  rect.y0 = std::min(rect.y0, y0);
+  rect.y1 = std::max(rect.y1, y1);
+  rect.x0 = std::min(rect.x0, d.x0);
+  rect.x1 = std::max(rect.x1, d.x1);
+  if (v.wide_runs && d.x1 - d.x0 >= 4)
+    splat_disk_rows<8>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+  else
+    splat_disk_rows<4>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+}
+
 // Splats the rows [band0, band1] of point i's disk into `front` (pass 1b; pass 1's splat_block
 // works out a block's disks at once, block_disks) and grows `rect` by what it wrote. The caller
 // passes the candidates, and with splat_back the back points in view (compute_visibility), whose u
@@ -398,15 +413,7 @@ inline __attribute__((always_inline)) void splat_point(const View& v, float* fro
   if (!disk_of(u, cv, z, radius, v.f, v.ortho, v.w, v.h, d)) return;
   const int y0 = std::max(d.y0, band0), y1 = std::min(d.y1, band1);
   if (y0 > y1) return;
-  const SplatSlope slope = v.slopes ? SplatSlope{gu, gv} : SplatSlope{};
-  rect.y0 = std::min(rect.y0, y0);
-  rect.y1 = std::max(rect.y1, y1);
-  rect.x0 = std::min(rect.x0, d.x0);
-  rect.x1 = std::max(rect.x1, d.x1);
-  if (v.wide_runs && d.x1 - d.x0 >= 4)
-    splat_disk_rows<8>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
-  else
-    splat_disk_rows<4>(front, static_cast<std::size_t>(v.w), d, z, slope, y0, y1);
+  splat_rows(v, front, d, z, v.slopes ? SplatSlope{gu, gv} : SplatSlope{}, y0, y1, rect);
 }
 
 // Pass 1's splat of one block (View::splat_in_pass1) into `front`, which only this thread writes:
@@ -419,19 +426,10 @@ void splat_block(const View& v, std::size_t b0, std::size_t b1, const std::uint3
   BlockDisks disks;
   const std::size_t n = b1 - b0;
   block_disks(n, bp, v.splats_back, bu, bv, bd, radii, v.f, v.ortho, v.w, v.h, disks);
-  const auto w = static_cast<std::size_t>(v.w);
   for (std::size_t k = 0; k < n; ++k) {
     if (disks.splats[k] == 0) continue;
     const Disk d = block_disk(disks, k, bu[k], bv[k]);
-    rect.y0 = std::min(rect.y0, d.y0);
-    rect.y1 = std::max(rect.y1, d.y1);
-    rect.x0 = std::min(rect.x0, d.x0);
-    rect.x1 = std::max(rect.x1, d.x1);
-    const SplatSlope slope = v.slopes ? SplatSlope{gu[k], gv[k]} : SplatSlope{};
-    if (v.wide_runs && d.x1 - d.x0 >= 4)
-      splat_disk_rows<8>(front, w, d, bd[k], slope, d.y0, d.y1);
-    else
-      splat_disk_rows<4>(front, w, d, bd[k], slope, d.y0, d.y1);
+    splat_rows(v, front, d, bd[k], v.slopes ? SplatSlope{gu[k], gv[k]} : SplatSlope{}, d.y0, d.y1, rect);
   }
 }
 
@@ -532,10 +530,9 @@ __attribute__((target_clones("avx2", "default")))
 void splat_band(const View& v, std::size_t row_begin, std::size_t row_end) {
   const std::size_t n = v.points.size();
   const int band0 = static_cast<int>(row_begin), band1 = static_cast<int>(row_end) - 1;
-  const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
   SplatRect rect;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!splats(v.s.pixel[i], v.s.u[i], splat_back)) continue;
+    if (!splats(v.s.pixel[i], v.s.u[i], v.splats_back)) continue;
     // No disk reaches more than 64 pixels (disk_of's clamp) beyond its centre: most points of
     // other bands are dismissed here, before anything else of theirs is read.
     const float cv = v.s.v[i];
@@ -756,10 +753,9 @@ VisibilityStats run(View& v, int threads) {
     const std::size_t span = any ? static_cast<std::size_t>(v.counts.y1.load()) + 1 - y0 : static_cast<std::size_t>(v.h);
     std::vector<float>& rows = v.s.band_rows;
     rows.clear();
-    const bool splat_back = splats_back_points(v.settings, v.points.has_normals());
     const std::size_t step = std::max<std::size_t>(1, n / kBandSample);
     for (std::size_t i = step / 2; i < n; i += step)
-      if (splats(v.s.pixel[i], v.s.u[i], splat_back)) rows.push_back(v.s.v[i]);
+      if (splats(v.s.pixel[i], v.s.u[i], v.splats_back)) rows.push_back(v.s.v[i]);
     const bool sampled = rows.size() >= kBandSampleMin * bands;
     // The inner boundaries, in order: each quantile selected within what lies above the last.
     std::vector<std::size_t>& starts = v.s.band_starts;
