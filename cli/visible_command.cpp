@@ -1,6 +1,7 @@
 // `pointvis visible`: which input points a camera sees, as a PLY property, a mask file and stats;
 // or, with --cameras / --colmap, which points each of many cameras sees: one mask per view, how
 // many views see each point, and views.json. Both are one compute_visible_masks call (pipeline.h).
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -149,6 +150,19 @@ void write_view_count(const std::string& path, PointCloud& cloud, const std::vec
   write_file_atomic(path, text);
 }
 
+// The views whose mask file failed on the write queue (FileWriteQueue, after the batch) are failed
+// views, as they are when a write fails in the callback itself.
+void record_failed_writes(const std::vector<FileWriteQueue::Failure>& failed, VisibleMasksResult& result) {
+  for (const FileWriteQueue::Failure& f : failed) {
+    if (f.tag >= result.status.size() || result.status[f.tag] != ViewStatus::done) continue;
+    result.status[f.tag] = ViewStatus::failed;
+    const auto at = std::find_if(result.failures.begin(), result.failures.end(),
+                                 [&](const ViewFailure& v) { return v.view > f.tag; });
+    result.failures.insert(at, ViewFailure{f.tag, f.message});
+    if (!result.first_failure) result.first_failure = f.error;
+  }
+}
+
 int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& out, std::ostream& err) {
   if (o.out_dir.empty() && o.view_count_path.empty() && o.stats_path.empty())
     throw UsageError("--cameras / --colmap: nothing to write; give --out-dir DIR (one mask per view), "
@@ -171,16 +185,15 @@ int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& 
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   settings.progress = steps.callback();
   const bool write_masks = !o.out_dir.empty();
-  const VisibleMasksResult result =
+  // The masks are written on a thread of their own, so that no view waits for a file's flush.
+  FileWriteQueue masks;
+  VisibleMasksResult result =
       compute_visible_masks(view(cloud), cameras.cameras, settings, [&](const VisibleView& v) {
-        if (write_masks) {
-          const std::string path = (fs::path(o.out_dir) / view_file_name(v.index, o.mask_format)).string();
-          if (o.mask_format == "bits")
-            write_file_atomic(path, pack_mask_bits(v.visible));
-          else
-            write_mask_file(path, v.visible);
-        }
+        if (write_masks)
+          masks.write((fs::path(o.out_dir) / view_file_name(v.index, o.mask_format)).string(),
+                      o.mask_format == "bits" ? pack_mask_bits(v.visible) : mask_file_text(v.visible), v.index);
       });
+  record_failed_writes(masks.finish(), result);
   steps.finish();
 
   // A view count over some of the views would be a wrong answer; it is written only when all ran.

@@ -20,7 +20,7 @@ set(sources
   eval/eval_cli_test.cpp eval/mask_file_test.cpp eval/ray_cast_test.cpp eval/run_eval_test.cpp
   eval/scan_simulation_test.cpp eval/scores_test.cpp eval/views_test.cpp
   io/camera_json_test.cpp io/colmap_test.cpp io/dispatch_test.cpp io/file_io_test.cpp
-  io/file_write_test.cpp io/las_test.cpp io/obj_test.cpp io/output_paths_test.cpp io/pcd_test.cpp
+  io/file_write_test.cpp io/file_write_queue_test.cpp io/las_test.cpp io/obj_test.cpp io/output_paths_test.cpp io/pcd_test.cpp
   io/nerf_transforms_test.cpp io/open3d_camera_test.cpp io/ply_layout_test.cpp io/ply_test.cpp
   io/read_cameras_test.cpp io/sensor_positions_test.cpp io/text_columns_test.cpp io/xyz_test.cpp
   normals/estimate_normals_test.cpp normals/normals_for_visibility_test.cpp normals/orient_toward_sensors_test.cpp

@@ -356,6 +356,9 @@ EvalReport run_eval(const EvalSettings& settings, const EvalViewCallback& on_vie
 std::vector<std::uint8_t> read_mask_file(const std::string& path);
 /// Writes a mask file atomically; Error(write_failed).
 void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask);
+/// The text write_mask_file writes ("0\n" or "1\n" per point), for a writer of its own
+/// (FileWriteQueue, files.h).
+std::string mask_file_text(std::span<const std::uint8_t> mask);
 /// A mask packed one bit per point: point i is bit (i % 8) of byte i / 8, least significant bit
 /// first, ceil(N / 8) bytes (numpy.unpackbits(numpy.fromfile(f, numpy.uint8), bitorder='little')):
 /// what `pointvis visible --mask-format bits` writes.

@@ -4,6 +4,8 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <exception>
+#include <memory>
 #include <span>
 #include <string>
 #include <vector>
@@ -37,6 +39,46 @@ std::uint64_t max_unsized_read_bytes();
 /// Throws Error(write_failed) naming the path, the step that failed and the system's reason.
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes);
 void write_file_atomic(const std::string& path, const std::string& text);
+
+/// Writes files as write_file_atomic does (each one whole, flushed to disk, then renamed over its
+/// target), one after another on a thread of its own, so that a producer of many outputs (a mask
+/// or an image per view) goes on while each is flushed: the flushes of `pointvis visible
+/// --cameras --out-dir` had its views wait about 1 s in 11.5 s for 1,000 views of 10^6 points
+/// (docs/performance.md). The stale temporaries of a folder are looked for once, at the first file
+/// written there, rather than at every file. Each file ends as write_file_atomic leaves it (links
+/// followed, special files written in place, permissions kept); only the moment it is written
+/// differs.
+class FileWriteQueue {
+ public:
+  /// A failed write: its path, the caller's tag, the error's what() (naming the path) and the
+  /// error itself (Error(write_failed), to rethrow).
+  struct Failure {
+    std::string path;
+    std::size_t tag = 0;
+    std::string message;
+    std::exception_ptr error;
+  };
+
+  /// `max_queued_bytes`: write() waits while the files queued and not yet written hold more.
+  explicit FileWriteQueue(std::size_t max_queued_bytes = std::size_t{16} << 20);
+  /// Waits for the files queued (finish()); a failure not heard through finish() is dropped.
+  ~FileWriteQueue();
+  FileWriteQueue(const FileWriteQueue&) = delete;
+  FileWriteQueue& operator=(const FileWriteQueue&) = delete;
+
+  /// Queues `bytes` for `path`, with `tag` (the caller's number for it, such as a view's index) for
+  /// finish()'s report; waits while the queue holds more than max_queued_bytes. Throws
+  /// Error(write_failed) with the first earlier write's failure, so that a producer stops soon
+  /// after a write fails (a full disk) rather than computing outputs that cannot be written; the
+  /// file that failed is reported by finish() as well. Throws std::logic_error after finish().
+  void write(std::string path, std::string bytes, std::size_t tag = 0);
+  /// Waits until every queued file is written or has failed; the failures, in the order queued.
+  std::vector<Failure> finish();
+
+ private:
+  struct State;  // the queue and its writer thread (file_write_queue.cpp)
+  std::unique_ptr<State> state_;
+};
 
 /// Removes every temporary file this process's write_file_atomic calls have open right now.
 /// Async-signal-safe (it only reads lock-free atomics and calls unlink), for a front end's

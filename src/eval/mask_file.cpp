@@ -70,17 +70,30 @@ std::vector<std::uint8_t> read_mask_file(const std::string& path) {
   return mask;
 }
 
-void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask) {
-  // Two bytes per point written by index (a loop the compiler vectorises), not appended, into a
-  // HugeArray: a fresh 2 MB string costs more in page faults than the loop (huge_array.h).
-  detail::HugeArray<char> text;
-  text.resize_for_overwrite(2 * mask.size());
-  char* out = text.data();
+namespace {
+
+// Two bytes per point written by index (a loop the compiler vectorises), not appended.
+void fill_mask_text(std::span<const std::uint8_t> mask, char* out) {
   for (std::size_t i = 0; i < mask.size(); ++i) {
     out[2 * i] = static_cast<char>('0' + (mask[i] != 0));
     out[2 * i + 1] = '\n';
   }
+}
+
+}  // namespace
+
+void write_mask_file(const std::string& path, std::span<const std::uint8_t> mask) {
+  // Into a HugeArray: a fresh 2 MB string costs more in page faults than the loop (huge_array.h).
+  detail::HugeArray<char> text;
+  text.resize_for_overwrite(2 * mask.size());
+  fill_mask_text(mask, text.data());
   write_file_atomic(path, std::as_bytes(std::span<const char>(text.data(), text.size())));
+}
+
+std::string mask_file_text(std::span<const std::uint8_t> mask) {
+  std::string text(2 * mask.size(), '\0');
+  fill_mask_text(mask, text.data());
+  return text;
 }
 
 std::string pack_mask_bits(std::span<const std::uint8_t> mask) {

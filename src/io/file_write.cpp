@@ -95,19 +95,24 @@ void create_parent_folders(const std::string& path) {
 // creating it and locking it (microseconds): the margin makes that race harmless.
 constexpr std::time_t kStaleAfterSeconds = 5;
 
-// Removes `.NAME.pointvis-tmp-*` files beside `target` that no live writer holds locked: what a
-// killed or crashed earlier run left behind.
-void remove_stale_temporaries(const std::string& target) {
-  const std::string folder = folder_of(target);
-  std::string prefix = ".";  // appended piece by piece: GCC 12 warns (-Wrestrict) falsely on "." + name
-  prefix += name_of(target);
-  prefix += kTemporaryMarker;
+// Whether `name` is a temporary's: `.` + a target's name + kTemporaryMarker + 16 characters,
+// of the target `prefix` names (".NAME" + kTemporaryMarker), or of any target where `prefix` is
+// empty.
+bool is_temporary_name(const std::string& name, const std::string& prefix) {
+  if (!prefix.empty()) return name.size() == prefix.size() + 16 && name.compare(0, prefix.size(), prefix) == 0;
+  const std::size_t marker = std::char_traits<char>::length(kTemporaryMarker);
+  return name.size() > 1 + marker + 16 && name[0] == '.' && name.compare(name.size() - 16 - marker, marker, kTemporaryMarker) == 0;
+}
+
+// Removes the temporaries in `folder` (is_temporary_name with `prefix`) that no live writer holds
+// locked: what a killed or crashed earlier run left behind.
+void remove_stale_temporaries_in(const std::string& folder, const std::string& prefix) {
   DIR* dir = ::opendir(folder.c_str());
   if (dir == nullptr) return;
   std::vector<std::string> stale;
   while (const dirent* entry = ::readdir(dir)) {
     const std::string name = entry->d_name;
-    if (name.size() != prefix.size() + 16 || name.compare(0, prefix.size(), prefix) != 0) continue;
+    if (!is_temporary_name(name, prefix)) continue;
     const std::string path = folder + "/" + name;
     const int fd = ::open(path.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC | O_NONBLOCK);
     if (fd < 0) continue;
@@ -119,6 +124,14 @@ void remove_stale_temporaries(const std::string& target) {
   }
   ::closedir(dir);
   for (const std::string& path : stale) ::unlink(path.c_str());
+}
+
+// The stale temporaries of `target` (`.NAME.pointvis-tmp-*` beside it).
+void remove_stale_temporaries(const std::string& target) {
+  std::string prefix = ".";  // appended piece by piece: GCC 12 warns (-Wrestrict) falsely on "." + name
+  prefix += name_of(target);
+  prefix += kTemporaryMarker;
+  remove_stale_temporaries_in(folder_of(target), prefix);
 }
 
 void write_in_place(const std::string& path, int fd, std::span<const std::byte> bytes) {
@@ -143,13 +156,13 @@ std::string resolve_output_target(const std::string& path) {
   fail(path, "cannot follow the symbolic links", ELOOP);
 }
 
-TemporaryBeside create_temporary_beside(const std::string& path) {
+TemporaryBeside create_temporary_beside(const std::string& path, bool remove_stale) {
   const std::string target = resolve_output_target(path);
   struct stat info {};
   const bool exists = ::stat(target.c_str(), &info) == 0;
   if (exists && S_ISDIR(info.st_mode)) fail(path, "cannot write a file here", EISDIR);
   create_parent_folders(target);
-  remove_stale_temporaries(target);
+  if (remove_stale) remove_stale_temporaries(target);
   const std::string prefix = folder_of(target) + "/." + name_of(target) + kTemporaryMarker;
   std::string temp_path;
   int fd = -1;
@@ -168,8 +181,9 @@ TemporaryBeside create_temporary_beside(const std::string& path) {
   return {target, temp_path, FileDescriptor(fd)};
 }
 
-HeldTemporary::HeldTemporary(const std::string& path)
-    : temporary_(create_temporary_beside(path)), registered_(std::make_unique<RegisteredTemporary>(temporary_.path)) {}
+HeldTemporary::HeldTemporary(const std::string& path, bool remove_stale)
+    : temporary_(create_temporary_beside(path, remove_stale)),
+      registered_(std::make_unique<RegisteredTemporary>(temporary_.path)) {}
 
 HeldTemporary::HeldTemporary(HeldTemporary&& other) noexcept
     : temporary_{std::exchange(other.temporary_.target, {}), std::exchange(other.temporary_.path, {}),
@@ -202,7 +216,13 @@ void HeldTemporary::drop() noexcept {
   registered_.reset();
 }
 
+void remove_stale_temporaries_in_folder(const std::string& folder) { remove_stale_temporaries_in(folder, ""); }
+
 void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
+  write_file_atomic_in_scanned_folder(path, bytes, true);
+}
+
+void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes, bool remove_stale) {
   if (path.empty()) throw_write_failed(path, "no output path given");
   if (path == "-") {
     write_in_place("<standard output>", STDOUT_FILENO, bytes);
@@ -226,7 +246,7 @@ void write_file_atomic(const std::string& path, std::span<const std::byte> bytes
     return;
   }
 
-  HeldTemporary temporary(path);
+  HeldTemporary temporary(path, remove_stale);
   const std::string temp_path = temporary.path();
 
   // Every failure from here on removes the temporary file, so nothing partial is left behind.

@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstddef>
 #include <memory>
+#include <span>
 #include <string>
 
 #include "posix_file.h"
@@ -35,13 +36,14 @@ class RegisteredTemporary {
 /// when it exists) and locked, after the stale temporaries of that target are removed. The caller
 /// registers it (RegisteredTemporary), writes, flushes and renames it over `target` while still
 /// holding the descriptor, or unlinks it. Throws Error(write_failed) naming `path`; a target that
-/// is a folder is refused.
+/// is a folder is refused. `remove_stale` false: the caller removed the stale temporaries of the
+/// whole folder itself (remove_stale_temporaries_in_folder), so none is looked for here.
 struct TemporaryBeside {
   std::string target;  ///< the final target of `path`, to rename the temporary over
   std::string path;    ///< the temporary
   FileDescriptor fd;   ///< open for writing and locked (the lock goes when it closes)
 };
-TemporaryBeside create_temporary_beside(const std::string& path);
+TemporaryBeside create_temporary_beside(const std::string& path, bool remove_stale = true);
 
 /// A temporary of create_temporary_beside held as every atomic output holds its own
 /// (write_file_atomic, StreamedFile, the MPI driver's shared files): open and locked, registered
@@ -50,7 +52,7 @@ TemporaryBeside create_temporary_beside(const std::string& path);
 class HeldTemporary {
  public:
   HeldTemporary() = default;
-  explicit HeldTemporary(const std::string& path);
+  explicit HeldTemporary(const std::string& path, bool remove_stale = true);
   ~HeldTemporary() { drop(); }
   HeldTemporary(HeldTemporary&& other) noexcept;
   HeldTemporary& operator=(HeldTemporary&& other) noexcept;
@@ -68,5 +70,14 @@ class HeldTemporary {
   TemporaryBeside temporary_;
   std::unique_ptr<RegisteredTemporary> registered_;
 };
+
+/// Removes the stale temporaries of every target in `folder` (`.*.pointvis-tmp-<16 characters>`,
+/// unlocked and more than a few seconds old): one scan for the many files a FileWriteQueue writes
+/// there, where write_file_atomic scans the folder for each file's own.
+void remove_stale_temporaries_in_folder(const std::string& folder);
+
+/// write_file_atomic; with `remove_stale` false without its scan of the folder for the target's
+/// stale temporaries (the caller scanned the folder: remove_stale_temporaries_in_folder).
+void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes, bool remove_stale);
 
 }  // namespace pointvis

@@ -195,7 +195,7 @@ TEST(CliVisibleBatch, AViewThatCannotBeWrittenIsRecordedAsMissing) {
   const std::string model = test::data_path("spot.ply");
   const PointCloud cloud = read_point_cloud(model);
   const std::string cams = write_ring_cameras(dir, cloud);
-  // A folder where view 2's mask goes: that write fails, the others do not.
+  // A folder where view 2's mask goes: that write fails, the ones before it do not.
   fs::create_directories(dir.file("out/view_0002.bits"));
   std::string log;
   const int code = pointvis_cli("visible " + shell_quote(model) + " --cameras " + shell_quote(cams) + " --out-dir " +
@@ -204,17 +204,26 @@ TEST(CliVisibleBatch, AViewThatCannotBeWrittenIsRecordedAsMissing) {
                                 &log);
   EXPECT_EQ(code, 4) << log;
   EXPECT_NE(log.find("view_0002.bits"), std::string::npos) << log;
-  EXPECT_NE(log.find("2 of 4 views done, 2 missing"), std::string::npos) << log;
   const json views = json::parse(test::read_text(dir.file("out/views.json")));
   EXPECT_FALSE(views.at("complete").get<bool>());
-  EXPECT_EQ(views.at("views_missing"), json::parse("[2, 3]"));
   EXPECT_EQ(views.at("views").at(2).at("status"), "failed");
-  EXPECT_EQ(views.at("views").at(3).at("status"), "not run");
   EXPECT_EQ(views.at("failures").at(0).at("view"), 2);
-  EXPECT_TRUE(fs::exists(dir.file("out/view_0000.bits")));
-  EXPECT_TRUE(fs::exists(dir.file("out/view_0001.bits")));
-  EXPECT_FALSE(fs::exists(dir.file("out/view_0003.bits")));
-  // A count over half the views would be a wrong answer: not written.
+  EXPECT_NE(views.at("failures").at(0).at("error").get<std::string>().find("view_0002.bits"), std::string::npos);
+  // The masks are written on a thread of their own, so view 3 may have been computed, and its
+  // mask written, before view 2's write failed; or refused after it ("failed"), or not run. Each
+  // view is done exactly where its mask is there, and the summary counts those.
+  std::size_t done = 0;
+  for (int k = 0; k < 4; ++k) {
+    const bool is_done = !views.at("views").at(k).contains("status");
+    EXPECT_EQ(is_done, k != 2 && fs::is_regular_file(dir.file("out/view_000" + std::to_string(k) + ".bits"))) << k;
+    done += is_done;
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir.file("out/view_0000.bits")));
+  EXPECT_TRUE(fs::is_regular_file(dir.file("out/view_0001.bits")));
+  EXPECT_EQ(views.at("views_written").get<std::size_t>(), done);
+  EXPECT_NE(log.find(std::to_string(done) + " of 4 views done, " + std::to_string(4 - done) + " missing"), std::string::npos)
+      << log;
+  // A count over some of the views would be a wrong answer: not written.
   EXPECT_FALSE(fs::exists(dir.file("count.txt")));
 }
 
