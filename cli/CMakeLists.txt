@@ -14,6 +14,16 @@ set_target_properties(pointvis_cli PROPERTIES OUTPUT_NAME pointvis
 target_link_libraries(pointvis_cli PRIVATE pointvis::pointvis pointvis::viewer CLI11::CLI11
   nlohmann_json::nlohmann_json)
 pointvis_use_build_flags(pointvis_cli)
+# Where an install rewrites the RUNPATH, CMake links the build tree's binary with one that ends in
+# an empty entry (room for the install's), and the dynamic loader reads an empty entry as the
+# current folder: build/cli/pointvis run in a folder holding someone else's libtbb.so.12 loaded it
+# (test OutputSafetyCli.NoLibraryIsLoadedFromTheCurrentFolder). So the build tree's binary is
+# linked with the install's RUNPATH, none: it finds its libraries (OpenMPI's among them, through
+# Debian's links) where the installed one does. A shared libpointvis needs the build tree's path
+# to it, so that build keeps CMake's.
+if(NOT BUILD_SHARED_LIBS)
+  set_target_properties(pointvis_cli PROPERTIES BUILD_WITH_INSTALL_RPATH ON)
+endif()
 target_compile_definitions(pointvis_cli PRIVATE POINTVIS_VERSION="${PROJECT_VERSION}")
 if(POINTVIS_MPI)
   # `mpirun -n R pointvis visible ... --stream` (cli/visible_stream_command.cpp).

@@ -26,6 +26,21 @@ std::string copy_of_spot(const test::TempDir& dir) {
 
 std::string bytes_of(const std::string& path) { return test::read_text(path); }
 
+// The built binary, run in a folder of someone else's files, loads none of them as its libraries:
+// CMake's build tree RUNPATH ends in an empty entry (room for the install's), which the dynamic
+// loader reads as the current folder, so a libtbb.so.12 there was loaded (here: a junk one ended
+// the run, "file too short", exit 127). Junk under the name of every library the CLI links.
+TEST(OutputSafetyCli, NoLibraryIsLoadedFromTheCurrentFolder) {
+  const test::TempDir dir;
+  for (const char* name : {"libtbb.so.12", "libtinyobjloader.so.2rc10", "libembree3.so.3", "libstb.so.0", "liblzf.so.1",
+                           "libmpi_cxx.so.40", "libmpi.so.40", "libstdc++.so.6", "libm.so.6", "libgcc_s.so.1", "libc.so.6"})
+    test::write_text(dir.file(name), "not a library");
+  std::string log;
+  EXPECT_EQ(test::run_command("cd " + shell_quote(dir.path().string()) + " && " + shell_quote(test::cli_path()) + " --version", &log), 0)
+      << log;
+  EXPECT_NE(log.find("pointvis "), std::string::npos) << log;
+}
+
 TEST(OutputSafetyCli, OutputThatIsTheInputIsRefusedAndTheInputKept) {
   const test::TempDir dir;
   const std::string spot = copy_of_spot(dir);
