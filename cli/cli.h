@@ -265,6 +265,12 @@ PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostr
 /// "pointvis: warning: ..." per warning.
 void print_warnings(const std::vector<std::string>& warnings, std::ostream& err);
 
+/// The views whose file failed on a FileWriteQueue (its finish(), after the batch) made failed
+/// views of `result`, as they are when a write fails in the view's callback itself: each listed
+/// among the failures (in view order), the first failure rethrown by rethrow_if_failed() where
+/// none came before.
+void record_failed_writes(const std::vector<FileWriteQueue::Failure>& failed, VisibleMasksResult& result);
+
 /// --sensors SENSORS.json and --sensor-property NAME (visible, normals): where a scan was taken
 /// from, and each point's sensor.
 struct ScanSensors {

@@ -309,4 +309,15 @@ PointCloud read_cloud_with_status(const std::string& path, bool quiet, std::ostr
   return cloud;
 }
 
+void record_failed_writes(const std::vector<FileWriteQueue::Failure>& failed, VisibleMasksResult& result) {
+  for (const FileWriteQueue::Failure& f : failed) {
+    if (f.tag >= result.status.size() || result.status[f.tag] != ViewStatus::done) continue;
+    result.status[f.tag] = ViewStatus::failed;
+    const auto at = std::find_if(result.failures.begin(), result.failures.end(),
+                                 [&](const ViewFailure& v) { return v.view > f.tag; });
+    result.failures.insert(at, ViewFailure{f.tag, f.message});
+    if (!result.first_failure) result.first_failure = f.error;
+  }
+}
+
 }  // namespace pointvis::cli

@@ -103,19 +103,22 @@ int run_render(const RenderOptions& o, std::ostream& out, std::ostream& err) {
   StepProgressLines steps(err, progress_mode(o.quiet, o.progress, err));
   settings.progress = steps.callback();
   std::vector<ScreenScale> scales;
-  const VisibleMasksResult result = render_closed_views(
+  // The images are written on a thread of their own, so that no view waits for a file's flush.
+  FileWriteQueue images;
+  VisibleMasksResult result = render_closed_views(
       view(cloud), cameras.cameras, settings, render,
       [&](std::size_t k, const Image& image, const VisibilityStats&) {
         const std::string path = many ? (fs::path(o.out_dir) / view_image_name(k, o.image_format)).string() : o.output;
         if (o.color_by.empty()) {
-          write_image(path, image);
+          images.write(path, encode_image(path, image), k);
         } else {
           Image with_legend = image;
           draw_legend(with_legend, coloring.legend);
-          write_image(path, with_legend);
+          images.write(path, encode_image(path, with_legend), k);
         }
       },
       &scales);
+  record_failed_writes(images.finish(), result);
   steps.finish();
   if (!o.quiet) {
     print_normals_note(result, err);

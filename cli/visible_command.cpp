@@ -150,19 +150,6 @@ void write_view_count(const std::string& path, PointCloud& cloud, const std::vec
   write_file_atomic(path, text);
 }
 
-// The views whose mask file failed on the write queue (FileWriteQueue, after the batch) are failed
-// views, as they are when a write fails in the callback itself.
-void record_failed_writes(const std::vector<FileWriteQueue::Failure>& failed, VisibleMasksResult& result) {
-  for (const FileWriteQueue::Failure& f : failed) {
-    if (f.tag >= result.status.size() || result.status[f.tag] != ViewStatus::done) continue;
-    result.status[f.tag] = ViewStatus::failed;
-    const auto at = std::find_if(result.failures.begin(), result.failures.end(),
-                                 [&](const ViewFailure& v) { return v.view > f.tag; });
-    result.failures.insert(at, ViewFailure{f.tag, f.message});
-    if (!result.first_failure) result.first_failure = f.error;
-  }
-}
-
 int run_many_views(const VisibleOptions& o, const Stages& stages, std::ostream& out, std::ostream& err) {
   if (o.out_dir.empty() && o.view_count_path.empty() && o.stats_path.empty())
     throw UsageError("--cameras / --colmap: nothing to write; give --out-dir DIR (one mask per view), "

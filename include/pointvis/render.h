@@ -173,8 +173,11 @@ void write_png(const std::string& path, const Image& image);
 /// Baseline JPEG of `quality` in [1, 100] through stb_image_write, written atomically; throws as
 /// write_png does, and Error(bad_argument) for a quality out of range.
 void write_jpeg(const std::string& path, const Image& image, int quality = 95);
-/// write_png or write_jpeg by image_format_for_path(path).
+/// write_png or write_jpeg (quality 95) by image_format_for_path(path).
 void write_image(const std::string& path, const Image& image);
+/// The bytes write_image writes to `path`, for a writer of its own (FileWriteQueue, files.h);
+/// throws as write_image does.
+std::string encode_image(const std::string& path, const Image& image);
 /// PNG/JPEG/BMP/TGA through stb_image, converted to RGB. Throws Error(bad_input).
 Image read_image(const std::string& path);
 

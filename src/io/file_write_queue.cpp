@@ -1,5 +1,7 @@
 // Files written on a thread of their own (files.h, FileWriteQueue): the same writes as
 // write_file_atomic, each folder's stale temporaries looked for once.
+#include <sys/stat.h>
+
 #include <condition_variable>
 #include <deque>
 #include <exception>
@@ -87,10 +89,15 @@ void FileWriteQueue::State::write_jobs() {
     std::exception_ptr error;
     std::string failure;
     try {
-      // The folder the file lands in: its final target's (links followed), as write_file_atomic's.
-      std::string folder = std::filesystem::path(resolve_output_target(job.path)).parent_path().string();
-      if (folder.empty()) folder = ".";
-      if (scanned.insert(folder).second) remove_stale_temporaries_in_folder(folder);
+      // The folder the file lands in: its final target's (links followed), as write_file_atomic's;
+      // not for standard output or a special file, which are written in place.
+      const std::string target = job.path == "-" ? std::string() : resolve_output_target(job.path);
+      struct stat info {};
+      if (!target.empty() && (::stat(target.c_str(), &info) != 0 || S_ISREG(info.st_mode))) {
+        std::string folder = std::filesystem::path(target).parent_path().string();
+        if (folder.empty()) folder = ".";
+        if (scanned.insert(folder).second) remove_stale_temporaries_in_folder(folder);
+      }
       write_file_atomic_in_scanned_folder(job.path, std::as_bytes(std::span<const char>(job.bytes.data(), job.bytes.size())),
                                           false);
     } catch (const std::exception& e) {

@@ -22,9 +22,7 @@ namespace {
 
 // stb_image_write hands the encoded file over in pieces.
 void append_to_buffer(void* context, void* data, int size) {
-  auto* buffer = static_cast<std::vector<std::byte>*>(context);
-  const auto* bytes = static_cast<const std::byte*>(data);
-  buffer->insert(buffer->end(), bytes, bytes + size);
+  static_cast<std::string*>(context)->append(static_cast<const char*>(data), static_cast<std::size_t>(size));
 }
 
 struct StbImageFree {
@@ -57,31 +55,40 @@ ImageFormat image_format_for_path(const std::string& path) {
                      "'; expected .png, .jpg or .jpeg");
 }
 
-void write_png(const std::string& path, const Image& image) {
+namespace {
+
+std::string encoded_png(const std::string& path, const Image& image) {
   check_image_to_write(path, image);
-  std::vector<std::byte> encoded;
+  std::string encoded;
   if (stbi_write_png_to_func(append_to_buffer, &encoded, image.width, image.height, 3, image.rgb.data(),
                              3 * image.width) == 0)
     throw_write_failed(path, "PNG encoding failed");
-  write_file_atomic(path, encoded);
+  return encoded;
 }
 
-void write_jpeg(const std::string& path, const Image& image, int quality) {
+std::string encoded_jpeg(const std::string& path, const Image& image, int quality) {
   check_image_to_write(path, image);
   if (quality < 1 || quality > 100)
     throw_bad_argument("JPEG quality " + std::to_string(quality) + " is out of range; expected 1 to 100");
-  std::vector<std::byte> encoded;
+  std::string encoded;
   if (stbi_write_jpg_to_func(append_to_buffer, &encoded, image.width, image.height, 3, image.rgb.data(), quality) == 0)
     throw_write_failed(path, "JPEG encoding failed");
-  write_file_atomic(path, encoded);
+  return encoded;
 }
 
-void write_image(const std::string& path, const Image& image) {
-  if (image_format_for_path(path) == ImageFormat::jpeg)
-    write_jpeg(path, image);
-  else
-    write_png(path, image);
+}  // namespace
+
+void write_png(const std::string& path, const Image& image) { write_file_atomic(path, encoded_png(path, image)); }
+
+void write_jpeg(const std::string& path, const Image& image, int quality) {
+  write_file_atomic(path, encoded_jpeg(path, image, quality));
 }
+
+std::string encode_image(const std::string& path, const Image& image) {
+  return image_format_for_path(path) == ImageFormat::jpeg ? encoded_jpeg(path, image, 95) : encoded_png(path, image);
+}
+
+void write_image(const std::string& path, const Image& image) { write_file_atomic(path, encode_image(path, image)); }
 
 Image read_image(const std::string& path) {
   const std::vector<std::byte> bytes = read_file_bytes(path);

@@ -246,6 +246,38 @@ TEST(CliRender, CameraListGivesOneImagePerViewSameAsSingleRuns) {
   EXPECT_NE(out.find("--out-dir"), std::string::npos) << out;
 }
 
+// The images are written on a thread of their own (FileWriteQueue): one that cannot be written is
+// a failed view, named, with exit code 4, and each view is done exactly where its image is there.
+TEST(CliRender, AnImageThatCannotBeWrittenIsAFailedView) {
+  test::TempDir dir;
+  const std::string spot = test::data_path("spot.ply");
+  const Bounds box = bounding_box(read_point_cloud(spot).positions);
+  std::vector<Camera> cams;
+  for (const Vec3d from : {Vec3d{0, 0, 1}, Vec3d{1, 0.3, 0}, Vec3d{0, 1, 0.2}})
+    cams.push_back(frame_bounds(box.min, box.max, 80, 60, 40, from));
+  test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
+  fs::create_directories(dir.file("out/view_0001.png"));  // a folder where view 1's image goes
+  std::string out;
+  EXPECT_EQ(pointvis_cli("render " + shell_quote(spot) + " --cameras " + shell_quote(dir.file("cams.json")) + " --out-dir " +
+                             shell_quote(dir.file("out")) + " --threads 1 -q",
+                         &out),
+            4)
+      << out;
+  EXPECT_NE(out.find("view_0001.png"), std::string::npos) << out;
+  const json views = json::parse(test::read_text(dir.file("out/views.json")));
+  EXPECT_FALSE(views.at("complete").get<bool>());
+  EXPECT_EQ(views.at("views").at(1).at("status"), "failed");
+  std::size_t done = 0;
+  for (int k = 0; k < 3; ++k) {
+    const bool is_done = !views.at("views").at(k).contains("status");
+    EXPECT_EQ(is_done, k != 1 && fs::is_regular_file(dir.file("out/view_000" + std::to_string(k) + ".png"))) << k;
+    done += is_done;
+  }
+  EXPECT_TRUE(fs::is_regular_file(dir.file("out/view_0000.png")));
+  EXPECT_EQ(views.at("views_written").get<std::size_t>(), done);
+  EXPECT_NE(out.find(std::to_string(done) + " of 3 views drawn"), std::string::npos) << out;
+}
+
 // ---- visible ----------------------------------------------------------------------------------
 
 struct VisibleRun {
