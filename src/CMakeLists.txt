@@ -8,7 +8,7 @@ set(sources
   eval/views.cpp eval/run_eval.cpp eval/depth_images.cpp eval/fused_scan.cpp eval/lidar_scan.cpp
   eval/scan_case.cpp
   io/camera_json.cpp io/sensor_positions.cpp io/colmap_binary.cpp io/colmap_model.cpp io/colmap_read.cpp io/dispatch.cpp
-  io/file_io.cpp io/file_write.cpp io/file_write_queue.cpp io/json_fields.cpp io/las_read.cpp io/las_write.cpp
+  io/file_io.cpp io/file_write.cpp io/file_write_queue.cpp io/open_file_limit.cpp io/json_fields.cpp io/las_read.cpp io/las_write.cpp
   io/nerf_transforms.cpp io/obj_read.cpp io/open3d_camera.cpp io/output_paths.cpp io/pcd_read.cpp
   io/pcd_write.cpp io/ply_read.cpp io/ply_write.cpp io/point_stream.cpp io/read_cameras.cpp
   io/read_file.cpp io/streamed_file.cpp io/text_columns.cpp

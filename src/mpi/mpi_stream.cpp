@@ -15,6 +15,7 @@
 
 #include "core/elapsed_ms.h"
 #include "core/name_table.h"
+#include "io/open_file_limit.h"
 #include "io/temporary_files.h"
 #include "pointvis/error.h"
 #include "stream/stream_internal.h"
@@ -98,6 +99,10 @@ class SharedFiles {
  public:
   SharedFiles(std::span<const std::string> outputs, int rank) : outputs_(outputs.begin(), outputs.end()) {
     std::string names;
+    // Rank 0 holds each file twice (its temporary, and MPI's view of it), the others once.
+    agreed([&] {
+      if (!outputs_.empty()) make_room_for_open_files((rank == 0 ? 2 : 1) * outputs_.size(), outputs_.front());
+    });
     agreed([&] {
       if (rank != 0) return;
       for (const std::string& out : outputs_) {

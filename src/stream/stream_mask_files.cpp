@@ -8,6 +8,7 @@
 #include <memory>
 #include <system_error>
 
+#include "io/open_file_limit.h"
 #include "io/streamed_file.h"
 #include "pointvis/error.h"
 #include "pointvis/stream.h"
@@ -34,6 +35,8 @@ StreamStats stream_visible_mask_files(const std::string& path, std::span<const C
     if (fs::exists(out, ec) && fs::equivalent(out, path, ec))
       throw_bad_argument("the output '" + out + "' is the input cloud; refusing to overwrite it");
   }
+  // Every view's file stays open until the run ends (its pieces come chunk by chunk).
+  if (!outputs.empty()) make_room_for_open_files(outputs.size(), outputs.front());
   std::vector<StreamedFile> files;
   files.reserve(outputs.size());
   for (const std::string& out : outputs) files.emplace_back(out);

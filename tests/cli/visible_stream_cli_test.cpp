@@ -3,6 +3,7 @@
 // the usage errors.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -95,6 +96,33 @@ TEST(CliVisibleStream, MasksAreThoseOfTheLibraryInFileOrder) {
     EXPECT_EQ(test::read_text(dir.file("stream.txt")), test::read_text(dir.file("mem.txt")));
     EXPECT_TRUE(json::parse(test::read_text(dir.file("stream.json"))).contains("stream"));
   }
+}
+
+// Every view's file stays open while a streamed batch runs: 200 views under a soft limit of 96
+// open files (far below what they need; most systems' default is 1024, so 1,020 views failed there
+// at their 1,020th file) run, the limit raised up to the hard one; with the hard limit at 96 too, the
+// run fails before any file is made, saying how many it needs.
+TEST(CliVisibleStream, ManyViewsRaiseTheOpenFileLimitOrFailBeforeTheyStart) {
+  test::TempDir dir;
+  const std::string spot = test::data_path("spot.ply");
+  const Bounds b = bounding_box(read_point_cloud(spot).positions);
+  std::vector<Camera> cams;
+  for (int k = 0; k < 200; ++k) {
+    const double a = 0.0314 * k;
+    cams.push_back(frame_bounds(b.min, b.max, 24, 24, 40, Vec3d{std::cos(a), 0.3, std::sin(a)}));
+  }
+  test::write_text(dir.file("cams.json"), test::camera_list_json(cams));
+  const std::string run = shell_quote(test::cli_path()) + " visible " + shell_quote(spot) + " --stream --cameras " +
+                          shell_quote(dir.file("cams.json")) + " --out-dir ";
+  std::string log;
+  ASSERT_EQ(test::run_command("ulimit -S -n 96 && " + run + shell_quote(dir.file("soft")), &log), 0) << log;
+  std::size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(dir.file("soft"))) files += entry.path().extension() == ".bits";
+  EXPECT_EQ(files, cams.size());
+  EXPECT_EQ(test::run_command("ulimit -n 96 && " + run + shell_quote(dir.file("hard")), &log), 4) << log;
+  EXPECT_NE(log.find("200 files written at once need"), std::string::npos) << log;
+  EXPECT_NE(log.find("ulimit -n"), std::string::npos) << log;
+  EXPECT_TRUE(fs::is_empty(dir.file("hard")));  // no mask, no temporary
 }
 
 TEST(CliVisibleStream, ChosenWhenTheCloudWouldNotFitTheBudget) {
