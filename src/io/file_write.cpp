@@ -218,11 +218,10 @@ void HeldTemporary::drop() noexcept {
 
 void remove_stale_temporaries_in_folder(const std::string& folder) { remove_stale_temporaries_in(folder, ""); }
 
-void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) {
-  write_file_atomic_in_scanned_folder(path, bytes, true);
-}
+namespace {
 
-void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes, bool remove_stale) {
+// write_file_atomic, with or without its look for the target's stale temporaries.
+void write_atomically(const std::string& path, std::span<const std::byte> bytes, bool remove_stale) {
   if (path.empty()) throw_write_failed(path, "no output path given");
   if (path == "-") {
     write_in_place("<standard output>", STDOUT_FILENO, bytes);
@@ -263,6 +262,14 @@ void write_file_atomic_in_scanned_folder(const std::string& path, std::span<cons
     fail_and_remove("flushing '" + temp_path + "' failed", errno);
   if (const int rename_error = temporary.rename_over_target(); rename_error != 0)
     fail_and_remove("cannot rename '" + temp_path + "' over the target", rename_error);
+}
+
+}  // namespace
+
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) { write_atomically(path, bytes, true); }
+
+void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes) {
+  write_atomically(path, bytes, false);
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

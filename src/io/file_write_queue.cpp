@@ -98,8 +98,7 @@ void FileWriteQueue::State::write_jobs() {
         if (folder.empty()) folder = ".";
         if (scanned.insert(folder).second) remove_stale_temporaries_in_folder(folder);
       }
-      write_file_atomic_in_scanned_folder(job.path, std::as_bytes(std::span<const char>(job.bytes.data(), job.bytes.size())),
-                                          false);
+      write_file_atomic_in_scanned_folder(job.path, std::as_bytes(std::span<const char>(job.bytes.data(), job.bytes.size())));
     } catch (const std::exception& e) {
       error = std::current_exception();
       failure = e.what();

@@ -76,8 +76,8 @@ class HeldTemporary {
 /// there, where write_file_atomic scans the folder for each file's own.
 void remove_stale_temporaries_in_folder(const std::string& folder);
 
-/// write_file_atomic; with `remove_stale` false without its scan of the folder for the target's
-/// stale temporaries (the caller scanned the folder: remove_stale_temporaries_in_folder).
-void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes, bool remove_stale);
+/// write_file_atomic without its look for the target's stale temporaries: the caller removed those
+/// of the whole folder (remove_stale_temporaries_in_folder).
+void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes);
 
 }  // namespace pointvis
