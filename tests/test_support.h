@@ -38,6 +38,8 @@ std::string cli_path();                                   ///< the built pointvi
 void write_text(const std::string& path, const std::string& text);
 void write_bytes(const std::string& path, const std::vector<std::uint8_t>& bytes);
 std::string read_text(const std::string& path);
+/// The names of the entries of folder `dir`, sorted.
+std::vector<std::string> names_in(const std::filesystem::path& dir);
 
 /// Runs a shell command, returns its exit status (0..255) and fills `output` with stdout+stderr.
 int run_command(const std::string& command, std::string* output = nullptr);
