@@ -170,10 +170,12 @@ ImageFormat image_format_for_path(const std::string& path);
 /// not width x height x 3 bytes of a size in [1, kMaxImageSide], Error(write_failed) when the file
 /// cannot be written.
 void write_png(const std::string& path, const Image& image);
+/// The JPEG quality write_jpeg, write_image and encode_image take unless told.
+inline constexpr int kDefaultJpegQuality = 95;
 /// Baseline JPEG of `quality` in [1, 100] through stb_image_write, written atomically; throws as
 /// write_png does, and Error(bad_argument) for a quality out of range.
-void write_jpeg(const std::string& path, const Image& image, int quality = 95);
-/// write_png or write_jpeg (quality 95) by image_format_for_path(path).
+void write_jpeg(const std::string& path, const Image& image, int quality = kDefaultJpegQuality);
+/// write_png or write_jpeg (kDefaultJpegQuality) by image_format_for_path(path).
 void write_image(const std::string& path, const Image& image);
 /// The bytes write_image writes to `path`, for a writer of its own (FileWriteQueue, files.h);
 /// throws as write_image does.

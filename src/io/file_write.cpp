@@ -156,13 +156,16 @@ std::string resolve_output_target(const std::string& path) {
   fail(path, "cannot follow the symbolic links", ELOOP);
 }
 
-TemporaryBeside create_temporary_beside(const std::string& path, bool remove_stale) {
+TemporaryBeside create_temporary_beside(const std::string& path, ScannedFolders* scanned) {
   const std::string target = resolve_output_target(path);
   struct stat info {};
   const bool exists = ::stat(target.c_str(), &info) == 0;
   if (exists && S_ISDIR(info.st_mode)) fail(path, "cannot write a file here", EISDIR);
   create_parent_folders(target);
-  if (remove_stale) remove_stale_temporaries(target);
+  if (scanned == nullptr)
+    remove_stale_temporaries(target);
+  else if (const std::string folder = folder_of(target); scanned->insert(folder).second)
+    remove_stale_temporaries_in(folder, "");  // every target's, once for the folder
   const std::string prefix = folder_of(target) + "/." + name_of(target) + kTemporaryMarker;
   std::string temp_path;
   int fd = -1;
@@ -181,8 +184,8 @@ TemporaryBeside create_temporary_beside(const std::string& path, bool remove_sta
   return {target, temp_path, FileDescriptor(fd)};
 }
 
-HeldTemporary::HeldTemporary(const std::string& path, bool remove_stale)
-    : temporary_(create_temporary_beside(path, remove_stale)),
+HeldTemporary::HeldTemporary(const std::string& path, ScannedFolders* scanned)
+    : temporary_(create_temporary_beside(path, scanned)),
       registered_(std::make_unique<RegisteredTemporary>(temporary_.path)) {}
 
 HeldTemporary::HeldTemporary(HeldTemporary&& other) noexcept
@@ -216,12 +219,10 @@ void HeldTemporary::drop() noexcept {
   registered_.reset();
 }
 
-void remove_stale_temporaries_in_folder(const std::string& folder) { remove_stale_temporaries_in(folder, ""); }
-
 namespace {
 
-// write_file_atomic, with or without its look for the target's stale temporaries.
-void write_atomically(const std::string& path, std::span<const std::byte> bytes, bool remove_stale) {
+// write_file_atomic, looking for stale temporaries as create_temporary_beside does with `scanned`.
+void write_atomically(const std::string& path, std::span<const std::byte> bytes, ScannedFolders* scanned) {
   if (path.empty()) throw_write_failed(path, "no output path given");
   if (path == "-") {
     write_in_place("<standard output>", STDOUT_FILENO, bytes);
@@ -245,7 +246,7 @@ void write_atomically(const std::string& path, std::span<const std::byte> bytes,
     return;
   }
 
-  HeldTemporary temporary(path, remove_stale);
+  HeldTemporary temporary(path, scanned);
   const std::string temp_path = temporary.path();
 
   // Every failure from here on removes the temporary file, so nothing partial is left behind.
@@ -266,10 +267,10 @@ void write_atomically(const std::string& path, std::span<const std::byte> bytes,
 
 }  // namespace
 
-void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) { write_atomically(path, bytes, true); }
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes) { write_atomically(path, bytes, nullptr); }
 
-void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes) {
-  write_atomically(path, bytes, false);
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes, ScannedFolders& scanned) {
+  write_atomically(path, bytes, &scanned);
 }
 
 void write_file_atomic(const std::string& path, const std::string& text) {

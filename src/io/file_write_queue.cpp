@@ -1,20 +1,15 @@
 // Files written on a thread of their own (files.h, FileWriteQueue): the same writes as
 // write_file_atomic, each folder's stale temporaries looked for once.
-#include <sys/stat.h>
-
 #include <condition_variable>
 #include <deque>
 #include <exception>
-#include <filesystem>
 #include <mutex>
-#include <set>
 #include <stdexcept>
 #include <thread>
 #include <utility>
 
 #include "pointvis/error.h"
 #include "pointvis/files.h"
-#include "posix_file.h"
 #include "temporary_files.h"
 
 namespace pointvis {
@@ -33,7 +28,7 @@ struct FileWriteQueue::State {
   std::size_t queued_bytes = 0;     // under mutex: of `jobs` and the one being written
   bool finished = false;            // under mutex
   std::vector<Failure> failures;    // under mutex
-  std::set<std::string> scanned;    // the writer thread's: folders whose stale temporaries are gone
+  ScannedFolders scanned;           // the writer thread's (create_temporary_beside)
   std::thread writer;               // started by the first write()
 
   void write_jobs();
@@ -89,16 +84,7 @@ void FileWriteQueue::State::write_jobs() {
     std::exception_ptr error;
     std::string failure;
     try {
-      // The folder the file lands in: its final target's (links followed), as write_file_atomic's;
-      // not for standard output or a special file, which are written in place.
-      const std::string target = job.path == "-" ? std::string() : resolve_output_target(job.path);
-      struct stat info {};
-      if (!target.empty() && (::stat(target.c_str(), &info) != 0 || S_ISREG(info.st_mode))) {
-        std::string folder = std::filesystem::path(target).parent_path().string();
-        if (folder.empty()) folder = ".";
-        if (scanned.insert(folder).second) remove_stale_temporaries_in_folder(folder);
-      }
-      write_file_atomic_in_scanned_folder(job.path, std::as_bytes(std::span<const char>(job.bytes.data(), job.bytes.size())));
+      write_file_atomic(job.path, std::as_bytes(std::span<const char>(job.bytes.data(), job.bytes.size())), scanned);
     } catch (const std::exception& e) {
       error = std::current_exception();
       failure = e.what();

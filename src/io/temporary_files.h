@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstddef>
 #include <memory>
+#include <set>
 #include <span>
 #include <string>
 
@@ -13,6 +14,9 @@
 namespace pointvis {
 
 inline constexpr std::size_t kTemporarySlots = 256;
+
+/// Folders whose stale temporaries have been removed (create_temporary_beside).
+using ScannedFolders = std::set<std::string>;
 
 /// Lists `path` among the temporaries remove_temporary_files_now() removes, for the object's
 /// lifetime. With every slot taken the path is not listed (a later write to the same target still
@@ -36,14 +40,15 @@ class RegisteredTemporary {
 /// when it exists) and locked, after the stale temporaries of that target are removed. The caller
 /// registers it (RegisteredTemporary), writes, flushes and renames it over `target` while still
 /// holding the descriptor, or unlinks it. Throws Error(write_failed) naming `path`; a target that
-/// is a folder is refused. `remove_stale` false: the caller removed the stale temporaries of the
-/// whole folder itself (remove_stale_temporaries_in_folder), so none is looked for here.
+/// is a folder is refused. With `scanned` (a writer of many files: FileWriteQueue), the stale
+/// temporaries of every target in the folder are removed instead, once: at the first temporary
+/// made there, which adds the folder to `scanned`.
 struct TemporaryBeside {
   std::string target;  ///< the final target of `path`, to rename the temporary over
   std::string path;    ///< the temporary
   FileDescriptor fd;   ///< open for writing and locked (the lock goes when it closes)
 };
-TemporaryBeside create_temporary_beside(const std::string& path, bool remove_stale = true);
+TemporaryBeside create_temporary_beside(const std::string& path, ScannedFolders* scanned = nullptr);
 
 /// A temporary of create_temporary_beside held as every atomic output holds its own
 /// (write_file_atomic, StreamedFile, the MPI driver's shared files): open and locked, registered
@@ -52,7 +57,7 @@ TemporaryBeside create_temporary_beside(const std::string& path, bool remove_sta
 class HeldTemporary {
  public:
   HeldTemporary() = default;
-  explicit HeldTemporary(const std::string& path, bool remove_stale = true);
+  explicit HeldTemporary(const std::string& path, ScannedFolders* scanned = nullptr);
   ~HeldTemporary() { drop(); }
   HeldTemporary(HeldTemporary&& other) noexcept;
   HeldTemporary& operator=(HeldTemporary&& other) noexcept;
@@ -71,13 +76,8 @@ class HeldTemporary {
   std::unique_ptr<RegisteredTemporary> registered_;
 };
 
-/// Removes the stale temporaries of every target in `folder` (`.*.pointvis-tmp-<16 characters>`,
-/// unlocked and more than a few seconds old): one scan for the many files a FileWriteQueue writes
-/// there, where write_file_atomic scans the folder for each file's own.
-void remove_stale_temporaries_in_folder(const std::string& folder);
-
-/// write_file_atomic without its look for the target's stale temporaries: the caller removed those
-/// of the whole folder (remove_stale_temporaries_in_folder).
-void write_file_atomic_in_scanned_folder(const std::string& path, std::span<const std::byte> bytes);
+/// write_file_atomic, the stale temporaries looked for once per folder (create_temporary_beside
+/// with `scanned`) rather than at every file.
+void write_file_atomic(const std::string& path, std::span<const std::byte> bytes, ScannedFolders& scanned);
 
 }  // namespace pointvis

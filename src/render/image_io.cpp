@@ -85,7 +85,7 @@ void write_jpeg(const std::string& path, const Image& image, int quality) {
 }
 
 std::string encode_image(const std::string& path, const Image& image) {
-  return image_format_for_path(path) == ImageFormat::jpeg ? encoded_jpeg(path, image, 95) : encoded_png(path, image);
+  return image_format_for_path(path) == ImageFormat::jpeg ? encoded_jpeg(path, image, kDefaultJpegQuality) : encoded_png(path, image);
 }
 
 void write_image(const std::string& path, const Image& image) { write_file_atomic(path, encode_image(path, image)); }
